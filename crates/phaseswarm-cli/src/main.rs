@@ -1,0 +1,178 @@
+//! `phaseswarm`: run, check and reproduce CBF swarm simulations.
+//!
+//! Exit codes: 0 done, 2 bad input (scenario file, parameter, flag) or an output that cannot be
+//! written. A numerical outcome (deadlock, missed target, relaxed QP) is a result, exit 0.
+
+mod output;
+mod reproduce;
+mod stats;
+
+use anyhow::{Result, bail};
+use clap::{Parser, Subcommand};
+use phaseswarm_core::Method;
+use phaseswarm_scenario::{ScenarioSpec, builtin_narrow_passage_spec, load_spec};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser, Debug)]
+#[command(name = "phaseswarm", version, about = "Safe decentralized robot swarms: CBF + coupled oscillators (reproduces the narrow-passage study)")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run one scenario and write its run directory.
+    Run {
+        /// Scenario file (TOML); the built-in narrow passage when omitted.
+        scenario: Option<PathBuf>,
+        /// Method: forces, cbf, cbf-cos, cbf-perturb.
+        #[arg(long)]
+        method: Option<String>,
+        /// Seed of the jitter (and of cbf-perturb's perturbations).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Jitter amplitude of the start positions (m, ± per coordinate).
+        #[arg(long)]
+        jitter: Option<f64>,
+        /// Override a parameter: NAME=VALUE (repeatable), e.g. --set gamma=2 --set c=0.5.
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+        /// Also write trajectories.csv (default: on; --no-trajectories to skip).
+        #[arg(long)]
+        no_trajectories: bool,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Validate a scenario file and print what it resolves to.
+    Check {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+    },
+    /// Reproduce the paper's Section 4: three methods on the exact scene plus jittered seeds,
+    /// figures and REPORT.md.
+    Reproduce {
+        /// Jittered seeds per method.
+        #[arg(long, default_value_t = 20)]
+        seeds: usize,
+        /// Jitter amplitude (m).
+        #[arg(long, default_value_t = 0.1)]
+        jitter: f64,
+        /// Output directory.
+        #[arg(long, default_value = "out/reproduce")]
+        out: PathBuf,
+    },
+    /// List the model parameters with their symbols, units, equations and defaults.
+    Params,
+}
+
+/// An error for bad input (exit code 2, like every error of this tool).
+fn bad(msg: impl Into<String>) -> anyhow::Error {
+    anyhow::anyhow!(msg.into())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match dispatch(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn dispatch(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Run { scenario, method, seed, jitter, set, no_trajectories, out } => {
+            let spec = spec_with_overrides(scenario.as_deref(), method.as_deref(), seed, jitter, &set)?;
+            let resolved = spec.resolve().map_err(|e| bad(e.to_string()))?;
+            let sel = output::OutputSelection { trajectories: !no_trajectories };
+            let run = output::run_to_dir(&resolved, spec.jitter, &out, sel, false)?;
+            let s = &run.summary;
+            println!(
+                "{} {} seed {}: min pair distance {:.4} m, min clearance {:.4} m, success {}, stall {}, {} relaxed QPs, {:.3} s wall clock",
+                s.scenario,
+                s.method,
+                s.seed,
+                s.min_pair_distance,
+                s.min_obstacle_clearance,
+                s.success_time.map_or("none".into(), |t| format!("at {t:.2} s")),
+                s.stall_time.map_or("none".into(), |t| format!("from {t:.2} s")),
+                s.qp_relaxed_count,
+                s.wall_clock_s
+            );
+            println!("wrote {}", out.display());
+            Ok(())
+        }
+        Command::Check { scenario } => {
+            let spec = load_spec(&scenario).map_err(|e| bad(e.to_string()))?;
+            let s = spec.resolve().map_err(|e| bad(e.to_string()))?;
+            println!(
+                "{}: ok — {} robots (leader {}), {} obstacles, method {}, {} steps of {} s, jitter {}, seed {}",
+                scenario.display(),
+                s.robots.len(),
+                s.leader,
+                s.obstacles.len(),
+                s.method,
+                s.steps(),
+                s.params.control_period,
+                spec.jitter,
+                s.seed
+            );
+            Ok(())
+        }
+        Command::Reproduce { seeds, jitter, out } => {
+            if !(jitter.is_finite() && jitter >= 0.0) {
+                bail!(bad(format!("--jitter: must be a finite number >= 0, got {jitter}")));
+            }
+            reproduce::reproduce(&reproduce::ReproduceSettings { seeds, jitter, out })
+        }
+        Command::Params => {
+            println!("{:<18} {:>10} {:<8} {:<36} meaning", "name", "default", "unit", "equation");
+            for p in phaseswarm_core::ModelParams::INFO {
+                println!("{:<18} {:>10} {:<8} {:<36} {}", p.name, p.default, p.unit, p.equation, p.meaning);
+            }
+            Ok(())
+        }
+    }
+}
+
+/// Load the scenario (or the built-in one) and apply command-line overrides.
+fn spec_with_overrides(
+    path: Option<&Path>,
+    method: Option<&str>,
+    seed: Option<u64>,
+    jitter: Option<f64>,
+    set: &[String],
+) -> Result<ScenarioSpec> {
+    let mut spec = match path {
+        Some(p) => load_spec(p).map_err(|e| bad(e.to_string()))?,
+        None => builtin_narrow_passage_spec(),
+    };
+    if let Some(m) = method {
+        spec.base.method = Method::from_name(m).ok_or_else(|| {
+            bad(format!(
+                "--method: unknown method \"{m}\" (expected one of: {})",
+                Method::ALL.map(|m| m.name()).join(", ")
+            ))
+        })?;
+    }
+    if let Some(s) = seed {
+        spec.base.seed = s;
+    }
+    if let Some(j) = jitter {
+        if !(j.is_finite() && j >= 0.0) {
+            return Err(bad(format!("--jitter: must be a finite number >= 0, got {j}")));
+        }
+        spec.jitter = j;
+    }
+    for kv in set {
+        let (k, v) = kv.split_once('=').ok_or_else(|| bad(format!("--set {kv}: expected NAME=VALUE")))?;
+        let value: f64 = v.trim().parse().map_err(|_| bad(format!("--set {kv}: `{v}` is not a number")))?;
+        spec.base.params.set(k.trim(), value).map_err(|e| bad(format!("--set {kv}: {e}")))?;
+    }
+    Ok(spec)
+}

@@ -1,0 +1,288 @@
+//! Run directories: `summary.json`, `series.csv`, `trajectories.csv`, `scenario.resolved.toml`.
+//!
+//! Every file is written under a temporary name (`.NAME.partial`) in the same directory and
+//! renamed into place when complete, so a file under its final name is never half written.
+
+use anyhow::{Context, Result};
+use phaseswarm_core::metrics::{RunMetrics, Termination};
+use phaseswarm_core::{Frame, Observer, Role, Scenario, SeriesRow};
+use serde::Serialize;
+use std::fs::{self, File};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// A file being written: a temporary sibling, renamed into place by [`AtomicFile::commit`] and
+/// removed if dropped uncommitted.
+pub struct AtomicFile {
+    tmp: PathBuf,
+    dest: PathBuf,
+    writer: Option<BufWriter<File>>,
+}
+
+impl AtomicFile {
+    /// Start writing `dest`.
+    pub fn create(dest: &Path) -> Result<AtomicFile> {
+        let name = dest.file_name().context("output path has no file name")?.to_string_lossy();
+        let tmp = dest.with_file_name(format!(".{name}.partial"));
+        let file = File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+        Ok(AtomicFile { tmp, dest: dest.to_path_buf(), writer: Some(BufWriter::new(file)) })
+    }
+
+    /// The writer.
+    pub fn writer(&mut self) -> &mut BufWriter<File> {
+        self.writer.as_mut().expect("not committed")
+    }
+
+    /// Flush and rename into place.
+    pub fn commit(mut self) -> Result<()> {
+        let w = self.writer.take().expect("not committed");
+        let file = w.into_inner().map_err(|e| e.into_error()).with_context(|| format!("cannot write {}", self.tmp.display()))?;
+        file.sync_all().ok();
+        fs::rename(&self.tmp, &self.dest).with_context(|| format!("cannot rename {} to {}", self.tmp.display(), self.dest.display()))
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if self.writer.is_some() {
+            self.writer = None;
+            let _ = fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+/// Write `contents` to `dest` atomically.
+pub fn write_atomic(dest: &Path, contents: &[u8]) -> Result<()> {
+    let mut f = AtomicFile::create(dest)?;
+    f.writer().write_all(contents).with_context(|| format!("cannot write {}", dest.display()))?;
+    f.commit()
+}
+
+/// What a run directory contains besides the summary and series.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct OutputSelection {
+    /// Write `trajectories.csv`.
+    pub trajectories: bool,
+}
+
+/// The content of `summary.json`: flat, so it loads as one row in pandas or MATLAB.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// phaseswarm version that produced the run.
+    pub version: &'static str,
+    /// Scenario name.
+    pub scenario: String,
+    /// Method name.
+    pub method: String,
+    /// Seed.
+    pub seed: u64,
+    /// Jitter amplitude applied to the start positions (m).
+    pub jitter: f64,
+    /// Integrator name.
+    pub integrator: &'static str,
+    /// Obstacle CBF reading.
+    pub obstacle_cbf: &'static str,
+    /// Number of robots.
+    pub robots: usize,
+    /// Simulated duration (s).
+    pub duration: f64,
+    /// Resolved parameters.
+    pub params: phaseswarm_core::ModelParams,
+    /// Smallest pair distance (m).
+    pub min_pair_distance: f64,
+    /// When it was reached (s).
+    pub min_pair_distance_time: f64,
+    /// Smallest centre-to-obstacle-surface distance (m).
+    pub min_obstacle_clearance: f64,
+    /// When it was reached (s).
+    pub min_obstacle_clearance_time: f64,
+    /// First time the centre is within the target radius (s), or null.
+    pub success_time: Option<f64>,
+    /// Start of the first 5 s stall window (s), or null.
+    pub stall_time: Option<f64>,
+    /// Final centre-to-target distance (m).
+    pub final_center_distance: f64,
+    /// Robot-steps with a relaxed QP.
+    pub qp_relaxed_count: u64,
+    /// Largest relaxation t*.
+    pub max_relaxation: f64,
+    /// Steps simulated.
+    pub steps: usize,
+    /// `completed`, or `non-finite` with time and robot.
+    pub termination: String,
+    /// Wall-clock time of the simulation (s). The only field that differs between two runs with
+    /// the same inputs.
+    pub wall_clock_s: f64,
+}
+
+impl Summary {
+    /// Assemble the summary of a finished run.
+    pub fn new(s: &Scenario, jitter: f64, m: &RunMetrics, wall_clock_s: f64) -> Summary {
+        Summary {
+            version: env!("CARGO_PKG_VERSION"),
+            scenario: s.name.clone(),
+            method: s.method.name().to_string(),
+            seed: s.seed,
+            jitter,
+            integrator: s.integrator.name(),
+            obstacle_cbf: s.obstacle_cbf.name(),
+            robots: s.robots.len(),
+            duration: s.duration,
+            params: s.params,
+            min_pair_distance: m.min_pair_distance.value,
+            min_pair_distance_time: m.min_pair_distance.t,
+            min_obstacle_clearance: m.min_obstacle_clearance.value,
+            min_obstacle_clearance_time: m.min_obstacle_clearance.t,
+            success_time: m.success_time,
+            stall_time: m.stall_time,
+            final_center_distance: m.final_center_distance,
+            qp_relaxed_count: m.qp_relaxed_count,
+            max_relaxation: m.max_relaxation,
+            steps: m.steps,
+            termination: match &m.termination {
+                Termination::Completed => "completed".into(),
+                Termination::NonFinite { t, robot } => format!("non-finite state of robot {robot} at t = {t} s"),
+            },
+            wall_clock_s,
+        }
+    }
+
+    /// Pretty JSON. Non-finite numbers (e.g. no obstacle: clearance = inf) become null.
+    pub fn to_json(&self) -> String {
+        let mut s = serde_json::to_string_pretty(self).expect("summary serializes");
+        s.push('\n');
+        s
+    }
+}
+
+/// Header of `series.csv`.
+pub const SERIES_HEADER: &str = "t,min_pair_distance,min_obstacle_clearance,center_distance,mean_speed,followers_ahead";
+/// Header of `trajectories.csv`.
+pub const TRAJECTORY_HEADER: &str = "t,robot,role,x,y,vx,vy,phase,ux,uy,qp";
+
+/// Format a float for CSV: shortest round-trip form; `inf`/`NaN` as empty cells.
+fn num(v: f64) -> String {
+    if v.is_finite() { format!("{v}") } else { String::new() }
+}
+
+/// One `series.csv` line (without newline).
+pub fn series_line(r: &SeriesRow) -> String {
+    format!(
+        "{},{},{},{},{},{}",
+        num(r.t),
+        num(r.min_pair_distance),
+        num(r.min_obstacle_clearance),
+        num(r.center_distance),
+        num(r.mean_speed),
+        r.followers_ahead
+    )
+}
+
+/// Streams outputs into a run directory while the simulation runs.
+pub struct RunWriter {
+    series: AtomicFile,
+    trajectories: Option<AtomicFile>,
+    error: Option<std::io::Error>,
+    /// Series rows, also kept in memory (small) for figures.
+    pub rows: Vec<SeriesRow>,
+    /// Frames kept in memory when asked (for figures).
+    pub frames: Vec<Frame>,
+    keep_frames: bool,
+}
+
+impl RunWriter {
+    /// Open the streamed files of a run directory (which must exist).
+    pub fn new(dir: &Path, sel: OutputSelection, keep_frames: bool) -> Result<RunWriter> {
+        let mut series = AtomicFile::create(&dir.join("series.csv"))?;
+        writeln!(series.writer(), "{SERIES_HEADER}")?;
+        let trajectories = if sel.trajectories {
+            let mut t = AtomicFile::create(&dir.join("trajectories.csv"))?;
+            writeln!(t.writer(), "{TRAJECTORY_HEADER}")?;
+            Some(t)
+        } else {
+            None
+        };
+        Ok(RunWriter { series, trajectories, error: None, rows: Vec::new(), frames: Vec::new(), keep_frames })
+    }
+
+    fn write_frame(w: &mut BufWriter<File>, f: &Frame) -> std::io::Result<()> {
+        for (i, r) in f.robots.iter().enumerate() {
+            let role = if i == f.leader { Role::Leader } else { Role::Follower };
+            writeln!(
+                w,
+                "{},{},{},{},{},{},{},{},{},{},{}",
+                num(f.t),
+                i,
+                role.name(),
+                num(r.position.x),
+                num(r.position.y),
+                num(r.velocity.x),
+                num(r.velocity.y),
+                num(r.phase),
+                num(r.input.x),
+                num(r.input.y),
+                r.qp.name()
+            )?;
+        }
+        Ok(())
+    }
+
+    /// Flush and rename every streamed file into place.
+    pub fn finish(self) -> Result<(Vec<SeriesRow>, Vec<Frame>)> {
+        if let Some(e) = self.error {
+            return Err(e).context("cannot write run outputs");
+        }
+        self.series.commit()?;
+        if let Some(t) = self.trajectories {
+            t.commit()?;
+        }
+        Ok((self.rows, self.frames))
+    }
+}
+
+impl Observer for RunWriter {
+    fn wants_frames(&self) -> bool {
+        self.trajectories.is_some() || self.keep_frames
+    }
+    fn record(&mut self, row: &SeriesRow, frame: Option<&Frame>) {
+        if self.error.is_some() {
+            return;
+        }
+        self.rows.push(*row);
+        let mut res = writeln!(self.series.writer(), "{}", series_line(row));
+        if let (Some(t), Some(f)) = (self.trajectories.as_mut(), frame) {
+            res = res.and_then(|_| Self::write_frame(t.writer(), f));
+        }
+        if let Some(f) = frame.filter(|_| self.keep_frames) {
+            self.frames.push(f.clone());
+        }
+        if let Err(e) = res {
+            self.error = Some(e);
+        }
+    }
+}
+
+/// The result of [`run_to_dir`].
+pub struct RunOutput {
+    /// The summary written.
+    pub summary: Summary,
+    /// Series rows.
+    pub rows: Vec<SeriesRow>,
+    /// Frames, if kept.
+    pub frames: Vec<Frame>,
+}
+
+/// Run `scenario` and write its directory `dir` (created if missing).
+pub fn run_to_dir(scenario: &Scenario, jitter: f64, dir: &Path, sel: OutputSelection, keep_frames: bool) -> Result<RunOutput> {
+    fs::create_dir_all(dir).with_context(|| format!("cannot create output directory {}", dir.display()))?;
+    let mut sim = phaseswarm_core::Simulation::new(scenario).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut writer = RunWriter::new(dir, sel, keep_frames)?;
+    let t0 = std::time::Instant::now();
+    let metrics = sim.run(&mut writer);
+    let wall = t0.elapsed().as_secs_f64();
+    let (rows, frames) = writer.finish()?;
+    let summary = Summary::new(scenario, jitter, &metrics, wall);
+    write_atomic(&dir.join("scenario.resolved.toml"), phaseswarm_scenario::to_toml(scenario).as_bytes())?;
+    write_atomic(&dir.join("summary.json"), summary.to_json().as_bytes())?;
+    Ok(RunOutput { summary, rows, frames })
+}

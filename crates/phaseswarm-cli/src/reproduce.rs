@@ -1,0 +1,386 @@
+//! `phaseswarm reproduce`: the paper's Section 4 on the built-in narrow passage.
+//!
+//! Runs the three methods on the exact scene (Figs. 6–9), then `seeds` jittered copies of the
+//! scene per method, in parallel; writes the figures, `runs.csv` and `REPORT.md`.
+
+use crate::output::{self, OutputSelection, RunOutput, Summary};
+use crate::stats::{Proportion, median};
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use phaseswarm_core::{Method, Scenario};
+use rayon::prelude::*;
+use std::fmt::Write as _;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Settings of a reproduction.
+#[derive(Debug, Clone)]
+pub struct ReproduceSettings {
+    /// Jittered seeds per method.
+    pub seeds: usize,
+    /// Jitter amplitude (m).
+    pub jitter: f64,
+    /// Output directory.
+    pub out: PathBuf,
+}
+
+/// Methods compared on the exact scene and over seeds.
+const METHODS: [Method; 3] = [Method::Forces, Method::Cbf, Method::CbfCos];
+
+struct Job {
+    method: Method,
+    /// `None` for the exact scene.
+    seed: Option<u64>,
+    dir: PathBuf,
+}
+
+struct Done {
+    method: Method,
+    seed: Option<u64>,
+    out: RunOutput,
+}
+
+fn run_job(base: &Scenario, jitter: f64, job: &Job) -> Result<Done> {
+    let mut s = base.clone();
+    s.method = job.method;
+    let (s, applied) = match job.seed {
+        Some(seed) => (s.jittered(jitter, seed).map_err(|e| anyhow::anyhow!("{e}"))?, jitter),
+        None => (s, 0.0),
+    };
+    let exact = job.seed.is_none();
+    let sel = OutputSelection { trajectories: exact };
+    let out = output::run_to_dir(&s, applied, &job.dir, sel, exact)?;
+    Ok(Done { method: job.method, seed: job.seed, out })
+}
+
+/// Run the reproduction.
+pub fn reproduce(settings: &ReproduceSettings) -> Result<()> {
+    let t0 = Instant::now();
+    let base = phaseswarm_scenario::builtin_narrow_passage_spec().resolve().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let out = &settings.out;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create output directory {}", out.display()))?;
+    let mut jobs = Vec::new();
+    for m in METHODS {
+        jobs.push(Job { method: m, seed: None, dir: out.join("exact").join(m.name()) });
+    }
+    for m in METHODS {
+        for seed in 0..settings.seeds as u64 {
+            jobs.push(Job { method: m, seed: Some(seed), dir: out.join("seeds").join(m.name()).join(format!("seed-{seed:04}")) });
+        }
+    }
+    let bar = progress_bar(jobs.len() as u64);
+    let results: Vec<Result<Done>> = jobs
+        .par_iter()
+        .map(|job| {
+            let r = run_job(&base, settings.jitter, job);
+            bar.inc(1);
+            if bar.is_hidden() {
+                let done = bar.position();
+                if done % 10 == 0 || done == bar.length().unwrap_or(0) {
+                    eprintln!("reproduce: {done}/{} runs", bar.length().unwrap_or(0));
+                }
+            }
+            r
+        })
+        .collect();
+    bar.finish_and_clear();
+    let done: Vec<Done> = results.into_iter().collect::<Result<_>>()?;
+    let sim_time = t0.elapsed().as_secs_f64();
+
+    let figures = out.join("figures");
+    std::fs::create_dir_all(&figures)?;
+    let exact = |m: Method| done.iter().find(|d| d.method == m && d.seed.is_none()).expect("exact run");
+    let p = base.params;
+    let viz = |e: phaseswarm_viz::VizError| anyhow::anyhow!("{e}");
+    phaseswarm_viz::min_distance_figure(
+        &figures.join("fig6_min_distance"),
+        &[("(a) forces (no CBF)", &exact(Method::Forces).out.rows), ("(b) cbf", &exact(Method::Cbf).out.rows)],
+        p.safety_distance,
+        p.standard_distance,
+    )
+    .map_err(viz)?;
+    for (m, name, title) in [
+        (Method::Cbf, "fig7_snapshots_cbf", "Fig. 7 — cbf (no phase shift)"),
+        (Method::CbfCos, "fig8_snapshots_cbf_cos", "Fig. 8 — cbf-cos (phase shift, Eq. 16)"),
+    ] {
+        let frames = phaseswarm_viz::pick_snapshot_frames(&exact(m).out.frames, 6);
+        let mut s = base.clone();
+        s.method = m;
+        phaseswarm_viz::snapshot_figure(&figures.join(name), &s, &frames, title).map_err(viz)?;
+    }
+    phaseswarm_viz::center_distance_figure(
+        &figures.join("fig9_center_distance"),
+        &[("(a) cbf", &exact(Method::Cbf).out.rows), ("(b) cbf-cos", &exact(Method::CbfCos).out.rows)],
+        base.target_radius,
+    )
+    .map_err(viz)?;
+
+    write_runs_csv(&out.join("runs.csv"), &done)?;
+    let total = t0.elapsed().as_secs_f64();
+    let report = report(&base, settings, &done, sim_time, total);
+    output::write_atomic(&out.join("REPORT.md"), report.as_bytes())?;
+    eprintln!("reproduce: {} runs in {total:.1} s; report at {}", done.len(), out.join("REPORT.md").display());
+    Ok(())
+}
+
+fn progress_bar(n: u64) -> ProgressBar {
+    if std::io::stderr().is_terminal() {
+        let bar = ProgressBar::new(n);
+        bar.set_style(
+            ProgressStyle::with_template("{prefix} [{bar:40}] {pos}/{len} runs, {per_sec}, ETA {eta}")
+                .expect("valid template")
+                .progress_chars("=> "),
+        );
+        bar.set_prefix("reproduce");
+        bar
+    } else {
+        let bar = ProgressBar::hidden();
+        bar.set_length(n);
+        bar
+    }
+}
+
+fn write_runs_csv(path: &Path, done: &[Done]) -> Result<()> {
+    let mut s = String::from(
+        "method,seed,dir,min_pair_distance,min_pair_distance_time,min_obstacle_clearance,success_time,stall_time,final_center_distance,qp_relaxed_count,max_relaxation,wall_clock_s\n",
+    );
+    let opt = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
+    for d in done {
+        let u = &d.out.summary;
+        let dir = d.seed.map_or_else(|| format!("exact/{}", d.method), |s| format!("seeds/{}/seed-{s:04}", d.method));
+        writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{},{},{},{}",
+            d.method,
+            d.seed.map(|x| x.to_string()).unwrap_or_else(|| "exact".into()),
+            dir,
+            u.min_pair_distance,
+            u.min_pair_distance_time,
+            u.min_obstacle_clearance,
+            opt(u.success_time),
+            opt(u.stall_time),
+            u.final_center_distance,
+            u.qp_relaxed_count,
+            u.max_relaxation,
+            u.wall_clock_s
+        )
+        .expect("string write");
+    }
+    output::write_atomic(path, s.as_bytes())
+}
+
+fn fmt_opt(v: Option<f64>) -> String {
+    v.map_or_else(|| "—".to_string(), |t| format!("{t:.2} s"))
+}
+
+/// Per-method statistics over the jittered seeds.
+struct SeedStats {
+    n: usize,
+    success: Proportion,
+    stall: Proportion,
+    deadlock: Proportion,
+    below_rs: Proportion,
+    min_pair: f64,
+    min_clearance: f64,
+    median_success: f64,
+    relaxed: u64,
+}
+
+fn seed_stats(done: &[Done], m: Method, r_s: f64) -> SeedStats {
+    let runs: Vec<&Summary> = done.iter().filter(|d| d.method == m && d.seed.is_some()).map(|d| &d.out.summary).collect();
+    let n = runs.len();
+    let count = |f: &dyn Fn(&Summary) -> bool| runs.iter().filter(|s| f(s)).count();
+    let mut times: Vec<f64> = runs.iter().filter_map(|s| s.success_time).collect();
+    SeedStats {
+        n,
+        success: Proportion::wilson(count(&|s| s.success_time.is_some()), n),
+        stall: Proportion::wilson(count(&|s| s.stall_time.is_some()), n),
+        deadlock: Proportion::wilson(count(&|s| s.stall_time.is_some() && s.success_time.is_none()), n),
+        below_rs: Proportion::wilson(count(&|s| s.min_pair_distance < r_s - 1e-6), n),
+        min_pair: runs.iter().map(|s| s.min_pair_distance).fold(f64::INFINITY, f64::min),
+        min_clearance: runs.iter().map(|s| s.min_obstacle_clearance).fold(f64::INFINITY, f64::min),
+        median_success: median(&mut times),
+        relaxed: runs.iter().map(|s| s.qp_relaxed_count).sum(),
+    }
+}
+
+fn report(base: &Scenario, st: &ReproduceSettings, done: &[Done], sim_time: f64, total: f64) -> String {
+    let p = &base.params;
+    let (r_s, r_so) = (p.safety_distance, p.obstacle_safety_distance);
+    let exact = |m: Method| &done.iter().find(|d| d.method == m && d.seed.is_none()).expect("exact").out.summary;
+    let mut r = String::new();
+    let w = &mut r;
+    let _ = writeln!(w, "# phaseswarm reproduction of the narrow-passage study (paper Section 4)\n");
+    let _ = writeln!(
+        w,
+        "Produced by `phaseswarm reproduce --seeds {} --jitter {}` (phaseswarm {}). Scene: the built-in \
+         narrow passage (`scenarios/narrow-passage.toml`): {} robots, leader index {}, gap of 2.5 m in the wall \
+         x ∈ [7.5, 8.5], path to ({}, {}) at {} m/s, {} s, Table 1 parameters (r_s = {r_s} m, r_so = {r_so} m, \
+         c = {}). Target criterion: swarm centre within {} m of the target.\n",
+        st.seeds,
+        st.jitter,
+        env!("CARGO_PKG_VERSION"),
+        base.robots.len(),
+        base.leader,
+        base.target.x,
+        base.target.y,
+        base.cruise_speed,
+        base.duration,
+        p.phase_shift,
+        base.target_radius
+    );
+    let _ = writeln!(w, "## Exact scene (the paper's single run per method)\n");
+    let _ = writeln!(w, "| method | min pair distance | min obstacle clearance | success time | stall time | final centre distance | relaxed QPs |");
+    let _ = writeln!(w, "|---|---|---|---|---|---|---|");
+    for m in METHODS {
+        let s = exact(m);
+        let _ = writeln!(
+            w,
+            "| {m} | {:.4} m (t = {:.2} s) | {:.4} m | {} | {} | {:.2} m | {} |",
+            s.min_pair_distance,
+            s.min_pair_distance_time,
+            s.min_obstacle_clearance,
+            fmt_opt(s.success_time),
+            fmt_opt(s.stall_time),
+            s.final_center_distance,
+            s.qp_relaxed_count
+        );
+    }
+    let _ = writeln!(
+        w,
+        "\n## Over {} jittered seeds per method (start positions ± {} m per coordinate)\n",
+        st.seeds, st.jitter
+    );
+    let _ = writeln!(w, "Rates with 95% Wilson intervals.\n");
+    let _ = writeln!(w, "| method | success (centre reaches target) | stall (5 s below 0.01 m/s outside target) | runs below r_s | min pair distance over runs | min clearance over runs | median success time | relaxed QPs |");
+    let _ = writeln!(w, "|---|---|---|---|---|---|---|---|");
+    let stats: Vec<(Method, SeedStats)> = METHODS.iter().map(|&m| (m, seed_stats(done, m, r_s))).collect();
+    for (m, s) in &stats {
+        let _ = writeln!(
+            w,
+            "| {m} | {} | {} | {} | {:.4} m | {:.4} m | {} | {} |",
+            s.success,
+            s.stall,
+            s.below_rs,
+            s.min_pair,
+            s.min_clearance,
+            if s.median_success.is_nan() { "—".to_string() } else { format!("{:.1} s", s.median_success) },
+            s.relaxed
+        );
+    }
+    let get = |m: Method| &stats.iter().find(|(x, _)| *x == m).expect("stats").1;
+    let _ = writeln!(w, "\n## The paper's claims, against these numbers\n");
+    // Claim 1.
+    let f = exact(Method::Forces);
+    let fs = get(Method::Forces);
+    let holds1 = f.min_pair_distance < r_s;
+    let _ = writeln!(
+        w,
+        "1. **Without CBF, robots come closer than r_s (Fig. 6a).** {} On the exact scene `forces` reaches {:.4} m \
+         (r_s = {r_s} m) at t = {:.2} s; over the seeds, {} runs go below r_s.\n",
+        verdict(holds1, fs.below_rs.k, fs.n),
+        f.min_pair_distance,
+        f.min_pair_distance_time,
+        fs.below_rs
+    );
+    // Claim 2.
+    let worst = [Method::Cbf, Method::CbfCos]
+        .iter()
+        .map(|&m| exact(m).min_pair_distance.min(get(m).min_pair))
+        .fold(f64::INFINITY, f64::min);
+    let worst_c = [Method::Cbf, Method::CbfCos]
+        .iter()
+        .map(|&m| exact(m).min_obstacle_clearance.min(get(m).min_clearance))
+        .fold(f64::INFINITY, f64::min);
+    let holds2 = worst >= r_s - 1e-6 && worst_c >= r_so - 1e-6;
+    let _ = writeln!(
+        w,
+        "2. **With CBF, robots keep r_s (Fig. 6b).** {} Over every `cbf` and `cbf-cos` run (exact and seeds) the \
+         smallest pair distance is {:.9} m (r_s = {r_s} m) and the smallest obstacle clearance {:.9} m \
+         (r_so = {r_so} m).\n",
+        if holds2 { "**Holds.**" } else { "**Does not hold.**" },
+        worst,
+        worst_c
+    );
+    // Claim 3.
+    let c = exact(Method::Cbf);
+    let cs = get(Method::Cbf);
+    let deadlock = c.success_time.is_none() && c.stall_time.is_some();
+    let _ = writeln!(
+        w,
+        "3. **With CBF and no phase shift, followers encircle the leader and the swarm deadlocks (Figs. 7, 9a).** {} \
+         On the exact scene `cbf` {}; over the seeds it stalls in {} and reaches the target in {}.\n",
+        verdict(deadlock, cs.deadlock.k, cs.n),
+        describe(c),
+        cs.stall,
+        cs.success
+    );
+    // Claim 4.
+    let cc = exact(Method::CbfCos);
+    let ccs = get(Method::CbfCos);
+    let _ = writeln!(
+        w,
+        "4. **With the phase shift (Eq. 16), the swarm passes and its centre reaches the target (Figs. 8, 9b).** {} \
+         On the exact scene `cbf-cos` {}; over the seeds it reaches the target in {} and stalls in {}.\n",
+        verdict(cc.success_time.is_some(), ccs.success.k, ccs.n),
+        describe(cc),
+        ccs.success,
+        ccs.stall
+    );
+    let _ = writeln!(
+        w,
+        "A claim \"holds\" on the exact scene when the exact run shows it; the seed counts say how often it holds \
+         when the start positions move by at most ± {} m. Nothing here was tuned: Table 1 as printed, our documented \
+         readings where the paper is silent (see README and ARCHITECTURE.md).\n",
+        st.jitter
+    );
+    let _ = writeln!(w, "## Figures\n");
+    for (f, cap) in [
+        ("fig6_min_distance", "Fig. 6 — minimum pair distance; red: r_s, green: r_c"),
+        ("fig7_snapshots_cbf", "Fig. 7 — snapshots, `cbf`"),
+        ("fig8_snapshots_cbf_cos", "Fig. 8 — snapshots, `cbf-cos`"),
+        ("fig9_center_distance", "Fig. 9 — centre-to-target distance; red: target radius"),
+    ] {
+        let _ = writeln!(w, "![{cap}](figures/{f}.png)\n\n*{cap}* ([SVG](figures/{f}.svg))\n");
+    }
+    let _ = writeln!(w, "## Files\n");
+    let _ = writeln!(
+        w,
+        "- `exact/<method>/`: `summary.json`, `series.csv`, `trajectories.csv`, `scenario.resolved.toml`\n\
+         - `seeds/<method>/seed-NNNN/`: `summary.json`, `series.csv`, `scenario.resolved.toml` (re-run one with \
+         `phaseswarm run seeds/<method>/seed-NNNN/scenario.resolved.toml --out DIR`)\n\
+         - `runs.csv`: one row per run\n"
+    );
+    let _ = writeln!(w, "## Timing\n");
+    let _ = writeln!(
+        w,
+        "{} runs of {} steps in {sim_time:.2} s of wall-clock time on {} threads; {total:.2} s with figures and report.",
+        done.len(),
+        base.steps(),
+        rayon::current_num_threads()
+    );
+    r
+}
+
+fn verdict(exact_holds: bool, k: usize, n: usize) -> String {
+    format!(
+        "**{} on the exact scene; holds in {k} of {n} jittered runs.**",
+        if exact_holds { "Holds" } else { "Does not hold" }
+    )
+}
+
+fn describe(s: &Summary) -> String {
+    match (s.success_time, s.stall_time) {
+        (Some(t), None) => format!("reaches the target at t = {t:.2} s and never stalls"),
+        (Some(t), Some(st)) => format!("stalls at t = {st:.2} s and reaches the target at t = {t:.2} s"),
+        (None, Some(st)) => format!(
+            "stalls from t = {st:.2} s and never reaches the target (final centre distance {:.2} m)",
+            s.final_center_distance
+        ),
+        (None, None) => format!(
+            "neither stalls nor reaches the target (final centre distance {:.2} m)",
+            s.final_center_distance
+        ),
+    }
+}

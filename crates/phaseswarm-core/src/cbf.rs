@@ -1,0 +1,132 @@
+//! Control barrier functions as half-planes `a · u_i ≤ b` on robot `i`'s input.
+//!
+//! ## Between robots: Eq. (11)–(13)
+//! With `q₁ = x_ij`, `q₂ = ẋ_ij`, `ρ = ‖q₁‖`, `n = q₁/ρ`, Eq. (11) is the look-ahead safety function
+//! ```text
+//!   h(q) = ρ + Tc n·q₂ − r_s.
+//! ```
+//! Its gradient: `∂h/∂q₁ = n + Tc (I − n nᵀ) q₂ / ρ`, `∂h/∂q₂ = Tc n`. The relative dynamics of
+//! Eq. (12) are `q̇₁ = q₂`, `q̇₂ = −(η/m) q₂ + (u_j − u_i)/m`, so
+//! ```text
+//!   L_f h = n·q₂ + Tc (‖q₂‖² − (n·q₂)²)/ρ − Tc (η/m) n·q₂,     L_g h = (Tc/m) nᵀ.
+//! ```
+//! Eq. (13), `L_f h − 2 L_g h u_i + γ h ≥ 0`, is robot `i`'s half of the pair condition
+//! `L_f h + L_g h (u_j − u_i) + γ h ≥ 0` (the factor 2 splits it reciprocally: if both robots take
+//! their half, the pair condition holds, since `L_f h` and `h` are symmetric in `i, j`):
+//! ```text
+//!   a = (2 Tc/m) n,    b = L_f h + γ h.
+//! ```
+//!
+//! ## Obstacles (our reading; the paper lists r_so but does not write the CBF)
+//! The same look-ahead form on the centre-to-surface distance `d(x_i)`:
+//! `h_o = d + Tc ḋ − r_so`, `ḋ = ∇d · ẋ_i`, with factor 1 because the obstacle does not move.
+//! With `n = ∇d` and the Hessian of the distance `∇²d = (I − n nᵀ)/ρ` (`1/ρ = 0` on a flat face,
+//! `ρ = d` at a corner, `ρ = d + R` outside a circle — see [`crate::obstacles`]),
+//! `ḣ_o = n·v + Tc (‖v‖² − (n·v)²)/ρ + Tc n·(u − η v)/m`, and `ḣ_o + γ h_o ≥ 0` reads
+//! ```text
+//!   a = −(Tc/m) n,    b = (1 − Tc η/m) n·v + Tc (‖v‖² − (n·v)²)/ρ + γ h_o.
+//! ```
+//! [`ObstacleCbf::FixedPoint`] is the cruder reading that treats the nearest point as a fixed
+//! point: the same rows with `1/ρ = 1/d` everywhere (Eq. 11 against a motionless point).
+
+use crate::geometry::Vec2;
+use crate::params::ModelParams;
+use crate::qp::HalfPlane;
+use crate::scenario::ObstacleCbf;
+use crate::sense::{NeighborObs, ObstacleObs};
+
+/// Eq. (11): `h(q) = ‖q₁‖ + Tc q₂·q₁/‖q₁‖ − r_s`.
+#[inline]
+pub fn robot_barrier(rel_position: Vec2, rel_velocity: Vec2, p: &ModelParams) -> f64 {
+    let rho = rel_position.norm();
+    rho + p.control_period * rel_velocity.dot(rel_position) / rho - p.safety_distance
+}
+
+/// The obstacle barrier `h_o = d + Tc ∇d·ẋ_i − r_so`.
+#[inline]
+pub fn obstacle_barrier(obs: &ObstacleObs, velocity: Vec2, p: &ModelParams) -> f64 {
+    obs.distance + p.control_period * obs.normal.dot(velocity) - p.obstacle_safety_distance
+}
+
+/// Eq. (13) for one neighbour, as `a · u_i ≤ b`.
+#[inline]
+pub fn robot_half_plane(nb: &NeighborObs, p: &ModelParams) -> HalfPlane {
+    let (q1, q2) = (nb.rel_position, nb.rel_velocity);
+    let tc = p.control_period;
+    let rho = q1.norm();
+    let n = q1 / rho;
+    let nq2 = n.dot(q2);
+    let h = rho + tc * nq2 - p.safety_distance;
+    let lf = nq2 + tc * (q2.norm_sq() - nq2 * nq2) / rho - tc * p.damping_rate() * nq2;
+    HalfPlane::new(n * (2.0 * tc / p.mass), lf + p.gamma * h)
+}
+
+/// The obstacle CBF for one observed obstacle, as `a · u_i ≤ b`; `velocity` is `ẋ_i`.
+#[inline]
+pub fn obstacle_half_plane(obs: &ObstacleObs, velocity: Vec2, p: &ModelParams, mode: ObstacleCbf) -> HalfPlane {
+    let tc = p.control_period;
+    let n = obs.normal;
+    let nv = n.dot(velocity);
+    let inv_rho = match mode {
+        ObstacleCbf::Surface => obs.inv_rho,
+        ObstacleCbf::FixedPoint => {
+            if obs.distance > 0.0 {
+                1.0 / obs.distance
+            } else {
+                0.0
+            }
+        }
+    };
+    let h = obs.distance + tc * nv - p.obstacle_safety_distance;
+    let b = (1.0 - tc * p.damping_rate()) * nv + tc * inv_rho * (velocity.norm_sq() - nv * nv) + p.gamma * h;
+    HalfPlane::new(n * (-tc / p.mass), b)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::record::Role;
+
+    /// The half-plane is exactly `ḣ + γh ≥ 0` with ḣ from finite differences of h along the
+    /// relative dynamics (u_j = 0, so the reciprocal split puts the whole pair term on u_i
+    /// with factor 1; here we check L_f h and L_g h separately).
+    #[test]
+    fn lie_derivatives_match_finite_differences() {
+        let p = ModelParams::default();
+        let (q1, q2) = (Vec2::new(0.9, 0.4), Vec2::new(-0.3, 0.25));
+        let nb = NeighborObs { rel_position: q1, rel_velocity: q2, phase: 0.0, role: Role::Follower };
+        let row = robot_half_plane(&nb, &p);
+        let h = |a: Vec2, b: Vec2| robot_barrier(a, b, &p);
+        let dt = 1e-6;
+        for (ui, uj) in [(Vec2::ZERO, Vec2::ZERO), (Vec2::new(1.0, -2.0), Vec2::new(0.5, 3.0))] {
+            let q2dot = q2 * (-p.damping_rate()) + (uj - ui) / p.mass;
+            let hdot = (h(q1 + q2 * dt, q2 + q2dot * dt) - h(q1 - q2 * dt, q2 - q2dot * dt)) / (2.0 * dt);
+            // Pair condition: hdot + γh ≥ 0 ⇔ L_f h + L_g h (u_j − u_i) + γ h ≥ 0.
+            let lf_plus_gamma_h = row.b;
+            let lg = row.a / 2.0; // (Tc/m) n
+            let predicted = lf_plus_gamma_h + lg.dot(uj - ui) - p.gamma * h(q1, q2);
+            assert!((hdot - predicted).abs() < 1e-6, "{hdot} vs {predicted}");
+        }
+    }
+
+    #[test]
+    fn obstacle_row_matches_finite_differences() {
+        let p = ModelParams::default();
+        let obstacles = [
+            crate::obstacles::Obstacle::Rect { min: Vec2::new(0.0, 0.0), max: Vec2::new(1.0, 1.0) },
+            crate::obstacles::Obstacle::Circle { center: Vec2::new(0.0, 0.0), radius: 0.6 },
+        ];
+        let (x, v, u) = (Vec2::new(1.5, 1.3), Vec2::new(-0.2, 0.1), Vec2::new(0.7, -1.1));
+        for o in &obstacles {
+            let obs_at = |x: Vec2| ObstacleObs::from_surface(o.nearest(x), x);
+            let row = obstacle_half_plane(&obs_at(x), v, &p, ObstacleCbf::Surface);
+            let h = |x: Vec2, v: Vec2| obstacle_barrier(&obs_at(x), v, &p);
+            let a = (u - v * p.damping) / p.mass;
+            let dt = 1e-6;
+            let hdot = (h(x + v * dt, v + a * dt) - h(x - v * dt, v - a * dt)) / (2.0 * dt);
+            // ḣ + γ h = b − a·u  (the row is a·u ≤ b ⇔ ḣ + γh ≥ 0).
+            let predicted = row.b - row.a.dot(u) - p.gamma * h(x, v);
+            assert!((hdot - predicted).abs() < 1e-6, "{o:?}: {hdot} vs {predicted}");
+        }
+    }
+}

@@ -1,0 +1,45 @@
+//! # phaseswarm-core
+//!
+//! The model and simulator of *"Deadlock-free CBF swarms by asymmetric global order from coupled
+//! oscillators"* (the paper in `shared/paper/paper.txt`): N disc robots with dynamics
+//! `m ẍ + η ẋ = u` (Eq. 1), virtual forces (Eq. 3, 4, 9), a coupled oscillator per robot
+//! (Eq. 8, 10, 16), and a per-robot QP that keeps the nominal input (Eq. 14) inside CBF
+//! half-planes (Eq. 11–13, 15).
+//!
+//! Pure and deterministic: no files, no plotting, no threads of its own.
+//!
+//! The step, as data flows ([`sim::Simulation::step`]):
+//! 1. **sense** ([`sense`]) — each robot's [`sense::Observation`]: neighbours within r_v
+//!    (relative position and velocity, observed phase, role) and obstacle surface points;
+//! 2. **decide** ([`controller::decide`]) — phase rate (Eq. 8), nominal input (Eq. 2 or 14),
+//!    CBF half-planes (Eq. 13 and the obstacle CBF), QP (Eq. 15); a function of the
+//!    observation only;
+//! 3. **apply** ([`dynamics`]) — integrate every robot from the same snapshot;
+//! 4. **measure** ([`metrics`]).
+
+pub mod geometry;
+pub mod obstacles;
+pub mod params;
+pub mod qp;
+
+pub use geometry::Vec2;
+pub mod record;
+pub mod scenario;
+
+pub use record::{Frame, QpTag, RobotSample, Role, SeriesRow};
+pub use scenario::{Integrator, Method, ObstacleCbf, Scenario};
+pub use params::ModelParams;
+pub use obstacles::Obstacle;
+pub mod cbf;
+pub mod controller;
+pub mod dynamics;
+pub mod forces;
+pub mod metrics;
+pub mod oscillator;
+pub mod path;
+pub mod sense;
+pub mod sim;
+
+pub use controller::{Controller, Decision, OwnState};
+pub use metrics::RunMetrics;
+pub use sim::{Observer, Recorder, Simulation};

@@ -1,0 +1,187 @@
+//! Swarm measures, computed every step, and the run summary.
+
+use crate::geometry::Vec2;
+use crate::record::SeriesRow;
+use serde::{Deserialize, Serialize};
+
+/// Mean speed below which the swarm counts as stopped (m/s).
+pub const STALL_SPEED: f64 = 0.01;
+/// How long the swarm must stay stopped, outside the target, to count as stalled (s).
+pub const STALL_WINDOW: f64 = 5.0;
+
+/// A value and the time it was reached.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Extremum {
+    /// The value.
+    pub value: f64,
+    /// When it was first reached (s).
+    pub t: f64,
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", tag = "kind")]
+pub enum Termination {
+    /// Ran for the whole duration.
+    Completed,
+    /// A robot's state became non-finite; the run stopped there.
+    NonFinite {
+        /// Time (s) of the first non-finite state.
+        t: f64,
+        /// The robot.
+        robot: usize,
+    },
+}
+
+/// The numbers a run produces (the measured part of `summary.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunMetrics {
+    /// Smallest centre-to-centre distance over all pairs and all steps.
+    pub min_pair_distance: Extremum,
+    /// Smallest centre-to-surface distance from a robot to an obstacle over all steps.
+    pub min_obstacle_clearance: Extremum,
+    /// First time the swarm centre is within the target radius, if ever.
+    pub success_time: Option<f64>,
+    /// Start of the first window of [`STALL_WINDOW`] s in which the mean speed stays below
+    /// [`STALL_SPEED`] while the centre is outside the target, if any.
+    pub stall_time: Option<f64>,
+    /// Centre-to-target distance at the end.
+    pub final_center_distance: f64,
+    /// Number of robot-steps whose QP was relaxed.
+    pub qp_relaxed_count: u64,
+    /// Largest relaxation t* over the run.
+    pub max_relaxation: f64,
+    /// Control steps simulated.
+    pub steps: usize,
+    /// How the run ended.
+    pub termination: Termination,
+}
+
+/// Accumulates [`RunMetrics`] step by step.
+#[derive(Debug, Clone)]
+pub struct MetricsAccumulator {
+    target_radius: f64,
+    stall_window_steps: usize,
+    slow_since: Option<(usize, f64)>,
+    /// The metrics so far.
+    pub metrics: RunMetrics,
+}
+
+impl MetricsAccumulator {
+    /// A fresh accumulator for a run with control period `tc`.
+    pub fn new(target_radius: f64, tc: f64) -> Self {
+        let inf = Extremum { value: f64::INFINITY, t: 0.0 };
+        MetricsAccumulator {
+            target_radius,
+            stall_window_steps: (STALL_WINDOW / tc).round() as usize,
+            slow_since: None,
+            metrics: RunMetrics {
+                min_pair_distance: inf,
+                min_obstacle_clearance: inf,
+                success_time: None,
+                stall_time: None,
+                final_center_distance: f64::NAN,
+                qp_relaxed_count: 0,
+                max_relaxation: 0.0,
+                steps: 0,
+                termination: Termination::Completed,
+            },
+        }
+    }
+
+    /// Fold in the measures of step `step`.
+    pub fn observe(&mut self, step: usize, row: &SeriesRow) {
+        let m = &mut self.metrics;
+        if row.min_pair_distance < m.min_pair_distance.value {
+            m.min_pair_distance = Extremum { value: row.min_pair_distance, t: row.t };
+        }
+        if row.min_obstacle_clearance < m.min_obstacle_clearance.value {
+            m.min_obstacle_clearance = Extremum { value: row.min_obstacle_clearance, t: row.t };
+        }
+        let inside = row.center_distance <= self.target_radius;
+        if inside && m.success_time.is_none() {
+            m.success_time = Some(row.t);
+        }
+        if row.mean_speed < STALL_SPEED && !inside {
+            let (since_step, since_t) = *self.slow_since.get_or_insert((step, row.t));
+            if m.stall_time.is_none() && step - since_step >= self.stall_window_steps {
+                m.stall_time = Some(since_t);
+            }
+        } else {
+            self.slow_since = None;
+        }
+        m.final_center_distance = row.center_distance;
+    }
+
+    /// Count one QP outcome.
+    pub fn observe_qp(&mut self, relaxed: bool, relaxation: f64) {
+        if relaxed {
+            self.metrics.qp_relaxed_count += 1;
+            self.metrics.max_relaxation = self.metrics.max_relaxation.max(relaxation);
+        }
+    }
+}
+
+/// The swarm centre: the mean position.
+pub fn center(positions: &[Vec2]) -> Vec2 {
+    let mut c = Vec2::ZERO;
+    for x in positions {
+        c += *x;
+    }
+    c / positions.len() as f64
+}
+
+/// Smallest pairwise distance (brute force; `inf` for fewer than two robots).
+pub fn min_pair_distance(positions: &[Vec2]) -> f64 {
+    let mut best = f64::INFINITY;
+    for (i, a) in positions.iter().enumerate() {
+        for b in &positions[i + 1..] {
+            best = best.min((*a - *b).norm_sq());
+        }
+    }
+    best.sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(t: f64, speed: f64, dist: f64) -> SeriesRow {
+        SeriesRow {
+            t,
+            min_pair_distance: 1.0,
+            min_obstacle_clearance: 1.0,
+            center_distance: dist,
+            mean_speed: speed,
+            followers_ahead: 0,
+        }
+    }
+
+    #[test]
+    fn stall_needs_a_full_window_outside_the_target() {
+        let tc = 0.02;
+        let mut acc = MetricsAccumulator::new(2.0, tc);
+        // Slow for 4.98 s, then moving, then slow from t = 10 s for 5 s.
+        for k in 0..2000 {
+            let t = k as f64 * tc;
+            let slow = !(4.98..10.0).contains(&t);
+            acc.observe(k, &row(t, if slow { 0.001 } else { 0.1 }, 5.0));
+        }
+        assert_eq!(acc.metrics.stall_time, Some(10.0));
+        assert_eq!(acc.metrics.success_time, None);
+        // Slow inside the target is not a stall.
+        let mut acc = MetricsAccumulator::new(2.0, tc);
+        for k in 0..1000 {
+            acc.observe(k, &row(k as f64 * tc, 0.0, 1.0));
+        }
+        assert_eq!((acc.metrics.stall_time, acc.metrics.success_time), (None, Some(0.0)));
+    }
+
+    #[test]
+    fn pair_distance_and_center() {
+        let xs = [Vec2::new(0.0, 0.0), Vec2::new(3.0, 4.0), Vec2::new(0.0, 1.0)];
+        assert_eq!(min_pair_distance(&xs), 1.0);
+        assert_eq!(center(&xs), Vec2::new(1.0, 5.0 / 3.0));
+        assert_eq!(min_pair_distance(&xs[..1]), f64::INFINITY);
+    }
+}

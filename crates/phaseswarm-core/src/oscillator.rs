@@ -1,0 +1,66 @@
+//! The coupled oscillators: Eq. (8) phase dynamics, Eq. (10) natural frequencies, Eq. (16) the
+//! asymmetric phase shift followers observe on the leader.
+
+use crate::geometry::Vec2;
+use crate::params::ModelParams;
+use crate::record::Role;
+use crate::sense::NeighborObs;
+
+/// Eq. (10): `Ω_i = Ω_0 + Ω_L` for the leader, `Ω_0` for followers.
+#[inline]
+pub fn natural_frequency(role: Role, p: &ModelParams) -> f64 {
+    match role {
+        Role::Leader => p.omega_0 + p.omega_l,
+        Role::Follower => p.omega_0,
+    }
+}
+
+/// Eq. (8) with linear coupling:
+/// `φ̇_i = Ω_i + κ/|N_i| Σ_{j∈N_i} (ⁱφ_j − φ_i)`, and `φ̇_i = Ω_i` when `N_i` is empty.
+#[inline]
+pub fn phase_rate(own_phase: f64, omega: f64, kappa: f64, neighbors: &[NeighborObs]) -> f64 {
+    if neighbors.is_empty() {
+        return omega;
+    }
+    let sum: f64 = neighbors.iter().map(|n| n.phase - own_phase).sum();
+    omega + kappa * sum / neighbors.len() as f64
+}
+
+/// Eq. (16): follower `i` observes the leader's phase as `φ_l + c |θ_li|`, where
+/// `θ_li ∈ [−π, π]` is the signed angle from the leader's direction of movement `heading` to
+/// `x_i − x_l` (`follower_from_leader`). Only `|θ_li|` enters, so the sign convention is moot.
+#[inline]
+pub fn observed_leader_phase(leader_phase: f64, c: f64, heading: Vec2, follower_from_leader: Vec2) -> f64 {
+    let theta = heading.cross(follower_from_leader).atan2(heading.dot(follower_from_leader));
+    leader_phase + c * theta.abs()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    fn nb(phase: f64) -> NeighborObs {
+        NeighborObs { rel_position: Vec2::new(1.0, 0.0), rel_velocity: Vec2::ZERO, phase, role: Role::Follower }
+    }
+
+    #[test]
+    fn eq8_linear_coupling() {
+        assert_eq!(phase_rate(1.0, 0.4, 11.5, &[]), 0.4);
+        let r = phase_rate(1.0, 0.4, 10.0, &[nb(2.0), nb(0.5)]);
+        assert!((r - (0.4 + 10.0 * (1.0 - 0.5) / 2.0)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn eq10_and_eq16() {
+        let p = ModelParams::default();
+        assert!((natural_frequency(Role::Leader, &p) - 0.44).abs() < 1e-15);
+        assert_eq!(natural_frequency(Role::Follower, &p), 0.4);
+        let h = Vec2::new(1.0, 0.0);
+        assert_eq!(observed_leader_phase(2.0, 0.3, h, Vec2::new(1.0, 0.0)), 2.0);
+        assert!((observed_leader_phase(2.0, 0.3, h, Vec2::new(-1.0, 0.0)) - (2.0 + 0.3 * PI)).abs() < 1e-15);
+        let side = observed_leader_phase(2.0, 0.3, h, Vec2::new(0.0, -3.0));
+        assert!((side - (2.0 + 0.3 * PI / 2.0)).abs() < 1e-15);
+        assert_eq!(side, observed_leader_phase(2.0, 0.3, h, Vec2::new(0.0, 3.0)));
+    }
+}

@@ -1,0 +1,262 @@
+//! Model parameters: Table 1 of the paper, plus the few values our reading adds.
+//!
+//! One source of truth: the [`params!`] table below declares each parameter once, with its
+//! symbol (the name used in scenario files and `--set name=value`), unit, the equation it enters,
+//! its default and the range it must lie in. [`ModelParams::validate`] checks the ranges,
+//! [`ModelParams::set`] sets one by name, and [`ModelParams::INFO`] lists them all.
+
+use serde::{Deserialize, Serialize};
+
+/// What values a parameter accepts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Range {
+    /// Strictly greater than zero.
+    Positive,
+    /// Greater than or equal to zero.
+    NonNegative,
+}
+
+impl Range {
+    fn admits(self, v: f64) -> bool {
+        v.is_finite()
+            && match self {
+                Range::Positive => v > 0.0,
+                Range::NonNegative => v >= 0.0,
+            }
+    }
+    /// Human-readable description, for error messages.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Range::Positive => "a finite number > 0",
+            Range::NonNegative => "a finite number >= 0",
+        }
+    }
+}
+
+/// Description of one parameter, from the single table.
+#[derive(Debug, Clone, Copy)]
+pub struct ParamInfo {
+    /// Name used in scenario files, `--set` and `summary.json` (the paper's symbol).
+    pub name: &'static str,
+    /// Unit (SI).
+    pub unit: &'static str,
+    /// Where it enters the model.
+    pub equation: &'static str,
+    /// Default value.
+    pub default: f64,
+    /// Accepted values.
+    pub range: Range,
+    /// One-line meaning.
+    pub meaning: &'static str,
+}
+
+macro_rules! params {
+    ($( $(#[doc = $doc:literal])* $field:ident : $name:literal, $unit:literal, $eq:literal, $default:expr, $range:ident, $meaning:literal; )*) => {
+        /// The numeric model parameters. Defaults are Table 1 of the paper (Tc from Section 4);
+        /// fields marked "our reading" are choices the paper leaves open.
+        #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+        #[serde(deny_unknown_fields, default)]
+        pub struct ModelParams {
+            $(
+                $(#[doc = $doc])*
+                #[doc = ""]
+                #[doc = concat!("Symbol/name `", $name, "`, unit ", $unit, ", used in ", $eq, ". ", $meaning)]
+                #[serde(rename = $name)]
+                pub $field: f64,
+            )*
+        }
+
+        impl Default for ModelParams {
+            fn default() -> Self {
+                ModelParams { $( $field: $default, )* }
+            }
+        }
+
+        impl ModelParams {
+            /// Every parameter, in declaration order.
+            pub const INFO: &'static [ParamInfo] = &[
+                $( ParamInfo { name: $name, unit: $unit, equation: $eq, default: $default, range: Range::$range, meaning: $meaning }, )*
+            ];
+
+            /// The value of the parameter called `name`, if there is one.
+            pub fn get(&self, name: &str) -> Option<f64> {
+                match name {
+                    $( $name => Some(self.$field), )*
+                    _ => None,
+                }
+            }
+
+            fn slot(&mut self, name: &str) -> Option<&mut f64> {
+                match name {
+                    $( $name => Some(&mut self.$field), )*
+                    _ => None,
+                }
+            }
+        }
+    };
+}
+
+params! {
+    /// Control period Tc: the input is held constant (zero-order hold) over each period.
+    control_period: "tc", "s", "Eq. 1, 11", 0.02, Positive, "Control period (Section 4).";
+    /// Robot mass m.
+    mass: "m", "kg", "Eq. 1, 12", 1.0, Positive, "Mass of each robot.";
+    /// Viscous damping η (Table 1's k_d). Raising it slows the response to a force.
+    damping: "k_d", "N s/m", "Eq. 1, 12", 20.0, Positive, "Viscosity eta (Table 1 calls it k_d).";
+    /// Visible range r_v: a robot senses robots and obstacles within this distance, nothing else.
+    visible_range: "r_v", "m", "Eq. 4, 8, 9", 1.5, Positive, "Visible range.";
+    /// Spacing force weight k_F.
+    k_f: "k_f", "N", "Eq. 4", 40.0, NonNegative, "Weight of the spacing/cohesion force f^F.";
+    /// Standard (desired) distance r_c between robots: f^F vanishes there.
+    standard_distance: "r_c", "m", "Eq. 4", 1.0, Positive, "Standard distance between robots.";
+    /// Phase-gradient force weight k_P (the magnitude of f^P, which is normalized).
+    k_p: "k_p", "N", "Eq. 9", 4.0, NonNegative, "Weight of the phase-gradient force f^P.";
+    /// Obstacle force weight k_O.
+    k_o: "k_o", "N", "Eq. 3", 40.0, NonNegative, "Weight of the obstacle force f^O.";
+    /// Distance d_o (centre to obstacle surface) below which f^O acts.
+    avoid_distance: "d_o", "m", "Eq. 3", 0.5, Positive, "Avoiding distance with obstacles.";
+    /// Safety distance r_s between robot centres (the CBF keeps ‖x_ij‖ ≥ r_s).
+    safety_distance: "r_s", "m", "Eq. 11", 0.8, Positive, "Safety distance between robots.";
+    /// Safety distance r_so from a robot centre to an obstacle surface.
+    obstacle_safety_distance: "r_so", "m", "obstacle CBF (our reading of Sec. 3)", 0.4, Positive, "Safety distance with obstacles.";
+    /// CBF class-K gain γ (α(h) = γ h). Larger lets robots approach the boundary faster.
+    gamma: "gamma", "1/s", "Eq. 13, 15", 4.0, Positive, "CBF constraint gain.";
+    /// Common natural frequency Ω_0.
+    omega_0: "omega_0", "rad/s", "Eq. 10", 0.4, NonNegative, "Common natural frequency (Table 1: 'period').";
+    /// Leader's natural frequency increase Ω_L: the leader runs at Ω_0 + Ω_L.
+    omega_l: "omega_l", "rad/s", "Eq. 10", 0.04, NonNegative, "Leader's natural frequency increase.";
+    /// Coupling gain κ of the oscillators.
+    kappa: "kappa", "1/s", "Eq. 8", 11.5, NonNegative, "Coupling intensity.";
+    /// Phase-shift weight c: followers observe the leader's phase as φ_l + c|θ_li|.
+    phase_shift: "c", "rad/rad", "Eq. 16", 0.3, NonNegative, "Weight of the direction effect.";
+    /// Look-ahead distance along the leader's path (our reading of u_trace).
+    lookahead: "lookahead", "m", "u_trace (our reading of Eq. 14)", 0.5, Positive, "Look-ahead distance of the leader's path follower.";
+    /// Distance to the last waypoint below which the leader slows down linearly (our reading).
+    slowdown_radius: "slowdown_radius", "m", "u_trace (our reading of Eq. 14)", 1.0, Positive, "Leader slows down within this distance of the last waypoint.";
+    /// Leader speed above which its direction of movement is its velocity direction (Eq. 16).
+    heading_min_speed: "heading_min_speed", "m/s", "Eq. 16 (our reading)", 1e-3, NonNegative, "Below this speed the leader's last heading is kept.";
+    /// Amplitude of the seeded uniform perturbation added to followers' û in `cbf-perturb`.
+    perturbation: "perturbation", "N", "cbf-perturb baseline (Sec. 3.2)", 0.5, NonNegative, "Perturbation amplitude per coordinate (cbf-perturb only).";
+}
+
+/// Why a parameter could not be set or validated.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ParamError {
+    /// No parameter has this name.
+    #[error("unknown parameter `{name}` (known: {known})")]
+    Unknown {
+        /// The name given.
+        name: String,
+        /// Comma-separated list of the known names.
+        known: String,
+    },
+    /// The value is outside the parameter's range.
+    #[error("parameter `{name}` = {value} is invalid: expected {expected}")]
+    OutOfRange {
+        /// Parameter name.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// The accepted range.
+        expected: &'static str,
+    },
+    /// Two parameters are inconsistent.
+    #[error("{0}")]
+    Inconsistent(String),
+}
+
+impl ModelParams {
+    /// Comma-separated list of all parameter names.
+    pub fn known_names() -> String {
+        Self::INFO.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
+    }
+
+    /// The table entry for `name`.
+    pub fn info(name: &str) -> Option<&'static ParamInfo> {
+        Self::INFO.iter().find(|p| p.name == name)
+    }
+
+    /// Set the parameter called `name` to `value`, checking its range.
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), ParamError> {
+        let info = Self::info(name).ok_or_else(|| ParamError::Unknown {
+            name: name.to_string(),
+            known: Self::known_names(),
+        })?;
+        if !info.range.admits(value) {
+            return Err(ParamError::OutOfRange {
+                name: info.name,
+                value,
+                expected: info.range.describe(),
+            });
+        }
+        *self.slot(name).expect("name is in the table") = value;
+        Ok(())
+    }
+
+    /// Check every range, and the relations between parameters the model relies on.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        for info in Self::INFO {
+            let v = self.get(info.name).expect("name is in the table");
+            if !info.range.admits(v) {
+                return Err(ParamError::OutOfRange {
+                    name: info.name,
+                    value: v,
+                    expected: info.range.describe(),
+                });
+            }
+        }
+        if self.safety_distance >= self.visible_range {
+            return Err(ParamError::Inconsistent(format!(
+                "r_s = {} must be smaller than r_v = {}: a robot must see a neighbour before it reaches the safety distance",
+                self.safety_distance, self.visible_range
+            )));
+        }
+        if self.obstacle_safety_distance >= self.visible_range {
+            return Err(ParamError::Inconsistent(format!(
+                "r_so = {} must be smaller than r_v = {}: a robot must see an obstacle before it reaches the safety distance",
+                self.obstacle_safety_distance, self.visible_range
+            )));
+        }
+        Ok(())
+    }
+
+    /// η/m, the inverse time constant of Eq. (1).
+    #[inline]
+    pub fn damping_rate(&self) -> f64 {
+        self.damping / self.mass
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_table_1() {
+        let p = ModelParams::default();
+        assert_eq!(
+            (p.mass, p.damping, p.visible_range, p.k_f, p.standard_distance, p.k_p),
+            (1.0, 20.0, 1.5, 40.0, 1.0, 4.0)
+        );
+        assert_eq!(
+            (p.k_o, p.avoid_distance, p.safety_distance, p.obstacle_safety_distance, p.gamma),
+            (40.0, 0.5, 0.8, 0.4, 4.0)
+        );
+        assert_eq!((p.omega_0, p.omega_l, p.kappa, p.phase_shift), (0.4, 0.04, 11.5, 0.3));
+        assert_eq!(p.control_period, 0.02);
+        p.validate().unwrap();
+    }
+
+    #[test]
+    fn set_by_name_checks_range_and_name() {
+        let mut p = ModelParams::default();
+        p.set("kappa", 3.0).unwrap();
+        assert_eq!(p.kappa, 3.0);
+        assert_eq!(p.get("kappa"), Some(3.0));
+        let e = p.set("r_s", -1.0).unwrap_err();
+        assert_eq!(e.to_string(), "parameter `r_s` = -1 is invalid: expected a finite number > 0");
+        let e = p.set("nope", 1.0).unwrap_err();
+        assert!(e.to_string().starts_with("unknown parameter `nope` (known: tc, m, k_d,"));
+        assert!(p.set("c", f64::NAN).is_err());
+    }
+}

@@ -1,0 +1,443 @@
+//! A fully resolved scenario: everything a run needs, already validated and explicit.
+//!
+//! Scenario *files* (TOML) are the business of the `phaseswarm-scenario` crate; this module holds
+//! the in-memory form, its validation (errors name the key path, e.g. `robots.positions[3]`), the
+//! seeded jitter of start positions and the lattice generators.
+
+use crate::geometry::Vec2;
+use crate::obstacles::Obstacle;
+use crate::params::ModelParams;
+use rand_chacha::ChaCha8Rng;
+use rand_core::{Rng, SeedableRng};
+use serde::{Deserialize, Serialize};
+
+/// Which controller every robot runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Eq. (2) applied directly: leader `u_trace + f^O`, followers `f^O + f^F + f^P`. No CBF,
+    /// no phase shift.
+    Forces,
+    /// Eq. (14)–(15): nominal input inside the CBF half-planes (robots and obstacles). No shift.
+    Cbf,
+    /// `cbf` plus the asymmetric phase shift of Eq. (16): the paper's method.
+    CbfCos,
+    /// `cbf` plus a seeded uniform perturbation of amplitude `perturbation` on each
+    /// follower's û, the baseline Section 3.2 argues against.
+    CbfPerturb,
+}
+
+impl Method {
+    /// All methods, in a stable order.
+    pub const ALL: [Method; 4] = [Method::Forces, Method::Cbf, Method::CbfCos, Method::CbfPerturb];
+
+    /// The name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Forces => "forces",
+            Method::Cbf => "cbf",
+            Method::CbfCos => "cbf-cos",
+            Method::CbfPerturb => "cbf-perturb",
+        }
+    }
+    /// Parse a name as written by [`Method::name`].
+    pub fn from_name(s: &str) -> Option<Method> {
+        Method::ALL.into_iter().find(|m| m.name() == s)
+    }
+    /// Whether the QP of Eq. (15) is solved.
+    pub fn uses_cbf(self) -> bool {
+        !matches!(self, Method::Forces)
+    }
+    /// Whether followers see the leader's phase shifted by Eq. (16).
+    pub fn uses_phase_shift(self) -> bool {
+        matches!(self, Method::CbfCos)
+    }
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Discretization of Eq. (1) over one control period with the input held.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Integrator {
+    /// Exact zero-order-hold solution (default).
+    #[default]
+    Zoh,
+    /// Forward (explicit) Euler: `x' = x + Tc v`, `v' = v + Tc (u − η v)/m`.
+    Euler,
+}
+
+impl Integrator {
+    /// The name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::Zoh => "zoh",
+            Integrator::Euler => "euler",
+        }
+    }
+}
+
+/// How the obstacle CBF measures the distance to an obstacle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum ObstacleCbf {
+    /// `h_o = d + Tc ḋ − r_so` on the exact distance to the surface, `ḋ = ∇d · ẋ`; its
+    /// derivative carries the curvature term only at corners and on circles (default).
+    #[default]
+    Surface,
+    /// The cruder reading: the nearest point is treated as a fixed point, so `h_o` is Eq. (11)
+    /// between the robot and a motionless point (curvature term `1/d` everywhere).
+    FixedPoint,
+}
+
+impl ObstacleCbf {
+    /// The name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            ObstacleCbf::Surface => "surface",
+            ObstacleCbf::FixedPoint => "fixed-point",
+        }
+    }
+}
+
+/// A resolved, explicit scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Scenario {
+    /// Free-form name.
+    pub name: String,
+    /// Numeric model parameters (Table 1 defaults with overrides applied).
+    pub params: ModelParams,
+    /// Controller.
+    pub method: Method,
+    /// Discretization of Eq. (1).
+    pub integrator: Integrator,
+    /// Reading of the obstacle CBF.
+    pub obstacle_cbf: ObstacleCbf,
+    /// Field bounds `(min, max)`, for figures (walls themselves are obstacles).
+    pub field: (Vec2, Vec2),
+    /// Static obstacles (validated shapes).
+    pub obstacles: Vec<Obstacle>,
+    /// Start positions of the robots (after any jitter); all start at rest with phase 0.
+    pub robots: Vec<Vec2>,
+    /// Index of the leader in `robots`.
+    pub leader: usize,
+    /// The leader's path, at least two points.
+    pub waypoints: Vec<Vec2>,
+    /// The leader's cruise speed `v_cruise` (m/s).
+    pub cruise_speed: f64,
+    /// Target point of the swarm centre.
+    pub target: Vec2,
+    /// Success radius around the target (m); the paper uses 2 m.
+    pub target_radius: f64,
+    /// Simulated time (s).
+    pub duration: f64,
+    /// Seed of every random choice in the run (jitter, perturbations).
+    pub seed: u64,
+    /// Outputs are recorded every this many control steps.
+    pub output_every: usize,
+}
+
+/// A scenario value that breaks a rule.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{key}: {reason}")]
+pub struct ValidationError {
+    /// Key path in the scenario file's terms, e.g. `robots.positions[3]`.
+    pub key: String,
+    /// What is wrong, and what is expected.
+    pub reason: String,
+}
+
+impl ValidationError {
+    /// An error at `key`.
+    pub fn new(key: impl Into<String>, reason: impl Into<String>) -> Self {
+        ValidationError { key: key.into(), reason: reason.into() }
+    }
+}
+
+fn positive(key: &str, v: f64) -> Result<(), ValidationError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(ValidationError::new(key, format!("must be a finite number > 0, got {v}")))
+    }
+}
+
+impl Scenario {
+    /// Number of control steps in the run: `round(duration / Tc)`.
+    pub fn steps(&self) -> usize {
+        (self.duration / self.params.control_period).round() as usize
+    }
+
+    /// Check every rule a run relies on. Key paths follow the scenario file format.
+    pub fn validate(&self) -> Result<(), ValidationError> {
+        self.params.validate().map_err(|e| {
+            let key = match &e {
+                crate::params::ParamError::OutOfRange { name, .. } => format!("params.{name}"),
+                _ => "params".to_string(),
+            };
+            ValidationError::new(key, e.to_string())
+        })?;
+        let p = &self.params;
+        let (lo, hi) = self.field;
+        if !(lo.is_finite() && hi.is_finite() && lo.x < hi.x && lo.y < hi.y) {
+            return Err(ValidationError::new("field", "needs min < max in both coordinates"));
+        }
+        if self.robots.is_empty() {
+            return Err(ValidationError::new("robots", "at least one robot is needed"));
+        }
+        if self.leader >= self.robots.len() {
+            return Err(ValidationError::new(
+                "leader.index",
+                format!("is {} but there are only {} robots (indices 0..{})", self.leader, self.robots.len(), self.robots.len() - 1),
+            ));
+        }
+        if self.waypoints.len() < 2 {
+            return Err(ValidationError::new("leader.waypoints", format!("needs at least 2 points, got {}", self.waypoints.len())));
+        }
+        for (k, w) in self.waypoints.iter().enumerate() {
+            if !w.is_finite() {
+                return Err(ValidationError::new(format!("leader.waypoints[{k}]"), "coordinates must be finite"));
+            }
+        }
+        if self.waypoints.windows(2).all(|w| w[0] == w[1]) {
+            return Err(ValidationError::new("leader.waypoints", "the path has zero length"));
+        }
+        positive("leader.cruise_speed", self.cruise_speed)?;
+        positive("target.radius", self.target_radius)?;
+        if !self.target.is_finite() {
+            return Err(ValidationError::new("target.point", "coordinates must be finite"));
+        }
+        positive("duration", self.duration)?;
+        if self.steps() == 0 {
+            return Err(ValidationError::new("duration", format!("{} s is shorter than one control period", self.duration)));
+        }
+        if self.output_every == 0 {
+            return Err(ValidationError::new("output.every", "must be at least 1 step"));
+        }
+        for (k, x) in self.robots.iter().enumerate() {
+            if !x.is_finite() {
+                return Err(ValidationError::new(format!("robots.positions[{k}]"), "coordinates must be finite"));
+            }
+        }
+        for (i, xi) in self.robots.iter().enumerate() {
+            for (j, xj) in self.robots.iter().enumerate().skip(i + 1) {
+                let d = xi.distance(*xj);
+                if d < p.safety_distance {
+                    return Err(ValidationError::new(
+                        format!("robots.positions[{j}]"),
+                        format!("is {d:.4} m from robot {i}, closer than the safety distance r_s = {}", p.safety_distance),
+                    ));
+                }
+            }
+            for (k, o) in self.obstacles.iter().enumerate() {
+                let d = o.nearest(*xi).distance;
+                if d < p.obstacle_safety_distance {
+                    let what = if d < 0.0 { "inside".to_string() } else { format!("{d:.4} m from") };
+                    return Err(ValidationError::new(
+                        format!("robots.positions[{i}]"),
+                        format!("is {what} obstacle {k} ({}), closer than r_so = {}", o.kind(), p.obstacle_safety_distance),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Replace the start positions by a seeded jitter of them: each coordinate moves by a
+    /// uniform draw in `[−amplitude, amplitude]`, and the whole set is drawn again while any pair
+    /// is closer than `r_s + 0.02` or any robot is closer than `r_so + 0.02` to an obstacle.
+    /// Deterministic in `seed`. Fails (as a validation error on `robots.jitter`) after 10,000
+    /// rejected draws.
+    pub fn jittered(&self, amplitude: f64, seed: u64) -> Result<Scenario, ValidationError> {
+        if !(amplitude.is_finite() && amplitude >= 0.0) {
+            return Err(ValidationError::new("robots.jitter", format!("must be a finite number >= 0, got {amplitude}")));
+        }
+        let mut out = self.clone();
+        out.seed = seed;
+        if amplitude == 0.0 {
+            return Ok(out);
+        }
+        let p = &self.params;
+        let min_pair = p.safety_distance + 0.02;
+        let min_obs = p.obstacle_safety_distance + 0.02;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6a69_7474_6572_0001);
+        for _attempt in 0..10_000 {
+            for (x, base) in out.robots.iter_mut().zip(&self.robots) {
+                *x = *base + Vec2::new(uniform(&mut rng, amplitude), uniform(&mut rng, amplitude));
+            }
+            let pairs_ok = out.robots.iter().enumerate().all(|(i, a)| {
+                out.robots[i + 1..].iter().all(|b| a.distance(*b) >= min_pair)
+            });
+            let obs_ok = out
+                .robots
+                .iter()
+                .all(|x| self.obstacles.iter().all(|o| o.nearest(*x).distance >= min_obs));
+            if pairs_ok && obs_ok {
+                return Ok(out);
+            }
+        }
+        Err(ValidationError::new(
+            "robots.jitter",
+            format!("no jittered layout with amplitude {amplitude} keeps robots {min_pair} m apart and {min_obs} m from obstacles (10,000 draws)"),
+        ))
+    }
+}
+
+/// A uniform draw in `[−a, a]` from 53 random bits.
+pub(crate) fn uniform(rng: &mut ChaCha8Rng, a: f64) -> f64 {
+    let unit = (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+    a * (2.0 * unit - 1.0)
+}
+
+/// Lattice shapes for generated swarms.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LatticeKind {
+    /// Square grid.
+    Square,
+    /// Hexagonal (triangular) packing: rows `spacing·√3/2` apart, every other row shifted by
+    /// half a spacing.
+    Hexagonal,
+}
+
+/// `count` points of a lattice with `columns` points per row, rows stacked in +y, the first
+/// point at `origin`.
+pub fn lattice(kind: LatticeKind, origin: Vec2, count: usize, columns: usize, spacing: f64) -> Vec<Vec2> {
+    let columns = columns.max(1);
+    (0..count)
+        .map(|k| {
+            let (row, col) = (k / columns, k % columns);
+            match kind {
+                LatticeKind::Square => origin + Vec2::new(col as f64, row as f64) * spacing,
+                LatticeKind::Hexagonal => {
+                    let shift = if row % 2 == 1 { 0.5 } else { 0.0 };
+                    origin + Vec2::new((col as f64 + shift) * spacing, row as f64 * spacing * 3f64.sqrt() / 2.0)
+                }
+            }
+        })
+        .collect()
+}
+
+/// The paper's Fig. 5 scene in our reading (Section 3 of the foundation issue): field
+/// `[0,16]²` closed by boundary walls (segments), one wall `x ∈ [7.5, 8.5]` with a 2.5 m gap at
+/// `y ∈ [6.75, 9.25]`, 20 robots in a hexagonal block with the leader (index 0) at (5, 8), path
+/// (5,8) → (6.5,8) → (9.5,8) → (12,8) at 0.10 m/s, target (12, 8) with radius 2 m, 200 s,
+/// method `cbf-cos`. The shipped `scenarios/narrow-passage.toml` describes the same scene.
+pub fn narrow_passage() -> Scenario {
+    narrow_passage_with_gap(2.5)
+}
+
+/// [`narrow_passage`] with another gap width (m), centred on y = 8.
+pub fn narrow_passage_with_gap(gap: f64) -> Scenario {
+    let v = Vec2::new;
+    let (lo, hi) = (v(0.0, 0.0), v(16.0, 16.0));
+    let (g0, g1) = (8.0 - gap / 2.0, 8.0 + gap / 2.0);
+    let obstacles = vec![
+        Obstacle::Segment { a: v(0.0, 0.0), b: v(16.0, 0.0) },
+        Obstacle::Segment { a: v(16.0, 0.0), b: v(16.0, 16.0) },
+        Obstacle::Segment { a: v(16.0, 16.0), b: v(0.0, 16.0) },
+        Obstacle::Segment { a: v(0.0, 16.0), b: v(0.0, 0.0) },
+        Obstacle::Rect { min: v(7.5, 0.0), max: v(8.5, g0) },
+        Obstacle::Rect { min: v(7.5, g1), max: v(8.5, 16.0) },
+    ];
+    let robots = NARROW_PASSAGE_ROBOTS.iter().map(|&[x, y]| v(x, y)).collect();
+    Scenario {
+        name: "narrow-passage".into(),
+        params: ModelParams::default(),
+        method: Method::CbfCos,
+        integrator: Integrator::Zoh,
+        obstacle_cbf: ObstacleCbf::Surface,
+        field: (lo, hi),
+        obstacles,
+        robots,
+        leader: 0,
+        waypoints: vec![v(5.0, 8.0), v(6.5, 8.0), v(9.5, 8.0), v(12.0, 8.0)],
+        cruise_speed: 0.10,
+        target: v(12.0, 8.0),
+        target_radius: 2.0,
+        duration: 200.0,
+        seed: 0,
+        output_every: 10,
+    }
+}
+
+/// Start positions of the narrow passage, leader first.
+pub const NARROW_PASSAGE_ROBOTS: [[f64; 2]; 20] = [
+    [5.0, 8.0],
+    [4.0, 8.0],
+    [4.0, 7.0],
+    [3.133975, 7.5],
+    [3.133975, 8.5],
+    [4.0, 9.0],
+    [3.133975, 6.5],
+    [2.267949, 8.0],
+    [3.133975, 9.5],
+    [4.0, 6.0],
+    [2.267949, 7.0],
+    [2.267949, 9.0],
+    [4.0, 10.0],
+    [2.267949, 6.0],
+    [1.401924, 7.5],
+    [1.401924, 8.5],
+    [2.267949, 10.0],
+    [1.401924, 6.5],
+    [1.401924, 9.5],
+    [0.535898, 8.0],
+];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn narrow_passage_is_valid() {
+        let s = narrow_passage();
+        s.validate().unwrap();
+        assert_eq!(s.steps(), 10_000);
+        assert_eq!(s.robots.len(), 20);
+    }
+
+    #[test]
+    fn jitter_is_seeded_bounded_and_safe() {
+        let s = narrow_passage();
+        let a = s.jittered(0.1, 7).unwrap();
+        let b = s.jittered(0.1, 7).unwrap();
+        let c = s.jittered(0.1, 8).unwrap();
+        assert_eq!(a.robots, b.robots);
+        assert_ne!(a.robots, c.robots);
+        for (x, x0) in a.robots.iter().zip(&s.robots) {
+            assert!((x.x - x0.x).abs() <= 0.1 && (x.y - x0.y).abs() <= 0.1);
+        }
+        a.validate().unwrap();
+        let e = s.jittered(5.0, 1).unwrap_err();
+        assert_eq!(e.key, "robots.jitter");
+    }
+
+    #[test]
+    fn validation_names_the_key() {
+        let mut s = narrow_passage();
+        s.robots[3] = s.robots[2] + Vec2::new(0.5, 0.0);
+        let e = s.validate().unwrap_err();
+        assert!(e.key.starts_with("robots.positions["), "{e}");
+        let mut s = narrow_passage();
+        s.leader = 20;
+        assert_eq!(s.validate().unwrap_err().key, "leader.index");
+        let mut s = narrow_passage();
+        s.robots[5] = Vec2::new(8.0, 3.0);
+        let e = s.validate().unwrap_err();
+        assert!(e.reason.contains("inside obstacle 4"), "{e}");
+    }
+
+    #[test]
+    fn lattices() {
+        let sq = lattice(LatticeKind::Square, Vec2::ZERO, 5, 2, 1.0);
+        assert_eq!(sq[4], Vec2::new(0.0, 2.0));
+        let hx = lattice(LatticeKind::Hexagonal, Vec2::ZERO, 4, 2, 1.0);
+        assert!((hx[2].x - 0.5).abs() < 1e-15 && (hx[2].y - 3f64.sqrt() / 2.0).abs() < 1e-15);
+        assert!((hx[0].distance(hx[2]) - 1.0).abs() < 1e-12);
+    }
+}

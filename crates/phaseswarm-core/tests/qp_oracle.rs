@@ -1,0 +1,919 @@
+//! Oracle tests for [`phaseswarm_core::qp`]: the exact 2-D solver is checked against the general
+//! conic interior-point solver `clarabel` on deterministic pseudo-random instances, including the
+//! degenerate families that incremental 2-D programs get wrong (rows through the optimum,
+//! duplicates, parallel and antiparallel rows, badly scaled rows, nearly parallel rows, zero rows,
+//! and infeasible sets of the antiparallel-pair, triangle and random kinds).
+//!
+//! Every instance gets the same checks (see [`check`]):
+//! * `min_relaxation` against clarabel's LP `min t  s.t.  n_k·u − t ≤ c_k`;
+//! * the feasible/infeasible classification against the sign of that `t*`;
+//! * feasible: max violation, KKT stationarity (NNLS on the active rows) and `u` against
+//!   clarabel's QP `min ½uᵀu − ûᵀu  s.t.  a_k·u ≤ b_k`;
+//! * infeasible: `relaxation` against `t*`, the relaxed violation, KKT of the relaxed problem and
+//!   `u` against clarabel's projection onto `{n_k·u ≤ c_k + t* + margin}`;
+//! * analytic optima (`u = p`, `t* = t`) where the construction knows them.
+//!
+//! Failures print the instance as Rust source so that it can be pasted into a unit test.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use phaseswarm_core::Vec2;
+use phaseswarm_core::qp::{self, HalfPlane, QpSolution, QpStatus, RELAX_MARGIN};
+use std::f64::consts::PI;
+use std::fmt::Write as _;
+
+// ---------------------------------------------------------------------------------------------
+// Deterministic generator (SplitMix64).
+// ---------------------------------------------------------------------------------------------
+
+struct Rng(u64);
+
+impl Rng {
+    fn new(seed: u64) -> Self {
+        Rng(seed)
+    }
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in `[0, 1)`.
+    fn unit_f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit_f64()
+    }
+    /// Uniform integer in `lo..=hi`.
+    fn int(&mut self, lo: usize, hi: usize) -> usize {
+        lo + (self.next_u64() % (hi - lo + 1) as u64) as usize
+    }
+    fn chance(&mut self, p: f64) -> bool {
+        self.unit_f64() < p
+    }
+    fn sign(&mut self) -> f64 {
+        if self.chance(0.5) { 1.0 } else { -1.0 }
+    }
+    /// `10^U(lo, hi)`.
+    fn log_uniform(&mut self, lo_exp: f64, hi_exp: f64) -> f64 {
+        10f64.powf(self.uniform(lo_exp, hi_exp))
+    }
+    fn angle(&mut self) -> f64 {
+        self.uniform(0.0, 2.0 * PI)
+    }
+    fn unit_vec(&mut self) -> Vec2 {
+        unit(self.angle())
+    }
+    fn point(&mut self, half_width: f64) -> Vec2 {
+        Vec2::new(self.uniform(-half_width, half_width), self.uniform(-half_width, half_width))
+    }
+    fn shuffle<T>(&mut self, v: &mut [T]) {
+        for i in (1..v.len()).rev() {
+            let j = self.int(0, i);
+            v.swap(i, j);
+        }
+    }
+}
+
+fn unit(angle: f64) -> Vec2 {
+    let (s, c) = angle.sin_cos();
+    Vec2::new(c, s)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Instances.
+// ---------------------------------------------------------------------------------------------
+
+#[derive(Clone)]
+struct Instance {
+    u_hat: Vec2,
+    rows: Vec<HalfPlane>,
+    /// Known optimum of the (feasible) QP.
+    expect_u: Option<Vec2>,
+    /// Known `t*` (`0` for a feasible set reduced to one point).
+    expect_t: Option<f64>,
+    /// Multiplier of the clarabel comparison tolerance (conditioning of nearly parallel rows).
+    cond: f64,
+}
+
+impl Instance {
+    fn new(u_hat: Vec2, rows: Vec<HalfPlane>) -> Self {
+        Instance { u_hat, rows, expect_u: None, expect_t: None, cond: 1.0 }
+    }
+}
+
+fn describe(family: &str, index: usize, inst: &Instance) -> String {
+    let mut s = format!(
+        "family {family} #{index}\n    let u_hat = Vec2::new({:?}, {:?});\n    let rows = [\n",
+        inst.u_hat.x, inst.u_hat.y
+    );
+    for r in &inst.rows {
+        let _ = writeln!(s, "        HalfPlane::new(Vec2::new({:?}, {:?}), {:?}),", r.a.x, r.a.y, r.b);
+    }
+    s.push_str("    ];\n");
+    if let Some(p) = inst.expect_u {
+        let _ = writeln!(s, "    expected u = ({:?}, {:?})", p.x, p.y);
+    }
+    if let Some(t) = inst.expect_t {
+        let _ = writeln!(s, "    expected t* = {t:?}");
+    }
+    s
+}
+
+/// `a = n·m`, `b = c·m`: the row `n·u ≤ c` with normal magnitude `m`.
+fn row(n: Vec2, c: f64, m: f64) -> HalfPlane {
+    HalfPlane::new(n * m, c * m)
+}
+
+/// The row `n·u ≤ n·p` through `p`, `b` computed from `a` itself.
+fn row_through(n: Vec2, p: Vec2, m: f64) -> HalfPlane {
+    let a = n * m;
+    HalfPlane::new(a, a.dot(p))
+}
+
+/// Normalized non-zero rows `(n_k, c_k)`, as the solver sees them.
+fn normalized(rows: &[HalfPlane]) -> Vec<(Vec2, f64)> {
+    rows.iter()
+        .filter_map(|r| {
+            let m = r.a.norm();
+            (m > 0.0).then(|| (r.a / m, r.b / m))
+        })
+        .collect()
+}
+
+/// Largest circular gap between the directions of `normals`; `< π` iff they positively span.
+fn max_gap(normals: &[Vec2]) -> f64 {
+    let mut ang: Vec<f64> = normals.iter().map(|n| n.y.atan2(n.x)).collect();
+    ang.sort_by(f64::total_cmp);
+    let mut gap = ang[0] + 2.0 * PI - ang[ang.len() - 1];
+    for w in ang.windows(2) {
+        gap = gap.max(w[1] - w[0]);
+    }
+    gap
+}
+
+// ---------------------------------------------------------------------------------------------
+// Oracle: clarabel.
+// ---------------------------------------------------------------------------------------------
+
+/// Gap and feasibility tolerances tried in turn: the first is near what clarabel reaches in double
+/// precision, the looser ones are fallbacks for the rare instance on which it stalls.
+const ORACLE_TOLS: [f64; 3] = [1e-13, 1e-11, 1e-9];
+
+fn settings(tol: f64) -> DefaultSettings<f64> {
+    DefaultSettings {
+        verbose: false,
+        max_iter: 500,
+        tol_gap_abs: tol,
+        tol_gap_rel: tol,
+        tol_feas: tol,
+        tol_infeas_abs: 1e-10,
+        tol_infeas_rel: 1e-10,
+        ..DefaultSettings::default()
+    }
+}
+
+/// Dense row-major `m × n` to CSC, skipping exact zeros.
+fn csc(m: usize, n: usize, dense: &[f64]) -> CscMatrix<f64> {
+    let (mut colptr, mut rowval, mut nzval) = (vec![0], Vec::new(), Vec::new());
+    for j in 0..n {
+        for i in 0..m {
+            let v = dense[i * n + j];
+            if v != 0.0 {
+                rowval.push(i);
+                nzval.push(v);
+            }
+        }
+        colptr.push(rowval.len());
+    }
+    CscMatrix::new(m, n, colptr, rowval, nzval)
+}
+
+/// `argmin ½‖u − û‖²  s.t.  a_k·u ≤ b_k` by clarabel, with the tolerance it reached.
+///
+/// By strong convexity an objective gap `ε` bounds the error of `u` by `√(2ε)`, and on degenerate
+/// instances (several rows through the optimum) an interior-point `u` is indeed only that accurate;
+/// hence the tight tolerances.
+fn oracle_qp(u_hat: Vec2, rows: &[(Vec2, f64)]) -> Result<(Vec2, f64), SolverStatus> {
+    if rows.is_empty() {
+        return Ok((u_hat, 0.0));
+    }
+    let p = CscMatrix::identity(2);
+    let q = [-u_hat.x, -u_hat.y];
+    let dense: Vec<f64> = rows.iter().flat_map(|(a, _)| [a.x, a.y]).collect();
+    let a = csc(rows.len(), 2, &dense);
+    let b: Vec<f64> = rows.iter().map(|r| r.1).collect();
+    let cones = [SupportedConeT::NonnegativeConeT(rows.len())];
+    let mut status = SolverStatus::Unsolved;
+    for tol in ORACLE_TOLS {
+        let mut solver =
+            DefaultSolver::new(&p, &q, &a, &b, &cones, settings(tol)).expect("clarabel setup");
+        solver.solve();
+        status = solver.solution.status;
+        if status == SolverStatus::Solved {
+            return Ok((Vec2::new(solver.solution.x[0], solver.solution.x[1]), tol));
+        }
+        if tol == 1e-9 { eprintln!("ALMOST {:?} {:?} x={:?}", u_hat, rows, solver.solution.x); }
+    }
+    Err(status)
+}
+
+/// `min t  s.t.  n_k·u − t ≤ c_k,  |u|∞ ≤ r_box,  t ≥ −t_floor` by clarabel: `(t*, u, tol)`.
+fn oracle_lp(
+    rows: &[(Vec2, f64)],
+    r_box: f64,
+    t_floor: f64,
+) -> Result<(f64, Vec2, f64), SolverStatus> {
+    let m = rows.len() + 5;
+    let mut dense = Vec::with_capacity(3 * m);
+    let mut b = Vec::with_capacity(m);
+    for (n, c) in rows {
+        dense.extend_from_slice(&[n.x, n.y, -1.0]);
+        b.push(*c);
+    }
+    for (r, rhs) in [
+        ([1.0, 0.0, 0.0], r_box),
+        ([-1.0, 0.0, 0.0], r_box),
+        ([0.0, 1.0, 0.0], r_box),
+        ([0.0, -1.0, 0.0], r_box),
+        ([0.0, 0.0, -1.0], t_floor),
+    ] {
+        dense.extend_from_slice(&r);
+        b.push(rhs);
+    }
+    let p = CscMatrix::zeros((3, 3));
+    let q = [0.0, 0.0, 1.0];
+    let a = csc(m, 3, &dense);
+    let cones = [SupportedConeT::NonnegativeConeT(m)];
+    let mut status = SolverStatus::Unsolved;
+    for tol in ORACLE_TOLS {
+        let mut solver =
+            DefaultSolver::new(&p, &q, &a, &b, &cones, settings(tol)).expect("clarabel setup");
+        solver.solve();
+        status = solver.solution.status;
+        if status == SolverStatus::Solved {
+            let x = &solver.solution.x;
+            return Ok((x[2], Vec2::new(x[0], x[1]), tol));
+        }
+    }
+    Err(status)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Independent checks.
+// ---------------------------------------------------------------------------------------------
+
+/// `min_{λ ≥ 0} ‖r + Σ λ_k n_k‖` over the given unit normals. In two dimensions the projection of
+/// `−r` onto a polyhedral cone lies on one generator or inside the cone of two, so enumerating the
+/// empty set, singletons and pairs gives the exact non-negative least-squares residual.
+fn kkt_residual(r: Vec2, normals: &[Vec2]) -> f64 {
+    // Computed without forming Σ λ_k n_k: near-parallel active rows have huge multipliers, and the
+    // cancellation in r + Σ λ_k n_k would swamp the residual.
+    let w = -r;
+    for (i, &ni) in normals.iter().enumerate() {
+        for &nj in &normals[i + 1..] {
+            let det = ni.cross(nj);
+            // w = λ_i n_i + λ_j n_j with λ ≥ 0 (Cramer's rule, signs only): residual 0.
+            if det != 0.0 && w.cross(nj) / det >= 0.0 && ni.cross(w) / det >= 0.0 {
+                return 0.0;
+            }
+        }
+    }
+    let mut best = r.norm();
+    for &n in normals {
+        // λ = w·n > 0 leaves the component of r across n.
+        if w.dot(n) > 0.0 {
+            best = best.min(r.cross(n).abs());
+        }
+    }
+    best
+}
+
+/// `max_k (n_k·u − c_k)` (`-inf` for no rows).
+fn max_violation(rows: &[(Vec2, f64)], u: Vec2) -> f64 {
+    rows.iter().map(|(n, c)| n.dot(u) - c).fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// Stationarity residual of `u` for `min ½‖u − û‖²  s.t.  n_k·u ≤ c_k + slack`, with the rows
+/// within `act_tol` of their boundary taken as active.
+fn stationarity(u_hat: Vec2, u: Vec2, rows: &[(Vec2, f64)], slack: f64, act_tol: f64) -> f64 {
+    let active: Vec<Vec2> =
+        rows.iter().filter(|(n, c)| (n.dot(u) - c - slack).abs() <= act_tol).map(|r| r.0).collect();
+    kkt_residual(u - u_hat, &active)
+}
+
+// Tolerances, relative to `scale = 1 + ‖û‖ + max_k |c_k|`.
+/// Band around `t* = 0` in which the classification is not checked.
+const BAND: f64 = 1e-7;
+/// Feasible `u`: max normalized violation.
+const FEAS: f64 = 1e-9;
+/// Rows this close to their boundary are active in the KKT check.
+const ACTIVE: f64 = 1e-8;
+/// KKT stationarity residual.
+const KKT: f64 = 1e-8;
+/// Feasible `u` against clarabel.
+const U_ORACLE: f64 = 1e-6;
+/// Relaxed `u` against clarabel's projection onto the (possibly tiny) relaxed set.
+const U_RELAXED: f64 = 1e-5;
+/// `min_relaxation` against clarabel's LP.
+const T_ORACLE: f64 = 1e-7;
+/// Against analytically known optima.
+const EXACT: f64 = 1e-9;
+
+#[derive(Default, Debug)]
+struct Stats {
+    instances: usize,
+    solved: usize,
+    relaxed: usize,
+    in_band: usize,
+    lp_compared: usize,
+    qp_compared: usize,
+    relaxed_compared: usize,
+    /// LP optimum on the safety box `|u|∞ ≤ 1e6·scale`: `t*` not compared.
+    lp_on_box: usize,
+    lp_failed: usize,
+    /// Normals in an open half-plane (`t* = -inf`), decided from their angles.
+    not_spanning: usize,
+    /// The first few statuses with which clarabel failed.
+    oracle_statuses: Vec<String>,
+    qp_failed: usize,
+    analytic: usize,
+    max_u_err: f64,
+    max_relaxed_u_err: f64,
+    max_t_err: f64,
+    max_violation: f64,
+    max_kkt: f64,
+    max_relaxed_excess: f64,
+    max_analytic_err: f64,
+}
+
+impl Stats {
+    fn note_failure(&mut self, what: String) {
+        if self.oracle_statuses.len() < 8 {
+            self.oracle_statuses.push(what);
+        }
+    }
+}
+
+macro_rules! ensure {
+    ($cond:expr, $($fmt:tt)+) => {
+        if !$cond {
+            return Err(format!($($fmt)+));
+        }
+    };
+}
+
+/// Run every check on one instance; `Err` describes the first failed one.
+fn check(inst: &Instance, st: &mut Stats) -> Result<(), String> {
+    st.instances += 1;
+    let sol: QpSolution = qp::solve(inst.u_hat, &inst.rows);
+    let t_mr = qp::min_relaxation(&inst.rows);
+    let rows = normalized(&inst.rows);
+    let raw: Vec<(Vec2, f64)> =
+        inst.rows.iter().filter(|r| r.a.norm() > 0.0).map(|r| (r.a, r.b)).collect();
+    let u = sol.u;
+    // Far optima (vertices of nearly parallel rows) are only as accurate as their coordinates.
+    let mut scale = 1.0
+        + inst.u_hat.norm()
+        + rows.iter().map(|r| r.1.abs()).fold(0.0, f64::max)
+        + if u.is_finite() { u.norm() } else { 0.0 };
+    if let Some(p) = inst.expect_u {
+        scale += p.norm();
+    }
+    ensure!(u.is_finite(), "non-finite u = {u:?} ({sol:?})");
+    ensure!(
+        sol.relaxation.is_finite() && sol.relaxation >= 0.0,
+        "relaxation {} must be finite and ≥ 0 ({sol:?})",
+        sol.relaxation
+    );
+    match sol.status {
+        QpStatus::Solved => st.solved += 1,
+        QpStatus::Relaxed => st.relaxed += 1,
+    }
+
+    // t* and the classification: the sign pattern of the normals, then clarabel's LP.
+    let mut t_ref = None;
+    let normals: Vec<Vec2> = rows.iter().map(|r| r.0).collect();
+    if rows.is_empty() || max_gap(&normals) > PI + 1e-9 {
+        // The normals lie in an open half-plane: every row holds far enough along some direction.
+        ensure!(
+            t_mr == f64::NEG_INFINITY,
+            "normals do not positively span the plane (largest gap {:e}) but min_relaxation = {t_mr:e}",
+            if rows.is_empty() { 2.0 * PI } else { max_gap(&normals) }
+        );
+        st.not_spanning += 1;
+        t_ref = Some(f64::NEG_INFINITY);
+    } else {
+        let t_floor = 10.0 * scale;
+        let mut r_box = 1e3 * scale;
+        let mut lp = oracle_lp(&rows, r_box, t_floor);
+        if let Ok((t, u_lp, _)) = lp {
+            if u_lp.x.abs().max(u_lp.y.abs()) >= 0.5 * r_box {
+                // The LP optimum touches the safety box: accept t* only if a larger box keeps it.
+                r_box *= 100.0;
+                lp = match oracle_lp(&rows, r_box, t_floor) {
+                    Ok((t2, u2, tol)) if (t2 - t).abs() <= T_ORACLE * scale => Ok((t2, u2, tol)),
+                    Ok(_) => {
+                        st.lp_on_box += 1;
+                        Err(SolverStatus::Unsolved)
+                    }
+                    Err(e) => Err(e),
+                };
+            }
+        }
+        match lp {
+            Ok((t, _, _)) if t <= -t_floor + T_ORACLE * scale => {
+                st.lp_compared += 1;
+                ensure!(
+                    t_mr <= t + T_ORACLE * scale,
+                    "clarabel LP t* at its floor {t:e} (unbounded below) but min_relaxation = {t_mr:e}"
+                );
+                t_ref = Some(t);
+            }
+            Ok((t, _, _)) => {
+                st.lp_compared += 1;
+                let err = (t_mr - t).abs();
+                let bound = T_ORACLE * scale * inst.cond;
+                st.max_t_err = st.max_t_err.max(err / bound);
+                ensure!(
+                    err <= bound,
+                    "min_relaxation = {t_mr:e}, clarabel LP t* = {t:e} (diff {err:e})"
+                );
+                t_ref = Some(t);
+            }
+            Err(SolverStatus::Unsolved) => {}
+            Err(e) => {
+                st.lp_failed += 1;
+                st.note_failure(format!("LP {e:?}"));
+            }
+        }
+    }
+    if let Some(t) = t_ref {
+        if t > BAND * scale {
+            ensure!(sol.status == QpStatus::Relaxed, "clarabel t* = {t:e} > 0 (infeasible) but {sol:?}");
+            let err = (sol.relaxation - t).abs();
+            ensure!(
+                err <= T_ORACLE * scale * inst.cond,
+                "relaxation {:e} differs from clarabel t* = {t:e} by {err:e}",
+                sol.relaxation
+            );
+        } else if t < -BAND * scale {
+            ensure!(sol.status == QpStatus::Solved, "clarabel t* = {t:e} < 0 (feasible) but {sol:?}");
+        } else {
+            st.in_band += 1;
+        }
+    }
+
+    // Analytic expectations.
+    if let Some(t) = inst.expect_t {
+        st.analytic += 1;
+        let err = (t_mr - t).abs();
+        st.max_analytic_err = st.max_analytic_err.max(err / scale);
+        ensure!(err <= EXACT * scale, "min_relaxation = {t_mr:e}, constructed t* = {t:e}");
+        if t > 0.0 {
+            ensure!(sol.status == QpStatus::Relaxed, "constructed t* = {t:e} > 0 but {sol:?}");
+        }
+        let err = (sol.relaxation - t).abs();
+        ensure!(err <= EXACT * scale, "relaxation = {:e}, constructed t* = {t:e}", sol.relaxation);
+    }
+    if let Some(p) = inst.expect_u {
+        st.analytic += 1;
+        let err = (u - p).norm();
+        st.max_analytic_err = st.max_analytic_err.max(err / scale);
+        ensure!(err <= 1e-8 * scale, "u = {u:?}, constructed optimum p = {p:?} (|u − p| = {err:e})");
+    }
+
+    match sol.status {
+        QpStatus::Solved => {
+            ensure!(sol.relaxation == 0.0, "solved with relaxation {}", sol.relaxation);
+            let viol = max_violation(&rows, u).max(0.0);
+            st.max_violation = st.max_violation.max(viol / scale);
+            ensure!(viol <= FEAS * scale, "Solved but max violation {viol:e} at u = {u:?}");
+            let kkt = stationarity(inst.u_hat, u, &rows, 0.0, ACTIVE * scale);
+            st.max_kkt = st.max_kkt.max(kkt / scale);
+            ensure!(kkt <= KKT * scale, "KKT stationarity residual {kkt:e} at u = {u:?}");
+            if t_ref.is_some_and(|t| t < -BAND * scale) {
+                match oracle_qp(inst.u_hat, &raw) {
+                    Ok((u_ref, tol)) => {
+                        st.qp_compared += 1;
+                        let err = (u - u_ref).norm();
+                        let bound = U_ORACLE.max(3.0 * tol.sqrt()) * scale * inst.cond;
+                        st.max_u_err = st.max_u_err.max(err / bound);
+                        ensure!(
+                            err <= bound,
+                            "u = {u:?}, clarabel u = {u_ref:?} (|diff| = {err:e})"
+                        );
+                    }
+                    Err(e) => {
+                        st.qp_failed += 1;
+                        st.note_failure(format!("QP {e:?}"));
+                    }
+                }
+            }
+        }
+        QpStatus::Relaxed => {
+            let t = sol.relaxation;
+            let err = (t - t_mr.max(0.0)).abs();
+            ensure!(err <= 1e-12 * scale, "relaxation {t:e} but min_relaxation {t_mr:e}");
+            let margin = RELAX_MARGIN * (1.0 + t);
+            let worst = max_violation(&rows, u);
+            // Mathematically max_k(n_k·u − c_k) ≥ t* for every u; the solver may only exceed t*
+            // by its margin.
+            ensure!(worst >= t - EXACT * scale, "max_k(n_k·u − c_k) = {worst:e} < t* = {t:e}");
+            let excess = worst - t;
+            st.max_relaxed_excess = st.max_relaxed_excess.max(excess / margin);
+            ensure!(
+                excess <= 1.5 * margin + 1e-12 * scale,
+                "relaxed u = {u:?} violates by t* + {excess:e}, margin is {margin:e}"
+            );
+            let slack = t + margin;
+            let kkt = stationarity(inst.u_hat, u, &rows, slack, ACTIVE * scale);
+            st.max_kkt = st.max_kkt.max(kkt / scale);
+            ensure!(kkt <= KKT * scale, "relaxed KKT stationarity residual {kkt:e} at u = {u:?}");
+            let relaxed: Vec<(Vec2, f64)> = rows.iter().map(|&(n, c)| (n, c + slack)).collect();
+            match oracle_qp(inst.u_hat, &relaxed) {
+                Ok((u_ref, tol)) => {
+                    st.relaxed_compared += 1;
+                    let err = (u - u_ref).norm();
+                    let bound = U_RELAXED.max(3.0 * tol.sqrt()) * scale;
+                    st.max_relaxed_u_err = st.max_relaxed_u_err.max(err / bound);
+                    ensure!(
+                        err <= bound,
+                        "relaxed u = {u:?}, clarabel projection onto relaxed set = {u_ref:?} \
+                         (|diff| = {err:e})"
+                    );
+                }
+                Err(e) => {
+                    st.qp_failed += 1;
+                    st.note_failure(format!("relaxed QP {e:?}"));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Generate `count` instances of a family from `seed`, check them all and panic with the first
+/// few failures. Returns the statistics for further family-specific assertions.
+fn run_family(
+    family: &str,
+    seed: u64,
+    count: usize,
+    mut generate: impl FnMut(&mut Rng) -> Instance,
+) -> Stats {
+    let mut rng = Rng::new(seed);
+    let mut st = Stats::default();
+    let mut failures = Vec::new();
+    let mut n_failed = 0;
+    for i in 0..count {
+        let inst = generate(&mut rng);
+        assert!(!inst.rows.is_empty() || inst.expect_u.is_none(), "generator produced no rows");
+        if let Err(msg) = check(&inst, &mut st) {
+            n_failed += 1;
+            if failures.len() < 3 {
+                failures.push(format!("{msg}\n{}", describe(family, i, &inst)));
+            }
+        }
+    }
+    eprintln!("{family}: {st:?}");
+    assert!(
+        n_failed == 0,
+        "{family}: {n_failed} of {count} instances failed; first ones:\n\n{}",
+        failures.join("\n")
+    );
+    // The oracle must actually have been consulted.
+    assert!(
+        (st.lp_failed + st.qp_failed) * 100 <= st.instances && st.lp_on_box * 100 <= st.instances,
+        "{family}: clarabel failed too often: {st:?}"
+    );
+    assert_eq!(st.instances, count);
+    st
+}
+
+// ---------------------------------------------------------------------------------------------
+// Families.
+// ---------------------------------------------------------------------------------------------
+
+/// `k` random rows `n·u ≤ n·q + U(lo, hi)` with magnitudes `10^U(m_lo, m_hi)`.
+fn random_rows(rng: &mut Rng, k: usize, q: Vec2, off: (f64, f64), mag: (f64, f64)) -> Vec<HalfPlane> {
+    (0..k)
+        .map(|_| {
+            let n = rng.unit_vec();
+            let c = n.dot(q) + rng.uniform(off.0, off.1);
+            row(n, c, rng.log_uniform(mag.0, mag.1))
+        })
+        .collect()
+}
+
+fn gen_random(rng: &mut Rng, k_max: usize, mag: (f64, f64)) -> Instance {
+    let k = rng.int(1, k_max);
+    let q = rng.point(2.0);
+    let rows = random_rows(rng, k, q, (-0.5, 2.0), mag);
+    Instance::new(rng.point(4.0), rows)
+}
+
+/// Rows through `p` such that `p` is the optimum for `û = p + s g`, plus rows loose at `p`.
+fn gen_through(rng: &mut Rng, mag: (f64, f64)) -> Instance {
+    let p = rng.point(3.0);
+    let g_angle = rng.angle();
+    let g = unit(g_angle);
+    let u_hat = p + g * rng.log_uniform(-2.0, 0.7);
+    let mut rows = Vec::new();
+    match rng.int(0, 2) {
+        // û − p along one row's normal; the other rows through p carry zero multipliers.
+        0 => rows.push(row_through(g, p, rng.log_uniform(mag.0, mag.1))),
+        // Two rows whose normal cone strictly contains û − p.
+        1 => {
+            let (a1, a2) = (rng.uniform(0.01, 1.55), rng.uniform(0.01, 1.55));
+            rows.push(row_through(unit(g_angle + a1), p, rng.log_uniform(mag.0, mag.1)));
+            rows.push(row_through(unit(g_angle - a2), p, rng.log_uniform(mag.0, mag.1)));
+        }
+        // Several rows within ±90° of g, at least one on each side.
+        _ => {
+            let k = rng.int(2, 6);
+            for j in 0..k {
+                let side = if j == 0 { 1.0 } else if j == 1 { -1.0 } else { rng.sign() };
+                let off = side * rng.uniform(1e-3, 0.49 * PI);
+                rows.push(row_through(unit(g_angle + off), p, rng.log_uniform(mag.0, mag.1)));
+            }
+        }
+    }
+    // More rows through p, in any direction (they may shrink the feasible set to {p}).
+    for _ in 0..rng.int(0, 3) {
+        let n = rng.unit_vec();
+        rows.push(row_through(n, p, rng.log_uniform(mag.0, mag.1)));
+    }
+    // Rows strictly satisfied at p.
+    for _ in 0..rng.int(0, 8) {
+        let n = rng.unit_vec();
+        rows.push(row(n, n.dot(p) + rng.log_uniform(-3.0, 0.3), rng.log_uniform(mag.0, mag.1)));
+    }
+    rng.shuffle(&mut rows);
+    rows.truncate(16);
+    // Truncation may drop the rows that made p optimal: only keep the expectation if it holds.
+    let mut inst = Instance::new(u_hat, rows);
+    let through: Vec<Vec2> = normalized(&inst.rows)
+        .into_iter()
+        .filter(|(n, c)| (n.dot(p) - c).abs() <= 1e-12 * (1.0 + p.norm()))
+        .map(|r| r.0)
+        .collect();
+    if kkt_residual(p - u_hat, &through) <= 1e-12 * (1.0 + u_hat.norm()) {
+        inst.expect_u = Some(p);
+    }
+    inst
+}
+
+fn gen_duplicates(rng: &mut Rng) -> Instance {
+    let mut inst = if rng.chance(0.5) { gen_random(rng, 8, (-1.0, 1.0)) } else { gen_through(rng, (-1.0, 1.0)) };
+    let keep_optimum = inst.expect_u.is_some();
+    for _ in 0..rng.int(1, 8) {
+        let r = inst.rows[rng.int(0, inst.rows.len() - 1)];
+        let dup = match rng.int(0, 2) {
+            0 => r,
+            1 => {
+                let m = rng.log_uniform(-3.0, 3.0);
+                HalfPlane::new(r.a * m, r.b * m)
+            }
+            _ => {
+                // Offset copy: looser when the optimum must be kept, either way otherwise.
+                let s = if keep_optimum { 1.0 } else { rng.sign() };
+                HalfPlane::new(r.a, r.b + s * r.a.norm() * rng.log_uniform(-12.0, -6.0))
+            }
+        };
+        inst.rows.push(dup);
+    }
+    rng.shuffle(&mut inst.rows);
+    inst
+}
+
+fn gen_parallel(rng: &mut Rng) -> Instance {
+    let q = rng.point(2.0);
+    let mut rows = Vec::new();
+    for _ in 0..rng.int(1, 3) {
+        let n = rng.unit_vec();
+        for _ in 0..rng.int(1, 5) {
+            let nn = n * rng.sign();
+            rows.push(row(nn, nn.dot(q) + rng.uniform(-0.8, 1.5), rng.log_uniform(-1.0, 1.0)));
+        }
+    }
+    let k = rng.int(0, 3);
+    rows.extend(random_rows(rng, k, q, (-0.5, 2.0), (-1.0, 1.0)));
+    rng.shuffle(&mut rows);
+    Instance::new(rng.point(4.0), rows)
+}
+
+fn gen_nearly_parallel(rng: &mut Rng) -> Instance {
+    let q = rng.point(2.0);
+    let base = rng.angle();
+    let n0 = unit(base);
+    let mut rows = Vec::new();
+    let mut eps_min: f64 = 1.0;
+    let mut dc_min: f64 = 0.0;
+    for j in 0..rng.int(2, 6) {
+        let eps = if j == 0 { 0.0 } else { rng.sign() * rng.log_uniform(-11.0, -3.0) };
+        if j > 0 {
+            eps_min = eps_min.min(eps.abs());
+        }
+        let n = unit(base + eps);
+        let dc = if rng.chance(0.2) { 0.0 } else { rng.sign() * rng.log_uniform(-12.0, -1.0) };
+        dc_min = dc_min.min(dc);
+        rows.push(row(n, n.dot(q) + dc, rng.log_uniform(-1.0, 1.0)));
+    }
+    if rng.chance(0.3) {
+        // A nearly antiparallel row leaving a strip of positive width near q (wider than the
+        // tightest row's offset, so that the feasible set does not retreat to a far wedge).
+        let eps = rng.sign() * rng.log_uniform(-11.0, -3.0);
+        eps_min = eps_min.min(eps.abs());
+        let n = -unit(base + eps);
+        let width = -dc_min + rng.log_uniform(-3.0, 0.0);
+        rows.push(row(n, n.dot(q) + width, rng.log_uniform(-1.0, 1.0)));
+    }
+    let k = rng.int(0, 3);
+    rows.extend(random_rows(rng, k, q, (0.2, 2.0), (-1.0, 1.0)));
+    rng.shuffle(&mut rows);
+    let u_hat = q + n0 * rng.log_uniform(-1.0, 0.7) + n0.perp() * rng.uniform(-3.0, 3.0);
+    let mut inst = Instance::new(u_hat, rows);
+    // The vertex of two lines at angle ε moves by δ/ε under a perturbation δ of the data, and
+    // clarabel is accurate to ~1e-10: its answers are compared with that allowance.
+    inst.cond = 1.0 + 1e-4 / eps_min;
+    inst
+}
+
+fn gen_infeasible_pair(rng: &mut Rng) -> Instance {
+    let q = rng.point(2.0);
+    let n = rng.unit_vec();
+    let gap = rng.log_uniform(-4.0, 0.5);
+    let mut rows = vec![
+        row(n, n.dot(q) - gap, rng.log_uniform(-1.0, 1.0)),
+        row(-n, -n.dot(q) - gap, rng.log_uniform(-1.0, 1.0)),
+    ];
+    let analytic = rng.chance(0.5);
+    for _ in 0..rng.int(0, 10) {
+        let m = rng.unit_vec();
+        let c = if analytic { m.dot(q) - gap + rng.log_uniform(-3.0, 0.5) } else { m.dot(q) + rng.uniform(-1.0, 1.0) };
+        rows.push(row(m, c, rng.log_uniform(-1.0, 1.0)));
+    }
+    rng.shuffle(&mut rows);
+    let mut inst = Instance::new(rng.point(4.0), rows);
+    if analytic {
+        inst.expect_t = Some(gap);
+    }
+    inst
+}
+
+/// Three unit normals that positively span the plane (largest gap below π − 1e-3).
+fn spanning_triple(rng: &mut Rng) -> [Vec2; 3] {
+    loop {
+        let ns = [rng.unit_vec(), rng.unit_vec(), rng.unit_vec()];
+        if max_gap(&ns) < PI - 1e-3 {
+            return ns;
+        }
+    }
+}
+
+fn gen_infeasible_triangle(rng: &mut Rng) -> Instance {
+    let q = rng.point(3.0);
+    let t = rng.log_uniform(-4.0, 0.5);
+    let mut rows: Vec<HalfPlane> =
+        spanning_triple(rng).iter().map(|&n| row(n, n.dot(q) - t, rng.log_uniform(-1.0, 1.0))).collect();
+    let analytic = rng.chance(0.5);
+    for _ in 0..rng.int(0, 8) {
+        let m = rng.unit_vec();
+        let c = if analytic { m.dot(q) - t + rng.log_uniform(-3.0, 0.5) } else { m.dot(q) + rng.uniform(-1.0, 1.0) };
+        rows.push(row(m, c, rng.log_uniform(-1.0, 1.0)));
+    }
+    rng.shuffle(&mut rows);
+    let mut inst = Instance::new(rng.point(5.0), rows);
+    if analytic {
+        inst.expect_t = Some(t);
+    }
+    inst
+}
+
+/// Random rows that are infeasible by a clear margin (rejection sampled against clarabel).
+fn gen_infeasible_random(rng: &mut Rng) -> Instance {
+    loop {
+        let k = rng.int(2, 16);
+        let q = rng.point(2.0);
+        let rows = random_rows(rng, k, q, (-1.5, 0.3), (-1.0, 1.0));
+        let inst = Instance::new(rng.point(5.0), rows);
+        if let Ok((t, _, _)) = oracle_lp(&normalized(&inst.rows), 1e6, 1e3) {
+            if t > 1e-4 {
+                return inst;
+            }
+        }
+    }
+}
+
+/// Rows through `p` whose normals positively span: the feasible set is `{p}` and `t* = 0`.
+fn gen_single_point(rng: &mut Rng) -> Instance {
+    let p = rng.point(3.0);
+    let mut rows: Vec<HalfPlane> =
+        spanning_triple(rng).iter().map(|&n| row_through(n, p, rng.log_uniform(-1.0, 1.0))).collect();
+    for _ in 0..rng.int(0, 3) {
+        let n = rng.unit_vec();
+        rows.push(row_through(n, p, rng.log_uniform(-1.0, 1.0)));
+    }
+    for _ in 0..rng.int(0, 4) {
+        let n = rng.unit_vec();
+        rows.push(row(n, n.dot(p) + rng.log_uniform(-3.0, 0.3), rng.log_uniform(-1.0, 1.0)));
+    }
+    rng.shuffle(&mut rows);
+    let mut inst = Instance::new(rng.point(5.0), rows);
+    inst.expect_u = Some(p);
+    inst.expect_t = Some(0.0);
+    inst
+}
+
+fn gen_zero_rows(rng: &mut Rng) -> Instance {
+    let mut inst = gen_random(rng, 10, (-1.0, 1.0));
+    for _ in 0..rng.int(1, 3) {
+        let at = rng.int(0, inst.rows.len());
+        let b = rng.uniform(-2.0, 2.0);
+        inst.rows.insert(at, HalfPlane::new(Vec2::new(0.0, 0.0), b));
+    }
+    inst
+}
+
+fn gen_far(rng: &mut Rng) -> Instance {
+    let k = rng.int(1, 16);
+    let q = rng.point(1.0) * rng.log_uniform(-2.0, 2.0);
+    let width = rng.log_uniform(-2.0, 2.0);
+    let rows = random_rows(rng, k, q, (-0.3 * width, width), (-1.0, 1.0));
+    Instance::new(rng.unit_vec() * rng.log_uniform(0.0, 3.0), rows)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Tests.
+// ---------------------------------------------------------------------------------------------
+
+#[test]
+fn random_mixed() {
+    let st = run_family("random_mixed", 0x5EED_0001, 2000, |r| gen_random(r, 16, (-1.0, 1.0)));
+    assert!(st.solved > 200 && st.relaxed > 200, "family should mix both outcomes: {st:?}");
+}
+
+#[test]
+fn rows_through_the_optimum() {
+    let st = run_family("through_optimum", 0x5EED_0002, 1500, |r| gen_through(r, (-1.0, 1.0)));
+    assert!(st.analytic > 1400, "most instances should keep their constructed optimum: {st:?}");
+}
+
+#[test]
+fn duplicate_rows() {
+    run_family("duplicates", 0x5EED_0003, 1000, gen_duplicates);
+}
+
+#[test]
+fn parallel_and_antiparallel_rows() {
+    let st = run_family("parallel", 0x5EED_0004, 1000, gen_parallel);
+    assert!(st.solved > 100 && st.relaxed > 100, "family should mix both outcomes: {st:?}");
+}
+
+#[test]
+fn badly_scaled_rows() {
+    run_family("scaled", 0x5EED_0005, 1000, |r| {
+        if r.chance(0.5) { gen_random(r, 16, (-6.0, 6.0)) } else { gen_through(r, (-6.0, 6.0)) }
+    });
+}
+
+#[test]
+fn nearly_parallel_rows() {
+    run_family("nearly_parallel", 0x5EED_0006, 1000, gen_nearly_parallel);
+}
+
+#[test]
+fn infeasible_antiparallel_pair() {
+    let st = run_family("infeasible_pair", 0x5EED_0007, 1000, gen_infeasible_pair);
+    assert_eq!(st.relaxed, 1000);
+}
+
+#[test]
+fn infeasible_triangle() {
+    let st = run_family("infeasible_triangle", 0x5EED_0008, 1000, gen_infeasible_triangle);
+    assert_eq!(st.relaxed, 1000);
+}
+
+#[test]
+fn infeasible_random() {
+    let st = run_family("infeasible_random", 0x5EED_0009, 1000, gen_infeasible_random);
+    assert_eq!(st.relaxed, 1000);
+}
+
+#[test]
+fn feasible_set_is_one_point() {
+    run_family("single_point", 0x5EED_000A, 500, gen_single_point);
+}
+
+#[test]
+fn zero_rows_are_ignored() {
+    run_family("zero_rows", 0x5EED_000B, 500, gen_zero_rows);
+}
+
+#[test]
+fn far_nominal_and_large_offsets() {
+    run_family("far", 0x5EED_000C, 500, gen_far);
+}
+

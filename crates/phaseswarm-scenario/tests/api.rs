@@ -1,0 +1,232 @@
+//! The library API: the built-in scene, the round trip through `to_toml`, jitter and the
+//! CLI-style overrides on a `ScenarioSpec`.
+
+use phaseswarm_core::scenario::{Method, narrow_passage};
+use phaseswarm_core::{Obstacle, Scenario, Vec2};
+use phaseswarm_scenario::{
+    NARROW_PASSAGE_TOML, ScenarioSpec, builtin_narrow_passage_spec, load, load_spec, parse_spec,
+    to_toml,
+};
+use std::path::{Path, PathBuf};
+
+fn good(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/good")
+        .join(name)
+}
+
+/// 1-based line of the first line of `text` containing `needle`.
+fn line_of(text: &str, needle: &str) -> usize {
+    text.lines()
+        .position(|l| l.contains(needle))
+        .expect("needle in text")
+        + 1
+}
+
+fn round_trip(s: &Scenario) -> Scenario {
+    let text = to_toml(s);
+    let back = parse_spec(&text, "round-trip.toml")
+        .and_then(|spec| spec.resolve())
+        .unwrap_or_else(|e| panic!("{e}\n--- written file ---\n{text}"));
+    assert_eq!(to_toml(&back), text, "writing is not stable");
+    back
+}
+
+#[test]
+fn builtin_is_core_narrow_passage() {
+    let spec = builtin_narrow_passage_spec();
+    assert_eq!(spec.jitter, 0.0);
+    assert_eq!(spec.origin(), "scenarios/narrow-passage.toml");
+    assert_eq!(spec.resolve().unwrap(), narrow_passage());
+    // The built-in text is the shipped file.
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/narrow-passage.toml");
+    assert_eq!(
+        std::fs::read_to_string(&shipped).unwrap(),
+        NARROW_PASSAGE_TOML
+    );
+    assert_eq!(load(&shipped).unwrap(), narrow_passage());
+}
+
+#[test]
+fn to_toml_round_trips_the_builtin_and_the_fixtures() {
+    assert_eq!(round_trip(&narrow_passage()), narrow_passage());
+    for name in [
+        "minimal.toml",
+        "lattice-circle-polygon.toml",
+        "inline-obstacles-no-walls.toml",
+    ] {
+        let s = load(&good(name)).unwrap();
+        assert_eq!(round_trip(&s), s, "{name}");
+    }
+    let mut spec = builtin_narrow_passage_spec();
+    spec.jitter = 0.1;
+    spec.base.seed = 11;
+    let s = spec.resolve().unwrap();
+    assert_eq!(round_trip(&s), s);
+}
+
+#[test]
+fn to_toml_round_trips_awkward_values_exactly() {
+    let mut s = narrow_passage();
+    s.name = "tricky \"name\" \\ with\ttabs,\nnewlines and ünïcødé".into();
+    s.seed = u64::MAX;
+    s.method = Method::CbfPerturb;
+    s.integrator = phaseswarm_core::Integrator::Euler;
+    s.obstacle_cbf = phaseswarm_core::ObstacleCbf::FixedPoint;
+    s.cruise_speed = 0.1 + 0.2; // 0.30000000000000004
+    s.duration = 1e3 / 3.0;
+    s.target_radius = std::f64::consts::PI;
+    s.output_every = 7;
+    s.leader = 19;
+    s.robots[3].x += 1e-12;
+    s.waypoints
+        .push(Vec2::new(12.0 + f64::EPSILON * 8.0, 8.0 - 1e-9));
+    s.obstacles.push(Obstacle::Circle {
+        center: Vec2::new(14.0, 3.0),
+        radius: 0.7 + 1e-15,
+    });
+    s.obstacles.push(Obstacle::Polygon {
+        vertices: vec![
+            Vec2::new(13.0, 12.0),
+            Vec2::new(15.0, 12.0),
+            Vec2::new(14.0, 14.0 + 1.0 / 7.0),
+        ],
+    });
+    // Every parameter off its default, in range and consistent.
+    for (k, info) in phaseswarm_core::ModelParams::INFO.iter().enumerate() {
+        let v = info.default * (1.0 + (k as f64 + 1.0) * 1e-3) + 1.0 / 3.0 * 1e-6;
+        s.params.set(info.name, v).unwrap();
+    }
+    s.validate().unwrap();
+    assert_eq!(round_trip(&s), s);
+}
+
+#[test]
+fn jitter_is_deterministic_and_seeded() {
+    let mut spec = builtin_narrow_passage_spec();
+    spec.jitter = 0.1;
+    spec.base.seed = 7;
+    let a = spec.resolve().unwrap();
+    let b = spec.resolve().unwrap();
+    assert_eq!(a, b);
+    assert_eq!(a, narrow_passage().jittered(0.1, 7).unwrap());
+    assert_ne!(a.robots, narrow_passage().robots);
+    assert_eq!(a.seed, 7);
+    spec.base.seed = 8;
+    let c = spec.resolve().unwrap();
+    assert_ne!(a.robots, c.robots);
+    // The base stays as written.
+    assert_eq!(spec.base.robots, narrow_passage().robots);
+    // A file's jitter reads the same way.
+    let s1 = load(&good("lattice-circle-polygon.toml")).unwrap();
+    let s2 = load(&good("lattice-circle-polygon.toml")).unwrap();
+    assert_eq!(s1, s2);
+    let spec = load_spec(&good("lattice-circle-polygon.toml")).unwrap();
+    assert_eq!(spec.jitter, 0.05);
+    assert_eq!(s1, spec.base.jittered(0.05, 3).unwrap());
+}
+
+#[test]
+fn cli_style_overrides_go_through_the_spec() {
+    let mut spec = builtin_narrow_passage_spec();
+    spec.base.method = Method::Forces;
+    spec.base.params.set("gamma", 2.0).unwrap();
+    spec.base.params.set("kappa", 3.0).unwrap();
+    let s = spec.resolve().unwrap();
+    assert_eq!(s.method, Method::Forces);
+    assert_eq!((s.params.gamma, s.params.kappa), (2.0, 3.0));
+    assert_eq!(s.robots, narrow_passage().robots);
+
+    // An override that breaks the layout: the error names the file and the robot's line.
+    let mut spec = builtin_narrow_passage_spec();
+    spec.base.params.set("r_s", 1.2).unwrap();
+    let e = spec.resolve().unwrap_err();
+    assert_eq!(e.origin, "scenarios/narrow-passage.toml");
+    assert_eq!(e.key.as_deref(), Some("robots.positions[1]"));
+    assert_eq!(
+        e.line,
+        Some(line_of(NARROW_PASSAGE_TOML, "    [4.0, 8.0],"))
+    );
+    assert!(e.reason.contains("from robot 0"), "{e}");
+    assert!(e.to_string().starts_with(&format!(
+        "scenarios/narrow-passage.toml:{}: robots.positions[1]: ",
+        e.line.unwrap()
+    )));
+
+    let mut spec = builtin_narrow_passage_spec();
+    spec.base.leader = 25;
+    let e = spec.resolve().unwrap_err();
+    assert_eq!(e.key.as_deref(), Some("leader.index"));
+    assert_eq!(e.line, Some(line_of(NARROW_PASSAGE_TOML, "index = 0")));
+
+    // A parameter the file does not set: the line of [params].
+    let mut spec = builtin_narrow_passage_spec();
+    spec.base.params.set("r_v", 0.5).unwrap();
+    let e = spec.resolve().unwrap_err();
+    assert_eq!(e.key.as_deref(), Some("params"));
+    assert_eq!(e.line, Some(line_of(NARROW_PASSAGE_TOML, "[params]")));
+
+    // Jitter too large for the layout.
+    let mut spec = builtin_narrow_passage_spec();
+    spec.jitter = 3.0;
+    let e = spec.resolve().unwrap_err();
+    assert_eq!(e.key.as_deref(), Some("robots.jitter"));
+    assert_eq!(e.line, Some(line_of(NARROW_PASSAGE_TOML, "jitter = 0.0")));
+}
+
+#[test]
+fn obstacle_names_follow_the_file() {
+    let text = std::fs::read_to_string(good("lattice-circle-polygon.toml")).unwrap();
+    let mut spec = parse_spec(&text, "scene.toml").unwrap();
+    assert_eq!(spec.base.obstacles.len(), 4 + 3);
+    assert_eq!(spec.base.name, "lattice round a circle");
+    spec.base.robots[0] = Vec2::new(10.0, 4.5);
+    let e = spec.resolve().unwrap_err();
+    assert!(
+        e.reason.contains(&format!(
+            "inside obstacles[0] (circle, line {})",
+            line_of(&text, "[[obstacles]]")
+        )),
+        "{e}"
+    );
+    spec.base.robots[0] = Vec2::new(19.8, 6.0);
+    let e = spec.resolve().unwrap_err();
+    assert!(
+        e.reason.contains("from the right wall (field.walls)"),
+        "{e}"
+    );
+    // Once the caller changes the obstacle list, only core's index is known.
+    spec.base.obstacles.push(Obstacle::Circle {
+        center: Vec2::new(18.0, 10.0),
+        radius: 0.5,
+    });
+    spec.base.robots[0] = Vec2::new(18.0, 10.0);
+    let e = spec.resolve().unwrap_err();
+    assert!(e.reason.contains("inside obstacle 7 (circle)"), "{e}");
+}
+
+#[test]
+fn defaults_and_in_memory_specs() {
+    let text = std::fs::read_to_string(good("minimal.toml")).unwrap();
+    let spec = parse_spec(&text, "some/dir/small-scene.toml").unwrap();
+    let s = spec.resolve().unwrap();
+    assert_eq!(s.name, "small-scene");
+    assert_eq!(s.method, Method::CbfCos);
+    assert_eq!(
+        (s.seed, s.output_every, s.target_radius, s.leader),
+        (0, 10, 2.0, 0)
+    );
+    assert_eq!(s.duration, 60.0);
+    assert_eq!(s.obstacles.len(), 4, "walls by default");
+    assert_eq!(s.params, phaseswarm_core::ModelParams::default());
+
+    let spec = ScenarioSpec::new(narrow_passage(), 0.0);
+    assert_eq!(spec.resolve().unwrap(), narrow_passage());
+    let mut bad = narrow_passage();
+    bad.output_every = 0;
+    let e = ScenarioSpec::new(bad, 0.0).resolve().unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "<in-memory>: output.every: must be at least 1 step"
+    );
+}
