@@ -15,7 +15,11 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser, Debug)]
-#[command(name = "phaseswarm", version, about = "Safe decentralized robot swarms: CBF + coupled oscillators (reproduces the narrow-passage study)")]
+#[command(
+    name = "phaseswarm",
+    version,
+    about = "Safe decentralized robot swarms: CBF + coupled oscillators (reproduces the narrow-passage study)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -31,10 +35,10 @@ enum Command {
         #[arg(long)]
         method: Option<String>,
         /// Seed of the jitter (and of cbf-perturb's perturbations).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         seed: Option<u64>,
         /// Jitter amplitude of the start positions (m, ± per coordinate).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         jitter: Option<f64>,
         /// Override a parameter: NAME=VALUE (repeatable), e.g. --set gamma=2 --set c=0.5.
         #[arg(long = "set", value_name = "NAME=VALUE")]
@@ -54,11 +58,11 @@ enum Command {
     /// Reproduce the paper's Section 4: three methods on the exact scene plus jittered seeds,
     /// figures and REPORT.md.
     Reproduce {
-        /// Jittered seeds per method.
-        #[arg(long, default_value_t = 20)]
-        seeds: usize,
+        /// Jittered seeds per method (at least 1).
+        #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..), allow_negative_numbers = true)]
+        seeds: u32,
         /// Jitter amplitude (m).
-        #[arg(long, default_value_t = 0.1)]
+        #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
         jitter: f64,
         /// Output directory.
         #[arg(long, default_value = "out/reproduce")]
@@ -86,10 +90,21 @@ fn main() -> ExitCode {
 
 fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Run { scenario, method, seed, jitter, set, no_trajectories, out } => {
-            let spec = spec_with_overrides(scenario.as_deref(), method.as_deref(), seed, jitter, &set)?;
-            let resolved = spec.resolve().map_err(|e| bad(e.to_string()))?;
-            let sel = output::OutputSelection { trajectories: !no_trajectories };
+        Command::Run {
+            scenario,
+            method,
+            seed,
+            jitter,
+            set,
+            no_trajectories,
+            out,
+        } => {
+            let spec =
+                spec_with_overrides(scenario.as_deref(), method.as_deref(), seed, jitter, &set)?;
+            let resolved = spec.resolve().map_err(|e| blame_flag(e, jitter, &set))?;
+            let sel = output::OutputSelection {
+                trajectories: !no_trajectories,
+            };
             let run = output::run_to_dir(&resolved, spec.jitter, &out, sel, false)?;
             let s = &run.summary;
             println!(
@@ -99,8 +114,10 @@ fn dispatch(cli: Cli) -> Result<()> {
                 s.seed,
                 s.min_pair_distance,
                 s.min_obstacle_clearance,
-                s.success_time.map_or("none".into(), |t| format!("at {t:.2} s")),
-                s.stall_time.map_or("none".into(), |t| format!("from {t:.2} s")),
+                s.success_time
+                    .map_or("none".into(), |t| format!("at {t:.2} s")),
+                s.stall_time
+                    .map_or("none".into(), |t| format!("from {t:.2} s")),
                 s.qp_relaxed_count,
                 s.wall_clock_s
             );
@@ -126,18 +143,50 @@ fn dispatch(cli: Cli) -> Result<()> {
         }
         Command::Reproduce { seeds, jitter, out } => {
             if !(jitter.is_finite() && jitter >= 0.0) {
-                bail!(bad(format!("--jitter: must be a finite number >= 0, got {jitter}")));
+                bail!(bad(format!(
+                    "--jitter: must be a finite number >= 0, got {jitter}"
+                )));
             }
-            reproduce::reproduce(&reproduce::ReproduceSettings { seeds, jitter, out })
+            reproduce::reproduce(&reproduce::ReproduceSettings {
+                seeds: seeds as usize,
+                jitter,
+                out,
+            })
         }
         Command::Params => {
-            println!("{:<18} {:>10} {:<8} {:<36} meaning", "name", "default", "unit", "equation");
+            println!(
+                "{:<18} {:>10} {:<8} {:<36} meaning",
+                "name", "default", "unit", "equation"
+            );
             for p in phaseswarm_core::ModelParams::INFO {
-                println!("{:<18} {:>10} {:<8} {:<36} {}", p.name, p.default, p.unit, p.equation, p.meaning);
+                println!(
+                    "{:<18} {:>10} {:<8} {:<36} {}",
+                    p.name, p.default, p.unit, p.equation, p.meaning
+                );
             }
             Ok(())
         }
     }
+}
+
+/// An error of the resolved scenario, attributed to the command-line flag that set the value
+/// when there is one (the file did not say it).
+fn blame_flag(
+    e: phaseswarm_scenario::ScenarioError,
+    jitter: Option<f64>,
+    set: &[String],
+) -> anyhow::Error {
+    let key = e.key.as_deref().unwrap_or("");
+    if let Some(j) = jitter.filter(|_| key == "robots.jitter") {
+        return bad(format!("--jitter {j}: {}", e.reason));
+    }
+    for kv in set {
+        let name = kv.split_once('=').map_or(kv.as_str(), |(k, _)| k.trim());
+        if key == format!("params.{name}") {
+            return bad(format!("--set {kv}: {}", e.reason));
+        }
+    }
+    bad(e.to_string())
 }
 
 /// Load the scenario (or the built-in one) and apply command-line overrides.
@@ -165,14 +214,24 @@ fn spec_with_overrides(
     }
     if let Some(j) = jitter {
         if !(j.is_finite() && j >= 0.0) {
-            return Err(bad(format!("--jitter: must be a finite number >= 0, got {j}")));
+            return Err(bad(format!(
+                "--jitter: must be a finite number >= 0, got {j}"
+            )));
         }
         spec.jitter = j;
     }
     for kv in set {
-        let (k, v) = kv.split_once('=').ok_or_else(|| bad(format!("--set {kv}: expected NAME=VALUE")))?;
-        let value: f64 = v.trim().parse().map_err(|_| bad(format!("--set {kv}: `{v}` is not a number")))?;
-        spec.base.params.set(k.trim(), value).map_err(|e| bad(format!("--set {kv}: {e}")))?;
+        let (k, v) = kv
+            .split_once('=')
+            .ok_or_else(|| bad(format!("--set {kv}: expected NAME=VALUE")))?;
+        let value: f64 = v
+            .trim()
+            .parse()
+            .map_err(|_| bad(format!("--set {kv}: `{v}` is not a number")))?;
+        spec.base
+            .params
+            .set(k.trim(), value)
+            .map_err(|e| bad(format!("--set {kv}: {e}")))?;
     }
     Ok(spec)
 }

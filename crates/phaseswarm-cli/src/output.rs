@@ -22,10 +22,18 @@ pub struct AtomicFile {
 impl AtomicFile {
     /// Start writing `dest`.
     pub fn create(dest: &Path) -> Result<AtomicFile> {
-        let name = dest.file_name().context("output path has no file name")?.to_string_lossy();
+        let name = dest
+            .file_name()
+            .context("output path has no file name")?
+            .to_string_lossy();
         let tmp = dest.with_file_name(format!(".{name}.partial"));
-        let file = File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
-        Ok(AtomicFile { tmp, dest: dest.to_path_buf(), writer: Some(BufWriter::new(file)) })
+        let file =
+            File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+        Ok(AtomicFile {
+            tmp,
+            dest: dest.to_path_buf(),
+            writer: Some(BufWriter::new(file)),
+        })
     }
 
     /// The writer.
@@ -36,9 +44,18 @@ impl AtomicFile {
     /// Flush and rename into place.
     pub fn commit(mut self) -> Result<()> {
         let w = self.writer.take().expect("not committed");
-        let file = w.into_inner().map_err(|e| e.into_error()).with_context(|| format!("cannot write {}", self.tmp.display()))?;
+        let file = w
+            .into_inner()
+            .map_err(|e| e.into_error())
+            .with_context(|| format!("cannot write {}", self.tmp.display()))?;
         file.sync_all().ok();
-        fs::rename(&self.tmp, &self.dest).with_context(|| format!("cannot rename {} to {}", self.tmp.display(), self.dest.display()))
+        fs::rename(&self.tmp, &self.dest).with_context(|| {
+            format!(
+                "cannot rename {} to {}",
+                self.tmp.display(),
+                self.dest.display()
+            )
+        })
     }
 }
 
@@ -54,7 +71,9 @@ impl Drop for AtomicFile {
 /// Write `contents` to `dest` atomically.
 pub fn write_atomic(dest: &Path, contents: &[u8]) -> Result<()> {
     let mut f = AtomicFile::create(dest)?;
-    f.writer().write_all(contents).with_context(|| format!("cannot write {}", dest.display()))?;
+    f.writer()
+        .write_all(contents)
+        .with_context(|| format!("cannot write {}", dest.display()))?;
     f.commit()
 }
 
@@ -141,7 +160,9 @@ impl Summary {
             steps: m.steps,
             termination: match &m.termination {
                 Termination::Completed => "completed".into(),
-                Termination::NonFinite { t, robot } => format!("non-finite state of robot {robot} at t = {t} s"),
+                Termination::NonFinite { t, robot } => {
+                    format!("non-finite state of robot {robot} at t = {t} s")
+                }
             },
             wall_clock_s,
         }
@@ -156,13 +177,18 @@ impl Summary {
 }
 
 /// Header of `series.csv`.
-pub const SERIES_HEADER: &str = "t,min_pair_distance,min_obstacle_clearance,center_distance,mean_speed,followers_ahead";
+pub const SERIES_HEADER: &str =
+    "t,min_pair_distance,min_obstacle_clearance,center_distance,mean_speed,followers_ahead";
 /// Header of `trajectories.csv`.
 pub const TRAJECTORY_HEADER: &str = "t,robot,role,x,y,vx,vy,phase,ux,uy,qp";
 
 /// Format a float for CSV: shortest round-trip form; `inf`/`NaN` as empty cells.
 fn num(v: f64) -> String {
-    if v.is_finite() { format!("{v}") } else { String::new() }
+    if v.is_finite() {
+        format!("{v}")
+    } else {
+        String::new()
+    }
 }
 
 /// One `series.csv` line (without newline).
@@ -202,12 +228,23 @@ impl RunWriter {
         } else {
             None
         };
-        Ok(RunWriter { series, trajectories, error: None, rows: Vec::new(), frames: Vec::new(), keep_frames })
+        Ok(RunWriter {
+            series,
+            trajectories,
+            error: None,
+            rows: Vec::new(),
+            frames: Vec::new(),
+            keep_frames,
+        })
     }
 
     fn write_frame(w: &mut BufWriter<File>, f: &Frame) -> std::io::Result<()> {
         for (i, r) in f.robots.iter().enumerate() {
-            let role = if i == f.leader { Role::Leader } else { Role::Follower };
+            let role = if i == f.leader {
+                Role::Leader
+            } else {
+                Role::Follower
+            };
             writeln!(
                 w,
                 "{},{},{},{},{},{},{},{},{},{},{}",
@@ -273,16 +310,38 @@ pub struct RunOutput {
 }
 
 /// Run `scenario` and write its directory `dir` (created if missing).
-pub fn run_to_dir(scenario: &Scenario, jitter: f64, dir: &Path, sel: OutputSelection, keep_frames: bool) -> Result<RunOutput> {
-    fs::create_dir_all(dir).with_context(|| format!("cannot create output directory {}", dir.display()))?;
+pub fn run_to_dir(
+    scenario: &Scenario,
+    jitter: f64,
+    dir: &Path,
+    sel: OutputSelection,
+    keep_frames: bool,
+) -> Result<RunOutput> {
+    fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create output directory {}", dir.display()))?;
     let mut sim = phaseswarm_core::Simulation::new(scenario).map_err(|e| anyhow::anyhow!("{e}"))?;
     let mut writer = RunWriter::new(dir, sel, keep_frames)?;
     let t0 = std::time::Instant::now();
     let metrics = sim.run(&mut writer);
     let wall = t0.elapsed().as_secs_f64();
     let (rows, frames) = writer.finish()?;
+    if !sel.trajectories {
+        // A trajectories.csv left by an earlier run in this directory would not belong to this one.
+        let stale = dir.join("trajectories.csv");
+        if stale.exists() {
+            fs::remove_file(&stale)
+                .with_context(|| format!("cannot remove stale {}", stale.display()))?;
+        }
+    }
     let summary = Summary::new(scenario, jitter, &metrics, wall);
-    write_atomic(&dir.join("scenario.resolved.toml"), phaseswarm_scenario::to_toml(scenario).as_bytes())?;
+    write_atomic(
+        &dir.join("scenario.resolved.toml"),
+        phaseswarm_scenario::to_toml(scenario).as_bytes(),
+    )?;
     write_atomic(&dir.join("summary.json"), summary.to_json().as_bytes())?;
-    Ok(RunOutput { summary, rows, frames })
+    Ok(RunOutput {
+        summary,
+        rows,
+        frames,
+    })
 }

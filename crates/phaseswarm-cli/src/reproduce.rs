@@ -33,6 +33,8 @@ struct Job {
     /// `None` for the exact scene.
     seed: Option<u64>,
     dir: PathBuf,
+    /// The scenario to run (method set, jitter applied).
+    scenario: Scenario,
 }
 
 struct Done {
@@ -41,39 +43,66 @@ struct Done {
     out: RunOutput,
 }
 
-fn run_job(base: &Scenario, jitter: f64, job: &Job) -> Result<Done> {
-    let mut s = base.clone();
-    s.method = job.method;
-    let (s, applied) = match job.seed {
-        Some(seed) => (s.jittered(jitter, seed).map_err(|e| anyhow::anyhow!("{e}"))?, jitter),
-        None => (s, 0.0),
-    };
+fn run_job(jitter: f64, job: &Job) -> Result<Done> {
     let exact = job.seed.is_none();
-    let sel = OutputSelection { trajectories: exact };
-    let out = output::run_to_dir(&s, applied, &job.dir, sel, exact)?;
-    Ok(Done { method: job.method, seed: job.seed, out })
+    let sel = OutputSelection {
+        trajectories: exact,
+    };
+    let applied = if exact { 0.0 } else { jitter };
+    let out = output::run_to_dir(&job.scenario, applied, &job.dir, sel, exact)?;
+    Ok(Done {
+        method: job.method,
+        seed: job.seed,
+        out,
+    })
 }
 
 /// Run the reproduction.
 pub fn reproduce(settings: &ReproduceSettings) -> Result<()> {
     let t0 = Instant::now();
-    let base = phaseswarm_scenario::builtin_narrow_passage_spec().resolve().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let base = phaseswarm_scenario::builtin_narrow_passage_spec()
+        .resolve()
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
     let out = &settings.out;
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create output directory {}", out.display()))?;
+    // Every scenario is resolved (and every jittered layout drawn) before anything is written, so
+    // a jitter with no safe layout is reported without leaving output behind.
     let mut jobs = Vec::new();
     for m in METHODS {
-        jobs.push(Job { method: m, seed: None, dir: out.join("exact").join(m.name()) });
+        let mut s = base.clone();
+        s.method = m;
+        jobs.push(Job {
+            method: m,
+            seed: None,
+            dir: out.join("exact").join(m.name()),
+            scenario: s,
+        });
     }
     for m in METHODS {
         for seed in 0..settings.seeds as u64 {
-            jobs.push(Job { method: m, seed: Some(seed), dir: out.join("seeds").join(m.name()).join(format!("seed-{seed:04}")) });
+            let mut s = base.clone();
+            s.method = m;
+            let s = s.jittered(settings.jitter, seed).map_err(|e| {
+                anyhow::anyhow!("--jitter {}: seed {seed}: {}", settings.jitter, e.reason)
+            })?;
+            let dir = out
+                .join("seeds")
+                .join(m.name())
+                .join(format!("seed-{seed:04}"));
+            jobs.push(Job {
+                method: m,
+                seed: Some(seed),
+                dir,
+                scenario: s,
+            });
         }
     }
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("cannot create output directory {}", out.display()))?;
     let bar = progress_bar(jobs.len() as u64);
     let results: Vec<Result<Done>> = jobs
         .par_iter()
         .map(|job| {
-            let r = run_job(&base, settings.jitter, job);
+            let r = run_job(settings.jitter, job);
             bar.inc(1);
             if bar.is_hidden() {
                 let done = bar.position();
@@ -90,19 +119,34 @@ pub fn reproduce(settings: &ReproduceSettings) -> Result<()> {
 
     let figures = out.join("figures");
     std::fs::create_dir_all(&figures)?;
-    let exact = |m: Method| done.iter().find(|d| d.method == m && d.seed.is_none()).expect("exact run");
+    let exact = |m: Method| {
+        done.iter()
+            .find(|d| d.method == m && d.seed.is_none())
+            .expect("exact run")
+    };
     let p = base.params;
     let viz = |e: phaseswarm_viz::VizError| anyhow::anyhow!("{e}");
     phaseswarm_viz::min_distance_figure(
         &figures.join("fig6_min_distance"),
-        &[("(a) forces (no CBF)", &exact(Method::Forces).out.rows), ("(b) cbf", &exact(Method::Cbf).out.rows)],
+        &[
+            ("(a) forces (no CBF)", &exact(Method::Forces).out.rows),
+            ("(b) cbf", &exact(Method::Cbf).out.rows),
+        ],
         p.safety_distance,
         p.standard_distance,
     )
     .map_err(viz)?;
     for (m, name, title) in [
-        (Method::Cbf, "fig7_snapshots_cbf", "Fig. 7 — cbf (no phase shift)"),
-        (Method::CbfCos, "fig8_snapshots_cbf_cos", "Fig. 8 — cbf-cos (phase shift, Eq. 16)"),
+        (
+            Method::Cbf,
+            "fig7_snapshots_cbf",
+            "Fig. 7 — cbf (no phase shift)",
+        ),
+        (
+            Method::CbfCos,
+            "fig8_snapshots_cbf_cos",
+            "Fig. 8 — cbf-cos (phase shift, Eq. 16)",
+        ),
     ] {
         let frames = phaseswarm_viz::pick_snapshot_frames(&exact(m).out.frames, 6);
         let mut s = base.clone();
@@ -111,7 +155,10 @@ pub fn reproduce(settings: &ReproduceSettings) -> Result<()> {
     }
     phaseswarm_viz::center_distance_figure(
         &figures.join("fig9_center_distance"),
-        &[("(a) cbf", &exact(Method::Cbf).out.rows), ("(b) cbf-cos", &exact(Method::CbfCos).out.rows)],
+        &[
+            ("(a) cbf", &exact(Method::Cbf).out.rows),
+            ("(b) cbf-cos", &exact(Method::CbfCos).out.rows),
+        ],
         base.target_radius,
     )
     .map_err(viz)?;
@@ -120,7 +167,11 @@ pub fn reproduce(settings: &ReproduceSettings) -> Result<()> {
     let total = t0.elapsed().as_secs_f64();
     let report = report(&base, settings, &done, sim_time, total);
     output::write_atomic(&out.join("REPORT.md"), report.as_bytes())?;
-    eprintln!("reproduce: {} runs in {total:.1} s; report at {}", done.len(), out.join("REPORT.md").display());
+    eprintln!(
+        "reproduce: {} runs in {total:.1} s; report at {}",
+        done.len(),
+        out.join("REPORT.md").display()
+    );
     Ok(())
 }
 
@@ -128,9 +179,11 @@ fn progress_bar(n: u64) -> ProgressBar {
     if std::io::stderr().is_terminal() {
         let bar = ProgressBar::new(n);
         bar.set_style(
-            ProgressStyle::with_template("{prefix} [{bar:40}] {pos}/{len} runs, {per_sec}, ETA {eta}")
-                .expect("valid template")
-                .progress_chars("=> "),
+            ProgressStyle::with_template(
+                "{prefix} [{bar:40}] {pos}/{len} runs, {per_sec}, ETA {eta}",
+            )
+            .expect("valid template")
+            .progress_chars("=> "),
         );
         bar.set_prefix("reproduce");
         bar
@@ -148,12 +201,17 @@ fn write_runs_csv(path: &Path, done: &[Done]) -> Result<()> {
     let opt = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
     for d in done {
         let u = &d.out.summary;
-        let dir = d.seed.map_or_else(|| format!("exact/{}", d.method), |s| format!("seeds/{}/seed-{s:04}", d.method));
+        let dir = d.seed.map_or_else(
+            || format!("exact/{}", d.method),
+            |s| format!("seeds/{}/seed-{s:04}", d.method),
+        );
         writeln!(
             s,
             "{},{},{},{},{},{},{},{},{},{},{},{}",
             d.method,
-            d.seed.map(|x| x.to_string()).unwrap_or_else(|| "exact".into()),
+            d.seed
+                .map(|x| x.to_string())
+                .unwrap_or_else(|| "exact".into()),
             dir,
             u.min_pair_distance,
             u.min_pair_distance_time,
@@ -188,7 +246,11 @@ struct SeedStats {
 }
 
 fn seed_stats(done: &[Done], m: Method, r_s: f64) -> SeedStats {
-    let runs: Vec<&Summary> = done.iter().filter(|d| d.method == m && d.seed.is_some()).map(|d| &d.out.summary).collect();
+    let runs: Vec<&Summary> = done
+        .iter()
+        .filter(|d| d.method == m && d.seed.is_some())
+        .map(|d| &d.out.summary)
+        .collect();
     let n = runs.len();
     let count = |f: &dyn Fn(&Summary) -> bool| runs.iter().filter(|s| f(s)).count();
     let mut times: Vec<f64> = runs.iter().filter_map(|s| s.success_time).collect();
@@ -196,22 +258,47 @@ fn seed_stats(done: &[Done], m: Method, r_s: f64) -> SeedStats {
         n,
         success: Proportion::wilson(count(&|s| s.success_time.is_some()), n),
         stall: Proportion::wilson(count(&|s| s.stall_time.is_some()), n),
-        deadlock: Proportion::wilson(count(&|s| s.stall_time.is_some() && s.success_time.is_none()), n),
+        deadlock: Proportion::wilson(
+            count(&|s| s.stall_time.is_some() && s.success_time.is_none()),
+            n,
+        ),
         below_rs: Proportion::wilson(count(&|s| s.min_pair_distance < r_s - 1e-6), n),
-        min_pair: runs.iter().map(|s| s.min_pair_distance).fold(f64::INFINITY, f64::min),
-        min_clearance: runs.iter().map(|s| s.min_obstacle_clearance).fold(f64::INFINITY, f64::min),
+        min_pair: runs
+            .iter()
+            .map(|s| s.min_pair_distance)
+            .fold(f64::INFINITY, f64::min),
+        min_clearance: runs
+            .iter()
+            .map(|s| s.min_obstacle_clearance)
+            .fold(f64::INFINITY, f64::min),
         median_success: median(&mut times),
         relaxed: runs.iter().map(|s| s.qp_relaxed_count).sum(),
     }
 }
 
-fn report(base: &Scenario, st: &ReproduceSettings, done: &[Done], sim_time: f64, total: f64) -> String {
+fn report(
+    base: &Scenario,
+    st: &ReproduceSettings,
+    done: &[Done],
+    sim_time: f64,
+    total: f64,
+) -> String {
     let p = &base.params;
     let (r_s, r_so) = (p.safety_distance, p.obstacle_safety_distance);
-    let exact = |m: Method| &done.iter().find(|d| d.method == m && d.seed.is_none()).expect("exact").out.summary;
+    let exact = |m: Method| {
+        &done
+            .iter()
+            .find(|d| d.method == m && d.seed.is_none())
+            .expect("exact")
+            .out
+            .summary
+    };
     let mut r = String::new();
     let w = &mut r;
-    let _ = writeln!(w, "# phaseswarm reproduction of the narrow-passage study (paper Section 4)\n");
+    let _ = writeln!(
+        w,
+        "# phaseswarm reproduction of the narrow-passage study (paper Section 4)\n"
+    );
     let _ = writeln!(
         w,
         "Produced by `phaseswarm reproduce --seeds {} --jitter {}` (phaseswarm {}). Scene: the built-in \
@@ -231,7 +318,10 @@ fn report(base: &Scenario, st: &ReproduceSettings, done: &[Done], sim_time: f64,
         base.target_radius
     );
     let _ = writeln!(w, "## Exact scene (the paper's single run per method)\n");
-    let _ = writeln!(w, "| method | min pair distance | min obstacle clearance | success time | stall time | final centre distance | relaxed QPs |");
+    let _ = writeln!(
+        w,
+        "| method | min pair distance | min obstacle clearance | success time | stall time | final centre distance | relaxed QPs |"
+    );
     let _ = writeln!(w, "|---|---|---|---|---|---|---|");
     for m in METHODS {
         let s = exact(m);
@@ -253,9 +343,15 @@ fn report(base: &Scenario, st: &ReproduceSettings, done: &[Done], sim_time: f64,
         st.seeds, st.jitter
     );
     let _ = writeln!(w, "Rates with 95% Wilson intervals.\n");
-    let _ = writeln!(w, "| method | success (centre reaches target) | stall (5 s below 0.01 m/s outside target) | runs below r_s | min pair distance over runs | min clearance over runs | median success time | relaxed QPs |");
+    let _ = writeln!(
+        w,
+        "| method | success (centre reaches target) | stall (5 s below 0.01 m/s outside target) | runs below r_s | min pair distance over runs | min clearance over runs | median success time | relaxed QPs |"
+    );
     let _ = writeln!(w, "|---|---|---|---|---|---|---|---|");
-    let stats: Vec<(Method, SeedStats)> = METHODS.iter().map(|&m| (m, seed_stats(done, m, r_s))).collect();
+    let stats: Vec<(Method, SeedStats)> = METHODS
+        .iter()
+        .map(|&m| (m, seed_stats(done, m, r_s)))
+        .collect();
     for (m, s) in &stats {
         let _ = writeln!(
             w,
@@ -265,7 +361,11 @@ fn report(base: &Scenario, st: &ReproduceSettings, done: &[Done], sim_time: f64,
             s.below_rs,
             s.min_pair,
             s.min_clearance,
-            if s.median_success.is_nan() { "—".to_string() } else { format!("{:.1} s", s.median_success) },
+            if s.median_success.is_nan() {
+                "—".to_string()
+            } else {
+                format!("{:.1} s", s.median_success)
+            },
             s.relaxed
         );
     }
@@ -299,7 +399,11 @@ fn report(base: &Scenario, st: &ReproduceSettings, done: &[Done], sim_time: f64,
         "2. **With CBF, robots keep r_s (Fig. 6b).** {} Over every `cbf` and `cbf-cos` run (exact and seeds) the \
          smallest pair distance is {:.9} m (r_s = {r_s} m) and the smallest obstacle clearance {:.9} m \
          (r_so = {r_so} m).\n",
-        if holds2 { "**Holds.**" } else { "**Does not hold.**" },
+        if holds2 {
+            "**Holds.**"
+        } else {
+            "**Does not hold.**"
+        },
         worst,
         worst_c
     );
@@ -337,12 +441,21 @@ fn report(base: &Scenario, st: &ReproduceSettings, done: &[Done], sim_time: f64,
     );
     let _ = writeln!(w, "## Figures\n");
     for (f, cap) in [
-        ("fig6_min_distance", "Fig. 6 — minimum pair distance; red: r_s, green: r_c"),
+        (
+            "fig6_min_distance",
+            "Fig. 6 — minimum pair distance; red: r_s, green: r_c",
+        ),
         ("fig7_snapshots_cbf", "Fig. 7 — snapshots, `cbf`"),
         ("fig8_snapshots_cbf_cos", "Fig. 8 — snapshots, `cbf-cos`"),
-        ("fig9_center_distance", "Fig. 9 — centre-to-target distance; red: target radius"),
+        (
+            "fig9_center_distance",
+            "Fig. 9 — centre-to-target distance; red: target radius",
+        ),
     ] {
-        let _ = writeln!(w, "![{cap}](figures/{f}.png)\n\n*{cap}* ([SVG](figures/{f}.svg))\n");
+        let _ = writeln!(
+            w,
+            "![{cap}](figures/{f}.png)\n\n*{cap}* ([SVG](figures/{f}.svg))\n"
+        );
     }
     let _ = writeln!(w, "## Files\n");
     let _ = writeln!(
@@ -366,14 +479,20 @@ fn report(base: &Scenario, st: &ReproduceSettings, done: &[Done], sim_time: f64,
 fn verdict(exact_holds: bool, k: usize, n: usize) -> String {
     format!(
         "**{} on the exact scene; holds in {k} of {n} jittered runs.**",
-        if exact_holds { "Holds" } else { "Does not hold" }
+        if exact_holds {
+            "Holds"
+        } else {
+            "Does not hold"
+        }
     )
 }
 
 fn describe(s: &Summary) -> String {
     match (s.success_time, s.stall_time) {
         (Some(t), None) => format!("reaches the target at t = {t:.2} s and never stalls"),
-        (Some(t), Some(st)) => format!("stalls at t = {st:.2} s and reaches the target at t = {t:.2} s"),
+        (Some(t), Some(st)) => {
+            format!("stalls at t = {st:.2} s and reaches the target at t = {t:.2} s")
+        }
         (None, Some(st)) => format!(
             "stalls from t = {st:.2} s and never reaches the target (final centre distance {:.2} m)",
             s.final_center_distance

@@ -14,12 +14,34 @@ fn main() {
     let r = sim.run(&mut rec);
     for (row, f) in rec.series.iter().zip(&rec.frames).step_by(50) {
         let l = f.robots[0];
-        let maxx = f.robots.iter().map(|r| r.position.x).fold(f64::MIN, f64::max);
-        let minx = f.robots.iter().map(|r| r.position.x).fold(f64::MAX, f64::min);
-        let dphi: Vec<String> = f.robots.iter().take(6).map(|r| format!("{:.2}", r.phase - l.phase)).collect();
+        let maxx = f
+            .robots
+            .iter()
+            .map(|r| r.position.x)
+            .fold(f64::MIN, f64::max);
+        let minx = f
+            .robots
+            .iter()
+            .map(|r| r.position.x)
+            .fold(f64::MAX, f64::min);
+        let dphi: Vec<String> = f
+            .robots
+            .iter()
+            .take(6)
+            .map(|r| format!("{:.2}", r.phase - l.phase))
+            .collect();
         println!(
             "t={:6.1} L=({:.2},{:.2}) v={:.3} cd={:.2} ahead={} speed={:.3} x∈[{:.2},{:.2}] dphi={}",
-            row.t, l.position.x, l.position.y, l.velocity.norm(), row.center_distance, row.followers_ahead, row.mean_speed, minx, maxx, dphi.join(",")
+            row.t,
+            l.position.x,
+            l.position.y,
+            l.velocity.norm(),
+            row.center_distance,
+            row.followers_ahead,
+            row.mean_speed,
+            minx,
+            maxx,
+            dphi.join(",")
         );
     }
     println!("{r:?}");

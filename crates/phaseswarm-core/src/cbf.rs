@@ -63,7 +63,12 @@ pub fn robot_half_plane(nb: &NeighborObs, p: &ModelParams) -> HalfPlane {
 
 /// The obstacle CBF for one observed obstacle, as `a · u_i ≤ b`; `velocity` is `ẋ_i`.
 #[inline]
-pub fn obstacle_half_plane(obs: &ObstacleObs, velocity: Vec2, p: &ModelParams, mode: ObstacleCbf) -> HalfPlane {
+pub fn obstacle_half_plane(
+    obs: &ObstacleObs,
+    velocity: Vec2,
+    p: &ModelParams,
+    mode: ObstacleCbf,
+) -> HalfPlane {
     let tc = p.control_period;
     let n = obs.normal;
     let nv = n.dot(velocity);
@@ -78,7 +83,9 @@ pub fn obstacle_half_plane(obs: &ObstacleObs, velocity: Vec2, p: &ModelParams, m
         }
     };
     let h = obs.distance + tc * nv - p.obstacle_safety_distance;
-    let b = (1.0 - tc * p.damping_rate()) * nv + tc * inv_rho * (velocity.norm_sq() - nv * nv) + p.gamma * h;
+    let b = (1.0 - tc * p.damping_rate()) * nv
+        + tc * inv_rho * (velocity.norm_sq() - nv * nv)
+        + p.gamma * h;
     HalfPlane::new(n * (-tc / p.mass), b)
 }
 
@@ -94,13 +101,22 @@ mod tests {
     fn lie_derivatives_match_finite_differences() {
         let p = ModelParams::default();
         let (q1, q2) = (Vec2::new(0.9, 0.4), Vec2::new(-0.3, 0.25));
-        let nb = NeighborObs { rel_position: q1, rel_velocity: q2, phase: 0.0, role: Role::Follower };
+        let nb = NeighborObs {
+            rel_position: q1,
+            rel_velocity: q2,
+            phase: 0.0,
+            role: Role::Follower,
+        };
         let row = robot_half_plane(&nb, &p);
         let h = |a: Vec2, b: Vec2| robot_barrier(a, b, &p);
         let dt = 1e-6;
-        for (ui, uj) in [(Vec2::ZERO, Vec2::ZERO), (Vec2::new(1.0, -2.0), Vec2::new(0.5, 3.0))] {
+        for (ui, uj) in [
+            (Vec2::ZERO, Vec2::ZERO),
+            (Vec2::new(1.0, -2.0), Vec2::new(0.5, 3.0)),
+        ] {
             let q2dot = q2 * (-p.damping_rate()) + (uj - ui) / p.mass;
-            let hdot = (h(q1 + q2 * dt, q2 + q2dot * dt) - h(q1 - q2 * dt, q2 - q2dot * dt)) / (2.0 * dt);
+            let hdot =
+                (h(q1 + q2 * dt, q2 + q2dot * dt) - h(q1 - q2 * dt, q2 - q2dot * dt)) / (2.0 * dt);
             // Pair condition: hdot + γh ≥ 0 ⇔ L_f h + L_g h (u_j − u_i) + γ h ≥ 0.
             let lf_plus_gamma_h = row.b;
             let lg = row.a / 2.0; // (Tc/m) n
@@ -113,10 +129,20 @@ mod tests {
     fn obstacle_row_matches_finite_differences() {
         let p = ModelParams::default();
         let obstacles = [
-            crate::obstacles::Obstacle::Rect { min: Vec2::new(0.0, 0.0), max: Vec2::new(1.0, 1.0) },
-            crate::obstacles::Obstacle::Circle { center: Vec2::new(0.0, 0.0), radius: 0.6 },
+            crate::obstacles::Obstacle::Rect {
+                min: Vec2::new(0.0, 0.0),
+                max: Vec2::new(1.0, 1.0),
+            },
+            crate::obstacles::Obstacle::Circle {
+                center: Vec2::new(0.0, 0.0),
+                radius: 0.6,
+            },
         ];
-        let (x, v, u) = (Vec2::new(1.5, 1.3), Vec2::new(-0.2, 0.1), Vec2::new(0.7, -1.1));
+        let (x, v, u) = (
+            Vec2::new(1.5, 1.3),
+            Vec2::new(-0.2, 0.1),
+            Vec2::new(0.7, -1.1),
+        );
         for o in &obstacles {
             let obs_at = |x: Vec2| ObstacleObs::from_surface(o.nearest(x), x);
             let row = obstacle_half_plane(&obs_at(x), v, &p, ObstacleCbf::Surface);
@@ -126,7 +152,10 @@ mod tests {
             let hdot = (h(x + v * dt, v + a * dt) - h(x - v * dt, v - a * dt)) / (2.0 * dt);
             // ḣ + γ h = b − a·u  (the row is a·u ≤ b ⇔ ḣ + γh ≥ 0).
             let predicted = row.b - row.a.dot(u) - p.gamma * h(x, v);
-            assert!((hdot - predicted).abs() < 1e-6, "{o:?}: {hdot} vs {predicted}");
+            assert!(
+                (hdot - predicted).abs() < 1e-6,
+                "{o:?}: {hdot} vs {predicted}"
+            );
         }
     }
 }

@@ -65,13 +65,21 @@ impl Controller {
     /// Decide from `own` state and observation `obs`. `perturbation` is added to a follower's û
     /// (method `cbf-perturb`; pass zero otherwise). `rows` is scratch space for the CBF
     /// half-planes, reused across calls; it holds the rows of this decision afterwards.
-    pub fn decide(&self, own: &OwnState, obs: &Observation, perturbation: Vec2, rows: &mut Vec<HalfPlane>) -> Decision {
+    pub fn decide(
+        &self,
+        own: &OwnState,
+        obs: &Observation,
+        perturbation: Vec2,
+        rows: &mut Vec<HalfPlane>,
+    ) -> Decision {
         let p = &self.params;
         let omega = oscillator::natural_frequency(own.role, p);
         let phase_rate = oscillator::phase_rate(own.phase, omega, p.kappa, &obs.neighbors);
         let (trace, progress) = match own.role {
             Role::Leader => {
-                let t = self.leader_path.trace(own.position, own.progress, p.damping);
+                let t = self
+                    .leader_path
+                    .trace(own.position, own.progress, p.damping);
                 (t.force, t.progress)
             }
             Role::Follower => (Vec2::ZERO, own.progress),
@@ -87,7 +95,14 @@ impl Controller {
                         + forces::phase_gradient_force(own.phase, &obs.neighbors, p)
                 }
             };
-            return Decision { input: nominal, nominal, phase_rate, qp: QpTag::None, relaxation: 0.0, progress };
+            return Decision {
+                input: nominal,
+                nominal,
+                phase_rate,
+                qp: QpTag::None,
+                relaxation: 0.0,
+                progress,
+            };
         }
         // Eq. (14): the nominal input.
         let nominal = match own.role {
@@ -100,9 +115,20 @@ impl Controller {
         };
         // Eq. (13) per neighbour and the obstacle CBF per observed obstacle.
         rows.extend(obs.neighbors.iter().map(|nb| cbf::robot_half_plane(nb, p)));
-        rows.extend(obs.obstacles.iter().map(|o| cbf::obstacle_half_plane(o, own.velocity, p, self.obstacle_cbf)));
+        rows.extend(
+            obs.obstacles
+                .iter()
+                .map(|o| cbf::obstacle_half_plane(o, own.velocity, p, self.obstacle_cbf)),
+        );
         // Eq. (15).
         let sol = qp::solve(nominal, rows);
-        Decision { input: sol.u, nominal, phase_rate, qp: sol.status.into(), relaxation: sol.relaxation, progress }
+        Decision {
+            input: sol.u,
+            nominal,
+            phase_rate,
+            qp: sol.status.into(),
+            relaxation: sol.relaxation,
+            progress,
+        }
     }
 }

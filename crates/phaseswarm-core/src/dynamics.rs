@@ -47,9 +47,15 @@ impl Discretization {
             Integrator::Zoh => {
                 let v_inf = u * self.inv_eta;
                 let dv = v - v_inf;
-                (x + v_inf * self.tc + dv * (self.m_over_eta * (1.0 - self.decay)), v_inf + dv * self.decay)
+                (
+                    x + v_inf * self.tc + dv * (self.m_over_eta * (1.0 - self.decay)),
+                    v_inf + dv * self.decay,
+                )
             }
-            Integrator::Euler => (x + v * self.tc, v + (u * self.inv_m - v * self.damping_rate) * self.tc),
+            Integrator::Euler => (
+                x + v * self.tc,
+                v + (u * self.inv_m - v * self.damping_rate) * self.tc,
+            ),
         }
     }
 }
@@ -63,20 +69,34 @@ mod tests {
         let (m, eta) = (p.mass, p.damping);
         let e = (-eta * t / m).exp();
         let vinf = u / eta;
-        (x0 + vinf * t + (v0 - vinf) * (m / eta) * (1.0 - e), vinf + (v0 - vinf) * e)
+        (
+            x0 + vinf * t + (v0 - vinf) * (m / eta) * (1.0 - e),
+            vinf + (v0 - vinf) * e,
+        )
     }
 
     #[test]
     fn zoh_matches_closed_form_over_many_steps() {
         for (m, eta) in [(1.0, 20.0), (2.5, 0.3), (0.2, 7.0)] {
-            let p = ModelParams { mass: m, damping: eta, ..ModelParams::default() };
+            let p = ModelParams {
+                mass: m,
+                damping: eta,
+                ..ModelParams::default()
+            };
             let d = Discretization::new(&p, Integrator::Zoh);
-            let (x0, v0, u) = (Vec2::new(1.0, -2.0), Vec2::new(0.3, 0.7), Vec2::new(-1.5, 4.0));
+            let (x0, v0, u) = (
+                Vec2::new(1.0, -2.0),
+                Vec2::new(0.3, 0.7),
+                Vec2::new(-1.5, 4.0),
+            );
             let (mut x, mut v) = (x0, v0);
             for k in 1..=500 {
                 (x, v) = d.step(x, v, u);
                 let (xe, ve) = exact(x0, v0, u, &p, k as f64 * p.control_period);
-                assert!((x - xe).norm() < 1e-11 * (1.0 + xe.norm()), "m={m} eta={eta} k={k}");
+                assert!(
+                    (x - xe).norm() < 1e-11 * (1.0 + xe.norm()),
+                    "m={m} eta={eta} k={k}"
+                );
                 assert!((v - ve).norm() < 1e-11 * (1.0 + ve.norm()));
             }
         }
@@ -84,10 +104,17 @@ mod tests {
 
     #[test]
     fn euler_converges_to_closed_form_at_first_order() {
-        let (x0, v0, u) = (Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(0.0, 2.0));
+        let (x0, v0, u) = (
+            Vec2::new(0.0, 0.0),
+            Vec2::new(1.0, 0.0),
+            Vec2::new(0.0, 2.0),
+        );
         let mut errors = Vec::new();
         for tc in [0.004, 0.002, 0.001] {
-            let p = ModelParams { control_period: tc, ..ModelParams::default() };
+            let p = ModelParams {
+                control_period: tc,
+                ..ModelParams::default()
+            };
             let d = Discretization::new(&p, Integrator::Euler);
             let (mut x, mut v) = (x0, v0);
             let n = (0.2 / tc).round() as usize;
@@ -100,7 +127,10 @@ mod tests {
         // Halving Tc halves the error (first order), within 10%.
         for w in errors.windows(2) {
             let ratio = w[0] / w[1];
-            assert!((ratio - 2.0).abs() < 0.2, "ratio {ratio}, errors {errors:?}");
+            assert!(
+                (ratio - 2.0).abs() < 0.2,
+                "ratio {ratio}, errors {errors:?}"
+            );
         }
         // And a single Euler step is exactly the formula.
         let p = ModelParams::default();

@@ -11,7 +11,10 @@ use crate::sense::{NeighborObs, ObstacleObs};
 /// `x_io/‖x_io‖` is minus the outward normal; the distance is the centre-to-surface distance
 /// (clamped at 0 inside a closed shape, where the force is the largest).
 pub fn obstacle_force(obstacles: &[ObstacleObs], p: &ModelParams) -> Vec2 {
-    let Some(nearest) = obstacles.iter().min_by(|a, b| a.distance.total_cmp(&b.distance)) else {
+    let Some(nearest) = obstacles
+        .iter()
+        .min_by(|a, b| a.distance.total_cmp(&b.distance))
+    else {
         return Vec2::ZERO;
     };
     let d = nearest.distance.max(0.0);
@@ -61,7 +64,12 @@ mod tests {
     use crate::record::Role;
 
     fn nb(x: f64, y: f64, phase: f64) -> NeighborObs {
-        NeighborObs { rel_position: Vec2::new(x, y), rel_velocity: Vec2::ZERO, phase, role: Role::Follower }
+        NeighborObs {
+            rel_position: Vec2::new(x, y),
+            rel_velocity: Vec2::ZERO,
+            phase,
+            role: Role::Follower,
+        }
     }
 
     #[test]
@@ -84,14 +92,22 @@ mod tests {
         let p = ModelParams::default();
         let f = phase_gradient_force(1.0, &[nb(1.0, 0.0, 2.0), nb(-1.0, 0.0, 0.5)], &p);
         assert!((f - Vec2::new(4.0, 0.0)).norm() < 1e-14);
-        assert_eq!(phase_gradient_force(1.0, &[nb(1.0, 0.0, 1.0)], &p), Vec2::ZERO);
+        assert_eq!(
+            phase_gradient_force(1.0, &[nb(1.0, 0.0, 1.0)], &p),
+            Vec2::ZERO
+        );
         assert_eq!(phase_gradient_force(1.0, &[], &p), Vec2::ZERO);
     }
 
     #[test]
     fn obstacle_force_profile() {
         let p = ModelParams::default();
-        let o = |d: f64| ObstacleObs { rel_point: Vec2::new(-d, 0.0), distance: d, normal: Vec2::new(1.0, 0.0), inv_rho: 0.0 };
+        let o = |d: f64| ObstacleObs {
+            rel_point: Vec2::new(-d, 0.0),
+            distance: d,
+            normal: Vec2::new(1.0, 0.0),
+            inv_rho: 0.0,
+        };
         assert_eq!(obstacle_force(&[o(0.6)], &p), Vec2::ZERO);
         assert_eq!(obstacle_force(&[o(0.5)], &p), Vec2::ZERO);
         let f = obstacle_force(&[o(0.25), o(0.4)], &p);

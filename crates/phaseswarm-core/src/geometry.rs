@@ -36,10 +36,11 @@ impl Vec2 {
     pub fn norm_sq(self) -> f64 {
         self.dot(self)
     }
-    /// Euclidean norm.
+    /// Euclidean norm, `sqrt(x² + y²)` (not `hypot`: the model's magnitudes are far from
+    /// overflow, and `hypot` costs several times more).
     #[inline]
     pub fn norm(self) -> f64 {
-        self.x.hypot(self.y)
+        (self.x * self.x + self.y * self.y).sqrt()
     }
     /// The unit vector in this direction, or `None` when the norm is not above `eps`.
     #[inline]

@@ -1,7 +1,8 @@
 //! # phaseswarm-core
 //!
-//! The model and simulator of *"Deadlock-free CBF swarms by asymmetric global order from coupled
-//! oscillators"* (the paper in `shared/paper/paper.txt`): N disc robots with dynamics
+//! The model and simulator of the paper in `shared/paper/paper.txt` (a CBF-constrained swarm
+//! guided through a narrow passage by an asymmetric global order from coupled oscillators): N disc
+//! robots with dynamics
 //! `m ẍ + η ẋ = u` (Eq. 1), virtual forces (Eq. 3, 4, 9), a coupled oscillator per robot
 //! (Eq. 8, 10, 16), and a per-robot QP that keeps the nominal input (Eq. 14) inside CBF
 //! half-planes (Eq. 11–13, 15).
@@ -26,10 +27,10 @@ pub use geometry::Vec2;
 pub mod record;
 pub mod scenario;
 
+pub use obstacles::Obstacle;
+pub use params::ModelParams;
 pub use record::{Frame, QpTag, RobotSample, Role, SeriesRow};
 pub use scenario::{Integrator, Method, ObstacleCbf, Scenario};
-pub use params::ModelParams;
-pub use obstacles::Obstacle;
 pub mod cbf;
 pub mod controller;
 pub mod dynamics;

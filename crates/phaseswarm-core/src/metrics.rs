@@ -70,7 +70,10 @@ pub struct MetricsAccumulator {
 impl MetricsAccumulator {
     /// A fresh accumulator for a run with control period `tc`.
     pub fn new(target_radius: f64, tc: f64) -> Self {
-        let inf = Extremum { value: f64::INFINITY, t: 0.0 };
+        let inf = Extremum {
+            value: f64::INFINITY,
+            t: 0.0,
+        };
         MetricsAccumulator {
             target_radius,
             stall_window_steps: (STALL_WINDOW / tc).round() as usize,
@@ -93,10 +96,16 @@ impl MetricsAccumulator {
     pub fn observe(&mut self, step: usize, row: &SeriesRow) {
         let m = &mut self.metrics;
         if row.min_pair_distance < m.min_pair_distance.value {
-            m.min_pair_distance = Extremum { value: row.min_pair_distance, t: row.t };
+            m.min_pair_distance = Extremum {
+                value: row.min_pair_distance,
+                t: row.t,
+            };
         }
         if row.min_obstacle_clearance < m.min_obstacle_clearance.value {
-            m.min_obstacle_clearance = Extremum { value: row.min_obstacle_clearance, t: row.t };
+            m.min_obstacle_clearance = Extremum {
+                value: row.min_obstacle_clearance,
+                t: row.t,
+            };
         }
         let inside = row.center_distance <= self.target_radius;
         if inside && m.success_time.is_none() {
@@ -174,12 +183,19 @@ mod tests {
         for k in 0..1000 {
             acc.observe(k, &row(k as f64 * tc, 0.0, 1.0));
         }
-        assert_eq!((acc.metrics.stall_time, acc.metrics.success_time), (None, Some(0.0)));
+        assert_eq!(
+            (acc.metrics.stall_time, acc.metrics.success_time),
+            (None, Some(0.0))
+        );
     }
 
     #[test]
     fn pair_distance_and_center() {
-        let xs = [Vec2::new(0.0, 0.0), Vec2::new(3.0, 4.0), Vec2::new(0.0, 1.0)];
+        let xs = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(3.0, 4.0),
+            Vec2::new(0.0, 1.0),
+        ];
         assert_eq!(min_pair_distance(&xs), 1.0);
         assert_eq!(center(&xs), Vec2::new(1.0, 5.0 / 3.0));
         assert_eq!(min_pair_distance(&xs[..1]), f64::INFINITY);

@@ -118,7 +118,9 @@ impl Obstacle {
                 if vertices.iter().any(|v| !v.is_finite()) {
                     return Err(ObstacleError::NonFinite);
                 }
-                let area2: f64 = (0..n).map(|k| vertices[k].cross(vertices[(k + 1) % n])).sum();
+                let area2: f64 = (0..n)
+                    .map(|k| vertices[k].cross(vertices[(k + 1) % n]))
+                    .sum();
                 if area2 < 0.0 {
                     vertices.reverse();
                 }
@@ -161,17 +163,27 @@ impl Obstacle {
                     None => SurfacePoint {
                         point: p,
                         distance: 0.0,
-                        normal: (*b - *a).perp().try_unit(0.0).unwrap_or(Vec2::new(1.0, 0.0)),
+                        normal: (*b - *a)
+                            .perp()
+                            .try_unit(0.0)
+                            .unwrap_or(Vec2::new(1.0, 0.0)),
                         inv_rho: 0.0,
                     },
                 }
             }
-            Obstacle::Rect { min, max } => {
-                let v = [*min, Vec2::new(max.x, min.y), *max, Vec2::new(min.x, max.y)];
-                polygon_nearest(x, &v)
-            }
+            Obstacle::Rect { min, max } => rect_nearest(x, *min, *max),
             Obstacle::Polygon { vertices } => polygon_nearest(x, vertices),
         }
+    }
+
+    /// A lower bound of the distance from `x` to the obstacle: the distance to its bounding
+    /// box (0 inside the box). Cheap, for culling.
+    #[inline]
+    pub fn distance_lower_bound(&self, x: Vec2) -> f64 {
+        let (lo, hi) = self.bounds();
+        let dx = (lo.x - x.x).max(x.x - hi.x).max(0.0);
+        let dy = (lo.y - x.y).max(x.y - hi.y).max(0.0);
+        (dx * dx + dy * dy).sqrt()
     }
 
     /// Axis-aligned bounding box `(min, max)`.
@@ -222,6 +234,42 @@ fn nearest_on_segment(x: Vec2, a: Vec2, b: Vec2) -> (Vec2, bool) {
     }
 }
 
+/// Signed distance query for an axis-aligned rectangle.
+fn rect_nearest(x: Vec2, min: Vec2, max: Vec2) -> SurfacePoint {
+    let c = Vec2::new(x.x.clamp(min.x, max.x), x.y.clamp(min.y, max.y));
+    if c != x {
+        // Outside: the clamped point is the nearest; a corner when both coordinates clamp.
+        let r = x - c;
+        let d = r.norm();
+        let corner = c.x != x.x && c.y != x.y;
+        return SurfacePoint {
+            point: c,
+            distance: d,
+            normal: r / d,
+            inv_rho: if corner { 1.0 / d } else { 0.0 },
+        };
+    }
+    // Inside (or on the boundary): the nearest face, in the order left, right, bottom, top.
+    let faces = [
+        (x.x - min.x, Vec2::new(-1.0, 0.0), Vec2::new(min.x, x.y)),
+        (max.x - x.x, Vec2::new(1.0, 0.0), Vec2::new(max.x, x.y)),
+        (x.y - min.y, Vec2::new(0.0, -1.0), Vec2::new(x.x, min.y)),
+        (max.y - x.y, Vec2::new(0.0, 1.0), Vec2::new(x.x, max.y)),
+    ];
+    let mut best = faces[0];
+    for f in &faces[1..] {
+        if f.0 < best.0 {
+            best = *f;
+        }
+    }
+    SurfacePoint {
+        point: best.2,
+        distance: -best.0,
+        normal: best.1,
+        inv_rho: 0.0,
+    }
+}
+
 /// Signed distance query for a convex counter-clockwise polygon.
 fn polygon_nearest(x: Vec2, v: &[Vec2]) -> SurfacePoint {
     let n = v.len();
@@ -243,7 +291,12 @@ fn polygon_nearest(x: Vec2, v: &[Vec2]) -> SurfacePoint {
     let edge = v[(k + 1) % n] - v[k];
     let outward = Vec2::new(edge.y, -edge.x) / edge.norm();
     if inside {
-        SurfacePoint { point: p, distance: -d, normal: outward, inv_rho: 0.0 }
+        SurfacePoint {
+            point: p,
+            distance: -d,
+            normal: outward,
+            inv_rho: 0.0,
+        }
     } else {
         let normal = (x - p).try_unit(0.0).unwrap_or(outward);
         SurfacePoint {
@@ -265,7 +318,10 @@ mod tests {
 
     #[test]
     fn rect_faces_corners_and_inside() {
-        let r = Obstacle::Rect { min: Vec2::new(0.0, 0.0), max: Vec2::new(2.0, 1.0) };
+        let r = Obstacle::Rect {
+            min: Vec2::new(0.0, 0.0),
+            max: Vec2::new(2.0, 1.0),
+        };
         let s = r.nearest(Vec2::new(1.0, 3.0));
         assert_eq!(s.point, Vec2::new(1.0, 1.0));
         assert!(close(s.distance, 2.0) && s.normal == Vec2::new(0.0, 1.0) && s.inv_rho == 0.0);
@@ -277,12 +333,41 @@ mod tests {
         assert!(close(s.distance, -0.1) && s.normal == Vec2::new(1.0, 0.0));
     }
 
+    /// The rectangle fast path agrees with the general polygon query.
+    #[test]
+    fn rect_matches_polygon() {
+        let (min, max) = (Vec2::new(-1.0, 0.5), Vec2::new(2.0, 1.5));
+        let poly = [min, Vec2::new(max.x, min.y), max, Vec2::new(min.x, max.y)];
+        for k in 0..400 {
+            let x = Vec2::new(
+                -3.0 + 0.0137 * k as f64 * 7.0 % 7.0,
+                -1.5 + (k as f64 * 0.731) % 4.5,
+            );
+            let (a, b) = (rect_nearest(x, min, max), polygon_nearest(x, &poly));
+            assert!(
+                (a.distance - b.distance).abs() < 1e-12,
+                "{x:?}: {a:?} {b:?}"
+            );
+            assert!(
+                (a.point - b.point).norm() < 1e-12 && (a.normal - b.normal).norm() < 1e-12,
+                "{x:?}"
+            );
+            assert!((a.inv_rho - b.inv_rho).abs() < 1e-9, "{x:?}");
+        }
+    }
+
     #[test]
     fn circle_and_segment() {
-        let c = Obstacle::Circle { center: Vec2::new(1.0, 1.0), radius: 0.5 };
+        let c = Obstacle::Circle {
+            center: Vec2::new(1.0, 1.0),
+            radius: 0.5,
+        };
         let s = c.nearest(Vec2::new(1.0, 3.0));
         assert!(close(s.distance, 1.5) && close(s.inv_rho, 0.5) && s.normal == Vec2::new(0.0, 1.0));
-        let w = Obstacle::Segment { a: Vec2::new(0.0, 0.0), b: Vec2::new(0.0, 4.0) };
+        let w = Obstacle::Segment {
+            a: Vec2::new(0.0, 0.0),
+            b: Vec2::new(0.0, 4.0),
+        };
         let s = w.nearest(Vec2::new(-1.0, 2.0));
         assert!(close(s.distance, 1.0) && s.normal == Vec2::new(-1.0, 0.0) && s.inv_rho == 0.0);
         let s = w.nearest(Vec2::new(0.0, 6.0));
@@ -292,7 +377,11 @@ mod tests {
     #[test]
     fn polygon_is_normalized_and_checked() {
         let cw = Obstacle::Polygon {
-            vertices: vec![Vec2::new(0.0, 0.0), Vec2::new(0.0, 1.0), Vec2::new(1.0, 0.0)],
+            vertices: vec![
+                Vec2::new(0.0, 0.0),
+                Vec2::new(0.0, 1.0),
+                Vec2::new(1.0, 0.0),
+            ],
         };
         let p = cw.validated().unwrap();
         let s = p.nearest(Vec2::new(-1.0, 0.5));
@@ -306,18 +395,39 @@ mod tests {
             ],
         };
         assert!(matches!(bad.validated(), Err(ObstacleError::NotConvex(_))));
-        assert!(Obstacle::Circle { center: Vec2::ZERO, radius: 0.0 }.validated().is_err());
+        assert!(
+            Obstacle::Circle {
+                center: Vec2::ZERO,
+                radius: 0.0
+            }
+            .validated()
+            .is_err()
+        );
     }
 
     /// The gradient and curvature reported agree with finite differences of the distance.
     #[test]
     fn gradient_and_curvature_match_finite_differences() {
         let shapes = [
-            Obstacle::Rect { min: Vec2::new(0.0, 0.0), max: Vec2::new(2.0, 1.0) },
-            Obstacle::Circle { center: Vec2::new(1.0, 1.0), radius: 0.7 },
-            Obstacle::Segment { a: Vec2::new(-1.0, 0.0), b: Vec2::new(1.0, 0.5) },
+            Obstacle::Rect {
+                min: Vec2::new(0.0, 0.0),
+                max: Vec2::new(2.0, 1.0),
+            },
+            Obstacle::Circle {
+                center: Vec2::new(1.0, 1.0),
+                radius: 0.7,
+            },
+            Obstacle::Segment {
+                a: Vec2::new(-1.0, 0.0),
+                b: Vec2::new(1.0, 0.5),
+            },
         ];
-        let pts = [Vec2::new(3.1, 2.3), Vec2::new(1.2, -0.9), Vec2::new(-0.8, 1.7), Vec2::new(2.6, 0.4)];
+        let pts = [
+            Vec2::new(3.1, 2.3),
+            Vec2::new(1.2, -0.9),
+            Vec2::new(-0.8, 1.7),
+            Vec2::new(2.6, 0.4),
+        ];
         let h = 1e-5;
         for o in &shapes {
             for &x in &pts {
@@ -325,12 +435,19 @@ mod tests {
                 let d = |p: Vec2| o.nearest(p).distance;
                 let gx = (d(x + Vec2::new(h, 0.0)) - d(x - Vec2::new(h, 0.0))) / (2.0 * h);
                 let gy = (d(x + Vec2::new(0.0, h)) - d(x - Vec2::new(0.0, h))) / (2.0 * h);
-                assert!((gx - s.normal.x).abs() < 1e-6 && (gy - s.normal.y).abs() < 1e-6, "{o:?} {x:?}");
+                assert!(
+                    (gx - s.normal.x).abs() < 1e-6 && (gy - s.normal.y).abs() < 1e-6,
+                    "{o:?} {x:?}"
+                );
                 // Second derivative along the tangent t = perp(n): tᵀ H t = 1/ρ.
                 let t = s.normal.perp();
                 let h2 = 1e-4;
                 let dtt = (d(x + t * h2) - 2.0 * d(x) + d(x - t * h2)) / (h2 * h2);
-                assert!((dtt - s.inv_rho).abs() < 1e-4, "{o:?} {x:?}: {dtt} vs {}", s.inv_rho);
+                assert!(
+                    (dtt - s.inv_rho).abs() < 1e-4,
+                    "{o:?} {x:?}: {dtt} vs {}",
+                    s.inv_rho
+                );
             }
         }
     }

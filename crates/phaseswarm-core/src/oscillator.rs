@@ -30,8 +30,15 @@ pub fn phase_rate(own_phase: f64, omega: f64, kappa: f64, neighbors: &[NeighborO
 /// `θ_li ∈ [−π, π]` is the signed angle from the leader's direction of movement `heading` to
 /// `x_i − x_l` (`follower_from_leader`). Only `|θ_li|` enters, so the sign convention is moot.
 #[inline]
-pub fn observed_leader_phase(leader_phase: f64, c: f64, heading: Vec2, follower_from_leader: Vec2) -> f64 {
-    let theta = heading.cross(follower_from_leader).atan2(heading.dot(follower_from_leader));
+pub fn observed_leader_phase(
+    leader_phase: f64,
+    c: f64,
+    heading: Vec2,
+    follower_from_leader: Vec2,
+) -> f64 {
+    let theta = heading
+        .cross(follower_from_leader)
+        .atan2(heading.dot(follower_from_leader));
     leader_phase + c * theta.abs()
 }
 
@@ -41,7 +48,12 @@ mod tests {
     use std::f64::consts::PI;
 
     fn nb(phase: f64) -> NeighborObs {
-        NeighborObs { rel_position: Vec2::new(1.0, 0.0), rel_velocity: Vec2::ZERO, phase, role: Role::Follower }
+        NeighborObs {
+            rel_position: Vec2::new(1.0, 0.0),
+            rel_velocity: Vec2::ZERO,
+            phase,
+            role: Role::Follower,
+        }
     }
 
     #[test]
@@ -58,9 +70,15 @@ mod tests {
         assert_eq!(natural_frequency(Role::Follower, &p), 0.4);
         let h = Vec2::new(1.0, 0.0);
         assert_eq!(observed_leader_phase(2.0, 0.3, h, Vec2::new(1.0, 0.0)), 2.0);
-        assert!((observed_leader_phase(2.0, 0.3, h, Vec2::new(-1.0, 0.0)) - (2.0 + 0.3 * PI)).abs() < 1e-15);
+        assert!(
+            (observed_leader_phase(2.0, 0.3, h, Vec2::new(-1.0, 0.0)) - (2.0 + 0.3 * PI)).abs()
+                < 1e-15
+        );
         let side = observed_leader_phase(2.0, 0.3, h, Vec2::new(0.0, -3.0));
         assert!((side - (2.0 + 0.3 * PI / 2.0)).abs() < 1e-15);
-        assert_eq!(side, observed_leader_phase(2.0, 0.3, h, Vec2::new(0.0, 3.0)));
+        assert_eq!(
+            side,
+            observed_leader_phase(2.0, 0.3, h, Vec2::new(0.0, 3.0))
+        );
     }
 }

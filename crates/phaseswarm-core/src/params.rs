@@ -161,14 +161,23 @@ pub enum ParamError {
         expected: &'static str,
     },
     /// Two parameters are inconsistent.
-    #[error("{0}")]
-    Inconsistent(String),
+    #[error("{reason}")]
+    Inconsistent {
+        /// The parameter reported (the one that would usually be changed).
+        name: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
 }
 
 impl ModelParams {
     /// Comma-separated list of all parameter names.
     pub fn known_names() -> String {
-        Self::INFO.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
+        Self::INFO
+            .iter()
+            .map(|p| p.name)
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 
     /// The table entry for `name`.
@@ -206,16 +215,22 @@ impl ModelParams {
             }
         }
         if self.safety_distance >= self.visible_range {
-            return Err(ParamError::Inconsistent(format!(
-                "r_s = {} must be smaller than r_v = {}: a robot must see a neighbour before it reaches the safety distance",
-                self.safety_distance, self.visible_range
-            )));
+            return Err(ParamError::Inconsistent {
+                name: "r_s",
+                reason: format!(
+                    "r_s = {} must be smaller than r_v = {}: a robot must see a neighbour before it reaches the safety distance",
+                    self.safety_distance, self.visible_range
+                ),
+            });
         }
         if self.obstacle_safety_distance >= self.visible_range {
-            return Err(ParamError::Inconsistent(format!(
-                "r_so = {} must be smaller than r_v = {}: a robot must see an obstacle before it reaches the safety distance",
-                self.obstacle_safety_distance, self.visible_range
-            )));
+            return Err(ParamError::Inconsistent {
+                name: "r_so",
+                reason: format!(
+                    "r_so = {} must be smaller than r_v = {}: a robot must see an obstacle before it reaches the safety distance",
+                    self.obstacle_safety_distance, self.visible_range
+                ),
+            });
         }
         Ok(())
     }
@@ -235,14 +250,30 @@ mod tests {
     fn defaults_are_table_1() {
         let p = ModelParams::default();
         assert_eq!(
-            (p.mass, p.damping, p.visible_range, p.k_f, p.standard_distance, p.k_p),
+            (
+                p.mass,
+                p.damping,
+                p.visible_range,
+                p.k_f,
+                p.standard_distance,
+                p.k_p
+            ),
             (1.0, 20.0, 1.5, 40.0, 1.0, 4.0)
         );
         assert_eq!(
-            (p.k_o, p.avoid_distance, p.safety_distance, p.obstacle_safety_distance, p.gamma),
+            (
+                p.k_o,
+                p.avoid_distance,
+                p.safety_distance,
+                p.obstacle_safety_distance,
+                p.gamma
+            ),
             (40.0, 0.5, 0.8, 0.4, 4.0)
         );
-        assert_eq!((p.omega_0, p.omega_l, p.kappa, p.phase_shift), (0.4, 0.04, 11.5, 0.3));
+        assert_eq!(
+            (p.omega_0, p.omega_l, p.kappa, p.phase_shift),
+            (0.4, 0.04, 11.5, 0.3)
+        );
         assert_eq!(p.control_period, 0.02);
         p.validate().unwrap();
     }
@@ -254,9 +285,15 @@ mod tests {
         assert_eq!(p.kappa, 3.0);
         assert_eq!(p.get("kappa"), Some(3.0));
         let e = p.set("r_s", -1.0).unwrap_err();
-        assert_eq!(e.to_string(), "parameter `r_s` = -1 is invalid: expected a finite number > 0");
+        assert_eq!(
+            e.to_string(),
+            "parameter `r_s` = -1 is invalid: expected a finite number > 0"
+        );
         let e = p.set("nope", 1.0).unwrap_err();
-        assert!(e.to_string().starts_with("unknown parameter `nope` (known: tc, m, k_d,"));
+        assert!(
+            e.to_string()
+                .starts_with("unknown parameter `nope` (known: tc, m, k_d,")
+        );
         assert!(p.set("c", f64::NAN).is_err());
     }
 }

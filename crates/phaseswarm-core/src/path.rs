@@ -28,7 +28,10 @@ impl Path {
             s += w[0].distance(w[1]);
             cumulative.push(s);
         }
-        Path { points: points.to_vec(), cumulative }
+        Path {
+            points: points.to_vec(),
+            cumulative,
+        }
     }
 
     /// Total arc length.
@@ -52,7 +55,11 @@ impl Path {
         for (k, w) in self.points.windows(2).enumerate() {
             let ab = w[1] - w[0];
             let len2 = ab.norm_sq();
-            let t = if len2 > 0.0 { ((x - w[0]).dot(ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
+            let t = if len2 > 0.0 {
+                ((x - w[0]).dot(ab) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             let d2 = (w[0] + ab * t - x).norm_sq();
             if d2 < best.0 {
                 best = (d2, self.cumulative[k] + t * len2.sqrt());
@@ -69,7 +76,11 @@ impl Path {
         for k in 1..self.points.len() {
             if s <= self.cumulative[k] {
                 let seg = self.cumulative[k] - self.cumulative[k - 1];
-                let t = if seg > 0.0 { (s - self.cumulative[k - 1]) / seg } else { 1.0 };
+                let t = if seg > 0.0 {
+                    (s - self.cumulative[k - 1]) / seg
+                } else {
+                    1.0
+                };
                 return self.points[k - 1] + (self.points[k] - self.points[k - 1]) * t;
             }
         }
@@ -106,9 +117,16 @@ impl PathFollower {
     pub fn trace(&self, x: Vec2, progress: f64, damping: f64) -> Trace {
         let s = progress.max(self.path.nearest_arc_length(x));
         let p = self.path.point_at(s + self.lookahead);
-        let v_cmd = self.cruise_speed * (x.distance(self.path.end()) / self.slowdown_radius).min(1.0);
-        let force = (p - x).try_unit(1e-12).map_or(Vec2::ZERO, |dir| dir * (damping * v_cmd));
-        Trace { force, progress: s, lookahead_point: p }
+        let v_cmd =
+            self.cruise_speed * (x.distance(self.path.end()) / self.slowdown_radius).min(1.0);
+        let force = (p - x)
+            .try_unit(1e-12)
+            .map_or(Vec2::ZERO, |dir| dir * (damping * v_cmd));
+        Trace {
+            force,
+            progress: s,
+            lookahead_point: p,
+        }
     }
 }
 
@@ -117,7 +135,12 @@ mod tests {
     use super::*;
 
     fn path() -> Path {
-        Path::new(&[Vec2::new(5.0, 8.0), Vec2::new(6.5, 8.0), Vec2::new(9.5, 8.0), Vec2::new(12.0, 8.0)])
+        Path::new(&[
+            Vec2::new(5.0, 8.0),
+            Vec2::new(6.5, 8.0),
+            Vec2::new(9.5, 8.0),
+            Vec2::new(12.0, 8.0),
+        ])
     }
 
     #[test]
@@ -132,7 +155,12 @@ mod tests {
 
     #[test]
     fn trace_cruises_then_slows_and_never_goes_back() {
-        let f = PathFollower { path: path(), cruise_speed: 0.1, lookahead: 0.5, slowdown_radius: 1.0 };
+        let f = PathFollower {
+            path: path(),
+            cruise_speed: 0.1,
+            lookahead: 0.5,
+            slowdown_radius: 1.0,
+        };
         let t = f.trace(Vec2::new(5.0, 8.0), 0.0, 20.0);
         assert_eq!(t.force, Vec2::new(2.0, 0.0)); // η v = 20 · 0.1
         assert_eq!(t.lookahead_point, Vec2::new(5.5, 8.0));

@@ -83,10 +83,16 @@ fn normalized(row: &HalfPlane) -> Option<(Vec2, f64)> {
 }
 
 /// Project `u_hat` onto `{u : n_k · u ≤ c_k + slack}`; `None` if that set is empty.
+///
+/// Only a violated row is normalized; the earlier rows enter the 1-D problem through ratios,
+/// which do not depend on their scale (their norm is taken only when `slack ≠ 0` or in the
+/// rare parallel case).
 fn project_with_slack(u_hat: Vec2, rows: &[HalfPlane], slack: f64) -> Option<Vec2> {
     let mut u = u_hat;
     for (k, row) in rows.iter().enumerate() {
-        let Some((nk, ck)) = normalized(row) else { continue };
+        let Some((nk, ck)) = normalized(row) else {
+            continue;
+        };
         let ck = ck + slack;
         if nk.dot(u) <= ck {
             continue;
@@ -96,11 +102,20 @@ fn project_with_slack(u_hat: Vec2, rows: &[HalfPlane], slack: f64) -> Option<Vec
         let d = nk.perp();
         let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
         for prev in &rows[..k] {
-            let Some((nj, cj)) = normalized(prev) else { continue };
-            let denom = nj.dot(d);
-            let num = cj + slack - nj.dot(p0);
-            if denom.abs() <= PARALLEL {
-                if num < -FEAS_TOL {
+            let norm_sq = prev.a.norm_sq();
+            if norm_sq <= ZERO_NORMAL * ZERO_NORMAL {
+                continue;
+            }
+            // Row j in the line's parameter: (a_j · d) s ≤ b_j + slack ‖a_j‖ − a_j · p0.
+            let denom = prev.a.dot(d);
+            let offset = if slack == 0.0 {
+                0.0
+            } else {
+                slack * norm_sq.sqrt()
+            };
+            let num = prev.b + offset - prev.a.dot(p0);
+            if denom * denom <= PARALLEL * PARALLEL * norm_sq {
+                if num < -FEAS_TOL * norm_sq.sqrt() {
                     return None;
                 }
                 continue;
@@ -132,14 +147,20 @@ pub fn min_relaxation(rows: &[HalfPlane]) -> f64 {
     let mut best = f64::NEG_INFINITY;
     let n = rows.len();
     for i in 0..n {
-        let Some((ni, ci)) = normalized(&rows[i]) else { continue };
+        let Some((ni, ci)) = normalized(&rows[i]) else {
+            continue;
+        };
         for j in (i + 1)..n {
-            let Some((nj, cj)) = normalized(&rows[j]) else { continue };
+            let Some((nj, cj)) = normalized(&rows[j]) else {
+                continue;
+            };
             if ni.cross(nj).abs() <= PARALLEL && ni.dot(nj) < 0.0 {
                 best = best.max(-0.5 * (ci + cj));
             }
             for row_k in &rows[(j + 1)..] {
-                let Some((nk, ck)) = normalized(row_k) else { continue };
+                let Some((nk, ck)) = normalized(row_k) else {
+                    continue;
+                };
                 let (wi, wj, wk) = (nj.cross(nk), nk.cross(ni), ni.cross(nj));
                 let total = wi + wj + wk;
                 if total.abs() <= PARALLEL {
@@ -159,13 +180,21 @@ pub fn min_relaxation(rows: &[HalfPlane]) -> f64 {
 /// common point, the point nearest `u_hat` satisfying every row relaxed by the smallest `t*`.
 pub fn solve(u_hat: Vec2, rows: &[HalfPlane]) -> QpSolution {
     if let Some(u) = project_with_slack(u_hat, rows, 0.0) {
-        return QpSolution { u, status: QpStatus::Solved, relaxation: 0.0 };
+        return QpSolution {
+            u,
+            status: QpStatus::Solved,
+            relaxation: 0.0,
+        };
     }
     let t_star = min_relaxation(rows).max(0.0);
     let mut margin = RELAX_MARGIN * (1.0 + t_star);
     loop {
         if let Some(u) = project_with_slack(u_hat, rows, t_star + margin) {
-            return QpSolution { u, status: QpStatus::Relaxed, relaxation: t_star };
+            return QpSolution {
+                u,
+                status: QpStatus::Relaxed,
+                relaxation: t_star,
+            };
         }
         // Only reached when rounding made the relaxed set look empty; widen and retry.
         margin *= 10.0;
@@ -198,7 +227,10 @@ mod tests {
     #[test]
     fn opposite_rows_are_relaxed_by_half_the_gap() {
         // u_x <= -1 and u_x >= 1: t* = 1, u_x = 0.
-        let s = solve(Vec2::new(5.0, 2.0), &[hp(1.0, 0.0, -1.0), hp(-1.0, 0.0, -1.0)]);
+        let s = solve(
+            Vec2::new(5.0, 2.0),
+            &[hp(1.0, 0.0, -1.0), hp(-1.0, 0.0, -1.0)],
+        );
         assert_eq!(s.status, QpStatus::Relaxed);
         assert!((s.relaxation - 1.0).abs() < 1e-12);
         assert!(s.u.x.abs() < 1e-8 && (s.u.y - 2.0).abs() < 1e-12);

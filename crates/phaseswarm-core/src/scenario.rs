@@ -29,10 +29,15 @@ pub enum Method {
 
 impl Method {
     /// All methods, in a stable order.
-    pub const ALL: [Method; 4] = [Method::Forces, Method::Cbf, Method::CbfCos, Method::CbfPerturb];
+    pub const ALL: [Method; 4] = [
+        Method::Forces,
+        Method::Cbf,
+        Method::CbfCos,
+        Method::CbfPerturb,
+    ];
 
     /// The name used in files and on the command line.
-    pub fn name(self) -> &'static str {
+    pub const fn name(self) -> &'static str {
         match self {
             Method::Forces => "forces",
             Method::Cbf => "cbf",
@@ -72,8 +77,14 @@ pub enum Integrator {
 }
 
 impl Integrator {
+    /// All integrators.
+    pub const ALL: [Integrator; 2] = [Integrator::Zoh, Integrator::Euler];
+    /// Parse a name as written by [`Integrator::name`].
+    pub fn from_name(s: &str) -> Option<Integrator> {
+        Integrator::ALL.into_iter().find(|m| m.name() == s)
+    }
     /// The name used in files and on the command line.
-    pub fn name(self) -> &'static str {
+    pub const fn name(self) -> &'static str {
         match self {
             Integrator::Zoh => "zoh",
             Integrator::Euler => "euler",
@@ -95,8 +106,14 @@ pub enum ObstacleCbf {
 }
 
 impl ObstacleCbf {
+    /// All readings.
+    pub const ALL: [ObstacleCbf; 2] = [ObstacleCbf::Surface, ObstacleCbf::FixedPoint];
+    /// Parse a name as written by [`ObstacleCbf::name`].
+    pub fn from_name(s: &str) -> Option<ObstacleCbf> {
+        ObstacleCbf::ALL.into_iter().find(|m| m.name() == s)
+    }
     /// The name used in files and on the command line.
-    pub fn name(self) -> &'static str {
+    pub const fn name(self) -> &'static str {
         match self {
             ObstacleCbf::Surface => "surface",
             ObstacleCbf::FixedPoint => "fixed-point",
@@ -154,7 +171,10 @@ pub struct ValidationError {
 impl ValidationError {
     /// An error at `key`.
     pub fn new(key: impl Into<String>, reason: impl Into<String>) -> Self {
-        ValidationError { key: key.into(), reason: reason.into() }
+        ValidationError {
+            key: key.into(),
+            reason: reason.into(),
+        }
     }
 }
 
@@ -162,7 +182,10 @@ fn positive(key: &str, v: f64) -> Result<(), ValidationError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(ValidationError::new(key, format!("must be a finite number > 0, got {v}")))
+        Err(ValidationError::new(
+            key,
+            format!("must be a finite number > 0, got {v}"),
+        ))
     }
 }
 
@@ -177,6 +200,7 @@ impl Scenario {
         self.params.validate().map_err(|e| {
             let key = match &e {
                 crate::params::ParamError::OutOfRange { name, .. } => format!("params.{name}"),
+                crate::params::ParamError::Inconsistent { name, .. } => format!("params.{name}"),
                 _ => "params".to_string(),
             };
             ValidationError::new(key, e.to_string())
@@ -184,43 +208,75 @@ impl Scenario {
         let p = &self.params;
         let (lo, hi) = self.field;
         if !(lo.is_finite() && hi.is_finite() && lo.x < hi.x && lo.y < hi.y) {
-            return Err(ValidationError::new("field", "needs min < max in both coordinates"));
+            return Err(ValidationError::new(
+                "field",
+                "needs min < max in both coordinates",
+            ));
         }
         if self.robots.is_empty() {
-            return Err(ValidationError::new("robots", "at least one robot is needed"));
+            return Err(ValidationError::new(
+                "robots",
+                "at least one robot is needed",
+            ));
         }
         if self.leader >= self.robots.len() {
             return Err(ValidationError::new(
                 "leader.index",
-                format!("is {} but there are only {} robots (indices 0..{})", self.leader, self.robots.len(), self.robots.len() - 1),
+                format!(
+                    "is {} but there are only {} robots (indices 0..{})",
+                    self.leader,
+                    self.robots.len(),
+                    self.robots.len() - 1
+                ),
             ));
         }
         if self.waypoints.len() < 2 {
-            return Err(ValidationError::new("leader.waypoints", format!("needs at least 2 points, got {}", self.waypoints.len())));
+            return Err(ValidationError::new(
+                "leader.waypoints",
+                format!("needs at least 2 points, got {}", self.waypoints.len()),
+            ));
         }
         for (k, w) in self.waypoints.iter().enumerate() {
             if !w.is_finite() {
-                return Err(ValidationError::new(format!("leader.waypoints[{k}]"), "coordinates must be finite"));
+                return Err(ValidationError::new(
+                    format!("leader.waypoints[{k}]"),
+                    "coordinates must be finite",
+                ));
             }
         }
         if self.waypoints.windows(2).all(|w| w[0] == w[1]) {
-            return Err(ValidationError::new("leader.waypoints", "the path has zero length"));
+            return Err(ValidationError::new(
+                "leader.waypoints",
+                "the path has zero length",
+            ));
         }
         positive("leader.cruise_speed", self.cruise_speed)?;
         positive("target.radius", self.target_radius)?;
         if !self.target.is_finite() {
-            return Err(ValidationError::new("target.point", "coordinates must be finite"));
+            return Err(ValidationError::new(
+                "target.point",
+                "coordinates must be finite",
+            ));
         }
         positive("duration", self.duration)?;
         if self.steps() == 0 {
-            return Err(ValidationError::new("duration", format!("{} s is shorter than one control period", self.duration)));
+            return Err(ValidationError::new(
+                "duration",
+                format!("{} s is shorter than one control period", self.duration),
+            ));
         }
         if self.output_every == 0 {
-            return Err(ValidationError::new("output.every", "must be at least 1 step"));
+            return Err(ValidationError::new(
+                "output.every",
+                "must be at least 1 step",
+            ));
         }
         for (k, x) in self.robots.iter().enumerate() {
             if !x.is_finite() {
-                return Err(ValidationError::new(format!("robots.positions[{k}]"), "coordinates must be finite"));
+                return Err(ValidationError::new(
+                    format!("robots.positions[{k}]"),
+                    "coordinates must be finite",
+                ));
             }
         }
         for (i, xi) in self.robots.iter().enumerate() {
@@ -229,17 +285,28 @@ impl Scenario {
                 if d < p.safety_distance {
                     return Err(ValidationError::new(
                         format!("robots.positions[{j}]"),
-                        format!("is {d:.4} m from robot {i}, closer than the safety distance r_s = {}", p.safety_distance),
+                        format!(
+                            "is {d:.4} m from robot {i}, closer than the safety distance r_s = {}",
+                            p.safety_distance
+                        ),
                     ));
                 }
             }
             for (k, o) in self.obstacles.iter().enumerate() {
                 let d = o.nearest(*xi).distance;
                 if d < p.obstacle_safety_distance {
-                    let what = if d < 0.0 { "inside".to_string() } else { format!("{d:.4} m from") };
+                    let what = if d < 0.0 {
+                        "inside".to_string()
+                    } else {
+                        format!("{d:.4} m from")
+                    };
                     return Err(ValidationError::new(
                         format!("robots.positions[{i}]"),
-                        format!("is {what} obstacle {k} ({}), closer than r_so = {}", o.kind(), p.obstacle_safety_distance),
+                        format!(
+                            "is {what} obstacle {k} ({}), closer than r_so = {}",
+                            o.kind(),
+                            p.obstacle_safety_distance
+                        ),
                     ));
                 }
             }
@@ -254,7 +321,10 @@ impl Scenario {
     /// rejected draws.
     pub fn jittered(&self, amplitude: f64, seed: u64) -> Result<Scenario, ValidationError> {
         if !(amplitude.is_finite() && amplitude >= 0.0) {
-            return Err(ValidationError::new("robots.jitter", format!("must be a finite number >= 0, got {amplitude}")));
+            return Err(ValidationError::new(
+                "robots.jitter",
+                format!("must be a finite number >= 0, got {amplitude}"),
+            ));
         }
         let mut out = self.clone();
         out.seed = seed;
@@ -270,19 +340,30 @@ impl Scenario {
                 *x = *base + Vec2::new(uniform(&mut rng, amplitude), uniform(&mut rng, amplitude));
             }
             let pairs_ok = out.robots.iter().enumerate().all(|(i, a)| {
-                out.robots[i + 1..].iter().all(|b| a.distance(*b) >= min_pair)
+                out.robots[i + 1..]
+                    .iter()
+                    .all(|b| a.distance(*b) >= min_pair)
             });
-            let obs_ok = out
-                .robots
-                .iter()
-                .all(|x| self.obstacles.iter().all(|o| o.nearest(*x).distance >= min_obs));
+            let (lo, hi) = self.field;
+            let obs_ok = out.robots.iter().all(|x| {
+                x.x > lo.x
+                    && x.x < hi.x
+                    && x.y > lo.y
+                    && x.y < hi.y
+                    && self
+                        .obstacles
+                        .iter()
+                        .all(|o| o.nearest(*x).distance >= min_obs)
+            });
             if pairs_ok && obs_ok {
                 return Ok(out);
             }
         }
         Err(ValidationError::new(
             "robots.jitter",
-            format!("no jittered layout with amplitude {amplitude} keeps robots {min_pair} m apart and {min_obs} m from obstacles (10,000 draws)"),
+            format!(
+                "no jittered layout with amplitude {amplitude} keeps robots {min_pair:.3} m apart, {min_obs:.3} m from obstacles and inside the field (10,000 draws)"
+            ),
         ))
     }
 }
@@ -306,7 +387,13 @@ pub enum LatticeKind {
 
 /// `count` points of a lattice with `columns` points per row, rows stacked in +y, the first
 /// point at `origin`.
-pub fn lattice(kind: LatticeKind, origin: Vec2, count: usize, columns: usize, spacing: f64) -> Vec<Vec2> {
+pub fn lattice(
+    kind: LatticeKind,
+    origin: Vec2,
+    count: usize,
+    columns: usize,
+    spacing: f64,
+) -> Vec<Vec2> {
     let columns = columns.max(1);
     (0..count)
         .map(|k| {
@@ -315,7 +402,11 @@ pub fn lattice(kind: LatticeKind, origin: Vec2, count: usize, columns: usize, sp
                 LatticeKind::Square => origin + Vec2::new(col as f64, row as f64) * spacing,
                 LatticeKind::Hexagonal => {
                     let shift = if row % 2 == 1 { 0.5 } else { 0.0 };
-                    origin + Vec2::new((col as f64 + shift) * spacing, row as f64 * spacing * 3f64.sqrt() / 2.0)
+                    origin
+                        + Vec2::new(
+                            (col as f64 + shift) * spacing,
+                            row as f64 * spacing * 3f64.sqrt() / 2.0,
+                        )
                 }
             }
         })
@@ -337,14 +428,35 @@ pub fn narrow_passage_with_gap(gap: f64) -> Scenario {
     let (lo, hi) = (v(0.0, 0.0), v(16.0, 16.0));
     let (g0, g1) = (8.0 - gap / 2.0, 8.0 + gap / 2.0);
     let obstacles = vec![
-        Obstacle::Segment { a: v(0.0, 0.0), b: v(16.0, 0.0) },
-        Obstacle::Segment { a: v(16.0, 0.0), b: v(16.0, 16.0) },
-        Obstacle::Segment { a: v(16.0, 16.0), b: v(0.0, 16.0) },
-        Obstacle::Segment { a: v(0.0, 16.0), b: v(0.0, 0.0) },
-        Obstacle::Rect { min: v(7.5, 0.0), max: v(8.5, g0) },
-        Obstacle::Rect { min: v(7.5, g1), max: v(8.5, 16.0) },
+        Obstacle::Segment {
+            a: v(0.0, 0.0),
+            b: v(16.0, 0.0),
+        },
+        Obstacle::Segment {
+            a: v(16.0, 0.0),
+            b: v(16.0, 16.0),
+        },
+        Obstacle::Segment {
+            a: v(16.0, 16.0),
+            b: v(0.0, 16.0),
+        },
+        Obstacle::Segment {
+            a: v(0.0, 16.0),
+            b: v(0.0, 0.0),
+        },
+        Obstacle::Rect {
+            min: v(7.5, 0.0),
+            max: v(8.5, g0),
+        },
+        Obstacle::Rect {
+            min: v(7.5, g1),
+            max: v(8.5, 16.0),
+        },
     ];
-    let robots = NARROW_PASSAGE_ROBOTS.iter().map(|&[x, y]| v(x, y)).collect();
+    let robots = NARROW_PASSAGE_ROBOTS
+        .iter()
+        .map(|&[x, y]| v(x, y))
+        .collect();
     Scenario {
         name: "narrow-passage".into(),
         params: ModelParams::default(),

@@ -44,7 +44,12 @@ pub struct ObstacleObs {
 impl ObstacleObs {
     /// From a surface query made at robot position `x`.
     pub fn from_surface(s: SurfacePoint, x: Vec2) -> Self {
-        ObstacleObs { rel_point: s.point - x, distance: s.distance, normal: s.normal, inv_rho: s.inv_rho }
+        ObstacleObs {
+            rel_point: s.point - x,
+            distance: s.distance,
+            normal: s.normal,
+            inv_rho: s.inv_rho,
+        }
     }
 }
 
@@ -70,9 +75,9 @@ impl Observation {
             a.rel_position
                 .x
                 .total_cmp(&b.rel_position.x)
-                .then(a.rel_position.y.total_cmp(&b.rel_position.y))
-                .then(a.rel_velocity.x.total_cmp(&b.rel_velocity.x))
-                .then(a.rel_velocity.y.total_cmp(&b.rel_velocity.y))
+                .then_with(|| a.rel_position.y.total_cmp(&b.rel_position.y))
+                .then_with(|| a.rel_velocity.x.total_cmp(&b.rel_velocity.x))
+                .then_with(|| a.rel_velocity.y.total_cmp(&b.rel_velocity.y))
         });
     }
 }
@@ -132,20 +137,30 @@ impl SensorModel {
             }
             let is_leader = j == world.leader;
             let phase = match self.phase_shift {
-                Some(c) if is_leader => {
-                    oscillator::observed_leader_phase(world.phases[j], c, world.leader_heading, -rel)
-                }
+                Some(c) if is_leader => oscillator::observed_leader_phase(
+                    world.phases[j],
+                    c,
+                    world.leader_heading,
+                    -rel,
+                ),
                 _ => world.phases[j],
             };
             out.neighbors.push(NeighborObs {
                 rel_position: rel,
                 rel_velocity: world.velocities[j] - vi,
                 phase,
-                role: if is_leader { Role::Leader } else { Role::Follower },
+                role: if is_leader {
+                    Role::Leader
+                } else {
+                    Role::Follower
+                },
             });
         }
         out.canonicalize();
         for o in world.obstacles {
+            if o.distance_lower_bound(xi) > self.visible_range {
+                continue;
+            }
             let s = o.nearest(xi);
             if s.distance <= self.visible_range {
                 out.obstacles.push(ObstacleObs::from_surface(s, xi));

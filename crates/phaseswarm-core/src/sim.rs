@@ -13,9 +13,9 @@ use crate::metrics::{self, MetricsAccumulator, RunMetrics, Termination};
 use crate::path::{Path, PathFollower};
 use crate::qp::HalfPlane;
 use crate::record::{Frame, RobotSample, Role, SeriesRow};
+use crate::scenario::uniform;
 use crate::scenario::{Method, Scenario, ValidationError};
 use crate::sense::{Observation, SensorModel, Snapshot};
-use crate::scenario::uniform;
 use rand_chacha::ChaCha8Rng;
 use rand_core::SeedableRng;
 
@@ -51,7 +51,10 @@ pub struct Recorder {
 impl Recorder {
     /// A recorder that keeps series rows, and frames when `keep_frames`.
     pub fn new(keep_frames: bool) -> Self {
-        Recorder { keep_frames, ..Default::default() }
+        Recorder {
+            keep_frames,
+            ..Default::default()
+        }
     }
 }
 
@@ -87,6 +90,8 @@ pub struct Simulation {
     decisions: Vec<Decision>,
     frame: Frame,
     accumulator: MetricsAccumulator,
+    /// Smallest pair distance² and obstacle clearance seen while sensing, and the step.
+    sensed: Option<(usize, f64, f64)>,
 }
 
 impl Simulation {
@@ -107,7 +112,12 @@ impl Simulation {
             .try_unit(1e-12)
             .or_else(|| (scenario.waypoints[1] - scenario.waypoints[0]).try_unit(0.0))
             .unwrap_or(Vec2::new(1.0, 0.0));
-        let controller = Controller { params: p, method: scenario.method, obstacle_cbf: scenario.obstacle_cbf, leader_path };
+        let controller = Controller {
+            params: p,
+            method: scenario.method,
+            obstacle_cbf: scenario.obstacle_cbf,
+            leader_path,
+        };
         let sensor = SensorModel {
             visible_range: p.visible_range,
             phase_shift: scenario.method.uses_phase_shift().then_some(p.phase_shift),
@@ -134,8 +144,14 @@ impl Simulation {
             observation: Observation::default(),
             rows: Vec::with_capacity(32),
             decisions: vec![zero; n],
-            frame: Frame { step: 0, t: 0.0, leader: scenario.leader, robots: Vec::with_capacity(n) },
+            frame: Frame {
+                step: 0,
+                t: 0.0,
+                leader: scenario.leader,
+                robots: Vec::with_capacity(n),
+            },
             accumulator: MetricsAccumulator::new(scenario.target_radius, p.control_period),
+            sensed: None,
             scenario: scenario.clone(),
         })
     }
@@ -182,7 +198,11 @@ impl Simulation {
     }
 
     fn role(&self, i: usize) -> Role {
-        if i == self.scenario.leader { Role::Leader } else { Role::Follower }
+        if i == self.scenario.leader {
+            Role::Leader
+        } else {
+            Role::Follower
+        }
     }
 
     /// The snapshot robots sense from.
@@ -209,7 +229,11 @@ impl Simulation {
             velocity: self.velocities[i],
             phase: self.phases[i],
             role: self.role(i),
-            progress: if i == self.scenario.leader { self.leader_progress } else { 0.0 },
+            progress: if i == self.scenario.leader {
+                self.leader_progress
+            } else {
+                0.0
+            },
         }
     }
 
@@ -219,11 +243,21 @@ impl Simulation {
         let amplitude = self.scenario.params.perturbation;
         let mut obs = std::mem::take(&mut self.observation);
         let mut rows = std::mem::take(&mut self.rows);
+        let (mut pair_sq, mut clearance) = (f64::INFINITY, f64::INFINITY);
         for i in 0..self.positions.len() {
             self.observe(i, &mut obs);
+            for nb in &obs.neighbors {
+                pair_sq = pair_sq.min(nb.rel_position.norm_sq());
+            }
+            for o in &obs.obstacles {
+                clearance = clearance.min(o.distance);
+            }
             let own = self.own_state(i);
             let noise = if perturb && own.role == Role::Follower {
-                Vec2::new(uniform(&mut self.perturbation_rng, amplitude), uniform(&mut self.perturbation_rng, amplitude))
+                Vec2::new(
+                    uniform(&mut self.perturbation_rng, amplitude),
+                    uniform(&mut self.perturbation_rng, amplitude),
+                )
             } else {
                 Vec2::ZERO
             };
@@ -231,17 +265,26 @@ impl Simulation {
         }
         self.observation = obs;
         self.rows = rows;
+        self.sensed = Some((self.step, pair_sq, clearance));
     }
 
     /// The swarm measures of the current state.
+    ///
+    /// After [`Simulation::decide`] on this state, the smallest pair distance and obstacle
+    /// clearance come from what the robots sensed (exact whenever they are within r_v, since
+    /// robots sense everything within r_v); otherwise they are computed by brute force.
     pub fn measure(&self) -> SeriesRow {
         let n = self.positions.len();
-        let mut clearance = f64::INFINITY;
-        for x in &self.positions {
-            for o in &self.scenario.obstacles {
-                clearance = clearance.min(o.nearest(*x).distance);
-            }
-        }
+        let r_v = self.scenario.params.visible_range;
+        let sensed = self.sensed.filter(|s| s.0 == self.step);
+        let min_pair_distance = match sensed {
+            Some((_, pair_sq, _)) if pair_sq <= r_v * r_v => pair_sq.sqrt(),
+            _ => metrics::min_pair_distance(&self.positions),
+        };
+        let clearance = match sensed {
+            Some((_, _, c)) if c <= r_v => c,
+            _ => self.brute_force_clearance(),
+        };
         let mean_speed = self.velocities.iter().map(|v| v.norm()).sum::<f64>() / n as f64;
         let leader = self.scenario.leader;
         let x_l = self.positions[leader];
@@ -254,12 +297,24 @@ impl Simulation {
             .count();
         SeriesRow {
             t: self.time(),
-            min_pair_distance: metrics::min_pair_distance(&self.positions),
+            min_pair_distance,
             min_obstacle_clearance: clearance,
             center_distance: metrics::center(&self.positions).distance(self.scenario.target),
             mean_speed,
             followers_ahead,
         }
+    }
+
+    fn brute_force_clearance(&self) -> f64 {
+        let mut clearance = f64::INFINITY;
+        for x in &self.positions {
+            for o in &self.scenario.obstacles {
+                if o.distance_lower_bound(*x) < clearance {
+                    clearance = clearance.min(o.nearest(*x).distance);
+                }
+            }
+        }
+        clearance
     }
 
     /// Integrate every robot over one control period with the decided inputs; returns the first
@@ -269,7 +324,9 @@ impl Simulation {
         let mut bad = None;
         for i in 0..self.positions.len() {
             let d = &self.decisions[i];
-            let (x, v) = self.discretization.step(self.positions[i], self.velocities[i], d.input);
+            let (x, v) = self
+                .discretization
+                .step(self.positions[i], self.velocities[i], d.input);
             self.positions[i] = x;
             self.velocities[i] = v;
             self.phases[i] += tc * d.phase_rate;
@@ -327,10 +384,14 @@ impl Simulation {
                 break;
             }
             for d in &self.decisions {
-                self.accumulator.observe_qp(d.qp == crate::record::QpTag::Relaxed, d.relaxation);
+                self.accumulator
+                    .observe_qp(d.qp == crate::record::QpTag::Relaxed, d.relaxation);
             }
             if let Some(robot) = self.apply() {
-                self.accumulator.metrics.termination = Termination::NonFinite { t: self.time(), robot };
+                self.accumulator.metrics.termination = Termination::NonFinite {
+                    t: self.time(),
+                    robot,
+                };
                 break;
             }
         }

@@ -67,7 +67,10 @@ impl Rng {
         unit(self.angle())
     }
     fn point(&mut self, half_width: f64) -> Vec2 {
-        Vec2::new(self.uniform(-half_width, half_width), self.uniform(-half_width, half_width))
+        Vec2::new(
+            self.uniform(-half_width, half_width),
+            self.uniform(-half_width, half_width),
+        )
     }
     fn shuffle<T>(&mut self, v: &mut [T]) {
         for i in (1..v.len()).rev() {
@@ -100,7 +103,13 @@ struct Instance {
 
 impl Instance {
     fn new(u_hat: Vec2, rows: Vec<HalfPlane>) -> Self {
-        Instance { u_hat, rows, expect_u: None, expect_t: None, cond: 1.0 }
+        Instance {
+            u_hat,
+            rows,
+            expect_u: None,
+            expect_t: None,
+            cond: 1.0,
+        }
     }
 }
 
@@ -110,7 +119,11 @@ fn describe(family: &str, index: usize, inst: &Instance) -> String {
         inst.u_hat.x, inst.u_hat.y
     );
     for r in &inst.rows {
-        let _ = writeln!(s, "        HalfPlane::new(Vec2::new({:?}, {:?}), {:?}),", r.a.x, r.a.y, r.b);
+        let _ = writeln!(
+            s,
+            "        HalfPlane::new(Vec2::new({:?}, {:?}), {:?}),",
+            r.a.x, r.a.y, r.b
+        );
     }
     s.push_str("    ];\n");
     if let Some(p) = inst.expect_u {
@@ -215,17 +228,17 @@ fn oracle_qp(u_hat: Vec2, rows: &[(Vec2, f64)]) -> Result<(Vec2, f64), SolverSta
         if status == SolverStatus::Solved {
             return Ok((Vec2::new(solver.solution.x[0], solver.solution.x[1]), tol));
         }
-        if tol == 1e-9 { eprintln!("ALMOST {:?} {:?} x={:?}", u_hat, rows, solver.solution.x); }
+        if status == SolverStatus::AlmostSolved && tol == ORACLE_TOLS[ORACLE_TOLS.len() - 1] {
+            // Typical of relaxed sets that are strips of width ~1e-9: the iterate is still good,
+            // but is compared as if the gap were only 1e-7.
+            return Ok((Vec2::new(solver.solution.x[0], solver.solution.x[1]), 1e-7));
+        }
     }
     Err(status)
 }
 
-/// `min t  s.t.  n_k·u − t ≤ c_k,  |u|∞ ≤ r_box,  t ≥ −t_floor` by clarabel: `(t*, u, tol)`.
-fn oracle_lp(
-    rows: &[(Vec2, f64)],
-    r_box: f64,
-    t_floor: f64,
-) -> Result<(f64, Vec2, f64), SolverStatus> {
+/// `min t  s.t.  n_k·u − t ≤ c_k,  |u|∞ ≤ r_box,  t ≥ −t_floor` by clarabel: `(t*, u)`.
+fn oracle_lp(rows: &[(Vec2, f64)], r_box: f64, t_floor: f64) -> Result<(f64, Vec2), SolverStatus> {
     let m = rows.len() + 5;
     let mut dense = Vec::with_capacity(3 * m);
     let mut b = Vec::with_capacity(m);
@@ -255,7 +268,7 @@ fn oracle_lp(
         status = solver.solution.status;
         if status == SolverStatus::Solved {
             let x = &solver.solution.x;
-            return Ok((x[2], Vec2::new(x[0], x[1]), tol));
+            return Ok((x[2], Vec2::new(x[0], x[1])));
         }
     }
     Err(status)
@@ -293,14 +306,19 @@ fn kkt_residual(r: Vec2, normals: &[Vec2]) -> f64 {
 
 /// `max_k (n_k·u − c_k)` (`-inf` for no rows).
 fn max_violation(rows: &[(Vec2, f64)], u: Vec2) -> f64 {
-    rows.iter().map(|(n, c)| n.dot(u) - c).fold(f64::NEG_INFINITY, f64::max)
+    rows.iter()
+        .map(|(n, c)| n.dot(u) - c)
+        .fold(f64::NEG_INFINITY, f64::max)
 }
 
 /// Stationarity residual of `u` for `min ½‖u − û‖²  s.t.  n_k·u ≤ c_k + slack`, with the rows
 /// within `act_tol` of their boundary taken as active.
 fn stationarity(u_hat: Vec2, u: Vec2, rows: &[(Vec2, f64)], slack: f64, act_tol: f64) -> f64 {
-    let active: Vec<Vec2> =
-        rows.iter().filter(|(n, c)| (n.dot(u) - c - slack).abs() <= act_tol).map(|r| r.0).collect();
+    let active: Vec<Vec2> = rows
+        .iter()
+        .filter(|(n, c)| (n.dot(u) - c - slack).abs() <= act_tol)
+        .map(|r| r.0)
+        .collect();
     kkt_residual(u - u_hat, &active)
 }
 
@@ -357,12 +375,40 @@ impl Stats {
     }
 }
 
+/// `return Err(..)` unless the condition holds; a comparison with a NaN does not hold.
 macro_rules! ensure {
     ($cond:expr, $($fmt:tt)+) => {
-        if !$cond {
+        let holds: bool = $cond;
+        if !holds {
             return Err(format!($($fmt)+));
         }
     };
+}
+
+/// `t*` by clarabel's LP, inside the safety box `|u|∞ ≤ 1e3·scale`; when the LP optimum touches
+/// the box, only if a box 100 times larger gives the same value. `None` (and counted) otherwise.
+fn reference_t(rows: &[(Vec2, f64)], scale: f64, t_floor: f64, st: &mut Stats) -> Option<f64> {
+    let r_box = 1e3 * scale;
+    let on_box = |u: Vec2, r: f64| u.x.abs().max(u.y.abs()) >= 0.5 * r;
+    let result = oracle_lp(rows, r_box, t_floor).and_then(|(t, u)| {
+        if !on_box(u, r_box) {
+            return Ok(Some(t));
+        }
+        oracle_lp(rows, 100.0 * r_box, t_floor)
+            .map(|(t2, _)| ((t2 - t).abs() <= T_ORACLE * scale).then_some(t2))
+    });
+    match result {
+        Ok(Some(t)) => Some(t),
+        Ok(None) => {
+            st.lp_on_box += 1;
+            None
+        }
+        Err(e) => {
+            st.lp_failed += 1;
+            st.note_failure(format!("LP {e:?}"));
+            None
+        }
+    }
 }
 
 /// Run every check on one instance; `Err` describes the first failed one.
@@ -371,8 +417,12 @@ fn check(inst: &Instance, st: &mut Stats) -> Result<(), String> {
     let sol: QpSolution = qp::solve(inst.u_hat, &inst.rows);
     let t_mr = qp::min_relaxation(&inst.rows);
     let rows = normalized(&inst.rows);
-    let raw: Vec<(Vec2, f64)> =
-        inst.rows.iter().filter(|r| r.a.norm() > 0.0).map(|r| (r.a, r.b)).collect();
+    let raw: Vec<(Vec2, f64)> = inst
+        .rows
+        .iter()
+        .filter(|r| r.a.norm() > 0.0)
+        .map(|r| (r.a, r.b))
+        .collect();
     let u = sol.u;
     // Far optima (vertices of nearly parallel rows) are only as accurate as their coordinates.
     let mut scale = 1.0
@@ -401,30 +451,18 @@ fn check(inst: &Instance, st: &mut Stats) -> Result<(), String> {
         ensure!(
             t_mr == f64::NEG_INFINITY,
             "normals do not positively span the plane (largest gap {:e}) but min_relaxation = {t_mr:e}",
-            if rows.is_empty() { 2.0 * PI } else { max_gap(&normals) }
+            if rows.is_empty() {
+                2.0 * PI
+            } else {
+                max_gap(&normals)
+            }
         );
         st.not_spanning += 1;
         t_ref = Some(f64::NEG_INFINITY);
     } else {
         let t_floor = 10.0 * scale;
-        let mut r_box = 1e3 * scale;
-        let mut lp = oracle_lp(&rows, r_box, t_floor);
-        if let Ok((t, u_lp, _)) = lp {
-            if u_lp.x.abs().max(u_lp.y.abs()) >= 0.5 * r_box {
-                // The LP optimum touches the safety box: accept t* only if a larger box keeps it.
-                r_box *= 100.0;
-                lp = match oracle_lp(&rows, r_box, t_floor) {
-                    Ok((t2, u2, tol)) if (t2 - t).abs() <= T_ORACLE * scale => Ok((t2, u2, tol)),
-                    Ok(_) => {
-                        st.lp_on_box += 1;
-                        Err(SolverStatus::Unsolved)
-                    }
-                    Err(e) => Err(e),
-                };
-            }
-        }
-        match lp {
-            Ok((t, _, _)) if t <= -t_floor + T_ORACLE * scale => {
+        match reference_t(&rows, scale, t_floor, st) {
+            Some(t) if t <= -t_floor + T_ORACLE * scale => {
                 st.lp_compared += 1;
                 ensure!(
                     t_mr <= t + T_ORACLE * scale,
@@ -432,7 +470,7 @@ fn check(inst: &Instance, st: &mut Stats) -> Result<(), String> {
                 );
                 t_ref = Some(t);
             }
-            Ok((t, _, _)) => {
+            Some(t) => {
                 st.lp_compared += 1;
                 let err = (t_mr - t).abs();
                 let bound = T_ORACLE * scale * inst.cond;
@@ -443,16 +481,15 @@ fn check(inst: &Instance, st: &mut Stats) -> Result<(), String> {
                 );
                 t_ref = Some(t);
             }
-            Err(SolverStatus::Unsolved) => {}
-            Err(e) => {
-                st.lp_failed += 1;
-                st.note_failure(format!("LP {e:?}"));
-            }
+            None => {}
         }
     }
     if let Some(t) = t_ref {
         if t > BAND * scale {
-            ensure!(sol.status == QpStatus::Relaxed, "clarabel t* = {t:e} > 0 (infeasible) but {sol:?}");
+            ensure!(
+                sol.status == QpStatus::Relaxed,
+                "clarabel t* = {t:e} > 0 (infeasible) but {sol:?}"
+            );
             let err = (sol.relaxation - t).abs();
             ensure!(
                 err <= T_ORACLE * scale * inst.cond,
@@ -460,10 +497,28 @@ fn check(inst: &Instance, st: &mut Stats) -> Result<(), String> {
                 sol.relaxation
             );
         } else if t < -BAND * scale {
-            ensure!(sol.status == QpStatus::Solved, "clarabel t* = {t:e} < 0 (feasible) but {sol:?}");
+            ensure!(
+                sol.status == QpStatus::Solved,
+                "clarabel t* = {t:e} < 0 (feasible) but {sol:?}"
+            );
         } else {
             st.in_band += 1;
         }
+    }
+
+    // The optimum is unique: the row order must not matter (beyond rounding).
+    if t_ref.is_some_and(|t| t.abs() > BAND * scale) {
+        let reversed: Vec<HalfPlane> = inst.rows.iter().rev().copied().collect();
+        let rev = qp::solve(inst.u_hat, &reversed);
+        let err = (rev.u - u).norm();
+        ensure!(
+            rev.status == sol.status && err <= 1e-8 * scale * inst.cond,
+            "row order matters: {sol:?} forwards, {rev:?} with the rows reversed"
+        );
+        ensure!(
+            (rev.relaxation - sol.relaxation).abs() <= 1e-12 * scale * inst.cond,
+            "row order changes the relaxation: {sol:?} forwards, {rev:?} reversed"
+        );
     }
 
     // Analytic expectations.
@@ -471,29 +526,53 @@ fn check(inst: &Instance, st: &mut Stats) -> Result<(), String> {
         st.analytic += 1;
         let err = (t_mr - t).abs();
         st.max_analytic_err = st.max_analytic_err.max(err / scale);
-        ensure!(err <= EXACT * scale, "min_relaxation = {t_mr:e}, constructed t* = {t:e}");
+        ensure!(
+            err <= EXACT * scale,
+            "min_relaxation = {t_mr:e}, constructed t* = {t:e}"
+        );
         if t > 0.0 {
-            ensure!(sol.status == QpStatus::Relaxed, "constructed t* = {t:e} > 0 but {sol:?}");
+            ensure!(
+                sol.status == QpStatus::Relaxed,
+                "constructed t* = {t:e} > 0 but {sol:?}"
+            );
         }
         let err = (sol.relaxation - t).abs();
-        ensure!(err <= EXACT * scale, "relaxation = {:e}, constructed t* = {t:e}", sol.relaxation);
+        ensure!(
+            err <= EXACT * scale,
+            "relaxation = {:e}, constructed t* = {t:e}",
+            sol.relaxation
+        );
     }
     if let Some(p) = inst.expect_u {
         st.analytic += 1;
         let err = (u - p).norm();
         st.max_analytic_err = st.max_analytic_err.max(err / scale);
-        ensure!(err <= 1e-8 * scale, "u = {u:?}, constructed optimum p = {p:?} (|u − p| = {err:e})");
+        // With nearly parallel rows through p, rounding b = a·p moves the true vertex by ~ulp/ε.
+        ensure!(
+            err <= 1e-8 * scale * inst.cond,
+            "u = {u:?}, constructed optimum p = {p:?} (|u − p| = {err:e})"
+        );
     }
 
     match sol.status {
         QpStatus::Solved => {
-            ensure!(sol.relaxation == 0.0, "solved with relaxation {}", sol.relaxation);
+            ensure!(
+                sol.relaxation == 0.0,
+                "solved with relaxation {}",
+                sol.relaxation
+            );
             let viol = max_violation(&rows, u).max(0.0);
             st.max_violation = st.max_violation.max(viol / scale);
-            ensure!(viol <= FEAS * scale, "Solved but max violation {viol:e} at u = {u:?}");
+            ensure!(
+                viol <= FEAS * scale,
+                "Solved but max violation {viol:e} at u = {u:?}"
+            );
             let kkt = stationarity(inst.u_hat, u, &rows, 0.0, ACTIVE * scale);
             st.max_kkt = st.max_kkt.max(kkt / scale);
-            ensure!(kkt <= KKT * scale, "KKT stationarity residual {kkt:e} at u = {u:?}");
+            ensure!(
+                kkt <= KKT * scale,
+                "KKT stationarity residual {kkt:e} at u = {u:?}"
+            );
             if t_ref.is_some_and(|t| t < -BAND * scale) {
                 match oracle_qp(inst.u_hat, &raw) {
                     Ok((u_ref, tol)) => {
@@ -516,12 +595,18 @@ fn check(inst: &Instance, st: &mut Stats) -> Result<(), String> {
         QpStatus::Relaxed => {
             let t = sol.relaxation;
             let err = (t - t_mr.max(0.0)).abs();
-            ensure!(err <= 1e-12 * scale, "relaxation {t:e} but min_relaxation {t_mr:e}");
+            ensure!(
+                err <= 1e-12 * scale,
+                "relaxation {t:e} but min_relaxation {t_mr:e}"
+            );
             let margin = RELAX_MARGIN * (1.0 + t);
             let worst = max_violation(&rows, u);
             // Mathematically max_k(n_k·u − c_k) ≥ t* for every u; the solver may only exceed t*
             // by its margin.
-            ensure!(worst >= t - EXACT * scale, "max_k(n_k·u − c_k) = {worst:e} < t* = {t:e}");
+            ensure!(
+                worst >= t - EXACT * scale,
+                "max_k(n_k·u − c_k) = {worst:e} < t* = {t:e}"
+            );
             let excess = worst - t;
             st.max_relaxed_excess = st.max_relaxed_excess.max(excess / margin);
             ensure!(
@@ -531,7 +616,10 @@ fn check(inst: &Instance, st: &mut Stats) -> Result<(), String> {
             let slack = t + margin;
             let kkt = stationarity(inst.u_hat, u, &rows, slack, ACTIVE * scale);
             st.max_kkt = st.max_kkt.max(kkt / scale);
-            ensure!(kkt <= KKT * scale, "relaxed KKT stationarity residual {kkt:e} at u = {u:?}");
+            ensure!(
+                kkt <= KKT * scale,
+                "relaxed KKT stationarity residual {kkt:e} at u = {u:?}"
+            );
             let relaxed: Vec<(Vec2, f64)> = rows.iter().map(|&(n, c)| (n, c + slack)).collect();
             match oracle_qp(inst.u_hat, &relaxed) {
                 Ok((u_ref, tol)) => {
@@ -556,11 +644,13 @@ fn check(inst: &Instance, st: &mut Stats) -> Result<(), String> {
 }
 
 /// Generate `count` instances of a family from `seed`, check them all and panic with the first
-/// few failures. Returns the statistics for further family-specific assertions.
+/// few failures; clarabel may fail or be inconclusive on at most a fraction `oracle_skips` of
+/// them. Returns the statistics for further family-specific assertions.
 fn run_family(
     family: &str,
     seed: u64,
     count: usize,
+    oracle_skips: f64,
     mut generate: impl FnMut(&mut Rng) -> Instance,
 ) -> Stats {
     let mut rng = Rng::new(seed);
@@ -569,7 +659,10 @@ fn run_family(
     let mut n_failed = 0;
     for i in 0..count {
         let inst = generate(&mut rng);
-        assert!(!inst.rows.is_empty() || inst.expect_u.is_none(), "generator produced no rows");
+        assert!(
+            !inst.rows.is_empty() || inst.expect_u.is_none(),
+            "generator produced no rows"
+        );
         if let Err(msg) = check(&inst, &mut st) {
             n_failed += 1;
             if failures.len() < 3 {
@@ -584,9 +677,10 @@ fn run_family(
         failures.join("\n")
     );
     // The oracle must actually have been consulted.
+    let skipped = st.lp_failed + st.qp_failed + st.lp_on_box;
     assert!(
-        (st.lp_failed + st.qp_failed) * 100 <= st.instances && st.lp_on_box * 100 <= st.instances,
-        "{family}: clarabel failed too often: {st:?}"
+        skipped as f64 <= oracle_skips * count as f64,
+        "{family}: clarabel failed or was inconclusive on {skipped} of {count} instances: {st:?}"
     );
     assert_eq!(st.instances, count);
     st
@@ -597,7 +691,13 @@ fn run_family(
 // ---------------------------------------------------------------------------------------------
 
 /// `k` random rows `n·u ≤ n·q + U(lo, hi)` with magnitudes `10^U(m_lo, m_hi)`.
-fn random_rows(rng: &mut Rng, k: usize, q: Vec2, off: (f64, f64), mag: (f64, f64)) -> Vec<HalfPlane> {
+fn random_rows(
+    rng: &mut Rng,
+    k: usize,
+    q: Vec2,
+    off: (f64, f64),
+    mag: (f64, f64),
+) -> Vec<HalfPlane> {
     (0..k)
         .map(|_| {
             let n = rng.unit_vec();
@@ -627,16 +727,34 @@ fn gen_through(rng: &mut Rng, mag: (f64, f64)) -> Instance {
         // Two rows whose normal cone strictly contains û − p.
         1 => {
             let (a1, a2) = (rng.uniform(0.01, 1.55), rng.uniform(0.01, 1.55));
-            rows.push(row_through(unit(g_angle + a1), p, rng.log_uniform(mag.0, mag.1)));
-            rows.push(row_through(unit(g_angle - a2), p, rng.log_uniform(mag.0, mag.1)));
+            rows.push(row_through(
+                unit(g_angle + a1),
+                p,
+                rng.log_uniform(mag.0, mag.1),
+            ));
+            rows.push(row_through(
+                unit(g_angle - a2),
+                p,
+                rng.log_uniform(mag.0, mag.1),
+            ));
         }
         // Several rows within ±90° of g, at least one on each side.
         _ => {
             let k = rng.int(2, 6);
             for j in 0..k {
-                let side = if j == 0 { 1.0 } else if j == 1 { -1.0 } else { rng.sign() };
+                let side = if j == 0 {
+                    1.0
+                } else if j == 1 {
+                    -1.0
+                } else {
+                    rng.sign()
+                };
                 let off = side * rng.uniform(1e-3, 0.49 * PI);
-                rows.push(row_through(unit(g_angle + off), p, rng.log_uniform(mag.0, mag.1)));
+                rows.push(row_through(
+                    unit(g_angle + off),
+                    p,
+                    rng.log_uniform(mag.0, mag.1),
+                ));
             }
         }
     }
@@ -648,7 +766,11 @@ fn gen_through(rng: &mut Rng, mag: (f64, f64)) -> Instance {
     // Rows strictly satisfied at p.
     for _ in 0..rng.int(0, 8) {
         let n = rng.unit_vec();
-        rows.push(row(n, n.dot(p) + rng.log_uniform(-3.0, 0.3), rng.log_uniform(mag.0, mag.1)));
+        rows.push(row(
+            n,
+            n.dot(p) + rng.log_uniform(-3.0, 0.3),
+            rng.log_uniform(mag.0, mag.1),
+        ));
     }
     rng.shuffle(&mut rows);
     rows.truncate(16);
@@ -666,7 +788,11 @@ fn gen_through(rng: &mut Rng, mag: (f64, f64)) -> Instance {
 }
 
 fn gen_duplicates(rng: &mut Rng) -> Instance {
-    let mut inst = if rng.chance(0.5) { gen_random(rng, 8, (-1.0, 1.0)) } else { gen_through(rng, (-1.0, 1.0)) };
+    let mut inst = if rng.chance(0.5) {
+        gen_random(rng, 8, (-1.0, 1.0))
+    } else {
+        gen_through(rng, (-1.0, 1.0))
+    };
     let keep_optimum = inst.expect_u.is_some();
     for _ in 0..rng.int(1, 8) {
         let r = inst.rows[rng.int(0, inst.rows.len() - 1)];
@@ -695,7 +821,11 @@ fn gen_parallel(rng: &mut Rng) -> Instance {
         let n = rng.unit_vec();
         for _ in 0..rng.int(1, 5) {
             let nn = n * rng.sign();
-            rows.push(row(nn, nn.dot(q) + rng.uniform(-0.8, 1.5), rng.log_uniform(-1.0, 1.0)));
+            rows.push(row(
+                nn,
+                nn.dot(q) + rng.uniform(-0.8, 1.5),
+                rng.log_uniform(-1.0, 1.0),
+            ));
         }
     }
     let k = rng.int(0, 3);
@@ -704,37 +834,123 @@ fn gen_parallel(rng: &mut Rng) -> Instance {
     Instance::new(rng.point(4.0), rows)
 }
 
+/// A bundle of `k` normals at angles `base + ε_j`, `ε_0 = 0`, `|ε_j| = 10^U(-11, -3)`; returns the
+/// normals and the smallest non-zero `|ε_j|`.
+fn bundle(rng: &mut Rng, base: f64, k: usize) -> (Vec<Vec2>, f64) {
+    let mut eps_min: f64 = 1.0;
+    let normals = (0..k)
+        .map(|j| {
+            let eps = if j == 0 {
+                0.0
+            } else {
+                rng.sign() * rng.log_uniform(-11.0, -3.0)
+            };
+            if j > 0 {
+                eps_min = eps_min.min(eps.abs());
+            }
+            unit(base + eps)
+        })
+        .collect();
+    (normals, eps_min)
+}
+
+/// Rows with the given nearly parallel normals through `p`, plus loose rows, and `û = p + s n_0`:
+/// `p` is the optimum, `û − p` lying in the normal cone when the bundle straddles `n_0` and on
+/// a normal otherwise.
+fn concurrent_bundle(rng: &mut Rng, p: Vec2, n0: Vec2, normals: &[Vec2]) -> Instance {
+    let mut rows: Vec<HalfPlane> = normals
+        .iter()
+        .map(|&n| row_through(n, p, rng.log_uniform(-1.0, 1.0)))
+        .collect();
+    let extra = rng.int(0, 3);
+    rows.extend(random_rows(rng, extra, p, (0.2, 2.0), (-1.0, 1.0)));
+    rng.shuffle(&mut rows);
+    let mut inst = Instance::new(p + n0 * rng.log_uniform(-1.0, 0.7), rows);
+    inst.expect_u = Some(p);
+    inst
+}
+
+/// Nearly parallel rows through a generic point `p` (so `b = a·p` carries rounding).
+fn gen_concurrent_bundle(rng: &mut Rng) -> Instance {
+    let p = rng.point(2.0);
+    let base = rng.angle();
+    let k = rng.int(3, 6);
+    let (normals, eps_min) = bundle(rng, base, k);
+    let mut inst = concurrent_bundle(rng, p, unit(base), &normals);
+    inst.cond = 1.0 + 1e-4 / eps_min;
+    inst
+}
+
 fn gen_nearly_parallel(rng: &mut Rng) -> Instance {
     let q = rng.point(2.0);
     let base = rng.angle();
     let n0 = unit(base);
-    let mut rows = Vec::new();
-    let mut eps_min: f64 = 1.0;
-    let mut dc_min: f64 = 0.0;
-    for j in 0..rng.int(2, 6) {
-        let eps = if j == 0 { 0.0 } else { rng.sign() * rng.log_uniform(-11.0, -3.0) };
-        if j > 0 {
-            eps_min = eps_min.min(eps.abs());
+    let k = rng.int(2, 6);
+    let (normals, mut eps_min) = bundle(rng, base, k);
+    let mut inst = match rng.int(0, 3) {
+        // Nearly parallel rows through the origin (b = 0 exactly, as for CBF rows with h = 0);
+        // û along n_0, inside the cone of the bundle, so 0 is the optimum.
+        0 => concurrent_bundle(rng, Vec2::ZERO, n0, &normals),
+        // The bundle as one side of an infeasible triangle relaxed by t: t* = t exactly.
+        1 => {
+            let t = rng.log_uniform(-4.0, 0.0);
+            let others = loop {
+                let o = [rng.unit_vec(), rng.unit_vec()];
+                if max_gap(&[n0, o[0], o[1]]) < PI - 1e-2 {
+                    break o;
+                }
+            };
+            let mut rows: Vec<HalfPlane> = normals
+                .iter()
+                .enumerate()
+                .map(|(j, &n)| {
+                    let dc = if j == 0 {
+                        0.0
+                    } else {
+                        rng.log_uniform(-12.0, -1.0)
+                    };
+                    row(n, n.dot(q) - t + dc, rng.log_uniform(-1.0, 1.0))
+                })
+                .collect();
+            for n in others {
+                rows.push(row(n, n.dot(q) - t, rng.log_uniform(-1.0, 1.0)));
+            }
+            rng.shuffle(&mut rows);
+            let mut inst = Instance::new(rng.point(4.0), rows);
+            inst.expect_t = Some(t);
+            inst
         }
-        let n = unit(base + eps);
-        let dc = if rng.chance(0.2) { 0.0 } else { rng.sign() * rng.log_uniform(-12.0, -1.0) };
-        dc_min = dc_min.min(dc);
-        rows.push(row(n, n.dot(q) + dc, rng.log_uniform(-1.0, 1.0)));
-    }
-    if rng.chance(0.3) {
-        // A nearly antiparallel row leaving a strip of positive width near q (wider than the
-        // tightest row's offset, so that the feasible set does not retreat to a far wedge).
-        let eps = rng.sign() * rng.log_uniform(-11.0, -3.0);
-        eps_min = eps_min.min(eps.abs());
-        let n = -unit(base + eps);
-        let width = -dc_min + rng.log_uniform(-3.0, 0.0);
-        rows.push(row(n, n.dot(q) + width, rng.log_uniform(-1.0, 1.0)));
-    }
-    let k = rng.int(0, 3);
-    rows.extend(random_rows(rng, k, q, (0.2, 2.0), (-1.0, 1.0)));
-    rng.shuffle(&mut rows);
-    let u_hat = q + n0 * rng.log_uniform(-1.0, 0.7) + n0.perp() * rng.uniform(-3.0, 3.0);
-    let mut inst = Instance::new(u_hat, rows);
+        // Nearly parallel rows with different offsets (a far wedge vertex), maybe with a nearly
+        // antiparallel row leaving a strip of positive width near q (wider than the tightest
+        // offset, so that the feasible set does not retreat to a far wedge).
+        _ => {
+            let mut dc_min: f64 = 0.0;
+            let mut rows: Vec<HalfPlane> = normals
+                .iter()
+                .map(|&n| {
+                    let dc = if rng.chance(0.2) {
+                        0.0
+                    } else {
+                        rng.sign() * rng.log_uniform(-12.0, -1.0)
+                    };
+                    dc_min = dc_min.min(dc);
+                    row(n, n.dot(q) + dc, rng.log_uniform(-1.0, 1.0))
+                })
+                .collect();
+            if rng.chance(0.4) {
+                let eps = rng.sign() * rng.log_uniform(-11.0, -3.0);
+                eps_min = eps_min.min(eps.abs());
+                let n = -unit(base + eps);
+                let width = -dc_min + rng.log_uniform(-3.0, 0.0);
+                rows.push(row(n, n.dot(q) + width, rng.log_uniform(-1.0, 1.0)));
+            }
+            let extra = rng.int(0, 3);
+            rows.extend(random_rows(rng, extra, q, (0.2, 2.0), (-1.0, 1.0)));
+            rng.shuffle(&mut rows);
+            let u_hat = q + n0 * rng.log_uniform(-1.0, 0.7) + n0.perp() * rng.uniform(-3.0, 3.0);
+            Instance::new(u_hat, rows)
+        }
+    };
     // The vertex of two lines at angle ε moves by δ/ε under a perturbation δ of the data, and
     // clarabel is accurate to ~1e-10: its answers are compared with that allowance.
     inst.cond = 1.0 + 1e-4 / eps_min;
@@ -752,7 +968,11 @@ fn gen_infeasible_pair(rng: &mut Rng) -> Instance {
     let analytic = rng.chance(0.5);
     for _ in 0..rng.int(0, 10) {
         let m = rng.unit_vec();
-        let c = if analytic { m.dot(q) - gap + rng.log_uniform(-3.0, 0.5) } else { m.dot(q) + rng.uniform(-1.0, 1.0) };
+        let c = if analytic {
+            m.dot(q) - gap + rng.log_uniform(-3.0, 0.5)
+        } else {
+            m.dot(q) + rng.uniform(-1.0, 1.0)
+        };
         rows.push(row(m, c, rng.log_uniform(-1.0, 1.0)));
     }
     rng.shuffle(&mut rows);
@@ -776,12 +996,18 @@ fn spanning_triple(rng: &mut Rng) -> [Vec2; 3] {
 fn gen_infeasible_triangle(rng: &mut Rng) -> Instance {
     let q = rng.point(3.0);
     let t = rng.log_uniform(-4.0, 0.5);
-    let mut rows: Vec<HalfPlane> =
-        spanning_triple(rng).iter().map(|&n| row(n, n.dot(q) - t, rng.log_uniform(-1.0, 1.0))).collect();
+    let mut rows: Vec<HalfPlane> = spanning_triple(rng)
+        .iter()
+        .map(|&n| row(n, n.dot(q) - t, rng.log_uniform(-1.0, 1.0)))
+        .collect();
     let analytic = rng.chance(0.5);
     for _ in 0..rng.int(0, 8) {
         let m = rng.unit_vec();
-        let c = if analytic { m.dot(q) - t + rng.log_uniform(-3.0, 0.5) } else { m.dot(q) + rng.uniform(-1.0, 1.0) };
+        let c = if analytic {
+            m.dot(q) - t + rng.log_uniform(-3.0, 0.5)
+        } else {
+            m.dot(q) + rng.uniform(-1.0, 1.0)
+        };
         rows.push(row(m, c, rng.log_uniform(-1.0, 1.0)));
     }
     rng.shuffle(&mut rows);
@@ -799,7 +1025,7 @@ fn gen_infeasible_random(rng: &mut Rng) -> Instance {
         let q = rng.point(2.0);
         let rows = random_rows(rng, k, q, (-1.5, 0.3), (-1.0, 1.0));
         let inst = Instance::new(rng.point(5.0), rows);
-        if let Ok((t, _, _)) = oracle_lp(&normalized(&inst.rows), 1e6, 1e3) {
+        if let Ok((t, _)) = oracle_lp(&normalized(&inst.rows), 1e6, 1e3) {
             if t > 1e-4 {
                 return inst;
             }
@@ -810,15 +1036,21 @@ fn gen_infeasible_random(rng: &mut Rng) -> Instance {
 /// Rows through `p` whose normals positively span: the feasible set is `{p}` and `t* = 0`.
 fn gen_single_point(rng: &mut Rng) -> Instance {
     let p = rng.point(3.0);
-    let mut rows: Vec<HalfPlane> =
-        spanning_triple(rng).iter().map(|&n| row_through(n, p, rng.log_uniform(-1.0, 1.0))).collect();
+    let mut rows: Vec<HalfPlane> = spanning_triple(rng)
+        .iter()
+        .map(|&n| row_through(n, p, rng.log_uniform(-1.0, 1.0)))
+        .collect();
     for _ in 0..rng.int(0, 3) {
         let n = rng.unit_vec();
         rows.push(row_through(n, p, rng.log_uniform(-1.0, 1.0)));
     }
     for _ in 0..rng.int(0, 4) {
         let n = rng.unit_vec();
-        rows.push(row(n, n.dot(p) + rng.log_uniform(-3.0, 0.3), rng.log_uniform(-1.0, 1.0)));
+        rows.push(row(
+            n,
+            n.dot(p) + rng.log_uniform(-3.0, 0.3),
+            rng.log_uniform(-1.0, 1.0),
+        ));
     }
     rng.shuffle(&mut rows);
     let mut inst = Instance::new(rng.point(5.0), rows);
@@ -851,69 +1083,214 @@ fn gen_far(rng: &mut Rng) -> Instance {
 
 #[test]
 fn random_mixed() {
-    let st = run_family("random_mixed", 0x5EED_0001, 2000, |r| gen_random(r, 16, (-1.0, 1.0)));
-    assert!(st.solved > 200 && st.relaxed > 200, "family should mix both outcomes: {st:?}");
+    let st = run_family("random_mixed", 0x5EED_0001, 2000, 0.01, |r| {
+        gen_random(r, 16, (-1.0, 1.0))
+    });
+    assert!(
+        st.solved > 200 && st.relaxed > 200,
+        "family should mix both outcomes: {st:?}"
+    );
 }
 
 #[test]
 fn rows_through_the_optimum() {
-    let st = run_family("through_optimum", 0x5EED_0002, 1500, |r| gen_through(r, (-1.0, 1.0)));
-    assert!(st.analytic > 1400, "most instances should keep their constructed optimum: {st:?}");
+    let st = run_family("through_optimum", 0x5EED_0002, 1500, 0.01, |r| {
+        gen_through(r, (-1.0, 1.0))
+    });
+    assert!(
+        st.analytic > 1400,
+        "most instances should keep their constructed optimum: {st:?}"
+    );
 }
 
 #[test]
 fn duplicate_rows() {
-    run_family("duplicates", 0x5EED_0003, 1000, gen_duplicates);
+    run_family("duplicates", 0x5EED_0003, 1000, 0.01, gen_duplicates);
 }
 
 #[test]
 fn parallel_and_antiparallel_rows() {
-    let st = run_family("parallel", 0x5EED_0004, 1000, gen_parallel);
-    assert!(st.solved > 100 && st.relaxed > 100, "family should mix both outcomes: {st:?}");
+    let st = run_family("parallel", 0x5EED_0004, 1000, 0.01, gen_parallel);
+    assert!(
+        st.solved > 100 && st.relaxed > 100,
+        "family should mix both outcomes: {st:?}"
+    );
 }
 
 #[test]
 fn badly_scaled_rows() {
-    run_family("scaled", 0x5EED_0005, 1000, |r| {
-        if r.chance(0.5) { gen_random(r, 16, (-6.0, 6.0)) } else { gen_through(r, (-6.0, 6.0)) }
+    run_family("scaled", 0x5EED_0005, 1000, 0.01, |r| {
+        if r.chance(0.5) {
+            gen_random(r, 16, (-6.0, 6.0))
+        } else {
+            gen_through(r, (-6.0, 6.0))
+        }
     });
 }
 
 #[test]
 fn nearly_parallel_rows() {
-    run_family("nearly_parallel", 0x5EED_0006, 1000, gen_nearly_parallel);
+    run_family(
+        "nearly_parallel",
+        0x5EED_0006,
+        1000,
+        0.05,
+        gen_nearly_parallel,
+    );
 }
 
 #[test]
 fn infeasible_antiparallel_pair() {
-    let st = run_family("infeasible_pair", 0x5EED_0007, 1000, gen_infeasible_pair);
+    let st = run_family(
+        "infeasible_pair",
+        0x5EED_0007,
+        1000,
+        0.01,
+        gen_infeasible_pair,
+    );
     assert_eq!(st.relaxed, 1000);
 }
 
 #[test]
 fn infeasible_triangle() {
-    let st = run_family("infeasible_triangle", 0x5EED_0008, 1000, gen_infeasible_triangle);
+    let st = run_family(
+        "infeasible_triangle",
+        0x5EED_0008,
+        1000,
+        0.01,
+        gen_infeasible_triangle,
+    );
     assert_eq!(st.relaxed, 1000);
 }
 
 #[test]
 fn infeasible_random() {
-    let st = run_family("infeasible_random", 0x5EED_0009, 1000, gen_infeasible_random);
+    let st = run_family(
+        "infeasible_random",
+        0x5EED_0009,
+        1000,
+        0.01,
+        gen_infeasible_random,
+    );
     assert_eq!(st.relaxed, 1000);
 }
 
 #[test]
 fn feasible_set_is_one_point() {
-    run_family("single_point", 0x5EED_000A, 500, gen_single_point);
+    run_family("single_point", 0x5EED_000A, 500, 0.01, gen_single_point);
 }
 
 #[test]
 fn zero_rows_are_ignored() {
-    run_family("zero_rows", 0x5EED_000B, 500, gen_zero_rows);
+    run_family("zero_rows", 0x5EED_000B, 500, 0.01, gen_zero_rows);
 }
 
 #[test]
 fn far_nominal_and_large_offsets() {
-    run_family("far", 0x5EED_000C, 500, gen_far);
+    run_family("far", 0x5EED_000C, 500, 0.01, gen_far);
 }
 
+// ---------------------------------------------------------------------------------------------
+// Known defects of qp.rs (ignored until fixed; run with `--ignored`).
+// ---------------------------------------------------------------------------------------------
+
+/// Rows pairwise within `|sin| ≤ 1e-12` of each other (the solver's `PARALLEL`), same direction,
+/// offsets a little apart, and a far nominal input.
+fn gen_parallel_within_tolerance(rng: &mut Rng) -> Instance {
+    let base = rng.angle();
+    let n0 = unit(base);
+    let q = rng.point(1.0);
+    let mut rows: Vec<HalfPlane> = (0..rng.int(2, 4))
+        .map(|_| {
+            let n = unit(base + rng.sign() * rng.log_uniform(-15.0, -12.0));
+            row(
+                n,
+                n.dot(q) + rng.log_uniform(-11.0, -7.0),
+                rng.log_uniform(-1.0, 1.0),
+            )
+        })
+        .collect();
+    rng.shuffle(&mut rows);
+    let u_hat =
+        q + n0 * rng.log_uniform(-1.0, 0.5) + n0.perp() * rng.sign() * rng.log_uniform(1.0, 5.0);
+    let mut inst = Instance::new(u_hat, rows);
+    inst.cond = 1e8;
+    inst
+}
+
+/// Defect 1, minimal instance. Three lines through (1, 0) with normals 1e-7 apart: the feasible
+/// set is a wedge (the normals lie in an open half-plane) and the optimum is (1, 0). The solver
+/// finds the 1-D interval on the last line empty (its ends carry rounding ~ulp/|sin| ≫
+/// FEAS_TOL), `min_relaxation` is −inf so `t* = 0`, and the retry loop widens the margin until
+/// the uniformly relaxed lines, whose intersections separate only ~slack·|sin|, leave a
+/// non-empty interval: it returns `Relaxed` with `relaxation: 0` and u = (1.001, ~0), which
+/// violates every row by 1e-3.
+#[test]
+#[ignore = "qp.rs defect: nearly parallel rows through one point are reported infeasible"]
+fn regression_nearly_parallel_rows_through_one_point() {
+    let u_hat = Vec2::new(2.0, 0.0);
+    let rows = [
+        HalfPlane::new(Vec2::new(1.0, 1e-6), 1.0),
+        HalfPlane::new(Vec2::new(1.0, -3e-7), 1.0),
+        HalfPlane::new(Vec2::new(1.0, 2e-7), 1.0),
+    ];
+    let s = qp::solve(u_hat, &rows);
+    let worst = max_violation(&normalized(&rows), s.u);
+    assert!(
+        s.status == QpStatus::Solved
+            && (s.u - Vec2::new(1.0, 0.0)).norm() <= 1e-9
+            && worst <= 1e-12,
+        "{s:?}: max violation {worst:e}, want Solved at (1, 0)"
+    );
+}
+
+/// Defect 2, minimal instance. x ≤ 0 and x + 1e-12·y ≤ 1e-9 (|sin| = 1e-12, inside the solver's
+/// parallel tolerance); optimum ≈ (−9e-9, 1e4). After the first row u = (0, 1e4) violates the
+/// second; on its line the first row is "parallel" with num ≈ −1e-9 < −FEAS_TOL, so the set is
+/// declared empty, although rows with (nearly) the same normal can never be inconsistent.
+/// `min_relaxation` is −inf, no slack changes num, the margin grows ×10 to +inf, and u = û is
+/// returned: `Relaxed`, `relaxation: 0`, the row x ≤ 0 violated by 1.
+#[test]
+#[ignore = "qp.rs defect: same-direction rows within PARALLEL return the unconstrained û"]
+fn regression_same_direction_rows_within_parallel_tolerance() {
+    let u_hat = Vec2::new(1.0, 1e4);
+    let rows = [
+        HalfPlane::new(Vec2::new(1.0, 0.0), 0.0),
+        HalfPlane::new(Vec2::new(1.0, 1e-12), 1e-9),
+    ];
+    let s = qp::solve(u_hat, &rows);
+    let worst = max_violation(&normalized(&rows), s.u);
+    assert!(
+        s.status == QpStatus::Solved
+            && worst <= 1e-9
+            && (s.u - Vec2::new(-9e-9, 1e4)).norm() <= 1e-6,
+        "{s:?}: max violation {worst:e}, want Solved near (-9e-9, 1e4)"
+    );
+}
+
+/// Defect 1 on random instances: 3–6 nearly parallel rows (|ε| = 1e-11..1e-3) through a random
+/// point, plus loose rows.
+#[test]
+#[ignore = "qp.rs defect: nearly parallel rows through one point are reported infeasible"]
+fn nearly_parallel_rows_through_a_generic_point() {
+    run_family(
+        "concurrent_bundle",
+        0x5EED_00F1,
+        1000,
+        0.05,
+        gen_concurrent_bundle,
+    );
+}
+
+/// Defect 2 on random instances.
+#[test]
+#[ignore = "qp.rs defect: same-direction rows within PARALLEL return the unconstrained û"]
+fn same_direction_rows_within_parallel_tolerance() {
+    run_family(
+        "parallel_within_tolerance",
+        0x5EED_00F2,
+        1000,
+        1.0,
+        gen_parallel_within_tolerance,
+    );
+}

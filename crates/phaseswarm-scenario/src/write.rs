@@ -84,13 +84,8 @@ pub fn to_toml(s: &Scenario) -> String {
     w!("[params]");
     for info in ModelParams::INFO {
         let v = s.params.get(info.name).expect("INFO names are parameters");
-        w!(
-            "{} = {} # {}, {}",
-            info.name,
-            num(v),
-            info.unit,
-            info.equation
-        );
+        let note = format!("{}, {}", info.unit, info.equation).replace(['\n', '\r'], " ");
+        w!("{} = {} # {note}", info.name, num(v));
     }
     o
 }

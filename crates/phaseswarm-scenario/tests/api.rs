@@ -163,7 +163,7 @@ fn cli_style_overrides_go_through_the_spec() {
     let mut spec = builtin_narrow_passage_spec();
     spec.base.params.set("r_v", 0.5).unwrap();
     let e = spec.resolve().unwrap_err();
-    assert_eq!(e.key.as_deref(), Some("params"));
+    assert_eq!(e.key.as_deref(), Some("params.r_s"));
     assert_eq!(e.line, Some(line_of(NARROW_PASSAGE_TOML, "[params]")));
 
     // Jitter too large for the layout.

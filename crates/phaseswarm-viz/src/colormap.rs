@@ -50,7 +50,10 @@ impl Scale {
         }
         if hi - lo < 1e-9 * (1.0 + lo.abs().max(hi.abs())) {
             let mid = 0.5 * (lo + hi);
-            return Scale { lo: mid - 0.5, hi: mid + 0.5 };
+            return Scale {
+                lo: mid - 0.5,
+                hi: mid + 0.5,
+            };
         }
         Scale { lo, hi }
     }

@@ -75,26 +75,37 @@ impl VizError {
     /// The figure file the error is about.
     pub fn path(&self) -> &Path {
         match self {
-            VizError::Input { path, .. } | VizError::Draw { path, .. } | VizError::Io { path, .. } => path,
+            VizError::Input { path, .. }
+            | VizError::Draw { path, .. }
+            | VizError::Io { path, .. } => path,
         }
     }
 }
 
 fn input_error(stem: &Path, reason: impl Into<String>) -> VizError {
-    VizError::Input { path: output::with_ext(stem, "png"), reason: reason.into() }
+    VizError::Input {
+        path: output::with_ext(stem, "png"),
+        reason: reason.into(),
+    }
 }
 
 fn check_reference(stem: &Path, name: &str, v: f64) -> Result<(), VizError> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
-        Err(input_error(stem, format!("{name} must be a finite number >= 0, got {v}")))
+        Err(input_error(
+            stem,
+            format!("{name} must be a finite number >= 0, got {v}"),
+        ))
     }
 }
 
 fn check_panels(stem: &Path, panels: &[(&str, &[SeriesRow])]) -> Result<(), VizError> {
     if panels.is_empty() {
-        Err(input_error(stem, "no panels given (one run per panel is needed)"))
+        Err(input_error(
+            stem,
+            "no panels given (one run per panel is needed)",
+        ))
     } else {
         Ok(())
     }
@@ -123,8 +134,16 @@ pub fn min_distance_figure(
         y_desc: MIN_DISTANCE_LABEL,
         curve_label: "minimum distance between robots",
         refs: vec![
-            RefLine { value: r_s, color: REF_RED, label: format!("safety distance r_s = {r_s} m") },
-            RefLine { value: r_c, color: REF_GREEN, label: format!("standard distance r_c = {r_c} m") },
+            RefLine {
+                value: r_s,
+                color: REF_RED,
+                label: format!("safety distance r_s = {r_s} m"),
+            },
+            RefLine {
+                value: r_c,
+                color: REF_GREEN,
+                label: format!("standard distance r_c = {r_c} m"),
+            },
         ],
     };
     output::write_figure(stem, &fig)
@@ -176,19 +195,30 @@ pub fn snapshot_figure(
     title: &str,
 ) -> Result<Vec<PathBuf>, VizError> {
     if frames.is_empty() || frames.len() > MAX_SNAPSHOTS {
-        return Err(input_error(stem, format!("needs 1 to {MAX_SNAPSHOTS} frames, got {}", frames.len())));
+        return Err(input_error(
+            stem,
+            format!("needs 1 to {MAX_SNAPSHOTS} frames, got {}", frames.len()),
+        ));
     }
     for f in frames {
         if f.leader >= f.robots.len() {
             return Err(input_error(
                 stem,
-                format!("frame at t = {} s has leader index {} but {} robots", f.t, f.leader, f.robots.len()),
+                format!(
+                    "frame at t = {} s has leader index {} but {} robots",
+                    f.t,
+                    f.leader,
+                    f.robots.len()
+                ),
             ));
         }
     }
     let (lo, hi) = scenario.field;
     if !(lo.is_finite() && hi.is_finite() && lo.x < hi.x && lo.y < hi.y) {
-        return Err(input_error(stem, "the scenario's field needs min < max in both coordinates"));
+        return Err(input_error(
+            stem,
+            "the scenario's field needs min < max in both coordinates",
+        ));
     }
     let fig = SnapshotFigure {
         scenario,
@@ -242,7 +272,12 @@ mod tests {
         times
             .iter()
             .enumerate()
-            .map(|(k, &t)| Frame { step: k, t, leader: 0, robots: Vec::new() })
+            .map(|(k, &t)| Frame {
+                step: k,
+                t,
+                leader: 0,
+                robots: Vec::new(),
+            })
             .collect()
     }
 
@@ -253,7 +288,10 @@ mod tests {
     #[test]
     fn picks_are_even_distinct_and_span_the_run() {
         let fs = frames(&(0..=200).map(|k| k as f64).collect::<Vec<_>>());
-        assert_eq!(times(&pick_snapshot_frames(&fs, 6)), vec![0.0, 40.0, 80.0, 120.0, 160.0, 200.0]);
+        assert_eq!(
+            times(&pick_snapshot_frames(&fs, 6)),
+            vec![0.0, 40.0, 80.0, 120.0, 160.0, 200.0]
+        );
         assert_eq!(times(&pick_snapshot_frames(&fs, 1)), vec![0.0]);
         assert_eq!(times(&pick_snapshot_frames(&fs, 2)), vec![0.0, 200.0]);
         assert!(pick_snapshot_frames(&fs, 0).is_empty());
@@ -262,7 +300,10 @@ mod tests {
         assert_eq!(pick_snapshot_frames(&few, 6).len(), 3);
         // Uneven recording: nearest in time, but never the same frame twice.
         let uneven = frames(&[0.0, 0.1, 0.2, 0.3, 10.0]);
-        assert_eq!(times(&pick_snapshot_frames(&uneven, 4)), vec![0.0, 0.2, 0.3, 10.0]);
+        assert_eq!(
+            times(&pick_snapshot_frames(&uneven, 4)),
+            vec![0.0, 0.2, 0.3, 10.0]
+        );
         let fs = frames(&(0..=10).map(|k| k as f64 * 0.5).collect::<Vec<_>>());
         assert_eq!(times(&pick_snapshot_frames(&fs, 3)), vec![0.0, 2.5, 5.0]);
     }

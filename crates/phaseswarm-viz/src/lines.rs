@@ -2,7 +2,7 @@
 //! (distance from the swarm centre to the target).
 
 use crate::font::FONT_FAMILY;
-use crate::output::{DrawResult, Figure, tick};
+use crate::output::{DrawResult, Figure, tick_formatter};
 use phaseswarm_core::SeriesRow;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -10,6 +10,10 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// Size of the line figures (pixels).
 pub(crate) const LINE_SIZE: (u32, u32) = (1200, 500);
+
+/// Most tick labels per axis.
+const X_LABELS: usize = 8;
+const Y_LABELS: usize = 8;
 
 /// Measured curve colour (blue).
 pub(crate) const CURVE: RGBColor = RGBColor(31, 119, 180);
@@ -37,7 +41,10 @@ pub(crate) struct LineFigure<'a> {
 
 /// The finite `(t, value)` points of `rows`, split into runs wherever a value is not finite
 /// (so a gap in the data is a gap in the curve, not a straight line across it).
-pub(crate) fn finite_runs(rows: &[SeriesRow], value: fn(&SeriesRow) -> f64) -> Vec<Vec<(f64, f64)>> {
+pub(crate) fn finite_runs(
+    rows: &[SeriesRow],
+    value: fn(&SeriesRow) -> f64,
+) -> Vec<Vec<(f64, f64)>> {
     let mut runs = Vec::new();
     let mut cur = Vec::new();
     for r in rows {
@@ -92,6 +99,10 @@ impl Figure for LineFigure<'_> {
         let (_, h) = root.dim_in_pixel();
         let (plots, legend) = root.split_vertically(h - 44);
         let ((t0, t1), (y0, y1)) = self.ranges();
+        let (x_fmt, y_fmt) = (
+            tick_formatter(t0, t1, X_LABELS),
+            tick_formatter(y0, y1, Y_LABELS),
+        );
         let cells = plots.split_evenly((1, self.panels.len().max(1)));
         for (cell, (title, rows)) in cells.iter().zip(self.panels) {
             let mut chart = ChartBuilder::on(cell)
@@ -107,12 +118,12 @@ impl Figure for LineFigure<'_> {
                 .y_desc(self.y_desc)
                 .axis_desc_style((FONT_FAMILY, 17))
                 .label_style((FONT_FAMILY, 14))
-                .x_labels(8)
-                .y_labels(8)
+                .x_labels(X_LABELS)
+                .y_labels(Y_LABELS)
                 .bold_line_style(RGBColor(225, 225, 225))
                 .light_line_style(TRANSPARENT)
-                .x_label_formatter(&tick)
-                .y_label_formatter(&tick)
+                .x_label_formatter(&x_fmt)
+                .y_label_formatter(&y_fmt)
                 .draw()?;
             for r in &self.refs {
                 chart.draw_series(std::iter::once(PathElement::new(
@@ -131,24 +142,35 @@ impl Figure for LineFigure<'_> {
 }
 
 /// One centred row of legend entries: a short line in the entry's colour, then its label.
-fn draw_line_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, entries: &[(String, RGBColor)]) -> DrawResult
+fn draw_line_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[(String, RGBColor)],
+) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
     const SAMPLE: i32 = 36;
     const GAP: i32 = 8;
     const SPACING: i32 = 36;
-    let style = TextStyle::from((FONT_FAMILY, 17).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
+    let style =
+        TextStyle::from((FONT_FAMILY, 17).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
     let widths: Vec<i32> = entries
         .iter()
-        .map(|(label, _)| area.estimate_text_size(label, &style).map(|(w, _)| w as i32))
+        .map(|(label, _)| {
+            area.estimate_text_size(label, &style)
+                .map(|(w, _)| w as i32)
+        })
         .collect::<Result<_, _>>()?;
-    let total: i32 = widths.iter().map(|w| SAMPLE + GAP + w).sum::<i32>() + SPACING * (entries.len() as i32 - 1);
+    let total: i32 =
+        widths.iter().map(|w| SAMPLE + GAP + w).sum::<i32>() + SPACING * (entries.len() as i32 - 1);
     let (w, h) = area.dim_in_pixel();
     let y = h as i32 / 2;
     let mut x = (w as i32 - total) / 2;
     for ((label, color), tw) in entries.iter().zip(&widths) {
-        area.draw(&PathElement::new(vec![(x, y), (x + SAMPLE, y)], color.stroke_width(3)))?;
+        area.draw(&PathElement::new(
+            vec![(x, y), (x + SAMPLE, y)],
+            color.stroke_width(3),
+        ))?;
         area.draw_text(label, &style, (x + SAMPLE + GAP, y))?;
         x += SAMPLE + GAP + tw + SPACING;
     }
@@ -172,7 +194,13 @@ mod tests {
 
     #[test]
     fn non_finite_values_split_the_curve() {
-        let rows = [row(0.0, 1.0), row(1.0, f64::INFINITY), row(2.0, 0.5), row(3.0, 0.6), row(4.0, f64::NAN)];
+        let rows = [
+            row(0.0, 1.0),
+            row(1.0, f64::INFINITY),
+            row(2.0, 0.5),
+            row(3.0, 0.6),
+            row(4.0, f64::NAN),
+        ];
         let runs = finite_runs(&rows, |r| r.min_pair_distance);
         assert_eq!(runs, vec![vec![(0.0, 1.0)], vec![(2.0, 0.5), (3.0, 0.6)]]);
     }
@@ -188,7 +216,11 @@ mod tests {
             x_desc: "",
             y_desc: "",
             curve_label: "",
-            refs: vec![RefLine { value: 3.0, color: REF_RED, label: String::new() }],
+            refs: vec![RefLine {
+                value: 3.0,
+                color: REF_RED,
+                label: String::new(),
+            }],
         };
         let ((t0, t1), (y0, y1)) = fig.ranges();
         assert_eq!((t0, t1, y0), (0.0, 20.0, 0.0));

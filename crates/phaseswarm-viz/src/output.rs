@@ -23,18 +23,30 @@ pub(crate) trait Figure {
         DB::ErrorType: 'static;
 }
 
-/// An axis tick label: integers without decimals, others with at most three, and a true minus
-/// sign.
-pub(crate) fn tick(v: &f64) -> String {
-    let v = *v;
-    let s = if (v - v.round()).abs() <= 1e-9 * v.abs().max(1.0) {
-        format!("{:.0}", v.round())
-    } else {
-        let s = format!("{v:.3}");
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    };
+/// Formatter of the tick labels plotters puts on `lo..hi` with at most `n` labels: every label
+/// with the same number of decimals, the fewest that show all the ticks exactly (so `0`, `50`,
+/// `100` but `0.8`, `1.0`), and a true minus sign.
+pub(crate) fn tick_formatter(lo: f64, hi: f64, n: usize) -> impl Fn(&f64) -> String {
+    use plotters::coord::ranged1d::Ranged;
+    use plotters::coord::types::RangedCoordf64;
+    let ticks = RangedCoordf64::from(lo..hi).key_points(n);
+    let tol = 1e-9 * (hi - lo).abs().max(f64::MIN_POSITIVE);
+    let decimals = (0..=6)
+        .find(|&d| {
+            let s = 10f64.powi(d as i32);
+            ticks
+                .iter()
+                .all(|&t| ((t * s).round() / s - t).abs() <= tol)
+        })
+        .unwrap_or(6);
+    move |v: &f64| format_tick(*v, decimals)
+}
+
+/// `v` with `decimals` decimals; no negative zero; U+2212 as the minus sign.
+pub(crate) fn format_tick(v: f64, decimals: usize) -> String {
+    let s = format!("{v:.decimals$}");
     match s.strip_prefix('-') {
-        Some("0") => "0".to_string(),
+        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
         Some(rest) => format!("\u{2212}{rest}"),
         None => s,
     }
@@ -53,13 +65,19 @@ pub(crate) fn with_ext(stem: &Path, ext: &str) -> PathBuf {
 fn temp_sibling(target: &Path, ext: &str) -> PathBuf {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let name = target.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = target
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = format!(".{name}.tmp-{}-{n}.{ext}", std::process::id());
     target.with_file_name(tmp)
 }
 
 fn draw_error(path: &Path, e: impl std::fmt::Display) -> VizError {
-    VizError::Draw { path: path.to_path_buf(), message: e.to_string() }
+    VizError::Draw {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
 }
 
 /// Render `fig` to `stem.png` and `stem.svg`; returns both paths (PNG first).
@@ -67,10 +85,16 @@ pub(crate) fn write_figure<F: Figure>(stem: &Path, fig: &F) -> Result<Vec<PathBu
     let png = with_ext(stem, "png");
     let svg = with_ext(stem, "svg");
     if stem.file_name().is_none() {
-        return Err(VizError::Input { path: png, reason: "the figure path has no file name".into() });
+        return Err(VizError::Input {
+            path: png,
+            reason: "the figure path has no file name".into(),
+        });
     }
     if !font::ensure_registered() {
-        return Err(draw_error(&png, "the embedded DejaVu Sans font could not be loaded"));
+        return Err(draw_error(
+            &png,
+            "the embedded DejaVu Sans font could not be loaded",
+        ));
     }
     let dir = match stem.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
@@ -90,8 +114,14 @@ pub(crate) fn write_figure<F: Figure>(stem: &Path, fig: &F) -> Result<Vec<PathBu
     let result = render_png(fig, &png, &png_tmp)
         .and_then(|()| render_svg(fig, &svg, &svg_tmp))
         .and_then(|()| {
-            std::fs::rename(&png_tmp, &png).map_err(|source| VizError::Io { path: png.clone(), source })?;
-            std::fs::rename(&svg_tmp, &svg).map_err(|source| VizError::Io { path: svg.clone(), source })
+            std::fs::rename(&png_tmp, &png).map_err(|source| VizError::Io {
+                path: png.clone(),
+                source,
+            })?;
+            std::fs::rename(&svg_tmp, &svg).map_err(|source| VizError::Io {
+                path: svg.clone(),
+                source,
+            })
         });
     match result {
         Ok(()) => Ok(vec![png, svg]),
@@ -123,7 +153,10 @@ fn render_svg<F: Figure>(fig: &F, path: &Path, tmp: &Path) -> Result<(), VizErro
         fig.draw(&root).map_err(|e| draw_error(path, e))?;
         root.present().map_err(|e| draw_error(path, e))?;
     }
-    std::fs::write(tmp, text).map_err(|source| VizError::Io { path: path.to_path_buf(), source })
+    std::fs::write(tmp, text).map_err(|source| VizError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 #[cfg(test)]
@@ -131,19 +164,38 @@ mod tests {
     use super::*;
 
     #[test]
-    fn tick_labels_are_short() {
-        let t = |v: f64| tick(&v);
-        assert_eq!((t(0.0), t(50.0), t(200.0), t(-0.0), t(1e-12)), ("0".into(), "50".into(), "200".into(), "0".into(), "0".into()));
-        assert_eq!((t(0.2), t(2.5), t(0.05), t(-0.25)), ("0.2".into(), "2.5".into(), "0.05".into(), "\u{2212}0.25".into()));
-        assert_eq!(t(0.30000000000000004), "0.3");
+    fn tick_labels_share_their_decimals() {
+        let f = tick_formatter(0.0, 200.0, 8);
+        assert_eq!(
+            (f(&0.0), f(&50.0), f(&200.0)),
+            ("0".into(), "50".into(), "200".into())
+        );
+        let f = tick_formatter(0.0, 1.1, 8);
+        assert_eq!(
+            (f(&0.8), f(&1.0), f(&0.0)),
+            ("0.8".into(), "1.0".into(), "0.0".into())
+        );
+        let f = tick_formatter(-0.3, 1.4, 10);
+        assert_eq!(
+            (f(&-0.2), f(&0.30000000000000004)),
+            ("\u{2212}0.2".into(), "0.3".into())
+        );
+        assert_eq!(format_tick(-0.0001, 2), "0.00");
+        assert_eq!(format_tick(-0.25, 2), "\u{2212}0.25");
     }
 
     #[test]
     fn extension_is_appended() {
-        assert_eq!(with_ext(Path::new("out/fig.v2"), "png"), PathBuf::from("out/fig.v2.png"));
+        assert_eq!(
+            with_ext(Path::new("out/fig.v2"), "png"),
+            PathBuf::from("out/fig.v2.png")
+        );
         let t = temp_sibling(Path::new("out/fig.png"), "png");
         assert_eq!(t.parent(), Some(Path::new("out")));
         let name = t.file_name().unwrap().to_string_lossy().into_owned();
-        assert!(name.starts_with(".fig.png.tmp-") && name.ends_with(".png"), "{name}");
+        assert!(
+            name.starts_with(".fig.png.tmp-") && name.ends_with(".png"),
+            "{name}"
+        );
     }
 }

@@ -2,7 +2,7 @@
 
 use crate::colormap::Scale;
 use crate::font::FONT_FAMILY;
-use crate::output::{DrawResult, Figure, tick};
+use crate::output::{DrawResult, Figure, tick_formatter};
 use phaseswarm_core::{Frame, Obstacle, QpTag, Scenario, Vec2};
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
@@ -24,7 +24,7 @@ const PATH: RGBColor = RGBColor(60, 60, 60);
 const TARGET: RGBColor = RGBColor(217, 95, 2);
 const TARGET_FILL: RGBAColor = RGBAColor(217, 95, 2, 0.10);
 const LEADER_RING: RGBColor = RGBColor(230, 0, 0);
-const COLORBAR_WIDTH: u32 = 170;
+const COLORBAR_WIDTH: u32 = 150;
 
 /// The snapshot grid of one run.
 pub(crate) struct SnapshotFigure<'a> {
@@ -44,22 +44,17 @@ pub(crate) fn relative_phases<'a>(frames: &'a [&'a Frame]) -> impl Iterator<Item
 
 /// Ranges holding `[x0, x1] × [y0, y1]`, centred on it and widened along one axis so that one
 /// metre is the same number of pixels in x and in y on a `pw × ph` plotting area.
-pub(crate) fn equal_aspect(x: (f64, f64), y: (f64, f64), pw: u32, ph: u32) -> (Range<f64>, Range<f64>) {
+pub(crate) fn equal_aspect(
+    x: (f64, f64),
+    y: (f64, f64),
+    pw: u32,
+    ph: u32,
+) -> (Range<f64>, Range<f64>) {
     let (pw, ph) = (f64::from(pw.max(1)), f64::from(ph.max(1)));
     let s = ((x.1 - x.0) / pw).max((y.1 - y.0) / ph);
     let (cx, cy) = (0.5 * (x.0 + x.1), 0.5 * (y.0 + y.1));
     let (hx, hy) = (0.5 * s * pw, 0.5 * s * ph);
     (cx - hx..cx + hx, cy - hy..cy + hy)
-}
-
-/// `n` points on a circle (not closed).
-fn circle_points(c: Vec2, r: f64, n: usize) -> Vec<(f64, f64)> {
-    (0..n)
-        .map(|k| {
-            let a = std::f64::consts::TAU * k as f64 / n as f64;
-            (c.x + r * a.cos(), c.y + r * a.sin())
-        })
-        .collect()
 }
 
 /// The same points with the first repeated at the end, for outlines.
@@ -71,19 +66,37 @@ fn closed(mut pts: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
 }
 
 impl SnapshotFigure<'_> {
-    fn draw_panel<DB: DrawingBackend>(&self, cell: &DrawingArea<DB, Shift>, frame: &Frame) -> DrawResult
+    fn draw_panel<DB: DrawingBackend>(
+        &self,
+        cell: &DrawingArea<DB, Shift>,
+        frame: &Frame,
+    ) -> DrawResult
     where
         DB::ErrorType: 'static,
     {
         let sc = self.scenario;
         let area = cell.titled(&format!("t = {:.1} s", frame.t), (FONT_FAMILY, 22))?;
         let mut builder = ChartBuilder::on(&area);
-        builder.margin(6).margin_right(16).x_label_area_size(44).y_label_area_size(52);
+        builder
+            .margin(6)
+            .margin_right(16)
+            .x_label_area_size(44)
+            .y_label_area_size(52);
         // A first chart only to learn the plotting area's size (building draws nothing).
-        let (pw, ph) = builder.build_cartesian_2d(0.0..1.0, 0.0..1.0)?.plotting_area().dim_in_pixel();
+        let (pw, ph) = builder
+            .build_cartesian_2d(0.0..1.0, 0.0..1.0)?
+            .plotting_area()
+            .dim_in_pixel();
         let (lo, hi) = sc.field;
         let pad = 0.02 * (hi.x - lo.x).max(hi.y - lo.y);
         let (xr, yr) = equal_aspect((lo.x - pad, hi.x + pad), (lo.y - pad, hi.y + pad), pw, ph);
+        let (x_fmt, y_fmt) = (
+            tick_formatter(xr.start, xr.end, 6),
+            tick_formatter(yr.start, yr.end, 6),
+        );
+        // Pixels per metre (the same in x and y); circles are drawn as true circles of this size.
+        let px_per_m = f64::from(pw) / (xr.end - xr.start);
+        let px = |r: f64| (r * px_per_m).round().max(1.0) as i32;
         let mut chart = builder.build_cartesian_2d(xr, yr)?;
         chart
             .configure_mesh()
@@ -94,37 +107,76 @@ impl SnapshotFigure<'_> {
             .label_style((FONT_FAMILY, 13))
             .x_labels(6)
             .y_labels(6)
-            .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
+            .x_label_formatter(&x_fmt)
+            .y_label_formatter(&y_fmt)
             .draw()?;
 
         // Field.
-        chart.draw_series(std::iter::once(Rectangle::new([(lo.x, lo.y), (hi.x, hi.y)], FIELD_FILL.filled())))?;
-        chart.draw_series(std::iter::once(Rectangle::new([(lo.x, lo.y), (hi.x, hi.y)], RGBColor(200, 200, 200))))?;
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(lo.x, lo.y), (hi.x, hi.y)],
+            FIELD_FILL.filled(),
+        )))?;
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(lo.x, lo.y), (hi.x, hi.y)],
+            RGBColor(200, 200, 200),
+        )))?;
 
         // Target area and the leader's path.
-        let target = circle_points(sc.target, sc.target_radius, 96);
-        chart.draw_series(std::iter::once(Polygon::new(target.clone(), TARGET_FILL.filled())))?;
-        chart.draw_series(std::iter::once(PathElement::new(closed(target), TARGET.stroke_width(2))))?;
+        let target = (sc.target.x, sc.target.y);
+        chart.draw_series(std::iter::once(Circle::new(
+            target,
+            px(sc.target_radius),
+            TARGET_FILL.filled(),
+        )))?;
+        chart.draw_series(std::iter::once(Circle::new(
+            target,
+            px(sc.target_radius),
+            TARGET.stroke_width(2),
+        )))?;
         let path: Vec<(f64, f64)> = sc.waypoints.iter().map(|w| (w.x, w.y)).collect();
-        chart.draw_series(std::iter::once(DashedPathElement::new(path, 7, 5, PATH.stroke_width(2))))?;
+        chart.draw_series(std::iter::once(DashedPathElement::new(
+            path,
+            7,
+            5,
+            PATH.stroke_width(2),
+        )))?;
 
         // Obstacles.
         for o in &sc.obstacles {
             match o {
                 Obstacle::Rect { min, max } => {
-                    chart.draw_series(std::iter::once(Rectangle::new([(min.x, min.y), (max.x, max.y)], OBSTACLE_FILL.filled())))?;
-                    chart.draw_series(std::iter::once(Rectangle::new([(min.x, min.y), (max.x, max.y)], OBSTACLE_EDGE)))?;
+                    chart.draw_series(std::iter::once(Rectangle::new(
+                        [(min.x, min.y), (max.x, max.y)],
+                        OBSTACLE_FILL.filled(),
+                    )))?;
+                    chart.draw_series(std::iter::once(Rectangle::new(
+                        [(min.x, min.y), (max.x, max.y)],
+                        OBSTACLE_EDGE,
+                    )))?;
                 }
                 Obstacle::Polygon { vertices } => {
                     let pts: Vec<(f64, f64)> = vertices.iter().map(|v| (v.x, v.y)).collect();
-                    chart.draw_series(std::iter::once(Polygon::new(pts.clone(), OBSTACLE_FILL.filled())))?;
-                    chart.draw_series(std::iter::once(PathElement::new(closed(pts), OBSTACLE_EDGE)))?;
+                    chart.draw_series(std::iter::once(Polygon::new(
+                        pts.clone(),
+                        OBSTACLE_FILL.filled(),
+                    )))?;
+                    chart.draw_series(std::iter::once(PathElement::new(
+                        closed(pts),
+                        OBSTACLE_EDGE,
+                    )))?;
                 }
                 Obstacle::Circle { center, radius } => {
-                    let pts = circle_points(*center, *radius, 96);
-                    chart.draw_series(std::iter::once(Polygon::new(pts.clone(), OBSTACLE_FILL.filled())))?;
-                    chart.draw_series(std::iter::once(PathElement::new(closed(pts), OBSTACLE_EDGE)))?;
+                    let c = (center.x, center.y);
+                    chart.draw_series(std::iter::once(Circle::new(
+                        c,
+                        px(*radius),
+                        OBSTACLE_FILL.filled(),
+                    )))?;
+                    chart.draw_series(std::iter::once(Circle::new(
+                        c,
+                        px(*radius),
+                        OBSTACLE_EDGE,
+                    )))?;
                 }
                 Obstacle::Segment { a, b } => {
                     chart.draw_series(std::iter::once(PathElement::new(
@@ -138,19 +190,35 @@ impl SnapshotFigure<'_> {
         // Robots: discs of radius r_s/2 coloured by phase relative to the leader.
         let r = 0.5 * sc.params.safety_distance;
         let lead_phase = frame.robots[frame.leader].phase;
+        let disc = px(r);
+        let at = |p: Vec2| (p.x, p.y);
         chart.draw_series(frame.robots.iter().map(|s| {
-            Polygon::new(circle_points(s.position, r, 32), self.scale.color(s.phase - lead_phase).filled())
+            Circle::new(
+                at(s.position),
+                disc,
+                self.scale.color(s.phase - lead_phase).filled(),
+            )
         }))?;
         chart.draw_series(
-            frame.robots.iter().map(|s| PathElement::new(closed(circle_points(s.position, r, 32)), BLACK.stroke_width(1))),
+            frame
+                .robots
+                .iter()
+                .map(|s| Circle::new(at(s.position), disc, BLACK.stroke_width(1))),
         )?;
         let leader = frame.robots[frame.leader].position;
-        chart.draw_series(std::iter::once(PathElement::new(
-            closed(circle_points(leader, r * 1.35, 48)),
+        chart.draw_series(std::iter::once(Circle::new(
+            at(leader),
+            px(r * 1.35).max(disc + 3),
             LEADER_RING.stroke_width(3),
         )))?;
         // Robots whose QP had to be relaxed: a small white dot ringed in black at the centre.
-        let relaxed = || frame.robots.iter().filter(|s| s.qp == QpTag::Relaxed).map(|s| (s.position.x, s.position.y));
+        let relaxed = || {
+            frame
+                .robots
+                .iter()
+                .filter(|s| s.qp == QpTag::Relaxed)
+                .map(|s| (s.position.x, s.position.y))
+        };
         chart.draw_series(relaxed().map(|p| Circle::new(p, 3, WHITE.filled())))?;
         chart.draw_series(relaxed().map(|p| Circle::new(p, 3, BLACK.stroke_width(1))))?;
         Ok(())
@@ -160,31 +228,48 @@ impl SnapshotFigure<'_> {
     where
         DB::ErrorType: 'static,
     {
+        const LABEL_ROOM: u32 = 38;
         let Scale { lo, hi } = self.scale;
         let mut chart = ChartBuilder::on(area)
             .margin_top(60)
             .margin_bottom(90)
-            .margin_left(16)
-            .margin_right(10)
-            .set_label_area_size(LabelAreaPosition::Right, 80)
+            .margin_left(20)
+            .margin_right(LABEL_ROOM)
+            .set_label_area_size(LabelAreaPosition::Right, 56)
             .build_cartesian_2d(0.0..1.0, lo..hi)?;
         const STEPS: usize = 128;
         chart.draw_series((0..STEPS).map(|k| {
             let a = lo + (hi - lo) * k as f64 / STEPS as f64;
             let b = lo + (hi - lo) * (k + 1) as f64 / STEPS as f64;
-            Rectangle::new([(0.0, a), (1.0, b)], self.scale.color(0.5 * (a + b)).filled())
+            Rectangle::new(
+                [(0.0, a), (1.0, b)],
+                self.scale.color(0.5 * (a + b)).filled(),
+            )
         }))?;
-        chart.draw_series(std::iter::once(Rectangle::new([(0.0, lo), (1.0, hi)], BLACK)))?;
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(0.0, lo), (1.0, hi)],
+            BLACK,
+        )))?;
         chart
             .configure_mesh()
             .disable_mesh()
             .disable_x_axis()
-            .y_desc(PHASE_LABEL)
-            .axis_desc_style((FONT_FAMILY, 18))
             .label_style((FONT_FAMILY, 14))
             .y_labels(10)
-            .y_label_formatter(&tick)
+            .y_label_formatter(&tick_formatter(lo, hi, 10))
             .draw()?;
+        // The scale label, reading upwards, centred on the bar.
+        let (w, _) = area.dim_in_pixel();
+        let (_, ys) = chart.plotting_area().get_pixel_range();
+        let (_, y0) = area.get_base_pixel();
+        let style = TextStyle::from((FONT_FAMILY, 18).into_font())
+            .transform(FontTransform::Rotate270)
+            .pos(Pos::new(HPos::Center, VPos::Center));
+        area.draw_text(
+            PHASE_LABEL,
+            &style,
+            ((w - LABEL_ROOM / 2) as i32, (ys.start + ys.end) / 2 - y0),
+        )?;
         Ok(())
     }
 
@@ -192,7 +277,8 @@ impl SnapshotFigure<'_> {
     where
         DB::ErrorType: 'static,
     {
-        let style = TextStyle::from((FONT_FAMILY, 17).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
+        let style =
+            TextStyle::from((FONT_FAMILY, 17).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
         let entries = [
             "leader",
             "leader's path",
@@ -203,9 +289,12 @@ impl SnapshotFigure<'_> {
         const SAMPLE: i32 = 34;
         const GAP: i32 = 8;
         const SPACING: i32 = 40;
-        let widths: Vec<i32> =
-            entries.iter().map(|e| area.estimate_text_size(e, &style).map(|(w, _)| w as i32)).collect::<Result<_, _>>()?;
-        let total: i32 = widths.iter().map(|w| SAMPLE + GAP + w).sum::<i32>() + SPACING * (entries.len() as i32 - 1);
+        let widths: Vec<i32> = entries
+            .iter()
+            .map(|e| area.estimate_text_size(e, &style).map(|(w, _)| w as i32))
+            .collect::<Result<_, _>>()?;
+        let total: i32 = widths.iter().map(|w| SAMPLE + GAP + w).sum::<i32>()
+            + SPACING * (entries.len() as i32 - 1);
         let (w, h) = area.dim_in_pixel();
         let y = h as i32 / 2;
         let mut x = (w as i32 - total) / 2;
@@ -216,9 +305,17 @@ impl SnapshotFigure<'_> {
                     area.draw(&Circle::new(c, 9, self.scale.color(0.0).filled()))?;
                     area.draw(&Circle::new(c, 12, LEADER_RING.stroke_width(3)))?;
                 }
-                1 => area.draw(&DashedPathElement::new(vec![(x, y), (x + SAMPLE, y)], 7, 5, PATH.stroke_width(2)))?,
+                1 => area.draw(&DashedPathElement::new(
+                    vec![(x, y), (x + SAMPLE, y)],
+                    7,
+                    5,
+                    PATH.stroke_width(2),
+                ))?,
                 2 => area.draw(&Circle::new(c, 11, TARGET.stroke_width(2)))?,
-                3 => area.draw(&Rectangle::new([(x + 4, y - 10), (x + SAMPLE - 4, y + 10)], OBSTACLE_FILL.filled()))?,
+                3 => area.draw(&Rectangle::new(
+                    [(x + 4, y - 10), (x + SAMPLE - 4, y + 10)],
+                    OBSTACLE_FILL.filled(),
+                ))?,
                 _ => {
                     area.draw(&Circle::new(c, 9, self.scale.color(self.scale.lo).filled()))?;
                     area.draw(&Circle::new(c, 3, WHITE.filled()))?;
@@ -241,7 +338,12 @@ impl Figure for SnapshotFigure<'_> {
     where
         DB::ErrorType: 'static,
     {
-        let body = if self.title.is_empty() { root.clone() } else { root.titled(self.title, (FONT_FAMILY, 28))? };
+        let root = root.margin(6, 4, 4, 4);
+        let body = if self.title.is_empty() {
+            root.clone()
+        } else {
+            root.titled(self.title, (FONT_FAMILY, 28))?
+        };
         let (legend, body) = body.split_vertically(40);
         self.draw_legend(&legend)?;
         let (w, _) = body.dim_in_pixel();

@@ -10,7 +10,9 @@
 use ab_glyph::{Font, FontRef, PxScale, ScaleFont, point};
 use plotters::prelude::*;
 use plotters_backend::text_anchor::{HPos, VPos};
-use plotters_backend::{BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingErrorKind};
+use plotters_backend::{
+    BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingErrorKind,
+};
 
 /// Cap height of DejaVu Sans in em (1493 / 2048 font units).
 const CAP_HEIGHT_EM: f32 = 0.729;
@@ -41,7 +43,11 @@ impl<B: DrawingBackend> DrawingBackend for GlyphText<B> {
     fn present(&mut self) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
         self.inner.present()
     }
-    fn draw_pixel(&mut self, point: BackendCoord, color: BackendColor) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+    fn draw_pixel(
+        &mut self,
+        point: BackendCoord,
+        color: BackendColor,
+    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
         self.inner.draw_pixel(point, color)
     }
     fn draw_line<S: BackendStyle>(
@@ -146,7 +152,9 @@ impl<B: DrawingBackend> DrawingBackend for GlyphText<B> {
             prev = Some(id);
             let glyph = id.with_scale_and_position(scale, point(pen, baseline));
             pen += font.h_advance(id);
-            let Some(outline) = self.font.outline_glyph(glyph) else { continue };
+            let Some(outline) = self.font.outline_glyph(glyph) else {
+                continue;
+            };
             let b = outline.px_bounds();
             let (bx, by) = (b.min.x as i32, b.min.y as i32);
             let mut pixels = Vec::new();
@@ -159,7 +167,10 @@ impl<B: DrawingBackend> DrawingBackend for GlyphText<B> {
                 let (x, y) = trans.transform(x, y);
                 let (x, y) = (pos.0 + x, pos.1 + y);
                 if x >= 0 && y >= 0 && (x as u32) < w && (y as u32) < h {
-                    let c = BackendColor { alpha: color.alpha * f64::from(cov), rgb: color.rgb };
+                    let c = BackendColor {
+                        alpha: color.alpha * f64::from(cov),
+                        rgb: color.rgb,
+                    };
                     self.inner.draw_pixel((x, y), c)?;
                 }
             }

@@ -3,8 +3,8 @@
 use phaseswarm_core::scenario::narrow_passage;
 use phaseswarm_core::{Frame, QpTag, RobotSample, Scenario, SeriesRow, Vec2};
 use phaseswarm_viz::{
-    CENTER_DISTANCE_LABEL, MIN_DISTANCE_LABEL, PHASE_LABEL, TIME_LABEL, VizError, center_distance_figure,
-    min_distance_figure, pick_snapshot_frames, snapshot_figure,
+    CENTER_DISTANCE_LABEL, MIN_DISTANCE_LABEL, PHASE_LABEL, TIME_LABEL, VizError,
+    center_distance_figure, min_distance_figure, pick_snapshot_frames, snapshot_figure,
 };
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
@@ -28,11 +28,26 @@ fn synthetic_frames(s: &Scenario) -> Vec<Frame> {
                     let squeeze = 1.0 - 0.6 * (-((x - 8.0) / 1.5).powi(2)).exp();
                     let position = Vec2::new(x, 8.0 + (p.y - 8.0) * squeeze);
                     let phase = 0.5 * t + 0.3 * (lead_x - x) + 0.1 * (i as f64 + 0.2 * t).sin();
-                    let qp = if (i + k) % 7 == 0 { QpTag::Relaxed } else { QpTag::Solved };
-                    RobotSample { position, velocity: Vec2::new(0.035, 0.0), phase, input: Vec2::ZERO, qp }
+                    let qp = if (i + k) % 7 == 0 {
+                        QpTag::Relaxed
+                    } else {
+                        QpTag::Solved
+                    };
+                    RobotSample {
+                        position,
+                        velocity: Vec2::new(0.035, 0.0),
+                        phase,
+                        input: Vec2::ZERO,
+                        qp,
+                    }
                 })
                 .collect();
-            Frame { step: k * 100, t, leader: s.leader, robots }
+            Frame {
+                step: k * 100,
+                t,
+                leader: s.leader,
+                robots,
+            }
         })
         .collect()
 }
@@ -55,7 +70,12 @@ fn rows(f: impl Fn(f64) -> (f64, f64)) -> Vec<SeriesRow> {
 }
 
 fn forces_rows() -> Vec<SeriesRow> {
-    rows(|t| (0.62 + 0.3 * (t / 9.0).cos() + 0.05 * (t * 1.7).sin(), 9.0 - 3.2 * (1.0 - (-t / 40.0).exp())))
+    rows(|t| {
+        (
+            0.62 + 0.3 * (t / 9.0).cos() + 0.05 * (t * 1.7).sin(),
+            9.0 - 3.2 * (1.0 - (-t / 40.0).exp()),
+        )
+    })
 }
 
 fn cbf_rows() -> Vec<SeriesRow> {
@@ -86,8 +106,10 @@ fn svg_text(paths: &[PathBuf]) -> String {
 
 /// Only the two figure files are in `dir`: no temporary left behind.
 fn only_figures(dir: &Path, stem: &str) {
-    let mut names: Vec<String> =
-        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
     names.sort();
     assert_eq!(names, vec![format!("{stem}.png"), format!("{stem}.svg")]);
 }
@@ -117,7 +139,13 @@ fn min_distance_figure_is_drawn() {
     .unwrap();
     eprintln!("fig6: {:?}", start.elapsed());
     let svg = svg_text(&paths);
-    for label in [TIME_LABEL, MIN_DISTANCE_LABEL, "(a) forces", "(b) cbf", "safety distance r_s = 0.8 m"] {
+    for label in [
+        TIME_LABEL,
+        MIN_DISTANCE_LABEL,
+        "(a) forces",
+        "(b) cbf",
+        "safety distance r_s = 0.8 m",
+    ] {
         assert!(svg.contains(label), "SVG lacks {label:?}");
     }
     let (w, h, colors, ink, img) = png_stats(&paths[0]);
@@ -126,7 +154,10 @@ fn min_distance_figure_is_drawn() {
     assert!(ink > 0.02 && ink < 0.5, "ink {ink}");
     // The blue curve and the red and green reference lines are there.
     for c in [[31, 119, 180], [214, 39, 40], [44, 160, 44]] {
-        assert!(img.pixels().filter(|p| p.0 == c).count() > 500, "colour {c:?} missing");
+        assert!(
+            img.pixels().filter(|p| p.0 == c).count() > 500,
+            "colour {c:?} missing"
+        );
     }
     only_figures(dir.path(), "fig6");
     keep_sample(&paths);
@@ -143,7 +174,12 @@ fn center_distance_figure_is_drawn() {
     )
     .unwrap();
     let svg = svg_text(&paths);
-    for label in [TIME_LABEL, CENTER_DISTANCE_LABEL, "(b) cbf-cos", "target radius = 2 m"] {
+    for label in [
+        TIME_LABEL,
+        CENTER_DISTANCE_LABEL,
+        "(b) cbf-cos",
+        "target radius = 2 m",
+    ] {
         assert!(svg.contains(label), "SVG lacks {label:?}");
     }
     let (w, h, colors, ink, _) = png_stats(&paths[0]);
@@ -159,12 +195,28 @@ fn snapshot_figure_is_drawn() {
     let s = narrow_passage();
     let frames = synthetic_frames(&s);
     let picked = pick_snapshot_frames(&frames, 6);
-    assert_eq!(picked.iter().map(|f| f.t).collect::<Vec<_>>(), vec![0.0, 40.0, 80.0, 120.0, 160.0, 200.0]);
+    assert_eq!(
+        picked.iter().map(|f| f.t).collect::<Vec<_>>(),
+        vec![0.0, 40.0, 80.0, 120.0, 160.0, 200.0]
+    );
     let start = Instant::now();
-    let paths = snapshot_figure(&dir.path().join("fig8"), &s, &picked, "narrow passage, cbf-cos (synthetic)").unwrap();
+    let paths = snapshot_figure(
+        &dir.path().join("fig8"),
+        &s,
+        &picked,
+        "narrow passage, cbf-cos (synthetic)",
+    )
+    .unwrap();
     eprintln!("fig8: {:?}", start.elapsed());
     let svg = svg_text(&paths);
-    for label in [PHASE_LABEL, "t = 0.0 s", "t = 200.0 s", "x (m)", "y (m)", "narrow passage, cbf-cos (synthetic)"] {
+    for label in [
+        PHASE_LABEL,
+        "t = 0.0 s",
+        "t = 200.0 s",
+        "x (m)",
+        "y (m)",
+        "narrow passage, cbf-cos (synthetic)",
+    ] {
         assert!(svg.contains(label), "SVG lacks {label:?}");
     }
     let (w, h, colors, ink, img) = png_stats(&paths[0]);
@@ -174,7 +226,10 @@ fn snapshot_figure_is_drawn() {
     // Leader rings (red) and the viridis ends (colour bar) are drawn.
     assert!(img.pixels().filter(|p| p.0 == [230, 0, 0]).count() > 300);
     for c in [[68, 1, 84], [253, 231, 37]] {
-        assert!(img.pixels().any(|p| p.0 == c), "colour bar end {c:?} missing");
+        assert!(
+            img.pixels().any(|p| p.0 == c),
+            "colour bar end {c:?} missing"
+        );
     }
     only_figures(dir.path(), "fig8");
     keep_sample(&paths);
@@ -201,10 +256,17 @@ fn missing_directory_is_an_error_naming_the_path_and_leaves_nothing() {
     for e in errors {
         let msg = e.to_string();
         assert!(msg.contains(&stem.display().to_string()), "{msg}");
-        assert!(e.path().starts_with(dir.path().join("no-such-dir")), "{msg}");
+        assert!(
+            e.path().starts_with(dir.path().join("no-such-dir")),
+            "{msg}"
+        );
         assert!(matches!(e, VizError::Io { .. }), "{e:?}");
     }
-    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "nothing may be left behind");
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        0,
+        "nothing may be left behind"
+    );
 }
 
 #[test]
@@ -215,11 +277,19 @@ fn unusable_input_is_an_error() {
     let frames = synthetic_frames(&s);
     let seven: Vec<&Frame> = frames.iter().take(7).collect();
     let e = snapshot_figure(&stem, &s, &seven, "").unwrap_err();
-    assert!(matches!(e, VizError::Input { .. }) && e.to_string().contains("got 7"), "{e}");
+    assert!(
+        matches!(e, VizError::Input { .. }) && e.to_string().contains("got 7"),
+        "{e}"
+    );
     assert!(snapshot_figure(&stem, &s, &[], "").is_err());
     let mut broken = frames[0].clone();
     broken.leader = 99;
-    assert!(snapshot_figure(&stem, &s, &[&broken], "").unwrap_err().to_string().contains("leader index 99"));
+    assert!(
+        snapshot_figure(&stem, &s, &[&broken], "")
+            .unwrap_err()
+            .to_string()
+            .contains("leader index 99")
+    );
     assert!(min_distance_figure(&stem, &[], 0.8, 1.0).is_err());
     let a = cbf_rows();
     assert!(min_distance_figure(&stem, &[("a", &a)], f64::NAN, 1.0).is_err());
@@ -248,4 +318,24 @@ fn degenerate_data_still_draws() {
     }
     snapshot_figure(&dir.path().join("c"), &s, &[&f], "flat").unwrap();
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 6);
+}
+
+#[test]
+fn four_runs_side_by_side() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (forces_rows(), cbf_rows());
+    let panels = [
+        ("(a) forces", &a[..]),
+        ("(b) cbf", &b[..]),
+        ("(c) cbf-cos", &b[..]),
+        ("(d) cbf-perturb", &a[..]),
+    ];
+    let paths = min_distance_figure(&dir.path().join("fig6-all"), &panels, 0.8, 1.0).unwrap();
+    let svg = svg_text(&paths);
+    assert!(svg.contains("(d) cbf-perturb"));
+    let (w, h, ..) = png_stats(&paths[0]);
+    assert_eq!((w, h), (1200, 500));
+    if let Some(dir) = std::env::var_os("PHASESWARM_VIZ_SAMPLES_EXTRA") {
+        std::fs::copy(&paths[0], Path::new(&dir).join("fig6-all.png")).unwrap();
+    }
 }

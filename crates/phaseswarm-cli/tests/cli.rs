@@ -1,0 +1,1310 @@
+//! Integration tests of the `phaseswarm` binary: every test runs the real executable in a fresh
+//! temporary directory and checks exit codes, messages and the files it writes.
+//!
+//! The scene `tests/fixtures/small-gap.toml` (5 robots, a wall with a gap, 25 s) keeps the runs
+//! to milliseconds; `reproduce` runs the built-in narrow passage with one seed per method.
+
+use serde_json::Value;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use tempfile::TempDir;
+
+/// The small scene's values the tests rely on.
+const SMALL_ROBOTS: usize = 5;
+const SMALL_STEPS: usize = 1250; // 25 s / 0.02 s
+const SMALL_EVERY: usize = 10;
+const SMALL_TARGET_RADIUS: f64 = 2.0;
+
+const SERIES_HEADER: &str =
+    "t,min_pair_distance,min_obstacle_clearance,center_distance,mean_speed,followers_ahead";
+const TRAJECTORY_HEADER: &str = "t,robot,role,x,y,vx,vy,phase,ux,uy,qp";
+
+// ---------------------------------------------------------------------------------------------
+// Helpers
+// ---------------------------------------------------------------------------------------------
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests")
+        .join("fixtures")
+        .join(name)
+}
+
+fn small() -> PathBuf {
+    fixture("small-gap.toml")
+}
+
+/// Run the binary with `args` in the working directory `cwd`.
+fn phaseswarm(cwd: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_phaseswarm"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("the phaseswarm binary runs")
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+fn describe(args: &[&str], out: &Output) -> String {
+    format!(
+        "phaseswarm {}\nstatus: {:?}\nstdout:\n{}\nstderr:\n{}",
+        args.join(" "),
+        out.status.code(),
+        text(&out.stdout),
+        text(&out.stderr)
+    )
+}
+
+/// Run and require exit code 0; returns stdout.
+fn ok(cwd: &Path, args: &[&str]) -> String {
+    let out = phaseswarm(cwd, args);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "expected success:\n{}",
+        describe(args, &out)
+    );
+    text(&out.stdout)
+}
+
+/// Run and require exit code 2, no panic, and a stderr naming each of `needles`; returns stderr.
+fn bad(cwd: &Path, args: &[&str], needles: &[&str]) -> String {
+    let out = phaseswarm(cwd, args);
+    let stderr = text(&out.stderr);
+    assert!(
+        !stderr.contains("panicked"),
+        "the binary panicked:\n{}",
+        describe(args, &out)
+    );
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "expected exit code 2:\n{}",
+        describe(args, &out)
+    );
+    for n in needles {
+        assert!(
+            stderr.contains(n),
+            "stderr does not mention {n:?}:\n{}",
+            describe(args, &out)
+        );
+    }
+    stderr
+}
+
+/// `dir` is absent, or an empty directory.
+fn assert_no_output(dir: &Path) {
+    if dir.exists() {
+        let left: Vec<PathBuf> = walk(dir);
+        assert!(
+            left.is_empty(),
+            "{} was left behind with {left:?}",
+            dir.display()
+        );
+        assert!(dir.is_dir(), "{} was left behind as a file", dir.display());
+    }
+}
+
+/// Every file under `dir`, recursively, sorted.
+fn walk(dir: &Path) -> Vec<PathBuf> {
+    let mut files = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in fs::read_dir(&d).unwrap_or_else(|e| panic!("cannot list {}: {e}", d.display())) {
+            let p = e.expect("directory entry").path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                files.push(p);
+            }
+        }
+    }
+    files.sort();
+    files
+}
+
+fn assert_no_partial_files(dir: &Path) {
+    let partial: Vec<PathBuf> = walk(dir)
+        .into_iter()
+        .filter(|p| {
+            p.file_name()
+                .is_some_and(|n| n.to_string_lossy().ends_with(".partial"))
+        })
+        .collect();
+    assert!(partial.is_empty(), "temporary files left: {partial:?}");
+}
+
+fn read(path: &Path) -> String {
+    fs::read_to_string(path).unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()))
+}
+
+fn read_bytes(path: &Path) -> Vec<u8> {
+    fs::read(path).unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()))
+}
+
+fn summary(dir: &Path) -> Value {
+    let s = read(&dir.join("summary.json"));
+    serde_json::from_str(&s).unwrap_or_else(|e| panic!("summary.json does not parse: {e}\n{s}"))
+}
+
+/// summary.json without its one run-dependent line (`wall_clock_s`).
+fn summary_without_wall_clock(dir: &Path) -> String {
+    read(&dir.join("summary.json"))
+        .lines()
+        .filter(|l| !l.contains("\"wall_clock_s\""))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// A CSV file without quoting: header and rows of cells.
+struct Csv {
+    header: String,
+    rows: Vec<Vec<String>>,
+}
+
+impl Csv {
+    fn read(path: &Path) -> Csv {
+        let s = read(path);
+        assert!(
+            s.ends_with('\n'),
+            "{} does not end with a newline",
+            path.display()
+        );
+        let mut lines = s.lines();
+        let header = lines
+            .next()
+            .unwrap_or_else(|| panic!("{} is empty", path.display()))
+            .to_string();
+        let width = header.split(',').count();
+        let rows: Vec<Vec<String>> = lines
+            .map(|l| l.split(',').map(str::to_string).collect())
+            .collect();
+        for (i, r) in rows.iter().enumerate() {
+            assert_eq!(
+                r.len(),
+                width,
+                "{} row {} has {} cells, the header {width}",
+                path.display(),
+                i + 1,
+                r.len()
+            );
+        }
+        Csv { header, rows }
+    }
+
+    fn col(&self, name: &str) -> usize {
+        self.header
+            .split(',')
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("no column {name} in {}", self.header))
+    }
+
+    /// Column `name` as numbers; empty cells (inf/NaN) as infinity.
+    fn floats(&self, name: &str) -> Vec<f64> {
+        let c = self.col(name);
+        self.rows
+            .iter()
+            .map(|r| {
+                if r[c].is_empty() {
+                    f64::INFINITY
+                } else {
+                    r[c].parse()
+                        .unwrap_or_else(|e| panic!("{name} = {:?} is not a number: {e}", r[c]))
+                }
+            })
+            .collect()
+    }
+}
+
+fn num(v: &Value, key: &str) -> f64 {
+    v[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("summary.{key} is not a number: {}", v[key]))
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1.0)
+}
+
+/// The start positions in a resolved scenario file (the `positions = [...]` block).
+fn resolved_positions(dir: &Path) -> String {
+    let s = read(&dir.join("scenario.resolved.toml"));
+    let start = s
+        .find("positions = [")
+        .expect("resolved file has positions");
+    let end = start + s[start..].find("\n]").expect("positions block ends");
+    s[start..end].to_string()
+}
+
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = fs::read_dir(dir)
+        .expect("list run dir")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+fn p(path: &Path) -> &str {
+    path.to_str().expect("utf-8 path")
+}
+
+// ---------------------------------------------------------------------------------------------
+// run: the run directory
+// ---------------------------------------------------------------------------------------------
+
+#[test]
+fn run_writes_a_complete_consistent_run_directory() {
+    let tmp = TempDir::new().unwrap();
+    let out = tmp.path().join("out");
+    let stdout = ok(tmp.path(), &["run", p(&small()), "--out", p(&out)]);
+    assert!(
+        stdout.contains("small-gap cbf-cos seed 0"),
+        "stdout: {stdout}"
+    );
+    assert!(stdout.contains("wrote"), "stdout: {stdout}");
+
+    assert_eq!(
+        files_in(&out),
+        [
+            "scenario.resolved.toml",
+            "series.csv",
+            "summary.json",
+            "trajectories.csv"
+        ]
+    );
+    assert_no_partial_files(&out);
+
+    // summary.json
+    let s = summary(&out);
+    assert_eq!(s["scenario"], "small-gap");
+    assert_eq!(s["method"], "cbf-cos");
+    assert_eq!(s["seed"], 0);
+    assert_eq!(num(&s, "jitter"), 0.0);
+    assert_eq!(s["integrator"], "zoh");
+    assert_eq!(s["obstacle_cbf"], "surface");
+    assert_eq!(s["robots"], SMALL_ROBOTS);
+    assert_eq!(num(&s, "duration"), 25.0);
+    assert_eq!(s["steps"], SMALL_STEPS);
+    assert_eq!(s["termination"], "completed");
+    assert_eq!(num(&s["params"], "gamma"), 4.0);
+    assert_eq!(num(&s["params"], "tc"), 0.02);
+    assert!(num(&s, "wall_clock_s") >= 0.0);
+    assert!(s["version"].is_string());
+
+    // series.csv: one row per `every` steps plus step 0.
+    let series = Csv::read(&out.join("series.csv"));
+    assert_eq!(series.header, SERIES_HEADER);
+    let frames = SMALL_STEPS / SMALL_EVERY + 1;
+    assert_eq!(series.rows.len(), frames);
+    let t = series.floats("t");
+    assert_eq!(t[0], 0.0);
+    assert!(
+        close(*t.last().unwrap(), 25.0),
+        "last t = {}",
+        t.last().unwrap()
+    );
+    for (k, w) in t.windows(2).enumerate() {
+        assert!(
+            close(w[1] - w[0], 0.2),
+            "series t step {k}: {} -> {}",
+            w[0],
+            w[1]
+        );
+    }
+
+    // The summary is over every step, the series over every 10th: its minima are no lower.
+    let min_pair = num(&s, "min_pair_distance");
+    let series_min_pair = series
+        .floats("min_pair_distance")
+        .into_iter()
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        series_min_pair >= min_pair - 1e-12,
+        "series min {series_min_pair} < summary min {min_pair}"
+    );
+    assert!(min_pair >= 0.8 - 1e-9, "cbf-cos went below r_s: {min_pair}");
+    let min_clear = num(&s, "min_obstacle_clearance");
+    let series_min_clear = series
+        .floats("min_obstacle_clearance")
+        .into_iter()
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        series_min_clear >= min_clear - 1e-12,
+        "series min clearance {series_min_clear} < summary {min_clear}"
+    );
+    assert!(
+        min_clear >= 0.4 - 1e-9,
+        "cbf-cos went below r_so: {min_clear}"
+    );
+    // Where the minimum falls on a recorded row, the row shows it.
+    for (key, col) in [
+        ("min_pair_distance", "min_pair_distance"),
+        ("min_obstacle_clearance", "min_obstacle_clearance"),
+    ] {
+        let at = num(&s, &format!("{key}_time"));
+        assert!((0.0..=25.0 + 1e-9).contains(&at), "{key}_time = {at}");
+        if let Some(i) = t.iter().position(|&x| close(x, at)) {
+            assert!(
+                close(series.floats(col)[i], num(&s, key)),
+                "{key} at t = {at} differs from the series"
+            );
+        }
+    }
+    // The last step is always recorded.
+    let centre = series.floats("center_distance");
+    assert!(close(
+        *centre.last().unwrap(),
+        num(&s, "final_center_distance")
+    ));
+    // Success: the centre enters the target circle at success_time, not before.
+    if let Some(ts) = s["success_time"].as_f64() {
+        for (&ti, &c) in t.iter().zip(&centre) {
+            if ti < ts - 1e-9 {
+                assert!(
+                    c >= SMALL_TARGET_RADIUS - 1e-12,
+                    "centre within the target at t = {ti} before success at {ts}"
+                );
+            }
+        }
+        let i = t
+            .iter()
+            .position(|&x| x >= ts - 1e-9)
+            .expect("a row after success");
+        if close(t[i], ts) {
+            assert!(centre[i] <= SMALL_TARGET_RADIUS + 1e-12);
+        }
+    }
+    for v in series.floats("mean_speed") {
+        assert!(v.is_finite() && v >= 0.0);
+    }
+    let ahead = series.col("followers_ahead");
+    for r in &series.rows {
+        let n: usize = r[ahead].parse().expect("followers_ahead is a count");
+        assert!(n < SMALL_ROBOTS);
+    }
+
+    // trajectories.csv: frames × robots, robots in order, the leader first here.
+    let traj = Csv::read(&out.join("trajectories.csv"));
+    assert_eq!(traj.header, TRAJECTORY_HEADER);
+    assert_eq!(traj.rows.len(), frames * SMALL_ROBOTS);
+    let (tc, rc, rolec, qpc) = (
+        traj.col("t"),
+        traj.col("robot"),
+        traj.col("role"),
+        traj.col("qp"),
+    );
+    for (k, frame) in traj.rows.chunks(SMALL_ROBOTS).enumerate() {
+        for (i, r) in frame.iter().enumerate() {
+            assert_eq!(
+                r[tc], series.rows[k][0],
+                "frame {k} robot {i}: t differs from the series"
+            );
+            assert_eq!(r[rc], i.to_string());
+            assert_eq!(r[rolec], if i == 0 { "leader" } else { "follower" });
+            assert!(!r[qpc].is_empty());
+        }
+    }
+    // The first frame is the start layout of the file.
+    let (xc, yc) = (traj.col("x"), traj.col("y"));
+    let start: Vec<(f64, f64)> = traj.rows[..SMALL_ROBOTS]
+        .iter()
+        .map(|r| (r[xc].parse().unwrap(), r[yc].parse().unwrap()))
+        .collect();
+    assert_eq!(
+        start,
+        [(3.0, 5.0), (2.0, 5.0), (2.0, 4.0), (2.0, 6.0), (1.0, 5.0)]
+    );
+
+    // scenario.resolved.toml is a valid scenario.
+    let resolved = read(&out.join("scenario.resolved.toml"));
+    assert!(resolved.contains("version = 1"));
+    assert!(resolved.contains("name = \"small-gap\""));
+    let check = ok(
+        tmp.path(),
+        &["check", p(&out.join("scenario.resolved.toml"))],
+    );
+    assert!(check.contains("ok"), "check: {check}");
+}
+
+#[test]
+fn run_without_trajectories_skips_trajectories_csv() {
+    let tmp = TempDir::new().unwrap();
+    let out = tmp.path().join("out");
+    ok(
+        tmp.path(),
+        &["run", p(&small()), "--no-trajectories", "--out", p(&out)],
+    );
+    assert_eq!(
+        files_in(&out),
+        ["scenario.resolved.toml", "series.csv", "summary.json"]
+    );
+    assert_eq!(
+        Csv::read(&out.join("series.csv")).rows.len(),
+        SMALL_STEPS / SMALL_EVERY + 1
+    );
+}
+
+#[test]
+fn run_without_a_scenario_uses_the_builtin_narrow_passage() {
+    let tmp = TempDir::new().unwrap();
+    let out = tmp.path().join("out");
+    // Relative --out: resolved against the working directory.
+    ok(tmp.path(), &["run", "--no-trajectories", "--out", "out"]);
+    let s = summary(&out);
+    assert_eq!(s["scenario"], "narrow-passage");
+    assert_eq!(s["method"], "cbf-cos");
+    assert_eq!(s["robots"], 20);
+    assert_eq!(s["steps"], 10_000);
+    assert_eq!(
+        Csv::read(&out.join("series.csv")).rows.len(),
+        10_000 / 10 + 1
+    );
+    // ... which is the shipped file.
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/narrow-passage.toml");
+    let out2 = tmp.path().join("out2");
+    ok(
+        tmp.path(),
+        &["run", p(&shipped), "--no-trajectories", "--out", p(&out2)],
+    );
+    assert_eq!(
+        read_bytes(&out.join("series.csv")),
+        read_bytes(&out2.join("series.csv"))
+    );
+}
+
+#[test]
+fn run_into_an_existing_directory_replaces_the_outputs() {
+    let tmp = TempDir::new().unwrap();
+    let out = tmp.path().join("out");
+    ok(
+        tmp.path(),
+        &["run", p(&small()), "--method", "cbf", "--out", p(&out)],
+    );
+    ok(
+        tmp.path(),
+        &["run", p(&small()), "--method", "forces", "--out", p(&out)],
+    );
+    assert_eq!(summary(&out)["method"], "forces");
+    let fresh = tmp.path().join("fresh");
+    ok(
+        tmp.path(),
+        &["run", p(&small()), "--method", "forces", "--out", p(&fresh)],
+    );
+    for f in ["series.csv", "trajectories.csv", "scenario.resolved.toml"] {
+        assert_eq!(read_bytes(&out.join(f)), read_bytes(&fresh.join(f)), "{f}");
+    }
+    assert_no_partial_files(&out);
+}
+
+#[test]
+
+fn run_no_trajectories_into_an_old_run_directory_leaves_no_stale_trajectories() {
+    let tmp = TempDir::new().unwrap();
+    let out = tmp.path().join("out");
+    ok(
+        tmp.path(),
+        &["run", p(&small()), "--method", "cbf", "--out", p(&out)],
+    );
+    ok(
+        tmp.path(),
+        &[
+            "run",
+            p(&small()),
+            "--method",
+            "forces",
+            "--no-trajectories",
+            "--out",
+            p(&out),
+        ],
+    );
+    assert_eq!(summary(&out)["method"], "forces");
+    assert!(
+        !out.join("trajectories.csv").exists(),
+        "trajectories.csv of the earlier cbf run is still there"
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// run: options
+// ---------------------------------------------------------------------------------------------
+
+#[test]
+fn set_overrides_show_in_summary_and_resolved_file() {
+    let tmp = TempDir::new().unwrap();
+    let out = tmp.path().join("out");
+    ok(
+        tmp.path(),
+        &[
+            "run",
+            p(&small()),
+            "--set",
+            "gamma=2",
+            "--set",
+            "c=0.5",
+            "--out",
+            p(&out),
+        ],
+    );
+    let s = summary(&out);
+    assert_eq!(num(&s["params"], "gamma"), 2.0);
+    assert_eq!(num(&s["params"], "c"), 0.5);
+    assert_eq!(
+        num(&s["params"], "r_s"),
+        0.8,
+        "other parameters keep their defaults"
+    );
+    let resolved = read(&out.join("scenario.resolved.toml"));
+    assert!(
+        resolved.lines().any(|l| l.starts_with("gamma = 2.0")),
+        "{resolved}"
+    );
+    assert!(
+        resolved.lines().any(|l| l.starts_with("c = 0.5")),
+        "{resolved}"
+    );
+    // The override changes the run.
+    let plain = tmp.path().join("plain");
+    ok(tmp.path(), &["run", p(&small()), "--out", p(&plain)]);
+    assert_ne!(
+        read_bytes(&out.join("series.csv")),
+        read_bytes(&plain.join("series.csv"))
+    );
+}
+
+#[test]
+fn method_flag_shows_in_summary() {
+    let tmp = TempDir::new().unwrap();
+    for m in ["forces", "cbf", "cbf-cos", "cbf-perturb"] {
+        let out = tmp.path().join(m);
+        let stdout = ok(
+            tmp.path(),
+            &["run", p(&small()), "--method", m, "--out", p(&out)],
+        );
+        assert!(
+            stdout.contains(&format!("small-gap {m} seed 0")),
+            "stdout: {stdout}"
+        );
+        assert_eq!(summary(&out)["method"], m);
+        assert!(read(&out.join("scenario.resolved.toml")).contains(&format!("method = \"{m}\"")));
+    }
+    // Without CBF nothing keeps r_s; with it, the pair distance never goes below r_s.
+    assert!(num(&summary(&tmp.path().join("cbf")), "min_pair_distance") >= 0.8 - 1e-9);
+}
+
+#[test]
+fn seed_and_jitter_flags_show_in_summary() {
+    let tmp = TempDir::new().unwrap();
+    let out = tmp.path().join("out");
+    ok(
+        tmp.path(),
+        &[
+            "run",
+            p(&small()),
+            "--seed",
+            "42",
+            "--jitter",
+            "0.1",
+            "--out",
+            p(&out),
+        ],
+    );
+    let s = summary(&out);
+    assert_eq!(s["seed"], 42);
+    assert_eq!(num(&s, "jitter"), 0.1);
+    assert!(read(&out.join("scenario.resolved.toml")).contains("seed = 42"));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Determinism and reproducibility
+// ---------------------------------------------------------------------------------------------
+
+fn assert_same_run(a: &Path, b: &Path) {
+    for f in ["series.csv", "trajectories.csv", "scenario.resolved.toml"] {
+        assert!(
+            read_bytes(&a.join(f)) == read_bytes(&b.join(f)),
+            "{f} differs between {} and {}",
+            a.display(),
+            b.display()
+        );
+    }
+    assert_eq!(summary_without_wall_clock(a), summary_without_wall_clock(b));
+}
+
+#[test]
+fn same_arguments_give_identical_outputs() {
+    let tmp = TempDir::new().unwrap();
+    for (name, extra) in [
+        ("exact", &[][..]),
+        ("jitter", &["--seed", "3", "--jitter", "0.1"][..]),
+        // cbf-perturb draws random perturbations from the seed every step.
+        (
+            "perturb",
+            &[
+                "--method",
+                "cbf-perturb",
+                "--seed",
+                "5",
+                "--jitter",
+                "0.05",
+                "--set",
+                "gamma=3",
+            ][..],
+        ),
+    ] {
+        let a = tmp.path().join(format!("{name}-a"));
+        let b = tmp.path().join(format!("{name}-b"));
+        for dir in [&a, &b] {
+            let scene = small();
+            let mut args = vec!["run", p(&scene)];
+            args.extend_from_slice(extra);
+            args.extend_from_slice(&["--out", p(dir)]);
+            ok(tmp.path(), &args);
+        }
+        assert_same_run(&a, &b);
+    }
+}
+
+#[test]
+fn a_different_seed_with_jitter_moves_the_start_positions() {
+    let tmp = TempDir::new().unwrap();
+    let run = |name: &str, seed: &str, jitter: &str| {
+        let out = tmp.path().join(name);
+        ok(
+            tmp.path(),
+            &[
+                "run",
+                p(&small()),
+                "--seed",
+                seed,
+                "--jitter",
+                jitter,
+                "--out",
+                p(&out),
+            ],
+        );
+        out
+    };
+    let s1 = run("s1", "1", "0.1");
+    let s2 = run("s2", "2", "0.1");
+    assert_ne!(resolved_positions(&s1), resolved_positions(&s2));
+    assert_ne!(
+        read_bytes(&s1.join("series.csv")),
+        read_bytes(&s2.join("series.csv"))
+    );
+    let first_frame =
+        |d: &Path| Csv::read(&d.join("trajectories.csv")).rows[..SMALL_ROBOTS].to_vec();
+    assert_ne!(first_frame(&s1), first_frame(&s2));
+    // Each coordinate moves by at most the jitter.
+    let base = run("base", "0", "0");
+    for d in [&s1, &s2] {
+        for (r0, r) in first_frame(&base).iter().zip(first_frame(d)) {
+            for c in [3, 4] {
+                let (a, b): (f64, f64) = (r0[c].parse().unwrap(), r[c].parse().unwrap());
+                assert!(
+                    (a - b).abs() <= 0.1 + 1e-12,
+                    "moved by {} > 0.1",
+                    (a - b).abs()
+                );
+            }
+        }
+    }
+    // Without jitter the seed does not move anything (cbf-cos draws nothing else).
+    let z1 = run("z1", "1", "0");
+    let z2 = run("z2", "2", "0");
+    assert_eq!(resolved_positions(&z1), resolved_positions(&z2));
+    assert_eq!(resolved_positions(&z1), resolved_positions(&base));
+    assert_eq!(
+        read_bytes(&z1.join("series.csv")),
+        read_bytes(&z2.join("series.csv"))
+    );
+}
+
+#[test]
+fn rerunning_the_resolved_scenario_reproduces_the_run() {
+    let tmp = TempDir::new().unwrap();
+    for (name, extra) in [
+        ("exact", &["--method", "cbf"][..]),
+        (
+            "jitter",
+            &["--seed", "9", "--jitter", "0.1", "--set", "gamma=2"][..],
+        ),
+        (
+            "perturb",
+            &["--method", "cbf-perturb", "--seed", "4", "--jitter", "0.08"][..],
+        ),
+    ] {
+        let first = tmp.path().join(format!("{name}-first"));
+        let scene = small();
+        let mut args = vec!["run", p(&scene)];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--out", p(&first)]);
+        ok(tmp.path(), &args);
+
+        let again = tmp.path().join(format!("{name}-again"));
+        let resolved = first.join("scenario.resolved.toml");
+        ok(tmp.path(), &["run", p(&resolved), "--out", p(&again)]);
+        for f in ["series.csv", "trajectories.csv", "scenario.resolved.toml"] {
+            assert!(
+                read_bytes(&first.join(f)) == read_bytes(&again.join(f)),
+                "{name}: {f} differs on re-run"
+            );
+        }
+        let (a, b) = (summary(&first), summary(&again));
+        for key in [
+            "method",
+            "seed",
+            "params",
+            "min_pair_distance",
+            "min_obstacle_clearance",
+            "success_time",
+            "steps",
+        ] {
+            assert_eq!(a[key], b[key], "{name}: summary.{key}");
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// check and params
+// ---------------------------------------------------------------------------------------------
+
+#[test]
+fn check_accepts_good_files() {
+    let tmp = TempDir::new().unwrap();
+    let out = phaseswarm(tmp.path(), &["check", p(&small())]);
+    assert_eq!(out.status.code(), Some(0));
+    let stdout = text(&out.stdout);
+    assert!(stdout.contains("small-gap.toml: ok"), "stdout: {stdout}");
+    assert!(stdout.contains("5 robots"), "stdout: {stdout}");
+    assert!(stdout.contains("1250 steps"), "stdout: {stdout}");
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/narrow-passage.toml");
+    let stdout = ok(tmp.path(), &["check", p(&shipped)]);
+    assert!(
+        stdout.contains("ok") && stdout.contains("20 robots"),
+        "stdout: {stdout}"
+    );
+    assert!(
+        walk(tmp.path()).is_empty(),
+        "check wrote files: {:?}",
+        walk(tmp.path())
+    );
+}
+
+#[test]
+fn params_lists_the_parameters() {
+    let tmp = TempDir::new().unwrap();
+    let stdout = ok(tmp.path(), &["params"]);
+    for name in ["tc", "gamma", "r_s", "r_so", "kappa", "c", "perturbation"] {
+        assert!(
+            stdout
+                .lines()
+                .any(|l| l.split_whitespace().next() == Some(name)),
+            "no {name} in:\n{stdout}"
+        );
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Bad input: exit 2, a message naming the problem, no output directory
+// ---------------------------------------------------------------------------------------------
+
+/// A copy of the small scene with `from` replaced by `to`, written as `name` in `dir`.
+fn variant(dir: &Path, name: &str, from: &str, to: &str) -> PathBuf {
+    let src = read(&small());
+    assert!(src.contains(from), "fixture has no {from:?}");
+    let path = dir.join(name);
+    fs::write(&path, src.replacen(from, to, 1)).unwrap();
+    path
+}
+
+/// The 1-based line of the first line of `file` that starts with `prefix`.
+fn line_of(file: &Path, prefix: &str) -> usize {
+    read(file)
+        .lines()
+        .position(|l| l.starts_with(prefix))
+        .expect("line present")
+        + 1
+}
+
+/// `run` with `args` (scenario and flags; `--out` added) must fail cleanly.
+fn bad_run(tmp: &TempDir, args: &[&str], needles: &[&str]) -> String {
+    let out = tmp.path().join("out");
+    let mut all = vec!["run"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--out", p(&out)]);
+    let stderr = bad(tmp.path(), &all, needles);
+    assert_no_output(&out);
+    stderr
+}
+
+#[test]
+fn bad_missing_scenario_file() {
+    let tmp = TempDir::new().unwrap();
+    bad_run(
+        &tmp,
+        &["no-such-scene.toml"],
+        &["no-such-scene.toml", "cannot read"],
+    );
+    bad(
+        tmp.path(),
+        &["check", "no-such-scene.toml"],
+        &["no-such-scene.toml", "cannot read"],
+    );
+}
+
+#[test]
+fn bad_toml_syntax_names_file_and_line() {
+    let tmp = TempDir::new().unwrap();
+    let f = variant(
+        tmp.path(),
+        "syntax.toml",
+        "cruise_speed = 0.2",
+        "cruise_speed = = 0.2",
+    );
+    let line = line_of(&f, "cruise_speed");
+    let at = format!("syntax.toml:{line}:");
+    bad_run(&tmp, &[p(&f)], &[&at, "invalid TOML"]);
+    bad(tmp.path(), &["check", p(&f)], &[&at, "invalid TOML"]);
+}
+
+#[test]
+fn bad_unknown_key_names_file_line_and_key() {
+    let tmp = TempDir::new().unwrap();
+    let f = variant(
+        tmp.path(),
+        "unknown.toml",
+        "cruise_speed = 0.2",
+        "cruise_speed = 0.2\ncruise_sped = 0.3",
+    );
+    let at = format!("unknown.toml:{}:", line_of(&f, "cruise_sped"));
+    bad_run(&tmp, &[p(&f)], &[&at, "cruise_sped", "unknown key"]);
+    let g = variant(
+        tmp.path(),
+        "unknown-top.toml",
+        "seed = 0",
+        "seed = 0\nbogus = 3",
+    );
+    let at = format!("unknown-top.toml:{}:", line_of(&g, "bogus"));
+    bad_run(&tmp, &[p(&g)], &[&at, "bogus", "unknown key"]);
+}
+
+#[test]
+fn bad_robots_too_close() {
+    let tmp = TempDir::new().unwrap();
+    let f = variant(tmp.path(), "close.toml", "[2.0, 4.0],", "[2.0, 4.5],");
+    let needles = [
+        "close.toml:",
+        "robots.positions[2]",
+        "closer than the safety distance",
+        "0.8",
+    ];
+    bad_run(&tmp, &[p(&f)], &needles);
+    let out = phaseswarm(tmp.path(), &["check", p(&f)]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        !text(&out.stdout).contains("ok"),
+        "check printed ok for a bad file"
+    );
+    let stderr = text(&out.stderr);
+    for n in needles {
+        assert!(
+            stderr.contains(n),
+            "check stderr does not mention {n:?}: {stderr}"
+        );
+    }
+}
+
+#[test]
+fn bad_values_in_the_file() {
+    let tmp = TempDir::new().unwrap();
+    let f = variant(
+        tmp.path(),
+        "method.toml",
+        "method = \"cbf-cos\"",
+        "method = \"nope\"",
+    );
+    let at = format!("method.toml:{}:", line_of(&f, "method"));
+    bad(
+        tmp.path(),
+        &["check", p(&f)],
+        &[&at, "method", "nope", "cbf-cos"],
+    );
+    let f = variant(tmp.path(), "version.toml", "version = 1", "version = 2");
+    let at = format!("version.toml:{}:", line_of(&f, "version"));
+    bad(tmp.path(), &["check", p(&f)], &[&at, "version", "2"]);
+    let f = variant(tmp.path(), "gamma.toml", "[params]", "[params]\ngamma = -3");
+    let at = format!("gamma.toml:{}:", line_of(&f, "gamma"));
+    bad_run(&tmp, &[p(&f)], &[&at, "params.gamma", "-3"]);
+}
+
+#[test]
+fn bad_method_flag() {
+    let tmp = TempDir::new().unwrap();
+    bad_run(
+        &tmp,
+        &[p(&small()), "--method", "nope"],
+        &["--method", "\"nope\"", "forces, cbf, cbf-cos, cbf-perturb"],
+    );
+}
+
+#[test]
+fn bad_set_unknown_parameter() {
+    let tmp = TempDir::new().unwrap();
+    bad_run(
+        &tmp,
+        &[p(&small()), "--set", "nope=1"],
+        &["--set nope=1", "unknown parameter", "nope", "gamma"],
+    );
+}
+
+#[test]
+fn bad_set_out_of_range() {
+    let tmp = TempDir::new().unwrap();
+    bad_run(
+        &tmp,
+        &[p(&small()), "--set", "gamma=-1"],
+        &["--set gamma=-1", "gamma", "-1", "> 0"],
+    );
+    bad_run(
+        &tmp,
+        &[p(&small()), "--set", "gamma=inf"],
+        &["--set gamma=inf", "gamma"],
+    );
+    // Each value in range, but r_s must stay below r_v.
+    bad_run(&tmp, &[p(&small()), "--set", "r_s=2"], &["r_s", "r_v"]);
+}
+
+#[test]
+fn bad_set_without_value() {
+    let tmp = TempDir::new().unwrap();
+    bad_run(
+        &tmp,
+        &[p(&small()), "--set", "gamma"],
+        &["--set gamma", "NAME=VALUE"],
+    );
+    bad_run(
+        &tmp,
+        &[p(&small()), "--set", "gamma=abc"],
+        &["--set gamma=abc", "abc", "not a number"],
+    );
+}
+
+#[test]
+fn bad_jitter_negative() {
+    let tmp = TempDir::new().unwrap();
+    bad_run(
+        &tmp,
+        &[p(&small()), "--jitter=-1"],
+        &["--jitter", "-1", ">= 0"],
+    );
+    bad_run(
+        &tmp,
+        &[p(&small()), "--jitter", "nan"],
+        &["--jitter", "NaN"],
+    );
+    bad_run(
+        &tmp,
+        &[p(&small()), "--jitter", "inf"],
+        &["--jitter", "inf"],
+    );
+    // The spelling with a space is a clap usage error (still exit 2, nothing written).
+    bad_run(&tmp, &[p(&small()), "--jitter", "-1"], &["-1"]);
+}
+
+#[test]
+
+fn bad_jitter_negative_with_space_names_the_flag() {
+    let tmp = TempDir::new().unwrap();
+    bad_run(&tmp, &[p(&small()), "--jitter", "-1"], &["--jitter", "-1"]);
+}
+
+#[test]
+fn bad_jitter_too_large_for_the_layout() {
+    let tmp = TempDir::new().unwrap();
+    bad_run(
+        &tmp,
+        &[p(&small()), "--jitter", "1000"],
+        &["--jitter 1000", "no jittered layout"],
+    );
+}
+
+#[test]
+fn bad_seed_is_a_usage_error() {
+    let tmp = TempDir::new().unwrap();
+    bad_run(&tmp, &[p(&small()), "--seed", "abc"], &["--seed", "abc"]);
+    bad_run(
+        &tmp,
+        &[p(&small()), "--seed", "18446744073709551616"],
+        &["--seed", "too large"],
+    );
+}
+
+#[test]
+fn bad_usage_errors_exit_2() {
+    let tmp = TempDir::new().unwrap();
+    // No --out.
+    bad(tmp.path(), &["run", p(&small())], &["--out"]);
+    bad(tmp.path(), &["frobnicate"], &["frobnicate"]);
+    bad(tmp.path(), &["check"], &["SCENARIO"]);
+    bad(
+        tmp.path(),
+        &["run", p(&small()), "--out", "out", "--bogus"],
+        &["--bogus"],
+    );
+    assert_no_output(&tmp.path().join("out"));
+}
+
+#[test]
+fn bad_output_directory() {
+    let tmp = TempDir::new().unwrap();
+    let file = tmp.path().join("a-file");
+    fs::write(&file, "x").unwrap();
+    bad(
+        tmp.path(),
+        &["run", p(&small()), "--out", p(&file.join("sub"))],
+        &["cannot create output directory", "a-file"],
+    );
+    bad(
+        tmp.path(),
+        &["run", p(&small()), "--out", p(&file)],
+        &["cannot create output directory", "a-file"],
+    );
+    assert_eq!(read(&file), "x");
+}
+
+// ---------------------------------------------------------------------------------------------
+// reproduce
+// ---------------------------------------------------------------------------------------------
+
+const FIGURES: [&str; 4] = [
+    "fig6_min_distance",
+    "fig7_snapshots_cbf",
+    "fig8_snapshots_cbf_cos",
+    "fig9_center_distance",
+];
+const METHODS: [&str; 3] = ["forces", "cbf", "cbf-cos"];
+
+#[test]
+fn reproduce_writes_report_figures_and_runs() {
+    let tmp = TempDir::new().unwrap();
+    let out = tmp.path().join("repro");
+    ok(tmp.path(), &["reproduce", "--seeds", "1", "--out", p(&out)]);
+    assert_no_partial_files(&out);
+
+    let report = read(&out.join("REPORT.md"));
+    for needle in [
+        "## The paper's claims",
+        "## Exact scene",
+        "## Figures",
+        "--seeds 1 --jitter 0.1",
+    ] {
+        assert!(report.contains(needle), "REPORT.md lacks {needle:?}");
+    }
+    for f in FIGURES {
+        let png = read_bytes(&out.join("figures").join(format!("{f}.png")));
+        assert!(
+            png.starts_with(b"\x89PNG\r\n\x1a\n"),
+            "{f}.png is not a PNG"
+        );
+        let svg = read(&out.join("figures").join(format!("{f}.svg")));
+        assert!(svg.contains("<svg"), "{f}.svg is not an SVG");
+        assert!(
+            report.contains(&format!("figures/{f}.png")),
+            "REPORT.md does not show {f}"
+        );
+    }
+
+    let runs = Csv::read(&out.join("runs.csv"));
+    assert!(
+        runs.header.starts_with("method,seed,dir,min_pair_distance"),
+        "{}",
+        runs.header
+    );
+    assert_eq!(runs.rows.len(), 6);
+    let (mc, sc, dc) = (runs.col("method"), runs.col("seed"), runs.col("dir"));
+    let exact: Vec<&str> = runs
+        .rows
+        .iter()
+        .filter(|r| r[sc] == "exact")
+        .map(|r| r[mc].as_str())
+        .collect();
+    let seeded: Vec<&str> = runs
+        .rows
+        .iter()
+        .filter(|r| r[sc] == "0")
+        .map(|r| r[mc].as_str())
+        .collect();
+    let (mut exact_sorted, mut seeded_sorted) = (exact.clone(), seeded.clone());
+    exact_sorted.sort_unstable();
+    seeded_sorted.sort_unstable();
+    let mut want = METHODS.to_vec();
+    want.sort_unstable();
+    assert_eq!(exact_sorted, want, "exact rows");
+    assert_eq!(seeded_sorted, want, "seed rows");
+
+    // Each row's directory exists; its summary matches the row.
+    for r in &runs.rows {
+        let dir = out.join(&r[dc]);
+        let s = summary(&dir);
+        assert_eq!(s["method"], r[mc].as_str());
+        let v: f64 = r[runs.col("min_pair_distance")].parse().unwrap();
+        assert!(
+            close(v, num(&s, "min_pair_distance")),
+            "{}: runs.csv and summary.json differ",
+            r[dc]
+        );
+        assert_eq!(
+            dir.join("trajectories.csv").exists(),
+            r[sc] == "exact",
+            "{}",
+            r[dc]
+        );
+    }
+
+    // The exact runs are `run --method M` on the built-in scene; the seed runs are
+    // `run --method M --seed 0 --jitter 0.1`; a seed run's resolved file re-runs identically.
+    for m in METHODS {
+        let e = tmp.path().join(format!("exact-{m}"));
+        ok(tmp.path(), &["run", "--method", m, "--out", p(&e)]);
+        assert_same_run(&e, &out.join("exact").join(m));
+
+        let seed_dir = out.join("seeds").join(m).join("seed-0000");
+        let s = tmp.path().join(format!("seed-{m}"));
+        ok(
+            tmp.path(),
+            &[
+                "run",
+                "--method",
+                m,
+                "--seed",
+                "0",
+                "--jitter",
+                "0.1",
+                "--no-trajectories",
+                "--out",
+                p(&s),
+            ],
+        );
+        for f in ["series.csv", "scenario.resolved.toml"] {
+            assert!(
+                read_bytes(&s.join(f)) == read_bytes(&seed_dir.join(f)),
+                "{m} seed 0: {f} differs from run"
+            );
+        }
+        let again = tmp.path().join(format!("again-{m}"));
+        ok(
+            tmp.path(),
+            &[
+                "run",
+                p(&seed_dir.join("scenario.resolved.toml")),
+                "--no-trajectories",
+                "--out",
+                p(&again),
+            ],
+        );
+        assert!(
+            read_bytes(&again.join("series.csv")) == read_bytes(&seed_dir.join("series.csv")),
+            "{m}: re-run differs"
+        );
+    }
+}
+
+#[test]
+fn reproduce_rejects_a_negative_jitter() {
+    let tmp = TempDir::new().unwrap();
+    let out = tmp.path().join("repro");
+    bad(
+        tmp.path(),
+        &["reproduce", "--seeds", "1", "--jitter=-1", "--out", p(&out)],
+        &["--jitter", "-1"],
+    );
+    assert_no_output(&out);
+    bad(
+        tmp.path(),
+        &["reproduce", "--seeds", "x", "--out", p(&out)],
+        &["--seeds", "x"],
+    );
+    assert_no_output(&out);
+}
+
+#[test]
+
+fn reproduce_with_an_impossible_jitter_leaves_no_output() {
+    let tmp = TempDir::new().unwrap();
+    for jitter in ["0.3", "5"] {
+        let out = tmp.path().join(format!("repro-{jitter}"));
+        bad(
+            tmp.path(),
+            &[
+                "reproduce",
+                "--seeds",
+                "2",
+                "--jitter",
+                jitter,
+                "--out",
+                p(&out),
+            ],
+            &["--jitter", jitter, "no jittered layout"],
+        );
+        assert_no_output(&out);
+    }
+}
+
+#[test]
+fn reproduce_seed_runs_are_valid_scenarios_for_any_accepted_jitter() {
+    // A large jitter must either be rejected (exit 2) or give seed runs that `check` accepts:
+    // REPORT.md tells the reader to re-run them with `phaseswarm run`.
+    let tmp = TempDir::new().unwrap();
+    let out = tmp.path().join("repro");
+    let res = phaseswarm(
+        tmp.path(),
+        &[
+            "reproduce",
+            "--seeds",
+            "1",
+            "--jitter",
+            "5",
+            "--out",
+            p(&out),
+        ],
+    );
+    let stderr = text(&res.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    if res.status.code() == Some(2) {
+        assert!(
+            stderr.contains("--jitter") && stderr.contains("no jittered layout"),
+            "{stderr}"
+        );
+        return;
+    }
+    assert_eq!(res.status.code(), Some(0), "{stderr}");
+    for m in METHODS {
+        let resolved = out
+            .join("seeds")
+            .join(m)
+            .join("seed-0000")
+            .join("scenario.resolved.toml");
+        ok(tmp.path(), &["check", p(&resolved)]);
+    }
+}
+
+#[test]
+
+fn reproduce_with_zero_seeds_writes_no_nan() {
+    let tmp = TempDir::new().unwrap();
+    let out = tmp.path().join("repro");
+    let res = phaseswarm(tmp.path(), &["reproduce", "--seeds", "0", "--out", p(&out)]);
+    if res.status.code() == Some(2) {
+        assert_no_output(&out);
+        return;
+    }
+    let report = read(&out.join("REPORT.md"));
+    assert!(
+        !report.contains("NaN") && !report.contains("inf m"),
+        "REPORT.md shows NaN/inf for zero seeds"
+    );
+}

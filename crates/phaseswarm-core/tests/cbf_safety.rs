@@ -1,0 +1,998 @@
+//! Discrete-time safety of the CBF pipeline (Eq. 11–15, and the obstacle CBF) under the exact
+//! zero-order hold of Eq. (1).
+//!
+//! The continuous-time CBF guarantee (Eq. 7 ⇒ forward invariance of `h ≥ 0`) assumes the
+//! constraint holds at every instant; here the input is decided at the sampling instants
+//! `t_k = k Tc` only and held in between, exactly as [`Simulation`](phaseswarm_core::Simulation)
+//! does. So these tests check what the simulator can actually promise:
+//!
+//! * **two robots** under the robot CBF of Eq. (13), both deciding with the real
+//!   [`Controller::decide`] from the *same* snapshot (sensed by [`SensorModel::observe`]) and
+//!   integrated with the real [`Discretization`], from random safe starts, random velocities up
+//!   to 1 m/s and random nominal inputs of up to 40 N pushing them together: Eq. (11)'s
+//!   `h(q) ≥ −1e-9` at every step and `‖x_ij‖ ≥ r_s − 1e-6`, both at the sampling instants and in
+//!   between them (the exact ZOH solution evaluated at ten sub-instants per period);
+//! * **one robot driven into an obstacle** (segment, rectangle, circle, polygon, a corner of two
+//!   segments, a corridor) under the obstacle CBF: `h_o ≥ −1e-9` and clearance `≥ r_so − 1e-6`.
+//!
+//! The nominal input is passed through `decide`'s `perturbation` argument (added to a
+//! follower's û) with `k_F = k_P = 0`, so that û is exactly the adversarial push; a second
+//! family keeps Table 1's `k_F`, `k_P` and adds the push on top.
+//!
+//! Besides the pass/fail bounds, every family asserts that it is not vacuous: the CBF must bind
+//! (the decided input differs from the nominal one) in most cases, and the closest approach must
+//! come within a few millimetres of the safety distance.
+//!
+//! Informative sweeps (printed with `--nocapture`, not asserted) measure the worst `h` for the
+//! cruder readings and settings the code offers: forward Euler, `ObstacleCbf::FixedPoint`, and
+//! larger γ.
+
+use phaseswarm_core::cbf::{obstacle_barrier, robot_barrier};
+use phaseswarm_core::dynamics::Discretization;
+use phaseswarm_core::obstacles::Obstacle;
+use phaseswarm_core::path::{Path, PathFollower};
+use phaseswarm_core::qp::HalfPlane;
+use phaseswarm_core::record::{QpTag, Role};
+use phaseswarm_core::sense::{Observation, ObstacleObs, SensorModel, Snapshot};
+use phaseswarm_core::{Controller, Integrator, Method, ModelParams, ObstacleCbf, OwnState, Vec2};
+use std::f64::consts::PI;
+
+/// Tolerance on the barrier values (Eq. 11 and the obstacle barrier).
+const H_TOL: f64 = 1e-9;
+/// Tolerance on distances.
+const D_TOL: f64 = 1e-6;
+/// Steps per case (10 s of simulated time).
+const STEPS: usize = 500;
+/// Sub-instants per control period at which the continuous trajectory is checked.
+const SUB: usize = 10;
+
+// ---------------------------------------------------------------------------------------------
+// Deterministic generator (SplitMix64), fixed seeds.
+// ---------------------------------------------------------------------------------------------
+
+struct Rng(u64);
+
+impl Rng {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
+    }
+    fn unit_vec(&mut self) -> Vec2 {
+        let a = self.uniform(0.0, 2.0 * PI);
+        Vec2::new(a.cos(), a.sin())
+    }
+    fn chance(&mut self, p: f64) -> bool {
+        self.uniform(0.0, 1.0) < p
+    }
+}
+
+fn controller(p: ModelParams, obstacle_cbf: ObstacleCbf) -> Controller {
+    Controller {
+        params: p,
+        method: Method::Cbf,
+        obstacle_cbf,
+        leader_path: PathFollower {
+            path: Path::new(&[Vec2::ZERO, Vec2::new(1.0, 0.0)]),
+            cruise_speed: 0.1,
+            lookahead: p.lookahead,
+            slowdown_radius: p.slowdown_radius,
+        },
+    }
+}
+
+fn follower(x: Vec2, v: Vec2) -> OwnState {
+    OwnState {
+        position: x,
+        velocity: v,
+        phase: 0.0,
+        role: Role::Follower,
+        progress: 0.0,
+    }
+}
+
+fn sub_discretization(p: &ModelParams, integrator: Integrator) -> Discretization {
+    let sub = ModelParams {
+        control_period: p.control_period / SUB as f64,
+        ..*p
+    };
+    Discretization::new(&sub, integrator)
+}
+
+fn v2(v: Vec2) -> String {
+    format!("Vec2::new({:?}, {:?})", v.x, v.y)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Two robots.
+// ---------------------------------------------------------------------------------------------
+
+/// A two-robot case: start state, and per robot the push magnitude (N) and its angle (rad)
+/// from the direction towards the other robot.
+#[derive(Debug, Clone)]
+struct PairCase {
+    x: [Vec2; 2],
+    v: [Vec2; 2],
+    push: [f64; 2],
+    angle: [f64; 2],
+}
+
+impl PairCase {
+    fn random(rng: &mut Rng, r_s: f64) -> PairCase {
+        let c = Vec2::new(rng.uniform(-5.0, 5.0), rng.uniform(-5.0, 5.0));
+        let dir = rng.unit_vec();
+        // At least 5 cm beyond r_s: with |ẋ_ij| ≤ 2 m/s, h(q₀) ≥ 0.05 − 2·Tc > 0.
+        let dist = rng.uniform(r_s + 0.05, 2.5);
+        let x = [c - dir * (dist / 2.0), c + dir * (dist / 2.0)];
+        let mut v = [
+            rng.unit_vec() * rng.uniform(0.0, 1.0),
+            rng.unit_vec() * rng.uniform(0.0, 1.0),
+        ];
+        if rng.chance(0.5) {
+            // Head-on: both velocities point (roughly) at the other robot.
+            v[0] = dir.rotated(rng.uniform(-0.3, 0.3)) * rng.uniform(0.5, 1.0);
+            v[1] = -dir.rotated(rng.uniform(-0.3, 0.3)) * rng.uniform(0.5, 1.0);
+        }
+        let max_angle = if rng.chance(0.5) { 0.0 } else { PI / 3.0 };
+        PairCase {
+            x,
+            v,
+            push: [rng.uniform(0.0, 40.0), rng.uniform(0.0, 40.0)],
+            angle: [
+                rng.uniform(-max_angle, max_angle),
+                rng.uniform(-max_angle, max_angle),
+            ],
+        }
+    }
+
+    fn reproducer(&self, p: &ModelParams, integrator: Integrator) -> String {
+        format!(
+            "PairCase {{ x: [{}, {}], v: [{}, {}], push: [{:?}, {:?}], angle: [{:?}, {:?}] }} \
+             with gamma = {:?}, k_f = {:?}, k_p = {:?}, integrator = {:?}",
+            v2(self.x[0]),
+            v2(self.x[1]),
+            v2(self.v[0]),
+            v2(self.v[1]),
+            self.push[0],
+            self.push[1],
+            self.angle[0],
+            self.angle[1],
+            p.gamma,
+            p.k_f,
+            p.k_p,
+            integrator
+        )
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct PairRun {
+    /// Smallest h(q) at the sampling instants, and its step.
+    min_h: f64,
+    min_h_step: usize,
+    /// Smallest ‖x_ij‖ at the sampling instants.
+    min_dist: f64,
+    /// Smallest ‖x_ij‖ over the sub-instants of every period.
+    min_dist_between: f64,
+    /// Steps at which some robot's CBF row changed its input.
+    binding_steps: usize,
+    /// Steps at which some QP was relaxed (impossible with a single row).
+    relaxed_steps: usize,
+}
+
+fn run_pair(case: &PairCase, p: &ModelParams, integrator: Integrator, steps: usize) -> PairRun {
+    let ctrl = controller(*p, ObstacleCbf::Surface);
+    let sensor = SensorModel {
+        visible_range: p.visible_range,
+        phase_shift: None,
+    };
+    let disc = Discretization::new(p, integrator);
+    let sub = sub_discretization(p, integrator);
+    let (mut x, mut v) = (case.x, case.v);
+    let phases = [0.0; 2];
+    let mut obs = Observation::default();
+    let mut rows: Vec<HalfPlane> = Vec::new();
+    let mut out = PairRun {
+        min_h: f64::INFINITY,
+        min_h_step: 0,
+        min_dist: f64::INFINITY,
+        min_dist_between: f64::INFINITY,
+        binding_steps: 0,
+        relaxed_steps: 0,
+    };
+    for k in 0..=steps {
+        let h = robot_barrier(x[1] - x[0], v[1] - v[0], p);
+        if h < out.min_h {
+            out.min_h = h;
+            out.min_h_step = k;
+        }
+        out.min_dist = out.min_dist.min(x[0].distance(x[1]));
+        if k == steps {
+            break;
+        }
+        let snap = Snapshot {
+            positions: &x,
+            velocities: &v,
+            phases: &phases,
+            leader: usize::MAX, // no leader: both robots are followers
+            leader_heading: Vec2::new(1.0, 0.0),
+            obstacles: &[],
+        };
+        let mut u = [Vec2::ZERO; 2];
+        let (mut binding, mut relaxed) = (false, false);
+        for i in 0..2 {
+            sensor.observe(&snap, i, &mut obs);
+            let towards = (x[1 - i] - x[i]) / x[0].distance(x[1]);
+            let push = towards.rotated(case.angle[i]) * case.push[i];
+            let d = ctrl.decide(&follower(x[i], v[i]), &obs, push, &mut rows);
+            binding |= d.input != d.nominal;
+            relaxed |= d.qp == QpTag::Relaxed;
+            u[i] = d.input;
+        }
+        out.binding_steps += usize::from(binding);
+        out.relaxed_steps += usize::from(relaxed);
+        // The continuous trajectory between the instants, under the held inputs.
+        let (mut xs, mut vs) = (x, v);
+        for _ in 0..SUB {
+            for i in 0..2 {
+                (xs[i], vs[i]) = sub.step(xs[i], vs[i], u[i]);
+            }
+            out.min_dist_between = out.min_dist_between.min(xs[0].distance(xs[1]));
+        }
+        for i in 0..2 {
+            (x[i], v[i]) = disc.step(x[i], v[i], u[i]);
+        }
+    }
+    out
+}
+
+#[derive(Debug, Default)]
+struct PairStats {
+    cases: usize,
+    binding_cases: usize,
+    worst_h: f64,
+    worst_dist: f64,
+    worst_dist_between: f64,
+    worst_h_case: Option<PairCase>,
+    failures: Vec<String>,
+}
+
+fn pair_family(seed: u64, cases: usize, p: &ModelParams, integrator: Integrator) -> PairStats {
+    let mut rng = Rng(seed);
+    let mut st = PairStats {
+        worst_h: f64::INFINITY,
+        worst_dist: f64::INFINITY,
+        worst_dist_between: f64::INFINITY,
+        ..PairStats::default()
+    };
+    for idx in 0..cases {
+        let case = PairCase::random(&mut rng, p.safety_distance);
+        assert!(
+            robot_barrier(case.x[1] - case.x[0], case.v[1] - case.v[0], p) >= 0.0,
+            "unsafe start"
+        );
+        let r = run_pair(&case, p, integrator, STEPS);
+        st.cases += 1;
+        st.binding_cases += usize::from(r.binding_steps > 0);
+        if r.min_h < st.worst_h {
+            st.worst_h = r.min_h;
+            st.worst_h_case = Some(case.clone());
+        }
+        st.worst_dist = st.worst_dist.min(r.min_dist);
+        st.worst_dist_between = st.worst_dist_between.min(r.min_dist_between);
+        let bad_h = r.min_h < -H_TOL;
+        let bad_d = r.min_dist < p.safety_distance - D_TOL
+            || r.min_dist_between < p.safety_distance - D_TOL;
+        if bad_h || bad_d || r.relaxed_steps > 0 {
+            st.failures.push(format!(
+                "case #{idx}: min h = {:e} at step {}, min distance {:.9} (sampled) / {:.9} (between), \
+                 relaxed steps {}\n    {}",
+                r.min_h,
+                r.min_h_step,
+                r.min_dist,
+                r.min_dist_between,
+                r.relaxed_steps,
+                case.reproducer(p, integrator)
+            ));
+        }
+    }
+    st
+}
+
+fn assert_pair_family(name: &str, st: &PairStats, p: &ModelParams) {
+    eprintln!(
+        "{name}: {} cases, CBF binding in {}, worst h = {:e}, min distance {:.6} sampled / {:.6} between instants (r_s = {})",
+        st.cases,
+        st.binding_cases,
+        st.worst_h,
+        st.worst_dist,
+        st.worst_dist_between,
+        p.safety_distance
+    );
+    assert!(
+        st.failures.is_empty(),
+        "{name}: {} of {} cases violate h >= -{H_TOL:e} or distance >= r_s - {D_TOL:e} (or relaxed a single-row QP):\n{}",
+        st.failures.len(),
+        st.cases,
+        st.failures
+            .iter()
+            .take(5)
+            .cloned()
+            .collect::<Vec<_>>()
+            .join("\n")
+    );
+    // Not vacuous: the CBF must bind in most cases, and the robots must come close to r_s.
+    assert!(
+        st.binding_cases * 10 >= st.cases * 8,
+        "{name}: CBF bound in only {} of {} cases",
+        st.binding_cases,
+        st.cases
+    );
+    assert!(
+        st.worst_dist < p.safety_distance + 5e-3,
+        "{name}: closest approach {} never came within 5 mm of r_s — the test is not pushing hard enough",
+        st.worst_dist
+    );
+}
+
+/// û is exactly the push (k_F = k_P = 0): the most adversarial nominal input.
+#[test]
+fn two_robots_pushed_together_stay_safe() {
+    let p = ModelParams {
+        k_f: 0.0,
+        k_p: 0.0,
+        ..ModelParams::default()
+    };
+    let st = pair_family(0x5AFE_0001, 600, &p, Integrator::Zoh);
+    assert_pair_family("pair, pure push", &st, &p);
+}
+
+/// Table 1's forces plus the push: û = f^P + f^F + push.
+#[test]
+fn two_robots_with_table1_forces_and_push_stay_safe() {
+    let p = ModelParams::default();
+    let st = pair_family(0x5AFE_0002, 400, &p, Integrator::Zoh);
+    assert_pair_family("pair, Table 1 forces + push", &st, &p);
+}
+
+/// The hardest deterministic case: head-on at 1 m/s each, 40 N each, straight at each other,
+/// from the closest safe start.
+#[test]
+fn head_on_at_full_speed_and_force() {
+    let p = ModelParams {
+        k_f: 0.0,
+        k_p: 0.0,
+        ..ModelParams::default()
+    };
+    for dist in [p.safety_distance + 0.05, 1.0, p.visible_range - 1e-9, 2.0] {
+        let case = PairCase {
+            x: [Vec2::new(-dist / 2.0, 0.0), Vec2::new(dist / 2.0, 0.0)],
+            v: [Vec2::new(1.0, 0.0), Vec2::new(-1.0, 0.0)],
+            push: [40.0, 40.0],
+            angle: [0.0, 0.0],
+        };
+        let r = run_pair(&case, &p, Integrator::Zoh, STEPS);
+        eprintln!("head-on from {dist}: {r:?}");
+        assert!(
+            r.min_h >= -H_TOL,
+            "h = {:e}: {}",
+            r.min_h,
+            case.reproducer(&p, Integrator::Zoh)
+        );
+        assert!(r.min_dist_between >= p.safety_distance - D_TOL, "{r:?}");
+        assert!(r.binding_steps > 0);
+        // The pushes are kept up for 10 s: the pair must end pressed at (nearly) r_s.
+        assert!(r.min_dist < p.safety_distance + 1e-3, "{r:?}");
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// A crowd: every robot pushed towards the centroid.
+// ---------------------------------------------------------------------------------------------
+
+#[derive(Debug, Clone, Copy, Default)]
+struct CrowdRun {
+    min_h: f64,
+    min_dist: f64,
+    min_dist_between: f64,
+    /// Steps in which some robot's QP was relaxed.
+    relaxed: usize,
+}
+
+fn run_crowd(x0: &[Vec2], v0: &[Vec2], push: f64, p: &ModelParams, steps: usize) -> CrowdRun {
+    let n = x0.len();
+    let ctrl = controller(*p, ObstacleCbf::Surface);
+    let sensor = SensorModel {
+        visible_range: p.visible_range,
+        phase_shift: None,
+    };
+    let disc = Discretization::new(p, Integrator::Zoh);
+    let sub = sub_discretization(p, Integrator::Zoh);
+    let (mut x, mut v) = (x0.to_vec(), v0.to_vec());
+    let phases = vec![0.0; n];
+    let mut obs = Observation::default();
+    let mut rows: Vec<HalfPlane> = Vec::new();
+    let mut out = CrowdRun {
+        min_h: f64::INFINITY,
+        min_dist: f64::INFINITY,
+        min_dist_between: f64::INFINITY,
+        relaxed: 0,
+    };
+    let pair_min = |x: &[Vec2], v: &[Vec2]| {
+        let (mut h, mut d) = (f64::INFINITY, f64::INFINITY);
+        for i in 0..x.len() {
+            for j in i + 1..x.len() {
+                h = h.min(robot_barrier(x[j] - x[i], v[j] - v[i], p));
+                d = d.min(x[i].distance(x[j]));
+            }
+        }
+        (h, d)
+    };
+    let mut u = vec![Vec2::ZERO; n];
+    for k in 0..=steps {
+        let (h, d) = pair_min(&x, &v);
+        out.min_h = out.min_h.min(h);
+        out.min_dist = out.min_dist.min(d);
+        if k == steps {
+            break;
+        }
+        let centroid = x.iter().fold(Vec2::ZERO, |a, b| a + *b) / n as f64;
+        let snap = Snapshot {
+            positions: &x,
+            velocities: &v,
+            phases: &phases,
+            leader: usize::MAX,
+            leader_heading: Vec2::new(1.0, 0.0),
+            obstacles: &[],
+        };
+        let mut all_solved = true;
+        for i in 0..n {
+            sensor.observe(&snap, i, &mut obs);
+            let towards = (centroid - x[i]).try_unit(1e-9).unwrap_or(Vec2::ZERO);
+            let dec = ctrl.decide(&follower(x[i], v[i]), &obs, towards * push, &mut rows);
+            all_solved &= dec.qp == QpTag::Solved;
+            u[i] = dec.input;
+        }
+        out.relaxed += usize::from(!all_solved);
+        let (mut xs, mut vs) = (x.clone(), v.clone());
+        for _ in 0..SUB {
+            for i in 0..n {
+                (xs[i], vs[i]) = sub.step(xs[i], vs[i], u[i]);
+            }
+            out.min_dist_between = out.min_dist_between.min(pair_min(&xs, &vs).1);
+        }
+        for i in 0..n {
+            (x[i], v[i]) = disc.step(x[i], v[i], u[i]);
+        }
+    }
+    out
+}
+
+/// 3 to 12 robots in a random cluster, all pushed at the centroid with 40 N: several CBF rows
+/// per QP. Asserted for every run in which every QP was solved exactly (the premise of the CBF
+/// guarantee; a relaxed QP gives up the guarantee by design): `h ≥ −1e-9` for every pair at
+/// every step and distance `≥ r_s − 1e-6`, also between instants. Most runs must qualify.
+#[test]
+fn crowd_pushed_to_its_centroid_stays_safe() {
+    let p = ModelParams {
+        k_f: 0.0,
+        k_p: 0.0,
+        ..ModelParams::default()
+    };
+    let mut rng = Rng(0xC0_0D);
+    let (mut worst_h, mut worst_d, mut relaxed_steps, mut clean_runs) =
+        (f64::INFINITY, f64::INFINITY, 0, 0);
+    let mut failures = Vec::new();
+    for idx in 0..40 {
+        let n = 3 + idx % 10;
+        let mut x: Vec<Vec2> = Vec::new();
+        while x.len() < n {
+            let c = Vec2::new(rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0));
+            if x.iter().all(|y| y.distance(c) >= p.safety_distance + 0.05) {
+                x.push(c);
+            }
+        }
+        let v: Vec<Vec2> = (0..n)
+            .map(|_| rng.unit_vec() * rng.uniform(0.0, 1.0))
+            .collect();
+        let r = run_crowd(&x, &v, 40.0, &p, STEPS);
+        worst_h = worst_h.min(r.min_h);
+        worst_d = worst_d.min(r.min_dist.min(r.min_dist_between));
+        relaxed_steps += r.relaxed;
+        if r.relaxed > 0 {
+            eprintln!(
+                "crowd #{idx} (n = {n}) relaxed a QP at {} steps: {r:?}",
+                r.relaxed
+            );
+            continue;
+        }
+        clean_runs += 1;
+        if r.min_h < -H_TOL || r.min_dist.min(r.min_dist_between) < p.safety_distance - D_TOL {
+            failures.push(format!(
+                "crowd #{idx} (n = {n}): {r:?}\n    x = {x:?}\n    v = {v:?}"
+            ));
+        }
+    }
+    eprintln!(
+        "crowd: 40 clusters, worst h = {worst_h:e}, min distance {worst_d:.6}, steps with a relaxed QP: {relaxed_steps}"
+    );
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    assert!(
+        clean_runs >= 30,
+        "only {clean_runs} of 40 crowd runs solved every QP exactly"
+    );
+    assert!(
+        worst_d < p.safety_distance + 5e-3,
+        "the crowd never came within 5 mm of r_s: {worst_d}"
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// One robot and obstacles.
+// ---------------------------------------------------------------------------------------------
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Shape {
+    Segment,
+    Rect,
+    Circle,
+    Polygon,
+    /// Two segments meeting at a right angle.
+    Corner,
+    /// Two parallel segments 1.2 m apart.
+    Corridor,
+}
+
+const SHAPES: [Shape; 6] = [
+    Shape::Segment,
+    Shape::Rect,
+    Shape::Circle,
+    Shape::Polygon,
+    Shape::Corner,
+    Shape::Corridor,
+];
+
+fn world(shape: Shape) -> Vec<Obstacle> {
+    let v = Vec2::new;
+    let o = match shape {
+        Shape::Segment => vec![Obstacle::Segment {
+            a: v(-3.0, 0.0),
+            b: v(3.0, 0.0),
+        }],
+        Shape::Rect => vec![Obstacle::Rect {
+            min: v(-1.0, -0.5),
+            max: v(1.0, 0.5),
+        }],
+        Shape::Circle => vec![Obstacle::Circle {
+            center: v(0.0, 0.0),
+            radius: 0.7,
+        }],
+        Shape::Polygon => vec![Obstacle::Polygon {
+            vertices: vec![v(-1.0, -0.6), v(1.2, -0.3), v(0.2, 0.9)],
+        }],
+        Shape::Corner => vec![
+            Obstacle::Segment {
+                a: v(0.0, 0.0),
+                b: v(4.0, 0.0),
+            },
+            Obstacle::Segment {
+                a: v(0.0, 0.0),
+                b: v(0.0, 4.0),
+            },
+        ],
+        Shape::Corridor => vec![
+            Obstacle::Segment {
+                a: v(-5.0, -0.6),
+                b: v(5.0, -0.6),
+            },
+            Obstacle::Segment {
+                a: v(-5.0, 0.6),
+                b: v(5.0, 0.6),
+            },
+        ],
+    };
+    o.into_iter()
+        .map(|o| o.validated().expect("valid obstacle"))
+        .collect()
+}
+
+fn clearance(obstacles: &[Obstacle], x: Vec2) -> f64 {
+    obstacles
+        .iter()
+        .map(|o| o.nearest(x).distance)
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The nearest surface point over all obstacles.
+fn nearest_obs(obstacles: &[Obstacle], x: Vec2) -> ObstacleObs {
+    obstacles
+        .iter()
+        .map(|o| ObstacleObs::from_surface(o.nearest(x), x))
+        .min_by(|a, b| a.distance.total_cmp(&b.distance))
+        .expect("at least one obstacle")
+}
+
+#[derive(Debug, Clone)]
+struct WallCase {
+    shape: Shape,
+    x: Vec2,
+    v: Vec2,
+    push: f64,
+    /// Angle of the push from the direction towards the nearest surface point.
+    angle: f64,
+}
+
+impl WallCase {
+    fn random(rng: &mut Rng, shape: Shape, r_so: f64) -> WallCase {
+        let obstacles = world(shape);
+        loop {
+            let x = match shape {
+                Shape::Corridor => Vec2::new(rng.uniform(-2.0, 2.0), rng.uniform(-0.15, 0.15)),
+                Shape::Corner => Vec2::new(rng.uniform(-2.0, 2.5), rng.uniform(-2.0, 2.5)),
+                _ => Vec2::new(rng.uniform(-3.0, 3.0), rng.uniform(-3.0, 3.0)),
+            };
+            let c = clearance(&obstacles, x);
+            if !(c >= r_so + 0.05 && c <= 2.0) {
+                continue;
+            }
+            let towards = -nearest_obs(&obstacles, x).normal;
+            let v = if rng.chance(0.5) {
+                towards.rotated(rng.uniform(-1.0, 1.0)) * rng.uniform(0.3, 1.0)
+            } else {
+                rng.unit_vec() * rng.uniform(0.0, 1.0)
+            };
+            let max_angle = if rng.chance(0.4) { 0.0 } else { 1.3 };
+            return WallCase {
+                shape,
+                x,
+                v,
+                push: rng.uniform(0.0, 40.0),
+                angle: rng.uniform(-max_angle, max_angle),
+            };
+        }
+    }
+
+    fn reproducer(&self, p: &ModelParams, mode: ObstacleCbf, integrator: Integrator) -> String {
+        format!(
+            "WallCase {{ shape: Shape::{:?}, x: {}, v: {}, push: {:?}, angle: {:?} }} with gamma = {:?}, \
+             obstacle_cbf = {mode:?}, integrator = {integrator:?}",
+            self.shape,
+            v2(self.x),
+            v2(self.v),
+            self.push,
+            self.angle,
+            p.gamma
+        )
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct WallRun {
+    /// Smallest obstacle barrier over all obstacles within r_v, at the sampling instants.
+    min_h: f64,
+    min_h_step: usize,
+    min_clearance: f64,
+    min_clearance_between: f64,
+    binding_steps: usize,
+    relaxed_steps: usize,
+}
+
+fn run_wall(
+    case: &WallCase,
+    p: &ModelParams,
+    mode: ObstacleCbf,
+    integrator: Integrator,
+    steps: usize,
+) -> WallRun {
+    let obstacles = world(case.shape);
+    let ctrl = controller(*p, mode);
+    let sensor = SensorModel {
+        visible_range: p.visible_range,
+        phase_shift: None,
+    };
+    let disc = Discretization::new(p, integrator);
+    let sub = sub_discretization(p, integrator);
+    let (mut x, mut v) = (case.x, case.v);
+    let mut obs = Observation::default();
+    let mut rows: Vec<HalfPlane> = Vec::new();
+    let mut out = WallRun {
+        min_h: f64::INFINITY,
+        min_h_step: 0,
+        min_clearance: f64::INFINITY,
+        min_clearance_between: f64::INFINITY,
+        binding_steps: 0,
+        relaxed_steps: 0,
+    };
+    for k in 0..=steps {
+        for o in &obstacles {
+            let s = ObstacleObs::from_surface(o.nearest(x), x);
+            if s.distance <= p.visible_range {
+                let h = obstacle_barrier(&s, v, p);
+                if h < out.min_h {
+                    out.min_h = h;
+                    out.min_h_step = k;
+                }
+            }
+        }
+        out.min_clearance = out.min_clearance.min(clearance(&obstacles, x));
+        if k == steps {
+            break;
+        }
+        let xs = [x];
+        let vs = [v];
+        let snap = Snapshot {
+            positions: &xs,
+            velocities: &vs,
+            phases: &[0.0],
+            leader: usize::MAX,
+            leader_heading: Vec2::new(1.0, 0.0),
+            obstacles: &obstacles,
+        };
+        sensor.observe(&snap, 0, &mut obs);
+        let towards = -nearest_obs(&obstacles, x).normal;
+        let d = ctrl.decide(
+            &follower(x, v),
+            &obs,
+            towards.rotated(case.angle) * case.push,
+            &mut rows,
+        );
+        out.binding_steps += usize::from(d.input != d.nominal);
+        out.relaxed_steps += usize::from(d.qp == QpTag::Relaxed);
+        let (mut xb, mut vb) = (x, v);
+        for _ in 0..SUB {
+            (xb, vb) = sub.step(xb, vb, d.input);
+            out.min_clearance_between = out.min_clearance_between.min(clearance(&obstacles, xb));
+        }
+        (x, v) = disc.step(x, v, d.input);
+    }
+    out
+}
+
+#[derive(Debug)]
+struct WallStats {
+    cases: usize,
+    binding_cases: usize,
+    worst_h: f64,
+    worst_clearance: f64,
+    worst_clearance_between: f64,
+    worst_h_case: Option<WallCase>,
+    failures: Vec<String>,
+}
+
+fn wall_family(
+    seed: u64,
+    shape: Shape,
+    cases: usize,
+    p: &ModelParams,
+    mode: ObstacleCbf,
+    integrator: Integrator,
+) -> WallStats {
+    let mut rng = Rng(seed);
+    let mut st = WallStats {
+        cases: 0,
+        binding_cases: 0,
+        worst_h: f64::INFINITY,
+        worst_clearance: f64::INFINITY,
+        worst_clearance_between: f64::INFINITY,
+        worst_h_case: None,
+        failures: Vec::new(),
+    };
+    for idx in 0..cases {
+        let case = WallCase::random(&mut rng, shape, p.obstacle_safety_distance);
+        let r = run_wall(&case, p, mode, integrator, STEPS);
+        st.cases += 1;
+        st.binding_cases += usize::from(r.binding_steps > 0);
+        if r.min_h < st.worst_h {
+            st.worst_h = r.min_h;
+            st.worst_h_case = Some(case.clone());
+        }
+        st.worst_clearance = st.worst_clearance.min(r.min_clearance);
+        st.worst_clearance_between = st.worst_clearance_between.min(r.min_clearance_between);
+        let r_so = p.obstacle_safety_distance;
+        if r.min_h < -H_TOL
+            || r.min_clearance < r_so - D_TOL
+            || r.min_clearance_between < r_so - D_TOL
+            || r.relaxed_steps > 0
+        {
+            st.failures.push(format!(
+                "case #{idx}: min h_o = {:e} at step {}, clearance {:.9} (sampled) / {:.9} (between), relaxed steps {}\n    {}",
+                r.min_h,
+                r.min_h_step,
+                r.min_clearance,
+                r.min_clearance_between,
+                r.relaxed_steps,
+                case.reproducer(p, mode, integrator)
+            ));
+        }
+    }
+    st
+}
+
+#[test]
+fn one_robot_driven_into_obstacles_stays_clear() {
+    let p = ModelParams {
+        k_f: 0.0,
+        k_p: 0.0,
+        ..ModelParams::default()
+    };
+    let mut all = Vec::new();
+    for (k, shape) in SHAPES.into_iter().enumerate() {
+        let st = wall_family(
+            0x0B57_0000 + k as u64,
+            shape,
+            250,
+            &p,
+            ObstacleCbf::Surface,
+            Integrator::Zoh,
+        );
+        eprintln!(
+            "{shape:?}: {} cases, CBF binding in {}, worst h_o = {:e}, min clearance {:.6} sampled / {:.6} between (r_so = {})",
+            st.cases,
+            st.binding_cases,
+            st.worst_h,
+            st.worst_clearance,
+            st.worst_clearance_between,
+            p.obstacle_safety_distance
+        );
+        assert!(
+            st.binding_cases * 10 >= st.cases * 7,
+            "{shape:?}: CBF bound in only {} of {} cases",
+            st.binding_cases,
+            st.cases
+        );
+        assert!(
+            st.worst_clearance < p.obstacle_safety_distance + 5e-3,
+            "{shape:?}: closest approach {} never came within 5 mm of r_so",
+            st.worst_clearance
+        );
+        all.extend(st.failures.into_iter().map(|f| format!("{shape:?} {f}")));
+    }
+    assert!(
+        all.is_empty(),
+        "{} obstacle cases violate h_o >= -{H_TOL:e} or clearance >= r_so - {D_TOL:e}:\n{}",
+        all.len(),
+        all.iter().take(8).cloned().collect::<Vec<_>>().join("\n")
+    );
+}
+
+/// A robot under a constant nominal input `u_hat` near `obstacles`; returns the smallest
+/// clearance (sampled and between instants) and the smallest obstacle barrier.
+fn constant_push(
+    obstacles: &[Obstacle],
+    x0: Vec2,
+    v0: Vec2,
+    u_hat: Vec2,
+    p: &ModelParams,
+    mode: ObstacleCbf,
+) -> (f64, f64, f64) {
+    let ctrl = controller(*p, mode);
+    let sensor = SensorModel {
+        visible_range: p.visible_range,
+        phase_shift: None,
+    };
+    let disc = Discretization::new(p, Integrator::Zoh);
+    let sub = sub_discretization(p, Integrator::Zoh);
+    let (mut x, mut v) = (x0, v0);
+    let (mut obs, mut rows) = (Observation::default(), Vec::new());
+    let (mut min_c, mut min_c_between, mut min_h) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+    for _ in 0..STEPS {
+        min_c = min_c.min(clearance(obstacles, x));
+        min_h = min_h.min(obstacle_barrier(&nearest_obs(obstacles, x), v, p));
+        let (xs, vs) = ([x], [v]);
+        let snap = Snapshot {
+            positions: &xs,
+            velocities: &vs,
+            phases: &[0.0],
+            leader: usize::MAX,
+            leader_heading: Vec2::new(1.0, 0.0),
+            obstacles,
+        };
+        sensor.observe(&snap, 0, &mut obs);
+        let d = ctrl.decide(&follower(x, v), &obs, u_hat, &mut rows);
+        let (mut xb, mut vb) = (x, v);
+        for _ in 0..SUB {
+            (xb, vb) = sub.step(xb, vb, d.input);
+            min_c_between = min_c_between.min(clearance(obstacles, xb));
+        }
+        (x, v) = disc.step(x, v, d.input);
+    }
+    (min_c, min_c_between, min_h)
+}
+
+/// Minimal reproducer of the one violation family found: sliding along a flat wall while
+/// pushed into it. The `surface` reading (default) holds the robot at r_so; the `fixed-point`
+/// reading adds `Tc ‖v_t‖²/d` to the row's offset although a flat wall has no curvature, and
+/// lets the robot settle about 5 cm inside r_so (printed, not asserted: it is the documented
+/// "cruder reading", not the default).
+#[test]
+fn sliding_along_a_flat_wall() {
+    let p = ModelParams {
+        k_f: 0.0,
+        k_p: 0.0,
+        ..ModelParams::default()
+    };
+    let wall = [Obstacle::Segment {
+        a: Vec2::new(-100.0, 0.0),
+        b: Vec2::new(100.0, 0.0),
+    }];
+    let (x0, v0, u_hat) = (
+        Vec2::new(0.0, 1.0),
+        Vec2::new(1.0, 0.0),
+        Vec2::new(38.0, -11.0),
+    );
+    let (c, cb, h) = constant_push(&wall, x0, v0, u_hat, &p, ObstacleCbf::Surface);
+    eprintln!("flat wall, surface: min clearance {c:.9} / {cb:.9} between, min h_o {h:e}");
+    assert!(
+        h >= -H_TOL
+            && c >= p.obstacle_safety_distance - D_TOL
+            && cb >= p.obstacle_safety_distance - D_TOL
+    );
+    assert!(
+        c < p.obstacle_safety_distance + 1e-3,
+        "the push must press the robot onto r_so: {c}"
+    );
+    let (c, cb, h) = constant_push(&wall, x0, v0, u_hat, &p, ObstacleCbf::FixedPoint);
+    eprintln!(
+        "[info] flat wall, fixed-point: min clearance {c:.9} / {cb:.9} between, min h_o {h:e} (r_so = {})",
+        p.obstacle_safety_distance
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// Informative sweeps: cruder readings and other settings (measured, printed, not asserted).
+// ---------------------------------------------------------------------------------------------
+
+#[test]
+fn sweep_other_integrators_readings_and_gains() {
+    let base = ModelParams {
+        k_f: 0.0,
+        k_p: 0.0,
+        ..ModelParams::default()
+    };
+    for (integrator, gamma) in [
+        (Integrator::Euler, 4.0),
+        (Integrator::Zoh, 12.5),
+        (Integrator::Zoh, 25.0),
+        (Integrator::Zoh, 50.0),
+    ] {
+        let p = ModelParams { gamma, ..base };
+        let st = pair_family(0x5AFE_0003, 200, &p, integrator);
+        eprintln!(
+            "[info] pair {integrator:?} gamma={gamma}: worst h = {:e}, min distance {:.6} / {:.6} between, {} violating cases{}",
+            st.worst_h,
+            st.worst_dist,
+            st.worst_dist_between,
+            st.failures.len(),
+            st.worst_h_case
+                .filter(|_| st.worst_h < -H_TOL)
+                .map(|c| format!("\n    worst: {}", c.reproducer(&p, integrator)))
+                .unwrap_or_default()
+        );
+    }
+    for (mode, integrator, gamma) in [
+        (ObstacleCbf::FixedPoint, Integrator::Zoh, 4.0),
+        (ObstacleCbf::Surface, Integrator::Euler, 4.0),
+        (ObstacleCbf::Surface, Integrator::Zoh, 25.0),
+    ] {
+        let p = ModelParams { gamma, ..base };
+        for shape in SHAPES {
+            let st = wall_family(0x0B57_1000, shape, 100, &p, mode, integrator);
+            eprintln!(
+                "[info] {shape:?} {mode:?} {integrator:?} gamma={gamma}: worst h_o = {:e}, clearance {:.6} / {:.6} between, {} violating cases{}",
+                st.worst_h,
+                st.worst_clearance,
+                st.worst_clearance_between,
+                st.failures.len(),
+                st.worst_h_case
+                    .filter(|_| st.worst_h < -H_TOL)
+                    .map(|c| format!("\n    worst: {}", c.reproducer(&p, mode, integrator)))
+                    .unwrap_or_default()
+            );
+        }
+    }
+}
