@@ -69,11 +69,15 @@ pub struct QpSolution {
 
 /// Normals shorter than this are treated as zero rows.
 const ZERO_NORMAL: f64 = 1e-300;
-/// `|sin|` below which two unit normals are parallel.
-const PARALLEL: f64 = 1e-12;
-/// Absolute slack with which an empty 1-D interval is still taken as a single point.
+/// Relative tolerance on a row's violation (in units of `c = b/‖a‖`), scaled by
+/// `1 + |c_k| + ‖û‖`: the size of the rounding errors the 1-D step makes.
 const FEAS_TOL: f64 = 1e-10;
-/// Margin added to `t*` before projecting onto the relaxed set.
+/// `|sin|` below which two unit normals count as antiparallel in the dual enumeration of `t*`.
+const PARALLEL: f64 = 1e-12;
+/// A 1-D optimum farther than this (relative to the problem's scale) from the unconstrained one
+/// is taken as a sign of an inconsistent, nearly parallel pair of rows.
+const FAR: f64 = 1e9;
+/// Margin added to `t*` before projecting onto the relaxed set (relative to `1 + t*`).
 pub const RELAX_MARGIN: f64 = 1e-9;
 
 #[inline]
@@ -82,11 +86,85 @@ fn normalized(row: &HalfPlane) -> Option<(Vec2, f64)> {
     (n > ZERO_NORMAL).then(|| (row.a / n, row.b / n))
 }
 
-/// Project `u_hat` onto `{u : n_k · u ≤ c_k + slack}`; `None` if that set is empty.
+/// Largest normalized violation `n_j · u − c_j − slack` over `rows` (−inf when empty).
+fn max_violation(rows: &[HalfPlane], u: Vec2, slack: f64) -> f64 {
+    rows.iter()
+        .filter_map(normalized)
+        .map(|(n, c)| n.dot(u) - c - slack)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// The 1-D step: the point of the line `u = p0 + s d` nearest `u_hat` that satisfies `prev`
+/// (relaxed by `slack`), within `tol` in violation; `None` if no point of the line does.
 ///
-/// Only a violated row is normalized; the earlier rows enter the 1-D problem through ratios,
-/// which do not depend on their scale (their norm is taken only when `slack ≠ 0` or in the
-/// rare parallel case).
+/// Bounds are intersections `s_j`; their rounding error grows like `1/|n_j · d|` for rows nearly
+/// parallel to the line, so feasibility is judged by violation, never by the `s` interval alone:
+/// a row is used as a bound only if ignoring it would violate it by more than `tol` at the
+/// unconstrained optimum, an interval that is empty by rounding is resolved at the point of least
+/// violation, and the result is verified against every row. An optimum pushed more than
+/// [`FAR`] times the problem's scale away along the line is taken as infeasible.
+fn line_step(
+    u_hat: Vec2,
+    p0: Vec2,
+    d: Vec2,
+    prev: &[HalfPlane],
+    slack: f64,
+    tol: f64,
+) -> Option<Vec2> {
+    let s_opt = (u_hat - p0).dot(d);
+    let scale = 1.0 + s_opt.abs() + p0.norm();
+    // A change of violation this small is rounding: such a row says nothing about s.
+    let negligible = 8.0 * f64::EPSILON * scale;
+    for skip_negligible in [true, false] {
+        let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+        let (mut lo_w, mut hi_w) = (0.0, 0.0);
+        for row in prev {
+            let Some((nj, cj)) = normalized(row) else {
+                continue;
+            };
+            let denom = nj.dot(d);
+            let num = cj + slack - nj.dot(p0);
+            if denom == 0.0 {
+                if num < -tol {
+                    return None;
+                }
+                continue;
+            }
+            let sj = num / denom;
+            // The row's violation at s is denom · (s − s_j) (or its negative).
+            if skip_negligible && (denom * (s_opt - sj)) <= negligible {
+                continue;
+            }
+            if denom > 0.0 {
+                if sj < hi {
+                    (hi, hi_w) = (sj, denom.abs());
+                }
+            } else if sj > lo {
+                (lo, lo_w) = (sj, denom.abs());
+            }
+        }
+        let s = if lo <= hi {
+            s_opt.clamp(lo, hi)
+        } else {
+            // Empty, perhaps only by rounding: the point where the two binding rows are violated
+            // equally (violation lo_w·hi_w/(lo_w+hi_w)·(lo − hi)).
+            (lo_w * lo + hi_w * hi) / (lo_w + hi_w)
+        };
+        if (s - s_opt).abs() > FAR * scale {
+            // Only a row nearly parallel to the line can push the optimum this far: the line is
+            // infeasible for every practical purpose (an inconsistent strip, up to rounding).
+            return None;
+        }
+        let u = p0 + d * s;
+        if max_violation(prev, u, slack) <= tol {
+            return Some(u);
+        }
+    }
+    None
+}
+
+/// Project `u_hat` onto `{u : n_k · u ≤ c_k + slack}`; `None` if that set is empty (beyond the
+/// rounding tolerance).
 fn project_with_slack(u_hat: Vec2, rows: &[HalfPlane], slack: f64) -> Option<Vec2> {
     let mut u = u_hat;
     for (k, row) in rows.iter().enumerate() {
@@ -98,43 +176,8 @@ fn project_with_slack(u_hat: Vec2, rows: &[HalfPlane], slack: f64) -> Option<Vec
             continue;
         }
         // The optimum is on the line n_k · u = c_k: u = p0 + s d.
-        let p0 = nk * ck;
-        let d = nk.perp();
-        let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
-        for prev in &rows[..k] {
-            let norm_sq = prev.a.norm_sq();
-            if norm_sq <= ZERO_NORMAL * ZERO_NORMAL {
-                continue;
-            }
-            // Row j in the line's parameter: (a_j · d) s ≤ b_j + slack ‖a_j‖ − a_j · p0.
-            let denom = prev.a.dot(d);
-            let offset = if slack == 0.0 {
-                0.0
-            } else {
-                slack * norm_sq.sqrt()
-            };
-            let num = prev.b + offset - prev.a.dot(p0);
-            if denom * denom <= PARALLEL * PARALLEL * norm_sq {
-                if num < -FEAS_TOL * norm_sq.sqrt() {
-                    return None;
-                }
-                continue;
-            }
-            let s = num / denom;
-            if denom > 0.0 {
-                hi = hi.min(s);
-            } else {
-                lo = lo.max(s);
-            }
-        }
-        let s = if lo <= hi {
-            (u_hat - p0).dot(d).clamp(lo, hi)
-        } else if lo - hi <= FEAS_TOL {
-            0.5 * (lo + hi)
-        } else {
-            return None;
-        };
-        u = p0 + d * s;
+        let tol = FEAS_TOL * (1.0 + ck.abs() + u_hat.norm());
+        u = line_step(u_hat, nk * ck, nk.perp(), &rows[..k], slack, tol)?;
     }
     Some(u)
 }
@@ -188,16 +231,29 @@ pub fn solve(u_hat: Vec2, rows: &[HalfPlane]) -> QpSolution {
     }
     let t_star = min_relaxation(rows).max(0.0);
     let mut margin = RELAX_MARGIN * (1.0 + t_star);
-    loop {
+    for _ in 0..12 {
         if let Some(u) = project_with_slack(u_hat, rows, t_star + margin) {
+            // The relaxation reported is t*, unless rounding forced a wider one.
+            let used = if margin > RELAX_MARGIN * (1.0 + t_star) {
+                t_star + margin
+            } else {
+                t_star
+            };
             return QpSolution {
                 u,
                 status: QpStatus::Relaxed,
-                relaxation: t_star,
+                relaxation: used,
             };
         }
         // Only reached when rounding made the relaxed set look empty; widen and retry.
         margin *= 10.0;
+    }
+    // Unreachable for finite rows; stay honest if it ever happens: keep û, report its violation.
+    let violation = max_violation(rows, u_hat, 0.0).max(0.0);
+    QpSolution {
+        u: u_hat,
+        status: QpStatus::Relaxed,
+        relaxation: violation,
     }
 }
 

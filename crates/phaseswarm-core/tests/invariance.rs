@@ -34,7 +34,8 @@ use phaseswarm_core::record::Role;
 use phaseswarm_core::sense::{NeighborObs, Observation, SensorModel, Snapshot};
 use phaseswarm_core::{Controller, Method, ModelParams, ObstacleCbf, OwnState, Vec2};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, RngSeed};
+use proptest::test_runner::{Config, RngSeed, TestRunner};
+use std::cell::Cell;
 use std::f64::consts::PI;
 
 const CASES: u32 = 256;
@@ -223,14 +224,14 @@ fn world() -> impl Strategy<Value = World> {
         vec2(-1.0, 1.0),
         -3.0..3.0f64,
         prop::collection::vec(other(), 1..9),
-        prop::option::of(0usize..8),
+        prop::option::weighted(0.8, 0usize..8),
         0.0..2.0 * PI,
         prop::collection::vec(obs_spec(), 0..4),
         any::<bool>(),
     )
         .prop_map(
             |(xi, vi, phase_i, others, leader, heading, obstacles, shift)| {
-                let leader = leader.filter(|&l| l < others.len());
+                let leader = leader.map(|l| l % others.len());
                 World {
                     xi,
                     vi,
@@ -442,6 +443,59 @@ fn own(a: &Abs) -> OwnState {
     }
 }
 
+/// Eq. (3), (4), (9) and (16) evaluated here, straight from the paper, on the absolute world
+/// (robot `i` is index 0): an oracle independent of the sensing and force code (only the
+/// obstacle distance queries are shared).
+fn oracle_forces(a: &Abs, shift: bool, p: &ModelParams) -> Forces {
+    let (xi, phase_i) = (a.positions[0], a.phases[0]);
+    let (mut f_f, mut big_f) = (Vec2::ZERO, Vec2::ZERO);
+    for j in 1..a.positions.len() {
+        let x_ij = a.positions[j] - xi;
+        let dist = (x_ij.x * x_ij.x + x_ij.y * x_ij.y).sqrt();
+        if dist > p.visible_range {
+            continue;
+        }
+        let d = x_ij / p.standard_distance;
+        let r = dist / p.standard_distance;
+        f_f = f_f - d * (p.k_f * (1.0 / r.powi(3) - 1.0 / r.powi(2)) * (-r).exp());
+        let mut phase_j = a.phases[j];
+        if shift && j == a.leader {
+            // θ_li: angle between the leader's heading and x_i − x_l.
+            let w = xi - a.positions[j];
+            let cos = (a.heading.x * w.x + a.heading.y * w.y) / (a.heading.norm() * dist);
+            phase_j += p.phase_shift * cos.clamp(-1.0, 1.0).acos();
+        }
+        big_f = big_f + x_ij * ((phase_j - phase_i) / dist);
+    }
+    let f_p = if big_f.norm() > 1e-12 {
+        big_f * (p.k_p / big_f.norm())
+    } else {
+        Vec2::ZERO
+    };
+    let nearest = a
+        .obstacles
+        .iter()
+        .map(|o| o.nearest(xi))
+        .filter(|s| s.distance <= p.visible_range)
+        .min_by(|s, t| s.distance.total_cmp(&t.distance));
+    let f_o = match nearest {
+        Some(s) if s.distance < p.avoid_distance => {
+            let d = s.distance.max(0.0);
+            // −k_O (d_o² − d²)/d_o² · x_io/‖x_io‖, with x_io = nearest point − x_i.
+            let x_io = s.point - xi;
+            x_io * (-p.k_o * (p.avoid_distance.powi(2) - d * d)
+                / p.avoid_distance.powi(2)
+                / x_io.norm())
+        }
+        _ => Vec2::ZERO,
+    };
+    Forces {
+        f: f_f,
+        p: f_p,
+        o: f_o,
+    }
+}
+
 /// Compare the symmetric pair of worlds `a` (original) and `b` (transformed), where `map`
 /// transforms a vector of `a`'s frame into `b`'s frame. `rel` is the relative precision.
 fn check_symmetry(
@@ -450,7 +504,8 @@ fn check_symmetry(
     shift: bool,
     map: impl Fn(Vec2) -> Vec2,
     rel: f64,
-) -> Result<(), TestCaseError> {
+) -> Result<Seen, TestCaseError> {
+    let mut seen = Seen::default();
     let p = ModelParams::default();
     let (oa, ob) = (a.observe(shift, &p), b.observe(shift, &p));
     prop_assert_eq!(
@@ -472,9 +527,37 @@ fn check_symmetry(
     );
     let (fa, fb) = (forces(&oa, a.phases[0], &p), forces(&ob, b.phases[0], &p));
     let phase_i = a.phases[0];
+    seen.neighbors = oa.neighbors.len();
+    seen.obstacles = oa.obstacles.len();
+    seen.f_o = fa.o != Vec2::ZERO;
+    seen.shifted = shift && oa.neighbors.iter().any(|n| n.role == Role::Leader);
+
+    // The forces are the paper's (oracle), to a relative 1e-9 of the terms' size (acos in the
+    // oracle's θ is less accurate than atan2 near 0 and π: 1e-7 there for f^P).
+    let oracle = oracle_forces(a, shift, &p);
+    let tol_f = rel * spacing_scale(&oa.neighbors, &p).max(1e-300);
+    prop_assert!(
+        close(fa.f, oracle.f, tol_f),
+        "f^F = {:?}, Eq. (4) gives {:?}",
+        fa.f,
+        oracle.f
+    );
+    if let Some(tol_p) = phase_tol(phase_i, &oa.neighbors, &p, 1e-7) {
+        prop_assert!(
+            close(fa.p, oracle.p, tol_p),
+            "f^P = {:?}, Eq. (9) gives {:?}",
+            fa.p,
+            oracle.p
+        );
+    }
+    prop_assert!(
+        close(fa.o, oracle.o, 1e-9 * p.k_o),
+        "f^O = {:?}, Eq. (3) gives {:?}",
+        fa.o,
+        oracle.o
+    );
 
     // f^F.
-    let tol_f = rel * spacing_scale(&oa.neighbors, &p).max(1e-300);
     prop_assert!(
         close(map(fa.f), fb.f, tol_f),
         "f^F: {:?} maps to {:?}, got {:?} (tol {:e})",
@@ -638,58 +721,160 @@ fn check_symmetry(
             db.input
         );
         prop_assert_eq!(da.qp, db.qp);
+        if method == Method::Cbf {
+            seen.binding = da.input != da.nominal;
+            seen.relaxed = da.qp == phaseswarm_core::QpTag::Relaxed;
+        }
     }
-    Ok(())
+    Ok(seen)
 }
 
-proptest! {
-    #![proptest_config(config(0x1a7e_0001))]
+/// What a symmetry case exercised, to keep the tests from passing vacuously.
+#[derive(Debug, Default, Clone, Copy)]
+struct Seen {
+    neighbors: usize,
+    obstacles: usize,
+    f_o: bool,
+    shifted: bool,
+    binding: bool,
+    relaxed: bool,
+}
 
-    /// Translating every position and obstacle changes nothing a robot computes.
-    #[test]
-    fn translation_invariance(w in world(), t in vec2(-50.0, 50.0), rects in any::<bool>()) {
-        let p = ModelParams::default();
-        let a = w.abs(!rects);
-        let b = a.translated(t);
-        prop_assume!(a.well_posed(&p) && b.well_posed(&p));
-        check_symmetry(&a, &b, w.shift, |v| v, 1e-9)?;
+#[derive(Debug, Default)]
+struct Coverage {
+    cases: Cell<usize>,
+    with_neighbors: Cell<usize>,
+    with_obstacles: Cell<usize>,
+    f_o: Cell<usize>,
+    shifted: Cell<usize>,
+    binding: Cell<usize>,
+    relaxed: Cell<usize>,
+}
+
+impl Coverage {
+    fn add(&self, s: Seen) {
+        let inc = |c: &Cell<usize>, b: bool| c.set(c.get() + usize::from(b));
+        inc(&self.cases, true);
+        inc(&self.with_neighbors, s.neighbors > 0);
+        inc(&self.with_obstacles, s.obstacles > 0);
+        inc(&self.f_o, s.f_o);
+        inc(&self.shifted, s.shifted);
+        inc(&self.binding, s.binding);
+        inc(&self.relaxed, s.relaxed);
     }
+    /// Every feature must appear in a fair share of the cases.
+    fn assert_exercised(&self, name: &str) {
+        eprintln!("{name}: {self:?}");
+        let n = self.cases.get();
+        assert!(n >= CASES as usize, "{name}: only {n} cases ran");
+        for (what, c, frac) in [
+            ("neighbours", &self.with_neighbors, 0.8),
+            ("observed obstacles", &self.with_obstacles, 0.3),
+            ("non-zero f^O", &self.f_o, 0.1),
+            ("Eq. 16 shift", &self.shifted, 0.1),
+            ("binding CBF", &self.binding, 0.2),
+        ] {
+            assert!(
+                c.get() as f64 >= frac * n as f64,
+                "{name}: {what} in only {} of {n} cases",
+                c.get()
+            );
+        }
+    }
+}
 
-    /// Rotating the whole world (positions, velocities, obstacles, the leader's heading) about
-    /// the origin rotates forces, CBF normals and inputs, and leaves scalars unchanged.
-    #[test]
-    fn rotation_equivariance(w in world(), theta in -PI..PI) {
-        let p = ModelParams::default();
+fn run_cases<S: Strategy>(
+    name: &str,
+    seed: u64,
+    strategy: S,
+    test: impl Fn(S::Value) -> Result<Seen, TestCaseError>,
+) where
+    S::Value: std::fmt::Debug,
+{
+    let cov = Coverage::default();
+    let mut runner = TestRunner::new(config(seed));
+    let result = runner.run(&strategy, |v| {
+        cov.add(test(v)?);
+        Ok(())
+    });
+    if let Err(e) = result {
+        panic!("{name}: {e}");
+    }
+    cov.assert_exercised(name);
+}
+
+/// Translating every position and obstacle changes nothing a robot computes.
+#[test]
+fn translation_invariance() {
+    let p = ModelParams::default();
+    run_cases(
+        "translation",
+        0x1a7e_0001,
+        (world(), vec2(-50.0, 50.0), any::<bool>()),
+        |(w, t, rects)| {
+            let a = w.abs(!rects);
+            let b = a.translated(t);
+            prop_assume!(a.well_posed(&p) && b.well_posed(&p));
+            check_symmetry(&a, &b, w.shift, |v| v, 1e-9)
+        },
+    );
+}
+
+/// Rotating the whole world (positions, velocities, obstacles, the leader's heading) about the
+/// origin rotates forces, CBF normals and inputs, and leaves scalars unchanged.
+#[test]
+fn rotation_equivariance() {
+    let p = ModelParams::default();
+    run_cases("rotation", 0x1a7e_0002, (world(), -PI..PI), |(w, theta)| {
         let a = w.abs(true);
         let b = a.rotated(theta);
         prop_assume!(a.well_posed(&p) && b.well_posed(&p));
-        check_symmetry(&a, &b, w.shift, |v| v.rotated(theta), 1e-9)?;
-    }
+        check_symmetry(&a, &b, w.shift, |v| v.rotated(theta), 1e-9)
+    });
+}
 
-    /// Rotations by multiples of 90° also apply to axis-aligned rectangles.
-    #[test]
-    fn quarter_turn_equivariance_with_rectangles(w in world(), quarter in 0u8..4) {
-        let p = ModelParams::default();
-        let a = w.abs(false);
-        let theta = f64::from(quarter) * PI / 2.0;
-        // An exact quarter turn maps a rectangle to a rectangle (with min/max swapped as needed).
-        let turn = |v: Vec2| match quarter { 0 => v, 1 => Vec2::new(-v.y, v.x), 2 => Vec2::new(-v.x, -v.y), _ => Vec2::new(v.y, -v.x) };
-        let b = Abs {
-            positions: a.positions.iter().map(|x| turn(*x)).collect(),
-            velocities: a.velocities.iter().map(|v| turn(*v)).collect(),
-            heading: turn(a.heading),
-            obstacles: a.obstacles.iter().map(|o| match o {
-                Obstacle::Rect { min, max } => {
-                    let (p1, p2) = (turn(*min), turn(*max));
-                    Obstacle::Rect { min: Vec2::new(p1.x.min(p2.x), p1.y.min(p2.y)), max: Vec2::new(p1.x.max(p2.x), p1.y.max(p2.y)) }
-                }
-                other => map_obstacle(other, turn),
-            }).collect(),
-            ..a.clone()
-        };
-        prop_assume!(a.well_posed(&p) && b.well_posed(&p));
-        check_symmetry(&a, &b, w.shift, |v| v.rotated(theta), 1e-9)?;
-    }
+/// Rotations by multiples of 90° also apply to axis-aligned rectangles.
+#[test]
+fn quarter_turn_equivariance_with_rectangles() {
+    let p = ModelParams::default();
+    run_cases(
+        "quarter turn",
+        0x1a7e_0003,
+        (world(), 0u8..4),
+        |(w, quarter)| {
+            let a = w.abs(false);
+            let theta = f64::from(quarter) * PI / 2.0;
+            // An exact quarter turn maps a rectangle to a rectangle (min/max recomputed).
+            let turn = |v: Vec2| match quarter {
+                0 => v,
+                1 => Vec2::new(-v.y, v.x),
+                2 => Vec2::new(-v.x, -v.y),
+                _ => Vec2::new(v.y, -v.x),
+            };
+            let b = Abs {
+                positions: a.positions.iter().map(|x| turn(*x)).collect(),
+                velocities: a.velocities.iter().map(|v| turn(*v)).collect(),
+                heading: turn(a.heading),
+                obstacles: a
+                    .obstacles
+                    .iter()
+                    .map(|o| match o {
+                        Obstacle::Rect { min, max } => {
+                            let (p1, p2) = (turn(*min), turn(*max));
+                            Obstacle::Rect {
+                                min: Vec2::new(p1.x.min(p2.x), p1.y.min(p2.y)),
+                                max: Vec2::new(p1.x.max(p2.x), p1.y.max(p2.y)),
+                            }
+                        }
+                        other => map_obstacle(other, turn),
+                    })
+                    .collect(),
+                ..a.clone()
+            };
+            prop_assume!(a.well_posed(&p) && b.well_posed(&p));
+            check_symmetry(&a, &b, w.shift, |v| v.rotated(theta), 1e-9)
+        },
+    );
 }
 
 // ---------------------------------------------------------------------------------------------

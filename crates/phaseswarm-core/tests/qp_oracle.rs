@@ -1,19 +1,27 @@
 //! Oracle tests for [`phaseswarm_core::qp`]: the exact 2-D solver is checked against the general
-//! conic interior-point solver `clarabel` on deterministic pseudo-random instances, including the
-//! degenerate families that incremental 2-D programs get wrong (rows through the optimum,
-//! duplicates, parallel and antiparallel rows, badly scaled rows, nearly parallel rows, zero rows,
-//! and infeasible sets of the antiparallel-pair, triangle and random kinds).
+//! conic interior-point solver `clarabel` on 12 000 deterministic pseudo-random instances
+//! (SplitMix64, fixed seeds), including the degenerate families that incremental 2-D programs
+//! get wrong: rows through the optimum, duplicates, parallel and antiparallel rows, badly scaled
+//! rows, nearly parallel rows, zero rows, a feasible set reduced to one point, and infeasible
+//! sets of the antiparallel-pair, triangle and random kinds.
 //!
-//! Every instance gets the same checks (see [`check`]):
-//! * `min_relaxation` against clarabel's LP `min t  s.t.  n_k·u − t ≤ c_k`;
-//! * the feasible/infeasible classification against the sign of that `t*`;
-//! * feasible: max violation, KKT stationarity (NNLS on the active rows) and `u` against
-//!   clarabel's QP `min ½uᵀu − ûᵀu  s.t.  a_k·u ≤ b_k`;
-//! * infeasible: `relaxation` against `t*`, the relaxed violation, KKT of the relaxed problem and
-//!   `u` against clarabel's projection onto `{n_k·u ≤ c_k + t* + margin}`;
+//! Every instance gets the same checks (see [`check`]), with tolerances relative to
+//! `scale = 1 + ‖û‖ + max_k |c_k| + ‖u‖`:
+//! * `min_relaxation`: `-inf` when the normals lie in an open half-plane (decided from their
+//!   angles), otherwise against clarabel's LP `min t  s.t.  n_k·u − t ≤ c_k`;
+//! * the Solved/Relaxed classification against the sign of that `t*` (outside a band around 0);
+//! * feasible: max violation, KKT stationarity (exact 2-D non-negative least squares on the active
+//!   rows) and `u` against clarabel's QP `min ½uᵀu − ûᵀu  s.t.  a_k·u ≤ b_k`;
+//! * infeasible: `relaxation` against `t*`, the relaxed violation against the margin, KKT of the
+//!   relaxed problem, and `u` against clarabel's projection onto `{n_k·u ≤ c_k + t* + margin}`;
+//! * the same answer with the rows in reverse order;
 //! * analytic optima (`u = p`, `t* = t`) where the construction knows them.
 //!
 //! Failures print the instance as Rust source so that it can be pasted into a unit test.
+//!
+//! Two defects of `qp.rs` found by these tests (nearly parallel rows through one point reported
+//! infeasible; same-direction rows within the old parallel tolerance returning û) are pinned by
+//! the regression tests at the end of the file, named after them.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
@@ -322,7 +330,7 @@ fn stationarity(u_hat: Vec2, u: Vec2, rows: &[(Vec2, f64)], slack: f64, act_tol:
     kkt_residual(u - u_hat, &active)
 }
 
-// Tolerances, relative to `scale = 1 + ‖û‖ + max_k |c_k|`.
+// Tolerances, relative to `scale` (see the module documentation).
 /// Band around `t* = 0` in which the classification is not checked.
 const BAND: f64 = 1e-7;
 /// Feasible `u`: max normalized violation.
@@ -349,7 +357,7 @@ struct Stats {
     lp_compared: usize,
     qp_compared: usize,
     relaxed_compared: usize,
-    /// LP optimum on the safety box `|u|∞ ≤ 1e6·scale`: `t*` not compared.
+    /// LP optimum on the safety box `|u|∞ ≤ 1e3·scale` and moving with it: `t*` not compared.
     lp_on_box: usize,
     lp_failed: usize,
     /// Normals in an open half-plane (`t* = -inf`), decided from their angles.
@@ -358,6 +366,8 @@ struct Stats {
     oracle_statuses: Vec<String>,
     qp_failed: usize,
     analytic: usize,
+    // `max_u_err`, `max_relaxed_u_err` and `max_t_err` are relative to their bound (fail above 1),
+    // `max_relaxed_excess` to the margin, the others to `scale`.
     max_u_err: f64,
     max_relaxed_u_err: f64,
     max_t_err: f64,
@@ -1191,7 +1201,7 @@ fn far_nominal_and_large_offsets() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Known defects of qp.rs (ignored until fixed; run with `--ignored`).
+// Regressions: defects of qp.rs found by this file, fixed in the 1-D step (`line_step`).
 // ---------------------------------------------------------------------------------------------
 
 /// Rows pairwise within `|sin| ≤ 1e-12` of each other (the solver's `PARALLEL`), same direction,
@@ -1226,7 +1236,6 @@ fn gen_parallel_within_tolerance(rng: &mut Rng) -> Instance {
 /// non-empty interval: it returns `Relaxed` with `relaxation: 0` and u = (1.001, ~0), which
 /// violates every row by 1e-3.
 #[test]
-#[ignore = "qp.rs defect: nearly parallel rows through one point are reported infeasible"]
 fn regression_nearly_parallel_rows_through_one_point() {
     let u_hat = Vec2::new(2.0, 0.0);
     let rows = [
@@ -1251,7 +1260,6 @@ fn regression_nearly_parallel_rows_through_one_point() {
 /// `min_relaxation` is −inf, no slack changes num, the margin grows ×10 to +inf, and u = û is
 /// returned: `Relaxed`, `relaxation: 0`, the row x ≤ 0 violated by 1.
 #[test]
-#[ignore = "qp.rs defect: same-direction rows within PARALLEL return the unconstrained û"]
 fn regression_same_direction_rows_within_parallel_tolerance() {
     let u_hat = Vec2::new(1.0, 1e4);
     let rows = [
@@ -1271,7 +1279,6 @@ fn regression_same_direction_rows_within_parallel_tolerance() {
 /// Defect 1 on random instances: 3–6 nearly parallel rows (|ε| = 1e-11..1e-3) through a random
 /// point, plus loose rows.
 #[test]
-#[ignore = "qp.rs defect: nearly parallel rows through one point are reported infeasible"]
 fn nearly_parallel_rows_through_a_generic_point() {
     run_family(
         "concurrent_bundle",
@@ -1284,7 +1291,6 @@ fn nearly_parallel_rows_through_a_generic_point() {
 
 /// Defect 2 on random instances.
 #[test]
-#[ignore = "qp.rs defect: same-direction rows within PARALLEL return the unconstrained û"]
 fn same_direction_rows_within_parallel_tolerance() {
     run_family(
         "parallel_within_tolerance",
