@@ -3,9 +3,13 @@
 //! Exit codes: 0 done, 2 bad input (scenario file, parameter, flag) or an output that cannot be
 //! written. A numerical outcome (deadlock, missed target, relaxed QP) is a result, exit 0.
 
+mod animate;
+mod bench;
 mod output;
 mod reproduce;
 mod stats;
+mod sweep;
+mod view;
 
 use anyhow::{Result, bail};
 use clap::{Parser, Subcommand};
@@ -70,6 +74,18 @@ enum Command {
     },
     /// List the model parameters with their symbols, units, equations and defaults.
     Params,
+    /// Run a sweep file: many runs over parameter axes, in parallel, resumable, shardable.
+    Sweep(sweep::SweepArgs),
+    /// Merge the outputs of sharded sweeps into the files a single-machine sweep writes.
+    Merge(sweep::MergeArgs),
+    /// Run a named study (e.g. `paper`) and write its STUDY.md with plots.
+    Study(sweep::StudyArgs),
+    /// Render a run directory as an animation (GIF, or MP4 through ffmpeg).
+    Animate(animate::AnimateArgs),
+    /// Write a self-contained interactive HTML viewer of a run directory.
+    View(view::ViewArgs),
+    /// Measure simulation speed and memory at several swarm sizes.
+    Bench(bench::BenchArgs),
 }
 
 /// An error for bad input (exit code 2, like every error of this tool).
@@ -153,6 +169,12 @@ fn dispatch(cli: Cli) -> Result<()> {
                 out,
             })
         }
+        Command::Sweep(a) => sweep::sweep(a),
+        Command::Merge(a) => sweep::merge(a),
+        Command::Study(a) => sweep::study(a),
+        Command::Animate(a) => animate::animate(a),
+        Command::View(a) => view::view(a),
+        Command::Bench(a) => bench::bench(a),
         Command::Params => {
             println!(
                 "{:<18} {:>10} {:<8} {:<36} meaning",

@@ -16,11 +16,13 @@
 //! place once both are complete, so a failure never leaves a half-written figure; errors are
 //! [`VizError`]s naming the figure's path.
 
+pub mod animation;
 mod colormap;
 mod font;
 mod lines;
 mod output;
 mod snapshot;
+pub mod sweep_plots;
 mod text;
 
 pub use font::FONT_FAMILY;

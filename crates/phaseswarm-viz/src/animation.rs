@@ -1,0 +1,1 @@
+//! Animation frames of recorded runs (owned by the animation work; empty for now).

@@ -1,0 +1,1 @@
+//! Plots of sweep results (owned by the sweep work; empty for now).
