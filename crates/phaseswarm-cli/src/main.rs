@@ -47,9 +47,16 @@ enum Command {
         /// Override a parameter: NAME=VALUE (repeatable), e.g. --set gamma=2 --set c=0.5.
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<String>,
-        /// Also write trajectories.csv (default: on; --no-trajectories to skip).
+        /// Do not write trajectories.csv (written by default).
         #[arg(long)]
         no_trajectories: bool,
+        /// Instead of a scenario file: the narrow passage scaled to N robots (square lattice at
+        /// spacing r_c, a wall with a gap scaled with the swarm).
+        #[arg(long, value_name = "N", conflicts_with = "scenario")]
+        robots: Option<usize>,
+        /// Worker threads for one run (results are identical for any count); default: all cores.
+        #[arg(long, value_name = "T")]
+        threads: Option<usize>,
         /// Output directory.
         #[arg(long)]
         out: PathBuf,
@@ -113,15 +120,33 @@ fn dispatch(cli: Cli) -> Result<()> {
             jitter,
             set,
             no_trajectories,
+            robots,
+            threads,
             out,
         } => {
-            let spec =
-                spec_with_overrides(scenario.as_deref(), method.as_deref(), seed, jitter, &set)?;
+            if robots == Some(0) {
+                bail!(bad("--robots: must be at least 1"));
+            }
+            if threads == Some(0) {
+                bail!(bad("--threads: must be at least 1"));
+            }
+            let base = robots
+                .map(|n| ScenarioSpec::new(phaseswarm_core::scenario::scaled_passage(n), 0.0));
+            let spec = spec_with_overrides(
+                base,
+                scenario.as_deref(),
+                method.as_deref(),
+                seed,
+                jitter,
+                &set,
+            )?;
             let resolved = spec.resolve().map_err(|e| blame_flag(e, jitter, &set))?;
             let sel = output::OutputSelection {
                 trajectories: !no_trajectories,
             };
-            let run = output::run_to_dir(&resolved, spec.jitter, &out, sel, false)?;
+            let threads = threads
+                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            let run = output::run_to_dir(&resolved, spec.jitter, &out, sel, false, threads)?;
             let s = &run.summary;
             println!(
                 "{} {} seed {}: min pair distance {:.4} m, min clearance {:.4} m, success {}, stall {}, {} relaxed QPs, {:.3} s wall clock",
@@ -211,17 +236,19 @@ fn blame_flag(
     bad(e.to_string())
 }
 
-/// Load the scenario (or the built-in one) and apply command-line overrides.
+/// The given spec, or the scenario file, or the built-in one, with command-line overrides.
 fn spec_with_overrides(
+    base: Option<ScenarioSpec>,
     path: Option<&Path>,
     method: Option<&str>,
     seed: Option<u64>,
     jitter: Option<f64>,
     set: &[String],
 ) -> Result<ScenarioSpec> {
-    let mut spec = match path {
-        Some(p) => load_spec(p).map_err(|e| bad(e.to_string()))?,
-        None => builtin_narrow_passage_spec(),
+    let mut spec = match (base, path) {
+        (Some(spec), _) => spec,
+        (None, Some(p)) => load_spec(p).map_err(|e| bad(e.to_string()))?,
+        (None, None) => builtin_narrow_passage_spec(),
     };
     if let Some(m) = method {
         spec.base.method = Method::from_name(m).ok_or_else(|| {

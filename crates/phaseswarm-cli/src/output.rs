@@ -309,17 +309,20 @@ pub struct RunOutput {
     pub frames: Vec<Frame>,
 }
 
-/// Run `scenario` and write its directory `dir` (created if missing).
+/// Run `scenario` on `threads` threads and write its directory `dir` (created if missing).
 pub fn run_to_dir(
     scenario: &Scenario,
     jitter: f64,
     dir: &Path,
     sel: OutputSelection,
     keep_frames: bool,
+    threads: usize,
 ) -> Result<RunOutput> {
+    let mut sim = phaseswarm_core::Simulation::new(scenario).map_err(|e| anyhow::anyhow!("{e}"))?;
+    sim.set_threads(threads)
+        .context("cannot start the thread pool")?;
     fs::create_dir_all(dir)
         .with_context(|| format!("cannot create output directory {}", dir.display()))?;
-    let mut sim = phaseswarm_core::Simulation::new(scenario).map_err(|e| anyhow::anyhow!("{e}"))?;
     let mut writer = RunWriter::new(dir, sel, keep_frames)?;
     let t0 = std::time::Instant::now();
     let metrics = sim.run(&mut writer);

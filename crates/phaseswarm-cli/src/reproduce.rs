@@ -49,7 +49,7 @@ fn run_job(jitter: f64, job: &Job) -> Result<Done> {
         trajectories: exact,
     };
     let applied = if exact { 0.0 } else { jitter };
-    let out = output::run_to_dir(&job.scenario, applied, &job.dir, sel, exact)?;
+    let out = output::run_to_dir(&job.scenario, applied, &job.dir, sel, exact, 1)?;
     Ok(Done {
         method: job.method,
         seed: job.seed,

@@ -1,7 +1,9 @@
 //! Criterion benchmarks: one step of the narrow passage, a whole 200 s run, and the QP.
+use criterion::Throughput;
 use criterion::{Criterion, criterion_group, criterion_main};
+use phaseswarm_core::neighbors::NeighborGrid;
 use phaseswarm_core::qp::{self, HalfPlane};
-use phaseswarm_core::scenario::narrow_passage;
+use phaseswarm_core::scenario::{narrow_passage, scaled_passage};
 use phaseswarm_core::{Method, Simulation, Vec2};
 use std::hint::black_box;
 
@@ -22,6 +24,41 @@ fn step(c: &mut Criterion) {
                 black_box(sim.measure());
                 sim.apply();
             })
+        });
+    }
+    g.finish();
+}
+
+fn scaled_step(c: &mut Criterion) {
+    let mut g = c.benchmark_group("scaled_passage_step_cbf_cos");
+    g.sample_size(20);
+    for n in [20usize, 1_000, 10_000] {
+        let mut sim = Simulation::new(&scaled_passage(n)).unwrap();
+        for _ in 0..20 {
+            sim.decide();
+            sim.apply();
+        }
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(format!("{n}_robots"), |b| {
+            b.iter(|| {
+                sim.decide();
+                black_box(sim.measure());
+                sim.apply();
+            })
+        });
+    }
+    g.finish();
+}
+
+fn neighbor_grid(c: &mut Criterion) {
+    let mut g = c.benchmark_group("neighbor_grid_rebuild");
+    for n in [1_000usize, 10_000, 100_000] {
+        let positions = scaled_passage(n).robots;
+        let mut grid = NeighborGrid::new();
+        grid.rebuild(&positions, 1.5);
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(format!("{n}_robots"), |b| {
+            b.iter(|| grid.rebuild(black_box(&positions), 1.5))
         });
     }
     g.finish();
@@ -58,5 +95,12 @@ fn qp_solve(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, step, full_run, qp_solve);
+criterion_group!(
+    benches,
+    step,
+    scaled_step,
+    neighbor_grid,
+    full_run,
+    qp_solve
+);
 criterion_main!(benches);

@@ -36,6 +36,7 @@ pub mod controller;
 pub mod dynamics;
 pub mod forces;
 pub mod metrics;
+pub mod neighbors;
 pub mod oscillator;
 pub mod path;
 pub mod sense;
@@ -43,4 +44,4 @@ pub mod sim;
 
 pub use controller::{Controller, Decision, OwnState};
 pub use metrics::RunMetrics;
-pub use sim::{Observer, Recorder, Simulation};
+pub use sim::{Observer, Recorder, Simulation, StageTimes};

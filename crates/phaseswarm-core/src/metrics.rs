@@ -151,6 +151,39 @@ pub fn min_pair_distance(positions: &[Vec2]) -> f64 {
     best.sqrt()
 }
 
+/// Smallest pairwise distance, exact, in about O(N): brute force for small swarms, otherwise a
+/// grid whose cell doubles until some pair lies within one cell side (then the closest pair is
+/// among the candidate pairs).
+pub fn min_pair_distance_grid(positions: &[Vec2]) -> f64 {
+    let n = positions.len();
+    if n < 64 {
+        return min_pair_distance(positions);
+    }
+    let (mut lo, mut hi) = (positions[0], positions[0]);
+    for p in positions {
+        lo = Vec2::new(lo.x.min(p.x), lo.y.min(p.y));
+        hi = Vec2::new(hi.x.max(p.x), hi.y.max(p.y));
+    }
+    let area = ((hi.x - lo.x) * (hi.y - lo.y)).max(1e-12);
+    let mut r = (area / n as f64).sqrt().max(1e-9);
+    let mut grid = crate::neighbors::NeighborGrid::new();
+    loop {
+        grid.rebuild(positions, r);
+        let mut best = f64::INFINITY;
+        for (i, x) in positions.iter().enumerate() {
+            grid.for_each_candidate(*x, |j| {
+                if j > i {
+                    best = best.min((positions[j] - *x).norm_sq());
+                }
+            });
+        }
+        if best <= r * r {
+            return best.sqrt();
+        }
+        r *= 2.0;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -199,5 +232,22 @@ mod tests {
         assert_eq!(min_pair_distance(&xs), 1.0);
         assert_eq!(center(&xs), Vec2::new(1.0, 5.0 / 3.0));
         assert_eq!(min_pair_distance(&xs[..1]), f64::INFINITY);
+    }
+
+    #[test]
+    fn grid_min_pair_matches_brute_force() {
+        let mut st = 3u64;
+        let mut next = || {
+            st = st
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (st >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for (n, side) in [(100usize, 10.0), (500, 1000.0), (300, 1.0)] {
+            let xs: Vec<Vec2> = (0..n)
+                .map(|_| Vec2::new(next() * side, next() * side * 3.0))
+                .collect();
+            assert_eq!(min_pair_distance_grid(&xs), min_pair_distance(&xs), "n={n}");
+        }
     }
 }

@@ -477,6 +477,100 @@ pub fn narrow_passage_with_gap(gap: f64) -> Scenario {
     }
 }
 
+/// A narrow passage scaled to `n` robots, for large-swarm runs and benchmarks.
+///
+/// `n` robots on a square lattice at spacing r_c (so a robot sees about 8 neighbours within
+/// r_v = 1.5 m), `columns = ⌈√n⌉` wide; the leader (index 0) is the middle robot of the front
+/// column; a wall 1 m thick stands 2 m ahead of the front with a gap of `2.5·√(n/20)` m (the
+/// paper's 2.5 m at n = 20) centred on the leader; the path runs straight through the gap to a
+/// target as far beyond the wall as the swarm is deep; target radius `2·√(n/20)` m (at least
+/// 2 m); the field is closed by boundary walls. Default duration 200 s.
+pub fn scaled_passage(n: usize) -> Scenario {
+    let n = n.max(1);
+    let v = Vec2::new;
+    let p = ModelParams::default();
+    let spacing = p.standard_distance;
+    let side = (n as f64).sqrt().ceil() as usize;
+    let rows = n.div_ceil(side);
+    let depth = (side - 1) as f64 * spacing;
+    let height = (rows - 1) as f64 * spacing;
+    // Lattice: columns along x (depth), rows along y; robot k at column k / rows, row k % rows,
+    // so the last column (the front) holds the last robots.
+    let origin = v(2.0, 2.0);
+    let mut robots: Vec<Vec2> = (0..n)
+        .map(|k| origin + v((k / rows) as f64 * spacing, (k % rows) as f64 * spacing))
+        .collect();
+    let front_x = robots.iter().map(|r| r.x).fold(f64::NEG_INFINITY, f64::max);
+    let mid_y = origin.y + height / 2.0;
+    // The leader: the front robot nearest the middle row, moved to index 0.
+    let leader = (0..n)
+        .filter(|&k| robots[k].x == front_x)
+        .min_by(|&a, &b| {
+            (robots[a].y - mid_y)
+                .abs()
+                .total_cmp(&(robots[b].y - mid_y).abs())
+                .then(a.cmp(&b))
+        })
+        .expect("at least one robot");
+    robots.swap(0, leader);
+    let x_l = robots[0];
+    let scale = (n as f64 / 20.0).sqrt().max(1.0);
+    let gap = 2.5 * scale;
+    let wall_x = front_x + 2.0;
+    let target = v(wall_x + 1.0 + depth.max(4.0), x_l.y);
+    let field_lo = v(0.0, 0.0);
+    let field_hi = v(target.x + 2.0 * scale + 2.0, origin.y + height + 2.0);
+    let (g0, g1) = (x_l.y - gap / 2.0, x_l.y + gap / 2.0);
+    let mut obstacles = vec![
+        Obstacle::Segment {
+            a: v(field_lo.x, field_lo.y),
+            b: v(field_hi.x, field_lo.y),
+        },
+        Obstacle::Segment {
+            a: v(field_hi.x, field_lo.y),
+            b: v(field_hi.x, field_hi.y),
+        },
+        Obstacle::Segment {
+            a: v(field_hi.x, field_hi.y),
+            b: v(field_lo.x, field_hi.y),
+        },
+        Obstacle::Segment {
+            a: v(field_lo.x, field_hi.y),
+            b: v(field_lo.x, field_lo.y),
+        },
+    ];
+    if g0 > field_lo.y {
+        obstacles.push(Obstacle::Rect {
+            min: v(wall_x, field_lo.y),
+            max: v(wall_x + 1.0, g0),
+        });
+    }
+    if g1 < field_hi.y {
+        obstacles.push(Obstacle::Rect {
+            min: v(wall_x, g1),
+            max: v(wall_x + 1.0, field_hi.y),
+        });
+    }
+    Scenario {
+        name: format!("scaled-passage-{n}"),
+        params: p,
+        method: Method::CbfCos,
+        integrator: Integrator::Zoh,
+        obstacle_cbf: ObstacleCbf::Surface,
+        field: (field_lo, field_hi),
+        obstacles,
+        robots,
+        leader: 0,
+        waypoints: vec![x_l, v(wall_x + 0.5, x_l.y), target],
+        cruise_speed: 0.10,
+        target,
+        target_radius: 2.0 * scale,
+        duration: 200.0,
+        seed: 0,
+        output_every: 10,
+    }
+}
+
 /// Start positions of the narrow passage, leader first.
 pub const NARROW_PASSAGE_ROBOTS: [[f64; 2]; 20] = [
     [5.0, 8.0],
@@ -542,6 +636,20 @@ mod tests {
         s.robots[5] = Vec2::new(8.0, 3.0);
         let e = s.validate().unwrap_err();
         assert!(e.reason.contains("inside obstacle 4"), "{e}");
+    }
+
+    #[test]
+    fn scaled_passage_is_valid_at_every_size() {
+        for n in [1, 2, 20, 37, 1000, 10_000] {
+            let s = scaled_passage(n);
+            s.validate().unwrap_or_else(|e| panic!("n = {n}: {e}"));
+            assert_eq!(s.robots.len(), n);
+            let x_l = s.robots[0];
+            assert!(
+                s.robots.iter().all(|r| r.x <= x_l.x),
+                "n = {n}: the leader is at the front"
+            );
+        }
     }
 
     #[test]

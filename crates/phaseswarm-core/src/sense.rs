@@ -11,6 +11,7 @@
 //! depend on robot numbering: permuting robots leaves every decision bit-identical.
 
 use crate::geometry::Vec2;
+use crate::neighbors::{NeighborGrid, ObstacleIndex};
 use crate::obstacles::{Obstacle, SurfacePoint};
 use crate::oscillator;
 use crate::record::Role;
@@ -69,17 +70,42 @@ impl Observation {
         self.obstacles.clear();
     }
 
-    /// Put the neighbours in the canonical order (by relative position, then velocity).
+    /// Put the neighbours in the canonical order: by relative position (x, then y), then by
+    /// relative velocity. An insertion sort: the lists are short (≲ 20).
     pub fn canonicalize(&mut self) {
-        self.neighbors.sort_unstable_by(|a, b| {
-            a.rel_position
-                .x
-                .total_cmp(&b.rel_position.x)
-                .then_with(|| a.rel_position.y.total_cmp(&b.rel_position.y))
-                .then_with(|| a.rel_velocity.x.total_cmp(&b.rel_velocity.x))
-                .then_with(|| a.rel_velocity.y.total_cmp(&b.rel_velocity.y))
-        });
+        let v = &mut self.neighbors;
+        for k in 1..v.len() {
+            if !canonical_less(&v[k], &v[k - 1]) {
+                continue;
+            }
+            let item = v[k];
+            let mut j = k;
+            while j > 0 && canonical_less(&item, &v[j - 1]) {
+                v[j] = v[j - 1];
+                j -= 1;
+            }
+            v[j] = item;
+        }
     }
+}
+
+/// The canonical order of neighbours (see [`Observation::canonicalize`]): lexicographic on
+/// (x_ij.x, x_ij.y, ẋ_ij.x, ẋ_ij.y) with plain float comparisons (the values are finite in a
+/// valid run; two robots never share a relative position).
+#[inline]
+fn canonical_less(a: &NeighborObs, b: &NeighborObs) -> bool {
+    let (pa, pb) = (a.rel_position, b.rel_position);
+    if pa.x != pb.x {
+        return pa.x < pb.x;
+    }
+    if pa.y != pb.y {
+        return pa.y < pb.y;
+    }
+    let (va, vb) = (a.rel_velocity, b.rel_velocity);
+    if va.x != vb.x {
+        return va.x < vb.x;
+    }
+    va.y < vb.y
 }
 
 /// A read-only snapshot of the swarm that sensing reads from.
@@ -99,6 +125,9 @@ pub struct Snapshot<'a> {
     pub obstacles: &'a [Obstacle],
 }
 
+/// Swarms this small are scanned robot by robot instead of through the grid.
+pub const BRUTE_FORCE_BELOW: usize = 48;
+
 /// Sensing parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensorModel {
@@ -114,6 +143,32 @@ impl SensorModel {
         self.observe_among(world, i, 0..world.positions.len(), out);
     }
 
+    /// Fill `out` with what robot `i` observes, using a neighbour grid (cell ≥ r_v) and an
+    /// obstacle index built for radius r_v. Gives exactly what [`SensorModel::observe`] gives.
+    pub fn observe_indexed(
+        &self,
+        world: &Snapshot<'_>,
+        i: usize,
+        grid: &NeighborGrid,
+        index: &ObstacleIndex,
+        out: &mut Observation,
+    ) {
+        out.clear();
+        let xi = world.positions[i];
+        if world.positions.len() <= BRUTE_FORCE_BELOW {
+            // Scanning a few robots beats walking grid cells; the set (and order) is the same.
+            for j in 0..world.positions.len() {
+                self.push_neighbor(world, i, j, out);
+            }
+        } else {
+            grid.for_each_candidate(xi, |j| self.push_neighbor(world, i, j, out));
+        }
+        out.canonicalize();
+        for &k in index.candidates(xi) {
+            self.push_obstacle(&world.obstacles[k as usize], xi, out);
+        }
+    }
+
     /// Fill `out` with what robot `i` observes, considering only the candidate robots given
     /// (e.g. from a neighbour grid); candidates outside r_v and `i` itself are skipped.
     pub fn observe_among(
@@ -125,46 +180,53 @@ impl SensorModel {
     ) {
         out.clear();
         let xi = world.positions[i];
-        let vi = world.velocities[i];
-        let r2 = self.visible_range * self.visible_range;
         for j in candidates {
-            if j == i {
-                continue;
-            }
-            let rel = world.positions[j] - xi;
-            if rel.norm_sq() > r2 {
-                continue;
-            }
-            let is_leader = j == world.leader;
-            let phase = match self.phase_shift {
-                Some(c) if is_leader => oscillator::observed_leader_phase(
-                    world.phases[j],
-                    c,
-                    world.leader_heading,
-                    -rel,
-                ),
-                _ => world.phases[j],
-            };
-            out.neighbors.push(NeighborObs {
-                rel_position: rel,
-                rel_velocity: world.velocities[j] - vi,
-                phase,
-                role: if is_leader {
-                    Role::Leader
-                } else {
-                    Role::Follower
-                },
-            });
+            self.push_neighbor(world, i, j, out);
         }
         out.canonicalize();
         for o in world.obstacles {
-            if o.distance_lower_bound(xi) > self.visible_range {
-                continue;
+            self.push_obstacle(o, xi, out);
+        }
+    }
+
+    /// Add robot `j` to `i`'s observation if it is another robot within r_v.
+    #[inline(always)]
+    fn push_neighbor(&self, world: &Snapshot<'_>, i: usize, j: usize, out: &mut Observation) {
+        if j == i {
+            return;
+        }
+        let rel = world.positions[j] - world.positions[i];
+        if rel.norm_sq() > self.visible_range * self.visible_range {
+            return;
+        }
+        let is_leader = j == world.leader;
+        let phase = match self.phase_shift {
+            Some(c) if is_leader => {
+                oscillator::observed_leader_phase(world.phases[j], c, world.leader_heading, -rel)
             }
-            let s = o.nearest(xi);
-            if s.distance <= self.visible_range {
-                out.obstacles.push(ObstacleObs::from_surface(s, xi));
-            }
+            _ => world.phases[j],
+        };
+        out.neighbors.push(NeighborObs {
+            rel_position: rel,
+            rel_velocity: world.velocities[j] - world.velocities[i],
+            phase,
+            role: if is_leader {
+                Role::Leader
+            } else {
+                Role::Follower
+            },
+        });
+    }
+
+    /// Add obstacle `o` to the observation of a robot at `xi` if its surface is within r_v.
+    #[inline]
+    fn push_obstacle(&self, o: &Obstacle, xi: Vec2, out: &mut Observation) {
+        if o.distance_lower_bound(xi) > self.visible_range {
+            return;
+        }
+        let s = o.nearest(xi);
+        if s.distance <= self.visible_range {
+            out.obstacles.push(ObstacleObs::from_surface(s, xi));
         }
     }
 }

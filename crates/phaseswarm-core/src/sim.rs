@@ -10,14 +10,14 @@ use crate::controller::{Controller, Decision, OwnState};
 use crate::dynamics::Discretization;
 use crate::geometry::Vec2;
 use crate::metrics::{self, MetricsAccumulator, RunMetrics, Termination};
+use crate::neighbors::{NeighborGrid, ObstacleIndex};
 use crate::path::{Path, PathFollower};
 use crate::qp::HalfPlane;
-use crate::record::{Frame, RobotSample, Role, SeriesRow};
-use crate::scenario::uniform;
+use crate::record::{Frame, QpTag, RobotSample, Role, SeriesRow};
 use crate::scenario::{Method, Scenario, ValidationError};
 use crate::sense::{Observation, SensorModel, Snapshot};
-use rand_chacha::ChaCha8Rng;
-use rand_core::SeedableRng;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
 
 /// Receives the recorded outputs of a run.
 pub trait Observer {
@@ -70,8 +70,118 @@ impl Observer for Recorder {
     }
 }
 
+/// Wall-clock time spent in each stage, when timing is enabled.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StageTimes {
+    /// Rebuilding the neighbour grid (the shared part of sensing).
+    pub sense: Duration,
+    /// Per robot: gathering its observation, the forces, the CBF rows and the QP.
+    pub decide: Duration,
+    /// Swarm measures and metrics.
+    pub measure: Duration,
+    /// Integration of every robot.
+    pub apply: Duration,
+    /// Steps timed.
+    pub steps: u64,
+}
+
+/// Per-thread scratch space of the decide stage.
+#[derive(Debug, Default)]
+struct Scratch {
+    observation: Observation,
+    rows: Vec<HalfPlane>,
+    /// Smallest squared pair distance sensed this step.
+    pair_sq: f64,
+    /// Smallest obstacle clearance sensed this step.
+    clearance: f64,
+    /// Neighbours sensed this step (summed over robots).
+    neighbors: u64,
+}
+
+impl Scratch {
+    fn reset(&mut self) {
+        self.pair_sq = f64::INFINITY;
+        self.clearance = f64::INFINITY;
+        self.neighbors = 0;
+    }
+}
+
+/// What every robot's decision reads: the snapshot and the shared, read-only configuration.
+struct DecideContext<'a> {
+    snapshot: Snapshot<'a>,
+    grid: &'a NeighborGrid,
+    obstacle_index: &'a ObstacleIndex,
+    sensor: &'a SensorModel,
+    controller: &'a Controller,
+    leader_progress: f64,
+    perturbation: Option<f64>,
+    seed: u64,
+    step: usize,
+}
+
+impl DecideContext<'_> {
+    #[inline]
+    fn decide_one(&self, i: usize, scratch: &mut Scratch) -> Decision {
+        let w = &self.snapshot;
+        self.sensor.observe_indexed(
+            w,
+            i,
+            self.grid,
+            self.obstacle_index,
+            &mut scratch.observation,
+        );
+        let obs = &scratch.observation;
+        for nb in &obs.neighbors {
+            scratch.pair_sq = scratch.pair_sq.min(nb.rel_position.norm_sq());
+        }
+        for o in &obs.obstacles {
+            scratch.clearance = scratch.clearance.min(o.distance);
+        }
+        scratch.neighbors += obs.neighbors.len() as u64;
+        let role = if i == w.leader {
+            Role::Leader
+        } else {
+            Role::Follower
+        };
+        let own = OwnState {
+            position: w.positions[i],
+            velocity: w.velocities[i],
+            phase: w.phases[i],
+            role,
+            progress: if role == Role::Leader {
+                self.leader_progress
+            } else {
+                0.0
+            },
+        };
+        let noise = match self.perturbation {
+            Some(a) if role == Role::Follower => perturbation_noise(self.seed, self.step, i, a),
+            _ => Vec2::ZERO,
+        };
+        self.controller.decide(&own, obs, noise, &mut scratch.rows)
+    }
+}
+
+/// The `cbf-perturb` noise of robot `i` at step `k`: two uniform draws in `[−a, a]` from a
+/// counter-based hash of (seed, step, robot), so it does not depend on thread count or order.
+pub fn perturbation_noise(seed: u64, step: usize, robot: usize, a: f64) -> Vec2 {
+    let base = seed
+        ^ (step as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ (robot as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
+    let u = |k: u64| (splitmix64(base.wrapping_add(k)) >> 11) as f64 / (1u64 << 53) as f64;
+    Vec2::new(a * (2.0 * u(1) - 1.0), a * (2.0 * u(2) - 1.0))
+}
+
+/// SplitMix64 finalizer.
+fn splitmix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
 /// A running simulation of one scenario.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct Simulation {
     scenario: Scenario,
     controller: Controller,
@@ -83,15 +193,46 @@ pub struct Simulation {
     leader_progress: f64,
     leader_heading: Vec2,
     step: usize,
-    perturbation_rng: ChaCha8Rng,
     // Scratch, reused every step.
-    observation: Observation,
-    rows: Vec<HalfPlane>,
+    grid: NeighborGrid,
+    obstacle_index: ObstacleIndex,
+    scratch: Vec<Mutex<Scratch>>,
+    pool: Option<Arc<rayon::ThreadPool>>,
     decisions: Vec<Decision>,
     frame: Frame,
     accumulator: MetricsAccumulator,
-    /// Smallest pair distance² and obstacle clearance seen while sensing, and the step.
-    sensed: Option<(usize, f64, f64)>,
+    /// Smallest pair distance² and obstacle clearance sensed, mean neighbours, and the step.
+    sensed: Option<(usize, f64, f64, f64)>,
+    timing: Option<StageTimes>,
+}
+
+impl Clone for Simulation {
+    /// A copy of the state and configuration; scratch space is fresh, the thread pool shared.
+    fn clone(&self) -> Self {
+        Simulation {
+            scenario: self.scenario.clone(),
+            controller: self.controller.clone(),
+            sensor: self.sensor,
+            discretization: self.discretization,
+            positions: self.positions.clone(),
+            velocities: self.velocities.clone(),
+            phases: self.phases.clone(),
+            leader_progress: self.leader_progress,
+            leader_heading: self.leader_heading,
+            step: self.step,
+            grid: self.grid.clone(),
+            obstacle_index: self.obstacle_index.clone(),
+            scratch: (0..self.scratch.len())
+                .map(|_| Mutex::new(Scratch::default()))
+                .collect(),
+            pool: self.pool.clone(),
+            decisions: self.decisions.clone(),
+            frame: self.frame.clone(),
+            accumulator: self.accumulator.clone(),
+            sensed: self.sensed,
+            timing: self.timing,
+        }
+    }
 }
 
 impl Simulation {
@@ -126,10 +267,11 @@ impl Simulation {
             input: Vec2::ZERO,
             nominal: Vec2::ZERO,
             phase_rate: 0.0,
-            qp: crate::record::QpTag::None,
+            qp: QpTag::None,
             relaxation: 0.0,
             progress: 0.0,
         };
+        let obstacle_index = ObstacleIndex::new(&scenario.obstacles, p.visible_range);
         Ok(Simulation {
             controller,
             sensor,
@@ -140,9 +282,10 @@ impl Simulation {
             leader_progress: 0.0,
             leader_heading: heading,
             step: 0,
-            perturbation_rng: ChaCha8Rng::seed_from_u64(scenario.seed ^ 0x7065_7274_7572_6200),
-            observation: Observation::default(),
-            rows: Vec::with_capacity(32),
+            grid: NeighborGrid::new(),
+            obstacle_index,
+            scratch: vec![Mutex::new(Scratch::default())],
+            pool: None,
             decisions: vec![zero; n],
             frame: Frame {
                 step: 0,
@@ -152,8 +295,55 @@ impl Simulation {
             },
             accumulator: MetricsAccumulator::new(scenario.target_radius, p.control_period),
             sensed: None,
+            timing: None,
             scenario: scenario.clone(),
         })
+    }
+
+    /// Decide with `threads` worker threads (1: on the calling thread, the default). Results
+    /// are bit-identical for every thread count, since every robot reads the same snapshot.
+    pub fn set_threads(&mut self, threads: usize) -> Result<(), rayon::ThreadPoolBuildError> {
+        let threads = threads.max(1);
+        if threads == 1 {
+            self.pool = None;
+            self.scratch.truncate(1);
+            return Ok(());
+        }
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()?;
+        self.scratch = (0..threads)
+            .map(|_| Mutex::new(Scratch::default()))
+            .collect();
+        self.pool = Some(Arc::new(pool));
+        Ok(())
+    }
+
+    /// Start (or stop) timing the stages; see [`Simulation::stage_times`].
+    pub fn enable_timing(&mut self, on: bool) {
+        self.timing = on.then(StageTimes::default);
+    }
+
+    /// Stage times accumulated since timing was enabled.
+    pub fn stage_times(&self) -> Option<StageTimes> {
+        self.timing
+    }
+
+    /// Mean number of neighbours per robot at the last [`Simulation::decide`].
+    pub fn mean_neighbors(&self) -> f64 {
+        self.sensed.map_or(f64::NAN, |s| s.3)
+    }
+
+    /// Approximate heap bytes held by the simulation's per-robot state and scratch.
+    pub fn heap_bytes(&self) -> usize {
+        use std::mem::size_of;
+        self.positions.capacity() * size_of::<Vec2>()
+            + self.velocities.capacity() * size_of::<Vec2>()
+            + self.phases.capacity() * size_of::<f64>()
+            + self.decisions.capacity() * size_of::<Decision>()
+            + self.scenario.robots.capacity() * size_of::<Vec2>()
+            + self.frame.robots.capacity() * size_of::<RobotSample>()
+            + self.grid.heap_bytes()
     }
 
     /// The scenario being run.
@@ -239,33 +429,74 @@ impl Simulation {
 
     /// Sense and decide for every robot, from the current snapshot.
     pub fn decide(&mut self) {
-        let perturb = self.scenario.method == Method::CbfPerturb;
-        let amplitude = self.scenario.params.perturbation;
-        let mut obs = std::mem::take(&mut self.observation);
-        let mut rows = std::mem::take(&mut self.rows);
-        let (mut pair_sq, mut clearance) = (f64::INFINITY, f64::INFINITY);
-        for i in 0..self.positions.len() {
-            self.observe(i, &mut obs);
-            for nb in &obs.neighbors {
-                pair_sq = pair_sq.min(nb.rel_position.norm_sq());
-            }
-            for o in &obs.obstacles {
-                clearance = clearance.min(o.distance);
-            }
-            let own = self.own_state(i);
-            let noise = if perturb && own.role == Role::Follower {
-                Vec2::new(
-                    uniform(&mut self.perturbation_rng, amplitude),
-                    uniform(&mut self.perturbation_rng, amplitude),
-                )
-            } else {
-                Vec2::ZERO
-            };
-            self.decisions[i] = self.controller.decide(&own, &obs, noise, &mut rows);
+        let t0 = self.timing.map(|_| Instant::now());
+        if self.positions.len() > crate::sense::BRUTE_FORCE_BELOW {
+            self.grid
+                .rebuild(&self.positions, self.scenario.params.visible_range);
         }
-        self.observation = obs;
-        self.rows = rows;
-        self.sensed = Some((self.step, pair_sq, clearance));
+        let t1 = self.timing.map(|_| Instant::now());
+        let ctx = DecideContext {
+            snapshot: Snapshot {
+                positions: &self.positions,
+                velocities: &self.velocities,
+                phases: &self.phases,
+                leader: self.scenario.leader,
+                leader_heading: self.leader_heading,
+                obstacles: &self.scenario.obstacles,
+            },
+            grid: &self.grid,
+            obstacle_index: &self.obstacle_index,
+            sensor: &self.sensor,
+            controller: &self.controller,
+            leader_progress: self.leader_progress,
+            perturbation: (self.scenario.method == Method::CbfPerturb)
+                .then_some(self.scenario.params.perturbation),
+            seed: self.scenario.seed,
+            step: self.step,
+        };
+        for s in &mut self.scratch {
+            s.get_mut().expect("scratch lock").reset();
+        }
+        let decisions = &mut self.decisions;
+        match &self.pool {
+            None => {
+                let scratch = self.scratch[0].get_mut().expect("scratch lock");
+                for (i, d) in decisions.iter_mut().enumerate() {
+                    *d = ctx.decide_one(i, scratch);
+                }
+            }
+            Some(pool) => {
+                use rayon::prelude::*;
+                let threads = self.scratch.len();
+                let chunk = (decisions.len() / (threads * 8)).max(64);
+                let scratch = &self.scratch;
+                pool.install(|| {
+                    decisions
+                        .par_chunks_mut(chunk)
+                        .enumerate()
+                        .for_each(|(c, ds)| {
+                            let t = rayon::current_thread_index().unwrap_or(0) % threads;
+                            let mut s = scratch[t].lock().expect("scratch lock");
+                            for (k, d) in ds.iter_mut().enumerate() {
+                                *d = ctx.decide_one(c * chunk + k, &mut s);
+                            }
+                        })
+                });
+            }
+        }
+        let (mut pair_sq, mut clearance, mut neighbors) = (f64::INFINITY, f64::INFINITY, 0u64);
+        for s in &mut self.scratch {
+            let s = s.get_mut().expect("scratch lock");
+            pair_sq = pair_sq.min(s.pair_sq);
+            clearance = clearance.min(s.clearance);
+            neighbors += s.neighbors;
+        }
+        let mean = neighbors as f64 / self.positions.len() as f64;
+        self.sensed = Some((self.step, pair_sq, clearance, mean));
+        if let (Some(t), Some(t0), Some(t1)) = (self.timing.as_mut(), t0, t1) {
+            t.sense += t1 - t0;
+            t.decide += t1.elapsed();
+        }
     }
 
     /// The swarm measures of the current state.
@@ -278,11 +509,11 @@ impl Simulation {
         let r_v = self.scenario.params.visible_range;
         let sensed = self.sensed.filter(|s| s.0 == self.step);
         let min_pair_distance = match sensed {
-            Some((_, pair_sq, _)) if pair_sq <= r_v * r_v => pair_sq.sqrt(),
-            _ => metrics::min_pair_distance(&self.positions),
+            Some((_, pair_sq, _, _)) if pair_sq <= r_v * r_v => pair_sq.sqrt(),
+            _ => metrics::min_pair_distance_grid(&self.positions),
         };
         let clearance = match sensed {
-            Some((_, _, c)) if c <= r_v => c,
+            Some((_, _, c, _)) if c <= r_v => c,
             _ => self.brute_force_clearance(),
         };
         let mean_speed = self.velocities.iter().map(|v| v.norm()).sum::<f64>() / n as f64;
@@ -370,8 +601,12 @@ impl Simulation {
         while self.step <= steps {
             let k = self.step;
             self.decide();
+            let tm = self.timing.map(|_| Instant::now());
             let row = self.measure();
             self.accumulator.observe(k, &row);
+            if let (Some(t), Some(tm)) = (self.timing.as_mut(), tm) {
+                t.measure += tm.elapsed();
+            }
             if k % every == 0 || k == steps {
                 if wants_frames {
                     self.fill_frame();

@@ -34,7 +34,8 @@ fn narrow_passage_metrics_are_unchanged() {
         std::fs::write(&path, &now).unwrap();
         return;
     }
-    let golden = std::fs::read_to_string(&path).expect("golden file (bless with PHASESWARM_BLESS=1)");
+    let golden =
+        std::fs::read_to_string(&path).expect("golden file (bless with PHASESWARM_BLESS=1)");
     for (g, n) in golden.lines().zip(now.lines()) {
         assert_eq!(g, n, "golden mismatch");
     }

@@ -18,7 +18,7 @@
 
 use phaseswarm_core::controller::Decision;
 use phaseswarm_core::qp::HalfPlane;
-use phaseswarm_core::scenario::narrow_passage;
+use phaseswarm_core::scenario::{LatticeKind, lattice, narrow_passage};
 use phaseswarm_core::sense::{Observation, SensorModel, Snapshot};
 use phaseswarm_core::{Method, OwnState, Scenario, Simulation, Vec2};
 
@@ -101,7 +101,10 @@ impl State {
         let sc = sim.scenario();
         let sensor = SensorModel {
             visible_range: sc.params.visible_range,
-            phase_shift: sc.method.uses_phase_shift().then_some(sc.params.phase_shift),
+            phase_shift: sc
+                .method
+                .uses_phase_shift()
+                .then_some(sc.params.phase_shift),
         };
         let snap = Snapshot {
             positions: &self.positions,
@@ -133,12 +136,34 @@ fn advance(sim: &mut Simulation, steps: usize) {
     }
 }
 
-/// The reference pipeline reproduces `Simulation::decide` bit for bit.
+/// The reference pipeline reproduces `Simulation::decide` bit for bit. With `cbf-perturb`,
+/// followers add a seeded draw in `[−a, a]²` to û that the pipeline (passing zero) does not
+/// know: there the phase rate must still match exactly and the nominal input within `a`.
 fn assert_pipeline_matches(sim: &mut Simulation) {
     sim.decide();
     let st = State::of(sim);
+    let perturb = sim.scenario().method == Method::CbfPerturb;
+    let amplitude = sim.scenario().params.perturbation;
     for i in 0..st.positions.len() {
-        assert_eq!(bits(&st.decide(sim, i)), bits(&sim.decisions()[i]), "robot {i}: pipeline differs from Simulation::decide");
+        let (mine, theirs) = (st.decide(sim, i), sim.decisions()[i]);
+        if perturb && i != st.leader {
+            assert_eq!(
+                mine.phase_rate.to_bits(),
+                theirs.phase_rate.to_bits(),
+                "robot {i}"
+            );
+            let dn = theirs.nominal - mine.nominal;
+            assert!(
+                dn.x.abs() <= amplitude && dn.y.abs() <= amplitude,
+                "robot {i}: {dn:?}"
+            );
+        } else {
+            assert_eq!(
+                bits(&mine),
+                bits(&theirs),
+                "robot {i}: pipeline differs from Simulation::decide"
+            );
+        }
     }
 }
 
@@ -156,7 +181,12 @@ fn far_point(rng: &mut Rng, st: &State, i: usize, r_v: f64, margin: f64) -> Vec2
 /// of i, give it another velocity and phase; i's decision is bit-identical. Robots that see j
 /// before or after the move are counted, and some must change their decision.
 fn far_robots_do_not_matter(method: Method, seed: u64, warmup: usize) {
-    let mut sim = Simulation::new(&scenario(method, seed)).expect("valid");
+    far_robots_do_not_matter_in(&scenario(method, seed), seed, warmup);
+}
+
+fn far_robots_do_not_matter_in(sc: &Scenario, seed: u64, warmup: usize) {
+    let method = sc.method;
+    let mut sim = Simulation::new(sc).expect("valid");
     advance(&mut sim, warmup);
     assert_pipeline_matches(&mut sim);
     let st = State::of(&sim);
@@ -194,9 +224,14 @@ fn far_robots_do_not_matter(method: Method, seed: u64, warmup: usize) {
             }
         }
     }
-    eprintln!("{method} after {warmup} steps: {checked} unaffected decisions checked, {changed} of {affected} affected ones changed");
+    eprintln!(
+        "{method} ({n} robots) after {warmup} steps: {checked} unaffected decisions checked, {changed} of {affected} affected ones changed"
+    );
     assert!(checked > 1000, "too few checks: {checked}");
-    assert!(changed * 10 >= affected * 9 && affected > 20, "{changed} of {affected} robots that see the moved robot changed their decision");
+    assert!(
+        changed * 10 >= affected * 9 && affected > 20,
+        "{changed} of {affected} robots that see the moved robot changed their decision"
+    );
 }
 
 #[test]
@@ -292,7 +327,10 @@ fn permuting_robots_mid_run_permutes_decisions() {
         assert_pipeline_matches(&mut sim);
         let st = State::of(&sim);
         let n = st.positions.len();
-        assert!(st.velocities.iter().all(|v| v.norm() > 0.0) && st.phases.iter().any(|&p| p != st.phases[0]));
+        assert!(
+            st.velocities.iter().all(|v| v.norm() > 0.0)
+                && st.phases.iter().any(|&p| p != st.phases[0])
+        );
         for _ in 0..10 {
             let perm = rng.permutation(n);
             let pst = permuted_state(&st, &perm);
@@ -318,20 +356,42 @@ fn permuting_robots_permutes_the_whole_run() {
         let mut s = scenario(method, 41 + k as u64);
         s.duration = 6.0; // 300 steps
         let perm = rng.permutation(s.robots.len());
-        assert_ne!(perm[s.leader], s.leader, "pick a seed that moves the leader");
+        assert_ne!(
+            perm[s.leader], s.leader,
+            "pick a seed that moves the leader"
+        );
         let sp = permuted(&s, &perm);
-        let (mut a, mut b) = (Simulation::new(&s).expect("valid"), Simulation::new(&sp).expect("valid"));
+        let (mut a, mut b) = (
+            Simulation::new(&s).expect("valid"),
+            Simulation::new(&sp).expect("valid"),
+        );
         // Decisions at step 0, then the state step by step.
         for step in 0..=s.steps() {
             a.decide();
             b.decide();
             for (i, &pi) in perm.iter().enumerate() {
-                assert_eq!(bits(&a.decisions()[i]), bits(&b.decisions()[pi]), "{method} step {step}: robot {i} vs {pi}");
+                assert_eq!(
+                    bits(&a.decisions()[i]),
+                    bits(&b.decisions()[pi]),
+                    "{method} step {step}: robot {i} vs {pi}"
+                );
                 let (xa, xb) = (a.positions()[i], b.positions()[pi]);
                 let (va, vb) = (a.velocities()[i], b.velocities()[pi]);
-                assert_eq!((xa.x.to_bits(), xa.y.to_bits()), (xb.x.to_bits(), xb.y.to_bits()), "{method} step {step}: position of {i}");
-                assert_eq!((va.x.to_bits(), va.y.to_bits()), (vb.x.to_bits(), vb.y.to_bits()), "{method} step {step}: velocity of {i}");
-                assert_eq!(a.phases()[i].to_bits(), b.phases()[pi].to_bits(), "{method} step {step}: phase of {i}");
+                assert_eq!(
+                    (xa.x.to_bits(), xa.y.to_bits()),
+                    (xb.x.to_bits(), xb.y.to_bits()),
+                    "{method} step {step}: position of {i}"
+                );
+                assert_eq!(
+                    (va.x.to_bits(), va.y.to_bits()),
+                    (vb.x.to_bits(), vb.y.to_bits()),
+                    "{method} step {step}: velocity of {i}"
+                );
+                assert_eq!(
+                    a.phases()[i].to_bits(),
+                    b.phases()[pi].to_bits(),
+                    "{method} step {step}: phase of {i}"
+                );
             }
             assert_eq!(a.leader_heading(), b.leader_heading());
             if step < s.steps() {
@@ -340,10 +400,78 @@ fn permuting_robots_permutes_the_whole_run() {
             }
         }
         // Order-independent run metrics agree too.
-        let (ma, mb) = (Simulation::new(&s).unwrap().run(&mut ()), Simulation::new(&sp).unwrap().run(&mut ()));
-        assert_eq!(ma.min_pair_distance.value.to_bits(), mb.min_pair_distance.value.to_bits());
-        assert_eq!(ma.min_obstacle_clearance.value.to_bits(), mb.min_obstacle_clearance.value.to_bits());
+        let (ma, mb) = (
+            Simulation::new(&s).unwrap().run(&mut ()),
+            Simulation::new(&sp).unwrap().run(&mut ()),
+        );
+        assert_eq!(
+            ma.min_pair_distance.value.to_bits(),
+            mb.min_pair_distance.value.to_bits()
+        );
+        assert_eq!(
+            ma.min_obstacle_clearance.value.to_bits(),
+            mb.min_obstacle_clearance.value.to_bits()
+        );
         assert_eq!(ma.qp_relaxed_count, mb.qp_relaxed_count);
         assert_eq!(ma.steps, mb.steps);
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// A swarm above `sense::BRUTE_FORCE_BELOW`: the simulator senses through its neighbour grid.
+// ---------------------------------------------------------------------------------------------
+
+/// 204 robots in two hexagonal blocks on either side of the wall; the leader is the robot
+/// nearest (5, 8).
+fn big_swarm(method: Method, seed: u64) -> Scenario {
+    let mut s = narrow_passage();
+    let block = |x0: f64| lattice(LatticeKind::Hexagonal, Vec2::new(x0, 0.8), 6 * 17, 6, 1.0);
+    s.robots = block(0.8).into_iter().chain(block(9.3)).collect();
+    let target = Vec2::new(5.0, 8.0);
+    s.leader = (0..s.robots.len())
+        .min_by(|&a, &b| {
+            s.robots[a]
+                .distance(target)
+                .total_cmp(&s.robots[b].distance(target))
+        })
+        .unwrap();
+    s.method = method;
+    let s = s.jittered(0.05, seed).expect("jitter");
+    assert!(s.robots.len() > phaseswarm_core::sense::BRUTE_FORCE_BELOW);
+    s
+}
+
+/// Grid sensing gives the decisions of brute-force sensing, bit for bit; far robots do not
+/// matter; a permuted swarm runs the permuted trajectories.
+#[test]
+fn big_swarm_through_the_neighbour_grid() {
+    for (k, method) in [Method::Cbf, Method::CbfCos].into_iter().enumerate() {
+        far_robots_do_not_matter_in(&big_swarm(method, 50 + k as u64), 50 + k as u64, 150);
+        let mut sim = Simulation::new(&big_swarm(method, 60 + k as u64)).unwrap();
+        sim.set_threads(2).expect("pool");
+        advance(&mut sim, 100);
+        assert_pipeline_matches(&mut sim);
+    }
+    let mut rng = Rng(0xB16);
+    let mut s = big_swarm(Method::CbfCos, 70);
+    s.duration = 2.0;
+    let perm = rng.permutation(s.robots.len());
+    let sp = permuted(&s, &perm);
+    let (mut a, mut b) = (Simulation::new(&s).unwrap(), Simulation::new(&sp).unwrap());
+    for step in 0..=s.steps() {
+        a.decide();
+        b.decide();
+        for (i, &pi) in perm.iter().enumerate() {
+            assert_eq!(
+                bits(&a.decisions()[i]),
+                bits(&b.decisions()[pi]),
+                "step {step}: robot {i} vs {pi}"
+            );
+            assert_eq!(a.positions()[i], b.positions()[pi]);
+        }
+        if step < s.steps() {
+            a.apply();
+            b.apply();
+        }
     }
 }

@@ -62,7 +62,7 @@ pub(crate) fn with_ext(stem: &Path, ext: &str) -> PathBuf {
 
 /// A temporary sibling of `target`, hidden, unique within the process, ending in the same
 /// extension (the PNG encoder picks its format from the extension).
-fn temp_sibling(target: &Path, ext: &str) -> PathBuf {
+pub(crate) fn temp_sibling(target: &Path, ext: &str) -> PathBuf {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let n = COUNTER.fetch_add(1, Ordering::Relaxed);
     let name = target
