@@ -1,30 +1,246 @@
-//! `phaseswarm sweep` (not implemented yet).
+//! `phaseswarm sweep`, `phaseswarm merge` and `phaseswarm study`: seeded Monte Carlo sweeps.
+//!
+//! A sweep file (`file`, format in `docs/sweeps.md`) names a base scenario, fixed settings,
+//! axes, a combination mode and replicates. The sweep becomes a [`plan::Plan`]: one scenario per
+//! configuration (or the reason the model rejects it), each written as `configs/config-NNNN.toml`,
+//! so that any run can be repeated alone with `phaseswarm run configs/config-NNNN.toml --seed S`.
+//! Runs go in parallel across runs (each single-threaded), every finished run is appended to
+//! `runs.csv` and flushed; an interrupted sweep run again with the same arguments skips what is
+//! done. `--shard K/N` runs the runs whose index is K modulo N; `merge` joins shard directories
+//! into what a single-machine sweep writes.
+//!
+//! Output directory:
+//!
+//! | file | content |
+//! |---|---|
+//! | `sweep.resolved.toml` | the sweep with every default explicit (marks the directory as this sweep's) |
+//! | `scenario.base.toml` | the base scenario, resolved (scenario files only) |
+//! | `shard.json` | which shard the directory holds (`0` of `1` for a whole sweep) |
+//! | `configs/config-NNNN.toml` | the scenario of each configuration (jitter included, seed from the run) |
+//! | `runs.csv` | one row per run, sorted by run index |
+//! | `summary.csv` | one row per configuration: rates with 95% Wilson intervals, success-time quartiles, … |
+//! | `plots/` | success rate vs each swept setting (PNG + SVG), a heat map for two-setting grids |
+//! | `runs.parquet`, `summary.parquet` | with `--parquet`, in builds with the `parquet` feature |
 
-use anyhow::{Result, bail};
+mod exec;
+mod file;
+mod merge;
+#[cfg(feature = "parquet")]
+mod parquet;
+mod plan;
+mod plots;
+mod records;
+mod scene;
+mod study;
+mod summary;
+
+use anyhow::{Result, anyhow, bail};
+use exec::Shard;
+use std::path::{Path, PathBuf};
+
+/// An error for bad input (exit code 2, like every error of this tool).
+fn bad(msg: impl Into<String>) -> anyhow::Error {
+    anyhow!(msg.into())
+}
+
+fn parse_jobs(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(n),
+        _ => Err(format!("`{s}` is not a positive integer")),
+    }
+}
 
 /// Arguments of `phaseswarm sweep`.
 #[derive(clap::Args, Debug)]
-pub struct SweepArgs {}
-
-/// Run `phaseswarm sweep`.
-pub fn sweep(_args: SweepArgs) -> Result<()> {
-    bail!("`phaseswarm sweep` is not implemented yet")
+pub struct SweepArgs {
+    /// Sweep file (TOML): base scenario, fixed settings, axes, mode, replicates
+    /// (format: docs/sweeps.md).
+    pub sweep: PathBuf,
+    /// Output directory (default: out/sweeps/NAME). Running again into the same directory
+    /// resumes: completed runs are skipped.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Runs in parallel (default: the number of cores); each run is single-threaded.
+    #[arg(long, value_parser = parse_jobs)]
+    pub jobs: Option<usize>,
+    /// Run only shard K of N (0 <= K < N): the runs whose index is K modulo N. Combine the
+    /// shards' directories with `phaseswarm merge`.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Also write runs.parquet and summary.parquet (needs a build with `--features parquet`).
+    #[arg(long)]
+    pub parquet: bool,
 }
 
 /// Arguments of `phaseswarm merge`.
 #[derive(clap::Args, Debug)]
-pub struct MergeArgs {}
-
-/// Run `phaseswarm merge`.
-pub fn merge(_args: MergeArgs) -> Result<()> {
-    bail!("`phaseswarm merge` is not implemented yet")
+pub struct MergeArgs {
+    /// Shard output directories of one sweep (every shard once).
+    #[arg(required = true, num_args = 1..)]
+    pub dirs: Vec<PathBuf>,
+    /// Output directory: gets the files a single-machine sweep writes.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Also write runs.parquet and summary.parquet (needs a build with `--features parquet`).
+    #[arg(long)]
+    pub parquet: bool,
 }
 
 /// Arguments of `phaseswarm study`.
 #[derive(clap::Args, Debug)]
-pub struct StudyArgs {}
+pub struct StudyArgs {
+    /// The study: `paper` (the studies the paper lacks; sweep files under studies/paper/).
+    pub name: String,
+    /// Output directory (default: out/study-NAME). Running again resumes.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Runs in parallel (default: the number of cores).
+    #[arg(long, value_parser = parse_jobs)]
+    pub jobs: Option<usize>,
+    /// Replicates per configuration instead of the study files' (for a quick, smaller study).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub replicates: Option<u64>,
+}
+
+fn default_jobs() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+fn check_parquet(flag: bool) -> Result<()> {
+    if flag && !cfg!(feature = "parquet") {
+        bail!(bad(
+            "--parquet: this build has no Parquet support; rebuild with `cargo build --release --features parquet` (the CSV files are always written)"
+        ));
+    }
+    Ok(())
+}
+
+/// Print one line per configuration that cannot be built.
+fn warn_rejected(plan: &plan::Plan, label: &str) {
+    let rejected: Vec<&plan::Config> = plan.configs.iter().filter(|c| c.spec.is_err()).collect();
+    for c in rejected.iter().take(10) {
+        eprintln!(
+            "{label}: warning: configuration {} ({}) is rejected: {}; its {} runs are recorded as errors",
+            c.combo.index,
+            plan.describe(c),
+            c.spec.as_ref().err().map_or("", String::as_str),
+            c.combo.replicates
+        );
+    }
+    if rejected.len() > 10 {
+        eprintln!(
+            "{label}: warning: {} more configurations are rejected (see runs.csv)",
+            rejected.len() - 10
+        );
+    }
+}
+
+/// Write `summary.csv`, the plots and (when asked) the Parquet files of a complete sweep
+/// directory, all from its `runs.csv`.
+fn finish_outputs(plan: &plan::Plan, dir: &Path, parquet: bool) -> Result<Vec<summary::ConfigStats>> {
+    let existing = exec::read_runs(&dir.join(exec::RUNS), plan, Shard::ALL)?;
+    let stats = summary::summarize(plan, existing.rows.values().map(|(_, r)| r));
+    crate::output::write_atomic(
+        &dir.join("summary.csv"),
+        summary::summary_csv(plan, &stats).as_bytes(),
+    )?;
+    plots::write_plots(plan, &stats, &dir.join("plots"))?;
+    if parquet {
+        #[cfg(feature = "parquet")]
+        {
+            let recs: Vec<&records::RunRecord> = existing.rows.values().map(|(_, r)| r).collect();
+            parquet::write_runs(&dir.join("runs.parquet"), plan, &recs)?;
+            parquet::write_summary(&dir.join("summary.parquet"), plan, &stats)?;
+        }
+    }
+    Ok(stats)
+}
+
+/// Print the per-configuration success rates.
+fn print_summary(plan: &plan::Plan, stats: &[summary::ConfigStats]) {
+    for s in stats {
+        let c = &plan.configs[s.config];
+        let mut line = format!("  [{}] {}: success {}", s.config, plan.describe(c), s.success);
+        if s.stall.n > 0 {
+            line.push_str(&format!(", stall {}", s.stall));
+        }
+        if s.errors > 0 {
+            line.push_str(&format!(", {} runs could not start", s.errors));
+        }
+        println!("{line}");
+    }
+}
+
+/// Run `phaseswarm sweep`.
+pub fn sweep(args: SweepArgs) -> Result<()> {
+    check_parquet(args.parquet)?;
+    let shard = match &args.shard {
+        Some(s) => Shard::parse(s).map_err(bad)?,
+        None => Shard::ALL,
+    };
+    let sweep = file::load(&args.sweep).map_err(|e| bad(e.to_string()))?;
+    let plan = plan::Plan::new(sweep).map_err(|e| bad(e.to_string()))?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| exec::default_out(&plan.sweep.name));
+    let jobs = args.jobs.unwrap_or_else(default_jobs);
+    let label = if shard.count > 1 {
+        format!("sweep {} shard {shard}", plan.sweep.name)
+    } else {
+        format!("sweep {}", plan.sweep.name)
+    };
+    warn_rejected(&plan, &label);
+    let o = exec::execute(&plan, &out, shard, jobs, &label)?;
+    println!(
+        "{label}: {} runs ({} now in {:.2} s on {jobs} threads, {} already done{})",
+        o.shard_runs,
+        o.ran,
+        o.seconds,
+        o.skipped,
+        if o.errors > 0 {
+            format!(", {} could not start", o.errors)
+        } else {
+            String::new()
+        }
+    );
+    if shard.count > 1 {
+        println!(
+            "wrote {} (shard {shard}); combine the shards with `phaseswarm merge DIR... --out DIR`",
+            out.display()
+        );
+        return Ok(());
+    }
+    let stats = finish_outputs(&plan, &out, args.parquet)?;
+    print_summary(&plan, &stats);
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
+/// Run `phaseswarm merge`.
+pub fn merge(args: MergeArgs) -> Result<()> {
+    check_parquet(args.parquet)?;
+    let (plan, n) = merge::merge(&args.dirs, &args.out)?;
+    let stats = finish_outputs(&plan, &args.out, args.parquet)?;
+    println!(
+        "merge {}: {} runs from {n} shard directories",
+        plan.sweep.name, plan.total
+    );
+    print_summary(&plan, &stats);
+    println!("wrote {}", args.out.display());
+    Ok(())
+}
 
 /// Run `phaseswarm study`.
-pub fn study(_args: StudyArgs) -> Result<()> {
-    bail!("`phaseswarm study` is not implemented yet")
+pub fn study(args: StudyArgs) -> Result<()> {
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("out/study-{}", args.name)));
+    study::study(
+        &args.name,
+        &out,
+        args.jobs.unwrap_or_else(default_jobs),
+        args.replicates,
+    )
 }

@@ -279,19 +279,18 @@ impl Scenario {
                 ));
             }
         }
+        if let Some((i, j, d)) =
+            crate::neighbors::first_pair_closer_than(&self.robots, p.safety_distance)
+        {
+            return Err(ValidationError::new(
+                format!("robots.positions[{j}]"),
+                format!(
+                    "is {d:.4} m from robot {i}, closer than the safety distance r_s = {}",
+                    p.safety_distance
+                ),
+            ));
+        }
         for (i, xi) in self.robots.iter().enumerate() {
-            for (j, xj) in self.robots.iter().enumerate().skip(i + 1) {
-                let d = xi.distance(*xj);
-                if d < p.safety_distance {
-                    return Err(ValidationError::new(
-                        format!("robots.positions[{j}]"),
-                        format!(
-                            "is {d:.4} m from robot {i}, closer than the safety distance r_s = {}",
-                            p.safety_distance
-                        ),
-                    ));
-                }
-            }
             for (k, o) in self.obstacles.iter().enumerate() {
                 let d = o.nearest(*xi).distance;
                 if d < p.obstacle_safety_distance {
@@ -339,11 +338,8 @@ impl Scenario {
             for (x, base) in out.robots.iter_mut().zip(&self.robots) {
                 *x = *base + Vec2::new(uniform(&mut rng, amplitude), uniform(&mut rng, amplitude));
             }
-            let pairs_ok = out.robots.iter().enumerate().all(|(i, a)| {
-                out.robots[i + 1..]
-                    .iter()
-                    .all(|b| a.distance(*b) >= min_pair)
-            });
+            let pairs_ok =
+                crate::neighbors::first_pair_closer_than(&out.robots, min_pair).is_none();
             let (lo, hi) = self.field;
             let obs_ok = out.robots.iter().all(|x| {
                 x.x > lo.x

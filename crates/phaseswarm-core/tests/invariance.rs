@@ -457,7 +457,7 @@ fn oracle_forces(a: &Abs, shift: bool, p: &ModelParams) -> Forces {
         }
         let d = x_ij / p.standard_distance;
         let r = dist / p.standard_distance;
-        f_f = f_f - d * (p.k_f * (1.0 / r.powi(3) - 1.0 / r.powi(2)) * (-r).exp());
+        f_f -= d * (p.k_f * (1.0 / r.powi(3) - 1.0 / r.powi(2)) * (-r).exp());
         let mut phase_j = a.phases[j];
         if shift && j == a.leader {
             // θ_li: angle between the leader's heading and x_i − x_l.
@@ -465,7 +465,7 @@ fn oracle_forces(a: &Abs, shift: bool, p: &ModelParams) -> Forces {
             let cos = (a.heading.x * w.x + a.heading.y * w.y) / (a.heading.norm() * dist);
             phase_j += p.phase_shift * cos.clamp(-1.0, 1.0).acos();
         }
-        big_f = big_f + x_ij * ((phase_j - phase_i) / dist);
+        big_f += x_ij * ((phase_j - phase_i) / dist);
     }
     let f_p = if big_f.norm() > 1e-12 {
         big_f * (p.k_p / big_f.norm())

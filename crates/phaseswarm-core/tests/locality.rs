@@ -13,7 +13,7 @@
 //!
 //! The reference pipeline used on modified snapshots is first checked to reproduce
 //! [`Simulation::decide`] bit for bit. `cbf-perturb` is excluded from the permutation checks: its
-//! perturbations are drawn from one seeded stream in robot order, so numbering changes who gets
+//! perturbations are a seeded hash of (seed, step, robot index), so numbering changes who gets
 //! which draw (a property of the simulated noise, not of the controller).
 
 use phaseswarm_core::controller::Decision;
@@ -334,12 +334,11 @@ fn permuting_robots_mid_run_permutes_decisions() {
         for _ in 0..10 {
             let perm = rng.permutation(n);
             let pst = permuted_state(&st, &perm);
-            for i in 0..n {
+            for (i, &pi) in perm.iter().enumerate() {
                 assert_eq!(
-                    bits(&pst.decide(&sim, perm[i])),
+                    bits(&pst.decide(&sim, pi)),
                     bits(&sim.decisions()[i]),
-                    "{method}: robot {i} (now {}) decides differently after permuting, leader {} -> {}",
-                    perm[i],
+                    "{method}: robot {i} (now {pi}) decides differently after permuting, leader {} -> {}",
                     st.leader,
                     pst.leader
                 );

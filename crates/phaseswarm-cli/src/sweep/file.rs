@@ -96,12 +96,12 @@ pub enum Kind {
 
 /// The settings a sweep can fix or sweep, besides every model parameter by its symbol.
 pub const SETTINGS: &[(&str, Kind, &str)] = &[
-    ("method", Kind::Method, "controller: forces, cbf, cbf-cos, cbf-perturb"),
-    ("jitter", Kind::Number, "start-position jitter amplitude (m, ± per coordinate)"),
-    ("replicates", Kind::Count, "runs (seeds) per configuration (axes only)"),
+    ("method", Kind::Method, "controller"),
+    ("jitter", Kind::Number, "start-position jitter, ± per coordinate (m)"),
+    ("replicates", Kind::Count, "runs per configuration"),
     ("robots", Kind::Count, "number of robots"),
     ("cruise_speed", Kind::Number, "the leader's cruise speed (m/s)"),
-    ("gap", Kind::Number, "gap width of the built-in narrow passage (m)"),
+    ("gap", Kind::Number, "gap width in the wall (m)"),
     ("duration", Kind::Number, "simulated time (s)"),
 ];
 
@@ -359,6 +359,7 @@ impl SweepFile {
     }
 
     /// Total number of runs.
+    #[cfg(test)]
     pub fn total_runs(&self) -> u64 {
         self.combinations().iter().map(|c| c.replicates).sum()
     }
@@ -671,18 +672,6 @@ impl Reader<'_> {
                 return Err(self.type_err(key, v, expected));
             }
         };
-        for (i, x) in values.iter().enumerate() {
-            if let Some(j) = values[..i].iter().position(|y| y == x) {
-                return Err(self.err(
-                    key,
-                    &v.span(),
-                    format!(
-                        "the value {} appears twice (positions {j} and {i}); each configuration must differ",
-                        x.label()
-                    ),
-                ));
-            }
-        }
         Ok(values)
     }
 }
@@ -866,24 +855,24 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<SweepFile, Swe
             ));
         }
     }
-    if mode == Mode::Zip {
-        if let Some(first) = axes.first() {
-            for (a, span) in axes.iter().zip(&axis_spans).skip(1) {
-                if a.values.len() != first.values.len() {
-                    return Err(r.err(
-                        &format!("axes.{}", a.name),
-                        span,
-                        format!(
-                            "mode = \"zip\" needs lists of equal length: `{}` has {} values, `{}` has {}",
-                            first.name,
-                            first.values.len(),
-                            a.name,
-                            a.values.len()
-                        ),
-                    ));
+    match mode {
+        Mode::Grid => {
+            for (a, span) in axes.iter().zip(&axis_spans) {
+                for (i, x) in a.values.iter().enumerate() {
+                    if let Some(j) = a.values[..i].iter().position(|y| y == x) {
+                        return Err(r.err(
+                            &format!("axes.{}", a.name),
+                            span,
+                            format!(
+                                "the value {} appears twice (positions {j} and {i}); each configuration must differ",
+                                x.label()
+                            ),
+                        ));
+                    }
                 }
             }
         }
+        Mode::Zip => check_zip(&r, &axes, &axis_spans)?,
     }
     let sweep = SweepFile {
         origin: origin.to_string(),
@@ -935,6 +924,39 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<SweepFile, Swe
         });
     }
     Ok(sweep)
+}
+
+/// `mode = "zip"`: lists of equal length, and no two configurations alike.
+fn check_zip(r: &Reader<'_>, axes: &[Axis], spans: &[Range<usize>]) -> Result<(), SweepError> {
+    let Some(first) = axes.first() else {
+        return Ok(());
+    };
+    for (a, span) in axes.iter().zip(spans).skip(1) {
+        if a.values.len() != first.values.len() {
+            return Err(r.err(
+                &format!("axes.{}", a.name),
+                span,
+                format!(
+                    "mode = \"zip\" needs lists of equal length: `{}` has {} values, `{}` has {}",
+                    first.name,
+                    first.values.len(),
+                    a.name,
+                    a.values.len()
+                ),
+            ));
+        }
+    }
+    let tuple = |i: usize| axes.iter().map(|a| &a.values[i]).collect::<Vec<_>>();
+    for i in 0..first.values.len() {
+        if let Some(j) = (0..i).find(|&j| tuple(j) == tuple(i)) {
+            return Err(r.err(
+                &format!("axes.{}", first.name),
+                &spans[0],
+                format!("configurations {j} and {i} are the same; each configuration must differ"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Read and parse the sweep file at `path`.

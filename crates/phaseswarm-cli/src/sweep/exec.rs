@@ -1,0 +1,607 @@
+//! Running a sweep: the output directory's state (fresh, resumed, or someone else's), runs in
+//! parallel with every finished run appended to `runs.csv` and flushed, and a progress display.
+
+use super::plan::{BASE_COPY, Plan, config_file_name};
+use super::records::{self, Metrics, RunRecord, Shape, Status};
+use crate::output::{Summary, write_atomic};
+use anyhow::{Context, Result, anyhow, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use phaseswarm_core::{Frame, Observer, SeriesRow, Simulation};
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+use std::fs::{self, File, OpenOptions};
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+/// File names of a sweep directory.
+pub const RESOLVED: &str = "sweep.resolved.toml";
+/// Per-run results.
+pub const RUNS: &str = "runs.csv";
+/// Which shard the directory holds.
+pub const SHARD: &str = "shard.json";
+/// Configuration files.
+pub const CONFIGS: &str = "configs";
+
+/// `--shard K/N`: runs whose index is K modulo N.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// K, from 0.
+    pub index: u64,
+    /// N.
+    pub count: u64,
+}
+
+impl Shard {
+    /// The whole sweep.
+    pub const ALL: Shard = Shard { index: 0, count: 1 };
+
+    /// Parse `K/N` (0 ≤ K < N).
+    pub fn parse(s: &str) -> Result<Shard, String> {
+        let (k, n) = s
+            .split_once('/')
+            .ok_or_else(|| format!("--shard {s}: expected K/N, e.g. 0/4"))?;
+        let k: u64 = k
+            .trim()
+            .parse()
+            .map_err(|_| format!("--shard {s}: K = `{k}` is not a non-negative integer"))?;
+        let n: u64 = n
+            .trim()
+            .parse()
+            .map_err(|_| format!("--shard {s}: N = `{n}` is not a positive integer"))?;
+        if n == 0 {
+            return Err(format!("--shard {s}: N must be at least 1"));
+        }
+        if k >= n {
+            return Err(format!(
+                "--shard {s}: K must be smaller than N (shards are numbered 0 to {})",
+                n - 1
+            ));
+        }
+        Ok(Shard { index: k, count: n })
+    }
+
+    /// Whether run `r` belongs to this shard.
+    pub fn has(&self, r: u64) -> bool {
+        r % self.count == self.index
+    }
+
+    /// The runs of this shard among `total`.
+    pub fn runs(&self, total: u64) -> impl Iterator<Item = u64> + '_ {
+        (self.index..total).step_by(self.count as usize)
+    }
+
+    /// Number of runs of this shard among `total`.
+    pub fn len(&self, total: u64) -> u64 {
+        if total > self.index {
+            (total - self.index).div_ceil(self.count)
+        } else {
+            0
+        }
+    }
+
+    /// The content of `shard.json`.
+    pub fn manifest(&self, total: u64) -> String {
+        format!(
+            "{{\n  \"shard\": {},\n  \"shards\": {},\n  \"shard_runs\": {},\n  \"sweep_runs\": {total}\n}}\n",
+            self.index,
+            self.count,
+            self.len(total)
+        )
+    }
+
+    /// Read `shard.json`.
+    pub fn from_manifest(text: &str) -> Option<Shard> {
+        let v: serde_json::Value = serde_json::from_str(text).ok()?;
+        Some(Shard {
+            index: v.get("shard")?.as_u64()?,
+            count: v.get("shards")?.as_u64()?,
+        })
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+/// An error for bad input (exit code 2, like every error of this tool).
+fn bad(msg: impl Into<String>) -> anyhow::Error {
+    anyhow!(msg.into())
+}
+
+/// The first line where two texts differ, for messages.
+fn first_difference(a: &str, b: &str) -> String {
+    for (i, (x, y)) in a.lines().zip(b.lines()).enumerate() {
+        if x != y {
+            return format!("line {}: `{}` here, `{}` in the sweep", i + 1, x, y);
+        }
+    }
+    format!(
+        "{} lines here, {} in the sweep",
+        a.lines().count(),
+        b.lines().count()
+    )
+}
+
+/// The lines of `runs.csv` read back: complete records by run index.
+pub struct Existing {
+    /// Run index → the line as written (with its newline) and its record.
+    pub rows: BTreeMap<u64, (String, RunRecord)>,
+    /// Whether the file ended in the middle of a line (an interrupted write).
+    pub partial_tail: bool,
+}
+
+/// Read `path` (a `runs.csv` written for `plan`). Records must be complete, belong to `shard`
+/// and not repeat; a last line without its newline is reported as `partial_tail`.
+pub fn read_runs(path: &Path, plan: &Plan, shard: Shard) -> Result<Existing> {
+    let text = fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let header = plan.runs_header();
+    let mut lines = text.split_inclusive('\n');
+    match lines.next() {
+        Some(h) if h.trim_end_matches('\n') == header => {}
+        None => {}
+        Some(h) => bail!(bad(format!(
+            "{}: the header is not the one this sweep writes (found `{}`); the file belongs to another sweep or another phaseswarm version",
+            path.display(),
+            h.trim_end()
+        ))),
+    }
+    let mut rows = BTreeMap::new();
+    let mut partial_tail = false;
+    for (i, line) in lines.enumerate() {
+        if !line.ends_with('\n') {
+            partial_tail = true;
+            break;
+        }
+        let n = i + 2;
+        let rec = RunRecord::parse(line.trim_end_matches('\n'), plan.columns.len())
+            .map_err(|e| bad(format!("{}:{n}: {e}; the file is damaged", path.display())))?;
+        if rec.run >= plan.total || !shard.has(rec.run) {
+            bail!(bad(format!(
+                "{}:{n}: run {} is not a run of shard {shard} of this sweep ({} runs)",
+                path.display(),
+                rec.run,
+                plan.total
+            )));
+        }
+        if rows.contains_key(&rec.run) {
+            bail!(bad(format!(
+                "{}:{n}: run {} appears twice",
+                path.display(),
+                rec.run
+            )));
+        }
+        rows.insert(rec.run, (line.to_string(), rec));
+    }
+    Ok(Existing { rows, partial_tail })
+}
+
+/// Check that `dir` holds this sweep (or nothing), writing the files that describe it when it is
+/// fresh. Returns whether the directory was resumed.
+pub fn prepare_dir(dir: &Path, plan: &Plan, shard: Shard) -> Result<bool> {
+    let resolved = dir.join(RESOLVED);
+    let resumed = if resolved.exists() {
+        let text = fs::read_to_string(&resolved)
+            .with_context(|| format!("cannot read {}", resolved.display()))?;
+        if text != plan.resolved {
+            bail!(bad(format!(
+                "{} holds the results of a different sweep ({} differs at {}); use another --out, or remove the directory to start over",
+                dir.display(),
+                RESOLVED,
+                first_difference(&text, &plan.resolved)
+            )));
+        }
+        if let Some(copy) = &plan.base_copy {
+            let have = fs::read_to_string(dir.join(BASE_COPY)).unwrap_or_default();
+            if &have != copy {
+                bail!(bad(format!(
+                    "{}: {BASE_COPY} differs from the sweep's scenario (was the scenario file edited?); use another --out, or remove the directory to start over",
+                    dir.display()
+                )));
+            }
+        }
+        let manifest = fs::read_to_string(dir.join(SHARD)).unwrap_or_default();
+        match Shard::from_manifest(&manifest) {
+            Some(s) if s == shard => {}
+            Some(s) => bail!(bad(format!(
+                "{} holds shard {s} of this sweep, not {shard}; use another --out for each shard",
+                dir.display()
+            ))),
+            None => bail!(bad(format!(
+                "{}: {SHARD} is missing or damaged; remove the directory to start over",
+                dir.display()
+            ))),
+        }
+        true
+    } else {
+        if dir.exists() {
+            let mut entries = fs::read_dir(dir)
+                .with_context(|| format!("cannot read directory {}", dir.display()))?;
+            if !dir.is_dir() || entries.next().is_some() {
+                bail!(bad(format!(
+                    "{} exists and is not a sweep's output directory (no {RESOLVED}); choose another --out",
+                    dir.display()
+                )));
+            }
+        }
+        false
+    };
+    fs::create_dir_all(dir.join(CONFIGS))
+        .with_context(|| format!("cannot create output directory {}", dir.display()))?;
+    write_description(dir, plan, shard)?;
+    Ok(resumed)
+}
+
+/// Write the files that describe the sweep: resolved sweep, base scenario copy, shard manifest,
+/// configuration files. Identical for every shard of a sweep and for a merge.
+pub fn write_description(dir: &Path, plan: &Plan, shard: Shard) -> Result<()> {
+    fs::create_dir_all(dir.join(CONFIGS))
+        .with_context(|| format!("cannot create {}", dir.join(CONFIGS).display()))?;
+    if let Some(copy) = &plan.base_copy {
+        write_atomic(&dir.join(BASE_COPY), copy.as_bytes())?;
+    }
+    for c in &plan.configs {
+        if let Some(text) = &c.file {
+            write_atomic(
+                &dir.join(CONFIGS).join(config_file_name(c.combo.index)),
+                text.as_bytes(),
+            )?;
+        }
+    }
+    write_atomic(&dir.join(SHARD), shard.manifest(plan.total).as_bytes())?;
+    // Last: its presence marks the directory as this sweep's.
+    write_atomic(&dir.join(RESOLVED), plan.resolved.as_bytes())
+}
+
+/// Counts the groups of the swarm (robots linked when within r_v) at every recorded frame.
+struct ShapeObserver {
+    visible_range: f64,
+    target: phaseswarm_core::Vec2,
+    target_radius: f64,
+    shape: Shape,
+    parent: Vec<usize>,
+}
+
+impl ShapeObserver {
+    fn find(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            parent[i] = parent[parent[i]];
+            i = parent[i];
+        }
+        i
+    }
+}
+
+impl Observer for ShapeObserver {
+    fn wants_frames(&self) -> bool {
+        true
+    }
+    fn record(&mut self, _row: &SeriesRow, frame: Option<&Frame>) {
+        let Some(f) = frame else { return };
+        let n = f.robots.len();
+        self.parent.clear();
+        self.parent.extend(0..n);
+        let r2 = self.visible_range * self.visible_range;
+        let mut groups = n;
+        for i in 0..n {
+            for j in i + 1..n {
+                let d = f.robots[i].position - f.robots[j].position;
+                if d.norm_sq() <= r2 {
+                    let (a, b) = (
+                        Self::find(&mut self.parent, i),
+                        Self::find(&mut self.parent, j),
+                    );
+                    if a != b {
+                        self.parent[a] = b;
+                        groups -= 1;
+                    }
+                }
+            }
+        }
+        self.shape.final_components = groups as u64;
+        self.shape.max_components = self.shape.max_components.max(groups as u64);
+        self.shape.robots_in_target = f
+            .robots
+            .iter()
+            .filter(|r| r.position.distance(self.target) <= self.target_radius)
+            .count() as u64;
+    }
+}
+
+fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        s.to_string()
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic".into()
+    }
+}
+
+/// Run `run` of `plan` (never fails: a run that cannot start is a record with its error).
+pub fn run_one(plan: &Plan, run: u64) -> RunRecord {
+    let (cfg, replicate) = plan.locate(run);
+    let seed = plan.sweep.run_seed(run, replicate);
+    let mut rec = RunRecord {
+        run,
+        config: cfg.combo.index,
+        replicate,
+        seed,
+        labels: cfg.labels.clone(),
+        status: Status::Error,
+        error: String::new(),
+        metrics: None,
+        wall_clock_s: 0.0,
+    };
+    let spec = match &cfg.spec {
+        Ok(s) => s,
+        Err(e) => {
+            rec.error = e.clone();
+            return rec;
+        }
+    };
+    let mut spec = spec.clone();
+    spec.base.seed = seed;
+    let scenario = match spec.resolve() {
+        Ok(s) => s,
+        Err(e) => {
+            rec.error = match e.key {
+                Some(k) => format!("{k}: {}", e.reason),
+                None => e.reason,
+            };
+            return rec;
+        }
+    };
+    let t0 = Instant::now();
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        let mut sim = Simulation::new(&scenario).map_err(|e| e.to_string())?;
+        let mut obs = ShapeObserver {
+            visible_range: scenario.params.visible_range,
+            target: scenario.target,
+            target_radius: scenario.target_radius,
+            shape: Shape::default(),
+            parent: Vec::new(),
+        };
+        let m = sim.run(&mut obs);
+        Ok::<_, String>((m, obs.shape))
+    }));
+    let wall = t0.elapsed().as_secs_f64();
+    match result {
+        Err(p) => rec.error = format!("the simulation panicked: {}", panic_message(&*p)),
+        Ok(Err(e)) => rec.error = e,
+        Ok(Ok((m, shape))) => {
+            let summary = Summary::new(&scenario, spec.jitter, &m, wall);
+            rec.status = records::status_of(&m.termination);
+            if rec.status == Status::NonFinite {
+                rec.error = summary.termination.clone();
+            }
+            rec.metrics = Some(Metrics::new(&summary, shape));
+            rec.wall_clock_s = wall;
+        }
+    }
+    rec
+}
+
+/// Progress display: a bar on a terminal, plain lines otherwise.
+pub struct Progress {
+    bar: Option<ProgressBar>,
+    label: String,
+    total: u64,
+    done: AtomicU64,
+    start_done: u64,
+    start: Instant,
+    last: Mutex<(Instant, u64)>,
+}
+
+impl Progress {
+    /// A display of `total` runs of which `done` are already done.
+    pub fn new(label: &str, total: u64, done: u64) -> Progress {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let bar = ProgressBar::new(total);
+            bar.set_style(
+                ProgressStyle::with_template(
+                    "{prefix} [{bar:40}] {pos}/{len} runs, {per_sec}, ETA {eta}",
+                )
+                .expect("valid template")
+                .progress_chars("=> "),
+            );
+            bar.set_prefix(label.to_string());
+            bar.set_position(done);
+            bar.reset_eta();
+            bar
+        });
+        Progress {
+            bar,
+            label: label.to_string(),
+            total,
+            done: AtomicU64::new(done),
+            start_done: done,
+            start: Instant::now(),
+            last: Mutex::new((Instant::now(), done)),
+        }
+    }
+
+    /// One more run done.
+    pub fn inc(&self) {
+        let done = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+        if let Some(bar) = &self.bar {
+            bar.inc(1);
+            return;
+        }
+        let mut last = self.last.lock().expect("progress lock");
+        let step = (self.total / 10).max(1);
+        let crossed = done / step > last.1 / step;
+        let since = last.0.elapsed().as_secs_f64();
+        if done == self.total || (crossed && since >= 1.0) || since >= 15.0 {
+            *last = (Instant::now(), done);
+            eprintln!("{}", self.line(done));
+        }
+    }
+
+    fn line(&self, done: u64) -> String {
+        let secs = self.start.elapsed().as_secs_f64();
+        let rate = (done - self.start_done) as f64 / secs.max(1e-9);
+        let eta = if rate > 0.0 {
+            format!("{:.0} s", (self.total - done) as f64 / rate)
+        } else {
+            "?".into()
+        };
+        format!(
+            "{}: {done}/{} runs ({:.0}%), {rate:.1} runs/s, ETA {eta}",
+            self.label,
+            self.total,
+            100.0 * done as f64 / self.total.max(1) as f64
+        )
+    }
+
+    /// Remove the bar.
+    pub fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+/// What [`execute`] did.
+#[derive(Debug, Clone, Copy)]
+pub struct Outcome {
+    /// Runs of the shard.
+    pub shard_runs: u64,
+    /// Runs done now.
+    pub ran: u64,
+    /// Runs found done already.
+    pub skipped: u64,
+    /// Runs that could not start.
+    pub errors: u64,
+    /// Seconds spent running.
+    pub seconds: f64,
+}
+
+/// Run the shard's runs that `dir` does not hold yet, appending each finished run to
+/// `runs.csv`; then rewrite `runs.csv` sorted by run index.
+pub fn execute(plan: &Plan, dir: &Path, shard: Shard, jobs: usize, label: &str) -> Result<Outcome> {
+    let resumed = prepare_dir(dir, plan, shard)?;
+    let runs_path = dir.join(RUNS);
+    let header = plan.runs_header();
+    let existing = if resumed && runs_path.exists() {
+        let e = read_runs(&runs_path, plan, shard)?;
+        if e.partial_tail {
+            // Cut the interrupted line off: its run is run again.
+            let keep: usize = header.len() + 1 + e.rows.values().map(|(l, _)| l.len()).sum::<usize>();
+            let f = OpenOptions::new()
+                .write(true)
+                .open(&runs_path)
+                .with_context(|| format!("cannot open {}", runs_path.display()))?;
+            f.set_len(keep as u64)
+                .with_context(|| format!("cannot truncate {}", runs_path.display()))?;
+        }
+        e.rows
+    } else {
+        write_atomic(&runs_path, format!("{header}\n").as_bytes())?;
+        BTreeMap::new()
+    };
+    let shard_runs = shard.len(plan.total);
+    let pending: Vec<u64> = shard
+        .runs(plan.total)
+        .filter(|r| !existing.contains_key(r))
+        .collect();
+    let skipped = shard_runs - pending.len() as u64;
+    if resumed && skipped > 0 {
+        eprintln!(
+            "{label}: resuming in {}: {skipped} of {shard_runs} runs already done",
+            dir.display()
+        );
+    }
+    let file = OpenOptions::new()
+        .append(true)
+        .open(&runs_path)
+        .with_context(|| format!("cannot open {}", runs_path.display()))?;
+    let file = Mutex::new(file);
+    let progress = Progress::new(label, shard_runs, skipped);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .context("cannot start the worker threads")?;
+    let errors = AtomicU64::new(0);
+    let t0 = Instant::now();
+    let result: Result<()> = pool.install(|| {
+        pending.par_iter().with_max_len(1).try_for_each(|&r| {
+            let rec = run_one(plan, r);
+            if rec.status == Status::Error {
+                errors.fetch_add(1, Ordering::Relaxed);
+            }
+            let line = rec.to_line();
+            {
+                let mut f: std::sync::MutexGuard<'_, File> = file.lock().expect("runs.csv lock");
+                f.write_all(line.as_bytes())
+                    .and_then(|()| f.flush())
+                    .with_context(|| format!("cannot append to {}", runs_path.display()))?;
+            }
+            progress.inc();
+            Ok(())
+        })
+    });
+    progress.finish();
+    result?;
+    let seconds = t0.elapsed().as_secs_f64();
+    drop(file);
+    finish_runs(&runs_path, plan, shard)?;
+    Ok(Outcome {
+        shard_runs,
+        ran: pending.len() as u64,
+        skipped,
+        errors: errors.into_inner(),
+        seconds,
+    })
+}
+
+/// Rewrite `runs.csv` sorted by run index (atomically).
+fn finish_runs(path: &Path, plan: &Plan, shard: Shard) -> Result<()> {
+    let e = read_runs(path, plan, shard)?;
+    write_sorted(path, plan, e.rows.values().map(|(l, _)| l.as_str()))
+}
+
+/// Write `runs.csv` from lines already in run order.
+pub fn write_sorted<'a>(
+    path: &Path,
+    plan: &Plan,
+    lines: impl Iterator<Item = &'a str>,
+) -> Result<()> {
+    let mut text = plan.runs_header();
+    text.push('\n');
+    for l in lines {
+        text.push_str(l);
+    }
+    write_atomic(path, text.as_bytes())
+}
+
+/// The default output directory of a sweep named `name`.
+pub fn default_out(name: &str) -> PathBuf {
+    let safe: String = name
+        .chars()
+        .map(|c| if c.is_alphanumeric() || "-_.".contains(c) { c } else { '_' })
+        .collect();
+    PathBuf::from("out").join("sweeps").join(safe)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_split_round_robin() {
+        let s = Shard::parse("1/3").unwrap();
+        assert_eq!(s.runs(8).collect::<Vec<_>>(), vec![1, 4, 7]);
+        assert_eq!(s.len(8), 3);
+        assert_eq!(Shard::parse("2/3").unwrap().len(8), 2);
+        assert_eq!(Shard::parse("5/8").unwrap().len(3), 0);
+        for bad in ["3/3", "1", "a/2", "0/0", "-1/2"] {
+            assert!(Shard::parse(bad).is_err(), "{bad}");
+        }
+        assert_eq!(Shard::from_manifest(&s.manifest(8)), Some(s));
+    }
+}

@@ -1,0 +1,278 @@
+//! `runs.parquet` and `summary.parquet` (feature `parquet`): the same columns as the CSV files,
+//! typed — integers as INT64 (the seed as unsigned), rates, times and distances as DOUBLE,
+//! `success`/`stall` as BOOLEAN, names and messages as UTF-8 strings; an empty CSV cell is null.
+
+use super::plan::Plan;
+use super::records::{LEAD, RunRecord, TAIL};
+use super::summary::{ConfigStats, SUMMARY_TAIL};
+use crate::output::AtomicFile;
+use anyhow::{Context, Result};
+use parquet::basic::Compression;
+use parquet::column::writer::ColumnWriter;
+use parquet::data_type::ByteArray;
+use parquet::file::properties::WriterProperties;
+use parquet::file::writer::SerializedFileWriter;
+use parquet::schema::parser::parse_message_type;
+use std::path::Path;
+use std::sync::Arc;
+
+/// One typed column.
+enum Data {
+    Int(Vec<Option<i64>>),
+    Unsigned(Vec<Option<u64>>),
+    Float(Vec<Option<f64>>),
+    Bool(Vec<Option<bool>>),
+    Str(Vec<Option<String>>),
+}
+
+struct Column {
+    name: String,
+    data: Data,
+}
+
+impl Column {
+    fn schema(&self) -> String {
+        let t = match self.data {
+            Data::Int(_) => "INT64",
+            Data::Unsigned(_) => "INT64 (INTEGER(64, false))",
+            Data::Float(_) => "DOUBLE",
+            Data::Bool(_) => "BOOLEAN",
+            Data::Str(_) => "BYTE_ARRAY (UTF8)",
+        };
+        format!("OPTIONAL {t} {};", self.name)
+    }
+}
+
+fn levels<T: Clone>(v: &[Option<T>]) -> (Vec<T>, Vec<i16>) {
+    let values = v.iter().flatten().cloned().collect();
+    let def = v.iter().map(|x| i16::from(x.is_some())).collect();
+    (values, def)
+}
+
+fn write(path: &Path, name: &str, columns: &[Column]) -> Result<()> {
+    let message = format!(
+        "message {name} {{ {} }}",
+        columns.iter().map(Column::schema).collect::<Vec<_>>().join(" ")
+    );
+    let schema = Arc::new(parse_message_type(&message).context("parquet schema")?);
+    let props = Arc::new(
+        WriterProperties::builder()
+            .set_compression(Compression::SNAPPY)
+            .set_created_by(format!("phaseswarm {}", env!("CARGO_PKG_VERSION")))
+            .build(),
+    );
+    let mut file = AtomicFile::create(path)?;
+    {
+        let mut writer = SerializedFileWriter::new(file.writer(), schema, props)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        let mut rg = writer.next_row_group()?;
+        let mut k = 0;
+        while let Some(mut col) = rg.next_column()? {
+            let c = &columns[k];
+            k += 1;
+            match (col.untyped(), &c.data) {
+                (ColumnWriter::Int64ColumnWriter(w), Data::Int(v)) => {
+                    let (vals, def) = levels(v);
+                    w.write_batch(&vals, Some(&def), None)?;
+                }
+                (ColumnWriter::Int64ColumnWriter(w), Data::Unsigned(v)) => {
+                    let (vals, def) = levels(v);
+                    // Parquet keeps unsigned integers in INT64's bits.
+                    let vals: Vec<i64> = vals.into_iter().map(|x| x as i64).collect();
+                    w.write_batch(&vals, Some(&def), None)?;
+                }
+                (ColumnWriter::DoubleColumnWriter(w), Data::Float(v)) => {
+                    let (vals, def) = levels(v);
+                    w.write_batch(&vals, Some(&def), None)?;
+                }
+                (ColumnWriter::BoolColumnWriter(w), Data::Bool(v)) => {
+                    let (vals, def) = levels(v);
+                    w.write_batch(&vals, Some(&def), None)?;
+                }
+                (ColumnWriter::ByteArrayColumnWriter(w), Data::Str(v)) => {
+                    let (vals, def) = levels(v);
+                    let vals: Vec<ByteArray> =
+                        vals.into_iter().map(|s| ByteArray::from(s.as_str())).collect();
+                    w.write_batch(&vals, Some(&def), None)?;
+                }
+                _ => anyhow::bail!("parquet column {} has an unexpected type", c.name),
+            }
+            col.close()?;
+        }
+        rg.close()?;
+        writer
+            .close()
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    file.commit()
+}
+
+fn finite(v: f64) -> Option<f64> {
+    v.is_finite().then_some(v)
+}
+
+/// Typed configuration columns from their cells.
+fn config_columns(plan: &Plan, cells: &[Vec<String>]) -> Vec<Column> {
+    plan.columns
+        .iter()
+        .enumerate()
+        .map(|(i, name)| {
+            let kind = super::file::kind_of(name);
+            let col = cells.iter().map(|row| row[i].as_str());
+            let data = match kind {
+                Some(super::file::Kind::Method) => {
+                    Data::Str(col.map(|s| Some(s.to_string())).collect())
+                }
+                Some(super::file::Kind::Count) => Data::Int(col.map(|s| s.parse().ok()).collect()),
+                _ => Data::Float(col.map(|s| s.parse().ok()).collect()),
+            };
+            Column {
+                name: name.clone(),
+                data,
+            }
+        })
+        .collect()
+}
+
+/// Write `runs.parquet`: the columns of `runs.csv`, in the same order.
+pub fn write_runs(path: &Path, plan: &Plan, recs: &[&RunRecord]) -> Result<()> {
+    let ints = |f: &dyn Fn(&RunRecord) -> Option<i64>| Data::Int(recs.iter().map(|r| f(r)).collect());
+    let floats =
+        |f: &dyn Fn(&RunRecord) -> Option<f64>| Data::Float(recs.iter().map(|r| f(r)).collect());
+    let strs =
+        |f: &dyn Fn(&RunRecord) -> Option<String>| Data::Str(recs.iter().map(|r| f(r)).collect());
+    let bools =
+        |f: &dyn Fn(&RunRecord) -> Option<bool>| Data::Bool(recs.iter().map(|r| f(r)).collect());
+    let mut cols = vec![
+        Column { name: LEAD[0].into(), data: ints(&|r| Some(r.run as i64)) },
+        Column { name: LEAD[1].into(), data: ints(&|r| Some(r.config as i64)) },
+        Column { name: LEAD[2].into(), data: ints(&|r| Some(r.replicate as i64)) },
+        Column {
+            name: LEAD[3].into(),
+            data: Data::Unsigned(recs.iter().map(|r| Some(r.seed)).collect()),
+        },
+    ];
+    let cells: Vec<Vec<String>> = recs.iter().map(|r| r.labels.clone()).collect();
+    cols.extend(config_columns(plan, &cells));
+    let m = |r: &RunRecord| r.metrics.clone();
+    let tail: Vec<Data> = vec![
+        strs(&|r| Some(r.status.name().to_string())),
+        strs(&|r| (!r.error.is_empty()).then(|| r.error.clone())),
+        bools(&|r| m(r).map(|m| m.success_time.is_some())),
+        bools(&|r| m(r).map(|m| m.stall_time.is_some())),
+        floats(&|r| m(r).and_then(|m| m.success_time)),
+        floats(&|r| m(r).and_then(|m| m.stall_time)),
+        floats(&|r| m(r).and_then(|m| finite(m.min_pair_distance))),
+        floats(&|r| m(r).and_then(|m| finite(m.min_pair_distance_time))),
+        floats(&|r| m(r).and_then(|m| finite(m.min_obstacle_clearance))),
+        floats(&|r| m(r).and_then(|m| finite(m.min_obstacle_clearance_time))),
+        floats(&|r| m(r).and_then(|m| finite(m.final_center_distance))),
+        ints(&|r| m(r).map(|m| m.qp_relaxed_count as i64)),
+        floats(&|r| m(r).and_then(|m| finite(m.max_relaxation))),
+        ints(&|r| m(r).map(|m| m.steps as i64)),
+        strs(&|r| m(r).map(|m| m.termination)),
+        ints(&|r| m(r).map(|m| m.final_components as i64)),
+        ints(&|r| m(r).map(|m| m.max_components as i64)),
+        ints(&|r| m(r).map(|m| m.robots_in_target as i64)),
+        strs(&|r| m(r).map(|m| m.scenario)),
+        floats(&|r| Some(r.wall_clock_s)),
+    ];
+    cols.extend(TAIL.iter().zip(tail).map(|(n, data)| Column {
+        name: (*n).into(),
+        data,
+    }));
+    write(path, "runs", &cols)
+}
+
+/// Write `summary.parquet`: the columns of `summary.csv`, in the same order.
+pub fn write_summary(path: &Path, plan: &Plan, stats: &[ConfigStats]) -> Result<()> {
+    let ints = |f: &dyn Fn(&ConfigStats) -> i64| Data::Int(stats.iter().map(|s| Some(f(s))).collect());
+    let floats = |f: &dyn Fn(&ConfigStats) -> f64| {
+        Data::Float(stats.iter().map(|s| finite(f(s))).collect())
+    };
+    let rate = |f: &dyn Fn(&ConfigStats) -> crate::stats::Proportion, part: u8| {
+        Data::Float(
+            stats
+                .iter()
+                .map(|s| {
+                    let p = f(s);
+                    (p.n > 0).then_some(match part {
+                        0 => p.rate(),
+                        1 => p.lo,
+                        _ => p.hi,
+                    })
+                })
+                .collect(),
+        )
+    };
+    let mut cols = vec![Column { name: "config".into(), data: ints(&|s| s.config as i64) }];
+    let cells: Vec<Vec<String>> = stats.iter().map(|s| s.labels.clone()).collect();
+    cols.extend(config_columns(plan, &cells));
+    let tail: Vec<Data> = vec![
+        ints(&|s| s.runs as i64),
+        ints(&|s| s.errors as i64),
+        ints(&|s| s.non_finite as i64),
+        ints(&|s| s.success.n as i64),
+        ints(&|s| s.success.k as i64),
+        rate(&|s| s.success, 0),
+        rate(&|s| s.success, 1),
+        rate(&|s| s.success, 2),
+        ints(&|s| s.stall.k as i64),
+        rate(&|s| s.stall, 0),
+        rate(&|s| s.stall, 1),
+        rate(&|s| s.stall, 2),
+        ints(&|s| s.split.k as i64),
+        rate(&|s| s.split, 0),
+        rate(&|s| s.split, 1),
+        rate(&|s| s.split, 2),
+        floats(&|s| s.success_time_median),
+        floats(&|s| s.success_time_q1),
+        floats(&|s| s.success_time_q3),
+        floats(&|s| s.success_time_q3 - s.success_time_q1),
+        floats(&|s| s.min_pair_distance),
+        floats(&|s| s.min_obstacle_clearance),
+        ints(&|s| s.qp_relaxed_count as i64),
+        ints(&|s| s.qp_relaxed_runs as i64),
+    ];
+    cols.extend(SUMMARY_TAIL.iter().zip(tail).map(|(n, data)| Column {
+        name: (*n).into(),
+        data,
+    }));
+    write(path, "summary", &cols)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+
+    #[test]
+    fn columns_are_typed_and_nullable() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
+        let cols = vec![
+            Column { name: "a".into(), data: Data::Int(vec![Some(1), None, Some(3)]) },
+            Column {
+                name: "seed".into(),
+                data: Data::Unsigned(vec![Some(u64::MAX), Some(0), Some(5)]),
+            },
+            Column { name: "x".into(), data: Data::Float(vec![None, Some(0.5), Some(1.0)]) },
+            Column { name: "ok".into(), data: Data::Bool(vec![Some(true), Some(false), None]) },
+            Column {
+                name: "s".into(),
+                data: Data::Str(vec![Some("cbf, cos".into()), None, Some("ü".into())]),
+            },
+        ];
+        write(&path, "t", &cols).unwrap();
+        let r = SerializedFileReader::new(std::fs::File::open(&path).unwrap()).unwrap();
+        assert_eq!(r.metadata().file_metadata().num_rows(), 3);
+        let rows: Vec<String> = r
+            .get_row_iter(None)
+            .unwrap()
+            .map(|row| row.unwrap().to_string())
+            .collect();
+        assert!(rows[0].contains("a: 1") && rows[0].contains("\"cbf, cos\""), "{rows:?}");
+        assert!(rows[0].contains(&u64::MAX.to_string()), "{rows:?}");
+        assert!(rows[1].contains("a: null") && rows[1].contains("x: 0.5"), "{rows:?}");
+    }
+}

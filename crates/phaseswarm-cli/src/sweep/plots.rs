@@ -1,0 +1,234 @@
+//! The figures of a sweep: success rate against each swept setting, and a heat map when two
+//! settings span a grid.
+
+use super::file::{Kind, Mode, SETTINGS, kind_of};
+use super::plan::Plan;
+use super::summary::ConfigStats;
+use crate::stats::Proportion;
+use anyhow::Result;
+use phaseswarm_viz::sweep_plots::{HeatMap, Rate, RateChart, RateSeries, heatmap_figure, rate_figure};
+use std::path::{Path, PathBuf};
+
+/// Most series in one plot; beyond this the other settings are pooled.
+const MAX_SERIES: usize = 8;
+/// Most configurations in the by-configuration plot.
+const MAX_CONFIGS: usize = 40;
+
+fn rate(p: &Proportion) -> Option<Rate> {
+    (p.n > 0).then(|| Rate {
+        rate: p.rate(),
+        lo: p.lo,
+        hi: p.hi,
+        n: p.n,
+    })
+}
+
+/// How an axis is described on a plot: its name, meaning and unit.
+pub fn axis_desc(name: &str) -> String {
+    if let Some((_, _, what)) = SETTINGS.iter().find(|(n, _, _)| *n == name) {
+        return format!("{name}: {what}");
+    }
+    match phaseswarm_core::ModelParams::info(name) {
+        Some(p) => {
+            let meaning = p.meaning.trim_end_matches('.');
+            let mut chars = meaning.chars();
+            let meaning = match chars.next() {
+                Some(c) => c.to_lowercase().chain(chars).collect::<String>(),
+                None => String::new(),
+            };
+            format!("{name}: {meaning} ({}, {})", p.unit, p.equation)
+        }
+        None => name.to_string(),
+    }
+}
+
+fn runs_note(stats: &[&ConfigStats], heat: bool) -> String {
+    let ns: Vec<usize> = stats.iter().map(|s| s.success.n).collect();
+    let (lo, hi) = (
+        ns.iter().copied().min().unwrap_or(0),
+        ns.iter().copied().max().unwrap_or(0),
+    );
+    let n = if lo == hi {
+        format!("{lo} runs per point")
+    } else {
+        format!("{lo} to {hi} runs per point")
+    };
+    if heat {
+        let n = n.replace("per point", "per cell");
+        format!("share of runs whose swarm centre reaches the target, [95% Wilson interval]; {n}")
+    } else {
+        format!(
+            "points: share of runs whose swarm centre reaches the target; bars: 95% Wilson interval; {n}"
+        )
+    }
+}
+
+/// Write the sweep's figures into `dir` (created); returns the PNG paths.
+pub fn write_plots(plan: &Plan, stats: &[ConfigStats], dir: &Path) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir)?;
+    let viz = |e: phaseswarm_viz::VizError| anyhow::anyhow!("{e}");
+    let mut out = Vec::new();
+    let sweep = &plan.sweep;
+    let name = &sweep.name;
+    let varied: Vec<usize> = (0..sweep.axes.len())
+        .filter(|&a| sweep.axes[a].values.len() > 1 && sweep.axes[a].name != "replicates")
+        .collect();
+    let all: Vec<&ConfigStats> = stats.iter().collect();
+    if sweep.mode == Mode::Grid {
+        for &a in &varied {
+            let axis = &sweep.axes[a];
+            let cats: Vec<String> = axis.values.iter().map(|v| v.label()).collect();
+            let others: Vec<usize> = varied.iter().copied().filter(|&b| b != a).collect();
+            // Group configurations by the values of the other varied axes.
+            let key = |s: &ConfigStats| -> Vec<String> {
+                let c = &plan.configs[s.config].combo;
+                others.iter().map(|&b| c.values[b].1.label()).collect()
+            };
+            let mut groups: Vec<Vec<String>> = Vec::new();
+            for s in stats {
+                let k = key(s);
+                if !groups.contains(&k) {
+                    groups.push(k);
+                }
+            }
+            let series: Vec<RateSeries> = if groups.len() <= MAX_SERIES {
+                groups
+                    .iter()
+                    .map(|g| RateSeries {
+                        label: others
+                            .iter()
+                            .zip(g)
+                            .map(|(&b, v)| format!("{} = {v}", sweep.axes[b].name))
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                        points: cats
+                            .iter()
+                            .map(|cat| {
+                                stats
+                                    .iter()
+                                    .find(|s| {
+                                        key(s) == *g
+                                            && plan.configs[s.config].combo.values[a].1.label()
+                                                == *cat
+                                    })
+                                    .and_then(|s| rate(&s.success))
+                            })
+                            .collect(),
+                    })
+                    .collect()
+            } else {
+                // Pooled over the other settings.
+                vec![RateSeries {
+                    label: "all other settings pooled".into(),
+                    points: cats
+                        .iter()
+                        .map(|cat| {
+                            let (k, n) = stats
+                                .iter()
+                                .filter(|s| plan.configs[s.config].combo.values[a].1.label() == *cat)
+                                .fold((0, 0), |(k, n), s| (k + s.success.k, n + s.success.n));
+                            rate(&Proportion::wilson(k, n))
+                        })
+                        .collect(),
+                }]
+            };
+            let pooled = groups.len() > MAX_SERIES;
+            let title = format!(
+                "{name}: success rate vs {}{}",
+                axis.name,
+                if pooled { " (other settings pooled)" } else { "" }
+            );
+            let stem = dir.join(format!("success_vs_{}", axis.name));
+            let files = rate_figure(
+                &stem,
+                &RateChart {
+                    title: &title,
+                    subtitle: &runs_note(&all, false),
+                    x_desc: &axis_desc(&axis.name),
+                    y_desc: "success rate (%)",
+                    categories: &cats,
+                    series: &series,
+                    connect: kind_of(&axis.name) != Some(Kind::Method),
+                },
+            )
+            .map_err(viz)?;
+            out.push(files[0].clone());
+        }
+        if varied.len() == 2 {
+            let (ax, ay) = (&sweep.axes[varied[0]], &sweep.axes[varied[1]]);
+            let xc: Vec<String> = ax.values.iter().map(|v| v.label()).collect();
+            let yc: Vec<String> = ay.values.iter().map(|v| v.label()).collect();
+            let cells: Vec<Vec<Option<Rate>>> = yc
+                .iter()
+                .map(|y| {
+                    xc.iter()
+                        .map(|x| {
+                            stats
+                                .iter()
+                                .find(|s| {
+                                    let c = &plan.configs[s.config].combo;
+                                    c.values[varied[0]].1.label() == *x
+                                        && c.values[varied[1]].1.label() == *y
+                                })
+                                .and_then(|s| rate(&s.success))
+                        })
+                        .collect()
+                })
+                .collect();
+            let title = format!("{name}: success rate over {} × {}", ax.name, ay.name);
+            let files = heatmap_figure(
+                &dir.join("success_heatmap"),
+                &HeatMap {
+                    title: &title,
+                    subtitle: &runs_note(&all, true),
+                    x_desc: &axis_desc(&ax.name),
+                    y_desc: &axis_desc(&ay.name),
+                    x_categories: &xc,
+                    y_categories: &yc,
+                    cells: &cells,
+                    value_desc: "success rate (%)",
+                },
+            )
+            .map_err(viz)?;
+            out.push(files[0].clone());
+        }
+    }
+    if stats.len() <= MAX_CONFIGS && (sweep.mode == Mode::Zip || varied.is_empty() || varied.len() > 2) {
+        let cats: Vec<String> = plan
+            .configs
+            .iter()
+            .map(|c| {
+                if c.combo.values.is_empty() {
+                    "all runs".to_string()
+                } else {
+                    c.combo
+                        .values
+                        .iter()
+                        .map(|(n, v)| format!("{n} = {}", v.label()))
+                        .collect::<Vec<_>>()
+                        .join("\n")
+                }
+            })
+            .collect();
+        let series = vec![RateSeries {
+            label: String::new(),
+            points: stats.iter().map(|s| rate(&s.success)).collect(),
+        }];
+        let title = format!("{name}: success rate by configuration");
+        let files = rate_figure(
+            &dir.join("success_by_configuration"),
+            &RateChart {
+                title: &title,
+                subtitle: &runs_note(&all, false),
+                x_desc: "configuration",
+                y_desc: "success rate (%)",
+                categories: &cats,
+                series: &series,
+                connect: false,
+            },
+        )
+        .map_err(viz)?;
+        out.push(files[0].clone());
+    }
+    Ok(out)
+}

@@ -1,0 +1,423 @@
+//! One row of `runs.csv` per run: writing, reading back, and the CSV cell rules.
+//!
+//! Cells are plain unless they hold a comma or a quote, then they are quoted (RFC 4180, quotes
+//! doubled); line breaks inside messages become spaces, so every record is one line. Numbers use
+//! Rust's shortest round-trip form; an absent value (no success, an infinite distance, a run
+//! that could not start) is an empty cell.
+
+use crate::output::Summary;
+use phaseswarm_core::metrics::Termination;
+use std::borrow::Cow;
+
+/// The columns before the configuration's own columns.
+pub const LEAD: [&str; 4] = ["run", "config", "replicate", "seed"];
+
+/// The columns after the configuration's own columns.
+pub const TAIL: [&str; 20] = [
+    "status",
+    "error",
+    "success",
+    "stall",
+    "success_time",
+    "stall_time",
+    "min_pair_distance",
+    "min_pair_distance_time",
+    "min_obstacle_clearance",
+    "min_obstacle_clearance_time",
+    "final_center_distance",
+    "qp_relaxed_count",
+    "max_relaxation",
+    "steps",
+    "termination",
+    "final_components",
+    "max_components",
+    "robots_in_target",
+    "scenario",
+    "wall_clock_s",
+];
+
+/// The header of `runs.csv` for these configuration columns.
+pub fn header(config_columns: &[String]) -> String {
+    let mut cols: Vec<&str> = LEAD.to_vec();
+    cols.extend(config_columns.iter().map(String::as_str));
+    cols.extend(TAIL);
+    cols.join(",")
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    /// Ran to its duration.
+    Ok,
+    /// Stopped on a non-finite state (the metrics are those up to that point).
+    NonFinite,
+    /// Could not start: the configuration or its jitter is rejected (see `error`).
+    Error,
+}
+
+impl Status {
+    /// The name in `runs.csv`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::NonFinite => "non-finite",
+            Status::Error => "error",
+        }
+    }
+    fn parse(s: &str) -> Option<Status> {
+        [Status::Ok, Status::NonFinite, Status::Error]
+            .into_iter()
+            .find(|x| x.name() == s)
+    }
+}
+
+/// What a run measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Metrics {
+    /// First time the centre is within the target radius (s).
+    pub success_time: Option<f64>,
+    /// Start of the first stall window (s).
+    pub stall_time: Option<f64>,
+    /// Smallest pair distance (m); infinite with one robot.
+    pub min_pair_distance: f64,
+    /// When (s).
+    pub min_pair_distance_time: f64,
+    /// Smallest obstacle clearance (m); infinite without obstacles.
+    pub min_obstacle_clearance: f64,
+    /// When (s).
+    pub min_obstacle_clearance_time: f64,
+    /// Final centre-to-target distance (m).
+    pub final_center_distance: f64,
+    /// Robot-steps with a relaxed QP.
+    pub qp_relaxed_count: u64,
+    /// Largest relaxation.
+    pub max_relaxation: f64,
+    /// Steps simulated.
+    pub steps: u64,
+    /// `completed` or the non-finite state's description.
+    pub termination: String,
+    /// Groups of the swarm at the end (connected components of the graph of robots within r_v).
+    pub final_components: u64,
+    /// Most groups at any recorded step.
+    pub max_components: u64,
+    /// Robots within the target radius of the target at the end.
+    pub robots_in_target: u64,
+    /// Scenario name.
+    pub scenario: String,
+}
+
+/// One row of `runs.csv`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunRecord {
+    /// Run index in the sweep.
+    pub run: u64,
+    /// Configuration index.
+    pub config: usize,
+    /// Replicate within the configuration.
+    pub replicate: u64,
+    /// Seed of the run.
+    pub seed: u64,
+    /// The configuration's cells (method, jitter, robots, the other axes).
+    pub labels: Vec<String>,
+    /// How it ended.
+    pub status: Status,
+    /// Why it could not start (or the non-finite state), else empty.
+    pub error: String,
+    /// Measured values (absent when the run could not start).
+    pub metrics: Option<Metrics>,
+    /// Wall-clock time of the simulation (s): the only cell that differs between two sweeps.
+    pub wall_clock_s: f64,
+}
+
+/// Shape measures a sweep adds to a run's summary (from the recorded frames).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Shape {
+    /// Groups at the end.
+    pub final_components: u64,
+    /// Most groups at any recorded step.
+    pub max_components: u64,
+    /// Robots in the target at the end.
+    pub robots_in_target: u64,
+}
+
+impl Metrics {
+    /// From the summary a run directory would hold, and the sweep's shape measures.
+    pub fn new(s: &Summary, shape: Shape) -> Metrics {
+        Metrics {
+            success_time: s.success_time,
+            stall_time: s.stall_time,
+            min_pair_distance: s.min_pair_distance,
+            min_pair_distance_time: s.min_pair_distance_time,
+            min_obstacle_clearance: s.min_obstacle_clearance,
+            min_obstacle_clearance_time: s.min_obstacle_clearance_time,
+            final_center_distance: s.final_center_distance,
+            qp_relaxed_count: s.qp_relaxed_count,
+            max_relaxation: s.max_relaxation,
+            steps: s.steps as u64,
+            termination: s.termination.clone(),
+            final_components: shape.final_components,
+            max_components: shape.max_components,
+            robots_in_target: shape.robots_in_target,
+            scenario: s.scenario.clone(),
+        }
+    }
+}
+
+/// The status of a finished run from its termination.
+pub fn status_of(t: &Termination) -> Status {
+    match t {
+        Termination::Completed => Status::Ok,
+        Termination::NonFinite { .. } => Status::NonFinite,
+    }
+}
+
+/// A float cell: shortest round-trip form, empty when not finite.
+pub fn num(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v}")
+    } else {
+        String::new()
+    }
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map(num).unwrap_or_default()
+}
+
+/// A cell as written: line breaks become spaces; quoted when it holds a comma or a quote.
+pub fn cell(s: &str) -> Cow<'_, str> {
+    let s: Cow<'_, str> = if s.contains(['\n', '\r']) {
+        Cow::Owned(s.replace("\r\n", " ").replace(['\n', '\r'], " "))
+    } else {
+        Cow::Borrowed(s)
+    };
+    if s.contains([',', '"']) {
+        Cow::Owned(format!("\"{}\"", s.replace('"', "\"\"")))
+    } else {
+        s
+    }
+}
+
+/// Split one CSV line into cells (quoted cells unquoted).
+pub fn split(line: &str) -> Result<Vec<String>, String> {
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    let mut chars = line.chars().peekable();
+    let mut at_start = true;
+    loop {
+        if at_start && chars.peek() == Some(&'"') {
+            chars.next();
+            loop {
+                match chars.next() {
+                    Some('"') if chars.peek() == Some(&'"') => {
+                        chars.next();
+                        cur.push('"');
+                    }
+                    Some('"') => break,
+                    Some(c) => cur.push(c),
+                    None => return Err("a quoted cell is not closed".into()),
+                }
+            }
+            match chars.next() {
+                None => {
+                    out.push(std::mem::take(&mut cur));
+                    return Ok(out);
+                }
+                Some(',') => {
+                    out.push(std::mem::take(&mut cur));
+                    at_start = true;
+                    continue;
+                }
+                Some(c) => return Err(format!("unexpected `{c}` after a quoted cell")),
+            }
+        }
+        at_start = false;
+        match chars.next() {
+            None => {
+                out.push(std::mem::take(&mut cur));
+                return Ok(out);
+            }
+            Some(',') => {
+                out.push(std::mem::take(&mut cur));
+                at_start = true;
+            }
+            Some('"') => return Err("a quote inside an unquoted cell".into()),
+            Some(c) => cur.push(c),
+        }
+    }
+}
+
+impl RunRecord {
+    /// The line of `runs.csv`, with its newline.
+    pub fn to_line(&self) -> String {
+        let mut cells: Vec<String> = vec![
+            self.run.to_string(),
+            self.config.to_string(),
+            self.replicate.to_string(),
+            self.seed.to_string(),
+        ];
+        cells.extend(self.labels.iter().map(|l| cell(l).into_owned()));
+        cells.push(self.status.name().to_string());
+        cells.push(cell(&self.error).into_owned());
+        match &self.metrics {
+            None => cells.extend(std::iter::repeat_n(String::new(), TAIL.len() - 3)),
+            Some(m) => {
+                let flag = |b: bool| if b { "1" } else { "0" }.to_string();
+                cells.extend([
+                    flag(m.success_time.is_some()),
+                    flag(m.stall_time.is_some()),
+                    opt(m.success_time),
+                    opt(m.stall_time),
+                    num(m.min_pair_distance),
+                    num(m.min_pair_distance_time),
+                    num(m.min_obstacle_clearance),
+                    num(m.min_obstacle_clearance_time),
+                    num(m.final_center_distance),
+                    m.qp_relaxed_count.to_string(),
+                    num(m.max_relaxation),
+                    m.steps.to_string(),
+                    cell(&m.termination).into_owned(),
+                    m.final_components.to_string(),
+                    m.max_components.to_string(),
+                    m.robots_in_target.to_string(),
+                    cell(&m.scenario).into_owned(),
+                ]);
+            }
+        }
+        cells.push(num(self.wall_clock_s));
+        let mut line = cells.join(",");
+        line.push('\n');
+        line
+    }
+
+    /// Read a line written by [`RunRecord::to_line`] (without its newline), for a sweep with
+    /// `config_columns` configuration columns.
+    pub fn parse(line: &str, config_columns: usize) -> Result<RunRecord, String> {
+        let cells = split(line)?;
+        let want = LEAD.len() + config_columns + TAIL.len();
+        if cells.len() != want {
+            return Err(format!("{} cells, the header has {want}", cells.len()));
+        }
+        let int = |i: usize| -> Result<u64, String> {
+            cells[i]
+                .parse::<u64>()
+                .map_err(|_| format!("cell {} is not an integer: {:?}", i + 1, cells[i]))
+        };
+        let float = |i: usize| -> Result<f64, String> {
+            if cells[i].is_empty() {
+                Ok(f64::INFINITY)
+            } else {
+                cells[i]
+                    .parse::<f64>()
+                    .map_err(|_| format!("cell {} is not a number: {:?}", i + 1, cells[i]))
+            }
+        };
+        let optf = |i: usize| -> Result<Option<f64>, String> {
+            if cells[i].is_empty() {
+                Ok(None)
+            } else {
+                float(i).map(Some)
+            }
+        };
+        let t = LEAD.len() + config_columns;
+        let status = Status::parse(&cells[t])
+            .ok_or_else(|| format!("unknown status {:?}", cells[t]))?;
+        let metrics = if status == Status::Error {
+            None
+        } else {
+            Some(Metrics {
+                success_time: optf(t + 4)?,
+                stall_time: optf(t + 5)?,
+                min_pair_distance: float(t + 6)?,
+                min_pair_distance_time: float(t + 7)?,
+                min_obstacle_clearance: float(t + 8)?,
+                min_obstacle_clearance_time: float(t + 9)?,
+                final_center_distance: float(t + 10)?,
+                qp_relaxed_count: int(t + 11)?,
+                max_relaxation: float(t + 12)?,
+                steps: int(t + 13)?,
+                termination: cells[t + 14].clone(),
+                final_components: int(t + 15)?,
+                max_components: int(t + 16)?,
+                robots_in_target: int(t + 17)?,
+                scenario: cells[t + 18].clone(),
+            })
+        };
+        Ok(RunRecord {
+            run: int(0)?,
+            config: int(1)? as usize,
+            replicate: int(2)?,
+            seed: int(3)?,
+            labels: cells[LEAD.len()..t].to_vec(),
+            status,
+            error: cells[t + 1].clone(),
+            metrics,
+            wall_clock_s: float(t + TAIL.len() - 1)?,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cells_quote_commas_and_quotes_and_read_back() {
+        for s in ["plain", "a, b", "say \"hi\"", "", "\"", ",", "x\ny"] {
+            let line = format!("1,{},2", cell(s));
+            let back = split(&line).unwrap();
+            assert_eq!(back.len(), 3, "{line}");
+            assert_eq!(back[1], s.replace('\n', " "), "{line}");
+        }
+        assert!(split("\"open").is_err());
+        assert!(split("a\"b").is_err());
+    }
+
+    #[test]
+    fn records_round_trip() {
+        let m = Metrics {
+            success_time: Some(12.5),
+            stall_time: None,
+            min_pair_distance: 0.8000000001,
+            min_pair_distance_time: 3.0,
+            min_obstacle_clearance: f64::INFINITY,
+            min_obstacle_clearance_time: 0.0,
+            final_center_distance: 0.1 + 0.2,
+            qp_relaxed_count: 7,
+            max_relaxation: 1e-9,
+            steps: 10_000,
+            termination: "completed".into(),
+            final_components: 1,
+            max_components: 2,
+            robots_in_target: 20,
+            scenario: "narrow, passage".into(),
+        };
+        let r = RunRecord {
+            run: 5,
+            config: 1,
+            replicate: 2,
+            seed: 7,
+            labels: vec!["cbf-cos".into(), "0.1".into()],
+            status: Status::Ok,
+            error: String::new(),
+            metrics: Some(m),
+            wall_clock_s: 0.0421,
+        };
+        let line = r.to_line();
+        assert_eq!(line.matches('\n').count(), 1);
+        let back = RunRecord::parse(line.trim_end_matches('\n'), 2).unwrap();
+        assert_eq!(back, r);
+        let e = RunRecord {
+            status: Status::Error,
+            error: "gamma: parameter `gamma` = -1 is invalid, really".into(),
+            metrics: None,
+            ..r
+        };
+        let line = e.to_line();
+        assert_eq!(RunRecord::parse(line.trim_end(), 2).unwrap(), e);
+        assert_eq!(
+            header(&["method".into()]).split(',').count(),
+            LEAD.len() + 1 + TAIL.len()
+        );
+    }
+}

@@ -1,0 +1,303 @@
+//! The scenario of one configuration: the base scenario with the configuration's settings.
+//!
+//! The built-in narrow passage takes two geometry settings of its own: `gap` (the gap width,
+//! [`phaseswarm_core::scenario::narrow_passage_with_gap`]) and `robots` ([`narrow_passage_robots`]).
+//! A scenario file takes `robots` as "the first N robots of the file".
+
+use super::file::{Combination, Scalar, ScenarioRef, SweepFile};
+use phaseswarm_core::Vec2;
+use phaseswarm_core::scenario::{NARROW_PASSAGE_ROBOTS, narrow_passage_with_gap};
+use phaseswarm_scenario::ScenarioSpec;
+
+/// The built-in narrow passage's gap width (m).
+pub const DEFAULT_GAP: f64 = 2.5;
+
+/// The point the built-in swarm is grown around: the first follower, 1 m behind the leader.
+const BLOCK_ORIGIN: Vec2 = Vec2 { x: 4.0, y: 8.0 };
+
+/// Lattice points closer than this to the field boundary are not used (m). The shipped layout's
+/// rearmost robot is 0.536 m from the left wall.
+const BOUNDARY_CLEARANCE: f64 = 0.5;
+
+/// Sort key of a lattice point: distance from [`BLOCK_ORIGIN`] (to 1 µm, so the rounding of the
+/// shipped coordinates does not split ties), then the angle around it measured clockwise from
+/// straight down.
+fn ring_key(p: Vec2) -> (i64, f64) {
+    let d = p - BLOCK_ORIGIN;
+    let dist = (d.norm() * 1e6).round() as i64;
+    let angle = d.y.atan2(d.x).to_degrees();
+    (dist, (270.0 - angle).rem_euclid(360.0))
+}
+
+/// Every further point of the hexagonal lattice (spacing 1 m) the shipped layout sits on:
+/// columns x = 4 − k·√3/2 (k ≥ 0, so none ahead of the first follower), integer y in even
+/// columns and half-integer y in odd ones, at least [`BOUNDARY_CLEARANCE`] inside the field
+/// [0, 16]², not already in the shipped layout; in [`ring_key`] order; coordinates rounded to
+/// 6 decimals like the shipped ones.
+fn extra_lattice_points() -> Vec<Vec2> {
+    let shipped: Vec<Vec2> = NARROW_PASSAGE_ROBOTS
+        .iter()
+        .map(|&[x, y]| Vec2::new(x, y))
+        .collect();
+    let round6 = |v: f64| (v * 1e6).round() / 1e6;
+    let mut pts = Vec::new();
+    for k in 0.. {
+        let x = 4.0 - k as f64 * 3f64.sqrt() / 2.0;
+        if x < BOUNDARY_CLEARANCE {
+            break;
+        }
+        let offset = if k % 2 == 1 { 0.5 } else { 0.0 };
+        for j in 0..=16 {
+            let y = j as f64 + offset;
+            if !(BOUNDARY_CLEARANCE..=16.0 - BOUNDARY_CLEARANCE).contains(&y) {
+                continue;
+            }
+            let p = Vec2::new(round6(x), y);
+            if shipped.iter().all(|s| s.distance(p) > 1e-3) {
+                pts.push(p);
+            }
+        }
+    }
+    pts.sort_by(|a, b| {
+        let (ka, kb) = (ring_key(*a), ring_key(*b));
+        ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
+    });
+    pts
+}
+
+/// Most robots [`narrow_passage_robots`] can place.
+#[cfg(test)]
+pub fn max_narrow_passage_robots() -> usize {
+    NARROW_PASSAGE_ROBOTS.len() + extra_lattice_points().len()
+}
+
+/// Start positions of `n` robots for the built-in narrow passage, leader (index 0) at (5, 8).
+///
+/// The shipped 20 positions are the leader and the 19 points of a hexagonal lattice (spacing
+/// 1 m) nearest to the first follower at (4, 8) within the band 6 ≤ y ≤ 10, listed by distance
+/// from (4, 8) and, at equal distance, clockwise from straight down. For `n ≤ 20` this gives the
+/// first `n` shipped positions (so `n = 20` is exactly the shipped layout); beyond 20 the
+/// shipped layout is kept and grown by the other lattice points behind the first follower, in
+/// the same order (the band would make a long swarm leave the field).
+pub fn narrow_passage_robots(n: usize) -> Result<Vec<Vec2>, String> {
+    if n == 0 {
+        return Err("robots: at least one robot is needed".into());
+    }
+    let mut pts: Vec<Vec2> = NARROW_PASSAGE_ROBOTS
+        .iter()
+        .map(|&[x, y]| Vec2::new(x, y))
+        .collect();
+    pts.extend(extra_lattice_points());
+    if n > pts.len() {
+        return Err(format!(
+            "robots: the narrow passage's start area holds at most {} robots, got {n}",
+            pts.len()
+        ));
+    }
+    pts.truncate(n);
+    Ok(pts)
+}
+
+/// The base scenario of a sweep, loaded once.
+#[derive(Debug, Clone)]
+pub enum Base {
+    /// The built-in narrow passage.
+    Builtin,
+    /// A scenario file.
+    File(ScenarioSpec),
+}
+
+impl Base {
+    /// Load the base scenario a sweep names (a scenario file's errors are bad input).
+    pub fn load(sweep: &SweepFile) -> Result<Base, String> {
+        match &sweep.scenario {
+            ScenarioRef::Builtin => Ok(Base::Builtin),
+            ScenarioRef::File { path, .. } => phaseswarm_scenario::load_spec(path)
+                .map(Base::File)
+                .map_err(|e| e.to_string()),
+        }
+    }
+}
+
+fn number(name: &str, v: &Scalar) -> Result<f64, String> {
+    v.number()
+        .ok_or_else(|| format!("{name}: expected a number, got {}", v.label()))
+}
+
+/// The scenario of configuration `c` before jitter (its `jitter` set, `base.seed` 0), or why it
+/// cannot be built: a value the model rejects, reported as `key: reason`.
+pub fn configuration_spec(
+    sweep: &SweepFile,
+    base: &Base,
+    c: &Combination,
+) -> Result<ScenarioSpec, String> {
+    let value = |name: &str| sweep.value(c, name);
+    let mut spec = match base {
+        Base::Builtin => {
+            let gap = match value("gap") {
+                Some(v) => number("gap", v)?,
+                None => DEFAULT_GAP,
+            };
+            if !(gap > 0.0 && gap < 16.0) {
+                return Err(format!(
+                    "gap: must be between 0 and 16 m (the field's height), got {gap}"
+                ));
+            }
+            ScenarioSpec::new(narrow_passage_with_gap(gap), 0.0)
+        }
+        Base::File(s) => s.clone(),
+    };
+    // Settings in a fixed order, so that the first error reported does not depend on the file.
+    if let Some(Scalar::Method(m)) = value("method") {
+        spec.base.method = *m;
+    }
+    if let Some(v) = value("robots") {
+        let Scalar::Count(n) = v else {
+            return Err(format!("robots: expected a count, got {}", v.label()));
+        };
+        let n = usize::try_from(*n).map_err(|_| format!("robots: {n} is too many"))?;
+        match base {
+            Base::Builtin => spec.base.robots = narrow_passage_robots(n)?,
+            Base::File(_) => {
+                let have = spec.base.robots.len();
+                if n > have {
+                    return Err(format!(
+                        "robots: the scenario file has {have} robots; a sweep can take the first N of them, not {n}"
+                    ));
+                }
+                if spec.base.leader >= n {
+                    return Err(format!(
+                        "robots: the leader is robot {} of the scenario file; keeping {n} robots would drop it",
+                        spec.base.leader
+                    ));
+                }
+                spec.base.robots.truncate(n);
+            }
+        }
+    }
+    if let Some(v) = value("cruise_speed") {
+        spec.base.cruise_speed = number("cruise_speed", v)?;
+    }
+    if let Some(v) = value("duration") {
+        spec.base.duration = number("duration", v)?;
+    }
+    let mut names: Vec<&str> = c.values.iter().map(|(n, _)| n.as_str()).collect();
+    names.extend(sweep.fixed.iter().map(|s| s.name.as_str()));
+    for p in phaseswarm_core::ModelParams::INFO {
+        if names.contains(&p.name) {
+            let v = number(p.name, value(p.name).expect("listed"))?;
+            spec.base
+                .params
+                .set(p.name, v)
+                .map_err(|e| format!("{}: {e}", p.name))?;
+        }
+    }
+    if let Some(v) = value("jitter") {
+        let j = number("jitter", v)?;
+        if !(j.is_finite() && j >= 0.0) {
+            return Err(format!("jitter: must be a finite number >= 0, got {j}"));
+        }
+        spec.jitter = j;
+    }
+    spec.base.seed = 0;
+    // The layout before jitter must be valid; the jitter is drawn per run.
+    let mut unjittered = spec.clone();
+    unjittered.jitter = 0.0;
+    unjittered.resolve().map_err(|e| match e.key {
+        Some(k) => format!("{k}: {}", e.reason),
+        None => e.reason,
+    })?;
+    Ok(spec)
+}
+
+/// The scenario file of a configuration: [`phaseswarm_scenario::to_toml`] of its scenario
+/// with its jitter, so that `phaseswarm run FILE --seed S` repeats the run with seed `S`.
+pub fn configuration_file(spec: &ScenarioSpec, header: &str) -> String {
+    let body = phaseswarm_scenario::to_toml(&spec.base);
+    let body = body.replacen(
+        "\njitter = 0.0\n",
+        &format!("\njitter = {:?}\n", spec.jitter),
+        1,
+    );
+    let mut out = String::new();
+    for line in header.lines() {
+        out.push_str("# ");
+        out.push_str(line);
+        out.push('\n');
+    }
+    out.push_str(&body);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn twenty_robots_are_the_shipped_layout() {
+        let shipped: Vec<Vec2> = NARROW_PASSAGE_ROBOTS
+            .iter()
+            .map(|&[x, y]| Vec2::new(x, y))
+            .collect();
+        assert_eq!(narrow_passage_robots(20).unwrap(), shipped);
+        assert_eq!(narrow_passage_robots(10).unwrap(), shipped[..10].to_vec());
+        // The shipped followers are in ring order, so every prefix is a compact block.
+        for w in shipped[1..].windows(2) {
+            let (a, b) = (ring_key(w[0]), ring_key(w[1]));
+            assert!(a.0 < b.0 || (a.0 == b.0 && a.1 < b.1), "{w:?}");
+        }
+        assert!(narrow_passage_robots(0).is_err());
+        let max = max_narrow_passage_robots();
+        assert!(max > 60, "{max}");
+        assert!(narrow_passage_robots(max + 1).is_err());
+    }
+
+    #[test]
+    fn forty_robots_make_a_valid_compact_scene() {
+        let mut s = narrow_passage_with_gap(2.5);
+        s.robots = narrow_passage_robots(40).unwrap();
+        s.validate().unwrap();
+        assert!(s.robots.iter().all(|p| p.x <= 5.0 && p.x >= 0.5));
+        let spread = s.robots.iter().map(|p| p.distance(BLOCK_ORIGIN)).fold(0.0, f64::max);
+        assert!(spread < 4.5, "{spread}");
+        // Every size of the study validates with the jitter the study uses.
+        for n in [10, 20, 40] {
+            s.robots = narrow_passage_robots(n).unwrap();
+            for seed in 0..5 {
+                s.jittered(0.1, seed).unwrap().validate().unwrap();
+            }
+        }
+    }
+
+    #[test]
+    fn configuration_files_repeat_the_configuration() {
+        let sweep = super::super::file::parse(
+            "version = 1\n[fixed]\njitter = 0.1\ngamma = 3\n[axes]\ngap = [2.0]\nrobots = [12]\n",
+            "s.toml",
+            std::path::Path::new("."),
+        )
+        .unwrap();
+        let c = &sweep.combinations()[0];
+        let spec = configuration_spec(&sweep, &Base::Builtin, c).unwrap();
+        let text = configuration_file(&spec, "configuration 0\nline two");
+        let back = phaseswarm_scenario::parse_spec(&text, "config.toml").unwrap();
+        assert_eq!(back.base, spec.base);
+        assert_eq!(back.jitter, 0.1);
+        assert_eq!(back.base.params.gamma, 3.0);
+        assert_eq!(back.base.robots.len(), 12);
+    }
+
+    #[test]
+    fn rejected_values_are_reported_not_panicked() {
+        let sweep = super::super::file::parse(
+            "version = 1\n[axes]\ngamma = [-1]\ngap = [0.5, 20]\nr_s = [1.6]\n",
+            "s.toml",
+            std::path::Path::new("."),
+        )
+        .unwrap();
+        for c in sweep.combinations() {
+            let e = configuration_spec(&sweep, &Base::Builtin, &c).unwrap_err();
+            assert!(e.starts_with("gamma") || e.starts_with("gap"), "{e}");
+        }
+    }
+}

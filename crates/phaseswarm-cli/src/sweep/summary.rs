@@ -1,0 +1,186 @@
+//! Per-configuration statistics (`summary.csv`) from the rows of `runs.csv`.
+
+use super::plan::Plan;
+use super::records::{RunRecord, Status, cell, num};
+use crate::stats::{Proportion, median};
+
+/// Quantile `p` ∈ [0, 1] of sorted `values` by linear interpolation between order statistics
+/// (Hyndman & Fan type 7, the default of R, NumPy and pandas); NaN when empty.
+pub fn quantile(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let h = (sorted.len() - 1) as f64 * p.clamp(0.0, 1.0);
+    let lo = h.floor() as usize;
+    let hi = (lo + 1).min(sorted.len() - 1);
+    sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
+}
+
+/// Statistics of one configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConfigStats {
+    /// Configuration index.
+    pub config: usize,
+    /// Its cells (method, jitter, robots, other axes).
+    pub labels: Vec<String>,
+    /// Runs recorded.
+    pub runs: usize,
+    /// Runs that could not start.
+    pub errors: usize,
+    /// Runs stopped on a non-finite state.
+    pub non_finite: usize,
+    /// Runs whose swarm centre reached the target, of the runs that started.
+    pub success: Proportion,
+    /// Runs that stalled, of the runs that started.
+    pub stall: Proportion,
+    /// Runs that ended in more than one group, of the runs that started.
+    pub split: Proportion,
+    /// Median success time (s), NaN without successes.
+    pub success_time_median: f64,
+    /// First quartile (s).
+    pub success_time_q1: f64,
+    /// Third quartile (s).
+    pub success_time_q3: f64,
+    /// Smallest pair distance over all runs (m).
+    pub min_pair_distance: f64,
+    /// Smallest obstacle clearance over all runs (m).
+    pub min_obstacle_clearance: f64,
+    /// Relaxed QPs over all runs (robot-steps).
+    pub qp_relaxed_count: u64,
+    /// Runs with at least one relaxed QP.
+    pub qp_relaxed_runs: usize,
+}
+
+/// The columns of `summary.csv` after the configuration's cells.
+pub const SUMMARY_TAIL: [&str; 24] = [
+    "runs",
+    "errors",
+    "non_finite",
+    "started",
+    "successes",
+    "success_rate",
+    "success_lo",
+    "success_hi",
+    "stalls",
+    "stall_rate",
+    "stall_lo",
+    "stall_hi",
+    "split_runs",
+    "split_rate",
+    "split_lo",
+    "split_hi",
+    "success_time_median",
+    "success_time_q1",
+    "success_time_q3",
+    "success_time_iqr",
+    "min_pair_distance",
+    "min_obstacle_clearance",
+    "qp_relaxed_count",
+    "qp_relaxed_runs",
+];
+
+/// Statistics of every configuration of `plan` from `records` (any order).
+pub fn summarize<'a>(plan: &Plan, records: impl Iterator<Item = &'a RunRecord>) -> Vec<ConfigStats> {
+    let mut by_config: Vec<Vec<&RunRecord>> = vec![Vec::new(); plan.configs.len()];
+    for r in records {
+        if let Some(v) = by_config.get_mut(r.config) {
+            v.push(r);
+        }
+    }
+    plan.configs
+        .iter()
+        .zip(by_config)
+        .map(|(c, rs)| {
+            let started: Vec<_> = rs.iter().filter_map(|r| r.metrics.as_ref()).collect();
+            let n = started.len();
+            let count = |f: &dyn Fn(&super::records::Metrics) -> bool| {
+                started.iter().filter(|m| f(m)).count()
+            };
+            let mut times: Vec<f64> = started.iter().filter_map(|m| m.success_time).collect();
+            let med = median(&mut times);
+            ConfigStats {
+                config: c.combo.index,
+                labels: c.labels.clone(),
+                runs: rs.len(),
+                errors: rs.iter().filter(|r| r.status == Status::Error).count(),
+                non_finite: rs.iter().filter(|r| r.status == Status::NonFinite).count(),
+                success: Proportion::wilson(count(&|m| m.success_time.is_some()), n),
+                stall: Proportion::wilson(count(&|m| m.stall_time.is_some()), n),
+                split: Proportion::wilson(count(&|m| m.final_components > 1), n),
+                success_time_median: med,
+                success_time_q1: quantile(&times, 0.25),
+                success_time_q3: quantile(&times, 0.75),
+                min_pair_distance: started
+                    .iter()
+                    .map(|m| m.min_pair_distance)
+                    .fold(f64::INFINITY, f64::min),
+                min_obstacle_clearance: started
+                    .iter()
+                    .map(|m| m.min_obstacle_clearance)
+                    .fold(f64::INFINITY, f64::min),
+                qp_relaxed_count: started.iter().map(|m| m.qp_relaxed_count).sum(),
+                qp_relaxed_runs: count(&|m| m.qp_relaxed_count > 0),
+            }
+        })
+        .collect()
+}
+
+/// The text of `summary.csv`.
+pub fn summary_csv(plan: &Plan, stats: &[ConfigStats]) -> String {
+    let mut cols: Vec<&str> = vec!["config"];
+    cols.extend(plan.columns.iter().map(String::as_str));
+    cols.extend(SUMMARY_TAIL);
+    let mut out = cols.join(",");
+    out.push('\n');
+    let rate = |p: &Proportion| -> [String; 3] {
+        if p.n == 0 {
+            [String::new(), String::new(), String::new()]
+        } else {
+            [num(p.rate()), num(p.lo), num(p.hi)]
+        }
+    };
+    for s in stats {
+        let mut cells: Vec<String> = vec![s.config.to_string()];
+        cells.extend(s.labels.iter().map(|l| cell(l).into_owned()));
+        cells.push(s.runs.to_string());
+        cells.push(s.errors.to_string());
+        cells.push(s.non_finite.to_string());
+        cells.push(s.success.n.to_string());
+        cells.push(s.success.k.to_string());
+        cells.extend(rate(&s.success));
+        cells.push(s.stall.k.to_string());
+        cells.extend(rate(&s.stall));
+        cells.push(s.split.k.to_string());
+        cells.extend(rate(&s.split));
+        cells.push(num(s.success_time_median));
+        cells.push(num(s.success_time_q1));
+        cells.push(num(s.success_time_q3));
+        cells.push(num(s.success_time_q3 - s.success_time_q1));
+        cells.push(num(s.min_pair_distance));
+        cells.push(num(s.min_obstacle_clearance));
+        cells.push(s.qp_relaxed_count.to_string());
+        cells.push(s.qp_relaxed_runs.to_string());
+        out.push_str(&cells.join(","));
+        out.push('\n');
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantiles_interpolate_like_numpy() {
+        // numpy.quantile([1, 2, 3, 4], [0.25, 0.5, 0.75]) = [1.75, 2.5, 3.25]
+        let v = [1.0, 2.0, 3.0, 4.0];
+        assert_eq!(
+            (quantile(&v, 0.25), quantile(&v, 0.5), quantile(&v, 0.75)),
+            (1.75, 2.5, 3.25)
+        );
+        assert_eq!(quantile(&[7.0], 0.25), 7.0);
+        assert!(quantile(&[], 0.5).is_nan());
+        assert_eq!(quantile(&v, 0.0), 1.0);
+        assert_eq!(quantile(&v, 1.0), 4.0);
+    }
+}
