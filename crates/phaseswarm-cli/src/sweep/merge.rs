@@ -90,9 +90,10 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(Plan, usize)> {
         .collect();
     if !missing.is_empty() {
         bail!(bad(format!(
-            "shard{} {} missing: every shard of the sweep is needed",
-            if missing.len() == 1 { " is" } else { "s are" },
-            missing.join(", ")
+            "shard{} {} {} missing: every shard of the sweep is needed",
+            if missing.len() == 1 { "" } else { "s" },
+            missing.join(", "),
+            if missing.len() == 1 { "is" } else { "are" }
         )));
     }
     let mut rows: BTreeMap<u64, String> = BTreeMap::new();

@@ -66,9 +66,8 @@ impl Plan {
                 let copy = scene::configuration_file(
                     &spec,
                     &format!(
-                        "The base scenario of sweep \"{}\" ({}), resolved.",
-                        sweep.name,
-                        spec.origin()
+                        "The base scenario of sweep \"{}\", resolved: the sweep reads this copy.",
+                        sweep.name
                     ),
                 );
                 let back = phaseswarm_scenario::parse_spec(&copy, BASE_COPY)
