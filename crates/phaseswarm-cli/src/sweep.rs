@@ -193,10 +193,11 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
     warn_rejected(&plan, &label);
     let o = exec::execute(&plan, &out, shard, jobs, &label)?;
     println!(
-        "{label}: {} runs ({} now in {:.2} s on {jobs} threads, {} already done{})",
+        "{label}: {} runs ({} now in {:.2} s on {jobs} thread{}, {} already done{})",
         o.shard_runs,
         o.ran,
         o.seconds,
+        if jobs == 1 { "" } else { "s" },
         o.skipped,
         if o.errors > 0 {
             format!(", {} could not start", o.errors)

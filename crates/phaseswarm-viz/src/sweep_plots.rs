@@ -95,7 +95,9 @@ const NO_DATA: RGBColor = RGBColor(235, 235, 235);
 
 fn check_rate(stem: &Path, what: &str, r: &Rate) -> Result<(), VizError> {
     let ok = |v: f64| v.is_finite() && (0.0..=1.0).contains(&v);
-    if ok(r.rate) && ok(r.lo) && ok(r.hi) && r.lo <= r.rate && r.rate <= r.hi {
+    // Interval ends computed in floating point may miss the rate by rounding (k = n gives
+    // hi = 0.9999999999999998): a tolerance of 1e-9.
+    if ok(r.rate) && ok(r.lo) && ok(r.hi) && r.lo <= r.rate + 1e-9 && r.rate <= r.hi + 1e-9 {
         Ok(())
     } else {
         Err(input_error(
