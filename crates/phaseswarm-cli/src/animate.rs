@@ -1,12 +1,445 @@
-//! `phaseswarm animate` (not implemented yet).
+//! `phaseswarm animate RUN_DIR`: a run directory as an animated GIF (written here), an MP4
+//! (through `ffmpeg` on PATH) or one PNG still.
+//!
+//! What a frame shows is documented in [`phaseswarm_viz::animation`]. Bad input (a missing,
+//! incomplete or foreign run directory, a bad flag, an MP4 without ffmpeg) is reported before
+//! anything is written; every file is written under a temporary name and renamed into place, so
+//! no partial file is ever left.
 
-use anyhow::{Result, bail};
+use crate::rundir::{FrameSelection, RunDir};
+use anyhow::{Context, Result, bail};
+use phaseswarm_viz::animation::{self as anim, AnimationOptions};
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Instant;
 
 /// Arguments of `phaseswarm animate`.
 #[derive(clap::Args, Debug)]
-pub struct AnimateArgs {}
+pub struct AnimateArgs {
+    /// Run directory (as written by `phaseswarm run --out DIR`, with trajectories.csv).
+    pub run_dir: PathBuf,
+    /// Output file: FILE.gif (default: RUN_DIR/animation.gif), FILE.mp4 (needs `ffmpeg` on
+    /// PATH) or FILE.png (one still frame, at --at).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Animation frames per second (a GIF plays at most 50).
+    #[arg(long, default_value_t = anim::DEFAULT_FPS, allow_negative_numbers = true)]
+    pub fps: f64,
+    /// Speed-up: simulated seconds per second of animation.
+    #[arg(long, default_value_t = anim::DEFAULT_SPEED, allow_negative_numbers = true)]
+    pub speed: f64,
+    /// Picture size in pixels, WIDTHxHEIGHT.
+    #[arg(long, default_value = "720x600")]
+    pub size: String,
+    /// Simulated time (s) of a .png still (default: the end of the run).
+    #[arg(long, allow_negative_numbers = true)]
+    pub at: Option<f64>,
+}
+
+/// Settings of [`render_animation`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnimateOptions {
+    /// Animation frames per second.
+    pub fps: f64,
+    /// Simulated seconds per second of animation.
+    pub speed: f64,
+    /// Picture size (pixels).
+    pub size: (u32, u32),
+    /// Time of a PNG still (s); `None`: the end of the run.
+    pub at: Option<f64>,
+}
+
+impl Default for AnimateOptions {
+    /// 15 fps, 10× real time, 720×600: the narrow passage's 200 s in 20 s.
+    fn default() -> Self {
+        AnimateOptions {
+            fps: anim::DEFAULT_FPS,
+            speed: anim::DEFAULT_SPEED,
+            size: anim::DEFAULT_SIZE,
+            at: None,
+        }
+    }
+}
+
+/// What [`render_animation`] wrote.
+#[derive(Debug, Clone)]
+pub struct Rendered {
+    /// The file.
+    pub path: PathBuf,
+    /// Its format.
+    pub format: Format,
+    /// Animation frames.
+    pub frames: usize,
+    /// Length of the animation (s).
+    pub duration: f64,
+    /// File size (bytes).
+    pub bytes: u64,
+    /// Time to read the run and render (s).
+    pub seconds: f64,
+}
+
+/// Output formats, by file extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// Animated GIF, encoded here.
+    Gif,
+    /// H.264 (or ffmpeg's default) MP4, encoded by `ffmpeg`.
+    Mp4,
+    /// One PNG still.
+    Png,
+}
+
+impl Format {
+    /// The format of `path`, from its extension.
+    pub fn of(path: &Path) -> Result<Format> {
+        let ext = path
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase());
+        match ext.as_deref() {
+            Some("gif") => Ok(Format::Gif),
+            Some("mp4") => Ok(Format::Mp4),
+            Some("png") => Ok(Format::Png),
+            _ => bail!(
+                "--out {}: unknown format; the file name must end in .gif, .mp4 or .png",
+                path.display()
+            ),
+        }
+    }
+}
+
+/// Parse `WIDTHxHEIGHT`.
+pub fn parse_size(s: &str) -> Result<(u32, u32)> {
+    let bad =
+        || anyhow::anyhow!("--size: expected WIDTHxHEIGHT in pixels (e.g. 720x600), got `{s}`");
+    let (w, h) = s.trim().split_once(['x', 'X', '×']).ok_or_else(bad)?;
+    let w: u32 = w.trim().parse().map_err(|_| bad())?;
+    let h: u32 = h.trim().parse().map_err(|_| bad())?;
+    Ok((w, h))
+}
+
+/// Check the settings for `format`; the messages name the flags.
+fn check(opts: &AnimateOptions, format: Format) -> Result<()> {
+    let max_fps = if format == Format::Gif {
+        anim::MAX_GIF_FPS
+    } else {
+        anim::MAX_FPS
+    };
+    if !(opts.fps.is_finite() && opts.fps > 0.0 && opts.fps <= max_fps) {
+        let why = if format == Format::Gif {
+            " (a GIF's frame delays are whole centiseconds)"
+        } else {
+            ""
+        };
+        bail!(
+            "--fps: must be a number > 0 and <= {max_fps}{why}, got {}",
+            opts.fps
+        );
+    }
+    if !(opts.speed.is_finite() && opts.speed > 0.0 && opts.speed <= anim::MAX_SPEED) {
+        bail!(
+            "--speed: must be a number > 0 and <= {} (simulated seconds per second of animation), got {}",
+            anim::MAX_SPEED,
+            opts.speed
+        );
+    }
+    let (w, h) = opts.size;
+    let (lo, hi) = (anim::MIN_SIZE, anim::MAX_SIZE);
+    if !(lo.0..=hi.0).contains(&w) || !(lo.1..=hi.1).contains(&h) {
+        bail!(
+            "--size {w}x{h}: out of range; width {}..={}, height {}..={} pixels",
+            lo.0,
+            hi.0,
+            lo.1,
+            hi.1
+        );
+    }
+    if let Some(t) = opts.at {
+        if format != Format::Png {
+            bail!("--at: only for a .png still (--out FILE.png)");
+        }
+        if !t.is_finite() {
+            bail!("--at: must be a finite time in s, got {t}");
+        }
+    }
+    Ok(())
+}
+
+/// The first executable called `name` on PATH.
+fn find_on_path(name: &str) -> Option<PathBuf> {
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path)
+        .map(|d| d.join(name))
+        .find(|p| is_executable(p))
+}
+
+fn is_executable(p: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        p.metadata()
+            .map(|m| m.is_file() && m.permissions().mode() & 0o111 != 0)
+            .unwrap_or(false)
+    }
+    #[cfg(not(unix))]
+    {
+        p.is_file() || p.with_extension("exe").is_file()
+    }
+}
+
+/// Render the run directory `run_dir` to `out` (.gif, .mp4 or .png). The output's directory
+/// must exist. Used by `phaseswarm animate` and `phaseswarm reproduce`.
+pub fn render_animation(run_dir: &Path, out: &Path, opts: &AnimateOptions) -> Result<Rendered> {
+    let t0 = Instant::now();
+    let format = Format::of(out)?;
+    check(opts, format)?;
+    let ffmpeg = if format == Format::Mp4 {
+        Some(find_on_path("ffmpeg").ok_or_else(|| {
+            anyhow::anyhow!(
+                "--out {}: MP4 output needs `ffmpeg`, which is not on PATH; install ffmpeg, or write a GIF (--out FILE.gif), which needs no external program",
+                out.display()
+            )
+        })?)
+    } else {
+        None
+    };
+    let run = RunDir::open(run_dir)?;
+    if out.is_dir() {
+        bail!("--out {}: is a directory; give a file name", out.display());
+    }
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if !dir.is_dir() {
+            bail!(
+                "--out {}: directory {} does not exist",
+                out.display(),
+                dir.display()
+            );
+        }
+    }
+    let frames = run.read_frames(&FrameSelection::default())?;
+    let vopts = AnimationOptions {
+        size: opts.size,
+        fps: opts.fps,
+        speed: opts.speed,
+        title: run.title(),
+    };
+    let viz = |e: phaseswarm_viz::VizError| anyhow::anyhow!("{e}");
+    let info = match format {
+        Format::Gif => anim::write_gif(out, &run.scenario, &frames, &vopts).map_err(viz)?,
+        Format::Png => {
+            let t = opts.at.unwrap_or(frames[frames.len() - 1].t);
+            anim::write_png_frame(out, &run.scenario, &frames, t, &vopts).map_err(viz)?
+        }
+        Format::Mp4 => write_mp4(
+            ffmpeg.as_deref().expect("checked"),
+            out,
+            &run,
+            &frames,
+            &vopts,
+        )?,
+    };
+    Ok(Rendered {
+        path: out.to_path_buf(),
+        format,
+        frames: info.frames,
+        duration: info.duration,
+        bytes: info.bytes,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// The temporary MP4, removed unless renamed into place.
+struct Partial(PathBuf);
+
+impl Drop for Partial {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
+}
+
+fn write_mp4(
+    ffmpeg: &Path,
+    out: &Path,
+    run: &RunDir,
+    frames: &[phaseswarm_core::Frame],
+    vopts: &AnimationOptions,
+) -> Result<anim::AnimationInfo> {
+    let name = out
+        .file_name()
+        .context("--out has no file name")?
+        .to_string_lossy();
+    let tmp = Partial(out.with_file_name(format!(".{name}.partial-{}", std::process::id())));
+    let (w, h) = vopts.size;
+    let mut child = Command::new(ffmpeg)
+        .args(["-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo"])
+        .args(["-pixel_format", "rgb24", "-video_size", &format!("{w}x{h}")])
+        .args(["-framerate", &format!("{}", vopts.fps), "-i", "pipe:0"])
+        // yuv420p (what players expect) needs even dimensions.
+        .args([
+            "-vf",
+            "pad=ceil(iw/2)*2:ceil(ih/2)*2",
+            "-pix_fmt",
+            "yuv420p",
+        ])
+        .args(["-movflags", "+faststart", "-f", "mp4"])
+        .arg(&tmp.0)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .with_context(|| format!("cannot start {}", ffmpeg.display()))?;
+    let mut stderr = child.stderr.take().expect("piped");
+    let drain = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = stderr.read_to_string(&mut s);
+        s
+    });
+    let mut stdin = child.stdin.take().expect("piped");
+    let rendered = anim::render_rgb_frames(out, &run.scenario, frames, vopts, |rgb| {
+        stdin.write_all(rgb)
+    });
+    drop(stdin);
+    let status = child.wait().context("ffmpeg did not finish")?;
+    let log = drain.join().unwrap_or_default();
+    if !status.success() {
+        bail!(
+            "ffmpeg failed ({status}) writing {}: {}",
+            out.display(),
+            log.trim()
+        );
+    }
+    let info = rendered.map_err(|e| anyhow::anyhow!("{e}"))?;
+    std::fs::rename(&tmp.0, out)
+        .with_context(|| format!("cannot rename {} to {}", tmp.0.display(), out.display()))?;
+    let bytes = std::fs::metadata(out).map(|m| m.len()).unwrap_or(0);
+    Ok(anim::AnimationInfo { bytes, ..info })
+}
 
 /// Run `phaseswarm animate`.
-pub fn animate(_args: AnimateArgs) -> Result<()> {
-    bail!("`phaseswarm animate` is not implemented yet")
+pub fn animate(args: AnimateArgs) -> Result<()> {
+    let opts = AnimateOptions {
+        fps: args.fps,
+        speed: args.speed,
+        size: parse_size(&args.size)?,
+        at: args.at,
+    };
+    let out = args
+        .out
+        .unwrap_or_else(|| args.run_dir.join("animation.gif"));
+    let r = render_animation(&args.run_dir, &out, &opts)?;
+    let (w, h) = opts.size;
+    match r.format {
+        Format::Png => println!(
+            "wrote {}: one {w}x{h} frame, {:.1} kB, in {:.2} s",
+            r.path.display(),
+            r.bytes as f64 / 1e3,
+            r.seconds
+        ),
+        _ => println!(
+            "wrote {}: {} frames of {w}x{h}, {:.1} s at {} fps ({}x real time), {:.2} MB, in {:.2} s",
+            r.path.display(),
+            r.frames,
+            r.duration,
+            opts.fps,
+            opts.speed,
+            r.bytes as f64 / 1e6,
+            r.seconds
+        ),
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_parse() {
+        assert_eq!(parse_size("720x600").unwrap(), (720, 600));
+        assert_eq!(parse_size(" 64X48 ").unwrap(), (64, 48));
+        assert_eq!(parse_size("1280×720").unwrap(), (1280, 720));
+        for bad in ["720", "x600", "720x", "-1x5", "axb", ""] {
+            let e = parse_size(bad).unwrap_err().to_string();
+            assert!(e.contains("--size"), "{e}");
+        }
+    }
+
+    #[test]
+    fn flags_are_checked_with_their_names() {
+        let ok = AnimateOptions::default();
+        assert!(check(&ok, Format::Gif).is_ok());
+        let msg = |o: AnimateOptions, f| check(&o, f).unwrap_err().to_string();
+        assert!(
+            msg(
+                AnimateOptions {
+                    fps: 0.0,
+                    ..ok.clone()
+                },
+                Format::Gif
+            )
+            .starts_with("--fps")
+        );
+        assert!(
+            msg(
+                AnimateOptions {
+                    fps: 55.0,
+                    ..ok.clone()
+                },
+                Format::Gif
+            )
+            .contains("<= 50")
+        );
+        assert!(
+            check(
+                &AnimateOptions {
+                    fps: 55.0,
+                    ..ok.clone()
+                },
+                Format::Mp4
+            )
+            .is_ok()
+        );
+        assert!(
+            msg(
+                AnimateOptions {
+                    speed: -2.0,
+                    ..ok.clone()
+                },
+                Format::Gif
+            )
+            .starts_with("--speed")
+        );
+        assert!(
+            msg(
+                AnimateOptions {
+                    size: (5, 5),
+                    ..ok.clone()
+                },
+                Format::Gif
+            )
+            .starts_with("--size")
+        );
+        assert!(
+            msg(
+                AnimateOptions {
+                    at: Some(3.0),
+                    ..ok.clone()
+                },
+                Format::Gif
+            )
+            .starts_with("--at")
+        );
+        assert!(
+            check(
+                &AnimateOptions {
+                    at: Some(3.0),
+                    ..ok
+                },
+                Format::Png
+            )
+            .is_ok()
+        );
+        assert!(Format::of(Path::new("a.avi")).is_err());
+        assert_eq!(Format::of(Path::new("a.GIF")).unwrap(), Format::Gif);
+    }
 }

@@ -130,9 +130,20 @@ pub fn bench(a: BenchArgs) -> Result<()> {
     } else {
         a.robots.clone()
     };
-    if let Some(n) = sizes.iter().find(|&&n| n < 2) {
-        bail!("--robots {n}: a benchmark needs at least 2 robots");
+    if let Some(n) = sizes
+        .iter()
+        .find(|&&n| !(2..=phaseswarm_core::scenario::MAX_ROBOTS).contains(&n))
+    {
+        bail!(
+            "--robots {n}: must be between 2 and {}",
+            phaseswarm_core::scenario::MAX_ROBOTS
+        );
     }
+    // Open the CSV destination first, so a bad path fails before minutes of measuring.
+    let mut csv_file = match &a.csv {
+        Some(p) => Some(crate::output::AtomicFile::create(p)?),
+        None => None,
+    };
     let threads = if a.threads.is_empty() {
         vec![1]
     } else {
@@ -220,8 +231,10 @@ pub fn bench(a: BenchArgs) -> Result<()> {
     println!(
         "(stages: sense = neighbour-grid rebuild; decide = per-robot observation, forces, CBF rows and QP; peak RSS is the process's high-water mark so far)"
     );
-    if let Some(path) = &a.csv {
-        crate::output::write_atomic(path, csv.as_bytes())?;
+    if let (Some(mut f), Some(path)) = (csv_file.take(), &a.csv) {
+        use std::io::Write as _;
+        f.writer().write_all(csv.as_bytes())?;
+        f.commit()?;
         println!("wrote {}", path.display());
     }
     Ok(())

@@ -7,6 +7,7 @@ mod animate;
 mod bench;
 mod output;
 mod reproduce;
+mod rundir;
 mod stats;
 mod sweep;
 mod view;
@@ -47,9 +48,12 @@ enum Command {
         /// Override a parameter: NAME=VALUE (repeatable), e.g. --set gamma=2 --set c=0.5.
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<String>,
-        /// Do not write trajectories.csv (written by default).
-        #[arg(long)]
+        /// Do not write trajectories.csv (written by default up to 10,000 robots).
+        #[arg(long, conflicts_with = "trajectories")]
         no_trajectories: bool,
+        /// Write trajectories.csv even above 10,000 robots.
+        #[arg(long)]
+        trajectories: bool,
         /// Instead of a scenario file: the narrow passage scaled to N robots (square lattice at
         /// spacing r_c, a wall with a gap scaled with the swarm).
         #[arg(long, value_name = "N", conflicts_with = "scenario")]
@@ -95,6 +99,9 @@ enum Command {
     Bench(bench::BenchArgs),
 }
 
+/// Above this many robots `run` writes no trajectories unless asked.
+const TRAJECTORY_ROBOTS: usize = 10_000;
+
 /// An error for bad input (exit code 2, like every error of this tool).
 fn bad(msg: impl Into<String>) -> anyhow::Error {
     anyhow::anyhow!(msg.into())
@@ -120,12 +127,17 @@ fn dispatch(cli: Cli) -> Result<()> {
             jitter,
             set,
             no_trajectories,
+            trajectories,
             robots,
             threads,
             out,
         } => {
-            if robots == Some(0) {
-                bail!(bad("--robots: must be at least 1"));
+            if let Some(n) = robots.filter(|&n| n == 0 || n > phaseswarm_core::scenario::MAX_ROBOTS)
+            {
+                bail!(bad(format!(
+                    "--robots {n}: must be between 1 and {}",
+                    phaseswarm_core::scenario::MAX_ROBOTS
+                )));
             }
             if threads == Some(0) {
                 bail!(bad("--threads: must be at least 1"));
@@ -141,11 +153,25 @@ fn dispatch(cli: Cli) -> Result<()> {
                 &set,
             )?;
             let resolved = spec.resolve().map_err(|e| blame_flag(e, jitter, &set))?;
+            // Trajectories of huge swarms run to terabytes: off by default above this size.
+            let big = resolved.robots.len() > TRAJECTORY_ROBOTS;
+            if big && !no_trajectories && !trajectories {
+                eprintln!(
+                    "note: {} robots: trajectories.csv is not written above {TRAJECTORY_ROBOTS} robots unless --trajectories is given",
+                    resolved.robots.len()
+                );
+            }
             let sel = output::OutputSelection {
-                trajectories: !no_trajectories,
+                trajectories: !no_trajectories && (!big || trajectories),
             };
-            let threads = threads
-                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            // By default a pool only pays off for large swarms (results are identical anyway).
+            let threads = threads.unwrap_or_else(|| {
+                if resolved.robots.len() >= 1_000 {
+                    std::thread::available_parallelism().map_or(1, |n| n.get())
+                } else {
+                    1
+                }
+            });
             let run = output::run_to_dir(&resolved, spec.jitter, &out, sel, false, threads)?;
             let s = &run.summary;
             println!(
@@ -229,7 +255,10 @@ fn blame_flag(
     }
     for kv in set {
         let name = kv.split_once('=').map_or(kv.as_str(), |(k, _)| k.trim());
-        if key == format!("params.{name}") {
+        // The key names the parameter, or (for two inconsistent ones) the reason does.
+        let named = key == format!("params.{name}")
+            || (key.starts_with("params") && e.reason.contains(&format!("{name} =")));
+        if named {
             return bad(format!("--set {kv}: {}", e.reason));
         }
     }

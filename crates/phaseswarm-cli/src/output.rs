@@ -44,18 +44,25 @@ impl AtomicFile {
     /// Flush and rename into place.
     pub fn commit(mut self) -> Result<()> {
         let w = self.writer.take().expect("not committed");
-        let file = w
+        let result = w
             .into_inner()
             .map_err(|e| e.into_error())
-            .with_context(|| format!("cannot write {}", self.tmp.display()))?;
-        file.sync_all().ok();
-        fs::rename(&self.tmp, &self.dest).with_context(|| {
-            format!(
-                "cannot rename {} to {}",
-                self.tmp.display(),
-                self.dest.display()
-            )
-        })
+            .with_context(|| format!("cannot write {}", self.tmp.display()))
+            .and_then(|file| {
+                file.sync_all().ok();
+                fs::rename(&self.tmp, &self.dest).with_context(|| {
+                    format!(
+                        "cannot rename {} to {}",
+                        self.tmp.display(),
+                        self.dest.display()
+                    )
+                })
+            });
+        if result.is_err() {
+            // Never leave the temporary behind.
+            let _ = fs::remove_file(&self.tmp);
+        }
+        result
     }
 }
 
@@ -182,13 +189,23 @@ pub const SERIES_HEADER: &str =
 /// Header of `trajectories.csv`.
 pub const TRAJECTORY_HEADER: &str = "t,robot,role,x,y,vx,vy,phase,ux,uy,qp";
 
-/// Format a float for CSV: shortest round-trip form; `inf`/`NaN` as empty cells.
-fn num(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v}")
-    } else {
-        String::new()
+/// A float for CSV: shortest round-trip form; `inf`/`NaN` as empty cells. Formats in place
+/// (no allocation) when used with `write!`.
+struct Num(f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.0.is_finite() {
+            write!(f, "{}", self.0)
+        } else {
+            Ok(())
+        }
     }
+}
+
+/// [`Num`] as a string.
+fn num(v: f64) -> String {
+    Num(v).to_string()
 }
 
 /// One `series.csv` line (without newline).
@@ -248,16 +265,16 @@ impl RunWriter {
             writeln!(
                 w,
                 "{},{},{},{},{},{},{},{},{},{},{}",
-                num(f.t),
+                Num(f.t),
                 i,
                 role.name(),
-                num(r.position.x),
-                num(r.position.y),
-                num(r.velocity.x),
-                num(r.velocity.y),
-                num(r.phase),
-                num(r.input.x),
-                num(r.input.y),
+                Num(r.position.x),
+                Num(r.position.y),
+                Num(r.velocity.x),
+                Num(r.velocity.y),
+                Num(r.phase),
+                Num(r.input.x),
+                Num(r.input.y),
                 r.qp.name()
             )?;
         }
@@ -323,6 +340,13 @@ pub fn run_to_dir(
         .context("cannot start the thread pool")?;
     fs::create_dir_all(dir)
         .with_context(|| format!("cannot create output directory {}", dir.display()))?;
+    // summary.json is written last: until then a directory being (re)written has none, so a run
+    // directory with a summary is always complete.
+    let summary_path = dir.join("summary.json");
+    if summary_path.is_file() {
+        fs::remove_file(&summary_path)
+            .with_context(|| format!("cannot replace {}", summary_path.display()))?;
+    }
     let mut writer = RunWriter::new(dir, sel, keep_frames)?;
     let t0 = std::time::Instant::now();
     let metrics = sim.run(&mut writer);

@@ -345,9 +345,9 @@ fn report(
     let _ = writeln!(w, "Rates with 95% Wilson intervals.\n");
     let _ = writeln!(
         w,
-        "| method | success (centre reaches target) | stall (5 s below 0.01 m/s outside target) | runs below r_s | min pair distance over runs | min clearance over runs | median success time | relaxed QPs |"
+        "| method | success (centre reaches target) | deadlock (stalled, never reached the target) | ever stalled (5 s below 0.01 m/s outside target) | runs below r_s | min pair distance over runs | min clearance over runs | median success time | relaxed QPs |"
     );
-    let _ = writeln!(w, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(w, "|---|---|---|---|---|---|---|---|---|");
     let stats: Vec<(Method, SeedStats)> = METHODS
         .iter()
         .map(|&m| (m, seed_stats(done, m, r_s)))
@@ -355,8 +355,9 @@ fn report(
     for (m, s) in &stats {
         let _ = writeln!(
             w,
-            "| {m} | {} | {} | {} | {:.4} m | {:.4} m | {} | {} |",
+            "| {m} | {} | {} | {} | {} | {:.4} m | {:.4} m | {} | {} |",
             s.success,
+            s.deadlock,
             s.stall,
             s.below_rs,
             s.min_pair,
@@ -414,10 +415,11 @@ fn report(
     let _ = writeln!(
         w,
         "3. **With CBF and no phase shift, followers encircle the leader and the swarm deadlocks (Figs. 7, 9a).** {} \
-         On the exact scene `cbf` {}; over the seeds it stalls in {} and reaches the target in {}.\n",
+         On the exact scene `cbf` {}; over the seeds it deadlocks (stalls and never reaches the target) in {} \
+         and reaches the target in {}.\n",
         verdict(deadlock, cs.deadlock.k, cs.n),
         describe(c),
-        cs.stall,
+        cs.deadlock,
         cs.success
     );
     // Claim 4.
@@ -426,11 +428,11 @@ fn report(
     let _ = writeln!(
         w,
         "4. **With the phase shift (Eq. 16), the swarm passes and its centre reaches the target (Figs. 8, 9b).** {} \
-         On the exact scene `cbf-cos` {}; over the seeds it reaches the target in {} and stalls in {}.\n",
+         On the exact scene `cbf-cos` {}; over the seeds it reaches the target in {} and deadlocks in {}.\n",
         verdict(cc.success_time.is_some(), ccs.success.k, ccs.n),
         describe(cc),
         ccs.success,
-        ccs.stall
+        ccs.deadlock
     );
     let _ = writeln!(
         w,

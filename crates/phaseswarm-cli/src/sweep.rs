@@ -137,7 +137,11 @@ fn warn_rejected(plan: &plan::Plan, label: &str) {
 
 /// Write `summary.csv`, the plots and (when asked) the Parquet files of a complete sweep
 /// directory, all from its `runs.csv`.
-fn finish_outputs(plan: &plan::Plan, dir: &Path, parquet: bool) -> Result<Vec<summary::ConfigStats>> {
+fn finish_outputs(
+    plan: &plan::Plan,
+    dir: &Path,
+    parquet: bool,
+) -> Result<Vec<summary::ConfigStats>> {
     let existing = exec::read_runs(&dir.join(exec::RUNS), plan, Shard::ALL)?;
     let stats = summary::summarize(plan, existing.rows.values().map(|(_, r)| r));
     crate::output::write_atomic(
@@ -160,7 +164,16 @@ fn finish_outputs(plan: &plan::Plan, dir: &Path, parquet: bool) -> Result<Vec<su
 fn print_summary(plan: &plan::Plan, stats: &[summary::ConfigStats]) {
     for s in stats {
         let c = &plan.configs[s.config];
-        let mut line = format!("  [{}] {}: success {}", s.config, plan.describe(c), s.success);
+        let mut line = if s.success.n == 0 {
+            format!("  [{}] {}: no run could start", s.config, plan.describe(c))
+        } else {
+            format!(
+                "  [{}] {}: success {}",
+                s.config,
+                plan.describe(c),
+                s.success
+            )
+        };
         if s.stall.n > 0 {
             line.push_str(&format!(", stall {}", s.stall));
         }

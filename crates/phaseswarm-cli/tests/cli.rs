@@ -1235,7 +1235,7 @@ fn reproduce_rejects_a_negative_jitter() {
 
 fn reproduce_with_an_impossible_jitter_leaves_no_output() {
     let tmp = TempDir::new().unwrap();
-    for jitter in ["0.3", "5"] {
+    for jitter in ["1000", "5000"] {
         let out = tmp.path().join(format!("repro-{jitter}"));
         bad(
             tmp.path(),

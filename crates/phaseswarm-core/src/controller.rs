@@ -1,6 +1,6 @@
 //! One robot's decision: a pure function of its own state, its observation and the parameters.
 //!
-//! This is the API a real robot would run: fill an [`Observation`](crate::sense::Observation)
+//! This is the API a real robot would run: fill an [`crate::sense::Observation`]
 //! from its sensors, call [`Controller::decide`], apply `input` for one control period and
 //! advance its phase by `Tc · phase_rate`.
 

@@ -7,16 +7,19 @@
 //! (Eq. 8, 10, 16), and a per-robot QP that keeps the nominal input (Eq. 14) inside CBF
 //! half-planes (Eq. 11–13, 15).
 //!
-//! Pure and deterministic: no files, no plotting, no threads of its own.
+//! Pure and deterministic: no files, no plotting. Its only threads are the optional rayon pool
+//! of [`sim::Simulation::set_threads`], whose results are bit-identical to one thread.
+//! Bit-exactness across machines assumes the same platform maths library (`exp`, `atan2`).
 //!
-//! The step, as data flows ([`sim::Simulation::step`]):
+//! The step, as data flows ([`sim::Simulation::decide`], [`sim::Simulation::measure`],
+//! [`sim::Simulation::apply`]; [`sim::Simulation::run`] loops them):
 //! 1. **sense** ([`sense`]) — each robot's [`sense::Observation`]: neighbours within r_v
 //!    (relative position and velocity, observed phase, role) and obstacle surface points;
-//! 2. **decide** ([`controller::decide`]) — phase rate (Eq. 8), nominal input (Eq. 2 or 14),
-//!    CBF half-planes (Eq. 13 and the obstacle CBF), QP (Eq. 15); a function of the
-//!    observation only;
-//! 3. **apply** ([`dynamics`]) — integrate every robot from the same snapshot;
-//! 4. **measure** ([`metrics`]).
+//! 2. **decide** ([`controller::Controller::decide`]) — phase rate (Eq. 8), nominal input
+//!    (Eq. 2 or 14), CBF half-planes (Eq. 13 and the obstacle CBF), QP (Eq. 15); a function of
+//!    the observation only;
+//! 3. **measure** ([`metrics`]) — swarm measures of the state the robots decided on;
+//! 4. **apply** ([`dynamics`]) — integrate every robot from the same snapshot.
 
 pub mod geometry;
 pub mod obstacles;

@@ -9,18 +9,27 @@ use crate::geometry::Vec2;
 use crate::obstacles::Obstacle;
 
 /// Uniform grid over robot positions.
+///
+/// Cells have side `min_cell` whatever the spread of the swarm. When the swarm's bounding box
+/// holds at most about 4 cells per robot the cells are stored densely (a row of three cells is
+/// one contiguous range); otherwise — a swarm with far-away outliers — a cell `(cx, cy)` is
+/// hashed into one of `2^k ≥ 2N` buckets, so memory stays O(N) and a query stays cheap. Either
+/// way a counting sort groups robots by slot; robots of other cells that share a hash bucket are
+/// extra candidates, removed by the caller's distance test.
 #[derive(Debug, Clone, Default)]
 pub struct NeighborGrid {
-    origin: Vec2,
     inv_cell: f64,
-    cols: usize,
-    rows: usize,
-    /// `cell_start[c]..cell_start[c + 1]` indexes `sorted` for cell `c`.
-    cell_start: Vec<u32>,
-    /// Robot indices grouped by cell.
+    /// Dense layout: lowest cell coordinates (in cell units), columns and rows; `None` when
+    /// hashed.
+    dense: Option<(f64, f64, usize, usize)>,
+    /// Hash mask (buckets − 1) in the hashed layout.
+    mask: usize,
+    /// `slot_start[s]..slot_start[s + 1]` indexes `sorted` for slot `s`.
+    slot_start: Vec<u32>,
+    /// Robot indices grouped by slot (by index within a slot).
     sorted: Vec<u32>,
-    /// Cell of each robot.
-    robot_cell: Vec<u32>,
+    /// Slot of each robot.
+    robot_slot: Vec<u32>,
 }
 
 impl NeighborGrid {
@@ -29,95 +38,147 @@ impl NeighborGrid {
         Self::default()
     }
 
-    /// Rebuild over `positions` with cells of side at least `min_cell` (the query radius).
-    ///
-    /// The cell side grows above `min_cell` only when the swarm is so spread out that the grid
-    /// would have more than about 4 cells per robot. Non-finite positions go to cell 0.
+    #[inline]
+    fn cell(&self, p: Vec2) -> (i64, i64) {
+        (
+            floor_i64(p.x * self.inv_cell),
+            floor_i64(p.y * self.inv_cell),
+        )
+    }
+
+    #[inline]
+    fn hashed(&self, cx: i64, cy: i64) -> usize {
+        let h = (cx as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            ^ (cy as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
+        ((h ^ (h >> 29)) as usize) & self.mask
+    }
+
+    /// The dense cell (column, row) of a point, clamped to the box.
+    #[inline]
+    fn dense_cell(
+        p: Vec2,
+        inv_cell: f64,
+        (x0, y0, cols, rows): (f64, f64, usize, usize),
+    ) -> (usize, usize) {
+        let c = ((p.x * inv_cell - x0).max(0.0) as usize).min(cols - 1);
+        let r = ((p.y * inv_cell - y0).max(0.0) as usize).min(rows - 1);
+        (c, r)
+    }
+
+    #[inline]
+    fn slot_of(&self, p: Vec2) -> usize {
+        match self.dense {
+            Some(d) => {
+                let (c, r) = Self::dense_cell(p, self.inv_cell, d);
+                r * d.2 + c
+            }
+            None => {
+                let (cx, cy) = self.cell(p);
+                self.hashed(cx, cy)
+            }
+        }
+    }
+
+    /// Rebuild over `positions` with cells of side `min_cell` (the query radius, > 0).
     pub fn rebuild(&mut self, positions: &[Vec2], min_cell: f64) {
         let n = positions.len();
         assert!(n < u32::MAX as usize, "too many robots for the grid");
-        let (mut lo, mut hi) = (
-            Vec2::new(f64::INFINITY, f64::INFINITY),
-            Vec2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
-        );
-        for p in positions.iter().filter(|p| p.is_finite()) {
-            lo = Vec2::new(lo.x.min(p.x), lo.y.min(p.y));
-            hi = Vec2::new(hi.x.max(p.x), hi.y.max(p.y));
-        }
-        if !lo.is_finite() {
-            (lo, hi) = (Vec2::ZERO, Vec2::ZERO);
-        }
-        let (w, h) = (hi.x - lo.x, hi.y - lo.y);
-        let max_cells = 4.0 * n as f64 + 16.0;
-        let mut cell = min_cell;
-        if (w / cell + 1.0) * (h / cell + 1.0) > max_cells {
-            cell = cell.max(((w + cell) * (h + cell) / max_cells).sqrt());
-            while (w / cell + 1.0) * (h / cell + 1.0) > max_cells {
-                cell *= 1.25;
-            }
-        }
-        self.origin = lo;
-        self.inv_cell = 1.0 / cell;
-        self.cols = (w * self.inv_cell) as usize + 1;
-        self.rows = (h * self.inv_cell) as usize + 1;
-        let cells = self.cols * self.rows;
-        self.cell_start.clear();
-        self.cell_start.resize(cells + 1, 0);
-        self.robot_cell.clear();
+        // A hair above the radius, so rounding never puts two robots exactly r apart two cells
+        // apart.
+        self.inv_cell = 1.0 / (min_cell * (1.0 + 1e-9));
+        let (mut lo, mut hi) = ((i64::MAX, i64::MAX), (i64::MIN, i64::MIN));
         for p in positions {
-            let c = self.cell_of(*p).unwrap_or(0) as u32;
-            self.robot_cell.push(c);
-            self.cell_start[c as usize + 1] += 1;
+            let (cx, cy) = self.cell(*p);
+            lo = (lo.0.min(cx), lo.1.min(cy));
+            hi = (hi.0.max(cx), hi.1.max(cy));
         }
-        for c in 0..cells {
-            self.cell_start[c + 1] += self.cell_start[c];
+        let (cols, rows) = if n == 0 {
+            (1, 1)
+        } else {
+            ((hi.0 - lo.0) as u64 + 1, (hi.1 - lo.1) as u64 + 1)
+        };
+        let slots = if cols.saturating_mul(rows) <= 4 * n as u64 + 16 {
+            self.dense = Some((lo.0 as f64, lo.1 as f64, cols as usize, rows as usize));
+            (cols * rows) as usize
+        } else {
+            self.dense = None;
+            let buckets = (2 * n).next_power_of_two().max(16);
+            self.mask = buckets - 1;
+            buckets
+        };
+        self.slot_start.clear();
+        self.slot_start.resize(slots + 1, 0);
+        self.robot_slot.clear();
+        for p in positions {
+            let s = self.slot_of(*p) as u32;
+            self.robot_slot.push(s);
+            self.slot_start[s as usize + 1] += 1;
+        }
+        for s in 0..slots {
+            self.slot_start[s + 1] += self.slot_start[s];
         }
         self.sorted.clear();
         self.sorted.resize(n, 0);
-        // Scatter, using cell_start[c] as a cursor, then shift the starts back.
-        for (i, &c) in self.robot_cell.iter().enumerate() {
-            let slot = &mut self.cell_start[c as usize];
-            self.sorted[*slot as usize] = i as u32;
-            *slot += 1;
+        // Scatter, using slot_start[s] as a cursor, then shift the starts back.
+        for (i, &s) in self.robot_slot.iter().enumerate() {
+            let cursor = &mut self.slot_start[s as usize];
+            self.sorted[*cursor as usize] = i as u32;
+            *cursor += 1;
         }
-        for c in (1..=cells).rev() {
-            self.cell_start[c] = self.cell_start[c - 1];
+        for s in (1..=slots).rev() {
+            self.slot_start[s] = self.slot_start[s - 1];
         }
-        self.cell_start[0] = 0;
+        self.slot_start[0] = 0;
     }
 
-    #[inline]
-    fn cell_coords(&self, p: Vec2) -> Option<(usize, usize)> {
-        if !p.is_finite() {
-            return None;
-        }
-        let cx = ((p.x - self.origin.x) * self.inv_cell).max(0.0) as usize;
-        let cy = ((p.y - self.origin.y) * self.inv_cell).max(0.0) as usize;
-        Some((cx.min(self.cols - 1), cy.min(self.rows - 1)))
-    }
-
-    #[inline]
-    fn cell_of(&self, p: Vec2) -> Option<usize> {
-        self.cell_coords(p).map(|(cx, cy)| cy * self.cols + cx)
-    }
-
-    /// Call `f` with every robot in the 3 × 3 cells around `x`: a superset of the robots within
-    /// the grid's cell side of `x` (in cell order, not index order).
-    #[inline]
+    /// Call `f` with every robot in the 3 × 3 cells around `x` (and any robot sharing their
+    /// hash buckets): a superset of the robots within the cell side of `x`, each once.
+    #[inline(always)]
     pub fn for_each_candidate(&self, x: Vec2, mut f: impl FnMut(usize)) {
-        let Some((cx, cy)) = self.cell_coords(x) else {
+        if self.slot_start.len() < 2 {
             return;
-        };
-        let (x0, x1) = (cx.saturating_sub(1), (cx + 1).min(self.cols - 1));
-        let (y0, y1) = (cy.saturating_sub(1), (cy + 1).min(self.rows - 1));
-        for row in y0..=y1 {
-            let base = row * self.cols;
-            let (a, b) = (
-                self.cell_start[base + x0] as usize,
-                self.cell_start[base + x1 + 1] as usize,
-            );
-            for &j in &self.sorted[a..b] {
-                f(j as usize);
+        }
+        match self.dense {
+            Some(d @ (x0, y0, cols, rows)) => {
+                // Robots sit inside the box; clamp the 3 × 3 block to it (a query far outside
+                // the box touches only edge cells, whose robots the distance test removes).
+                let fx = x.x * self.inv_cell - x0;
+                let fy = x.y * self.inv_cell - y0;
+                if !(fx >= -1.0 && fy >= -1.0 && fx < cols as f64 + 1.0 && fy < rows as f64 + 1.0) {
+                    return;
+                }
+                let (cx, cy) = Self::dense_cell(x, self.inv_cell, d);
+                let (lx, hx) = (cx.saturating_sub(1), (cx + 1).min(cols - 1));
+                let (ly, hy) = (cy.saturating_sub(1), (cy + 1).min(rows - 1));
+                for r in ly..=hy {
+                    let base = r * cols;
+                    let (a, b) = (
+                        self.slot_start[base + lx] as usize,
+                        self.slot_start[base + hx + 1] as usize,
+                    );
+                    for &j in &self.sorted[a..b] {
+                        f(j as usize);
+                    }
+                }
+            }
+            None => {
+                let (cx, cy) = self.cell(x);
+                let mut seen = [usize::MAX; 9];
+                let mut count = 0;
+                for dy in -1..=1i64 {
+                    for dx in -1..=1i64 {
+                        let b = self.hashed(cx.saturating_add(dx), cy.saturating_add(dy));
+                        if seen[..count].contains(&b) {
+                            continue;
+                        }
+                        seen[count] = b;
+                        count += 1;
+                        let (s, e) = (self.slot_start[b] as usize, self.slot_start[b + 1] as usize);
+                        for &j in &self.sorted[s..e] {
+                            f(j as usize);
+                        }
+                    }
+                }
             }
         }
     }
@@ -136,8 +197,16 @@ impl NeighborGrid {
 
     /// Heap bytes held by the grid's buffers.
     pub fn heap_bytes(&self) -> usize {
-        4 * (self.cell_start.capacity() + self.sorted.capacity() + self.robot_cell.capacity())
+        4 * (self.slot_start.capacity() + self.sorted.capacity() + self.robot_slot.capacity())
     }
+}
+
+/// `⌊v⌋` as an integer, without a libm call; `as` saturates (and maps NaN to 0), so any
+/// position has a cell.
+#[inline]
+fn floor_i64(v: f64) -> i64 {
+    let t = v as i64;
+    if (t as f64) > v { t - 1 } else { t }
 }
 
 /// Reference: robots `j ≠ i` with `‖x_j − x_i‖ ≤ r`, by brute force, sorted by index.
@@ -307,6 +376,25 @@ mod tests {
                 assert_eq!(a, b, "n={n} side={side} robot {i}");
             }
         }
+    }
+
+    /// Regression (review): one far-away robot used to inflate the grid's cells and make
+    /// queries O(N). Candidates per query must stay small whatever the outlier's distance.
+    #[test]
+    fn an_outlier_does_not_inflate_the_candidates() {
+        let mut pos: Vec<Vec2> = (0..10_000)
+            .map(|k| Vec2::new((k % 100) as f64, (k / 100) as f64))
+            .collect();
+        pos.push(Vec2::new(1e12, -1e12));
+        let mut grid = NeighborGrid::new();
+        grid.rebuild(&pos, 1.5);
+        let mut worst = 0;
+        for x in pos.iter().step_by(97) {
+            let mut c = 0;
+            grid.for_each_candidate(*x, |_| c += 1);
+            worst = worst.max(c);
+        }
+        assert!(worst <= 40, "{worst} candidates for one query");
     }
 
     #[test]

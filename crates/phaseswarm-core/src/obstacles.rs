@@ -124,11 +124,18 @@ impl Obstacle {
                 if area2 < 0.0 {
                     vertices.reverse();
                 }
+                let mut turning = 0.0;
                 for k in 0..n {
                     let (a, b, c) = (vertices[k], vertices[(k + 1) % n], vertices[(k + 2) % n]);
                     if (b - a).cross(c - b) <= 0.0 {
                         return Err(ObstacleError::NotConvex((k + 1) % n));
                     }
+                    turning += (b - a).cross(c - b).atan2((b - a).dot(c - b));
+                }
+                // Left turns everywhere is not enough: a pentagram turns left at every vertex
+                // but winds twice. A convex polygon turns exactly once.
+                if (turning - std::f64::consts::TAU).abs() > 1e-6 {
+                    return Err(ObstacleError::NotConvex(0));
                 }
                 Ok(Obstacle::Polygon { vertices })
             }

@@ -1,6 +1,6 @@
 //! Model parameters: Table 1 of the paper, plus the few values our reading adds.
 //!
-//! One source of truth: the [`params!`] table below declares each parameter once, with its
+//! One source of truth: the `params!` table below declares each parameter once, with its
 //! symbol (the name used in scenario files and `--set name=value`), unit, the equation it enters,
 //! its default and the range it must lie in. [`ModelParams::validate`] checks the ranges,
 //! [`ModelParams::set`] sets one by name, and [`ModelParams::INFO`] lists them all.

@@ -11,6 +11,11 @@ use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 
+/// The longest run accepted, in control periods.
+pub const MAX_STEPS: u64 = 1_000_000_000;
+/// The largest swarm accepted.
+pub const MAX_ROBOTS: usize = 100_000_000;
+
 /// Which controller every robot runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -259,6 +264,43 @@ impl Scenario {
             ));
         }
         positive("duration", self.duration)?;
+        let steps = self.duration / self.params.control_period;
+        if steps > MAX_STEPS as f64 {
+            return Err(ValidationError::new(
+                "duration",
+                format!(
+                    "{} s is {steps:.3e} control periods; at most {MAX_STEPS} are allowed",
+                    self.duration
+                ),
+            ));
+        }
+        if self.robots.len() > MAX_ROBOTS {
+            return Err(ValidationError::new(
+                "robots",
+                format!(
+                    "{} robots; at most {MAX_ROBOTS} are supported",
+                    self.robots.len()
+                ),
+            ));
+        }
+        let gamma_tc = self.params.gamma * self.params.control_period;
+        if gamma_tc >= 1.0 {
+            return Err(ValidationError::new(
+                "params.gamma",
+                format!(
+                    "gamma · tc = {gamma_tc} must be below 1: the CBF is imposed once per control period, and a larger step overshoots the barrier"
+                ),
+            ));
+        }
+        let euler = self.params.damping_rate() * self.params.control_period;
+        if self.integrator == Integrator::Euler && euler >= 2.0 {
+            return Err(ValidationError::new(
+                "integrator",
+                format!(
+                    "forward Euler is unstable with k_d · tc / m = {euler} ≥ 2; use \"zoh\" or a smaller tc"
+                ),
+            ));
+        }
         if self.steps() == 0 {
             return Err(ValidationError::new(
                 "duration",
@@ -314,10 +356,12 @@ impl Scenario {
     }
 
     /// Replace the start positions by a seeded jitter of them: each coordinate moves by a
-    /// uniform draw in `[−amplitude, amplitude]`, and the whole set is drawn again while any pair
-    /// is closer than `r_s + 0.02` or any robot is closer than `r_so + 0.02` to an obstacle.
+    /// uniform draw in `[−amplitude, amplitude]`; while any pair is closer than `r_s + 0.02`,
+    /// or a robot is closer than `r_so + 0.02` to an obstacle or outside the field, the
+    /// offending robots (the later robot of a close pair) are drawn again. A layout valid at the
+    /// first draw is kept as drawn; redrawing only offenders keeps large swarms tractable.
     /// Deterministic in `seed`. Fails (as a validation error on `robots.jitter`) after 10,000
-    /// rejected draws.
+    /// rounds of redrawing.
     pub fn jittered(&self, amplitude: f64, seed: u64) -> Result<Scenario, ValidationError> {
         if !(amplitude.is_finite() && amplitude >= 0.0) {
             return Err(ValidationError::new(
@@ -334,25 +378,46 @@ impl Scenario {
         let min_pair = p.safety_distance + 0.02;
         let min_obs = p.obstacle_safety_distance + 0.02;
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6a69_7474_6572_0001);
+        for (x, base) in out.robots.iter_mut().zip(&self.robots) {
+            *x = *base + Vec2::new(uniform(&mut rng, amplitude), uniform(&mut rng, amplitude));
+        }
+        let (lo, hi) = self.field;
+        let placed_ok = |x: &Vec2| {
+            x.x > lo.x
+                && x.x < hi.x
+                && x.y > lo.y
+                && x.y < hi.y
+                && self
+                    .obstacles
+                    .iter()
+                    .all(|o| o.nearest(*x).distance >= min_obs)
+        };
+        let mut grid = crate::neighbors::NeighborGrid::new();
+        let mut bad = vec![false; out.robots.len()];
         for _attempt in 0..10_000 {
-            for (x, base) in out.robots.iter_mut().zip(&self.robots) {
-                *x = *base + Vec2::new(uniform(&mut rng, amplitude), uniform(&mut rng, amplitude));
+            // A robot is redrawn when it is misplaced, or is the later robot of a close pair.
+            grid.rebuild(&out.robots, min_pair);
+            let mut any = false;
+            for (i, x) in out.robots.iter().enumerate() {
+                bad[i] = !placed_ok(x);
+                any |= bad[i];
             }
-            let pairs_ok =
-                crate::neighbors::first_pair_closer_than(&out.robots, min_pair).is_none();
-            let (lo, hi) = self.field;
-            let obs_ok = out.robots.iter().all(|x| {
-                x.x > lo.x
-                    && x.x < hi.x
-                    && x.y > lo.y
-                    && x.y < hi.y
-                    && self
-                        .obstacles
-                        .iter()
-                        .all(|o| o.nearest(*x).distance >= min_obs)
-            });
-            if pairs_ok && obs_ok {
+            for (i, x) in out.robots.iter().enumerate() {
+                grid.for_each_candidate(*x, |j| {
+                    if j > i && out.robots[j].distance(*x) < min_pair {
+                        bad[j] = true;
+                        any = true;
+                    }
+                });
+            }
+            if !any {
                 return Ok(out);
+            }
+            for (k, base) in self.robots.iter().enumerate() {
+                if bad[k] {
+                    out.robots[k] = *base
+                        + Vec2::new(uniform(&mut rng, amplitude), uniform(&mut rng, amplitude));
+                }
             }
         }
         Err(ValidationError::new(
@@ -615,7 +680,11 @@ mod tests {
             assert!((x.x - x0.x).abs() <= 0.1 && (x.y - x0.y).abs() <= 0.1);
         }
         a.validate().unwrap();
-        let e = s.jittered(5.0, 1).unwrap_err();
+        // Offending robots are redrawn, so even a large jitter finds a layout...
+        let wide = s.jittered(3.0, 1).unwrap();
+        wide.validate().unwrap();
+        // ...but not when a robot can hardly ever land in the field.
+        let e = s.jittered(1000.0, 1).unwrap_err();
         assert_eq!(e.key, "robots.jitter");
     }
 

@@ -41,6 +41,12 @@ fn ten_thousand_robots_keep_the_safety_distance() {
         "{:?}",
         m.min_pair_distance
     );
+    // Not vacuous: robots are pushed to within 1 cm of r_s, so the CBF is what holds them.
+    assert!(
+        m.min_pair_distance.value < r_s + 0.01,
+        "{:?}",
+        m.min_pair_distance
+    );
     assert!(m.min_obstacle_clearance.value >= s.params.obstacle_safety_distance - 1e-6);
     let mean = sim.mean_neighbors();
     assert!((6.0..=9.0).contains(&mean), "mean neighbours {mean}");

@@ -605,6 +605,16 @@ impl Reader<'_> {
         };
         let v = self.required(&t, "count", "the number of robots (>= 1)")?;
         let count = at_least_one(self, "robots.lattice.count", v)?;
+        if count > phaseswarm_core::scenario::MAX_ROBOTS {
+            return Err(self.err(
+                "robots.lattice.count",
+                &v.span(),
+                format!(
+                    "{count} robots; at most {} are supported",
+                    phaseswarm_core::scenario::MAX_ROBOTS
+                ),
+            ));
+        }
         let v = self.required(&t, "columns", "the number of robots per row (>= 1)")?;
         let columns = at_least_one(self, "robots.lattice.columns", v)?;
         let v = self.required(&t, "spacing", "the lattice spacing in m (> 0)")?;

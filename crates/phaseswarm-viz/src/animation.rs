@@ -197,9 +197,8 @@ impl Canvas {
             self.px[i..i + 3].copy_from_slice(&c);
             return;
         }
-        for k in 0..3 {
-            let p = f32::from(self.px[i + k]);
-            self.px[i + k] = (p + a * (f32::from(c[k]) - p)).round() as u8;
+        for (p, &q) in self.px[i..i + 3].iter_mut().zip(&c) {
+            *p = (f32::from(*p) + a * (f32::from(q) - f32::from(*p))).round() as u8;
         }
     }
 
@@ -310,23 +309,30 @@ impl Canvas {
             }
             return;
         };
-        // Position within the dash pattern, carried across the vertices.
-        let period = on + off;
-        let mut phase = 0.0;
+        if !(on > 0.0 && off > 0.0) {
+            return self.polyline(pts, w, c, None);
+        }
+        // The dash state, carried across the vertices: drawing or not, and the length left.
+        let (mut drawing, mut left) = (true, on);
         for p in pts.windows(2) {
             let (a, b) = (p[0], p[1]);
             let len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
             let at = |s: f64| (a.0 + (b.0 - a.0) * s / len, a.1 + (b.1 - a.1) * s / len);
             let mut s = 0.0;
             while s < len {
-                let in_on = phase < on;
-                let room = if in_on { on - phase } else { period - phase };
-                let e = (s + room).min(len);
-                if in_on {
+                let e = (s + left).min(len);
+                if e <= s {
+                    break;
+                }
+                if drawing {
                     self.segment(at(s), at(e), w, c);
                 }
-                phase = (phase + (e - s)) % period;
+                left -= e - s;
                 s = e;
+                if left <= 1e-6 {
+                    drawing = !drawing;
+                    left = if drawing { on } else { off };
+                }
             }
         }
     }
@@ -440,7 +446,8 @@ impl Text {
 
     /// Draw `s` with capitals centred on `y`; `anchor` 0 puts its left end at `x`, 0.5 its
     /// centre, 1 its right end.
-    fn draw(&self, cv: &mut Canvas, s: &str, size: f64, x: f64, y: f64, anchor: f64, c: Rgb) {
+    fn draw(&self, cv: &mut Canvas, s: &str, size: f64, at: (f64, f64), anchor: f64, c: Rgb) {
+        let (x, y) = at;
         let left = x - anchor * self.width(s, size);
         let (ix, iy) = (left.floor(), y.floor());
         self.raster(s, size, left - ix, y - iy, |px, py, cov| {
@@ -500,7 +507,8 @@ struct Layout {
 impl Layout {
     fn new(sc: &Scenario, size: (u32, u32)) -> Layout {
         let (w, h) = (size.0 as usize, size.1 as usize);
-        let u = (size.0 as f64 / 720.0).min(size.1 as f64 / 600.0);
+        // Never below 0.7, so text stays readable in small pictures (the field shrinks instead).
+        let u = (size.0 as f64 / 720.0).min(size.1 as f64 / 600.0).max(0.7);
         let (left, right, top, bottom) = (48.0 * u, 122.0 * u, 36.0 * u, 60.0 * u);
         let (lo, hi) = sc.field;
         let pad = 0.02 * (hi.x - lo.x).max(hi.y - lo.y);
@@ -523,7 +531,13 @@ impl Layout {
             fy1: fy0 + ph,
             wlo: Vec2::new(lo.x - pad, lo.y - pad),
             s,
-            bar: (bar_x, bar_y, bar_x + 14.0 * u, bar_y + bar_h),
+            // Whole pixels, so every row of the bar is one colour.
+            bar: (
+                bar_x.round(),
+                bar_y.round(),
+                (bar_x + 14.0 * u).round(),
+                (bar_y + bar_h).round(),
+            ),
         }
     }
 
@@ -714,7 +728,7 @@ impl<'a> Renderer<'a> {
             cv.segment((x, lay.fy1), (x, lay.fy1 + 4.0 * u), 1.0, TEXT);
             let label = format_tick(v, xd);
             self.text
-                .draw(cv, &label, tick, x, lay.fy1 + 12.0 * u, 0.5, TEXT);
+                .draw(cv, &label, tick, (x, lay.fy1 + 12.0 * u), 0.5, TEXT);
         }
         let (yt, yd) = nice_ticks(lo.y, hi.y, 8);
         for v in yt {
@@ -722,11 +736,11 @@ impl<'a> Renderer<'a> {
             cv.segment((lay.fx0 - 4.0 * u, y), (lay.fx0, y), 1.0, TEXT);
             let label = format_tick(v, yd);
             self.text
-                .draw(cv, &label, tick, lay.fx0 - 6.0 * u, y, 1.0, TEXT);
+                .draw(cv, &label, tick, (lay.fx0 - 6.0 * u, y), 1.0, TEXT);
         }
         let cx = 0.5 * (lay.fx0 + lay.fx1);
         self.text
-            .draw(cv, "x (m)", 11.0 * u, cx, lay.fy1 + 26.0 * u, 0.5, TEXT);
+            .draw(cv, "x (m)", 11.0 * u, (cx, lay.fy1 + 26.0 * u), 0.5, TEXT);
         self.text.draw_up(
             cv,
             "y (m)",
@@ -746,11 +760,13 @@ impl<'a> Renderer<'a> {
             let c = rgb(viridis(f));
             cv.fill_rect(bx0, y, bx1, (y + 1.0).min(by1), c, 1.0);
         }
+        // The outline on the pixels just outside the bar.
+        let (ox0, oy0, ox1, oy1) = (bx0 - 0.5, by0 - 0.5, bx1 + 0.5, by1 + 0.5);
         for (p, q) in [
-            ((bx0, by0), (bx1, by0)),
-            ((bx1, by0), (bx1, by1)),
-            ((bx1, by1), (bx0, by1)),
-            ((bx0, by1), (bx0, by0)),
+            ((ox0, oy0), (ox1, oy0)),
+            ((ox1, oy0), (ox1, oy1)),
+            ((ox1, oy1), (ox0, oy1)),
+            ((ox0, oy1), (ox0, oy0)),
         ] {
             cv.segment(p, q, 1.0, BLACK);
         }
@@ -762,7 +778,7 @@ impl<'a> Renderer<'a> {
             let label = format_tick(v, dec);
             label_w = label_w.max(self.text.width(&label, tick));
             self.text
-                .draw(cv, &label, tick, bx1 + 6.0 * u, y, 0.0, TEXT);
+                .draw(cv, &label, tick, (bx1 + 6.0 * u, y), 0.0, TEXT);
         }
         self.text.draw_up(
             cv,
@@ -773,10 +789,17 @@ impl<'a> Renderer<'a> {
             TEXT,
         );
 
-        // Title.
-        if !title.is_empty() {
+        // Title, in the room the time label leaves (smaller, or left out, if need be).
+        let last_t = self.frames.last().map_or(0.0, |f| f.t);
+        let time_w = self.text.width(&time_label(last_t, self.speed), 14.0 * u);
+        let room = lay.w as f64 - time_w - 30.0 * u;
+        let mut size = 14.0 * u;
+        while size > 7.0 && self.text.width(title, size) > room {
+            size -= 0.5;
+        }
+        if !title.is_empty() && self.text.width(title, size) <= room {
             self.text
-                .draw(cv, title, 14.0 * u, 10.0 * u, 18.0 * u, 0.0, TEXT);
+                .draw(cv, title, size, (10.0 * u, 18.0 * u), 0.0, TEXT);
         }
 
         // Legend along the bottom.
@@ -801,6 +824,9 @@ impl<'a> Renderer<'a> {
         };
         while total(size) > lay.w as f64 - 8.0 && size > 7.0 {
             size -= 0.5;
+        }
+        if total(size) > lay.w as f64 {
+            return; // No room for a legend.
         }
         let mut x = 0.5 * (lay.w as f64 - total(size));
         let r = 6.0 * u;
@@ -833,7 +859,8 @@ impl<'a> Renderer<'a> {
                     cv.disc(c.0, c.1, 2.5 * u, WHITE, BLACK, 1.0);
                 }
             }
-            self.text.draw(cv, l, size, x + sample + gap, y, 0.0, TEXT);
+            self.text
+                .draw(cv, l, size, (x + sample + gap, y), 0.0, TEXT);
             x += sample + gap + self.text.width(l, size) + spacing;
         }
     }
@@ -934,7 +961,7 @@ impl<'a> Renderer<'a> {
             LEADER_RING,
             1.0,
         );
-        let dot = (0.25 * self.disc).clamp(2.0, 4.0 * u);
+        let dot = (0.25 * self.disc).min(4.0 * u).max(2.0);
         for (i, &r) in relaxed.iter().enumerate() {
             if r {
                 let (x, y) = self.lay.px(pos(i));
@@ -942,18 +969,26 @@ impl<'a> Renderer<'a> {
             }
         }
 
-        let label = format!("t = {t:.1} s   ({}× real time)", fmt_speed(self.speed));
+        // A still has no speed-up to show.
+        let label = if slot {
+            time_label(t, self.speed)
+        } else {
+            format!("t = {t:.1} s")
+        };
         self.text.draw(
             &mut self.out,
             &label,
             14.0 * u,
-            self.lay.w as f64 - 10.0 * u,
-            18.0 * u,
+            (self.lay.w as f64 - 10.0 * u, 18.0 * u),
             1.0,
             TEXT,
         );
         &self.out
     }
+}
+
+fn time_label(t: f64, speed: f64) -> String {
+    format!("t = {t:.1} s   ({}× real time)", fmt_speed(speed))
 }
 
 fn fmt_speed(s: f64) -> String {
@@ -1432,6 +1467,17 @@ mod tests {
         assert_eq!(q.colors[usize::from(w)], WHITE);
         let r = q.index(LEADER_RING);
         assert_eq!(q.colors[usize::from(r)], LEADER_RING);
+        // Every viridis colour maps to a close palette colour.
+        for k in 0..=100 {
+            let c = rgb(viridis(k as f64 / 100.0));
+            let i = q.index(c);
+            let p = q.colors[usize::from(i)];
+            let err: i32 = (0..3)
+                .map(|i| (i32::from(c[i]) - i32::from(p[i])).abs())
+                .max()
+                .unwrap();
+            assert!(err <= 6, "viridis({k}%) = {c:?} maps to {p:?}");
+        }
     }
 
     #[test]

@@ -295,7 +295,11 @@ impl Figure for RateFigure<'_> {
             draw_lines(root, cat, &label_style, (x, y + 16), 18)?;
         }
         let m = c.series.len();
-        let spread = if m > 1 { (0.6 / m as f64).min(0.18) } else { 0.0 };
+        let spread = if m > 1 {
+            (0.6 / m as f64).min(0.18)
+        } else {
+            0.0
+        };
         let cap = if m > 1 { 0.35 * spread } else { 0.06 };
         for (j, s) in c.series.iter().enumerate() {
             let color = PALETTE[j % PALETTE.len()];
@@ -334,12 +338,13 @@ impl Figure for RateFigure<'_> {
                 ])?;
                 chart.draw_series(std::iter::once(Circle::new((x, r.rate), 6, color.filled())))?;
                 if m == 1 {
-                    let (px, py) = chart.backend_coord(&(x, r.rate));
+                    let (_, py) = chart.backend_coord(&(x, r.rate));
+                    let (px, _) = chart.backend_coord(&(x + cap, r.rate));
                     root.draw_text(
                         &format!("{}%", percent(r.rate)),
                         &TextStyle::from((FONT_FAMILY, 15).into_font())
                             .pos(Pos::new(HPos::Left, VPos::Center)),
-                        (px + 12, py),
+                        (px + 6, py),
                     )?;
                 }
             }
@@ -351,11 +356,14 @@ impl Figure for RateFigure<'_> {
             let widths: Vec<i32> = c
                 .series
                 .iter()
-                .map(|s| root.estimate_text_size(&s.label, &style).map(|(w, _)| w as i32))
+                .map(|s| {
+                    root.estimate_text_size(&s.label, &style)
+                        .map(|(w, _)| w as i32)
+                })
                 .collect::<Result<_, _>>()?;
             let total: i32 = widths.iter().map(|w| 24 + w).sum::<i32>() + 30 * (m as i32 - 1);
             let mut x = (w as i32 - total).max(0) / 2;
-            let y = h as i32 - legend_h as i32 / 2;
+            let y = h as i32 - legend_h / 2;
             for (j, (s, tw)) in c.series.iter().zip(&widths).enumerate() {
                 let color = PALETTE[j % PALETTE.len()];
                 root.draw(&Circle::new((x + 8, y), 6, color.filled()))?;
@@ -487,7 +495,10 @@ impl Figure for HeatFigure<'_> {
                 viridis(u0 + 0.5 / steps as f64).filled(),
             ))?;
         }
-        bar.draw(&Rectangle::new([(x0, top), (x1, bottom)], BLACK.stroke_width(1)))?;
+        bar.draw(&Rectangle::new(
+            [(x0, top), (x1, bottom)],
+            BLACK.stroke_width(1),
+        ))?;
         for k in 0..=4 {
             let u = k as f64 / 4.0;
             let y = bottom - ((bottom - top) as f64 * u) as i32;

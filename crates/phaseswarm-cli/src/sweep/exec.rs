@@ -138,7 +138,8 @@ pub struct Existing {
 /// Read `path` (a `runs.csv` written for `plan`). Records must be complete, belong to `shard`
 /// and not repeat; a last line without its newline is reported as `partial_tail`.
 pub fn read_runs(path: &Path, plan: &Plan, shard: Shard) -> Result<Existing> {
-    let text = fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text =
+        fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
     let header = plan.runs_header();
     let mut lines = text.split_inclusive('\n');
     match lines.next() {
@@ -219,9 +220,12 @@ pub fn prepare_dir(dir: &Path, plan: &Plan, shard: Shard) -> Result<bool> {
         true
     } else {
         if dir.exists() {
-            let mut entries = fs::read_dir(dir)
-                .with_context(|| format!("cannot read directory {}", dir.display()))?;
-            if !dir.is_dir() || entries.next().is_some() {
+            let nonempty = !dir.is_dir()
+                || fs::read_dir(dir)
+                    .with_context(|| format!("cannot read directory {}", dir.display()))?
+                    .next()
+                    .is_some();
+            if nonempty {
                 bail!(bad(format!(
                     "{} exists and is not a sweep's output directory (no {RESOLVED}); choose another --out",
                     dir.display()
@@ -401,17 +405,37 @@ impl Progress {
     /// A display of `total` runs of which `done` are already done.
     pub fn new(label: &str, total: u64, done: u64) -> Progress {
         let bar = std::io::stderr().is_terminal().then(|| {
-            let bar = ProgressBar::new(total);
+            // Rate and ETA over this session's runs (the runs found done do not count).
+            let rate = move |s: &indicatif::ProgressState| {
+                s.pos().saturating_sub(done) as f64 / s.elapsed().as_secs_f64().max(1e-9)
+            };
+            let bar = ProgressBar::new(total).with_position(done);
             bar.set_style(
                 ProgressStyle::with_template(
-                    "{prefix} [{bar:40}] {pos}/{len} runs, {per_sec}, ETA {eta}",
+                    "{prefix} [{bar:40}] {pos}/{len} runs, {rate}, ETA {left}",
                 )
                 .expect("valid template")
+                .with_key(
+                    "rate",
+                    move |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                        let _ = write!(w, "{:.1} runs/s", rate(s));
+                    },
+                )
+                .with_key(
+                    "left",
+                    move |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                        let r = rate(s);
+                        let left = s.len().unwrap_or(0).saturating_sub(s.pos()) as f64;
+                        let _ = if r > 0.0 {
+                            write!(w, "{:.0} s", left / r)
+                        } else {
+                            write!(w, "?")
+                        };
+                    },
+                )
                 .progress_chars("=> "),
             );
             bar.set_prefix(label.to_string());
-            bar.set_position(done);
-            bar.reset_eta();
             bar
         });
         Progress {
@@ -491,7 +515,8 @@ pub fn execute(plan: &Plan, dir: &Path, shard: Shard, jobs: usize, label: &str) 
         let e = read_runs(&runs_path, plan, shard)?;
         if e.partial_tail {
             // Cut the interrupted line off: its run is run again.
-            let keep: usize = header.len() + 1 + e.rows.values().map(|(l, _)| l.len()).sum::<usize>();
+            let keep: usize =
+                header.len() + 1 + e.rows.values().map(|(l, _)| l.len()).sum::<usize>();
             let f = OpenOptions::new()
                 .write(true)
                 .open(&runs_path)
@@ -583,7 +608,13 @@ pub fn write_sorted<'a>(
 pub fn default_out(name: &str) -> PathBuf {
     let safe: String = name
         .chars()
-        .map(|c| if c.is_alphanumeric() || "-_.".contains(c) { c } else { '_' })
+        .map(|c| {
+            if c.is_alphanumeric() || "-_.".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
         .collect();
     PathBuf::from("out").join("sweeps").join(safe)
 }

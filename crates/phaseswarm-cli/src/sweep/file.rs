@@ -97,10 +97,18 @@ pub enum Kind {
 /// The settings a sweep can fix or sweep, besides every model parameter by its symbol.
 pub const SETTINGS: &[(&str, Kind, &str)] = &[
     ("method", Kind::Method, "controller"),
-    ("jitter", Kind::Number, "start-position jitter, ± per coordinate (m)"),
+    (
+        "jitter",
+        Kind::Number,
+        "start-position jitter, ± per coordinate (m)",
+    ),
     ("replicates", Kind::Count, "runs per configuration"),
     ("robots", Kind::Count, "number of robots"),
-    ("cruise_speed", Kind::Number, "the leader's cruise speed (m/s)"),
+    (
+        "cruise_speed",
+        Kind::Number,
+        "the leader's cruise speed (m/s)",
+    ),
     ("gap", Kind::Number, "gap width in the wall (m)"),
     ("duration", Kind::Number, "simulated time (s)"),
 ];
@@ -378,12 +386,7 @@ impl SweepFile {
             .iter()
             .find(|(n, _)| n == name)
             .map(|(_, v)| v)
-            .or_else(|| {
-                self.fixed
-                    .iter()
-                    .find(|s| s.name == name)
-                    .map(|s| &s.value)
-            })
+            .or_else(|| self.fixed.iter().find(|s| s.name == name).map(|s| &s.value))
     }
 
     /// The resolved sweep file: every default explicit, the scenario as `scenario` (the
@@ -561,7 +564,10 @@ impl Reader<'_> {
                 self.err(
                     key,
                     &v.span(),
-                    format!("unknown value {s:?} (expected one of: {})", names.join(", ")),
+                    format!(
+                        "unknown value {s:?} (expected one of: {})",
+                        names.join(", ")
+                    ),
                 )
             })
     }
@@ -640,6 +646,13 @@ impl Reader<'_> {
                         "an axis range needs `from`, `to` and `count` (evenly spaced, both ends included)",
                     ));
                 };
+                if count > 1 && from == to {
+                    return Err(self.err(
+                        key,
+                        &v.span(),
+                        format!("from = to with count = {count} repeats one value"),
+                    ));
+                }
                 if count == 1 && from != to {
                     return Err(self.err(
                         key,
@@ -688,7 +701,11 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<SweepFile, Swe
     })?;
     let r = Reader { origin, lines };
     let top = entries(doc.get_ref());
-    let get = |name: &str| top.iter().find(|(k, _)| k.get_ref() == name).map(|(_, v)| *v);
+    let get = |name: &str| {
+        top.iter()
+            .find(|(k, _)| k.get_ref() == name)
+            .map(|(_, v)| *v)
+    };
     for (k, _) in &top {
         let name = k.get_ref().as_ref();
         if !TOP_KEYS.contains(&name) {
@@ -858,8 +875,9 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<SweepFile, Swe
     match mode {
         Mode::Grid => {
             for (a, span) in axes.iter().zip(&axis_spans) {
+                let mut seen = std::collections::HashMap::new();
                 for (i, x) in a.values.iter().enumerate() {
-                    if let Some(j) = a.values[..i].iter().position(|y| y == x) {
+                    if let Some(j) = seen.insert(x.label(), i) {
                         return Err(r.err(
                             &format!("axes.{}", a.name),
                             span,
@@ -946,9 +964,15 @@ fn check_zip(r: &Reader<'_>, axes: &[Axis], spans: &[Range<usize>]) -> Result<()
             ));
         }
     }
-    let tuple = |i: usize| axes.iter().map(|a| &a.values[i]).collect::<Vec<_>>();
+    let tuple = |i: usize| {
+        axes.iter()
+            .map(|a| a.values[i].label())
+            .collect::<Vec<_>>()
+            .join("\u{1f}")
+    };
+    let mut seen = std::collections::HashMap::new();
     for i in 0..first.values.len() {
-        if let Some(j) = (0..i).find(|&j| tuple(j) == tuple(i)) {
+        if let Some(j) = seen.insert(tuple(i), i) {
             return Err(r.err(
                 &format!("axes.{}", first.name),
                 &spans[0],
@@ -1000,7 +1024,10 @@ mod tests {
     fn replicates_axis_and_seeds() {
         let s = p("version = 1\nseed = 10\n[axes]\nreplicates = [2, 5]\n").unwrap();
         let cs = s.combinations();
-        assert_eq!((cs[0].replicates, cs[1].replicates, cs[1].first_run), (2, 5, 2));
+        assert_eq!(
+            (cs[0].replicates, cs[1].replicates, cs[1].first_run),
+            (2, 5, 2)
+        );
         assert_eq!(s.run_seed(4, 2), 14);
         let s = p("version = 1\nseed = 10\nseeding = \"per-replicate\"\n").unwrap();
         assert_eq!(s.run_seed(4, 2), 12);
@@ -1013,7 +1040,11 @@ mod tests {
         let s = p("version = 1\n[axes]\nc = { from = 0, to = 1, count = 3 }\n").unwrap();
         assert_eq!(
             s.axes[0].values,
-            vec![Scalar::Number(0.0), Scalar::Number(0.5), Scalar::Number(1.0)]
+            vec![
+                Scalar::Number(0.0),
+                Scalar::Number(0.5),
+                Scalar::Number(1.0)
+            ]
         );
     }
 
@@ -1046,9 +1077,15 @@ mod tests {
         let e = p("version = 1\n[fixed]\nc = 1\n[axes]\nc = [1]\n").unwrap_err();
         assert!(e.reason.contains("both fixed"), "{e}");
         let e = p("version = 2\n").unwrap_err();
-        assert_eq!(e.to_string(), "s.toml:1: version: this build reads sweep files of version 1, not 2");
+        assert_eq!(
+            e.to_string(),
+            "s.toml:1: version: this build reads sweep files of version 1, not 2"
+        );
         let e = p("name = \"x\"\n").unwrap_err();
-        assert!(e.to_string().contains("version: missing required key"), "{e}");
+        assert!(
+            e.to_string().contains("version: missing required key"),
+            "{e}"
+        );
         let e = p("version = 1\nscenario = \"x.toml\"\n[axes]\ngap = [2.0]\n").unwrap_err();
         assert!(e.reason.contains("built-in narrow passage"), "{e}");
         let e = p("version = 1\n[axes]\nc = [nan]\n").unwrap_err();
@@ -1057,8 +1094,10 @@ mod tests {
         assert!(e.reason.contains("also an axis"), "{e}");
         let e = p("version = 1\n[axes]\nc = [0, 1\n").unwrap_err();
         assert!(e.reason.starts_with("invalid TOML"), "{e}");
-        let e = p("version = 1\nreplicates = 100000\n[axes]\nc = { from = 0, to = 1, count = 100000 }\n")
-            .unwrap_err();
+        let e = p(
+            "version = 1\nreplicates = 100000\n[axes]\nc = { from = 0, to = 1, count = 100000 }\n",
+        )
+        .unwrap_err();
         assert!(e.reason.contains("more than"), "{e}");
     }
 }

@@ -32,14 +32,14 @@ struct Column {
 
 impl Column {
     fn schema(&self) -> String {
-        let t = match self.data {
-            Data::Int(_) => "INT64",
-            Data::Unsigned(_) => "INT64 (INTEGER(64, false))",
-            Data::Float(_) => "DOUBLE",
-            Data::Bool(_) => "BOOLEAN",
-            Data::Str(_) => "BYTE_ARRAY (UTF8)",
+        let (t, annotation) = match self.data {
+            Data::Int(_) => ("INT64", ""),
+            Data::Unsigned(_) => ("INT64", " (INTEGER(64, false))"),
+            Data::Float(_) => ("DOUBLE", ""),
+            Data::Bool(_) => ("BOOLEAN", ""),
+            Data::Str(_) => ("BYTE_ARRAY", " (UTF8)"),
         };
-        format!("OPTIONAL {t} {};", self.name)
+        format!("OPTIONAL {t} {}{annotation};", self.name)
     }
 }
 
@@ -52,7 +52,11 @@ fn levels<T: Clone>(v: &[Option<T>]) -> (Vec<T>, Vec<i16>) {
 fn write(path: &Path, name: &str, columns: &[Column]) -> Result<()> {
     let message = format!(
         "message {name} {{ {} }}",
-        columns.iter().map(Column::schema).collect::<Vec<_>>().join(" ")
+        columns
+            .iter()
+            .map(Column::schema)
+            .collect::<Vec<_>>()
+            .join(" ")
     );
     let schema = Arc::new(parse_message_type(&message).context("parquet schema")?);
     let props = Arc::new(
@@ -91,8 +95,10 @@ fn write(path: &Path, name: &str, columns: &[Column]) -> Result<()> {
                 }
                 (ColumnWriter::ByteArrayColumnWriter(w), Data::Str(v)) => {
                     let (vals, def) = levels(v);
-                    let vals: Vec<ByteArray> =
-                        vals.into_iter().map(|s| ByteArray::from(s.as_str())).collect();
+                    let vals: Vec<ByteArray> = vals
+                        .into_iter()
+                        .map(|s| ByteArray::from(s.as_str()))
+                        .collect();
                     w.write_batch(&vals, Some(&def), None)?;
                 }
                 _ => anyhow::bail!("parquet column {} has an unexpected type", c.name),
@@ -136,7 +142,8 @@ fn config_columns(plan: &Plan, cells: &[Vec<String>]) -> Vec<Column> {
 
 /// Write `runs.parquet`: the columns of `runs.csv`, in the same order.
 pub fn write_runs(path: &Path, plan: &Plan, recs: &[&RunRecord]) -> Result<()> {
-    let ints = |f: &dyn Fn(&RunRecord) -> Option<i64>| Data::Int(recs.iter().map(|r| f(r)).collect());
+    let ints =
+        |f: &dyn Fn(&RunRecord) -> Option<i64>| Data::Int(recs.iter().map(|r| f(r)).collect());
     let floats =
         |f: &dyn Fn(&RunRecord) -> Option<f64>| Data::Float(recs.iter().map(|r| f(r)).collect());
     let strs =
@@ -144,9 +151,18 @@ pub fn write_runs(path: &Path, plan: &Plan, recs: &[&RunRecord]) -> Result<()> {
     let bools =
         |f: &dyn Fn(&RunRecord) -> Option<bool>| Data::Bool(recs.iter().map(|r| f(r)).collect());
     let mut cols = vec![
-        Column { name: LEAD[0].into(), data: ints(&|r| Some(r.run as i64)) },
-        Column { name: LEAD[1].into(), data: ints(&|r| Some(r.config as i64)) },
-        Column { name: LEAD[2].into(), data: ints(&|r| Some(r.replicate as i64)) },
+        Column {
+            name: LEAD[0].into(),
+            data: ints(&|r| Some(r.run as i64)),
+        },
+        Column {
+            name: LEAD[1].into(),
+            data: ints(&|r| Some(r.config as i64)),
+        },
+        Column {
+            name: LEAD[2].into(),
+            data: ints(&|r| Some(r.replicate as i64)),
+        },
         Column {
             name: LEAD[3].into(),
             data: Data::Unsigned(recs.iter().map(|r| Some(r.seed)).collect()),
@@ -186,10 +202,10 @@ pub fn write_runs(path: &Path, plan: &Plan, recs: &[&RunRecord]) -> Result<()> {
 
 /// Write `summary.parquet`: the columns of `summary.csv`, in the same order.
 pub fn write_summary(path: &Path, plan: &Plan, stats: &[ConfigStats]) -> Result<()> {
-    let ints = |f: &dyn Fn(&ConfigStats) -> i64| Data::Int(stats.iter().map(|s| Some(f(s))).collect());
-    let floats = |f: &dyn Fn(&ConfigStats) -> f64| {
-        Data::Float(stats.iter().map(|s| finite(f(s))).collect())
-    };
+    let ints =
+        |f: &dyn Fn(&ConfigStats) -> i64| Data::Int(stats.iter().map(|s| Some(f(s))).collect());
+    let floats =
+        |f: &dyn Fn(&ConfigStats) -> f64| Data::Float(stats.iter().map(|s| finite(f(s))).collect());
     let rate = |f: &dyn Fn(&ConfigStats) -> crate::stats::Proportion, part: u8| {
         Data::Float(
             stats
@@ -205,7 +221,10 @@ pub fn write_summary(path: &Path, plan: &Plan, stats: &[ConfigStats]) -> Result<
                 .collect(),
         )
     };
-    let mut cols = vec![Column { name: "config".into(), data: ints(&|s| s.config as i64) }];
+    let mut cols = vec![Column {
+        name: "config".into(),
+        data: ints(&|s| s.config as i64),
+    }];
     let cells: Vec<Vec<String>> = stats.iter().map(|s| s.labels.clone()).collect();
     cols.extend(config_columns(plan, &cells));
     let tail: Vec<Data> = vec![
@@ -251,13 +270,22 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("t.parquet");
         let cols = vec![
-            Column { name: "a".into(), data: Data::Int(vec![Some(1), None, Some(3)]) },
+            Column {
+                name: "a".into(),
+                data: Data::Int(vec![Some(1), None, Some(3)]),
+            },
             Column {
                 name: "seed".into(),
                 data: Data::Unsigned(vec![Some(u64::MAX), Some(0), Some(5)]),
             },
-            Column { name: "x".into(), data: Data::Float(vec![None, Some(0.5), Some(1.0)]) },
-            Column { name: "ok".into(), data: Data::Bool(vec![Some(true), Some(false), None]) },
+            Column {
+                name: "x".into(),
+                data: Data::Float(vec![None, Some(0.5), Some(1.0)]),
+            },
+            Column {
+                name: "ok".into(),
+                data: Data::Bool(vec![Some(true), Some(false), None]),
+            },
             Column {
                 name: "s".into(),
                 data: Data::Str(vec![Some("cbf, cos".into()), None, Some("ü".into())]),
@@ -271,8 +299,14 @@ mod tests {
             .unwrap()
             .map(|row| row.unwrap().to_string())
             .collect();
-        assert!(rows[0].contains("a: 1") && rows[0].contains("\"cbf, cos\""), "{rows:?}");
+        assert!(
+            rows[0].contains("a: 1") && rows[0].contains("\"cbf, cos\""),
+            "{rows:?}"
+        );
         assert!(rows[0].contains(&u64::MAX.to_string()), "{rows:?}");
-        assert!(rows[1].contains("a: null") && rows[1].contains("x: 0.5"), "{rows:?}");
+        assert!(
+            rows[1].contains("a: null") && rows[1].contains("x: 0.5"),
+            "{rows:?}"
+        );
     }
 }

@@ -72,7 +72,11 @@ impl Plan {
                 );
                 let back = phaseswarm_scenario::parse_spec(&copy, BASE_COPY)
                     .map_err(|e| scenario_err(format!("{e} (in the resolved copy)")))?;
-                (Base::File(back), Some(copy), BASE_COPY.to_string())
+                (
+                    Base::File(Box::new(back)),
+                    Some(copy),
+                    BASE_COPY.to_string(),
+                )
             }
         };
         let base_robots = match &base {
@@ -112,10 +116,8 @@ impl Plan {
                     Err(e) => (Err(e), None),
                     Ok(spec) => {
                         let name = config_file_name(combo.index);
-                        let text = scene::configuration_file(
-                            &spec,
-                            &config_header(&sweep, &combo, &name),
-                        );
+                        let text =
+                            scene::configuration_file(&spec, &config_header(&sweep, &combo, &name));
                         match phaseswarm_scenario::parse_spec(&text, &format!("configs/{name}")) {
                             Ok(back) => (Ok(back), Some(text)),
                             Err(e) => (Err(e.to_string()), None),

@@ -6,7 +6,9 @@ use super::plan::Plan;
 use super::summary::ConfigStats;
 use crate::stats::Proportion;
 use anyhow::Result;
-use phaseswarm_viz::sweep_plots::{HeatMap, Rate, RateChart, RateSeries, heatmap_figure, rate_figure};
+use phaseswarm_viz::sweep_plots::{
+    HeatMap, Rate, RateChart, RateSeries, heatmap_figure, rate_figure,
+};
 use std::path::{Path, PathBuf};
 
 /// Most series in one plot; beyond this the other settings are pooled.
@@ -36,7 +38,7 @@ pub fn axis_desc(name: &str) -> String {
                 Some(c) => c.to_lowercase().chain(chars).collect::<String>(),
                 None => String::new(),
             };
-            format!("{name}: {meaning} ({}, {})", p.unit, p.equation)
+            format!("{name} ({}): {meaning}", p.unit)
         }
         None => name.to_string(),
     }
@@ -125,7 +127,9 @@ pub fn write_plots(plan: &Plan, stats: &[ConfigStats], dir: &Path) -> Result<Vec
                         .map(|cat| {
                             let (k, n) = stats
                                 .iter()
-                                .filter(|s| plan.configs[s.config].combo.values[a].1.label() == *cat)
+                                .filter(|s| {
+                                    plan.configs[s.config].combo.values[a].1.label() == *cat
+                                })
                                 .fold((0, 0), |(k, n), s| (k + s.success.k, n + s.success.n));
                             rate(&Proportion::wilson(k, n))
                         })
@@ -136,7 +140,11 @@ pub fn write_plots(plan: &Plan, stats: &[ConfigStats], dir: &Path) -> Result<Vec
             let title = format!(
                 "{name}: success rate vs {}{}",
                 axis.name,
-                if pooled { " (other settings pooled)" } else { "" }
+                if pooled {
+                    " (other settings pooled)"
+                } else {
+                    ""
+                }
             );
             let stem = dir.join(format!("success_vs_{}", axis.name));
             let files = rate_figure(
@@ -193,7 +201,9 @@ pub fn write_plots(plan: &Plan, stats: &[ConfigStats], dir: &Path) -> Result<Vec
             out.push(files[0].clone());
         }
     }
-    if stats.len() <= MAX_CONFIGS && (sweep.mode == Mode::Zip || varied.is_empty() || varied.len() > 2) {
+    if stats.len() <= MAX_CONFIGS
+        && (sweep.mode == Mode::Zip || varied.is_empty() || varied.len() > 2)
+    {
         let cats: Vec<String> = plan
             .configs
             .iter()

@@ -320,8 +320,8 @@ impl RunRecord {
             }
         };
         let t = LEAD.len() + config_columns;
-        let status = Status::parse(&cells[t])
-            .ok_or_else(|| format!("unknown status {:?}", cells[t]))?;
+        let status =
+            Status::parse(&cells[t]).ok_or_else(|| format!("unknown status {:?}", cells[t]))?;
         let metrics = if status == Status::Error {
             None
         } else {

@@ -104,7 +104,7 @@ pub enum Base {
     /// The built-in narrow passage.
     Builtin,
     /// A scenario file.
-    File(ScenarioSpec),
+    File(Box<ScenarioSpec>),
 }
 
 impl Base {
@@ -113,7 +113,7 @@ impl Base {
         match &sweep.scenario {
             ScenarioRef::Builtin => Ok(Base::Builtin),
             ScenarioRef::File { path, .. } => phaseswarm_scenario::load_spec(path)
-                .map(Base::File)
+                .map(|s| Base::File(Box::new(s)))
                 .map_err(|e| e.to_string()),
         }
     }
@@ -145,7 +145,7 @@ pub fn configuration_spec(
             }
             ScenarioSpec::new(narrow_passage_with_gap(gap), 0.0)
         }
-        Base::File(s) => s.clone(),
+        Base::File(s) => (**s).clone(),
     };
     // Settings in a fixed order, so that the first error reported does not depend on the file.
     if let Some(Scalar::Method(m)) = value("method") {
@@ -258,7 +258,11 @@ mod tests {
         s.robots = narrow_passage_robots(40).unwrap();
         s.validate().unwrap();
         assert!(s.robots.iter().all(|p| p.x <= 5.0 && p.x >= 0.5));
-        let spread = s.robots.iter().map(|p| p.distance(BLOCK_ORIGIN)).fold(0.0, f64::max);
+        let spread = s
+            .robots
+            .iter()
+            .map(|p| p.distance(BLOCK_ORIGIN))
+            .fold(0.0, f64::max);
         assert!(spread < 4.5, "{spread}");
         // Every size of the study validates with the jitter the study uses.
         for n in [10, 20, 40] {

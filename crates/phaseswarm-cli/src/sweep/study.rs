@@ -19,12 +19,24 @@ use std::time::Instant;
 
 /// The sweep files of the `paper` study, in the order `STUDY.md` reports them.
 pub const PAPER: [(&str, &str); 6] = [
-    ("methods", include_str!("../../../../studies/paper/methods.toml")),
-    ("phase-shift", include_str!("../../../../studies/paper/phase-shift.toml")),
+    (
+        "methods",
+        include_str!("../../../../studies/paper/methods.toml"),
+    ),
+    (
+        "phase-shift",
+        include_str!("../../../../studies/paper/phase-shift.toml"),
+    ),
     ("gap", include_str!("../../../../studies/paper/gap.toml")),
-    ("speed", include_str!("../../../../studies/paper/speed.toml")),
+    (
+        "speed",
+        include_str!("../../../../studies/paper/speed.toml"),
+    ),
     ("size", include_str!("../../../../studies/paper/size.toml")),
-    ("perturbation", include_str!("../../../../studies/paper/perturbation.toml")),
+    (
+        "perturbation",
+        include_str!("../../../../studies/paper/perturbation.toml"),
+    ),
 ];
 
 /// Known studies.
@@ -37,13 +49,46 @@ struct Done {
     stats: Vec<ConfigStats>,
     records: Vec<RunRecord>,
     outcome: Outcome,
-    total_seconds: f64,
+    timing: Timing,
+}
+
+/// Wall-clock time of a sweep's runs, summed over the sessions that ran them (a study run again
+/// resumes; `timing.json` in the study directory keeps the earlier sessions' times).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Timing {
+    runs: u64,
+    seconds: f64,
+    sessions: u64,
+    threads: u64,
+}
+
+const TIMING: &str = "timing.json";
+
+fn read_timings(dir: &Path) -> serde_json::Map<String, serde_json::Value> {
+    std::fs::read_to_string(dir.join(TIMING))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v.as_object().cloned())
+        .unwrap_or_default()
+}
+
+fn timing_of(v: Option<&serde_json::Value>) -> Timing {
+    let get = |k: &str| v.and_then(|v| v.get(k));
+    Timing {
+        runs: get("runs").and_then(|x| x.as_u64()).unwrap_or(0),
+        seconds: get("seconds").and_then(|x| x.as_f64()).unwrap_or(0.0),
+        sessions: get("sessions").and_then(|x| x.as_u64()).unwrap_or(0),
+        threads: get("threads").and_then(|x| x.as_u64()).unwrap_or(0),
+    }
 }
 
 impl Done {
     fn config(&self, setting: &str, value: &Scalar) -> Option<&ConfigStats> {
         self.stats.iter().find(|s| {
-            self.plan.sweep.value(&self.plan.configs[s.config].combo, setting) == Some(value)
+            self.plan
+                .sweep
+                .value(&self.plan.configs[s.config].combo, setting)
+                == Some(value)
         })
     }
     fn records_of(&self, config: usize) -> Vec<&RunRecord> {
@@ -105,6 +150,20 @@ fn metres(v: f64) -> String {
         format!("{v:.4} m")
     } else {
         "—".into()
+    }
+}
+
+/// `0.7999987 m, 1.3 µm below r_s = 0.8 m at worst` / `0.8000000 m: r_s = 0.8 m is kept …`.
+fn shortfall(d: f64, r_s: f64) -> String {
+    if !d.is_finite() {
+        "—".into()
+    } else if d >= r_s - 1e-9 {
+        format!("{d:.7} m: r_s = {r_s} m is kept in every run")
+    } else {
+        format!(
+            "{d:.7} m, {:.1} µm below r_s = {r_s} m at worst",
+            (r_s - d) * 1e6
+        )
     }
 }
 
@@ -197,7 +256,13 @@ fn figures(w: &mut String, d: &Done, dir: &Path) {
 fn trend(d: &Done) -> String {
     d.stats
         .iter()
-        .map(|s| format!("{} at {}", pct(&s.success), d.plan.describe(&d.plan.configs[s.config])))
+        .map(|s| {
+            format!(
+                "{} at {}",
+                pct(&s.success),
+                d.plan.describe(&d.plan.configs[s.config])
+            )
+        })
         .collect::<Vec<_>>()
         .join("; ")
 }
@@ -249,8 +314,7 @@ pub fn study(name: &str, out: &Path, jobs: usize, replicates: Option<u64>) -> Re
     let mut plans = Vec::new();
     for (sweep_name, text) in PAPER {
         let origin = format!("studies/paper/{sweep_name}.toml");
-        let mut sweep =
-            file::parse(text, &origin, Path::new(".")).map_err(|e| anyhow!("{e}"))?;
+        let mut sweep = file::parse(text, &origin, Path::new(".")).map_err(|e| anyhow!("{e}"))?;
         if let Some(r) = replicates {
             sweep.replicates = r;
         }
@@ -259,14 +323,33 @@ pub fn study(name: &str, out: &Path, jobs: usize, replicates: Option<u64>) -> Re
     std::fs::create_dir_all(out)
         .map_err(|e| anyhow!("cannot create output directory {}: {e}", out.display()))?;
     let t0 = Instant::now();
+    let mut timings = read_timings(out);
     let mut done = Vec::new();
     for (sweep_name, plan) in plans {
         let label = format!("study paper/{sweep_name}");
         let dir = out.join(sweep_name);
-        let t = Instant::now();
         let outcome = exec::execute(&plan, &dir, Shard::ALL, jobs, &label)?;
         let stats = super::finish_outputs(&plan, &dir, false)?;
-        let total_seconds = t.elapsed().as_secs_f64();
+        let mut timing = timing_of(timings.get(sweep_name));
+        if outcome.ran > 0 {
+            timing.runs += outcome.ran;
+            timing.seconds += outcome.seconds;
+            timing.sessions += 1;
+            timing.threads = jobs as u64;
+        }
+        timings.insert(
+            sweep_name.to_string(),
+            serde_json::json!({
+                "runs": timing.runs,
+                "seconds": timing.seconds,
+                "sessions": timing.sessions,
+                "threads": timing.threads,
+            }),
+        );
+        write_atomic(
+            &out.join(TIMING),
+            (serde_json::to_string_pretty(&timings)? + "\n").as_bytes(),
+        )?;
         let records = exec::read_runs(&dir.join(RUNS), &plan, Shard::ALL)?
             .rows
             .into_values()
@@ -282,7 +365,7 @@ pub fn study(name: &str, out: &Path, jobs: usize, replicates: Option<u64>) -> Re
             stats,
             records,
             outcome,
-            total_seconds,
+            timing,
         });
     }
     let report = report(&done, out, jobs, replicates, t0.elapsed().as_secs_f64());
@@ -296,14 +379,21 @@ pub fn study(name: &str, out: &Path, jobs: usize, replicates: Option<u64>) -> Re
 }
 
 fn report(done: &[Done], dir: &Path, jobs: usize, replicates: Option<u64>, total: f64) -> String {
-    let get = |n: &str| done.iter().find(|d| d.name == n).expect("sweep of the study");
+    let get = |n: &str| {
+        done.iter()
+            .find(|d| d.name == n)
+            .expect("sweep of the study")
+    };
     let methods = get("methods");
     let base = phaseswarm_core::scenario::narrow_passage();
     let p = base.params;
     let reps = methods.plan.sweep.replicates;
     let mut r = String::new();
     let w = &mut r;
-    let _ = writeln!(w, "# phaseswarm study `paper`: how often does each method work?\n");
+    let _ = writeln!(
+        w,
+        "# phaseswarm study `paper`: how often does each method work?\n"
+    );
     let _ = writeln!(
         w,
         "Produced by `phaseswarm study paper{}` (phaseswarm {}, {jobs} threads). The paper shows one run per \
@@ -347,19 +437,25 @@ fn report(done: &[Done], dir: &Path, jobs: usize, replicates: Option<u64>, total
     let _ = writeln!(
         w,
         "- The paper's method `cbf-cos` reaches the target in {}; `cbf` (no phase shift) in {}; `forces` (no \
-         CBF) in {}. {}\n",
+         CBF) in {}. {} `cbf-cos` misses the target in {} of the {} layouts{}.\n",
         pct(&cos.success),
         pct(&cbf.success),
         pct(&forces.success),
         phrase(
             cmp(&cos.success, &cbf.success),
-            "`cbf-cos` succeeds more often than `cbf`: the phase shift helps, as the paper claims — but it is \
-             far from the certain passage the paper's single run suggests.",
+            "`cbf-cos` succeeds more often than `cbf`: the phase shift helps, as the paper claims.",
             "`cbf-cos` succeeds *less* often than `cbf`: the paper's claim that the phase shift resolves the \
              deadlock does not hold in this implementation.",
             "The success of `cbf-cos` and `cbf` is not resolved apart at this sample size: the data do not \
              show that the phase shift helps.",
-        )
+        ),
+        cos.success.n - cos.success.k,
+        cos.success.n,
+        if cos.success.hi < 0.9 {
+            ": the deadlock-free passage the paper's single run shows is not what happens in most start layouts"
+        } else {
+            ""
+        }
     );
     let _ = writeln!(
         w,
@@ -379,17 +475,18 @@ fn report(done: &[Done], dir: &Path, jobs: usize, replicates: Option<u64>, total
     let safe_min = cbf.min_pair_distance.min(cos.min_pair_distance);
     let _ = writeln!(
         w,
-        "- Safety: without CBF (`forces`) {} runs come closer than r_s = {rs} m (closest {}). With CBF the \
-         smallest pair distance over all `cbf` and `cbf-cos` runs is {:.6} m{}; relaxed QPs: {} robot-steps.\n",
+        "- Safety: without CBF (`forces`) robots come closer than r_s = {rs} m in {} of the runs (closest {}), \
+         as the paper's Fig. 6a shows. With CBF the smallest pair distance over all `cbf` and `cbf-cos` runs is \
+         {}; {} robot-step{} with a relaxed QP.\n",
         rate_cell(&below_f),
         metres(forces.min_pair_distance),
-        safe_min,
-        if safe_min >= rs - 1e-6 {
-            " — r_s is kept in every run"
+        shortfall(safe_min, rs),
+        cbf.qp_relaxed_count + cos.qp_relaxed_count,
+        if cbf.qp_relaxed_count + cos.qp_relaxed_count == 1 {
+            ""
         } else {
-            " — **below r_s**"
-        },
-        cbf.qp_relaxed_count + cos.qp_relaxed_count
+            "s"
+        }
     );
 
     // ---- One-axis sweeps.
@@ -459,11 +556,17 @@ fn report(done: &[Done], dir: &Path, jobs: usize, replicates: Option<u64>, total
         p.damping * base.cruise_speed,
         p.k_f
     );
+    let _ = writeln!(
+        w,
+        "Read success, not stalls, for this method: the stall criterion (mean speed below 0.01 m/s for 5 s) \
+         cannot see a deadlock in which the perturbations keep the robots moving.\n"
+    );
     table(w, d, "amplitude a (N)");
     figures(w, d, dir);
     let amp = |a: f64| d.config("perturbation", &Scalar::Number(a));
     if let Some(zero) = amp(0.0) {
-        let (same, pairs) = identical_runs(&d.records_of(zero.config), &methods.records_of(cbf.config));
+        let (same, pairs) =
+            identical_runs(&d.records_of(zero.config), &methods.records_of(cbf.config));
         let _ = writeln!(w, "**What the numbers say.**\n");
         let _ = writeln!(
             w,
@@ -474,42 +577,29 @@ fn report(done: &[Done], dir: &Path, jobs: usize, replicates: Option<u64>, total
                 " — **they should all be identical**"
             }
         );
-        let smalls: Vec<&ConfigStats> = [0.1, 0.5].iter().filter_map(|&a| amp(a)).collect();
-        for s in &smalls {
+        for s in d
+            .stats
+            .iter()
+            .filter(|s| s.config != zero.config && s.success.n > 0)
+        {
             let a = d.plan.describe(&d.plan.configs[s.config]);
             let _ = writeln!(
                 w,
-                "- Small perturbation ({a}): success {} against {} without. {}\n",
+                "- {a} N: success {} (without perturbation: {}), ends split {} (without: {}). {} {}\n",
                 pct(&s.success),
                 pct(&zero.success),
-                phrase(
-                    cmp(&s.success, &zero.success),
-                    "Not cancelled: the perturbation raises success.",
-                    "It lowers success.",
-                    "No resolved change — consistent with \"cancelled out by the CBF\" (or too small to matter).",
-                )
-            );
-        }
-        let largest = d.stats.iter().rev().find(|s| s.success.n > 0);
-        if let Some(big) = largest {
-            let a = d.plan.describe(&d.plan.configs[big.config]);
-            let _ = writeln!(
-                w,
-                "- Largest perturbation ({a}): success {} (without: {}), ends split {} (without: {}). {} {}\n",
-                pct(&big.success),
-                pct(&zero.success),
-                pct(&big.split),
+                pct(&s.split),
                 pct(&zero.split),
                 phrase(
-                    cmp(&big.success, &zero.success),
-                    "It raises success: it does not \"prevent task achievement\" here.",
-                    "It lowers success, as the paper says.",
-                    "Success is not resolved apart from no perturbation.",
+                    cmp(&s.success, &zero.success),
+                    "Success rises: the perturbation is not cancelled out, and does not prevent the task.",
+                    "Success falls: the perturbation hinders the task.",
+                    "Success is not resolved apart from no perturbation (consistent with \"cancelled out by the CBF\").",
                 ),
                 phrase(
-                    cmp(&big.split, &zero.split),
-                    "The swarm ends split more often: it \"shreds\", as the paper says.",
-                    "The swarm ends split less often.",
+                    cmp(&s.split, &zero.split),
+                    "The swarm ends split more often: it \"shreds\".",
+                    "The swarm ends split less often: it does not shred.",
                     "The split rate is not resolved apart: no shredding is shown.",
                 )
             );
@@ -539,11 +629,15 @@ fn report(done: &[Done], dir: &Path, jobs: usize, replicates: Option<u64>, total
             .iter()
             .map(|s| s.min_pair_distance)
             .fold(f64::INFINITY, f64::min);
+        let relaxed: usize = d.stats.iter().map(|s| s.qp_relaxed_runs).sum();
+        let runs: usize = d.stats.iter().map(|s| s.success.n).sum();
         let _ = writeln!(
             w,
-            "- Safety: the smallest pair distance over all `cbf-perturb` runs is {safe:.6} m (r_s = {rs} m). The \
+            "- Safety: the smallest pair distance over all `cbf-perturb` runs is {}; the QP \
+             had to be relaxed (its constraints could not all be met) in {relaxed} of the {runs} runs. The \
              perturbation enters û, before the QP, so the CBF still filters it; the paper's remark that \
-             perturbing u (after the QP) breaks the safe distance is not what this baseline tests.\n"
+             perturbing u (after the QP) breaks the safe distance is not what this baseline tests.\n",
+            shortfall(safe, rs)
         );
     }
 
@@ -551,7 +645,7 @@ fn report(done: &[Done], dir: &Path, jobs: usize, replicates: Option<u64>, total
     let _ = writeln!(w, "## Timing\n");
     let _ = writeln!(
         w,
-        "| sweep | runs | steps per run | robots | run now | wall-clock of those runs | with summary and plots |"
+        "| sweep | runs | steps per run | robots | wall-clock time of the runs | sessions | threads |"
     );
     let _ = writeln!(w, "|---|---|---|---|---|---|---|");
     for d in done {
@@ -562,40 +656,49 @@ fn report(done: &[Done], dir: &Path, jobs: usize, replicates: Option<u64>, total
             .map(|m| m.steps)
             .max()
             .unwrap_or(0);
-        let robots: Vec<String> = {
-            let mut v: Vec<String> = d.stats.iter().map(|s| s.labels[2].clone()).collect();
-            v.dedup();
-            v
+        let mut robots: Vec<String> = d.stats.iter().map(|s| s.labels[2].clone()).collect();
+        robots.dedup();
+        let t = &d.timing;
+        let time = if t.runs == d.outcome.shard_runs {
+            format!("{:.1} s", t.seconds)
+        } else {
+            format!(
+                "{:.1} s for {} of the runs (the others: before `timing.json`)",
+                t.seconds, t.runs
+            )
         };
         let _ = writeln!(
             w,
-            "| {} | {} | {} | {} | {} | {:.1} s | {:.1} s |",
+            "| {} | {} | {steps} | {} | {time} | {} | {} |",
             d.name,
             d.outcome.shard_runs,
-            steps.saturating_sub(0),
             robots.join(", "),
-            d.outcome.ran,
-            d.outcome.seconds,
-            d.total_seconds
+            t.sessions,
+            t.threads
         );
     }
-    let mo = &methods.outcome;
+    let mt = &methods.timing;
+    let how = if mt.sessions <= 1 && mt.runs == methods.outcome.shard_runs {
+        format!(
+            "took {:.1} s of wall-clock time on {} threads",
+            mt.seconds, mt.threads
+        )
+    } else {
+        format!(
+            "took {:.1} s of wall-clock time for {} of its runs, over {} sessions (so not one uninterrupted \
+             measurement)",
+            mt.seconds, mt.runs, mt.sessions
+        )
+    };
     let _ = writeln!(
         w,
-        "\nBenchmark: the `methods` sweep — {} runs of {} steps with {} robots — took {:.1} s of wall-clock time \
-         on {jobs} threads{}. The whole study took {total:.1} s.\n",
-        mo.shard_runs,
+        "\nBenchmark: the `methods` sweep — {} runs of {} steps with {} robots — {how}; this session took \
+         {total:.1} s for the whole study ({} runs run now). Times are wall-clock on this machine, shared with \
+         whatever else ran on it.\n",
+        methods.outcome.shard_runs,
         base.steps(),
         base.robots.len(),
-        mo.seconds,
-        if mo.skipped > 0 {
-            format!(
-                " (resumed: {} of its runs were already done, so this is not the time of the whole sweep)",
-                mo.skipped
-            )
-        } else {
-            String::new()
-        }
+        done.iter().map(|d| d.outcome.ran).sum::<u64>()
     );
     let _ = writeln!(w, "## Files\n");
     let _ = writeln!(

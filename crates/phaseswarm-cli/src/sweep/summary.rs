@@ -80,7 +80,10 @@ pub const SUMMARY_TAIL: [&str; 24] = [
 ];
 
 /// Statistics of every configuration of `plan` from `records` (any order).
-pub fn summarize<'a>(plan: &Plan, records: impl Iterator<Item = &'a RunRecord>) -> Vec<ConfigStats> {
+pub fn summarize<'a>(
+    plan: &Plan,
+    records: impl Iterator<Item = &'a RunRecord>,
+) -> Vec<ConfigStats> {
     let mut by_config: Vec<Vec<&RunRecord>> = vec![Vec::new(); plan.configs.len()];
     for r in records {
         if let Some(v) = by_config.get_mut(r.config) {

@@ -1,0 +1,833 @@
+//! Integration tests of `phaseswarm sweep`, `merge` and `study`: the real binary in temporary
+//! directories. The sweeps use the 5-robot small-gap scene (milliseconds per run); one test runs
+//! the built-in narrow passage for 20 s; `study paper` runs with one replicate. The full study is
+//! `#[ignore]`d (run it with `cargo test --release -p phaseswarm --test sweep -- --ignored`).
+
+use std::fs;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+use tempfile::TempDir;
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/sweep")
+        .join(name)
+}
+
+fn phaseswarm(cwd: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_phaseswarm"))
+        .args(args)
+        .current_dir(cwd)
+        .stdin(Stdio::null())
+        .output()
+        .expect("the phaseswarm binary runs")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+fn describe(args: &[&str], out: &Output) -> String {
+    format!(
+        "phaseswarm {}\nstatus: {:?}\nstdout:\n{}\nstderr:\n{}",
+        args.join(" "),
+        out.status.code(),
+        text(&out.stdout),
+        text(&out.stderr)
+    )
+}
+
+fn ok(cwd: &Path, args: &[&str]) -> Output {
+    let out = phaseswarm(cwd, args);
+    assert_eq!(out.status.code(), Some(0), "{}", describe(args, &out));
+    out
+}
+
+/// Exit code 2, no panic, stderr naming every needle.
+fn bad(cwd: &Path, args: &[&str], needles: &[&str]) -> String {
+    let out = phaseswarm(cwd, args);
+    let err = text(&out.stderr);
+    assert!(!err.contains("panicked"), "{}", describe(args, &out));
+    assert_eq!(out.status.code(), Some(2), "{}", describe(args, &out));
+    for n in needles {
+        assert!(
+            err.contains(n),
+            "stderr lacks {n:?}:\n{}",
+            describe(args, &out)
+        );
+    }
+    err
+}
+
+fn read(p: &Path) -> String {
+    fs::read_to_string(p).unwrap_or_else(|e| panic!("cannot read {}: {e}", p.display()))
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+/// `runs.csv` without its last column (`wall_clock_s`, the only one that differs between runs).
+fn runs_without_wall_clock(dir: &Path) -> String {
+    let t = read(&dir.join("runs.csv"));
+    assert!(t.ends_with('\n'));
+    let mut lines = t.lines();
+    let header = lines.next().expect("header");
+    assert!(header.ends_with(",wall_clock_s"), "{header}");
+    t.lines()
+        .map(|l| l.rsplit_once(',').expect("cells").0.to_string() + "\n")
+        .collect()
+}
+
+/// Rows of a CSV without quoted commas, as maps from header to cell.
+fn rows(path: &Path) -> Vec<std::collections::HashMap<String, String>> {
+    let t = read(path);
+    let mut lines = t.lines();
+    let header: Vec<String> = lines
+        .next()
+        .expect("header")
+        .split(',')
+        .map(String::from)
+        .collect();
+    lines
+        .map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            assert_eq!(cells.len(), header.len(), "{l}");
+            header
+                .iter()
+                .cloned()
+                .zip(cells.into_iter().map(String::from))
+                .collect()
+        })
+        .collect()
+}
+
+fn files(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                out.push(p.strip_prefix(dir).unwrap().to_path_buf());
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+fn data_rows(path: &Path) -> usize {
+    fs::read_to_string(path)
+        .map(|t| t.matches('\n').count().saturating_sub(1))
+        .unwrap_or(0)
+}
+
+#[test]
+fn a_sweep_writes_every_output_and_is_deterministic() {
+    let tmp = TempDir::new().unwrap();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    let sweep = fixture("small.toml");
+    let out = ok(
+        tmp.path(),
+        &["sweep", s(&sweep), "--out", s(&a), "--jobs", "2"],
+    );
+    let stdout = text(&out.stdout);
+    assert!(stdout.contains("sweep small: 24 runs"), "{stdout}");
+    assert!(
+        stdout.contains("method = cbf-cos, c = 0.3: success"),
+        "{stdout}"
+    );
+    // Not a terminal: plain progress lines with rate and ETA.
+    let stderr = text(&out.stderr);
+    assert!(
+        stderr.contains("24/24 runs (100%)") && stderr.contains("runs/s, ETA"),
+        "{stderr}"
+    );
+    let have = files(&a);
+    for f in [
+        "runs.csv",
+        "summary.csv",
+        "sweep.resolved.toml",
+        "scenario.base.toml",
+        "shard.json",
+        "configs/config-0000.toml",
+        "configs/config-0005.toml",
+        "plots/success_vs_c.png",
+        "plots/success_vs_c.svg",
+        "plots/success_vs_method.svg",
+        "plots/success_heatmap.png",
+        "plots/success_heatmap.svg",
+    ] {
+        assert!(
+            have.contains(&PathBuf::from(f)),
+            "{f} missing from {have:?}"
+        );
+    }
+    assert!(
+        !have.iter().any(|f| f.to_string_lossy().contains("partial")),
+        "{have:?}"
+    );
+    let runs = rows(&a.join("runs.csv"));
+    assert_eq!(runs.len(), 24);
+    for (i, r) in runs.iter().enumerate() {
+        assert_eq!(r["run"], i.to_string());
+        assert_eq!(r["config"], (i / 4).to_string());
+        assert_eq!(r["replicate"], (i % 4).to_string());
+        // seed = base seed (100) + run index
+        assert_eq!(r["seed"], (100 + i).to_string());
+        assert_eq!(r["status"], "ok");
+        assert_eq!(r["jitter"], "0.1");
+        assert_eq!(r["robots"], "5");
+        assert_eq!(r["steps"], "1250");
+    }
+    assert_eq!(runs[5]["method"], "cbf");
+    assert_eq!(runs[5]["c"], "0.3");
+    assert_eq!(runs[23]["method"], "cbf-cos");
+    let summary = rows(&a.join("summary.csv"));
+    assert_eq!(summary.len(), 6);
+    for r in &summary {
+        assert_eq!(r["runs"], "4");
+        let k: usize = r["successes"].parse().unwrap();
+        let rate: f64 = r["success_rate"].parse().unwrap();
+        let (lo, hi): (f64, f64) = (
+            r["success_lo"].parse().unwrap(),
+            r["success_hi"].parse().unwrap(),
+        );
+        assert!((rate - k as f64 / 4.0).abs() < 1e-12 && lo <= rate && rate <= hi + 1e-12);
+    }
+    let svg = read(&a.join("plots/success_vs_c.svg"));
+    assert!(svg.contains("success rate vs c") && svg.contains("DejaVu Sans"));
+    // The same sweep again: the same files, but for the wall-clock column.
+    ok(
+        tmp.path(),
+        &["sweep", s(&sweep), "--out", s(&b), "--jobs", "1"],
+    );
+    assert_eq!(runs_without_wall_clock(&a), runs_without_wall_clock(&b));
+    for f in [
+        "summary.csv",
+        "sweep.resolved.toml",
+        "scenario.base.toml",
+        "configs/config-0003.toml",
+    ] {
+        assert_eq!(read(&a.join(f)), read(&b.join(f)), "{f}");
+    }
+    // The resolved sweep is a sweep file: run from it, in its directory, it finds everything done.
+    let again = ok(
+        tmp.path(),
+        &["sweep", s(&a.join("sweep.resolved.toml")), "--out", s(&a)],
+    );
+    assert!(
+        text(&again.stdout).contains("(0 now in"),
+        "{}",
+        text(&again.stdout)
+    );
+    assert!(text(&again.stderr).contains("24 of 24 runs already done"));
+}
+
+#[test]
+fn any_run_repeats_alone_from_its_row() {
+    let tmp = TempDir::new().unwrap();
+    // The built-in narrow passage with its own geometry settings, 20 s per run.
+    let sweep = tmp.path().join("np.toml");
+    fs::write(
+        &sweep,
+        "version = 1\nreplicates = 2\nseed = 40\nseeding = \"per-replicate\"\n\
+         [fixed]\njitter = 0.1\nduration = 20\n\
+         [axes]\nmethod = [\"cbf-cos\", \"cbf-perturb\"]\ngap = [2.0, 3.0]\nrobots = [20, 7]\ncruise_speed = [0.12]\n",
+    )
+    .unwrap();
+    let dir = tmp.path().join("np");
+    ok(tmp.path(), &["sweep", s(&sweep), "--out", s(&dir)]);
+    let runs = rows(&dir.join("runs.csv"));
+    assert_eq!(runs.len(), 16);
+    assert_eq!(runs[3]["seed"], "41"); // per-replicate: base + replicate
+    for r in [&runs[3], &runs[12]] {
+        let cfg = format!(
+            "configs/config-{:04}.toml",
+            r["config"].parse::<usize>().unwrap()
+        );
+        let one = tmp.path().join(format!("run-{}", r["run"]));
+        ok(
+            &dir,
+            &[
+                "run",
+                &cfg,
+                "--seed",
+                &r["seed"],
+                "--no-trajectories",
+                "--out",
+                s(&one),
+            ],
+        );
+        let sum: serde_json::Value =
+            serde_json::from_str(&read(&one.join("summary.json"))).unwrap();
+        let cell = |k: &str| -> String {
+            match &sum[k] {
+                serde_json::Value::Null => String::new(),
+                v => v.to_string(),
+            }
+        };
+        for k in [
+            "success_time",
+            "stall_time",
+            "min_pair_distance",
+            "min_pair_distance_time",
+            "min_obstacle_clearance",
+            "final_center_distance",
+            "qp_relaxed_count",
+            "max_relaxation",
+            "steps",
+        ] {
+            let (want, got) = (r[k].parse::<f64>().ok(), cell(k).parse::<f64>().ok());
+            assert_eq!(
+                want,
+                got,
+                "run {} {k}: runs.csv {:?}, phaseswarm run {:?}",
+                r["run"],
+                r[k],
+                cell(k)
+            );
+        }
+        assert_eq!(sum["robots"].to_string(), r["robots"]);
+        assert_eq!(sum["method"].as_str(), Some(r["method"].as_str()));
+    }
+}
+
+#[test]
+fn an_interrupted_sweep_resumes_to_the_same_files() {
+    let tmp = TempDir::new().unwrap();
+    let sweep = fixture("long.toml");
+    let full = tmp.path().join("full");
+    ok(
+        tmp.path(),
+        &["sweep", s(&sweep), "--out", s(&full), "--jobs", "2"],
+    );
+    let total = data_rows(&full.join("runs.csv"));
+    assert_eq!(total, 120);
+    // Kill a sweep mid-way (SIGKILL: nothing gets to clean up).
+    let cut = tmp.path().join("cut");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_phaseswarm"))
+        .args(["sweep", s(&sweep), "--out", s(&cut), "--jobs", "2"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while data_rows(&cut.join("runs.csv")) < 15 && t0.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let still_running = child.try_wait().unwrap().is_none();
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let done = data_rows(&cut.join("runs.csv"));
+    assert!(
+        still_running && done < total,
+        "the sweep was not interrupted mid-way ({done} of {total} rows)"
+    );
+    assert!(!cut.join("summary.csv").exists());
+    // A write cut short: a last line without its newline.
+    let mut f = fs::OpenOptions::new()
+        .append(true)
+        .open(cut.join("runs.csv"))
+        .unwrap();
+    f.write_all(b"119,1,59,126,cbf-pert").unwrap();
+    drop(f);
+    let out = ok(
+        tmp.path(),
+        &["sweep", s(&sweep), "--out", s(&cut), "--jobs", "2"],
+    );
+    assert!(
+        text(&out.stderr).contains("already done"),
+        "{}",
+        text(&out.stderr)
+    );
+    assert_eq!(
+        runs_without_wall_clock(&full),
+        runs_without_wall_clock(&cut)
+    );
+    for f in [
+        "summary.csv",
+        "sweep.resolved.toml",
+        "shard.json",
+        "configs/config-0001.toml",
+    ] {
+        assert_eq!(read(&full.join(f)), read(&cut.join(f)), "{f}");
+    }
+    assert_eq!(files(&full), files(&cut));
+}
+
+#[test]
+fn shards_merge_into_the_single_machine_files() {
+    let tmp = TempDir::new().unwrap();
+    let sweep = fixture("small.toml");
+    let whole = tmp.path().join("whole");
+    ok(tmp.path(), &["sweep", s(&sweep), "--out", s(&whole)]);
+    let shard = |k: u32| tmp.path().join(format!("shard-{k}"));
+    for k in 0..3 {
+        let out = ok(
+            tmp.path(),
+            &[
+                "sweep",
+                s(&sweep),
+                "--shard",
+                &format!("{k}/3"),
+                "--out",
+                s(&shard(k)),
+                "--jobs",
+                "1",
+            ],
+        );
+        assert!(text(&out.stdout).contains(&format!("shard {k}/3")));
+        // Exactly its share: round robin over run indices.
+        let runs = rows(&shard(k).join("runs.csv"));
+        assert_eq!(runs.len(), 8);
+        assert!(
+            runs.iter()
+                .all(|r| r["run"].parse::<u32>().unwrap() % 3 == k)
+        );
+        assert!(!shard(k).join("summary.csv").exists());
+    }
+    let merged = tmp.path().join("merged");
+    // Any order of the directories.
+    ok(
+        tmp.path(),
+        &[
+            "merge",
+            s(&shard(2)),
+            s(&shard(0)),
+            s(&shard(1)),
+            "--out",
+            s(&merged),
+        ],
+    );
+    assert_eq!(
+        runs_without_wall_clock(&whole),
+        runs_without_wall_clock(&merged)
+    );
+    assert_eq!(files(&whole), files(&merged));
+    for f in files(&whole) {
+        if f != Path::new("runs.csv") {
+            assert_eq!(
+                fs::read(whole.join(&f)).unwrap(),
+                fs::read(merged.join(&f)).unwrap(),
+                "{} differs",
+                f.display()
+            );
+        }
+    }
+    // Merging again into the same directory is fine.
+    ok(
+        tmp.path(),
+        &[
+            "merge",
+            s(&shard(0)),
+            s(&shard(1)),
+            s(&shard(2)),
+            "--out",
+            s(&merged),
+        ],
+    );
+    // Bad merges: nothing is written.
+    let none = tmp.path().join("none");
+    bad(
+        tmp.path(),
+        &["merge", s(&shard(0)), s(&shard(1)), "--out", s(&none)],
+        &["shard 2/3 is missing"],
+    );
+    bad(
+        tmp.path(),
+        &[
+            "merge",
+            s(&shard(0)),
+            s(&shard(0)),
+            s(&shard(1)),
+            s(&shard(2)),
+            "--out",
+            s(&none),
+        ],
+        &["given twice"],
+    );
+    bad(
+        tmp.path(),
+        &["merge", s(&shard(0)), s(&whole), "--out", s(&none)],
+        &["cut differently"],
+    );
+    bad(
+        tmp.path(),
+        &["merge", s(tmp.path()), "--out", s(&none)],
+        &["not a sweep output directory"],
+    );
+    bad(
+        tmp.path(),
+        &[
+            "merge",
+            s(&shard(0)),
+            s(&shard(1)),
+            s(&shard(2)),
+            "--out",
+            s(&shard(1)),
+        ],
+        &["is not an earlier merge"],
+    );
+    // An unfinished shard.
+    let runs = shard(1).join("runs.csv");
+    let t = read(&runs);
+    let cut: Vec<&str> = t.lines().take(5).collect();
+    fs::write(&runs, cut.join("\n") + "\n").unwrap();
+    bad(
+        tmp.path(),
+        &[
+            "merge",
+            s(&shard(0)),
+            s(&shard(1)),
+            s(&shard(2)),
+            "--out",
+            s(&none),
+        ],
+        &["holds 4 of the 8 runs of shard 1/3", "run it again"],
+    );
+    assert!(!none.exists());
+    // Another sweep's shard.
+    let other = tmp.path().join("other");
+    ok(
+        tmp.path(),
+        &[
+            "sweep",
+            s(&fixture("long.toml")),
+            "--shard",
+            "0/3",
+            "--out",
+            s(&other),
+        ],
+    );
+    bad(
+        tmp.path(),
+        &["merge", s(&shard(0)), s(&other), "--out", s(&none)],
+        &["hold different sweeps"],
+    );
+    assert!(!none.exists());
+}
+
+#[test]
+fn failed_runs_are_recorded_and_the_sweep_goes_on() {
+    let tmp = TempDir::new().unwrap();
+    let dir = tmp.path().join("e");
+    let out = ok(
+        tmp.path(),
+        &["sweep", s(&fixture("errors.toml")), "--out", s(&dir)],
+    );
+    let stderr = text(&out.stderr);
+    assert!(
+        stderr.contains(
+            "configuration 1 (gamma = -1, jitter = 0.1, tc = 0.02, duration = 25) is rejected"
+        ),
+        "{stderr}"
+    );
+    let t = read(&dir.join("runs.csv"));
+    let lines: Vec<&str> = t.lines().collect();
+    assert_eq!(lines.len(), 9);
+    let status = |i: usize| lines[i + 1].split(',').nth(10).unwrap().to_string();
+    assert_eq!((status(0), status(1)), ("ok".into(), "ok".into()));
+    assert_eq!(status(2), "error");
+    assert!(
+        lines[3].contains("gamma: parameter `gamma` = -1 is invalid"),
+        "{}",
+        lines[3]
+    );
+    assert_eq!(status(4), "error");
+    assert!(
+        lines[5].contains("\"robots.jitter: no jittered layout with amplitude 50"),
+        "{}",
+        lines[5]
+    );
+    assert_eq!(status(6), "non-finite");
+    assert!(
+        lines[7].contains("non-finite state of robot"),
+        "{}",
+        lines[7]
+    );
+    let summary = rows(&dir.join("summary.csv"));
+    assert_eq!(
+        summary
+            .iter()
+            .map(|r| r["errors"].as_str())
+            .collect::<Vec<_>>(),
+        vec!["0", "2", "2", "0"]
+    );
+    assert_eq!(summary[1]["success_rate"], "");
+    assert_eq!(summary[3]["non_finite"], "2");
+    assert_eq!(summary[0]["success_rate"], "1");
+    // No configuration file for a configuration that cannot be built.
+    assert!(dir.join("configs/config-0000.toml").exists());
+    assert!(!dir.join("configs/config-0001.toml").exists());
+    assert!(dir.join("plots/success_by_configuration.png").exists());
+}
+
+#[test]
+fn bad_input_exits_2_and_writes_nothing() {
+    let tmp = TempDir::new().unwrap();
+    let out = tmp.path().join("out");
+    let write = |name: &str, body: &str| {
+        let p = tmp.path().join(name);
+        fs::write(&p, body).unwrap();
+        p
+    };
+    let cases: Vec<(PathBuf, Vec<&str>)> = vec![
+        (
+            write(
+                "unknown.toml",
+                "version = 1\n[axes]\nc = [0, 1]\nspeed = [1]\n",
+            ),
+            vec![
+                "unknown.toml:4: axes.speed: unknown setting `speed`",
+                "cruise_speed",
+            ],
+        ),
+        (
+            write(
+                "method.toml",
+                "version = 1\n[axes]\nmethod = [\"cbf\", \"cbf-coss\"]\n",
+            ),
+            vec![
+                "method.toml:3: axes.method[1]: unknown value \"cbf-coss\"",
+                "cbf-perturb",
+            ],
+        ),
+        (
+            write(
+                "zip.toml",
+                "version = 1\nmode = \"zip\"\n[axes]\nc = [0, 1]\ngap = [2.0]\n",
+            ),
+            vec!["zip.toml:5: axes.gap", "equal length"],
+        ),
+        (
+            write("type.toml", "version = 1\n[fixed]\njitter = \"big\"\n"),
+            vec!["type.toml:3: fixed.jitter: expected a number, found string"],
+        ),
+        (
+            write("toml.toml", "version = 1\n[axes\n"),
+            vec!["toml.toml:2", "invalid TOML"],
+        ),
+        (
+            write("scen.toml", "version = 1\nscenario = \"nowhere.toml\"\n"),
+            vec!["scen.toml: scenario:", "nowhere.toml", "cannot read"],
+        ),
+        (
+            write("count.toml", "version = 1\nreplicates = 0\n"),
+            vec!["count.toml:2: replicates: must be an integer from 1"],
+        ),
+        (
+            tmp.path().join("missing.toml"),
+            vec!["missing.toml: cannot read the sweep file"],
+        ),
+    ];
+    for (file, needles) in &cases {
+        bad(tmp.path(), &["sweep", s(file), "--out", s(&out)], needles);
+        assert!(!out.exists(), "{} left output", file.display());
+    }
+    let good = fixture("small.toml");
+    bad(
+        tmp.path(),
+        &["sweep", s(&good), "--out", s(&out), "--shard", "4/4"],
+        &["--shard 4/4", "smaller than N"],
+    );
+    bad(
+        tmp.path(),
+        &["sweep", s(&good), "--out", s(&out), "--shard", "x"],
+        &["--shard x", "K/N"],
+    );
+    bad(
+        tmp.path(),
+        &["sweep", s(&good), "--out", s(&out), "--jobs", "0"],
+        &["--jobs"],
+    );
+    if !cfg!(feature = "parquet") {
+        bad(
+            tmp.path(),
+            &["sweep", s(&good), "--out", s(&out), "--parquet"],
+            &["--parquet", "--features parquet"],
+        );
+    }
+    assert!(!out.exists());
+    // A directory of another sweep, or not a sweep's at all.
+    ok(tmp.path(), &["sweep", s(&good), "--out", s(&out)]);
+    let before = read(&out.join("runs.csv"));
+    bad(
+        tmp.path(),
+        &["sweep", s(&fixture("long.toml")), "--out", s(&out)],
+        &[
+            "holds the results of a different sweep",
+            "sweep.resolved.toml differs at line",
+        ],
+    );
+    bad(
+        tmp.path(),
+        &["sweep", s(&good), "--out", s(&out), "--shard", "0/2"],
+        &["holds shard 0/1 of this sweep, not 0/2"],
+    );
+    assert_eq!(read(&out.join("runs.csv")), before);
+    let foreign = tmp.path().join("foreign");
+    fs::create_dir(&foreign).unwrap();
+    fs::write(foreign.join("notes.txt"), "mine").unwrap();
+    bad(
+        tmp.path(),
+        &["sweep", s(&good), "--out", s(&foreign)],
+        &["is not a sweep's output directory"],
+    );
+    assert_eq!(files(&foreign), vec![PathBuf::from("notes.txt")]);
+    // A damaged runs.csv is reported, not overwritten.
+    fs::write(
+        out.join("runs.csv"),
+        before.replacen("\n1,0,1,", "\n1,0,1,xx", 1),
+    )
+    .unwrap();
+    bad(
+        tmp.path(),
+        &["sweep", s(&good), "--out", s(&out)],
+        &["runs.csv:3:", "damaged"],
+    );
+    bad(
+        tmp.path(),
+        &["study", "nope", "--out", s(&tmp.path().join("st"))],
+        &["unknown study `nope`", "paper"],
+    );
+}
+
+#[test]
+fn the_paper_study_runs_and_reports() {
+    let tmp = TempDir::new().unwrap();
+    let dir = tmp.path().join("study");
+    let out = ok(
+        tmp.path(),
+        &["study", "paper", "--replicates", "1", "--out", s(&dir)],
+    );
+    assert!(text(&out.stdout).contains("wrote"), "{}", text(&out.stdout));
+    let md = read(&dir.join("STUDY.md"));
+    for needle in [
+        "# phaseswarm study `paper`",
+        "`phaseswarm study paper --replicates 1`",
+        "## The three methods of Section 4",
+        "## `cbf-cos` against the phase-shift weight c",
+        "## `cbf-cos` against the gap width",
+        "## `cbf-cos` against the leader's cruise speed",
+        "## `cbf-cos` against the swarm size",
+        "## The baseline the paper argues against: `cbf-perturb`",
+        "**What the numbers say.**",
+        "Check: a = 0 and `cbf` give identical runs for 1 of 1 seeds, as they must",
+        "## Timing",
+        "Benchmark: the `methods` sweep — 3 runs of 10000 steps with 20 robots — took",
+        "(methods/plots/success_vs_method.png)",
+        "(phase-shift/plots/success_vs_c.png)",
+        "(size/plots/success_vs_robots.png)",
+    ] {
+        assert!(md.contains(needle), "STUDY.md lacks {needle:?}:\n{md}");
+    }
+    for (sweep, configs) in [
+        ("methods", 3),
+        ("phase-shift", 5),
+        ("gap", 3),
+        ("speed", 4),
+        ("size", 3),
+        ("perturbation", 5),
+    ] {
+        assert_eq!(
+            rows(&dir.join(sweep).join("summary.csv")).len(),
+            configs,
+            "{sweep}"
+        );
+        assert!(dir.join(sweep).join("plots").is_dir());
+    }
+    // Run again: everything is done; the timing of the first session is kept.
+    let bench = |md: &str| {
+        md.lines()
+            .find(|l| l.starts_with("Benchmark:"))
+            .map(String::from)
+    };
+    let first = bench(&md).expect("benchmark line");
+    assert!(first.contains("threads;"), "{first}");
+    ok(
+        tmp.path(),
+        &["study", "paper", "--replicates", "1", "--out", s(&dir)],
+    );
+    let again = read(&dir.join("STUDY.md"));
+    assert_eq!(
+        bench(&again).unwrap().split("; this session").next(),
+        first.split("; this session").next()
+    );
+    assert!(dir.join("timing.json").exists());
+    let size = rows(&dir.join("size/runs.csv"));
+    assert_eq!(
+        size.iter()
+            .map(|r| r["robots"].as_str())
+            .collect::<Vec<_>>(),
+        vec!["10", "20", "40"]
+    );
+    // robots = 20 is the shipped scene: the same run as cbf-cos in the methods sweep.
+    let methods = rows(&dir.join("methods/runs.csv"));
+    for k in [
+        "success_time",
+        "stall_time",
+        "min_pair_distance",
+        "final_center_distance",
+    ] {
+        assert_eq!(size[1][k], methods[2][k], "{k}");
+    }
+}
+
+#[cfg(feature = "parquet")]
+#[test]
+fn parquet_files_hold_the_csv_rows() {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    let tmp = TempDir::new().unwrap();
+    let dir = tmp.path().join("p");
+    ok(
+        tmp.path(),
+        &[
+            "sweep",
+            s(&fixture("errors.toml")),
+            "--out",
+            s(&dir),
+            "--parquet",
+        ],
+    );
+    for (f, n) in [("runs.parquet", 8), ("summary.parquet", 4)] {
+        let r = SerializedFileReader::new(fs::File::open(dir.join(f)).unwrap()).unwrap();
+        assert_eq!(r.metadata().file_metadata().num_rows(), n, "{f}");
+    }
+    let r = SerializedFileReader::new(fs::File::open(dir.join("runs.parquet")).unwrap()).unwrap();
+    let first = r
+        .get_row_iter(None)
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .to_string();
+    assert!(
+        first.contains("method: \"cbf-cos\"") && first.contains("success: true"),
+        "{first}"
+    );
+}
+
+/// The full `paper` study (4,600 runs of 10,000 steps): `cargo test --release -p phaseswarm
+/// --test sweep -- --ignored --nocapture`. Prints the benchmark line of STUDY.md.
+#[test]
+#[ignore = "the full study takes minutes"]
+fn full_paper_study() {
+    let dir = std::env::var_os("PHASESWARM_STUDY_OUT")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| std::env::temp_dir().join("phaseswarm-study-paper"));
+    let out = ok(Path::new("."), &["study", "paper", "--out", s(&dir)]);
+    println!("{}", text(&out.stdout));
+    let md = read(&dir.join("STUDY.md"));
+    let bench = md
+        .lines()
+        .find(|l| l.starts_with("Benchmark:"))
+        .expect("benchmark line");
+    println!("{bench}");
+}
