@@ -25,6 +25,12 @@ pub struct ReproduceSettings {
     pub out: PathBuf,
 }
 
+/// Whether a run gets an animation and a viewer page: `cbf` and `cbf-cos`, exact scene and
+/// seed 0.
+fn animated(m: Method, seed: Option<u64>) -> bool {
+    matches!(m, Method::Cbf | Method::CbfCos) && seed.is_none_or(|s| s == 0)
+}
+
 /// Methods compared on the exact scene and over seeds.
 const METHODS: [Method; 3] = [Method::Forces, Method::Cbf, Method::CbfCos];
 
@@ -46,7 +52,7 @@ struct Done {
 fn run_job(jitter: f64, job: &Job) -> Result<Done> {
     let exact = job.seed.is_none();
     let sel = OutputSelection {
-        trajectories: exact,
+        trajectories: exact || animated(job.method, job.seed),
     };
     let applied = if exact { 0.0 } else { jitter };
     let out = output::run_to_dir(&job.scenario, applied, &job.dir, sel, exact, 1)?;
@@ -73,7 +79,7 @@ pub fn reproduce(settings: &ReproduceSettings) -> Result<()> {
         jobs.push(Job {
             method: m,
             seed: None,
-            dir: out.join("exact").join(m.name()),
+            dir: run_dir(out, m, None),
             scenario: s,
         });
     }
@@ -84,10 +90,7 @@ pub fn reproduce(settings: &ReproduceSettings) -> Result<()> {
             let s = s.jittered(settings.jitter, seed).map_err(|e| {
                 anyhow::anyhow!("--jitter {}: seed {seed}: {}", settings.jitter, e.reason)
             })?;
-            let dir = out
-                .join("seeds")
-                .join(m.name())
-                .join(format!("seed-{seed:04}"));
+            let dir = run_dir(out, m, Some(seed));
             jobs.push(Job {
                 method: m,
                 seed: Some(seed),
@@ -163,6 +166,21 @@ pub fn reproduce(settings: &ReproduceSettings) -> Result<()> {
     )
     .map_err(viz)?;
 
+    // Animations and viewer pages of the cbf and cbf-cos runs (exact scene and seed 0).
+    let animations: Vec<&Done> = done.iter().filter(|d| animated(d.method, d.seed)).collect();
+    animations
+        .par_iter()
+        .map(|d| {
+            let dir = run_dir(out, d.method, d.seed);
+            crate::animate::render_animation(
+                &dir,
+                &dir.join("animation.gif"),
+                &crate::animate::AnimateOptions::default(),
+            )?;
+            crate::view::write_viewer(&dir, &dir.join("viewer.html"))?;
+            Ok(())
+        })
+        .collect::<Result<Vec<()>>>()?;
     write_runs_csv(&out.join("runs.csv"), &done)?;
     let total = t0.elapsed().as_secs_f64();
     let report = report(&base, settings, &done, sim_time, total);
@@ -191,6 +209,17 @@ fn progress_bar(n: u64) -> ProgressBar {
         let bar = ProgressBar::hidden();
         bar.set_length(n);
         bar
+    }
+}
+
+/// The directory of a run.
+fn run_dir(out: &Path, m: Method, seed: Option<u64>) -> PathBuf {
+    match seed {
+        None => out.join("exact").join(m.name()),
+        Some(s) => out
+            .join("seeds")
+            .join(m.name())
+            .join(format!("seed-{s:04}")),
     }
 }
 
@@ -459,6 +488,21 @@ fn report(
             "![{cap}](figures/{f}.png)\n\n*{cap}* ([SVG](figures/{f}.svg))\n"
         );
     }
+    let _ = writeln!(w, "## Watch the runs\n");
+    for m in [Method::Cbf, Method::CbfCos] {
+        for (label, seed) in [("exact scene", None), ("seed 0", Some(0))] {
+            let rel = if seed.is_none() {
+                format!("exact/{m}")
+            } else {
+                format!("seeds/{m}/seed-0000")
+            };
+            let _ = writeln!(
+                w,
+                "- `{m}`, {label}: [animation (GIF)]({rel}/animation.gif) · [interactive viewer]({rel}/viewer.html)"
+            );
+        }
+    }
+    let _ = writeln!(w);
     let _ = writeln!(w, "## Files\n");
     let _ = writeln!(
         w,

@@ -23,12 +23,12 @@ pub fn to_toml(s: &Scenario) -> String {
         "# field walls as obstacles, all model parameters). Format: phaseswarm-scenario crate docs."
     );
     w!("version = {FORMAT_VERSION}");
-    w!("name = {}", string(&s.name));
-    w!("method = {}", string(s.method.name()));
-    w!("integrator = {}", string(s.integrator.name()));
-    w!("obstacle_cbf = {}", string(s.obstacle_cbf.name()));
+    w!("name = {}", toml_string(&s.name));
+    w!("method = {}", toml_string(s.method.name()));
+    w!("integrator = {}", toml_string(s.integrator.name()));
+    w!("obstacle_cbf = {}", toml_string(s.obstacle_cbf.name()));
     w!("seed = {}", s.seed);
-    w!("duration = {}", num(s.duration));
+    w!("duration = {}", toml_float(s.duration));
     w!();
     w!("[field]");
     w!("min = {}", point(s.field.0));
@@ -50,7 +50,7 @@ pub fn to_toml(s: &Scenario) -> String {
             Obstacle::Circle { center, radius } => {
                 w!("type = \"circle\"");
                 w!("center = {}", point(*center));
-                w!("radius = {}", num(*radius));
+                w!("radius = {}", toml_float(*radius));
             }
             Obstacle::Segment { a, b } => {
                 w!("type = \"segment\"");
@@ -72,11 +72,11 @@ pub fn to_toml(s: &Scenario) -> String {
     w!("[leader]");
     w!("index = {}", s.leader);
     w!("waypoints = {}", points_inline(&s.waypoints));
-    w!("cruise_speed = {}", num(s.cruise_speed));
+    w!("cruise_speed = {}", toml_float(s.cruise_speed));
     w!();
     w!("[target]");
     w!("point = {}", point(s.target));
-    w!("radius = {}", num(s.target_radius));
+    w!("radius = {}", toml_float(s.target_radius));
     w!();
     w!("[output]");
     w!("every = {}", s.output_every);
@@ -85,13 +85,13 @@ pub fn to_toml(s: &Scenario) -> String {
     for info in ModelParams::INFO {
         let v = s.params.get(info.name).expect("INFO names are parameters");
         let note = format!("{}, {}", info.unit, info.equation).replace(['\n', '\r'], " ");
-        w!("{} = {} # {note}", info.name, num(v));
+        w!("{} = {} # {note}", info.name, toml_float(v));
     }
     o
 }
 
 /// A TOML float that reads back as exactly `x`.
-pub(crate) fn num(x: f64) -> String {
+pub fn toml_float(x: f64) -> String {
     if x.is_nan() {
         "nan".to_string()
     } else if x.is_infinite() {
@@ -108,7 +108,7 @@ pub(crate) fn num(x: f64) -> String {
 }
 
 fn point(p: Vec2) -> String {
-    format!("[{}, {}]", num(p.x), num(p.y))
+    format!("[{}, {}]", toml_float(p.x), toml_float(p.y))
 }
 
 fn points_inline(ps: &[Vec2]) -> String {
@@ -116,8 +116,8 @@ fn points_inline(ps: &[Vec2]) -> String {
     format!("[{}]", items.join(", "))
 }
 
-/// A TOML basic string.
-fn string(s: &str) -> String {
+/// A TOML basic string (quoted and escaped).
+pub fn toml_string(s: &str) -> String {
     let mut o = String::with_capacity(s.len() + 2);
     o.push('"');
     for c in s.chars() {
@@ -185,11 +185,13 @@ mod tests {
             }
         }
         for x in specials {
-            let text = format!("x = {}", num(x));
+            let text = format!("x = {}", toml_float(x));
             let y = crate::parse::tests::read_number(&text);
             assert_eq!(x.to_bits(), y.to_bits(), "{text}");
         }
-        assert!(crate::parse::tests::read_number(&format!("x = {}", num(f64::NAN))).is_nan());
+        assert!(
+            crate::parse::tests::read_number(&format!("x = {}", toml_float(f64::NAN))).is_nan()
+        );
     }
 
     #[test]
@@ -202,7 +204,7 @@ mod tests {
             "bell\u{7}del\u{7f}",
             "ünïcødé ✓",
         ] {
-            assert_eq!(read_string(&format!("x = {}", string(s))), s);
+            assert_eq!(read_string(&format!("x = {}", toml_string(s))), s);
         }
     }
 }

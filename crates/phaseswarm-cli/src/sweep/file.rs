@@ -169,40 +169,7 @@ impl Scalar {
     }
 }
 
-/// A TOML float that reads back as exactly `x` (non-finite values never reach here: the reader
-/// rejects them).
-fn toml_float(x: f64) -> String {
-    if x.is_finite() {
-        format!("{x:?}")
-    } else if x.is_nan() {
-        "nan".into()
-    } else if x > 0.0 {
-        "inf".into()
-    } else {
-        "-inf".into()
-    }
-}
-
-/// A TOML basic string.
-pub fn toml_string(s: &str) -> String {
-    let mut o = String::with_capacity(s.len() + 2);
-    o.push('"');
-    for c in s.chars() {
-        match c {
-            '"' => o.push_str("\\\""),
-            '\\' => o.push_str("\\\\"),
-            '\n' => o.push_str("\\n"),
-            '\t' => o.push_str("\\t"),
-            '\r' => o.push_str("\\r"),
-            c if c.is_control() => {
-                let _ = write!(o, "\\u{:04X}", c as u32);
-            }
-            c => o.push(c),
-        }
-    }
-    o.push('"');
-    o
-}
+pub use phaseswarm_scenario::{toml_float, toml_string};
 
 /// A fixed setting.
 #[derive(Debug, Clone, PartialEq)]
