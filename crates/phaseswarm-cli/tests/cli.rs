@@ -1157,12 +1157,17 @@ fn reproduce_writes_report_figures_and_runs() {
             "{}: runs.csv and summary.json differ",
             r[dc]
         );
+        // Trajectories (and the animation and viewer made from them) for the exact runs, and
+        // for seed 0 of cbf and cbf-cos.
+        let animated = r[mc] != "forces" && (r[sc] == "exact" || r[sc] == "0");
         assert_eq!(
             dir.join("trajectories.csv").exists(),
-            r[sc] == "exact",
+            r[sc] == "exact" || animated,
             "{}",
             r[dc]
         );
+        assert_eq!(dir.join("animation.gif").exists(), animated, "{}", r[dc]);
+        assert_eq!(dir.join("viewer.html").exists(), animated, "{}", r[dc]);
     }
 
     // The exact runs are `run --method M` on the built-in scene; the seed runs are
