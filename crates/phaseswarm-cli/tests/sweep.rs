@@ -542,13 +542,13 @@ fn failed_runs_are_recorded_and_the_sweep_goes_on() {
     );
     assert_eq!(status(4), "error");
     assert!(
-        lines[5].contains("\"robots.jitter: no jittered layout with amplitude 50"),
+        lines[5].contains("\"robots.jitter: no jittered layout with amplitude 5000"),
         "{}",
         lines[5]
     );
-    assert_eq!(status(6), "non-finite");
+    assert_eq!(status(6), "error");
     assert!(
-        lines[7].contains("non-finite state of robot"),
+        lines[7].contains("gamma · tc = 4 must be below 1"),
         "{}",
         lines[7]
     );
@@ -558,10 +558,10 @@ fn failed_runs_are_recorded_and_the_sweep_goes_on() {
             .iter()
             .map(|r| r["errors"].as_str())
             .collect::<Vec<_>>(),
-        vec!["0", "2", "2", "0"]
+        vec!["0", "2", "2", "2"]
     );
     assert_eq!(summary[1]["success_rate"], "");
-    assert_eq!(summary[3]["non_finite"], "2");
+    assert_eq!(summary[3]["non_finite"], "0");
     assert_eq!(summary[0]["success_rate"], "1");
     // No configuration file for a configuration that cannot be built.
     assert!(dir.join("configs/config-0000.toml").exists());
