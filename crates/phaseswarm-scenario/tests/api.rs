@@ -168,7 +168,7 @@ fn cli_style_overrides_go_through_the_spec() {
 
     // Jitter too large for the layout.
     let mut spec = builtin_narrow_passage_spec();
-    spec.jitter = 3.0;
+    spec.jitter = 1000.0;
     let e = spec.resolve().unwrap_err();
     assert_eq!(e.key.as_deref(), Some("robots.jitter"));
     assert_eq!(e.line, Some(line_of(NARROW_PASSAGE_TOML, "jitter = 0.0")));
