@@ -99,7 +99,12 @@ mod tests {
     /// with factor 1; here we check L_f h and L_g h separately).
     #[test]
     fn lie_derivatives_match_finite_differences() {
-        let p = ModelParams::default();
+        // A non-unit mass and damping, so η and η/m (or Tc and Tc/m) cannot be confused.
+        let p = ModelParams {
+            mass: 2.5,
+            damping: 3.0,
+            ..ModelParams::default()
+        };
         let (q1, q2) = (Vec2::new(0.9, 0.4), Vec2::new(-0.3, 0.25));
         let nb = NeighborObs {
             rel_position: q1,
@@ -127,7 +132,12 @@ mod tests {
 
     #[test]
     fn obstacle_row_matches_finite_differences() {
-        let p = ModelParams::default();
+        // A non-unit mass and damping, so η and η/m (or Tc and Tc/m) cannot be confused.
+        let p = ModelParams {
+            mass: 2.5,
+            damping: 3.0,
+            ..ModelParams::default()
+        };
         let obstacles = [
             crate::obstacles::Obstacle::Rect {
                 min: Vec2::new(0.0, 0.0),

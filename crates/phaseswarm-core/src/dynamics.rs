@@ -102,6 +102,40 @@ mod tests {
         }
     }
 
+    /// Independent of the closed form: fine RK4 integration of m ẍ + η ẋ = u agrees with one
+    /// ZOH step.
+    #[test]
+    fn zoh_matches_rk4_integration_of_the_ode() {
+        let p = ModelParams {
+            mass: 2.5,
+            damping: 3.0,
+            control_period: 0.3,
+            ..ModelParams::default()
+        };
+        let (x0, v0, u) = (
+            Vec2::new(0.5, 1.0),
+            Vec2::new(-0.4, 0.2),
+            Vec2::new(2.0, -1.0),
+        );
+        let accel = |v: Vec2| (u - v * p.damping) / p.mass;
+        let (mut x, mut v) = (x0, v0);
+        let n = 10_000;
+        let h = p.control_period / n as f64;
+        for _ in 0..n {
+            let (k1x, k1v) = (v, accel(v));
+            let (k2x, k2v) = (v + k1v * (h / 2.0), accel(v + k1v * (h / 2.0)));
+            let (k3x, k3v) = (v + k2v * (h / 2.0), accel(v + k2v * (h / 2.0)));
+            let (k4x, k4v) = (v + k3v * h, accel(v + k3v * h));
+            x += (k1x + k2x * 2.0 + k3x * 2.0 + k4x) * (h / 6.0);
+            v += (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * (h / 6.0);
+        }
+        let (xz, vz) = Discretization::new(&p, Integrator::Zoh).step(x0, v0, u);
+        assert!(
+            (xz - x).norm() < 1e-12 && (vz - v).norm() < 1e-12,
+            "{xz:?} {x:?} {vz:?} {v:?}"
+        );
+    }
+
     #[test]
     fn euler_converges_to_closed_form_at_first_order() {
         let (x0, v0, u) = (
