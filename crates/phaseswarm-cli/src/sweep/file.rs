@@ -22,7 +22,6 @@
 //! ```
 
 use phaseswarm_core::{Method, ModelParams};
-use std::fmt;
 use std::fmt::Write as _;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
@@ -54,34 +53,9 @@ const TOP_KEYS: &[&str] = &[
     "axes",
 ];
 
-/// Why a sweep file (or a flag) is bad input. Displayed as `{origin}:{line}: {key}: {reason}`,
-/// leaving out the parts that are absent.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct SweepError {
-    /// The file (or flag) concerned.
-    pub origin: String,
-    /// 1-based line, where known.
-    pub line: Option<usize>,
-    /// Key path (`axes.c`, `axes.c[2]`, `fixed.jitter`), where the error concerns one.
-    pub key: Option<String>,
-    /// What is wrong and what is expected.
-    pub reason: String,
-}
-
-impl fmt::Display for SweepError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.origin)?;
-        if let Some(line) = self.line {
-            write!(f, ":{line}")?;
-        }
-        if let Some(key) = &self.key {
-            write!(f, ": {key}")?;
-        }
-        write!(f, ": {}", self.reason)
-    }
-}
-
-impl std::error::Error for SweepError {}
+/// Why a sweep file (or a flag) is bad input: the same shape as a scenario file's error,
+/// displayed as `{origin}:{line}: {key}: {reason}`, leaving out the parts that are absent.
+pub use phaseswarm_scenario::ScenarioError as SweepError;
 
 /// What kind of value a setting takes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
