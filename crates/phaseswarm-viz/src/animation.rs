@@ -400,17 +400,7 @@ impl Text {
 
     fn width(&self, s: &str, size: f64) -> f64 {
         let font = self.font.as_scaled(PxScale::from(size as f32));
-        let mut w = 0.0;
-        let mut prev = None;
-        for c in s.chars() {
-            let id = font.glyph_id(c);
-            if let Some(p) = prev {
-                w += font.kern(p, id);
-            }
-            w += font.h_advance(id);
-            prev = Some(id);
-        }
-        f64::from(w)
+        f64::from(crate::text::advance_width(&font, s))
     }
 
     /// Lay out `s` with its left end at x = 0 and capital letters centred on y = 0; every

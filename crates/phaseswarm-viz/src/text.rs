@@ -114,17 +114,7 @@ impl<B: DrawingBackend> DrawingBackend for GlyphText<B> {
         let font = self.font.as_scaled(scale);
 
         // Layout exactly as plotters estimates it.
-        let mut width = 0f32;
-        let mut prev = None;
-        for c in text.chars() {
-            let id = font.glyph_id(c);
-            if let Some(p) = prev {
-                width += font.kern(p, id);
-            }
-            width += font.h_advance(id);
-            prev = Some(id);
-        }
-        let width = width.trunc();
+        let width = advance_width(&font, text).trunc();
         let height = (f64::from(size) / 1.24).trunc() as f32;
         let left = match style.anchor().h_pos {
             HPos::Left => 0.0,
@@ -177,4 +167,19 @@ impl<B: DrawingBackend> DrawingBackend for GlyphText<B> {
         }
         Ok(())
     }
+}
+
+/// Width of a line of text at a scaled font: glyph advances plus kerning.
+pub(crate) fn advance_width<F: Font, SF: ScaleFont<F>>(font: &SF, s: &str) -> f32 {
+    let mut width = 0f32;
+    let mut prev = None;
+    for c in s.chars() {
+        let id = font.glyph_id(c);
+        if let Some(p) = prev {
+            width += font.kern(p, id);
+        }
+        width += font.h_advance(id);
+        prev = Some(id);
+    }
+    width
 }
