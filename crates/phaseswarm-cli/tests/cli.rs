@@ -7,8 +7,10 @@
 use serde_json::Value;
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 use tempfile::TempDir;
+
+mod common;
+use common::{describe, phaseswarm, text};
 
 /// The small scene's values the tests rely on.
 const SMALL_ROBOTS: usize = 5;
@@ -33,29 +35,6 @@ fn fixture(name: &str) -> PathBuf {
 
 fn small() -> PathBuf {
     fixture("small-gap.toml")
-}
-
-/// Run the binary with `args` in the working directory `cwd`.
-fn phaseswarm(cwd: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_phaseswarm"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("the phaseswarm binary runs")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
-fn describe(args: &[&str], out: &Output) -> String {
-    format!(
-        "phaseswarm {}\nstatus: {:?}\nstdout:\n{}\nstderr:\n{}",
-        args.join(" "),
-        out.status.code(),
-        text(&out.stdout),
-        text(&out.stderr)
-    )
 }
 
 /// Run and require exit code 0; returns stdout.
