@@ -61,6 +61,22 @@ pub fn robot_half_plane(nb: &NeighborObs, p: &ModelParams) -> HalfPlane {
     HalfPlane::new(n * (2.0 * tc / p.mass), lf + p.gamma * h)
 }
 
+/// Robot `i`'s part of the pair condition with a share `w ∈ [0, 1]` of the budget instead of
+/// Eq. (13)'s ½: `(Tc/m) n · u_i ≤ w (L_f h + γ h)`, as `a · u_i ≤ b`. If robot `j` takes
+/// `1 − w` (its row is the same with `n → −n`), the two rows add up to the pair condition
+/// `L_f h + L_g h (u_j − u_i) + γ h ≥ 0`. With `w = ½` it is Eq. (13) divided by 2.
+#[inline]
+pub fn robot_half_plane_split(nb: &NeighborObs, p: &ModelParams, share: f64) -> HalfPlane {
+    let (q1, q2) = (nb.rel_position, nb.rel_velocity);
+    let tc = p.control_period;
+    let rho = q1.norm();
+    let n = q1 / rho;
+    let nq2 = n.dot(q2);
+    let h = rho + tc * nq2 - p.safety_distance;
+    let lf = nq2 + tc * (q2.norm_sq() - nq2 * nq2) / rho - tc * p.damping_rate() * nq2;
+    HalfPlane::new(n * (tc / p.mass), share * (lf + p.gamma * h))
+}
+
 /// The obstacle CBF for one observed obstacle, as `a · u_i ≤ b`; `velocity` is `ẋ_i`.
 #[inline]
 pub fn obstacle_half_plane(
@@ -127,6 +143,36 @@ mod tests {
             let lg = row.a / 2.0; // (Tc/m) n
             let predicted = lf_plus_gamma_h + lg.dot(uj - ui) - p.gamma * h(q1, q2);
             assert!((hdot - predicted).abs() < 1e-6, "{hdot} vs {predicted}");
+        }
+    }
+
+    /// Shares `w` and `1 − w` of the two robots of a pair add up to the pair condition, and
+    /// `w = ½` is Eq. (13)'s row scaled by ½.
+    #[test]
+    fn split_rows_add_up_to_the_pair_condition() {
+        let p = ModelParams::default();
+        let (q1, q2) = (Vec2::new(0.9, 0.4), Vec2::new(-0.3, 0.25));
+        let i_sees_j = NeighborObs {
+            rel_position: q1,
+            rel_velocity: q2,
+            phase: 0.0,
+            role: Role::Leader,
+        };
+        let j_sees_i = NeighborObs {
+            rel_position: -q1,
+            rel_velocity: -q2,
+            phase: 0.0,
+            role: Role::Follower,
+        };
+        let half = robot_half_plane(&i_sees_j, &p);
+        let h = robot_half_plane_split(&i_sees_j, &p, 0.5);
+        assert!((h.a * 2.0 - half.a).norm() < 1e-15 && (h.b * 2.0 - half.b).abs() < 1e-12);
+        for w in [0.0, 0.2, 0.8, 1.0] {
+            let ri = robot_half_plane_split(&i_sees_j, &p, w);
+            let rj = robot_half_plane_split(&j_sees_i, &p, 1.0 - w);
+            // Sum of the rows: (Tc/m) n·(u_i − u_j) ≤ L_f h + γ h, the pair condition.
+            assert!((ri.a + rj.a).norm() < 1e-15);
+            assert!((ri.b + rj.b - half.b).abs() < 1e-12, "w = {w}");
         }
     }
 

@@ -12,6 +12,7 @@ use crate::params::ModelParams;
 use crate::path::PathFollower;
 use crate::qp::{self, HalfPlane};
 use crate::record::{QpTag, Role};
+use crate::robust::{self, Memory};
 use crate::scenario::{Method, ObstacleCbf};
 use crate::sense::Observation;
 
@@ -29,6 +30,9 @@ pub struct OwnState {
     pub role: Role,
     /// The leader's progress along its path (m); unused by followers.
     pub progress: f64,
+    /// What the robot remembers from earlier periods (the robust methods' deadlock detector;
+    /// zero and unused under the paper's methods).
+    pub memory: Memory,
 }
 
 /// A robot's decision for one control period.
@@ -46,6 +50,8 @@ pub struct Decision {
     pub relaxation: f64,
     /// The leader's updated path progress (m); the input progress for followers.
     pub progress: f64,
+    /// The robot's memory for the next period (the input memory under the paper's methods).
+    pub memory: Memory,
 }
 
 /// The controller every robot runs, configured once.
@@ -102,7 +108,11 @@ impl Controller {
                 qp: QpTag::None,
                 relaxation: 0.0,
                 progress,
+                memory: own.memory,
             };
+        }
+        if !self.method.is_paper_method() {
+            return self.decide_robust(own, obs, phase_rate, trace, progress, rows);
         }
         // Eq. (14): the nominal input.
         let nominal = match own.role {
@@ -129,6 +139,76 @@ impl Controller {
             qp: sol.status.into(),
             relaxation: sol.relaxation,
             progress,
+            memory: own.memory,
+        }
+    }
+
+    /// The robust methods (`cbf-rhr`, `cbf-yield`, `cbf-robust`; see [`crate::robust`]): the
+    /// nominal input of Eq. (14) with the yield and queue terms, turned by the right-hand rule
+    /// in a deadlock, then the QP of Eq. (15) over the same half-planes with the leader's share.
+    fn decide_robust(
+        &self,
+        own: &OwnState,
+        obs: &Observation,
+        phase_rate: f64,
+        trace: Vec2,
+        progress: f64,
+        rows: &mut Vec<HalfPlane>,
+    ) -> Decision {
+        let p = &self.params;
+        let priority = self.method.uses_leader_priority();
+        let nominal = match own.role {
+            Role::Leader => trace,
+            Role::Follower if priority => {
+                robust::queued_phase_gradient(own.phase, obs, p)
+                    + forces::spacing_force(&obs.neighbors, p)
+                    + robust::yield_force(obs, p)
+            }
+            Role::Follower => {
+                forces::phase_gradient_force(own.phase, &obs.neighbors, p)
+                    + forces::spacing_force(&obs.neighbors, p)
+            }
+        };
+        let breaking = self.method.uses_symmetry_breaking();
+        let (nominal, memory) = if breaking {
+            robust::symmetry_break(nominal, &own.memory, p)
+        } else {
+            (nominal, own.memory)
+        };
+        // The rows keep r_s + margin and r_so + margin (the sampled-data margin).
+        let q = ModelParams {
+            safety_distance: p.safety_distance + p.safety_margin,
+            obstacle_safety_distance: p.obstacle_safety_distance + p.safety_margin,
+            ..*p
+        };
+        let p = &q;
+        if priority {
+            rows.extend(obs.neighbors.iter().map(|nb| {
+                cbf::robot_half_plane_split(nb, p, robust::pair_share(own.role, nb.role, p))
+            }));
+        } else {
+            rows.extend(obs.neighbors.iter().map(|nb| cbf::robot_half_plane(nb, p)));
+        }
+        rows.extend(
+            obs.obstacles
+                .iter()
+                .map(|o| cbf::obstacle_half_plane(o, own.velocity, p, self.obstacle_cbf)),
+        );
+        let sol = qp::solve(nominal, rows);
+        let memory = if breaking {
+            let blocked = robust::is_blocked(nominal, sol.u, own.velocity, p);
+            robust::next_memory(&memory, blocked, p)
+        } else {
+            memory
+        };
+        Decision {
+            input: sol.u,
+            nominal,
+            phase_rate,
+            qp: sol.status.into(),
+            relaxation: sol.relaxation,
+            progress,
+            memory,
         }
     }
 }

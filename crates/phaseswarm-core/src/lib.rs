@@ -42,6 +42,7 @@ pub mod metrics;
 pub mod neighbors;
 pub mod oscillator;
 pub mod path;
+pub mod robust;
 pub mod sense;
 pub mod sim;
 

@@ -14,6 +14,8 @@ pub enum Range {
     Positive,
     /// Greater than or equal to zero.
     NonNegative,
+    /// Between zero and one, both included.
+    UnitInterval,
 }
 
 impl Range {
@@ -22,6 +24,7 @@ impl Range {
             && match self {
                 Range::Positive => v > 0.0,
                 Range::NonNegative => v >= 0.0,
+                Range::UnitInterval => (0.0..=1.0).contains(&v),
             }
     }
     /// Human-readable description, for error messages.
@@ -29,6 +32,7 @@ impl Range {
         match self {
             Range::Positive => "a finite number > 0",
             Range::NonNegative => "a finite number >= 0",
+            Range::UnitInterval => "a number between 0 and 1",
         }
     }
 }
@@ -137,6 +141,33 @@ params! {
     heading_min_speed: "heading_min_speed", "m/s", "Eq. 16 (our reading)", 1e-3, NonNegative, "Below this speed the leader's last heading is kept.";
     /// Amplitude of the seeded uniform perturbation added to followers' û in `cbf-perturb`.
     perturbation: "perturbation", "N", "cbf-perturb baseline (Sec. 3.2)", 0.5, NonNegative, "Perturbation amplitude per coordinate (cbf-perturb only).";
+    /// Share of a leader–follower pair's CBF budget `L_f h + γ h` the leader takes (the paper's
+    /// Eq. 13 gives each robot ½); the follower takes the rest, so the pair condition still holds.
+    leader_share: "leader_share", "1", "Eq. 13 split (cbf-yield, cbf-robust)", 0.8, UnitInterval, "Leader's share of each leader-follower pair constraint (paper: 0.5).";
+    /// Magnitude of the lateral yield term of a follower in the leader's path.
+    k_y: "k_y", "N", "yield term (cbf-yield, cbf-robust)", 6.0, NonNegative, "Weight of the yield force of followers in front of the leader.";
+    /// Half-width of the corridor in front of the leader that followers clear.
+    yield_width: "yield_width", "m", "yield term (cbf-yield, cbf-robust)", 1.2, Positive, "Half-width of the leader's corridor followers step out of.";
+    /// Forward component of the yield direction, relative to the lateral one.
+    yield_forward: "yield_forward", "1", "yield term (cbf-yield, cbf-robust)", 0.5, NonNegative, "Forward part of the yield direction (0: purely sideways).";
+    /// Distance behind the leader of the point followers' phase gradient aims at.
+    queue_distance: "queue_distance", "m", "queue point (cbf-yield, cbf-robust)", 1.0, NonNegative, "Followers aim the leader's phase pull at this distance behind it.";
+    /// Time a robot must be held still against its nominal input before it breaks symmetry.
+    deadlock_dwell: "deadlock_dwell", "s", "deadlock detection (cbf-rhr, cbf-robust)", 2.0, Positive, "Dwell time of the deadlock detector.";
+    /// How long the right-hand rotation stays on once triggered.
+    deadlock_hold: "deadlock_hold", "s", "right-hand rule (cbf-rhr, cbf-robust)", 3.0, Positive, "Duration of the right-hand rotation once a deadlock is detected.";
+    /// Angle the nominal input is turned clockwise (to the right) in a deadlock.
+    rhr_angle: "rhr_angle", "rad", "right-hand rule (cbf-rhr, cbf-robust)", 1.2, NonNegative, "Clockwise rotation of the nominal input in a deadlock.";
+    /// Speed below which a robot counts as held still.
+    deadlock_speed: "deadlock_speed", "m/s", "deadlock detection (cbf-rhr, cbf-robust)", 0.02, Positive, "Speed below which a robot can be in a deadlock.";
+    /// A robot is blocked when the QP keeps less than this fraction of its nominal input.
+    deadlock_ratio: "deadlock_ratio", "1", "deadlock detection (cbf-rhr, cbf-robust)", 0.3, UnitInterval, "Blocked when ||u*|| < ratio * ||u_hat||.";
+    /// Smallest nominal input that can be blocked.
+    deadlock_min_input: "deadlock_min_input", "N", "deadlock detection (cbf-rhr, cbf-robust)", 0.5, NonNegative, "Nominal inputs below this never count as blocked.";
+    /// Amplitude of the dither added to the nominal input while a deadlock response is on.
+    deadlock_noise: "deadlock_noise", "N", "deadlock response (cbf-rhr, cbf-robust)", 0.0, NonNegative, "Dither per coordinate on u_hat while in a deadlock.";
+    /// Margin added to r_s and r_so in the robust methods' CBF rows, for the sampled-data gap.
+    safety_margin: "safety_margin", "m", "CBF rows (cbf-rhr, cbf-yield, cbf-robust)", 1e-3, NonNegative, "Added to r_s and r_so in the robust methods' half-planes.";
 }
 
 /// Why a parameter could not be set or validated.

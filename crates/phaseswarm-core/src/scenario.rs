@@ -30,15 +30,29 @@ pub enum Method {
     /// `cbf` plus a seeded uniform perturbation of amplitude `perturbation` on each
     /// follower's û, the baseline Section 3.2 argues against.
     CbfPerturb,
+    /// Not in the paper (issue 8): `cbf-cos` plus on-demand symmetry breaking — a robot whose
+    /// QP has held it still against a large nominal input for `deadlock_dwell` seconds turns its
+    /// nominal input right by `rhr_angle` for `deadlock_hold` seconds (a right-hand rule),
+    /// before the QP. See `crate::robust` and docs/robust-methods.md.
+    CbfRhr,
+    /// Not in the paper (issue 8): `cbf-cos` plus leader priority in the pair constraints
+    /// (`leader_share`), a lateral yield term for followers in the leader's path (`k_y`) and a
+    /// phase gradient that points followers at a point behind the leader (`queue_distance`).
+    CbfYield,
+    /// Not in the paper (issue 8): `cbf-yield` and `cbf-rhr` together.
+    CbfRobust,
 }
 
 impl Method {
     /// All methods, in a stable order.
-    pub const ALL: [Method; 4] = [
+    pub const ALL: [Method; 7] = [
         Method::Forces,
         Method::Cbf,
         Method::CbfCos,
         Method::CbfPerturb,
+        Method::CbfRhr,
+        Method::CbfYield,
+        Method::CbfRobust,
     ];
 
     /// The name used in files and on the command line.
@@ -48,6 +62,9 @@ impl Method {
             Method::Cbf => "cbf",
             Method::CbfCos => "cbf-cos",
             Method::CbfPerturb => "cbf-perturb",
+            Method::CbfRhr => "cbf-rhr",
+            Method::CbfYield => "cbf-yield",
+            Method::CbfRobust => "cbf-robust",
         }
     }
     /// Parse a name as written by [`Method::name`].
@@ -60,7 +77,25 @@ impl Method {
     }
     /// Whether followers see the leader's phase shifted by Eq. (16).
     pub fn uses_phase_shift(self) -> bool {
-        matches!(self, Method::CbfCos)
+        matches!(
+            self,
+            Method::CbfCos | Method::CbfRhr | Method::CbfYield | Method::CbfRobust
+        )
+    }
+    /// Whether robots break deadlocks by the right-hand rule (`crate::robust`).
+    pub fn uses_symmetry_breaking(self) -> bool {
+        matches!(self, Method::CbfRhr | Method::CbfRobust)
+    }
+    /// Whether the leader has priority and followers yield to it (`crate::robust`).
+    pub fn uses_leader_priority(self) -> bool {
+        matches!(self, Method::CbfYield | Method::CbfRobust)
+    }
+    /// Whether the method is one of the paper's (`forces`, `cbf`, `cbf-cos`, `cbf-perturb`).
+    pub fn is_paper_method(self) -> bool {
+        matches!(
+            self,
+            Method::Forces | Method::Cbf | Method::CbfCos | Method::CbfPerturb
+        )
     }
 }
 

@@ -61,6 +61,10 @@ pub struct Observation {
     pub neighbors: Vec<NeighborObs>,
     /// Obstacles within r_v, in the world's obstacle order.
     pub obstacles: Vec<ObstacleObs>,
+    /// The leader's direction of movement (unit) when the leader is within r_v — the direction
+    /// Eq. (16) already assumes followers perceive; read by the robust methods only
+    /// (`crate::robust`), modelled there as one message from the leader to robots within r_v.
+    pub leader_heading: Option<Vec2>,
 }
 
 impl Observation {
@@ -68,6 +72,7 @@ impl Observation {
     pub fn clear(&mut self) {
         self.neighbors.clear();
         self.obstacles.clear();
+        self.leader_heading = None;
     }
 
     /// Put the neighbours in the canonical order: by relative position (x, then y), then by
@@ -200,6 +205,9 @@ impl SensorModel {
             return;
         }
         let is_leader = j == world.leader;
+        if is_leader {
+            out.leader_heading = Some(world.leader_heading);
+        }
         let phase = match self.phase_shift {
             Some(c) if is_leader => {
                 oscillator::observed_leader_phase(world.phases[j], c, world.leader_heading, -rel)

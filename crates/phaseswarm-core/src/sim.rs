@@ -14,6 +14,7 @@ use crate::neighbors::{NeighborGrid, ObstacleIndex};
 use crate::path::{Path, PathFollower};
 use crate::qp::HalfPlane;
 use crate::record::{Frame, QpTag, RobotSample, Role, SeriesRow};
+use crate::robust::Memory;
 use crate::scenario::{Method, Scenario, ValidationError};
 use crate::sense::{Observation, SensorModel, Snapshot};
 use std::sync::{Arc, Mutex};
@@ -114,6 +115,7 @@ struct DecideContext<'a> {
     sensor: &'a SensorModel,
     controller: &'a Controller,
     leader_progress: f64,
+    memories: &'a [Memory],
     perturbation: Option<f64>,
     seed: u64,
     step: usize,
@@ -153,6 +155,7 @@ impl DecideContext<'_> {
             } else {
                 0.0
             },
+            memory: self.memories[i],
         };
         let noise = match self.perturbation {
             Some(a) if role == Role::Follower => perturbation_noise(self.seed, self.step, i, a),
@@ -190,6 +193,8 @@ pub struct Simulation {
     positions: Vec<Vec2>,
     velocities: Vec<Vec2>,
     phases: Vec<f64>,
+    /// Per-robot memory of the robust methods (zero under the paper's methods).
+    memories: Vec<Memory>,
     leader_progress: f64,
     leader_heading: Vec2,
     step: usize,
@@ -217,6 +222,7 @@ impl Clone for Simulation {
             positions: self.positions.clone(),
             velocities: self.velocities.clone(),
             phases: self.phases.clone(),
+            memories: self.memories.clone(),
             leader_progress: self.leader_progress,
             leader_heading: self.leader_heading,
             step: self.step,
@@ -270,6 +276,7 @@ impl Simulation {
             qp: QpTag::None,
             relaxation: 0.0,
             progress: 0.0,
+            memory: Memory::default(),
         };
         let obstacle_index = ObstacleIndex::new(&scenario.obstacles, p.visible_range);
         Ok(Simulation {
@@ -279,6 +286,11 @@ impl Simulation {
             positions: scenario.robots.clone(),
             velocities: vec![Vec2::ZERO; n],
             phases: vec![0.0; n],
+            memories: scenario
+                .robots
+                .iter()
+                .map(|x| Memory::seeded(scenario.seed, *x))
+                .collect(),
             leader_progress: 0.0,
             leader_heading: heading,
             step: 0,
@@ -340,6 +352,7 @@ impl Simulation {
         self.positions.capacity() * size_of::<Vec2>()
             + self.velocities.capacity() * size_of::<Vec2>()
             + self.phases.capacity() * size_of::<f64>()
+            + self.memories.capacity() * size_of::<Memory>()
             + self.decisions.capacity() * size_of::<Decision>()
             + self.scenario.robots.capacity() * size_of::<Vec2>()
             + self.frame.robots.capacity() * size_of::<RobotSample>()
@@ -369,6 +382,10 @@ impl Simulation {
     /// Velocities.
     pub fn velocities(&self) -> &[Vec2] {
         &self.velocities
+    }
+    /// Per-robot memories (the robust methods' deadlock detectors).
+    pub fn memories(&self) -> &[Memory] {
+        &self.memories
     }
     /// Phases.
     pub fn phases(&self) -> &[f64] {
@@ -424,6 +441,7 @@ impl Simulation {
             } else {
                 0.0
             },
+            memory: self.memories[i],
         }
     }
 
@@ -449,6 +467,7 @@ impl Simulation {
             sensor: &self.sensor,
             controller: &self.controller,
             leader_progress: self.leader_progress,
+            memories: &self.memories,
             perturbation: (self.scenario.method == Method::CbfPerturb)
                 .then_some(self.scenario.params.perturbation),
             seed: self.scenario.seed,
@@ -561,6 +580,7 @@ impl Simulation {
             self.positions[i] = x;
             self.velocities[i] = v;
             self.phases[i] += tc * d.phase_rate;
+            self.memories[i] = d.memory;
             if bad.is_none() && !(x.is_finite() && v.is_finite() && self.phases[i].is_finite()) {
                 bad = Some(i);
             }

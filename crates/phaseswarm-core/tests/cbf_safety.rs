@@ -99,6 +99,7 @@ fn follower(x: Vec2, v: Vec2) -> OwnState {
         phase: 0.0,
         role: Role::Follower,
         progress: 0.0,
+        memory: Default::default(),
     }
 }
 

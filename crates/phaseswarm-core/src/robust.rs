@@ -1,0 +1,342 @@
+//! The robust methods of issue 8 (not in the paper): `cbf-rhr`, `cbf-yield`, `cbf-robust`.
+//!
+//! Every piece below changes either the **nominal input** û before the QP of Eq. (15), or the
+//! **split** of a pair constraint between the two robots of the pair; neither touches what makes
+//! the CBF safe. The derivations and the safety argument are in `docs/robust-methods.md`; in
+//! short:
+//!
+//! - **Right-hand rule** ([`symmetry_break`], [`next_memory`]; `cbf-rhr`, `cbf-robust`). A robot
+//!   is *blocked* when it moves slower than `deadlock_speed`, its nominal input is at least
+//!   `deadlock_min_input` and the QP keeps less than `deadlock_ratio` of it
+//!   (`‖u*‖ < ratio·‖û‖`: active constraints cancel the nominal input). Blocked for
+//!   `deadlock_dwell` seconds in a row, it turns its nominal input clockwise by `rhr_angle` for
+//!   `deadlock_hold` seconds. Every robot turns the same way, so two robots that block each
+//!   other head-on both sidestep to their right and pass. The turned û then goes through the
+//!   same QP, so the half-planes — and the guarantee — are those of `cbf-cos`.
+//! - **Leader priority** ([`pair_share`]; `cbf-yield`, `cbf-robust`). Eq. (13) gives each robot of
+//!   a pair half the budget `L_f h + γ h`. Here the leader takes `leader_share` of every
+//!   leader–follower pair's budget and the follower the rest; follower pairs keep ½. The two
+//!   shares of a pair still add up to 1, so the pair condition — the sum of the two rows —
+//!   is exactly Eq. (12)'s, and `h ≥ 0` is kept as before.
+//! - **Yield** ([`yield_force`]). A follower that sees the leader and stands in the corridor
+//!   ahead of it (along the leader's heading, within `yield_width` of its line) adds
+//!   `k_y` times a unit vector pointing sideways out of the corridor (its own side; the left
+//!   when exactly on the line) and `yield_forward` forward.
+//! - **Queue point** ([`queued_phase_gradient`]). Eq. (9)'s phase gradient, with the leader's
+//!   relative position replaced by that of a point `queue_distance` behind it: followers that see
+//!   the leader are drawn to its rear, not onto it.
+//!
+//! The leader's heading is the direction Eq. (16) already assumes followers perceive
+//! ([`crate::sense::Observation::leader_heading`]); as communication it is one message of two
+//! numbers from the leader to the robots within r_v, once per control period, and nothing is
+//! relayed further. The deadlock detector's state ([`Memory`]) is each robot's own.
+
+use crate::geometry::Vec2;
+use crate::params::ModelParams;
+use crate::record::Role;
+use crate::sense::{NeighborObs, Observation};
+
+/// What a robot remembers between control periods (robust methods only; zero otherwise).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Memory {
+    /// How long it has been blocked, without a break (s).
+    pub stuck: f64,
+    /// Time left on the right-hand rotation (s); 0 when off.
+    pub hold: f64,
+    /// State of the robot's own random number generator (SplitMix64), for the dither in a
+    /// deadlock. Seeded from the run's seed and the robot's start position
+    /// ([`Memory::seeded`]), so it does not depend on robot numbering or thread count.
+    pub rng: u64,
+}
+
+impl Memory {
+    /// The memory a robot starts with: nothing stuck, its generator seeded from the run's
+    /// `seed` and its start position.
+    pub fn seeded(seed: u64, start: Vec2) -> Memory {
+        let h = splitmix64(seed ^ 0x726f_6275_7374_0001)
+            ^ splitmix64(start.x.to_bits())
+            ^ splitmix64(start.y.to_bits().rotate_left(17));
+        Memory {
+            stuck: 0.0,
+            hold: 0.0,
+            rng: splitmix64(h),
+        }
+    }
+
+    /// Two uniform draws in `[−a, a]` from the robot's generator, and the advanced memory.
+    pub fn dither(&self, a: f64) -> (Vec2, Memory) {
+        let s1 = self.rng.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let s2 = s1.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let u = |s: u64| (splitmix64(s) >> 11) as f64 / (1u64 << 53) as f64;
+        let v = Vec2::new(a * (2.0 * u(s1) - 1.0), a * (2.0 * u(s2) - 1.0));
+        (v, Memory { rng: s2, ..*self })
+    }
+}
+
+/// SplitMix64 finalizer.
+fn splitmix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The share of a pair's CBF budget robot `own` takes against a neighbour with role `other`:
+/// `leader_share` for the leader, `1 − leader_share` for a follower facing the leader, ½
+/// otherwise. For any pair, `pair_share(a, b) + pair_share(b, a) = 1`.
+#[inline]
+pub fn pair_share(own: Role, other: Role, p: &ModelParams) -> f64 {
+    match (own, other) {
+        (Role::Leader, Role::Follower) => p.leader_share,
+        (Role::Follower, Role::Leader) => 1.0 - p.leader_share,
+        _ => 0.5,
+    }
+}
+
+/// The yield force of a follower (zero when it does not see the leader or is not in front of
+/// it). `obs.leader_heading` is the leader's direction of movement.
+pub fn yield_force(obs: &Observation, p: &ModelParams) -> Vec2 {
+    let (Some(e), Some(leader)) = (
+        obs.leader_heading,
+        obs.neighbors.iter().find(|n| n.role == Role::Leader),
+    ) else {
+        return Vec2::ZERO;
+    };
+    let r = -leader.rel_position; // from the leader to me
+    let along = r.dot(e);
+    let lateral = e.cross(r); // > 0: left of the leader's line
+    if along <= 0.0 || lateral.abs() >= p.yield_width {
+        return Vec2::ZERO;
+    }
+    let side = if lateral >= 0.0 { 1.0 } else { -1.0 };
+    let dir = (e.perp() * side + e * p.yield_forward)
+        .try_unit(1e-12)
+        .unwrap_or(e.perp());
+    dir * (p.k_y * (1.0 - lateral.abs() / p.yield_width))
+}
+
+/// Eq. (9) with the leader seen at `queue_distance` behind its position:
+/// `f^P = k_P F/‖F‖`, `F = Σ_j (ⁱφ_j − φ_i) y_ij/‖y_ij‖` with `y_ij = x_ij` for followers and
+/// `x_il − queue_distance · e_l` for the leader; 0 when `‖F‖ ≤ 1e-12`. Without a heading it is
+/// Eq. (9).
+pub fn queued_phase_gradient(own_phase: f64, obs: &Observation, p: &ModelParams) -> Vec2 {
+    let mut big_f = Vec2::ZERO;
+    for n in &obs.neighbors {
+        let y = queue_target(n, obs.leader_heading, p);
+        let r = y.norm();
+        if r == 0.0 {
+            continue;
+        }
+        big_f += y * ((n.phase - own_phase) / r);
+    }
+    big_f.try_unit(1e-12).map_or(Vec2::ZERO, |u| u * p.k_p)
+}
+
+#[inline]
+fn queue_target(n: &NeighborObs, heading: Option<Vec2>, p: &ModelParams) -> Vec2 {
+    match (n.role, heading) {
+        (Role::Leader, Some(e)) => n.rel_position - e * p.queue_distance,
+        _ => n.rel_position,
+    }
+}
+
+/// The nominal input the QP receives, and the memory with its generator advanced: while the
+/// deadlock response is on (`memory.hold > 0`), `nominal` turned clockwise by `rhr_angle` plus
+/// a dither of amplitude `deadlock_noise` per coordinate; else `nominal` unchanged.
+#[inline]
+pub fn symmetry_break(nominal: Vec2, memory: &Memory, p: &ModelParams) -> (Vec2, Memory) {
+    if memory.hold > 0.0 {
+        let turned = nominal.rotated(-p.rhr_angle);
+        if p.deadlock_noise > 0.0 {
+            let (d, m) = memory.dither(p.deadlock_noise);
+            (turned + d, m)
+        } else {
+            (turned, *memory)
+        }
+    } else {
+        (nominal, *memory)
+    }
+}
+
+/// Whether a robot moving at `velocity` is blocked: slow, a nominal input of at least
+/// `deadlock_min_input`, and a QP solution `u` shorter than `deadlock_ratio · ‖nominal‖`.
+#[inline]
+pub fn is_blocked(nominal: Vec2, u: Vec2, velocity: Vec2, p: &ModelParams) -> bool {
+    let un = nominal.norm();
+    velocity.norm() < p.deadlock_speed
+        && un >= p.deadlock_min_input
+        && un > 0.0
+        && u.norm() < p.deadlock_ratio * un
+}
+
+/// The memory after one control period. While the rotation is on it counts down; otherwise a
+/// blocked period adds Tc to `stuck` (any other resets it), and reaching `deadlock_dwell`
+/// switches the rotation on for `deadlock_hold`.
+pub fn next_memory(memory: &Memory, blocked: bool, p: &ModelParams) -> Memory {
+    let tc = p.control_period;
+    let rng = memory.rng;
+    if memory.hold > 0.0 {
+        return Memory {
+            stuck: 0.0,
+            hold: (memory.hold - tc).max(0.0),
+            rng,
+        };
+    }
+    if !blocked {
+        return Memory {
+            stuck: 0.0,
+            hold: 0.0,
+            rng,
+        };
+    }
+    let stuck = memory.stuck + tc;
+    if stuck >= p.deadlock_dwell - 1e-9 {
+        Memory {
+            stuck: 0.0,
+            hold: p.deadlock_hold,
+            rng,
+        }
+    } else {
+        Memory {
+            stuck,
+            hold: 0.0,
+            rng,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn nb(x: f64, y: f64, role: Role) -> NeighborObs {
+        NeighborObs {
+            rel_position: Vec2::new(x, y),
+            rel_velocity: Vec2::ZERO,
+            phase: 0.0,
+            role,
+        }
+    }
+
+    #[test]
+    fn shares_of_a_pair_add_up_to_one() {
+        let mut p = ModelParams::default();
+        for w in [0.0, 0.3, 0.5, 0.8, 1.0] {
+            p.leader_share = w;
+            for a in [Role::Leader, Role::Follower] {
+                for b in [Role::Leader, Role::Follower] {
+                    if a == Role::Leader && b == Role::Leader {
+                        continue; // one leader
+                    }
+                    assert_eq!(pair_share(a, b, &p) + pair_share(b, a, &p), 1.0);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn yield_points_out_of_the_corridor() {
+        let p = ModelParams::default();
+        let e = Vec2::new(1.0, 0.0);
+        // I am 1 m ahead of the leader, 0.3 m to its left: the leader is at (−1, −0.3) from me.
+        let obs = Observation {
+            neighbors: vec![nb(-1.0, -0.3, Role::Leader)],
+            obstacles: vec![],
+            leader_heading: Some(e),
+        };
+        let f = yield_force(&obs, &p);
+        assert!(f.y > 0.0 && f.x > 0.0, "{f:?}");
+        let expect = p.k_y * (1.0 - 0.3 / p.yield_width);
+        assert!((f.norm() - expect).abs() < 1e-12);
+        // Mirrored: to the right.
+        let obs_r = Observation {
+            neighbors: vec![nb(-1.0, 0.3, Role::Leader)],
+            ..obs.clone()
+        };
+        assert!(yield_force(&obs_r, &p).y < 0.0);
+        // Behind the leader, beside its corridor, or without a heading: nothing.
+        for (x, y, h) in [(1.0, 0.0, Some(e)), (-1.0, -1.3, Some(e)), (-1.0, 0.0, None)] {
+            let o = Observation {
+                neighbors: vec![nb(x, y, Role::Leader)],
+                obstacles: vec![],
+                leader_heading: h,
+            };
+            assert_eq!(yield_force(&o, &p), Vec2::ZERO);
+        }
+        // Exactly on the line: to the left (one handedness for everyone).
+        let o = Observation {
+            neighbors: vec![nb(-1.0, 0.0, Role::Leader)],
+            obstacles: vec![],
+            leader_heading: Some(e),
+        };
+        assert!(yield_force(&o, &p).y > 0.0);
+    }
+
+    #[test]
+    fn queue_point_is_behind_the_leader() {
+        let p = ModelParams::default();
+        let e = Vec2::new(1.0, 0.0);
+        // The leader 1 m to my left (+y), heading +x, with a higher phase: I am drawn to
+        // (−queue_distance, 1), i.e. backwards as well as towards it.
+        let mut l = nb(0.0, 1.0, Role::Leader);
+        l.phase = 1.0;
+        let obs = Observation {
+            neighbors: vec![l],
+            obstacles: vec![],
+            leader_heading: Some(e),
+        };
+        let f = queued_phase_gradient(0.0, &obs, &p);
+        let expect = Vec2::new(-p.queue_distance, 1.0).try_unit(0.0).unwrap() * p.k_p;
+        assert!((f - expect).norm() < 1e-12, "{f:?}");
+        // Without a heading, Eq. (9).
+        let plain = Observation {
+            leader_heading: None,
+            ..obs
+        };
+        assert_eq!(
+            queued_phase_gradient(0.0, &plain, &p),
+            crate::forces::phase_gradient_force(0.0, &plain.neighbors, &p)
+        );
+    }
+
+    #[test]
+    fn detector_dwells_then_holds_then_releases() {
+        let p = ModelParams::default();
+        let mut m = Memory::default();
+        let steps_to_trigger = (p.deadlock_dwell / p.control_period).round() as usize;
+        for k in 0..steps_to_trigger {
+            assert_eq!(m.hold, 0.0, "step {k}");
+            m = next_memory(&m, true, &p);
+        }
+        assert_eq!(m.hold, p.deadlock_hold);
+        let u = Vec2::new(2.0, 0.0);
+        let p0 = ModelParams {
+            deadlock_noise: 0.0,
+            ..p
+        };
+        let (turned, _) = symmetry_break(u, &m, &p0);
+        assert!(turned.y < 0.0, "turned right: {turned:?}");
+        assert!((turned.norm() - 2.0).abs() < 1e-12);
+        // A break in the blockage resets the dwell.
+        let mut m2 = Memory::default();
+        m2 = next_memory(&m2, true, &p);
+        m2 = next_memory(&m2, false, &p);
+        assert_eq!((m2.stuck, m2.hold), (0.0, 0.0));
+        // The hold counts down to 0.
+        for _ in 0..((p.deadlock_hold / p.control_period).round() as usize) {
+            m = next_memory(&m, true, &p);
+        }
+        assert!(m.hold <= 1e-9, "{m:?}");
+        assert_eq!(symmetry_break(u, &Memory::default(), &p).0, u);
+    }
+
+    #[test]
+    fn blocked_needs_slow_large_and_cancelled() {
+        let p = ModelParams::default();
+        let u_hat = Vec2::new(3.0, 0.0);
+        assert!(is_blocked(u_hat, Vec2::new(0.1, 0.0), Vec2::ZERO, &p));
+        assert!(!is_blocked(u_hat, Vec2::new(2.0, 0.0), Vec2::ZERO, &p));
+        assert!(!is_blocked(u_hat, Vec2::ZERO, Vec2::new(0.1, 0.0), &p));
+        assert!(!is_blocked(Vec2::new(0.1, 0.0), Vec2::ZERO, Vec2::ZERO, &p));
+    }
+}

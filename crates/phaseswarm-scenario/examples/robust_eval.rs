@@ -1,0 +1,279 @@
+//! Batch evaluation of the arrive-and-stay criterion (issue 8), used to tune and to measure the
+//! robust methods (docs/robust-methods.md).
+//!
+//! ```text
+//! cargo run --release -p phaseswarm-scenario --example robust_eval -- \
+//!     SETTING METHOD SEED_FROM SEED_COUNT [NAME=VALUE ...]
+//! ```
+//! SETTING: `gap=2.0`, `robots=40`, `speed=0.08`, or a scenario file path (jitter 0.1 m unless
+//! the file sets one). `duration=S` as a NAME=VALUE overrides the duration; any other NAME is a
+//! model parameter. Two worker threads. Prints one line: successes / runs with the 95 % Wilson
+//! interval, the failure counts, the median time to target, min distances, relaxations.
+//!
+//! Success ("arrived and stayed"): the swarm centre enters the target radius, is inside it again
+//! 30 s later (checked at the first recorded row at or after that time), and the robots are then
+//! one connected component when robots within r_v are linked.
+
+use phaseswarm_core::scenario::{NARROW_PASSAGE_ROBOTS, narrow_passage_with_gap};
+use phaseswarm_core::{Frame, Method, Observer, Scenario, SeriesRow, Simulation, Vec2};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+const HOLD: f64 = 30.0;
+
+/// The lattice growth of the CLI's `narrow_passage_robots` (sweep/scene.rs), copied.
+fn narrow_passage_robots(n: usize) -> Vec<Vec2> {
+    let origin = Vec2::new(4.0, 8.0);
+    let shipped: Vec<Vec2> = NARROW_PASSAGE_ROBOTS
+        .iter()
+        .map(|&[x, y]| Vec2::new(x, y))
+        .collect();
+    let round6 = |v: f64| (v * 1e6).round() / 1e6;
+    let mut pts = Vec::new();
+    for k in 0.. {
+        let x = 4.0 - k as f64 * 3f64.sqrt() / 2.0;
+        if x < 0.5 {
+            break;
+        }
+        let offset = if k % 2 == 1 { 0.5 } else { 0.0 };
+        for j in 0..=16 {
+            let y = j as f64 + offset;
+            if !(0.5..=15.5).contains(&y) {
+                continue;
+            }
+            let p = Vec2::new(round6(x), y);
+            if shipped.iter().all(|s| s.distance(p) > 1e-3) {
+                pts.push(p);
+            }
+        }
+    }
+    let key = |p: Vec2| {
+        let d = p - origin;
+        let dist = (d.norm() * 1e6).round() as i64;
+        let angle = d.y.atan2(d.x).to_degrees();
+        (dist, (270.0 - angle).rem_euclid(360.0))
+    };
+    pts.sort_by(|a, b| {
+        let (ka, kb) = (key(*a), key(*b));
+        ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
+    });
+    let mut all = shipped;
+    all.extend(pts);
+    all.truncate(n);
+    all
+}
+
+struct Watch {
+    radius: f64,
+    r_v: f64,
+    enter: Option<f64>,
+    verdict: Option<bool>,
+    /// The swarm split (checked at the end when no verdict).
+    last_connected: bool,
+}
+
+fn connected(ps: &[Vec2], r_v: f64) -> bool {
+    let n = ps.len();
+    let mut seen = vec![false; n];
+    let mut stack = vec![0usize];
+    seen[0] = true;
+    let mut count = 1;
+    while let Some(i) = stack.pop() {
+        for j in 0..n {
+            if !seen[j] && ps[i].distance(ps[j]) <= r_v {
+                seen[j] = true;
+                count += 1;
+                stack.push(j);
+            }
+        }
+    }
+    count == n
+}
+
+impl Observer for Watch {
+    fn record(&mut self, row: &SeriesRow, frame: Option<&Frame>) {
+        if self.verdict.is_some() {
+            return;
+        }
+        if self.enter.is_none() && row.center_distance <= self.radius {
+            self.enter = Some(row.t);
+        }
+        let f = frame.expect("frames");
+        let ps: Vec<Vec2> = f.robots.iter().map(|r| r.position).collect();
+        if let Some(t0) = self.enter {
+            if row.t >= t0 + HOLD - 1e-9 {
+                let ok = row.center_distance <= self.radius && connected(&ps, self.r_v);
+                self.verdict = Some(ok);
+            }
+        }
+        self.last_connected = connected(&ps, self.r_v);
+    }
+}
+
+/// An ASCII map of the final state (debugging): `L` leader, `o` follower, `#` obstacle.
+fn dump(sim: &Simulation, w: &Watch) {
+    let s = sim.scenario();
+    let (lo, hi) = s.field;
+    let res = 0.5;
+    let (nx, ny) = (((hi.x - lo.x) / res) as usize + 1, ((hi.y - lo.y) / res) as usize + 1);
+    let mut g = vec![vec![' '; nx]; ny];
+    for (iy, row) in g.iter_mut().enumerate() {
+        for (ix, c) in row.iter_mut().enumerate() {
+            let p = lo + Vec2::new(ix as f64 * res, iy as f64 * res);
+            if s.obstacles.iter().any(|o| o.nearest(p).distance <= 0.0) {
+                *c = '#';
+            }
+        }
+    }
+    for (i, p) in sim.positions().iter().enumerate() {
+        let ix = ((p.x - lo.x) / res).round() as usize;
+        let iy = ((p.y - lo.y) / res).round() as usize;
+        if iy < ny && ix < nx {
+            g[iy][ix] = if i == s.leader { 'L' } else if g[iy][ix] == 'o' { '8' } else { 'o' };
+        }
+    }
+    let t = s.target;
+    let (ix, iy) = (((t.x - lo.x) / res) as usize, ((t.y - lo.y) / res) as usize);
+    if iy < ny && ix < nx && g[iy][ix] == ' ' {
+        g[iy][ix] = 'T';
+    }
+    for row in g.iter().rev() {
+        eprintln!("|{}|", row.iter().collect::<String>());
+    }
+    eprintln!("t = {:.1}, entered {:?}, verdict {:?}, memories holding: {}", sim.time(), w.enter, w.verdict,
+        sim.memories().iter().filter(|m| m.hold > 0.0).count());
+}
+
+fn wilson(k: usize, n: usize) -> (f64, f64) {
+    let (k, n, z) = (k as f64, n as f64, 1.959964f64);
+    let p = k / n;
+    let d = 1.0 + z * z / n;
+    let c = (p + z * z / (2.0 * n)) / d;
+    let h = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / d;
+    (c - h, c + h)
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.len() < 4 {
+        eprintln!("usage: robust_eval SETTING METHOD SEED_FROM SEED_COUNT [NAME=VALUE ...]");
+        std::process::exit(2);
+    }
+    let method = Method::from_name(&args[1]).expect("method");
+    let from: u64 = args[2].parse().expect("seed");
+    let count: u64 = args[3].parse().expect("count");
+    let (mut base, jitter) = if let Some(g) = args[0].strip_prefix("gap=") {
+        (narrow_passage_with_gap(g.parse().unwrap()), 0.1)
+    } else if let Some(n) = args[0].strip_prefix("robots=") {
+        let mut s = narrow_passage_with_gap(2.5);
+        s.robots = narrow_passage_robots(n.parse().unwrap());
+        (s, 0.1)
+    } else if let Some(v) = args[0].strip_prefix("speed=") {
+        let mut s = narrow_passage_with_gap(2.5);
+        s.cruise_speed = v.parse().unwrap();
+        (s, 0.1)
+    } else {
+        let spec = phaseswarm_scenario::load_spec(std::path::Path::new(&args[0]))
+            .unwrap_or_else(|e| panic!("{e}"));
+        let j = if spec.jitter > 0.0 { spec.jitter } else { 0.1 };
+        (spec.base, j)
+    };
+    base.method = method;
+    for kv in &args[4..] {
+        let (k, v) = kv.split_once('=').expect("NAME=VALUE");
+        let v: f64 = v.parse().expect("number");
+        if k == "duration" {
+            base.duration = v;
+        } else {
+            base.params.set(k, v).unwrap_or_else(|e| panic!("{e}"));
+        }
+    }
+    struct Out {
+        seed: u64,
+        ok: bool,
+        reached: Option<f64>,
+        split: bool,
+        pair: f64,
+        clear: f64,
+        relaxed: u64,
+        stalled: bool,
+    }
+    let results: Mutex<Vec<Out>> = Mutex::new(Vec::new());
+    let next = AtomicUsize::new(0);
+    let threads: usize = std::env::var("JOBS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(2);
+    std::thread::scope(|sc| {
+        for _ in 0..threads {
+            sc.spawn(|| {
+                loop {
+                    let k = next.fetch_add(1, Ordering::SeqCst) as u64;
+                    if k >= count {
+                        break;
+                    }
+                    let seed = from + k;
+                    let s: Scenario = base.jittered(jitter, seed).expect("jitter");
+                    let mut sim = Simulation::new(&s).expect("valid");
+                    let mut w = Watch {
+                        radius: s.target_radius,
+                        r_v: s.params.visible_range,
+                        enter: None,
+                        verdict: None,
+                        last_connected: true,
+                    };
+                    let m = sim.run(&mut w);
+                    if std::env::var("DUMP").ok().and_then(|v| v.parse::<u64>().ok()) == Some(seed) {
+                        dump(&sim, &w);
+                    }
+                    results.lock().unwrap().push(Out {
+                        seed,
+                        ok: w.verdict == Some(true),
+                        reached: m.success_time,
+                        split: !w.last_connected,
+                        pair: m.min_pair_distance.value,
+                        clear: m.min_obstacle_clearance.value,
+                        relaxed: m.qp_relaxed_count,
+                        stalled: m.stall_time.is_some(),
+                    });
+                }
+            });
+        }
+    });
+    let mut r = results.into_inner().unwrap();
+    r.sort_by_key(|o| o.seed);
+    let n = r.len();
+    let k = r.iter().filter(|o| o.ok).count();
+    let (lo, hi) = wilson(k, n);
+    let mut times: Vec<f64> = r.iter().filter_map(|o| o.reached).collect();
+    times.sort_by(f64::total_cmp);
+    let median = if times.is_empty() {
+        f64::NAN
+    } else {
+        times[times.len() / 2]
+    };
+    let reached = r.iter().filter(|o| o.reached.is_some()).count();
+    let split = r.iter().filter(|o| !o.ok && o.split).count();
+    let stalled = r.iter().filter(|o| !o.ok && o.stalled).count();
+    let pair = r.iter().map(|o| o.pair).fold(f64::INFINITY, f64::min);
+    let clear = r.iter().map(|o| o.clear).fold(f64::INFINITY, f64::min);
+    let relaxed: u64 = r.iter().map(|o| o.relaxed).sum();
+    let relaxed_runs = r.iter().filter(|o| o.relaxed > 0).count();
+    let fails: Vec<String> = r
+        .iter()
+        .filter(|o| !o.ok)
+        .take(12)
+        .map(|o| o.seed.to_string())
+        .collect();
+    println!(
+        "{} {} seeds {}..{}: {k}/{n} = {:.1}% [{:.1}, {:.1}] | reached {reached} | fail: split {split} stalled {stalled} | median t {median:.1} s | min pair {pair:.7} clear {clear:.7} | relaxed {relaxed} steps in {relaxed_runs} runs | failing {}",
+        args[0],
+        method,
+        from,
+        from + count - 1,
+        100.0 * k as f64 / n as f64,
+        100.0 * lo,
+        100.0 * hi,
+        fails.join(",")
+    );
+}
