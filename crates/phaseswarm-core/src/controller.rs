@@ -158,7 +158,7 @@ impl Controller {
         let p = &self.params;
         let priority = self.method.uses_leader_priority();
         let nominal = match own.role {
-            Role::Leader => trace,
+            Role::Leader => trace * robust::leader_pace(obs, p),
             Role::Follower if priority => {
                 robust::queued_phase_gradient(own.phase, obs, p)
                     + forces::spacing_force(&obs.neighbors, p)

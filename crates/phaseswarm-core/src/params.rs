@@ -145,9 +145,9 @@ params! {
     /// Eq. 13 gives each robot ½); the follower takes the rest, so the pair condition still holds.
     leader_share: "leader_share", "1", "Eq. 13 split (cbf-yield, cbf-robust)", 0.8, UnitInterval, "Leader's share of each leader-follower pair constraint (paper: 0.5).";
     /// Magnitude of the lateral yield term of a follower in the leader's path.
-    k_y: "k_y", "N", "yield term (cbf-yield, cbf-robust)", 6.0, NonNegative, "Weight of the yield force of followers in front of the leader.";
+    k_y: "k_y", "N", "yield term (cbf-yield, cbf-robust)", 8.0, NonNegative, "Weight of the yield force of followers in front of the leader.";
     /// Half-width of the corridor in front of the leader that followers clear.
-    yield_width: "yield_width", "m", "yield term (cbf-yield, cbf-robust)", 1.2, Positive, "Half-width of the leader's corridor followers step out of.";
+    yield_width: "yield_width", "m", "yield term (cbf-yield, cbf-robust)", 1.6, Positive, "Half-width of the leader's corridor followers step out of.";
     /// Forward component of the yield direction, relative to the lateral one.
     yield_forward: "yield_forward", "1", "yield term (cbf-yield, cbf-robust)", 0.5, NonNegative, "Forward part of the yield direction (0: purely sideways).";
     /// Distance behind the leader of the point followers' phase gradient aims at.
@@ -165,7 +165,9 @@ params! {
     /// Smallest nominal input that can be blocked.
     deadlock_min_input: "deadlock_min_input", "N", "deadlock detection (cbf-rhr, cbf-robust)", 0.5, NonNegative, "Nominal inputs below this never count as blocked.";
     /// Amplitude of the dither added to the nominal input while a deadlock response is on.
-    deadlock_noise: "deadlock_noise", "N", "deadlock response (cbf-rhr, cbf-robust)", 0.0, NonNegative, "Dither per coordinate on u_hat while in a deadlock.";
+    deadlock_noise: "deadlock_noise", "N", "deadlock response (cbf-rhr, cbf-robust)", 8.0, NonNegative, "Dither per coordinate on u_hat while in a deadlock.";
+    /// Followers the leader wants to see; with fewer it slows down proportionally (0: off).
+    leader_wait: "leader_wait", "1", "leader pace (cbf-rhr, cbf-yield, cbf-robust)", 0.0, NonNegative, "Leader slows when it sees fewer followers than this (0: off).";
     /// Margin added to r_s and r_so in the robust methods' CBF rows, for the sampled-data gap.
     safety_margin: "safety_margin", "m", "CBF rows (cbf-rhr, cbf-yield, cbf-robust)", 1e-3, NonNegative, "Added to r_s and r_so in the robust methods' half-planes.";
 }

@@ -93,6 +93,17 @@ pub fn pair_share(own: Role, other: Role, p: &ModelParams) -> f64 {
     }
 }
 
+/// The leader's pace factor: `min(1, n / leader_wait)` with `n` the number of robots it sees
+/// (1 when `leader_wait` is 0): a leader that sees fewer than `leader_wait` followers slows
+/// down, so the swarm does not lose it.
+#[inline]
+pub fn leader_pace(obs: &Observation, p: &ModelParams) -> f64 {
+    if p.leader_wait <= 0.0 {
+        return 1.0;
+    }
+    (obs.neighbors.len() as f64 / p.leader_wait).min(1.0)
+}
+
 /// The yield force of a follower (zero when it does not see the leader or is not in front of
 /// it). `obs.leader_heading` is the leader's direction of movement.
 pub fn yield_force(obs: &Observation, p: &ModelParams) -> Vec2 {
@@ -255,7 +266,7 @@ mod tests {
         };
         assert!(yield_force(&obs_r, &p).y < 0.0);
         // Behind the leader, beside its corridor, or without a heading: nothing.
-        for (x, y, h) in [(1.0, 0.0, Some(e)), (-1.0, -1.3, Some(e)), (-1.0, 0.0, None)] {
+        for (x, y, h) in [(1.0, 0.0, Some(e)), (-0.5, -1.65, Some(e)), (-1.0, 0.0, None)] {
             let o = Observation {
                 neighbors: vec![nb(x, y, Role::Leader)],
                 obstacles: vec![],

@@ -54,6 +54,7 @@ fn steps_allocate_nothing_after_warmup() {
         Method::Cbf,
         Method::CbfCos,
         Method::CbfPerturb,
+        Method::CbfRobust,
     ] {
         let mut s = narrow_passage();
         s.method = m;

@@ -245,8 +245,9 @@ fn seeds_change_start_positions_and_only_through_the_seed() {
     );
 }
 
-/// Without jitter the seed only drives the `cbf-perturb` perturbations: for the deterministic
-/// methods a different seed changes nothing; for `cbf-perturb` it changes the run.
+/// Without jitter the seed only drives the `cbf-perturb` perturbations (and the dither of the
+/// robust methods' deadlock response): for the deterministic methods a different seed changes
+/// nothing; for `cbf-perturb` it changes the run.
 #[test]
 fn seed_drives_only_the_perturbations() {
     for method in Method::ALL {
@@ -259,6 +260,8 @@ fn seed_drives_only_the_perturbations() {
             == rb.1.frames.iter().map(frame_bits).collect::<Vec<_>>();
         if method == Method::CbfPerturb {
             assert!(!same, "cbf-perturb: seeds 7 and 8 gave the same run");
+        } else if method.uses_symmetry_breaking() {
+            // The seed drives the dither once a deadlock is detected; nothing to assert.
         } else {
             assert!(same, "{method}: the seed changed a deterministic run");
             assert_eq!(metrics_bits(&ra.0), metrics_bits(&rb.0));
@@ -293,7 +296,8 @@ fn thread_count_does_not_change_the_run() {
     let small = with(Method::CbfPerturb, 20.0);
     let big = big_swarm(Method::CbfCos, 4.0);
     assert!(big.robots.len() > 200, "{}", big.robots.len());
-    for s in [small, big] {
+    let robust = big_swarm(Method::CbfRobust, 4.0);
+    for s in [small, big, robust] {
         let mut reference = None;
         for threads in [1, 2, 3] {
             let mut sim = Simulation::new(&s).unwrap();

@@ -919,7 +919,7 @@ proptest! {
         let f2 = forces(&shuf, phase_i, &p);
         prop_assert_eq!((f2.f.x.to_bits(), f2.f.y.to_bits()), (f0.f.x.to_bits(), f0.f.y.to_bits()));
         prop_assert_eq!((f2.p.x.to_bits(), f2.p.y.to_bits()), (f0.p.x.to_bits(), f0.p.y.to_bits()));
-        for method in [Method::Forces, Method::Cbf, Method::CbfCos] {
+        for method in [Method::Forces, Method::Cbf, Method::CbfCos, Method::CbfRhr, Method::CbfYield, Method::CbfRobust] {
             let ctrl = follower_controller(p, method);
             let (mut r0, mut r1) = (Vec::new(), Vec::new());
             let d0 = ctrl.decide(&own(&a), &obs, Vec2::ZERO, &mut r0);

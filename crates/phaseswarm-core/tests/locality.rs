@@ -22,7 +22,14 @@ use phaseswarm_core::scenario::{LatticeKind, lattice, narrow_passage};
 use phaseswarm_core::sense::{Observation, SensorModel, Snapshot};
 use phaseswarm_core::{Method, OwnState, Scenario, Simulation, Vec2};
 
-const METHODS: [Method; 3] = [Method::Forces, Method::Cbf, Method::CbfCos];
+const METHODS: [Method; 6] = [
+    Method::Forces,
+    Method::Cbf,
+    Method::CbfCos,
+    Method::CbfRhr,
+    Method::CbfYield,
+    Method::CbfRobust,
+];
 
 /// Every field of a decision, as bits (so that `-0.0 != 0.0` and NaNs compare by payload).
 fn bits(d: &Decision) -> ([u64; 8], String) {
@@ -246,6 +253,9 @@ fn far_robots_do_not_matter_late_in_the_run() {
     // Later, the swarm is spread over the passage: more pairs are beyond r_v.
     far_robots_do_not_matter(Method::CbfCos, 5, 3000);
     far_robots_do_not_matter(Method::Cbf, 6, 3000);
+    // The robust methods late in the run, when deadlock detectors have had time to fire.
+    far_robots_do_not_matter(Method::CbfRobust, 7, 3000);
+    far_robots_do_not_matter(Method::CbfRhr, 8, 3000);
 }
 
 /// At the start, through two `Simulation::new`: a valid scenario with one robot moved far from
@@ -354,11 +364,10 @@ fn permuting_robots_permutes_the_whole_run() {
     for (k, method) in METHODS.into_iter().enumerate() {
         let mut s = scenario(method, 41 + k as u64);
         s.duration = 6.0; // 300 steps
-        let perm = rng.permutation(s.robots.len());
-        assert_ne!(
-            perm[s.leader], s.leader,
-            "pick a seed that moves the leader"
-        );
+        let mut perm = rng.permutation(s.robots.len());
+        while perm[s.leader] == s.leader {
+            perm = rng.permutation(s.robots.len()); // a permutation that moves the leader
+        }
         let sp = permuted(&s, &perm);
         let (mut a, mut b) = (
             Simulation::new(&s).expect("valid"),
@@ -444,7 +453,10 @@ fn big_swarm(method: Method, seed: u64) -> Scenario {
 /// matter; a permuted swarm runs the permuted trajectories.
 #[test]
 fn big_swarm_through_the_neighbour_grid() {
-    for (k, method) in [Method::Cbf, Method::CbfCos].into_iter().enumerate() {
+    for (k, method) in [Method::Cbf, Method::CbfCos, Method::CbfRobust]
+        .into_iter()
+        .enumerate()
+    {
         far_robots_do_not_matter_in(&big_swarm(method, 50 + k as u64), 50 + k as u64, 150);
         let mut sim = Simulation::new(&big_swarm(method, 60 + k as u64)).unwrap();
         sim.set_threads(2).expect("pool");
