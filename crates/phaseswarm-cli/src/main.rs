@@ -36,7 +36,8 @@ enum Command {
     Run {
         /// Scenario file (TOML); the built-in narrow passage when omitted.
         scenario: Option<PathBuf>,
-        /// Method: forces, cbf, cbf-cos, cbf-perturb.
+        /// Method: forces, cbf, cbf-cos, cbf-perturb (the paper's), or cbf-rhr, cbf-yield,
+        /// cbf-robust (issue 8, docs/robust-methods.md).
         #[arg(long)]
         method: Option<String>,
         /// Seed of the jitter (and of cbf-perturb's perturbations).

@@ -95,13 +95,18 @@ pub fn pair_share(own: Role, other: Role, p: &ModelParams) -> f64 {
 
 /// The leader's pace factor: `min(1, n / leader_wait)` with `n` the number of robots it sees
 /// (1 when `leader_wait` is 0): a leader that sees fewer than `leader_wait` followers slows
-/// down, so the swarm does not lose it.
+/// down, so the swarm does not lose it; times `leader_obstacle_pace` while it sees an obstacle.
 #[inline]
 pub fn leader_pace(obs: &Observation, p: &ModelParams) -> f64 {
+    let near_obstacle = if obs.obstacles.is_empty() {
+        1.0
+    } else {
+        p.leader_obstacle_pace
+    };
     if p.leader_wait <= 0.0 {
-        return 1.0;
+        return near_obstacle;
     }
-    (obs.neighbors.len() as f64 / p.leader_wait).min(1.0)
+    near_obstacle * (obs.neighbors.len() as f64 / p.leader_wait).min(1.0)
 }
 
 /// The yield force of a follower (zero when it does not see the leader or is not in front of
@@ -266,7 +271,11 @@ mod tests {
         };
         assert!(yield_force(&obs_r, &p).y < 0.0);
         // Behind the leader, beside its corridor, or without a heading: nothing.
-        for (x, y, h) in [(1.0, 0.0, Some(e)), (-0.5, -1.65, Some(e)), (-1.0, 0.0, None)] {
+        for (x, y, h) in [
+            (1.0, 0.0, Some(e)),
+            (-0.5, -1.65, Some(e)),
+            (-1.0, 0.0, None),
+        ] {
             let o = Observation {
                 neighbors: vec![nb(x, y, Role::Leader)],
                 obstacles: vec![],

@@ -93,7 +93,10 @@ fn followers_straight_ahead_let_the_leader_through() {
             leader.distance(s.target) < 0.5,
             "{method}: the leader ended at {leader:?}"
         );
-        assert!(m.success_time.is_some(), "{method}: the centre never arrived");
+        assert!(
+            m.success_time.is_some(),
+            "{method}: the centre never arrived"
+        );
     }
 }
 
@@ -142,7 +145,12 @@ fn robust_methods_have_names() {
         assert_eq!(Method::from_name(m.name()), Some(m));
         assert!(!m.is_paper_method() && m.uses_cbf() && m.uses_phase_shift());
     }
-    for m in [Method::Forces, Method::Cbf, Method::CbfCos, Method::CbfPerturb] {
+    for m in [
+        Method::Forces,
+        Method::Cbf,
+        Method::CbfCos,
+        Method::CbfPerturb,
+    ] {
         assert!(m.is_paper_method());
         assert!(!m.uses_symmetry_breaking() && !m.uses_leader_priority());
     }

@@ -115,7 +115,10 @@ fn dump(sim: &Simulation, w: &Watch) {
     let s = sim.scenario();
     let (lo, hi) = s.field;
     let res = 0.5;
-    let (nx, ny) = (((hi.x - lo.x) / res) as usize + 1, ((hi.y - lo.y) / res) as usize + 1);
+    let (nx, ny) = (
+        ((hi.x - lo.x) / res) as usize + 1,
+        ((hi.y - lo.y) / res) as usize + 1,
+    );
     let mut g = vec![vec![' '; nx]; ny];
     for (iy, row) in g.iter_mut().enumerate() {
         for (ix, c) in row.iter_mut().enumerate() {
@@ -129,7 +132,13 @@ fn dump(sim: &Simulation, w: &Watch) {
         let ix = ((p.x - lo.x) / res).round() as usize;
         let iy = ((p.y - lo.y) / res).round() as usize;
         if iy < ny && ix < nx {
-            g[iy][ix] = if i == s.leader { 'L' } else if g[iy][ix] == 'o' { '8' } else { 'o' };
+            g[iy][ix] = if i == s.leader {
+                'L'
+            } else if g[iy][ix] == 'o' {
+                '8'
+            } else {
+                'o'
+            };
         }
     }
     let t = s.target;
@@ -140,8 +149,13 @@ fn dump(sim: &Simulation, w: &Watch) {
     for row in g.iter().rev() {
         eprintln!("|{}|", row.iter().collect::<String>());
     }
-    eprintln!("t = {:.1}, entered {:?}, verdict {:?}, memories holding: {}", sim.time(), w.enter, w.verdict,
-        sim.memories().iter().filter(|m| m.hold > 0.0).count());
+    eprintln!(
+        "t = {:.1}, entered {:?}, verdict {:?}, memories holding: {}",
+        sim.time(),
+        w.enter,
+        w.verdict,
+        sim.memories().iter().filter(|m| m.hold > 0.0).count()
+    );
 }
 
 fn wilson(k: usize, n: usize) -> (f64, f64) {
@@ -223,7 +237,11 @@ fn main() {
                         last_connected: true,
                     };
                     let m = sim.run(&mut w);
-                    if std::env::var("DUMP").ok().and_then(|v| v.parse::<u64>().ok()) == Some(seed) {
+                    if std::env::var("DUMP")
+                        .ok()
+                        .and_then(|v| v.parse::<u64>().ok())
+                        == Some(seed)
+                    {
                         dump(&sim, &w);
                     }
                     results.lock().unwrap().push(Out {

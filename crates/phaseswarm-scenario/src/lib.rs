@@ -20,7 +20,8 @@
 //! ```toml
 //! version = 1                 # required; this build reads version 1 only
 //! name = "narrow-passage"     # optional; default: the file name without extension
-//! method = "cbf-cos"          # forces | cbf | cbf-cos | cbf-perturb (default cbf-cos)
+//! method = "cbf-cos"          # forces | cbf | cbf-cos | cbf-perturb (default cbf-cos), or
+//!                             # cbf-rhr | cbf-yield | cbf-robust (docs/robust-methods.md)
 //! integrator = "zoh"          # zoh | euler (default zoh)
 //! obstacle_cbf = "surface"    # surface | fixed-point (default surface)
 //! seed = 0                    # non-negative integer (u64), default 0: seeds jitter and perturbations

@@ -27,8 +27,15 @@ fn courses_load_and_have_the_required_features() {
             .iter()
             .filter(|o| matches!(o, Obstacle::Polygon { .. }))
             .count();
-        assert!(circles >= 5 && polygons >= 3, "{name}: {circles} circles, {polygons} polygons");
-        assert!(s.waypoints.len() >= 4, "{name}: {} waypoints", s.waypoints.len());
+        assert!(
+            circles >= 5 && polygons >= 3,
+            "{name}: {circles} circles, {polygons} polygons"
+        );
+        assert!(
+            s.waypoints.len() >= 4,
+            "{name}: {} waypoints",
+            s.waypoints.len()
+        );
         // Curved: the path turns by more than 45° in total.
         let dirs: Vec<f64> = s
             .waypoints
@@ -36,7 +43,10 @@ fn courses_load_and_have_the_required_features() {
             .map(|w| (w[1] - w[0]).y.atan2((w[1] - w[0]).x))
             .collect();
         let turn: f64 = dirs.windows(2).map(|d| (d[1] - d[0]).abs()).sum();
-        assert!(turn > std::f64::consts::FRAC_PI_4, "{name}: turns {turn} rad");
+        assert!(
+            turn > std::f64::consts::FRAC_PI_4,
+            "{name}: turns {turn} rad"
+        );
         // The leader is in the front row: no robot is more than 0.75 m further along the first
         // leg (the leg may be slightly oblique to the rows; jitter adds up to 0.2 m).
         let x_l = s.robots[s.leader];

@@ -961,6 +961,22 @@ mod tests {
         assert_eq!(z.total_runs(), 2);
     }
 
+    /// The robust methods of issue 8 are sweep axis values like any other method.
+    #[test]
+    fn robust_methods_are_axis_values() {
+        let s = p("version = 1\n[axes]\nmethod = [\"cbf-rhr\", \"cbf-yield\", \"cbf-robust\"]\n")
+            .unwrap();
+        let got: Vec<Scalar> = s
+            .combinations()
+            .iter()
+            .map(|c| c.values[0].1.clone())
+            .collect();
+        assert_eq!(
+            got,
+            [Method::CbfRhr, Method::CbfYield, Method::CbfRobust].map(Scalar::Method)
+        );
+    }
+
     #[test]
     fn replicates_axis_and_seeds() {
         let s = p("version = 1\nseed = 10\n[axes]\nreplicates = [2, 5]\n").unwrap();
