@@ -36,6 +36,7 @@ pub use record::{Frame, QpTag, RobotSample, Role, SeriesRow};
 pub use scenario::{Integrator, Method, ObstacleCbf, Scenario};
 pub mod cbf;
 pub mod controller;
+pub mod diagnosis;
 pub mod dynamics;
 pub mod forces;
 pub mod metrics;

@@ -137,6 +137,10 @@ params! {
     heading_min_speed: "heading_min_speed", "m/s", "Eq. 16 (our reading)", 1e-3, NonNegative, "Below this speed the leader's last heading is kept.";
     /// Amplitude of the seeded uniform perturbation added to followers' û in `cbf-perturb`.
     perturbation: "perturbation", "N", "cbf-perturb baseline (Sec. 3.2)", 0.5, NonNegative, "Perturbation amplitude per coordinate (cbf-perturb only).";
+    /// Hold time of the arrive-and-stay criterion: the centre must still be within the target
+    /// radius, and the swarm one connected component, this long after it first entered.
+    /// Evaluation only: it does not change the dynamics.
+    hold: "hold", "s", "arrive-and-stay criterion (not in the paper)", 30.0, NonNegative, "Arrive-and-stay hold time (evaluation only).";
 }
 
 /// Why a parameter could not be set or validated.

@@ -7,6 +7,7 @@
 //! result does not depend on the order robots are processed in.
 
 use crate::controller::{Controller, Decision, OwnState};
+use crate::diagnosis::{Diagnosis, DiagnosisRecorder};
 use crate::dynamics::Discretization;
 use crate::geometry::Vec2;
 use crate::metrics::{self, MetricsAccumulator, RunMetrics, Termination};
@@ -204,6 +205,10 @@ pub struct Simulation {
     /// Smallest pair distance² and obstacle clearance sensed, mean neighbours, and the step.
     sensed: Option<(usize, f64, f64, f64)>,
     timing: Option<StageTimes>,
+    /// Facts for the failure diagnosis, gathered by [`Simulation::run`].
+    diagnosis: DiagnosisRecorder,
+    /// The diagnosis of the last [`Simulation::run`].
+    diagnosed: Option<Diagnosis>,
 }
 
 impl Clone for Simulation {
@@ -231,6 +236,8 @@ impl Clone for Simulation {
             accumulator: self.accumulator.clone(),
             sensed: self.sensed,
             timing: self.timing,
+            diagnosis: self.diagnosis.clone(),
+            diagnosed: self.diagnosed,
         }
     }
 }
@@ -296,6 +303,8 @@ impl Simulation {
             accumulator: MetricsAccumulator::new(scenario.target_radius, p.control_period),
             sensed: None,
             timing: None,
+            diagnosis: DiagnosisRecorder::new(&p, scenario.target_radius, scenario.cruise_speed),
+            diagnosed: None,
             scenario: scenario.clone(),
         })
     }
@@ -385,6 +394,11 @@ impl Simulation {
     /// Metrics so far.
     pub fn metrics(&self) -> &RunMetrics {
         &self.accumulator.metrics
+    }
+    /// The failure diagnosis and arrive-and-stay verdict of the last [`Simulation::run`]
+    /// (`None` before a run has finished); see [`crate::diagnosis`].
+    pub fn diagnosis(&self) -> Option<&Diagnosis> {
+        self.diagnosed.as_ref()
     }
 
     fn role(&self, i: usize) -> Role {
@@ -604,6 +618,17 @@ impl Simulation {
             let tm = self.timing.map(|_| Instant::now());
             let row = self.measure();
             self.accumulator.observe(k, &row);
+            let lead = &self.decisions[self.scenario.leader];
+            let center = metrics::center(&self.positions);
+            self.diagnosis
+                .observe(k, &row, center, lead.nominal, lead.input);
+            if self.diagnosis.hold_check_step() == Some(k) {
+                let groups = crate::diagnosis::components(
+                    &self.positions,
+                    self.scenario.params.visible_range,
+                );
+                self.diagnosis.observe_hold_check(k, groups);
+            }
             if let (Some(t), Some(tm)) = (self.timing.as_mut(), tm) {
                 t.measure += tm.elapsed();
             }
@@ -631,6 +656,12 @@ impl Simulation {
             }
         }
         self.accumulator.metrics.steps = self.step;
+        self.diagnosed = Some(self.diagnosis.finish(
+            &self.scenario.params,
+            &self.scenario.obstacles,
+            &self.positions,
+            self.scenario.leader,
+        ));
         self.accumulator.metrics.clone()
     }
 }
