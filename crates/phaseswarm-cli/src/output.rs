@@ -4,6 +4,7 @@
 //! renamed into place when complete, so a file under its final name is never half written.
 
 use anyhow::{Context, Result};
+use phaseswarm_core::diagnosis::Diagnosis;
 use phaseswarm_core::metrics::{RunMetrics, Termination};
 use phaseswarm_core::{Frame, Observer, Role, Scenario, SeriesRow};
 use serde::Serialize;
@@ -136,6 +137,33 @@ pub struct Summary {
     pub steps: usize,
     /// `completed`, or `non-finite` with time and robot.
     pub termination: String,
+    /// Arrive and stay: the centre entered the target radius, was still inside `hold` s later,
+    /// and the swarm was then one connected component (docs/failure-modes.md).
+    pub arrived_and_stayed: bool,
+    /// Hold time of the arrive-and-stay criterion (s; the `hold` parameter).
+    pub hold: f64,
+    /// When the arrive-and-stay check was made (`success_time + hold`, s), or null.
+    pub hold_check_time: Option<f64>,
+    /// `reached`, `leader-encircled`, `jammed-at-gap`, `split`, `stalled-other` or
+    /// `timeout-moving` (docs/failure-modes.md).
+    pub failure_mode: &'static str,
+    /// Connected components of the swarm at the end (robots linked within r_v).
+    pub final_components: usize,
+    /// Whether the swarm was stalled at the end (centre still for the last 10 s, outside the target).
+    pub end_stalled: bool,
+    /// Largest distance of the centre from its final position over the last 10 s (m).
+    pub end_center_excursion: f64,
+    /// Share of the last 10 s's steps with a follower within r_v ahead of the leader.
+    pub end_followers_ahead_share: f64,
+    /// Mean number of followers within r_v ahead of the leader over the last 10 s.
+    pub end_followers_ahead_mean: f64,
+    /// Share of the last 10 s's steps with the leader blocked by its QP while it wants to move.
+    pub end_leader_blocked_share: f64,
+    /// Smallest free width (shortest chord between obstacle surfaces) within r_v of a robot at
+    /// the end (m); null when none is below twice the narrow threshold.
+    pub constriction_width: f64,
+    /// The narrow threshold `2 r_so + 3 r_c` (m).
+    pub narrow_width: f64,
     /// Wall-clock time of the simulation (s). The only field that differs between two runs with
     /// the same inputs.
     pub wall_clock_s: f64,
@@ -143,7 +171,14 @@ pub struct Summary {
 
 impl Summary {
     /// Assemble the summary of a finished run.
-    pub fn new(s: &Scenario, jitter: f64, m: &RunMetrics, wall_clock_s: f64) -> Summary {
+    pub fn new(
+        s: &Scenario,
+        jitter: f64,
+        m: &RunMetrics,
+        d: &Diagnosis,
+        wall_clock_s: f64,
+    ) -> Summary {
+        let f = &d.facts;
         Summary {
             version: env!("CARGO_PKG_VERSION"),
             scenario: s.name.clone(),
@@ -171,6 +206,18 @@ impl Summary {
                     format!("non-finite state of robot {robot} at t = {t} s")
                 }
             },
+            arrived_and_stayed: f.arrived_and_stayed,
+            hold: d.hold,
+            hold_check_time: d.hold_check_time,
+            failure_mode: d.mode.name(),
+            final_components: f.final_components,
+            end_stalled: f.stalled(),
+            end_center_excursion: f.window.center_excursion,
+            end_followers_ahead_share: f.window.followers_ahead_share(),
+            end_followers_ahead_mean: f.window.followers_ahead_mean,
+            end_leader_blocked_share: f.window.leader_blocked_share(),
+            constriction_width: f.constriction_width,
+            narrow_width: f.narrow_width,
             wall_clock_s,
         }
     }
@@ -360,7 +407,8 @@ pub fn run_to_dir(
                 .with_context(|| format!("cannot remove stale {}", stale.display()))?;
         }
     }
-    let summary = Summary::new(scenario, jitter, &metrics, wall);
+    let diagnosis = *sim.diagnosis().expect("a finished run has a diagnosis");
+    let summary = Summary::new(scenario, jitter, &metrics, &diagnosis, wall);
     write_atomic(
         &dir.join("scenario.resolved.toml"),
         phaseswarm_scenario::to_toml(scenario).as_bytes(),

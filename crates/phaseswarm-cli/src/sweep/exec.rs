@@ -371,14 +371,15 @@ pub fn run_one(plan: &Plan, run: u64) -> RunRecord {
             parent: Vec::new(),
         };
         let m = sim.run(&mut obs);
-        Ok::<_, String>((m, obs.shape))
+        let d = *sim.diagnosis().expect("a finished run has a diagnosis");
+        Ok::<_, String>((m, d, obs.shape))
     }));
     let wall = t0.elapsed().as_secs_f64();
     match result {
         Err(p) => rec.error = format!("the simulation panicked: {}", panic_message(&*p)),
         Ok(Err(e)) => rec.error = e,
-        Ok(Ok((m, shape))) => {
-            let summary = Summary::new(&scenario, spec.jitter, &m, wall);
+        Ok(Ok((m, d, shape))) => {
+            let summary = Summary::new(&scenario, spec.jitter, &m, &d, wall);
             rec.status = records::status_of(&m.termination);
             if rec.status == Status::NonFinite {
                 rec.error = summary.termination.clone();

@@ -190,6 +190,11 @@ pub fn write_runs(path: &Path, plan: &Plan, recs: &[&RunRecord]) -> Result<()> {
         ints(&|r| m(r).map(|m| m.final_components as i64)),
         ints(&|r| m(r).map(|m| m.max_components as i64)),
         ints(&|r| m(r).map(|m| m.robots_in_target as i64)),
+        bools(&|r| m(r).map(|m| m.arrived_and_stayed)),
+        strs(&|r| m(r).map(|m| m.failure_mode)),
+        floats(&|r| m(r).and_then(|m| finite(m.end_followers_ahead_share))),
+        floats(&|r| m(r).and_then(|m| finite(m.end_leader_blocked_share))),
+        floats(&|r| m(r).and_then(|m| finite(m.constriction_width))),
         strs(&|r| m(r).map(|m| m.scenario)),
         floats(&|r| Some(r.wall_clock_s)),
     ];
@@ -253,6 +258,16 @@ pub fn write_summary(path: &Path, plan: &Plan, stats: &[ConfigStats]) -> Result<
         ints(&|s| s.qp_relaxed_count as i64),
         ints(&|s| s.qp_relaxed_runs as i64),
     ];
+    let mut tail = tail;
+    for k in 0..7 {
+        let p = move |s: &ConfigStats| {
+            if k == 0 { s.arrived } else { s.modes[k - 1] }
+        };
+        tail.push(ints(&|s| p(s).k as i64));
+        tail.push(rate(&p, 0));
+        tail.push(rate(&p, 1));
+        tail.push(rate(&p, 2));
+    }
     cols.extend(SUMMARY_TAIL.iter().zip(tail).map(|(n, data)| Column {
         name: (*n).into(),
         data,

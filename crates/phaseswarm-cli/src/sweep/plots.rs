@@ -65,9 +65,62 @@ fn runs_note(stats: &[&ConfigStats], heat: bool) -> String {
     }
 }
 
-/// Write the sweep's figures into `dir` (created); returns the PNG paths.
+/// Which rate a set of figures shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Measure {
+    /// The centre reaches the target (`success`, files `success_*`).
+    Success,
+    /// Arrive and stay (`arrived_and_stayed`, files `arrived_*`).
+    Arrived,
+}
+
+impl Measure {
+    fn of(self, s: &ConfigStats) -> &Proportion {
+        match self {
+            Measure::Success => &s.success,
+            Measure::Arrived => &s.arrived,
+        }
+    }
+    fn stem(self) -> &'static str {
+        match self {
+            Measure::Success => "success",
+            Measure::Arrived => "arrived",
+        }
+    }
+    fn words(self) -> &'static str {
+        match self {
+            Measure::Success => "success rate",
+            Measure::Arrived => "arrive-and-stay rate",
+        }
+    }
+    fn note(self, note: String) -> String {
+        match self {
+            Measure::Success => note,
+            Measure::Arrived => note.replace(
+                "whose swarm centre reaches the target",
+                "that arrive and stay (centre still in the target `hold` s after arriving, swarm in one group)",
+            ),
+        }
+    }
+}
+
+/// Write the sweep's figures into `dir` (created): success rate and arrive-and-stay rate;
+/// returns the PNG paths.
 pub fn write_plots(plan: &Plan, stats: &[ConfigStats], dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut out = write_rate_plots(plan, stats, dir, Measure::Success)?;
+    out.extend(write_rate_plots(plan, stats, dir, Measure::Arrived)?);
+    Ok(out)
+}
+
+fn write_rate_plots(
+    plan: &Plan,
+    stats: &[ConfigStats],
+    dir: &Path,
+    measure: Measure,
+) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir)?;
+    let words = measure.words();
+    let y_desc = format!("{words} (%)");
     let viz = |e: phaseswarm_viz::VizError| anyhow::anyhow!("{e}");
     let mut out = Vec::new();
     let sweep = &plan.sweep;
@@ -113,7 +166,7 @@ pub fn write_plots(plan: &Plan, stats: &[ConfigStats], dir: &Path) -> Result<Vec
                                             && plan.configs[s.config].combo.values[a].1.label()
                                                 == *cat
                                     })
-                                    .and_then(|s| rate(&s.success))
+                                    .and_then(|s| rate(measure.of(s)))
                             })
                             .collect(),
                     })
@@ -130,7 +183,9 @@ pub fn write_plots(plan: &Plan, stats: &[ConfigStats], dir: &Path) -> Result<Vec
                                 .filter(|s| {
                                     plan.configs[s.config].combo.values[a].1.label() == *cat
                                 })
-                                .fold((0, 0), |(k, n), s| (k + s.success.k, n + s.success.n));
+                                .fold((0, 0), |(k, n), s| {
+                                    (k + measure.of(s).k, n + measure.of(s).n)
+                                });
                             rate(&Proportion::wilson(k, n))
                         })
                         .collect(),
@@ -138,7 +193,7 @@ pub fn write_plots(plan: &Plan, stats: &[ConfigStats], dir: &Path) -> Result<Vec
             };
             let pooled = groups.len() > MAX_SERIES;
             let title = format!(
-                "{name}: success rate vs {}{}",
+                "{name}: {words} vs {}{}",
                 axis.name,
                 if pooled {
                     " (other settings pooled)"
@@ -146,14 +201,14 @@ pub fn write_plots(plan: &Plan, stats: &[ConfigStats], dir: &Path) -> Result<Vec
                     ""
                 }
             );
-            let stem = dir.join(format!("success_vs_{}", axis.name));
+            let stem = dir.join(format!("{}_vs_{}", measure.stem(), axis.name));
             let files = rate_figure(
                 &stem,
                 &RateChart {
                     title: &title,
-                    subtitle: &runs_note(&all, false),
+                    subtitle: &measure.note(runs_note(&all, false)),
                     x_desc: &axis_desc(&axis.name),
-                    y_desc: "success rate (%)",
+                    y_desc: &y_desc,
                     categories: &cats,
                     series: &series,
                     connect: kind_of(&axis.name) != Some(Kind::Method),
@@ -178,23 +233,23 @@ pub fn write_plots(plan: &Plan, stats: &[ConfigStats], dir: &Path) -> Result<Vec
                                     c.values[varied[0]].1.label() == *x
                                         && c.values[varied[1]].1.label() == *y
                                 })
-                                .and_then(|s| rate(&s.success))
+                                .and_then(|s| rate(measure.of(s)))
                         })
                         .collect()
                 })
                 .collect();
-            let title = format!("{name}: success rate over {} × {}", ax.name, ay.name);
+            let title = format!("{name}: {words} over {} × {}", ax.name, ay.name);
             let files = heatmap_figure(
-                &dir.join("success_heatmap"),
+                &dir.join(format!("{}_heatmap", measure.stem())),
                 &HeatMap {
                     title: &title,
-                    subtitle: &runs_note(&all, true),
+                    subtitle: &measure.note(runs_note(&all, true)),
                     x_desc: &axis_desc(&ax.name),
                     y_desc: &axis_desc(&ay.name),
                     x_categories: &xc,
                     y_categories: &yc,
                     cells: &cells,
-                    value_desc: "success rate (%)",
+                    value_desc: &y_desc,
                 },
             )
             .map_err(viz)?;
@@ -222,16 +277,16 @@ pub fn write_plots(plan: &Plan, stats: &[ConfigStats], dir: &Path) -> Result<Vec
             .collect();
         let series = vec![RateSeries {
             label: String::new(),
-            points: stats.iter().map(|s| rate(&s.success)).collect(),
+            points: stats.iter().map(|s| rate(measure.of(s))).collect(),
         }];
-        let title = format!("{name}: success rate by configuration");
+        let title = format!("{name}: {words} by configuration");
         let files = rate_figure(
-            &dir.join("success_by_configuration"),
+            &dir.join(format!("{}_by_configuration", measure.stem())),
             &RateChart {
                 title: &title,
-                subtitle: &runs_note(&all, false),
+                subtitle: &measure.note(runs_note(&all, false)),
                 x_desc: "configuration",
-                y_desc: "success rate (%)",
+                y_desc: &y_desc,
                 categories: &cats,
                 series: &series,
                 connect: false,

@@ -13,7 +13,7 @@ use std::borrow::Cow;
 pub const LEAD: [&str; 4] = ["run", "config", "replicate", "seed"];
 
 /// The columns after the configuration's own columns.
-pub const TAIL: [&str; 20] = [
+pub const TAIL: [&str; 25] = [
     "status",
     "error",
     "success",
@@ -32,6 +32,11 @@ pub const TAIL: [&str; 20] = [
     "final_components",
     "max_components",
     "robots_in_target",
+    "arrived_and_stayed",
+    "failure_mode",
+    "end_followers_ahead_share",
+    "end_leader_blocked_share",
+    "constriction_width",
     "scenario",
     "wall_clock_s",
 ];
@@ -102,6 +107,16 @@ pub struct Metrics {
     pub max_components: u64,
     /// Robots within the target radius of the target at the end.
     pub robots_in_target: u64,
+    /// Arrived and stayed (docs/failure-modes.md).
+    pub arrived_and_stayed: bool,
+    /// The failure mode's name (docs/failure-modes.md).
+    pub failure_mode: String,
+    /// Share of the last 10 s with a follower within r_v ahead of the leader.
+    pub end_followers_ahead_share: f64,
+    /// Share of the last 10 s with the leader blocked by its QP.
+    pub end_leader_blocked_share: f64,
+    /// Smallest free width within r_v of the swarm at the end (m); infinite when none is short.
+    pub constriction_width: f64,
     /// Scenario name.
     pub scenario: String,
 }
@@ -158,6 +173,11 @@ impl Metrics {
             final_components: shape.final_components,
             max_components: shape.max_components,
             robots_in_target: shape.robots_in_target,
+            arrived_and_stayed: s.arrived_and_stayed,
+            failure_mode: s.failure_mode.to_string(),
+            end_followers_ahead_share: s.end_followers_ahead_share,
+            end_leader_blocked_share: s.end_leader_blocked_share,
+            constriction_width: s.constriction_width,
             scenario: s.scenario.clone(),
         }
     }
@@ -280,6 +300,11 @@ impl RunRecord {
                     m.final_components.to_string(),
                     m.max_components.to_string(),
                     m.robots_in_target.to_string(),
+                    flag(m.arrived_and_stayed),
+                    cell(&m.failure_mode).into_owned(),
+                    num(m.end_followers_ahead_share),
+                    num(m.end_leader_blocked_share),
+                    num(m.constriction_width),
                     cell(&m.scenario).into_owned(),
                 ]);
             }
@@ -340,7 +365,16 @@ impl RunRecord {
                 final_components: int(t + 15)?,
                 max_components: int(t + 16)?,
                 robots_in_target: int(t + 17)?,
-                scenario: cells[t + 18].clone(),
+                arrived_and_stayed: match cells[t + 18].as_str() {
+                    "1" => true,
+                    "0" => false,
+                    c => return Err(format!("cell {} is not 0 or 1: {c:?}", t + 19)),
+                },
+                failure_mode: cells[t + 19].clone(),
+                end_followers_ahead_share: float(t + 20)?,
+                end_leader_blocked_share: float(t + 21)?,
+                constriction_width: float(t + 22)?,
+                scenario: cells[t + 23].clone(),
             })
         };
         Ok(RunRecord {
@@ -390,6 +424,11 @@ mod tests {
             final_components: 1,
             max_components: 2,
             robots_in_target: 20,
+            arrived_and_stayed: true,
+            failure_mode: "reached".into(),
+            end_followers_ahead_share: 0.25,
+            end_leader_blocked_share: 0.0,
+            constriction_width: f64::INFINITY,
             scenario: "narrow, passage".into(),
         };
         let r = RunRecord {

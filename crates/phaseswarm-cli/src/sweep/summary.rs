@@ -3,6 +3,7 @@
 use super::plan::Plan;
 use super::records::{RunRecord, Status, cell, num};
 use crate::stats::{Proportion, median};
+use phaseswarm_core::diagnosis::FailureMode;
 
 /// Quantile `p` ∈ [0, 1] of sorted `values` by linear interpolation between order statistics
 /// (Hyndman & Fan type 7, the default of R, NumPy and pandas); NaN when empty.
@@ -49,10 +50,19 @@ pub struct ConfigStats {
     pub qp_relaxed_count: u64,
     /// Runs with at least one relaxed QP.
     pub qp_relaxed_runs: usize,
+    /// Runs that arrived and stayed, of the runs that started.
+    pub arrived: Proportion,
+    /// Runs of each failure mode (in the order of [`FailureMode::ALL`]), of the runs that started.
+    pub modes: [Proportion; 6],
+}
+
+/// The `summary.csv` column stem of a failure mode: `mode_leader_encircled`.
+pub fn mode_column(m: FailureMode) -> String {
+    format!("mode_{}", m.name().replace('-', "_"))
 }
 
 /// The columns of `summary.csv` after the configuration's cells.
-pub const SUMMARY_TAIL: [&str; 24] = [
+pub const SUMMARY_TAIL: [&str; 52] = [
     "runs",
     "errors",
     "non_finite",
@@ -77,6 +87,34 @@ pub const SUMMARY_TAIL: [&str; 24] = [
     "min_obstacle_clearance",
     "qp_relaxed_count",
     "qp_relaxed_runs",
+    "arrived",
+    "arrived_rate",
+    "arrived_lo",
+    "arrived_hi",
+    "mode_reached",
+    "mode_reached_rate",
+    "mode_reached_lo",
+    "mode_reached_hi",
+    "mode_leader_encircled",
+    "mode_leader_encircled_rate",
+    "mode_leader_encircled_lo",
+    "mode_leader_encircled_hi",
+    "mode_jammed_at_gap",
+    "mode_jammed_at_gap_rate",
+    "mode_jammed_at_gap_lo",
+    "mode_jammed_at_gap_hi",
+    "mode_split",
+    "mode_split_rate",
+    "mode_split_lo",
+    "mode_split_hi",
+    "mode_stalled_other",
+    "mode_stalled_other_rate",
+    "mode_stalled_other_lo",
+    "mode_stalled_other_hi",
+    "mode_timeout_moving",
+    "mode_timeout_moving_rate",
+    "mode_timeout_moving_lo",
+    "mode_timeout_moving_hi",
 ];
 
 /// Statistics of every configuration of `plan` from `records` (any order).
@@ -123,6 +161,9 @@ pub fn summarize<'a>(
                     .fold(f64::INFINITY, f64::min),
                 qp_relaxed_count: started.iter().map(|m| m.qp_relaxed_count).sum(),
                 qp_relaxed_runs: count(&|m| m.qp_relaxed_count > 0),
+                arrived: Proportion::wilson(count(&|m| m.arrived_and_stayed), n),
+                modes: FailureMode::ALL
+                    .map(|mode| Proportion::wilson(count(&|m| m.failure_mode == mode.name()), n)),
             }
         })
         .collect()
@@ -163,6 +204,10 @@ pub fn summary_csv(plan: &Plan, stats: &[ConfigStats]) -> String {
         cells.push(num(s.min_obstacle_clearance));
         cells.push(s.qp_relaxed_count.to_string());
         cells.push(s.qp_relaxed_runs.to_string());
+        for p in std::iter::once(&s.arrived).chain(&s.modes) {
+            cells.push(p.k.to_string());
+            cells.extend(rate(p));
+        }
         out.push_str(&cells.join(","));
         out.push('\n');
     }
@@ -172,6 +217,18 @@ pub fn summary_csv(plan: &Plan, stats: &[ConfigStats]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn mode_columns_follow_the_modes() {
+        let at = SUMMARY_TAIL.iter().position(|c| *c == "mode_reached").unwrap();
+        for (k, m) in FailureMode::ALL.into_iter().enumerate() {
+            let stem = mode_column(m);
+            assert_eq!(SUMMARY_TAIL[at + 4 * k], stem);
+            assert_eq!(SUMMARY_TAIL[at + 4 * k + 1], format!("{stem}_rate"));
+            assert_eq!(SUMMARY_TAIL[at + 4 * k + 3], format!("{stem}_hi"));
+        }
+        assert_eq!(at + 4 * FailureMode::ALL.len(), SUMMARY_TAIL.len());
+    }
 
     #[test]
     fn quantiles_interpolate_like_numpy() {
