@@ -294,14 +294,17 @@ fn ray(obstacles: &[&Obstacle], q: Vec2, u: Vec2, max: f64) -> f64 {
 
 /// The free width at `q` (module docs), searched up to `max`: the shortest chord through `q`
 /// between obstacle surfaces over [`CHORD_DIRECTIONS`] directions; `max` when every chord is
-/// at least that long, NaN when `q` is not in free space.
+/// at least that long, NaN when `q` is not in free space (inside an obstacle or within 1 mm of one).
 pub fn free_width(obstacles: &[Obstacle], q: Vec2, max: f64) -> f64 {
     let near: Vec<&Obstacle> = obstacles.iter().collect();
     free_width_among(&near, q, max)
 }
 
+/// A sample point closer than this to an obstacle surface (or inside one) is not free space (m).
+const FREE_MIN: f64 = 1e-3;
+
 fn free_width_among(obstacles: &[&Obstacle], q: Vec2, max: f64) -> f64 {
-    if clearance(obstacles, q, max) < 0.0 {
+    if clearance(obstacles, q, max) < FREE_MIN {
         return f64::NAN;
     }
     let mut best = max;
@@ -371,7 +374,7 @@ pub fn constriction_width(
             continue;
         }
         let d = clearance(&near, q, best);
-        if d < 0.0 || 2.0 * d >= best {
+        if d < FREE_MIN || 2.0 * d >= best {
             continue;
         }
         let w = free_width_among(&near, q, best);

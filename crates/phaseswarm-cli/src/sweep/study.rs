@@ -39,8 +39,38 @@ pub const PAPER: [(&str, &str); 6] = [
     ),
 ];
 
+/// The sweep files of the `robust` study (every method × every setting, held-out seeds), in
+/// the order `STUDY.md` reports them. The methods are each file's `method` axis: a new method is
+/// one line per file, nothing here.
+pub const ROBUST: [(&str, &str); 5] = [
+    ("gap", include_str!("../../../../studies/robust/gap.toml")),
+    ("size", include_str!("../../../../studies/robust/size.toml")),
+    (
+        "size-78",
+        include_str!("../../../../studies/robust/size-78.toml"),
+    ),
+    (
+        "speed",
+        include_str!("../../../../studies/robust/speed.toml"),
+    ),
+    (
+        "course",
+        include_str!("../../../../studies/robust/course.toml"),
+    ),
+];
+
+/// Scenario files the `robust` study's sweep files name (relative to `studies/robust/`), built
+/// in: written under `scenes/` of the study directory, in the repository's layout, before the
+/// sweep files are read.
+pub const ROBUST_SCENES: [(&str, &str); 1] = [(
+    "scenarios/course-test.toml",
+    include_str!("../../../../scenarios/course-test.toml"),
+)];
+
 /// Known studies.
-const STUDIES: [&str; 1] = ["paper"];
+const STUDIES: [&str; 2] = ["paper", "robust"];
+
+mod robust;
 
 /// One sweep of the study, run.
 struct Done {
@@ -304,17 +334,36 @@ fn phrase(c: Cmp, higher: &str, lower: &str, same: &str) -> String {
 
 /// Run the study `name` into `out` and write `out/STUDY.md`.
 pub fn study(name: &str, out: &Path, jobs: usize, replicates: Option<u64>) -> Result<()> {
-    if name != "paper" {
-        bail!(anyhow!(
+    let (files, base_dir): (&[(&'static str, &'static str)], std::path::PathBuf) = match name {
+        "paper" => (&PAPER, ".".into()),
+        "robust" => {
+            let scenes = out.join("scenes");
+            for (path, text) in ROBUST_SCENES {
+                let dest = scenes.join(path);
+                if let Some(parent) = dest.parent() {
+                    std::fs::create_dir_all(parent).map_err(|e| {
+                        anyhow!("cannot create output directory {}: {e}", parent.display())
+                    })?;
+                }
+                write_atomic(&dest, text.as_bytes())?;
+            }
+            // The sweep files' directory must exist for `..` in their paths to resolve.
+            let base = scenes.join("studies").join("robust");
+            std::fs::create_dir_all(&base).map_err(|e| {
+                anyhow!("cannot create output directory {}: {e}", base.display())
+            })?;
+            (&ROBUST, base)
+        }
+        _ => bail!(anyhow!(
             "unknown study `{name}` (known: {})",
             STUDIES.join(", ")
-        ));
-    }
+        )),
+    };
     // Every sweep is checked before anything runs.
     let mut plans = Vec::new();
-    for (sweep_name, text) in PAPER {
-        let origin = format!("studies/paper/{sweep_name}.toml");
-        let mut sweep = file::parse(text, &origin, Path::new(".")).map_err(|e| anyhow!("{e}"))?;
+    for &(sweep_name, text) in files {
+        let origin = format!("studies/{name}/{sweep_name}.toml");
+        let mut sweep = file::parse(text, &origin, &base_dir).map_err(|e| anyhow!("{e}"))?;
         if let Some(r) = replicates {
             sweep.replicates = r;
         }
@@ -326,7 +375,7 @@ pub fn study(name: &str, out: &Path, jobs: usize, replicates: Option<u64>) -> Re
     let mut timings = read_timings(out);
     let mut done = Vec::new();
     for (sweep_name, plan) in plans {
-        let label = format!("study paper/{sweep_name}");
+        let label = format!("study {name}/{sweep_name}");
         let dir = out.join(sweep_name);
         let outcome = exec::execute(&plan, &dir, Shard::ALL, jobs, &label)?;
         let stats = super::finish_outputs(&plan, &dir, false)?;
@@ -368,7 +417,12 @@ pub fn study(name: &str, out: &Path, jobs: usize, replicates: Option<u64>) -> Re
             timing,
         });
     }
-    let report = report(&done, out, jobs, replicates, t0.elapsed().as_secs_f64());
+    let total = t0.elapsed().as_secs_f64();
+    let report = if name == "robust" {
+        robust::report(&done, out, jobs, replicates, total)
+    } else {
+        report(&done, out, jobs, replicates, total)
+    };
     write_atomic(&out.join("STUDY.md"), report.as_bytes())?;
     for d in &done {
         println!("{}:", d.name);

@@ -57,7 +57,8 @@ pub struct ConfigStats {
 }
 
 /// The `summary.csv` column stem of a failure mode: `mode_leader_encircled`.
-pub fn mode_column(m: FailureMode) -> String {
+#[cfg(test)]
+fn mode_column(m: FailureMode) -> String {
     format!("mode_{}", m.name().replace('-', "_"))
 }
 
