@@ -9,6 +9,7 @@
 
 use crate::output::{SERIES_HEADER, TRAJECTORY_HEADER};
 use anyhow::{Result, bail};
+use phaseswarm_core::diagnosis::FailureMode;
 use phaseswarm_core::{Frame, QpTag, RobotSample, Scenario, SeriesRow, Vec2};
 use std::fs::File;
 use std::io::{BufRead, BufReader};
@@ -35,6 +36,11 @@ pub struct RunSummary {
     pub seed: u64,
     /// Number of robots.
     pub robots: usize,
+    /// The failure mode (docs/failure-modes.md); `None` in a summary written before the
+    /// diagnosis existed.
+    pub failure_mode: Option<FailureMode>,
+    /// Arrived and stayed; `None` in a summary written before the diagnosis existed.
+    pub arrived_and_stayed: Option<bool>,
     /// The whole summary, as written.
     pub json: serde_json::Value,
 }
@@ -385,6 +391,25 @@ fn read_summary(path: &Path) -> Result<RunSummary> {
         method: text_field("method")?,
         seed: int_field("seed")?,
         robots: int_field("robots")? as usize,
+        failure_mode: match json.get("failure_mode") {
+            None => None,
+            Some(v) => Some(v.as_str().and_then(FailureMode::from_name).ok_or_else(|| {
+                anyhow::anyhow!(
+                    "{}: `failure_mode` is {v}, not one of {}",
+                    path.display(),
+                    FailureMode::ALL.map(|m| m.name()).join(", ")
+                )
+            })?),
+        },
+        arrived_and_stayed: match json.get("arrived_and_stayed") {
+            None => None,
+            Some(v) => Some(v.as_bool().ok_or_else(|| {
+                anyhow::anyhow!(
+                    "{}: `arrived_and_stayed` is not true or false",
+                    path.display()
+                )
+            })?),
+        },
         json,
     })
 }
@@ -505,6 +530,42 @@ impl<'a> Cells<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn summaries_read_back_with_their_diagnosis() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("run");
+        let mut s = phaseswarm_core::scenario::narrow_passage();
+        s.duration = 4.0;
+        let sel = crate::output::OutputSelection { trajectories: true };
+        let out = crate::output::run_to_dir(&s, 0.0, &dir, sel, false, 1).unwrap();
+        let back = RunDir::open(&dir).unwrap();
+        assert_eq!(out.summary.failure_mode, "timeout-moving");
+        assert_eq!(back.summary.failure_mode, Some(FailureMode::TimeoutMoving));
+        assert_eq!(back.summary.arrived_and_stayed, Some(false));
+        assert_eq!(back.summary.json["hold"], 30.0);
+        assert_eq!(back.summary.json["final_components"], 1);
+        assert!(back.summary.json["hold_check_time"].is_null());
+        // A damaged mode is an error naming the field; a summary without one reads as None.
+        let path = dir.join("summary.json");
+        let text = std::fs::read_to_string(&path).unwrap();
+        let bad = text.replace("\"timeout-moving\"", "\"lost\"");
+        std::fs::write(&path, bad).unwrap();
+        let e = RunDir::open(&dir).unwrap_err().to_string();
+        assert!(
+            e.contains("`failure_mode`") && e.contains("leader-encircled"),
+            "{e}"
+        );
+        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        v.as_object_mut().unwrap().remove("failure_mode");
+        v.as_object_mut().unwrap().remove("arrived_and_stayed");
+        std::fs::write(&path, v.to_string()).unwrap();
+        let old = RunDir::open(&dir).unwrap();
+        assert_eq!(
+            (old.summary.failure_mode, old.summary.arrived_and_stayed),
+            (None, None)
+        );
+    }
 
     #[test]
     fn versions_compare_by_major_minor() {

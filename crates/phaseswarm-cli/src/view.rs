@@ -277,6 +277,13 @@ fn summary_rows(run: &RunDir) -> Vec<(String, String)> {
             },
         ),
         (
+            "arrive and stay, failure mode".into(),
+            match (run.summary.arrived_and_stayed, run.summary.failure_mode) {
+                (Some(a), Some(m)) => format!("{}, {m}", if a { "yes" } else { "no" }),
+                _ => "—".into(),
+            },
+        ),
+        (
             "final centre distance".into(),
             num(g("final_center_distance"), 3, "m"),
         ),

@@ -273,6 +273,47 @@ fn run_writes_a_complete_consistent_run_directory() {
     assert_eq!(num(&s["params"], "tc"), 0.02);
     assert!(num(&s, "wall_clock_s") >= 0.0);
     assert!(s["version"].is_string());
+    // The diagnosis (docs/failure-modes.md): present, typed, and consistent.
+    let mode = s["failure_mode"].as_str().expect("failure_mode");
+    assert!(
+        [
+            "reached",
+            "leader-encircled",
+            "jammed-at-gap",
+            "split",
+            "stalled-other",
+            "timeout-moving"
+        ]
+        .contains(&mode),
+        "{mode}"
+    );
+    let arrived = s["arrived_and_stayed"]
+        .as_bool()
+        .expect("arrived_and_stayed");
+    assert_eq!(arrived, mode == "reached");
+    assert_eq!(num(&s, "hold"), 30.0);
+    assert_eq!(num(&s["params"], "hold"), 30.0);
+    if arrived {
+        assert!(close(
+            num(&s, "hold_check_time"),
+            num(&s, "success_time") + 30.0
+        ));
+    } else {
+        // 25 s is shorter than the hold: no run of this scene can arrive and stay.
+        assert!(s["hold_check_time"].is_null());
+    }
+    assert!(s["final_components"].as_u64().unwrap() >= 1);
+    for k in [
+        "end_center_excursion",
+        "end_followers_ahead_share",
+        "end_followers_ahead_mean",
+        "end_leader_blocked_share",
+        "narrow_width",
+    ] {
+        assert!(num(&s, k) >= 0.0, "{k}");
+    }
+    assert!(s["end_stalled"].is_boolean());
+    assert!(s["constriction_width"].is_null() || num(&s, "constriction_width") >= 0.0);
 
     // series.csv: one row per `every` steps plus step 0.
     let series = Csv::read(&out.join("series.csv"));

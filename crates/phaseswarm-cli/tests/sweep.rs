@@ -142,6 +142,9 @@ fn a_sweep_writes_every_output_and_is_deterministic() {
         "plots/success_vs_method.svg",
         "plots/success_heatmap.png",
         "plots/success_heatmap.svg",
+        "plots/arrived_vs_c.png",
+        "plots/arrived_vs_method.svg",
+        "plots/arrived_heatmap.png",
     ] {
         assert!(
             have.contains(&PathBuf::from(f)),
@@ -675,8 +678,94 @@ fn bad_input_exits_2_and_writes_nothing() {
     bad(
         tmp.path(),
         &["study", "nope", "--out", s(&tmp.path().join("st"))],
-        &["unknown study `nope`", "paper"],
+        &["unknown study `nope`", "paper, robust"],
     );
+}
+
+#[test]
+fn the_robust_study_runs_every_method_on_held_out_seeds() {
+    let tmp = TempDir::new().unwrap();
+    let dir = tmp.path().join("robust");
+    ok(
+        tmp.path(),
+        &["study", "robust", "--replicates", "1", "--out", s(&dir)],
+    );
+    let md = read(&dir.join("STUDY.md"));
+    for needle in [
+        "# phaseswarm study `robust`",
+        "`phaseswarm study robust --replicates 1`",
+        "## Arrive-and-stay rate by setting and method",
+        "## Failure modes by method, over every setting",
+        "| `cbf-perturb` |",
+        "| gap: gap = 2 |",
+        "| size-78 |",
+        "| course |",
+        "## Safety",
+        "(gap/plots/arrived_vs_method.png)",
+    ] {
+        assert!(md.contains(needle), "STUDY.md lacks {needle:?}:\n{md}");
+    }
+    assert!(dir.join("scenes/scenarios/course-test.toml").is_file());
+    let methods = ["forces", "cbf", "cbf-cos", "cbf-perturb"];
+    let modes = [
+        "reached",
+        "leader-encircled",
+        "jammed-at-gap",
+        "split",
+        "stalled-other",
+        "timeout-moving",
+    ];
+    for (sweep, settings) in [
+        ("gap", 3),
+        ("size", 3),
+        ("size-78", 1),
+        ("speed", 4),
+        ("course", 1),
+    ] {
+        let runs = rows(&dir.join(sweep).join("runs.csv"));
+        assert_eq!(runs.len(), settings * methods.len(), "{sweep}");
+        for r in &runs {
+            // Held-out seeds: replicate r has seed 1000 + r.
+            assert_eq!(r["seed"], "1000", "{sweep}");
+            assert_eq!(r["status"], "ok", "{sweep}: {r:?}");
+            assert!(modes.contains(&r["failure_mode"].as_str()), "{r:?}");
+            assert_eq!(
+                r["arrived_and_stayed"] == "1",
+                r["failure_mode"] == "reached"
+            );
+            if r["arrived_and_stayed"] == "1" {
+                assert_eq!(r["success"], "1");
+            }
+        }
+        let got: Vec<&str> = runs.iter().take(4).map(|r| r["method"].as_str()).collect();
+        assert_eq!(got, methods, "{sweep}: every method, in file order");
+        // The modes partition the runs that started.
+        for row in rows(&dir.join(sweep).join("summary.csv")) {
+            let total: u64 = modes
+                .iter()
+                .map(|m| {
+                    row[&format!("mode_{}", m.replace('-', "_"))]
+                        .parse::<u64>()
+                        .unwrap()
+                })
+                .sum();
+            assert_eq!(total.to_string(), row["started"], "{sweep}: {row:?}");
+            assert_eq!(row["arrived"], row["mode_reached"]);
+        }
+    }
+    // Safety of the paper's CBF methods on every setting (r_s = 0.8 m, r_so = 0.4 m). Not
+    // `cbf-perturb` at 8 N: its obstacle clearance dips about 10 µm below r_so (seed 1000, gap
+    // 2.0 m: 0.3999904 m, no relaxed QP), a sampled-data effect of the large perturbation that
+    // STUDY.md's safety table reports.
+    for sweep in ["gap", "size", "size-78", "speed", "course"] {
+        for r in rows(&dir.join(sweep).join("runs.csv")) {
+            if r["method"] == "cbf" || r["method"] == "cbf-cos" {
+                let d: f64 = r["min_pair_distance"].parse().unwrap();
+                let c: f64 = r["min_obstacle_clearance"].parse().unwrap();
+                assert!(d >= 0.8 - 1e-6 && c >= 0.4 - 1e-6, "{sweep}: {r:?}");
+            }
+        }
+    }
 }
 
 #[test]

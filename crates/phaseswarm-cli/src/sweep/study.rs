@@ -349,9 +349,8 @@ pub fn study(name: &str, out: &Path, jobs: usize, replicates: Option<u64>) -> Re
             }
             // The sweep files' directory must exist for `..` in their paths to resolve.
             let base = scenes.join("studies").join("robust");
-            std::fs::create_dir_all(&base).map_err(|e| {
-                anyhow!("cannot create output directory {}: {e}", base.display())
-            })?;
+            std::fs::create_dir_all(&base)
+                .map_err(|e| anyhow!("cannot create output directory {}: {e}", base.display()))?;
             (&ROBUST, base)
         }
         _ => bail!(anyhow!(

@@ -221,7 +221,10 @@ mod tests {
 
     #[test]
     fn mode_columns_follow_the_modes() {
-        let at = SUMMARY_TAIL.iter().position(|c| *c == "mode_reached").unwrap();
+        let at = SUMMARY_TAIL
+            .iter()
+            .position(|c| *c == "mode_reached")
+            .unwrap();
         for (k, m) in FailureMode::ALL.into_iter().enumerate() {
             let stem = mode_column(m);
             assert_eq!(SUMMARY_TAIL[at + 4 * k], stem);
