@@ -511,7 +511,8 @@ impl DiagnosisRecorder {
         let w_n = narrow_width(p);
         let facts = RunFacts {
             arrived_and_stayed: self.hold_check.is_some_and(|(_, ok)| ok),
-            outside_target_at_end: !(self.last_center_distance <= self.target_radius),
+            outside_target_at_end: self.last_center_distance.is_nan()
+                || self.last_center_distance > self.target_radius,
             final_components: components(positions, p.visible_range),
             window,
             constriction_width: constriction_width(
@@ -717,8 +718,10 @@ mod tests {
 
     #[test]
     fn recorder_checks_arrival_after_hold_and_windows_the_end() {
-        let mut p = ModelParams::default();
-        p.hold = 1.0;
+        let p = ModelParams {
+            hold: 1.0,
+            ..Default::default()
+        };
         let mut r = DiagnosisRecorder::new(&p, 2.0, 0.1);
         let row = |d: f64, ahead: usize| SeriesRow {
             t: 0.0,
