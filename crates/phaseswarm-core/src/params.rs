@@ -172,6 +172,10 @@ params! {
     leader_obstacle_pace: "leader_obstacle_pace", "1", "leader pace (cbf-rhr, cbf-yield, cbf-robust)", 1.0, UnitInterval, "Leader's speed factor while an obstacle is within r_v (1: off).";
     /// Margin added to r_s and r_so in the robust methods' CBF rows, for the sampled-data gap.
     safety_margin: "safety_margin", "m", "CBF rows (cbf-rhr, cbf-yield, cbf-robust)", 1e-3, NonNegative, "Added to r_s and r_so in the robust methods' half-planes.";
+    /// Hold time of the arrive-and-stay criterion: the centre must still be within the target
+    /// radius, and the swarm one connected component, this long after it first entered.
+    /// Evaluation only: it does not change the dynamics.
+    hold: "hold", "s", "arrive-and-stay criterion (not in the paper)", 30.0, NonNegative, "Arrive-and-stay hold time (evaluation only).";
 }
 
 /// Why a parameter could not be set or validated.
