@@ -5,6 +5,7 @@
 
 mod animate;
 mod bench;
+mod outdir;
 mod output;
 mod reproduce;
 mod rundir;
@@ -51,9 +52,14 @@ enum Command {
         /// Do not write trajectories.csv (written by default up to 10,000 robots).
         #[arg(long, conflicts_with = "trajectories")]
         no_trajectories: bool,
-        /// Write trajectories.csv even above 10,000 robots.
+        /// Write trajectories.csv even above 10,000 robots, and at every recorded frame even when
+        /// it exceeds --trajectory-budget.
         #[arg(long)]
         trajectories: bool,
+        /// Largest trajectories.csv (MB, estimated before the run) written at every recorded
+        /// frame; above it frames are thinned to fit, with a note (--trajectories keeps them all).
+        #[arg(long, value_name = "MB", default_value_t = 200)]
+        trajectory_budget: u64,
         /// Instead of a scenario file: the narrow passage scaled to N robots (square lattice at
         /// spacing r_c, a wall with a gap scaled with the swarm).
         #[arg(long, value_name = "N", conflicts_with = "scenario")]
@@ -61,9 +67,13 @@ enum Command {
         /// Worker threads for one run (results are identical for any count); default: all cores.
         #[arg(long, value_name = "T")]
         threads: Option<usize>,
-        /// Output directory.
+        /// Output directory. One holding anything but an earlier run of the same scenario is
+        /// refused.
         #[arg(long)]
         out: PathBuf,
+        /// Replace the output directory whole, whatever it holds.
+        #[arg(long)]
+        force: bool,
     },
     /// Validate a scenario file and print what it resolves to.
     Check {
@@ -79,9 +89,13 @@ enum Command {
         /// Jitter amplitude (m).
         #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
         jitter: f64,
-        /// Output directory.
+        /// Output directory. An earlier reproduction with the same --seeds and --jitter is
+        /// replaced whole; anything else is refused.
         #[arg(long, default_value = "out/reproduce")]
         out: PathBuf,
+        /// Replace the output directory whole, whatever it holds.
+        #[arg(long)]
+        force: bool,
     },
     /// List the model parameters with their symbols, units, equations and defaults.
     Params,
@@ -128,9 +142,11 @@ fn dispatch(cli: Cli) -> Result<()> {
             set,
             no_trajectories,
             trajectories,
+            trajectory_budget,
             robots,
             threads,
             out,
+            force,
         } => {
             if let Some(n) = robots.filter(|&n| n == 0 || n > phaseswarm_core::scenario::MAX_ROBOTS)
             {
@@ -164,6 +180,31 @@ fn dispatch(cli: Cli) -> Result<()> {
             let sel = output::OutputSelection {
                 trajectories: !no_trajectories && (!big || trajectories),
             };
+            // Trajectories are estimated before the run; above the budget they are thinned
+            // (every k-th recorded frame) unless --trajectories asks for all of them.
+            let budget = trajectory_budget.saturating_mul(1_000_000);
+            let full = output::trajectory_bytes(&resolved, 1);
+            let stride = if sel.trajectories && !trajectories {
+                output::trajectory_stride(&resolved, budget)
+            } else {
+                1
+            };
+            let tc = resolved.params.control_period;
+            let interval = |k: usize| (k * resolved.output_every) as f64 * tc;
+            if stride > 1 {
+                eprintln!(
+                    "note: trajectories.csv at every {} s would be about {}, above --trajectory-budget {trajectory_budget} MB; recording every {} s instead (about {}); --trajectories records every frame",
+                    fmt_secs(interval(1)),
+                    output::human_bytes(full),
+                    fmt_secs(interval(stride)),
+                    output::human_bytes(output::trajectory_bytes(&resolved, stride))
+                );
+            } else if sel.trajectories && full > budget {
+                eprintln!(
+                    "note: trajectories.csv will be about {} (--trajectories)",
+                    output::human_bytes(full)
+                );
+            }
             // By default a pool only pays off for large swarms (results are identical anyway).
             let threads = threads.unwrap_or_else(|| {
                 if resolved.robots.len() >= 1_000 {
@@ -172,23 +213,40 @@ fn dispatch(cli: Cli) -> Result<()> {
                     1
                 }
             });
-            let run = output::run_to_dir(&resolved, spec.jitter, &out, sel, false, threads)?;
+            outdir::claim(&out, "run", &phaseswarm_scenario::to_toml(&resolved), force)?;
+            let opts = output::RunOptions {
+                trajectory_stride: stride,
+                progress: true,
+            };
+            let run =
+                output::run_to_dir_with(&resolved, spec.jitter, &out, sel, false, threads, &opts)?;
             let s = &run.summary;
             println!(
-                "{} {} seed {}: min pair distance {:.4} m, min clearance {:.4} m, success {}, stall {}, {} relaxed QPs, {:.3} s wall clock",
+                "{} {} seed {}: {}; min pair distance {:.4} m, min clearance {:.4} m, {} relaxed QPs, {:.3} s wall clock",
                 s.scenario,
                 s.method,
                 s.seed,
+                outcome_words(s.success_time, s.stall_time),
                 s.min_pair_distance,
                 s.min_obstacle_clearance,
-                s.success_time
-                    .map_or("none".into(), |t| format!("at {t:.2} s")),
-                s.stall_time
-                    .map_or("none".into(), |t| format!("from {t:.2} s")),
                 s.qp_relaxed_count,
                 s.wall_clock_s
             );
-            println!("wrote {}", out.display());
+            let traj = out.join("trajectories.csv");
+            match std::fs::metadata(&traj) {
+                Ok(m) if stride > 1 => println!(
+                    "wrote {} (trajectories.csv {}, every {} s)",
+                    out.display(),
+                    output::human_bytes(m.len()),
+                    fmt_secs(interval(stride))
+                ),
+                Ok(m) => println!(
+                    "wrote {} (trajectories.csv {})",
+                    out.display(),
+                    output::human_bytes(m.len())
+                ),
+                Err(_) => println!("wrote {} (no trajectories.csv)", out.display()),
+            }
             Ok(())
         }
         Command::Check { scenario } => {
@@ -208,7 +266,12 @@ fn dispatch(cli: Cli) -> Result<()> {
             );
             Ok(())
         }
-        Command::Reproduce { seeds, jitter, out } => {
+        Command::Reproduce {
+            seeds,
+            jitter,
+            out,
+            force,
+        } => {
             if !(jitter.is_finite() && jitter >= 0.0) {
                 bail!(bad(format!(
                     "--jitter: must be a finite number >= 0, got {jitter}"
@@ -218,6 +281,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                 seeds: seeds as usize,
                 jitter,
                 out,
+                force,
             })
         }
         Command::Sweep(a) => sweep::sweep(a),
@@ -239,6 +303,25 @@ fn dispatch(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+    }
+}
+
+/// Seconds without trailing zeros: `0.1`, `2`, `0.02`.
+fn fmt_secs(s: f64) -> String {
+    let t = format!("{s:.3}");
+    t.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+/// A run's outcome in words, with the vocabulary of `docs/terms.md`: reached the target (at a
+/// time), deadlocked (stalled and never reached it), or neither.
+pub(crate) fn outcome_words(success: Option<f64>, stall: Option<f64>) -> String {
+    match (success, stall) {
+        (Some(t), None) => format!("reached the target at {t:.2} s"),
+        (Some(t), Some(st)) => {
+            format!("stalled at {st:.2} s, then reached the target at {t:.2} s")
+        }
+        (None, Some(st)) => format!("deadlocked: stalled from {st:.2} s, never reached the target"),
+        (None, None) => "did not reach the target (kept moving, never stalled)".into(),
     }
 }
 

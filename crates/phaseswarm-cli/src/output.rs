@@ -231,6 +231,14 @@ pub struct RunWriter {
     /// Frames kept in memory when asked (for figures).
     pub frames: Vec<Frame>,
     keep_frames: bool,
+    /// Write every `trajectory_stride`-th recorded frame to `trajectories.csv` (1: every one).
+    trajectory_stride: usize,
+    /// Recorded frames seen so far.
+    recorded: usize,
+    /// A progress bar over the run's steps (long runs on a terminal only).
+    progress: Option<indicatif::ProgressBar>,
+    /// Control period (s), to turn a row's time into a step for the progress bar.
+    control_period: f64,
 }
 
 impl RunWriter {
@@ -252,6 +260,10 @@ impl RunWriter {
             rows: Vec::new(),
             frames: Vec::new(),
             keep_frames,
+            trajectory_stride: 1,
+            recorded: 0,
+            progress: None,
+            control_period: 1.0,
         })
     }
 
@@ -304,8 +316,13 @@ impl Observer for RunWriter {
         }
         self.rows.push(*row);
         let mut res = writeln!(self.series.writer(), "{}", series_line(row));
-        if let (Some(t), Some(f)) = (self.trajectories.as_mut(), frame) {
+        let due = self.recorded % self.trajectory_stride.max(1) == 0;
+        self.recorded += 1;
+        if let (Some(t), Some(f), true) = (self.trajectories.as_mut(), frame, due) {
             res = res.and_then(|_| Self::write_frame(t.writer(), f));
+        }
+        if let Some(bar) = &self.progress {
+            bar.set_position((row.t / self.control_period).round() as u64);
         }
         if let Some(f) = frame.filter(|_| self.keep_frames) {
             self.frames.push(f.clone());
@@ -335,6 +352,80 @@ pub fn run_to_dir(
     keep_frames: bool,
     threads: usize,
 ) -> Result<RunOutput> {
+    run_to_dir_with(
+        scenario,
+        jitter,
+        dir,
+        sel,
+        keep_frames,
+        threads,
+        &RunOptions::default(),
+    )
+}
+
+/// Bytes one robot takes in one frame of `trajectories.csv`, a generous estimate (measured:
+/// 80 to 90 bytes for the narrow passage; shortest round-trip floats are at most 24 bytes).
+pub const TRAJECTORY_ROW_BYTES: u64 = 90;
+
+/// The estimated size (bytes) of `trajectories.csv` when every `stride`-th recorded frame of
+/// `scenario` is written.
+pub fn trajectory_bytes(scenario: &Scenario, stride: usize) -> u64 {
+    let frames = (scenario.steps() / scenario.output_every.max(1)) / stride.max(1) + 1;
+    frames as u64 * scenario.robots.len() as u64 * TRAJECTORY_ROW_BYTES
+}
+
+/// The smallest stride (every k-th recorded frame) keeping `trajectories.csv` of `scenario`
+/// within `budget` bytes by [`trajectory_bytes`]'s estimate (1 when it fits as is). Even a
+/// single frame may exceed the budget for huge swarms; the stride then keeps only the first.
+pub fn trajectory_stride(scenario: &Scenario, budget: u64) -> usize {
+    let recorded = scenario.steps() / scenario.output_every.max(1) + 1;
+    (1..=recorded.max(1))
+        .find(|&k| trajectory_bytes(scenario, k) <= budget)
+        .unwrap_or(recorded.max(1))
+}
+
+/// A byte count for people: `1.7 GB`, `180 MB`, `12 kB`.
+pub fn human_bytes(b: u64) -> String {
+    let b = b as f64;
+    if b >= 1e9 {
+        format!("{:.1} GB", b / 1e9)
+    } else if b >= 1e6 {
+        format!("{:.0} MB", b / 1e6)
+    } else if b >= 1e3 {
+        format!("{:.0} kB", b / 1e3)
+    } else {
+        format!("{b:.0} B")
+    }
+}
+
+/// Options of [`run_to_dir_with`] beyond what is written.
+#[derive(Debug, Clone, Copy)]
+pub struct RunOptions {
+    /// Write every `trajectory_stride`-th recorded frame to `trajectories.csv`.
+    pub trajectory_stride: usize,
+    /// Show a progress bar over the steps (only when stderr is a terminal).
+    pub progress: bool,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions {
+            trajectory_stride: 1,
+            progress: false,
+        }
+    }
+}
+
+/// [`run_to_dir`] with [`RunOptions`].
+pub fn run_to_dir_with(
+    scenario: &Scenario,
+    jitter: f64,
+    dir: &Path,
+    sel: OutputSelection,
+    keep_frames: bool,
+    threads: usize,
+    opts: &RunOptions,
+) -> Result<RunOutput> {
     let mut sim = phaseswarm_core::Simulation::new(scenario).map_err(|e| anyhow::anyhow!("{e}"))?;
     sim.set_threads(threads)
         .context("cannot start the thread pool")?;
@@ -348,8 +439,24 @@ pub fn run_to_dir(
             .with_context(|| format!("cannot replace {}", summary_path.display()))?;
     }
     let mut writer = RunWriter::new(dir, sel, keep_frames)?;
+    writer.trajectory_stride = opts.trajectory_stride.max(1);
+    writer.control_period = scenario.params.control_period;
+    if opts.progress && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        let bar = indicatif::ProgressBar::new(scenario.steps() as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "run [{bar:40}] {pos}/{len} steps, {per_sec}, ETA {eta}",
+            )
+            .expect("valid template")
+            .progress_chars("=> "),
+        );
+        writer.progress = Some(bar);
+    }
     let t0 = std::time::Instant::now();
     let metrics = sim.run(&mut writer);
+    if let Some(bar) = writer.progress.take() {
+        bar.finish_and_clear();
+    }
     let wall = t0.elapsed().as_secs_f64();
     let (rows, frames) = writer.finish()?;
     if !sel.trajectories {

@@ -5,7 +5,7 @@
 
 use crate::output::{self, OutputSelection, RunOutput, Summary};
 use crate::stats::{Proportion, median};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use indicatif::{ProgressBar, ProgressStyle};
 use phaseswarm_core::{Method, Scenario};
 use rayon::prelude::*;
@@ -23,6 +23,8 @@ pub struct ReproduceSettings {
     pub jitter: f64,
     /// Output directory.
     pub out: PathBuf,
+    /// Replace the output directory whole, whatever it holds.
+    pub force: bool,
 }
 
 /// Whether a run gets an animation and a viewer page: `cbf` and `cbf-cos`, exact scene and
@@ -99,8 +101,12 @@ pub fn reproduce(settings: &ReproduceSettings) -> Result<()> {
             });
         }
     }
-    std::fs::create_dir_all(out)
-        .with_context(|| format!("cannot create output directory {}", out.display()))?;
+    crate::outdir::claim(
+        out,
+        "reproduce",
+        &format!("seeds = {}\njitter = {}\n", settings.seeds, settings.jitter),
+        settings.force,
+    )?;
     let bar = progress_bar(jobs.len() as u64);
     let results: Vec<Result<Done>> = jobs
         .par_iter()
@@ -132,39 +138,84 @@ pub fn reproduce(settings: &ReproduceSettings) -> Result<()> {
     phaseswarm_viz::min_distance_figure(
         &figures.join("fig6_min_distance"),
         &[
-            ("(a) forces (no CBF)", &exact(Method::Forces).out.rows),
-            ("(b) cbf", &exact(Method::Cbf).out.rows),
+            (
+                "(a) forces (no CBF), exact scene",
+                &exact(Method::Forces).out.rows,
+            ),
+            ("(b) cbf, exact scene", &exact(Method::Cbf).out.rows),
         ],
         p.safety_distance,
         p.standard_distance,
     )
     .map_err(viz)?;
+    // Figs. 7 and 8 share one colour scale, so a colour means the same phase in both.
+    let snapshot_frames: Vec<(Method, Vec<&phaseswarm_core::Frame>)> =
+        [Method::Cbf, Method::CbfCos]
+            .iter()
+            .map(|&m| {
+                (
+                    m,
+                    phaseswarm_viz::pick_snapshot_frames(&exact(m).out.frames, 6),
+                )
+            })
+            .collect();
+    let all_frames: Vec<&phaseswarm_core::Frame> = snapshot_frames
+        .iter()
+        .flat_map(|(_, f)| f.iter().copied())
+        .collect();
+    let phase_range = phaseswarm_viz::phase_range(&all_frames);
     for (m, name, title) in [
         (
             Method::Cbf,
             "fig7_snapshots_cbf",
-            "Fig. 7 — cbf (no phase shift)",
+            "Fig. 7 — cbf (no phase shift), exact scene",
         ),
         (
             Method::CbfCos,
             "fig8_snapshots_cbf_cos",
-            "Fig. 8 — cbf-cos (phase shift, Eq. 16)",
+            "Fig. 8 — cbf-cos (phase shift, Eq. 16), exact scene",
         ),
     ] {
-        let frames = phaseswarm_viz::pick_snapshot_frames(&exact(m).out.frames, 6);
+        let frames = &snapshot_frames
+            .iter()
+            .find(|(x, _)| *x == m)
+            .expect("frames")
+            .1;
         let mut s = base.clone();
         s.method = m;
-        phaseswarm_viz::snapshot_figure(&figures.join(name), &s, &frames, title).map_err(viz)?;
+        let sum = &exact(m).out.summary;
+        let title = format!(
+            "{title}: {}",
+            crate::outcome_words(sum.success_time, sum.stall_time)
+        );
+        phaseswarm_viz::snapshot_figure_with(
+            &figures.join(name),
+            &s,
+            frames,
+            &title,
+            &phaseswarm_viz::SnapshotOptions {
+                phase_range: Some(phase_range),
+                success_time: sum.success_time,
+                stall_time: sum.stall_time,
+            },
+        )
+        .map_err(viz)?;
     }
-    phaseswarm_viz::center_distance_figure(
+    let mark = |m: Method| {
+        let s = &exact(m).out.summary;
+        phaseswarm_viz::PanelMark::outcome(s.success_time, s.stall_time)
+    };
+    phaseswarm_viz::center_distance_figure_marked(
         &figures.join("fig9_center_distance"),
         &[
-            ("(a) cbf", &exact(Method::Cbf).out.rows),
-            ("(b) cbf-cos", &exact(Method::CbfCos).out.rows),
+            ("(a) cbf, exact scene", &exact(Method::Cbf).out.rows),
+            ("(b) cbf-cos, exact scene", &exact(Method::CbfCos).out.rows),
         ],
         base.target_radius,
+        &[mark(Method::Cbf), mark(Method::CbfCos)],
     )
     .map_err(viz)?;
+    seed_figures(&figures, &base, settings, &done)?;
 
     // Animations and viewer pages of the cbf and cbf-cos runs (exact scene and seed 0).
     let animations: Vec<&Done> = done.iter().filter(|d| animated(d.method, d.seed)).collect();
@@ -183,13 +234,121 @@ pub fn reproduce(settings: &ReproduceSettings) -> Result<()> {
         .collect::<Result<Vec<()>>>()?;
     write_runs_csv(&out.join("runs.csv"), &done)?;
     let total = t0.elapsed().as_secs_f64();
-    let report = report(&base, settings, &done, sim_time, total);
+    let report = report(&base, settings, &done, sim_time, total, phase_range);
     output::write_atomic(&out.join("REPORT.md"), report.as_bytes())?;
     eprintln!(
         "reproduce: {} runs in {total:.1} s; report at {}",
         done.len(),
         out.join("REPORT.md").display()
     );
+    Ok(())
+}
+
+/// Figures over the jittered seeds: Fig. 9 as median, band and every run; success and deadlock
+/// rates per method with Wilson intervals; the minimum pair distance of every run per method.
+fn seed_figures(
+    figures: &Path,
+    base: &Scenario,
+    settings: &ReproduceSettings,
+    done: &[Done],
+) -> Result<()> {
+    let viz = |e: phaseswarm_viz::VizError| anyhow::anyhow!("{e}");
+    let r_s = base.params.safety_distance;
+    let seeds_of = |m: Method| -> Vec<&Done> {
+        done.iter()
+            .filter(|d| d.method == m && d.seed.is_some())
+            .collect()
+    };
+    let n = settings.seeds;
+    let titles: Vec<String> = METHODS
+        .iter()
+        .zip(["(a)", "(b)", "(c)"])
+        .map(|(m, k)| format!("{k} {m}, {n} jittered seeds"))
+        .collect();
+    let rows: Vec<Vec<&[phaseswarm_core::SeriesRow]>> = METHODS
+        .iter()
+        .map(|&m| seeds_of(m).iter().map(|d| d.out.rows.as_slice()).collect())
+        .collect();
+    let panels: Vec<(&str, &[&[phaseswarm_core::SeriesRow]])> = titles
+        .iter()
+        .zip(&rows)
+        .map(|(t, r)| (t.as_str(), r.as_slice()))
+        .collect();
+    phaseswarm_viz::center_distance_seeds_figure(
+        &figures.join("fig9_seeds_center_distance"),
+        &panels,
+        base.target_radius,
+    )
+    .map_err(viz)?;
+
+    let stats: Vec<SeedStats> = METHODS.iter().map(|&m| seed_stats(done, m, r_s)).collect();
+    let to_rate = |p: &Proportion, violates: f64| phaseswarm_viz::sweep_plots::Rate {
+        rate: p.rate(),
+        lo: p.lo,
+        hi: p.hi,
+        n: p.n,
+        violates,
+    };
+    let cats: Vec<String> = METHODS.iter().map(|m| m.name().to_string()).collect();
+    let series = vec![
+        phaseswarm_viz::sweep_plots::RateSeries {
+            label: "reached the target".into(),
+            points: stats
+                .iter()
+                .map(|s| Some(to_rate(&s.success, s.below_rs.rate())))
+                .collect(),
+        },
+        phaseswarm_viz::sweep_plots::RateSeries {
+            label: "deadlocked (stalled, never reached the target)".into(),
+            points: stats
+                .iter()
+                .map(|s| Some(to_rate(&s.deadlock, 0.0)))
+                .collect(),
+        },
+    ];
+    let subtitle = format!(
+        "{n} jittered start layouts (± {} m) per method; bars: 95% Wilson interval; hatched: runs below r_s − 1e-6 m",
+        settings.jitter
+    );
+    phaseswarm_viz::sweep_plots::rate_figure(
+        &figures.join("seeds_rates"),
+        &phaseswarm_viz::sweep_plots::RateChart {
+            title: "Outcome per method over the jittered seeds",
+            subtitle: &subtitle,
+            x_desc: "method",
+            y_desc: "share of runs (%)",
+            categories: &cats,
+            series: &series,
+            connect: false,
+        },
+    )
+    .map_err(viz)?;
+
+    let mins: Vec<Vec<f64>> = METHODS
+        .iter()
+        .map(|&m| {
+            seeds_of(m)
+                .iter()
+                .map(|d| d.out.summary.min_pair_distance)
+                .collect()
+        })
+        .collect();
+    let groups: Vec<(&str, &[f64])> = METHODS
+        .iter()
+        .zip(&mins)
+        .map(|(m, v)| (m.name(), v.as_slice()))
+        .collect();
+    phaseswarm_viz::distribution_figure(
+        &figures.join("seeds_min_pair_distance"),
+        "Closest approach of any two robots, per run",
+        &format!(
+            "one dot per jittered run ({n} per method), black bar: median; dashed red: safety distance r_s"
+        ),
+        "minimum pair distance over the run (m)",
+        &groups,
+        (r_s, &format!("r_s = {r_s} m")),
+    )
+    .map_err(viz)?;
     Ok(())
 }
 
@@ -305,12 +464,24 @@ fn seed_stats(done: &[Done], m: Method, r_s: f64) -> SeedStats {
     }
 }
 
+/// The paper's title, for citations.
+pub const PAPER_TITLE: &str =
+    "Control Input Design for a Robot Swarm Maintaining Safety Distances in Crowded Environment";
+
+/// The outcome vocabulary, defined once (the same text is in `docs/terms.md`).
+pub const TERMS: &str = "**Terms.** A run *reached the target* when the swarm centre came within the target radius. \
+A run *stalled* when, for a 5 s window, the robots' mean speed stayed below 0.01 m/s while the centre was outside \
+the target (the stall time is the window's start); a run that stalled may still reach the target later. A run \
+*deadlocked* when it stalled and never reached the target. A run *goes below r_s* when its closest pair came \
+nearer than r_s − 1e-6 m.\n";
+
 fn report(
     base: &Scenario,
     st: &ReproduceSettings,
     done: &[Done],
     sim_time: f64,
     total: f64,
+    phase_range: (f64, f64),
 ) -> String {
     let p = &base.params;
     let (r_s, r_so) = (p.safety_distance, p.obstacle_safety_distance);
@@ -330,6 +501,12 @@ fn report(
     );
     let _ = writeln!(
         w,
+        "The paper: *{}*, Symmetry 13(3):478 (2021), doi:[10.3390/sym13030478](https://doi.org/10.3390/sym13030478). \
+         Section, equation and figure numbers below are the paper's.\n",
+        PAPER_TITLE
+    );
+    let _ = writeln!(
+        w,
         "Produced by `phaseswarm reproduce --seeds {} --jitter {}` (phaseswarm {}). Scene: the built-in \
          narrow passage (`scenarios/narrow-passage.toml`): {} robots, leader index {}, gap of 2.5 m in the wall \
          x ∈ [7.5, 8.5], path to ({}, {}) at {} m/s, {} s, Table 1 parameters (r_s = {r_s} m, r_so = {r_so} m, \
@@ -346,17 +523,19 @@ fn report(
         p.phase_shift,
         base.target_radius
     );
+    let _ = writeln!(w, "{TERMS}");
     let _ = writeln!(w, "## Exact scene (the paper's single run per method)\n");
     let _ = writeln!(
         w,
-        "| method | min pair distance | min obstacle clearance | success time | stall time | final centre distance | relaxed QPs |"
+        "| method | outcome | min pair distance | min obstacle clearance | success time | stall time | final centre distance | relaxed QPs |"
     );
-    let _ = writeln!(w, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(w, "|---|---|---|---|---|---|---|---|");
     for m in METHODS {
         let s = exact(m);
         let _ = writeln!(
             w,
-            "| {m} | {:.4} m (t = {:.2} s) | {:.4} m | {} | {} | {:.2} m | {} |",
+            "| {m} | {} | {:.4} m (t = {:.2} s) | {:.4} m | {} | {} | {:.2} m | {} |",
+            crate::outcome_words(s.success_time, s.stall_time),
             s.min_pair_distance,
             s.min_pair_distance_time,
             s.min_obstacle_clearance,
@@ -374,7 +553,7 @@ fn report(
     let _ = writeln!(w, "Rates with 95% Wilson intervals.\n");
     let _ = writeln!(
         w,
-        "| method | success (centre reaches target) | deadlock (stalled, never reached the target) | ever stalled (5 s below 0.01 m/s outside target) | runs below r_s | min pair distance over runs | min clearance over runs | median success time | relaxed QPs |"
+        "| method | reached the target | deadlocked | stalled (at some time) | runs below r_s − 1e-6 m | min pair distance over runs | min clearance over runs | median success time | relaxed QPs |"
     );
     let _ = writeln!(w, "|---|---|---|---|---|---|---|---|---|");
     let stats: Vec<(Method, SeedStats)> = METHODS
@@ -428,14 +607,18 @@ fn report(
         w,
         "2. **With CBF, robots keep r_s (Fig. 6b).** {} Over every `cbf` and `cbf-cos` run (exact and seeds) the \
          smallest pair distance is {:.9} m (r_s = {r_s} m) and the smallest obstacle clearance {:.9} m \
-         (r_so = {r_so} m).\n",
+         (r_so = {r_so} m). *Tolerance:* a distance counts as keeping r_s when it is at least r_s − 1e-6 m, \
+         because the CBF (Eq. 11–13) is imposed at the sampling instants only (every Tc = {} s): robots sliding \
+         past each other at contact dip inside r_s by about 0.4·v²·Tc²/r_s ≈ 1e-7 m between two instants \
+         (`crates/phaseswarm-core/tests/cbf_safety.rs` checks this bound). Below the tolerance would be a violation.\n",
         if holds2 {
             "**Holds.**"
         } else {
             "**Does not hold.**"
         },
         worst,
-        worst_c
+        worst_c,
+        p.control_period
     );
     // Claim 3.
     let c = exact(Method::Cbf);
@@ -444,7 +627,7 @@ fn report(
     let _ = writeln!(
         w,
         "3. **With CBF and no phase shift, followers encircle the leader and the swarm deadlocks (Figs. 7, 9a).** {} \
-         On the exact scene `cbf` {}; over the seeds it deadlocks (stalls and never reaches the target) in {} \
+         On the exact scene `cbf` {}; over the seeds it deadlocks in {} \
          and reaches the target in {}.\n",
         verdict(deadlock, cs.deadlock.k, cs.n),
         describe(c),
@@ -471,16 +654,54 @@ fn report(
         st.jitter
     );
     let _ = writeln!(w, "## Figures\n");
+    let _ = writeln!(
+        w,
+        "The verdicts rest on the jittered seeds; these figures show them ({} runs per method):\n",
+        st.seeds
+    );
+    for (f, cap) in [
+        (
+            "fig9_seeds_center_distance",
+            "Fig. 9 over the seeds — centre-to-target distance: median (bold), middle 50 % of runs (band), every run (faint); dashed red: target radius",
+        ),
+        (
+            "seeds_rates",
+            "Reached the target / deadlocked per method, 95% Wilson intervals; hatched: the method's runs go below r_s − 1e-6 m",
+        ),
+        (
+            "seeds_min_pair_distance",
+            "Minimum pair distance of every jittered run per method; dashed red: r_s",
+        ),
+    ] {
+        let _ = writeln!(
+            w,
+            "![{cap}](figures/{f}.png)\n\n*{cap}* ([SVG](figures/{f}.svg))\n"
+        );
+    }
+    let _ = writeln!(
+        w,
+        "The paper's figures, on the exact scene (one run each). Figs. 7 and 8 share one colour scale of \
+         φ_i − φ_leader: **{:.4} … {:.4} rad** (the leader is drawn white, ringed red; discs have radius r_s/2 = {} m).\n",
+        phase_range.0,
+        phase_range.1,
+        0.5 * r_s
+    );
     for (f, cap) in [
         (
             "fig6_min_distance",
-            "Fig. 6 — minimum pair distance; red: r_s, green: r_c",
+            "Fig. 6 — minimum pair distance, exact scene; dashed red: r_s, dashed green: r_c",
         ),
-        ("fig7_snapshots_cbf", "Fig. 7 — snapshots, `cbf`"),
-        ("fig8_snapshots_cbf_cos", "Fig. 8 — snapshots, `cbf-cos`"),
+        (
+            "fig7_snapshots_cbf",
+            "Fig. 7 — snapshots, `cbf`, exact scene",
+        ),
+        (
+            "fig8_snapshots_cbf_cos",
+            "Fig. 8 — snapshots, `cbf-cos`, exact scene",
+        ),
         (
             "fig9_center_distance",
-            "Fig. 9 — centre-to-target distance; red: target radius",
+            "Fig. 9 — centre-to-target distance, exact scene; dashed red: target radius; dotted: stall or success time",
         ),
     ] {
         let _ = writeln!(
@@ -540,7 +761,7 @@ fn describe(s: &Summary) -> String {
             format!("stalls at t = {st:.2} s and reaches the target at t = {t:.2} s")
         }
         (None, Some(st)) => format!(
-            "stalls from t = {st:.2} s and never reaches the target (final centre distance {:.2} m)",
+            "deadlocks: stalls from t = {st:.2} s and never reaches the target (final centre distance {:.2} m)",
             s.final_center_distance
         ),
         (None, None) => format!(

@@ -56,10 +56,18 @@ pub struct SweepArgs {
     /// Sweep file (TOML): base scenario, fixed settings, axes, mode, replicates
     /// (format: docs/sweeps.md).
     pub sweep: PathBuf,
-    /// Output directory (default: out/sweeps/NAME). Running again into the same directory
-    /// resumes: completed runs are skipped.
+    /// Output directory (default: out/sweeps/NAME). Running the same sweep again into the same
+    /// directory resumes: completed runs are skipped. A directory holding anything else is
+    /// refused.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Replace the output directory whole (no resuming), whatever it holds.
+    #[arg(long)]
+    pub force: bool,
+    /// Runs per configuration instead of the sweep file's `replicates` (for a quick trial of a
+    /// sweep file); the output directory is then that of a different sweep.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub replicates: Option<u64>,
     /// Runs in parallel (default: the number of cores); each run is single-threaded.
     #[arg(long, value_parser = parse_jobs)]
     pub jobs: Option<usize>,
@@ -100,6 +108,9 @@ pub struct StudyArgs {
     /// Replicates per configuration instead of the study files' (for a quick, smaller study).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     pub replicates: Option<u64>,
+    /// Replace the output directory whole (no resuming), whatever it holds.
+    #[arg(long)]
+    pub force: bool,
 }
 
 fn default_jobs() -> usize {
@@ -168,14 +179,17 @@ fn print_summary(plan: &plan::Plan, stats: &[summary::ConfigStats]) {
             format!("  [{}] {}: no run could start", s.config, plan.describe(c))
         } else {
             format!(
-                "  [{}] {}: success {}",
+                "  [{}] {}: reached the target {}",
                 s.config,
                 plan.describe(c),
                 s.success
             )
         };
-        if s.stall.n > 0 {
-            line.push_str(&format!(", stall {}", s.stall));
+        if s.deadlock.n > 0 {
+            line.push_str(&format!(", deadlocked {}", s.deadlock));
+        }
+        if s.below_rs.k > 0 {
+            line.push_str(&format!(", below r_s {}", s.below_rs));
         }
         if s.errors > 0 {
             line.push_str(&format!(", {} runs could not start", s.errors));
@@ -191,7 +205,16 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
         Some(s) => Shard::parse(s).map_err(bad)?,
         None => Shard::ALL,
     };
-    let sweep = file::load(&args.sweep).map_err(|e| bad(e.to_string()))?;
+    let mut sweep = file::load(&args.sweep).map_err(|e| bad(e.to_string()))?;
+    if let Some(r) = args.replicates {
+        if sweep.axes.iter().any(|a| a.name == "replicates") {
+            bail!(bad(format!(
+                "--replicates {r}: {} sweeps `replicates` as an axis; change the axis in the file instead",
+                args.sweep.display()
+            )));
+        }
+        sweep.replicates = r;
+    }
     let plan = plan::Plan::new(sweep).map_err(|e| bad(e.to_string()))?;
     let out = args
         .out
@@ -204,6 +227,9 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
         format!("sweep {}", plan.sweep.name)
     };
     warn_rejected(&plan, &label);
+    if args.force {
+        crate::outdir::force_clear(&out, "sweep")?;
+    }
     let o = exec::execute(&plan, &out, shard, jobs, &label)?;
     println!(
         "{label}: {} runs ({} now in {:.2} s on {jobs} thread{}, {} already done{})",
@@ -256,5 +282,6 @@ pub fn study(args: StudyArgs) -> Result<()> {
         &out,
         args.jobs.unwrap_or_else(default_jobs),
         args.replicates,
+        args.force,
     )
 }

@@ -21,6 +21,7 @@ mod colormap;
 mod font;
 mod lines;
 mod output;
+mod seeds;
 mod snapshot;
 pub mod sweep_plots;
 mod text;
@@ -147,6 +148,7 @@ pub fn min_distance_figure(
                 label: format!("standard distance r_c = {r_c} m"),
             },
         ],
+        marks: Vec::new(),
     };
     output::write_figure(stem, &fig)
 }
@@ -161,6 +163,45 @@ pub fn center_distance_figure(
     panels: &[(&str, &[SeriesRow])],
     target_radius: f64,
 ) -> Result<Vec<PathBuf>, VizError> {
+    center_distance_figure_marked(stem, panels, target_radius, &[])
+}
+
+/// An event on a time-series panel: a dotted vertical line at `t` labelled `label` (e.g.
+/// `stalled from 27.0 s`, `reached the target at 64.9 s`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PanelMark {
+    /// Time (s).
+    pub t: f64,
+    /// Label drawn next to the line.
+    pub label: String,
+}
+
+impl PanelMark {
+    /// The mark of a run's outcome: the success time when it reached the target, else the
+    /// start of its stall (a deadlock), else none.
+    pub fn outcome(success_time: Option<f64>, stall_time: Option<f64>) -> Option<PanelMark> {
+        match (success_time, stall_time) {
+            (Some(t), _) => Some(PanelMark {
+                t,
+                label: format!("reached the target at {t:.1} s"),
+            }),
+            (None, Some(t)) => Some(PanelMark {
+                t,
+                label: format!("deadlocked: stalled from {t:.1} s"),
+            }),
+            (None, None) => None,
+        }
+    }
+}
+
+/// [`center_distance_figure`] with an optional [`PanelMark`] per panel (`marks[k]` for
+/// `panels[k]`; fewer marks than panels leave the rest unmarked).
+pub fn center_distance_figure_marked(
+    stem: &Path,
+    panels: &[(&str, &[SeriesRow])],
+    target_radius: f64,
+    marks: &[Option<PanelMark>],
+) -> Result<Vec<PathBuf>, VizError> {
     check_panels(stem, panels)?;
     check_reference(stem, "target_radius", target_radius)?;
     let fig = LineFigure {
@@ -174,6 +215,63 @@ pub fn center_distance_figure(
             color: REF_RED,
             label: format!("target radius = {target_radius} m"),
         }],
+        marks: marks.to_vec(),
+    };
+    output::write_figure(stem, &fig)
+}
+
+/// Fig. 9 over many runs (e.g. jittered seeds): per panel (one per method, `(title, runs)`),
+/// every run's centre-to-target distance as a faint line, the band between the 25 % and 75 %
+/// quantiles at each recorded time, the median as a bold line, and the target radius (dashed
+/// red). Runs must share their recording times.
+///
+/// Writes `stem.png` (1200×500) and `stem.svg` and returns both paths, PNG first.
+pub fn center_distance_seeds_figure(
+    stem: &Path,
+    panels: &[(&str, &[&[SeriesRow]])],
+    target_radius: f64,
+) -> Result<Vec<PathBuf>, VizError> {
+    if panels.is_empty() || panels.iter().any(|(_, runs)| runs.is_empty()) {
+        return Err(input_error(
+            stem,
+            "needs at least one panel, each with at least one run",
+        ));
+    }
+    check_reference(stem, "target_radius", target_radius)?;
+    let fig = seeds::SeedLinesFigure {
+        panels,
+        value: |r| r.center_distance,
+        y_desc: CENTER_DISTANCE_LABEL,
+        reference: (target_radius, format!("target radius = {target_radius} m")),
+    };
+    output::write_figure(stem, &fig)
+}
+
+/// One value per run, per group (e.g. the minimum pair distance of every jittered run, per
+/// method), as a strip plot: a dot per run, the median as a black bar, and a dashed red
+/// reference line labelled `reference.1` (e.g. `r_s = 0.8 m`).
+///
+/// Writes `stem.png` and `stem.svg` and returns both paths, PNG first.
+pub fn distribution_figure(
+    stem: &Path,
+    title: &str,
+    subtitle: &str,
+    y_desc: &str,
+    groups: &[(&str, &[f64])],
+    reference: (f64, &str),
+) -> Result<Vec<PathBuf>, VizError> {
+    if groups.is_empty() {
+        return Err(input_error(stem, "no groups given"));
+    }
+    if !reference.0.is_finite() {
+        return Err(input_error(stem, "the reference value must be finite"));
+    }
+    let fig = seeds::StripFigure {
+        title,
+        subtitle,
+        y_desc,
+        groups,
+        reference: (reference.0, reference.1.to_string()),
     };
     output::write_figure(stem, &fig)
 }
@@ -186,8 +284,10 @@ pub fn center_distance_figure(
 /// path dashed, the target area (circle of radius `target_radius`), and every robot as a disc of
 /// radius `r_s/2` coloured by its phase relative to the leader's phase in that frame, on a
 /// viridis scale shared by all panels (from the smallest to the largest relative phase over
-/// the frames given). The leader is ringed in red; robots whose QP was relaxed carry a small
-/// white dot. A colour bar labelled [`PHASE_LABEL`] is on the right, a legend on top.
+/// the frames given; [`snapshot_figure_with`] takes a given scale). The leader is white, ringed
+/// in red; robots whose QP was relaxed carry a small white dot (and the legend lists "QP
+/// relaxed" only when some did). A colour bar labelled [`PHASE_LABEL`] is on the right, a
+/// legend (stating the disc radius) on top.
 ///
 /// Writes `stem.png` (1500×1000) and `stem.svg` and returns both paths, PNG first.
 pub fn snapshot_figure(
@@ -196,6 +296,47 @@ pub fn snapshot_figure(
     frames: &[&Frame],
     title: &str,
 ) -> Result<Vec<PathBuf>, VizError> {
+    snapshot_figure_with(stem, scenario, frames, title, &SnapshotOptions::default())
+}
+
+/// Options of [`snapshot_figure_with`].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SnapshotOptions {
+    /// The colour scale of φ_i − φ_leader (rad), e.g. one [`phase_range`] over the frames of
+    /// several figures so the same colour means the same phase in all of them; `None`: the
+    /// range of the frames shown.
+    pub phase_range: Option<(f64, f64)>,
+    /// The run's success time (s): panels at or after it say `target reached at … s`.
+    pub success_time: Option<f64>,
+    /// The run's stall time (s): panels at or after it (and before any success) say
+    /// `stalled since … s`.
+    pub stall_time: Option<f64>,
+}
+
+/// The smallest and largest phase relative to the leader over `frames` (the range a
+/// [`snapshot_figure`] of them uses), `(-0.5, 0.5)` around a single value.
+pub fn phase_range(frames: &[&Frame]) -> (f64, f64) {
+    let s = colormap::Scale::covering(snapshot::relative_phases(frames));
+    (s.lo, s.hi)
+}
+
+/// [`snapshot_figure`] with [`SnapshotOptions`]: a given colour scale, and panels marked with
+/// the run's stall or success.
+pub fn snapshot_figure_with(
+    stem: &Path,
+    scenario: &Scenario,
+    frames: &[&Frame],
+    title: &str,
+    opts: &SnapshotOptions,
+) -> Result<Vec<PathBuf>, VizError> {
+    if let Some((lo, hi)) = opts.phase_range {
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            return Err(input_error(
+                stem,
+                format!("phase_range needs finite lo < hi, got ({lo}, {hi})"),
+            ));
+        }
+    }
     if frames.is_empty() || frames.len() > MAX_SNAPSHOTS {
         return Err(input_error(
             stem,
@@ -226,7 +367,12 @@ pub fn snapshot_figure(
         scenario,
         frames,
         title,
-        scale: colormap::Scale::covering(snapshot::relative_phases(frames)),
+        scale: match opts.phase_range {
+            Some((lo, hi)) => colormap::Scale { lo, hi },
+            None => colormap::Scale::covering(snapshot::relative_phases(frames)),
+        },
+        success_time: opts.success_time,
+        stall_time: opts.stall_time,
     };
     output::write_figure(stem, &fig)
 }

@@ -5,6 +5,8 @@ use crate::font::FONT_FAMILY;
 use crate::output::{DrawResult, Figure, tick_formatter};
 use phaseswarm_core::SeriesRow;
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
@@ -37,7 +39,20 @@ pub(crate) struct LineFigure<'a> {
     pub y_desc: &'static str,
     pub curve_label: &'static str,
     pub refs: Vec<RefLine>,
+    /// Per panel (same order; missing entries: none), an event time to mark with a dotted
+    /// vertical line and a label, e.g. "stalled from 27.0 s".
+    pub marks: Vec<Option<crate::PanelMark>>,
 }
+
+/// `c` blended with white: `a` = 1 is `c`, 0 is white (an opaque stand-in for `c.mix(a)` on
+/// white, for legend samples).
+pub(crate) fn lighten(c: RGBColor, a: f64) -> RGBColor {
+    let f = |v: u8| (255.0 - a * (255.0 - v as f64)).round() as u8;
+    RGBColor(f(c.0), f(c.1), f(c.2))
+}
+
+/// Colour of event marks.
+pub(crate) const MARK: RGBColor = RGBColor(90, 90, 90);
 
 /// The finite `(t, value)` points of `rows`, split into runs wherever a value is not finite
 /// (so a gap in the data is a gap in the curve, not a straight line across it).
@@ -104,7 +119,7 @@ impl Figure for LineFigure<'_> {
             tick_formatter(y0, y1, Y_LABELS),
         );
         let cells = plots.split_evenly((1, self.panels.len().max(1)));
-        for (cell, (title, rows)) in cells.iter().zip(self.panels) {
+        for (k, (cell, (title, rows))) in cells.iter().zip(self.panels).enumerate() {
             let mut chart = ChartBuilder::on(cell)
                 .caption(*title, (FONT_FAMILY, 22))
                 .margin(10)
@@ -125,26 +140,70 @@ impl Figure for LineFigure<'_> {
                 .x_label_formatter(&x_fmt)
                 .y_label_formatter(&y_fmt)
                 .draw()?;
+            // Reference lines dashed and first, so a curve running along one stays visible.
             for r in &self.refs {
-                chart.draw_series(std::iter::once(PathElement::new(
+                chart.draw_series(std::iter::once(DashedPathElement::new(
                     vec![(t0, r.value), (t1, r.value)],
+                    9,
+                    6,
                     r.color.stroke_width(2),
                 )))?;
             }
             for run in finite_runs(rows, self.value) {
                 chart.draw_series(LineSeries::new(run, CURVE.stroke_width(2)))?;
             }
+            if let Some(Some(m)) = self.marks.get(k) {
+                draw_mark(&chart, m, (y0, y1))?;
+            }
         }
-        let mut entries = vec![(self.curve_label.to_string(), CURVE)];
-        entries.extend(self.refs.iter().map(|r| (r.label.clone(), r.color)));
+        let mut entries = vec![(self.curve_label.to_string(), CURVE, false)];
+        entries.extend(self.refs.iter().map(|r| (r.label.clone(), r.color, true)));
         draw_line_legend(&legend, &entries)
     }
 }
 
+/// A dotted vertical line at the mark's time with its label at the top, left of the line when
+/// it is in the right half of the panel.
+pub(crate) fn draw_mark<DB: DrawingBackend>(
+    chart: &ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    m: &crate::PanelMark,
+    (y0, y1): (f64, f64),
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let (t0, t1) = (chart.x_range().start, chart.x_range().end);
+    if !(m.t.is_finite() && m.t >= t0 && m.t <= t1) {
+        return Ok(());
+    }
+    chart.plotting_area().draw(&DashedPathElement::new(
+        vec![(m.t, y0), (m.t, y1)],
+        3,
+        4,
+        MARK.stroke_width(2),
+    ))?;
+    let right_half = m.t > 0.5 * (t0 + t1);
+    let (px, py) = chart.backend_coord(&(m.t, y1));
+    let style = TextStyle::from((FONT_FAMILY, 16).into_font())
+        .color(&MARK)
+        .pos(Pos::new(
+            if right_half { HPos::Right } else { HPos::Left },
+            VPos::Top,
+        ));
+    let (ax, ay) = chart.plotting_area().get_base_pixel();
+    let dx = if right_half { -6 } else { 6 };
+    chart.plotting_area().strip_coord_spec().draw_text(
+        &m.label,
+        &style,
+        (px - ax + dx, py - ay + 6),
+    )?;
+    Ok(())
+}
+
 /// One centred row of legend entries: a short line in the entry's colour, then its label.
-fn draw_line_legend<DB: DrawingBackend>(
+pub(crate) fn draw_line_legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
-    entries: &[(String, RGBColor)],
+    entries: &[(String, RGBColor, bool)],
 ) -> DrawResult
 where
     DB::ErrorType: 'static,
@@ -156,7 +215,7 @@ where
         TextStyle::from((FONT_FAMILY, 17).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
     let widths: Vec<i32> = entries
         .iter()
-        .map(|(label, _)| {
+        .map(|(label, _, _)| {
             area.estimate_text_size(label, &style)
                 .map(|(w, _)| w as i32)
         })
@@ -166,11 +225,21 @@ where
     let (w, h) = area.dim_in_pixel();
     let y = h as i32 / 2;
     let mut x = (w as i32 - total) / 2;
-    for ((label, color), tw) in entries.iter().zip(&widths) {
-        area.draw(&PathElement::new(
-            vec![(x, y), (x + SAMPLE, y)],
-            color.stroke_width(3),
-        ))?;
+    for ((label, color, dashed), tw) in entries.iter().zip(&widths) {
+        // Measured curves solid, reference lines dashed (as drawn).
+        if !dashed {
+            area.draw(&PathElement::new(
+                vec![(x, y), (x + SAMPLE, y)],
+                color.stroke_width(3),
+            ))?;
+        } else {
+            area.draw(&DashedPathElement::new(
+                vec![(x, y), (x + SAMPLE, y)],
+                9,
+                6,
+                color.stroke_width(3),
+            ))?;
+        }
         area.draw_text(label, &style, (x + SAMPLE + GAP, y))?;
         x += SAMPLE + GAP + tw + SPACING;
     }
@@ -221,6 +290,7 @@ mod tests {
                 color: REF_RED,
                 label: String::new(),
             }],
+            marks: Vec::new(),
         };
         let ((t0, t1), (y0, y1)) = fig.ranges();
         assert_eq!((t0, t1, y0), (0.0, 20.0, 0.0));

@@ -32,7 +32,14 @@ pub(crate) struct SnapshotFigure<'a> {
     pub frames: &'a [&'a Frame],
     pub title: &'a str,
     pub scale: Scale,
+    /// The run's success time and stall time, to mark the panels at or after them.
+    pub success_time: Option<f64>,
+    pub stall_time: Option<f64>,
 }
+
+/// Fill of the leader's disc: neutral, not a colormap colour (its relative phase is 0 by
+/// definition, so a colour would say nothing).
+const LEADER_FILL: RGBColor = RGBColor(255, 255, 255);
 
 /// Phase of every robot relative to the leader of its frame, over all frames.
 pub(crate) fn relative_phases<'a>(frames: &'a [&'a Frame]) -> impl Iterator<Item = f64> + 'a {
@@ -66,6 +73,29 @@ fn closed(mut pts: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
 }
 
 impl SnapshotFigure<'_> {
+    /// `t = 40.0 s`, with the run's state at that time when it is past an event:
+    /// `· stalled since 27.0 s` or `· target reached at 64.9 s`.
+    pub(crate) fn panel_title(&self, t: f64) -> String {
+        let eps = 1e-9;
+        let mut s = format!("t = {t:.1} s");
+        match (self.success_time, self.stall_time) {
+            (Some(ts), _) if t + eps >= ts => {
+                s.push_str(&format!(" · target reached at {ts:.1} s"))
+            }
+            (_, Some(st)) if t + eps >= st && self.success_time.is_none_or(|ts| t < ts) => {
+                s.push_str(&format!(" · stalled since {st:.1} s"))
+            }
+            _ => {}
+        }
+        s
+    }
+
+    fn any_relaxed(&self) -> bool {
+        self.frames
+            .iter()
+            .any(|f| f.robots.iter().any(|r| r.qp == QpTag::Relaxed))
+    }
+
     fn draw_panel<DB: DrawingBackend>(
         &self,
         cell: &DrawingArea<DB, Shift>,
@@ -75,7 +105,7 @@ impl SnapshotFigure<'_> {
         DB::ErrorType: 'static,
     {
         let sc = self.scenario;
-        let area = cell.titled(&format!("t = {:.1} s", frame.t), (FONT_FAMILY, 22))?;
+        let area = cell.titled(&self.panel_title(frame.t), (FONT_FAMILY, 20))?;
         let mut builder = ChartBuilder::on(&area);
         builder
             .margin(6)
@@ -208,6 +238,16 @@ impl SnapshotFigure<'_> {
         let leader = frame.robots[frame.leader].position;
         chart.draw_series(std::iter::once(Circle::new(
             at(leader),
+            disc,
+            LEADER_FILL.filled(),
+        )))?;
+        chart.draw_series(std::iter::once(Circle::new(
+            at(leader),
+            disc,
+            BLACK.stroke_width(1),
+        )))?;
+        chart.draw_series(std::iter::once(Circle::new(
+            at(leader),
             px(r * 1.35).max(disc + 3),
             LEADER_RING.stroke_width(3),
         )))?;
@@ -279,13 +319,15 @@ impl SnapshotFigure<'_> {
     {
         let style =
             TextStyle::from((FONT_FAMILY, 17).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
-        let entries = [
-            "leader",
-            "leader's path",
-            &format!("target area (radius {} m)", self.scenario.target_radius),
-            "obstacle",
-            "QP relaxed",
-        ];
+        let robot = format!(
+            "robot (disc radius r_s/2 = {} m)",
+            0.5 * self.scenario.params.safety_distance
+        );
+        let target = format!("target area (radius {} m)", self.scenario.target_radius);
+        let mut entries: Vec<&str> = vec![&robot, "leader", "leader's path", &target, "obstacle"];
+        if self.any_relaxed() {
+            entries.push("QP relaxed");
+        }
         const SAMPLE: i32 = 34;
         const GAP: i32 = 8;
         const SPACING: i32 = 40;
@@ -302,17 +344,23 @@ impl SnapshotFigure<'_> {
             let c = (x + SAMPLE / 2, y);
             match k {
                 0 => {
-                    area.draw(&Circle::new(c, 9, self.scale.color(0.0).filled()))?;
+                    let mid = 0.5 * (self.scale.lo + self.scale.hi);
+                    area.draw(&Circle::new(c, 9, self.scale.color(mid).filled()))?;
+                    area.draw(&Circle::new(c, 9, BLACK.stroke_width(1)))?;
+                }
+                1 => {
+                    area.draw(&Circle::new(c, 9, LEADER_FILL.filled()))?;
+                    area.draw(&Circle::new(c, 9, BLACK.stroke_width(1)))?;
                     area.draw(&Circle::new(c, 12, LEADER_RING.stroke_width(3)))?;
                 }
-                1 => area.draw(&DashedPathElement::new(
+                2 => area.draw(&DashedPathElement::new(
                     vec![(x, y), (x + SAMPLE, y)],
                     7,
                     5,
                     PATH.stroke_width(2),
                 ))?,
-                2 => area.draw(&Circle::new(c, 11, TARGET.stroke_width(2)))?,
-                3 => area.draw(&Rectangle::new(
+                3 => area.draw(&Circle::new(c, 11, TARGET.stroke_width(2)))?,
+                4 => area.draw(&Rectangle::new(
                     [(x + 4, y - 10), (x + SAMPLE - 4, y + 10)],
                     OBSTACLE_FILL.filled(),
                 ))?,

@@ -11,6 +11,7 @@ use crate::font::FONT_FAMILY;
 use crate::output::{self, DrawResult, Figure};
 use crate::{VizError, input_error};
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::{Path, PathBuf};
@@ -26,6 +27,11 @@ pub struct Rate {
     pub hi: f64,
     /// Runs it is computed from.
     pub n: usize,
+    /// Share of those runs that violate the safety distance r_s (0 for a safe method); a point
+    /// with a share above 0 is drawn over a hatched bar and labelled
+    /// "violates r_s in N % of runs", so a high success rate bought by collisions cannot pass
+    /// for a good one.
+    pub violates: f64,
 }
 
 /// One series of a [`RateChart`]: a rate per category (`None` where there is no data).
@@ -330,6 +336,17 @@ impl Figure for RateFigure<'_> {
             for (i, p) in s.points.iter().enumerate() {
                 let Some(r) = p else { continue };
                 let x = i as f64 + dx;
+                if r.violates > 0.0 {
+                    draw_hatched_bar(&mut chart, x, r.rate, (0.45 * spread).max(cap * 1.6))?;
+                    let (px, py) = chart.backend_coord(&(x, r.hi));
+                    root.draw_text(
+                        &format!("violates r_s in {}% of runs", percent(r.violates)),
+                        &TextStyle::from((FONT_FAMILY, 14).into_font())
+                            .color(&UNSAFE)
+                            .pos(Pos::new(HPos::Center, VPos::Bottom)),
+                        (px, py - 6),
+                    )?;
+                }
                 let bar = color.stroke_width(2);
                 chart.draw_series([
                     PathElement::new(vec![(x, r.lo), (x, r.hi)], bar),
@@ -373,6 +390,62 @@ impl Figure for RateFigure<'_> {
         }
         Ok(())
     }
+}
+
+/// Colour of the marks of unsafe points.
+const UNSAFE: RGBColor = RGBColor(200, 30, 30);
+
+/// A bar from 0 to `top` at `x`, half-width `hw`, outlined and hatched with diagonal lines in
+/// [`UNSAFE`].
+fn draw_hatched_bar<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    x: f64,
+    top: f64,
+    hw: f64,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    chart.draw_series(std::iter::once(Rectangle::new(
+        [(x - hw, 0.0), (x + hw, top)],
+        UNSAFE.mix(0.08).filled(),
+    )))?;
+    // Diagonals in pixel space: step 10 px along the bar.
+    let (x0, y0) = chart.backend_coord(&(x - hw, 0.0));
+    let (x1, y1) = chart.backend_coord(&(x + hw, top));
+    let area = chart.plotting_area();
+    let (ax, ay) = area.get_base_pixel();
+    let w = x1 - x0;
+    let mut lines = Vec::new();
+    let mut k = y1 - w;
+    while k < y0 {
+        // A 45° line from (x0, k + w) up to (x1, k), clipped to [y1, y0].
+        let (mut xa, mut ya, mut xb, mut yb) = (x0, k + w, x1, k);
+        if ya > y0 {
+            xa += ya - y0;
+            ya = y0;
+        }
+        if yb < y1 {
+            xb -= y1 - yb;
+            yb = y1;
+        }
+        if xa < xb {
+            lines.push(((xa - ax, ya - ay), (xb - ax, yb - ay)));
+        }
+        k += 10;
+    }
+    let root = area.strip_coord_spec();
+    for (a, b) in lines {
+        root.draw(&PathElement::new(
+            vec![a, b],
+            UNSAFE.mix(0.55).stroke_width(1),
+        ))?;
+    }
+    chart.draw_series(std::iter::once(Rectangle::new(
+        [(x - hw, 0.0), (x + hw, top)],
+        UNSAFE.stroke_width(1),
+    )))?;
+    Ok(())
 }
 
 struct HeatFigure<'a> {
@@ -532,6 +605,7 @@ mod tests {
             lo: (p - 0.1).max(0.0),
             hi: (p + 0.1).min(1.0),
             n,
+            violates: if k == n { 1.0 } else { 0.0 },
         })
     }
 
@@ -582,6 +656,7 @@ mod tests {
                 lo: 0.0,
                 hi: 1.0,
                 n: 1,
+                violates: 0.0,
             })],
         }];
         let e = rate_figure(

@@ -252,6 +252,12 @@ pub fn write_summary(path: &Path, plan: &Plan, stats: &[ConfigStats]) -> Result<
         floats(&|s| s.min_obstacle_clearance),
         ints(&|s| s.qp_relaxed_count as i64),
         ints(&|s| s.qp_relaxed_runs as i64),
+        ints(&|s| s.deadlock.k as i64),
+        rate(&|s| s.deadlock, 0),
+        rate(&|s| s.deadlock, 1),
+        rate(&|s| s.deadlock, 2),
+        ints(&|s| s.below_rs.k as i64),
+        rate(&|s| s.below_rs, 0),
     ];
     cols.extend(SUMMARY_TAIL.iter().zip(tail).map(|(n, data)| Column {
         name: (*n).into(),

@@ -22,6 +22,15 @@ fn rate(p: &Proportion) -> Option<Rate> {
         lo: p.lo,
         hi: p.hi,
         n: p.n,
+        violates: 0.0,
+    })
+}
+
+/// The success rate of a configuration, marked with its share of runs below r_s.
+fn success(s: &ConfigStats) -> Option<Rate> {
+    rate(&s.success).map(|r| Rate {
+        violates: s.below_rs.rate(),
+        ..r
     })
 }
 
@@ -60,7 +69,7 @@ fn runs_note(stats: &[&ConfigStats], heat: bool) -> String {
         format!("share of runs whose swarm centre reaches the target, [95% Wilson interval]; {n}")
     } else {
         format!(
-            "points: share of runs whose swarm centre reaches the target; bars: 95% Wilson interval; {n}"
+            "points: share of runs whose swarm centre reaches the target; bars: 95% Wilson interval; hatched: runs below r_s; {n}"
         )
     }
 }
@@ -113,7 +122,7 @@ pub fn write_plots(plan: &Plan, stats: &[ConfigStats], dir: &Path) -> Result<Vec
                                             && plan.configs[s.config].combo.values[a].1.label()
                                                 == *cat
                                     })
-                                    .and_then(|s| rate(&s.success))
+                                    .and_then(success)
                             })
                             .collect(),
                     })
@@ -125,13 +134,18 @@ pub fn write_plots(plan: &Plan, stats: &[ConfigStats], dir: &Path) -> Result<Vec
                     points: cats
                         .iter()
                         .map(|cat| {
-                            let (k, n) = stats
+                            let (k, n, u) = stats
                                 .iter()
                                 .filter(|s| {
                                     plan.configs[s.config].combo.values[a].1.label() == *cat
                                 })
-                                .fold((0, 0), |(k, n), s| (k + s.success.k, n + s.success.n));
-                            rate(&Proportion::wilson(k, n))
+                                .fold((0, 0, 0), |(k, n, u), s| {
+                                    (k + s.success.k, n + s.success.n, u + s.below_rs.k)
+                                });
+                            rate(&Proportion::wilson(k, n)).map(|r| Rate {
+                                violates: u as f64 / n.max(1) as f64,
+                                ..r
+                            })
                         })
                         .collect(),
                 }]
@@ -222,7 +236,7 @@ pub fn write_plots(plan: &Plan, stats: &[ConfigStats], dir: &Path) -> Result<Vec
             .collect();
         let series = vec![RateSeries {
             label: String::new(),
-            points: stats.iter().map(|s| rate(&s.success)).collect(),
+            points: stats.iter().map(success).collect(),
         }];
         let title = format!("{name}: success rate by configuration");
         let files = rate_figure(

@@ -302,8 +302,45 @@ fn phrase(c: Cmp, higher: &str, lower: &str, same: &str) -> String {
     }
 }
 
+/// A study directory is resumed when it holds only what a study writes (its sweeps'
+/// directories, `STUDY.md`, the timing file); each sweep directory is then checked to be that
+/// sweep's when it is run. Anything else is refused (`--force` replaces the directory).
+fn check_study_dir(out: &Path, plans: &[(&str, Plan)]) -> Result<()> {
+    if !crate::outdir::is_nonempty(out)? {
+        return Ok(());
+    }
+    if !out.is_dir() {
+        bail!(anyhow!(
+            "cannot create output directory {}: a file of that name exists",
+            out.display()
+        ));
+    }
+    let rd = std::fs::read_dir(out)
+        .map_err(|e| anyhow!("cannot read directory {}: {e}", out.display()))?;
+    for entry in rd.filter_map(|e| e.ok()) {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let known = name == "STUDY.md"
+            || name == TIMING
+            || name.starts_with('.')
+            || plans.iter().any(|(n, _)| *n == name);
+        if !known {
+            bail!(anyhow!(
+                "{} holds `{name}`, which a study does not write: it is not this study's directory; choose another --out, or pass --force to replace the directory whole",
+                out.display()
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Run the study `name` into `out` and write `out/STUDY.md`.
-pub fn study(name: &str, out: &Path, jobs: usize, replicates: Option<u64>) -> Result<()> {
+pub fn study(
+    name: &str,
+    out: &Path,
+    jobs: usize,
+    replicates: Option<u64>,
+    force: bool,
+) -> Result<()> {
     if name != "paper" {
         bail!(anyhow!(
             "unknown study `{name}` (known: {})",
@@ -319,6 +356,11 @@ pub fn study(name: &str, out: &Path, jobs: usize, replicates: Option<u64>) -> Re
             sweep.replicates = r;
         }
         plans.push((sweep_name, Plan::new(sweep).map_err(|e| anyhow!("{e}"))?));
+    }
+    if force {
+        crate::outdir::force_clear(out, "study")?;
+    } else {
+        check_study_dir(out, &plans)?;
     }
     std::fs::create_dir_all(out)
         .map_err(|e| anyhow!("cannot create output directory {}: {e}", out.display()))?;

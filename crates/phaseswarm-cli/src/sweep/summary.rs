@@ -31,8 +31,14 @@ pub struct ConfigStats {
     pub non_finite: usize,
     /// Runs whose swarm centre reached the target, of the runs that started.
     pub success: Proportion,
-    /// Runs that stalled, of the runs that started.
+    /// Runs that stalled at some time (a 5 s window below 0.01 m/s outside the target, see
+    /// `docs/terms.md`), of the runs that started — whether or not they reached the target later.
     pub stall: Proportion,
+    /// Runs that deadlocked (stalled and never reached the target), of the runs that started.
+    pub deadlock: Proportion,
+    /// Runs whose closest pair came below r_s − 1e-6 m (they violate the safety distance), of
+    /// the runs that started.
+    pub below_rs: Proportion,
     /// Runs that ended in more than one group, of the runs that started.
     pub split: Proportion,
     /// Median success time (s), NaN without successes.
@@ -52,7 +58,7 @@ pub struct ConfigStats {
 }
 
 /// The columns of `summary.csv` after the configuration's cells.
-pub const SUMMARY_TAIL: [&str; 24] = [
+pub const SUMMARY_TAIL: [&str; 30] = [
     "runs",
     "errors",
     "non_finite",
@@ -77,7 +83,17 @@ pub const SUMMARY_TAIL: [&str; 24] = [
     "min_obstacle_clearance",
     "qp_relaxed_count",
     "qp_relaxed_runs",
+    "deadlocks",
+    "deadlock_rate",
+    "deadlock_lo",
+    "deadlock_hi",
+    "below_rs_runs",
+    "below_rs_rate",
 ];
+
+/// Tolerance under r_s before a run counts as violating it: the CBF holds at the sampling
+/// instants, so robots sliding past each other at contact dip inside r_s by ~1e-7 m between them.
+pub const R_S_TOLERANCE: f64 = 1e-6;
 
 /// Statistics of every configuration of `plan` from `records` (any order).
 pub fn summarize<'a>(
@@ -100,6 +116,10 @@ pub fn summarize<'a>(
                 started.iter().filter(|m| f(m)).count()
             };
             let mut times: Vec<f64> = started.iter().filter_map(|m| m.success_time).collect();
+            let r_s = c
+                .spec
+                .as_ref()
+                .map_or(f64::NAN, |s| s.base.params.safety_distance);
             let med = median(&mut times);
             ConfigStats {
                 config: c.combo.index,
@@ -109,6 +129,14 @@ pub fn summarize<'a>(
                 non_finite: rs.iter().filter(|r| r.status == Status::NonFinite).count(),
                 success: Proportion::wilson(count(&|m| m.success_time.is_some()), n),
                 stall: Proportion::wilson(count(&|m| m.stall_time.is_some()), n),
+                deadlock: Proportion::wilson(
+                    count(&|m| m.stall_time.is_some() && m.success_time.is_none()),
+                    n,
+                ),
+                below_rs: Proportion::wilson(
+                    count(&|m| m.min_pair_distance < r_s - R_S_TOLERANCE),
+                    n,
+                ),
                 split: Proportion::wilson(count(&|m| m.final_components > 1), n),
                 success_time_median: med,
                 success_time_q1: quantile(&times, 0.25),
@@ -163,6 +191,10 @@ pub fn summary_csv(plan: &Plan, stats: &[ConfigStats]) -> String {
         cells.push(num(s.min_obstacle_clearance));
         cells.push(s.qp_relaxed_count.to_string());
         cells.push(s.qp_relaxed_runs.to_string());
+        cells.push(s.deadlock.k.to_string());
+        cells.extend(rate(&s.deadlock));
+        cells.push(s.below_rs.k.to_string());
+        cells.push(rate(&s.below_rs)[0].clone());
         out.push_str(&cells.join(","));
         out.push('\n');
     }

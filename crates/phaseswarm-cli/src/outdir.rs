@@ -1,0 +1,207 @@
+//! One output-directory policy for every command that writes a directory (`run`, `reproduce`,
+//! `sweep`, `study`):
+//!
+//! - a directory that does not exist, or is empty, is used;
+//! - a directory holding the output of the *same* command with the *same* inputs is the
+//!   command's own: `run` and `reproduce` replace it whole (their outputs are deterministic),
+//!   `sweep` and `study` resume it;
+//! - anything else — another command's output, the same command with other inputs, files
+//!   phaseswarm did not write — is refused with a message naming what is there (exit 2);
+//! - `--force` replaces the directory whole (it is removed first, so nothing stale survives).
+//!
+//! `run` and `reproduce` mark their directories with [`MARKER`] (the command and its inputs);
+//! sweeps are recognised by their `sweep.resolved.toml`.
+
+use anyhow::{Context, Result, anyhow, bail};
+use std::fs;
+use std::path::{Path, PathBuf};
+
+/// The file marking a directory as the output of one command with given inputs.
+pub const MARKER: &str = ".phaseswarm-output.json";
+
+/// What [`claim`] found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Claimed {
+    /// The directory was new or empty.
+    Fresh,
+    /// It held the same command's output with the same inputs, now removed.
+    ReplacedOwn,
+    /// It held something else, removed because of `--force`.
+    Forced,
+}
+
+/// Whether `dir` exists and holds anything.
+pub fn is_nonempty(dir: &Path) -> Result<bool> {
+    if !dir.exists() {
+        return Ok(false);
+    }
+    if !dir.is_dir() {
+        return Ok(true);
+    }
+    Ok(fs::read_dir(dir)
+        .with_context(|| format!("cannot read directory {}", dir.display()))?
+        .next()
+        .is_some())
+}
+
+/// The command and inputs recorded in `dir`'s marker, if any.
+fn read_marker(dir: &Path) -> Option<(String, String)> {
+    let text = fs::read_to_string(dir.join(MARKER)).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    Some((
+        v.get("command")?.as_str()?.to_string(),
+        v.get("inputs")?.as_str()?.to_string(),
+    ))
+}
+
+/// A few entries of `dir`, for messages.
+fn some_entries(dir: &Path) -> String {
+    let mut names: Vec<String> = fs::read_dir(dir)
+        .map(|rd| {
+            rd.filter_map(|e| e.ok())
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| n != MARKER)
+                .collect()
+        })
+        .unwrap_or_default();
+    names.sort();
+    let more = names.len().saturating_sub(4);
+    names.truncate(4);
+    let mut s = names
+        .iter()
+        .map(|n| format!("`{n}`"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    if more > 0 {
+        s.push_str(&format!(" and {more} more"));
+    }
+    s
+}
+
+/// Refuse to remove a directory that holds the working directory or is the home directory.
+fn check_removable(dir: &Path) -> Result<()> {
+    let canon = dir
+        .canonicalize()
+        .with_context(|| format!("cannot resolve {}", dir.display()))?;
+    let cwd = std::env::current_dir()
+        .ok()
+        .and_then(|c| c.canonicalize().ok());
+    let home = std::env::var_os("HOME")
+        .map(PathBuf::from)
+        .and_then(|h| h.canonicalize().ok());
+    if cwd.is_some_and(|c| c.starts_with(&canon)) || home.is_some_and(|h| h == canon) {
+        bail!(anyhow!(
+            "--force: refusing to remove {}: it holds the working directory (or is the home directory); give a subdirectory as --out",
+            dir.display()
+        ));
+    }
+    Ok(())
+}
+
+/// Remove `dir` whole (it exists).
+pub fn remove_whole(dir: &Path) -> Result<()> {
+    check_removable(dir)?;
+    if dir.is_dir() {
+        fs::remove_dir_all(dir)
+    } else {
+        fs::remove_file(dir)
+    }
+    .with_context(|| format!("cannot remove {}", dir.display()))
+}
+
+/// `--force` on a directory that is not empty: remove it whole, with a note. Returns whether it
+/// did.
+pub fn force_clear(dir: &Path, command: &str) -> Result<bool> {
+    if !is_nonempty(dir)? {
+        return Ok(false);
+    }
+    remove_whole(dir)?;
+    eprintln!(
+        "{command}: --force: removed the earlier contents of {}",
+        dir.display()
+    );
+    Ok(true)
+}
+
+/// Take `dir` for the output of `command` with `inputs` (any text identifying the inputs, e.g.
+/// the resolved scenario), following the module's policy; the directory exists, empty except
+/// for its marker, on success.
+pub fn claim(dir: &Path, command: &str, inputs: &str, force: bool) -> Result<Claimed> {
+    let claimed = if !is_nonempty(dir)? {
+        Claimed::Fresh
+    } else if force {
+        force_clear(dir, command)?;
+        Claimed::Forced
+    } else if !dir.is_dir() {
+        bail!(anyhow!(
+            "cannot create output directory {}: a file of that name exists",
+            dir.display()
+        ));
+    } else {
+        match read_marker(dir) {
+            Some((c, i)) if c == command && i == inputs => {
+                remove_whole(dir)?;
+                eprintln!(
+                    "{command}: replacing the earlier output of the same {command} in {}",
+                    dir.display()
+                );
+                Claimed::ReplacedOwn
+            }
+            Some((c, _)) if c == command => bail!(anyhow!(
+                "{} holds the output of another `phaseswarm {command}` (different inputs); choose another --out, or pass --force to replace the directory whole",
+                dir.display()
+            )),
+            Some((c, _)) => bail!(anyhow!(
+                "{} holds the output of `phaseswarm {c}`, not of `{command}`; choose another --out, or pass --force to replace the directory whole",
+                dir.display()
+            )),
+            None => bail!(anyhow!(
+                "{} already holds files phaseswarm {command} did not write ({}); choose another --out, or pass --force to replace the directory whole",
+                dir.display(),
+                some_entries(dir)
+            )),
+        }
+    };
+    fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create output directory {}", dir.display()))?;
+    let marker = serde_json::json!({ "command": command, "inputs": inputs });
+    crate::output::write_atomic(
+        &dir.join(MARKER),
+        (serde_json::to_string_pretty(&marker)? + "\n").as_bytes(),
+    )?;
+    Ok(claimed)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn policy_fresh_own_other_forced() {
+        let tmp = std::env::temp_dir().join(format!("phaseswarm-outdir-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&tmp);
+        let d = tmp.join("o");
+        assert_eq!(claim(&d, "run", "a", false).unwrap(), Claimed::Fresh);
+        fs::write(d.join("x.csv"), "1").unwrap();
+        // Same command and inputs: replaced whole (x.csv gone).
+        assert_eq!(claim(&d, "run", "a", false).unwrap(), Claimed::ReplacedOwn);
+        assert!(!d.join("x.csv").exists());
+        // Other inputs, other command, foreign files: refused, untouched.
+        fs::write(d.join("x.csv"), "1").unwrap();
+        let e = claim(&d, "run", "b", false).unwrap_err().to_string();
+        assert!(
+            e.contains("different inputs") && e.contains("--force"),
+            "{e}"
+        );
+        let e = claim(&d, "reproduce", "a", false).unwrap_err().to_string();
+        assert!(e.contains("`phaseswarm run`"), "{e}");
+        fs::remove_file(d.join(MARKER)).unwrap();
+        let e = claim(&d, "run", "a", false).unwrap_err().to_string();
+        assert!(e.contains("`x.csv`"), "{e}");
+        assert!(d.join("x.csv").exists());
+        // --force: replaced whole.
+        assert_eq!(claim(&d, "run", "b", true).unwrap(), Claimed::Forced);
+        assert!(!d.join("x.csv").exists());
+        let _ = fs::remove_dir_all(&tmp);
+    }
+}
