@@ -1,4 +1,6 @@
-//! `phaseswarm`: run, check and reproduce CBF swarm simulations.
+//! `phaseswarm`: run, check and reproduce CBF swarm simulations — the method of *Control Input
+//! Design for a Robot Swarm Maintaining Safety Distances in Crowded Environment*, Symmetry
+//! 13(3):478 (2021), doi:10.3390/sym13030478.
 //!
 //! Exit codes: 0 done, 2 bad input (scenario file, parameter, flag) or an output that cannot be
 //! written. A numerical outcome (deadlock, missed target, relaxed QP) is a result, exit 0.

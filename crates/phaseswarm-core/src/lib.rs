@@ -1,8 +1,11 @@
 //! # phaseswarm-core
 //!
-//! The model and simulator of the paper in `shared/paper/paper.txt` (a CBF-constrained swarm
-//! guided through a narrow passage by an asymmetric global order from coupled oscillators): N disc
-//! robots with dynamics
+//! The model and simulator of the paper *Control Input Design for a Robot Swarm Maintaining
+//! Safety Distances in Crowded Environment*, Symmetry 13(3):478 (2021),
+//! [doi:10.3390/sym13030478](https://doi.org/10.3390/sym13030478) (a CBF-constrained swarm
+//! guided through a narrow passage by an asymmetric global order from coupled oscillators); every
+//! equation, section and figure number in this workspace is that paper's. N disc robots with
+//! dynamics
 //! `m ẍ + η ẋ = u` (Eq. 1), virtual forces (Eq. 3, 4, 9), a coupled oscillator per robot
 //! (Eq. 8, 10, 16), and a per-robot QP that keeps the nominal input (Eq. 14) inside CBF
 //! half-planes (Eq. 11–13, 15).

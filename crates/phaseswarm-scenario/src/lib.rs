@@ -2,7 +2,9 @@
 //!
 //! Scenario files (TOML) → validated [`phaseswarm_core::Scenario`]s, with errors that name the
 //! file, the line and the key: `scenarios/x.toml:14: robots.positions[3]: is 0.5000 m from robot
-//! 2, closer than the safety distance r_s = 0.8`.
+//! 2, closer than the safety distance r_s = 0.8`. Equation and figure numbers are those of
+//! *Control Input Design for a Robot Swarm Maintaining Safety Distances in Crowded Environment*,
+//! Symmetry 13(3):478 (2021), doi:10.3390/sym13030478.
 //!
 //! - [`load`] reads and resolves a file in one go;
 //! - [`load_spec`] / [`parse_spec`] give a [`ScenarioSpec`] — the file's content before jitter —

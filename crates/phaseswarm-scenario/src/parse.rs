@@ -55,6 +55,14 @@ pub(crate) fn parse(text: &str, origin: &str) -> Result<ScenarioSpec, ScenarioEr
                 }
                 _ => reason.push_str(&format!(" (column {column})")),
             }
+            // The parser reports where it noticed the problem, which for an unclosed bracket is
+            // past the value: name the value and where it opens.
+            if let Some((key, open)) = open_value_at(text, span.start) {
+                let open_line = lines.line(&(open..open));
+                reason.push_str(&format!(
+                    "; the value of `{key}` opened on line {open_line} is not closed (a missing `]` or `}}`?)"
+                ));
+            }
         }
         ScenarioError {
             origin: origin.to_string(),
@@ -69,6 +77,106 @@ pub(crate) fn parse(text: &str, origin: &str) -> Result<ScenarioSpec, ScenarioEr
         locs: Locations::default(),
     };
     r.document(doc.get_ref())
+}
+
+/// The key whose value is still open (inside `[` … `]` or `{` … `}`) at byte `pos` of `text`,
+/// with the offset of its opening bracket; `None` at the top level. A light scan that knows
+/// comments, basic and literal strings (single-line and multi-line) and table headers — enough
+/// to name the value a syntax error is in.
+pub(crate) fn open_value_at(text: &str, pos: usize) -> Option<(String, usize)> {
+    let b = text.as_bytes();
+    let pos = pos.min(b.len());
+    let mut table = String::new();
+    let mut depth = 0usize;
+    let mut open: Option<(String, usize)> = None;
+    let mut line_start = true;
+    let mut i = 0;
+    while i < pos {
+        let c = b[i];
+        match c {
+            b'#' => {
+                while i < b.len() && b[i] != b'\n' {
+                    i += 1;
+                }
+                continue;
+            }
+            b'\n' => {
+                line_start = true;
+                i += 1;
+                continue;
+            }
+            b'"' | b'\'' => {
+                let triple = b.get(i..i + 3) == Some(&[c, c, c][..]);
+                i += if triple { 3 } else { 1 };
+                while i < b.len() {
+                    if c == b'"' && b[i] == b'\\' {
+                        i += 2;
+                        continue;
+                    }
+                    if triple {
+                        if b.get(i..i + 3) == Some(&[c, c, c][..]) {
+                            i += 3;
+                            break;
+                        }
+                    } else if b[i] == c || b[i] == b'\n' {
+                        i += 1;
+                        break;
+                    }
+                    i += 1;
+                }
+                line_start = false;
+                continue;
+            }
+            b' ' | b'\t' | b'\r' => {
+                i += 1;
+                continue;
+            }
+            _ => {}
+        }
+        if depth == 0 && line_start {
+            let rest = &text[i..];
+            let line = rest.split('\n').next().unwrap_or("");
+            if c == b'[' {
+                // A table header: `[name]` or `[[name]]`.
+                table = line
+                    .trim_start_matches('[')
+                    .split(']')
+                    .next()
+                    .unwrap_or("")
+                    .trim()
+                    .to_string();
+                i += line.len();
+                continue;
+            }
+            if let Some((k, _)) = line.split_once('=') {
+                let key = k.trim().trim_matches('"').to_string();
+                let full = if table.is_empty() {
+                    key
+                } else {
+                    format!("{table}.{key}")
+                };
+                open = Some((full, i));
+                i += k.len() + 1;
+                line_start = false;
+                continue;
+            }
+        }
+        line_start = false;
+        match c {
+            b'[' | b'{' => {
+                if depth == 0 {
+                    if let Some((k, _)) = &open {
+                        open = Some((k.clone(), i));
+                    }
+                }
+                depth += 1;
+            }
+            b']' | b'}' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        i += 1;
+    }
+    if depth > 0 { open } else { None }
 }
 
 /// One table of the document, with its key path and where it starts.
@@ -739,6 +847,19 @@ pub(crate) fn field_walls(lo: Vec2, hi: Vec2) -> [Obstacle; 4] {
 
 #[cfg(test)]
 pub(crate) mod tests {
+    #[test]
+    fn open_value_names_the_unclosed_key() {
+        let t = "a = 1\n[robots]\npositions = [\n  [1, 2], # ] not here\n  [3, 4],\ns = \"[\"\n";
+        let (k, at) = super::open_value_at(t, t.len()).unwrap();
+        assert_eq!(k, "robots.positions");
+        assert_eq!(&t[at..at + 1], "[");
+        assert_eq!(super::open_value_at("x = [1, 2]\ny = 3\n", 17), None);
+        assert_eq!(
+            super::open_value_at("[t]\nk = { a = [1, \"]\" }\n", 20).map(|v| v.0),
+            Some("t.k".to_string())
+        );
+    }
+
     use super::*;
 
     /// Read `x = …` through the same number reader the format uses.

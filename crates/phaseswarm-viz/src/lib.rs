@@ -1,6 +1,8 @@
 //! # phaseswarm-viz
 //!
-//! The paper's figures, drawn from recorded data only ([`SeriesRow`]s and [`Frame`]s, plus the
+//! The figures of the paper *Control Input Design for a Robot Swarm Maintaining Safety Distances
+//! in Crowded Environment* (Symmetry 13(3):478, 2021, doi:10.3390/sym13030478; figure numbers
+//! are the paper's) and figures over many runs, drawn from recorded data only ([`SeriesRow`]s and [`Frame`]s, plus the
 //! [`Scenario`] for the static scene). Every figure is written twice, as `STEM.png` and
 //! `STEM.svg`, with [plotters](https://docs.rs/plotters); all text uses the embedded DejaVu Sans
 //! ([`FONT_FAMILY`]), so nothing depends on the fonts of the machine, and the SVG files carry
@@ -10,7 +12,9 @@
 //! | --- | --- | --- |
 //! | [`min_distance_figure`] | Fig. 6 | minimum pair distance vs time per run, `r_s` and `r_c` lines |
 //! | [`snapshot_figure`] | Figs. 7, 8 | 2×3 snapshots of the swarm, robots coloured by phase |
-//! | [`center_distance_figure`] | Fig. 9 | swarm centre to target distance vs time, target radius |
+//! | [`center_distance_figure`] | Fig. 9 | swarm centre to target distance vs time, target radius (with [`center_distance_figure_marked`]: the stall or success time) |
+//! | [`center_distance_seeds_figure`] | Fig. 9 over seeds | median, middle 50 % band and every run faint, per method |
+//! | [`distribution_figure`] | — | one value per run (e.g. min pair distance) per group, with a reference line |
 //!
 //! Files are rendered to a hidden temporary name in the destination directory and renamed into
 //! place once both are complete, so a failure never leaves a half-written figure; errors are

@@ -197,9 +197,9 @@ fn below(rs: &[&RunRecord], r_s: f64) -> Proportion {
 fn table(w: &mut String, d: &Done, first: &str) {
     let _ = writeln!(
         w,
-        "| {first} | success | stall | ends split | median success time [IQR] | min pair distance | min obstacle clearance | relaxed QPs (runs) |"
+        "| {first} | reached the target | deadlocked | stalled (at some time) | ends split | median success time [IQR] | min pair distance | min obstacle clearance | relaxed QPs (runs) |"
     );
-    let _ = writeln!(w, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(w, "|---|---|---|---|---|---|---|---|---|");
     for s in &d.stats {
         let c = &d.plan.configs[s.config];
         let iqr = if s.success_time_median.is_finite() {
@@ -218,8 +218,9 @@ fn table(w: &mut String, d: &Done, first: &str) {
         }
         let _ = writeln!(
             w,
-            "| {label} | {} | {} | {} | {iqr} | {} | {} | {} ({}) |",
+            "| {label} | {} | {} | {} | {} | {iqr} | {} | {} | {} ({}) |",
             rate_cell(&s.success),
+            rate_cell(&s.deadlock),
             rate_cell(&s.stall),
             rate_cell(&s.split),
             metres(s.min_pair_distance),
@@ -458,8 +459,10 @@ fn report(done: &[Done], dir: &Path, jobs: usize, replicates: Option<u64>, total
     );
     let _ = writeln!(
         w,
-        "**Success**: the swarm centre comes within {} m of the target within the run. **Stall**: a 5 s window \
-         with mean speed below 0.01 m/s while the centre is outside the target. **Ends split**: at the end the \
+        "**Reached the target** (success): the swarm centre comes within {} m of the target within the run. \
+         **Stalled**: a 5 s window with mean speed below 0.01 m/s while the centre is outside the target (a run \
+         that stalled may reach the target later). **Deadlocked**: stalled and never reached the target (the \
+         paper's deadlock). **Ends split**: at the end the \
          swarm is more than one group (robots linked when within r_v = {} m). Rates are k/n with 95% Wilson \
          intervals; two rates are called different only when their intervals do not overlap. Nothing was \
          tuned: the study files under `studies/paper/` fix every setting before any run.\n",
@@ -501,15 +504,15 @@ fn report(done: &[Done], dir: &Path, jobs: usize, replicates: Option<u64>, total
     );
     let _ = writeln!(
         w,
-        "- Stalls (the paper's deadlock): `cbf` {}, `cbf-cos` {}, `forces` {}. {}\n",
-        pct(&cbf.stall),
-        pct(&cos.stall),
-        pct(&forces.stall),
+        "- Deadlocks (stalled, never reached the target — the paper's deadlock): `cbf` {}, `cbf-cos` {}, `forces` {}. {}\n",
+        pct(&cbf.deadlock),
+        pct(&cos.deadlock),
+        pct(&forces.deadlock),
         phrase(
-            cmp(&cbf.stall, &cos.stall),
-            "`cbf` stalls more often than `cbf-cos`.",
-            "`cbf-cos` stalls more often than `cbf`.",
-            "The stall rates of `cbf` and `cbf-cos` are not resolved apart.",
+            cmp(&cbf.deadlock, &cos.deadlock),
+            "`cbf` deadlocks more often than `cbf-cos`.",
+            "`cbf-cos` deadlocks more often than `cbf`.",
+            "The deadlock rates of `cbf` and `cbf-cos` are not resolved apart.",
         )
     );
     let rs = p.safety_distance;
