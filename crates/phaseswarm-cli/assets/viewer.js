@@ -162,7 +162,13 @@
     function layout() {
       const dpr = window.devicePixelRatio || 1;
       const cssW = Math.max(280, canvas.parentElement.clientWidth || 600);
-      const cssH = Math.min((cssW - 34) * wh / ww + 22, Math.max(280, window.innerHeight - 170));
+      // The field, its controls and the colour bar fit in the window without scrolling.
+      const below = ['controls', 'toggles', 'colorbar']
+        .map((id) => (document.getElementById(id) || { offsetHeight: 0 }).offsetHeight)
+        .reduce((a, b) => a + b, 0) + 28;
+      const top = canvas.getBoundingClientRect().top + window.scrollY;
+      const room = window.innerHeight - top - below;
+      const cssH = Math.min((cssW - 34) * wh / ww + 22, Math.max(280, room));
       canvas.style.height = cssH + 'px';
       canvas.width = Math.round(cssW * dpr);
       canvas.height = Math.round(cssH * dpr);
@@ -469,7 +475,7 @@
         const d = window.devicePixelRatio || 1;
         cv.width = Math.round((cv.clientWidth || 360) * d);
         cv.height = Math.round((cv.clientHeight || 130) * d);
-        m = { d, w: cv.width, h: cv.height, l: 40 * d, r: 8 * d, t: 6 * d, b: 18 * d };
+        m = { d, w: cv.width, h: cv.height, l: 40 * d, r: 8 * d, t: 6 * d, b: 30 * d };
         layer = document.createElement('canvas');
         layer.width = cv.width;
         layer.height = cv.height;
@@ -496,6 +502,8 @@
         for (let v = Math.ceil(t0 / xs_) * xs_; v <= t1 + 1e-9; v += xs_) {
           c.fillText(fmt(v, decimals(xs_)), xs(v), m.h - m.b + 3 * d);
         }
+        // The x-axis label, under the tick labels.
+        c.fillText('time t (s)', (m.l + m.w - m.r) / 2, m.h - m.b + 15 * d);
         for (const r of refs) {
           c.strokeStyle = r.color;
           c.setLineDash([6 * d, 4 * d]);

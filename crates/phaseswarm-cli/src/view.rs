@@ -263,18 +263,11 @@ fn summary_rows(run: &RunDir) -> Vec<(String, String)> {
             at("min_obstacle_clearance", "min_obstacle_clearance_time"),
         ),
         (
-            "success (centre in target)".into(),
-            match g("success_time").and_then(Value::as_f64) {
-                Some(t) => format!("at t = {t:.2} s"),
-                None => "none".into(),
-            },
-        ),
-        (
-            "stall".into(),
-            match g("stall_time").and_then(Value::as_f64) {
-                Some(t) => format!("from t = {t:.2} s"),
-                None => "none".into(),
-            },
+            "outcome".into(),
+            crate::outcome_words(
+                g("success_time").and_then(Value::as_f64),
+                g("stall_time").and_then(Value::as_f64),
+            ),
         ),
         (
             "final centre distance".into(),

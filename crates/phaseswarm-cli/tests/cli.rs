@@ -33,6 +33,9 @@ fn fixture(name: &str) -> PathBuf {
         .join(name)
 }
 
+/// The file marking a directory as one command's output (see `src/outdir.rs`).
+const MARKER: &str = ".phaseswarm-output.json";
+
 fn small() -> PathBuf {
     fixture("small-gap.toml")
 }
@@ -218,10 +221,12 @@ fn resolved_positions(dir: &Path) -> String {
     s[start..end].to_string()
 }
 
+/// The visible files of `dir` (the hidden output marker `.phaseswarm-output.json` left out).
 fn files_in(dir: &Path) -> Vec<String> {
     let mut names: Vec<String> = fs::read_dir(dir)
         .expect("list run dir")
         .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .filter(|n| n != MARKER)
         .collect();
     names.sort();
     names
@@ -255,6 +260,7 @@ fn run_writes_a_complete_consistent_run_directory() {
             "trajectories.csv"
         ]
     );
+    assert!(out.join(MARKER).is_file(), "no output marker");
     assert_no_partial_files(&out);
 
     // summary.json
@@ -456,16 +462,34 @@ fn run_without_a_scenario_uses_the_builtin_narrow_passage() {
 }
 
 #[test]
-fn run_into_an_existing_directory_replaces_the_outputs() {
+fn run_into_a_directory_of_another_run_is_refused_and_force_replaces_it() {
     let tmp = TempDir::new().unwrap();
     let out = tmp.path().join("out");
     ok(
         tmp.path(),
         &["run", p(&small()), "--method", "cbf", "--out", p(&out)],
     );
-    ok(
+    let before = read_bytes(&out.join("series.csv"));
+    // Another scenario (method) into the same directory: refused, nothing touched.
+    bad(
         tmp.path(),
         &["run", p(&small()), "--method", "forces", "--out", p(&out)],
+        &["holds the output of another `phaseswarm run`", "--force"],
+    );
+    assert_eq!(summary(&out)["method"], "cbf");
+    assert_eq!(read_bytes(&out.join("series.csv")), before);
+    // --force replaces it whole: the files equal a fresh run's.
+    ok(
+        tmp.path(),
+        &[
+            "run",
+            p(&small()),
+            "--method",
+            "forces",
+            "--force",
+            "--out",
+            p(&out),
+        ],
     );
     assert_eq!(summary(&out)["method"], "forces");
     let fresh = tmp.path().join("fresh");
@@ -480,31 +504,119 @@ fn run_into_an_existing_directory_replaces_the_outputs() {
 }
 
 #[test]
-
-fn run_no_trajectories_into_an_old_run_directory_leaves_no_stale_trajectories() {
+fn rerunning_the_same_run_replaces_its_directory_whole() {
     let tmp = TempDir::new().unwrap();
     let out = tmp.path().join("out");
     ok(
         tmp.path(),
         &["run", p(&small()), "--method", "cbf", "--out", p(&out)],
     );
-    ok(
+    fs::write(out.join("animation.gif"), "stale").unwrap();
+    // The same scenario again: its own directory, replaced whole (the stale file is gone) and
+    // said so on stderr.
+    let o = common::phaseswarm(
         tmp.path(),
         &[
             "run",
             p(&small()),
             "--method",
-            "forces",
+            "cbf",
             "--no-trajectories",
             "--out",
             p(&out),
         ],
     );
-    assert_eq!(summary(&out)["method"], "forces");
+    assert_eq!(o.status.code(), Some(0));
     assert!(
-        !out.join("trajectories.csv").exists(),
-        "trajectories.csv of the earlier cbf run is still there"
+        String::from_utf8_lossy(&o.stderr).contains("replacing the earlier output"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
     );
+    assert_eq!(
+        files_in(&out),
+        ["scenario.resolved.toml", "series.csv", "summary.json"]
+    );
+}
+
+#[test]
+fn run_into_a_directory_of_other_files_is_refused_and_left_alone() {
+    let tmp = TempDir::new().unwrap();
+    let out = tmp.path().join("mine");
+    fs::create_dir_all(&out).unwrap();
+    fs::write(out.join("notes.txt"), "keep me").unwrap();
+    bad(
+        tmp.path(),
+        &["run", p(&small()), "--out", p(&out)],
+        &["already holds files", "`notes.txt`", "--force"],
+    );
+    assert_eq!(read(&out.join("notes.txt")), "keep me");
+    assert_eq!(files_in(&out), ["notes.txt"]);
+    // --force never removes the working directory it runs in.
+    bad(
+        &out,
+        &["run", p(&small()), "--force", "--out", "."],
+        &["refusing to remove"],
+    );
+    assert_eq!(read(&out.join("notes.txt")), "keep me");
+}
+
+#[test]
+fn trajectories_above_the_budget_are_thinned_with_a_note() {
+    let tmp = TempDir::new().unwrap();
+    let full = tmp.path().join("full");
+    ok(tmp.path(), &["run", p(&small()), "--out", p(&full)]);
+    let all = Csv::read(&full.join("trajectories.csv")).rows.len();
+    // Budget 0 MB: every frame is over it, so only the first frame is kept.
+    let thin = tmp.path().join("thin");
+    let o = common::phaseswarm(
+        tmp.path(),
+        &[
+            "run",
+            p(&small()),
+            "--trajectory-budget",
+            "0",
+            "--out",
+            p(&thin),
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("above --trajectory-budget 0 MB"), "{err}");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("(trajectories.csv "), "{stdout}");
+    let kept = Csv::read(&thin.join("trajectories.csv")).rows.len();
+    let robots = Csv::read(&full.join("trajectories.csv"))
+        .rows
+        .iter()
+        .filter(|r| r[0] == "0")
+        .count();
+    assert_eq!(kept, robots, "one frame of {robots} robots expected");
+    assert!(kept < all);
+    // series.csv is not thinned.
+    assert_eq!(
+        read_bytes(&thin.join("series.csv")),
+        read_bytes(&full.join("series.csv"))
+    );
+    // --trajectories keeps every frame whatever the budget.
+    let every = tmp.path().join("every");
+    ok(
+        tmp.path(),
+        &[
+            "run",
+            p(&small()),
+            "--trajectory-budget",
+            "0",
+            "--trajectories",
+            "--out",
+            p(&every),
+        ],
+    );
+    assert_eq!(Csv::read(&every.join("trajectories.csv")).rows.len(), all);
+    // A budget that fits keeps every frame, no note.
+    let fits = tmp.path().join("fits");
+    let o = common::phaseswarm(tmp.path(), &["run", p(&small()), "--out", p(&fits)]);
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("trajectory-budget"));
+    assert_eq!(Csv::read(&fits.join("trajectories.csv")).rows.len(), all);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1059,13 +1171,53 @@ fn bad_output_directory() {
 // reproduce
 // ---------------------------------------------------------------------------------------------
 
-const FIGURES: [&str; 4] = [
+const FIGURES: [&str; 7] = [
     "fig6_min_distance",
     "fig7_snapshots_cbf",
     "fig8_snapshots_cbf_cos",
     "fig9_center_distance",
+    "fig9_seeds_center_distance",
+    "seeds_rates",
+    "seeds_min_pair_distance",
 ];
 const METHODS: [&str; 3] = ["forces", "cbf", "cbf-cos"];
+
+#[test]
+fn reproduce_never_leaves_stale_seeds() {
+    let tmp = TempDir::new().unwrap();
+    let out = tmp.path().join("repro");
+    ok(tmp.path(), &["reproduce", "--seeds", "2", "--out", p(&out)]);
+    assert!(out.join("seeds/cbf/seed-0001/summary.json").is_file());
+    // Fewer seeds over it: a different reproduction, refused (nothing touched) ...
+    bad(
+        tmp.path(),
+        &["reproduce", "--seeds", "1", "--out", p(&out)],
+        &["another `phaseswarm reproduce`", "--force"],
+    );
+    assert!(read(&out.join("REPORT.md")).contains("--seeds 2"));
+    // ... or replaced whole with --force: no seed 1 is left for REPORT.md to disagree with.
+    ok(
+        tmp.path(),
+        &["reproduce", "--seeds", "1", "--force", "--out", p(&out)],
+    );
+    assert!(read(&out.join("REPORT.md")).contains("--seeds 1"));
+    for m in METHODS {
+        let seeds: Vec<String> = fs::read_dir(out.join("seeds").join(m))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(seeds, ["seed-0000"], "{m}");
+    }
+    assert_eq!(Csv::read(&out.join("runs.csv")).rows.len(), 6);
+    // A run directory is not a reproduction.
+    let run = tmp.path().join("run");
+    ok(tmp.path(), &["run", p(&small()), "--out", p(&run)]);
+    bad(
+        tmp.path(),
+        &["reproduce", "--seeds", "1", "--out", p(&run)],
+        &["`phaseswarm run`, not of `reproduce`"],
+    );
+}
 
 #[test]
 fn reproduce_writes_report_figures_and_runs() {
@@ -1080,6 +1232,11 @@ fn reproduce_writes_report_figures_and_runs() {
         "## Exact scene",
         "## Figures",
         "--seeds 1 --jitter 0.1",
+        "Symmetry 13(3):478",
+        "doi:",
+        "r_s − 1e-6 m",
+        "**Terms.**",
+        "share one colour scale",
     ] {
         assert!(report.contains(needle), "REPORT.md lacks {needle:?}");
     }

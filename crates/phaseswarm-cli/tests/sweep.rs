@@ -119,7 +119,7 @@ fn a_sweep_writes_every_output_and_is_deterministic() {
     let stdout = text(&out.stdout);
     assert!(stdout.contains("sweep small: 24 runs"), "{stdout}");
     assert!(
-        stdout.contains("method = cbf-cos, c = 0.3: success"),
+        stdout.contains("method = cbf-cos, c = 0.3: reached the target"),
         "{stdout}"
     );
     // Not a terminal: plain progress lines with rate and ETA.
@@ -810,4 +810,79 @@ fn full_paper_study() {
         .find(|l| l.starts_with("Benchmark:"))
         .expect("benchmark line");
     println!("{bench}");
+}
+
+#[test]
+fn replicates_flag_overrides_the_file_and_force_replaces_the_directory() {
+    let tmp = TempDir::new().unwrap();
+    let dir = tmp.path().join("trial");
+    let small = fixture("small.toml");
+    // 2 methods × 3 values of c × 1 replicate instead of 4.
+    ok(
+        tmp.path(),
+        &["sweep", s(&small), "--replicates", "1", "--out", s(&dir)],
+    );
+    assert_eq!(data_rows(&dir.join("runs.csv")), 6);
+    assert!(read(&dir.join("sweep.resolved.toml")).contains("replicates = 1"));
+    for r in rows(&dir.join("summary.csv")) {
+        assert_eq!(r["runs"], "1");
+        assert!(r.contains_key("deadlock_rate") && r.contains_key("below_rs_rate"));
+    }
+    // The same trial again is the same sweep: resumed, nothing run again.
+    let again = ok(
+        tmp.path(),
+        &["sweep", s(&small), "--replicates", "1", "--out", s(&dir)],
+    );
+    assert!(
+        text(&again.stdout).contains("0 now") && text(&again.stdout).contains("6 already done"),
+        "{}",
+        text(&again.stdout)
+    );
+    // The file's own replicates are another sweep: refused, then --force starts over.
+    bad(
+        tmp.path(),
+        &["sweep", s(&small), "--out", s(&dir)],
+        &["holds the results of a different sweep"],
+    );
+    assert_eq!(data_rows(&dir.join("runs.csv")), 6);
+    fs::write(dir.join("notes.txt"), "x").unwrap();
+    let forced = ok(
+        tmp.path(),
+        &["sweep", s(&small), "--force", "--out", s(&dir)],
+    );
+    assert!(
+        text(&forced.stderr).contains("--force"),
+        "{}",
+        text(&forced.stderr)
+    );
+    assert_eq!(data_rows(&dir.join("runs.csv")), 24);
+    assert!(!dir.join("notes.txt").exists(), "--force keeps old files");
+    // --replicates 0 is a usage error.
+    bad(
+        tmp.path(),
+        &[
+            "sweep",
+            s(&small),
+            "--replicates",
+            "0",
+            "--out",
+            s(&tmp.path().join("z")),
+        ],
+        &["--replicates"],
+    );
+    assert!(!tmp.path().join("z").exists());
+}
+
+#[test]
+fn a_study_directory_holding_other_files_is_refused() {
+    let tmp = TempDir::new().unwrap();
+    let dir = tmp.path().join("study");
+    fs::create_dir_all(&dir).unwrap();
+    fs::write(dir.join("thesis.tex"), "x").unwrap();
+    bad(
+        tmp.path(),
+        &["study", "paper", "--replicates", "1", "--out", s(&dir)],
+        &["`thesis.tex`", "--force"],
+    );
+    assert_eq!(read(&dir.join("thesis.tex")), "x");
 }
