@@ -28,8 +28,18 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-/// Allocations made by `steps` steps (decide, measure, apply) after `warmup` steps.
+/// Allocations made by `steps` steps (decide, measure, apply) after `warmup` steps: the fewest
+/// over three fresh simulations. The counter is process-wide, so the test harness's own threads
+/// (spawning, reporting) can allocate a few times while a fast (release) build measures; a
+/// simulation that allocates per step would still count at least `steps` in every attempt.
 fn allocations_per_steps(s: &Scenario, threads: usize, warmup: usize, steps: usize) -> u64 {
+    (0..3)
+        .map(|_| allocations_once(s, threads, warmup, steps))
+        .min()
+        .expect("three attempts")
+}
+
+fn allocations_once(s: &Scenario, threads: usize, warmup: usize, steps: usize) -> u64 {
     let mut sim = Simulation::new(s).unwrap();
     sim.set_threads(threads).unwrap();
     for _ in 0..warmup {
