@@ -22,6 +22,15 @@ fn rate(p: &Proportion) -> Option<Rate> {
         lo: p.lo,
         hi: p.hi,
         n: p.n,
+        violates: 0.0,
+    })
+}
+
+/// A configuration's rate of `measure`, marked with its share of runs below r_s.
+fn marked(measure: Measure, s: &ConfigStats) -> Option<Rate> {
+    rate(measure.of(s)).map(|r| Rate {
+        violates: s.below_rs.rate(),
+        ..r
     })
 }
 
@@ -60,7 +69,7 @@ fn runs_note(stats: &[&ConfigStats], heat: bool) -> String {
         format!("share of runs whose swarm centre reaches the target, [95% Wilson interval]; {n}")
     } else {
         format!(
-            "points: share of runs whose swarm centre reaches the target; bars: 95% Wilson interval; {n}"
+            "points: share of runs whose swarm centre reaches the target; bars: 95% Wilson interval; hatched: runs below r_s; {n}"
         )
     }
 }
@@ -166,7 +175,7 @@ fn write_rate_plots(
                                             && plan.configs[s.config].combo.values[a].1.label()
                                                 == *cat
                                     })
-                                    .and_then(|s| rate(measure.of(s)))
+                                    .and_then(|s| marked(measure, s))
                             })
                             .collect(),
                     })
@@ -178,15 +187,18 @@ fn write_rate_plots(
                     points: cats
                         .iter()
                         .map(|cat| {
-                            let (k, n) = stats
+                            let (k, n, u) = stats
                                 .iter()
                                 .filter(|s| {
                                     plan.configs[s.config].combo.values[a].1.label() == *cat
                                 })
-                                .fold((0, 0), |(k, n), s| {
-                                    (k + measure.of(s).k, n + measure.of(s).n)
+                                .fold((0, 0, 0), |(k, n, u), s| {
+                                    (k + measure.of(s).k, n + measure.of(s).n, u + s.below_rs.k)
                                 });
-                            rate(&Proportion::wilson(k, n))
+                            rate(&Proportion::wilson(k, n)).map(|r| Rate {
+                                violates: u as f64 / n.max(1) as f64,
+                                ..r
+                            })
                         })
                         .collect(),
                 }]
@@ -277,7 +289,7 @@ fn write_rate_plots(
             .collect();
         let series = vec![RateSeries {
             label: String::new(),
-            points: stats.iter().map(|s| rate(measure.of(s))).collect(),
+            points: stats.iter().map(|s| marked(measure, s)).collect(),
         }];
         let title = format!("{name}: {words} by configuration");
         let files = rate_figure(

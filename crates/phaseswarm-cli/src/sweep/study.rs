@@ -227,9 +227,9 @@ fn below(rs: &[&RunRecord], r_s: f64) -> Proportion {
 fn table(w: &mut String, d: &Done, first: &str) {
     let _ = writeln!(
         w,
-        "| {first} | success | stall | ends split | median success time [IQR] | min pair distance | min obstacle clearance | relaxed QPs (runs) |"
+        "| {first} | reached the target | deadlocked | stalled (at some time) | ends split | median success time [IQR] | min pair distance | min obstacle clearance | relaxed QPs (runs) |"
     );
-    let _ = writeln!(w, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(w, "|---|---|---|---|---|---|---|---|---|");
     for s in &d.stats {
         let c = &d.plan.configs[s.config];
         let iqr = if s.success_time_median.is_finite() {
@@ -248,8 +248,9 @@ fn table(w: &mut String, d: &Done, first: &str) {
         }
         let _ = writeln!(
             w,
-            "| {label} | {} | {} | {} | {iqr} | {} | {} | {} ({}) |",
+            "| {label} | {} | {} | {} | {} | {iqr} | {} | {} | {} ({}) |",
             rate_cell(&s.success),
+            rate_cell(&s.deadlock),
             rate_cell(&s.stall),
             rate_cell(&s.split),
             metres(s.min_pair_distance),
@@ -332,8 +333,46 @@ fn phrase(c: Cmp, higher: &str, lower: &str, same: &str) -> String {
     }
 }
 
+/// A study directory is resumed when it holds only what a study writes (its sweeps'
+/// directories, `STUDY.md`, the timing file); each sweep directory is then checked to be that
+/// sweep's when it is run. Anything else is refused (`--force` replaces the directory).
+fn check_study_dir(out: &Path, plans: &[(&str, Plan)]) -> Result<()> {
+    if !crate::outdir::is_nonempty(out)? {
+        return Ok(());
+    }
+    if !out.is_dir() {
+        bail!(anyhow!(
+            "cannot create output directory {}: a file of that name exists",
+            out.display()
+        ));
+    }
+    let rd = std::fs::read_dir(out)
+        .map_err(|e| anyhow!("cannot read directory {}: {e}", out.display()))?;
+    for entry in rd.filter_map(|e| e.ok()) {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let known = name == "STUDY.md"
+            || name == TIMING
+            || name == "scenes"
+            || name.starts_with('.')
+            || plans.iter().any(|(n, _)| *n == name);
+        if !known {
+            bail!(anyhow!(
+                "{} holds `{name}`, which a study does not write: it is not this study's directory; choose another --out, or pass --force to replace the directory whole",
+                out.display()
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Run the study `name` into `out` and write `out/STUDY.md`.
-pub fn study(name: &str, out: &Path, jobs: usize, replicates: Option<u64>) -> Result<()> {
+pub fn study(
+    name: &str,
+    out: &Path,
+    jobs: usize,
+    replicates: Option<u64>,
+    force: bool,
+) -> Result<()> {
     let (files, base_dir): (&[(&'static str, &'static str)], std::path::PathBuf) = match name {
         "paper" => (&PAPER, ".".into()),
         "robust" => {
@@ -367,6 +406,11 @@ pub fn study(name: &str, out: &Path, jobs: usize, replicates: Option<u64>) -> Re
             sweep.replicates = r;
         }
         plans.push((sweep_name, Plan::new(sweep).map_err(|e| anyhow!("{e}"))?));
+    }
+    if force {
+        crate::outdir::force_clear(out, "study")?;
+    } else {
+        check_study_dir(out, &plans)?;
     }
     std::fs::create_dir_all(out)
         .map_err(|e| anyhow!("cannot create output directory {}: {e}", out.display()))?;
@@ -469,8 +513,10 @@ fn report(done: &[Done], dir: &Path, jobs: usize, replicates: Option<u64>, total
     );
     let _ = writeln!(
         w,
-        "**Success**: the swarm centre comes within {} m of the target within the run. **Stall**: a 5 s window \
-         with mean speed below 0.01 m/s while the centre is outside the target. **Ends split**: at the end the \
+        "**Reached the target** (success): the swarm centre comes within {} m of the target within the run. \
+         **Stalled**: a 5 s window with mean speed below 0.01 m/s while the centre is outside the target (a run \
+         that stalled may reach the target later). **Deadlocked**: stalled and never reached the target (the \
+         paper's deadlock). **Ends split**: at the end the \
          swarm is more than one group (robots linked when within r_v = {} m). Rates are k/n with 95% Wilson \
          intervals; two rates are called different only when their intervals do not overlap. Nothing was \
          tuned: the study files under `studies/paper/` fix every setting before any run.\n",
@@ -512,15 +558,15 @@ fn report(done: &[Done], dir: &Path, jobs: usize, replicates: Option<u64>, total
     );
     let _ = writeln!(
         w,
-        "- Stalls (the paper's deadlock): `cbf` {}, `cbf-cos` {}, `forces` {}. {}\n",
-        pct(&cbf.stall),
-        pct(&cos.stall),
-        pct(&forces.stall),
+        "- Deadlocks (stalled, never reached the target — the paper's deadlock): `cbf` {}, `cbf-cos` {}, `forces` {}. {}\n",
+        pct(&cbf.deadlock),
+        pct(&cos.deadlock),
+        pct(&forces.deadlock),
         phrase(
-            cmp(&cbf.stall, &cos.stall),
-            "`cbf` stalls more often than `cbf-cos`.",
-            "`cbf-cos` stalls more often than `cbf`.",
-            "The stall rates of `cbf` and `cbf-cos` are not resolved apart.",
+            cmp(&cbf.deadlock, &cos.deadlock),
+            "`cbf` deadlocks more often than `cbf-cos`.",
+            "`cbf-cos` deadlocks more often than `cbf`.",
+            "The deadlock rates of `cbf` and `cbf-cos` are not resolved apart.",
         )
     );
     let rs = p.safety_distance;
