@@ -10,6 +10,7 @@ mod reproduce;
 mod rundir;
 mod stats;
 mod sweep;
+mod tune;
 mod view;
 
 use anyhow::{Result, bail};
@@ -91,6 +92,8 @@ enum Command {
     Merge(sweep::MergeArgs),
     /// Run a named study (e.g. `paper`) and write its STUDY.md with plots.
     Study(sweep::StudyArgs),
+    /// Tune a method's parameters (CMA-ES vs random search), with a held-out comparison.
+    Tune(tune::TuneArgs),
     /// Render a run directory as an animation (GIF, or MP4 through ffmpeg).
     Animate(animate::AnimateArgs),
     /// Write a self-contained interactive HTML viewer of a run directory.
@@ -223,6 +226,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Sweep(a) => sweep::sweep(a),
         Command::Merge(a) => sweep::merge(a),
         Command::Study(a) => sweep::study(a),
+        Command::Tune(a) => tune::tune(a),
         Command::Animate(a) => animate::animate(a),
         Command::View(a) => view::view(a),
         Command::Bench(a) => bench::bench(a),

@@ -22,15 +22,15 @@
 //! | `plots/` | success rate vs each swept setting (PNG + SVG), a heat map for two-setting grids |
 //! | `runs.parquet`, `summary.parquet` | with `--parquet`, in builds with the `parquet` feature |
 
-mod exec;
-mod file;
+pub(crate) mod exec;
+pub(crate) mod file;
 mod merge;
 #[cfg(feature = "parquet")]
 mod parquet;
-mod plan;
+pub(crate) mod plan;
 mod plots;
-mod records;
-mod scene;
+pub(crate) mod records;
+pub(crate) mod scene;
 mod study;
 mod summary;
 

@@ -11,6 +11,7 @@
 //! | [`min_distance_figure`] | Fig. 6 | minimum pair distance vs time per run, `r_s` and `r_c` lines |
 //! | [`snapshot_figure`] | Figs. 7, 8 | 2×3 snapshots of the swarm, robots coloured by phase |
 //! | [`center_distance_figure`] | Fig. 9 | swarm centre to target distance vs time, target radius |
+//! | [`convergence::convergence_figure`] | — | a parameter search's objective and best so far vs evaluations |
 //!
 //! Files are rendered to a hidden temporary name in the destination directory and renamed into
 //! place once both are complete, so a failure never leaves a half-written figure; errors are
@@ -18,6 +19,7 @@
 
 pub mod animation;
 mod colormap;
+pub mod convergence;
 mod font;
 mod lines;
 mod output;

@@ -28,8 +28,8 @@ use std::path::{Path, PathBuf};
 use toml::Spanned;
 use toml::de::{DeString, DeTable, DeValue};
 
-type Value<'i> = Spanned<DeValue<'i>>;
-type Key<'i> = Spanned<DeString<'i>>;
+pub(crate) type Value<'i> = Spanned<DeValue<'i>>;
+pub(crate) type Key<'i> = Spanned<DeString<'i>>;
 
 /// The only sweep-file version this build reads.
 pub const SWEEP_VERSION: u64 = 1;
@@ -125,7 +125,7 @@ impl Scalar {
     }
 
     /// As written in the resolved TOML file.
-    fn toml(&self) -> String {
+    pub(crate) fn toml(&self) -> String {
         match self {
             Scalar::Method(m) => format!("\"{}\"", m.name()),
             Scalar::Count(n) => n.to_string(),
@@ -371,19 +371,19 @@ impl SweepFile {
 }
 
 /// Byte offsets of line starts, for offset → 1-based line.
-struct LineIndex {
+pub(crate) struct LineIndex {
     starts: Vec<usize>,
 }
 
 impl LineIndex {
-    fn new(text: &str) -> Self {
+    pub(crate) fn new(text: &str) -> Self {
         LineIndex {
             starts: std::iter::once(0)
                 .chain(text.match_indices('\n').map(|(i, _)| i + 1))
                 .collect(),
         }
     }
-    fn line(&self, span: &Range<usize>) -> usize {
+    pub(crate) fn line(&self, span: &Range<usize>) -> usize {
         self.starts.partition_point(|&s| s <= span.start).max(1)
     }
 }
@@ -401,19 +401,19 @@ fn describe(v: &DeValue<'_>) -> String {
 }
 
 /// Entries in document order (the parsed map is sorted by key).
-fn entries<'t, 'i>(t: &'t DeTable<'i>) -> Vec<(&'t Key<'i>, &'t Value<'i>)> {
+pub(crate) fn entries<'t, 'i>(t: &'t DeTable<'i>) -> Vec<(&'t Key<'i>, &'t Value<'i>)> {
     let mut v: Vec<_> = t.iter().collect();
     v.sort_by_key(|(k, _)| k.span().start);
     v
 }
 
-struct Reader<'a> {
-    origin: &'a str,
-    lines: LineIndex,
+pub(crate) struct Reader<'a> {
+    pub(crate) origin: &'a str,
+    pub(crate) lines: LineIndex,
 }
 
 impl Reader<'_> {
-    fn err(&self, key: &str, span: &Range<usize>, reason: impl Into<String>) -> SweepError {
+    pub(crate) fn err(&self, key: &str, span: &Range<usize>, reason: impl Into<String>) -> SweepError {
         SweepError {
             origin: self.origin.to_string(),
             line: Some(self.lines.line(span)),
@@ -422,7 +422,7 @@ impl Reader<'_> {
         }
     }
 
-    fn type_err(&self, key: &str, v: &Value<'_>, expected: &str) -> SweepError {
+    pub(crate) fn type_err(&self, key: &str, v: &Value<'_>, expected: &str) -> SweepError {
         self.err(
             key,
             &v.span(),
@@ -430,7 +430,7 @@ impl Reader<'_> {
         )
     }
 
-    fn integer(&self, key: &str, v: &Value<'_>) -> Result<i128, SweepError> {
+    pub(crate) fn integer(&self, key: &str, v: &Value<'_>) -> Result<i128, SweepError> {
         let DeValue::Integer(i) = v.get_ref() else {
             return Err(self.type_err(key, v, "an integer"));
         };
@@ -438,7 +438,7 @@ impl Reader<'_> {
             .map_err(|_| self.err(key, &v.span(), format!("the integer {i} is out of range")))
     }
 
-    fn unsigned(&self, key: &str, v: &Value<'_>) -> Result<u64, SweepError> {
+    pub(crate) fn unsigned(&self, key: &str, v: &Value<'_>) -> Result<u64, SweepError> {
         if !matches!(v.get_ref(), DeValue::Integer(_)) {
             return Err(self.type_err(key, v, "a non-negative integer"));
         }
@@ -452,7 +452,7 @@ impl Reader<'_> {
         })
     }
 
-    fn count(&self, key: &str, v: &Value<'_>) -> Result<u64, SweepError> {
+    pub(crate) fn count(&self, key: &str, v: &Value<'_>) -> Result<u64, SweepError> {
         if !matches!(v.get_ref(), DeValue::Integer(_)) {
             return Err(self.type_err(key, v, "a positive integer"));
         }
@@ -467,7 +467,7 @@ impl Reader<'_> {
         Ok(n as u64)
     }
 
-    fn number(&self, key: &str, v: &Value<'_>) -> Result<f64, SweepError> {
+    pub(crate) fn number(&self, key: &str, v: &Value<'_>) -> Result<f64, SweepError> {
         let x = match v.get_ref() {
             DeValue::Float(f) => f
                 .as_str()
@@ -482,14 +482,14 @@ impl Reader<'_> {
         Ok(x)
     }
 
-    fn string<'t>(&self, key: &str, v: &'t Value<'_>) -> Result<&'t str, SweepError> {
+    pub(crate) fn string<'t>(&self, key: &str, v: &'t Value<'_>) -> Result<&'t str, SweepError> {
         match v.get_ref() {
             DeValue::String(s) => Ok(s.as_ref()),
             _ => Err(self.type_err(key, v, "a string")),
         }
     }
 
-    fn choice<T: Copy>(
+    pub(crate) fn choice<T: Copy>(
         &self,
         key: &str,
         v: &Value<'_>,
@@ -513,7 +513,7 @@ impl Reader<'_> {
             })
     }
 
-    fn scalar(&self, key: &str, kind: Kind, v: &Value<'_>) -> Result<Scalar, SweepError> {
+    pub(crate) fn scalar(&self, key: &str, kind: Kind, v: &Value<'_>) -> Result<Scalar, SweepError> {
         Ok(match kind {
             Kind::Method => {
                 let methods: Vec<(&str, Method)> =
@@ -525,7 +525,7 @@ impl Reader<'_> {
         })
     }
 
-    fn table<'t, 'i>(
+    pub(crate) fn table<'t, 'i>(
         &self,
         key: &str,
         v: &'t Value<'i>,
@@ -536,7 +536,7 @@ impl Reader<'_> {
         }
     }
 
-    fn setting_kind(&self, path: &str, k: &Key<'_>) -> Result<Kind, SweepError> {
+    pub(crate) fn setting_kind(&self, path: &str, k: &Key<'_>) -> Result<Kind, SweepError> {
         let name = k.get_ref().as_ref();
         kind_of(name).ok_or_else(|| {
             self.err(
@@ -548,7 +548,7 @@ impl Reader<'_> {
     }
 
     /// An axis: a non-empty list of distinct values, or `{ from, to, count }` for numbers.
-    fn axis(&self, key: &str, kind: Kind, v: &Value<'_>) -> Result<Vec<Scalar>, SweepError> {
+    pub(crate) fn axis(&self, key: &str, kind: Kind, v: &Value<'_>) -> Result<Vec<Scalar>, SweepError> {
         let values = match v.get_ref() {
             DeValue::Array(a) => {
                 if a.is_empty() {
@@ -627,6 +627,34 @@ impl Reader<'_> {
             }
         };
         Ok(values)
+    }
+}
+
+impl Reader<'_> {
+    /// A `scenario` value: the built-in name or a file path, relative to `base_dir`.
+    pub(crate) fn scenario_ref(
+        &self,
+        key: &str,
+        v: &Value<'_>,
+        base_dir: &Path,
+    ) -> Result<ScenarioRef, SweepError> {
+        let s = self.string(key, v)?;
+        if s == BUILTIN {
+            Ok(ScenarioRef::Builtin)
+        } else if let Some(other) = s.strip_prefix("builtin:") {
+            Err(self.err(
+                key,
+                &v.span(),
+                format!("unknown built-in scenario `{other}` (known: {BUILTIN})"),
+            ))
+        } else if s.is_empty() {
+            Err(self.err(key, &v.span(), "must not be empty"))
+        } else {
+            Ok(ScenarioRef::File {
+                written: s.to_string(),
+                path: base_dir.join(s),
+            })
+        }
     }
 }
 

@@ -1,0 +1,105 @@
+//! `phaseswarm tune`: find a method's best parameters by black-box optimization (CMA-ES, with
+//! uniform random search at the same budget as the baseline), and compare the choice with the
+//! base parameters on held-out layouts.
+//!
+//! The core — the tune file (`file`), the objective (`objective`), the optimizers (`search`),
+//! the loop over evaluations (`engine`) and the outputs (`report`) — knows nothing of the
+//! command line; this module wires it to clap and to the sweep engine's progress display.
+//! Format and method: `docs/tune.md`.
+
+pub mod engine;
+pub mod file;
+pub mod objective;
+pub mod report;
+pub mod search;
+
+use crate::sweep::exec::{self, Shard};
+use crate::sweep::plan::Plan;
+use anyhow::{Result, anyhow};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Arguments of `phaseswarm tune`.
+#[derive(clap::Args, Debug)]
+pub struct TuneArgs {
+    /// Tune file (TOML): base scenario, fixed settings, searched settings with bounds,
+    /// objective, layouts, budget (format: docs/tune.md).
+    pub tune: PathBuf,
+    /// Output directory (default: out/tune/NAME). Running again into the same directory
+    /// resumes: completed runs are skipped; a larger --budget extends the search.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Runs in parallel (default: the number of cores); each run is single-threaded.
+    #[arg(long, value_parser = parse_jobs)]
+    pub jobs: Option<usize>,
+    /// Evaluations per optimizer instead of the file's `budget`.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=file::MAX_BUDGET))]
+    pub budget: Option<u64>,
+}
+
+fn parse_jobs(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(n),
+        _ => Err(format!("`{s}` is not a positive integer")),
+    }
+}
+
+/// Runs each evaluation with the sweep engine (parallel runs, `runs.csv` appended and flushed
+/// run by run, a progress bar).
+struct SweepRunner {
+    jobs: usize,
+}
+
+impl engine::Runner for SweepRunner {
+    fn run(&self, plan: &Plan, dir: &Path, label: &str) -> Result<u64> {
+        Ok(exec::execute(plan, dir, Shard::ALL, self.jobs, label)?.ran)
+    }
+}
+
+/// Run `phaseswarm tune`.
+pub fn tune(args: TuneArgs) -> Result<()> {
+    let f = file::load(&args.tune).map_err(|e| anyhow!(e.to_string()))?;
+    let budget = args.budget.unwrap_or(f.budget);
+    let t = engine::Tune::new(f).map_err(|e| anyhow!(e.to_string()))?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| engine::default_out(&t.file.name));
+    let jobs = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let t0 = Instant::now();
+    let r = engine::run_tune(&t, &out, budget, &SweepRunner { jobs })?;
+    report::write_all(&t, &r, &out)?;
+    let secs = t0.elapsed().as_secs_f64();
+    println!(
+        "tune {}: {} evaluations per optimizer, {} runs ({} now in {secs:.1} s on {jobs} thread{}, {} already done)",
+        t.file.name,
+        budget,
+        r.runs.0,
+        r.runs.1,
+        if jobs == 1 { "" } else { "s" },
+        r.runs.0 - r.runs.1
+    );
+    for e in &r.held_out {
+        let s = e.value.success();
+        println!(
+            "  held-out {}: objective {:.4} [{:.4}, {:.4}], success {s}",
+            e.label(),
+            e.value.value,
+            e.value.lo,
+            e.value.hi
+        );
+    }
+    let c = &r.cma[r.chosen];
+    let chosen: Vec<String> = t
+        .file
+        .search
+        .iter()
+        .zip(&c.values)
+        .map(|(p, v)| format!("{} = {v:.4}", p.name))
+        .collect();
+    println!("  chosen ({}): {}", c.label(), chosen.join(", "));
+    println!("wrote {}", out.display());
+    Ok(())
+}
