@@ -361,8 +361,18 @@ impl Ctx<'_> {
         if best == 0 {
             return Ok(order[0]);
         }
+        // Distinct parameter sets only (clamping can propose one point twice).
+        let mut picked: Vec<usize> = Vec::new();
+        for &i in &order {
+            if picked.len() == best {
+                break;
+            }
+            if picked.iter().all(|&j| evals[j].values != evals[i].values) {
+                picked.push(i);
+            }
+        }
         let mut chosen: Option<(usize, f64)> = None;
-        for &i in order.iter().take(best) {
+        for &i in &picked {
             let e = &evals[i];
             let r = self.evaluate(e.optimizer, e.index, Phase::Reevaluate, e.values.clone())?;
             let v = r.value.value;
