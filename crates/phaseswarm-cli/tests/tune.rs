@@ -74,11 +74,25 @@ fn a_tune_finds_the_known_optimum_and_best_toml_runs() {
     let stdout = text(
         &ok(
             tmp.path(),
-            &["tune", s(&fixture("corridor-time.toml")), "--out", s(&out), "--jobs", "2"],
+            &[
+                "tune",
+                s(&fixture("corridor-time.toml")),
+                "--out",
+                s(&out),
+                "--jobs",
+                "2",
+            ],
         )
         .stdout,
     );
-    for f in ["tune.csv", "best.toml", "TUNE.md", "tune.resolved.toml", "plots/convergence.png", "plots/convergence.svg"] {
+    for f in [
+        "tune.csv",
+        "best.toml",
+        "TUNE.md",
+        "tune.resolved.toml",
+        "plots/convergence.png",
+        "plots/convergence.svg",
+    ] {
         assert!(out.join(f).exists(), "{f}\n{stdout}");
     }
     let rows = csv_rows(&out.join("tune.csv"));
@@ -91,7 +105,10 @@ fn a_tune_finds_the_known_optimum_and_best_toml_runs() {
         let t = f(r, "objective");
         let want = corridor_time(v);
         if (want - 20.0).abs() > 0.1 {
-            assert!((t - want).abs() <= 0.03, "v = {v}: time {t}, expected {want}");
+            assert!(
+                (t - want).abs() <= 0.03,
+                "v = {v}: time {t}, expected {want}"
+            );
             assert_eq!(r["success_rate"], "1", "{r:?}");
         } else if 9.0 / v + 0.05 > 20.1 {
             assert_eq!(t, 20.0, "v = {v}");
@@ -113,31 +130,62 @@ fn a_tune_finds_the_known_optimum_and_best_toml_runs() {
     let chosen = held[1];
     assert_eq!(chosen["optimizer"], "cma-es");
     let v = f(chosen, "cruise_speed");
-    assert!(v > 0.97, "chosen cruise speed {v}, the optimum is 1.0\n{stdout}");
+    assert!(
+        v > 0.97,
+        "chosen cruise speed {v}, the optimum is 1.0\n{stdout}"
+    );
     assert!(f(chosen, "objective") < 9.4, "{chosen:?}");
     // best.toml is a scenario file with the chosen value; a layout of it runs and reaches the
     // target at the time the tune measured.
     let best = read(&out.join("best.toml"));
-    assert!(best.contains(&format!("cruise_speed = {v:?}")) || best.contains(&format!("cruise_speed = {v}")), "{best}");
+    assert!(
+        best.contains(&format!("cruise_speed = {v:?}"))
+            || best.contains(&format!("cruise_speed = {v}")),
+        "{best}"
+    );
     let run = tmp.path().join("run");
     ok(
         tmp.path(),
-        &["run", s(&out.join("best.toml")), "--seed", "1000", "--out", s(&run)],
+        &[
+            "run",
+            s(&out.join("best.toml")),
+            "--seed",
+            "1000",
+            "--out",
+            s(&run),
+        ],
     );
     let summary: serde_json::Value =
         serde_json::from_str(&read(&run.join("summary.json"))).unwrap();
-    let t = summary["success_time"].as_f64().expect("reaches the target");
-    assert!((t - f(chosen, "objective")).abs() < 1e-9, "{t} vs {chosen:?}");
+    let t = summary["success_time"]
+        .as_f64()
+        .expect("reaches the target");
+    assert!(
+        (t - f(chosen, "objective")).abs() < 1e-9,
+        "{t} vs {chosen:?}"
+    );
     assert!((t - corridor_time(v)).abs() <= 0.03);
     let report = read(&out.join("TUNE.md"));
-    for needle in ["## Held-out result", "## Chosen values", "| `cruise_speed` | 0.2 |", "plots/convergence.png"] {
+    for needle in [
+        "## Held-out result",
+        "## Chosen values",
+        "| `cruise_speed` | 0.2 |",
+        "plots/convergence.png",
+    ] {
         assert!(report.contains(needle), "{needle}\n{report}");
     }
     // Deterministic: the same tune again gives the same files.
     let again = tmp.path().join("again");
     ok(
         tmp.path(),
-        &["tune", s(&fixture("corridor-time.toml")), "--out", s(&again), "--jobs", "1"],
+        &[
+            "tune",
+            s(&fixture("corridor-time.toml")),
+            "--out",
+            s(&again),
+            "--jobs",
+            "1",
+        ],
     );
     for f in ["tune.csv", "best.toml", "TUNE.md"] {
         assert_eq!(read(&out.join(f)), read(&again.join(f)), "{f}");
@@ -170,7 +218,15 @@ fn run_counts(stdout: &str) -> (usize, usize) {
         .unwrap_or_else(|| panic!("no summary line in\n{stdout}"));
     let before = line.split(" runs (").next().unwrap();
     let total = before.rsplit(' ').next().unwrap().parse().unwrap();
-    let now = line.split(" runs (").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+    let now = line
+        .split(" runs (")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
     (total, now)
 }
 
@@ -179,7 +235,10 @@ fn an_interrupted_or_extended_tune_resumes_to_the_same_result() {
     let tmp = TempDir::new().unwrap();
     let file = fixture("corridor-long.toml");
     let full = tmp.path().join("full");
-    let out = ok(tmp.path(), &["tune", s(&file), "--out", s(&full), "--jobs", "2"]);
+    let out = ok(
+        tmp.path(),
+        &["tune", s(&file), "--out", s(&full), "--jobs", "2"],
+    );
     let (total, now) = run_counts(&text(&out.stdout));
     assert_eq!(total, now);
     // 24 evaluations × 8 layouts × 2 optimizers, 2 × 2 re-evaluations × 4, 3 × 6 held out.
@@ -206,25 +265,38 @@ fn an_interrupted_or_extended_tune_resumes_to_the_same_result() {
         "the tune was not interrupted mid-way ({before} of {total} runs)"
     );
     assert!(!cut.join("tune.csv").exists());
-    let out = ok(tmp.path(), &["tune", s(&file), "--out", s(&cut), "--jobs", "2"]);
+    let out = ok(
+        tmp.path(),
+        &["tune", s(&file), "--out", s(&cut), "--jobs", "2"],
+    );
     let (t, now) = run_counts(&text(&out.stdout));
     assert_eq!(t, total);
     // Nothing run twice: the resumed tune ran exactly the runs not recorded before.
-    assert_eq!(now, total - before, "{before} runs were recorded before the resume");
+    assert_eq!(
+        now,
+        total - before,
+        "{before} runs were recorded before the resume"
+    );
     assert_eq!(done_runs(&cut), total);
     for f in ["tune.csv", "best.toml", "TUNE.md", "tune.resolved.toml"] {
         assert_eq!(read(&full.join(f)), read(&cut.join(f)), "{f}");
     }
     // A smaller budget, then the full one into the same directory: the search is extended.
     let ext = tmp.path().join("ext");
-    ok(tmp.path(), &["tune", s(&file), "--out", s(&ext), "--budget", "10"]);
+    ok(
+        tmp.path(),
+        &["tune", s(&file), "--out", s(&ext), "--budget", "10"],
+    );
     let out = ok(tmp.path(), &["tune", s(&file), "--out", s(&ext)]);
     let (_, now) = run_counts(&text(&out.stdout));
     assert!(now < total, "{now}");
     let mine = csv_rows(&ext.join("tune.csv"));
     let theirs = csv_rows(&full.join("tune.csv"));
     let training = |rows: &[HashMap<String, String>]| -> Vec<HashMap<String, String>> {
-        rows.iter().filter(|r| r["phase"] == "training").cloned().collect()
+        rows.iter()
+            .filter(|r| r["phase"] == "training")
+            .cloned()
+            .collect()
     };
     assert_eq!(training(&mine), training(&theirs));
     assert_eq!(read(&full.join("tune.csv")), read(&ext.join("tune.csv")));
@@ -247,7 +319,11 @@ fn bad_tune_files_exit_2_and_write_nothing() {
             .lines()
             .filter_map(|l| l.strip_prefix("# expect: "))
             .collect();
-        assert!(!needles.is_empty(), "{} has no `# expect:` line", file.display());
+        assert!(
+            !needles.is_empty(),
+            "{} has no `# expect:` line",
+            file.display()
+        );
         // Run from the fixture directory so that messages name the file as `NAME.toml`.
         let name = file.file_name().unwrap().to_str().unwrap();
         let args = ["tune", name, "--out", s(&out)];
@@ -256,7 +332,11 @@ fn bad_tune_files_exit_2_and_write_nothing() {
         assert!(!err.contains("panicked"), "{}", describe(&args, &o));
         assert_eq!(o.status.code(), Some(2), "{}", describe(&args, &o));
         for n in needles {
-            assert!(err.contains(n), "stderr lacks {n:?}:\n{}", describe(&args, &o));
+            assert!(
+                err.contains(n),
+                "stderr lacks {n:?}:\n{}",
+                describe(&args, &o)
+            );
         }
         assert!(!out.exists(), "{} left output", file.display());
     }
@@ -265,16 +345,29 @@ fn bad_tune_files_exit_2_and_write_nothing() {
     assert!(text(&missing.stderr).contains("missing.toml: cannot read the tune file"));
     let good = fixture("corridor-time.toml");
     for flag in [["--budget", "0"], ["--jobs", "0"]] {
-        let o = phaseswarm(tmp.path(), &["tune", s(&good), "--out", s(&out), flag[0], flag[1]]);
+        let o = phaseswarm(
+            tmp.path(),
+            &["tune", s(&good), "--out", s(&out), flag[0], flag[1]],
+        );
         assert_eq!(o.status.code(), Some(2), "{flag:?}");
         assert!(text(&o.stderr).contains(flag[0]), "{}", text(&o.stderr));
     }
     assert!(!out.exists());
     // A directory of another tune, or not a tune's at all.
-    ok(tmp.path(), &["tune", s(&good), "--out", s(&out), "--budget", "2"]);
-    let o = phaseswarm(tmp.path(), &["tune", s(&fixture("corridor-long.toml")), "--out", s(&out)]);
+    ok(
+        tmp.path(),
+        &["tune", s(&good), "--out", s(&out), "--budget", "2"],
+    );
+    let o = phaseswarm(
+        tmp.path(),
+        &["tune", s(&fixture("corridor-long.toml")), "--out", s(&out)],
+    );
     assert_eq!(o.status.code(), Some(2));
-    assert!(text(&o.stderr).contains("holds the results of a different tune"), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("holds the results of a different tune"),
+        "{}",
+        text(&o.stderr)
+    );
     let foreign = tmp.path().join("foreign");
     fs::create_dir(&foreign).unwrap();
     fs::write(foreign.join("notes.txt"), "mine").unwrap();

@@ -413,7 +413,12 @@ pub(crate) struct Reader<'a> {
 }
 
 impl Reader<'_> {
-    pub(crate) fn err(&self, key: &str, span: &Range<usize>, reason: impl Into<String>) -> SweepError {
+    pub(crate) fn err(
+        &self,
+        key: &str,
+        span: &Range<usize>,
+        reason: impl Into<String>,
+    ) -> SweepError {
         SweepError {
             origin: self.origin.to_string(),
             line: Some(self.lines.line(span)),
@@ -513,7 +518,12 @@ impl Reader<'_> {
             })
     }
 
-    pub(crate) fn scalar(&self, key: &str, kind: Kind, v: &Value<'_>) -> Result<Scalar, SweepError> {
+    pub(crate) fn scalar(
+        &self,
+        key: &str,
+        kind: Kind,
+        v: &Value<'_>,
+    ) -> Result<Scalar, SweepError> {
         Ok(match kind {
             Kind::Method => {
                 let methods: Vec<(&str, Method)> =
@@ -548,7 +558,12 @@ impl Reader<'_> {
     }
 
     /// An axis: a non-empty list of distinct values, or `{ from, to, count }` for numbers.
-    pub(crate) fn axis(&self, key: &str, kind: Kind, v: &Value<'_>) -> Result<Vec<Scalar>, SweepError> {
+    pub(crate) fn axis(
+        &self,
+        key: &str,
+        kind: Kind,
+        v: &Value<'_>,
+    ) -> Result<Vec<Scalar>, SweepError> {
         let values = match v.get_ref() {
             DeValue::Array(a) => {
                 if a.is_empty() {

@@ -108,8 +108,14 @@ pub struct Seeds {
 impl Seeds {
     /// Whether two blocks share a seed.
     pub fn overlaps(&self, o: &Seeds) -> bool {
-        let (a0, a1) = (u128::from(self.first), u128::from(self.first) + u128::from(self.count));
-        let (b0, b1) = (u128::from(o.first), u128::from(o.first) + u128::from(o.count));
+        let (a0, a1) = (
+            u128::from(self.first),
+            u128::from(self.first) + u128::from(self.count),
+        );
+        let (b0, b1) = (
+            u128::from(o.first),
+            u128::from(o.first) + u128::from(o.count),
+        );
         a0 < b1 && b0 < a1
     }
 
@@ -228,7 +234,11 @@ impl TuneFile {
             let _ = writeln!(o, "w_distance = {}", toml_float(w_distance));
         }
         for (t, s) in [("training", self.training), ("held_out", self.held_out)] {
-            let _ = writeln!(o, "\n[{t}]\nlayouts = {}\nfirst_seed = {}", s.count, s.first);
+            let _ = writeln!(
+                o,
+                "\n[{t}]\nlayouts = {}\nfirst_seed = {}",
+                s.count, s.first
+            );
         }
         let _ = writeln!(
             o,
@@ -468,7 +478,8 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, Swee
                 "min" => min = Some(r.number(&sk, item)?),
                 "max" => max = Some(r.number(&sk, item)?),
                 _ => {
-                    scale = r.choice(&sk, item, &[("linear", Scale::Linear), ("log", Scale::Log)])?
+                    scale =
+                        r.choice(&sk, item, &[("linear", Scale::Linear), ("log", Scale::Log)])?
                 }
             }
         }
@@ -663,9 +674,7 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, Swee
                     return Err(r.err(
                         &sk,
                         &item.span(),
-                        format!(
-                            "the initial step on the unit box must be in (0, 1], got {s}"
-                        ),
+                        format!("the initial step on the unit box must be in (0, 1], got {s}"),
                     ));
                 }
                 sigma = s;
@@ -717,7 +726,10 @@ mod tests {
     #[test]
     fn defaults_and_resolved_text_read_back() {
         let t = p(MIN).unwrap();
-        assert_eq!((t.budget, t.training.count, t.held_out.first), (60, 50, 1000));
+        assert_eq!(
+            (t.budget, t.training.count, t.held_out.first),
+            (60, 50, 1000)
+        );
         assert_eq!(t.population(), 4);
         let t = p("version = 1\nname = \"x\"\nseed = 3\n[fixed]\nmethod = \"cbf\"\njitter = 0.1\n[search]\nc = { min = 0.0, max = 3.0 }\nkappa = { min = 1, max = 40, scale = \"log\" }\n[objective]\nkind = \"weighted\"\nw_time = 0.5\n[training]\nlayouts = 7\n[reevaluate]\nbest = 2\n[cma]\nsigma = 0.2\n")
             .unwrap();
@@ -743,14 +755,18 @@ mod tests {
         assert!(e.reason.contains("unknown setting `bogus`"), "{e}");
         let e = p("version = 1\n[search]\nmethod = { min = 0, max = 1 }\n").unwrap_err();
         assert!(e.reason.contains("not a number"), "{e}");
-        let e = p("version = 1\n[search]\nc = { min = 0, max = 1, scale = \"log\" }\n").unwrap_err();
+        let e =
+            p("version = 1\n[search]\nc = { min = 0, max = 1, scale = \"log\" }\n").unwrap_err();
         assert!(e.reason.contains("min > 0"), "{e}");
         let e = p("version = 1\n[search]\ngamma = { min = -1, max = 1 }\n").unwrap_err();
         assert_eq!(e.key.as_deref(), Some("search.gamma.min"));
         let e = p("version = 1\n").unwrap_err();
         assert_eq!(e.key.as_deref(), Some("search"));
         let e = p(&format!("{MIN}[held_out]\nfirst_seed = 10\n")).unwrap_err();
-        assert!(e.reason.contains("overlap the [training] seeds 0..=49"), "{e}");
+        assert!(
+            e.reason.contains("overlap the [training] seeds 0..=49"),
+            "{e}"
+        );
         let e = p(&format!("{MIN}[objective]\nkind = \"time\"\nw_time = 1\n")).unwrap_err();
         assert!(e.reason.contains("weighted"), "{e}");
         let e = p(&format!("{MIN}[objective]\nkind = \"fast\"\n")).unwrap_err();

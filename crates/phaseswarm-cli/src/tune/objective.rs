@@ -15,7 +15,6 @@
 use crate::stats::Proportion;
 use crate::sweep::records::{Metrics, RunRecord};
 
-
 /// When a run counts as a success.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Criterion {
@@ -136,7 +135,9 @@ impl Objective {
     pub fn describe(&self) -> String {
         match self.kind {
             ObjectiveKind::Success => "success rate".into(),
-            ObjectiveKind::Time => "mean time to target, failures counted as the duration (s)".into(),
+            ObjectiveKind::Time => {
+                "mean time to target, failures counted as the duration (s)".into()
+            }
             ObjectiveKind::Weighted {
                 w_success,
                 w_time,

@@ -48,10 +48,7 @@ pub fn csv(tune: &Tune, r: &TuneResult) -> String {
     o.push_str(
         ",objective,objective_lo,objective_hi,best_so_far,successes,success_rate,success_lo,success_hi,could_not_start,dir\n",
     );
-    let bests = [
-        best_so_far(tune, &r.cma),
-        best_so_far(tune, &r.random),
-    ];
+    let bests = [best_so_far(tune, &r.cma), best_so_far(tune, &r.random)];
     let rows = r
         .cma
         .iter()
@@ -155,22 +152,40 @@ fn compare(tune: &Tune, a: &Evaluation, b: &Evaluation, a_name: &str, b_name: &s
     let o = &tune.file.objective;
     let (x, y) = (&a.value, &b.value);
     let disjoint = x.lo > y.hi || y.lo > x.hi;
-    if o.better(x.value, y.value) {
+    if x.value == y.value {
+        format!("{a_name} and {b_name} score the same on the held-out layouts.")
+    } else if o.better(x.value, y.value) {
         if disjoint {
-            format!("{a_name} beats {b_name} on the held-out layouts (the 95 % intervals do not overlap).")
+            format!(
+                "{a_name} beats {b_name} on the held-out layouts (the 95 % intervals do not overlap)."
+            )
         } else {
             format!(
                 "{a_name} is ahead of {b_name} on the held-out layouts, but the 95 % intervals overlap: no clear difference."
             )
         }
-    } else if x.value == y.value {
-        format!("{a_name} and {b_name} are equal on the held-out layouts.")
     } else if disjoint {
-        format!("{a_name} does **not** beat {b_name}: {b_name} is better on the held-out layouts (the intervals do not overlap).")
+        format!(
+            "{a_name} does **not** beat {b_name}: {b_name} is better on the held-out layouts (the 95 % intervals do not overlap)."
+        )
     } else {
         format!(
-            "{a_name} does **not** beat {b_name} on the held-out layouts ({b_name} is ahead; the intervals overlap)."
+            "{a_name} does **not** beat {b_name} on the held-out layouts: {b_name} is ahead, within overlapping 95 % intervals."
         )
+    }
+}
+
+/// How the base parameters are called: "Table 1" when every searched setting is a model
+/// parameter at its Table 1 default.
+pub fn base_name(tune: &Tune, r: &TuneResult) -> &'static str {
+    let table1 =
+        tune.file.search.iter().zip(&r.base_values).all(|(p, v)| {
+            phaseswarm_core::ModelParams::info(&p.name).is_some_and(|i| i.default == *v)
+        });
+    if table1 {
+        "Table 1"
+    } else {
+        "the base parameters"
     }
 }
 
@@ -237,7 +252,7 @@ pub fn report(tune: &Tune, r: &TuneResult, plot: Option<&str>) -> String {
     let _ = writeln!(o, "|---|---|---|---|");
     for e in &r.held_out {
         let name = match e.optimizer {
-            None => "base (Table 1 unless fixed)".to_string(),
+            None => format!("base: {}", base_name(tune, r)),
             Some(_) => format!("{} (chosen)", e.label()),
         };
         let _ = writeln!(
@@ -251,17 +266,31 @@ pub fn report(tune: &Tune, r: &TuneResult, plot: Option<&str>) -> String {
     o.push('\n');
     let base = &r.held_out[0];
     let tuned = &r.held_out[1];
-    let _ = writeln!(o, "- {}", compare(tune, tuned, base, "CMA-ES's choice", "the base parameters"));
+    let _ = writeln!(
+        o,
+        "- {}",
+        compare(tune, tuned, base, "CMA-ES's choice", base_name(tune, r))
+    );
     if let Some(rnd) = r.held_out.get(2) {
         let _ = writeln!(
             o,
             "- {}",
-            compare(tune, tuned, rnd, "CMA-ES's choice", "random search's choice")
+            compare(
+                tune,
+                tuned,
+                rnd,
+                "CMA-ES's choice",
+                "random search's choice"
+            )
         );
     }
     o.push('\n');
     let _ = writeln!(o, "## Chosen values\n");
-    let _ = write!(o, "| setting | base | CMA-ES's choice |");
+    let _ = write!(
+        o,
+        "| setting | base ({}) | CMA-ES's choice |",
+        base_name(tune, r)
+    );
     let rc = r.random_chosen.map(|i| &r.random[i]);
     if rc.is_some() {
         o.push_str(" random search's choice |");
@@ -275,9 +304,7 @@ pub fn report(tune: &Tune, r: &TuneResult, plot: Option<&str>) -> String {
         let _ = write!(
             o,
             "| `{}` | {} | {:.4} |",
-            p.name,
-            r.base_values[i],
-            r.cma[r.chosen].values[i]
+            p.name, r.base_values[i], r.cma[r.chosen].values[i]
         );
         if let Some(e) = rc {
             let _ = write!(o, " {:.4} |", e.values[i]);
@@ -286,7 +313,8 @@ pub fn report(tune: &Tune, r: &TuneResult, plot: Option<&str>) -> String {
     }
     let _ = writeln!(
         o,
-        "\n`best.toml` holds CMA-ES's choice as a scenario file (`phaseswarm run best.toml --seed S --out DIR`); the base parameters stay the default everywhere.\n"
+        "\n`best.toml` holds CMA-ES's choice as a scenario file (`phaseswarm run best.toml --seed S --out DIR`); {} stays the default everywhere.\n",
+        base_name(tune, r)
     );
     let _ = writeln!(o, "## Convergence\n");
     if let Some(p) = plot {
@@ -364,7 +392,11 @@ pub fn plot(tune: &Tune, r: &TuneResult, out: &Path) -> Result<String> {
     let mut refs = Vec::new();
     let base = &r.held_out[0];
     refs.push((
-        format!("base parameters, held-out ({})", base.value.n),
+        format!(
+            "{}, held-out ({} layouts)",
+            base_name(tune, r),
+            base.value.n
+        ),
         base.value.value,
     ));
     let subtitle = format!(

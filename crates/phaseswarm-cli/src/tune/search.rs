@@ -101,11 +101,7 @@ pub fn cma_candidate(s: &CmaSettings, losses: &[f64]) -> Result<Vec<f64>, String
             let mut seen = seen.borrow_mut();
             let i = offset + seen.len();
             let z: Vec<f64> = z.iter().copied().collect();
-            let loss = if i < k {
-                losses[i] + penalty(&z)
-            } else {
-                0.0
-            };
+            let loss = if i < k { losses[i] + penalty(&z) } else { 0.0 };
             seen.push(z);
             loss
         };
