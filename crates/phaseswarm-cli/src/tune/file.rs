@@ -490,7 +490,7 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, Swee
                 "a searched setting needs `min` and `max`, e.g. { min = 0.0, max = 3.0 }",
             ));
         };
-        if !(min < max) {
+        if min >= max {
             return Err(r.err(
                 &key,
                 &v.span(),
@@ -745,6 +745,25 @@ mod tests {
         assert_eq!(key(&back), key(&t));
         assert_eq!(back.objective, t.objective);
         assert_eq!(back.reevaluate_best, 2);
+    }
+
+    #[test]
+    fn the_shipped_tune_file_is_valid() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../studies/tune");
+        let t = load(&dir.join("cbf-cos.toml")).unwrap();
+        let names: Vec<String> = t.search.iter().map(|s| s.name.clone()).collect();
+        assert_eq!(names, ["c", "kappa", "k_p", "k_f", "gamma", "omega_l"]);
+        assert_eq!(
+            (t.budget, t.training.count, t.held_out.count),
+            (60, 50, 200)
+        );
+        let tune = super::super::engine::Tune::new(t).unwrap();
+        // The search starts from Table 1.
+        let table1: Vec<f64> = names
+            .iter()
+            .map(|n| phaseswarm_core::ModelParams::info(n).unwrap().default)
+            .collect();
+        assert_eq!(tune.base_values(), table1);
     }
 
     #[test]

@@ -107,10 +107,13 @@ pub fn best_toml(tune: &Tune, r: &TuneResult) -> Result<String> {
         "Not the paper's Table 1: a separate, tuned configuration. A layout: \
          phaseswarm run best.toml --seed SEED --out DIR"
     );
-    let text = crate::sweep::scene::configuration_file(&r.chosen_spec, &header);
+    // A name of its own, so that its runs are not mistaken for the base scenario's.
+    let mut spec = r.chosen_spec.clone();
+    spec.base.name = format!("{}-tuned-{}", spec.base.name, tune.file.name);
+    let text = crate::sweep::scene::configuration_file(&spec, &header);
     let back = phaseswarm_scenario::parse_spec(&text, BEST)
         .map_err(|e| anyhow!("the written {BEST} does not read back: {e}"))?;
-    if back.base != r.chosen_spec.base || back.jitter != r.chosen_spec.jitter {
+    if back.base != spec.base || back.jitter != spec.jitter {
         bail!("the written {BEST} reads back as a different scenario");
     }
     for (p, v) in tune.file.search.iter().zip(&c.values) {
