@@ -15,6 +15,7 @@
 //! | [`center_distance_figure`] | Fig. 9 | swarm centre to target distance vs time, target radius (with [`center_distance_figure_marked`]: the stall or success time) |
 //! | [`center_distance_seeds_figure`] | Fig. 9 over seeds | median, middle 50 % band and every run faint, per method |
 //! | [`distribution_figure`] | — | one value per run (e.g. min pair distance) per group, with a reference line |
+//! | [`convergence::convergence_figure`] | — | a parameter search's objective and best so far vs evaluations |
 //!
 //! Files are rendered to a hidden temporary name in the destination directory and renamed into
 //! place once both are complete, so a failure never leaves a half-written figure; errors are
@@ -22,6 +23,7 @@
 
 pub mod animation;
 mod colormap;
+pub mod convergence;
 mod font;
 mod lines;
 mod output;
