@@ -5,6 +5,7 @@
 
 mod animate;
 mod bench;
+mod numfmt;
 mod output;
 mod reproduce;
 mod rundir;

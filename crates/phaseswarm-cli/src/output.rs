@@ -189,36 +189,58 @@ pub const SERIES_HEADER: &str =
 /// Header of `trajectories.csv`.
 pub const TRAJECTORY_HEADER: &str = "t,robot,role,x,y,vx,vy,phase,ux,uy,qp";
 
-/// A float for CSV: shortest round-trip form; `inf`/`NaN` as empty cells. Formats in place
-/// (no allocation) when used with `write!`.
-struct Num(f64);
-
-impl std::fmt::Display for Num {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        if self.0.is_finite() {
-            write!(f, "{}", self.0)
-        } else {
-            Ok(())
-        }
+/// Append one `series.csv` line (without newline) to `out`: the same bytes as `Num` through
+/// `format!` (the reference in the tests), written by [`crate::numfmt`] (no `core::fmt`, no allocation).
+pub fn push_series_line(out: &mut Vec<u8>, r: &SeriesRow) {
+    use crate::numfmt::{push_cell, push_usize};
+    push_cell(out, r.t);
+    for v in [
+        r.min_pair_distance,
+        r.min_obstacle_clearance,
+        r.center_distance,
+        r.mean_speed,
+    ] {
+        out.push(b',');
+        push_cell(out, v);
     }
+    out.push(b',');
+    push_usize(out, r.followers_ahead);
 }
 
-/// [`Num`] as a string.
-fn num(v: f64) -> String {
-    Num(v).to_string()
-}
-
-/// One `series.csv` line (without newline).
-pub fn series_line(r: &SeriesRow) -> String {
-    format!(
-        "{},{},{},{},{},{}",
-        num(r.t),
-        num(r.min_pair_distance),
-        num(r.min_obstacle_clearance),
-        num(r.center_distance),
-        num(r.mean_speed),
-        r.followers_ahead
-    )
+/// Append the `trajectories.csv` lines of one frame to `out` (the bytes `format!` with `Num`
+/// would write, checked in the tests; see [`crate::numfmt`]).
+pub fn push_frame(out: &mut Vec<u8>, f: &Frame) {
+    use crate::numfmt::{push_cell, push_usize};
+    // `t` is the same on every line: format it once.
+    let mut t = Vec::with_capacity(24);
+    push_cell(&mut t, f.t);
+    for (i, r) in f.robots.iter().enumerate() {
+        let role = if i == f.leader {
+            Role::Leader
+        } else {
+            Role::Follower
+        };
+        out.extend_from_slice(&t);
+        out.push(b',');
+        push_usize(out, i);
+        out.push(b',');
+        out.extend_from_slice(role.name().as_bytes());
+        for v in [
+            r.position.x,
+            r.position.y,
+            r.velocity.x,
+            r.velocity.y,
+            r.phase,
+            r.input.x,
+            r.input.y,
+        ] {
+            out.push(b',');
+            push_cell(out, v);
+        }
+        out.push(b',');
+        out.extend_from_slice(r.qp.name().as_bytes());
+        out.push(b'\n');
+    }
 }
 
 /// Streams outputs into a run directory while the simulation runs.
@@ -231,6 +253,8 @@ pub struct RunWriter {
     /// Frames kept in memory when asked (for figures).
     pub frames: Vec<Frame>,
     keep_frames: bool,
+    /// Line buffer, reused.
+    buf: Vec<u8>,
 }
 
 impl RunWriter {
@@ -252,33 +276,14 @@ impl RunWriter {
             rows: Vec::new(),
             frames: Vec::new(),
             keep_frames,
+            buf: Vec::new(),
         })
     }
 
-    fn write_frame(w: &mut BufWriter<File>, f: &Frame) -> std::io::Result<()> {
-        for (i, r) in f.robots.iter().enumerate() {
-            let role = if i == f.leader {
-                Role::Leader
-            } else {
-                Role::Follower
-            };
-            writeln!(
-                w,
-                "{},{},{},{},{},{},{},{},{},{},{}",
-                Num(f.t),
-                i,
-                role.name(),
-                Num(r.position.x),
-                Num(r.position.y),
-                Num(r.velocity.x),
-                Num(r.velocity.y),
-                Num(r.phase),
-                Num(r.input.x),
-                Num(r.input.y),
-                r.qp.name()
-            )?;
-        }
-        Ok(())
+    fn write_frame(w: &mut BufWriter<File>, f: &Frame, buf: &mut Vec<u8>) -> std::io::Result<()> {
+        buf.clear();
+        push_frame(buf, f);
+        w.write_all(buf)
     }
 
     /// Flush and rename every streamed file into place.
@@ -303,9 +308,12 @@ impl Observer for RunWriter {
             return;
         }
         self.rows.push(*row);
-        let mut res = writeln!(self.series.writer(), "{}", series_line(row));
+        self.buf.clear();
+        push_series_line(&mut self.buf, row);
+        self.buf.push(b'\n');
+        let mut res = self.series.writer().write_all(&self.buf);
         if let (Some(t), Some(f)) = (self.trajectories.as_mut(), frame) {
-            res = res.and_then(|_| Self::write_frame(t.writer(), f));
+            res = res.and_then(|_| Self::write_frame(t.writer(), f, &mut self.buf));
         }
         if let Some(f) = frame.filter(|_| self.keep_frames) {
             self.frames.push(f.clone());
@@ -371,4 +379,106 @@ pub fn run_to_dir(
         rows,
         frames,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use phaseswarm_core::{QpTag, RobotSample, Vec2};
+
+    /// The reference: a float for CSV in its shortest round-trip form through `core::fmt`;
+    /// `inf`/`NaN` as empty cells. The fast writers must produce exactly these bytes.
+    struct Num(f64);
+
+    impl std::fmt::Display for Num {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            if self.0.is_finite() {
+                write!(f, "{}", self.0)
+            } else {
+                Ok(())
+            }
+        }
+    }
+
+    fn series_reference(r: &SeriesRow) -> String {
+        format!(
+            "{},{},{},{},{},{}",
+            Num(r.t),
+            Num(r.min_pair_distance),
+            Num(r.min_obstacle_clearance),
+            Num(r.center_distance),
+            Num(r.mean_speed),
+            r.followers_ahead
+        )
+    }
+
+    fn frame_reference(f: &Frame) -> String {
+        let mut s = String::new();
+        for (i, r) in f.robots.iter().enumerate() {
+            let role = if i == f.leader {
+                Role::Leader
+            } else {
+                Role::Follower
+            };
+            s += &format!(
+                "{},{},{},{},{},{},{},{},{},{},{}\n",
+                Num(f.t),
+                i,
+                role.name(),
+                Num(r.position.x),
+                Num(r.position.y),
+                Num(r.velocity.x),
+                Num(r.velocity.y),
+                Num(r.phase),
+                Num(r.input.x),
+                Num(r.input.y),
+                r.qp.name()
+            );
+        }
+        s
+    }
+
+    #[test]
+    fn fast_csv_lines_match_the_formatted_reference() {
+        // A real run's rows and frames, plus awkward values.
+        let mut s = phaseswarm_core::scenario::narrow_passage();
+        s.duration = 4.0;
+        let mut rec = phaseswarm_core::Recorder::new(true);
+        phaseswarm_core::Simulation::new(&s).unwrap().run(&mut rec);
+        let mut rows = rec.series.clone();
+        rows.push(SeriesRow {
+            t: 1e-7,
+            min_pair_distance: f64::INFINITY,
+            min_obstacle_clearance: f64::NAN,
+            center_distance: -0.0,
+            mean_speed: 1e22,
+            followers_ahead: 12,
+        });
+        for r in &rows {
+            let mut out = Vec::new();
+            push_series_line(&mut out, r);
+            assert_eq!(String::from_utf8(out).unwrap(), series_reference(r));
+        }
+        let mut frames = rec.frames.clone();
+        frames.push(Frame {
+            step: 3,
+            t: 0.06,
+            leader: 1,
+            robots: vec![
+                RobotSample {
+                    position: Vec2::new(f64::NAN, -1e-300),
+                    velocity: Vec2::new(f64::INFINITY, 123456789.0),
+                    phase: -0.0,
+                    input: Vec2::new(1.0, 0.1 + 0.2),
+                    qp: QpTag::Relaxed,
+                };
+                2
+            ],
+        });
+        for f in &frames {
+            let mut out = Vec::new();
+            push_frame(&mut out, f);
+            assert_eq!(String::from_utf8(out).unwrap(), frame_reference(f));
+        }
+    }
 }
