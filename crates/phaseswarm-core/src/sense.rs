@@ -169,6 +169,99 @@ impl SensorModel {
         }
     }
 
+    /// What [`SensorModel::observe`] gives (bit for bit), for a small swarm scanned robot by
+    /// robot in the order `order` (a permutation of all robots; the result does not depend on
+    /// it), with the obstacles from `index` as in [`SensorModel::observe_indexed`].
+    ///
+    /// Why it is the same: `observe` pushes the robots within r_v in index order and sorts them
+    /// with a stable insertion sort on the canonical key, i.e. the result is ordered by
+    /// (key, robot index). Here the candidates are sorted by exactly that pair, which is a total
+    /// order on finite values, so the input order does not matter. With `order` sorted by
+    /// position x, the candidates arrive sorted by `x_ij.x` already (`x_j.x − x_i.x` rounds
+    /// monotonically in `x_j.x`), and the sort only compares neighbours once each, instead of
+    /// moving whole observations around. `cand` is scratch space.
+    pub fn observe_scan(
+        &self,
+        world: &Snapshot<'_>,
+        i: usize,
+        order: &[u32],
+        index: &ObstacleIndex,
+        cand: &mut Vec<(Vec2, u32)>,
+        out: &mut Observation,
+    ) {
+        out.clear();
+        cand.clear();
+        let xi = world.positions[i];
+        let r2 = self.visible_range * self.visible_range;
+        for &j in order {
+            let rel = world.positions[j as usize] - xi;
+            // The same test as `push_neighbor` (j = i has rel = 0 and is skipped second).
+            if rel.norm_sq() > r2 || j as usize == i {
+                continue;
+            }
+            cand.push((rel, j));
+        }
+        let vi = world.velocities[i];
+        let less = |a: &(Vec2, u32), b: &(Vec2, u32)| -> bool {
+            if a.0.x != b.0.x {
+                return a.0.x < b.0.x;
+            }
+            if a.0.y != b.0.y {
+                return a.0.y < b.0.y;
+            }
+            // Same relative position (never in a valid run): the velocity, then the index.
+            let (va, vb) = (
+                world.velocities[a.1 as usize] - vi,
+                world.velocities[b.1 as usize] - vi,
+            );
+            if va.x != vb.x {
+                return va.x < vb.x;
+            }
+            if va.y != vb.y {
+                return va.y < vb.y;
+            }
+            a.1 < b.1
+        };
+        for k in 1..cand.len() {
+            if !less(&cand[k], &cand[k - 1]) {
+                continue;
+            }
+            let item = cand[k];
+            let mut j = k;
+            while j > 0 && less(&item, &cand[j - 1]) {
+                cand[j] = cand[j - 1];
+                j -= 1;
+            }
+            cand[j] = item;
+        }
+        for &(rel, j) in cand.iter() {
+            let j = j as usize;
+            let is_leader = j == world.leader;
+            let phase = match self.phase_shift {
+                Some(c) if is_leader => oscillator::observed_leader_phase(
+                    world.phases[j],
+                    c,
+                    world.leader_heading,
+                    -rel,
+                ),
+                _ => world.phases[j],
+            };
+            out.neighbors.push(NeighborObs {
+                rel_position: rel,
+                rel_velocity: world.velocities[j] - vi,
+                phase,
+                role: if is_leader {
+                    Role::Leader
+                } else {
+                    Role::Follower
+                },
+            });
+        }
+        for &k in index.candidates(xi) {
+            self.push_obstacle(&world.obstacles[k as usize], xi, out);
+        }
+    }
+
     /// Fill `out` with what robot `i` observes, considering only the candidate robots given
     /// (e.g. from a neighbour grid); candidates outside r_v and `i` itself are skipped.
     pub fn observe_among(
@@ -227,6 +320,71 @@ impl SensorModel {
         let s = o.nearest(xi);
         if s.distance <= self.visible_range {
             out.obstacles.push(ObstacleObs::from_surface(s, xi));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lcg(state: &mut u64) -> f64 {
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (*state >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// `observe_scan` (any scan order) gives exactly what the brute-force `observe` gives,
+    /// including robots that share an x coordinate, a relative position, or everything but the
+    /// phase (ordered by index, as the stable sort of `observe` orders them).
+    #[test]
+    fn scan_matches_brute_force_for_any_order() {
+        let obstacles = [Obstacle::Rect {
+            min: Vec2::new(2.0, 0.0),
+            max: Vec2::new(2.5, 1.0),
+        }];
+        let sensor = SensorModel {
+            visible_range: 1.5,
+            phase_shift: Some(0.3),
+        };
+        let index = ObstacleIndex::new(&obstacles, sensor.visible_range);
+        let mut st = 9u64;
+        for trial in 0..200 {
+            let n = 2 + trial % 47;
+            let mut pos: Vec<Vec2> = (0..n)
+                .map(|_| Vec2::new(lcg(&mut st) * 4.0, lcg(&mut st) * 3.0))
+                .collect();
+            let mut vel: Vec<Vec2> = (0..n)
+                .map(|_| Vec2::new(lcg(&mut st) - 0.5, lcg(&mut st) - 0.5))
+                .collect();
+            let phases: Vec<f64> = (0..n).map(|_| lcg(&mut st) * 6.0).collect();
+            if n > 4 {
+                pos[1].x = pos[0].x; // shared x
+                pos[3] = pos[2]; // shared relative position, different velocity
+                pos[4] = pos[2];
+                vel[4] = vel[2]; // 2 and 4: identical but for the phase
+            }
+            let world = Snapshot {
+                positions: &pos,
+                velocities: &vel,
+                phases: &phases,
+                leader: trial % n,
+                leader_heading: Vec2::new(0.6, 0.8),
+                obstacles: &obstacles,
+            };
+            let mut order: Vec<u32> = (0..n as u32).collect();
+            if trial % 2 == 0 {
+                order.sort_by(|&a, &b| pos[a as usize].x.total_cmp(&pos[b as usize].x));
+            } else {
+                order.reverse();
+            }
+            let (mut a, mut b, mut cand) = (Observation::default(), Observation::default(), vec![]);
+            for i in 0..n {
+                sensor.observe(&world, i, &mut a);
+                sensor.observe_scan(&world, i, &order, &index, &mut cand, &mut b);
+                assert_eq!(a, b, "trial {trial}, robot {i}");
+            }
         }
     }
 }

@@ -90,6 +90,8 @@ pub struct StageTimes {
 struct Scratch {
     observation: Observation,
     rows: Vec<HalfPlane>,
+    /// Candidate neighbours of [`SensorModel::observe_scan`].
+    cand: Vec<(Vec2, u32)>,
     /// Smallest squared pair distance sensed this step.
     pair_sq: f64,
     /// Smallest obstacle clearance sensed this step.
@@ -110,6 +112,9 @@ impl Scratch {
 struct DecideContext<'a> {
     snapshot: Snapshot<'a>,
     grid: &'a NeighborGrid,
+    /// Small swarms: robots sorted by position x, scanned by [`SensorModel::observe_scan`];
+    /// empty when the grid is used.
+    by_x: &'a [u32],
     obstacle_index: &'a ObstacleIndex,
     sensor: &'a SensorModel,
     controller: &'a Controller,
@@ -123,13 +128,24 @@ impl DecideContext<'_> {
     #[inline]
     fn decide_one(&self, i: usize, scratch: &mut Scratch) -> Decision {
         let w = &self.snapshot;
-        self.sensor.observe_indexed(
-            w,
-            i,
-            self.grid,
-            self.obstacle_index,
-            &mut scratch.observation,
-        );
+        if self.by_x.is_empty() {
+            self.sensor.observe_indexed(
+                w,
+                i,
+                self.grid,
+                self.obstacle_index,
+                &mut scratch.observation,
+            );
+        } else {
+            self.sensor.observe_scan(
+                w,
+                i,
+                self.by_x,
+                self.obstacle_index,
+                &mut scratch.cand,
+                &mut scratch.observation,
+            );
+        }
         let obs = &scratch.observation;
         for nb in &obs.neighbors {
             scratch.pair_sq = scratch.pair_sq.min(nb.rel_position.norm_sq());
@@ -172,6 +188,27 @@ pub fn perturbation_noise(seed: u64, step: usize, robot: usize, a: f64) -> Vec2 
     Vec2::new(a * (2.0 * u(1) - 1.0), a * (2.0 * u(2) - 1.0))
 }
 
+/// Keep `order` a permutation of the robots sorted by position x (only a speed hint for
+/// [`SensorModel::observe_scan`], whose result does not depend on it). Robots move little per
+/// step, so the insertion sort from the previous order is about N comparisons.
+fn sort_by_x(order: &mut Vec<u32>, positions: &[Vec2]) {
+    if order.len() != positions.len() {
+        order.clear();
+        order.extend(0..positions.len() as u32);
+    }
+    let x = |j: u32| positions[j as usize].x;
+    for k in 1..order.len() {
+        let item = order[k];
+        let mut j = k;
+        // `<` is false for NaN: any order is fine.
+        while j > 0 && x(item) < x(order[j - 1]) {
+            order[j] = order[j - 1];
+            j -= 1;
+        }
+        order[j] = item;
+    }
+}
+
 /// SplitMix64 finalizer.
 fn splitmix64(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
@@ -195,6 +232,9 @@ pub struct Simulation {
     step: usize,
     // Scratch, reused every step.
     grid: NeighborGrid,
+    /// Small swarms (see [`crate::sense::BRUTE_FORCE_BELOW`]): robot indices sorted by
+    /// position x, kept from step to step (nearly sorted, so re-sorting is cheap).
+    by_x: Vec<u32>,
     obstacle_index: ObstacleIndex,
     scratch: Vec<Mutex<Scratch>>,
     pool: Option<Arc<rayon::ThreadPool>>,
@@ -221,6 +261,7 @@ impl Clone for Simulation {
             leader_heading: self.leader_heading,
             step: self.step,
             grid: self.grid.clone(),
+            by_x: self.by_x.clone(),
             obstacle_index: self.obstacle_index.clone(),
             scratch: (0..self.scratch.len())
                 .map(|_| Mutex::new(Scratch::default()))
@@ -283,6 +324,7 @@ impl Simulation {
             leader_heading: heading,
             step: 0,
             grid: NeighborGrid::new(),
+            by_x: Vec::new(),
             obstacle_index,
             scratch: vec![Mutex::new(Scratch::default())],
             pool: None,
@@ -433,6 +475,9 @@ impl Simulation {
         if self.positions.len() > crate::sense::BRUTE_FORCE_BELOW {
             self.grid
                 .rebuild(&self.positions, self.scenario.params.visible_range);
+            self.by_x.clear();
+        } else {
+            sort_by_x(&mut self.by_x, &self.positions);
         }
         let t1 = self.timing.map(|_| Instant::now());
         let ctx = DecideContext {
@@ -445,6 +490,7 @@ impl Simulation {
                 obstacles: &self.scenario.obstacles,
             },
             grid: &self.grid,
+            by_x: &self.by_x,
             obstacle_index: &self.obstacle_index,
             sensor: &self.sensor,
             controller: &self.controller,
