@@ -209,6 +209,36 @@ fn sort_by_x(order: &mut Vec<u32>, positions: &[Vec2]) {
     }
 }
 
+/// Swarms this large are integrated on the thread pool (when there is one).
+const PARALLEL_APPLY_MIN: usize = 4096;
+
+/// Integrate robots `x, v, phase` with their decisions `d` over one period; the index (in these
+/// slices) of the first robot whose state became non-finite, if any.
+fn integrate(
+    disc: &Discretization,
+    tc: f64,
+    xs: &mut [Vec2],
+    vs: &mut [Vec2],
+    phases: &mut [f64],
+    ds: &[Decision],
+) -> Option<usize> {
+    let mut bad = None;
+    for (i, (((x, v), phase), d)) in xs
+        .iter_mut()
+        .zip(vs.iter_mut())
+        .zip(phases.iter_mut())
+        .zip(ds)
+        .enumerate()
+    {
+        (*x, *v) = disc.step(*x, *v, d.input);
+        *phase += tc * d.phase_rate;
+        if bad.is_none() && !(x.is_finite() && v.is_finite() && phase.is_finite()) {
+            bad = Some(i);
+        }
+    }
+    bad
+}
+
 /// SplitMix64 finalizer.
 fn splitmix64(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
@@ -598,19 +628,37 @@ impl Simulation {
     /// robot whose state became non-finite, if any.
     pub fn apply(&mut self) -> Option<usize> {
         let tc = self.scenario.params.control_period;
-        let mut bad = None;
-        for i in 0..self.positions.len() {
-            let d = &self.decisions[i];
-            let (x, v) = self
-                .discretization
-                .step(self.positions[i], self.velocities[i], d.input);
-            self.positions[i] = x;
-            self.velocities[i] = v;
-            self.phases[i] += tc * d.phase_rate;
-            if bad.is_none() && !(x.is_finite() && v.is_finite() && self.phases[i].is_finite()) {
-                bad = Some(i);
+        let disc = self.discretization;
+        let n = self.positions.len();
+        let bad = match &self.pool {
+            // Every robot is integrated on its own, so splitting the robots into chunks changes
+            // nothing; the first non-finite robot is the smallest of the chunks' first ones.
+            Some(pool) if n >= PARALLEL_APPLY_MIN => {
+                use rayon::prelude::*;
+                let chunk = (n / (self.scratch.len() * 8)).max(1024);
+                let (xs, vs, ps) = (&mut self.positions, &mut self.velocities, &mut self.phases);
+                let ds = &self.decisions;
+                pool.install(|| {
+                    xs.par_chunks_mut(chunk)
+                        .zip(vs.par_chunks_mut(chunk))
+                        .zip(ps.par_chunks_mut(chunk))
+                        .zip(ds.par_chunks(chunk))
+                        .enumerate()
+                        .filter_map(|(c, (((x, v), p), d))| {
+                            integrate(&disc, tc, x, v, p, d).map(|k| c * chunk + k)
+                        })
+                        .min()
+                })
             }
-        }
+            _ => integrate(
+                &disc,
+                tc,
+                &mut self.positions,
+                &mut self.velocities,
+                &mut self.phases,
+                &self.decisions,
+            ),
+        };
         let leader = self.scenario.leader;
         self.leader_progress = self.decisions[leader].progress;
         let v_l = self.velocities[leader];

@@ -312,3 +312,36 @@ fn thread_count_does_not_change_the_run() {
         }
     }
 }
+
+/// Above a few thousand robots the integration also runs on the pool (in chunks): 1, 2 and 3
+/// threads still give bit-identical states, step by step.
+#[test]
+fn thread_count_does_not_change_a_large_swarm() {
+    let s = phaseswarm_core::scenario::scaled_passage(6000);
+    let mut sims: Vec<Simulation> = [1, 2, 3]
+        .into_iter()
+        .map(|t| {
+            let mut sim = Simulation::new(&s).unwrap();
+            sim.set_threads(t).expect("thread pool");
+            sim
+        })
+        .collect();
+    for step in 0..25 {
+        let mut states = Vec::new();
+        for sim in &mut sims {
+            sim.decide();
+            let row = sim.measure();
+            let bad = sim.apply();
+            let mut b = row_bits(&row);
+            for (x, v) in sim.positions().iter().zip(sim.velocities()) {
+                b.extend([x.x.to_bits(), x.y.to_bits(), v.x.to_bits(), v.y.to_bits()]);
+            }
+            b.extend(sim.phases().iter().map(|p| p.to_bits()));
+            states.push((bad, b));
+        }
+        assert!(
+            states.windows(2).all(|w| w[0] == w[1]),
+            "step {step}: thread counts disagree"
+        );
+    }
+}
