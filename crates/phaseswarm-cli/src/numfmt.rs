@@ -24,9 +24,44 @@ pub fn push_f64(out: &mut Vec<u8>, v: f64) {
     let s = buf.format_finite(v).as_bytes();
     // The common case: no possible tie, and zmij chose its plain decimal form (|v| roughly in
     // [1e-5, 1e16)), which is `Display`'s layout but for the `.0` zmij puts after an integer.
-    if !may_be_tie(v) && !s.contains(&b'e') {
-        out.extend_from_slice(s.strip_suffix(b".0").unwrap_or(s));
-        return;
+    if !may_be_tie(v) {
+        // An exponent is at most `e-324`: look for the `e` among the last five bytes only.
+        let Some(k) = (s.len().saturating_sub(5)..s.len()).find(|&k| s[k] == b'e') else {
+            out.extend_from_slice(s.strip_suffix(b".0").unwrap_or(s));
+            return;
+        };
+        // Exponent form `-?D[.DDD]e±XX`: |v| < 1e-5 or ≥ 1e16, so Display writes `0.000DDDD` or
+        // `DDDD000` (no point inside the digits).
+        let (neg, mant) = match s[..k].split_first() {
+            Some((b'-', rest)) => (true, rest),
+            _ => (false, &s[..k]),
+        };
+        let frac = mant.get(2..).unwrap_or(&[]);
+        let mut nz = frac.len();
+        while nz > 0 && frac[nz - 1] == b'0' {
+            nz -= 1;
+        }
+        let frac = &frac[..nz];
+        // v = 0.D DDD × 10^e.
+        let e = parse_exp(&s[k + 1..]) + 1;
+        let digits = 1 + frac.len() as i32;
+        if mant[0] != b'0' && (e <= 0 || e >= digits) {
+            if neg {
+                out.push(b'-');
+            }
+            if e <= 0 {
+                out.extend_from_slice(b"0.");
+                out.resize(out.len() + (-e) as usize, b'0');
+                out.push(mant[0]);
+                out.extend_from_slice(frac);
+            } else {
+                out.push(mant[0]);
+                out.extend_from_slice(frac);
+                out.resize(out.len() + (e - digits) as usize, b'0');
+            }
+            return;
+        }
+        // Anything else (never seen): the general path below.
     }
     // zmij writes `-?D[.DDD][e±XX]` or a plain decimal `-?DDD.DDD` (always with a point).
     let (neg, s) = match s.split_first() {
