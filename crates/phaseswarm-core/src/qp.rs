@@ -94,6 +94,18 @@ fn max_violation(rows: &[HalfPlane], u: Vec2, slack: f64) -> f64 {
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
+/// Whether every row holds within `tol`: `max_violation(rows, u, slack) <= tol`, decided row by
+/// row (stopping at the first violated row). The same answer: the maximum is ≤ `tol` exactly
+/// when no row's violation is > `tol` (a NaN violation is skipped by `f64::max` and is not
+/// `> tol` either; no rows give −inf ≤ `tol`).
+#[inline]
+fn all_within(rows: &[HalfPlane], u: Vec2, slack: f64, tol: f64) -> bool {
+    !rows
+        .iter()
+        .filter_map(normalized)
+        .any(|(n, c)| n.dot(u) - c - slack > tol)
+}
+
 /// The 1-D step: the point of the line `u = p0 + s d` nearest `u_hat` that satisfies `prev`
 /// (relaxed by `slack`), within `tol` in violation; `None` if no point of the line does.
 ///
@@ -156,7 +168,7 @@ fn line_step(
             return None;
         }
         let u = p0 + d * s;
-        if max_violation(prev, u, slack) <= tol {
+        if all_within(prev, u, slack, tol) {
             return Some(u);
         }
     }
@@ -305,6 +317,29 @@ mod tests {
         let s = solve(Vec2::new(4.0, -7.0), &rows);
         assert_eq!(s.status, QpStatus::Relaxed);
         assert!(s.u.norm() < 1e-6);
+    }
+
+    /// `all_within` is `max_violation(..) <= tol`, also with NaN and zero rows.
+    #[test]
+    fn all_within_agrees_with_max_violation() {
+        let rows = [
+            hp(1.0, 0.0, 1.0),
+            hp(0.0, 0.0, -1.0),
+            hp(f64::NAN, 1.0, 0.0),
+            hp(-1.0, 2.0, 0.5),
+            hp(0.3, -0.7, f64::NAN),
+        ];
+        for k in 0..=rows.len() {
+            for u in [Vec2::new(0.5, 0.1), Vec2::new(2.0, 2.0), Vec2::new(-3.0, 1.0)] {
+                for (slack, tol) in [(0.0, 0.0), (0.1, 1e-10), (0.0, 0.6), (0.0, -0.2)] {
+                    assert_eq!(
+                        all_within(&rows[..k], u, slack, tol),
+                        max_violation(&rows[..k], u, slack) <= tol,
+                        "{k} rows, u {u:?}, slack {slack}, tol {tol}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]
