@@ -276,7 +276,7 @@ mod tests {
             f64::MIN_POSITIVE,
             5e-324,
             -5e-324,
-            2.2250738585072009e-308,
+            f64::from_bits(0x000F_FFFF_FFFF_FFFF), // largest subnormal
             1e-5,
             1e-7,
             0.000123,
@@ -289,7 +289,8 @@ mod tests {
             4.35,
             2.5e-8,
             f64::EPSILON,
-            9007199254740993.0,
+            9007199254740992.0,
+            9007199254740994.0,
             f64::INFINITY,
             f64::NEG_INFINITY,
             f64::NAN,

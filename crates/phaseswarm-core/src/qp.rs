@@ -330,7 +330,11 @@ mod tests {
             hp(0.3, -0.7, f64::NAN),
         ];
         for k in 0..=rows.len() {
-            for u in [Vec2::new(0.5, 0.1), Vec2::new(2.0, 2.0), Vec2::new(-3.0, 1.0)] {
+            for u in [
+                Vec2::new(0.5, 0.1),
+                Vec2::new(2.0, 2.0),
+                Vec2::new(-3.0, 1.0),
+            ] {
                 for (slack, tol) in [(0.0, 0.0), (0.1, 1e-10), (0.0, 0.6), (0.0, -0.2)] {
                     assert_eq!(
                         all_within(&rows[..k], u, slack, tol),
