@@ -8,6 +8,7 @@
 mod animate;
 mod bench;
 mod outdir;
+mod numfmt;
 mod output;
 mod reproduce;
 mod rundir;

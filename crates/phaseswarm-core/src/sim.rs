@@ -92,6 +92,8 @@ pub struct StageTimes {
 struct Scratch {
     observation: Observation,
     rows: Vec<HalfPlane>,
+    /// Candidate neighbours of [`SensorModel::observe_scan`].
+    cand: Vec<(Vec2, u32)>,
     /// Smallest squared pair distance sensed this step.
     pair_sq: f64,
     /// Smallest obstacle clearance sensed this step.
@@ -112,6 +114,9 @@ impl Scratch {
 struct DecideContext<'a> {
     snapshot: Snapshot<'a>,
     grid: &'a NeighborGrid,
+    /// Small swarms: robots sorted by position x, scanned by [`SensorModel::observe_scan`];
+    /// empty when the grid is used.
+    by_x: &'a [u32],
     obstacle_index: &'a ObstacleIndex,
     sensor: &'a SensorModel,
     controller: &'a Controller,
@@ -126,13 +131,24 @@ impl DecideContext<'_> {
     #[inline]
     fn decide_one(&self, i: usize, scratch: &mut Scratch) -> Decision {
         let w = &self.snapshot;
-        self.sensor.observe_indexed(
-            w,
-            i,
-            self.grid,
-            self.obstacle_index,
-            &mut scratch.observation,
-        );
+        if self.by_x.is_empty() {
+            self.sensor.observe_indexed(
+                w,
+                i,
+                self.grid,
+                self.obstacle_index,
+                &mut scratch.observation,
+            );
+        } else {
+            self.sensor.observe_scan(
+                w,
+                i,
+                self.by_x,
+                self.obstacle_index,
+                &mut scratch.cand,
+                &mut scratch.observation,
+            );
+        }
         let obs = &scratch.observation;
         for nb in &obs.neighbors {
             scratch.pair_sq = scratch.pair_sq.min(nb.rel_position.norm_sq());
@@ -176,6 +192,57 @@ pub fn perturbation_noise(seed: u64, step: usize, robot: usize, a: f64) -> Vec2 
     Vec2::new(a * (2.0 * u(1) - 1.0), a * (2.0 * u(2) - 1.0))
 }
 
+/// Keep `order` a permutation of the robots sorted by position x (only a speed hint for
+/// [`SensorModel::observe_scan`], whose result does not depend on it). Robots move little per
+/// step, so the insertion sort from the previous order is about N comparisons.
+fn sort_by_x(order: &mut Vec<u32>, positions: &[Vec2]) {
+    if order.len() != positions.len() {
+        order.clear();
+        order.extend(0..positions.len() as u32);
+    }
+    let x = |j: u32| positions[j as usize].x;
+    for k in 1..order.len() {
+        let item = order[k];
+        let mut j = k;
+        // `<` is false for NaN: any order is fine.
+        while j > 0 && x(item) < x(order[j - 1]) {
+            order[j] = order[j - 1];
+            j -= 1;
+        }
+        order[j] = item;
+    }
+}
+
+/// Swarms this large are integrated on the thread pool (when there is one).
+const PARALLEL_APPLY_MIN: usize = 4096;
+
+/// Integrate robots `x, v, phase` with their decisions `d` over one period; the index (in these
+/// slices) of the first robot whose state became non-finite, if any.
+fn integrate(
+    disc: &Discretization,
+    tc: f64,
+    xs: &mut [Vec2],
+    vs: &mut [Vec2],
+    phases: &mut [f64],
+    ds: &[Decision],
+) -> Option<usize> {
+    let mut bad = None;
+    for (i, (((x, v), phase), d)) in xs
+        .iter_mut()
+        .zip(vs.iter_mut())
+        .zip(phases.iter_mut())
+        .zip(ds)
+        .enumerate()
+    {
+        (*x, *v) = disc.step(*x, *v, d.input);
+        *phase += tc * d.phase_rate;
+        if bad.is_none() && !(x.is_finite() && v.is_finite() && phase.is_finite()) {
+            bad = Some(i);
+        }
+    }
+    bad
+}
+
 /// SplitMix64 finalizer.
 fn splitmix64(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
@@ -201,6 +268,9 @@ pub struct Simulation {
     step: usize,
     // Scratch, reused every step.
     grid: NeighborGrid,
+    /// Small swarms (see [`crate::sense::BRUTE_FORCE_BELOW`]): robot indices sorted by
+    /// position x, kept from step to step (nearly sorted, so re-sorting is cheap).
+    by_x: Vec<u32>,
     obstacle_index: ObstacleIndex,
     scratch: Vec<Mutex<Scratch>>,
     pool: Option<Arc<rayon::ThreadPool>>,
@@ -232,6 +302,7 @@ impl Clone for Simulation {
             leader_heading: self.leader_heading,
             step: self.step,
             grid: self.grid.clone(),
+            by_x: self.by_x.clone(),
             obstacle_index: self.obstacle_index.clone(),
             scratch: (0..self.scratch.len())
                 .map(|_| Mutex::new(Scratch::default()))
@@ -302,6 +373,7 @@ impl Simulation {
             leader_heading: heading,
             step: 0,
             grid: NeighborGrid::new(),
+            by_x: Vec::new(),
             obstacle_index,
             scratch: vec![Mutex::new(Scratch::default())],
             pool: None,
@@ -465,6 +537,9 @@ impl Simulation {
         if self.positions.len() > crate::sense::BRUTE_FORCE_BELOW {
             self.grid
                 .rebuild(&self.positions, self.scenario.params.visible_range);
+            self.by_x.clear();
+        } else {
+            sort_by_x(&mut self.by_x, &self.positions);
         }
         let t1 = self.timing.map(|_| Instant::now());
         let ctx = DecideContext {
@@ -477,6 +552,7 @@ impl Simulation {
                 obstacles: &self.scenario.obstacles,
             },
             grid: &self.grid,
+            by_x: &self.by_x,
             obstacle_index: &self.obstacle_index,
             sensor: &self.sensor,
             controller: &self.controller,
@@ -585,19 +661,40 @@ impl Simulation {
     /// robot whose state became non-finite, if any.
     pub fn apply(&mut self) -> Option<usize> {
         let tc = self.scenario.params.control_period;
-        let mut bad = None;
-        for i in 0..self.positions.len() {
-            let d = &self.decisions[i];
-            let (x, v) = self
-                .discretization
-                .step(self.positions[i], self.velocities[i], d.input);
-            self.positions[i] = x;
-            self.velocities[i] = v;
-            self.phases[i] += tc * d.phase_rate;
-            self.memories[i] = d.memory;
-            if bad.is_none() && !(x.is_finite() && v.is_finite() && self.phases[i].is_finite()) {
-                bad = Some(i);
+        let disc = self.discretization;
+        let n = self.positions.len();
+        let bad = match &self.pool {
+            // Every robot is integrated on its own, so splitting the robots into chunks changes
+            // nothing; the first non-finite robot is the smallest of the chunks' first ones.
+            Some(pool) if n >= PARALLEL_APPLY_MIN => {
+                use rayon::prelude::*;
+                let chunk = (n / (self.scratch.len() * 8)).max(1024);
+                let (xs, vs, ps) = (&mut self.positions, &mut self.velocities, &mut self.phases);
+                let ds = &self.decisions;
+                pool.install(|| {
+                    xs.par_chunks_mut(chunk)
+                        .zip(vs.par_chunks_mut(chunk))
+                        .zip(ps.par_chunks_mut(chunk))
+                        .zip(ds.par_chunks(chunk))
+                        .enumerate()
+                        .filter_map(|(c, (((x, v), p), d))| {
+                            integrate(&disc, tc, x, v, p, d).map(|k| c * chunk + k)
+                        })
+                        .min()
+                })
             }
+            _ => integrate(
+                &disc,
+                tc,
+                &mut self.positions,
+                &mut self.velocities,
+                &mut self.phases,
+                &self.decisions,
+            ),
+        };
+        // The robust methods' per-robot memories advance with the state.
+        for (m, d) in self.memories.iter_mut().zip(&self.decisions) {
+            *m = d.memory;
         }
         let leader = self.scenario.leader;
         self.leader_progress = self.decisions[leader].progress;

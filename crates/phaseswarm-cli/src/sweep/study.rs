@@ -336,7 +336,7 @@ fn phrase(c: Cmp, higher: &str, lower: &str, same: &str) -> String {
 /// A study directory is resumed when it holds only what a study writes (its sweeps'
 /// directories, `STUDY.md`, the timing file); each sweep directory is then checked to be that
 /// sweep's when it is run. Anything else is refused (`--force` replaces the directory).
-fn check_study_dir(out: &Path, plans: &[(&str, Plan)]) -> Result<()> {
+fn check_study_dir(out: &Path, sweeps: &[&str]) -> Result<()> {
     if !crate::outdir::is_nonempty(out)? {
         return Ok(());
     }
@@ -354,7 +354,7 @@ fn check_study_dir(out: &Path, plans: &[(&str, Plan)]) -> Result<()> {
             || name == TIMING
             || name == "scenes"
             || name.starts_with('.')
-            || plans.iter().any(|(n, _)| *n == name);
+            || sweeps.contains(&name.as_str());
         if !known {
             bail!(anyhow!(
                 "{} holds `{name}`, which a study does not write: it is not this study's directory; choose another --out, or pass --force to replace the directory whole",
@@ -373,29 +373,41 @@ pub fn study(
     replicates: Option<u64>,
     force: bool,
 ) -> Result<()> {
-    let (files, base_dir): (&[(&'static str, &'static str)], std::path::PathBuf) = match name {
-        "paper" => (&PAPER, ".".into()),
-        "robust" => {
-            let scenes = out.join("scenes");
-            for (path, text) in ROBUST_SCENES {
-                let dest = scenes.join(path);
-                if let Some(parent) = dest.parent() {
-                    std::fs::create_dir_all(parent).map_err(|e| {
-                        anyhow!("cannot create output directory {}: {e}", parent.display())
-                    })?;
-                }
-                write_atomic(&dest, text.as_bytes())?;
-            }
-            // The sweep files' directory must exist for `..` in their paths to resolve.
-            let base = scenes.join("studies").join("robust");
-            std::fs::create_dir_all(&base)
-                .map_err(|e| anyhow!("cannot create output directory {}: {e}", base.display()))?;
-            (&ROBUST, base)
-        }
+    let files: &[(&'static str, &'static str)] = match name {
+        "paper" => &PAPER,
+        "robust" => &ROBUST,
         _ => bail!(anyhow!(
             "unknown study `{name}` (known: {})",
             STUDIES.join(", ")
         )),
+    };
+    // The directory policy first: nothing is written into a directory that is not this study's.
+    if force {
+        crate::outdir::force_clear(out, "study")?;
+    } else {
+        let names: Vec<&str> = files.iter().map(|(n, _)| *n).collect();
+        check_study_dir(out, &names)?;
+    }
+    let base_dir: std::path::PathBuf = if name == "robust" {
+        // The robust study's sweep files name their scenes relative to `studies/robust/`: the
+        // scenes are written under `out/scenes` so that those paths resolve.
+        let scenes = out.join("scenes");
+        for (path, text) in ROBUST_SCENES {
+            let dest = scenes.join(path);
+            if let Some(parent) = dest.parent() {
+                std::fs::create_dir_all(parent).map_err(|e| {
+                    anyhow!("cannot create output directory {}: {e}", parent.display())
+                })?;
+            }
+            write_atomic(&dest, text.as_bytes())?;
+        }
+        // The sweep files' directory must exist for `..` in their paths to resolve.
+        let base = scenes.join("studies").join("robust");
+        std::fs::create_dir_all(&base)
+            .map_err(|e| anyhow!("cannot create output directory {}: {e}", base.display()))?;
+        base
+    } else {
+        ".".into()
     };
     // Every sweep is checked before anything runs.
     let mut plans = Vec::new();
@@ -406,11 +418,6 @@ pub fn study(
             sweep.replicates = r;
         }
         plans.push((sweep_name, Plan::new(sweep).map_err(|e| anyhow!("{e}"))?));
-    }
-    if force {
-        crate::outdir::force_clear(out, "study")?;
-    } else {
-        check_study_dir(out, &plans)?;
     }
     std::fs::create_dir_all(out)
         .map_err(|e| anyhow!("cannot create output directory {}: {e}", out.display()))?;
