@@ -164,7 +164,7 @@ fn compare(tune: &Tune, a: &Evaluation, b: &Evaluation, a_name: &str, b_name: &s
             )
         } else {
             format!(
-                "{a_name} is ahead of {b_name} on the held-out layouts, but the 95 % intervals overlap: no clear difference."
+                "{a_name} is ahead of {b_name} on the held-out layouts, but the 95 % intervals overlap: it does not clearly beat {b_name}."
             )
         }
     } else if disjoint {
