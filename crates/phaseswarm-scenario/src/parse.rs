@@ -164,10 +164,10 @@ pub(crate) fn open_value_at(text: &str, pos: usize) -> Option<(String, usize)> {
         line_start = false;
         match c {
             b'[' | b'{' => {
-                if depth == 0 {
-                    if let Some((k, _)) = &open {
-                        open = Some((k.clone(), i));
-                    }
+                if depth == 0
+                    && let Some((k, _)) = &open
+                {
+                    open = Some((k.clone(), i));
                 }
                 depth += 1;
             }

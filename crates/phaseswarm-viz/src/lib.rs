@@ -333,13 +333,13 @@ pub fn snapshot_figure_with(
     title: &str,
     opts: &SnapshotOptions,
 ) -> Result<Vec<PathBuf>, VizError> {
-    if let Some((lo, hi)) = opts.phase_range {
-        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-            return Err(input_error(
-                stem,
-                format!("phase_range needs finite lo < hi, got ({lo}, {hi})"),
-            ));
-        }
+    if let Some((lo, hi)) = opts.phase_range
+        && !(lo.is_finite() && hi.is_finite() && lo < hi)
+    {
+        return Err(input_error(
+            stem,
+            format!("phase_range needs finite lo < hi, got ({lo}, {hi})"),
+        ));
     }
     if frames.is_empty() || frames.len() > MAX_SNAPSHOTS {
         return Err(input_error(
