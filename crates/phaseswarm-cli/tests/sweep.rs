@@ -701,6 +701,7 @@ fn the_robust_study_runs_every_method_on_held_out_seeds() {
         "| size-78 |",
         "| course |",
         "## Safety",
+        "| runs below r_so − 1e-6 |",
         "(gap/plots/arrived_vs_method.png)",
     ] {
         assert!(md.contains(needle), "STUDY.md lacks {needle:?}:\n{md}");

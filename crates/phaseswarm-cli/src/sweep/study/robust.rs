@@ -295,16 +295,23 @@ pub fn report(
 
     // ---- Safety.
     let rs = p.safety_distance;
-    let _ = writeln!(w, "## Safety\n");
     let _ = writeln!(
         w,
-        "| method | min pair distance | runs below r_s − 1e-6 | min obstacle clearance | relaxed QPs (runs) |"
+        "## Safety\n\nOver every run of every setting (the targets: min pair distance ≥ r_s − 1e-6 and min \
+         obstacle clearance ≥ r_so − 1e-6 in every run). Distances are printed to 0.1 mm; the counts use the \
+         exact values.\n"
     );
-    let _ = writeln!(w, "|---|---|---|---|---|");
+    let _ = writeln!(
+        w,
+        "| method | min pair distance | runs below r_s − 1e-6 | min obstacle clearance | runs below r_so − 1e-6 | relaxed QPs (runs) |"
+    );
+    let _ = writeln!(w, "|---|---|---|---|---|---|");
+    let rso = p.obstacle_safety_distance;
     for m in &methods {
         let mut dmin = f64::INFINITY;
         let mut cmin = f64::INFINITY;
         let (mut below, mut n, mut relaxed, mut relaxed_runs) = (0usize, 0usize, 0u64, 0usize);
+        let mut below_o = 0usize;
         for d in done {
             for s in d.stats.iter().filter(|s| split_label(d, s).0 == *m) {
                 dmin = dmin.min(s.min_pair_distance);
@@ -317,13 +324,16 @@ pub fn report(
                         if x.min_pair_distance < rs - 1e-6 {
                             below += 1;
                         }
+                        if x.min_obstacle_clearance < rso - 1e-6 {
+                            below_o += 1;
+                        }
                     }
                 }
             }
         }
         let _ = writeln!(
             w,
-            "| `{m}` | {} | {below}/{n} | {} | {relaxed} ({relaxed_runs}) |",
+            "| `{m}` | {} | {below}/{n} | {} | {below_o}/{n} | {relaxed} ({relaxed_runs}) |",
             metres(dmin),
             metres(cmin)
         );
