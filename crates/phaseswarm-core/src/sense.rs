@@ -242,6 +242,9 @@ impl SensorModel {
         for &(rel, j) in cand.iter() {
             let j = j as usize;
             let is_leader = j == world.leader;
+            if is_leader {
+                out.leader_heading = Some(world.leader_heading);
+            }
             let phase = match self.phase_shift {
                 Some(c) if is_leader => oscillator::observed_leader_phase(
                     world.phases[j],
