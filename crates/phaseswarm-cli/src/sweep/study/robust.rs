@@ -178,7 +178,9 @@ pub fn report(
     let _ = writeln!(
         w,
         "## Failure modes by method, over every setting\n\nRuns of each mode, pooled over all settings of \
-         all sweeps (so the narrow-passage settings, which are more numerous, weigh more than the course).\n"
+         all sweeps (so the narrow-passage settings, which are more numerous, weigh more than the course; \
+         a configuration that appears in several sweeps, such as the built-in scene itself in `gap`, `size` \
+         and `speed`, counts once per sweep).\n"
     );
     let _ = write!(w, "| method | runs |");
     for mode in FailureMode::ALL {
