@@ -79,8 +79,8 @@ fn connected(ps: &[Vec2], r_v: f64) -> bool {
     seen[0] = true;
     let mut count = 1;
     while let Some(i) = stack.pop() {
-        for j in 0..n {
-            if !seen[j] && ps[i].distance(ps[j]) <= r_v {
+        for (j, pj) in ps.iter().enumerate() {
+            if !seen[j] && ps[i].distance(*pj) <= r_v {
                 seen[j] = true;
                 count += 1;
                 stack.push(j);
@@ -100,11 +100,10 @@ impl Observer for Watch {
         }
         let f = frame.expect("frames");
         let ps: Vec<Vec2> = f.robots.iter().map(|r| r.position).collect();
-        if let Some(t0) = self.enter {
-            if row.t >= t0 + HOLD - 1e-9 {
-                let ok = row.center_distance <= self.radius && connected(&ps, self.r_v);
-                self.verdict = Some(ok);
-            }
+        let due = self.enter.is_some_and(|t0| row.t >= t0 + HOLD - 1e-9);
+        if due {
+            let ok = row.center_distance <= self.radius && connected(&ps, self.r_v);
+            self.verdict = Some(ok);
         }
         self.last_connected = connected(&ps, self.r_v);
     }
