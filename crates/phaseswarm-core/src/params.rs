@@ -168,8 +168,8 @@ params! {
     deadlock_noise: "deadlock_noise", "N", "deadlock response (cbf-rhr, cbf-robust)", 8.0, NonNegative, "Dither per coordinate on u_hat while in a deadlock.";
     /// Followers the leader wants to see; with fewer it slows down proportionally (0: off).
     leader_wait: "leader_wait", "1", "leader pace (cbf-rhr, cbf-yield, cbf-robust)", 0.0, NonNegative, "Leader slows when it sees fewer followers than this (0: off).";
-    /// Factor on the leader's `u_trace` while it sees an obstacle (1: off).
-    leader_obstacle_pace: "leader_obstacle_pace", "1", "leader pace (cbf-rhr, cbf-yield, cbf-robust)", 1.0, UnitInterval, "Leader's speed factor while an obstacle is within r_v (1: off).";
+    /// Fraction by which the leader's `u_trace` drops while it sees an obstacle (0: off).
+    leader_obstacle_slowdown: "leader_obstacle_slowdown", "1", "leader pace (cbf-rhr, cbf-yield, cbf-robust)", 0.0, UnitInterval, "Leader slows by this fraction while an obstacle is within r_v (0: off).";
     /// Margin added to r_s and r_so in the robust methods' CBF rows, for the sampled-data gap.
     safety_margin: "safety_margin", "m", "CBF rows (cbf-rhr, cbf-yield, cbf-robust)", 1e-3, NonNegative, "Added to r_s and r_so in the robust methods' half-planes.";
 }

@@ -95,13 +95,13 @@ pub fn pair_share(own: Role, other: Role, p: &ModelParams) -> f64 {
 
 /// The leader's pace factor: `min(1, n / leader_wait)` with `n` the number of robots it sees
 /// (1 when `leader_wait` is 0): a leader that sees fewer than `leader_wait` followers slows
-/// down, so the swarm does not lose it; times `leader_obstacle_pace` while it sees an obstacle.
+/// down, so the swarm does not lose it; times `1 − leader_obstacle_slowdown` while it sees an obstacle.
 #[inline]
 pub fn leader_pace(obs: &Observation, p: &ModelParams) -> f64 {
     let near_obstacle = if obs.obstacles.is_empty() {
         1.0
     } else {
-        p.leader_obstacle_pace
+        1.0 - p.leader_obstacle_slowdown
     };
     if p.leader_wait <= 0.0 {
         return near_obstacle;

@@ -209,6 +209,7 @@ fn main() {
         pair: f64,
         clear: f64,
         relaxed: u64,
+        max_relax: f64,
         stalled: bool,
     }
     let results: Mutex<Vec<Out>> = Mutex::new(Vec::new());
@@ -251,6 +252,7 @@ fn main() {
                         pair: m.min_pair_distance.value,
                         clear: m.min_obstacle_clearance.value,
                         relaxed: m.qp_relaxed_count,
+                        max_relax: m.max_relaxation,
                         stalled: m.stall_time.is_some(),
                     });
                 }
@@ -276,6 +278,7 @@ fn main() {
     let clear = r.iter().map(|o| o.clear).fold(f64::INFINITY, f64::min);
     let relaxed: u64 = r.iter().map(|o| o.relaxed).sum();
     let relaxed_runs = r.iter().filter(|o| o.relaxed > 0).count();
+    let max_relax = r.iter().map(|o| o.max_relax).fold(0.0, f64::max);
     let fails: Vec<String> = r
         .iter()
         .filter(|o| !o.ok)
@@ -283,7 +286,7 @@ fn main() {
         .map(|o| o.seed.to_string())
         .collect();
     println!(
-        "{} {} seeds {}..{}: {k}/{n} = {:.1}% [{:.1}, {:.1}] | reached {reached} | fail: split {split} stalled {stalled} | median t {median:.1} s | min pair {pair:.7} clear {clear:.7} | relaxed {relaxed} steps in {relaxed_runs} runs | failing {}",
+        "{} {} seeds {}..{}: {k}/{n} = {:.1}% [{:.1}, {:.1}] | reached {reached} | fail: split {split} stalled {stalled} | median t {median:.1} s | min pair {pair:.7} clear {clear:.7} | relaxed {relaxed} steps in {relaxed_runs} runs, max t* {max_relax:.3e} | failing {}",
         args[0],
         method,
         from,
