@@ -79,8 +79,8 @@ fn connected(ps: &[Vec2], r_v: f64) -> bool {
     seen[0] = true;
     let mut count = 1;
     while let Some(i) = stack.pop() {
-        for j in 0..n {
-            if !seen[j] && ps[i].distance(ps[j]) <= r_v {
+        for (j, pj) in ps.iter().enumerate() {
+            if !seen[j] && ps[i].distance(*pj) <= r_v {
                 seen[j] = true;
                 count += 1;
                 stack.push(j);
@@ -100,11 +100,10 @@ impl Observer for Watch {
         }
         let f = frame.expect("frames");
         let ps: Vec<Vec2> = f.robots.iter().map(|r| r.position).collect();
-        if let Some(t0) = self.enter {
-            if row.t >= t0 + HOLD - 1e-9 {
-                let ok = row.center_distance <= self.radius && connected(&ps, self.r_v);
-                self.verdict = Some(ok);
-            }
+        let due = self.enter.is_some_and(|t0| row.t >= t0 + HOLD - 1e-9);
+        if due {
+            let ok = row.center_distance <= self.radius && connected(&ps, self.r_v);
+            self.verdict = Some(ok);
         }
         self.last_connected = connected(&ps, self.r_v);
     }
@@ -210,6 +209,7 @@ fn main() {
         pair: f64,
         clear: f64,
         relaxed: u64,
+        max_relax: f64,
         stalled: bool,
     }
     let results: Mutex<Vec<Out>> = Mutex::new(Vec::new());
@@ -252,6 +252,7 @@ fn main() {
                         pair: m.min_pair_distance.value,
                         clear: m.min_obstacle_clearance.value,
                         relaxed: m.qp_relaxed_count,
+                        max_relax: m.max_relaxation,
                         stalled: m.stall_time.is_some(),
                     });
                 }
@@ -277,6 +278,7 @@ fn main() {
     let clear = r.iter().map(|o| o.clear).fold(f64::INFINITY, f64::min);
     let relaxed: u64 = r.iter().map(|o| o.relaxed).sum();
     let relaxed_runs = r.iter().filter(|o| o.relaxed > 0).count();
+    let max_relax = r.iter().map(|o| o.max_relax).fold(0.0, f64::max);
     let fails: Vec<String> = r
         .iter()
         .filter(|o| !o.ok)
@@ -284,7 +286,7 @@ fn main() {
         .map(|o| o.seed.to_string())
         .collect();
     println!(
-        "{} {} seeds {}..{}: {k}/{n} = {:.1}% [{:.1}, {:.1}] | reached {reached} | fail: split {split} stalled {stalled} | median t {median:.1} s | min pair {pair:.7} clear {clear:.7} | relaxed {relaxed} steps in {relaxed_runs} runs | failing {}",
+        "{} {} seeds {}..{}: {k}/{n} = {:.1}% [{:.1}, {:.1}] | reached {reached} | fail: split {split} stalled {stalled} | median t {median:.1} s | min pair {pair:.7} clear {clear:.7} | relaxed {relaxed} steps in {relaxed_runs} runs, max t* {max_relax:.3e} | failing {}",
         args[0],
         method,
         from,
