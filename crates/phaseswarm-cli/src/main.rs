@@ -7,8 +7,8 @@
 
 mod animate;
 mod bench;
-mod outdir;
 mod numfmt;
+mod outdir;
 mod output;
 mod reproduce;
 mod rundir;

@@ -699,15 +699,25 @@ fn the_robust_study_runs_every_method_on_held_out_seeds() {
         "| `cbf-perturb` |",
         "| gap: gap = 2 |",
         "| size-78 |",
-        "| course |",
+        "| course-slalom |",
+        "| course-forest |",
         "## Safety",
         "| runs below r_so − 1e-6 |",
         "(gap/plots/arrived_vs_method.png)",
     ] {
         assert!(md.contains(needle), "STUDY.md lacks {needle:?}:\n{md}");
     }
-    assert!(dir.join("scenes/scenarios/course-test.toml").is_file());
-    let methods = ["forces", "cbf", "cbf-cos", "cbf-perturb"];
+    assert!(dir.join("scenes/scenarios/course-slalom.toml").is_file());
+    assert!(dir.join("scenes/scenarios/course-forest.toml").is_file());
+    let methods = [
+        "forces",
+        "cbf",
+        "cbf-cos",
+        "cbf-perturb",
+        "cbf-rhr",
+        "cbf-yield",
+        "cbf-robust",
+    ];
     let modes = [
         "reached",
         "leader-encircled",
@@ -721,7 +731,8 @@ fn the_robust_study_runs_every_method_on_held_out_seeds() {
         ("size", 3),
         ("size-78", 1),
         ("speed", 4),
-        ("course", 1),
+        ("course-slalom", 1),
+        ("course-forest", 1),
     ] {
         let runs = rows(&dir.join(sweep).join("runs.csv"));
         assert_eq!(runs.len(), settings * methods.len(), "{sweep}");
@@ -738,7 +749,11 @@ fn the_robust_study_runs_every_method_on_held_out_seeds() {
                 assert_eq!(r["success"], "1");
             }
         }
-        let got: Vec<&str> = runs.iter().take(4).map(|r| r["method"].as_str()).collect();
+        let got: Vec<&str> = runs
+            .iter()
+            .take(methods.len())
+            .map(|r| r["method"].as_str())
+            .collect();
         assert_eq!(got, methods, "{sweep}: every method, in file order");
         // The modes partition the runs that started.
         for row in rows(&dir.join(sweep).join("summary.csv")) {
@@ -758,9 +773,16 @@ fn the_robust_study_runs_every_method_on_held_out_seeds() {
     // `cbf-perturb` at 8 N: its obstacle clearance dips about 10 µm below r_so (seed 1000, gap
     // 2.0 m: 0.3999904 m, no relaxed QP), a sampled-data effect of the large perturbation that
     // STUDY.md's safety table reports.
-    for sweep in ["gap", "size", "size-78", "speed", "course"] {
+    for sweep in [
+        "gap",
+        "size",
+        "size-78",
+        "speed",
+        "course-slalom",
+        "course-forest",
+    ] {
         for r in rows(&dir.join(sweep).join("runs.csv")) {
-            if r["method"] == "cbf" || r["method"] == "cbf-cos" {
+            if r["method"] != "forces" && r["method"] != "cbf-perturb" {
                 let d: f64 = r["min_pair_distance"].parse().unwrap();
                 let c: f64 = r["min_obstacle_clearance"].parse().unwrap();
                 assert!(d >= 0.8 - 1e-6 && c >= 0.4 - 1e-6, "{sweep}: {r:?}");

@@ -42,7 +42,7 @@ pub const PAPER: [(&str, &str); 6] = [
 /// The sweep files of the `robust` study (every method × every setting, held-out seeds), in
 /// the order `STUDY.md` reports them. The methods are each file's `method` axis: a new method is
 /// one line per file, nothing here.
-pub const ROBUST: [(&str, &str); 5] = [
+pub const ROBUST: [(&str, &str); 6] = [
     ("gap", include_str!("../../../../studies/robust/gap.toml")),
     ("size", include_str!("../../../../studies/robust/size.toml")),
     (
@@ -54,18 +54,28 @@ pub const ROBUST: [(&str, &str); 5] = [
         include_str!("../../../../studies/robust/speed.toml"),
     ),
     (
-        "course",
-        include_str!("../../../../studies/robust/course.toml"),
+        "course-slalom",
+        include_str!("../../../../studies/robust/course-slalom.toml"),
+    ),
+    (
+        "course-forest",
+        include_str!("../../../../studies/robust/course-forest.toml"),
     ),
 ];
 
 /// Scenario files the `robust` study's sweep files name (relative to `studies/robust/`), built
 /// in: written under `scenes/` of the study directory, in the repository's layout, before the
 /// sweep files are read.
-pub const ROBUST_SCENES: [(&str, &str); 1] = [(
-    "scenarios/course-test.toml",
-    include_str!("../../../../scenarios/course-test.toml"),
-)];
+pub const ROBUST_SCENES: [(&str, &str); 2] = [
+    (
+        "scenarios/course-slalom.toml",
+        include_str!("../../../../scenarios/course-slalom.toml"),
+    ),
+    (
+        "scenarios/course-forest.toml",
+        include_str!("../../../../scenarios/course-forest.toml"),
+    ),
+];
 
 /// Known studies.
 const STUDIES: [&str; 2] = ["paper", "robust"];

@@ -113,8 +113,8 @@ pub fn report(
          (held-out seeds, never used for tuning: {}). Start positions are jittered by ±0.1 m per \
          coordinate; `cbf-perturb` runs at 8 N, its best amplitude in `study paper`. The narrow-passage \
          settings are the built-in scene (20 robots, gap 2.5 m, leader at {} m/s, {} s, Table 1 \
-         parameters) but for the setting a sweep varies; `course` is the obstacle course of \
-         `studies/robust/course.toml`.\n",
+         parameters) but for the setting a sweep varies; `course-slalom` and `course-forest` are the open-field \
+         obstacle courses of `scenarios/` (56 and 72 robots).\n",
         replicates.map_or(String::new(), |r| format!(" --replicates {r}")),
         env!("CARGO_PKG_VERSION"),
         methods
