@@ -229,11 +229,16 @@ fn dispatch(cli: Cli) -> Result<()> {
                 output::run_to_dir_with(&resolved, spec.jitter, &out, sel, false, threads, &opts)?;
             let s = &run.summary;
             println!(
-                "{} {} seed {}: {}; min pair distance {:.4} m, min clearance {:.4} m, {} relaxed QPs, {:.3} s wall clock",
+                "{} {} seed {}: {}; {}; min pair distance {:.4} m, min clearance {:.4} m, {} relaxed QPs, {:.3} s wall clock",
                 s.scenario,
                 s.method,
                 s.seed,
                 outcome_words(s.success_time, s.stall_time),
+                if s.arrived_and_stayed {
+                    "arrived and stayed".to_string()
+                } else {
+                    format!("failure mode {} (docs/failure-modes.md)", s.failure_mode)
+                },
                 s.min_pair_distance,
                 s.min_obstacle_clearance,
                 s.qp_relaxed_count,
