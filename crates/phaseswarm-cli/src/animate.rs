@@ -329,13 +329,13 @@ pub fn animate(args: AnimateArgs) -> Result<()> {
     let r = render_animation(&args.run_dir, &out, &opts)?;
     let (w, h) = opts.size;
     match r.format {
-        Format::Png => println!(
+        Format::Png => say!(
             "wrote {}: one {w}x{h} frame, {:.1} kB, in {:.2} s",
             r.path.display(),
             r.bytes as f64 / 1e3,
             r.seconds
         ),
-        _ => println!(
+        _ => say!(
             "wrote {}: {} frames of {w}x{h}, {:.1} s at {} fps ({}x real time), {:.2} MB, in {:.2} s",
             r.path.display(),
             r.frames,

@@ -152,14 +152,14 @@ pub fn bench(a: BenchArgs) -> Result<()> {
     if threads.contains(&0) {
         bail!("--threads must be at least 1");
     }
-    println!(
+    say!(
         "phaseswarm bench: method {method}, scaled narrow passage, {} batches of {} steps after {} warm-up steps; {} cores available",
         a.repeats,
         a.steps,
         a.warmup,
         std::thread::available_parallelism().map_or(1, |n| n.get())
     );
-    println!(
+    say!(
         "{:>9} {:>3} {:>14} {:>21} {:>10} {:>30} {:>6} {:>10} {:>12} {:>8} {:>8}",
         "N",
         "T",
@@ -191,7 +191,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
             let rss = r
                 .peak_rss
                 .map_or("?".to_string(), |b| format!("{:.1} MB", b as f64 / 1e6));
-            println!(
+            say!(
                 "{:>9} {:>3} {:>14.0} {:>21} {:>10.1} {:>30} {:>6.2} {:>10.0} {:>12} {:>7.2}× {:>8}",
                 n,
                 t,
@@ -228,14 +228,14 @@ pub fn bench(a: BenchArgs) -> Result<()> {
             rows.push(r);
         }
     }
-    println!(
+    say!(
         "(stages: sense = neighbour-grid rebuild; decide = per-robot observation, forces, CBF rows and QP; peak RSS is the process's high-water mark so far)"
     );
     if let (Some(mut f), Some(path)) = (csv_file.take(), &a.csv) {
         use std::io::Write as _;
         f.writer().write_all(csv.as_bytes())?;
         f.commit()?;
-        println!("wrote {}", path.display());
+        say!("wrote {}", path.display());
     }
     Ok(())
 }

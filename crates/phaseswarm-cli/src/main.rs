@@ -5,6 +5,14 @@
 //! Exit codes: 0 done, 2 bad input (scenario file, parameter, flag) or an output that cannot be
 //! written. A numerical outcome (deadlock, missed target, relaxed QP) is a result, exit 0.
 
+/// `println!` that treats a closed standard output (`phaseswarm … | head -1`) as the end of the
+/// program, like a Unix tool killed by SIGPIPE, instead of panicking.
+macro_rules! say {
+    ($($arg:tt)*) => {
+        $crate::say_line(format_args!($($arg)*))
+    };
+}
+
 mod animate;
 mod bench;
 mod numfmt;
@@ -128,6 +136,20 @@ fn bad(msg: impl Into<String>) -> anyhow::Error {
     anyhow::anyhow!(msg.into())
 }
 
+/// Write one line to standard output; a closed pipe ends the program quietly (exit 0), any other
+/// write error too, with a message.
+pub(crate) fn say_line(args: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = writeln!(out, "{args}").and_then(|_| out.flush()) {
+        if e.kind() != std::io::ErrorKind::BrokenPipe {
+            eprintln!("error: cannot write to standard output: {e}");
+            std::process::exit(2);
+        }
+        std::process::exit(0);
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match dispatch(cli) {
@@ -228,7 +250,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             let run =
                 output::run_to_dir_with(&resolved, spec.jitter, &out, sel, false, threads, &opts)?;
             let s = &run.summary;
-            println!(
+            say!(
                 "{} {} seed {}: {}; {}; min pair distance {:.4} m, min clearance {:.4} m, {} relaxed QPs, {:.3} s wall clock",
                 s.scenario,
                 s.method,
@@ -246,25 +268,25 @@ fn dispatch(cli: Cli) -> Result<()> {
             );
             let traj = out.join("trajectories.csv");
             match std::fs::metadata(&traj) {
-                Ok(m) if stride > 1 => println!(
+                Ok(m) if stride > 1 => say!(
                     "wrote {} (trajectories.csv {}, every {} s)",
                     out.display(),
                     output::human_bytes(m.len()),
                     fmt_secs(interval(stride))
                 ),
-                Ok(m) => println!(
+                Ok(m) => say!(
                     "wrote {} (trajectories.csv {})",
                     out.display(),
                     output::human_bytes(m.len())
                 ),
-                Err(_) => println!("wrote {} (no trajectories.csv)", out.display()),
+                Err(_) => say!("wrote {} (no trajectories.csv)", out.display()),
             }
             Ok(())
         }
         Command::Check { scenario } => {
             let spec = load_spec(&scenario).map_err(|e| bad(e.to_string()))?;
             let s = spec.resolve().map_err(|e| bad(e.to_string()))?;
-            println!(
+            say!(
                 "{}: ok — {} robots (leader {}), {} obstacles, method {}, {} steps of {} s, jitter {}, seed {}",
                 scenario.display(),
                 s.robots.len(),
@@ -304,14 +326,21 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::View(a) => view::view(a),
         Command::Bench(a) => bench::bench(a),
         Command::Params => {
-            println!(
+            say!(
                 "{:<18} {:>10} {:<8} {:<36} meaning",
-                "name", "default", "unit", "equation"
+                "name",
+                "default",
+                "unit",
+                "equation"
             );
             for p in phaseswarm_core::ModelParams::INFO {
-                println!(
+                say!(
                     "{:<18} {:>10} {:<8} {:<36} {}",
-                    p.name, p.default, p.unit, p.equation, p.meaning
+                    p.name,
+                    p.default,
+                    p.unit,
+                    p.equation,
+                    p.meaning
                 );
             }
             Ok(())

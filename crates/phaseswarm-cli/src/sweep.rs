@@ -194,7 +194,7 @@ fn print_summary(plan: &plan::Plan, stats: &[summary::ConfigStats]) {
         if s.errors > 0 {
             line.push_str(&format!(", {} runs could not start", s.errors));
         }
-        println!("{line}");
+        say!("{line}");
     }
 }
 
@@ -231,7 +231,7 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
         crate::outdir::force_clear(&out, "sweep")?;
     }
     let o = exec::execute(&plan, &out, shard, jobs, &label)?;
-    println!(
+    say!(
         "{label}: {} runs ({} now in {:.2} s on {jobs} thread{}, {} already done{})",
         o.shard_runs,
         o.ran,
@@ -245,7 +245,7 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
         }
     );
     if shard.count > 1 {
-        println!(
+        say!(
             "wrote {} (shard {shard}); combine the shards with `phaseswarm merge DIR... --out DIR`",
             out.display()
         );
@@ -253,7 +253,7 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
     }
     let stats = finish_outputs(&plan, &out, args.parquet)?;
     print_summary(&plan, &stats);
-    println!("wrote {}", out.display());
+    say!("wrote {}", out.display());
     Ok(())
 }
 
@@ -262,12 +262,13 @@ pub fn merge(args: MergeArgs) -> Result<()> {
     check_parquet(args.parquet)?;
     let (plan, n) = merge::merge(&args.dirs, &args.out)?;
     let stats = finish_outputs(&plan, &args.out, args.parquet)?;
-    println!(
+    say!(
         "merge {}: {} runs from {n} shard directories",
-        plan.sweep.name, plan.total
+        plan.sweep.name,
+        plan.total
     );
     print_summary(&plan, &stats);
-    println!("wrote {}", args.out.display());
+    say!("wrote {}", args.out.display());
     Ok(())
 }
 

@@ -72,7 +72,7 @@ pub fn tune(args: TuneArgs) -> Result<()> {
     let r = engine::run_tune(&t, &out, budget, &SweepRunner { jobs })?;
     report::write_all(&t, &r, &out)?;
     let secs = t0.elapsed().as_secs_f64();
-    println!(
+    say!(
         "tune {}: {} evaluations per optimizer, {} runs ({} now in {secs:.1} s on {jobs} thread{}, {} already done)",
         t.file.name,
         budget,
@@ -83,7 +83,7 @@ pub fn tune(args: TuneArgs) -> Result<()> {
     );
     for e in &r.held_out {
         let s = e.value.success();
-        println!(
+        say!(
             "  held-out {}: objective {:.4} [{:.4}, {:.4}], success {s}",
             e.label(),
             e.value.value,
@@ -99,7 +99,7 @@ pub fn tune(args: TuneArgs) -> Result<()> {
         .zip(&c.values)
         .map(|(p, v)| format!("{} = {v:.4}", p.name))
         .collect();
-    println!("  chosen ({}): {}", c.label(), chosen.join(", "));
-    println!("wrote {}", out.display());
+    say!("  chosen ({}): {}", c.label(), chosen.join(", "));
+    say!("wrote {}", out.display());
     Ok(())
 }

@@ -511,7 +511,7 @@ pub fn view(args: ViewArgs) -> Result<()> {
     } else {
         write_viewer_with(&args.run_dir, &out, args.max_samples)?
     };
-    println!(
+    say!(
         "wrote {} ({:.2} MB): {} of {} frames, {} of {} robots{}; open it in a web browser",
         r.path.display(),
         r.bytes as f64 / 1e6,

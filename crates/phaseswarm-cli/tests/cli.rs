@@ -1490,3 +1490,22 @@ fn reproduce_with_zero_seeds_writes_no_nan() {
         "REPORT.md shows NaN/inf for zero seeds"
     );
 }
+
+/// A reader that closes the pipe early (`phaseswarm params | head -1`) ends the program quietly:
+/// exit 0, no panic message — as a Unix tool killed by SIGPIPE, not a crash.
+#[test]
+fn closed_stdout_is_not_a_panic() {
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_phaseswarm"))
+        .arg("params")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Close the read end before the program writes its table (dozens of lines).
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "stderr: {err}");
+    assert_eq!(out.status.code(), Some(0), "stderr: {err}");
+}

@@ -485,10 +485,10 @@ pub fn study(
     };
     write_atomic(&out.join("STUDY.md"), report.as_bytes())?;
     for d in &done {
-        println!("{}:", d.name);
+        say!("{}:", d.name);
         super::print_summary(&d.plan, &d.stats);
     }
-    println!("wrote {}", out.join("STUDY.md").display());
+    say!("wrote {}", out.join("STUDY.md").display());
     Ok(())
 }
 
