@@ -51,6 +51,13 @@ pub fn obstacle_barrier(obs: &ObstacleObs, velocity: Vec2, p: &ModelParams) -> f
 /// Eq. (13) for one neighbour, as `a · u_i ≤ b`.
 #[inline]
 pub fn robot_half_plane(nb: &NeighborObs, p: &ModelParams) -> HalfPlane {
+    let (n, budget) = pair_budget(nb, p);
+    HalfPlane::new(n * (2.0 * p.control_period / p.mass), budget)
+}
+
+/// The unit direction `n = x_ij/‖x_ij‖` and the pair's budget `L_f h + γ h` (Eq. 11–12).
+#[inline]
+fn pair_budget(nb: &NeighborObs, p: &ModelParams) -> (Vec2, f64) {
     let (q1, q2) = (nb.rel_position, nb.rel_velocity);
     let tc = p.control_period;
     let rho = q1.norm();
@@ -58,7 +65,7 @@ pub fn robot_half_plane(nb: &NeighborObs, p: &ModelParams) -> HalfPlane {
     let nq2 = n.dot(q2);
     let h = rho + tc * nq2 - p.safety_distance;
     let lf = nq2 + tc * (q2.norm_sq() - nq2 * nq2) / rho - tc * p.damping_rate() * nq2;
-    HalfPlane::new(n * (2.0 * tc / p.mass), lf + p.gamma * h)
+    (n, lf + p.gamma * h)
 }
 
 /// Robot `i`'s part of the pair condition with a share `w ∈ [0, 1]` of the budget instead of
@@ -67,14 +74,8 @@ pub fn robot_half_plane(nb: &NeighborObs, p: &ModelParams) -> HalfPlane {
 /// `L_f h + L_g h (u_j − u_i) + γ h ≥ 0`. With `w = ½` it is Eq. (13) divided by 2.
 #[inline]
 pub fn robot_half_plane_split(nb: &NeighborObs, p: &ModelParams, share: f64) -> HalfPlane {
-    let (q1, q2) = (nb.rel_position, nb.rel_velocity);
-    let tc = p.control_period;
-    let rho = q1.norm();
-    let n = q1 / rho;
-    let nq2 = n.dot(q2);
-    let h = rho + tc * nq2 - p.safety_distance;
-    let lf = nq2 + tc * (q2.norm_sq() - nq2 * nq2) / rho - tc * p.damping_rate() * nq2;
-    HalfPlane::new(n * (tc / p.mass), share * (lf + p.gamma * h))
+    let (n, budget) = pair_budget(nb, p);
+    HalfPlane::new(n * (p.control_period / p.mass), share * budget)
 }
 
 /// The obstacle CBF for one observed obstacle, as `a · u_i ≤ b`; `velocity` is `ẋ_i`.

@@ -607,8 +607,12 @@ pub fn write_sorted<'a>(
 
 /// The default output directory of a sweep named `name`.
 pub fn default_out(name: &str) -> PathBuf {
-    let safe: String = name
-        .chars()
+    PathBuf::from("out").join("sweeps").join(safe_name(name))
+}
+
+/// `name` as a file name: every character but letters, digits and `-_.` becomes `_`.
+pub fn safe_name(name: &str) -> String {
+    name.chars()
         .map(|c| {
             if c.is_alphanumeric() || "-_.".contains(c) {
                 c
@@ -616,8 +620,7 @@ pub fn default_out(name: &str) -> PathBuf {
                 '_'
             }
         })
-        .collect();
-    PathBuf::from("out").join("sweeps").join(safe)
+        .collect()
 }
 
 #[cfg(test)]

@@ -463,15 +463,7 @@ pub fn run_tune(tune: &Tune, out: &Path, budget: u64, runner: &dyn Runner) -> Re
 
 /// The default output directory of a tune named `name`.
 pub fn default_out(name: &str) -> PathBuf {
-    let safe: String = name
-        .chars()
-        .map(|c| {
-            if c.is_alphanumeric() || "-_.".contains(c) {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    PathBuf::from("out").join("tune").join(safe)
+    PathBuf::from("out")
+        .join("tune")
+        .join(crate::sweep::exec::safe_name(name))
 }

@@ -50,17 +50,9 @@ fn methods(done: &[Done]) -> Vec<String> {
     out
 }
 
+/// A rate with its interval, as in `study paper`'s tables.
 fn short(p: &Proportion) -> String {
-    if p.n == 0 {
-        "—".into()
-    } else {
-        format!(
-            "{:.0}% [{:.0}, {:.0}]",
-            100.0 * p.rate(),
-            100.0 * p.lo,
-            100.0 * p.hi
-        )
-    }
+    super::pct(p)
 }
 
 fn mode_cell(p: &Proportion) -> String {
