@@ -29,11 +29,11 @@
 //! [`ObstacleCbf::FixedPoint`] is the cruder reading that treats the nearest point as a fixed
 //! point: the same rows with `1/ρ = 1/d` everywhere (Eq. 11 against a motionless point).
 
+use crate::config::ObstacleCbf;
 use crate::geometry::Vec2;
+use crate::observation::{NeighborObs, ObstacleObs};
 use crate::params::ModelParams;
 use crate::qp::HalfPlane;
-use crate::scenario::ObstacleCbf;
-use crate::sense::{NeighborObs, ObstacleObs};
 
 /// Eq. (11): `h(q) = ‖q₁‖ + Tc q₂·q₁/‖q₁‖ − r_s`.
 #[inline]
@@ -109,7 +109,7 @@ pub fn obstacle_half_plane(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::record::Role;
+    use crate::config::Role;
 
     /// The half-plane is exactly `ḣ + γh ≥ 0` with ḣ from finite differences of h along the
     /// relative dynamics (u_j = 0, so the reciprocal split puts the whole pair term on u_i

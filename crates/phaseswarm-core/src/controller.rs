@@ -5,16 +5,16 @@
 //! advance its phase by `Tc · phase_rate`.
 
 use crate::cbf;
+use crate::config::{Method, ObstacleCbf, Role};
 use crate::forces;
 use crate::geometry::Vec2;
+use crate::observation::Observation;
 use crate::oscillator;
 use crate::params::ModelParams;
 use crate::path::PathFollower;
 use crate::qp::{self, HalfPlane};
-use crate::record::{QpTag, Role};
+use crate::record::QpTag;
 use crate::robust::{self, Memory};
-use crate::scenario::{Method, ObstacleCbf};
-use crate::sense::Observation;
 
 /// What a robot knows about itself.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -8,9 +8,9 @@
 //! **Forward Euler** (option): `x' = x + Tc v`, `v' = v + Tc (u − η v)/m` (stable while
 //! `η Tc / m < 2`; 0.4 with Table 1).
 
+use crate::config::Integrator;
 use crate::geometry::Vec2;
 use crate::params::ModelParams;
-use crate::scenario::Integrator;
 
 /// Precomputed coefficients of one control period.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -2,8 +2,8 @@
 //! observation only.
 
 use crate::geometry::Vec2;
+use crate::observation::{NeighborObs, ObstacleObs};
 use crate::params::ModelParams;
-use crate::sense::{NeighborObs, ObstacleObs};
 
 /// Eq. (3): repulsion from the nearest point of the nearest observed obstacle,
 /// `f^O = −k_O (d_o² − ‖x_io‖²)/d_o² · x_io/‖x_io‖` when `‖x_io‖ < d_o`, else 0.
@@ -61,7 +61,7 @@ pub fn phase_gradient_force(own_phase: f64, neighbors: &[NeighborObs], p: &Model
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::record::Role;
+    use crate::config::Role;
 
     fn nb(x: f64, y: f64, phase: f64) -> NeighborObs {
         NeighborObs {

@@ -24,6 +24,7 @@
 //! 3. **measure** ([`metrics`]) — swarm measures of the state the robots decided on;
 //! 4. **apply** ([`dynamics`]) — integrate every robot from the same snapshot.
 
+pub mod config;
 pub mod geometry;
 pub mod obstacles;
 pub mod params;
@@ -33,10 +34,11 @@ pub use geometry::Vec2;
 pub mod record;
 pub mod scenario;
 
+pub use config::{Integrator, Method, ObstacleCbf, Role};
 pub use obstacles::Obstacle;
 pub use params::ModelParams;
-pub use record::{Frame, QpTag, RobotSample, Role, SeriesRow};
-pub use scenario::{Integrator, Method, ObstacleCbf, Scenario};
+pub use record::{Frame, QpTag, RobotSample, SeriesRow};
+pub use scenario::Scenario;
 pub mod cbf;
 pub mod controller;
 pub mod diagnosis;
@@ -44,6 +46,7 @@ pub mod dynamics;
 pub mod forces;
 pub mod metrics;
 pub mod neighbors;
+pub mod observation;
 pub mod oscillator;
 pub mod path;
 pub mod robust;
@@ -52,4 +55,4 @@ pub mod sim;
 
 pub use controller::{Controller, Decision, OwnState};
 pub use metrics::RunMetrics;
-pub use sim::{Observer, Recorder, Simulation, StageTimes};
+pub use sim::{Observer, Recorder, Simulation, StageTimes, StepOutcome};

@@ -1,10 +1,10 @@
 //! The coupled oscillators: Eq. (8) phase dynamics, Eq. (10) natural frequencies, Eq. (16) the
 //! asymmetric phase shift followers observe on the leader.
 
+use crate::config::Role;
 use crate::geometry::Vec2;
+use crate::observation::NeighborObs;
 use crate::params::ModelParams;
-use crate::record::Role;
-use crate::sense::NeighborObs;
 
 /// Eq. (10): `Ω_i = Ω_0 + Ω_L` for the leader, `Ω_0` for followers.
 #[inline]

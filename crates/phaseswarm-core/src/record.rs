@@ -1,6 +1,7 @@
 //! What a run records: per-output-step samples of every robot ([`Frame`]) and of the swarm
 //! ([`SeriesRow`]). Plain data, so figures and writers can be built from a recording alone.
 
+pub use crate::config::Role;
 use crate::geometry::Vec2;
 use crate::qp::QpStatus;
 use serde::{Deserialize, Serialize};
@@ -33,26 +34,6 @@ impl From<QpStatus> for QpTag {
         match s {
             QpStatus::Solved => QpTag::Solved,
             QpStatus::Relaxed => QpTag::Relaxed,
-        }
-    }
-}
-
-/// A robot's role.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Role {
-    /// Knows the path; runs `u_trace`; natural frequency Ω_0 + Ω_L.
-    Leader,
-    /// Follows the phase gradient; natural frequency Ω_0.
-    Follower,
-}
-
-impl Role {
-    /// The name written to `trajectories.csv`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Role::Leader => "leader",
-            Role::Follower => "follower",
         }
     }
 }

@@ -31,10 +31,10 @@
 //! numbers from the leader to the robots within r_v, once per control period, and nothing is
 //! relayed further. The deadlock detector's state ([`Memory`]) is each robot's own.
 
+use crate::config::Role;
 use crate::geometry::Vec2;
+use crate::observation::{NeighborObs, Observation};
 use crate::params::ModelParams;
-use crate::record::Role;
-use crate::sense::{NeighborObs, Observation};
 
 /// What a robot remembers between control periods (robust methods only; zero otherwise).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

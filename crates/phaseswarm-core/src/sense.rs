@@ -10,108 +10,12 @@
 //! Neighbours are stored in a canonical order (by relative position) so that a decision does not
 //! depend on robot numbering: permuting robots leaves every decision bit-identical.
 
+use crate::config::Role;
 use crate::geometry::Vec2;
 use crate::neighbors::{NeighborGrid, ObstacleIndex};
-use crate::obstacles::{Obstacle, SurfacePoint};
+pub use crate::observation::{NeighborObs, Observation, ObstacleObs};
+use crate::obstacles::Obstacle;
 use crate::oscillator;
-use crate::record::Role;
-
-/// One neighbour as robot `i` sees it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct NeighborObs {
-    /// `x_ij = x_j − x_i` (m).
-    pub rel_position: Vec2,
-    /// `ẋ_ij = ẋ_j − ẋ_i` (m/s).
-    pub rel_velocity: Vec2,
-    /// `ⁱφ_j`: the phase `i` observes for `j` (Eq. 16 shift included when it applies).
-    pub phase: f64,
-    /// `j`'s role.
-    pub role: Role,
-}
-
-/// One obstacle as robot `i` sees it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ObstacleObs {
-    /// Nearest surface point relative to the robot, `x_io` of Eq. (3) (m).
-    pub rel_point: Vec2,
-    /// Centre-to-surface distance `d` (m; negative inside a closed shape).
-    pub distance: f64,
-    /// `∇d`: unit normal from the surface to the robot.
-    pub normal: Vec2,
-    /// `1/ρ`: curvature of the distance function (0 on a flat face).
-    pub inv_rho: f64,
-}
-
-impl ObstacleObs {
-    /// From a surface query made at robot position `x`.
-    pub fn from_surface(s: SurfacePoint, x: Vec2) -> Self {
-        ObstacleObs {
-            rel_point: s.point - x,
-            distance: s.distance,
-            normal: s.normal,
-            inv_rho: s.inv_rho,
-        }
-    }
-}
-
-/// Everything robot `i` perceives at one step.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Observation {
-    /// Robots within r_v, in canonical order.
-    pub neighbors: Vec<NeighborObs>,
-    /// Obstacles within r_v, in the world's obstacle order.
-    pub obstacles: Vec<ObstacleObs>,
-    /// The leader's direction of movement (unit) when the leader is within r_v — the direction
-    /// Eq. (16) already assumes followers perceive; read by the robust methods only
-    /// (`crate::robust`), modelled there as one message from the leader to robots within r_v.
-    pub leader_heading: Option<Vec2>,
-}
-
-impl Observation {
-    /// Remove everything, keeping the buffers.
-    pub fn clear(&mut self) {
-        self.neighbors.clear();
-        self.obstacles.clear();
-        self.leader_heading = None;
-    }
-
-    /// Put the neighbours in the canonical order: by relative position (x, then y), then by
-    /// relative velocity. An insertion sort: the lists are short (≲ 20).
-    pub fn canonicalize(&mut self) {
-        let v = &mut self.neighbors;
-        for k in 1..v.len() {
-            if !canonical_less(&v[k], &v[k - 1]) {
-                continue;
-            }
-            let item = v[k];
-            let mut j = k;
-            while j > 0 && canonical_less(&item, &v[j - 1]) {
-                v[j] = v[j - 1];
-                j -= 1;
-            }
-            v[j] = item;
-        }
-    }
-}
-
-/// The canonical order of neighbours (see [`Observation::canonicalize`]): lexicographic on
-/// (x_ij.x, x_ij.y, ẋ_ij.x, ẋ_ij.y) with plain float comparisons (the values are finite in a
-/// valid run; two robots never share a relative position).
-#[inline]
-fn canonical_less(a: &NeighborObs, b: &NeighborObs) -> bool {
-    let (pa, pb) = (a.rel_position, b.rel_position);
-    if pa.x != pb.x {
-        return pa.x < pb.x;
-    }
-    if pa.y != pb.y {
-        return pa.y < pb.y;
-    }
-    let (va, vb) = (a.rel_velocity, b.rel_velocity);
-    if va.x != vb.x {
-        return va.x < vb.x;
-    }
-    va.y < vb.y
-}
 
 /// A read-only snapshot of the swarm that sensing reads from.
 #[derive(Debug, Clone, Copy)]

@@ -66,3 +66,41 @@ fn a_hold_longer_than_the_rest_of_the_run_is_not_an_arrival() {
     assert_eq!(d.hold_check_time, m.success_time);
     assert!(d.facts.arrived_and_stayed);
 }
+
+/// Stepping by hand with [`Simulation::step`] gives exactly what [`Simulation::run`] gives:
+/// every metric, the diagnosis and every recorded row and frame.
+#[test]
+fn stepping_by_hand_matches_run() {
+    use phaseswarm_core::{Recorder, StepOutcome};
+    for method in [Method::CbfCos, Method::Cbf] {
+        let mut s = narrow_passage();
+        s.method = method;
+        let mut by_run = Simulation::new(&s).unwrap();
+        let mut rec_run = Recorder::new(true);
+        let m_run = by_run.run(&mut rec_run);
+
+        let mut by_hand = Simulation::new(&s).unwrap();
+        let mut rec_hand = Recorder::new(true);
+        let mut steps = 0;
+        while by_hand.step(&mut rec_hand) == StepOutcome::Running {
+            steps += 1;
+            assert!(by_hand.diagnosis().is_none(), "no diagnosis while running");
+            assert_eq!(by_hand.metrics().steps, by_hand.step_index());
+        }
+        assert_eq!(steps, s.steps(), "{method}");
+        // Once finished, further steps change nothing.
+        assert_eq!(by_hand.step(&mut rec_hand), StepOutcome::Finished);
+
+        assert_eq!(by_hand.metrics(), &m_run, "{method}");
+        assert_eq!(by_hand.metrics(), by_run.metrics(), "{method}");
+        assert_eq!(by_hand.diagnosis(), by_run.diagnosis(), "{method}");
+        assert!(by_hand.diagnosis().is_some());
+        assert_eq!(rec_hand.series, rec_run.series, "{method}");
+        assert_eq!(rec_hand.frames, rec_run.frames, "{method}");
+        assert_eq!(by_hand.positions(), by_run.positions(), "{method}");
+    }
+    // The two methods end differently, so the comparison covers both diagnoses.
+    let (_, cos) = run(Method::CbfCos, None);
+    let (_, cbf) = run(Method::Cbf, None);
+    assert_ne!(cos.mode, cbf.mode);
+}
