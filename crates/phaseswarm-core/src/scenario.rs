@@ -204,6 +204,7 @@ impl Scenario {
                 "must be at least 1 step",
             ));
         }
+        self.validate_obstacles()?;
         for (k, x) in self.robots.iter().enumerate() {
             if !x.is_finite() {
                 return Err(ValidationError::new(
@@ -223,27 +224,67 @@ impl Scenario {
                 ),
             ));
         }
-        for (i, xi) in self.robots.iter().enumerate() {
-            for (k, o) in self.obstacles.iter().enumerate() {
-                let d = o.nearest(*xi).distance;
-                if d < p.obstacle_safety_distance {
-                    let what = if d < 0.0 {
-                        "inside".to_string()
-                    } else {
-                        format!("{d:.4} m from")
-                    };
-                    return Err(ValidationError::new(
-                        format!("robots.positions[{i}]"),
-                        format!(
-                            "is {what} obstacle {k} ({}), closer than r_so = {}",
-                            o.kind(),
-                            p.obstacle_safety_distance
-                        ),
-                    ));
-                }
-            }
+        if let Some(o) = self.robot_obstacle_overlap() {
+            let what = if o.distance < 0.0 {
+                "inside".to_string()
+            } else {
+                format!("{:.4} m from", o.distance)
+            };
+            return Err(ValidationError::new(
+                format!("robots.positions[{}]", o.robot),
+                format!(
+                    "is {what} obstacle {} ({}), closer than r_so = {}",
+                    o.obstacle,
+                    self.obstacles[o.obstacle].kind(),
+                    p.obstacle_safety_distance
+                ),
+            ));
         }
         Ok(())
+    }
+
+    /// Check every obstacle's shape ([`Obstacle::validated`]): finite coordinates, a rectangle
+    /// with min < max, a circle with radius > 0, a segment with distinct ends, a convex polygon
+    /// with at least three distinct vertices stored counter-clockwise (as `validated` leaves
+    /// it). The error names the obstacle by its index in `obstacles`.
+    pub fn validate_obstacles(&self) -> Result<(), ValidationError> {
+        for (k, o) in self.obstacles.iter().enumerate() {
+            let problem = match o.clone().validated() {
+                Err(e) => e.to_string(),
+                Ok(normalized) if normalized != *o => {
+                    "polygon vertices must be counter-clockwise (Obstacle::validated orders them)"
+                        .to_string()
+                }
+                Ok(_) => continue,
+            };
+            return Err(ValidationError::new(
+                format!("obstacles[{k}]"),
+                format!("obstacle {k} ({}): {problem}", o.kind()),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The first robot (by index) closer than r_so to an obstacle surface (or inside it), and
+    /// the first such obstacle: the one robot-versus-obstacle check of a start layout.
+    /// Obstacles must be valid ([`Scenario::validate_obstacles`]); robots that are not finite
+    /// are skipped.
+    pub fn robot_obstacle_overlap(&self) -> Option<ObstacleOverlap> {
+        let r_so = self.params.obstacle_safety_distance;
+        self.robots
+            .iter()
+            .enumerate()
+            .filter(|(_, x)| x.is_finite())
+            .find_map(|(robot, x)| {
+                self.obstacles.iter().enumerate().find_map(|(obstacle, o)| {
+                    let distance = o.nearest(*x).distance;
+                    (distance < r_so).then_some(ObstacleOverlap {
+                        robot,
+                        obstacle,
+                        distance,
+                    })
+                })
+            })
     }
 
     /// Replace the start positions by a seeded jitter of them: each coordinate moves by a
@@ -260,6 +301,7 @@ impl Scenario {
                 format!("must be a finite number >= 0, got {amplitude}"),
             ));
         }
+        self.validate_obstacles()?;
         let mut out = self.clone();
         out.seed = seed;
         if amplitude == 0.0 {
@@ -318,6 +360,17 @@ impl Scenario {
             ),
         ))
     }
+}
+
+/// A robot that starts too close to an obstacle ([`Scenario::robot_obstacle_overlap`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObstacleOverlap {
+    /// The robot's index in `robots`.
+    pub robot: usize,
+    /// The obstacle's index in `obstacles`.
+    pub obstacle: usize,
+    /// Its centre-to-surface distance (m; negative inside), below r_so.
+    pub distance: f64,
 }
 
 /// A uniform draw in `[−a, a]` from 53 random bits.
