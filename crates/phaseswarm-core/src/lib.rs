@@ -33,6 +33,7 @@ pub mod qp;
 pub use geometry::Vec2;
 pub mod record;
 pub mod scenario;
+pub mod scenes;
 
 pub use config::{Integrator, Method, ObstacleCbf, Role};
 pub use obstacles::Obstacle;

@@ -1,13 +1,18 @@
 //! A fully resolved scenario: everything a run needs, already validated and explicit.
 //!
 //! Scenario *files* (TOML) are the business of the `phaseswarm-scenario` crate; this module holds
-//! the in-memory form, its validation (errors name the key path, e.g. `robots.positions[3]`), the
-//! seeded jitter of start positions and the lattice generators.
+//! the in-memory form, its validation (errors name the key path, e.g. `robots.positions[3]`;
+//! every obstacle is checked, so no distance query meets a broken shape) and the seeded jitter
+//! of start positions. The built-in scenes are in [`crate::scenes`] (re-exported here).
 
 pub use crate::config::{Integrator, Method, ObstacleCbf};
 use crate::geometry::Vec2;
 use crate::obstacles::Obstacle;
 use crate::params::ModelParams;
+pub use crate::scenes::{
+    LatticeKind, NARROW_PASSAGE_ROBOTS, lattice, narrow_passage, narrow_passage_with_gap,
+    scaled_passage,
+};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
@@ -379,238 +384,9 @@ pub(crate) fn uniform(rng: &mut ChaCha8Rng, a: f64) -> f64 {
     a * (2.0 * unit - 1.0)
 }
 
-/// Lattice shapes for generated swarms.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum LatticeKind {
-    /// Square grid.
-    Square,
-    /// Hexagonal (triangular) packing: rows `spacing·√3/2` apart, every other row shifted by
-    /// half a spacing.
-    Hexagonal,
-}
-
-/// `count` points of a lattice with `columns` points per row, rows stacked in +y, the first
-/// point at `origin`.
-pub fn lattice(
-    kind: LatticeKind,
-    origin: Vec2,
-    count: usize,
-    columns: usize,
-    spacing: f64,
-) -> Vec<Vec2> {
-    let columns = columns.max(1);
-    (0..count)
-        .map(|k| {
-            let (row, col) = (k / columns, k % columns);
-            match kind {
-                LatticeKind::Square => origin + Vec2::new(col as f64, row as f64) * spacing,
-                LatticeKind::Hexagonal => {
-                    let shift = if row % 2 == 1 { 0.5 } else { 0.0 };
-                    origin
-                        + Vec2::new(
-                            (col as f64 + shift) * spacing,
-                            row as f64 * spacing * 3f64.sqrt() / 2.0,
-                        )
-                }
-            }
-        })
-        .collect()
-}
-
-/// The paper's Fig. 5 scene in our reading (Section 3 of the foundation issue): field
-/// `[0,16]²` closed by boundary walls (segments), one wall `x ∈ [7.5, 8.5]` with a 2.5 m gap at
-/// `y ∈ [6.75, 9.25]`, 20 robots in a hexagonal block with the leader (index 0) at (5, 8), path
-/// (5,8) → (6.5,8) → (9.5,8) → (12,8) at 0.10 m/s, target (12, 8) with radius 2 m, 200 s,
-/// method `cbf-cos`. The shipped `scenarios/narrow-passage.toml` describes the same scene.
-pub fn narrow_passage() -> Scenario {
-    narrow_passage_with_gap(2.5)
-}
-
-/// [`narrow_passage`] with another gap width (m), centred on y = 8.
-pub fn narrow_passage_with_gap(gap: f64) -> Scenario {
-    let v = Vec2::new;
-    let (lo, hi) = (v(0.0, 0.0), v(16.0, 16.0));
-    let (g0, g1) = (8.0 - gap / 2.0, 8.0 + gap / 2.0);
-    let obstacles = vec![
-        Obstacle::Segment {
-            a: v(0.0, 0.0),
-            b: v(16.0, 0.0),
-        },
-        Obstacle::Segment {
-            a: v(16.0, 0.0),
-            b: v(16.0, 16.0),
-        },
-        Obstacle::Segment {
-            a: v(16.0, 16.0),
-            b: v(0.0, 16.0),
-        },
-        Obstacle::Segment {
-            a: v(0.0, 16.0),
-            b: v(0.0, 0.0),
-        },
-        Obstacle::Rect {
-            min: v(7.5, 0.0),
-            max: v(8.5, g0),
-        },
-        Obstacle::Rect {
-            min: v(7.5, g1),
-            max: v(8.5, 16.0),
-        },
-    ];
-    let robots = NARROW_PASSAGE_ROBOTS
-        .iter()
-        .map(|&[x, y]| v(x, y))
-        .collect();
-    Scenario {
-        name: "narrow-passage".into(),
-        params: ModelParams::default(),
-        method: Method::CbfCos,
-        integrator: Integrator::Zoh,
-        obstacle_cbf: ObstacleCbf::Surface,
-        field: (lo, hi),
-        obstacles,
-        robots,
-        leader: 0,
-        waypoints: vec![v(5.0, 8.0), v(6.5, 8.0), v(9.5, 8.0), v(12.0, 8.0)],
-        cruise_speed: 0.10,
-        target: v(12.0, 8.0),
-        target_radius: 2.0,
-        duration: 200.0,
-        seed: 0,
-        output_every: 10,
-    }
-}
-
-/// A narrow passage scaled to `n` robots, for large-swarm runs and benchmarks.
-///
-/// `n` robots on a square lattice at spacing r_c (so a robot sees about 8 neighbours within
-/// r_v = 1.5 m), `columns = ⌈√n⌉` wide; the leader (index 0) is the middle robot of the front
-/// column; a wall 1 m thick stands 2 m ahead of the front with a gap of `2.5·√(n/20)` m (the
-/// paper's 2.5 m at n = 20) centred on the leader; the path runs straight through the gap to a
-/// target as far beyond the wall as the swarm is deep; target radius `2·√(n/20)` m (at least
-/// 2 m); the field is closed by boundary walls. Default duration 200 s.
-pub fn scaled_passage(n: usize) -> Scenario {
-    let n = n.max(1);
-    let v = Vec2::new;
-    let p = ModelParams::default();
-    let spacing = p.standard_distance;
-    let side = (n as f64).sqrt().ceil() as usize;
-    let rows = n.div_ceil(side);
-    let depth = (side - 1) as f64 * spacing;
-    let height = (rows - 1) as f64 * spacing;
-    // Lattice: columns along x (depth), rows along y; robot k at column k / rows, row k % rows,
-    // so the last column (the front) holds the last robots.
-    let origin = v(2.0, 2.0);
-    let mut robots: Vec<Vec2> = (0..n)
-        .map(|k| origin + v((k / rows) as f64 * spacing, (k % rows) as f64 * spacing))
-        .collect();
-    let front_x = robots.iter().map(|r| r.x).fold(f64::NEG_INFINITY, f64::max);
-    let mid_y = origin.y + height / 2.0;
-    // The leader: the front robot nearest the middle row, moved to index 0.
-    let leader = (0..n)
-        .filter(|&k| robots[k].x == front_x)
-        .min_by(|&a, &b| {
-            (robots[a].y - mid_y)
-                .abs()
-                .total_cmp(&(robots[b].y - mid_y).abs())
-                .then(a.cmp(&b))
-        })
-        .expect("at least one robot");
-    robots.swap(0, leader);
-    let x_l = robots[0];
-    let scale = (n as f64 / 20.0).sqrt().max(1.0);
-    let gap = 2.5 * scale;
-    let wall_x = front_x + 2.0;
-    let target = v(wall_x + 1.0 + depth.max(4.0), x_l.y);
-    let field_lo = v(0.0, 0.0);
-    let field_hi = v(target.x + 2.0 * scale + 2.0, origin.y + height + 2.0);
-    let (g0, g1) = (x_l.y - gap / 2.0, x_l.y + gap / 2.0);
-    let mut obstacles = vec![
-        Obstacle::Segment {
-            a: v(field_lo.x, field_lo.y),
-            b: v(field_hi.x, field_lo.y),
-        },
-        Obstacle::Segment {
-            a: v(field_hi.x, field_lo.y),
-            b: v(field_hi.x, field_hi.y),
-        },
-        Obstacle::Segment {
-            a: v(field_hi.x, field_hi.y),
-            b: v(field_lo.x, field_hi.y),
-        },
-        Obstacle::Segment {
-            a: v(field_lo.x, field_hi.y),
-            b: v(field_lo.x, field_lo.y),
-        },
-    ];
-    if g0 > field_lo.y {
-        obstacles.push(Obstacle::Rect {
-            min: v(wall_x, field_lo.y),
-            max: v(wall_x + 1.0, g0),
-        });
-    }
-    if g1 < field_hi.y {
-        obstacles.push(Obstacle::Rect {
-            min: v(wall_x, g1),
-            max: v(wall_x + 1.0, field_hi.y),
-        });
-    }
-    Scenario {
-        name: format!("scaled-passage-{n}"),
-        params: p,
-        method: Method::CbfCos,
-        integrator: Integrator::Zoh,
-        obstacle_cbf: ObstacleCbf::Surface,
-        field: (field_lo, field_hi),
-        obstacles,
-        robots,
-        leader: 0,
-        waypoints: vec![x_l, v(wall_x + 0.5, x_l.y), target],
-        cruise_speed: 0.10,
-        target,
-        target_radius: 2.0 * scale,
-        duration: 200.0,
-        seed: 0,
-        output_every: 10,
-    }
-}
-
-/// Start positions of the narrow passage, leader first.
-pub const NARROW_PASSAGE_ROBOTS: [[f64; 2]; 20] = [
-    [5.0, 8.0],
-    [4.0, 8.0],
-    [4.0, 7.0],
-    [3.133975, 7.5],
-    [3.133975, 8.5],
-    [4.0, 9.0],
-    [3.133975, 6.5],
-    [2.267949, 8.0],
-    [3.133975, 9.5],
-    [4.0, 6.0],
-    [2.267949, 7.0],
-    [2.267949, 9.0],
-    [4.0, 10.0],
-    [2.267949, 6.0],
-    [1.401924, 7.5],
-    [1.401924, 8.5],
-    [2.267949, 10.0],
-    [1.401924, 6.5],
-    [1.401924, 9.5],
-    [0.535898, 8.0],
-];
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn narrow_passage_is_valid() {
-        let s = narrow_passage();
-        s.validate().unwrap();
-        assert_eq!(s.steps(), 10_000);
-        assert_eq!(s.robots.len(), 20);
-    }
 
     #[test]
     fn jitter_is_seeded_bounded_and_safe() {
@@ -645,28 +421,5 @@ mod tests {
         s.robots[5] = Vec2::new(8.0, 3.0);
         let e = s.validate().unwrap_err();
         assert!(e.reason.contains("inside obstacle 4"), "{e}");
-    }
-
-    #[test]
-    fn scaled_passage_is_valid_at_every_size() {
-        for n in [1, 2, 20, 37, 1000, 10_000] {
-            let s = scaled_passage(n);
-            s.validate().unwrap_or_else(|e| panic!("n = {n}: {e}"));
-            assert_eq!(s.robots.len(), n);
-            let x_l = s.robots[0];
-            assert!(
-                s.robots.iter().all(|r| r.x <= x_l.x),
-                "n = {n}: the leader is at the front"
-            );
-        }
-    }
-
-    #[test]
-    fn lattices() {
-        let sq = lattice(LatticeKind::Square, Vec2::ZERO, 5, 2, 1.0);
-        assert_eq!(sq[4], Vec2::new(0.0, 2.0));
-        let hx = lattice(LatticeKind::Hexagonal, Vec2::ZERO, 4, 2, 1.0);
-        assert!((hx[2].x - 0.5).abs() < 1e-15 && (hx[2].y - 3f64.sqrt() / 2.0).abs() < 1e-15);
-        assert!((hx[0].distance(hx[2]) - 1.0).abs() < 1e-12);
     }
 }

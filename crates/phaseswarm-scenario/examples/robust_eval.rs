@@ -10,107 +10,20 @@
 //! model parameter. Two worker threads. Prints one line: successes / runs with the 95 % Wilson
 //! interval, the failure counts, the median time to target, min distances, relaxations.
 //!
-//! Success ("arrived and stayed"): the swarm centre enters the target radius, is inside it again
-//! 30 s later (checked at the first recorded row at or after that time), and the robots are then
-//! one connected component when robots within r_v are linked.
+//! Success ("arrived and stayed") and the failure counts are core's diagnosis
+//! (`phaseswarm_core::diagnosis`: in the target again `hold` s after arriving, and one connected
+//! component then); the scene of `robots=N` is core's `scenes::narrow_passage_robots`, the one
+//! a sweep's `robots` axis builds.
 
-use phaseswarm_core::scenario::{NARROW_PASSAGE_ROBOTS, narrow_passage_with_gap};
-use phaseswarm_core::{Frame, Method, Observer, Scenario, SeriesRow, Simulation, Vec2};
+use phaseswarm_core::diagnosis::Diagnosis;
+use phaseswarm_core::scenario::narrow_passage_with_gap;
+use phaseswarm_core::scenes::narrow_passage_robots;
+use phaseswarm_core::{Method, Scenario, Simulation, Vec2};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-const HOLD: f64 = 30.0;
-
-/// The lattice growth of the CLI's `narrow_passage_robots` (sweep/scene.rs), copied.
-fn narrow_passage_robots(n: usize) -> Vec<Vec2> {
-    let origin = Vec2::new(4.0, 8.0);
-    let shipped: Vec<Vec2> = NARROW_PASSAGE_ROBOTS
-        .iter()
-        .map(|&[x, y]| Vec2::new(x, y))
-        .collect();
-    let round6 = |v: f64| (v * 1e6).round() / 1e6;
-    let mut pts = Vec::new();
-    for k in 0.. {
-        let x = 4.0 - k as f64 * 3f64.sqrt() / 2.0;
-        if x < 0.5 {
-            break;
-        }
-        let offset = if k % 2 == 1 { 0.5 } else { 0.0 };
-        for j in 0..=16 {
-            let y = j as f64 + offset;
-            if !(0.5..=15.5).contains(&y) {
-                continue;
-            }
-            let p = Vec2::new(round6(x), y);
-            if shipped.iter().all(|s| s.distance(p) > 1e-3) {
-                pts.push(p);
-            }
-        }
-    }
-    let key = |p: Vec2| {
-        let d = p - origin;
-        let dist = (d.norm() * 1e6).round() as i64;
-        let angle = d.y.atan2(d.x).to_degrees();
-        (dist, (270.0 - angle).rem_euclid(360.0))
-    };
-    pts.sort_by(|a, b| {
-        let (ka, kb) = (key(*a), key(*b));
-        ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
-    });
-    let mut all = shipped;
-    all.extend(pts);
-    all.truncate(n);
-    all
-}
-
-struct Watch {
-    radius: f64,
-    r_v: f64,
-    enter: Option<f64>,
-    verdict: Option<bool>,
-    /// The swarm split (checked at the end when no verdict).
-    last_connected: bool,
-}
-
-fn connected(ps: &[Vec2], r_v: f64) -> bool {
-    let n = ps.len();
-    let mut seen = vec![false; n];
-    let mut stack = vec![0usize];
-    seen[0] = true;
-    let mut count = 1;
-    while let Some(i) = stack.pop() {
-        for (j, pj) in ps.iter().enumerate() {
-            if !seen[j] && ps[i].distance(*pj) <= r_v {
-                seen[j] = true;
-                count += 1;
-                stack.push(j);
-            }
-        }
-    }
-    count == n
-}
-
-impl Observer for Watch {
-    fn record(&mut self, row: &SeriesRow, frame: Option<&Frame>) {
-        if self.verdict.is_some() {
-            return;
-        }
-        if self.enter.is_none() && row.center_distance <= self.radius {
-            self.enter = Some(row.t);
-        }
-        let f = frame.expect("frames");
-        let ps: Vec<Vec2> = f.robots.iter().map(|r| r.position).collect();
-        let due = self.enter.is_some_and(|t0| row.t >= t0 + HOLD - 1e-9);
-        if due {
-            let ok = row.center_distance <= self.radius && connected(&ps, self.r_v);
-            self.verdict = Some(ok);
-        }
-        self.last_connected = connected(&ps, self.r_v);
-    }
-}
-
 /// An ASCII map of the final state (debugging): `L` leader, `o` follower, `#` obstacle.
-fn dump(sim: &Simulation, w: &Watch) {
+fn dump(sim: &Simulation, d: &Diagnosis) {
     let s = sim.scenario();
     let (lo, hi) = s.field;
     let res = 0.5;
@@ -149,10 +62,11 @@ fn dump(sim: &Simulation, w: &Watch) {
         eprintln!("|{}|", row.iter().collect::<String>());
     }
     eprintln!(
-        "t = {:.1}, entered {:?}, verdict {:?}, memories holding: {}",
+        "t = {:.1}, entered {:?}, arrived and stayed {}, {}, memories holding: {}",
         sim.time(),
-        w.enter,
-        w.verdict,
+        sim.metrics().success_time,
+        d.facts.arrived_and_stayed,
+        d.mode,
         sim.memories().iter().filter(|m| m.hold > 0.0).count()
     );
 }
@@ -179,7 +93,7 @@ fn main() {
         (narrow_passage_with_gap(g.parse().unwrap()), 0.1)
     } else if let Some(n) = args[0].strip_prefix("robots=") {
         let mut s = narrow_passage_with_gap(2.5);
-        s.robots = narrow_passage_robots(n.parse().unwrap());
+        s.robots = narrow_passage_robots(n.parse().unwrap()).unwrap_or_else(|e| panic!("{e}"));
         (s, 0.1)
     } else if let Some(v) = args[0].strip_prefix("speed=") {
         let mut s = narrow_passage_with_gap(2.5);
@@ -229,26 +143,20 @@ fn main() {
                     let seed = from + k;
                     let s: Scenario = base.jittered(jitter, seed).expect("jitter");
                     let mut sim = Simulation::new(&s).expect("valid");
-                    let mut w = Watch {
-                        radius: s.target_radius,
-                        r_v: s.params.visible_range,
-                        enter: None,
-                        verdict: None,
-                        last_connected: true,
-                    };
-                    let m = sim.run(&mut w);
+                    let m = sim.run(&mut ());
+                    let d = *sim.diagnosis().expect("a finished run has a diagnosis");
                     if std::env::var("DUMP")
                         .ok()
                         .and_then(|v| v.parse::<u64>().ok())
                         == Some(seed)
                     {
-                        dump(&sim, &w);
+                        dump(&sim, &d);
                     }
                     results.lock().unwrap().push(Out {
                         seed,
-                        ok: w.verdict == Some(true),
+                        ok: d.facts.arrived_and_stayed,
                         reached: m.success_time,
-                        split: !w.last_connected,
+                        split: d.facts.final_components > 1,
                         pair: m.min_pair_distance.value,
                         clear: m.min_obstacle_clearance.value,
                         relaxed: m.qp_relaxed_count,

@@ -6,96 +6,23 @@
 
 use super::file::{Combination, Scalar, ScenarioRef, SweepFile};
 use phaseswarm_core::Vec2;
-use phaseswarm_core::scenario::{NARROW_PASSAGE_ROBOTS, narrow_passage_with_gap};
+use phaseswarm_core::scenario::narrow_passage_with_gap;
 use phaseswarm_scenario::ScenarioSpec;
 
 /// The built-in narrow passage's gap width (m).
 pub const DEFAULT_GAP: f64 = 2.5;
 
-/// The point the built-in swarm is grown around: the first follower, 1 m behind the leader.
-const BLOCK_ORIGIN: Vec2 = Vec2 { x: 4.0, y: 8.0 };
-
-/// Lattice points closer than this to the field boundary are not used (m). The shipped layout's
-/// rearmost robot is 0.536 m from the left wall.
-const BOUNDARY_CLEARANCE: f64 = 0.5;
-
-/// Sort key of a lattice point: distance from [`BLOCK_ORIGIN`] (to 1 µm, so the rounding of the
-/// shipped coordinates does not split ties), then the angle around it measured clockwise from
-/// straight down.
-fn ring_key(p: Vec2) -> (i64, f64) {
-    let d = p - BLOCK_ORIGIN;
-    let dist = (d.norm() * 1e6).round() as i64;
-    let angle = d.y.atan2(d.x).to_degrees();
-    (dist, (270.0 - angle).rem_euclid(360.0))
-}
-
-/// Every further point of the hexagonal lattice (spacing 1 m) the shipped layout sits on:
-/// columns x = 4 − k·√3/2 (k ≥ 0, so none ahead of the first follower), integer y in even
-/// columns and half-integer y in odd ones, at least [`BOUNDARY_CLEARANCE`] inside the field
-/// [0, 16]², not already in the shipped layout; in [`ring_key`] order; coordinates rounded to
-/// 6 decimals like the shipped ones.
-fn extra_lattice_points() -> Vec<Vec2> {
-    let shipped: Vec<Vec2> = NARROW_PASSAGE_ROBOTS
-        .iter()
-        .map(|&[x, y]| Vec2::new(x, y))
-        .collect();
-    let round6 = |v: f64| (v * 1e6).round() / 1e6;
-    let mut pts = Vec::new();
-    for k in 0.. {
-        let x = 4.0 - k as f64 * 3f64.sqrt() / 2.0;
-        if x < BOUNDARY_CLEARANCE {
-            break;
-        }
-        let offset = if k % 2 == 1 { 0.5 } else { 0.0 };
-        for j in 0..=16 {
-            let y = j as f64 + offset;
-            if !(BOUNDARY_CLEARANCE..=16.0 - BOUNDARY_CLEARANCE).contains(&y) {
-                continue;
-            }
-            let p = Vec2::new(round6(x), y);
-            if shipped.iter().all(|s| s.distance(p) > 1e-3) {
-                pts.push(p);
-            }
-        }
-    }
-    pts.sort_by(|a, b| {
-        let (ka, kb) = (ring_key(*a), ring_key(*b));
-        ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
-    });
-    pts
-}
-
 /// Most robots [`narrow_passage_robots`] can place.
 #[cfg(test)]
 pub fn max_narrow_passage_robots() -> usize {
-    NARROW_PASSAGE_ROBOTS.len() + extra_lattice_points().len()
+    phaseswarm_core::scenes::narrow_passage_capacity()
 }
 
-/// Start positions of `n` robots for the built-in narrow passage, leader (index 0) at (5, 8).
-///
-/// The shipped 20 positions are the leader and the 19 points of a hexagonal lattice (spacing
-/// 1 m) nearest to the first follower at (4, 8) within the band 6 ≤ y ≤ 10, listed by distance
-/// from (4, 8) and, at equal distance, clockwise from straight down. For `n ≤ 20` this gives the
-/// first `n` shipped positions (so `n = 20` is exactly the shipped layout); beyond 20 the
-/// shipped layout is kept and grown by the other lattice points behind the first follower, in
-/// the same order (the band would make a long swarm leave the field).
+/// Start positions of `n` robots for the built-in narrow passage, leader (index 0) at (5, 8):
+/// [`phaseswarm_core::scenes::narrow_passage_robots`] (the shipped layout, cut or grown on its
+/// lattice).
 pub fn narrow_passage_robots(n: usize) -> Result<Vec<Vec2>, String> {
-    if n == 0 {
-        return Err("robots: at least one robot is needed".into());
-    }
-    let mut pts: Vec<Vec2> = NARROW_PASSAGE_ROBOTS
-        .iter()
-        .map(|&[x, y]| Vec2::new(x, y))
-        .collect();
-    pts.extend(extra_lattice_points());
-    if n > pts.len() {
-        return Err(format!(
-            "robots: the narrow passage's start area holds at most {} robots, got {n}",
-            pts.len()
-        ));
-    }
-    pts.truncate(n);
-    Ok(pts)
+    phaseswarm_core::scenes::narrow_passage_robots(n).map_err(|e| e.to_string())
 }
 
 /// The base scenario of a sweep, loaded once.
@@ -232,45 +159,27 @@ pub fn configuration_file(spec: &ScenarioSpec, header: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use phaseswarm_core::scenario::NARROW_PASSAGE_ROBOTS;
 
     #[test]
-    fn twenty_robots_are_the_shipped_layout() {
+    fn the_robots_axis_builds_core_layouts() {
+        // The lattice growth itself is tested in phaseswarm_core::scenes.
         let shipped: Vec<Vec2> = NARROW_PASSAGE_ROBOTS
             .iter()
             .map(|&[x, y]| Vec2::new(x, y))
             .collect();
         assert_eq!(narrow_passage_robots(20).unwrap(), shipped);
-        assert_eq!(narrow_passage_robots(10).unwrap(), shipped[..10].to_vec());
-        // The shipped followers are in ring order, so every prefix is a compact block.
-        for w in shipped[1..].windows(2) {
-            let (a, b) = (ring_key(w[0]), ring_key(w[1]));
-            assert!(a.0 < b.0 || (a.0 == b.0 && a.1 < b.1), "{w:?}");
-        }
-        assert!(narrow_passage_robots(0).is_err());
+        assert_eq!(
+            narrow_passage_robots(0).unwrap_err(),
+            "robots: at least one robot is needed"
+        );
         let max = max_narrow_passage_robots();
-        assert!(max > 60, "{max}");
-        assert!(narrow_passage_robots(max + 1).is_err());
-    }
-
-    #[test]
-    fn forty_robots_make_a_valid_compact_scene() {
-        let mut s = narrow_passage_with_gap(2.5);
-        s.robots = narrow_passage_robots(40).unwrap();
-        s.validate().unwrap();
-        assert!(s.robots.iter().all(|p| p.x <= 5.0 && p.x >= 0.5));
-        let spread = s
-            .robots
-            .iter()
-            .map(|p| p.distance(BLOCK_ORIGIN))
-            .fold(0.0, f64::max);
-        assert!(spread < 4.5, "{spread}");
-        // Every size of the study validates with the jitter the study uses.
-        for n in [10, 20, 40] {
-            s.robots = narrow_passage_robots(n).unwrap();
-            for seed in 0..5 {
-                s.jittered(0.1, seed).unwrap().validate().unwrap();
-            }
-        }
+        assert_eq!(narrow_passage_robots(max).unwrap().len(), max);
+        assert!(
+            narrow_passage_robots(max + 1)
+                .unwrap_err()
+                .starts_with("robots: the narrow passage's start area holds at most")
+        );
     }
 
     #[test]
