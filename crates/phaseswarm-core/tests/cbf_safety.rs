@@ -29,19 +29,23 @@
 //! the sampling instants only: see [`sliding_contact_sampling_error_is_second_order_and_bounded`]
 //! (which bounds it) and the ignored [`sliding_contact_keeps_r_s`] (which reproduces it).
 //!
-//! Informative sweeps (printed with `--nocapture`, not asserted) measure the worst `h` for the
-//! cruder readings and settings the code offers: forward Euler, `ObstacleCbf::FixedPoint`
-//! (unsafe on flat walls: ~5 cm inside r_so when sliding), and larger γ (unsafe from γ ≈ 25–50).
+//! Two sweeps measure the worst `h` for the cruder readings and settings the code offers
+//! (printed with `--nocapture`) and assert where safety holds and where it breaks: forward
+//! Euler (safe), `ObstacleCbf::FixedPoint` (unsafe at every shape: up to ~5 cm inside r_so on
+//! flat walls), and larger γ (the obstacle CBF breaks at flat faces from γ ≈ 25, the pair CBF at
+//! γ = 50).
 
 use phaseswarm_core::cbf::{obstacle_barrier, robot_barrier};
 use phaseswarm_core::dynamics::Discretization;
 use phaseswarm_core::obstacles::Obstacle;
-use phaseswarm_core::path::{Path, PathFollower};
 use phaseswarm_core::qp::HalfPlane;
-use phaseswarm_core::record::{QpTag, Role};
+use phaseswarm_core::record::QpTag;
 use phaseswarm_core::sense::{Observation, ObstacleObs, SensorModel, Snapshot};
-use phaseswarm_core::{Controller, Integrator, Method, ModelParams, ObstacleCbf, OwnState, Vec2};
+use phaseswarm_core::{Integrator, Method, ModelParams, ObstacleCbf, Vec2};
 use std::f64::consts::PI;
+
+mod common;
+use common::{Rng, follower, follower_controller};
 
 /// Tolerance on the barrier values (Eq. 11 and the obstacle barrier).
 const H_TOL: f64 = 1e-9;
@@ -51,57 +55,6 @@ const D_TOL: f64 = 1e-6;
 const STEPS: usize = 500;
 /// Sub-instants per control period at which the continuous trajectory is checked.
 const SUB: usize = 10;
-
-// ---------------------------------------------------------------------------------------------
-// Deterministic generator (SplitMix64), fixed seeds.
-// ---------------------------------------------------------------------------------------------
-
-struct Rng(u64);
-
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
-    }
-    fn unit_vec(&mut self) -> Vec2 {
-        let a = self.uniform(0.0, 2.0 * PI);
-        Vec2::new(a.cos(), a.sin())
-    }
-    fn chance(&mut self, p: f64) -> bool {
-        self.uniform(0.0, 1.0) < p
-    }
-}
-
-fn controller(p: ModelParams, obstacle_cbf: ObstacleCbf) -> Controller {
-    Controller {
-        params: p,
-        method: Method::Cbf,
-        obstacle_cbf,
-        leader_path: PathFollower {
-            path: Path::new(&[Vec2::ZERO, Vec2::new(1.0, 0.0)]),
-            cruise_speed: 0.1,
-            lookahead: p.lookahead,
-            slowdown_radius: p.slowdown_radius,
-        },
-    }
-}
-
-fn follower(x: Vec2, v: Vec2) -> OwnState {
-    OwnState {
-        position: x,
-        velocity: v,
-        phase: 0.0,
-        role: Role::Follower,
-        progress: 0.0,
-        memory: Default::default(),
-    }
-}
 
 fn sub_discretization(p: &ModelParams, integrator: Integrator) -> Discretization {
     let sub = ModelParams {
@@ -195,7 +148,7 @@ struct PairRun {
 }
 
 fn run_pair(case: &PairCase, p: &ModelParams, integrator: Integrator, steps: usize) -> PairRun {
-    let ctrl = controller(*p, ObstacleCbf::Surface);
+    let ctrl = follower_controller(*p, Method::Cbf, ObstacleCbf::Surface);
     let sensor = SensorModel {
         visible_range: p.visible_range,
         phase_shift: None,
@@ -417,7 +370,7 @@ struct CrowdRun {
 
 fn run_crowd(x0: &[Vec2], v0: &[Vec2], push: f64, p: &ModelParams, steps: usize) -> CrowdRun {
     let n = x0.len();
-    let ctrl = controller(*p, ObstacleCbf::Surface);
+    let ctrl = follower_controller(*p, Method::Cbf, ObstacleCbf::Surface);
     let sensor = SensorModel {
         visible_range: p.visible_range,
         phase_shift: None,
@@ -701,7 +654,7 @@ fn run_wall(
     steps: usize,
 ) -> WallRun {
     let obstacles = world(case.shape);
-    let ctrl = controller(*p, mode);
+    let ctrl = follower_controller(*p, Method::Cbf, mode);
     let sensor = SensorModel {
         visible_range: p.visible_range,
         phase_shift: None,
@@ -881,7 +834,7 @@ fn constant_push(
     p: &ModelParams,
     mode: ObstacleCbf,
 ) -> (f64, f64, f64) {
-    let ctrl = controller(*p, mode);
+    let ctrl = follower_controller(*p, Method::Cbf, mode);
     let sensor = SensorModel {
         visible_range: p.visible_range,
         phase_shift: None,
@@ -955,21 +908,24 @@ fn sliding_along_a_flat_wall() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Informative sweeps: cruder readings and other settings (measured, printed, not asserted).
+// Cruder readings and other settings: where safety holds and where it breaks (measured values
+// printed with `--nocapture`; what the module docs say about them asserted).
 // ---------------------------------------------------------------------------------------------
 
+/// The robot CBF stays safe with forward Euler and with γ up to 25 under ZOH, and breaks at
+/// γ = 50 (a large γ·Tc overshoots the barrier between samples).
 #[test]
-fn sweep_other_integrators_readings_and_gains() {
+fn pair_safety_under_other_integrators_and_gains() {
     let base = ModelParams {
         k_f: 0.0,
         k_p: 0.0,
         ..ModelParams::default()
     };
-    for (integrator, gamma) in [
-        (Integrator::Euler, 4.0),
-        (Integrator::Zoh, 12.5),
-        (Integrator::Zoh, 25.0),
-        (Integrator::Zoh, 50.0),
+    for (integrator, gamma, safe) in [
+        (Integrator::Euler, 4.0, true),
+        (Integrator::Zoh, 12.5, true),
+        (Integrator::Zoh, 25.0, true),
+        (Integrator::Zoh, 50.0, false),
     ] {
         let p = ModelParams { gamma, ..base };
         let st = pair_family(0x5AFE_0003, 200, &p, integrator);
@@ -984,7 +940,26 @@ fn sweep_other_integrators_readings_and_gains() {
                 .map(|c| format!("\n    worst: {}", c.reproducer(&p, integrator)))
                 .unwrap_or_default()
         );
+        let kept = st.worst_h >= -H_TOL;
+        assert_eq!(
+            kept, safe,
+            "{integrator:?} gamma = {gamma}: worst h = {:e}",
+            st.worst_h
+        );
     }
+}
+
+/// The obstacle CBF: the `fixed-point` reading lets a robot into r_so at every shape (up to
+/// about 5 cm at flat walls); the surface reading stays safe under forward Euler, and at γ = 25
+/// breaks at flat faces by a few millimetres but not at a circle.
+#[test]
+fn obstacle_safety_under_other_readings_and_gains() {
+    let base = ModelParams {
+        k_f: 0.0,
+        k_p: 0.0,
+        ..ModelParams::default()
+    };
+    let r_so = base.obstacle_safety_distance;
     for (mode, integrator, gamma) in [
         (ObstacleCbf::FixedPoint, Integrator::Zoh, 4.0),
         (ObstacleCbf::Surface, Integrator::Euler, 4.0),
@@ -1004,6 +979,16 @@ fn sweep_other_integrators_readings_and_gains() {
                     .map(|c| format!("\n    worst: {}", c.reproducer(&p, mode, integrator)))
                     .unwrap_or_default()
             );
+            let worst = st.worst_clearance.min(st.worst_clearance_between);
+            let what = format!("{shape:?} {mode:?} {integrator:?} gamma = {gamma}: {worst}");
+            match (mode, integrator) {
+                (ObstacleCbf::FixedPoint, _) => {
+                    assert!(worst < r_so - 1e-3 && worst > r_so - 0.06, "{what}")
+                }
+                (_, Integrator::Euler) => assert!(worst >= r_so - D_TOL, "{what}"),
+                _ if matches!(shape, Shape::Circle) => assert!(worst >= r_so - D_TOL, "{what}"),
+                _ => assert!(worst < r_so - D_TOL && worst > r_so - 5e-3, "{what}"),
+            }
         }
     }
 }

@@ -9,7 +9,8 @@
 //! The distances are measured twice: by the simulator's own [`RunMetrics`], and independently
 //! here, by brute force over all pairs and all obstacles at every step of a step-by-step run;
 //! the two must agree exactly. The deadlock/success claims (Fig. 7–9, requirement (iii)) are
-//! measured results, not invariants: they are printed, not asserted.
+//! measured results, not invariants: they are printed (`--nocapture`), and pinned by the golden
+//! test and the diagnosis tests.
 
 use phaseswarm_core::metrics::Termination;
 use phaseswarm_core::scenario::narrow_passage;
@@ -141,26 +142,49 @@ fn cbf_cos_keeps_the_safety_distances() {
     }
 }
 
-/// For information: `forces` on the jittered layouts, `cbf-perturb`, and the `fixed-point`
-/// reading of the obstacle CBF (measured, printed, not asserted).
+/// `forces` on the jittered layouts also violates r_s (and still reaches the target);
+/// `cbf-perturb` keeps both safety distances; the `fixed-point` reading of the obstacle CBF
+/// keeps r_s but lets `cbf` dip slightly inside r_so (its known weakness at flat walls,
+/// `cbf_safety.rs`), by less than 1 mm here.
 #[test]
-fn informative_runs() {
+fn other_methods_and_readings() {
     for seed in [1, 2] {
-        run(Method::Forces, Some(seed));
+        let (s, m, (pair, _)) = run(Method::Forces, Some(seed));
+        assert!(
+            pair < s.params.safety_distance,
+            "forces seed {seed}: {pair} not below r_s"
+        );
+        assert!(m.success_time.is_some(), "forces seed {seed}: {m:?}");
     }
-    run(Method::CbfPerturb, None);
+    assert_safe(Method::CbfPerturb, None);
     for method in [Method::Cbf, Method::CbfCos] {
         let mut s = narrow_passage();
         s.method = method;
         s.obstacle_cbf = ObstacleCbf::FixedPoint;
         let m = Simulation::new(&s).unwrap().run(&mut ());
+        let p = &s.params;
         eprintln!(
             "{method:>11} (obstacle CBF fixed-point): min pair {:.9} m, min clearance {:.9} m (r_so = {}), success {:?}, stall {:?}",
             m.min_pair_distance.value,
             m.min_obstacle_clearance.value,
-            s.params.obstacle_safety_distance,
+            p.obstacle_safety_distance,
             m.success_time,
             m.stall_time
         );
+        assert!(
+            m.min_pair_distance.value >= p.safety_distance - TOL,
+            "{method}: {m:?}"
+        );
+        let clear = m.min_obstacle_clearance.value;
+        assert!(
+            clear > p.obstacle_safety_distance - 1e-3,
+            "{method}: clearance {clear}"
+        );
+        if method == Method::Cbf {
+            assert!(
+                clear < p.obstacle_safety_distance - TOL,
+                "cbf fixed-point: expected the known dip inside r_so, got {clear}"
+            );
+        }
     }
 }

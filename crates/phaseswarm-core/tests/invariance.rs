@@ -29,14 +29,16 @@ use phaseswarm_core::cbf::{
 use phaseswarm_core::forces::{obstacle_force, phase_gradient_force, spacing_force};
 use phaseswarm_core::obstacles::Obstacle;
 use phaseswarm_core::oscillator;
-use phaseswarm_core::path::{Path, PathFollower};
 use phaseswarm_core::record::Role;
 use phaseswarm_core::sense::{NeighborObs, Observation, SensorModel, Snapshot};
-use phaseswarm_core::{Controller, Method, ModelParams, ObstacleCbf, OwnState, Vec2};
+use phaseswarm_core::{Method, ModelParams, ObstacleCbf, OwnState, Vec2};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed, TestRunner};
 use std::cell::Cell;
 use std::f64::consts::PI;
+
+mod common;
+use common::follower_controller;
 
 const CASES: u32 = 256;
 
@@ -419,20 +421,6 @@ fn close(a: Vec2, b: Vec2, tol: f64) -> bool {
     (a - b).norm() <= tol
 }
 
-fn follower_controller(p: ModelParams, method: Method) -> Controller {
-    Controller {
-        params: p,
-        method,
-        obstacle_cbf: ObstacleCbf::Surface,
-        leader_path: PathFollower {
-            path: Path::new(&[Vec2::ZERO, Vec2::new(1.0, 0.0)]),
-            cruise_speed: 0.1,
-            lookahead: p.lookahead,
-            slowdown_radius: p.slowdown_radius,
-        },
-    }
-}
-
 fn own(a: &Abs) -> OwnState {
     OwnState {
         position: a.positions[0],
@@ -693,7 +681,7 @@ fn check_symmetry(
 
     // The follower's whole decision (forces, CBF rows, QP): its input maps with the frame.
     for method in [Method::Forces, Method::Cbf, Method::CbfCos] {
-        let ctrl = follower_controller(p, method);
+        let ctrl = follower_controller(p, method, ObstacleCbf::Surface);
         let (mut rows_a, mut rows_b) = (Vec::new(), Vec::new());
         let da = ctrl.decide(&own(a), &oa, Vec2::ZERO, &mut rows_a);
         let db = ctrl.decide(&own(b), &ob, Vec2::ZERO, &mut rows_b);
@@ -920,7 +908,7 @@ proptest! {
         prop_assert_eq!((f2.f.x.to_bits(), f2.f.y.to_bits()), (f0.f.x.to_bits(), f0.f.y.to_bits()));
         prop_assert_eq!((f2.p.x.to_bits(), f2.p.y.to_bits()), (f0.p.x.to_bits(), f0.p.y.to_bits()));
         for method in [Method::Forces, Method::Cbf, Method::CbfCos, Method::CbfRhr, Method::CbfYield, Method::CbfRobust] {
-            let ctrl = follower_controller(p, method);
+            let ctrl = follower_controller(p, method, ObstacleCbf::Surface);
             let (mut r0, mut r1) = (Vec::new(), Vec::new());
             let d0 = ctrl.decide(&own(&a), &obs, Vec2::ZERO, &mut r0);
             let d1 = ctrl.decide(&own(&a), &shuf, Vec2::ZERO, &mut r1);

@@ -22,6 +22,9 @@ use phaseswarm_core::scenario::{LatticeKind, lattice, narrow_passage};
 use phaseswarm_core::sense::{Observation, SensorModel, Snapshot};
 use phaseswarm_core::{Method, OwnState, Scenario, Simulation, Vec2};
 
+mod common;
+use common::Rng;
+
 const METHODS: [Method; 6] = [
     Method::Forces,
     Method::Cbf,
@@ -46,31 +49,6 @@ fn bits(d: &Decision) -> ([u64; 8], String) {
         ],
         format!("{:?}", d.qp),
     )
-}
-
-struct Rng(u64);
-
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next_u64() % n as u64) as usize
-    }
-    fn permutation(&mut self, n: usize) -> Vec<usize> {
-        let mut p: Vec<usize> = (0..n).collect();
-        for i in (1..n).rev() {
-            p.swap(i, self.below(i + 1));
-        }
-        p
-    }
 }
 
 fn scenario(method: Method, seed: u64) -> Scenario {

@@ -30,63 +30,8 @@ use phaseswarm_core::qp::{self, HalfPlane, QpSolution, QpStatus, RELAX_MARGIN};
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 
-// ---------------------------------------------------------------------------------------------
-// Deterministic generator (SplitMix64).
-// ---------------------------------------------------------------------------------------------
-
-struct Rng(u64);
-
-impl Rng {
-    fn new(seed: u64) -> Self {
-        Rng(seed)
-    }
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in `[0, 1)`.
-    fn unit_f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit_f64()
-    }
-    /// Uniform integer in `lo..=hi`.
-    fn int(&mut self, lo: usize, hi: usize) -> usize {
-        lo + (self.next_u64() % (hi - lo + 1) as u64) as usize
-    }
-    fn chance(&mut self, p: f64) -> bool {
-        self.unit_f64() < p
-    }
-    fn sign(&mut self) -> f64 {
-        if self.chance(0.5) { 1.0 } else { -1.0 }
-    }
-    /// `10^U(lo, hi)`.
-    fn log_uniform(&mut self, lo_exp: f64, hi_exp: f64) -> f64 {
-        10f64.powf(self.uniform(lo_exp, hi_exp))
-    }
-    fn angle(&mut self) -> f64 {
-        self.uniform(0.0, 2.0 * PI)
-    }
-    fn unit_vec(&mut self) -> Vec2 {
-        unit(self.angle())
-    }
-    fn point(&mut self, half_width: f64) -> Vec2 {
-        Vec2::new(
-            self.uniform(-half_width, half_width),
-            self.uniform(-half_width, half_width),
-        )
-    }
-    fn shuffle<T>(&mut self, v: &mut [T]) {
-        for i in (1..v.len()).rev() {
-            let j = self.int(0, i);
-            v.swap(i, j);
-        }
-    }
-}
+mod common;
+use common::Rng;
 
 fn unit(angle: f64) -> Vec2 {
     let (s, c) = angle.sin_cos();

@@ -150,9 +150,15 @@ fn min_distance_figure_is_drawn() {
     }
     let (w, h, colors, ink, img) = png_stats(&paths[0]);
     assert_eq!((w, h), (1200, 500));
+    // Thresholds (measured at this commit: 260 colours, ink 0.056, 10,086 / 1,803 / 1,878
+    // pixels of the three line colours) are set well below what a correct figure draws and well
+    // above what a broken one does: antialiased text and lines give hundreds of shades, while
+    // a blank or flat canvas has a handful; axes, grid and two curves cover a few per cent of
+    // the canvas, and more than half means the background was not painted white.
     assert!(colors > 50, "only {colors} colours");
     assert!(ink > 0.02 && ink < 0.5, "ink {ink}");
-    // The blue curve and the red and green reference lines are there.
+    // The blue curve and the red and green reference lines are there: > 500 pixels of each
+    // exact colour is a line across much of a panel, more than a legend swatch alone draws.
     for c in [[31, 119, 180], [214, 39, 40], [44, 160, 44]] {
         assert!(
             img.pixels().filter(|p| p.0 == c).count() > 500,
@@ -184,6 +190,8 @@ fn center_distance_figure_is_drawn() {
     }
     let (w, h, colors, ink, _) = png_stats(&paths[0]);
     assert_eq!((w, h), (1200, 500));
+    // As for Fig. 6 (measured: 257 colours, ink 0.039): antialiased text and curves, a few per
+    // cent of the canvas inked.
     assert!(colors > 50 && ink > 0.02, "{colors} colours, ink {ink}");
     only_figures(dir.path(), "fig9");
     keep_sample(&paths);
@@ -221,9 +229,14 @@ fn snapshot_figure_is_drawn() {
     }
     let (w, h, colors, ink, img) = png_stats(&paths[0]);
     assert_eq!((w, h), (1500, 1000));
+    // Measured at this commit: 1,786 colours, ink 0.56, 1,197 pure-red pixels. The phase
+    // colours of 20 robots in 6 panels plus the colour bar give far more than 100 shades; the
+    // obstacles and discs of six panels ink more than 5 % of the canvas.
     assert!(colors > 100, "only {colors} colours");
     assert!(ink > 0.05, "ink {ink}");
-    // Leader rings (red) and the viridis ends (colour bar) are drawn.
+    // Leader rings (red, one per panel, about 200 pixels each as measured; the bound of 300
+    // fails when the rings are missing or fewer than two are drawn) and the viridis ends
+    // (colour bar) are drawn.
     assert!(img.pixels().filter(|p| p.0 == [230, 0, 0]).count() > 300);
     for c in [[68, 1, 84], [253, 231, 37]] {
         assert!(

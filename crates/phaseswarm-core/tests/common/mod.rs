@@ -1,0 +1,114 @@
+//! Test support shared by the core integration tests (`mod common;` in each): the seeded test
+//! generator and the fixture controllers and robot states. Not every test uses every helper.
+#![allow(dead_code)]
+
+use phaseswarm_core::path::{Path, PathFollower};
+use phaseswarm_core::{Controller, Method, ModelParams, ObstacleCbf, OwnState, Role, Vec2};
+use std::f64::consts::PI;
+
+/// Deterministic generator for the tests (SplitMix64), fixed seeds: the same stream on every
+/// platform, so a failing case is reproduced by its seed.
+pub struct Rng(pub u64);
+
+impl Rng {
+    /// A generator started at `seed`.
+    pub fn new(seed: u64) -> Self {
+        Rng(seed)
+    }
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in `[0, 1)` from 53 bits.
+    pub fn unit_f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// Uniform in `[lo, hi)`.
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit_f64()
+    }
+    /// Uniform integer in `lo..=hi`.
+    pub fn int(&mut self, lo: usize, hi: usize) -> usize {
+        lo + (self.next_u64() % (hi - lo + 1) as u64) as usize
+    }
+    /// Uniform integer in `0..n`.
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n as u64) as usize
+    }
+    /// True with probability `p`.
+    pub fn chance(&mut self, p: f64) -> bool {
+        self.unit_f64() < p
+    }
+    /// ±1 with equal probability.
+    pub fn sign(&mut self) -> f64 {
+        if self.chance(0.5) { 1.0 } else { -1.0 }
+    }
+    /// `10^U(lo, hi)`.
+    pub fn log_uniform(&mut self, lo_exp: f64, hi_exp: f64) -> f64 {
+        10f64.powf(self.uniform(lo_exp, hi_exp))
+    }
+    /// Uniform angle in `[0, 2π)`.
+    pub fn angle(&mut self) -> f64 {
+        self.uniform(0.0, 2.0 * PI)
+    }
+    /// Uniform direction.
+    pub fn unit_vec(&mut self) -> Vec2 {
+        let a = self.angle();
+        Vec2::new(a.cos(), a.sin())
+    }
+    /// Uniform point in the square `[−h, h]²`.
+    pub fn point(&mut self, half_width: f64) -> Vec2 {
+        Vec2::new(
+            self.uniform(-half_width, half_width),
+            self.uniform(-half_width, half_width),
+        )
+    }
+    /// Fisher–Yates shuffle.
+    pub fn shuffle<T>(&mut self, v: &mut [T]) {
+        for i in (1..v.len()).rev() {
+            let j = self.int(0, i);
+            v.swap(i, j);
+        }
+    }
+    /// A uniform permutation of `0..n`.
+    pub fn permutation(&mut self, n: usize) -> Vec<usize> {
+        let mut p: Vec<usize> = (0..n).collect();
+        self.shuffle(&mut p);
+        p
+    }
+}
+
+/// A controller for followers (its leader path, a unit segment from the origin, is unused).
+pub fn follower_controller(
+    p: ModelParams,
+    method: Method,
+    obstacle_cbf: ObstacleCbf,
+) -> Controller {
+    Controller {
+        params: p,
+        method,
+        obstacle_cbf,
+        leader_path: PathFollower {
+            path: Path::new(&[Vec2::ZERO, Vec2::new(1.0, 0.0)]),
+            cruise_speed: 0.1,
+            lookahead: p.lookahead,
+            slowdown_radius: p.slowdown_radius,
+        },
+    }
+}
+
+/// A follower at `x` with velocity `v`, phase 0 and a fresh memory.
+pub fn follower(x: Vec2, v: Vec2) -> OwnState {
+    OwnState {
+        position: x,
+        velocity: v,
+        phase: 0.0,
+        role: Role::Follower,
+        progress: 0.0,
+        memory: Default::default(),
+    }
+}
