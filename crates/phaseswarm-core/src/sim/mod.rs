@@ -6,6 +6,13 @@
 //! Every robot decides from the state at step k; only then are all robots integrated, so the
 //! result does not depend on the order robots are processed in.
 
+mod observer;
+mod stages;
+
+pub use observer::{Observer, Recorder};
+pub use stages::perturbation_noise;
+use stages::{DecideContext, PARALLEL_APPLY_MIN, Scratch, integrate, sort_by_x};
+
 use crate::config::{Method, Role};
 use crate::controller::{Controller, Decision, OwnState};
 use crate::diagnosis::{Diagnosis, DiagnosisRecorder};
@@ -15,64 +22,12 @@ use crate::metrics::{self, MetricsAccumulator, RunMetrics, Termination};
 use crate::neighbors::{NeighborGrid, ObstacleIndex};
 use crate::observation::Observation;
 use crate::path::{Path, PathFollower};
-use crate::qp::HalfPlane;
 use crate::record::{Frame, QpTag, RobotSample, SeriesRow};
 use crate::robust::Memory;
 use crate::scenario::{Scenario, ValidationError};
 use crate::sense::{SensorModel, Snapshot};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-
-/// Receives the recorded outputs of a run.
-pub trait Observer {
-    /// Whether [`Observer::record`] wants the per-robot frame (building it costs a copy).
-    fn wants_frames(&self) -> bool {
-        true
-    }
-    /// Called at step 0, every `output_every` steps, and at the last step.
-    fn record(&mut self, row: &SeriesRow, frame: Option<&Frame>);
-}
-
-/// Discards everything.
-impl Observer for () {
-    fn wants_frames(&self) -> bool {
-        false
-    }
-    fn record(&mut self, _: &SeriesRow, _: Option<&Frame>) {}
-}
-
-/// Keeps outputs in memory.
-#[derive(Debug, Clone, Default)]
-pub struct Recorder {
-    /// Whether frames are kept.
-    pub keep_frames: bool,
-    /// Series rows at the output interval.
-    pub series: Vec<SeriesRow>,
-    /// Frames at the output interval (if kept).
-    pub frames: Vec<Frame>,
-}
-
-impl Recorder {
-    /// A recorder that keeps series rows, and frames when `keep_frames`.
-    pub fn new(keep_frames: bool) -> Self {
-        Recorder {
-            keep_frames,
-            ..Default::default()
-        }
-    }
-}
-
-impl Observer for Recorder {
-    fn wants_frames(&self) -> bool {
-        self.keep_frames
-    }
-    fn record(&mut self, row: &SeriesRow, frame: Option<&Frame>) {
-        self.series.push(*row);
-        if let Some(f) = frame {
-            self.frames.push(f.clone());
-        }
-    }
-}
 
 /// Wall-clock time spent in each stage, when timing is enabled.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -87,170 +42,6 @@ pub struct StageTimes {
     pub apply: Duration,
     /// Steps timed.
     pub steps: u64,
-}
-
-/// Per-thread scratch space of the decide stage.
-#[derive(Debug, Default)]
-struct Scratch {
-    observation: Observation,
-    rows: Vec<HalfPlane>,
-    /// Candidate neighbours of [`SensorModel::observe_scan`].
-    cand: Vec<(Vec2, u32)>,
-    /// Smallest squared pair distance sensed this step.
-    pair_sq: f64,
-    /// Smallest obstacle clearance sensed this step.
-    clearance: f64,
-    /// Neighbours sensed this step (summed over robots).
-    neighbors: u64,
-}
-
-impl Scratch {
-    fn reset(&mut self) {
-        self.pair_sq = f64::INFINITY;
-        self.clearance = f64::INFINITY;
-        self.neighbors = 0;
-    }
-}
-
-/// What every robot's decision reads: the snapshot and the shared, read-only configuration.
-struct DecideContext<'a> {
-    snapshot: Snapshot<'a>,
-    grid: &'a NeighborGrid,
-    /// Small swarms: robots sorted by position x, scanned by [`SensorModel::observe_scan`];
-    /// empty when the grid is used.
-    by_x: &'a [u32],
-    obstacle_index: &'a ObstacleIndex,
-    sensor: &'a SensorModel,
-    controller: &'a Controller,
-    leader_progress: f64,
-    memories: &'a [Memory],
-    perturbation: Option<f64>,
-    seed: u64,
-    step: usize,
-}
-
-impl DecideContext<'_> {
-    #[inline]
-    fn decide_one(&self, i: usize, scratch: &mut Scratch) -> Decision {
-        let w = &self.snapshot;
-        if self.by_x.is_empty() {
-            self.sensor.observe_indexed(
-                w,
-                i,
-                self.grid,
-                self.obstacle_index,
-                &mut scratch.observation,
-            );
-        } else {
-            self.sensor.observe_scan(
-                w,
-                i,
-                self.by_x,
-                self.obstacle_index,
-                &mut scratch.cand,
-                &mut scratch.observation,
-            );
-        }
-        let obs = &scratch.observation;
-        for nb in &obs.neighbors {
-            scratch.pair_sq = scratch.pair_sq.min(nb.rel_position.norm_sq());
-        }
-        for o in &obs.obstacles {
-            scratch.clearance = scratch.clearance.min(o.distance);
-        }
-        scratch.neighbors += obs.neighbors.len() as u64;
-        let role = if i == w.leader {
-            Role::Leader
-        } else {
-            Role::Follower
-        };
-        let own = OwnState {
-            position: w.positions[i],
-            velocity: w.velocities[i],
-            phase: w.phases[i],
-            role,
-            progress: if role == Role::Leader {
-                self.leader_progress
-            } else {
-                0.0
-            },
-            memory: self.memories[i],
-        };
-        let noise = match self.perturbation {
-            Some(a) if role == Role::Follower => perturbation_noise(self.seed, self.step, i, a),
-            _ => Vec2::ZERO,
-        };
-        self.controller.decide(&own, obs, noise, &mut scratch.rows)
-    }
-}
-
-/// The `cbf-perturb` noise of robot `i` at step `k`: two uniform draws in `[−a, a]` from a
-/// counter-based hash of (seed, step, robot), so it does not depend on thread count or order.
-pub fn perturbation_noise(seed: u64, step: usize, robot: usize, a: f64) -> Vec2 {
-    let base = seed
-        ^ (step as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        ^ (robot as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
-    let u = |k: u64| (splitmix64(base.wrapping_add(k)) >> 11) as f64 / (1u64 << 53) as f64;
-    Vec2::new(a * (2.0 * u(1) - 1.0), a * (2.0 * u(2) - 1.0))
-}
-
-/// Keep `order` a permutation of the robots sorted by position x (only a speed hint for
-/// [`SensorModel::observe_scan`], whose result does not depend on it). Robots move little per
-/// step, so the insertion sort from the previous order is about N comparisons.
-fn sort_by_x(order: &mut Vec<u32>, positions: &[Vec2]) {
-    if order.len() != positions.len() {
-        order.clear();
-        order.extend(0..positions.len() as u32);
-    }
-    let x = |j: u32| positions[j as usize].x;
-    for k in 1..order.len() {
-        let item = order[k];
-        let mut j = k;
-        // `<` is false for NaN: any order is fine.
-        while j > 0 && x(item) < x(order[j - 1]) {
-            order[j] = order[j - 1];
-            j -= 1;
-        }
-        order[j] = item;
-    }
-}
-
-/// Swarms this large are integrated on the thread pool (when there is one).
-const PARALLEL_APPLY_MIN: usize = 4096;
-
-/// Integrate robots `x, v, phase` with their decisions `d` over one period; the index (in these
-/// slices) of the first robot whose state became non-finite, if any.
-fn integrate(
-    disc: &Discretization,
-    tc: f64,
-    xs: &mut [Vec2],
-    vs: &mut [Vec2],
-    phases: &mut [f64],
-    ds: &[Decision],
-) -> Option<usize> {
-    let mut bad = None;
-    for (i, (((x, v), phase), d)) in xs
-        .iter_mut()
-        .zip(vs.iter_mut())
-        .zip(phases.iter_mut())
-        .zip(ds)
-        .enumerate()
-    {
-        (*x, *v) = disc.step(*x, *v, d.input);
-        *phase += tc * d.phase_rate;
-        if bad.is_none() && !(x.is_finite() && v.is_finite() && phase.is_finite()) {
-            bad = Some(i);
-        }
-    }
-    bad
-}
-
-/// SplitMix64 finalizer.
-fn splitmix64(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
 }
 
 /// A running simulation of one scenario.

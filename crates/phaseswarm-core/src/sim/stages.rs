@@ -1,0 +1,177 @@
+//! The per-robot machinery of the decide and apply stages: per-thread scratch, the read-only
+//! context every robot decides from, the `cbf-perturb` noise, the x order of small swarms and
+//! the integration of a slice of robots.
+
+use crate::config::Role;
+use crate::controller::{Controller, Decision, OwnState};
+use crate::dynamics::Discretization;
+use crate::geometry::Vec2;
+use crate::neighbors::{NeighborGrid, ObstacleIndex};
+use crate::observation::Observation;
+use crate::qp::HalfPlane;
+use crate::robust::Memory;
+use crate::sense::{SensorModel, Snapshot};
+
+/// Per-thread scratch space of the decide stage.
+#[derive(Debug, Default)]
+pub(super) struct Scratch {
+    pub(super) observation: Observation,
+    pub(super) rows: Vec<HalfPlane>,
+    /// Candidate neighbours of [`SensorModel::observe_scan`].
+    pub(super) cand: Vec<(Vec2, u32)>,
+    /// Smallest squared pair distance sensed this step.
+    pub(super) pair_sq: f64,
+    /// Smallest obstacle clearance sensed this step.
+    pub(super) clearance: f64,
+    /// Neighbours sensed this step (summed over robots).
+    pub(super) neighbors: u64,
+}
+
+impl Scratch {
+    pub(super) fn reset(&mut self) {
+        self.pair_sq = f64::INFINITY;
+        self.clearance = f64::INFINITY;
+        self.neighbors = 0;
+    }
+}
+
+/// What every robot's decision reads: the snapshot and the shared, read-only configuration.
+pub(super) struct DecideContext<'a> {
+    pub(super) snapshot: Snapshot<'a>,
+    pub(super) grid: &'a NeighborGrid,
+    /// Small swarms: robots sorted by position x, scanned by [`SensorModel::observe_scan`];
+    /// empty when the grid is used.
+    pub(super) by_x: &'a [u32],
+    pub(super) obstacle_index: &'a ObstacleIndex,
+    pub(super) sensor: &'a SensorModel,
+    pub(super) controller: &'a Controller,
+    pub(super) leader_progress: f64,
+    pub(super) memories: &'a [Memory],
+    pub(super) perturbation: Option<f64>,
+    pub(super) seed: u64,
+    pub(super) step: usize,
+}
+
+impl DecideContext<'_> {
+    #[inline]
+    pub(super) fn decide_one(&self, i: usize, scratch: &mut Scratch) -> Decision {
+        let w = &self.snapshot;
+        if self.by_x.is_empty() {
+            self.sensor.observe_indexed(
+                w,
+                i,
+                self.grid,
+                self.obstacle_index,
+                &mut scratch.observation,
+            );
+        } else {
+            self.sensor.observe_scan(
+                w,
+                i,
+                self.by_x,
+                self.obstacle_index,
+                &mut scratch.cand,
+                &mut scratch.observation,
+            );
+        }
+        let obs = &scratch.observation;
+        for nb in &obs.neighbors {
+            scratch.pair_sq = scratch.pair_sq.min(nb.rel_position.norm_sq());
+        }
+        for o in &obs.obstacles {
+            scratch.clearance = scratch.clearance.min(o.distance);
+        }
+        scratch.neighbors += obs.neighbors.len() as u64;
+        let role = if i == w.leader {
+            Role::Leader
+        } else {
+            Role::Follower
+        };
+        let own = OwnState {
+            position: w.positions[i],
+            velocity: w.velocities[i],
+            phase: w.phases[i],
+            role,
+            progress: if role == Role::Leader {
+                self.leader_progress
+            } else {
+                0.0
+            },
+            memory: self.memories[i],
+        };
+        let noise = match self.perturbation {
+            Some(a) if role == Role::Follower => perturbation_noise(self.seed, self.step, i, a),
+            _ => Vec2::ZERO,
+        };
+        self.controller.decide(&own, obs, noise, &mut scratch.rows)
+    }
+}
+
+/// The `cbf-perturb` noise of robot `i` at step `k`: two uniform draws in `[−a, a]` from a
+/// counter-based hash of (seed, step, robot), so it does not depend on thread count or order.
+pub fn perturbation_noise(seed: u64, step: usize, robot: usize, a: f64) -> Vec2 {
+    let base = seed
+        ^ (step as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ (robot as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
+    let u = |k: u64| (splitmix64(base.wrapping_add(k)) >> 11) as f64 / (1u64 << 53) as f64;
+    Vec2::new(a * (2.0 * u(1) - 1.0), a * (2.0 * u(2) - 1.0))
+}
+
+/// Keep `order` a permutation of the robots sorted by position x (only a speed hint for
+/// [`SensorModel::observe_scan`], whose result does not depend on it). Robots move little per
+/// step, so the insertion sort from the previous order is about N comparisons.
+pub(super) fn sort_by_x(order: &mut Vec<u32>, positions: &[Vec2]) {
+    if order.len() != positions.len() {
+        order.clear();
+        order.extend(0..positions.len() as u32);
+    }
+    let x = |j: u32| positions[j as usize].x;
+    for k in 1..order.len() {
+        let item = order[k];
+        let mut j = k;
+        // `<` is false for NaN: any order is fine.
+        while j > 0 && x(item) < x(order[j - 1]) {
+            order[j] = order[j - 1];
+            j -= 1;
+        }
+        order[j] = item;
+    }
+}
+
+/// Swarms this large are integrated on the thread pool (when there is one).
+pub(super) const PARALLEL_APPLY_MIN: usize = 4096;
+
+/// Integrate robots `x, v, phase` with their decisions `d` over one period; the index (in these
+/// slices) of the first robot whose state became non-finite, if any.
+pub(super) fn integrate(
+    disc: &Discretization,
+    tc: f64,
+    xs: &mut [Vec2],
+    vs: &mut [Vec2],
+    phases: &mut [f64],
+    ds: &[Decision],
+) -> Option<usize> {
+    let mut bad = None;
+    for (i, (((x, v), phase), d)) in xs
+        .iter_mut()
+        .zip(vs.iter_mut())
+        .zip(phases.iter_mut())
+        .zip(ds)
+        .enumerate()
+    {
+        (*x, *v) = disc.step(*x, *v, d.input);
+        *phase += tc * d.phase_rate;
+        if bad.is_none() && !(x.is_finite() && v.is_finite() && phase.is_finite()) {
+            bad = Some(i);
+        }
+    }
+    bad
+}
+
+/// SplitMix64 finalizer.
+pub(super) fn splitmix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
