@@ -96,8 +96,19 @@ impl Scenario {
         (self.duration / self.params.control_period).round() as usize
     }
 
-    /// Check every rule a run relies on. Key paths follow the scenario file format.
+    /// Check every rule a run relies on. Key paths follow the scenario file format. The checks
+    /// run in this order, and the first error is returned: parameters and field, swarm and path,
+    /// duration and numerics, obstacle shapes, start layout.
     pub fn validate(&self) -> Result<(), ValidationError> {
+        self.validate_params_and_field()?;
+        self.validate_swarm_and_path()?;
+        self.validate_duration_and_numerics()?;
+        self.validate_obstacles()?;
+        self.validate_start_layout()
+    }
+
+    /// The model parameters, and a field with min < max.
+    fn validate_params_and_field(&self) -> Result<(), ValidationError> {
         self.params.validate().map_err(|e| {
             let key = match &e {
                 crate::params::ParamError::OutOfRange { name, .. } => format!("params.{name}"),
@@ -106,7 +117,6 @@ impl Scenario {
             };
             ValidationError::new(key, e.to_string())
         })?;
-        let p = &self.params;
         let (lo, hi) = self.field;
         if !(lo.is_finite() && hi.is_finite() && lo.x < hi.x && lo.y < hi.y) {
             return Err(ValidationError::new(
@@ -114,6 +124,11 @@ impl Scenario {
                 "needs min < max in both coordinates",
             ));
         }
+        Ok(())
+    }
+
+    /// Robots and leader index, the leader's path and speed, the target.
+    fn validate_swarm_and_path(&self) -> Result<(), ValidationError> {
         if self.robots.is_empty() {
             return Err(ValidationError::new(
                 "robots",
@@ -159,6 +174,11 @@ impl Scenario {
                 "coordinates must be finite",
             ));
         }
+        Ok(())
+    }
+
+    /// Duration and step count, swarm size, and the step-size limits of the CBF and Euler.
+    fn validate_duration_and_numerics(&self) -> Result<(), ValidationError> {
         positive("duration", self.duration)?;
         let steps = self.duration / self.params.control_period;
         if steps > MAX_STEPS as f64 {
@@ -209,7 +229,12 @@ impl Scenario {
                 "must be at least 1 step",
             ));
         }
-        self.validate_obstacles()?;
+        Ok(())
+    }
+
+    /// Finite start positions, no pair closer than r_s, no robot closer than r_so to an obstacle.
+    fn validate_start_layout(&self) -> Result<(), ValidationError> {
+        let p = &self.params;
         for (k, x) in self.robots.iter().enumerate() {
             if !x.is_finite() {
                 return Err(ValidationError::new(
