@@ -1,0 +1,175 @@
+//! The geometric facts of the diagnosis: connected components of the swarm, and the free width
+//! and constriction width computed from the obstacles alone (the rules are in the module docs of
+//! [`crate::diagnosis`]).
+
+use super::{CHORD_DIRECTIONS, SAMPLE_ALL_ROBOTS_UP_TO, SAMPLE_SPACING};
+use crate::geometry::Vec2;
+use crate::obstacles::Obstacle;
+
+/// Connected components of the graph linking robots whose centres are within `r` (a robot with
+/// a non-finite position is a component of its own).
+pub fn components(positions: &[Vec2], r: f64) -> usize {
+    let n = positions.len();
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            parent[i] = parent[parent[i]];
+            i = parent[i];
+        }
+        i
+    }
+    let mut groups = n;
+    let mut link = |parent: &mut Vec<usize>, i: usize, j: usize| {
+        let (a, b) = (find(parent, i), find(parent, j));
+        if a != b {
+            parent[a] = b;
+            groups -= 1;
+        }
+    };
+    let r2 = r * r;
+    let finite: Vec<usize> = (0..n).filter(|&i| positions[i].is_finite()).collect();
+    if finite.len() <= crate::sense::BRUTE_FORCE_BELOW {
+        for (a, &i) in finite.iter().enumerate() {
+            for &j in &finite[a + 1..] {
+                if (positions[i] - positions[j]).norm_sq() <= r2 {
+                    link(&mut parent, i, j);
+                }
+            }
+        }
+    } else {
+        let pts: Vec<Vec2> = finite.iter().map(|&i| positions[i]).collect();
+        let mut grid = crate::neighbors::NeighborGrid::new();
+        grid.rebuild(&pts, r);
+        for (a, x) in pts.iter().enumerate() {
+            grid.for_each_candidate(*x, |b| {
+                if b > a && (pts[b] - *x).norm_sq() <= r2 {
+                    link(&mut parent, finite[a], finite[b]);
+                }
+            });
+        }
+    }
+    groups
+}
+
+/// Signed distance from `x` to the nearest obstacle surface among `obstacles` (negative inside
+/// a closed shape), looking only at obstacles that could be closer than `cap`; `cap` if none.
+fn clearance(obstacles: &[&Obstacle], x: Vec2, cap: f64) -> f64 {
+    let mut best = cap;
+    for o in obstacles {
+        if o.distance_lower_bound(x) < best {
+            best = best.min(o.nearest(x).distance);
+        }
+    }
+    best
+}
+
+/// Distance from `q` along unit `u` to the first obstacle surface, by sphere tracing on the
+/// distance function; `max` if none is hit within `max`.
+fn ray(obstacles: &[&Obstacle], q: Vec2, u: Vec2, max: f64) -> f64 {
+    const HIT: f64 = 1e-4;
+    let mut s = 0.0;
+    for _ in 0..200 {
+        let d = clearance(obstacles, q + u * s, max);
+        if d <= HIT {
+            return s;
+        }
+        s += d;
+        if s >= max {
+            return max;
+        }
+    }
+    s.min(max)
+}
+
+/// The free width at `q` (module docs), searched up to `max`: the shortest chord through `q`
+/// between obstacle surfaces over [`CHORD_DIRECTIONS`](super::CHORD_DIRECTIONS) directions; `max` when every chord is
+/// at least that long, NaN when `q` is not in free space (inside an obstacle or within 1 mm of one).
+pub fn free_width(obstacles: &[Obstacle], q: Vec2, max: f64) -> f64 {
+    let near: Vec<&Obstacle> = obstacles.iter().collect();
+    free_width_among(&near, q, max)
+}
+
+/// A sample point closer than this to an obstacle surface (or inside one) is not free space (m).
+const FREE_MIN: f64 = 1e-3;
+
+fn free_width_among(obstacles: &[&Obstacle], q: Vec2, max: f64) -> f64 {
+    if clearance(obstacles, q, max) < FREE_MIN {
+        return f64::NAN;
+    }
+    let mut best = max;
+    for k in 0..CHORD_DIRECTIONS {
+        let a = std::f64::consts::PI * k as f64 / CHORD_DIRECTIONS as f64;
+        let u = Vec2::new(a.cos(), a.sin());
+        let fwd = ray(obstacles, q, u, best);
+        if fwd >= best {
+            continue;
+        }
+        let chord = fwd + ray(obstacles, q, -u, best - fwd);
+        best = best.min(chord);
+    }
+    best
+}
+
+/// The constriction width of a swarm: the smallest [`free_width`] (searched up to `max`) over
+/// the free points of a [`SAMPLE_SPACING`](super::SAMPLE_SPACING) grid within `r` of some robot (of the leader and
+/// the centre only above [`SAMPLE_ALL_ROBOTS_UP_TO`](super::SAMPLE_ALL_ROBOTS_UP_TO) robots); `inf` if every chord is at least
+/// `max`.
+pub fn constriction_width(
+    obstacles: &[Obstacle],
+    positions: &[Vec2],
+    leader: usize,
+    r: f64,
+    max: f64,
+) -> f64 {
+    let h = SAMPLE_SPACING;
+    let mut seeds: Vec<Vec2> = if positions.len() <= SAMPLE_ALL_ROBOTS_UP_TO {
+        positions
+            .iter()
+            .copied()
+            .filter(|p| p.is_finite())
+            .collect()
+    } else {
+        vec![positions[leader]]
+    };
+    let c = crate::metrics::center(positions);
+    if c.is_finite() {
+        seeds.push(c);
+    }
+    // Grid cells (i, j) ↦ point (i h, j h) within r of a seed.
+    let mut cells: Vec<(i64, i64)> = Vec::new();
+    let k = (r / h).ceil() as i64;
+    for p in &seeds {
+        let (ci, cj) = ((p.x / h).round() as i64, (p.y / h).round() as i64);
+        for i in ci - k..=ci + k {
+            for j in cj - k..=cj + k {
+                let q = Vec2::new(i as f64 * h, j as f64 * h);
+                if q.distance(*p) <= r {
+                    cells.push((i, j));
+                }
+            }
+        }
+    }
+    cells.sort_unstable();
+    cells.dedup();
+    let mut best = max;
+    for (i, j) in cells {
+        let q = Vec2::new(i as f64 * h, j as f64 * h);
+        // A chord through q is at least twice q's clearance: skip points that cannot beat `best`.
+        let near: Vec<&Obstacle> = obstacles
+            .iter()
+            .filter(|o| o.distance_lower_bound(q) < best)
+            .collect();
+        if near.is_empty() {
+            continue;
+        }
+        let d = clearance(&near, q, best);
+        if d < FREE_MIN || 2.0 * d >= best {
+            continue;
+        }
+        let w = free_width_among(&near, q, best);
+        if w < best {
+            best = w;
+        }
+    }
+    if best >= max { f64::INFINITY } else { best }
+}
