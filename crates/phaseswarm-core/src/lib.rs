@@ -14,15 +14,20 @@
 //! of [`sim::Simulation::set_threads`], whose results are bit-identical to one thread.
 //! Bit-exactness across machines assumes the same platform maths library (`exp`, `atan2`).
 //!
-//! The step, as data flows ([`sim::Simulation::decide`], [`sim::Simulation::measure`],
-//! [`sim::Simulation::apply`]; [`sim::Simulation::run`] loops them):
-//! 1. **sense** ([`sense`]) — each robot's [`sense::Observation`]: neighbours within r_v
+//! The step, as data flows ([`sim::Simulation::step`]; [`sim::Simulation::run`] loops over it):
+//! 1. **sense** ([`sense`]) — each robot's [`observation::Observation`]: neighbours within r_v
 //!    (relative position and velocity, observed phase, role) and obstacle surface points;
 //! 2. **decide** ([`controller::Controller::decide`]) — phase rate (Eq. 8), nominal input
 //!    (Eq. 2 or 14), CBF half-planes (Eq. 13 and the obstacle CBF), QP (Eq. 15); a function of
 //!    the observation only;
-//! 3. **measure** ([`metrics`]) — swarm measures of the state the robots decided on;
-//! 4. **apply** ([`dynamics`]) — integrate every robot from the same snapshot.
+//! 3. **measure** ([`metrics`], [`diagnosis`]) — swarm measures of the state the robots decided
+//!    on, folded into the run's metrics and failure diagnosis;
+//! 4. **record** ([`sim::Observer`]) — the measures and frames at the output interval;
+//! 5. **apply** ([`dynamics`]) — integrate every robot from the same snapshot.
+//!
+//! The named choices of a run are in [`config`]; the built-in scenes in [`scenes`]; a
+//! [`Scenario`] is validated (every obstacle included) before a [`Simulation`] starts, so bad
+//! input is an `Err`, never a panic.
 
 pub mod config;
 pub mod geometry;

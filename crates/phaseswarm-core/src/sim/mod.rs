@@ -1,10 +1,17 @@
 //! The simulation: state, a scratch pipeline, and the synchronous step.
 //!
 //! ```text
-//!   step k:  sense → decide (every robot, from the same snapshot) → measure → apply (integrate)
+//!   step k:  sense → decide (every robot, from the same snapshot) → measure → record → apply
 //! ```
-//! Every robot decides from the state at step k; only then are all robots integrated, so the
-//! result does not depend on the order robots are processed in.
+//! [`Simulation::step`] is that pipeline; [`Simulation::run`] calls it until the run has
+//! finished. Every robot decides from the state at step k; only then are all robots integrated,
+//! so the result does not depend on the order robots are processed in. The measures of every
+//! step are folded into the metrics and the diagnosis inside `step`, so a caller that steps by
+//! hand gets what `run` gets. The bare stages ([`Simulation::decide`], [`Simulation::measure`],
+//! [`Simulation::apply`]) stay public for benchmarks and tests; they fold nothing.
+//!
+//! Submodules: `observer` ([`Observer`], [`Recorder`]) and `stages` (per-thread scratch, the
+//! decide context, [`perturbation_noise`], integration).
 
 mod observer;
 mod stages;
