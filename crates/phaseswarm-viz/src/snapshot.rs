@@ -5,6 +5,7 @@ use crate::font::FONT_FAMILY;
 use crate::output::{DrawResult, Figure, tick_formatter};
 use phaseswarm_core::{Frame, Obstacle, QpTag, Scenario, Vec2};
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -96,6 +97,7 @@ impl SnapshotFigure<'_> {
             .any(|f| f.robots.iter().any(|r| r.qp == QpTag::Relaxed))
     }
 
+    /// One panel: axes at equal aspect ratio, then the scene and the robots of `frame`.
     fn draw_panel<DB: DrawingBackend>(
         &self,
         cell: &DrawingArea<DB, Shift>,
@@ -141,83 +143,23 @@ impl SnapshotFigure<'_> {
             .y_label_formatter(&y_fmt)
             .draw()?;
 
-        // Field.
-        chart.draw_series(std::iter::once(Rectangle::new(
-            [(lo.x, lo.y), (hi.x, hi.y)],
-            FIELD_FILL.filled(),
-        )))?;
-        chart.draw_series(std::iter::once(Rectangle::new(
-            [(lo.x, lo.y), (hi.x, hi.y)],
-            RGBColor(200, 200, 200),
-        )))?;
+        draw_scene(&mut chart, sc, &px)?;
+        self.draw_robots(&mut chart, frame, &px)?;
+        Ok(())
+    }
 
-        // Target area and the leader's path.
-        let target = (sc.target.x, sc.target.y);
-        chart.draw_series(std::iter::once(Circle::new(
-            target,
-            px(sc.target_radius),
-            TARGET_FILL.filled(),
-        )))?;
-        chart.draw_series(std::iter::once(Circle::new(
-            target,
-            px(sc.target_radius),
-            TARGET.stroke_width(2),
-        )))?;
-        let path: Vec<(f64, f64)> = sc.waypoints.iter().map(|w| (w.x, w.y)).collect();
-        chart.draw_series(std::iter::once(DashedPathElement::new(
-            path,
-            7,
-            5,
-            PATH.stroke_width(2),
-        )))?;
-
-        // Obstacles.
-        for o in &sc.obstacles {
-            match o {
-                Obstacle::Rect { min, max } => {
-                    chart.draw_series(std::iter::once(Rectangle::new(
-                        [(min.x, min.y), (max.x, max.y)],
-                        OBSTACLE_FILL.filled(),
-                    )))?;
-                    chart.draw_series(std::iter::once(Rectangle::new(
-                        [(min.x, min.y), (max.x, max.y)],
-                        OBSTACLE_EDGE,
-                    )))?;
-                }
-                Obstacle::Polygon { vertices } => {
-                    let pts: Vec<(f64, f64)> = vertices.iter().map(|v| (v.x, v.y)).collect();
-                    chart.draw_series(std::iter::once(Polygon::new(
-                        pts.clone(),
-                        OBSTACLE_FILL.filled(),
-                    )))?;
-                    chart.draw_series(std::iter::once(PathElement::new(
-                        closed(pts),
-                        OBSTACLE_EDGE,
-                    )))?;
-                }
-                Obstacle::Circle { center, radius } => {
-                    let c = (center.x, center.y);
-                    chart.draw_series(std::iter::once(Circle::new(
-                        c,
-                        px(*radius),
-                        OBSTACLE_FILL.filled(),
-                    )))?;
-                    chart.draw_series(std::iter::once(Circle::new(
-                        c,
-                        px(*radius),
-                        OBSTACLE_EDGE,
-                    )))?;
-                }
-                Obstacle::Segment { a, b } => {
-                    chart.draw_series(std::iter::once(PathElement::new(
-                        vec![(a.x, a.y), (b.x, b.y)],
-                        OBSTACLE_EDGE.stroke_width(3),
-                    )))?;
-                }
-            }
-        }
-
-        // Robots: discs of radius r_s/2 coloured by phase relative to the leader.
+    /// Robots as discs of radius r_s/2 coloured by phase relative to the leader, the leader
+    /// ringed, and a white dot on every robot whose QP was relaxed.
+    fn draw_robots<DB: DrawingBackend>(
+        &self,
+        chart: &mut PanelChart<'_, DB>,
+        frame: &Frame,
+        px: &dyn Fn(f64) -> i32,
+    ) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        let sc = self.scenario;
         let r = 0.5 * sc.params.safety_distance;
         let lead_phase = frame.robots[frame.leader].phase;
         let disc = px(r);
@@ -401,6 +343,94 @@ impl Figure for SnapshotFigure<'_> {
         }
         self.draw_colorbar(&bar)
     }
+}
+
+/// A panel's chart: metres in x and y.
+type PanelChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The field, the target area, the leader's planned path and the obstacles of one panel; `px`
+/// turns metres into pixels.
+fn draw_scene<DB: DrawingBackend>(
+    chart: &mut PanelChart<'_, DB>,
+    sc: &Scenario,
+    px: &dyn Fn(f64) -> i32,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let (lo, hi) = sc.field;
+    // Field.
+    chart.draw_series(std::iter::once(Rectangle::new(
+        [(lo.x, lo.y), (hi.x, hi.y)],
+        FIELD_FILL.filled(),
+    )))?;
+    chart.draw_series(std::iter::once(Rectangle::new(
+        [(lo.x, lo.y), (hi.x, hi.y)],
+        RGBColor(200, 200, 200),
+    )))?;
+
+    // Target area and the leader's path.
+    let target = (sc.target.x, sc.target.y);
+    chart.draw_series(std::iter::once(Circle::new(
+        target,
+        px(sc.target_radius),
+        TARGET_FILL.filled(),
+    )))?;
+    chart.draw_series(std::iter::once(Circle::new(
+        target,
+        px(sc.target_radius),
+        TARGET.stroke_width(2),
+    )))?;
+    let path: Vec<(f64, f64)> = sc.waypoints.iter().map(|w| (w.x, w.y)).collect();
+    chart.draw_series(std::iter::once(DashedPathElement::new(
+        path,
+        7,
+        5,
+        PATH.stroke_width(2),
+    )))?;
+
+    // Obstacles.
+    for o in &sc.obstacles {
+        match o {
+            Obstacle::Rect { min, max } => {
+                chart.draw_series(std::iter::once(Rectangle::new(
+                    [(min.x, min.y), (max.x, max.y)],
+                    OBSTACLE_FILL.filled(),
+                )))?;
+                chart.draw_series(std::iter::once(Rectangle::new(
+                    [(min.x, min.y), (max.x, max.y)],
+                    OBSTACLE_EDGE,
+                )))?;
+            }
+            Obstacle::Polygon { vertices } => {
+                let pts: Vec<(f64, f64)> = vertices.iter().map(|v| (v.x, v.y)).collect();
+                chart.draw_series(std::iter::once(Polygon::new(
+                    pts.clone(),
+                    OBSTACLE_FILL.filled(),
+                )))?;
+                chart.draw_series(std::iter::once(PathElement::new(
+                    closed(pts),
+                    OBSTACLE_EDGE,
+                )))?;
+            }
+            Obstacle::Circle { center, radius } => {
+                let c = (center.x, center.y);
+                chart.draw_series(std::iter::once(Circle::new(
+                    c,
+                    px(*radius),
+                    OBSTACLE_FILL.filled(),
+                )))?;
+                chart.draw_series(std::iter::once(Circle::new(c, px(*radius), OBSTACLE_EDGE)))?;
+            }
+            Obstacle::Segment { a, b } => {
+                chart.draw_series(std::iter::once(PathElement::new(
+                    vec![(a.x, a.y), (b.x, b.y)],
+                    OBSTACLE_EDGE.stroke_width(3),
+                )))?;
+            }
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
