@@ -108,20 +108,7 @@ impl Figure for ConvergenceFigure<'_> {
             (w as i32 / 2, 50),
         )?;
         let n = c.series.iter().map(|s| s.values.len()).max().unwrap_or(1);
-        let all = c
-            .series
-            .iter()
-            .flat_map(|s| s.values.iter().chain(&s.best))
-            .chain(c.refs.iter().map(|(_, v)| v));
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for &v in all {
-            lo = lo.min(v);
-            hi = hi.max(v);
-        }
-        if hi - lo < 1e-9 {
-            lo -= 0.5;
-            hi += 0.5;
-        }
+        let (lo, hi) = value_range(c);
         let pad = 0.06 * (hi - lo);
         let (y0, y1) = (lo - pad, hi + pad);
         let (x0, x1) = (0.5, n as f64 + 0.5);
@@ -179,30 +166,60 @@ impl Figure for ConvergenceFigure<'_> {
                 color.stroke_width(3),
             )))?;
         }
-        // Legend below the plot.
-        let style =
-            TextStyle::from((FONT_FAMILY, 16).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
-        let mut entries: Vec<(String, RGBColor)> = c
-            .series
-            .iter()
-            .enumerate()
-            .map(|(j, s)| (s.label.clone(), PALETTE[j % PALETTE.len()]))
-            .collect();
-        entries.extend(c.refs.iter().map(|(l, _)| (l.clone(), REF)));
-        let (_, h) = root.dim_in_pixel();
-        let y = h as i32 - 24;
-        let mut x = 90;
-        for (label, color) in entries {
-            root.draw(&PathElement::new(
-                vec![(x, y), (x + 32, y)],
-                color.stroke_width(3),
-            ))?;
-            root.draw_text(&label, &style, (x + 40, y))?;
-            let (tw, _) = root.estimate_text_size(&label, &style)?;
-            x += 40 + tw as i32 + 36;
-        }
-        Ok(())
+        draw_legend(root, c)
     }
+}
+
+/// The smallest and largest value over every series, best-so-far curve and reference line
+/// (widened to 1 when they are all equal).
+fn value_range(c: &ConvergenceChart<'_>) -> (f64, f64) {
+    let all = c
+        .series
+        .iter()
+        .flat_map(|s| s.values.iter().chain(&s.best))
+        .chain(c.refs.iter().map(|(_, v)| v));
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for &v in all {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if hi - lo < 1e-9 {
+        lo -= 0.5;
+        hi += 0.5;
+    }
+    (lo, hi)
+}
+
+/// The legend below the plot: one entry per series, then the reference lines.
+fn draw_legend<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    c: &ConvergenceChart<'_>,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let style =
+        TextStyle::from((FONT_FAMILY, 16).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
+    let mut entries: Vec<(String, RGBColor)> = c
+        .series
+        .iter()
+        .enumerate()
+        .map(|(j, s)| (s.label.clone(), PALETTE[j % PALETTE.len()]))
+        .collect();
+    entries.extend(c.refs.iter().map(|(l, _)| (l.clone(), REF)));
+    let (_, h) = root.dim_in_pixel();
+    let y = h as i32 - 24;
+    let mut x = 90;
+    for (label, color) in entries {
+        root.draw(&PathElement::new(
+            vec![(x, y), (x + 32, y)],
+            color.stroke_width(3),
+        ))?;
+        root.draw_text(&label, &style, (x + 40, y))?;
+        let (tw, _) = root.estimate_text_size(&label, &style)?;
+        x += 40 + tw as i32 + 36;
+    }
+    Ok(())
 }
 
 #[cfg(test)]
