@@ -11,7 +11,8 @@
 //! [`Simulation::apply`]) stay public for benchmarks and tests; they fold nothing.
 //!
 //! Submodules: `observer` ([`Observer`], [`Recorder`]) and `stages` (per-thread scratch, the
-//! decide context, [`perturbation_noise`], integration).
+//! decide context, [`perturbation_noise`], integration). This file is one concept, the
+//! [`Simulation`] (its state, accessors, stages and step), and a little over 600 lines.
 
 mod observer;
 mod stages;
