@@ -7,6 +7,27 @@
 
 use serde::{Deserialize, Serialize};
 
+/// `ALL` (every value, in declaration order), `name` (the name used in files and on the command
+/// line) and `from_name` (its inverse) for a fieldless enum with one name per value.
+macro_rules! named_choices {
+    ($ty:ident { $($variant:ident => $name:literal),+ $(,)? }) => {
+        impl $ty {
+            /// Every value, in a stable order.
+            pub const ALL: [$ty; [$(stringify!($variant)),+].len()] = [$($ty::$variant),+];
+            /// Parse a name as written by `name`.
+            pub fn from_name(s: &str) -> Option<$ty> {
+                $ty::ALL.into_iter().find(|m| m.name() == s)
+            }
+            /// The name used in files and on the command line.
+            pub const fn name(self) -> &'static str {
+                match self {
+                    $($ty::$variant => $name),+
+                }
+            }
+        }
+    };
+}
+
 /// Which controller every robot runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -34,34 +55,17 @@ pub enum Method {
     CbfRobust,
 }
 
-impl Method {
-    /// All methods, in a stable order.
-    pub const ALL: [Method; 7] = [
-        Method::Forces,
-        Method::Cbf,
-        Method::CbfCos,
-        Method::CbfPerturb,
-        Method::CbfRhr,
-        Method::CbfYield,
-        Method::CbfRobust,
-    ];
+named_choices!(Method {
+    Forces => "forces",
+    Cbf => "cbf",
+    CbfCos => "cbf-cos",
+    CbfPerturb => "cbf-perturb",
+    CbfRhr => "cbf-rhr",
+    CbfYield => "cbf-yield",
+    CbfRobust => "cbf-robust",
+});
 
-    /// The name used in files and on the command line.
-    pub const fn name(self) -> &'static str {
-        match self {
-            Method::Forces => "forces",
-            Method::Cbf => "cbf",
-            Method::CbfCos => "cbf-cos",
-            Method::CbfPerturb => "cbf-perturb",
-            Method::CbfRhr => "cbf-rhr",
-            Method::CbfYield => "cbf-yield",
-            Method::CbfRobust => "cbf-robust",
-        }
-    }
-    /// Parse a name as written by [`Method::name`].
-    pub fn from_name(s: &str) -> Option<Method> {
-        Method::ALL.into_iter().find(|m| m.name() == s)
-    }
+impl Method {
     /// Whether the QP of Eq. (15) is solved.
     pub fn uses_cbf(self) -> bool {
         !matches!(self, Method::Forces)
@@ -107,21 +111,7 @@ pub enum Integrator {
     Euler,
 }
 
-impl Integrator {
-    /// All integrators.
-    pub const ALL: [Integrator; 2] = [Integrator::Zoh, Integrator::Euler];
-    /// Parse a name as written by [`Integrator::name`].
-    pub fn from_name(s: &str) -> Option<Integrator> {
-        Integrator::ALL.into_iter().find(|m| m.name() == s)
-    }
-    /// The name used in files and on the command line.
-    pub const fn name(self) -> &'static str {
-        match self {
-            Integrator::Zoh => "zoh",
-            Integrator::Euler => "euler",
-        }
-    }
-}
+named_choices!(Integrator { Zoh => "zoh", Euler => "euler" });
 
 /// How the obstacle CBF measures the distance to an obstacle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
@@ -136,21 +126,7 @@ pub enum ObstacleCbf {
     FixedPoint,
 }
 
-impl ObstacleCbf {
-    /// All readings.
-    pub const ALL: [ObstacleCbf; 2] = [ObstacleCbf::Surface, ObstacleCbf::FixedPoint];
-    /// Parse a name as written by [`ObstacleCbf::name`].
-    pub fn from_name(s: &str) -> Option<ObstacleCbf> {
-        ObstacleCbf::ALL.into_iter().find(|m| m.name() == s)
-    }
-    /// The name used in files and on the command line.
-    pub const fn name(self) -> &'static str {
-        match self {
-            ObstacleCbf::Surface => "surface",
-            ObstacleCbf::FixedPoint => "fixed-point",
-        }
-    }
-}
+named_choices!(ObstacleCbf { Surface => "surface", FixedPoint => "fixed-point" });
 
 /// A robot's role.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -169,5 +145,44 @@ impl Role {
             Role::Leader => "leader",
             Role::Follower => "follower",
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip_in_declaration_order() {
+        let methods: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
+        assert_eq!(
+            methods,
+            [
+                "forces",
+                "cbf",
+                "cbf-cos",
+                "cbf-perturb",
+                "cbf-rhr",
+                "cbf-yield",
+                "cbf-robust"
+            ]
+        );
+        for m in Method::ALL {
+            assert_eq!(Method::from_name(m.name()), Some(m));
+            assert_eq!(m.to_string(), m.name());
+        }
+        assert_eq!(Integrator::ALL, [Integrator::Zoh, Integrator::Euler]);
+        for i in Integrator::ALL {
+            assert_eq!(Integrator::from_name(i.name()), Some(i));
+        }
+        assert_eq!(
+            ObstacleCbf::ALL.map(ObstacleCbf::name),
+            ["surface", "fixed-point"]
+        );
+        for o in ObstacleCbf::ALL {
+            assert_eq!(ObstacleCbf::from_name(o.name()), Some(o));
+        }
+        assert_eq!(Method::from_name("cbf_cos"), None);
+        assert_eq!(Integrator::from_name(""), None);
     }
 }
