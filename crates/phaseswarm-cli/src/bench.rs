@@ -141,7 +141,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
     }
     // Open the CSV destination first, so a bad path fails before minutes of measuring.
     let mut csv_file = match &a.csv {
-        Some(p) => Some(crate::output::AtomicFile::create(p)?),
+        Some(p) => Some(crate::atomic::AtomicFile::create(p)?),
         None => None,
     };
     let threads = if a.threads.is_empty() {

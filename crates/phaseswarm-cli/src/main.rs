@@ -15,15 +15,14 @@ macro_rules! say {
 
 mod animate;
 mod bench;
-mod numfmt;
 mod outdir;
-mod output;
+mod progress;
 mod reproduce;
-mod rundir;
-mod stats;
 mod sweep;
 mod tune;
 mod view;
+
+use phaseswarm_runs::{atomic, output, rundir, stats};
 
 use anyhow::{Result, bail};
 use clap::{Parser, Subcommand};
@@ -245,10 +244,17 @@ fn dispatch(cli: Cli) -> Result<()> {
             outdir::claim(&out, "run", &phaseswarm_scenario::to_toml(&resolved), force)?;
             let opts = output::RunOptions {
                 trajectory_stride: stride,
-                progress: true,
             };
-            let run =
-                output::run_to_dir_with(&resolved, spec.jitter, &out, sel, false, threads, &opts)?;
+            let run = output::run_to_dir_with(
+                &resolved,
+                spec.jitter,
+                &out,
+                sel,
+                false,
+                threads,
+                &opts,
+                &progress::StepsProgress::default(),
+            )?;
             let s = &run.summary;
             say!(
                 "{} {} seed {}: {}; {}; min pair distance {:.4} m, min clearance {:.4} m, {} relaxed QPs, {:.3} s wall clock",

@@ -165,7 +165,7 @@ pub fn claim(dir: &Path, command: &str, inputs: &str, force: bool) -> Result<Cla
     fs::create_dir_all(dir)
         .with_context(|| format!("cannot create output directory {}", dir.display()))?;
     let marker = serde_json::json!({ "command": command, "inputs": inputs });
-    crate::output::write_atomic(
+    crate::atomic::write_atomic(
         &dir.join(MARKER),
         (serde_json::to_string_pretty(&marker)? + "\n").as_bytes(),
     )?;

@@ -235,7 +235,7 @@ pub fn reproduce(settings: &ReproduceSettings) -> Result<()> {
     write_runs_csv(&out.join("runs.csv"), &done)?;
     let total = t0.elapsed().as_secs_f64();
     let report = report(&base, settings, &done, sim_time, total, phase_range);
-    output::write_atomic(&out.join("REPORT.md"), report.as_bytes())?;
+    crate::atomic::write_atomic(&out.join("REPORT.md"), report.as_bytes())?;
     eprintln!(
         "reproduce: {} runs in {total:.1} s; report at {}",
         done.len(),
@@ -413,7 +413,7 @@ fn write_runs_csv(path: &Path, done: &[Done]) -> Result<()> {
         )
         .expect("string write");
     }
-    output::write_atomic(path, s.as_bytes())
+    Ok(crate::atomic::write_atomic(path, s.as_bytes())?)
 }
 
 fn fmt_opt(v: Option<f64>) -> String {

@@ -22,17 +22,12 @@
 //! | `plots/` | success rate vs each swept setting (PNG + SVG), a heat map for two-setting grids |
 //! | `runs.parquet`, `summary.parquet` | with `--parquet`, in builds with the `parquet` feature |
 
-pub(crate) mod exec;
-pub(crate) mod file;
-mod merge;
-#[cfg(feature = "parquet")]
-mod parquet;
-pub(crate) mod plan;
 mod plots;
-pub(crate) mod records;
-pub(crate) mod scene;
 mod study;
-mod summary;
+
+#[cfg(feature = "parquet")]
+use phaseswarm_runs::sweep::parquet;
+pub(crate) use phaseswarm_runs::sweep::{exec, file, merge, plan, records, scene, summary};
 
 use anyhow::{Result, anyhow, bail};
 use exec::Shard;
@@ -155,7 +150,7 @@ fn finish_outputs(
 ) -> Result<Vec<summary::ConfigStats>> {
     let existing = exec::read_runs(&dir.join(exec::RUNS), plan, Shard::ALL)?;
     let stats = summary::summarize(plan, existing.rows.values().map(|(_, r)| r));
-    crate::output::write_atomic(
+    phaseswarm_runs::atomic::write_atomic(
         &dir.join("summary.csv"),
         summary::summary_csv(plan, &stats).as_bytes(),
     )?;
@@ -230,7 +225,13 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
     if args.force {
         crate::outdir::force_clear(&out, "sweep")?;
     }
-    let o = exec::execute(&plan, &out, shard, jobs, &label)?;
+    let o = exec::execute(
+        &plan,
+        &out,
+        shard,
+        jobs,
+        &crate::progress::RunsProgress::new(&label),
+    )?;
     say!(
         "{label}: {} runs ({} now in {:.2} s on {jobs} thread{}, {} already done{})",
         o.shard_runs,

@@ -52,7 +52,14 @@ struct SweepRunner {
 
 impl engine::Runner for SweepRunner {
     fn run(&self, plan: &Plan, dir: &Path, label: &str) -> Result<u64> {
-        Ok(exec::execute(plan, dir, Shard::ALL, self.jobs, label)?.ran)
+        Ok(exec::execute(
+            plan,
+            dir,
+            Shard::ALL,
+            self.jobs,
+            &crate::progress::RunsProgress::new(label),
+        )?
+        .ran)
     }
 }
 

@@ -12,7 +12,6 @@
 //! robots (the leader always among them) — and the series at most [`MAX_SERIES_ROWS`] rows
 //! (minimum columns as minima over each bucket). The page says when it did so.
 
-use crate::output;
 use crate::rundir::{FrameSelection, RunDir};
 use anyhow::{Result, bail};
 use phaseswarm_core::{Frame, Obstacle, QpTag, SeriesRow};
@@ -487,7 +486,7 @@ fn write_viewer_with(run_dir: &Path, out: &Path, max_samples: usize) -> Result<V
             MAX_PAGE_BYTES / 1_000_000
         );
     }
-    output::write_atomic(out, html.as_bytes())?;
+    crate::atomic::write_atomic(out, html.as_bytes())?;
     Ok(ViewerReport {
         path: out.to_path_buf(),
         bytes: html.len(),

@@ -2,7 +2,6 @@
 
 use std::collections::HashMap;
 use std::fmt;
-use std::ops::Range;
 
 /// Why a scenario file could not be read, parsed or validated.
 ///
@@ -82,26 +81,6 @@ fn parent_key(key: &str) -> Option<&str> {
     }
 }
 
-/// Byte offsets of the starts of the lines of a text, for offset → line.
-#[derive(Debug, Clone)]
-pub(crate) struct LineIndex {
-    starts: Vec<usize>,
-}
-
-impl LineIndex {
-    pub(crate) fn new(text: &str) -> Self {
-        let starts = std::iter::once(0)
-            .chain(text.match_indices('\n').map(|(i, _)| i + 1))
-            .collect();
-        LineIndex { starts }
-    }
-
-    /// 1-based line of the byte at `span.start`.
-    pub(crate) fn line(&self, span: &Range<usize>) -> usize {
-        self.starts.partition_point(|&s| s <= span.start).max(1)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -128,15 +107,5 @@ mod tests {
         assert_eq!(l.find("robots.positions[7]"), Some(4));
         assert_eq!(l.find("robots.jitter"), Some(3));
         assert_eq!(l.find("leader.index"), None);
-    }
-
-    #[test]
-    fn line_index() {
-        let ix = LineIndex::new("a\nbc\n\nd");
-        assert_eq!(ix.line(&(0..1)), 1);
-        assert_eq!(ix.line(&(1..2)), 1);
-        assert_eq!(ix.line(&(2..3)), 2);
-        assert_eq!(ix.line(&(5..6)), 3);
-        assert_eq!(ix.line(&(6..7)), 4);
     }
 }

@@ -84,6 +84,8 @@ use std::path::Path;
 
 mod error;
 mod parse;
+pub mod reader;
+pub mod sweep;
 mod write;
 
 use error::Locations;

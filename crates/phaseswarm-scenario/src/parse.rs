@@ -2,18 +2,15 @@
 //! and type, remembers the line of every key path, and builds the [`ScenarioSpec`].
 
 use crate::ScenarioSpec;
-use crate::error::{LineIndex, Locations, ScenarioError};
+use crate::error::{Locations, ScenarioError};
+use crate::reader::{self, Key, LineIndex, Value, entries};
 use phaseswarm_core::obstacles::{Obstacle, ObstacleError};
 use phaseswarm_core::params::ParamError;
 use phaseswarm_core::scenario::{Integrator, LatticeKind, Method, ObstacleCbf, Scenario, lattice};
 use phaseswarm_core::{ModelParams, Vec2};
 use std::ops::Range;
 use std::path::Path;
-use toml::Spanned;
-use toml::de::{DeString, DeTable, DeValue};
-
-type Value<'i> = Spanned<DeValue<'i>>;
-type Key<'i> = Spanned<DeString<'i>>;
+use toml::de::{DeTable, DeValue};
 
 /// The only file-format version this build reads.
 pub const FORMAT_VERSION: u64 = 1;
@@ -72,8 +69,7 @@ pub(crate) fn parse(text: &str, origin: &str) -> Result<ScenarioSpec, ScenarioEr
         }
     })?;
     let mut r = Reader {
-        origin,
-        lines,
+        base: reader::Reader { origin, lines },
         locs: Locations::default(),
     };
     r.document(doc.get_ref())
@@ -206,60 +202,22 @@ fn join(path: &str, name: &str) -> String {
     }
 }
 
-/// Entries in document order (the parsed map is sorted by key).
-fn entries<'t, 'i>(t: &'t DeTable<'i>) -> Vec<(&'t Key<'i>, &'t Value<'i>)> {
-    let mut v: Vec<_> = t.iter().collect();
-    v.sort_by_key(|(k, _)| k.span().start);
-    v
-}
-
-/// How a value is described in "expected …, found …" messages.
-fn describe(v: &DeValue<'_>) -> String {
-    match v {
-        DeValue::String(s) => format!("string {s:?}"),
-        DeValue::Integer(i) => format!("integer {i}"),
-        DeValue::Float(f) => format!("float {f}"),
-        DeValue::Boolean(b) => format!("boolean {b}"),
-        DeValue::Datetime(d) => format!("datetime {d}"),
-        DeValue::Array(a) => format!(
-            "an array of {} value{}",
-            a.len(),
-            if a.len() == 1 { "" } else { "s" }
-        ),
-        DeValue::Table(_) => "a table".to_string(),
-    }
-}
-
+/// The shared reader ([`crate::reader::Reader`]) plus the line of every key path seen.
 struct Reader<'a> {
-    origin: &'a str,
-    lines: LineIndex,
+    base: reader::Reader<'a>,
     locs: Locations,
 }
 
+impl<'a> std::ops::Deref for Reader<'a> {
+    type Target = reader::Reader<'a>;
+    fn deref(&self) -> &reader::Reader<'a> {
+        &self.base
+    }
+}
+
 impl Reader<'_> {
-    fn line(&self, span: &Range<usize>) -> usize {
-        self.lines.line(span)
-    }
-
-    fn err(&self, key: &str, span: &Range<usize>, reason: impl Into<String>) -> ScenarioError {
-        ScenarioError {
-            origin: self.origin.to_string(),
-            key: Some(key.to_string()),
-            line: Some(self.line(span)),
-            reason: reason.into(),
-        }
-    }
-
-    fn type_err(&self, key: &str, v: &Value<'_>, expected: &str) -> ScenarioError {
-        self.err(
-            key,
-            &v.span(),
-            format!("expected {expected}, found {}", describe(v.get_ref())),
-        )
-    }
-
     /// Check a table's keys against `allowed` and record the line of each key.
-    fn table<'t, 'i>(
+    fn checked_table<'t, 'i>(
         &mut self,
         path: &str,
         v: &'t Value<'i>,
@@ -331,84 +289,9 @@ impl Reader<'_> {
         })
     }
 
-    fn number(&self, key: &str, v: &Value<'_>) -> Result<f64, ScenarioError> {
-        match v.get_ref() {
-            DeValue::Float(f) => f
-                .as_str()
-                .parse::<f64>()
-                .map_err(|_| self.err(key, &v.span(), format!("cannot read the float {f}"))),
-            DeValue::Integer(i) => i128::from_str_radix(i.as_str(), i.radix())
-                .map(|n| n as f64)
-                .map_err(|_| self.err(key, &v.span(), format!("the integer {i} is out of range"))),
-            _ => Err(self.type_err(key, v, "a number")),
-        }
-    }
-
-    fn unsigned(&self, key: &str, v: &Value<'_>) -> Result<u64, ScenarioError> {
-        let DeValue::Integer(i) = v.get_ref() else {
-            return Err(self.type_err(key, v, "a non-negative integer"));
-        };
-        let n = i128::from_str_radix(i.as_str(), i.radix())
-            .map_err(|_| self.err(key, &v.span(), format!("the integer {i} is out of range")))?;
-        if n < 0 {
-            return Err(self.err(
-                key,
-                &v.span(),
-                format!("must be a non-negative integer, got {i}"),
-            ));
-        }
-        u64::try_from(n).map_err(|_| {
-            self.err(
-                key,
-                &v.span(),
-                format!("{i} is too large (at most {})", u64::MAX),
-            )
-        })
-    }
-
     fn count(&self, key: &str, v: &Value<'_>) -> Result<usize, ScenarioError> {
         let n = self.unsigned(key, v)?;
         usize::try_from(n).map_err(|_| self.err(key, &v.span(), format!("{n} is too large")))
-    }
-
-    fn string<'t>(&self, key: &str, v: &'t Value<'_>) -> Result<&'t str, ScenarioError> {
-        match v.get_ref() {
-            DeValue::String(s) => Ok(s.as_ref()),
-            _ => Err(self.type_err(key, v, "a string")),
-        }
-    }
-
-    fn boolean(&self, key: &str, v: &Value<'_>) -> Result<bool, ScenarioError> {
-        match v.get_ref() {
-            DeValue::Boolean(b) => Ok(*b),
-            _ => Err(self.type_err(key, v, "true or false")),
-        }
-    }
-
-    /// A string naming one of `options`.
-    fn choice<T: Copy>(
-        &self,
-        key: &str,
-        v: &Value<'_>,
-        what: &str,
-        options: &[(&str, T)],
-    ) -> Result<T, ScenarioError> {
-        let s = self.string(key, v)?;
-        options
-            .iter()
-            .find(|(n, _)| *n == s)
-            .map(|(_, t)| *t)
-            .ok_or_else(|| {
-                let names: Vec<&str> = options.iter().map(|(n, _)| *n).collect();
-                self.err(
-                    key,
-                    &v.span(),
-                    format!(
-                        "unknown {what} {s:?} (expected one of: {})",
-                        names.join(", ")
-                    ),
-                )
-            })
     }
 
     /// A point `[x, y]`.
@@ -521,7 +404,7 @@ impl Reader<'_> {
             "field",
             "a [field] table with `min = [x, y]` and `max = [x, y]`",
         )?;
-        let field = self.table("field", v, &["min", "max", "walls"])?;
+        let field = self.checked_table("field", v, &["min", "max", "walls"])?;
         let lo = self.point(
             "field.min",
             self.required(&field, "min", "the lower-left corner [x, y]")?,
@@ -557,7 +440,7 @@ impl Reader<'_> {
             "robots",
             "a [robots] table with `positions` or `lattice`",
         )?;
-        let rt = self.table("robots", v, &["positions", "lattice", "jitter"])?;
+        let rt = self.checked_table("robots", v, &["positions", "lattice", "jitter"])?;
         let robots = match (rt.get("positions"), rt.get("lattice")) {
             (Some(p), None) => self.points("robots.positions", p)?,
             (None, Some(l)) => {
@@ -596,7 +479,7 @@ impl Reader<'_> {
             "leader",
             "a [leader] table with `waypoints` and `cruise_speed`",
         )?;
-        let lt = self.table("leader", v, &["index", "waypoints", "cruise_speed"])?;
+        let lt = self.checked_table("leader", v, &["index", "waypoints", "cruise_speed"])?;
         let leader = match lt.get("index") {
             Some(v) => self.count("leader.index", v)?,
             None => 0,
@@ -612,7 +495,7 @@ impl Reader<'_> {
 
         // [target]
         let v = self.required(&top, "target", "a [target] table with `point = [x, y]`")?;
-        let tt = self.table("target", v, &["point", "radius"])?;
+        let tt = self.checked_table("target", v, &["point", "radius"])?;
         let target = self.point(
             "target.point",
             self.required(&tt, "point", "the target point [x, y]")?,
@@ -625,7 +508,7 @@ impl Reader<'_> {
         // [output]
         let output_every = match top.get("output") {
             Some(v) => {
-                let ot = self.table("output", v, &["every"])?;
+                let ot = self.checked_table("output", v, &["every"])?;
                 match ot.get("every") {
                     Some(v) => self.count("output.every", v)?,
                     None => 10,
@@ -685,7 +568,7 @@ impl Reader<'_> {
 
     /// `robots.lattice = { kind, origin, count, columns, spacing }`.
     fn lattice(&mut self, v: &Value<'_>) -> Result<Vec<Vec2>, ScenarioError> {
-        let t = self.table(
+        let t = self.checked_table(
             "robots.lattice",
             v,
             &["kind", "origin", "count", "columns", "spacing"],
@@ -866,8 +749,7 @@ pub(crate) mod tests {
     pub(crate) fn read_number(text: &str) -> f64 {
         let doc = DeTable::parse(text).unwrap();
         let r = Reader {
-            origin: "t",
-            lines: LineIndex::new(text),
+            base: reader::Reader::new(text, "t"),
             locs: Locations::default(),
         };
         let (_, v) = doc.get_ref().iter().next().unwrap();

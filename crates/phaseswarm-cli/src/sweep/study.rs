@@ -10,7 +10,7 @@ use super::file::{self, Scalar};
 use super::plan::Plan;
 use super::records::RunRecord;
 use super::summary::ConfigStats;
-use crate::output::write_atomic;
+use crate::atomic::write_atomic;
 use crate::stats::Proportion;
 use anyhow::{Result, anyhow, bail};
 use std::fmt::Write as _;
@@ -437,7 +437,13 @@ pub fn study(
     for (sweep_name, plan) in plans {
         let label = format!("study {name}/{sweep_name}");
         let dir = out.join(sweep_name);
-        let outcome = exec::execute(&plan, &dir, Shard::ALL, jobs, &label)?;
+        let outcome = exec::execute(
+            &plan,
+            &dir,
+            Shard::ALL,
+            jobs,
+            &crate::progress::RunsProgress::new(&label),
+        )?;
         let stats = super::finish_outputs(&plan, &dir, false)?;
         let mut timing = timing_of(timings.get(sweep_name));
         if outcome.ran > 0 {

@@ -268,7 +268,10 @@ fn prepare(dir: &Path, tune: &Tune) -> Result<()> {
         }
     }
     fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    crate::output::write_atomic(&marker, tune.resolved.as_bytes())
+    Ok(crate::atomic::write_atomic(
+        &marker,
+        tune.resolved.as_bytes(),
+    )?)
 }
 
 /// Whether `dir` holds every run of `plan` already.

@@ -28,13 +28,11 @@
 //! ```
 
 use super::objective::{Criterion, Objective, ObjectiveKind};
-use crate::sweep::file::{
-    Kind, LineIndex, Reader, ScenarioRef, Setting, SweepError, Value, entries,
-};
+use crate::sweep::file::{Kind, ScenarioRef, Setting, SweepError};
+use phaseswarm_scenario::reader::{Document, Reader, Value};
 use phaseswarm_scenario::{toml_float, toml_string};
 use std::fmt::Write as _;
 use std::path::Path;
-use toml::de::DeTable;
 
 /// The only tune-file version this build reads.
 pub const TUNE_VERSION: u64 = 1;
@@ -330,65 +328,13 @@ fn seeds(
 /// Parse a tune file's text. `origin` names it in errors (and its file stem is the default
 /// name); a relative `scenario` path is resolved against `base_dir`.
 pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, SweepError> {
-    let lines = LineIndex::new(text);
-    let doc = DeTable::parse(text).map_err(|e| SweepError {
-        origin: origin.to_string(),
-        line: e.span().map(|s| lines.line(&s)),
-        key: None,
-        reason: format!("invalid TOML: {}", e.message().trim_end()),
-    })?;
-    let r = Reader { origin, lines };
-    let top = entries(doc.get_ref());
-    let get = |name: &str| {
-        top.iter()
-            .find(|(k, _)| k.get_ref() == name)
-            .map(|(_, v)| *v)
-    };
-    for (k, _) in &top {
-        let name = k.get_ref().as_ref();
-        if !TOP_KEYS.contains(&name) {
-            return Err(r.err(
-                name,
-                &k.span(),
-                format!(
-                    "unknown key `{name}` at the top level (allowed: {})",
-                    TOP_KEYS.join(", ")
-                ),
-            ));
-        }
-    }
-    let top_err = |key: &str, reason: &str| SweepError {
-        origin: origin.to_string(),
-        line: None,
-        key: Some(key.to_string()),
-        reason: reason.to_string(),
-    };
-    let version = get("version")
-        .ok_or_else(|| top_err("version", "missing required key: expected `version = 1`"))?;
-    let v = r.unsigned("version", version)?;
-    if v != TUNE_VERSION {
-        return Err(r.err(
-            "version",
-            &version.span(),
-            format!("this build reads tune files of version {TUNE_VERSION}, not {v}"),
-        ));
-    }
-    let name = match get("name") {
-        Some(v) => {
-            let s = r.string("name", v)?;
-            if s.trim().is_empty() {
-                return Err(r.err("name", &v.span(), "must not be empty"));
-            }
-            s.to_string()
-        }
-        None => Path::new(origin)
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "tune".into()),
-    };
-    let description = get("description")
-        .map(|v| r.string("description", v).map(str::to_string))
-        .transpose()?;
+    let doc = Document::parse(text, origin, TOP_KEYS)?;
+    let r = &doc.reader;
+    let get = |name: &str| doc.get(name);
+    let top_err = |key: &str, reason: &str| r.top_err(key, reason);
+    doc.version("tune", TUNE_VERSION)?;
+    let name = doc.name("tune")?;
+    let description = doc.optional_string("description")?;
     let scenario = match get("scenario") {
         None => ScenarioRef::Builtin,
         Some(v) => r.scenario_ref("scenario", v, base_dir)?,
@@ -407,15 +353,13 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, Swee
             b
         }
     };
-    let seed = get("seed")
-        .map(|v| r.unsigned("seed", v))
-        .transpose()?
-        .unwrap_or(0);
+    let seed = doc.unsigned_or("seed", 0)?;
     let baseline = get("baseline")
         .map(|v| {
             r.choice(
                 "baseline",
                 v,
+                "value",
                 &[("random", Baseline::Random), ("none", Baseline::None)],
             )
         })
@@ -475,11 +419,15 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, Swee
         for (sub, item) in sub_table(&r, &key, v, &["min", "max", "scale"])? {
             let sk = format!("{key}.{sub}");
             match sub.as_str() {
-                "min" => min = Some(r.number(&sk, item)?),
-                "max" => max = Some(r.number(&sk, item)?),
+                "min" => min = Some(r.finite_number(&sk, item)?),
+                "max" => max = Some(r.finite_number(&sk, item)?),
                 _ => {
-                    scale =
-                        r.choice(&sk, item, &[("linear", Scale::Linear), ("log", Scale::Log)])?
+                    scale = r.choice(
+                        &sk,
+                        item,
+                        "value",
+                        &[("linear", Scale::Linear), ("log", Scale::Log)],
+                    )?
                 }
             }
         }
@@ -547,17 +495,18 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, Swee
                     kind_name = Some(r.choice(
                         &sk,
                         item,
+                        "value",
                         &[("success", 0u8), ("time", 1), ("weighted", 2)],
                     )?)
                 }
                 "success" => {
                     let options: Vec<(&str, Criterion)> =
                         Criterion::ALL.iter().map(|c| (c.name(), *c)).collect();
-                    objective.criterion = r.choice(&sk, item, &options)?;
+                    objective.criterion = r.choice(&sk, item, "value", &options)?;
                 }
-                "w_success" => ws = Some((r.number(&sk, item)?, item.span())),
-                "w_time" => wt = Some((r.number(&sk, item)?, item.span())),
-                _ => wd = Some((r.number(&sk, item)?, item.span())),
+                "w_success" => ws = Some((r.finite_number(&sk, item)?, item.span())),
+                "w_time" => wt = Some((r.finite_number(&sk, item)?, item.span())),
+                _ => wd = Some((r.finite_number(&sk, item)?, item.span())),
             }
         }
         objective.kind = match kind_name.unwrap_or(0) {
@@ -669,7 +618,7 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, Swee
                 }
                 population = Some(p);
             } else {
-                let s = r.number(&sk, item)?;
+                let s = r.finite_number(&sk, item)?;
                 if !(s > 0.0 && s <= 1.0) {
                     return Err(r.err(
                         &sk,

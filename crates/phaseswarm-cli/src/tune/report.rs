@@ -4,7 +4,7 @@
 
 use super::engine::{Evaluation, Tune, TuneResult};
 use super::objective::{ObjectiveKind, Value};
-use crate::output::write_atomic;
+use crate::atomic::write_atomic;
 use crate::sweep::records::{cell, num};
 use anyhow::{Result, anyhow, bail};
 use phaseswarm_viz::convergence::{ConvergenceChart, ConvergenceSeries, convergence_figure};

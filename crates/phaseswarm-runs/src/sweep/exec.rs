@@ -1,16 +1,18 @@
 //! Running a sweep: the output directory's state (fresh, resumed, or someone else's), runs in
-//! parallel with every finished run appended to `runs.csv` and flushed, and a progress display.
+//! parallel with every finished run appended to `runs.csv` and flushed, progress reported to
+//! the caller's [`Progress`].
 
 use super::plan::{BASE_COPY, Plan, config_file_name};
 use super::records::{self, Metrics, RunRecord, Shape, Status};
-use crate::output::{Summary, write_atomic};
-use anyhow::{Context, Result, anyhow, bail};
-use indicatif::{ProgressBar, ProgressStyle};
+use crate::Progress;
+use crate::atomic::write_atomic;
+use crate::error::{Context, Result, bad, bail};
+use crate::output::Summary;
 use phaseswarm_core::{Frame, Observer, SeriesRow, Simulation};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::fs::{self, File, OpenOptions};
-use std::io::{IsTerminal, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -106,11 +108,6 @@ impl std::fmt::Display for Shard {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{}/{}", self.index, self.count)
     }
-}
-
-/// An error for bad input (exit code 2, like every error of this tool).
-fn bad(msg: impl Into<String>) -> anyhow::Error {
-    anyhow!(msg.into())
 }
 
 /// The first line where two texts differ, for messages.
@@ -391,106 +388,6 @@ pub fn run_one(plan: &Plan, run: u64) -> RunRecord {
     rec
 }
 
-/// Progress display: a bar on a terminal, plain lines otherwise.
-pub struct Progress {
-    bar: Option<ProgressBar>,
-    label: String,
-    total: u64,
-    done: AtomicU64,
-    start_done: u64,
-    start: Instant,
-    last: Mutex<(Instant, u64)>,
-}
-
-impl Progress {
-    /// A display of `total` runs of which `done` are already done.
-    pub fn new(label: &str, total: u64, done: u64) -> Progress {
-        let bar = std::io::stderr().is_terminal().then(|| {
-            // Rate and ETA over this session's runs (the runs found done do not count).
-            let rate = move |s: &indicatif::ProgressState| {
-                s.pos().saturating_sub(done) as f64 / s.elapsed().as_secs_f64().max(1e-9)
-            };
-            let bar = ProgressBar::new(total).with_position(done);
-            bar.set_style(
-                ProgressStyle::with_template(
-                    "{prefix} [{bar:40}] {pos}/{len} runs, {rate}, ETA {left}",
-                )
-                .expect("valid template")
-                .with_key(
-                    "rate",
-                    move |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
-                        let _ = write!(w, "{:.1} runs/s", rate(s));
-                    },
-                )
-                .with_key(
-                    "left",
-                    move |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
-                        let r = rate(s);
-                        let left = s.len().unwrap_or(0).saturating_sub(s.pos()) as f64;
-                        let _ = if r > 0.0 {
-                            write!(w, "{:.0} s", left / r)
-                        } else {
-                            write!(w, "?")
-                        };
-                    },
-                )
-                .progress_chars("=> "),
-            );
-            bar.set_prefix(label.to_string());
-            bar
-        });
-        Progress {
-            bar,
-            label: label.to_string(),
-            total,
-            done: AtomicU64::new(done),
-            start_done: done,
-            start: Instant::now(),
-            last: Mutex::new((Instant::now(), done)),
-        }
-    }
-
-    /// One more run done.
-    pub fn inc(&self) {
-        let done = self.done.fetch_add(1, Ordering::Relaxed) + 1;
-        if let Some(bar) = &self.bar {
-            bar.inc(1);
-            return;
-        }
-        let mut last = self.last.lock().expect("progress lock");
-        let step = (self.total / 10).max(1);
-        let crossed = done / step > last.1 / step;
-        let since = last.0.elapsed().as_secs_f64();
-        if done == self.total || (crossed && since >= 1.0) || since >= 15.0 {
-            *last = (Instant::now(), done);
-            eprintln!("{}", self.line(done));
-        }
-    }
-
-    fn line(&self, done: u64) -> String {
-        let secs = self.start.elapsed().as_secs_f64();
-        let rate = (done - self.start_done) as f64 / secs.max(1e-9);
-        let eta = if rate > 0.0 {
-            format!("{:.0} s", (self.total - done) as f64 / rate)
-        } else {
-            "?".into()
-        };
-        format!(
-            "{}: {done}/{} runs ({:.0}%), {rate:.1} runs/s, ETA {eta}",
-            self.label,
-            self.total,
-            100.0 * done as f64 / self.total.max(1) as f64
-        )
-    }
-
-    /// Remove the bar.
-    pub fn finish(&self) {
-        if let Some(bar) = &self.bar {
-            bar.finish_and_clear();
-        }
-    }
-}
-
 /// What [`execute`] did.
 #[derive(Debug, Clone, Copy)]
 pub struct Outcome {
@@ -508,7 +405,13 @@ pub struct Outcome {
 
 /// Run the shard's runs that `dir` does not hold yet, appending each finished run to
 /// `runs.csv`; then rewrite `runs.csv` sorted by run index.
-pub fn execute(plan: &Plan, dir: &Path, shard: Shard, jobs: usize, label: &str) -> Result<Outcome> {
+pub fn execute(
+    plan: &Plan,
+    dir: &Path,
+    shard: Shard,
+    jobs: usize,
+    progress: &dyn Progress,
+) -> Result<Outcome> {
     let resumed = prepare_dir(dir, plan, shard)?;
     let runs_path = dir.join(RUNS);
     let header = plan.runs_header();
@@ -536,18 +439,12 @@ pub fn execute(plan: &Plan, dir: &Path, shard: Shard, jobs: usize, label: &str) 
         .filter(|r| !existing.contains_key(r))
         .collect();
     let skipped = shard_runs - pending.len() as u64;
-    if resumed && skipped > 0 {
-        eprintln!(
-            "{label}: resuming in {}: {skipped} of {shard_runs} runs already done",
-            dir.display()
-        );
-    }
     let file = OpenOptions::new()
         .append(true)
         .open(&runs_path)
         .with_context(|| format!("cannot open {}", runs_path.display()))?;
     let file = Mutex::new(file);
-    let progress = Progress::new(label, shard_runs, skipped);
+    progress.start(shard_runs, skipped, (resumed && skipped > 0).then_some(dir));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
         .build()

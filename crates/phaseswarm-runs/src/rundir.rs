@@ -7,8 +7,8 @@
 //! agrees with the summary. The CSV files are then parsed strictly (their headers must be the
 //! ones this version writes); an error names the file, the line and the column.
 
+use crate::error::{Result, bail, invalid};
 use crate::output::{SERIES_HEADER, TRAJECTORY_HEADER};
-use anyhow::{Result, bail};
 use phaseswarm_core::diagnosis::FailureMode;
 use phaseswarm_core::{Frame, QpTag, RobotSample, Scenario, SeriesRow, Vec2};
 use std::fs::File;
@@ -106,8 +106,7 @@ impl RunDir {
         }
         let summary = read_summary(&dir.join("summary.json"))?;
         let scenario_path = dir.join("scenario.resolved.toml");
-        let scenario =
-            phaseswarm_scenario::load(&scenario_path).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let scenario = phaseswarm_scenario::load(&scenario_path).map_err(|e| invalid!("{e}"))?;
         if scenario.robots.len() != summary.robots {
             bail!(
                 "{}: summary.json says {} robots but scenario.resolved.toml has {}: the files are not from the same run",
@@ -190,7 +189,7 @@ impl RunDir {
         let kept_leader = keep
             .iter()
             .position(|&i| i == leader)
-            .ok_or_else(|| anyhow::anyhow!("the robot selection must hold the leader {leader}"))?;
+            .ok_or_else(|| invalid!("the robot selection must hold the leader {leader}"))?;
         // Where each robot goes in a kept frame (usize::MAX: dropped).
         let mut slot = vec![usize::MAX; n];
         for (k, &i) in keep.iter().enumerate() {
@@ -353,9 +352,9 @@ impl RunDir {
 
 fn read_summary(path: &Path) -> Result<RunSummary> {
     let text = std::fs::read_to_string(path)
-        .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
+        .map_err(|e| invalid!("cannot read {}: {e}", path.display()))?;
     let json: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| anyhow::anyhow!("{}: not valid JSON: {e}", path.display()))?;
+        .map_err(|e| invalid!("{}: not valid JSON: {e}", path.display()))?;
     let this = env!("CARGO_PKG_VERSION");
     let Some(version) = json.get("version").and_then(|v| v.as_str()) else {
         bail!(
@@ -372,18 +371,18 @@ fn read_summary(path: &Path) -> Result<RunSummary> {
     }
     let field = |k: &str| {
         json.get(k)
-            .ok_or_else(|| anyhow::anyhow!("{}: no `{k}` field", path.display()))
+            .ok_or_else(|| invalid!("{}: no `{k}` field", path.display()))
     };
     let text_field = |k: &str| -> Result<String> {
         field(k)?
             .as_str()
             .map(str::to_string)
-            .ok_or_else(|| anyhow::anyhow!("{}: `{k}` is not a string", path.display()))
+            .ok_or_else(|| invalid!("{}: `{k}` is not a string", path.display()))
     };
     let int_field = |k: &str| -> Result<u64> {
-        field(k)?.as_u64().ok_or_else(|| {
-            anyhow::anyhow!("{}: `{k}` is not a non-negative integer", path.display())
-        })
+        field(k)?
+            .as_u64()
+            .ok_or_else(|| invalid!("{}: `{k}` is not a non-negative integer", path.display()))
     };
     Ok(RunSummary {
         version: version.to_string(),
@@ -394,7 +393,7 @@ fn read_summary(path: &Path) -> Result<RunSummary> {
         failure_mode: match json.get("failure_mode") {
             None => None,
             Some(v) => Some(v.as_str().and_then(FailureMode::from_name).ok_or_else(|| {
-                anyhow::anyhow!(
+                invalid!(
                     "{}: `failure_mode` is {v}, not one of {}",
                     path.display(),
                     FailureMode::ALL.map(|m| m.name()).join(", ")
@@ -404,7 +403,7 @@ fn read_summary(path: &Path) -> Result<RunSummary> {
         arrived_and_stayed: match json.get("arrived_and_stayed") {
             None => None,
             Some(v) => Some(v.as_bool().ok_or_else(|| {
-                anyhow::anyhow!(
+                invalid!(
                     "{}: `arrived_and_stayed` is not true or false",
                     path.display()
                 )
@@ -415,8 +414,7 @@ fn read_summary(path: &Path) -> Result<RunSummary> {
 }
 
 fn open_lines(path: &Path, header: &str) -> Result<BufReader<File>> {
-    let file =
-        File::open(path).map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
+    let file = File::open(path).map_err(|e| invalid!("cannot read {}: {e}", path.display()))?;
     let mut r = BufReader::with_capacity(1 << 16, file);
     let mut first = String::new();
     read_line(&mut r, &mut first, path)?;
@@ -434,7 +432,7 @@ fn read_line(r: &mut impl BufRead, buf: &mut String, path: &Path) -> Result<bool
     buf.clear();
     let n = r
         .read_line(buf)
-        .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
+        .map_err(|e| invalid!("cannot read {}: {e}", path.display()))?;
     while buf.ends_with(['\n', '\r']) {
         buf.pop();
     }
@@ -461,8 +459,8 @@ impl<'a> Cells<'a> {
         }
     }
 
-    fn error(&self, column: &str, what: String) -> anyhow::Error {
-        anyhow::anyhow!(
+    fn error(&self, column: &str, what: String) -> crate::Error {
+        invalid!(
             "{}:{}: column `{column}`: {what}",
             self.path.display(),
             self.line
@@ -473,7 +471,7 @@ impl<'a> Cells<'a> {
         let col = self.columns.get(self.k).copied().unwrap_or("?");
         self.k += 1;
         self.it.next().ok_or_else(|| {
-            anyhow::anyhow!(
+            invalid!(
                 "{}:{}: the line ends before column `{col}` ({} columns expected)",
                 self.path.display(),
                 self.line,

@@ -5,8 +5,8 @@
 use super::plan::Plan;
 use super::records::{LEAD, RunRecord, TAIL};
 use super::summary::{ConfigStats, SUMMARY_TAIL};
-use crate::output::AtomicFile;
-use anyhow::{Context, Result};
+use crate::atomic::AtomicFile;
+use crate::error::{Context, Result};
 use parquet::basic::Compression;
 use parquet::column::writer::ColumnWriter;
 use parquet::data_type::ByteArray;
@@ -101,7 +101,7 @@ fn write(path: &Path, name: &str, columns: &[Column]) -> Result<()> {
                         .collect();
                     w.write_batch(&vals, Some(&def), None)?;
                 }
-                _ => anyhow::bail!("parquet column {} has an unexpected type", c.name),
+                _ => bail!("parquet column {} has an unexpected type", c.name),
             }
             col.close()?;
         }

@@ -1,89 +1,19 @@
 //! Run directories: `summary.json`, `series.csv`, `trajectories.csv`, `scenario.resolved.toml`.
 //!
-//! Every file is written under a temporary name (`.NAME.partial`) in the same directory and
-//! renamed into place when complete, so a file under its final name is never half written.
+//! Every file is written through [`crate::atomic`] (a hidden `.NAME.partial` in the same
+//! directory, renamed into place when complete), so a file under its final name is never half
+//! written.
 
-use anyhow::{Context, Result};
+use crate::Progress;
+use crate::atomic::{AtomicFile, write_atomic};
+use crate::error::{Context, Result, invalid};
 use phaseswarm_core::diagnosis::Diagnosis;
 use phaseswarm_core::metrics::{RunMetrics, Termination};
 use phaseswarm_core::{Frame, Observer, Role, Scenario, SeriesRow};
 use serde::Serialize;
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
-
-/// A file being written: a temporary sibling, renamed into place by [`AtomicFile::commit`] and
-/// removed if dropped uncommitted.
-pub struct AtomicFile {
-    tmp: PathBuf,
-    dest: PathBuf,
-    writer: Option<BufWriter<File>>,
-}
-
-impl AtomicFile {
-    /// Start writing `dest`.
-    pub fn create(dest: &Path) -> Result<AtomicFile> {
-        let name = dest
-            .file_name()
-            .context("output path has no file name")?
-            .to_string_lossy();
-        let tmp = dest.with_file_name(format!(".{name}.partial"));
-        let file =
-            File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
-        Ok(AtomicFile {
-            tmp,
-            dest: dest.to_path_buf(),
-            writer: Some(BufWriter::new(file)),
-        })
-    }
-
-    /// The writer.
-    pub fn writer(&mut self) -> &mut BufWriter<File> {
-        self.writer.as_mut().expect("not committed")
-    }
-
-    /// Flush and rename into place.
-    pub fn commit(mut self) -> Result<()> {
-        let w = self.writer.take().expect("not committed");
-        let result = w
-            .into_inner()
-            .map_err(|e| e.into_error())
-            .with_context(|| format!("cannot write {}", self.tmp.display()))
-            .and_then(|file| {
-                file.sync_all().ok();
-                fs::rename(&self.tmp, &self.dest).with_context(|| {
-                    format!(
-                        "cannot rename {} to {}",
-                        self.tmp.display(),
-                        self.dest.display()
-                    )
-                })
-            });
-        if result.is_err() {
-            // Never leave the temporary behind.
-            let _ = fs::remove_file(&self.tmp);
-        }
-        result
-    }
-}
-
-impl Drop for AtomicFile {
-    fn drop(&mut self) {
-        if self.writer.is_some() {
-            self.writer = None;
-            let _ = fs::remove_file(&self.tmp);
-        }
-    }
-}
-
-/// Write `contents` to `dest` atomically.
-pub fn write_atomic(dest: &Path, contents: &[u8]) -> Result<()> {
-    let mut f = AtomicFile::create(dest)?;
-    f.writer()
-        .write_all(contents)
-        .with_context(|| format!("cannot write {}", dest.display()))?;
-    f.commit()
-}
+use std::path::Path;
 
 /// What a run directory contains besides the summary and series.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -291,7 +221,7 @@ pub fn push_frame(out: &mut Vec<u8>, f: &Frame) {
 }
 
 /// Streams outputs into a run directory while the simulation runs.
-pub struct RunWriter {
+pub struct RunWriter<'p> {
     series: AtomicFile,
     trajectories: Option<AtomicFile>,
     error: Option<std::io::Error>,
@@ -304,22 +234,22 @@ pub struct RunWriter {
     trajectory_stride: usize,
     /// Recorded frames seen so far.
     recorded: usize,
-    /// A progress bar over the run's steps (long runs on a terminal only).
-    progress: Option<indicatif::ProgressBar>,
+    /// Told the step reached at every recorded row.
+    progress: &'p dyn Progress,
     /// Control period (s), to turn a row's time into a step for the progress bar.
     control_period: f64,
     /// Line buffer, reused.
     buf: Vec<u8>,
 }
 
-impl RunWriter {
+impl<'p> RunWriter<'p> {
     /// Open the streamed files of a run directory (which must exist).
-    pub fn new(dir: &Path, sel: OutputSelection, keep_frames: bool) -> Result<RunWriter> {
+    pub fn new(dir: &Path, sel: OutputSelection, keep_frames: bool) -> Result<Self> {
         let mut series = AtomicFile::create(&dir.join("series.csv"))?;
-        writeln!(series.writer(), "{SERIES_HEADER}")?;
+        writeln!(series.writer(), "{SERIES_HEADER}").context("cannot write series.csv")?;
         let trajectories = if sel.trajectories {
             let mut t = AtomicFile::create(&dir.join("trajectories.csv"))?;
-            writeln!(t.writer(), "{TRAJECTORY_HEADER}")?;
+            writeln!(t.writer(), "{TRAJECTORY_HEADER}").context("cannot write trajectories.csv")?;
             Some(t)
         } else {
             None
@@ -333,7 +263,7 @@ impl RunWriter {
             keep_frames,
             trajectory_stride: 1,
             recorded: 0,
-            progress: None,
+            progress: &crate::NoProgress,
             control_period: 1.0,
             buf: Vec::new(),
         })
@@ -358,7 +288,7 @@ impl RunWriter {
     }
 }
 
-impl Observer for RunWriter {
+impl Observer for RunWriter<'_> {
     fn wants_frames(&self) -> bool {
         self.trajectories.is_some() || self.keep_frames
     }
@@ -376,9 +306,8 @@ impl Observer for RunWriter {
         if let (Some(t), Some(f), true) = (self.trajectories.as_mut(), frame, due) {
             res = res.and_then(|_| Self::write_frame(t.writer(), f, &mut self.buf));
         }
-        if let Some(bar) = &self.progress {
-            bar.set_position((row.t / self.control_period).round() as u64);
-        }
+        self.progress
+            .set_position((row.t / self.control_period).round() as u64);
         if let Some(f) = frame.filter(|_| self.keep_frames) {
             self.frames.push(f.clone());
         }
@@ -415,6 +344,7 @@ pub fn run_to_dir(
         keep_frames,
         threads,
         &RunOptions::default(),
+        &crate::NoProgress,
     )
 }
 
@@ -458,20 +388,18 @@ pub fn human_bytes(b: u64) -> String {
 pub struct RunOptions {
     /// Write every `trajectory_stride`-th recorded frame to `trajectories.csv`.
     pub trajectory_stride: usize,
-    /// Show a progress bar over the steps (only when stderr is a terminal).
-    pub progress: bool,
 }
 
 impl Default for RunOptions {
     fn default() -> Self {
         RunOptions {
             trajectory_stride: 1,
-            progress: false,
         }
     }
 }
 
-/// [`run_to_dir`] with [`RunOptions`].
+/// [`run_to_dir`] with [`RunOptions`], reporting the steps done to `progress`.
+#[allow(clippy::too_many_arguments)]
 pub fn run_to_dir_with(
     scenario: &Scenario,
     jitter: f64,
@@ -480,8 +408,9 @@ pub fn run_to_dir_with(
     keep_frames: bool,
     threads: usize,
     opts: &RunOptions,
+    progress: &dyn Progress,
 ) -> Result<RunOutput> {
-    let mut sim = phaseswarm_core::Simulation::new(scenario).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut sim = phaseswarm_core::Simulation::new(scenario).map_err(|e| invalid!("{e}"))?;
     sim.set_threads(threads)
         .context("cannot start the thread pool")?;
     fs::create_dir_all(dir)
@@ -494,24 +423,13 @@ pub fn run_to_dir_with(
             .with_context(|| format!("cannot replace {}", summary_path.display()))?;
     }
     let mut writer = RunWriter::new(dir, sel, keep_frames)?;
+    writer.progress = progress;
     writer.trajectory_stride = opts.trajectory_stride.max(1);
     writer.control_period = scenario.params.control_period;
-    if opts.progress && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        let bar = indicatif::ProgressBar::new(scenario.steps() as u64);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "run [{bar:40}] {pos}/{len} steps, {per_sec}, ETA {eta}",
-            )
-            .expect("valid template")
-            .progress_chars("=> "),
-        );
-        writer.progress = Some(bar);
-    }
+    progress.start(scenario.steps() as u64, 0, None);
     let t0 = std::time::Instant::now();
     let metrics = sim.run(&mut writer);
-    if let Some(bar) = writer.progress.take() {
-        bar.finish_and_clear();
-    }
+    progress.finish();
     let wall = t0.elapsed().as_secs_f64();
     let (rows, frames) = writer.finish()?;
     if !sel.trajectories {

@@ -5,14 +5,10 @@
 use super::exec::{self, RESOLVED, RUNS, SHARD, Shard};
 use super::file;
 use super::plan::{BASE_COPY, Plan};
-use anyhow::{Context, Result, anyhow, bail};
+use crate::error::{Context, Result, bad, bail};
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
-
-fn bad(msg: impl Into<String>) -> anyhow::Error {
-    anyhow!(msg.into())
-}
 
 fn read(path: &Path) -> Result<String> {
     fs::read_to_string(path).map_err(|e| bad(format!("cannot read {}: {e}", path.display())))

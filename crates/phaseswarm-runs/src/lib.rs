@@ -1,0 +1,60 @@
+//! phaseswarm-runs: batch execution of phaseswarm simulations as a library — what the
+//! `phaseswarm` command line does between reading its inputs and printing its report, callable
+//! from any Rust program (and, later, a Python binding).
+//!
+//! - [`output`] writes a run directory (`summary.json`, `series.csv`, `trajectories.csv`,
+//!   `scenario.resolved.toml`); [`rundir`] reads one back; both through [`atomic`], the one
+//!   atomic-write helper.
+//! - [`sweep`] runs sweep files: a [`sweep::plan::Plan`] (one scenario per configuration),
+//!   executed in parallel into a resumable, shardable directory ([`sweep::exec::execute`]),
+//!   summarized per configuration with Wilson intervals ([`sweep::summary`]), merged from shards
+//!   ([`sweep::merge`]).
+//! - [`study`]: the named studies (`paper`, `robust`) as lists of sweep files.
+//! - [`stats`] (Wilson intervals, medians, quantiles) and [`numfmt`] (the one CSV number format).
+//!
+//! Errors are [`Error`] values (never a panic on bad input); progress is reported through the
+//! [`Progress`] trait, which the caller implements (the CLI draws a bar; [`NoProgress`] draws
+//! nothing). Nothing here prints.
+//!
+//! ```no_run
+//! use phaseswarm_runs::{NoProgress, sweep};
+//! let file = sweep::file::load("sweeps/methods.toml".as_ref())?;
+//! let plan = sweep::plan::Plan::new(file)?;
+//! let out = std::path::Path::new("out/methods");
+//! sweep::exec::execute(&plan, out, sweep::exec::Shard::ALL, 2, &NoProgress)?;
+//! # Ok::<(), phaseswarm_runs::Error>(())
+//! ```
+
+pub mod atomic;
+mod error;
+pub mod numfmt;
+pub mod output;
+pub mod rundir;
+pub mod stats;
+pub mod study;
+pub mod sweep;
+
+pub use error::{Error, Result};
+
+/// How a batch reports its progress: called from the worker threads, so it must be `Sync`.
+pub trait Progress: Sync {
+    /// The batch starts: `total` runs, of which `done` were found done already in `resumed`
+    /// (the directory being resumed, if any).
+    fn start(&self, total: u64, done: u64, resumed: Option<&std::path::Path>) {
+        let _ = (total, done, resumed);
+    }
+    /// One more run is done.
+    fn inc(&self) {}
+    /// `done` of the total are done (a single run reports its steps this way).
+    fn set_position(&self, done: u64) {
+        let _ = done;
+    }
+    /// The batch is over (successfully or not).
+    fn finish(&self) {}
+}
+
+/// A [`Progress`] that reports nothing.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoProgress;
+
+impl Progress for NoProgress {}

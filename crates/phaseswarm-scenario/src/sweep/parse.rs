@@ -1,0 +1,402 @@
+//! Reading a sweep file: the sweep-specific getters of the shared [`Reader`] (counts, settings,
+//! axes, the scenario reference) and [`parse`].
+
+use super::*;
+use crate::reader::{Document, Key, Reader, Value, entries};
+use std::ops::Range;
+use toml::de::DeValue;
+
+/// Sweep-specific getters (also used by tune files).
+impl Reader<'_> {
+    /// A count of runs or robots: an integer from 1 to [`MAX_RUNS`].
+    pub fn count(&self, key: &str, v: &Value<'_>) -> Result<u64, SweepError> {
+        if !matches!(v.get_ref(), DeValue::Integer(_)) {
+            return Err(self.type_err(key, v, "a positive integer"));
+        }
+        let n = self.integer(key, v)?;
+        if n < 1 || n > i128::from(MAX_RUNS) {
+            return Err(self.err(
+                key,
+                &v.span(),
+                format!("must be an integer from 1 to {MAX_RUNS}, got {n}"),
+            ));
+        }
+        Ok(n as u64)
+    }
+
+    /// A setting's value of the given kind.
+    pub fn scalar(&self, key: &str, kind: Kind, v: &Value<'_>) -> Result<Scalar, SweepError> {
+        Ok(match kind {
+            Kind::Method => {
+                let methods: Vec<(&str, Method)> =
+                    Method::ALL.iter().map(|m| (m.name(), *m)).collect();
+                Scalar::Method(self.choice(key, v, "value", &methods)?)
+            }
+            Kind::Count => Scalar::Count(self.count(key, v)?),
+            Kind::Number => Scalar::Number(self.finite_number(key, v)?),
+        })
+    }
+
+    /// The kind of the setting a key names, or an error listing the known settings.
+    pub fn setting_kind(&self, path: &str, k: &Key<'_>) -> Result<Kind, SweepError> {
+        let name = k.get_ref().as_ref();
+        kind_of(name).ok_or_else(|| {
+            self.err(
+                &format!("{path}.{name}"),
+                &k.span(),
+                format!("unknown setting `{name}` (known: {})", known_settings()),
+            )
+        })
+    }
+
+    /// An axis: a non-empty list of distinct values, or `{ from, to, count }` for numbers.
+    pub fn axis(&self, key: &str, kind: Kind, v: &Value<'_>) -> Result<Vec<Scalar>, SweepError> {
+        let values = match v.get_ref() {
+            DeValue::Array(a) => {
+                if a.is_empty() {
+                    return Err(self.err(key, &v.span(), "an axis needs at least one value"));
+                }
+                a.iter()
+                    .enumerate()
+                    .map(|(i, item)| self.scalar(&format!("{key}[{i}]"), kind, item))
+                    .collect::<Result<Vec<_>, _>>()?
+            }
+            DeValue::Table(t) if kind == Kind::Number => {
+                let mut from = None;
+                let mut to = None;
+                let mut count = None;
+                for (k, item) in entries(t) {
+                    let sub = format!("{key}.{}", k.get_ref());
+                    match k.get_ref().as_ref() {
+                        "from" => from = Some(self.finite_number(&sub, item)?),
+                        "to" => to = Some(self.finite_number(&sub, item)?),
+                        "count" => count = Some(self.count(&sub, item)?),
+                        other => {
+                            return Err(self.err(
+                                &sub,
+                                &k.span(),
+                                format!(
+                                    "unknown key `{other}` in an axis range (allowed: from, to, count)"
+                                ),
+                            ));
+                        }
+                    }
+                }
+                let (Some(from), Some(to), Some(count)) = (from, to, count) else {
+                    return Err(self.err(
+                        key,
+                        &v.span(),
+                        "an axis range needs `from`, `to` and `count` (evenly spaced, both ends included)",
+                    ));
+                };
+                if count > 1 && from == to {
+                    return Err(self.err(
+                        key,
+                        &v.span(),
+                        format!("from = to with count = {count} repeats one value"),
+                    ));
+                }
+                if count == 1 && from != to {
+                    return Err(self.err(
+                        key,
+                        &v.span(),
+                        "count = 1 needs from = to (use a list for a single value)",
+                    ));
+                }
+                if count > 100_000 {
+                    return Err(self.err(key, &v.span(), "count must be at most 100000"));
+                }
+                (0..count)
+                    .map(|i| {
+                        let x = if count == 1 {
+                            from
+                        } else if i == count - 1 {
+                            to
+                        } else {
+                            from + (to - from) * i as f64 / (count - 1) as f64
+                        };
+                        Scalar::Number(x)
+                    })
+                    .collect()
+            }
+            _ => {
+                let expected = if kind == Kind::Number {
+                    "a list of values or a range { from, to, count }"
+                } else {
+                    "a list of values"
+                };
+                return Err(self.type_err(key, v, expected));
+            }
+        };
+        Ok(values)
+    }
+}
+
+impl Reader<'_> {
+    /// A `scenario` value: the built-in name or a file path, relative to `base_dir`.
+    pub fn scenario_ref(
+        &self,
+        key: &str,
+        v: &Value<'_>,
+        base_dir: &Path,
+    ) -> Result<ScenarioRef, SweepError> {
+        let s = self.string(key, v)?;
+        if s == BUILTIN {
+            Ok(ScenarioRef::Builtin)
+        } else if let Some(other) = s.strip_prefix("builtin:") {
+            Err(self.err(
+                key,
+                &v.span(),
+                format!("unknown built-in scenario `{other}` (known: {BUILTIN})"),
+            ))
+        } else if s.is_empty() {
+            Err(self.err(key, &v.span(), "must not be empty"))
+        } else {
+            Ok(ScenarioRef::File {
+                written: s.to_string(),
+                path: base_dir.join(s),
+            })
+        }
+    }
+}
+
+/// Parse a sweep file's text. `origin` names it in errors (and its file stem is the default
+/// name); a relative `scenario` path is resolved against `base_dir`.
+pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<SweepFile, SweepError> {
+    let doc = Document::parse(text, origin, TOP_KEYS)?;
+    let r = &doc.reader;
+    let get = |name: &str| doc.get(name);
+    doc.version("sweep", SWEEP_VERSION)?;
+    let name = doc.name("sweep")?;
+    let description = doc.optional_string("description")?;
+    let scenario = match get("scenario") {
+        None => ScenarioRef::Builtin,
+        Some(v) => r.scenario_ref("scenario", v, base_dir)?,
+    };
+    let mode = get("mode")
+        .map(|v| {
+            r.choice(
+                "mode",
+                v,
+                "value",
+                &[("grid", Mode::Grid), ("zip", Mode::Zip)],
+            )
+        })
+        .transpose()?
+        .unwrap_or(Mode::Grid);
+    let seed = doc.unsigned_or("seed", 0)?;
+    let seeding = get("seeding")
+        .map(|v| {
+            r.choice(
+                "seeding",
+                v,
+                "value",
+                &[
+                    ("per-run", Seeding::PerRun),
+                    ("per-replicate", Seeding::PerReplicate),
+                ],
+            )
+        })
+        .transpose()?
+        .unwrap_or(Seeding::PerRun);
+
+    let mut fixed = Vec::new();
+    let mut fixed_lines = Vec::new();
+    if let Some(t) = get("fixed") {
+        for (k, v) in r.table("fixed", t)? {
+            let kind = r.setting_kind("fixed", k)?;
+            let name = k.get_ref().to_string();
+            let key = format!("fixed.{name}");
+            if name == "replicates" {
+                return Err(r.err(
+                    &key,
+                    &k.span(),
+                    "`replicates` is set at the top level (`replicates = N`) or swept in [axes]",
+                ));
+            }
+            fixed.push(Setting {
+                value: r.scalar(&key, kind, v)?,
+                name,
+            });
+            fixed_lines.push(k.span());
+        }
+    }
+    let mut axes = Vec::new();
+    let mut axis_spans = Vec::new();
+    if let Some(t) = get("axes") {
+        for (k, v) in r.table("axes", t)? {
+            let kind = r.setting_kind("axes", k)?;
+            let name = k.get_ref().to_string();
+            let key = format!("axes.{name}");
+            if fixed.iter().any(|s| s.name == name) {
+                return Err(r.err(
+                    &key,
+                    &k.span(),
+                    format!("`{name}` is both fixed ([fixed]) and swept ([axes]); keep one"),
+                ));
+            }
+            axes.push(Axis {
+                values: r.axis(&key, kind, v)?,
+                name,
+            });
+            axis_spans.push(k.span());
+        }
+    }
+    let has_rep_axis = axes.iter().any(|a| a.name == "replicates");
+    let replicates = match get("replicates") {
+        Some(v) if has_rep_axis => {
+            return Err(r.err(
+                "replicates",
+                &v.span(),
+                "`replicates` is also an axis; keep one",
+            ));
+        }
+        Some(v) => r.count("replicates", v)?,
+        None => 1,
+    };
+    if let ScenarioRef::File { written, .. } = &scenario {
+        let gap = axes
+            .iter()
+            .zip(&axis_spans)
+            .find(|(a, _)| a.name == "gap")
+            .map(|(_, s)| ("axes.gap", s.clone()))
+            .or_else(|| {
+                fixed
+                    .iter()
+                    .zip(&fixed_lines)
+                    .find(|(s, _)| s.name == "gap")
+                    .map(|(_, s)| ("fixed.gap", s.clone()))
+            });
+        if let Some((key, span)) = gap {
+            return Err(r.err(
+                key,
+                &span,
+                format!(
+                    "`gap` is a parameter of the built-in narrow passage (scenario = \"{BUILTIN}\"), not of the scenario file {written}"
+                ),
+            ));
+        }
+    }
+    match mode {
+        Mode::Grid => {
+            for (a, span) in axes.iter().zip(&axis_spans) {
+                let mut seen = std::collections::HashMap::new();
+                for (i, x) in a.values.iter().enumerate() {
+                    if let Some(j) = seen.insert(x.label(), i) {
+                        return Err(r.err(
+                            &format!("axes.{}", a.name),
+                            span,
+                            format!(
+                                "the value {} appears twice (positions {j} and {i}); each configuration must differ",
+                                x.label()
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+        Mode::Zip => check_zip(r, &axes, &axis_spans)?,
+    }
+    let sweep = SweepFile {
+        origin: origin.to_string(),
+        name,
+        description,
+        scenario,
+        mode,
+        replicates,
+        seed,
+        seeding,
+        fixed,
+        axes,
+    };
+    // Count without building the list (a huge grid would not fit in memory).
+    let mut configs: u128 = 1;
+    for a in &sweep.axes {
+        configs = match sweep.mode {
+            Mode::Grid => configs.saturating_mul(a.values.len() as u128),
+            Mode::Zip => a.values.len() as u128,
+        };
+    }
+    let per = if has_rep_axis {
+        sweep
+            .axes
+            .iter()
+            .find(|a| a.name == "replicates")
+            .map(|a| {
+                a.values
+                    .iter()
+                    .filter_map(|v| match v {
+                        Scalar::Count(n) => Some(*n as u128),
+                        _ => None,
+                    })
+                    .max()
+                    .unwrap_or(1)
+            })
+            .unwrap_or(1)
+    } else {
+        u128::from(replicates)
+    };
+    if configs.saturating_mul(per) > u128::from(MAX_RUNS) {
+        return Err(SweepError {
+            origin: origin.to_string(),
+            line: None,
+            key: Some("axes".into()),
+            reason: format!(
+                "{configs} configurations × up to {per} replicates is more than {MAX_RUNS} runs"
+            ),
+        });
+    }
+    Ok(sweep)
+}
+
+/// `mode = "zip"`: lists of equal length, and no two configurations alike.
+fn check_zip(r: &Reader<'_>, axes: &[Axis], spans: &[Range<usize>]) -> Result<(), SweepError> {
+    let Some(first) = axes.first() else {
+        return Ok(());
+    };
+    for (a, span) in axes.iter().zip(spans).skip(1) {
+        if a.values.len() != first.values.len() {
+            return Err(r.err(
+                &format!("axes.{}", a.name),
+                span,
+                format!(
+                    "mode = \"zip\" needs lists of equal length: `{}` has {} values, `{}` has {}",
+                    first.name,
+                    first.values.len(),
+                    a.name,
+                    a.values.len()
+                ),
+            ));
+        }
+    }
+    let tuple = |i: usize| {
+        axes.iter()
+            .map(|a| a.values[i].label())
+            .collect::<Vec<_>>()
+            .join("\u{1f}")
+    };
+    let mut seen = std::collections::HashMap::new();
+    for i in 0..first.values.len() {
+        if let Some(j) = seen.insert(tuple(i), i) {
+            return Err(r.err(
+                &format!("axes.{}", first.name),
+                &spans[0],
+                format!("configurations {j} and {i} are the same; each configuration must differ"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Read and parse the sweep file at `path`.
+pub fn load(path: &Path) -> Result<SweepFile, SweepError> {
+    let origin = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| SweepError {
+        origin: origin.clone(),
+        line: None,
+        key: None,
+        reason: format!("cannot read the sweep file: {e}"),
+    })?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    parse(&text, &origin, dir)
+}
