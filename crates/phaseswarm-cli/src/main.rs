@@ -262,10 +262,13 @@ fn dispatch(cli: Cli) -> Result<()> {
                 s.method,
                 s.seed,
                 outcome_words(s.success_time, s.stall_time),
-                if s.arrived_and_stayed {
+                if s.arrived_and_stayed == Some(true) {
                     "arrived and stayed".to_string()
                 } else {
-                    format!("failure mode {} (docs/failure-modes.md)", s.failure_mode)
+                    format!(
+                        "failure mode {} (docs/failure-modes.md)",
+                        s.failure_mode.map_or("", |m| m.name())
+                    )
                 },
                 s.min_pair_distance,
                 s.min_obstacle_clearance,

@@ -3,7 +3,8 @@
 //! Runs the three methods on the exact scene (Figs. 6–9), then `seeds` jittered copies of the
 //! scene per method, in parallel; writes the figures, `runs.csv` and `REPORT.md`.
 
-use crate::output::{self, OutputSelection, RunOutput, Summary};
+use crate::output::{self, OutputSelection, RunOutput};
+use crate::rundir::RunSummary;
 use crate::stats::{Proportion, median};
 use anyhow::Result;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -434,13 +435,13 @@ struct SeedStats {
 }
 
 fn seed_stats(done: &[Done], m: Method, r_s: f64) -> SeedStats {
-    let runs: Vec<&Summary> = done
+    let runs: Vec<&RunSummary> = done
         .iter()
         .filter(|d| d.method == m && d.seed.is_some())
         .map(|d| &d.out.summary)
         .collect();
     let n = runs.len();
-    let count = |f: &dyn Fn(&Summary) -> bool| runs.iter().filter(|s| f(s)).count();
+    let count = |f: &dyn Fn(&RunSummary) -> bool| runs.iter().filter(|s| f(s)).count();
     let mut times: Vec<f64> = runs.iter().filter_map(|s| s.success_time).collect();
     SeedStats {
         n,
@@ -754,7 +755,7 @@ fn verdict(exact_holds: bool, k: usize, n: usize) -> String {
     )
 }
 
-fn describe(s: &Summary) -> String {
+fn describe(s: &RunSummary) -> String {
     match (s.success_time, s.stall_time) {
         (Some(t), None) => format!("reaches the target at t = {t:.2} s and never stalls"),
         (Some(t), Some(st)) => {

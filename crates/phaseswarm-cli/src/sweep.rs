@@ -25,8 +25,6 @@
 mod plots;
 mod study;
 
-#[cfg(feature = "parquet")]
-use phaseswarm_runs::sweep::parquet;
 pub(crate) use phaseswarm_runs::sweep::{exec, file, merge, plan, records, scene, summary};
 
 use anyhow::{Result, anyhow, bail};
@@ -148,21 +146,8 @@ fn finish_outputs(
     dir: &Path,
     parquet: bool,
 ) -> Result<Vec<summary::ConfigStats>> {
-    let existing = exec::read_runs(&dir.join(exec::RUNS), plan, Shard::ALL)?;
-    let stats = summary::summarize(plan, existing.rows.values().map(|(_, r)| r));
-    phaseswarm_runs::atomic::write_atomic(
-        &dir.join("summary.csv"),
-        summary::summary_csv(plan, &stats).as_bytes(),
-    )?;
+    let stats = phaseswarm_runs::sweep::finish(plan, dir, parquet)?;
     plots::write_plots(plan, &stats, &dir.join("plots"))?;
-    if parquet {
-        #[cfg(feature = "parquet")]
-        {
-            let recs: Vec<&records::RunRecord> = existing.rows.values().map(|(_, r)| r).collect();
-            parquet::write_runs(&dir.join("runs.parquet"), plan, &recs)?;
-            parquet::write_summary(&dir.join("summary.parquet"), plan, &stats)?;
-        }
-    }
     Ok(stats)
 }
 

@@ -234,7 +234,7 @@ fn num(v: Option<&Value>, d: usize, unit: &str) -> String {
 }
 
 fn summary_rows(run: &RunDir) -> Vec<(String, String)> {
-    let s = &run.summary.json;
+    let s = &run.json;
     let g = |k: &str| s.get(k);
     let text = |k: &str| {
         g(k).map(|v| match v {

@@ -7,10 +7,8 @@
 use crate::Progress;
 use crate::atomic::{AtomicFile, write_atomic};
 use crate::error::{Context, Result, invalid};
-use phaseswarm_core::diagnosis::Diagnosis;
-use phaseswarm_core::metrics::{RunMetrics, Termination};
+use crate::rundir::RunSummary;
 use phaseswarm_core::{Frame, Observer, Role, Scenario, SeriesRow};
-use serde::Serialize;
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
 use std::path::Path;
@@ -20,144 +18,6 @@ use std::path::Path;
 pub struct OutputSelection {
     /// Write `trajectories.csv`.
     pub trajectories: bool,
-}
-
-/// The content of `summary.json`: flat, so it loads as one row in pandas or MATLAB.
-#[derive(Debug, Clone, Serialize)]
-pub struct Summary {
-    /// phaseswarm version that produced the run.
-    pub version: &'static str,
-    /// Scenario name.
-    pub scenario: String,
-    /// Method name.
-    pub method: String,
-    /// Seed.
-    pub seed: u64,
-    /// Jitter amplitude applied to the start positions (m).
-    pub jitter: f64,
-    /// Integrator name.
-    pub integrator: &'static str,
-    /// Obstacle CBF reading.
-    pub obstacle_cbf: &'static str,
-    /// Number of robots.
-    pub robots: usize,
-    /// Simulated duration (s).
-    pub duration: f64,
-    /// Resolved parameters.
-    pub params: phaseswarm_core::ModelParams,
-    /// Smallest pair distance (m).
-    pub min_pair_distance: f64,
-    /// When it was reached (s).
-    pub min_pair_distance_time: f64,
-    /// Smallest centre-to-obstacle-surface distance (m).
-    pub min_obstacle_clearance: f64,
-    /// When it was reached (s).
-    pub min_obstacle_clearance_time: f64,
-    /// First time the centre is within the target radius (s), or null.
-    pub success_time: Option<f64>,
-    /// Start of the first 5 s stall window (s), or null.
-    pub stall_time: Option<f64>,
-    /// Final centre-to-target distance (m).
-    pub final_center_distance: f64,
-    /// Robot-steps with a relaxed QP.
-    pub qp_relaxed_count: u64,
-    /// Largest relaxation t*.
-    pub max_relaxation: f64,
-    /// Steps simulated.
-    pub steps: usize,
-    /// `completed`, or `non-finite` with time and robot.
-    pub termination: String,
-    /// Arrive and stay: the centre entered the target radius, was still inside `hold` s later,
-    /// and the swarm was then one connected component (docs/failure-modes.md).
-    pub arrived_and_stayed: bool,
-    /// Hold time of the arrive-and-stay criterion (s; the `hold` parameter).
-    pub hold: f64,
-    /// When the arrive-and-stay check was made (`success_time + hold`, s), or null.
-    pub hold_check_time: Option<f64>,
-    /// `reached`, `leader-encircled`, `jammed-at-gap`, `split`, `stalled-other` or
-    /// `timeout-moving` (docs/failure-modes.md).
-    pub failure_mode: &'static str,
-    /// Connected components of the swarm at the end (robots linked within r_v).
-    pub final_components: usize,
-    /// Whether the swarm was stalled at the end (centre still for the last 10 s, outside the target).
-    pub end_stalled: bool,
-    /// Largest distance of the centre from its final position over the last 10 s (m).
-    pub end_center_excursion: f64,
-    /// Share of the last 10 s's steps with a follower within r_v ahead of the leader.
-    pub end_followers_ahead_share: f64,
-    /// Mean number of followers within r_v ahead of the leader over the last 10 s.
-    pub end_followers_ahead_mean: f64,
-    /// Share of the last 10 s's steps with the leader blocked by its QP while it wants to move.
-    pub end_leader_blocked_share: f64,
-    /// Smallest free width (shortest chord between obstacle surfaces) within r_v of a robot at
-    /// the end (m); null when none is below twice the narrow threshold.
-    pub constriction_width: f64,
-    /// The narrow threshold `2 r_so + 3 r_c` (m).
-    pub narrow_width: f64,
-    /// Wall-clock time of the simulation (s). The only field that differs between two runs with
-    /// the same inputs.
-    pub wall_clock_s: f64,
-}
-
-impl Summary {
-    /// Assemble the summary of a finished run.
-    pub fn new(
-        s: &Scenario,
-        jitter: f64,
-        m: &RunMetrics,
-        d: &Diagnosis,
-        wall_clock_s: f64,
-    ) -> Summary {
-        let f = &d.facts;
-        Summary {
-            version: env!("CARGO_PKG_VERSION"),
-            scenario: s.name.clone(),
-            method: s.method.name().to_string(),
-            seed: s.seed,
-            jitter,
-            integrator: s.integrator.name(),
-            obstacle_cbf: s.obstacle_cbf.name(),
-            robots: s.robots.len(),
-            duration: s.duration,
-            params: s.params,
-            min_pair_distance: m.min_pair_distance.value,
-            min_pair_distance_time: m.min_pair_distance.t,
-            min_obstacle_clearance: m.min_obstacle_clearance.value,
-            min_obstacle_clearance_time: m.min_obstacle_clearance.t,
-            success_time: m.success_time,
-            stall_time: m.stall_time,
-            final_center_distance: m.final_center_distance,
-            qp_relaxed_count: m.qp_relaxed_count,
-            max_relaxation: m.max_relaxation,
-            steps: m.steps,
-            termination: match &m.termination {
-                Termination::Completed => "completed".into(),
-                Termination::NonFinite { t, robot } => {
-                    format!("non-finite state of robot {robot} at t = {t} s")
-                }
-            },
-            arrived_and_stayed: f.arrived_and_stayed,
-            hold: d.hold,
-            hold_check_time: d.hold_check_time,
-            failure_mode: d.mode.name(),
-            final_components: f.final_components,
-            end_stalled: f.stalled(),
-            end_center_excursion: f.window.center_excursion,
-            end_followers_ahead_share: f.window.followers_ahead_share(),
-            end_followers_ahead_mean: f.window.followers_ahead_mean,
-            end_leader_blocked_share: f.window.leader_blocked_share(),
-            constriction_width: f.constriction_width,
-            narrow_width: f.narrow_width,
-            wall_clock_s,
-        }
-    }
-
-    /// Pretty JSON. Non-finite numbers (e.g. no obstacle: clearance = inf) become null.
-    pub fn to_json(&self) -> String {
-        let mut s = serde_json::to_string_pretty(self).expect("summary serializes");
-        s.push('\n');
-        s
-    }
 }
 
 /// Header of `series.csv`.
@@ -320,7 +180,7 @@ impl Observer for RunWriter<'_> {
 /// The result of [`run_to_dir`].
 pub struct RunOutput {
     /// The summary written.
-    pub summary: Summary,
+    pub summary: RunSummary,
     /// Series rows.
     pub rows: Vec<SeriesRow>,
     /// Frames, if kept.
@@ -441,7 +301,7 @@ pub fn run_to_dir_with(
         }
     }
     let diagnosis = *sim.diagnosis().expect("a finished run has a diagnosis");
-    let summary = Summary::new(scenario, jitter, &metrics, &diagnosis, wall);
+    let summary = RunSummary::new(scenario, jitter, &metrics, &diagnosis, wall);
     write_atomic(
         &dir.join("scenario.resolved.toml"),
         phaseswarm_scenario::to_toml(scenario).as_bytes(),

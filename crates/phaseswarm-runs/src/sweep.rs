@@ -25,3 +25,30 @@ pub mod plan;
 pub mod records;
 pub mod scene;
 pub mod summary;
+
+use crate::Result;
+use std::path::Path;
+
+/// File name of the per-configuration summary of a sweep directory.
+pub const SUMMARY: &str = "summary.csv";
+
+/// Summarize a complete sweep directory from its `runs.csv`: write `summary.csv` (and, with the
+/// `parquet` feature and `parquet` set, `runs.parquet` and `summary.parquet`) and return the
+/// statistics of every configuration.
+pub fn finish(plan: &plan::Plan, dir: &Path, parquet: bool) -> Result<Vec<summary::ConfigStats>> {
+    let existing = exec::read_runs(&dir.join(exec::RUNS), plan, exec::Shard::ALL)?;
+    let stats = summary::summarize(plan, existing.rows.values().map(|(_, r)| r));
+    crate::atomic::write_atomic(
+        &dir.join(SUMMARY),
+        summary::summary_csv(plan, &stats).as_bytes(),
+    )?;
+    #[cfg(feature = "parquet")]
+    if parquet {
+        let recs: Vec<&records::RunRecord> = existing.rows.values().map(|(_, r)| r).collect();
+        self::parquet::write_runs(&dir.join("runs.parquet"), plan, &recs)?;
+        self::parquet::write_summary(&dir.join("summary.parquet"), plan, &stats)?;
+    }
+    #[cfg(not(feature = "parquet"))]
+    let _ = parquet;
+    Ok(stats)
+}

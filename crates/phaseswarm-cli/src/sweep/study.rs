@@ -5,136 +5,18 @@
 //! their 95% Wilson intervals do not overlap (a conservative reading); otherwise the difference
 //! is "not resolved" at the sample size used.
 
-use super::exec::{self, Outcome, RUNS, Shard};
-use super::file::{self, Scalar};
-use super::plan::Plan;
+use super::file::Scalar;
 use super::records::RunRecord;
 use super::summary::ConfigStats;
 use crate::atomic::write_atomic;
 use crate::stats::Proportion;
 use anyhow::{Result, anyhow, bail};
+use phaseswarm_runs::study::{self as lib, SweepDone as Done, TIMING};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
-/// The sweep files of the `paper` study, in the order `STUDY.md` reports them.
-pub const PAPER: [(&str, &str); 6] = [
-    (
-        "methods",
-        include_str!("../../../../studies/paper/methods.toml"),
-    ),
-    (
-        "phase-shift",
-        include_str!("../../../../studies/paper/phase-shift.toml"),
-    ),
-    ("gap", include_str!("../../../../studies/paper/gap.toml")),
-    (
-        "speed",
-        include_str!("../../../../studies/paper/speed.toml"),
-    ),
-    ("size", include_str!("../../../../studies/paper/size.toml")),
-    (
-        "perturbation",
-        include_str!("../../../../studies/paper/perturbation.toml"),
-    ),
-];
-
-/// The sweep files of the `robust` study (every method × every setting, held-out seeds), in
-/// the order `STUDY.md` reports them. The methods are each file's `method` axis: a new method is
-/// one line per file, nothing here.
-pub const ROBUST: [(&str, &str); 6] = [
-    ("gap", include_str!("../../../../studies/robust/gap.toml")),
-    ("size", include_str!("../../../../studies/robust/size.toml")),
-    (
-        "size-78",
-        include_str!("../../../../studies/robust/size-78.toml"),
-    ),
-    (
-        "speed",
-        include_str!("../../../../studies/robust/speed.toml"),
-    ),
-    (
-        "course-slalom",
-        include_str!("../../../../studies/robust/course-slalom.toml"),
-    ),
-    (
-        "course-forest",
-        include_str!("../../../../studies/robust/course-forest.toml"),
-    ),
-];
-
-/// Scenario files the `robust` study's sweep files name (relative to `studies/robust/`), built
-/// in: written under `scenes/` of the study directory, in the repository's layout, before the
-/// sweep files are read.
-pub const ROBUST_SCENES: [(&str, &str); 2] = [
-    (
-        "scenarios/course-slalom.toml",
-        include_str!("../../../../scenarios/course-slalom.toml"),
-    ),
-    (
-        "scenarios/course-forest.toml",
-        include_str!("../../../../scenarios/course-forest.toml"),
-    ),
-];
-
-/// Known studies.
-const STUDIES: [&str; 2] = ["paper", "robust"];
-
 mod robust;
-
-/// One sweep of the study, run.
-struct Done {
-    name: &'static str,
-    plan: Plan,
-    stats: Vec<ConfigStats>,
-    records: Vec<RunRecord>,
-    outcome: Outcome,
-    timing: Timing,
-}
-
-/// Wall-clock time of a sweep's runs, summed over the sessions that ran them (a study run again
-/// resumes; `timing.json` in the study directory keeps the earlier sessions' times).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-struct Timing {
-    runs: u64,
-    seconds: f64,
-    sessions: u64,
-    threads: u64,
-}
-
-const TIMING: &str = "timing.json";
-
-fn read_timings(dir: &Path) -> serde_json::Map<String, serde_json::Value> {
-    std::fs::read_to_string(dir.join(TIMING))
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .and_then(|v| v.as_object().cloned())
-        .unwrap_or_default()
-}
-
-fn timing_of(v: Option<&serde_json::Value>) -> Timing {
-    let get = |k: &str| v.and_then(|v| v.get(k));
-    Timing {
-        runs: get("runs").and_then(|x| x.as_u64()).unwrap_or(0),
-        seconds: get("seconds").and_then(|x| x.as_f64()).unwrap_or(0.0),
-        sessions: get("sessions").and_then(|x| x.as_u64()).unwrap_or(0),
-        threads: get("threads").and_then(|x| x.as_u64()).unwrap_or(0),
-    }
-}
-
-impl Done {
-    fn config(&self, setting: &str, value: &Scalar) -> Option<&ConfigStats> {
-        self.stats.iter().find(|s| {
-            self.plan
-                .sweep
-                .value(&self.plan.configs[s.config].combo, setting)
-                == Some(value)
-        })
-    }
-    fn records_of(&self, config: usize) -> Vec<&RunRecord> {
-        self.records.iter().filter(|r| r.config == config).collect()
-    }
-}
 
 /// How two rates compare at 95%.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -383,14 +265,7 @@ pub fn study(
     replicates: Option<u64>,
     force: bool,
 ) -> Result<()> {
-    let files: &[(&'static str, &'static str)] = match name {
-        "paper" => &PAPER,
-        "robust" => &ROBUST,
-        _ => bail!(anyhow!(
-            "unknown study `{name}` (known: {})",
-            STUDIES.join(", ")
-        )),
-    };
+    let files = lib::files(name)?;
     // The directory policy first: nothing is written into a directory that is not this study's.
     if force {
         crate::outdir::force_clear(out, "study")?;
@@ -398,90 +273,22 @@ pub fn study(
         let names: Vec<&str> = files.iter().map(|(n, _)| *n).collect();
         check_study_dir(out, &names)?;
     }
-    let base_dir: std::path::PathBuf = if name == "robust" {
-        // The robust study's sweep files name their scenes relative to `studies/robust/`: the
-        // scenes are written under `out/scenes` so that those paths resolve.
-        let scenes = out.join("scenes");
-        for (path, text) in ROBUST_SCENES {
-            let dest = scenes.join(path);
-            if let Some(parent) = dest.parent() {
-                std::fs::create_dir_all(parent).map_err(|e| {
-                    anyhow!("cannot create output directory {}: {e}", parent.display())
-                })?;
-            }
-            write_atomic(&dest, text.as_bytes())?;
-        }
-        // The sweep files' directory must exist for `..` in their paths to resolve.
-        let base = scenes.join("studies").join("robust");
-        std::fs::create_dir_all(&base)
-            .map_err(|e| anyhow!("cannot create output directory {}: {e}", base.display()))?;
-        base
-    } else {
-        ".".into()
-    };
     // Every sweep is checked before anything runs.
-    let mut plans = Vec::new();
-    for &(sweep_name, text) in files {
-        let origin = format!("studies/{name}/{sweep_name}.toml");
-        let mut sweep = file::parse(text, &origin, &base_dir).map_err(|e| anyhow!("{e}"))?;
-        if let Some(r) = replicates {
-            sweep.replicates = r;
-        }
-        plans.push((sweep_name, Plan::new(sweep).map_err(|e| anyhow!("{e}"))?));
-    }
+    let plans = lib::plans(name, out, replicates)?;
     std::fs::create_dir_all(out)
         .map_err(|e| anyhow!("cannot create output directory {}: {e}", out.display()))?;
     let t0 = Instant::now();
-    let mut timings = read_timings(out);
     let mut done = Vec::new();
     for (sweep_name, plan) in plans {
         let label = format!("study {name}/{sweep_name}");
-        let dir = out.join(sweep_name);
-        let outcome = exec::execute(
-            &plan,
-            &dir,
-            Shard::ALL,
-            jobs,
-            &crate::progress::RunsProgress::new(&label),
-        )?;
-        let stats = super::finish_outputs(&plan, &dir, false)?;
-        let mut timing = timing_of(timings.get(sweep_name));
-        if outcome.ran > 0 {
-            timing.runs += outcome.ran;
-            timing.seconds += outcome.seconds;
-            timing.sessions += 1;
-            timing.threads = jobs as u64;
-        }
-        timings.insert(
-            sweep_name.to_string(),
-            serde_json::json!({
-                "runs": timing.runs,
-                "seconds": timing.seconds,
-                "sessions": timing.sessions,
-                "threads": timing.threads,
-            }),
-        );
-        write_atomic(
-            &out.join(TIMING),
-            (serde_json::to_string_pretty(&timings)? + "\n").as_bytes(),
-        )?;
-        let records = exec::read_runs(&dir.join(RUNS), &plan, Shard::ALL)?
-            .rows
-            .into_values()
-            .map(|(_, r)| r)
-            .collect();
+        let progress = crate::progress::RunsProgress::new(&label);
+        let d = lib::run_sweep(out, sweep_name, plan, jobs, &progress)?;
+        super::plots::write_plots(&d.plan, &d.stats, &out.join(sweep_name).join("plots"))?;
         eprintln!(
             "{label}: {} runs ({} now) in {:.1} s",
-            outcome.shard_runs, outcome.ran, outcome.seconds
+            d.outcome.shard_runs, d.outcome.ran, d.outcome.seconds
         );
-        done.push(Done {
-            name: sweep_name,
-            plan,
-            stats,
-            records,
-            outcome,
-            timing,
-        });
+        done.push(d);
     }
     let total = t0.elapsed().as_secs_f64();
     let report = if name == "robust" {

@@ -7,7 +7,7 @@ use super::records::{self, Metrics, RunRecord, Shape, Status};
 use crate::Progress;
 use crate::atomic::write_atomic;
 use crate::error::{Context, Result, bad, bail};
-use crate::output::Summary;
+use crate::rundir::RunSummary;
 use phaseswarm_core::{Frame, Observer, SeriesRow, Simulation};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -376,7 +376,7 @@ pub fn run_one(plan: &Plan, run: u64) -> RunRecord {
         Err(p) => rec.error = format!("the simulation panicked: {}", panic_message(&*p)),
         Ok(Err(e)) => rec.error = e,
         Ok(Ok((m, d, shape))) => {
-            let summary = Summary::new(&scenario, spec.jitter, &m, &d, wall);
+            let summary = RunSummary::new(&scenario, spec.jitter, &m, &d, wall);
             rec.status = records::status_of(&m.termination);
             if rec.status == Status::NonFinite {
                 rec.error = summary.termination.clone();

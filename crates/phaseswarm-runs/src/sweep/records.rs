@@ -5,7 +5,7 @@
 //! Rust's shortest round-trip form; an absent value (no success, an infinite distance, a run
 //! that could not start) is an empty cell.
 
-use crate::output::Summary;
+use crate::rundir::RunSummary;
 use phaseswarm_core::metrics::Termination;
 use std::borrow::Cow;
 
@@ -157,7 +157,7 @@ pub struct Shape {
 
 impl Metrics {
     /// From the summary a run directory would hold, and the sweep's shape measures.
-    pub fn new(s: &Summary, shape: Shape) -> Metrics {
+    pub fn new(s: &RunSummary, shape: Shape) -> Metrics {
         Metrics {
             success_time: s.success_time,
             stall_time: s.stall_time,
@@ -173,8 +173,10 @@ impl Metrics {
             final_components: shape.final_components,
             max_components: shape.max_components,
             robots_in_target: shape.robots_in_target,
-            arrived_and_stayed: s.arrived_and_stayed,
-            failure_mode: s.failure_mode.to_string(),
+            arrived_and_stayed: s.arrived_and_stayed == Some(true),
+            failure_mode: s
+                .failure_mode
+                .map_or_else(String::new, |m| m.name().to_string()),
             end_followers_ahead_share: s.end_followers_ahead_share,
             end_leader_blocked_share: s.end_leader_blocked_share,
             constriction_width: s.constriction_width,
