@@ -3,15 +3,14 @@
 //! Runs the three methods on the exact scene (Figs. 6–9), then `seeds` jittered copies of the
 //! scene per method, in parallel; writes the figures, `runs.csv` and `REPORT.md`.
 
-use crate::output::{self, OutputSelection, RunOutput};
+use crate::progress::RunsProgress;
 use crate::rundir::RunSummary;
-use crate::stats::{Proportion, median};
+use crate::stats::Proportion;
 use anyhow::Result;
-use indicatif::{ProgressBar, ProgressStyle};
 use phaseswarm_core::{Method, Scenario};
+use phaseswarm_runs::reproduce::{self as lib, Done, METHODS, SeedStats, seed_stats};
 use rayon::prelude::*;
 use std::fmt::Write as _;
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -28,103 +27,26 @@ pub struct ReproduceSettings {
     pub force: bool,
 }
 
-/// Whether a run gets an animation and a viewer page: `cbf` and `cbf-cos`, exact scene and
-/// seed 0.
-fn animated(m: Method, seed: Option<u64>) -> bool {
-    matches!(m, Method::Cbf | Method::CbfCos) && seed.is_none_or(|s| s == 0)
-}
-
-/// Methods compared on the exact scene and over seeds.
-const METHODS: [Method; 3] = [Method::Forces, Method::Cbf, Method::CbfCos];
-
-struct Job {
-    method: Method,
-    /// `None` for the exact scene.
-    seed: Option<u64>,
-    dir: PathBuf,
-    /// The scenario to run (method set, jitter applied).
-    scenario: Scenario,
-}
-
-struct Done {
-    method: Method,
-    seed: Option<u64>,
-    out: RunOutput,
-}
-
-fn run_job(jitter: f64, job: &Job) -> Result<Done> {
-    let exact = job.seed.is_none();
-    let sel = OutputSelection {
-        trajectories: exact || animated(job.method, job.seed),
-    };
-    let applied = if exact { 0.0 } else { jitter };
-    let out = output::run_to_dir(&job.scenario, applied, &job.dir, sel, exact, 1)?;
-    Ok(Done {
-        method: job.method,
-        seed: job.seed,
-        out,
-    })
-}
-
 /// Run the reproduction.
 pub fn reproduce(settings: &ReproduceSettings) -> Result<()> {
     let t0 = Instant::now();
-    let base = phaseswarm_scenario::builtin_narrow_passage_spec()
-        .resolve()
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
     let out = &settings.out;
     // Every scenario is resolved (and every jittered layout drawn) before anything is written, so
     // a jitter with no safe layout is reported without leaving output behind.
-    let mut jobs = Vec::new();
-    for m in METHODS {
-        let mut s = base.clone();
-        s.method = m;
-        jobs.push(Job {
-            method: m,
-            seed: None,
-            dir: run_dir(out, m, None),
-            scenario: s,
-        });
-    }
-    for m in METHODS {
-        for seed in 0..settings.seeds as u64 {
-            let mut s = base.clone();
-            s.method = m;
-            let s = s.jittered(settings.jitter, seed).map_err(|e| {
-                anyhow::anyhow!("--jitter {}: seed {seed}: {}", settings.jitter, e.reason)
-            })?;
-            let dir = run_dir(out, m, Some(seed));
-            jobs.push(Job {
-                method: m,
-                seed: Some(seed),
-                dir,
-                scenario: s,
-            });
-        }
-    }
+    let (base, jobs) = lib::jobs(settings.seeds, settings.jitter, out)?;
     crate::outdir::claim(
         out,
         "reproduce",
         &format!("seeds = {}\njitter = {}\n", settings.seeds, settings.jitter),
         settings.force,
     )?;
-    let bar = progress_bar(jobs.len() as u64);
-    let results: Vec<Result<Done>> = jobs
-        .par_iter()
-        .map(|job| {
-            let r = run_job(settings.jitter, job);
-            bar.inc(1);
-            if bar.is_hidden() {
-                let done = bar.position();
-                if done % 10 == 0 || done == bar.length().unwrap_or(0) {
-                    eprintln!("reproduce: {done}/{} runs", bar.length().unwrap_or(0));
-                }
-            }
-            r
-        })
-        .collect();
-    bar.finish_and_clear();
-    let done: Vec<Done> = results.into_iter().collect::<Result<_>>()?;
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let done = lib::run(
+        &jobs,
+        settings.jitter,
+        threads,
+        &RunsProgress::new("reproduce"),
+    )?;
     let sim_time = t0.elapsed().as_secs_f64();
 
     let figures = out.join("figures");
@@ -219,11 +141,14 @@ pub fn reproduce(settings: &ReproduceSettings) -> Result<()> {
     seed_figures(&figures, &base, settings, &done)?;
 
     // Animations and viewer pages of the cbf and cbf-cos runs (exact scene and seed 0).
-    let animations: Vec<&Done> = done.iter().filter(|d| animated(d.method, d.seed)).collect();
+    let animations: Vec<&Done> = done
+        .iter()
+        .filter(|d| lib::animated(d.method, d.seed))
+        .collect();
     animations
         .par_iter()
         .map(|d| {
-            let dir = run_dir(out, d.method, d.seed);
+            let dir = lib::run_dir(out, d.method, d.seed);
             crate::animate::render_animation(
                 &dir,
                 &dir.join("animation.gif"),
@@ -233,7 +158,7 @@ pub fn reproduce(settings: &ReproduceSettings) -> Result<()> {
             Ok(())
         })
         .collect::<Result<Vec<()>>>()?;
-    write_runs_csv(&out.join("runs.csv"), &done)?;
+    lib::write_runs_csv(&out.join("runs.csv"), &done)?;
     let total = t0.elapsed().as_secs_f64();
     let report = report(&base, settings, &done, sim_time, total, phase_range);
     crate::atomic::write_atomic(&out.join("REPORT.md"), report.as_bytes())?;
@@ -353,116 +278,8 @@ fn seed_figures(
     Ok(())
 }
 
-fn progress_bar(n: u64) -> ProgressBar {
-    if std::io::stderr().is_terminal() {
-        let bar = ProgressBar::new(n);
-        bar.set_style(
-            ProgressStyle::with_template(
-                "{prefix} [{bar:40}] {pos}/{len} runs, {per_sec}, ETA {eta}",
-            )
-            .expect("valid template")
-            .progress_chars("=> "),
-        );
-        bar.set_prefix("reproduce");
-        bar
-    } else {
-        let bar = ProgressBar::hidden();
-        bar.set_length(n);
-        bar
-    }
-}
-
-/// The directory of a run.
-fn run_dir(out: &Path, m: Method, seed: Option<u64>) -> PathBuf {
-    match seed {
-        None => out.join("exact").join(m.name()),
-        Some(s) => out
-            .join("seeds")
-            .join(m.name())
-            .join(format!("seed-{s:04}")),
-    }
-}
-
-fn write_runs_csv(path: &Path, done: &[Done]) -> Result<()> {
-    let mut s = String::from(
-        "method,seed,dir,min_pair_distance,min_pair_distance_time,min_obstacle_clearance,success_time,stall_time,final_center_distance,qp_relaxed_count,max_relaxation,wall_clock_s\n",
-    );
-    let opt = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
-    for d in done {
-        let u = &d.out.summary;
-        let dir = d.seed.map_or_else(
-            || format!("exact/{}", d.method),
-            |s| format!("seeds/{}/seed-{s:04}", d.method),
-        );
-        writeln!(
-            s,
-            "{},{},{},{},{},{},{},{},{},{},{},{}",
-            d.method,
-            d.seed
-                .map(|x| x.to_string())
-                .unwrap_or_else(|| "exact".into()),
-            dir,
-            u.min_pair_distance,
-            u.min_pair_distance_time,
-            u.min_obstacle_clearance,
-            opt(u.success_time),
-            opt(u.stall_time),
-            u.final_center_distance,
-            u.qp_relaxed_count,
-            u.max_relaxation,
-            u.wall_clock_s
-        )
-        .expect("string write");
-    }
-    Ok(crate::atomic::write_atomic(path, s.as_bytes())?)
-}
-
 fn fmt_opt(v: Option<f64>) -> String {
     v.map_or_else(|| "—".to_string(), |t| format!("{t:.2} s"))
-}
-
-/// Per-method statistics over the jittered seeds.
-struct SeedStats {
-    n: usize,
-    success: Proportion,
-    stall: Proportion,
-    deadlock: Proportion,
-    below_rs: Proportion,
-    min_pair: f64,
-    min_clearance: f64,
-    median_success: f64,
-    relaxed: u64,
-}
-
-fn seed_stats(done: &[Done], m: Method, r_s: f64) -> SeedStats {
-    let runs: Vec<&RunSummary> = done
-        .iter()
-        .filter(|d| d.method == m && d.seed.is_some())
-        .map(|d| &d.out.summary)
-        .collect();
-    let n = runs.len();
-    let count = |f: &dyn Fn(&RunSummary) -> bool| runs.iter().filter(|s| f(s)).count();
-    let mut times: Vec<f64> = runs.iter().filter_map(|s| s.success_time).collect();
-    SeedStats {
-        n,
-        success: Proportion::wilson(count(&|s| s.success_time.is_some()), n),
-        stall: Proportion::wilson(count(&|s| s.stall_time.is_some()), n),
-        deadlock: Proportion::wilson(
-            count(&|s| s.stall_time.is_some() && s.success_time.is_none()),
-            n,
-        ),
-        below_rs: Proportion::wilson(count(&|s| s.min_pair_distance < r_s - 1e-6), n),
-        min_pair: runs
-            .iter()
-            .map(|s| s.min_pair_distance)
-            .fold(f64::INFINITY, f64::min),
-        min_clearance: runs
-            .iter()
-            .map(|s| s.min_obstacle_clearance)
-            .fold(f64::INFINITY, f64::min),
-        median_success: median(&mut times),
-        relaxed: runs.iter().map(|s| s.qp_relaxed_count).sum(),
-    }
 }
 
 /// The paper's title, for citations.

@@ -10,6 +10,7 @@
 //!   summarized per configuration with Wilson intervals ([`sweep::summary`]), merged from shards
 //!   ([`sweep::merge`]).
 //! - [`study`]: the named studies (`paper`, `robust`) as lists of sweep files.
+//! - [`reproduce`]: the runs of the paper's Section 4, run in parallel by the sweep executor.
 //! - [`stats`] (Wilson intervals, medians, quantiles) and [`numfmt`] (the one CSV number format).
 //!
 //! Errors are [`Error`] values (never a panic on bad input); progress is reported through the
@@ -29,6 +30,7 @@ pub mod atomic;
 mod error;
 pub mod numfmt;
 pub mod output;
+pub mod reproduce;
 pub mod rundir;
 pub mod stats;
 pub mod study;

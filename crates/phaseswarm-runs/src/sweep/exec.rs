@@ -445,31 +445,19 @@ pub fn execute(
         .with_context(|| format!("cannot open {}", runs_path.display()))?;
     let file = Mutex::new(file);
     progress.start(shard_runs, skipped, (resumed && skipped > 0).then_some(dir));
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
-        .build()
-        .context("cannot start the worker threads")?;
     let errors = AtomicU64::new(0);
     let t0 = Instant::now();
-    let result: Result<()> = pool.install(|| {
-        pending.par_iter().with_max_len(1).try_for_each(|&r| {
-            let rec = run_one(plan, r);
-            if rec.status == Status::Error {
-                errors.fetch_add(1, Ordering::Relaxed);
-            }
-            let line = rec.to_line();
-            {
-                let mut f: std::sync::MutexGuard<'_, File> = file.lock().expect("runs.csv lock");
-                f.write_all(line.as_bytes())
-                    .and_then(|()| f.flush())
-                    .with_context(|| format!("cannot append to {}", runs_path.display()))?;
-            }
-            progress.inc();
-            Ok(())
-        })
-    });
-    progress.finish();
-    result?;
+    run_parallel(&pending, jobs, progress, |&r| {
+        let rec = run_one(plan, r);
+        if rec.status == Status::Error {
+            errors.fetch_add(1, Ordering::Relaxed);
+        }
+        let line = rec.to_line();
+        let mut f: std::sync::MutexGuard<'_, File> = file.lock().expect("runs.csv lock");
+        f.write_all(line.as_bytes())
+            .and_then(|()| f.flush())
+            .with_context(|| format!("cannot append to {}", runs_path.display()))
+    })?;
     let seconds = t0.elapsed().as_secs_f64();
     drop(file);
     finish_runs(&runs_path, plan, shard)?;
@@ -480,6 +468,36 @@ pub fn execute(
         errors: errors.into_inner(),
         seconds,
     })
+}
+
+/// Run `f` on every item on a pool of `jobs` threads (one item at a time per thread), telling
+/// `progress` of every finished item; the results in the items' order, or the first error.
+/// The caller starts the progress display; this ends it.
+pub fn run_parallel<T: Sync, R: Send>(
+    items: &[T],
+    jobs: usize,
+    progress: &dyn Progress,
+    f: impl Fn(&T) -> Result<R> + Sync,
+) -> Result<Vec<R>> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .context("cannot start the worker threads")?;
+    let result = pool.install(|| {
+        items
+            .par_iter()
+            .with_max_len(1)
+            .map(|item| {
+                let r = f(item);
+                if r.is_ok() {
+                    progress.inc();
+                }
+                r
+            })
+            .collect::<Result<Vec<R>>>()
+    });
+    progress.finish();
+    result
 }
 
 /// Rewrite `runs.csv` sorted by run index (atomically).
