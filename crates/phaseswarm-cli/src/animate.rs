@@ -248,15 +248,6 @@ pub fn render_animation(run_dir: &Path, out: &Path, opts: &AnimateOptions) -> Re
     })
 }
 
-/// The temporary MP4, removed unless renamed into place.
-struct Partial(PathBuf);
-
-impl Drop for Partial {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_file(&self.0);
-    }
-}
-
 fn write_mp4(
     ffmpeg: &Path,
     out: &Path,
@@ -264,11 +255,8 @@ fn write_mp4(
     frames: &[phaseswarm_core::Frame],
     vopts: &AnimationOptions,
 ) -> Result<anim::AnimationInfo> {
-    let name = out
-        .file_name()
-        .context("--out has no file name")?
-        .to_string_lossy();
-    let tmp = Partial(out.with_file_name(format!(".{name}.partial-{}", std::process::id())));
+    // ffmpeg writes the temporary; it is renamed into place when complete.
+    let tmp = phaseswarm_runs::atomic::Partial::new(out)?;
     let (w, h) = vopts.size;
     let mut child = Command::new(ffmpeg)
         .args(["-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo"])
@@ -282,7 +270,7 @@ fn write_mp4(
             "yuv420p",
         ])
         .args(["-movflags", "+faststart", "-f", "mp4"])
-        .arg(&tmp.0)
+        .arg(tmp.path())
         .stdin(Stdio::piped())
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -309,8 +297,7 @@ fn write_mp4(
         );
     }
     let info = rendered.map_err(|e| anyhow::anyhow!("{e}"))?;
-    std::fs::rename(&tmp.0, out)
-        .with_context(|| format!("cannot rename {} to {}", tmp.0.display(), out.display()))?;
+    tmp.commit()?;
     let bytes = std::fs::metadata(out).map(|m| m.len()).unwrap_or(0);
     Ok(anim::AnimationInfo { bytes, ..info })
 }

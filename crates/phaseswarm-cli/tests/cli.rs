@@ -108,15 +108,31 @@ fn walk(dir: &Path) -> Vec<PathBuf> {
     files
 }
 
-fn assert_no_partial_files(dir: &Path) {
-    let partial: Vec<PathBuf> = walk(dir)
-        .into_iter()
+/// No temporary file is left in `dir`: every file is written under a hidden temporary name
+/// (run files, reports and MP4s as `.NAME.partial`, figures and GIFs by the viz crate as
+/// `.NAME.tmp-…`) and renamed into place, so any hidden file but the output marker is one left
+/// behind. Returns the figures (PNG, SVG) and GIFs seen, so a caller can check they were there.
+fn assert_no_partial_files(dir: &Path) -> usize {
+    let files = walk(dir);
+    let partial: Vec<&PathBuf> = files
+        .iter()
         .filter(|p| {
-            p.file_name()
-                .is_some_and(|n| n.to_string_lossy().ends_with(".partial"))
+            p.file_name().is_some_and(|n| {
+                let n = n.to_string_lossy();
+                (n.starts_with('.') && n != ".phaseswarm-output.json")
+                    || n.contains(".partial")
+                    || n.contains(".tmp-")
+            })
         })
         .collect();
     assert!(partial.is_empty(), "temporary files left: {partial:?}");
+    files
+        .iter()
+        .filter(|p| {
+            p.extension()
+                .is_some_and(|e| e == "png" || e == "svg" || e == "gif")
+        })
+        .count()
 }
 
 fn read(path: &Path) -> String {
@@ -1265,7 +1281,13 @@ fn reproduce_writes_report_figures_and_runs() {
     let tmp = TempDir::new().unwrap();
     let out = tmp.path().join("repro");
     ok(tmp.path(), &["reproduce", "--seeds", "1", "--out", p(&out)]);
-    assert_no_partial_files(&out);
+    // Figures (PNG + SVG) and the animations (GIF) were written, and nothing temporary is left.
+    let images = assert_no_partial_files(&out);
+    assert!(
+        images >= 2 * FIGURES.len() + 4,
+        "only {images} figures and GIFs"
+    );
+    assert!(out.join("exact").join("cbf").join("animation.gif").is_file());
 
     let report = read(&out.join("REPORT.md"));
     for needle in [
