@@ -1287,7 +1287,12 @@ fn reproduce_writes_report_figures_and_runs() {
         images >= 2 * FIGURES.len() + 4,
         "only {images} figures and GIFs"
     );
-    assert!(out.join("exact").join("cbf").join("animation.gif").is_file());
+    assert!(
+        out.join("exact")
+            .join("cbf")
+            .join("animation.gif")
+            .is_file()
+    );
 
     let report = read(&out.join("REPORT.md"));
     for needle in [

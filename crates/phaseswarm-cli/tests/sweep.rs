@@ -6,23 +6,15 @@
 use std::fs;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 use tempfile::TempDir;
 
 mod common;
-use common::{describe, phaseswarm, text};
+use common::{describe, fixture_in, ok, phaseswarm, read, rows, s, text};
 
 fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fixtures/sweep")
-        .join(name)
-}
-
-fn ok(cwd: &Path, args: &[&str]) -> Output {
-    let out = phaseswarm(cwd, args);
-    assert_eq!(out.status.code(), Some(0), "{}", describe(args, &out));
-    out
+    fixture_in("sweep", name)
 }
 
 /// Exit code 2, no panic, stderr naming every needle.
@@ -41,14 +33,6 @@ fn bad(cwd: &Path, args: &[&str], needles: &[&str]) -> String {
     err
 }
 
-fn read(p: &Path) -> String {
-    fs::read_to_string(p).unwrap_or_else(|e| panic!("cannot read {}: {e}", p.display()))
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf-8 path")
-}
-
 /// `runs.csv` without its last column (`wall_clock_s`, the only one that differs between runs).
 fn runs_without_wall_clock(dir: &Path) -> String {
     let t = read(&dir.join("runs.csv"));
@@ -58,29 +42,6 @@ fn runs_without_wall_clock(dir: &Path) -> String {
     assert!(header.ends_with(",wall_clock_s"), "{header}");
     t.lines()
         .map(|l| l.rsplit_once(',').expect("cells").0.to_string() + "\n")
-        .collect()
-}
-
-/// Rows of a CSV without quoted commas, as maps from header to cell.
-fn rows(path: &Path) -> Vec<std::collections::HashMap<String, String>> {
-    let t = read(path);
-    let mut lines = t.lines();
-    let header: Vec<String> = lines
-        .next()
-        .expect("header")
-        .split(',')
-        .map(String::from)
-        .collect();
-    lines
-        .map(|l| {
-            let cells: Vec<&str> = l.split(',').collect();
-            assert_eq!(cells.len(), header.len(), "{l}");
-            header
-                .iter()
-                .cloned()
-                .zip(cells.into_iter().map(String::from))
-                .collect()
-        })
         .collect()
 }
 

@@ -5,53 +5,15 @@
 use std::collections::HashMap;
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 use tempfile::TempDir;
 
 mod common;
-use common::{describe, phaseswarm, text};
+use common::{describe, fixture_in, ok, phaseswarm, read, rows as csv_rows, s, text};
 
 fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fixtures/tune")
-        .join(name)
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf-8 path")
-}
-
-fn ok(cwd: &Path, args: &[&str]) -> Output {
-    let out = phaseswarm(cwd, args);
-    assert_eq!(out.status.code(), Some(0), "{}", describe(args, &out));
-    out
-}
-
-fn read(p: &Path) -> String {
-    fs::read_to_string(p).unwrap_or_else(|e| panic!("cannot read {}: {e}", p.display()))
-}
-
-fn csv_rows(p: &Path) -> Vec<HashMap<String, String>> {
-    let t = read(p);
-    let mut lines = t.lines();
-    let header: Vec<String> = lines
-        .next()
-        .expect("header")
-        .split(',')
-        .map(str::to_string)
-        .collect();
-    lines
-        .map(|l| {
-            let cells: Vec<&str> = l.split(',').collect();
-            assert_eq!(cells.len(), header.len(), "{l}");
-            header
-                .iter()
-                .cloned()
-                .zip(cells.into_iter().map(str::to_string))
-                .collect()
-        })
-        .collect()
+    fixture_in("tune", name)
 }
 
 fn f(row: &HashMap<String, String>, k: &str) -> f64 {

@@ -366,25 +366,17 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, Swee
         .transpose()?
         .unwrap_or(Baseline::Random);
 
-    let mut fixed = Vec::new();
-    if let Some(t) = get("fixed") {
-        for (k, v) in r.table("fixed", t)? {
-            let kind = r.setting_kind("fixed", k)?;
-            let name = k.get_ref().to_string();
-            let key = format!("fixed.{name}");
-            if name == "replicates" {
-                return Err(r.err(
-                    &key,
-                    &k.span(),
-                    "`replicates` is not a tune setting: the layouts are [training] layouts = N",
-                ));
-            }
-            fixed.push(Setting {
-                value: r.scalar(&key, kind, v)?,
-                name,
-            });
-        }
-    }
+    let fixed: Vec<Setting> = match get("fixed") {
+        Some(t) => r
+            .fixed(
+                t,
+                "`replicates` is not a tune setting: the layouts are [training] layouts = N",
+            )?
+            .into_iter()
+            .map(|(s, _)| s)
+            .collect(),
+        None => Vec::new(),
+    };
 
     let Some(search_table) = get("search") else {
         return Err(top_err(

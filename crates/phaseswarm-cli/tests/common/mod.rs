@@ -1,6 +1,9 @@
-//! Helpers shared by the integration tests that run the real `phaseswarm` binary.
+//! Helpers shared by the integration tests that run the real `phaseswarm` binary (each test
+//! file uses some of them).
+#![allow(dead_code)]
 
-use std::path::Path;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
 /// Run the binary with `args` in the working directory `cwd` (no standard input).
@@ -27,4 +30,52 @@ pub fn describe(args: &[&str], out: &Output) -> String {
         text(&out.stdout),
         text(&out.stderr)
     )
+}
+
+/// Run the binary and require exit code 0.
+pub fn ok(cwd: &Path, args: &[&str]) -> Output {
+    let out = phaseswarm(cwd, args);
+    assert_eq!(out.status.code(), Some(0), "{}", describe(args, &out));
+    out
+}
+
+/// A file's text, or a panic naming it.
+pub fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("cannot read {}: {e}", p.display()))
+}
+
+/// A path as the `&str` an argument list takes.
+pub fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+/// `tests/fixtures/DIR/NAME`.
+pub fn fixture_in(dir: &str, name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures")
+        .join(dir)
+        .join(name)
+}
+
+/// Rows of a CSV without quoted commas, as maps from header to cell.
+pub fn rows(path: &Path) -> Vec<HashMap<String, String>> {
+    let t = read(path);
+    let mut lines = t.lines();
+    let header: Vec<String> = lines
+        .next()
+        .expect("header")
+        .split(',')
+        .map(String::from)
+        .collect();
+    lines
+        .map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            assert_eq!(cells.len(), header.len(), "{l}");
+            header
+                .iter()
+                .cloned()
+                .zip(cells.into_iter().map(String::from))
+                .collect()
+        })
+        .collect()
 }

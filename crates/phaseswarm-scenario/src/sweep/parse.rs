@@ -133,6 +133,27 @@ impl Reader<'_> {
 }
 
 impl Reader<'_> {
+    /// The `[fixed]` table: the settings of every run, each with the span of its key;
+    /// `replicates` is refused with the message `replicates`.
+    pub fn fixed(
+        &self,
+        t: &Value<'_>,
+        replicates: &str,
+    ) -> Result<Vec<(Setting, Range<usize>)>, SweepError> {
+        let mut fixed = Vec::new();
+        for (k, v) in self.table("fixed", t)? {
+            let kind = self.setting_kind("fixed", k)?;
+            let name = k.get_ref().to_string();
+            let key = format!("fixed.{name}");
+            if name == "replicates" {
+                return Err(self.err(&key, &k.span(), replicates));
+            }
+            let value = self.scalar(&key, kind, v)?;
+            fixed.push((Setting { value, name }, k.span()));
+        }
+        Ok(fixed)
+    }
+
     /// A `scenario` value: the built-in name or a file path, relative to `base_dir`.
     pub fn scenario_ref(
         &self,
@@ -200,27 +221,16 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<SweepFile, Swe
         .transpose()?
         .unwrap_or(Seeding::PerRun);
 
-    let mut fixed = Vec::new();
-    let mut fixed_lines = Vec::new();
-    if let Some(t) = get("fixed") {
-        for (k, v) in r.table("fixed", t)? {
-            let kind = r.setting_kind("fixed", k)?;
-            let name = k.get_ref().to_string();
-            let key = format!("fixed.{name}");
-            if name == "replicates" {
-                return Err(r.err(
-                    &key,
-                    &k.span(),
-                    "`replicates` is set at the top level (`replicates = N`) or swept in [axes]",
-                ));
-            }
-            fixed.push(Setting {
-                value: r.scalar(&key, kind, v)?,
-                name,
-            });
-            fixed_lines.push(k.span());
-        }
-    }
+    let (fixed, fixed_lines): (Vec<Setting>, Vec<Range<usize>>) = match get("fixed") {
+        Some(t) => r
+            .fixed(
+                t,
+                "`replicates` is set at the top level (`replicates = N`) or swept in [axes]",
+            )?
+            .into_iter()
+            .unzip(),
+        None => (Vec::new(), Vec::new()),
+    };
     let mut axes = Vec::new();
     let mut axis_spans = Vec::new();
     if let Some(t) = get("axes") {
