@@ -8,7 +8,7 @@
 //! Grisu/Dragon implementation meets), and are then re-laid out the way `Display` lays them out.
 //! The one difference is the exact tie: when `v` lies exactly halfway between the two closest
 //! shortest candidates, zmij rounds to even and `core::fmt` rounds up (away from zero); see
-//! [`tie_rounds_up`].
+//! `tie_rounds_up`.
 //! `tests::matches_display_*` check the two against each other on edge cases and millions of
 //! random values; `format!("{}")` stays the reference.
 

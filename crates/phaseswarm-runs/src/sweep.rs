@@ -1,4 +1,4 @@
-//! Seeded Monte Carlo sweeps: a sweep file ([`file`], read by `phaseswarm-scenario`) becomes a
+//! Seeded Monte Carlo sweeps: a sweep file ([`file`](mod@file), read by `phaseswarm-scenario`) becomes a
 //! [`plan::Plan`] — one scenario per configuration, or the reason the model rejects it — whose
 //! runs [`exec::execute`] runs in parallel, appending every finished run to `runs.csv`; an
 //! interrupted sweep run again skips what is done. [`exec::Shard`] `K/N` runs the runs whose

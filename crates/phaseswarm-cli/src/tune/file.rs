@@ -408,7 +408,7 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, Swee
             ));
         }
         let (mut min, mut max, mut scale) = (None, None, Scale::Linear);
-        for (sub, item) in sub_table(&r, &key, v, &["min", "max", "scale"])? {
+        for (sub, item) in sub_table(r, &key, v, &["min", "max", "scale"])? {
             let sk = format!("{key}.{sub}");
             match sub.as_str() {
                 "min" => min = Some(r.finite_number(&sk, item)?),
@@ -473,7 +473,7 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, Swee
     };
     if let Some(t) = get("objective") {
         let items = sub_table(
-            &r,
+            r,
             "objective",
             t,
             &["kind", "success", "w_success", "w_time", "w_distance"],
@@ -537,7 +537,7 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, Swee
     }
 
     let (training, _) = seeds(
-        &r,
+        r,
         "training",
         get("training"),
         Seeds {
@@ -547,7 +547,7 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, Swee
         &[],
     )?;
     let (reevaluate, best) = seeds(
-        &r,
+        r,
         "reevaluate",
         get("reevaluate"),
         Seeds {
@@ -558,7 +558,7 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, Swee
     )?;
     let reevaluate_best = best.first().map_or(3, |b| b.1);
     let (held_out, _) = seeds(
-        &r,
+        r,
         "held_out",
         get("held_out"),
         Seeds {
@@ -597,7 +597,7 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, Swee
     let mut population = None;
     let mut sigma = 0.3;
     if let Some(t) = get("cma") {
-        for (sub, item) in sub_table(&r, "cma", t, &["population", "sigma"])? {
+        for (sub, item) in sub_table(r, "cma", t, &["population", "sigma"])? {
             let sk = format!("cma.{sub}");
             if sub == "population" {
                 let p = r.count(&sk, item)?;
