@@ -293,6 +293,39 @@ the target (the stall time is the window's start); a run that stalled may still 
 *deadlocked* when it stalled and never reached the target. A run *goes below r_s* when its closest pair came \
 nearer than r_s − 1e-6 m.\n";
 
+/// What every section of REPORT.md reads.
+struct Ctx<'a> {
+    base: &'a Scenario,
+    st: &'a ReproduceSettings,
+    done: &'a [Done],
+    sim_time: f64,
+    total: f64,
+    phase_range: (f64, f64),
+    p: &'a phaseswarm_core::ModelParams,
+    r_s: f64,
+    r_so: f64,
+    stats: Vec<(Method, SeedStats)>,
+}
+
+impl Ctx<'_> {
+    /// The summary of method `m` on the exact scene.
+    fn exact(&self, m: Method) -> &RunSummary {
+        &self
+            .done
+            .iter()
+            .find(|d| d.method == m && d.seed.is_none())
+            .expect("exact")
+            .out
+            .summary
+    }
+
+    /// The statistics of method `m` over the seeds.
+    fn get(&self, m: Method) -> &SeedStats {
+        &self.stats.iter().find(|(x, _)| *x == m).expect("stats").1
+    }
+}
+
+/// REPORT.md: one function a section.
 fn report(
     base: &Scenario,
     st: &ReproduceSettings,
@@ -303,16 +336,46 @@ fn report(
 ) -> String {
     let p = &base.params;
     let (r_s, r_so) = (p.safety_distance, p.obstacle_safety_distance);
-    let exact = |m: Method| {
-        &done
-            .iter()
-            .find(|d| d.method == m && d.seed.is_none())
-            .expect("exact")
-            .out
-            .summary
+    let stats = METHODS
+        .iter()
+        .map(|&m| (m, seed_stats(done, m, r_s)))
+        .collect();
+    let c = Ctx {
+        base,
+        st,
+        done,
+        sim_time,
+        total,
+        phase_range,
+        p,
+        r_s,
+        r_so,
+        stats,
     };
     let mut r = String::new();
-    let w = &mut r;
+    for section in [
+        intro,
+        exact_section,
+        seeds_section,
+        claims_section,
+        figures_section,
+        closing_sections,
+    ] {
+        section(&mut r, &c);
+    }
+    r
+}
+
+/// The title, the paper, the settings and the terms.
+fn intro(w: &mut String, c: &Ctx<'_>) {
+    let Ctx {
+        base,
+        st,
+        p,
+        r_s,
+        r_so,
+        ..
+    } = *c;
     let _ = writeln!(
         w,
         "# phaseswarm reproduction of the narrow-passage study (paper Section 4)\n"
@@ -342,6 +405,11 @@ fn report(
         base.target_radius
     );
     let _ = writeln!(w, "{TERMS}");
+}
+
+/// The exact scene: the paper's single run per method.
+fn exact_section(w: &mut String, c: &Ctx<'_>) {
+    let exact = |m: Method| c.exact(m);
     let _ = writeln!(w, "## Exact scene (the paper's single run per method)\n");
     let _ = writeln!(
         w,
@@ -363,6 +431,11 @@ fn report(
             s.qp_relaxed_count
         );
     }
+}
+
+/// The jittered seeds: rates and distances per method.
+fn seeds_section(w: &mut String, c: &Ctx<'_>) {
+    let Ctx { st, .. } = *c;
     let _ = writeln!(
         w,
         "\n## Over {} jittered seeds per method (start positions ± {} m per coordinate)\n",
@@ -374,11 +447,7 @@ fn report(
         "| method | reached the target | deadlocked | stalled (at some time) | runs below r_s − 1e-6 m | min pair distance over runs | min clearance over runs | median success time | relaxed QPs |"
     );
     let _ = writeln!(w, "|---|---|---|---|---|---|---|---|---|");
-    let stats: Vec<(Method, SeedStats)> = METHODS
-        .iter()
-        .map(|&m| (m, seed_stats(done, m, r_s)))
-        .collect();
-    for (m, s) in &stats {
+    for (m, s) in c.stats.iter() {
         let _ = writeln!(
             w,
             "| {m} | {} | {} | {} | {} | {:.4} m | {:.4} m | {} | {} |",
@@ -396,7 +465,15 @@ fn report(
             s.relaxed
         );
     }
-    let get = |m: Method| &stats.iter().find(|(x, _)| *x == m).expect("stats").1;
+}
+
+/// The paper's four claims against these numbers.
+fn claims_section(w: &mut String, c: &Ctx<'_>) {
+    let Ctx {
+        st, p, r_s, r_so, ..
+    } = *c;
+    let exact = |m: Method| c.exact(m);
+    let get = |m: Method| c.get(m);
     let _ = writeln!(w, "\n## The paper's claims, against these numbers\n");
     // Claim 1.
     let f = exact(Method::Forces);
@@ -471,6 +548,16 @@ fn report(
          readings where the paper is silent (see README and ARCHITECTURE.md).\n",
         st.jitter
     );
+}
+
+/// The figures.
+fn figures_section(w: &mut String, c: &Ctx<'_>) {
+    let Ctx {
+        st,
+        phase_range,
+        r_s,
+        ..
+    } = *c;
     let _ = writeln!(w, "## Figures\n");
     let _ = writeln!(
         w,
@@ -527,6 +614,17 @@ fn report(
             "![{cap}](figures/{f}.png)\n\n*{cap}* ([SVG](figures/{f}.svg))\n"
         );
     }
+}
+
+/// The animations, the files and the timing.
+fn closing_sections(w: &mut String, c: &Ctx<'_>) {
+    let Ctx {
+        base,
+        done,
+        sim_time,
+        total,
+        ..
+    } = *c;
     let _ = writeln!(w, "## Watch the runs\n");
     for m in [Method::Cbf, Method::CbfCos] {
         for (label, seed) in [("exact scene", None), ("seed 0", Some(0))] {
@@ -558,7 +656,6 @@ fn report(
         base.steps(),
         rayon::current_num_threads()
     );
-    r
 }
 
 fn verdict(exact_holds: bool, k: usize, n: usize) -> String {
