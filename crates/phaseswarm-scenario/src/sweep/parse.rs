@@ -231,9 +231,50 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<SweepFile, Swe
             .unzip(),
         None => (Vec::new(), Vec::new()),
     };
+    let (axes, axis_spans) = read_axes(r, get("axes"), &fixed)?;
+    let has_rep_axis = axes.iter().any(|a| a.name == "replicates");
+    let replicates = match get("replicates") {
+        Some(v) if has_rep_axis => {
+            return Err(r.err(
+                "replicates",
+                &v.span(),
+                "`replicates` is also an axis; keep one",
+            ));
+        }
+        Some(v) => r.count("replicates", v)?,
+        None => 1,
+    };
+    check_gap(r, &scenario, &axes, &axis_spans, &fixed, &fixed_lines)?;
+    match mode {
+        Mode::Grid => check_grid(r, &axes, &axis_spans)?,
+        Mode::Zip => check_zip(r, &axes, &axis_spans)?,
+    }
+    let sweep = SweepFile {
+        origin: origin.to_string(),
+        name,
+        description,
+        scenario,
+        mode,
+        replicates,
+        seed,
+        seeding,
+        fixed,
+        axes,
+    };
+    check_size(&sweep, has_rep_axis)?;
+    Ok(sweep)
+}
+
+/// The `[axes]` table, in file order, each with the span of its key; a setting may not be both
+/// fixed and swept.
+fn read_axes(
+    r: &Reader<'_>,
+    t: Option<&Value<'_>>,
+    fixed: &[Setting],
+) -> Result<(Vec<Axis>, Vec<Range<usize>>), SweepError> {
     let mut axes = Vec::new();
     let mut axis_spans = Vec::new();
-    if let Some(t) = get("axes") {
+    if let Some(t) = t {
         for (k, v) in r.table("axes", t)? {
             let kind = r.setting_kind("axes", k)?;
             let name = k.get_ref().to_string();
@@ -252,28 +293,28 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<SweepFile, Swe
             axis_spans.push(k.span());
         }
     }
-    let has_rep_axis = axes.iter().any(|a| a.name == "replicates");
-    let replicates = match get("replicates") {
-        Some(v) if has_rep_axis => {
-            return Err(r.err(
-                "replicates",
-                &v.span(),
-                "`replicates` is also an axis; keep one",
-            ));
-        }
-        Some(v) => r.count("replicates", v)?,
-        None => 1,
-    };
-    if let ScenarioRef::File { written, .. } = &scenario {
+    Ok((axes, axis_spans))
+}
+
+/// `gap` is a setting of the built-in narrow passage only.
+fn check_gap(
+    r: &Reader<'_>,
+    scenario: &ScenarioRef,
+    axes: &[Axis],
+    axis_spans: &[Range<usize>],
+    fixed: &[Setting],
+    fixed_lines: &[Range<usize>],
+) -> Result<(), SweepError> {
+    if let ScenarioRef::File { written, .. } = scenario {
         let gap = axes
             .iter()
-            .zip(&axis_spans)
+            .zip(axis_spans)
             .find(|(a, _)| a.name == "gap")
             .map(|(_, s)| ("axes.gap", s.clone()))
             .or_else(|| {
                 fixed
                     .iter()
-                    .zip(&fixed_lines)
+                    .zip(fixed_lines)
                     .find(|(s, _)| s.name == "gap")
                     .map(|(_, s)| ("fixed.gap", s.clone()))
             });
@@ -287,39 +328,32 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<SweepFile, Swe
             ));
         }
     }
-    match mode {
-        Mode::Grid => {
-            for (a, span) in axes.iter().zip(&axis_spans) {
-                let mut seen = std::collections::HashMap::new();
-                for (i, x) in a.values.iter().enumerate() {
-                    if let Some(j) = seen.insert(x.label(), i) {
-                        return Err(r.err(
-                            &format!("axes.{}", a.name),
-                            span,
-                            format!(
-                                "the value {} appears twice (positions {j} and {i}); each configuration must differ",
-                                x.label()
-                            ),
-                        ));
-                    }
-                }
+    Ok(())
+}
+
+/// `mode = "grid"`: no value twice in one axis.
+fn check_grid(r: &Reader<'_>, axes: &[Axis], spans: &[Range<usize>]) -> Result<(), SweepError> {
+    for (a, span) in axes.iter().zip(spans) {
+        let mut seen = std::collections::HashMap::new();
+        for (i, x) in a.values.iter().enumerate() {
+            if let Some(j) = seen.insert(x.label(), i) {
+                return Err(r.err(
+                    &format!("axes.{}", a.name),
+                    span,
+                    format!(
+                        "the value {} appears twice (positions {j} and {i}); each configuration must differ",
+                        x.label()
+                    ),
+                ));
             }
         }
-        Mode::Zip => check_zip(r, &axes, &axis_spans)?,
     }
-    let sweep = SweepFile {
-        origin: origin.to_string(),
-        name,
-        description,
-        scenario,
-        mode,
-        replicates,
-        seed,
-        seeding,
-        fixed,
-        axes,
-    };
-    // Count without building the list (a huge grid would not fit in memory).
+    Ok(())
+}
+
+/// At most [`MAX_RUNS`] runs, counted without building the list (a huge grid would not fit in
+/// memory).
+fn check_size(sweep: &SweepFile, has_rep_axis: bool) -> Result<(), SweepError> {
     let mut configs: u128 = 1;
     for a in &sweep.axes {
         configs = match sweep.mode {
@@ -344,11 +378,11 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<SweepFile, Swe
             })
             .unwrap_or(1)
     } else {
-        u128::from(replicates)
+        u128::from(sweep.replicates)
     };
     if configs.saturating_mul(per) > u128::from(MAX_RUNS) {
         return Err(SweepError {
-            origin: origin.to_string(),
+            origin: sweep.origin.clone(),
             line: None,
             key: Some("axes".into()),
             reason: format!(
@@ -356,7 +390,7 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<SweepFile, Swe
             ),
         });
     }
-    Ok(sweep)
+    Ok(())
 }
 
 /// `mode = "zip"`: lists of equal length, and no two configurations alike.
