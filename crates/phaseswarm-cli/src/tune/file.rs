@@ -325,65 +325,12 @@ fn seeds(
     Ok((s, more))
 }
 
-/// Parse a tune file's text. `origin` names it in errors (and its file stem is the default
-/// name); a relative `scenario` path is resolved against `base_dir`.
-pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, SweepError> {
-    let doc = Document::parse(text, origin, TOP_KEYS)?;
-    let r = &doc.reader;
-    let get = |name: &str| doc.get(name);
-    let top_err = |key: &str, reason: &str| r.top_err(key, reason);
-    doc.version("tune", TUNE_VERSION)?;
-    let name = doc.name("tune")?;
-    let description = doc.optional_string("description")?;
-    let scenario = match get("scenario") {
-        None => ScenarioRef::Builtin,
-        Some(v) => r.scenario_ref("scenario", v, base_dir)?,
-    };
-    let budget = match get("budget") {
-        None => 60,
-        Some(v) => {
-            let b = r.count("budget", v)?;
-            if b > MAX_BUDGET {
-                return Err(r.err(
-                    "budget",
-                    &v.span(),
-                    format!("must be at most {MAX_BUDGET}, got {b}"),
-                ));
-            }
-            b
-        }
-    };
-    let seed = doc.unsigned_or("seed", 0)?;
-    let baseline = get("baseline")
-        .map(|v| {
-            r.choice(
-                "baseline",
-                v,
-                "value",
-                &[("random", Baseline::Random), ("none", Baseline::None)],
-            )
-        })
-        .transpose()?
-        .unwrap_or(Baseline::Random);
-
-    let fixed: Vec<Setting> = match get("fixed") {
-        Some(t) => r
-            .fixed(
-                t,
-                "`replicates` is not a tune setting: the layouts are [training] layouts = N",
-            )?
-            .into_iter()
-            .map(|(s, _)| s)
-            .collect(),
-        None => Vec::new(),
-    };
-
-    let Some(search_table) = get("search") else {
-        return Err(top_err(
-            "search",
-            "missing required table: at least one setting to search, e.g. `[search]` `c = { min = 0.0, max = 3.0 }`",
-        ));
-    };
+/// The `[search]` table: the settings to search, each numeric, not fixed, with a range.
+fn read_search(
+    r: &Reader<'_>,
+    search_table: &Value<'_>,
+    fixed: &[Setting],
+) -> Result<Vec<SearchParam>, SweepError> {
     let mut search = Vec::new();
     for (k, v) in r.table("search", search_table)? {
         let name = k.get_ref().to_string();
@@ -466,12 +413,16 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, Swee
             "needs at least one setting to search",
         ));
     }
+    Ok(search)
+}
 
+/// The `[objective]` table (default: the success rate, success = reached the target).
+fn read_objective(r: &Reader<'_>, t: Option<&Value<'_>>) -> Result<Objective, SweepError> {
     let mut objective = Objective {
         kind: ObjectiveKind::Success,
         criterion: Criterion::Reached,
     };
-    if let Some(t) = get("objective") {
+    if let Some(t) = t {
         let items = sub_table(
             r,
             "objective",
@@ -535,6 +486,104 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, Swee
             }
         };
     }
+    Ok(objective)
+}
+
+/// The `[cma]` table: CMA-ES population (default: the `cmaes` crate's) and initial step.
+fn read_cma(r: &Reader<'_>, t: Option<&Value<'_>>) -> Result<(Option<u64>, f64), SweepError> {
+    let mut population = None;
+    let mut sigma = 0.3;
+    if let Some(t) = t {
+        for (sub, item) in sub_table(r, "cma", t, &["population", "sigma"])? {
+            let sk = format!("cma.{sub}");
+            if sub == "population" {
+                let p = r.count(&sk, item)?;
+                if !(2..=10_000).contains(&p) {
+                    return Err(r.err(
+                        &sk,
+                        &item.span(),
+                        format!("must be from 2 to 10000, got {p}"),
+                    ));
+                }
+                population = Some(p);
+            } else {
+                let s = r.finite_number(&sk, item)?;
+                if !(s > 0.0 && s <= 1.0) {
+                    return Err(r.err(
+                        &sk,
+                        &item.span(),
+                        format!("the initial step on the unit box must be in (0, 1], got {s}"),
+                    ));
+                }
+                sigma = s;
+            }
+        }
+    }
+    Ok((population, sigma))
+}
+
+/// Parse a tune file's text. `origin` names it in errors (and its file stem is the default
+/// name); a relative `scenario` path is resolved against `base_dir`.
+pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, SweepError> {
+    let doc = Document::parse(text, origin, TOP_KEYS)?;
+    let r = &doc.reader;
+    let get = |name: &str| doc.get(name);
+    let top_err = |key: &str, reason: &str| r.top_err(key, reason);
+    doc.version("tune", TUNE_VERSION)?;
+    let name = doc.name("tune")?;
+    let description = doc.optional_string("description")?;
+    let scenario = match get("scenario") {
+        None => ScenarioRef::Builtin,
+        Some(v) => r.scenario_ref("scenario", v, base_dir)?,
+    };
+    let budget = match get("budget") {
+        None => 60,
+        Some(v) => {
+            let b = r.count("budget", v)?;
+            if b > MAX_BUDGET {
+                return Err(r.err(
+                    "budget",
+                    &v.span(),
+                    format!("must be at most {MAX_BUDGET}, got {b}"),
+                ));
+            }
+            b
+        }
+    };
+    let seed = doc.unsigned_or("seed", 0)?;
+    let baseline = get("baseline")
+        .map(|v| {
+            r.choice(
+                "baseline",
+                v,
+                "value",
+                &[("random", Baseline::Random), ("none", Baseline::None)],
+            )
+        })
+        .transpose()?
+        .unwrap_or(Baseline::Random);
+
+    let fixed: Vec<Setting> = match get("fixed") {
+        Some(t) => r
+            .fixed(
+                t,
+                "`replicates` is not a tune setting: the layouts are [training] layouts = N",
+            )?
+            .into_iter()
+            .map(|(s, _)| s)
+            .collect(),
+        None => Vec::new(),
+    };
+
+    let Some(search_table) = get("search") else {
+        return Err(top_err(
+            "search",
+            "missing required table: at least one setting to search, e.g. `[search]` `c = { min = 0.0, max = 3.0 }`",
+        ));
+    };
+    let search = read_search(r, search_table, &fixed)?;
+
+    let objective = read_objective(r, get("objective"))?;
 
     let (training, _) = seeds(
         r,
@@ -594,34 +643,7 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, Swee
         }
     }
 
-    let mut population = None;
-    let mut sigma = 0.3;
-    if let Some(t) = get("cma") {
-        for (sub, item) in sub_table(r, "cma", t, &["population", "sigma"])? {
-            let sk = format!("cma.{sub}");
-            if sub == "population" {
-                let p = r.count(&sk, item)?;
-                if !(2..=10_000).contains(&p) {
-                    return Err(r.err(
-                        &sk,
-                        &item.span(),
-                        format!("must be from 2 to 10000, got {p}"),
-                    ));
-                }
-                population = Some(p);
-            } else {
-                let s = r.finite_number(&sk, item)?;
-                if !(s > 0.0 && s <= 1.0) {
-                    return Err(r.err(
-                        &sk,
-                        &item.span(),
-                        format!("the initial step on the unit box must be in (0, 1], got {s}"),
-                    ));
-                }
-                sigma = s;
-            }
-        }
-    }
+    let (population, sigma) = read_cma(r, get("cma"))?;
     Ok(TuneFile {
         origin: origin.to_string(),
         name,
