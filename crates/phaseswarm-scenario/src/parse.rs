@@ -494,7 +494,7 @@ pub(crate) mod tests {
     fn walls_match_core() {
         let np = phaseswarm_core::scenario::narrow_passage();
         assert_eq!(
-            field_walls(np.field.0, np.field.1).to_vec(),
+            sections::field_walls(np.field.0, np.field.1).to_vec(),
             np.obstacles[..4].to_vec()
         );
     }

@@ -302,7 +302,7 @@ impl Reader<'_> {
 
 /// The four boundary walls of the field, in the order bottom, right, top, left (as
 /// `phaseswarm_core::scenario::narrow_passage` builds them).
-pub(crate) fn field_walls(lo: Vec2, hi: Vec2) -> [Obstacle; 4] {
+pub(super) fn field_walls(lo: Vec2, hi: Vec2) -> [Obstacle; 4] {
     let v = Vec2::new;
     [
         Obstacle::Segment {
