@@ -103,3 +103,10 @@ macro_rules! invalid {
 }
 
 pub(crate) use {bail, invalid};
+
+#[cfg(feature = "parquet")]
+impl From<parquet::errors::ParquetError> for Error {
+    fn from(e: parquet::errors::ParquetError) -> Self {
+        failed("cannot write a Parquet file", e)
+    }
+}

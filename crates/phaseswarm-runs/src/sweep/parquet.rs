@@ -6,7 +6,7 @@ use super::plan::Plan;
 use super::records::{LEAD, RunRecord, TAIL};
 use super::summary::{ConfigStats, SUMMARY_TAIL};
 use crate::atomic::AtomicFile;
-use crate::error::{Context, Result};
+use crate::error::{Context, Result, bail};
 use parquet::basic::Compression;
 use parquet::column::writer::ColumnWriter;
 use parquet::data_type::ByteArray;
