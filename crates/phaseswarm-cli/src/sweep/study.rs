@@ -5,136 +5,19 @@
 //! their 95% Wilson intervals do not overlap (a conservative reading); otherwise the difference
 //! is "not resolved" at the sample size used.
 
-use super::exec::{self, Outcome, RUNS, Shard};
-use super::file::{self, Scalar};
-use super::plan::Plan;
+use super::file::Scalar;
 use super::records::RunRecord;
 use super::summary::ConfigStats;
-use crate::output::write_atomic;
+use crate::atomic::write_atomic;
 use crate::stats::Proportion;
 use anyhow::{Result, anyhow, bail};
+use phaseswarm_runs::study::{self as lib, SweepDone as Done, TIMING};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
-/// The sweep files of the `paper` study, in the order `STUDY.md` reports them.
-pub const PAPER: [(&str, &str); 6] = [
-    (
-        "methods",
-        include_str!("../../../../studies/paper/methods.toml"),
-    ),
-    (
-        "phase-shift",
-        include_str!("../../../../studies/paper/phase-shift.toml"),
-    ),
-    ("gap", include_str!("../../../../studies/paper/gap.toml")),
-    (
-        "speed",
-        include_str!("../../../../studies/paper/speed.toml"),
-    ),
-    ("size", include_str!("../../../../studies/paper/size.toml")),
-    (
-        "perturbation",
-        include_str!("../../../../studies/paper/perturbation.toml"),
-    ),
-];
-
-/// The sweep files of the `robust` study (every method × every setting, held-out seeds), in
-/// the order `STUDY.md` reports them. The methods are each file's `method` axis: a new method is
-/// one line per file, nothing here.
-pub const ROBUST: [(&str, &str); 6] = [
-    ("gap", include_str!("../../../../studies/robust/gap.toml")),
-    ("size", include_str!("../../../../studies/robust/size.toml")),
-    (
-        "size-78",
-        include_str!("../../../../studies/robust/size-78.toml"),
-    ),
-    (
-        "speed",
-        include_str!("../../../../studies/robust/speed.toml"),
-    ),
-    (
-        "course-slalom",
-        include_str!("../../../../studies/robust/course-slalom.toml"),
-    ),
-    (
-        "course-forest",
-        include_str!("../../../../studies/robust/course-forest.toml"),
-    ),
-];
-
-/// Scenario files the `robust` study's sweep files name (relative to `studies/robust/`), built
-/// in: written under `scenes/` of the study directory, in the repository's layout, before the
-/// sweep files are read.
-pub const ROBUST_SCENES: [(&str, &str); 2] = [
-    (
-        "scenarios/course-slalom.toml",
-        include_str!("../../../../scenarios/course-slalom.toml"),
-    ),
-    (
-        "scenarios/course-forest.toml",
-        include_str!("../../../../scenarios/course-forest.toml"),
-    ),
-];
-
-/// Known studies.
-const STUDIES: [&str; 2] = ["paper", "robust"];
-
+mod paper;
 mod robust;
-
-/// One sweep of the study, run.
-struct Done {
-    name: &'static str,
-    plan: Plan,
-    stats: Vec<ConfigStats>,
-    records: Vec<RunRecord>,
-    outcome: Outcome,
-    timing: Timing,
-}
-
-/// Wall-clock time of a sweep's runs, summed over the sessions that ran them (a study run again
-/// resumes; `timing.json` in the study directory keeps the earlier sessions' times).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-struct Timing {
-    runs: u64,
-    seconds: f64,
-    sessions: u64,
-    threads: u64,
-}
-
-const TIMING: &str = "timing.json";
-
-fn read_timings(dir: &Path) -> serde_json::Map<String, serde_json::Value> {
-    std::fs::read_to_string(dir.join(TIMING))
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .and_then(|v| v.as_object().cloned())
-        .unwrap_or_default()
-}
-
-fn timing_of(v: Option<&serde_json::Value>) -> Timing {
-    let get = |k: &str| v.and_then(|v| v.get(k));
-    Timing {
-        runs: get("runs").and_then(|x| x.as_u64()).unwrap_or(0),
-        seconds: get("seconds").and_then(|x| x.as_f64()).unwrap_or(0.0),
-        sessions: get("sessions").and_then(|x| x.as_u64()).unwrap_or(0),
-        threads: get("threads").and_then(|x| x.as_u64()).unwrap_or(0),
-    }
-}
-
-impl Done {
-    fn config(&self, setting: &str, value: &Scalar) -> Option<&ConfigStats> {
-        self.stats.iter().find(|s| {
-            self.plan
-                .sweep
-                .value(&self.plan.configs[s.config].combo, setting)
-                == Some(value)
-        })
-    }
-    fn records_of(&self, config: usize) -> Vec<&RunRecord> {
-        self.records.iter().filter(|r| r.config == config).collect()
-    }
-}
 
 /// How two rates compare at 95%.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -383,14 +266,7 @@ pub fn study(
     replicates: Option<u64>,
     force: bool,
 ) -> Result<()> {
-    let files: &[(&'static str, &'static str)] = match name {
-        "paper" => &PAPER,
-        "robust" => &ROBUST,
-        _ => bail!(anyhow!(
-            "unknown study `{name}` (known: {})",
-            STUDIES.join(", ")
-        )),
-    };
+    let files = lib::files(name)?;
     // The directory policy first: nothing is written into a directory that is not this study's.
     if force {
         crate::outdir::force_clear(out, "study")?;
@@ -398,90 +274,28 @@ pub fn study(
         let names: Vec<&str> = files.iter().map(|(n, _)| *n).collect();
         check_study_dir(out, &names)?;
     }
-    let base_dir: std::path::PathBuf = if name == "robust" {
-        // The robust study's sweep files name their scenes relative to `studies/robust/`: the
-        // scenes are written under `out/scenes` so that those paths resolve.
-        let scenes = out.join("scenes");
-        for (path, text) in ROBUST_SCENES {
-            let dest = scenes.join(path);
-            if let Some(parent) = dest.parent() {
-                std::fs::create_dir_all(parent).map_err(|e| {
-                    anyhow!("cannot create output directory {}: {e}", parent.display())
-                })?;
-            }
-            write_atomic(&dest, text.as_bytes())?;
-        }
-        // The sweep files' directory must exist for `..` in their paths to resolve.
-        let base = scenes.join("studies").join("robust");
-        std::fs::create_dir_all(&base)
-            .map_err(|e| anyhow!("cannot create output directory {}: {e}", base.display()))?;
-        base
-    } else {
-        ".".into()
-    };
     // Every sweep is checked before anything runs.
-    let mut plans = Vec::new();
-    for &(sweep_name, text) in files {
-        let origin = format!("studies/{name}/{sweep_name}.toml");
-        let mut sweep = file::parse(text, &origin, &base_dir).map_err(|e| anyhow!("{e}"))?;
-        if let Some(r) = replicates {
-            sweep.replicates = r;
-        }
-        plans.push((sweep_name, Plan::new(sweep).map_err(|e| anyhow!("{e}"))?));
-    }
+    let plans = lib::plans(name, out, replicates)?;
     std::fs::create_dir_all(out)
         .map_err(|e| anyhow!("cannot create output directory {}: {e}", out.display()))?;
     let t0 = Instant::now();
-    let mut timings = read_timings(out);
     let mut done = Vec::new();
     for (sweep_name, plan) in plans {
         let label = format!("study {name}/{sweep_name}");
-        let dir = out.join(sweep_name);
-        let outcome = exec::execute(&plan, &dir, Shard::ALL, jobs, &label)?;
-        let stats = super::finish_outputs(&plan, &dir, false)?;
-        let mut timing = timing_of(timings.get(sweep_name));
-        if outcome.ran > 0 {
-            timing.runs += outcome.ran;
-            timing.seconds += outcome.seconds;
-            timing.sessions += 1;
-            timing.threads = jobs as u64;
-        }
-        timings.insert(
-            sweep_name.to_string(),
-            serde_json::json!({
-                "runs": timing.runs,
-                "seconds": timing.seconds,
-                "sessions": timing.sessions,
-                "threads": timing.threads,
-            }),
-        );
-        write_atomic(
-            &out.join(TIMING),
-            (serde_json::to_string_pretty(&timings)? + "\n").as_bytes(),
-        )?;
-        let records = exec::read_runs(&dir.join(RUNS), &plan, Shard::ALL)?
-            .rows
-            .into_values()
-            .map(|(_, r)| r)
-            .collect();
+        let progress = crate::progress::RunsProgress::new(&label);
+        let d = lib::run_sweep(out, sweep_name, plan, jobs, &progress)?;
+        super::plots::write_plots(&d.plan, &d.stats, &out.join(sweep_name).join("plots"))?;
         eprintln!(
             "{label}: {} runs ({} now) in {:.1} s",
-            outcome.shard_runs, outcome.ran, outcome.seconds
+            d.outcome.shard_runs, d.outcome.ran, d.outcome.seconds
         );
-        done.push(Done {
-            name: sweep_name,
-            plan,
-            stats,
-            records,
-            outcome,
-            timing,
-        });
+        done.push(d);
     }
     let total = t0.elapsed().as_secs_f64();
     let report = if name == "robust" {
         robust::report(&done, out, jobs, replicates, total)
     } else {
-        report(&done, out, jobs, replicates, total)
+        paper::report(&done, out, jobs, replicates, total)
     };
     write_atomic(&out.join("STUDY.md"), report.as_bytes())?;
     for d in &done {
@@ -490,339 +304,4 @@ pub fn study(
     }
     say!("wrote {}", out.join("STUDY.md").display());
     Ok(())
-}
-
-fn report(done: &[Done], dir: &Path, jobs: usize, replicates: Option<u64>, total: f64) -> String {
-    let get = |n: &str| {
-        done.iter()
-            .find(|d| d.name == n)
-            .expect("sweep of the study")
-    };
-    let methods = get("methods");
-    let base = phaseswarm_core::scenario::narrow_passage();
-    let p = base.params;
-    let reps = methods.plan.sweep.replicates;
-    let mut r = String::new();
-    let w = &mut r;
-    let _ = writeln!(
-        w,
-        "# phaseswarm study `paper`: how often does each method work?\n"
-    );
-    let _ = writeln!(
-        w,
-        "Produced by `phaseswarm study paper{}` (phaseswarm {}, {jobs} threads). The paper shows one run per \
-         method; here every configuration is run on {reps} start layouts. Every run is the built-in narrow \
-         passage — {} robots, a {} m gap in the wall x ∈ [7.5, 8.5], the leader at {} m/s on the path to \
-         ({}, {}), {} s, Table 1 parameters (r_s = {} m, c = {}) — except for the one setting a sweep varies; \
-         start positions are jittered by ±0.1 m per coordinate. Replicate r uses seed r in every \
-         configuration (common random numbers), so configurations are compared on the same {reps} start \
-         layouts; the first 20 are those of `phaseswarm reproduce`.\n",
-        replicates.map_or(String::new(), |r| format!(" --replicates {r}")),
-        env!("CARGO_PKG_VERSION"),
-        base.robots.len(),
-        2.5,
-        base.cruise_speed,
-        base.target.x,
-        base.target.y,
-        base.duration,
-        p.safety_distance,
-        p.phase_shift,
-    );
-    let _ = writeln!(
-        w,
-        "**Reached the target** (success): the swarm centre comes within {} m of the target within the run. \
-         **Stalled**: a 5 s window with mean speed below 0.01 m/s while the centre is outside the target (a run \
-         that stalled may reach the target later). **Deadlocked**: stalled and never reached the target (the \
-         paper's deadlock). **Ends split**: at the end the \
-         swarm is more than one group (robots linked when within r_v = {} m). Rates are k/n with 95% Wilson \
-         intervals; two rates are called different only when their intervals do not overlap. Nothing was \
-         tuned: the study files under `studies/paper/` fix every setting before any run.\n",
-        base.target_radius, p.visible_range
-    );
-
-    // ---- Methods.
-    let _ = writeln!(w, "## The three methods of Section 4\n");
-    table(w, methods, "method");
-    figures(w, methods, dir);
-    let m = |name: &str| {
-        let v = Scalar::Method(phaseswarm_core::Method::from_name(name).expect("method"));
-        methods.config("method", &v).expect("method in the sweep")
-    };
-    let (forces, cbf, cos) = (m("forces"), m("cbf"), m("cbf-cos"));
-    let _ = writeln!(w, "**What the numbers say.**\n");
-    let _ = writeln!(
-        w,
-        "- The paper's method `cbf-cos` reaches the target in {}; `cbf` (no phase shift) in {}; `forces` (no \
-         CBF) in {}. {} `cbf-cos` misses the target in {} of the {} layouts{}.\n",
-        pct(&cos.success),
-        pct(&cbf.success),
-        pct(&forces.success),
-        phrase(
-            cmp(&cos.success, &cbf.success),
-            "`cbf-cos` succeeds more often than `cbf`: the phase shift helps, as the paper claims.",
-            "`cbf-cos` succeeds *less* often than `cbf`: the paper's claim that the phase shift resolves the \
-             deadlock does not hold in this implementation.",
-            "The success of `cbf-cos` and `cbf` is not resolved apart at this sample size: the data do not \
-             show that the phase shift helps.",
-        ),
-        cos.success.n - cos.success.k,
-        cos.success.n,
-        if cos.success.hi < 0.9 {
-            ": the deadlock-free passage the paper's single run shows is not what happens in most start layouts"
-        } else {
-            ""
-        }
-    );
-    let _ = writeln!(
-        w,
-        "- Deadlocks (stalled, never reached the target — the paper's deadlock): `cbf` {}, `cbf-cos` {}, `forces` {}. {}\n",
-        pct(&cbf.deadlock),
-        pct(&cos.deadlock),
-        pct(&forces.deadlock),
-        phrase(
-            cmp(&cbf.deadlock, &cos.deadlock),
-            "`cbf` deadlocks more often than `cbf-cos`.",
-            "`cbf-cos` deadlocks more often than `cbf`.",
-            "The deadlock rates of `cbf` and `cbf-cos` are not resolved apart.",
-        )
-    );
-    let rs = p.safety_distance;
-    let below_f = below(&methods.records_of(forces.config), rs);
-    let safe_min = cbf.min_pair_distance.min(cos.min_pair_distance);
-    let _ = writeln!(
-        w,
-        "- Safety: without CBF (`forces`) robots come closer than r_s = {rs} m in {} of the runs (closest {}), \
-         as the paper's Fig. 6a shows. With CBF the smallest pair distance over all `cbf` and `cbf-cos` runs is \
-         {}; {} robot-step{} with a relaxed QP.\n",
-        rate_cell(&below_f),
-        metres(forces.min_pair_distance),
-        shortfall(safe_min, rs),
-        cbf.qp_relaxed_count + cos.qp_relaxed_count,
-        if cbf.qp_relaxed_count + cos.qp_relaxed_count == 1 {
-            ""
-        } else {
-            "s"
-        }
-    );
-
-    // ---- One-axis sweeps.
-    for (name, title, axis, note) in [
-        (
-            "phase-shift",
-            "`cbf-cos` against the phase-shift weight c (Eq. 16)",
-            "c",
-            "The paper uses c = 0.3; c = 0 observes the leader's phase unshifted, i.e. `cbf`.",
-        ),
-        (
-            "gap",
-            "`cbf-cos` against the gap width",
-            "gap",
-            "The paper's scene: 2.5 m (our reading of Fig. 5). Robots need r_so = 0.4 m from each wall.",
-        ),
-        (
-            "speed",
-            "`cbf-cos` against the leader's cruise speed",
-            "cruise_speed",
-            "The paper's scene: 0.10 m/s. The run lasts 200 s at every speed.",
-        ),
-        (
-            "size",
-            "`cbf-cos` against the swarm size",
-            "robots",
-            "N = 20 is the paper's layout; N = 10 its first 10 robots; N = 40 grows it on the same lattice. The \
-             run lasts 200 s at every size.",
-        ),
-    ] {
-        let d = get(name);
-        let _ = writeln!(w, "## {title}\n\n{note}\n");
-        table(w, d, axis);
-        figures(w, d, dir);
-        let _ = writeln!(
-            w,
-            "**What the numbers say.** Success: {}. {}\n",
-            trend(d),
-            extremes(d)
-        );
-        if name == "phase-shift" {
-            if let Some(c0) = d.config("c", &Scalar::Number(0.0)) {
-                let (same, pairs) =
-                    identical_runs(&d.records_of(c0.config), &methods.records_of(cbf.config));
-                let _ = writeln!(
-                    w,
-                    "Check: c = 0 and `cbf` give identical runs for {same} of {pairs} seeds{}.\n",
-                    if same == pairs {
-                        ", as they must"
-                    } else {
-                        " — **they should all be identical**"
-                    }
-                );
-            }
-        }
-    }
-
-    // ---- Perturbations.
-    let d = get("perturbation");
-    let _ = writeln!(
-        w,
-        "## The baseline the paper argues against: `cbf-perturb`\n\n`cbf` plus a seeded uniform perturbation \
-         in [−a, a] N per coordinate on every follower's nominal input û, before the QP (a = 0 is `cbf`). The \
-         paper (Sec. 3.2 and 4): \"small perturbations to û are cancelled out by the CBF. Large perturbations \
-         prevent task achievement and cause the swarm to shred.\" For scale: the leader's drive is \
-         η·v_cruise = {} N; k_F = {} N.\n",
-        p.damping * base.cruise_speed,
-        p.k_f
-    );
-    let _ = writeln!(
-        w,
-        "Read success, not stalls, for this method: the stall criterion (mean speed below 0.01 m/s for 5 s) \
-         cannot see a deadlock in which the perturbations keep the robots moving.\n"
-    );
-    table(w, d, "amplitude a (N)");
-    figures(w, d, dir);
-    let amp = |a: f64| d.config("perturbation", &Scalar::Number(a));
-    if let Some(zero) = amp(0.0) {
-        let (same, pairs) =
-            identical_runs(&d.records_of(zero.config), &methods.records_of(cbf.config));
-        let _ = writeln!(w, "**What the numbers say.**\n");
-        let _ = writeln!(
-            w,
-            "- Check: a = 0 and `cbf` give identical runs for {same} of {pairs} seeds{}.\n",
-            if same == pairs {
-                ", as they must"
-            } else {
-                " — **they should all be identical**"
-            }
-        );
-        for s in d
-            .stats
-            .iter()
-            .filter(|s| s.config != zero.config && s.success.n > 0)
-        {
-            let a = d.plan.describe(&d.plan.configs[s.config]);
-            let _ = writeln!(
-                w,
-                "- {a} N: success {} (without perturbation: {}), ends split {} (without: {}). {} {}\n",
-                pct(&s.success),
-                pct(&zero.success),
-                pct(&s.split),
-                pct(&zero.split),
-                phrase(
-                    cmp(&s.success, &zero.success),
-                    "Success rises: the perturbation is not cancelled out, and does not prevent the task.",
-                    "Success falls: the perturbation hinders the task.",
-                    "Success is not resolved apart from no perturbation (consistent with \"cancelled out by the CBF\").",
-                ),
-                phrase(
-                    cmp(&s.split, &zero.split),
-                    "The swarm ends split more often: it \"shreds\".",
-                    "The swarm ends split less often: it does not shred.",
-                    "The split rate is not resolved apart: no shredding is shown.",
-                )
-            );
-        }
-        let best = d
-            .stats
-            .iter()
-            .filter(|s| s.success.n > 0)
-            .max_by(|a, b| a.success.rate().total_cmp(&b.success.rate()));
-        if let Some(best) = best {
-            let a = d.plan.describe(&d.plan.configs[best.config]);
-            let _ = writeln!(
-                w,
-                "- The best amplitude ({a}, {}) against the paper's method `cbf-cos` ({}): {}\n",
-                pct(&best.success),
-                pct(&cos.success),
-                phrase(
-                    cmp(&cos.success, &best.success),
-                    "the phase shift does better than any perturbation tried.",
-                    "a plain random perturbation does better than the phase shift.",
-                    "not resolved apart: on these numbers, random perturbation is as good as the phase shift.",
-                )
-            );
-        }
-        let safe = d
-            .stats
-            .iter()
-            .map(|s| s.min_pair_distance)
-            .fold(f64::INFINITY, f64::min);
-        let relaxed: usize = d.stats.iter().map(|s| s.qp_relaxed_runs).sum();
-        let runs: usize = d.stats.iter().map(|s| s.success.n).sum();
-        let _ = writeln!(
-            w,
-            "- Safety: the smallest pair distance over all `cbf-perturb` runs is {}; the QP \
-             had to be relaxed (its constraints could not all be met) in {relaxed} of the {runs} runs. The \
-             perturbation enters û, before the QP, so the CBF still filters it; the paper's remark that \
-             perturbing u (after the QP) breaks the safe distance is not what this baseline tests.\n",
-            shortfall(safe, rs)
-        );
-    }
-
-    // ---- Timing.
-    let _ = writeln!(w, "## Timing\n");
-    let _ = writeln!(
-        w,
-        "| sweep | runs | steps per run | robots | wall-clock time of the runs | sessions | threads |"
-    );
-    let _ = writeln!(w, "|---|---|---|---|---|---|---|");
-    for d in done {
-        let steps = d
-            .records
-            .iter()
-            .filter_map(|r| r.metrics.as_ref())
-            .map(|m| m.steps)
-            .max()
-            .unwrap_or(0);
-        let mut robots: Vec<String> = d.stats.iter().map(|s| s.labels[2].clone()).collect();
-        robots.dedup();
-        let t = &d.timing;
-        let time = if t.runs == d.outcome.shard_runs {
-            format!("{:.1} s", t.seconds)
-        } else {
-            format!(
-                "{:.1} s for {} of the runs (the others: before `timing.json`)",
-                t.seconds, t.runs
-            )
-        };
-        let _ = writeln!(
-            w,
-            "| {} | {} | {steps} | {} | {time} | {} | {} |",
-            d.name,
-            d.outcome.shard_runs,
-            robots.join(", "),
-            t.sessions,
-            t.threads
-        );
-    }
-    let mt = &methods.timing;
-    let how = if mt.sessions <= 1 && mt.runs == methods.outcome.shard_runs {
-        format!(
-            "took {:.1} s of wall-clock time on {} threads",
-            mt.seconds, mt.threads
-        )
-    } else {
-        format!(
-            "took {:.1} s of wall-clock time for {} of its runs, over {} sessions (so not one uninterrupted \
-             measurement)",
-            mt.seconds, mt.runs, mt.sessions
-        )
-    };
-    let _ = writeln!(
-        w,
-        "\nBenchmark: the `methods` sweep — {} runs of {} steps with {} robots — {how}; this session took \
-         {total:.1} s for the whole study ({} runs run now). Times are wall-clock on this machine, shared with \
-         whatever else ran on it.\n",
-        methods.outcome.shard_runs,
-        base.steps(),
-        base.robots.len(),
-        done.iter().map(|d| d.outcome.ran).sum::<u64>()
-    );
-    let _ = writeln!(w, "## Files\n");
-    let _ = writeln!(
-        w,
-        "One directory per sweep (`methods/`, `phase-shift/`, …), each with `runs.csv` (one row per run), \
-         `summary.csv` (one row per configuration), `plots/`, `sweep.resolved.toml` and `configs/`. Repeat any \
-         run alone: `phaseswarm run SWEEP/configs/config-NNNN.toml --seed SEED --out DIR` with the row's `config` \
-         and `seed`."
-    );
-    r
 }

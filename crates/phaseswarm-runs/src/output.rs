@@ -1,233 +1,23 @@
 //! Run directories: `summary.json`, `series.csv`, `trajectories.csv`, `scenario.resolved.toml`.
 //!
-//! Every file is written under a temporary name (`.NAME.partial`) in the same directory and
-//! renamed into place when complete, so a file under its final name is never half written.
+//! Every file is written through [`crate::atomic`] (a hidden `.NAME.partial` in the same
+//! directory, renamed into place when complete), so a file under its final name is never half
+//! written.
 
-use anyhow::{Context, Result};
-use phaseswarm_core::diagnosis::Diagnosis;
-use phaseswarm_core::metrics::{RunMetrics, Termination};
+use crate::Progress;
+use crate::atomic::{AtomicFile, write_atomic};
+use crate::error::{Context, Result, invalid};
+use crate::rundir::RunSummary;
 use phaseswarm_core::{Frame, Observer, Role, Scenario, SeriesRow};
-use serde::Serialize;
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
-
-/// A file being written: a temporary sibling, renamed into place by [`AtomicFile::commit`] and
-/// removed if dropped uncommitted.
-pub struct AtomicFile {
-    tmp: PathBuf,
-    dest: PathBuf,
-    writer: Option<BufWriter<File>>,
-}
-
-impl AtomicFile {
-    /// Start writing `dest`.
-    pub fn create(dest: &Path) -> Result<AtomicFile> {
-        let name = dest
-            .file_name()
-            .context("output path has no file name")?
-            .to_string_lossy();
-        let tmp = dest.with_file_name(format!(".{name}.partial"));
-        let file =
-            File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
-        Ok(AtomicFile {
-            tmp,
-            dest: dest.to_path_buf(),
-            writer: Some(BufWriter::new(file)),
-        })
-    }
-
-    /// The writer.
-    pub fn writer(&mut self) -> &mut BufWriter<File> {
-        self.writer.as_mut().expect("not committed")
-    }
-
-    /// Flush and rename into place.
-    pub fn commit(mut self) -> Result<()> {
-        let w = self.writer.take().expect("not committed");
-        let result = w
-            .into_inner()
-            .map_err(|e| e.into_error())
-            .with_context(|| format!("cannot write {}", self.tmp.display()))
-            .and_then(|file| {
-                file.sync_all().ok();
-                fs::rename(&self.tmp, &self.dest).with_context(|| {
-                    format!(
-                        "cannot rename {} to {}",
-                        self.tmp.display(),
-                        self.dest.display()
-                    )
-                })
-            });
-        if result.is_err() {
-            // Never leave the temporary behind.
-            let _ = fs::remove_file(&self.tmp);
-        }
-        result
-    }
-}
-
-impl Drop for AtomicFile {
-    fn drop(&mut self) {
-        if self.writer.is_some() {
-            self.writer = None;
-            let _ = fs::remove_file(&self.tmp);
-        }
-    }
-}
-
-/// Write `contents` to `dest` atomically.
-pub fn write_atomic(dest: &Path, contents: &[u8]) -> Result<()> {
-    let mut f = AtomicFile::create(dest)?;
-    f.writer()
-        .write_all(contents)
-        .with_context(|| format!("cannot write {}", dest.display()))?;
-    f.commit()
-}
+use std::path::Path;
 
 /// What a run directory contains besides the summary and series.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct OutputSelection {
     /// Write `trajectories.csv`.
     pub trajectories: bool,
-}
-
-/// The content of `summary.json`: flat, so it loads as one row in pandas or MATLAB.
-#[derive(Debug, Clone, Serialize)]
-pub struct Summary {
-    /// phaseswarm version that produced the run.
-    pub version: &'static str,
-    /// Scenario name.
-    pub scenario: String,
-    /// Method name.
-    pub method: String,
-    /// Seed.
-    pub seed: u64,
-    /// Jitter amplitude applied to the start positions (m).
-    pub jitter: f64,
-    /// Integrator name.
-    pub integrator: &'static str,
-    /// Obstacle CBF reading.
-    pub obstacle_cbf: &'static str,
-    /// Number of robots.
-    pub robots: usize,
-    /// Simulated duration (s).
-    pub duration: f64,
-    /// Resolved parameters.
-    pub params: phaseswarm_core::ModelParams,
-    /// Smallest pair distance (m).
-    pub min_pair_distance: f64,
-    /// When it was reached (s).
-    pub min_pair_distance_time: f64,
-    /// Smallest centre-to-obstacle-surface distance (m).
-    pub min_obstacle_clearance: f64,
-    /// When it was reached (s).
-    pub min_obstacle_clearance_time: f64,
-    /// First time the centre is within the target radius (s), or null.
-    pub success_time: Option<f64>,
-    /// Start of the first 5 s stall window (s), or null.
-    pub stall_time: Option<f64>,
-    /// Final centre-to-target distance (m).
-    pub final_center_distance: f64,
-    /// Robot-steps with a relaxed QP.
-    pub qp_relaxed_count: u64,
-    /// Largest relaxation t*.
-    pub max_relaxation: f64,
-    /// Steps simulated.
-    pub steps: usize,
-    /// `completed`, or `non-finite` with time and robot.
-    pub termination: String,
-    /// Arrive and stay: the centre entered the target radius, was still inside `hold` s later,
-    /// and the swarm was then one connected component (docs/failure-modes.md).
-    pub arrived_and_stayed: bool,
-    /// Hold time of the arrive-and-stay criterion (s; the `hold` parameter).
-    pub hold: f64,
-    /// When the arrive-and-stay check was made (`success_time + hold`, s), or null.
-    pub hold_check_time: Option<f64>,
-    /// `reached`, `leader-encircled`, `jammed-at-gap`, `split`, `stalled-other` or
-    /// `timeout-moving` (docs/failure-modes.md).
-    pub failure_mode: &'static str,
-    /// Connected components of the swarm at the end (robots linked within r_v).
-    pub final_components: usize,
-    /// Whether the swarm was stalled at the end (centre still for the last 10 s, outside the target).
-    pub end_stalled: bool,
-    /// Largest distance of the centre from its final position over the last 10 s (m).
-    pub end_center_excursion: f64,
-    /// Share of the last 10 s's steps with a follower within r_v ahead of the leader.
-    pub end_followers_ahead_share: f64,
-    /// Mean number of followers within r_v ahead of the leader over the last 10 s.
-    pub end_followers_ahead_mean: f64,
-    /// Share of the last 10 s's steps with the leader blocked by its QP while it wants to move.
-    pub end_leader_blocked_share: f64,
-    /// Smallest free width (shortest chord between obstacle surfaces) within r_v of a robot at
-    /// the end (m); null when none is below twice the narrow threshold.
-    pub constriction_width: f64,
-    /// The narrow threshold `2 r_so + 3 r_c` (m).
-    pub narrow_width: f64,
-    /// Wall-clock time of the simulation (s). The only field that differs between two runs with
-    /// the same inputs.
-    pub wall_clock_s: f64,
-}
-
-impl Summary {
-    /// Assemble the summary of a finished run.
-    pub fn new(
-        s: &Scenario,
-        jitter: f64,
-        m: &RunMetrics,
-        d: &Diagnosis,
-        wall_clock_s: f64,
-    ) -> Summary {
-        let f = &d.facts;
-        Summary {
-            version: env!("CARGO_PKG_VERSION"),
-            scenario: s.name.clone(),
-            method: s.method.name().to_string(),
-            seed: s.seed,
-            jitter,
-            integrator: s.integrator.name(),
-            obstacle_cbf: s.obstacle_cbf.name(),
-            robots: s.robots.len(),
-            duration: s.duration,
-            params: s.params,
-            min_pair_distance: m.min_pair_distance.value,
-            min_pair_distance_time: m.min_pair_distance.t,
-            min_obstacle_clearance: m.min_obstacle_clearance.value,
-            min_obstacle_clearance_time: m.min_obstacle_clearance.t,
-            success_time: m.success_time,
-            stall_time: m.stall_time,
-            final_center_distance: m.final_center_distance,
-            qp_relaxed_count: m.qp_relaxed_count,
-            max_relaxation: m.max_relaxation,
-            steps: m.steps,
-            termination: match &m.termination {
-                Termination::Completed => "completed".into(),
-                Termination::NonFinite { t, robot } => {
-                    format!("non-finite state of robot {robot} at t = {t} s")
-                }
-            },
-            arrived_and_stayed: f.arrived_and_stayed,
-            hold: d.hold,
-            hold_check_time: d.hold_check_time,
-            failure_mode: d.mode.name(),
-            final_components: f.final_components,
-            end_stalled: f.stalled(),
-            end_center_excursion: f.window.center_excursion,
-            end_followers_ahead_share: f.window.followers_ahead_share(),
-            end_followers_ahead_mean: f.window.followers_ahead_mean,
-            end_leader_blocked_share: f.window.leader_blocked_share(),
-            constriction_width: f.constriction_width,
-            narrow_width: f.narrow_width,
-            wall_clock_s,
-        }
-    }
-
-    /// Pretty JSON. Non-finite numbers (e.g. no obstacle: clearance = inf) become null.
-    pub fn to_json(&self) -> String {
-        let mut s = serde_json::to_string_pretty(self).expect("summary serializes");
-        s.push('\n');
-        s
-    }
 }
 
 /// Header of `series.csv`.
@@ -291,7 +81,7 @@ pub fn push_frame(out: &mut Vec<u8>, f: &Frame) {
 }
 
 /// Streams outputs into a run directory while the simulation runs.
-pub struct RunWriter {
+pub struct RunWriter<'p> {
     series: AtomicFile,
     trajectories: Option<AtomicFile>,
     error: Option<std::io::Error>,
@@ -304,22 +94,22 @@ pub struct RunWriter {
     trajectory_stride: usize,
     /// Recorded frames seen so far.
     recorded: usize,
-    /// A progress bar over the run's steps (long runs on a terminal only).
-    progress: Option<indicatif::ProgressBar>,
+    /// Told the step reached at every recorded row.
+    progress: &'p dyn Progress,
     /// Control period (s), to turn a row's time into a step for the progress bar.
     control_period: f64,
     /// Line buffer, reused.
     buf: Vec<u8>,
 }
 
-impl RunWriter {
+impl<'p> RunWriter<'p> {
     /// Open the streamed files of a run directory (which must exist).
-    pub fn new(dir: &Path, sel: OutputSelection, keep_frames: bool) -> Result<RunWriter> {
+    pub fn new(dir: &Path, sel: OutputSelection, keep_frames: bool) -> Result<Self> {
         let mut series = AtomicFile::create(&dir.join("series.csv"))?;
-        writeln!(series.writer(), "{SERIES_HEADER}")?;
+        writeln!(series.writer(), "{SERIES_HEADER}").context("cannot write series.csv")?;
         let trajectories = if sel.trajectories {
             let mut t = AtomicFile::create(&dir.join("trajectories.csv"))?;
-            writeln!(t.writer(), "{TRAJECTORY_HEADER}")?;
+            writeln!(t.writer(), "{TRAJECTORY_HEADER}").context("cannot write trajectories.csv")?;
             Some(t)
         } else {
             None
@@ -333,7 +123,7 @@ impl RunWriter {
             keep_frames,
             trajectory_stride: 1,
             recorded: 0,
-            progress: None,
+            progress: &crate::NoProgress,
             control_period: 1.0,
             buf: Vec::new(),
         })
@@ -358,7 +148,7 @@ impl RunWriter {
     }
 }
 
-impl Observer for RunWriter {
+impl Observer for RunWriter<'_> {
     fn wants_frames(&self) -> bool {
         self.trajectories.is_some() || self.keep_frames
     }
@@ -376,9 +166,8 @@ impl Observer for RunWriter {
         if let (Some(t), Some(f), true) = (self.trajectories.as_mut(), frame, due) {
             res = res.and_then(|_| Self::write_frame(t.writer(), f, &mut self.buf));
         }
-        if let Some(bar) = &self.progress {
-            bar.set_position((row.t / self.control_period).round() as u64);
-        }
+        self.progress
+            .set_position((row.t / self.control_period).round() as u64);
         if let Some(f) = frame.filter(|_| self.keep_frames) {
             self.frames.push(f.clone());
         }
@@ -391,7 +180,7 @@ impl Observer for RunWriter {
 /// The result of [`run_to_dir`].
 pub struct RunOutput {
     /// The summary written.
-    pub summary: Summary,
+    pub summary: RunSummary,
     /// Series rows.
     pub rows: Vec<SeriesRow>,
     /// Frames, if kept.
@@ -415,6 +204,7 @@ pub fn run_to_dir(
         keep_frames,
         threads,
         &RunOptions::default(),
+        &crate::NoProgress,
     )
 }
 
@@ -458,20 +248,18 @@ pub fn human_bytes(b: u64) -> String {
 pub struct RunOptions {
     /// Write every `trajectory_stride`-th recorded frame to `trajectories.csv`.
     pub trajectory_stride: usize,
-    /// Show a progress bar over the steps (only when stderr is a terminal).
-    pub progress: bool,
 }
 
 impl Default for RunOptions {
     fn default() -> Self {
         RunOptions {
             trajectory_stride: 1,
-            progress: false,
         }
     }
 }
 
-/// [`run_to_dir`] with [`RunOptions`].
+/// [`run_to_dir`] with [`RunOptions`], reporting the steps done to `progress`.
+#[allow(clippy::too_many_arguments)]
 pub fn run_to_dir_with(
     scenario: &Scenario,
     jitter: f64,
@@ -480,8 +268,9 @@ pub fn run_to_dir_with(
     keep_frames: bool,
     threads: usize,
     opts: &RunOptions,
+    progress: &dyn Progress,
 ) -> Result<RunOutput> {
-    let mut sim = phaseswarm_core::Simulation::new(scenario).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut sim = phaseswarm_core::Simulation::new(scenario).map_err(|e| invalid!("{e}"))?;
     sim.set_threads(threads)
         .context("cannot start the thread pool")?;
     fs::create_dir_all(dir)
@@ -494,24 +283,13 @@ pub fn run_to_dir_with(
             .with_context(|| format!("cannot replace {}", summary_path.display()))?;
     }
     let mut writer = RunWriter::new(dir, sel, keep_frames)?;
+    writer.progress = progress;
     writer.trajectory_stride = opts.trajectory_stride.max(1);
     writer.control_period = scenario.params.control_period;
-    if opts.progress && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        let bar = indicatif::ProgressBar::new(scenario.steps() as u64);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "run [{bar:40}] {pos}/{len} steps, {per_sec}, ETA {eta}",
-            )
-            .expect("valid template")
-            .progress_chars("=> "),
-        );
-        writer.progress = Some(bar);
-    }
+    progress.start(scenario.steps() as u64, 0, None);
     let t0 = std::time::Instant::now();
     let metrics = sim.run(&mut writer);
-    if let Some(bar) = writer.progress.take() {
-        bar.finish_and_clear();
-    }
+    progress.finish();
     let wall = t0.elapsed().as_secs_f64();
     let (rows, frames) = writer.finish()?;
     if !sel.trajectories {
@@ -523,7 +301,7 @@ pub fn run_to_dir_with(
         }
     }
     let diagnosis = *sim.diagnosis().expect("a finished run has a diagnosis");
-    let summary = Summary::new(scenario, jitter, &metrics, &diagnosis, wall);
+    let summary = RunSummary::new(scenario, jitter, &metrics, &diagnosis, wall);
     write_atomic(
         &dir.join("scenario.resolved.toml"),
         phaseswarm_scenario::to_toml(scenario).as_bytes(),

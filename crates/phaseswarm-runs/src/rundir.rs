@@ -7,13 +7,17 @@
 //! agrees with the summary. The CSV files are then parsed strictly (their headers must be the
 //! ones this version writes); an error names the file, the line and the column.
 
+use crate::error::{Result, bail, invalid};
 use crate::output::{SERIES_HEADER, TRAJECTORY_HEADER};
-use anyhow::{Result, bail};
 use phaseswarm_core::diagnosis::FailureMode;
 use phaseswarm_core::{Frame, QpTag, RobotSample, Scenario, SeriesRow, Vec2};
+use serde::Deserialize;
 use std::fs::File;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
+
+mod summary;
+pub use summary::RunSummary;
 
 /// The files of a run directory, in the order they are reported when missing.
 pub const RUN_FILES: [&str; 4] = [
@@ -23,28 +27,6 @@ pub const RUN_FILES: [&str; 4] = [
     "scenario.resolved.toml",
 ];
 
-/// The facts of `summary.json` the readers use.
-#[derive(Debug, Clone)]
-pub struct RunSummary {
-    /// phaseswarm version that wrote the run.
-    pub version: String,
-    /// Scenario name.
-    pub scenario: String,
-    /// Method name.
-    pub method: String,
-    /// Seed.
-    pub seed: u64,
-    /// Number of robots.
-    pub robots: usize,
-    /// The failure mode (docs/failure-modes.md); `None` in a summary written before the
-    /// diagnosis existed.
-    pub failure_mode: Option<FailureMode>,
-    /// Arrived and stayed; `None` in a summary written before the diagnosis existed.
-    pub arrived_and_stayed: Option<bool>,
-    /// The whole summary, as written.
-    pub json: serde_json::Value,
-}
-
 /// An opened run directory (metadata read and checked; the CSV files not read yet).
 #[derive(Debug, Clone)]
 pub struct RunDir {
@@ -52,6 +34,8 @@ pub struct RunDir {
     pub dir: PathBuf,
     /// Its summary.
     pub summary: RunSummary,
+    /// The summary as written, every field (for displays that list them all).
+    pub json: serde_json::Value,
     /// Its resolved scenario.
     pub scenario: Scenario,
 }
@@ -104,10 +88,9 @@ impl RunDir {
             }
             bail!(msg);
         }
-        let summary = read_summary(&dir.join("summary.json"))?;
+        let (summary, json) = read_summary(&dir.join("summary.json"))?;
         let scenario_path = dir.join("scenario.resolved.toml");
-        let scenario =
-            phaseswarm_scenario::load(&scenario_path).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let scenario = phaseswarm_scenario::load(&scenario_path).map_err(|e| invalid!("{e}"))?;
         if scenario.robots.len() != summary.robots {
             bail!(
                 "{}: summary.json says {} robots but scenario.resolved.toml has {}: the files are not from the same run",
@@ -127,6 +110,7 @@ impl RunDir {
         Ok(RunDir {
             dir: dir.to_path_buf(),
             summary,
+            json,
             scenario,
         })
     }
@@ -190,7 +174,7 @@ impl RunDir {
         let kept_leader = keep
             .iter()
             .position(|&i| i == leader)
-            .ok_or_else(|| anyhow::anyhow!("the robot selection must hold the leader {leader}"))?;
+            .ok_or_else(|| invalid!("the robot selection must hold the leader {leader}"))?;
         // Where each robot goes in a kept frame (usize::MAX: dropped).
         let mut slot = vec![usize::MAX; n];
         for (k, &i) in keep.iter().enumerate() {
@@ -351,11 +335,12 @@ impl RunDir {
     }
 }
 
-fn read_summary(path: &Path) -> Result<RunSummary> {
+/// Read `summary.json`: the version first (same major.minor as this build), then the fields.
+fn read_summary(path: &Path) -> Result<(RunSummary, serde_json::Value)> {
     let text = std::fs::read_to_string(path)
-        .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
+        .map_err(|e| invalid!("cannot read {}: {e}", path.display()))?;
     let json: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| anyhow::anyhow!("{}: not valid JSON: {e}", path.display()))?;
+        .map_err(|e| invalid!("{}: not valid JSON: {e}", path.display()))?;
     let this = env!("CARGO_PKG_VERSION");
     let Some(version) = json.get("version").and_then(|v| v.as_str()) else {
         bail!(
@@ -370,53 +355,22 @@ fn read_summary(path: &Path) -> Result<RunSummary> {
             path.display()
         ),
     }
-    let field = |k: &str| {
-        json.get(k)
-            .ok_or_else(|| anyhow::anyhow!("{}: no `{k}` field", path.display()))
-    };
-    let text_field = |k: &str| -> Result<String> {
-        field(k)?
-            .as_str()
-            .map(str::to_string)
-            .ok_or_else(|| anyhow::anyhow!("{}: `{k}` is not a string", path.display()))
-    };
-    let int_field = |k: &str| -> Result<u64> {
-        field(k)?.as_u64().ok_or_else(|| {
-            anyhow::anyhow!("{}: `{k}` is not a non-negative integer", path.display())
-        })
-    };
-    Ok(RunSummary {
-        version: version.to_string(),
-        scenario: text_field("scenario")?,
-        method: text_field("method")?,
-        seed: int_field("seed")?,
-        robots: int_field("robots")? as usize,
-        failure_mode: match json.get("failure_mode") {
-            None => None,
-            Some(v) => Some(v.as_str().and_then(FailureMode::from_name).ok_or_else(|| {
-                anyhow::anyhow!(
-                    "{}: `failure_mode` is {v}, not one of {}",
-                    path.display(),
-                    FailureMode::ALL.map(|m| m.name()).join(", ")
-                )
-            })?),
-        },
-        arrived_and_stayed: match json.get("arrived_and_stayed") {
-            None => None,
-            Some(v) => Some(v.as_bool().ok_or_else(|| {
-                anyhow::anyhow!(
-                    "{}: `arrived_and_stayed` is not true or false",
-                    path.display()
-                )
-            })?),
-        },
-        json,
-    })
+    if let Some(v) = json.get("failure_mode") {
+        if v.as_str().and_then(FailureMode::from_name).is_none() {
+            bail!(
+                "{}: `failure_mode` is {v}, not one of {}",
+                path.display(),
+                FailureMode::ALL.map(|m| m.name()).join(", ")
+            );
+        }
+    }
+    let summary =
+        RunSummary::deserialize(&json).map_err(|e| invalid!("{}: {e}", path.display()))?;
+    Ok((summary, json))
 }
 
 fn open_lines(path: &Path, header: &str) -> Result<BufReader<File>> {
-    let file =
-        File::open(path).map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
+    let file = File::open(path).map_err(|e| invalid!("cannot read {}: {e}", path.display()))?;
     let mut r = BufReader::with_capacity(1 << 16, file);
     let mut first = String::new();
     read_line(&mut r, &mut first, path)?;
@@ -434,7 +388,7 @@ fn read_line(r: &mut impl BufRead, buf: &mut String, path: &Path) -> Result<bool
     buf.clear();
     let n = r
         .read_line(buf)
-        .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
+        .map_err(|e| invalid!("cannot read {}: {e}", path.display()))?;
     while buf.ends_with(['\n', '\r']) {
         buf.pop();
     }
@@ -461,8 +415,8 @@ impl<'a> Cells<'a> {
         }
     }
 
-    fn error(&self, column: &str, what: String) -> anyhow::Error {
-        anyhow::anyhow!(
+    fn error(&self, column: &str, what: String) -> crate::Error {
+        invalid!(
             "{}:{}: column `{column}`: {what}",
             self.path.display(),
             self.line
@@ -473,7 +427,7 @@ impl<'a> Cells<'a> {
         let col = self.columns.get(self.k).copied().unwrap_or("?");
         self.k += 1;
         self.it.next().ok_or_else(|| {
-            anyhow::anyhow!(
+            invalid!(
                 "{}:{}: the line ends before column `{col}` ({} columns expected)",
                 self.path.display(),
                 self.line,
@@ -540,12 +494,13 @@ mod tests {
         let sel = crate::output::OutputSelection { trajectories: true };
         let out = crate::output::run_to_dir(&s, 0.0, &dir, sel, false, 1).unwrap();
         let back = RunDir::open(&dir).unwrap();
-        assert_eq!(out.summary.failure_mode, "timeout-moving");
-        assert_eq!(back.summary.failure_mode, Some(FailureMode::TimeoutMoving));
+        assert_eq!(out.summary.failure_mode, Some(FailureMode::TimeoutMoving));
+        // Written and read by the same type: what was written comes back.
+        assert_eq!(back.summary, out.summary);
         assert_eq!(back.summary.arrived_and_stayed, Some(false));
-        assert_eq!(back.summary.json["hold"], 30.0);
-        assert_eq!(back.summary.json["final_components"], 1);
-        assert!(back.summary.json["hold_check_time"].is_null());
+        assert_eq!(back.json["hold"], 30.0);
+        assert_eq!(back.json["final_components"], 1);
+        assert!(back.json["hold_check_time"].is_null());
         // A damaged mode is an error naming the field; a summary without one reads as None.
         let path = dir.join("summary.json");
         let text = std::fs::read_to_string(&path).unwrap();
