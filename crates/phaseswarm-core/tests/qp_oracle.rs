@@ -26,7 +26,11 @@
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use phaseswarm_core::Vec2;
-use phaseswarm_core::qp::{self, HalfPlane, QpSolution, QpStatus, RELAX_MARGIN};
+use phaseswarm_core::qp::{
+    self, HalfPlane, InputLimit, LimitSet, MAX_MAGNITUDE, QpError, QpSolution, QpStatus,
+    RELAX_MARGIN,
+};
+use proptest::prelude::*;
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 
@@ -425,6 +429,12 @@ fn reference_t(rows: &[(Vec2, f64)], scale: f64, t_floor: f64, st: &mut Stats) -
 fn check(inst: &Instance, st: &mut Stats) -> Result<(), String> {
     st.instances += 1;
     let sol: QpSolution = qp::solve(inst.u_hat, &inst.rows);
+    // The checked entry points accept finite data and return the same solution, bit for bit.
+    ensure!(
+        qp::try_solve(inst.u_hat, &inst.rows) == Ok(sol),
+        "try_solve differs from solve: {:?} vs {sol:?}",
+        qp::try_solve(inst.u_hat, &inst.rows)
+    );
     let t_mr = qp::min_relaxation(&inst.rows);
     let rows = normalized(&inst.rows);
     let raw: Vec<(Vec2, f64)> = inst
@@ -1299,4 +1309,523 @@ fn same_direction_rows_within_parallel_tolerance() {
         1.0,
         gen_parallel_within_tolerance,
     );
+}
+
+// ---------------------------------------------------------------------------------------------
+// Checked input: non-finite and out-of-range data are rejected, huge and tiny coefficients are
+// the same half-planes as moderate ones.
+// ---------------------------------------------------------------------------------------------
+
+#[test]
+fn non_finite_input_is_rejected() {
+    let good = [HalfPlane::new(Vec2::new(1.0, 0.0), 1.0)];
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let u_hat = Vec2::new(bad, 0.0);
+        assert_eq!(
+            qp::try_solve(u_hat, &good).map_err(|e| matches!(e, QpError::NonFiniteNominal(_))),
+            Err(true),
+            "û = {u_hat:?}"
+        );
+        for (k, row) in [
+            HalfPlane::new(Vec2::new(bad, 1.0), 0.0),
+            HalfPlane::new(Vec2::new(1.0, bad), 0.0),
+            HalfPlane::new(Vec2::new(0.0, 1.0), bad),
+            HalfPlane::new(Vec2::new(0.0, 0.0), bad),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let rows = [good[0], row];
+            let err = qp::try_solve(Vec2::new(0.5, 0.5), &rows).unwrap_err();
+            // (NaN ≠ NaN: compare the bits.)
+            let same = |e: &QpError| {
+                matches!(e, QpError::NonFiniteRow { index: 1, row: r }
+                    if [r.a.x, r.a.y, r.b].map(f64::to_bits) == [row.a.x, row.a.y, row.b].map(f64::to_bits))
+            };
+            assert!(same(&err), "case {k}: {err:?}");
+            assert!(err.to_string().contains("row 1"), "{err}");
+            let limits = LimitSet::new(InputLimit::disc(10.0)).unwrap();
+            let limited = qp::solve_limited(Vec2::new(0.5, 0.5), &rows, &limits).unwrap_err();
+            assert!(same(&limited), "case {k}: {limited:?}");
+        }
+    }
+}
+
+#[test]
+fn out_of_range_input_is_rejected() {
+    let rows = [HalfPlane::new(Vec2::new(1.0, 0.0), 1.0)];
+    let far = Vec2::new(2.0 * MAX_MAGNITUDE, 0.0);
+    assert_eq!(
+        qp::try_solve(far, &rows),
+        Err(QpError::NominalOutOfRange(far))
+    );
+    // A tiny normal with a moderate offset: the line is 1e200 from the origin.
+    let rows = [
+        HalfPlane::new(Vec2::new(0.0, 1.0), 0.0),
+        HalfPlane::new(Vec2::new(1e-200, 0.0), -1.0),
+    ];
+    match qp::try_solve(Vec2::ZERO, &rows) {
+        Err(QpError::RowOutOfRange { index: 1, offset }) => {
+            assert!((offset + 1e200).abs() <= 1e186, "{offset:e}")
+        }
+        other => panic!("want RowOutOfRange for row 1, got {other:?}"),
+    }
+    // b/‖a‖ overflows: still reported, with an infinite offset.
+    let rows = [HalfPlane::new(Vec2::new(2e-300, 0.0), 1e300)];
+    assert!(matches!(
+        qp::try_solve(Vec2::ZERO, &rows),
+        Err(QpError::RowOutOfRange { index: 0, offset }) if offset == f64::INFINITY
+    ));
+    // Right at the range: accepted.
+    let edge = Vec2::new(MAX_MAGNITUDE, -MAX_MAGNITUDE);
+    let rows = [HalfPlane::new(Vec2::new(0.0, 2.0), 2.0 * MAX_MAGNITUDE)];
+    let s = qp::try_solve(edge, &rows).unwrap();
+    assert_eq!((s.u, s.status), (edge, QpStatus::Solved));
+}
+
+/// Every row of `inst` multiplied by its own factor `10^U(lo, hi)`.
+fn rescaled(rng: &mut Rng, inst: &Instance, lo: f64, hi: f64) -> Vec<HalfPlane> {
+    inst.rows
+        .iter()
+        .map(|r| {
+            let m = rng.log_uniform(lo, hi);
+            HalfPlane::new(r.a * m, r.b * m)
+        })
+        .collect()
+}
+
+/// Rows scaled by 10^±300 (their squared norms overflow or underflow, and normalizing them
+/// with `sqrt(a_x² + a_y²)` gives a zero or infinite norm) describe the same half-planes: the
+/// solution matches that of the moderate rows, which `check` compares with clarabel.
+#[test]
+fn huge_and_tiny_coefficients_are_the_same_half_planes() {
+    let mut rng = Rng::new(0x5EED_0101);
+    let mut st = Stats::default();
+    let (mut compared, mut failures) = (0, Vec::new());
+    for index in 0..1500 {
+        let inst = match index % 3 {
+            0 => gen_random(&mut rng, 12, (-1.0, 1.0)),
+            1 => gen_infeasible_triangle(&mut rng),
+            _ => gen_through(&mut rng, (-1.0, 1.0)),
+        };
+        if let Err(e) = check(&inst, &mut st) {
+            failures.push(format!(
+                "moderate: {e}\n{}",
+                describe("extreme", index, &inst)
+            ));
+            continue;
+        }
+        let (lo, hi) = if rng.chance(0.5) {
+            (155.0, 300.0)
+        } else {
+            (-290.0, -155.0)
+        };
+        let rows = rescaled(&mut rng, &inst, lo, hi);
+        let base = qp::solve(inst.u_hat, &inst.rows);
+        let Ok(sol) = qp::try_solve(inst.u_hat, &rows) else {
+            failures.push(format!("rejected: {}", describe("extreme", index, &inst)));
+            continue;
+        };
+        compared += 1;
+        let scale = 1.0 + inst.u_hat.norm() + base.u.norm();
+        let ok = sol.status == base.status
+            && (sol.u - base.u).norm() <= 1e-9 * scale * inst.cond
+            && (sol.relaxation - base.relaxation).abs() <= 1e-9 * scale;
+        if !ok {
+            failures.push(format!(
+                "{sol:?} with rows ×10^[{lo}, {hi}], {base:?} without\n{}",
+                describe("extreme", index, &inst)
+            ));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} failures, first: {}",
+        failures.len(),
+        failures[0]
+    );
+    assert!(compared >= 1400, "{compared} compared");
+}
+
+/// The rows of a near-parallel family, then scaled to extremes: the same answer.
+#[test]
+fn nearly_parallel_rows_with_extreme_scales() {
+    let mut rng = Rng::new(0x5EED_0102);
+    for index in 0..500 {
+        let inst = gen_nearly_parallel(&mut rng);
+        let base = qp::solve(inst.u_hat, &inst.rows);
+        let rows = rescaled(&mut rng, &inst, -280.0, 280.0);
+        let sol = qp::try_solve(inst.u_hat, &rows).expect("finite rows in range");
+        let scale = 1.0 + inst.u_hat.norm() + base.u.norm();
+        assert!(
+            sol.u.is_finite()
+                && sol.status == base.status
+                && (sol.u - base.u).norm() <= 1e-8 * scale * inst.cond,
+            "{sol:?} rescaled, {base:?} moderate\n{}",
+            describe("nearly_parallel_extreme", index, &inst)
+        );
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Input limits: the box exactly, the disc by its inscribed polygon; clarabel with the limit's
+// rows as hard constraints is the oracle.
+// ---------------------------------------------------------------------------------------------
+
+/// `min t  s.t.  n_k·u − t ≤ c_k (soft),  m_j·u ≤ d_j (hard)` by clarabel: `(t*, u)`. The hard
+/// rows bound `u`, so the LP is bounded.
+fn oracle_lp_hard(soft: &[(Vec2, f64)], hard: &[(Vec2, f64)]) -> Result<(f64, Vec2), SolverStatus> {
+    let m = soft.len() + hard.len();
+    let mut dense = Vec::with_capacity(3 * m);
+    let mut b = Vec::with_capacity(m);
+    for (n, c) in soft {
+        dense.extend_from_slice(&[n.x, n.y, -1.0]);
+        b.push(*c);
+    }
+    for (n, c) in hard {
+        dense.extend_from_slice(&[n.x, n.y, 0.0]);
+        b.push(*c);
+    }
+    let p = CscMatrix::zeros((3, 3));
+    let q = [0.0, 0.0, 1.0];
+    let a = csc(m, 3, &dense);
+    let cones = [SupportedConeT::NonnegativeConeT(m)];
+    let mut status = SolverStatus::Unsolved;
+    for tol in ORACLE_TOLS {
+        let mut solver =
+            DefaultSolver::new(&p, &q, &a, &b, &cones, settings(tol)).expect("clarabel setup");
+        solver.solve();
+        status = solver.solution.status;
+        if status == SolverStatus::Solved {
+            let x = &solver.solution.x;
+            return Ok((x[2], Vec2::new(x[0], x[1])));
+        }
+    }
+    Err(status)
+}
+
+/// Check `solve_limited` on one instance against clarabel: the limit exactly, the
+/// classification, `t*` and `u`.
+fn check_limited(u_hat: Vec2, rows: &[HalfPlane], limits: &LimitSet) -> Result<QpStatus, String> {
+    let sol = qp::solve_limited(u_hat, rows, limits).map_err(|e| format!("rejected: {e}"))?;
+    ensure!(limits.contains(sol.u), "limit violated: {sol:?}");
+    ensure!(
+        sol.u.is_finite() && sol.relaxation.is_finite() && sol.relaxation >= 0.0,
+        "non-finite {sol:?}"
+    );
+    let soft = normalized(rows);
+    let hard = normalized(limits.rows());
+    let u_max = limits
+        .vertices()
+        .iter()
+        .map(|v| v.norm())
+        .fold(0.0, f64::max);
+    let scale = 1.0 + u_hat.norm() + u_max + soft.iter().map(|r| r.1.abs()).fold(0.0, f64::max);
+    let (t_ref, _) = oracle_lp_hard(&soft, &hard).map_err(|e| format!("clarabel LP {e:?}"))?;
+    let worst = max_violation(&soft, sol.u);
+    match sol.status {
+        QpStatus::Solved => {
+            ensure!(
+                t_ref <= BAND * scale,
+                "Solved but clarabel t* = {t_ref:e} > 0: {sol:?}"
+            );
+            ensure!(
+                worst <= FEAS * scale,
+                "Solved but a row is violated by {worst:e}: {sol:?}"
+            );
+            let mut all = soft.clone();
+            all.extend_from_slice(&hard);
+            let (u_ref, tol) = oracle_qp(u_hat, &all).map_err(|e| format!("clarabel QP {e:?}"))?;
+            let err = (sol.u - u_ref).norm();
+            ensure!(
+                err <= U_ORACLE.max(3.0 * tol.sqrt()) * scale,
+                "u = {:?}, clarabel {u_ref:?} (|diff| {err:e})",
+                sol.u
+            );
+        }
+        QpStatus::Relaxed => {
+            ensure!(
+                t_ref >= -BAND * scale,
+                "Relaxed but clarabel t* = {t_ref:e} < 0: {sol:?}"
+            );
+            let t = sol.relaxation;
+            ensure!(
+                (t - t_ref.max(0.0)).abs() <= T_ORACLE * scale,
+                "relaxation {t:e}, clarabel t* {t_ref:e}"
+            );
+            let margin = RELAX_MARGIN * (1.0 + t);
+            ensure!(
+                worst <= t + 1.5 * margin + 1e-12 * scale,
+                "relaxed u violates by {worst:e} > t* = {t:e} + margin"
+            );
+            let mut all: Vec<(Vec2, f64)> =
+                soft.iter().map(|&(n, c)| (n, c + t + margin)).collect();
+            all.extend_from_slice(&hard);
+            let (u_ref, tol) = oracle_qp(u_hat, &all).map_err(|e| format!("clarabel QP {e:?}"))?;
+            let err = (sol.u - u_ref).norm();
+            ensure!(
+                err <= U_RELAXED.max(3.0 * tol.sqrt()) * scale,
+                "relaxed u = {:?}, clarabel {u_ref:?} (|diff| {err:e})",
+                sol.u
+            );
+        }
+    }
+    Ok(sol.status)
+}
+
+/// A random limit: the box or the disc polygon with a random number of sides.
+fn random_limit(rng: &mut Rng) -> LimitSet {
+    let u_max = rng.log_uniform(-1.0, 1.5);
+    let limit = match rng.int(0, 2) {
+        0 => InputLimit::Box { u_max },
+        1 => InputLimit::disc(u_max),
+        _ => InputLimit::Disc {
+            u_max,
+            sides: rng.int(3, 40),
+        },
+    };
+    LimitSet::new(limit).expect("valid limit")
+}
+
+fn limited_family(seed: u64, count: usize, gen_rows: impl Fn(&mut Rng) -> Instance) -> [usize; 2] {
+    let mut rng = Rng::new(seed);
+    let mut counts = [0, 0];
+    let mut failures = Vec::new();
+    for index in 0..count {
+        let inst = gen_rows(&mut rng);
+        let limits = random_limit(&mut rng);
+        match check_limited(inst.u_hat, &inst.rows, &limits) {
+            Ok(QpStatus::Solved) => counts[0] += 1,
+            Ok(QpStatus::Relaxed) => counts[1] += 1,
+            Err(e) if e.starts_with("clarabel") => {}
+            Err(e) => failures.push(format!(
+                "{e}\n  {:?}\n{}",
+                limits.limit(),
+                describe("limited", index, &inst)
+            )),
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} failures, first: {}",
+        failures.len(),
+        failures[0]
+    );
+    assert!(counts[0] + counts[1] >= count * 97 / 100, "{counts:?}");
+    counts
+}
+
+#[test]
+fn limited_random_rows_against_clarabel() {
+    let [solved, relaxed] = limited_family(0x5EED_0201, 1500, |r| {
+        let mut inst = gen_random(r, 12, (-1.0, 1.0));
+        // Nominal inputs well beyond the limits, too.
+        inst.u_hat = inst.u_hat * r.log_uniform(0.0, 2.0);
+        inst
+    });
+    assert!(
+        solved > 150 && relaxed > 150,
+        "{solved} solved, {relaxed} relaxed"
+    );
+}
+
+#[test]
+fn limited_infeasible_and_degenerate_rows_against_clarabel() {
+    limited_family(0x5EED_0202, 1200, |r| match r.int(0, 3) {
+        0 => gen_infeasible_triangle(r),
+        1 => gen_infeasible_pair(r),
+        2 => gen_single_point(r),
+        _ => gen_parallel(r),
+    });
+}
+
+#[test]
+fn limited_nearly_parallel_rows_against_clarabel() {
+    let mut rng = Rng::new(0x5EED_0203);
+    let mut failures = Vec::new();
+    for index in 0..600 {
+        let inst = gen_nearly_parallel(&mut rng);
+        let limits = random_limit(&mut rng);
+        let sol = qp::solve_limited(inst.u_hat, &inst.rows, &limits).expect("accepted");
+        // The limit always holds exactly; the rows within the solver's tolerance, scaled by the
+        // conditioning of the nearly parallel pair.
+        let soft = normalized(&inst.rows);
+        let worst = max_violation(&soft, sol.u);
+        let scale = 1.0 + inst.u_hat.norm() + soft.iter().map(|r| r.1.abs()).fold(0.0, f64::max);
+        let allowed = sol.relaxation + 2.0 * RELAX_MARGIN * (1.0 + sol.relaxation) + FEAS * scale;
+        if !(limits.contains(sol.u) && sol.u.is_finite() && worst <= allowed) {
+            failures.push(format!(
+                "{sol:?}: worst {worst:e}\n{}",
+                describe("limited_np", index, &inst)
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures[0]);
+}
+
+/// Closed forms. The box without rows is the coordinate clamp; a row `u_x ≤ −2 u_max` is
+/// infeasible in the box with `t* = u_max`; an infinite limit is no limit, bit for bit.
+#[test]
+fn limited_closed_forms() {
+    let boxed = LimitSet::new(InputLimit::Box { u_max: 2.0 }).unwrap();
+    for u_hat in [
+        Vec2::new(5.0, -7.0),
+        Vec2::new(1.0, 3.0),
+        Vec2::new(-0.5, 0.25),
+    ] {
+        let s = qp::solve_limited(u_hat, &[], &boxed).unwrap();
+        let clamp = Vec2::new(u_hat.x.clamp(-2.0, 2.0), u_hat.y.clamp(-2.0, 2.0));
+        assert_eq!(
+            (s.u, s.status, s.relaxation),
+            (clamp, QpStatus::Solved, 0.0)
+        );
+    }
+    let rows = [HalfPlane::new(Vec2::new(3.0, 0.0), -12.0)];
+    let s = qp::solve_limited(Vec2::new(1.0, 1.5), &rows, &boxed).unwrap();
+    assert_eq!(s.status, QpStatus::Relaxed);
+    // (u_x sits at the relaxed bound plus the margin RELAX_MARGIN·(1 + t*).)
+    assert!((s.relaxation - 2.0).abs() <= 1e-12, "{s:?}");
+    assert!((s.u - Vec2::new(-2.0, 1.5)).norm() <= 1e-8, "{s:?}");
+    // Feasible without a limit, infeasible within it: reported as relaxed.
+    let rows = [HalfPlane::new(Vec2::new(0.0, -1.0), -3.0)];
+    assert_eq!(qp::solve(Vec2::ZERO, &rows).status, QpStatus::Solved);
+    let s = qp::solve_limited(Vec2::ZERO, &rows, &boxed).unwrap();
+    assert_eq!(s.status, QpStatus::Relaxed);
+    assert!(
+        (s.relaxation - 1.0).abs() <= 1e-12 && (s.u.y - 2.0).abs() <= 1e-8,
+        "{s:?}"
+    );
+
+    for k in [3, 4, 7, 64, 1000] {
+        let disc = LimitSet::new(InputLimit::Disc {
+            u_max: 10.0,
+            sides: k,
+        })
+        .unwrap();
+        let eps = disc.error_bound();
+        let half = PI / k as f64;
+        assert!((eps - 10.0 * (1.0 - half.cos())).abs() <= 1e-12);
+        assert!(eps <= 10.0 * half * half / 2.0);
+        let turn = 10.0 * (2.0 * (half / 2.0).sin() + 1.0 - half.cos());
+        let mut rng = Rng::new(k as u64);
+        for _ in 0..500 {
+            let u_hat = rng.unit_vec() * rng.log_uniform(-1.0, 3.0);
+            let s = qp::solve_limited(u_hat, &[], &disc).unwrap();
+            assert_eq!(s.status, QpStatus::Solved);
+            assert!(s.u.norm() <= 10.0, "{s:?}");
+            // Against the exact projection onto the disc.
+            let exact = if u_hat.norm() <= 10.0 {
+                u_hat
+            } else {
+                u_hat * (10.0 / u_hat.norm())
+            };
+            assert!(
+                (s.u - exact).norm() <= turn + 1e-9,
+                "k = {k}: {s:?}, disc projection {exact:?}, bound {turn}"
+            );
+            if u_hat.norm() <= 10.0 - eps {
+                assert!((s.u - u_hat).norm() <= 1e-12, "inside the polygon: {s:?}");
+            } else {
+                assert!(s.u.norm() >= 10.0 - eps - 1e-9, "{s:?}");
+            }
+        }
+    }
+
+    let mut rng = Rng::new(0x5EED_0204);
+    for limit in [
+        InputLimit::None,
+        InputLimit::Box {
+            u_max: f64::INFINITY,
+        },
+        InputLimit::disc(f64::INFINITY),
+    ] {
+        let none = LimitSet::new(limit).unwrap();
+        assert!(none.rows().is_empty() && none.error_bound() == 0.0);
+        for _ in 0..200 {
+            let inst = gen_random(&mut rng, 10, (-1.0, 1.0));
+            assert_eq!(
+                qp::solve_limited(inst.u_hat, &inst.rows, &none),
+                qp::try_solve(inst.u_hat, &inst.rows)
+            );
+        }
+    }
+}
+
+#[test]
+fn invalid_limits_are_rejected() {
+    for (limit, sides) in [
+        (InputLimit::Box { u_max: 0.0 }, 4),
+        (InputLimit::Box { u_max: -1.0 }, 4),
+        (InputLimit::Box { u_max: f64::NAN }, 4),
+        (InputLimit::Box { u_max: 1e200 }, 4),
+        (
+            InputLimit::Disc {
+                u_max: 1.0,
+                sides: 2,
+            },
+            2,
+        ),
+        (
+            InputLimit::Disc {
+                u_max: 1.0,
+                sides: 100_000,
+            },
+            100_000,
+        ),
+        (InputLimit::disc(f64::NEG_INFINITY), qp::DISC_SIDES),
+    ] {
+        let err = LimitSet::new(limit).unwrap_err();
+        assert!(
+            matches!(err, QpError::InvalidLimit { sides: s, .. } if s == sides),
+            "{limit:?}: {err:?}"
+        );
+        assert!(err.to_string().contains("input limit"), "{err}");
+    }
+}
+
+fn finite_row() -> impl Strategy<Value = HalfPlane> {
+    (-5.0..5.0f64, -5.0..5.0f64, -5.0..5.0f64, -3.0..3.0f64).prop_map(|(ax, ay, b, e)| {
+        let m = 10f64.powf(e);
+        HalfPlane::new(Vec2::new(ax * m, ay * m), b * m)
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+
+    /// For any finite rows, nominal input and limit: the limit holds exactly, the output is
+    /// finite, Solved rows hold, Relaxed rows hold within the relaxation, and a larger limit
+    /// never needs a larger relaxation (the limit sets are nested).
+    #[test]
+    fn limited_solution_properties(
+        ux in -50.0..50.0f64,
+        uy in -50.0..50.0f64,
+        rows in prop::collection::vec(finite_row(), 0..10),
+        u_max in 0.1..30.0f64,
+        disc in any::<bool>(),
+        sides in 3usize..80,
+    ) {
+        let u_hat = Vec2::new(ux, uy);
+        let make = |u_max: f64| {
+            LimitSet::new(if disc { InputLimit::Disc { u_max, sides } } else { InputLimit::Box { u_max } })
+                .unwrap()
+        };
+        let limits = make(u_max);
+        let sol = qp::solve_limited(u_hat, &rows, &limits).unwrap();
+        prop_assert!(limits.contains(sol.u), "{:?}", sol);
+        prop_assert!(sol.u.is_finite() && sol.relaxation.is_finite() && sol.relaxation >= 0.0);
+        let soft = normalized(&rows);
+        let scale = 1.0 + u_hat.norm() + u_max + soft.iter().map(|r| r.1.abs()).fold(0.0, f64::max);
+        let worst = max_violation(&soft, sol.u);
+        let allowed = sol.relaxation + 2.0 * RELAX_MARGIN * (1.0 + sol.relaxation) + FEAS * scale;
+        prop_assert!(worst <= allowed, "{:?}: worst {:e}", sol, worst);
+        if sol.status == QpStatus::Solved {
+            prop_assert_eq!(sol.relaxation, 0.0);
+        }
+        let wider = qp::solve_limited(u_hat, &rows, &make(2.0 * u_max)).unwrap();
+        prop_assert!(wider.relaxation <= sol.relaxation + 1e-9 * scale, "{:?} vs {:?}", wider, sol);
+        // Without a limit the relaxation can only be smaller still.
+        let free = qp::try_solve(u_hat, &rows).unwrap();
+        prop_assert!(free.relaxation <= sol.relaxation + 1e-9 * scale, "{:?} vs {:?}", free, sol);
+    }
 }
