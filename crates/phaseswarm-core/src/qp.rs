@@ -275,8 +275,8 @@ fn line_step(u_hat: Vec2, p0: Vec2, d: Vec2, prev: Rows<'_>, tol: f64) -> Option
             // equally (violation lo_w·hi_w/(lo_w+hi_w)·(lo − hi)).
             (lo_w * lo + hi_w * hi) / (lo_w + hi_w)
         };
-        // (Written so that a NaN distance also counts as too far.)
-        if !((s - s_opt).abs() <= FAR * scale) {
+        let shift = (s - s_opt).abs();
+        if shift.is_nan() || shift > FAR * scale {
             // Only a row nearly parallel to the line can push the optimum this far: the line is
             // infeasible for every practical purpose (an inconsistent strip, up to rounding).
             return None;
@@ -426,7 +426,7 @@ fn check_input(u_hat: Vec2, rows: &[HalfPlane]) -> Result<(), QpError> {
             return Err(QpError::NonFiniteRow { index, row: *row });
         }
         if let Some((_, c)) = normalized(row) {
-            if !(c.abs() <= MAX_MAGNITUDE) {
+            if c.is_nan() || c.abs() > MAX_MAGNITUDE {
                 return Err(QpError::RowOutOfRange { index, offset: c });
             }
         }
