@@ -220,7 +220,7 @@ fuzz_target!(|data: &[u8]| {
     match LimitSet::new(limit) {
         Ok(limits) => check(u_hat, &rows, &limits),
         Err(_) => assert!(
-            !(u_max > 0.0 && u_max <= MAX_MAGNITUDE) && u_max != f64::INFINITY,
+            !(1.0 / MAX_MAGNITUDE..=MAX_MAGNITUDE).contains(&u_max) && u_max != f64::INFINITY,
             "valid limit {limit:?} rejected"
         ),
     }

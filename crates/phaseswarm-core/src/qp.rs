@@ -482,15 +482,17 @@ pub struct LimitSet {
 }
 
 impl LimitSet {
-    /// Check `limit` and build its rows: `u_max` must be positive, not NaN and at most
-    /// [`MAX_MAGNITUDE`] (or `+∞`, no limit), a disc's `sides` in `3..=`[`MAX_DISC_SIDES`].
+    /// Check `limit` and build its rows: `u_max` must be in `[1/MAX_MAGNITUDE, MAX_MAGNITUDE]`
+    /// (or `+∞`, no limit; squares of inputs of that size neither overflow nor underflow, so the
+    /// limit is checked exactly), a disc's `sides` in `3..=`[`MAX_DISC_SIDES`].
     pub fn new(limit: InputLimit) -> Result<LimitSet, QpError> {
         let (u_max, sides) = match limit {
             InputLimit::None => (f64::INFINITY, 4),
             InputLimit::Box { u_max } => (u_max, 4),
             InputLimit::Disc { u_max, sides } => (u_max, sides),
         };
-        let valid_max = u_max > 0.0 && (u_max <= MAX_MAGNITUDE || u_max == f64::INFINITY);
+        let valid_max =
+            (1.0 / MAX_MAGNITUDE..=MAX_MAGNITUDE).contains(&u_max) || u_max == f64::INFINITY;
         if !valid_max || !(3..=MAX_DISC_SIDES).contains(&sides) {
             return Err(QpError::InvalidLimit { u_max, sides });
         }

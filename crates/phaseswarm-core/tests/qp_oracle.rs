@@ -1758,6 +1758,7 @@ fn invalid_limits_are_rejected() {
         (InputLimit::Box { u_max: -1.0 }, 4),
         (InputLimit::Box { u_max: f64::NAN }, 4),
         (InputLimit::Box { u_max: 1e200 }, 4),
+        (InputLimit::Box { u_max: 1e-200 }, 4),
         (
             InputLimit::Disc {
                 u_max: 1.0,
