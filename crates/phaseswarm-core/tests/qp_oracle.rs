@@ -251,22 +251,36 @@ fn oracle_qp(u_hat: Vec2, rows: &[(Vec2, f64)]) -> Result<(Vec2, f64), SolverSta
 
 /// `min t  s.t.  n_k·u − t ≤ c_k,  |u|∞ ≤ r_box,  t ≥ −t_floor` by clarabel: `(t*, u)`.
 fn oracle_lp(rows: &[(Vec2, f64)], r_box: f64, t_floor: f64) -> Result<(f64, Vec2), SolverStatus> {
-    let m = rows.len() + 5;
+    let safety_box = [
+        (Vec2::new(1.0, 0.0), r_box),
+        (Vec2::new(-1.0, 0.0), r_box),
+        (Vec2::new(0.0, 1.0), r_box),
+        (Vec2::new(0.0, -1.0), r_box),
+    ];
+    oracle_lp_hard(rows, &safety_box, Some(t_floor))
+}
+
+/// `min t  s.t.  n_k·u − t ≤ c_k (soft),  m_j·u ≤ d_j (hard)` and, if given, `t ≥ −t_floor`, by
+/// clarabel: `(t*, u)`. The hard rows must bound `u` (or the floor bound `t`).
+fn oracle_lp_hard(
+    soft: &[(Vec2, f64)],
+    hard: &[(Vec2, f64)],
+    t_floor: Option<f64>,
+) -> Result<(f64, Vec2), SolverStatus> {
+    let m = soft.len() + hard.len() + usize::from(t_floor.is_some());
     let mut dense = Vec::with_capacity(3 * m);
     let mut b = Vec::with_capacity(m);
-    for (n, c) in rows {
+    for (n, c) in soft {
         dense.extend_from_slice(&[n.x, n.y, -1.0]);
         b.push(*c);
     }
-    for (r, rhs) in [
-        ([1.0, 0.0, 0.0], r_box),
-        ([-1.0, 0.0, 0.0], r_box),
-        ([0.0, 1.0, 0.0], r_box),
-        ([0.0, -1.0, 0.0], r_box),
-        ([0.0, 0.0, -1.0], t_floor),
-    ] {
-        dense.extend_from_slice(&r);
-        b.push(rhs);
+    for (n, c) in hard {
+        dense.extend_from_slice(&[n.x, n.y, 0.0]);
+        b.push(*c);
+    }
+    if let Some(t_floor) = t_floor {
+        dense.extend_from_slice(&[0.0, 0.0, -1.0]);
+        b.push(t_floor);
     }
     let p = CscMatrix::zeros((3, 3));
     let q = [0.0, 0.0, 1.0];
@@ -1472,38 +1486,6 @@ fn nearly_parallel_rows_with_extreme_scales() {
 // rows as hard constraints is the oracle.
 // ---------------------------------------------------------------------------------------------
 
-/// `min t  s.t.  n_k·u − t ≤ c_k (soft),  m_j·u ≤ d_j (hard)` by clarabel: `(t*, u)`. The hard
-/// rows bound `u`, so the LP is bounded.
-fn oracle_lp_hard(soft: &[(Vec2, f64)], hard: &[(Vec2, f64)]) -> Result<(f64, Vec2), SolverStatus> {
-    let m = soft.len() + hard.len();
-    let mut dense = Vec::with_capacity(3 * m);
-    let mut b = Vec::with_capacity(m);
-    for (n, c) in soft {
-        dense.extend_from_slice(&[n.x, n.y, -1.0]);
-        b.push(*c);
-    }
-    for (n, c) in hard {
-        dense.extend_from_slice(&[n.x, n.y, 0.0]);
-        b.push(*c);
-    }
-    let p = CscMatrix::zeros((3, 3));
-    let q = [0.0, 0.0, 1.0];
-    let a = csc(m, 3, &dense);
-    let cones = [SupportedConeT::NonnegativeConeT(m)];
-    let mut status = SolverStatus::Unsolved;
-    for tol in ORACLE_TOLS {
-        let mut solver =
-            DefaultSolver::new(&p, &q, &a, &b, &cones, settings(tol)).expect("clarabel setup");
-        solver.solve();
-        status = solver.solution.status;
-        if status == SolverStatus::Solved {
-            let x = &solver.solution.x;
-            return Ok((x[2], Vec2::new(x[0], x[1])));
-        }
-    }
-    Err(status)
-}
-
 /// Check `solve_limited` on one instance against clarabel: the limit exactly, the
 /// classification, `t*` and `u`.
 fn check_limited(u_hat: Vec2, rows: &[HalfPlane], limits: &LimitSet) -> Result<QpStatus, String> {
@@ -1521,7 +1503,8 @@ fn check_limited(u_hat: Vec2, rows: &[HalfPlane], limits: &LimitSet) -> Result<Q
         .map(|v| v.norm())
         .fold(0.0, f64::max);
     let scale = 1.0 + u_hat.norm() + u_max + soft.iter().map(|r| r.1.abs()).fold(0.0, f64::max);
-    let (t_ref, _) = oracle_lp_hard(&soft, &hard).map_err(|e| format!("clarabel LP {e:?}"))?;
+    let (t_ref, _) =
+        oracle_lp_hard(&soft, &hard, None).map_err(|e| format!("clarabel LP {e:?}"))?;
     let worst = max_violation(&soft, sol.u);
     match sol.status {
         QpStatus::Solved => {
