@@ -183,11 +183,12 @@ fn normalized_rescaled(row: &HalfPlane) -> Option<(Vec2, f64)> {
     Some((a / r, row.b / m / r))
 }
 
-/// Rows as the 1-D step and the checks see them: `hard` rows as given, `soft` rows relaxed by
-/// `slack`. With no hard rows this is exactly the slice of rows of the unlimited solver.
+/// Rows as the 1-D step and the checks see them: `hard` rows as given (already normalized,
+/// once, by [`LimitSet::new`]), `soft` rows relaxed by `slack`. With no hard rows this is exactly
+/// the slice of rows of the unlimited solver.
 #[derive(Clone, Copy)]
 struct Rows<'a> {
-    hard: &'a [HalfPlane],
+    hard: &'a [(Vec2, f64)],
     soft: &'a [HalfPlane],
     slack: f64,
 }
@@ -197,16 +198,12 @@ impl<'a> Rows<'a> {
     #[inline]
     fn iter(self) -> impl Iterator<Item = (Vec2, f64, f64)> + 'a {
         let slack = self.slack;
-        self.hard
-            .iter()
-            .filter_map(normalized)
-            .map(|(n, c)| (n, c, 0.0))
-            .chain(
-                self.soft
-                    .iter()
-                    .filter_map(normalized)
-                    .map(move |(n, c)| (n, c, slack)),
-            )
+        self.hard.iter().map(|&(n, c)| (n, c, 0.0)).chain(
+            self.soft
+                .iter()
+                .filter_map(normalized)
+                .map(move |(n, c)| (n, c, slack)),
+        )
     }
 }
 
@@ -291,7 +288,7 @@ fn line_step(u_hat: Vec2, p0: Vec2, d: Vec2, prev: Rows<'_>, tol: f64) -> Option
 
 /// Project `u_hat` onto `{u : hard rows hold, n_k · u ≤ c_k + slack for the soft rows}`; `None`
 /// if that set is empty (beyond the rounding tolerance). Hard rows are taken first.
-fn project(u_hat: Vec2, hard: &[HalfPlane], soft: &[HalfPlane], slack: f64) -> Option<Vec2> {
+fn project(u_hat: Vec2, hard: &[(Vec2, f64)], soft: &[HalfPlane], slack: f64) -> Option<Vec2> {
     let mut u = u_hat;
     let all = hard.len() + soft.len();
     for k in 0..all {
@@ -301,7 +298,7 @@ fn project(u_hat: Vec2, hard: &[HalfPlane], soft: &[HalfPlane], slack: f64) -> O
                 soft: &[],
                 slack,
             };
-            (&hard[k], prev, 0.0)
+            (Some(hard[k]), prev, 0.0)
         } else {
             let j = k - hard.len();
             let prev = Rows {
@@ -309,9 +306,9 @@ fn project(u_hat: Vec2, hard: &[HalfPlane], soft: &[HalfPlane], slack: f64) -> O
                 soft: &soft[..j],
                 slack,
             };
-            (&soft[j], prev, slack)
+            (normalized(&soft[j]), prev, slack)
         };
-        let Some((nk, ck)) = normalized(row) else {
+        let Some((nk, ck)) = row else {
             continue;
         };
         let ck = ck + row_slack;
@@ -391,7 +388,7 @@ pub fn solve(u_hat: Vec2, rows: &[HalfPlane]) -> QpSolution {
 
 /// Project onto the soft rows relaxed by `t_star` (plus the margin, widened while rounding
 /// makes the relaxed set look empty) and the hard rows; `None` if even the widest margin fails.
-fn relax(u_hat: Vec2, hard: &[HalfPlane], soft: &[HalfPlane], t_star: f64) -> Option<QpSolution> {
+fn relax(u_hat: Vec2, hard: &[(Vec2, f64)], soft: &[HalfPlane], t_star: f64) -> Option<QpSolution> {
     let mut margin = RELAX_MARGIN * (1.0 + t_star);
     for _ in 0..12 {
         if let Some(u) = project(u_hat, hard, soft, t_star + margin) {
@@ -478,6 +475,8 @@ impl InputLimit {
 pub struct LimitSet {
     limit: InputLimit,
     rows: Vec<HalfPlane>,
+    /// `rows` normalized, as the solver uses them.
+    unit_rows: Vec<(Vec2, f64)>,
     vertices: Vec<Vec2>,
 }
 
@@ -530,9 +529,11 @@ impl LimitSet {
             ];
             (rows, vertices)
         };
+        let unit_rows = rows.iter().filter_map(normalized).collect();
         Ok(LimitSet {
             limit,
             rows,
+            unit_rows,
             vertices,
         })
     }
@@ -606,7 +607,7 @@ impl LimitSet {
             u.is_finite()
                 && all_within(
                     Rows {
-                        hard: &self.rows,
+                        hard: &self.unit_rows,
                         soft: &[],
                         slack: 0.0,
                     },
@@ -650,8 +651,10 @@ impl LimitSet {
                         continue;
                     }
                     let u = Vec2::new(dc * en.y - ec * dn.y, dn.x * ec - en.x * dc) / det;
-                    if inside(u) {
-                        best = best.min(f(u));
+                    // (The cheaper test first: only a better value needs the O(k) one.)
+                    let v = f(u);
+                    if v < best && inside(u) {
+                        best = v;
                     }
                 }
             }
@@ -671,7 +674,7 @@ pub fn solve_limited(
     limits: &LimitSet,
 ) -> Result<QpSolution, QpError> {
     check_input(u_hat, rows)?;
-    let hard = limits.rows();
+    let hard = &limits.unit_rows[..];
     if hard.is_empty() {
         return Ok(solve(u_hat, rows));
     }
