@@ -52,4 +52,4 @@ pub mod sim;
 
 pub use controller::{Controller, Decision, OwnState};
 pub use metrics::RunMetrics;
-pub use sim::{Observer, Recorder, Simulation, StageTimes};
+pub use sim::{NominalError, Observer, Recorder, Simulation, StageTimes, StepOutcome};

@@ -21,6 +21,9 @@ use crate::sense::{Observation, SensorModel, Snapshot};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+mod nominal;
+pub use nominal::NominalError;
+
 /// Receives the recorded outputs of a run.
 pub trait Observer {
     /// Whether [`Observer::record`] wants the per-robot frame (building it costs a copy).
@@ -125,6 +128,8 @@ struct DecideContext<'a> {
     perturbation: Option<f64>,
     seed: u64,
     step: usize,
+    /// The caller's nominal inputs for this step ([`Simulation::step_with_nominal`]); empty: Eq. (14).
+    nominal: &'a [Vec2],
 }
 
 impl DecideContext<'_> {
@@ -178,7 +183,10 @@ impl DecideContext<'_> {
             Some(a) if role == Role::Follower => perturbation_noise(self.seed, self.step, i, a),
             _ => Vec2::ZERO,
         };
-        self.controller.decide(&own, obs, noise, &mut scratch.rows)
+        match self.nominal.get(i) {
+            Some(&u_hat) => self.controller.filter(&own, obs, u_hat, &mut scratch.rows),
+            None => self.controller.decide(&own, obs, noise, &mut scratch.rows),
+        }
     }
 }
 
@@ -275,15 +283,42 @@ pub struct Simulation {
     scratch: Vec<Mutex<Scratch>>,
     pool: Option<Arc<rayon::ThreadPool>>,
     decisions: Vec<Decision>,
+    /// The caller's nominal inputs for the next decide ([`Simulation::step_with_nominal`]).
+    nominal: Vec<Vec2>,
     frame: Frame,
     accumulator: MetricsAccumulator,
-    /// Smallest pair distance² and obstacle clearance sensed, mean neighbours, and the step.
-    sensed: Option<(usize, f64, f64, f64)>,
+    /// What the last [`Simulation::decide`] sensed, for [`Simulation::measure`].
+    sensed: Option<Sensed>,
     timing: Option<StageTimes>,
-    /// Facts for the failure diagnosis, gathered by [`Simulation::run`].
+    /// Facts for the failure diagnosis, gathered by [`Simulation::step`].
     diagnosis: DiagnosisRecorder,
-    /// The diagnosis of the last [`Simulation::run`].
+    /// The diagnosis, once the run has finished.
     diagnosed: Option<Diagnosis>,
+}
+
+/// What the robots sensed in one decide stage, handed to the measure stage: the swarm-wide
+/// minima over every robot's observation (exact for distances within r_v, since a robot senses
+/// everything within r_v).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Sensed {
+    /// The step the robots sensed at (a stale value from an earlier step is ignored).
+    step: usize,
+    /// Smallest squared centre-to-centre distance over every sensed neighbour (m²).
+    min_pair_sq: f64,
+    /// Smallest robot-to-obstacle-surface distance over every sensed obstacle (m).
+    min_clearance: f64,
+    /// Mean number of neighbours per robot.
+    mean_neighbors: f64,
+}
+
+/// What [`Simulation::step`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StepOutcome {
+    /// One step done; the run goes on.
+    Running,
+    /// The run has finished (its last step was recorded, or a state became non-finite): the
+    /// metrics are final and [`Simulation::diagnosis`] is available. Further calls do nothing.
+    Finished,
 }
 
 impl Clone for Simulation {
@@ -309,6 +344,7 @@ impl Clone for Simulation {
                 .collect(),
             pool: self.pool.clone(),
             decisions: self.decisions.clone(),
+            nominal: self.nominal.clone(),
             frame: self.frame.clone(),
             accumulator: self.accumulator.clone(),
             sensed: self.sensed,
@@ -378,6 +414,7 @@ impl Simulation {
             scratch: vec![Mutex::new(Scratch::default())],
             pool: None,
             decisions: vec![zero; n],
+            nominal: Vec::new(),
             frame: Frame {
                 step: 0,
                 t: 0.0,
@@ -424,7 +461,7 @@ impl Simulation {
 
     /// Mean number of neighbours per robot at the last [`Simulation::decide`].
     pub fn mean_neighbors(&self) -> f64 {
-        self.sensed.map_or(f64::NAN, |s| s.3)
+        self.sensed.map_or(f64::NAN, |s| s.mean_neighbors)
     }
 
     /// Approximate heap bytes held by the simulation's per-robot state and scratch.
@@ -480,12 +517,14 @@ impl Simulation {
     pub fn decisions(&self) -> &[Decision] {
         &self.decisions
     }
-    /// Metrics so far.
+    /// Metrics so far: folded in by every [`Simulation::step`] (not by the bare stages
+    /// [`Simulation::decide`], [`Simulation::measure`], [`Simulation::apply`]).
     pub fn metrics(&self) -> &RunMetrics {
         &self.accumulator.metrics
     }
-    /// The failure diagnosis and arrive-and-stay verdict of the last [`Simulation::run`]
-    /// (`None` before a run has finished); see [`crate::diagnosis`].
+    /// The failure diagnosis and arrive-and-stay verdict, once the run has finished (by
+    /// [`Simulation::run`] or by [`Simulation::step`] returning [`StepOutcome::Finished`]);
+    /// `None` before; see [`crate::diagnosis`].
     pub fn diagnosis(&self) -> Option<&Diagnosis> {
         self.diagnosed.as_ref()
     }
@@ -562,6 +601,7 @@ impl Simulation {
                 .then_some(self.scenario.params.perturbation),
             seed: self.scenario.seed,
             step: self.step,
+            nominal: &self.nominal,
         };
         for s in &mut self.scratch {
             s.get_mut().expect("scratch lock").reset();
@@ -600,8 +640,12 @@ impl Simulation {
             clearance = clearance.min(s.clearance);
             neighbors += s.neighbors;
         }
-        let mean = neighbors as f64 / self.positions.len() as f64;
-        self.sensed = Some((self.step, pair_sq, clearance, mean));
+        self.sensed = Some(Sensed {
+            step: self.step,
+            min_pair_sq: pair_sq,
+            min_clearance: clearance,
+            mean_neighbors: neighbors as f64 / self.positions.len() as f64,
+        });
         if let (Some(t), Some(t0), Some(t1)) = (self.timing.as_mut(), t0, t1) {
             t.sense += t1 - t0;
             t.decide += t1.elapsed();
@@ -616,13 +660,13 @@ impl Simulation {
     pub fn measure(&self) -> SeriesRow {
         let n = self.positions.len();
         let r_v = self.scenario.params.visible_range;
-        let sensed = self.sensed.filter(|s| s.0 == self.step);
+        let sensed = self.sensed.filter(|s| s.step == self.step);
         let min_pair_distance = match sensed {
-            Some((_, pair_sq, _, _)) if pair_sq <= r_v * r_v => pair_sq.sqrt(),
+            Some(s) if s.min_pair_sq <= r_v * r_v => s.min_pair_sq.sqrt(),
             _ => metrics::min_pair_distance_grid(&self.positions),
         };
         let clearance = match sensed {
-            Some((_, _, c, _)) if c <= r_v => c,
+            Some(s) if s.min_clearance <= r_v => s.min_clearance,
             _ => self.brute_force_clearance(),
         };
         let mean_speed = self.velocities.iter().map(|v| v.norm()).sum::<f64>() / n as f64;
@@ -723,55 +767,82 @@ impl Simulation {
         }
     }
 
+    /// One step of the run: sense → decide → measure → apply → record.
+    ///
+    /// The measures of the state the robots decided on are folded into the metrics and the
+    /// diagnosis and handed to `observer` (at step 0, every `output_every` steps and at the last
+    /// step); the last step (k = duration/Tc) is measured but not integrated. Stepping by hand
+    /// until [`StepOutcome::Finished`] gives exactly the metrics, diagnosis and outputs of
+    /// [`Simulation::run`].
+    pub fn step(&mut self, observer: &mut dyn Observer) -> StepOutcome {
+        if self.diagnosed.is_some() {
+            return StepOutcome::Finished;
+        }
+        let k = self.step;
+        self.decide();
+        let row = self.measure_and_fold(k);
+        self.record(k, &row, observer);
+        if k == self.scenario.steps() {
+            return self.finish();
+        }
+        for d in &self.decisions {
+            self.accumulator
+                .observe_qp(d.qp == QpTag::Relaxed, d.relaxation);
+        }
+        if let Some(robot) = self.apply() {
+            self.accumulator.metrics.termination = Termination::NonFinite {
+                t: self.time(),
+                robot,
+            };
+            return self.finish();
+        }
+        self.accumulator.metrics.steps = self.step;
+        StepOutcome::Running
+    }
+
     /// Run to the scenario's duration (or until a state becomes non-finite), reporting outputs
-    /// to `observer`. Metrics are computed at every step, outputs every `output_every` steps.
+    /// to `observer`: [`Simulation::step`] until the run has finished.
     pub fn run(&mut self, observer: &mut dyn Observer) -> RunMetrics {
-        let steps = self.scenario.steps();
-        let every = self.scenario.output_every;
-        let wants_frames = observer.wants_frames();
-        while self.step <= steps {
-            let k = self.step;
-            self.decide();
-            let tm = self.timing.map(|_| Instant::now());
-            let row = self.measure();
-            self.accumulator.observe(k, &row);
-            let lead = &self.decisions[self.scenario.leader];
-            let center = metrics::center(&self.positions);
-            self.diagnosis
-                .observe(k, &row, center, lead.nominal, lead.input);
-            if self.diagnosis.hold_check_step() == Some(k) {
-                let groups = crate::diagnosis::components(
-                    &self.positions,
-                    self.scenario.params.visible_range,
-                );
-                self.diagnosis.observe_hold_check(k, groups);
-            }
-            if let (Some(t), Some(tm)) = (self.timing.as_mut(), tm) {
-                t.measure += tm.elapsed();
-            }
-            if k % every == 0 || k == steps {
-                if wants_frames {
-                    self.fill_frame();
-                    observer.record(&row, Some(&self.frame));
-                } else {
-                    observer.record(&row, None);
-                }
-            }
-            if k == steps {
-                break;
-            }
-            for d in &self.decisions {
-                self.accumulator
-                    .observe_qp(d.qp == crate::record::QpTag::Relaxed, d.relaxation);
-            }
-            if let Some(robot) = self.apply() {
-                self.accumulator.metrics.termination = Termination::NonFinite {
-                    t: self.time(),
-                    robot,
-                };
-                break;
+        while self.step(observer) == StepOutcome::Running {}
+        self.accumulator.metrics.clone()
+    }
+
+    /// The measure stage of step `k`: the swarm measures, folded into the metrics and the
+    /// diagnosis facts.
+    fn measure_and_fold(&mut self, k: usize) -> SeriesRow {
+        let tm = self.timing.map(|_| Instant::now());
+        let row = self.measure();
+        self.accumulator.observe(k, &row);
+        let lead = &self.decisions[self.scenario.leader];
+        let center = metrics::center(&self.positions);
+        self.diagnosis
+            .observe(k, &row, center, lead.nominal, lead.input);
+        if self.diagnosis.hold_check_step() == Some(k) {
+            let groups =
+                crate::diagnosis::components(&self.positions, self.scenario.params.visible_range);
+            self.diagnosis.observe_hold_check(k, groups);
+        }
+        if let (Some(t), Some(tm)) = (self.timing.as_mut(), tm) {
+            t.measure += tm.elapsed();
+        }
+        row
+    }
+
+    /// The record stage of step `k`: hand the row (and the frame, if wanted) to `observer` at
+    /// the output interval and at the last step.
+    fn record(&mut self, k: usize, row: &SeriesRow, observer: &mut dyn Observer) {
+        if k % self.scenario.output_every == 0 || k == self.scenario.steps() {
+            if observer.wants_frames() {
+                self.fill_frame();
+                observer.record(row, Some(&self.frame));
+            } else {
+                observer.record(row, None);
             }
         }
+    }
+
+    /// End the run: final step count and the diagnosis.
+    fn finish(&mut self) -> StepOutcome {
         self.accumulator.metrics.steps = self.step;
         self.diagnosed = Some(self.diagnosis.finish(
             &self.scenario.params,
@@ -779,6 +850,6 @@ impl Simulation {
             &self.positions,
             self.scenario.leader,
         ));
-        self.accumulator.metrics.clone()
+        StepOutcome::Finished
     }
 }

@@ -1,0 +1,153 @@
+//! Bring your own nominal controller: the caller's û replaces the nominal input of Eq. (14)
+//! (or Eq. (2)'s sum) for one step, and every robot's CBF-QP (Eq. 15) still filters it — the
+//! safety filter as a library.
+//!
+//! Everything else of the step is unchanged: robots sense as usual, phases follow Eq. (8), the
+//! leader's path progress advances, metrics and the diagnosis are fed as by
+//! [`Simulation::step`].
+
+use super::{Observer, Simulation, StepOutcome};
+use crate::cbf;
+use crate::controller::{Controller, Decision, OwnState};
+use crate::geometry::Vec2;
+use crate::oscillator;
+use crate::params::ModelParams;
+use crate::qp::{self, HalfPlane};
+use crate::record::{QpTag, Role};
+use crate::robust;
+use crate::sense::Observation;
+
+/// Why [`Simulation::step_with_nominal`] refused a nominal input (the state is unchanged).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NominalError {
+    /// Not one input per robot.
+    #[error("nominal inputs: got {got}, the swarm has {expected} robots (one 2-D input per robot)")]
+    Length {
+        /// Number of robots.
+        expected: usize,
+        /// Number of inputs given.
+        got: usize,
+    },
+    /// A NaN or infinite component.
+    #[error("nominal input of robot {robot} is not finite: ({x}, {y})")]
+    NonFinite {
+        /// The first robot with a non-finite input.
+        robot: usize,
+        /// Its x component.
+        x: f64,
+        /// Its y component.
+        y: f64,
+    },
+}
+
+impl Simulation {
+    /// One [`Simulation::step`] in which robot `i`'s nominal input is `nominal[i]` instead of
+    /// Eq. (14)'s; the method's CBF half-planes and QP still filter it (see
+    /// [`Controller::filter`]). An empty `nominal` is a plain [`Simulation::step`].
+    ///
+    /// Errors (and changes nothing) when `nominal` does not have one finite input per robot.
+    pub fn step_with_nominal(
+        &mut self,
+        nominal: &[Vec2],
+        observer: &mut dyn Observer,
+    ) -> Result<StepOutcome, NominalError> {
+        let n = self.positions.len();
+        if !nominal.is_empty() && nominal.len() != n {
+            return Err(NominalError::Length {
+                expected: n,
+                got: nominal.len(),
+            });
+        }
+        if let Some(robot) = nominal.iter().position(|u| !u.is_finite()) {
+            let u = nominal[robot];
+            return Err(NominalError::NonFinite {
+                robot,
+                x: u.x,
+                y: u.y,
+            });
+        }
+        self.nominal.clear();
+        self.nominal.extend_from_slice(nominal);
+        let outcome = self.step(observer);
+        self.nominal.clear();
+        Ok(outcome)
+    }
+}
+
+impl Controller {
+    /// The decision of a robot whose nominal input is `u_hat` (the caller's, instead of
+    /// Eq. (14)'s): phase rate (Eq. 8) and the leader's path progress as in
+    /// [`Controller::decide`], the method's half-planes ([`Controller::safety_rows`]) and the QP
+    /// of Eq. (15). Under `forces` (no CBF) the input is `u_hat` itself. The robust methods'
+    /// symmetry breaking does not turn a caller's input, and their memory is kept as it is.
+    pub fn filter(
+        &self,
+        own: &OwnState,
+        obs: &Observation,
+        u_hat: Vec2,
+        rows: &mut Vec<HalfPlane>,
+    ) -> Decision {
+        let p = &self.params;
+        let omega = oscillator::natural_frequency(own.role, p);
+        let phase_rate = oscillator::phase_rate(own.phase, omega, p.kappa, &obs.neighbors);
+        let progress = if own.role == Role::Leader {
+            self.leader_path
+                .trace(own.position, own.progress, p.damping)
+                .progress
+        } else {
+            own.progress
+        };
+        self.safety_rows(own, obs, rows);
+        let (input, qp, relaxation) = if self.method.uses_cbf() {
+            let sol = qp::solve(u_hat, rows);
+            (sol.u, sol.status.into(), sol.relaxation)
+        } else {
+            (u_hat, QpTag::None, 0.0)
+        };
+        Decision {
+            input,
+            nominal: u_hat,
+            phase_rate,
+            qp,
+            relaxation,
+            progress,
+            memory: own.memory,
+        }
+    }
+
+    /// The CBF half-planes `a · u ≤ b` this controller's QP keeps for a robot with state `own`
+    /// and observation `obs` (written to `rows`, cleared first): Eq. (13) per neighbour and the
+    /// obstacle CBF per observed obstacle; the robust methods add `safety_margin` to r_s and r_so
+    /// and, with leader priority, split each pair's budget. No rows under `forces`.
+    pub fn safety_rows(&self, own: &OwnState, obs: &Observation, rows: &mut Vec<HalfPlane>) {
+        rows.clear();
+        if !self.method.uses_cbf() {
+            return;
+        }
+        let robust = !self.method.is_paper_method();
+        let p = &self.params;
+        let margin = if robust { p.safety_margin } else { 0.0 };
+        let q = ModelParams {
+            safety_distance: p.safety_distance + margin,
+            obstacle_safety_distance: p.obstacle_safety_distance + margin,
+            ..*p
+        };
+        let priority = robust && self.method.uses_leader_priority();
+        for nb in &obs.neighbors {
+            rows.push(if priority {
+                let share = robust::pair_share(own.role, nb.role, &q);
+                cbf::robot_half_plane_split(nb, &q, share)
+            } else {
+                cbf::robot_half_plane(nb, &q)
+            });
+        }
+        for o in &obs.obstacles {
+            rows.push(cbf::obstacle_half_plane(
+                o,
+                own.velocity,
+                &q,
+                self.obstacle_cbf,
+            ));
+        }
+    }
+}
