@@ -1,0 +1,177 @@
+//! A whole run from Python: the core simulation with an in-memory recorder, its summary with
+//! `summary.json`'s keys and values, and the recorded series and trajectories as columns.
+
+use crate::scenario::Scenario;
+use crate::simulation::termination_text;
+use crate::ROBOT_STEPS_PER_SIGNAL_CHECK;
+use numpy::PyArray1;
+use phaseswarm_core::diagnosis::Diagnosis;
+use phaseswarm_core::{Recorder, RunMetrics, StepOutcome};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use serde_json::{Value, json};
+use std::time::Instant;
+
+/// The diagnosis keys of `summary.json`.
+fn diagnosis_json(d: &Diagnosis) -> Value {
+    let f = &d.facts;
+    json!({
+        "arrived_and_stayed": f.arrived_and_stayed,
+        "hold": d.hold,
+        "hold_check_time": d.hold_check_time,
+        "failure_mode": d.mode.name(),
+        "final_components": f.final_components,
+        "end_stalled": f.stalled(),
+        "end_center_excursion": f.window.center_excursion,
+        "end_followers_ahead_share": f.window.followers_ahead_share(),
+        "end_followers_ahead_mean": f.window.followers_ahead_mean,
+        "end_leader_blocked_share": f.window.leader_blocked_share(),
+        "constriction_width": f.constriction_width,
+        "narrow_width": f.narrow_width,
+    })
+}
+
+/// `summary.json` of a finished run, key for key (non-finite numbers are null, as there).
+fn summary_json(
+    s: &phaseswarm_core::Scenario,
+    jitter: f64,
+    m: &RunMetrics,
+    d: &Diagnosis,
+    wall_clock_s: f64,
+) -> Value {
+    let mut v = json!({
+        "version": env!("CARGO_PKG_VERSION"),
+        "scenario": s.name,
+        "method": s.method.name(),
+        "seed": s.seed,
+        "jitter": jitter,
+        "integrator": s.integrator.name(),
+        "obstacle_cbf": s.obstacle_cbf.name(),
+        "robots": s.robots.len(),
+        "duration": s.duration,
+        "params": s.params,
+        "min_pair_distance": m.min_pair_distance.value,
+        "min_pair_distance_time": m.min_pair_distance.t,
+        "min_obstacle_clearance": m.min_obstacle_clearance.value,
+        "min_obstacle_clearance_time": m.min_obstacle_clearance.t,
+        "success_time": m.success_time,
+        "stall_time": m.stall_time,
+        "final_center_distance": m.final_center_distance,
+        "qp_relaxed_count": m.qp_relaxed_count,
+        "max_relaxation": m.max_relaxation,
+        "steps": m.steps,
+        "termination": termination_text(&m.termination),
+    });
+    if let (Value::Object(out), Value::Object(diag)) = (&mut v, diagnosis_json(d)) {
+        out.extend(diag);
+        out.insert("wall_clock_s".into(), json!(wall_clock_s));
+    }
+    v
+}
+
+/// A JSON value as a Python object (through `json.loads`, so dicts keep the key order).
+fn to_python<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyAny>> {
+    py.import("json")?.call_method1("loads", (v.to_string(),))
+}
+
+/// The diagnosis as a dict with `summary.json`'s keys.
+pub fn diagnosis_dict<'py>(py: Python<'py>, d: &Diagnosis) -> PyResult<Bound<'py, PyDict>> {
+    Ok(to_python(py, &diagnosis_json(d))?.cast_into::<PyDict>()?)
+}
+
+fn column<'py>(py: Python<'py>, v: Vec<f64>) -> Bound<'py, PyAny> {
+    PyArray1::from_vec(py, v).into_any()
+}
+
+/// Run `scenario` to the end (GIL released; Ctrl-C → `KeyboardInterrupt`); returns a dict with
+/// `summary` (summary.json's keys), `series` and, when `trajectories`, `trajectories` (dicts of
+/// numpy columns named as in series.csv and trajectories.csv).
+#[pyfunction]
+#[pyo3(signature = (scenario, trajectories = true, threads = 1))]
+pub fn run_recorded<'py>(
+    py: Python<'py>,
+    scenario: &Scenario,
+    trajectories: bool,
+    threads: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let s = &scenario.resolved;
+    let start = Instant::now();
+    let mut sim = phaseswarm_core::Simulation::new(s).map_err(|e| {
+        crate::scenario::scenario_error(py, &scenario.spec.error_at(&e.key, e.reason))
+    })?;
+    sim.set_threads(threads)
+        .map_err(|e| crate::value_error(format!("threads = {threads}: {e}")))?;
+    let mut rec = Recorder::new(trajectories);
+    let chunk = (ROBOT_STEPS_PER_SIGNAL_CHECK / s.robots.len().max(1)).max(1);
+    loop {
+        let (sim, rec) = (&mut sim, &mut rec);
+        let done = py.detach(|| (0..chunk).any(|_| sim.step(rec) == StepOutcome::Finished));
+        py.check_signals()?;
+        if done {
+            break;
+        }
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let diagnosis = sim
+        .diagnosis()
+        .ok_or_else(|| crate::value_error("the run did not finish"))?;
+    let out = PyDict::new(py);
+    let summary = summary_json(s, scenario.spec.jitter, sim.metrics(), diagnosis, wall);
+    out.set_item("summary", to_python(py, &summary)?)?;
+    out.set_item("resolved_toml", phaseswarm_scenario::to_toml(s))?;
+    let series = PyDict::new(py);
+    let rows = &rec.series;
+    series.set_item("t", column(py, rows.iter().map(|r| r.t).collect()))?;
+    for (name, f) in [
+        ("min_pair_distance", (|r| r.min_pair_distance) as fn(&phaseswarm_core::SeriesRow) -> f64),
+        ("min_obstacle_clearance", |r| r.min_obstacle_clearance),
+        ("center_distance", |r| r.center_distance),
+        ("mean_speed", |r| r.mean_speed),
+    ] {
+        series.set_item(name, column(py, rows.iter().map(f).collect()))?;
+    }
+    let ahead: Vec<i64> = rows.iter().map(|r| r.followers_ahead as i64).collect();
+    series.set_item("followers_ahead", PyArray1::from_vec(py, ahead))?;
+    out.set_item("series", series)?;
+    if trajectories {
+        out.set_item("trajectories", trajectory_columns(py, &rec)?)?;
+    }
+    Ok(out)
+}
+
+/// trajectories.csv's columns: t, robot, role, x, y, vx, vy, phase, ux, uy, qp.
+fn trajectory_columns<'py>(py: Python<'py>, rec: &Recorder) -> PyResult<Bound<'py, PyDict>> {
+    let samples = rec.frames.iter().flat_map(|f| {
+        f.robots
+            .iter()
+            .enumerate()
+            .map(move |(i, r)| (f.t, i, i == f.leader, r))
+    });
+    let rows: Vec<_> = samples.collect();
+    let d = PyDict::new(py);
+    d.set_item("t", column(py, rows.iter().map(|r| r.0).collect()))?;
+    let robot: Vec<i64> = rows.iter().map(|r| r.1 as i64).collect();
+    d.set_item("robot", PyArray1::from_vec(py, robot))?;
+    let role: Vec<&str> = rows
+        .iter()
+        .map(|r| if r.2 { "leader" } else { "follower" })
+        .collect();
+    let np = py.import("numpy")?;
+    d.set_item("role", np.call_method1("array", (role, "<U8"))?)?;
+    type Get = fn(&phaseswarm_core::RobotSample) -> f64;
+    let cols: [(&str, Get); 7] = [
+        ("x", |r| r.position.x),
+        ("y", |r| r.position.y),
+        ("vx", |r| r.velocity.x),
+        ("vy", |r| r.velocity.y),
+        ("phase", |r| r.phase),
+        ("ux", |r| r.input.x),
+        ("uy", |r| r.input.y),
+    ];
+    for (name, f) in cols {
+        d.set_item(name, column(py, rows.iter().map(|r| f(r.3)).collect()))?;
+    }
+    let qp: Vec<&str> = rows.iter().map(|r| r.3.qp.name()).collect();
+    d.set_item("qp", np.call_method1("array", (qp, "<U7"))?)?;
+    Ok(d)
+}

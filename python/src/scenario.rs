@@ -1,0 +1,235 @@
+//! `phaseswarm.Scenario`: a scenario file's content (a `ScenarioSpec`) and its resolved
+//! scenario; the `with_*` methods return changed copies, re-resolved, with errors that still name
+//! the file, line and key.
+
+use crate::arrays::vec2_array;
+use crate::{py_error, value_error};
+use numpy::PyArray2;
+use phaseswarm_core::{Method, ModelParams};
+use phaseswarm_scenario::{ScenarioError, ScenarioSpec};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString};
+use std::path::PathBuf;
+
+/// A scenario: parameters, method, robots, obstacles, leader path, target, duration, seed.
+#[pyclass(module = "phaseswarm", frozen)]
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    pub(crate) spec: ScenarioSpec,
+    pub(crate) resolved: phaseswarm_core::Scenario,
+}
+
+/// `phaseswarm.ScenarioError` for `e`, with its `origin`, `line`, `key` and `reason`.
+pub fn scenario_error(py: Python<'_>, e: &ScenarioError) -> PyErr {
+    let attrs = [
+        ("origin", e.origin.clone().into_pyobject(py).map(|o| o.into_any().unbind())),
+        ("line", e.line.into_pyobject(py).map(|o| o.into_any().unbind())),
+        ("key", e.key.clone().into_pyobject(py).map(|o| o.into_any().unbind())),
+        ("reason", e.reason.clone().into_pyobject(py).map(|o| o.into_any().unbind())),
+    ];
+    let attrs: Vec<(&str, Py<PyAny>)> = attrs
+        .into_iter()
+        .filter_map(|(k, v)| v.ok().map(|v| (k, v)))
+        .collect();
+    py_error(py, "ScenarioError", e.to_string(), &attrs)
+}
+
+impl Scenario {
+    /// Resolve `spec` (validation, jitter).
+    pub fn from_spec(py: Python<'_>, spec: ScenarioSpec) -> PyResult<Scenario> {
+        let resolved = spec.resolve().map_err(|e| scenario_error(py, &e))?;
+        Ok(Scenario { spec, resolved })
+    }
+
+    fn changed(&self, py: Python<'_>, change: impl FnOnce(&mut ScenarioSpec)) -> PyResult<Self> {
+        let mut spec = self.spec.clone();
+        change(&mut spec);
+        Scenario::from_spec(py, spec)
+    }
+}
+
+/// Read a scenario from a file path or from TOML text.
+#[pyfunction]
+pub fn load_scenario(py: Python<'_>, source: &Bound<'_, PyAny>) -> PyResult<Scenario> {
+    let spec = if let Ok(text) = source.cast::<PyString>() {
+        let text: String = text.extract()?;
+        let text = text.as_str();
+        // TOML text has a newline or a `key = value`; anything else is a path.
+        if text.contains('\n') || (text.contains('=') && !PathBuf::from(text).exists()) {
+            phaseswarm_scenario::parse_spec(text, "<string>")
+        } else {
+            phaseswarm_scenario::load_spec(&PathBuf::from(text))
+        }
+    } else {
+        let path: PathBuf = source.extract().map_err(|_| {
+            pyo3::exceptions::PyTypeError::new_err(
+                "load_scenario: expected a path (str or os.PathLike) or TOML text",
+            )
+        })?;
+        phaseswarm_scenario::load_spec(&path)
+    };
+    let spec = spec.map_err(|e| scenario_error(py, &e))?;
+    Scenario::from_spec(py, spec)
+}
+
+/// The built-in narrow passage (the paper's Fig. 5 scene, `scenarios/narrow-passage.toml`).
+#[pyfunction]
+pub fn narrow_passage(py: Python<'_>) -> PyResult<Scenario> {
+    Scenario::from_spec(py, phaseswarm_scenario::builtin_narrow_passage_spec())
+}
+
+/// The names of the methods.
+#[pyfunction]
+pub fn method_names() -> Vec<&'static str> {
+    Method::ALL.iter().map(|m| m.name()).collect()
+}
+
+/// The names of the model parameters (as in scenario files' `[params]`).
+#[pyfunction]
+pub fn param_names() -> Vec<&'static str> {
+    ModelParams::INFO.iter().map(|p| p.name).collect()
+}
+
+#[pymethods]
+impl Scenario {
+    /// A copy with model parameters changed, e.g. `with_params(gamma=3.0, r_s=0.7)`.
+    #[pyo3(signature = (**params))]
+    fn with_params(&self, py: Python<'_>, params: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let mut spec = self.spec.clone();
+        for (k, v) in params.into_iter().flat_map(|d| d.iter()) {
+            let name: String = k.extract()?;
+            let value: f64 = v.extract().map_err(|_| {
+                value_error(format!("with_params: {name} = {v}: not a number"))
+            })?;
+            if let Err(e) = spec.base.params.set(&name, value) {
+                let err = spec.error_at(&format!("params.{name}"), e.to_string());
+                return Err(scenario_error(py, &err));
+            }
+        }
+        Scenario::from_spec(py, spec)
+    }
+
+    /// A copy with another method (`forces`, `cbf`, `cbf-cos`, `cbf-perturb`, `cbf-rhr`,
+    /// `cbf-yield`, `cbf-robust`).
+    fn with_method(&self, py: Python<'_>, method: &str) -> PyResult<Self> {
+        let m = Method::from_name(method).ok_or_else(|| {
+            value_error(format!(
+                "with_method: unknown method \"{method}\" (expected one of: {})",
+                method_names().join(", ")
+            ))
+        })?;
+        self.changed(py, |s| s.base.method = m)
+    }
+
+    /// A copy with another seed (jitter and perturbations).
+    fn with_seed(&self, py: Python<'_>, seed: u64) -> PyResult<Self> {
+        self.changed(py, |s| s.base.seed = seed)
+    }
+
+    /// A copy whose start positions are jittered by a uniform draw in ±`jitter` m per
+    /// coordinate (seeded by the seed).
+    fn with_jitter(&self, py: Python<'_>, jitter: f64) -> PyResult<Self> {
+        if !(jitter.is_finite() && jitter >= 0.0) {
+            return Err(value_error(format!(
+                "with_jitter: must be a finite number >= 0, got {jitter}"
+            )));
+        }
+        self.changed(py, |s| s.jitter = jitter)
+    }
+
+    /// A copy with another simulated duration (s).
+    fn with_duration(&self, py: Python<'_>, duration: f64) -> PyResult<Self> {
+        self.changed(py, |s| s.base.duration = duration)
+    }
+
+    /// The resolved scenario as a scenario file (TOML) that reads back exactly.
+    fn to_toml(&self) -> String {
+        phaseswarm_scenario::to_toml(&self.resolved)
+    }
+
+    /// Scenario name.
+    #[getter]
+    fn name(&self) -> String {
+        self.resolved.name.clone()
+    }
+    /// Method name.
+    #[getter]
+    fn method(&self) -> &'static str {
+        self.resolved.method.name()
+    }
+    /// Seed.
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.resolved.seed
+    }
+    /// Jitter amplitude (m).
+    #[getter]
+    fn jitter(&self) -> f64 {
+        self.spec.jitter
+    }
+    /// Simulated duration (s).
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.resolved.duration
+    }
+    /// Control steps of the run (duration / Tc).
+    #[getter]
+    fn steps(&self) -> usize {
+        self.resolved.steps()
+    }
+    /// Number of robots.
+    #[getter]
+    fn n_robots(&self) -> usize {
+        self.resolved.robots.len()
+    }
+    /// Index of the leader.
+    #[getter]
+    fn leader(&self) -> usize {
+        self.resolved.leader
+    }
+    /// Start positions, N × 2 (m), after jitter.
+    #[getter]
+    fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        vec2_array(py, self.resolved.robots.iter().copied())
+    }
+    /// The leader's waypoints, K × 2 (m).
+    #[getter]
+    fn waypoints<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        vec2_array(py, self.resolved.waypoints.iter().copied())
+    }
+    /// Target point (m).
+    #[getter]
+    fn target(&self) -> (f64, f64) {
+        (self.resolved.target.x, self.resolved.target.y)
+    }
+    /// Target radius (m).
+    #[getter]
+    fn target_radius(&self) -> f64 {
+        self.resolved.target_radius
+    }
+    /// The model parameters by name (as in `[params]`).
+    #[getter]
+    fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for info in ModelParams::INFO {
+            d.set_item(info.name, self.resolved.params.get(info.name))?;
+        }
+        Ok(d)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Scenario(name={:?}, method={:?}, robots={}, seed={}, jitter={}, duration={})",
+            self.resolved.name,
+            self.resolved.method.name(),
+            self.resolved.robots.len(),
+            self.resolved.seed,
+            self.spec.jitter,
+            self.resolved.duration
+        )
+    }
+
+    fn __eq__(&self, other: &Self) -> bool {
+        self.resolved == other.resolved
+    }
+}
