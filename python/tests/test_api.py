@@ -1,0 +1,195 @@
+"""Shapes, dtypes, scenario changes, errors for bad input, the QP on its own."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import phaseswarm as ps
+from conftest import crowd_toml
+
+
+@pytest.fixture()
+def sc():
+    return ps.narrow_passage().with_duration(10.0)
+
+
+def test_arrays_have_the_documented_shapes_and_dtypes(sc):
+    sim = ps.Simulation(sc)
+    n = sc.n_robots
+    assert sim.step() is True
+    for name in ("positions", "velocities", "inputs", "nominal_inputs"):
+        a = getattr(sim, name)
+        assert a.shape == (n, 2) and a.dtype == np.float64, name
+    assert sim.phases.shape == (n,) and sim.phases.dtype == np.float64
+    assert sim.qp_status.shape == (n,) and set(sim.qp_status) <= {"solved", "relaxed"}
+    assert sim.relaxations.shape == (n,)
+    assert sim.time == pytest.approx(sc.params["tc"]) and sim.step_index == 1
+    assert isinstance(sim.metrics, dict) and sim.metrics["steps"] == 1
+    assert sim.diagnosis is None
+    # Copies: writing to one does not move the robots.
+    p = sim.positions
+    p[:] = 0.0
+    assert not np.array_equal(sim.positions, p)
+
+
+def test_stepping_by_hand_ends_where_run_ends(sc):
+    sim = ps.Simulation(sc)
+    steps = 0
+    while sim.step():
+        steps += 1
+    assert steps == sc.steps and sim.finished
+    assert sim.step() is False and sim.step_index == sc.steps  # finished: nothing moves
+    summary = ps.run(sc).summary
+    for k, v in sim.metrics.items():
+        assert v == summary[k], k
+    for k, v in sim.diagnosis.items():
+        assert v == summary[k], k
+    # n steps at once are the same steps.
+    sim2 = ps.Simulation(sc)
+    sim2.step(sc.steps + 10)
+    np.testing.assert_array_equal(sim2.positions, sim.positions)
+
+
+def test_scenario_changes_are_copies(sc):
+    a = sc.with_params(gamma=3.0, r_s=0.7).with_method("cbf").with_seed(4).with_jitter(0.1)
+    assert a.params["gamma"] == 3.0 and a.params["r_s"] == 0.7
+    assert (a.method, a.seed, a.jitter) == ("cbf", 4, 0.1)
+    assert sc.params["gamma"] != 3.0 and sc.method == "cbf-cos" and sc.jitter == 0.0
+    assert not np.array_equal(a.positions, sc.positions)  # jittered
+    assert ps.load_scenario(a.to_toml()) == a
+    assert "cbf" in ps.method_names() and "gamma" in ps.param_names()
+
+
+def test_bad_toml_is_a_scenario_error_with_file_line_and_key(tmp_path):
+    text = crowd_toml().replace("cruise_speed = 0.1", "cruise_speed = -0.1")
+    line = text.splitlines().index("cruise_speed = -0.1") + 1
+    with pytest.raises(ps.ScenarioError) as e:
+        ps.load_scenario(text)
+    assert (e.value.line, e.value.key, e.value.origin) == (line, "leader.cruise_speed", "<string>")
+    assert str(e.value).startswith(f"<string>:{line}: leader.cruise_speed: ")
+    assert isinstance(e.value, ValueError) and isinstance(e.value, ps.PhaseswarmError)
+    # A file: the message names it, as the CLI does.
+    path = tmp_path / "bad.toml"
+    path.write_text(text.replace("version = 1", "version = 1\nbogus = 3"), encoding="utf-8")
+    with pytest.raises(ps.ScenarioError, match=r"bad\.toml:3: bogus: "):
+        ps.load_scenario(path)
+    with pytest.raises(ps.ScenarioError, match="cannot read the scenario file"):
+        ps.load_scenario(tmp_path / "missing.toml")
+    with pytest.raises(ps.ScenarioError, match="TOML"):
+        ps.load_scenario("version = 1\n[field\n")
+
+
+def test_bad_changes_are_errors(sc):
+    with pytest.raises(ps.ScenarioError, match=r"narrow-passage\.toml:\d+: params\.gamma: "):
+        sc.with_params(gamma=-1.0)
+    with pytest.raises(ps.ScenarioError, match="params.nope"):
+        sc.with_params(nope=1.0)
+    with pytest.raises(ValueError, match="not a number"):
+        sc.with_params(gamma="fast")
+    with pytest.raises(ValueError, match='unknown method "cbff"'):
+        sc.with_method("cbff")
+    for j in (-0.1, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="finite number >= 0"):
+            sc.with_jitter(j)
+    with pytest.raises(ps.ScenarioError, match="duration"):
+        sc.with_duration(0.0)
+    with pytest.raises(OverflowError):
+        sc.with_seed(-1)
+
+
+@pytest.mark.parametrize(
+    "bad,match",
+    [
+        (np.zeros((3, 2)), r"shape \(20, 2\).*got shape \(3, 2\)"),
+        (np.zeros((20, 3)), r"got shape \(20, 3\)"),
+        (np.zeros(40), r"got shape \(40,\)"),
+        ([["a", "b"]] * 20, "not an array of numbers"),
+    ],
+)
+def test_a_wrong_nominal_is_a_value_error(sc, bad, match):
+    sim = ps.Simulation(sc)
+    with pytest.raises(ValueError, match=match):
+        sim.step(nominal=bad)
+    assert sim.step_index == 0
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_a_non_finite_nominal_is_a_value_error(sc, bad):
+    sim = ps.Simulation(sc)
+    u = np.zeros((sc.n_robots, 2))
+    u[7, 1] = bad
+    with pytest.raises(ValueError, match="row 7 is"):
+        sim.step(nominal=u)
+    assert sim.step_index == 0
+    with pytest.raises(ValueError, match="one step at a time"):
+        sim.step(3, nominal=np.zeros((sc.n_robots, 2)))
+
+
+def test_nominal_accepts_lists_ints_and_strided_arrays(sc):
+    n = sc.n_robots
+    runs = []
+    for u in (np.zeros((n, 2)), [[0, 0]] * n, np.zeros((n, 4))[:, ::2], np.zeros((2, n)).T):
+        sim = ps.Simulation(sc)
+        sim.step(nominal=u)
+        runs.append(sim.positions)
+        np.testing.assert_array_equal(sim.nominal_inputs, np.zeros((n, 2)))
+    for p in runs[1:]:
+        np.testing.assert_array_equal(p, runs[0])
+
+
+def test_the_own_nominal_input_reproduces_the_plain_step(sc):
+    plain, byo = ps.Simulation(sc), ps.Simulation(sc)
+    for _ in range(40):
+        # A copy learns this step's Eq. (14) inputs; byo gets them as its own.
+        probe = ps.Simulation(sc)
+        probe.step(plain.step_index + 1)
+        plain.step()
+        np.testing.assert_array_equal(probe.positions, plain.positions)
+        byo.step(nominal=plain.nominal_inputs)
+        np.testing.assert_array_equal(byo.positions, plain.positions)
+        np.testing.assert_array_equal(byo.inputs, plain.inputs)
+    assert byo.metrics == plain.metrics
+
+
+def test_project_is_the_exact_projection():
+    # One problem: project (1, 1) onto x <= 0.5.
+    u, status, t = ps.project([1.0, 1.0], [[1.0, 0.0]], [0.5])
+    np.testing.assert_array_equal(u, [0.5, 1.0])
+    assert (status, t) == ("solved", 0.0)
+    # Batched, with zero-normal padding rows ignored; onto the corner x <= 0.2, y <= 0.2.
+    r = 5
+    a = np.tile([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]], (r, 1, 1))
+    b = np.tile([0.2, 0.2, -1.0], (r, 1))
+    u, status, t = ps.project(np.ones((r, 2)), a, b)
+    np.testing.assert_array_equal(u, np.full((r, 2), 0.2))
+    assert list(status) == ["solved"] * r
+    # Infeasible: x <= -1 and -x <= -1 (x >= 1): relaxed by t* = 1, to x = 0.
+    u, status, t = ps.project([3.0, 0.0], [[1.0, 0.0], [-1.0, 0.0]], [-1.0, -1.0])
+    assert status == "relaxed" and t == pytest.approx(1.0)
+    assert u[0] == pytest.approx(0.0, abs=1e-8) and u[1] == 0.0
+
+
+def test_project_rejects_bad_shapes_and_nan():
+    with pytest.raises(ValueError, match="expected u_hat"):
+        ps.project(np.ones((3, 2)), np.ones((2, 1, 2)), np.ones((3, 1)))
+    with pytest.raises(ValueError, match="A: the value at index"):
+        ps.project([0.0, 0.0], [[np.nan, 0.0]], [1.0])
+    with pytest.raises(ValueError, match="u_hat"):
+        ps.project([0.0, np.inf], [[1.0, 0.0]], [1.0])
+
+
+def test_cbf_filter_matches_the_simulation(sc):
+    sim = ps.Simulation(sc)
+    sim.step(30)
+    x, v = sim.positions, sim.velocities
+    target = np.array(sc.target)
+    u_hat = 3.0 * (target - x)
+    u, status, t = ps.cbf_filter(sc, x, v, u_hat)
+    assert u.shape == (sc.n_robots, 2) and status.shape == (sc.n_robots,)
+    # The simulation's own filter on the same state and nominal input decides the same inputs.
+    sim.step(nominal=u_hat)
+    np.testing.assert_allclose(sim.inputs, u, rtol=0, atol=1e-12)
+    assert not np.array_equal(u, u_hat)
+    with pytest.raises(ValueError, match="velocities"):
+        ps.cbf_filter(sc, x, v[:3], u_hat)
