@@ -72,10 +72,22 @@ pub fn load_scenario(py: Python<'_>, source: &Bound<'_, PyAny>) -> PyResult<Scen
     Scenario::from_spec(py, spec)
 }
 
-/// The built-in narrow passage (the paper's Fig. 5 scene, `scenarios/narrow-passage.toml`).
+/// The built-in narrow passage (the paper's Fig. 5 scene, `scenarios/narrow-passage.toml`);
+/// with `gap`, the same scene with another gap width (m, centred on y = 8), as a sweep's `gap`
+/// axis builds it.
 #[pyfunction]
-pub fn narrow_passage(py: Python<'_>) -> PyResult<Scenario> {
-    Scenario::from_spec(py, phaseswarm_scenario::builtin_narrow_passage_spec())
+#[pyo3(signature = (gap = None))]
+pub fn narrow_passage(py: Python<'_>, gap: Option<f64>) -> PyResult<Scenario> {
+    let Some(gap) = gap else {
+        return Scenario::from_spec(py, phaseswarm_scenario::builtin_narrow_passage_spec());
+    };
+    if !(gap.is_finite() && gap > 0.0 && gap < 16.0) {
+        return Err(value_error(format!(
+            "narrow_passage: gap must be a number of metres in (0, 16), got {gap}"
+        )));
+    }
+    let scene = phaseswarm_core::scenario::narrow_passage_with_gap(gap);
+    Scenario::from_spec(py, ScenarioSpec::new(scene, 0.0))
 }
 
 /// The names of the methods.
