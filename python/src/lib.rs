@@ -54,5 +54,6 @@ fn _phaseswarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(qp::project, m)?)?;
     m.add_function(wrap_pyfunction!(qp::cbf_filter, m)?)?;
     m.add_function(wrap_pyfunction!(run::run_recorded, m)?)?;
+    m.add_function(wrap_pyfunction!(run::bench_rust_steps, m)?)?;
     Ok(())
 }

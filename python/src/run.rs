@@ -175,3 +175,33 @@ fn trajectory_columns<'py>(py: Python<'py>, rec: &Recorder) -> PyResult<Bound<'p
     d.set_item("qp", np.call_method1("array", (qp, "<U7"))?)?;
     Ok(d)
 }
+
+/// Benchmark helper (`python/benchmarks/overhead.py`): seconds for `steps` steps of a fresh
+/// simulation of `scenario` run in Rust alone, with the GIL held and no signal checks — the
+/// reference the binding's per-step overhead is measured against. With `nominal` (N × 2), every
+/// step is `step_with_nominal` with that input.
+#[pyfunction]
+#[pyo3(signature = (scenario, steps, nominal = None))]
+pub fn bench_rust_steps(
+    scenario: &Scenario,
+    steps: usize,
+    nominal: Option<&Bound<'_, PyAny>>,
+) -> PyResult<f64> {
+    let mut u = Vec::new();
+    if let Some(nominal) = nominal {
+        let n = scenario.resolved.robots.len();
+        crate::arrays::read_vec2_rows(nominal, "nominal", Some(n), &mut u)?;
+    }
+    let mut sim = phaseswarm_core::Simulation::new(&scenario.resolved)
+        .map_err(|e| crate::value_error(e.to_string()))?;
+    let start = Instant::now();
+    for _ in 0..steps {
+        let outcome = sim
+            .step_with_nominal(&u, &mut ())
+            .map_err(|e| crate::value_error(e.to_string()))?;
+        if outcome == StepOutcome::Finished {
+            break;
+        }
+    }
+    Ok(start.elapsed().as_secs_f64())
+}

@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# Instructions per step of each variant of overhead.py under callgrind (load-independent):
+# (Ir with S steps − Ir with 0 steps) / S, per variant, and the binding's overhead in
+# instructions per step against the Rust loop. Usage: instructions.sh [PYTHON] [ROBOTS] [STEPS]
+set -euo pipefail
+py=${1:-python3}
+robots=${2:-1000}
+steps=${3:-50}
+here=$(cd "$(dirname "$0")" && pwd)
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+ir() {
+  PYTHONHASHSEED=0 valgrind --tool=callgrind --callgrind-out-file="$tmp/cg.out" \
+    "$py" "$here/overhead.py" --robots "$robots" --steps "$2" --only "$1" >/dev/null 2>"$tmp/log"
+  grep -o 'Collected : [0-9]*' "$tmp/log" | grep -o '[0-9]*$'
+}
+declare -A per
+for v in "rust" "step(n)" "rust nominal" "nominal"; do
+  a=$(ir "$v" 0)
+  b=$(ir "$v" "$steps")
+  per[$v]=$(( (b - a) / steps ))
+  echo "$v: $(( per[$v] )) instructions/step"
+done
+echo "overhead step(n): $(( per['step(n)'] - per['rust'] )) instructions/step"
+echo "overhead step(nominal=U): $(( per['nominal'] - per['rust nominal'] )) instructions/step"
