@@ -15,6 +15,7 @@ import argparse
 import numpy as np
 
 import phaseswarm as ps
+from _plotting import pyplot
 
 
 def min_pair_distance(x: np.ndarray) -> float:
@@ -49,13 +50,8 @@ def main() -> None:
         print(f"{method:6s}: min pair distance {min(dmin):.4f} m (r_s = {r_s} m)")
     assert curves["cbf"][1].min() >= r_s - 1e-6, "the CBF filter keeps r_s"
 
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        print("matplotlib is not installed (pip install matplotlib): no figure drawn")
+    plt = pyplot()
+    if plt is None:
         return
     fig, ax = plt.subplots(figsize=(7, 3.6))
     for method, (t, d) in curves.items():

@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 
 import phaseswarm as ps
+from _plotting import pyplot
 
 
 def main() -> None:
@@ -28,13 +29,8 @@ def main() -> None:
             f"{m:8s} success_time={s['success_time']} stall_time={s['stall_time']} "
             f"failure_mode={s['failure_mode']} final centre distance {s['final_center_distance']:.3f} m"
         )
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        print("matplotlib is not installed (pip install matplotlib): no figure drawn")
+    plt = pyplot()
+    if plt is None:
         return
 
     fig, axes = plt.subplots(1, len(runs), figsize=(10, 3.6), sharey=True)

@@ -15,6 +15,7 @@ import math
 from concurrent.futures import ThreadPoolExecutor
 
 import phaseswarm as ps
+from _plotting import pyplot
 
 GAPS = [1.7, 2.0, 2.3, 2.6, 2.9]
 METHODS = ["cbf", "cbf-cos"]
@@ -55,13 +56,8 @@ def main() -> None:
         lo, hi = wilson(k, n)
         print(f"{m:8s} {g:4.1f}  {k:2d}/{n:<3d}   [{lo:.2f}, {hi:.2f}]")
 
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        print("matplotlib is not installed (pip install matplotlib): no figure drawn")
+    plt = pyplot()
+    if plt is None:
         return
     fig, ax = plt.subplots(figsize=(6, 3.6))
     for i, m in enumerate(METHODS):

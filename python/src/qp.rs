@@ -100,7 +100,10 @@ pub fn project<'py>(
     let t: Vec<f64> = solutions.iter().map(|s| s.relaxation).collect();
     Ok((
         vec2_array(py, solutions.iter().map(|s| s.u))?.into_any(),
-        str_array(py, solutions.iter().map(|s| status_name(s.status)).collect())?,
+        str_array(
+            py,
+            solutions.iter().map(|s| status_name(s.status)).collect(),
+        )?,
         PyArray1::from_vec(py, t).into_any(),
     ))
 }
@@ -127,8 +130,9 @@ pub fn cbf_filter<'py>(
         return Err(value_error("cbf_filter: no robots (positions has 0 rows)"));
     }
     let leader = s.leader.min(n - 1);
-    let sim = phaseswarm_core::Simulation::new(s)
-        .map_err(|e| crate::scenario::scenario_error(py, &scenario.spec.error_at(&e.key, e.reason)))?;
+    let sim = phaseswarm_core::Simulation::new(s).map_err(|e| {
+        crate::scenario::scenario_error(py, &scenario.spec.error_at(&e.key, e.reason))
+    })?;
     let controller = sim.controller().clone();
     let sensor = phaseswarm_core::sense::SensorModel {
         visible_range: s.params.visible_range,
@@ -152,7 +156,11 @@ pub fn cbf_filter<'py>(
                     position: x[i],
                     velocity: v[i],
                     phase: 0.0,
-                    role: if i == leader { Role::Leader } else { Role::Follower },
+                    role: if i == leader {
+                        Role::Leader
+                    } else {
+                        Role::Follower
+                    },
                     progress: 0.0,
                     memory: Default::default(),
                 };

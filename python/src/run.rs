@@ -1,9 +1,9 @@
 //! A whole run from Python: the core simulation with an in-memory recorder, its summary with
 //! `summary.json`'s keys and values, and the recorded series and trajectories as columns.
 
+use crate::ROBOT_STEPS_PER_SIGNAL_CHECK;
 use crate::scenario::Scenario;
 use crate::simulation::termination_text;
-use crate::ROBOT_STEPS_PER_SIGNAL_CHECK;
 use numpy::PyArray1;
 use phaseswarm_core::diagnosis::Diagnosis;
 use phaseswarm_core::{Recorder, RunMetrics, StepOutcome};
@@ -123,7 +123,10 @@ pub fn run_recorded<'py>(
     let rows = &rec.series;
     series.set_item("t", column(py, rows.iter().map(|r| r.t).collect()))?;
     for (name, f) in [
-        ("min_pair_distance", (|r| r.min_pair_distance) as fn(&phaseswarm_core::SeriesRow) -> f64),
+        (
+            "min_pair_distance",
+            (|r| r.min_pair_distance) as fn(&phaseswarm_core::SeriesRow) -> f64,
+        ),
         ("min_obstacle_clearance", |r| r.min_obstacle_clearance),
         ("center_distance", |r| r.center_distance),
         ("mean_speed", |r| r.mean_speed),

@@ -22,10 +22,31 @@ pub struct Scenario {
 /// `phaseswarm.ScenarioError` for `e`, with its `origin`, `line`, `key` and `reason`.
 pub fn scenario_error(py: Python<'_>, e: &ScenarioError) -> PyErr {
     let attrs = [
-        ("origin", e.origin.clone().into_pyobject(py).map(|o| o.into_any().unbind())),
-        ("line", e.line.into_pyobject(py).map(|o| o.into_any().unbind())),
-        ("key", e.key.clone().into_pyobject(py).map(|o| o.into_any().unbind())),
-        ("reason", e.reason.clone().into_pyobject(py).map(|o| o.into_any().unbind())),
+        (
+            "origin",
+            e.origin
+                .clone()
+                .into_pyobject(py)
+                .map(|o| o.into_any().unbind()),
+        ),
+        (
+            "line",
+            e.line.into_pyobject(py).map(|o| o.into_any().unbind()),
+        ),
+        (
+            "key",
+            e.key
+                .clone()
+                .into_pyobject(py)
+                .map(|o| o.into_any().unbind()),
+        ),
+        (
+            "reason",
+            e.reason
+                .clone()
+                .into_pyobject(py)
+                .map(|o| o.into_any().unbind()),
+        ),
     ];
     let attrs: Vec<(&str, Py<PyAny>)> = attrs
         .into_iter()
@@ -110,9 +131,9 @@ impl Scenario {
         let mut spec = self.spec.clone();
         for (k, v) in params.into_iter().flat_map(|d| d.iter()) {
             let name: String = k.extract()?;
-            let value: f64 = v.extract().map_err(|_| {
-                value_error(format!("with_params: {name} = {v}: not a number"))
-            })?;
+            let value: f64 = v
+                .extract()
+                .map_err(|_| value_error(format!("with_params: {name} = {v}: not a number")))?;
             if let Err(e) = spec.base.params.set(&name, value) {
                 let err = spec.error_at(&format!("params.{name}"), e.to_string());
                 return Err(scenario_error(py, &err));

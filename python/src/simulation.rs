@@ -87,7 +87,12 @@ impl Simulation {
     /// `nominal` (N × 2, only with `n = 1`) replaces Eq. (14)'s nominal input û of every robot
     /// for this step; the per-robot CBF-QP still filters it.
     #[pyo3(signature = (n = 1, nominal = None))]
-    fn step(&mut self, py: Python<'_>, n: usize, nominal: Option<&Bound<'_, PyAny>>) -> PyResult<bool> {
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        n: usize,
+        nominal: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<bool> {
         let Some(nominal) = nominal else {
             self.advance(py, n)?;
             return Ok(!self.finished);

@@ -1,0 +1,16 @@
+"""matplotlib for the examples, or None when it is not installed (the examples then only print)."""
+
+from __future__ import annotations
+
+
+def pyplot():
+    """matplotlib.pyplot with the file-only Agg backend, or None (after saying so)."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("matplotlib is not installed (pip install matplotlib): no figure drawn")
+        return None
+    return plt
