@@ -31,11 +31,13 @@ from ._phaseswarm import (
     project,
 )
 from ._run import RunResult, run
+from ._sweep import SweepResult, read_table, study, sweep
 
 __all__ = [
     "PhaseswarmError",
     "RunError",
     "RunResult",
+    "SweepResult",
     "Scenario",
     "ScenarioError",
     "Simulation",
@@ -46,5 +48,8 @@ __all__ = [
     "narrow_passage",
     "param_names",
     "project",
+    "read_table",
     "run",
+    "study",
+    "sweep",
 ]
