@@ -1,12 +1,18 @@
 //! A fully resolved scenario: everything a run needs, already validated and explicit.
 //!
 //! Scenario *files* (TOML) are the business of the `phaseswarm-scenario` crate; this module holds
-//! the in-memory form, its validation (errors name the key path, e.g. `robots.positions[3]`), the
-//! seeded jitter of start positions and the lattice generators.
+//! the in-memory form, its validation (errors name the key path, e.g. `robots.positions[3]`;
+//! every obstacle is checked, so no distance query meets a broken shape) and the seeded jitter
+//! of start positions. The built-in scenes are in [`crate::scenes`] (re-exported here).
 
+pub use crate::config::{Integrator, Method, ObstacleCbf};
 use crate::geometry::Vec2;
 use crate::obstacles::Obstacle;
 use crate::params::ModelParams;
+pub use crate::scenes::{
+    LatticeKind, NARROW_PASSAGE_ROBOTS, lattice, narrow_passage, narrow_passage_with_gap,
+    scaled_passage,
+};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
@@ -15,151 +21,6 @@ use serde::{Deserialize, Serialize};
 pub const MAX_STEPS: u64 = 1_000_000_000;
 /// The largest swarm accepted.
 pub const MAX_ROBOTS: usize = 100_000_000;
-
-/// Which controller every robot runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Method {
-    /// Eq. (2) applied directly: leader `u_trace + f^O`, followers `f^O + f^F + f^P`. No CBF,
-    /// no phase shift.
-    Forces,
-    /// Eq. (14)–(15): nominal input inside the CBF half-planes (robots and obstacles). No shift.
-    Cbf,
-    /// `cbf` plus the asymmetric phase shift of Eq. (16): the paper's method.
-    CbfCos,
-    /// `cbf` plus a seeded uniform perturbation of amplitude `perturbation` on each
-    /// follower's û, the baseline Section 3.2 argues against.
-    CbfPerturb,
-    /// Not in the paper (issue 8): `cbf-cos` plus on-demand symmetry breaking — a robot whose
-    /// QP has held it still against a large nominal input for `deadlock_dwell` seconds turns its
-    /// nominal input right by `rhr_angle` for `deadlock_hold` seconds (a right-hand rule),
-    /// before the QP. See `crate::robust` and docs/robust-methods.md.
-    CbfRhr,
-    /// Not in the paper (issue 8): `cbf-cos` plus leader priority in the pair constraints
-    /// (`leader_share`), a lateral yield term for followers in the leader's path (`k_y`) and a
-    /// phase gradient that points followers at a point behind the leader (`queue_distance`).
-    CbfYield,
-    /// Not in the paper (issue 8): `cbf-yield` and `cbf-rhr` together.
-    CbfRobust,
-}
-
-impl Method {
-    /// All methods, in a stable order.
-    pub const ALL: [Method; 7] = [
-        Method::Forces,
-        Method::Cbf,
-        Method::CbfCos,
-        Method::CbfPerturb,
-        Method::CbfRhr,
-        Method::CbfYield,
-        Method::CbfRobust,
-    ];
-
-    /// The name used in files and on the command line.
-    pub const fn name(self) -> &'static str {
-        match self {
-            Method::Forces => "forces",
-            Method::Cbf => "cbf",
-            Method::CbfCos => "cbf-cos",
-            Method::CbfPerturb => "cbf-perturb",
-            Method::CbfRhr => "cbf-rhr",
-            Method::CbfYield => "cbf-yield",
-            Method::CbfRobust => "cbf-robust",
-        }
-    }
-    /// Parse a name as written by [`Method::name`].
-    pub fn from_name(s: &str) -> Option<Method> {
-        Method::ALL.into_iter().find(|m| m.name() == s)
-    }
-    /// Whether the QP of Eq. (15) is solved.
-    pub fn uses_cbf(self) -> bool {
-        !matches!(self, Method::Forces)
-    }
-    /// Whether followers see the leader's phase shifted by Eq. (16).
-    pub fn uses_phase_shift(self) -> bool {
-        matches!(
-            self,
-            Method::CbfCos | Method::CbfRhr | Method::CbfYield | Method::CbfRobust
-        )
-    }
-    /// Whether robots break deadlocks by the right-hand rule (`crate::robust`).
-    pub fn uses_symmetry_breaking(self) -> bool {
-        matches!(self, Method::CbfRhr | Method::CbfRobust)
-    }
-    /// Whether the leader has priority and followers yield to it (`crate::robust`).
-    pub fn uses_leader_priority(self) -> bool {
-        matches!(self, Method::CbfYield | Method::CbfRobust)
-    }
-    /// Whether the method is one of the paper's (`forces`, `cbf`, `cbf-cos`, `cbf-perturb`).
-    pub fn is_paper_method(self) -> bool {
-        matches!(
-            self,
-            Method::Forces | Method::Cbf | Method::CbfCos | Method::CbfPerturb
-        )
-    }
-}
-
-impl std::fmt::Display for Method {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-/// Discretization of Eq. (1) over one control period with the input held.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
-#[serde(rename_all = "kebab-case")]
-pub enum Integrator {
-    /// Exact zero-order-hold solution (default).
-    #[default]
-    Zoh,
-    /// Forward (explicit) Euler: `x' = x + Tc v`, `v' = v + Tc (u − η v)/m`.
-    Euler,
-}
-
-impl Integrator {
-    /// All integrators.
-    pub const ALL: [Integrator; 2] = [Integrator::Zoh, Integrator::Euler];
-    /// Parse a name as written by [`Integrator::name`].
-    pub fn from_name(s: &str) -> Option<Integrator> {
-        Integrator::ALL.into_iter().find(|m| m.name() == s)
-    }
-    /// The name used in files and on the command line.
-    pub const fn name(self) -> &'static str {
-        match self {
-            Integrator::Zoh => "zoh",
-            Integrator::Euler => "euler",
-        }
-    }
-}
-
-/// How the obstacle CBF measures the distance to an obstacle.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
-#[serde(rename_all = "kebab-case")]
-pub enum ObstacleCbf {
-    /// `h_o = d + Tc ḋ − r_so` on the exact distance to the surface, `ḋ = ∇d · ẋ`; its
-    /// derivative carries the curvature term only at corners and on circles (default).
-    #[default]
-    Surface,
-    /// The cruder reading: the nearest point is treated as a fixed point, so `h_o` is Eq. (11)
-    /// between the robot and a motionless point (curvature term `1/d` everywhere).
-    FixedPoint,
-}
-
-impl ObstacleCbf {
-    /// All readings.
-    pub const ALL: [ObstacleCbf; 2] = [ObstacleCbf::Surface, ObstacleCbf::FixedPoint];
-    /// Parse a name as written by [`ObstacleCbf::name`].
-    pub fn from_name(s: &str) -> Option<ObstacleCbf> {
-        ObstacleCbf::ALL.into_iter().find(|m| m.name() == s)
-    }
-    /// The name used in files and on the command line.
-    pub const fn name(self) -> &'static str {
-        match self {
-            ObstacleCbf::Surface => "surface",
-            ObstacleCbf::FixedPoint => "fixed-point",
-        }
-    }
-}
 
 /// A resolved, explicit scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -235,8 +96,19 @@ impl Scenario {
         (self.duration / self.params.control_period).round() as usize
     }
 
-    /// Check every rule a run relies on. Key paths follow the scenario file format.
+    /// Check every rule a run relies on. Key paths follow the scenario file format. The checks
+    /// run in this order, and the first error is returned: parameters and field, swarm and path,
+    /// duration and numerics, obstacle shapes, start layout.
     pub fn validate(&self) -> Result<(), ValidationError> {
+        self.validate_params_and_field()?;
+        self.validate_swarm_and_path()?;
+        self.validate_duration_and_numerics()?;
+        self.validate_obstacles()?;
+        self.validate_start_layout()
+    }
+
+    /// The model parameters, and a field with min < max.
+    fn validate_params_and_field(&self) -> Result<(), ValidationError> {
         self.params.validate().map_err(|e| {
             let key = match &e {
                 crate::params::ParamError::OutOfRange { name, .. } => format!("params.{name}"),
@@ -245,7 +117,6 @@ impl Scenario {
             };
             ValidationError::new(key, e.to_string())
         })?;
-        let p = &self.params;
         let (lo, hi) = self.field;
         if !(lo.is_finite() && hi.is_finite() && lo.x < hi.x && lo.y < hi.y) {
             return Err(ValidationError::new(
@@ -253,6 +124,11 @@ impl Scenario {
                 "needs min < max in both coordinates",
             ));
         }
+        Ok(())
+    }
+
+    /// Robots and leader index, the leader's path and speed, the target.
+    fn validate_swarm_and_path(&self) -> Result<(), ValidationError> {
         if self.robots.is_empty() {
             return Err(ValidationError::new(
                 "robots",
@@ -298,6 +174,11 @@ impl Scenario {
                 "coordinates must be finite",
             ));
         }
+        Ok(())
+    }
+
+    /// Duration and step count, swarm size, and the step-size limits of the CBF and Euler.
+    fn validate_duration_and_numerics(&self) -> Result<(), ValidationError> {
         positive("duration", self.duration)?;
         let steps = self.duration / self.params.control_period;
         if steps > MAX_STEPS as f64 {
@@ -348,6 +229,12 @@ impl Scenario {
                 "must be at least 1 step",
             ));
         }
+        Ok(())
+    }
+
+    /// Finite start positions, no pair closer than r_s, no robot closer than r_so to an obstacle.
+    fn validate_start_layout(&self) -> Result<(), ValidationError> {
+        let p = &self.params;
         for (k, x) in self.robots.iter().enumerate() {
             if !x.is_finite() {
                 return Err(ValidationError::new(
@@ -367,27 +254,67 @@ impl Scenario {
                 ),
             ));
         }
-        for (i, xi) in self.robots.iter().enumerate() {
-            for (k, o) in self.obstacles.iter().enumerate() {
-                let d = o.nearest(*xi).distance;
-                if d < p.obstacle_safety_distance {
-                    let what = if d < 0.0 {
-                        "inside".to_string()
-                    } else {
-                        format!("{d:.4} m from")
-                    };
-                    return Err(ValidationError::new(
-                        format!("robots.positions[{i}]"),
-                        format!(
-                            "is {what} obstacle {k} ({}), closer than r_so = {}",
-                            o.kind(),
-                            p.obstacle_safety_distance
-                        ),
-                    ));
-                }
-            }
+        if let Some(o) = self.robot_obstacle_overlap() {
+            let what = if o.distance < 0.0 {
+                "inside".to_string()
+            } else {
+                format!("{:.4} m from", o.distance)
+            };
+            return Err(ValidationError::new(
+                format!("robots.positions[{}]", o.robot),
+                format!(
+                    "is {what} obstacle {} ({}), closer than r_so = {}",
+                    o.obstacle,
+                    self.obstacles[o.obstacle].kind(),
+                    p.obstacle_safety_distance
+                ),
+            ));
         }
         Ok(())
+    }
+
+    /// Check every obstacle's shape ([`Obstacle::validated`]): finite coordinates, a rectangle
+    /// with min < max, a circle with radius > 0, a segment with distinct ends, a convex polygon
+    /// with at least three distinct vertices stored counter-clockwise (as `validated` leaves
+    /// it). The error names the obstacle by its index in `obstacles`.
+    pub fn validate_obstacles(&self) -> Result<(), ValidationError> {
+        for (k, o) in self.obstacles.iter().enumerate() {
+            let problem = match o.clone().validated() {
+                Err(e) => e.to_string(),
+                Ok(normalized) if normalized != *o => {
+                    "polygon vertices must be counter-clockwise (Obstacle::validated orders them)"
+                        .to_string()
+                }
+                Ok(_) => continue,
+            };
+            return Err(ValidationError::new(
+                format!("obstacles[{k}]"),
+                format!("obstacle {k} ({}): {problem}", o.kind()),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The first robot (by index) closer than r_so to an obstacle surface (or inside it), and
+    /// the first such obstacle: the one robot-versus-obstacle check of a start layout.
+    /// Obstacles must be valid ([`Scenario::validate_obstacles`]); robots that are not finite
+    /// are skipped.
+    pub fn robot_obstacle_overlap(&self) -> Option<ObstacleOverlap> {
+        let r_so = self.params.obstacle_safety_distance;
+        self.robots
+            .iter()
+            .enumerate()
+            .filter(|(_, x)| x.is_finite())
+            .find_map(|(robot, x)| {
+                self.obstacles.iter().enumerate().find_map(|(obstacle, o)| {
+                    let distance = o.nearest(*x).distance;
+                    (distance < r_so).then_some(ObstacleOverlap {
+                        robot,
+                        obstacle,
+                        distance,
+                    })
+                })
+            })
     }
 
     /// Replace the start positions by a seeded jitter of them: each coordinate moves by a
@@ -404,6 +331,7 @@ impl Scenario {
                 format!("must be a finite number >= 0, got {amplitude}"),
             ));
         }
+        self.validate_obstacles()?;
         let mut out = self.clone();
         out.seed = seed;
         if amplitude == 0.0 {
@@ -464,244 +392,26 @@ impl Scenario {
     }
 }
 
+/// A robot that starts too close to an obstacle ([`Scenario::robot_obstacle_overlap`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObstacleOverlap {
+    /// The robot's index in `robots`.
+    pub robot: usize,
+    /// The obstacle's index in `obstacles`.
+    pub obstacle: usize,
+    /// Its centre-to-surface distance (m; negative inside), below r_so.
+    pub distance: f64,
+}
+
 /// A uniform draw in `[−a, a]` from 53 random bits.
 pub(crate) fn uniform(rng: &mut ChaCha8Rng, a: f64) -> f64 {
     let unit = (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
     a * (2.0 * unit - 1.0)
 }
 
-/// Lattice shapes for generated swarms.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum LatticeKind {
-    /// Square grid.
-    Square,
-    /// Hexagonal (triangular) packing: rows `spacing·√3/2` apart, every other row shifted by
-    /// half a spacing.
-    Hexagonal,
-}
-
-/// `count` points of a lattice with `columns` points per row, rows stacked in +y, the first
-/// point at `origin`.
-pub fn lattice(
-    kind: LatticeKind,
-    origin: Vec2,
-    count: usize,
-    columns: usize,
-    spacing: f64,
-) -> Vec<Vec2> {
-    let columns = columns.max(1);
-    (0..count)
-        .map(|k| {
-            let (row, col) = (k / columns, k % columns);
-            match kind {
-                LatticeKind::Square => origin + Vec2::new(col as f64, row as f64) * spacing,
-                LatticeKind::Hexagonal => {
-                    let shift = if row % 2 == 1 { 0.5 } else { 0.0 };
-                    origin
-                        + Vec2::new(
-                            (col as f64 + shift) * spacing,
-                            row as f64 * spacing * 3f64.sqrt() / 2.0,
-                        )
-                }
-            }
-        })
-        .collect()
-}
-
-/// The paper's Fig. 5 scene in our reading (Section 3 of the foundation issue): field
-/// `[0,16]²` closed by boundary walls (segments), one wall `x ∈ [7.5, 8.5]` with a 2.5 m gap at
-/// `y ∈ [6.75, 9.25]`, 20 robots in a hexagonal block with the leader (index 0) at (5, 8), path
-/// (5,8) → (6.5,8) → (9.5,8) → (12,8) at 0.10 m/s, target (12, 8) with radius 2 m, 200 s,
-/// method `cbf-cos`. The shipped `scenarios/narrow-passage.toml` describes the same scene.
-pub fn narrow_passage() -> Scenario {
-    narrow_passage_with_gap(2.5)
-}
-
-/// [`narrow_passage`] with another gap width (m), centred on y = 8.
-pub fn narrow_passage_with_gap(gap: f64) -> Scenario {
-    let v = Vec2::new;
-    let (lo, hi) = (v(0.0, 0.0), v(16.0, 16.0));
-    let (g0, g1) = (8.0 - gap / 2.0, 8.0 + gap / 2.0);
-    let obstacles = vec![
-        Obstacle::Segment {
-            a: v(0.0, 0.0),
-            b: v(16.0, 0.0),
-        },
-        Obstacle::Segment {
-            a: v(16.0, 0.0),
-            b: v(16.0, 16.0),
-        },
-        Obstacle::Segment {
-            a: v(16.0, 16.0),
-            b: v(0.0, 16.0),
-        },
-        Obstacle::Segment {
-            a: v(0.0, 16.0),
-            b: v(0.0, 0.0),
-        },
-        Obstacle::Rect {
-            min: v(7.5, 0.0),
-            max: v(8.5, g0),
-        },
-        Obstacle::Rect {
-            min: v(7.5, g1),
-            max: v(8.5, 16.0),
-        },
-    ];
-    let robots = NARROW_PASSAGE_ROBOTS
-        .iter()
-        .map(|&[x, y]| v(x, y))
-        .collect();
-    Scenario {
-        name: "narrow-passage".into(),
-        params: ModelParams::default(),
-        method: Method::CbfCos,
-        integrator: Integrator::Zoh,
-        obstacle_cbf: ObstacleCbf::Surface,
-        field: (lo, hi),
-        obstacles,
-        robots,
-        leader: 0,
-        waypoints: vec![v(5.0, 8.0), v(6.5, 8.0), v(9.5, 8.0), v(12.0, 8.0)],
-        cruise_speed: 0.10,
-        target: v(12.0, 8.0),
-        target_radius: 2.0,
-        duration: 200.0,
-        seed: 0,
-        output_every: 10,
-    }
-}
-
-/// A narrow passage scaled to `n` robots, for large-swarm runs and benchmarks.
-///
-/// `n` robots on a square lattice at spacing r_c (so a robot sees about 8 neighbours within
-/// r_v = 1.5 m), `columns = ⌈√n⌉` wide; the leader (index 0) is the middle robot of the front
-/// column; a wall 1 m thick stands 2 m ahead of the front with a gap of `2.5·√(n/20)` m (the
-/// paper's 2.5 m at n = 20) centred on the leader; the path runs straight through the gap to a
-/// target as far beyond the wall as the swarm is deep; target radius `2·√(n/20)` m (at least
-/// 2 m); the field is closed by boundary walls. Default duration 200 s.
-pub fn scaled_passage(n: usize) -> Scenario {
-    let n = n.max(1);
-    let v = Vec2::new;
-    let p = ModelParams::default();
-    let spacing = p.standard_distance;
-    let side = (n as f64).sqrt().ceil() as usize;
-    let rows = n.div_ceil(side);
-    let depth = (side - 1) as f64 * spacing;
-    let height = (rows - 1) as f64 * spacing;
-    // Lattice: columns along x (depth), rows along y; robot k at column k / rows, row k % rows,
-    // so the last column (the front) holds the last robots.
-    let origin = v(2.0, 2.0);
-    let mut robots: Vec<Vec2> = (0..n)
-        .map(|k| origin + v((k / rows) as f64 * spacing, (k % rows) as f64 * spacing))
-        .collect();
-    let front_x = robots.iter().map(|r| r.x).fold(f64::NEG_INFINITY, f64::max);
-    let mid_y = origin.y + height / 2.0;
-    // The leader: the front robot nearest the middle row, moved to index 0.
-    let leader = (0..n)
-        .filter(|&k| robots[k].x == front_x)
-        .min_by(|&a, &b| {
-            (robots[a].y - mid_y)
-                .abs()
-                .total_cmp(&(robots[b].y - mid_y).abs())
-                .then(a.cmp(&b))
-        })
-        .expect("at least one robot");
-    robots.swap(0, leader);
-    let x_l = robots[0];
-    let scale = (n as f64 / 20.0).sqrt().max(1.0);
-    let gap = 2.5 * scale;
-    let wall_x = front_x + 2.0;
-    let target = v(wall_x + 1.0 + depth.max(4.0), x_l.y);
-    let field_lo = v(0.0, 0.0);
-    let field_hi = v(target.x + 2.0 * scale + 2.0, origin.y + height + 2.0);
-    let (g0, g1) = (x_l.y - gap / 2.0, x_l.y + gap / 2.0);
-    let mut obstacles = vec![
-        Obstacle::Segment {
-            a: v(field_lo.x, field_lo.y),
-            b: v(field_hi.x, field_lo.y),
-        },
-        Obstacle::Segment {
-            a: v(field_hi.x, field_lo.y),
-            b: v(field_hi.x, field_hi.y),
-        },
-        Obstacle::Segment {
-            a: v(field_hi.x, field_hi.y),
-            b: v(field_lo.x, field_hi.y),
-        },
-        Obstacle::Segment {
-            a: v(field_lo.x, field_hi.y),
-            b: v(field_lo.x, field_lo.y),
-        },
-    ];
-    if g0 > field_lo.y {
-        obstacles.push(Obstacle::Rect {
-            min: v(wall_x, field_lo.y),
-            max: v(wall_x + 1.0, g0),
-        });
-    }
-    if g1 < field_hi.y {
-        obstacles.push(Obstacle::Rect {
-            min: v(wall_x, g1),
-            max: v(wall_x + 1.0, field_hi.y),
-        });
-    }
-    Scenario {
-        name: format!("scaled-passage-{n}"),
-        params: p,
-        method: Method::CbfCos,
-        integrator: Integrator::Zoh,
-        obstacle_cbf: ObstacleCbf::Surface,
-        field: (field_lo, field_hi),
-        obstacles,
-        robots,
-        leader: 0,
-        waypoints: vec![x_l, v(wall_x + 0.5, x_l.y), target],
-        cruise_speed: 0.10,
-        target,
-        target_radius: 2.0 * scale,
-        duration: 200.0,
-        seed: 0,
-        output_every: 10,
-    }
-}
-
-/// Start positions of the narrow passage, leader first.
-pub const NARROW_PASSAGE_ROBOTS: [[f64; 2]; 20] = [
-    [5.0, 8.0],
-    [4.0, 8.0],
-    [4.0, 7.0],
-    [3.133975, 7.5],
-    [3.133975, 8.5],
-    [4.0, 9.0],
-    [3.133975, 6.5],
-    [2.267949, 8.0],
-    [3.133975, 9.5],
-    [4.0, 6.0],
-    [2.267949, 7.0],
-    [2.267949, 9.0],
-    [4.0, 10.0],
-    [2.267949, 6.0],
-    [1.401924, 7.5],
-    [1.401924, 8.5],
-    [2.267949, 10.0],
-    [1.401924, 6.5],
-    [1.401924, 9.5],
-    [0.535898, 8.0],
-];
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn narrow_passage_is_valid() {
-        let s = narrow_passage();
-        s.validate().unwrap();
-        assert_eq!(s.steps(), 10_000);
-        assert_eq!(s.robots.len(), 20);
-    }
 
     #[test]
     fn jitter_is_seeded_bounded_and_safe() {
@@ -736,28 +446,5 @@ mod tests {
         s.robots[5] = Vec2::new(8.0, 3.0);
         let e = s.validate().unwrap_err();
         assert!(e.reason.contains("inside obstacle 4"), "{e}");
-    }
-
-    #[test]
-    fn scaled_passage_is_valid_at_every_size() {
-        for n in [1, 2, 20, 37, 1000, 10_000] {
-            let s = scaled_passage(n);
-            s.validate().unwrap_or_else(|e| panic!("n = {n}: {e}"));
-            assert_eq!(s.robots.len(), n);
-            let x_l = s.robots[0];
-            assert!(
-                s.robots.iter().all(|r| r.x <= x_l.x),
-                "n = {n}: the leader is at the front"
-            );
-        }
-    }
-
-    #[test]
-    fn lattices() {
-        let sq = lattice(LatticeKind::Square, Vec2::ZERO, 5, 2, 1.0);
-        assert_eq!(sq[4], Vec2::new(0.0, 2.0));
-        let hx = lattice(LatticeKind::Hexagonal, Vec2::ZERO, 4, 2, 1.0);
-        assert!((hx[2].x - 0.5).abs() < 1e-15 && (hx[2].y - 3f64.sqrt() / 2.0).abs() < 1e-15);
-        assert!((hx[0].distance(hx[2]) - 1.0).abs() < 1e-12);
     }
 }

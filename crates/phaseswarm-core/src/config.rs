@@ -1,0 +1,188 @@
+//! The named choices of a run: which controller ([`Method`]), which discretization of Eq. (1)
+//! ([`Integrator`]), which reading of the obstacle CBF ([`ObstacleCbf`]), and a robot's
+//! [`Role`]. Each has one name in files and on the command line (`name`, `from_name`).
+//!
+//! (Re-exported where they used to live: `scenario::{Method, Integrator, ObstacleCbf}`,
+//! `record::Role`.)
+
+use serde::{Deserialize, Serialize};
+
+/// `ALL` (every value, in declaration order), `name` (the name used in files and on the command
+/// line) and `from_name` (its inverse) for a fieldless enum with one name per value.
+macro_rules! named_choices {
+    ($ty:ident { $($variant:ident => $name:literal),+ $(,)? }) => {
+        impl $ty {
+            /// Every value, in a stable order.
+            pub const ALL: [$ty; [$(stringify!($variant)),+].len()] = [$($ty::$variant),+];
+            /// Parse a name as written by `name`.
+            pub fn from_name(s: &str) -> Option<$ty> {
+                $ty::ALL.into_iter().find(|m| m.name() == s)
+            }
+            /// The name used in files and on the command line.
+            pub const fn name(self) -> &'static str {
+                match self {
+                    $($ty::$variant => $name),+
+                }
+            }
+        }
+    };
+}
+
+/// Which controller every robot runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Eq. (2) applied directly: leader `u_trace + f^O`, followers `f^O + f^F + f^P`. No CBF,
+    /// no phase shift.
+    Forces,
+    /// Eq. (14)–(15): nominal input inside the CBF half-planes (robots and obstacles). No shift.
+    Cbf,
+    /// `cbf` plus the asymmetric phase shift of Eq. (16): the paper's method.
+    CbfCos,
+    /// `cbf` plus a seeded uniform perturbation of amplitude `perturbation` on each
+    /// follower's û, the baseline Section 3.2 argues against.
+    CbfPerturb,
+    /// Not in the paper (issue 8): `cbf-cos` plus on-demand symmetry breaking — a robot whose
+    /// QP has held it still against a large nominal input for `deadlock_dwell` seconds turns its
+    /// nominal input right by `rhr_angle` for `deadlock_hold` seconds (a right-hand rule),
+    /// before the QP. See `crate::robust` and docs/robust-methods.md.
+    CbfRhr,
+    /// Not in the paper (issue 8): `cbf-cos` plus leader priority in the pair constraints
+    /// (`leader_share`), a lateral yield term for followers in the leader's path (`k_y`) and a
+    /// phase gradient that points followers at a point behind the leader (`queue_distance`).
+    CbfYield,
+    /// Not in the paper (issue 8): `cbf-yield` and `cbf-rhr` together.
+    CbfRobust,
+}
+
+named_choices!(Method {
+    Forces => "forces",
+    Cbf => "cbf",
+    CbfCos => "cbf-cos",
+    CbfPerturb => "cbf-perturb",
+    CbfRhr => "cbf-rhr",
+    CbfYield => "cbf-yield",
+    CbfRobust => "cbf-robust",
+});
+
+impl Method {
+    /// Whether the QP of Eq. (15) is solved.
+    pub fn uses_cbf(self) -> bool {
+        !matches!(self, Method::Forces)
+    }
+    /// Whether followers see the leader's phase shifted by Eq. (16).
+    pub fn uses_phase_shift(self) -> bool {
+        matches!(
+            self,
+            Method::CbfCos | Method::CbfRhr | Method::CbfYield | Method::CbfRobust
+        )
+    }
+    /// Whether robots break deadlocks by the right-hand rule (`crate::robust`).
+    pub fn uses_symmetry_breaking(self) -> bool {
+        matches!(self, Method::CbfRhr | Method::CbfRobust)
+    }
+    /// Whether the leader has priority and followers yield to it (`crate::robust`).
+    pub fn uses_leader_priority(self) -> bool {
+        matches!(self, Method::CbfYield | Method::CbfRobust)
+    }
+    /// Whether the method is one of the paper's (`forces`, `cbf`, `cbf-cos`, `cbf-perturb`).
+    pub fn is_paper_method(self) -> bool {
+        matches!(
+            self,
+            Method::Forces | Method::Cbf | Method::CbfCos | Method::CbfPerturb
+        )
+    }
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Discretization of Eq. (1) over one control period with the input held.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Integrator {
+    /// Exact zero-order-hold solution (default).
+    #[default]
+    Zoh,
+    /// Forward (explicit) Euler: `x' = x + Tc v`, `v' = v + Tc (u − η v)/m`.
+    Euler,
+}
+
+named_choices!(Integrator { Zoh => "zoh", Euler => "euler" });
+
+/// How the obstacle CBF measures the distance to an obstacle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum ObstacleCbf {
+    /// `h_o = d + Tc ḋ − r_so` on the exact distance to the surface, `ḋ = ∇d · ẋ`; its
+    /// derivative carries the curvature term only at corners and on circles (default).
+    #[default]
+    Surface,
+    /// The cruder reading: the nearest point is treated as a fixed point, so `h_o` is Eq. (11)
+    /// between the robot and a motionless point (curvature term `1/d` everywhere).
+    FixedPoint,
+}
+
+named_choices!(ObstacleCbf { Surface => "surface", FixedPoint => "fixed-point" });
+
+/// A robot's role.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Role {
+    /// Knows the path; runs `u_trace`; natural frequency Ω_0 + Ω_L.
+    Leader,
+    /// Follows the phase gradient; natural frequency Ω_0.
+    Follower,
+}
+
+impl Role {
+    /// The name written to `trajectories.csv`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Role::Leader => "leader",
+            Role::Follower => "follower",
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip_in_declaration_order() {
+        let methods: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
+        assert_eq!(
+            methods,
+            [
+                "forces",
+                "cbf",
+                "cbf-cos",
+                "cbf-perturb",
+                "cbf-rhr",
+                "cbf-yield",
+                "cbf-robust"
+            ]
+        );
+        for m in Method::ALL {
+            assert_eq!(Method::from_name(m.name()), Some(m));
+            assert_eq!(m.to_string(), m.name());
+        }
+        assert_eq!(Integrator::ALL, [Integrator::Zoh, Integrator::Euler]);
+        for i in Integrator::ALL {
+            assert_eq!(Integrator::from_name(i.name()), Some(i));
+        }
+        assert_eq!(
+            ObstacleCbf::ALL.map(ObstacleCbf::name),
+            ["surface", "fixed-point"]
+        );
+        for o in ObstacleCbf::ALL {
+            assert_eq!(ObstacleCbf::from_name(o.name()), Some(o));
+        }
+        assert_eq!(Method::from_name("cbf_cos"), None);
+        assert_eq!(Integrator::from_name(""), None);
+    }
+}
