@@ -186,7 +186,14 @@ def cbf_filter(
     ``(u (N, 2), status (N,), relaxation (N,))``."""
 
 def run_recorded(
-    scenario: Scenario, trajectories: bool = True, threads: int = 1
+    scenario: Scenario,
+    trajectories: bool = True,
+    threads: int = 1,
+    out: Optional["os.PathLike[str]"] = None,
 ) -> Dict[str, Any]:
     """The engine of :func:`phaseswarm.run`: a dict with ``summary``, ``resolved_toml``,
-    ``series`` and ``trajectories`` (dicts of numpy columns)."""
+    ``series`` and ``trajectories`` (dicts of numpy columns); with ``out``, the run directory
+    written there as ``phaseswarm run`` writes it."""
+
+def bench_rust_steps(scenario: Scenario, steps: int, nominal: Optional[ArrayLike] = None) -> float:
+    """Benchmark helper: seconds for ``steps`` steps of the core loop in Rust alone."""

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 from typing import Any, Dict, Optional, Union
@@ -74,34 +73,6 @@ class RunResult:
         )
 
 
-def _csv_cell(v: Any) -> str:
-    return repr(v) if isinstance(v, float) else str(v)
-
-
-def _write_csv(path: Path, columns: Dict[str, np.ndarray]) -> None:
-    names = list(columns)
-    cols = [columns[k].tolist() for k in names]
-    tmp = path.with_name(f".{path.name}.partial")
-    with open(tmp, "w", encoding="utf-8") as f:
-        f.write(",".join(names) + "\n")
-        for row in zip(*cols):
-            f.write(",".join(_csv_cell(v) for v in row) + "\n")
-    os.replace(tmp, path)
-
-
-def _write_dir(out: Path, result: RunResult) -> None:
-    out.mkdir(parents=True, exist_ok=True)
-    files = {"summary.json": json.dumps(result.summary, indent=2) + "\n",
-             "scenario.resolved.toml": result.resolved_toml}
-    for name, text in files.items():
-        tmp = out / f".{name}.partial"
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, out / name)
-    _write_csv(out / "series.csv", result._series_columns)
-    if result._trajectory_columns is not None:
-        _write_csv(out / "trajectories.csv", result._trajectory_columns)
-
-
 def run(
     scenario: Scenario,
     out: Optional[PathLike] = None,
@@ -112,14 +83,13 @@ def run(
     """Run ``scenario`` to its duration, as ``phaseswarm run`` does.
 
     The GIL is released while the simulation runs; Ctrl-C raises ``KeyboardInterrupt``.
-    With ``out``, the run directory is written there too (summary.json, series.csv,
-    trajectories.csv, scenario.resolved.toml).
+    With ``out``, the run directory is written there too, byte for byte as ``phaseswarm run``
+    writes it (summary.json, series.csv, trajectories.csv, scenario.resolved.toml; files go
+    through ``.NAME.partial`` and a rename; ``wall_clock_s`` aside). An existing directory is
+    overwritten file by file (the CLI's refusal of foreign directories is not applied).
     """
     if not isinstance(scenario, Scenario):
         raise TypeError(f"run: expected a phaseswarm.Scenario, got {type(scenario).__name__}")
-    raw = run_recorded(scenario, trajectories=trajectories, threads=threads)
     path = None if out is None else Path(out)
-    result = RunResult(scenario, raw, path)
-    if path is not None:
-        _write_dir(path, result)
-    return result
+    raw = run_recorded(scenario, trajectories=trajectories, threads=threads, out=path)
+    return RunResult(scenario, raw, path)

@@ -10,6 +10,8 @@ use phaseswarm_core::{Recorder, RunMetrics, StepOutcome};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use serde_json::{Value, json};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// The diagnosis keys of `summary.json`.
@@ -86,13 +88,15 @@ fn column<'py>(py: Python<'py>, v: Vec<f64>) -> Bound<'py, PyAny> {
 /// Run `scenario` to the end (GIL released; Ctrl-C → `KeyboardInterrupt`); returns a dict with
 /// `summary` (summary.json's keys), `series` and, when `trajectories`, `trajectories` (dicts of
 /// numpy columns named as in series.csv and trajectories.csv).
+/// With `out`, the run directory is written there as `phaseswarm run` writes it.
 #[pyfunction]
-#[pyo3(signature = (scenario, trajectories = true, threads = 1))]
+#[pyo3(signature = (scenario, trajectories = true, threads = 1, out = None))]
 pub fn run_recorded<'py>(
     py: Python<'py>,
     scenario: &Scenario,
     trajectories: bool,
     threads: usize,
+    out: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let s = &scenario.resolved;
     let start = Instant::now();
@@ -115,8 +119,19 @@ pub fn run_recorded<'py>(
     let diagnosis = sim
         .diagnosis()
         .ok_or_else(|| crate::value_error("the run did not finish"))?;
-    let out = PyDict::new(py);
     let summary = summary_json(s, scenario.spec.jitter, sim.metrics(), diagnosis, wall);
+    if let Some(dir) = &out {
+        let written = py.detach(|| write_run_dir(dir, s, &summary, &rec));
+        written.map_err(|e| {
+            crate::py_error(
+                py,
+                "RunError",
+                format!("cannot write {}: {e}", dir.display()),
+                &[],
+            )
+        })?;
+    }
+    let out = PyDict::new(py);
     out.set_item("summary", to_python(py, &summary)?)?;
     out.set_item("resolved_toml", phaseswarm_scenario::to_toml(s))?;
     let series = PyDict::new(py);
@@ -207,4 +222,73 @@ pub fn bench_rust_steps(
         }
     }
     Ok(start.elapsed().as_secs_f64())
+}
+
+/// A CSV cell as `phaseswarm run` writes it: Rust's shortest `{}` digits, empty when not finite.
+fn cell(out: &mut String, v: f64) {
+    if v.is_finite() {
+        let _ = write!(out, "{v}");
+    }
+}
+
+/// Write `text` to `dir/name` through `dir/.name.partial` and a rename.
+fn write_file(dir: &Path, name: &str, text: &str) -> std::io::Result<()> {
+    let partial = dir.join(format!(".{name}.partial"));
+    std::fs::write(&partial, text)?;
+    std::fs::rename(&partial, dir.join(name))
+}
+
+/// The run directory `phaseswarm run` writes: `scenario.resolved.toml`, `series.csv`,
+/// `trajectories.csv` (when recorded), and `summary.json` last.
+fn write_run_dir(
+    dir: &Path,
+    s: &phaseswarm_core::Scenario,
+    summary: &Value,
+    rec: &Recorder,
+) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let _ = std::fs::remove_file(dir.join("summary.json"));
+    write_file(
+        dir,
+        "scenario.resolved.toml",
+        &phaseswarm_scenario::to_toml(s),
+    )?;
+    let mut t = String::from(
+        "t,min_pair_distance,min_obstacle_clearance,center_distance,mean_speed,followers_ahead\n",
+    );
+    for r in &rec.series {
+        cell(&mut t, r.t);
+        for v in [
+            r.min_pair_distance,
+            r.min_obstacle_clearance,
+            r.center_distance,
+            r.mean_speed,
+        ] {
+            t.push(',');
+            cell(&mut t, v);
+        }
+        let _ = writeln!(t, ",{}", r.followers_ahead);
+    }
+    write_file(dir, "series.csv", &t)?;
+    if rec.keep_frames {
+        let mut t = String::from("t,robot,role,x,y,vx,vy,phase,ux,uy,qp\n");
+        for f in &rec.frames {
+            for (i, r) in f.robots.iter().enumerate() {
+                cell(&mut t, f.t);
+                let role = if i == f.leader { "leader" } else { "follower" };
+                let _ = write!(t, ",{i},{role}");
+                let (x, v, u) = (r.position, r.velocity, r.input);
+                for c in [x.x, x.y, v.x, v.y, r.phase, u.x, u.y] {
+                    t.push(',');
+                    cell(&mut t, c);
+                }
+                let _ = writeln!(t, ",{}", r.qp.name());
+            }
+        }
+        write_file(dir, "trajectories.csv", &t)?;
+    } else {
+        let _ = std::fs::remove_file(dir.join("trajectories.csv"));
+    }
+    let json = serde_json::to_string_pretty(summary).map_err(std::io::Error::other)?;
+    write_file(dir, "summary.json", &(json + "\n"))
 }

@@ -94,13 +94,21 @@ def test_a_scenario_file_written_by_to_toml_runs_the_same(cli, tmp_path):
     assert_same_summary(ps.run(back).summary, cli_summary)
 
 
-def test_run_writes_a_run_directory(tmp_path):
-    sc = ps.narrow_passage().with_duration(5.0)
-    res = ps.run(sc, out=tmp_path / "run")
-    with open(tmp_path / "run" / "summary.json", encoding="utf-8") as f:
-        on_disk = json.load(f)
-    assert on_disk == res.summary
-    assert ps.load_scenario(tmp_path / "run" / "scenario.resolved.toml") == sc
-    cols = read_csv_columns(tmp_path / "run" / "series.csv")
-    np.testing.assert_array_equal(np.array(cols["t"], dtype=float), res._series_columns["t"])
-    assert not list((tmp_path / "run").glob(".*partial"))
+def test_run_writes_the_clis_run_directory(cli, tmp_path):
+    sc = ps.narrow_passage().with_method("cbf").with_seed(2).with_jitter(0.1)
+    res = ps.run(sc, out=tmp_path / "py")
+    cli_run(cli, tmp_path / "cli", method="cbf", seed=2, jitter=0.1)
+    for name in ("series.csv", "trajectories.csv", "scenario.resolved.toml"):
+        assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes(), name
+
+    def without_wall_clock(p):
+        return [l for l in p.read_text().splitlines() if '"wall_clock_s"' not in l]
+
+    assert without_wall_clock(tmp_path / "py" / "summary.json") == without_wall_clock(tmp_path / "cli" / "summary.json")
+    with open(tmp_path / "py" / "summary.json", encoding="utf-8") as f:
+        assert json.load(f) == res.summary
+    assert ps.load_scenario(tmp_path / "py" / "scenario.resolved.toml") == sc
+    assert not list((tmp_path / "py").glob(".*partial"))
+    # Without trajectories: no trajectories.csv (a stale one is removed).
+    ps.run(sc, out=tmp_path / "py", trajectories=False)
+    assert not (tmp_path / "py" / "trajectories.csv").exists()
