@@ -14,3 +14,10 @@ def pyplot():
         print("matplotlib is not installed (pip install matplotlib): no figure drawn")
         return None
     return plt
+
+
+def save(fig, path: str) -> None:
+    """Lay out `fig`, write it to `path` and say so."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    print(f"wrote {path}")

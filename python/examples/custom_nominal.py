@@ -15,7 +15,7 @@ import argparse
 import numpy as np
 
 import phaseswarm as ps
-from _plotting import pyplot
+from _plotting import pyplot, save
 
 
 def min_pair_distance(x: np.ndarray) -> float:
@@ -61,9 +61,7 @@ def main() -> None:
     ax.set_xlabel("t (s)")
     ax.set_ylabel("min pair distance (m)")
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(args.out, dpi=120)
-    print(f"wrote {args.out}")
+    save(fig, args.out)
 
 
 if __name__ == "__main__":

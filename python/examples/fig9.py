@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 
 import phaseswarm as ps
-from _plotting import pyplot
+from _plotting import pyplot, save
 
 
 def main() -> None:
@@ -46,9 +46,7 @@ def main() -> None:
         ax.legend(loc="upper right", fontsize=8)
     axes[0].set_ylabel("centre to target (m)")
     fig.suptitle("Fig. 9: distance of the swarm centre from the target")
-    fig.tight_layout()
-    fig.savefig(args.out, dpi=120)
-    print(f"wrote {args.out}")
+    save(fig, args.out)
 
 
 if __name__ == "__main__":

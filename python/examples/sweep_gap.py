@@ -15,7 +15,7 @@ import math
 from concurrent.futures import ThreadPoolExecutor
 
 import phaseswarm as ps
-from _plotting import pyplot
+from _plotting import pyplot, save
 
 GAPS = [1.7, 2.0, 2.3, 2.6, 2.9]
 METHODS = ["cbf", "cbf-cos"]
@@ -75,9 +75,7 @@ def main() -> None:
     ax.set_ylim(-0.05, 1.05)
     ax.set_title(f"success vs gap, {args.seeds} seeds, Wilson 95 % intervals")
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(args.out, dpi=120)
-    print(f"wrote {args.out}")
+    save(fig, args.out)
 
 
 if __name__ == "__main__":
