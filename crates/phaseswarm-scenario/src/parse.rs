@@ -2,18 +2,17 @@
 //! and type, remembers the line of every key path, and builds the [`ScenarioSpec`].
 
 use crate::ScenarioSpec;
-use crate::error::{LineIndex, Locations, ScenarioError};
+use crate::error::{Locations, ScenarioError};
+use crate::reader::{self, Key, LineIndex, Value, entries};
 use phaseswarm_core::obstacles::{Obstacle, ObstacleError};
 use phaseswarm_core::params::ParamError;
 use phaseswarm_core::scenario::{Integrator, LatticeKind, Method, ObstacleCbf, Scenario, lattice};
 use phaseswarm_core::{ModelParams, Vec2};
 use std::ops::Range;
 use std::path::Path;
-use toml::Spanned;
-use toml::de::{DeString, DeTable, DeValue};
+use toml::de::{DeTable, DeValue};
 
-type Value<'i> = Spanned<DeValue<'i>>;
-type Key<'i> = Spanned<DeString<'i>>;
+mod sections;
 
 /// The only file-format version this build reads.
 pub const FORMAT_VERSION: u64 = 1;
@@ -72,8 +71,7 @@ pub(crate) fn parse(text: &str, origin: &str) -> Result<ScenarioSpec, ScenarioEr
         }
     })?;
     let mut r = Reader {
-        origin,
-        lines,
+        base: reader::Reader { origin, lines },
         locs: Locations::default(),
     };
     r.document(doc.get_ref())
@@ -206,60 +204,22 @@ fn join(path: &str, name: &str) -> String {
     }
 }
 
-/// Entries in document order (the parsed map is sorted by key).
-fn entries<'t, 'i>(t: &'t DeTable<'i>) -> Vec<(&'t Key<'i>, &'t Value<'i>)> {
-    let mut v: Vec<_> = t.iter().collect();
-    v.sort_by_key(|(k, _)| k.span().start);
-    v
-}
-
-/// How a value is described in "expected …, found …" messages.
-fn describe(v: &DeValue<'_>) -> String {
-    match v {
-        DeValue::String(s) => format!("string {s:?}"),
-        DeValue::Integer(i) => format!("integer {i}"),
-        DeValue::Float(f) => format!("float {f}"),
-        DeValue::Boolean(b) => format!("boolean {b}"),
-        DeValue::Datetime(d) => format!("datetime {d}"),
-        DeValue::Array(a) => format!(
-            "an array of {} value{}",
-            a.len(),
-            if a.len() == 1 { "" } else { "s" }
-        ),
-        DeValue::Table(_) => "a table".to_string(),
-    }
-}
-
+/// The shared reader ([`crate::reader::Reader`]) plus the line of every key path seen.
 struct Reader<'a> {
-    origin: &'a str,
-    lines: LineIndex,
+    base: reader::Reader<'a>,
     locs: Locations,
 }
 
+impl<'a> std::ops::Deref for Reader<'a> {
+    type Target = reader::Reader<'a>;
+    fn deref(&self) -> &reader::Reader<'a> {
+        &self.base
+    }
+}
+
 impl Reader<'_> {
-    fn line(&self, span: &Range<usize>) -> usize {
-        self.lines.line(span)
-    }
-
-    fn err(&self, key: &str, span: &Range<usize>, reason: impl Into<String>) -> ScenarioError {
-        ScenarioError {
-            origin: self.origin.to_string(),
-            key: Some(key.to_string()),
-            line: Some(self.line(span)),
-            reason: reason.into(),
-        }
-    }
-
-    fn type_err(&self, key: &str, v: &Value<'_>, expected: &str) -> ScenarioError {
-        self.err(
-            key,
-            &v.span(),
-            format!("expected {expected}, found {}", describe(v.get_ref())),
-        )
-    }
-
     /// Check a table's keys against `allowed` and record the line of each key.
-    fn table<'t, 'i>(
+    fn checked_table<'t, 'i>(
         &mut self,
         path: &str,
         v: &'t Value<'i>,
@@ -331,84 +291,9 @@ impl Reader<'_> {
         })
     }
 
-    fn number(&self, key: &str, v: &Value<'_>) -> Result<f64, ScenarioError> {
-        match v.get_ref() {
-            DeValue::Float(f) => f
-                .as_str()
-                .parse::<f64>()
-                .map_err(|_| self.err(key, &v.span(), format!("cannot read the float {f}"))),
-            DeValue::Integer(i) => i128::from_str_radix(i.as_str(), i.radix())
-                .map(|n| n as f64)
-                .map_err(|_| self.err(key, &v.span(), format!("the integer {i} is out of range"))),
-            _ => Err(self.type_err(key, v, "a number")),
-        }
-    }
-
-    fn unsigned(&self, key: &str, v: &Value<'_>) -> Result<u64, ScenarioError> {
-        let DeValue::Integer(i) = v.get_ref() else {
-            return Err(self.type_err(key, v, "a non-negative integer"));
-        };
-        let n = i128::from_str_radix(i.as_str(), i.radix())
-            .map_err(|_| self.err(key, &v.span(), format!("the integer {i} is out of range")))?;
-        if n < 0 {
-            return Err(self.err(
-                key,
-                &v.span(),
-                format!("must be a non-negative integer, got {i}"),
-            ));
-        }
-        u64::try_from(n).map_err(|_| {
-            self.err(
-                key,
-                &v.span(),
-                format!("{i} is too large (at most {})", u64::MAX),
-            )
-        })
-    }
-
     fn count(&self, key: &str, v: &Value<'_>) -> Result<usize, ScenarioError> {
         let n = self.unsigned(key, v)?;
         usize::try_from(n).map_err(|_| self.err(key, &v.span(), format!("{n} is too large")))
-    }
-
-    fn string<'t>(&self, key: &str, v: &'t Value<'_>) -> Result<&'t str, ScenarioError> {
-        match v.get_ref() {
-            DeValue::String(s) => Ok(s.as_ref()),
-            _ => Err(self.type_err(key, v, "a string")),
-        }
-    }
-
-    fn boolean(&self, key: &str, v: &Value<'_>) -> Result<bool, ScenarioError> {
-        match v.get_ref() {
-            DeValue::Boolean(b) => Ok(*b),
-            _ => Err(self.type_err(key, v, "true or false")),
-        }
-    }
-
-    /// A string naming one of `options`.
-    fn choice<T: Copy>(
-        &self,
-        key: &str,
-        v: &Value<'_>,
-        what: &str,
-        options: &[(&str, T)],
-    ) -> Result<T, ScenarioError> {
-        let s = self.string(key, v)?;
-        options
-            .iter()
-            .find(|(n, _)| *n == s)
-            .map(|(_, t)| *t)
-            .ok_or_else(|| {
-                let names: Vec<&str> = options.iter().map(|(n, _)| *n).collect();
-                self.err(
-                    key,
-                    &v.span(),
-                    format!(
-                        "unknown {what} {s:?} (expected one of: {})",
-                        names.join(", ")
-                    ),
-                )
-            })
     }
 
     /// A point `[x, y]`.
@@ -515,117 +400,17 @@ impl Reader<'_> {
         )?;
         let duration = self.number("duration", v)?;
 
-        // [field]
-        let v = self.required(
-            &top,
-            "field",
-            "a [field] table with `min = [x, y]` and `max = [x, y]`",
-        )?;
-        let field = self.table("field", v, &["min", "max", "walls"])?;
-        let lo = self.point(
-            "field.min",
-            self.required(&field, "min", "the lower-left corner [x, y]")?,
-        )?;
-        let hi = self.point(
-            "field.max",
-            self.required(&field, "max", "the upper-right corner [x, y]")?,
-        )?;
-        let walls = match field.get("walls") {
-            Some(v) => self.boolean("field.walls", v)?,
-            None => true,
-        };
-        let mut obstacles = Vec::new();
-        if walls {
-            obstacles.extend(field_walls(lo, hi));
-        }
+        let (lo, hi, walls, obstacles, file_obstacles) = self.field_and_obstacles(&top)?;
 
-        // [[obstacles]]
-        let mut file_obstacles = 0;
-        if let Some(v) = top.get("obstacles") {
-            let DeValue::Array(a) = v.get_ref() else {
-                return Err(self.type_err("obstacles", v, "an array of tables ([[obstacles]])"));
-            };
-            for (k, item) in a.iter().enumerate() {
-                obstacles.push(self.obstacle(k, item)?);
-                file_obstacles += 1;
-            }
-        }
+        let (robots, jitter) = self.robots(&top)?;
 
-        // [robots]
-        let v = self.required(
-            &top,
-            "robots",
-            "a [robots] table with `positions` or `lattice`",
-        )?;
-        let rt = self.table("robots", v, &["positions", "lattice", "jitter"])?;
-        let robots = match (rt.get("positions"), rt.get("lattice")) {
-            (Some(p), None) => self.points("robots.positions", p)?,
-            (None, Some(l)) => {
-                // Errors on generated positions point at the lattice.
-                self.locs.insert("robots.positions", self.line(&l.span()));
-                self.lattice(l)?
-            }
-            (Some(p), Some(l)) => {
-                let later = if p.span().start > l.span().start {
-                    p
-                } else {
-                    l
-                };
-                return Err(self.err(
-                    "robots",
-                    &later.span(),
-                    "give exactly one of `positions` and `lattice`, not both",
-                ));
-            }
-            (None, None) => {
-                return Err(self.err(
-                    "robots",
-                    &rt.span,
-                    "needs exactly one of `positions = [[x, y], ...]` and `lattice = { kind, origin, count, columns, spacing }`, found neither",
-                ));
-            }
-        };
-        let jitter = match rt.get("jitter") {
-            Some(v) => self.number("robots.jitter", v)?,
-            None => 0.0,
-        };
-
-        // [leader]
-        let v = self.required(
-            &top,
-            "leader",
-            "a [leader] table with `waypoints` and `cruise_speed`",
-        )?;
-        let lt = self.table("leader", v, &["index", "waypoints", "cruise_speed"])?;
-        let leader = match lt.get("index") {
-            Some(v) => self.count("leader.index", v)?,
-            None => 0,
-        };
-        let v = self.required(
-            &lt,
-            "waypoints",
-            "the leader's path [[x, y], ...], at least two points",
-        )?;
-        let waypoints = self.points("leader.waypoints", v)?;
-        let v = self.required(&lt, "cruise_speed", "the leader's cruise speed in m/s")?;
-        let cruise_speed = self.number("leader.cruise_speed", v)?;
-
-        // [target]
-        let v = self.required(&top, "target", "a [target] table with `point = [x, y]`")?;
-        let tt = self.table("target", v, &["point", "radius"])?;
-        let target = self.point(
-            "target.point",
-            self.required(&tt, "point", "the target point [x, y]")?,
-        )?;
-        let target_radius = match tt.get("radius") {
-            Some(v) => self.number("target.radius", v)?,
-            None => 2.0,
-        };
+        let (leader, waypoints, cruise_speed) = self.leader(&top)?;
+        let (target, target_radius) = self.target(&top)?;
 
         // [output]
         let output_every = match top.get("output") {
             Some(v) => {
-                let ot = self.table("output", v, &["every"])?;
+                let ot = self.checked_table("output", v, &["every"])?;
                 match ot.get("every") {
                     Some(v) => self.count("output.every", v)?,
                     None => 10,
@@ -634,26 +419,7 @@ impl Reader<'_> {
             None => 10,
         };
 
-        // [params]
-        let mut params = ModelParams::default();
-        if let Some(v) = top.get("params") {
-            let DeValue::Table(t) = v.get_ref() else {
-                return Err(self.type_err("params", v, "a table of parameter overrides"));
-            };
-            for (k, v) in entries(t) {
-                let key = format!("params.{}", k.get_ref());
-                self.locs.insert(&key, self.line(&k.span()));
-                let x = self.number(&key, v)?;
-                params.set(k.get_ref(), x).map_err(|e| {
-                    let span = if matches!(e, ParamError::Unknown { .. }) {
-                        k.span()
-                    } else {
-                        v.span()
-                    };
-                    self.err(&key, &span, e.to_string())
-                })?;
-            }
-        }
+        let params = self.params(&top)?;
 
         let base = Scenario {
             name,
@@ -682,167 +448,6 @@ impl Reader<'_> {
             file_obstacles,
         })
     }
-
-    /// `robots.lattice = { kind, origin, count, columns, spacing }`.
-    fn lattice(&mut self, v: &Value<'_>) -> Result<Vec<Vec2>, ScenarioError> {
-        let t = self.table(
-            "robots.lattice",
-            v,
-            &["kind", "origin", "count", "columns", "spacing"],
-        )?;
-        let kind = self.choice(
-            "robots.lattice.kind",
-            self.required(&t, "kind", "\"hexagonal\" or \"square\"")?,
-            "lattice kind",
-            &[
-                ("hexagonal", LatticeKind::Hexagonal),
-                ("square", LatticeKind::Square),
-            ],
-        )?;
-        let origin = self.point(
-            "robots.lattice.origin",
-            self.required(&t, "origin", "the first point [x, y]")?,
-        )?;
-        let at_least_one = |r: &Self, key: &str, v: &Value<'_>| -> Result<usize, ScenarioError> {
-            let n = r.count(key, v)?;
-            if n == 0 {
-                Err(r.err(key, &v.span(), "must be at least 1"))
-            } else {
-                Ok(n)
-            }
-        };
-        let v = self.required(&t, "count", "the number of robots (>= 1)")?;
-        let count = at_least_one(self, "robots.lattice.count", v)?;
-        if count > phaseswarm_core::scenario::MAX_ROBOTS {
-            return Err(self.err(
-                "robots.lattice.count",
-                &v.span(),
-                format!(
-                    "{count} robots; at most {} are supported",
-                    phaseswarm_core::scenario::MAX_ROBOTS
-                ),
-            ));
-        }
-        let v = self.required(&t, "columns", "the number of robots per row (>= 1)")?;
-        let columns = at_least_one(self, "robots.lattice.columns", v)?;
-        let v = self.required(&t, "spacing", "the lattice spacing in m (> 0)")?;
-        let spacing = self.number("robots.lattice.spacing", v)?;
-        if !(spacing.is_finite() && spacing > 0.0) {
-            return Err(self.err(
-                "robots.lattice.spacing",
-                &v.span(),
-                format!("must be a finite number > 0, got {spacing}"),
-            ));
-        }
-        Ok(lattice(kind, origin, count, columns, spacing))
-    }
-
-    /// Element `k` of `[[obstacles]]`, validated.
-    fn obstacle(&mut self, k: usize, v: &Value<'_>) -> Result<Obstacle, ScenarioError> {
-        let key = format!("obstacles[{k}]");
-        self.locs.insert(&key, self.line(&v.span()));
-        let DeValue::Table(t) = v.get_ref() else {
-            return Err(self.type_err(
-                &key,
-                v,
-                "a table with `type = \"rect\" | \"polygon\" | \"circle\" | \"segment\"`",
-            ));
-        };
-        let pre = Table {
-            path: key.clone(),
-            span: v.span(),
-            entries: entries(t),
-        };
-        let tv = self.required(
-            &pre,
-            "type",
-            &format!("one of: {}", OBSTACLE_TYPES.join(", ")),
-        )?;
-        let types: Vec<(&str, &str)> = OBSTACLE_TYPES.iter().map(|t| (*t, *t)).collect();
-        let kind = self.choice(&format!("{key}.type"), tv, "obstacle type", &types)?;
-        let o = match kind {
-            "rect" => {
-                let t = self.check_table(&key, v.span(), t, &["type", "min", "max"])?;
-                let min = self.point(
-                    &t.key("min"),
-                    self.required(&t, "min", "the lower-left corner [x, y]")?,
-                )?;
-                let max = self.point(
-                    &t.key("max"),
-                    self.required(&t, "max", "the upper-right corner [x, y]")?,
-                )?;
-                Obstacle::Rect { min, max }
-            }
-            "polygon" => {
-                let t = self.check_table(&key, v.span(), t, &["type", "vertices"])?;
-                let vv = self.required(
-                    &t,
-                    "vertices",
-                    "the vertices [[x, y], ...] of a convex polygon",
-                )?;
-                Obstacle::Polygon {
-                    vertices: self.points(&t.key("vertices"), vv)?,
-                }
-            }
-            "circle" => {
-                let t = self.check_table(&key, v.span(), t, &["type", "center", "radius"])?;
-                let center = self.point(
-                    &t.key("center"),
-                    self.required(&t, "center", "the centre [x, y]")?,
-                )?;
-                let radius = self.number(
-                    &t.key("radius"),
-                    self.required(&t, "radius", "the radius in m (> 0)")?,
-                )?;
-                Obstacle::Circle { center, radius }
-            }
-            _ => {
-                let t = self.check_table(&key, v.span(), t, &["type", "a", "b"])?;
-                let a = self.point(&t.key("a"), self.required(&t, "a", "one end [x, y]")?)?;
-                let b = self.point(&t.key("b"), self.required(&t, "b", "the other end [x, y]")?)?;
-                Obstacle::Segment { a, b }
-            }
-        };
-        o.validated().map_err(|e| {
-            // Point at the offending key's line where there is one; the key path stays the
-            // obstacle's.
-            let at = match &e {
-                ObstacleError::BadRadius(_) => format!("{key}.radius"),
-                ObstacleError::EmptyRect(..) => format!("{key}.max"),
-                ObstacleError::DegenerateSegment => format!("{key}.b"),
-                ObstacleError::TooFewVertices(_) => format!("{key}.vertices"),
-                ObstacleError::NotConvex(i) => format!("{key}.vertices[{i}]"),
-                ObstacleError::NonFinite => key.clone(),
-            };
-            let mut err = self.err(&key, &v.span(), format!("invalid {kind}: {e}"));
-            err.line = self.locs.find(&at).or(err.line);
-            err
-        })
-    }
-}
-
-/// The four boundary walls of the field, in the order bottom, right, top, left (as
-/// `phaseswarm_core::scenario::narrow_passage` builds them).
-pub(crate) fn field_walls(lo: Vec2, hi: Vec2) -> [Obstacle; 4] {
-    let v = Vec2::new;
-    [
-        Obstacle::Segment {
-            a: v(lo.x, lo.y),
-            b: v(hi.x, lo.y),
-        },
-        Obstacle::Segment {
-            a: v(hi.x, lo.y),
-            b: v(hi.x, hi.y),
-        },
-        Obstacle::Segment {
-            a: v(hi.x, hi.y),
-            b: v(lo.x, hi.y),
-        },
-        Obstacle::Segment {
-            a: v(lo.x, hi.y),
-            b: v(lo.x, lo.y),
-        },
-    ]
 }
 
 #[cfg(test)]
@@ -866,8 +471,7 @@ pub(crate) mod tests {
     pub(crate) fn read_number(text: &str) -> f64 {
         let doc = DeTable::parse(text).unwrap();
         let r = Reader {
-            origin: "t",
-            lines: LineIndex::new(text),
+            base: reader::Reader::new(text, "t"),
             locs: Locations::default(),
         };
         let (_, v) = doc.get_ref().iter().next().unwrap();
@@ -890,7 +494,7 @@ pub(crate) mod tests {
     fn walls_match_core() {
         let np = phaseswarm_core::scenario::narrow_passage();
         assert_eq!(
-            field_walls(np.field.0, np.field.1).to_vec(),
+            sections::field_walls(np.field.0, np.field.1).to_vec(),
             np.obstacles[..4].to_vec()
         );
     }

@@ -28,13 +28,11 @@
 //! ```
 
 use super::objective::{Criterion, Objective, ObjectiveKind};
-use crate::sweep::file::{
-    Kind, LineIndex, Reader, ScenarioRef, Setting, SweepError, Value, entries,
-};
+use crate::sweep::file::{Kind, ScenarioRef, Setting, SweepError};
+use phaseswarm_scenario::reader::{Document, Reader, Value};
 use phaseswarm_scenario::{toml_float, toml_string};
 use std::fmt::Write as _;
 use std::path::Path;
-use toml::de::DeTable;
 
 /// The only tune-file version this build reads.
 pub const TUNE_VERSION: u64 = 1;
@@ -327,127 +325,12 @@ fn seeds(
     Ok((s, more))
 }
 
-/// Parse a tune file's text. `origin` names it in errors (and its file stem is the default
-/// name); a relative `scenario` path is resolved against `base_dir`.
-pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, SweepError> {
-    let lines = LineIndex::new(text);
-    let doc = DeTable::parse(text).map_err(|e| SweepError {
-        origin: origin.to_string(),
-        line: e.span().map(|s| lines.line(&s)),
-        key: None,
-        reason: format!("invalid TOML: {}", e.message().trim_end()),
-    })?;
-    let r = Reader { origin, lines };
-    let top = entries(doc.get_ref());
-    let get = |name: &str| {
-        top.iter()
-            .find(|(k, _)| k.get_ref() == name)
-            .map(|(_, v)| *v)
-    };
-    for (k, _) in &top {
-        let name = k.get_ref().as_ref();
-        if !TOP_KEYS.contains(&name) {
-            return Err(r.err(
-                name,
-                &k.span(),
-                format!(
-                    "unknown key `{name}` at the top level (allowed: {})",
-                    TOP_KEYS.join(", ")
-                ),
-            ));
-        }
-    }
-    let top_err = |key: &str, reason: &str| SweepError {
-        origin: origin.to_string(),
-        line: None,
-        key: Some(key.to_string()),
-        reason: reason.to_string(),
-    };
-    let version = get("version")
-        .ok_or_else(|| top_err("version", "missing required key: expected `version = 1`"))?;
-    let v = r.unsigned("version", version)?;
-    if v != TUNE_VERSION {
-        return Err(r.err(
-            "version",
-            &version.span(),
-            format!("this build reads tune files of version {TUNE_VERSION}, not {v}"),
-        ));
-    }
-    let name = match get("name") {
-        Some(v) => {
-            let s = r.string("name", v)?;
-            if s.trim().is_empty() {
-                return Err(r.err("name", &v.span(), "must not be empty"));
-            }
-            s.to_string()
-        }
-        None => Path::new(origin)
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "tune".into()),
-    };
-    let description = get("description")
-        .map(|v| r.string("description", v).map(str::to_string))
-        .transpose()?;
-    let scenario = match get("scenario") {
-        None => ScenarioRef::Builtin,
-        Some(v) => r.scenario_ref("scenario", v, base_dir)?,
-    };
-    let budget = match get("budget") {
-        None => 60,
-        Some(v) => {
-            let b = r.count("budget", v)?;
-            if b > MAX_BUDGET {
-                return Err(r.err(
-                    "budget",
-                    &v.span(),
-                    format!("must be at most {MAX_BUDGET}, got {b}"),
-                ));
-            }
-            b
-        }
-    };
-    let seed = get("seed")
-        .map(|v| r.unsigned("seed", v))
-        .transpose()?
-        .unwrap_or(0);
-    let baseline = get("baseline")
-        .map(|v| {
-            r.choice(
-                "baseline",
-                v,
-                &[("random", Baseline::Random), ("none", Baseline::None)],
-            )
-        })
-        .transpose()?
-        .unwrap_or(Baseline::Random);
-
-    let mut fixed = Vec::new();
-    if let Some(t) = get("fixed") {
-        for (k, v) in r.table("fixed", t)? {
-            let kind = r.setting_kind("fixed", k)?;
-            let name = k.get_ref().to_string();
-            let key = format!("fixed.{name}");
-            if name == "replicates" {
-                return Err(r.err(
-                    &key,
-                    &k.span(),
-                    "`replicates` is not a tune setting: the layouts are [training] layouts = N",
-                ));
-            }
-            fixed.push(Setting {
-                value: r.scalar(&key, kind, v)?,
-                name,
-            });
-        }
-    }
-
-    let Some(search_table) = get("search") else {
-        return Err(top_err(
-            "search",
-            "missing required table: at least one setting to search, e.g. `[search]` `c = { min = 0.0, max = 3.0 }`",
-        ));
-    };
+/// The `[search]` table: the settings to search, each numeric, not fixed, with a range.
+fn read_search(
+    r: &Reader<'_>,
+    search_table: &Value<'_>,
+    fixed: &[Setting],
+) -> Result<Vec<SearchParam>, SweepError> {
     let mut search = Vec::new();
     for (k, v) in r.table("search", search_table)? {
         let name = k.get_ref().to_string();
@@ -472,14 +355,18 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, Swee
             ));
         }
         let (mut min, mut max, mut scale) = (None, None, Scale::Linear);
-        for (sub, item) in sub_table(&r, &key, v, &["min", "max", "scale"])? {
+        for (sub, item) in sub_table(r, &key, v, &["min", "max", "scale"])? {
             let sk = format!("{key}.{sub}");
             match sub.as_str() {
-                "min" => min = Some(r.number(&sk, item)?),
-                "max" => max = Some(r.number(&sk, item)?),
+                "min" => min = Some(r.finite_number(&sk, item)?),
+                "max" => max = Some(r.finite_number(&sk, item)?),
                 _ => {
-                    scale =
-                        r.choice(&sk, item, &[("linear", Scale::Linear), ("log", Scale::Log)])?
+                    scale = r.choice(
+                        &sk,
+                        item,
+                        "value",
+                        &[("linear", Scale::Linear), ("log", Scale::Log)],
+                    )?
                 }
             }
         }
@@ -526,14 +413,18 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, Swee
             "needs at least one setting to search",
         ));
     }
+    Ok(search)
+}
 
+/// The `[objective]` table (default: the success rate, success = reached the target).
+fn read_objective(r: &Reader<'_>, t: Option<&Value<'_>>) -> Result<Objective, SweepError> {
     let mut objective = Objective {
         kind: ObjectiveKind::Success,
         criterion: Criterion::Reached,
     };
-    if let Some(t) = get("objective") {
+    if let Some(t) = t {
         let items = sub_table(
-            &r,
+            r,
             "objective",
             t,
             &["kind", "success", "w_success", "w_time", "w_distance"],
@@ -547,17 +438,18 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, Swee
                     kind_name = Some(r.choice(
                         &sk,
                         item,
+                        "value",
                         &[("success", 0u8), ("time", 1), ("weighted", 2)],
                     )?)
                 }
                 "success" => {
                     let options: Vec<(&str, Criterion)> =
                         Criterion::ALL.iter().map(|c| (c.name(), *c)).collect();
-                    objective.criterion = r.choice(&sk, item, &options)?;
+                    objective.criterion = r.choice(&sk, item, "value", &options)?;
                 }
-                "w_success" => ws = Some((r.number(&sk, item)?, item.span())),
-                "w_time" => wt = Some((r.number(&sk, item)?, item.span())),
-                _ => wd = Some((r.number(&sk, item)?, item.span())),
+                "w_success" => ws = Some((r.finite_number(&sk, item)?, item.span())),
+                "w_time" => wt = Some((r.finite_number(&sk, item)?, item.span())),
+                _ => wd = Some((r.finite_number(&sk, item)?, item.span())),
             }
         }
         objective.kind = match kind_name.unwrap_or(0) {
@@ -594,9 +486,107 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, Swee
             }
         };
     }
+    Ok(objective)
+}
+
+/// The `[cma]` table: CMA-ES population (default: the `cmaes` crate's) and initial step.
+fn read_cma(r: &Reader<'_>, t: Option<&Value<'_>>) -> Result<(Option<u64>, f64), SweepError> {
+    let mut population = None;
+    let mut sigma = 0.3;
+    if let Some(t) = t {
+        for (sub, item) in sub_table(r, "cma", t, &["population", "sigma"])? {
+            let sk = format!("cma.{sub}");
+            if sub == "population" {
+                let p = r.count(&sk, item)?;
+                if !(2..=10_000).contains(&p) {
+                    return Err(r.err(
+                        &sk,
+                        &item.span(),
+                        format!("must be from 2 to 10000, got {p}"),
+                    ));
+                }
+                population = Some(p);
+            } else {
+                let s = r.finite_number(&sk, item)?;
+                if !(s > 0.0 && s <= 1.0) {
+                    return Err(r.err(
+                        &sk,
+                        &item.span(),
+                        format!("the initial step on the unit box must be in (0, 1], got {s}"),
+                    ));
+                }
+                sigma = s;
+            }
+        }
+    }
+    Ok((population, sigma))
+}
+
+/// Parse a tune file's text. `origin` names it in errors (and its file stem is the default
+/// name); a relative `scenario` path is resolved against `base_dir`.
+pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, SweepError> {
+    let doc = Document::parse(text, origin, TOP_KEYS)?;
+    let r = &doc.reader;
+    let get = |name: &str| doc.get(name);
+    let top_err = |key: &str, reason: &str| r.top_err(key, reason);
+    doc.version("tune", TUNE_VERSION)?;
+    let name = doc.name("tune")?;
+    let description = doc.optional_string("description")?;
+    let scenario = match get("scenario") {
+        None => ScenarioRef::Builtin,
+        Some(v) => r.scenario_ref("scenario", v, base_dir)?,
+    };
+    let budget = match get("budget") {
+        None => 60,
+        Some(v) => {
+            let b = r.count("budget", v)?;
+            if b > MAX_BUDGET {
+                return Err(r.err(
+                    "budget",
+                    &v.span(),
+                    format!("must be at most {MAX_BUDGET}, got {b}"),
+                ));
+            }
+            b
+        }
+    };
+    let seed = doc.unsigned_or("seed", 0)?;
+    let baseline = get("baseline")
+        .map(|v| {
+            r.choice(
+                "baseline",
+                v,
+                "value",
+                &[("random", Baseline::Random), ("none", Baseline::None)],
+            )
+        })
+        .transpose()?
+        .unwrap_or(Baseline::Random);
+
+    let fixed: Vec<Setting> = match get("fixed") {
+        Some(t) => r
+            .fixed(
+                t,
+                "`replicates` is not a tune setting: the layouts are [training] layouts = N",
+            )?
+            .into_iter()
+            .map(|(s, _)| s)
+            .collect(),
+        None => Vec::new(),
+    };
+
+    let Some(search_table) = get("search") else {
+        return Err(top_err(
+            "search",
+            "missing required table: at least one setting to search, e.g. `[search]` `c = { min = 0.0, max = 3.0 }`",
+        ));
+    };
+    let search = read_search(r, search_table, &fixed)?;
+
+    let objective = read_objective(r, get("objective"))?;
 
     let (training, _) = seeds(
-        &r,
+        r,
         "training",
         get("training"),
         Seeds {
@@ -606,7 +596,7 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, Swee
         &[],
     )?;
     let (reevaluate, best) = seeds(
-        &r,
+        r,
         "reevaluate",
         get("reevaluate"),
         Seeds {
@@ -617,7 +607,7 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, Swee
     )?;
     let reevaluate_best = best.first().map_or(3, |b| b.1);
     let (held_out, _) = seeds(
-        &r,
+        r,
         "held_out",
         get("held_out"),
         Seeds {
@@ -653,34 +643,7 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<TuneFile, Swee
         }
     }
 
-    let mut population = None;
-    let mut sigma = 0.3;
-    if let Some(t) = get("cma") {
-        for (sub, item) in sub_table(&r, "cma", t, &["population", "sigma"])? {
-            let sk = format!("cma.{sub}");
-            if sub == "population" {
-                let p = r.count(&sk, item)?;
-                if !(2..=10_000).contains(&p) {
-                    return Err(r.err(
-                        &sk,
-                        &item.span(),
-                        format!("must be from 2 to 10000, got {p}"),
-                    ));
-                }
-                population = Some(p);
-            } else {
-                let s = r.number(&sk, item)?;
-                if !(s > 0.0 && s <= 1.0) {
-                    return Err(r.err(
-                        &sk,
-                        &item.span(),
-                        format!("the initial step on the unit box must be in (0, 1], got {s}"),
-                    ));
-                }
-                sigma = s;
-            }
-        }
-    }
+    let (population, sigma) = read_cma(r, get("cma"))?;
     Ok(TuneFile {
         origin: origin.to_string(),
         name,
