@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Instructions per step of each variant of overhead.py under callgrind (load-independent):
-# (Ir with S steps − Ir with 0 steps) / S, per variant, and the binding's overhead in
-# instructions per step against the Rust loop. Usage: instructions.sh [PYTHON] [ROBOTS] [STEPS]
+# (Ir with 2S steps − Ir with S steps) / S, per variant (so one-time costs of the first call,
+# such as numpy's C-API set-up, cancel out), and the binding's overhead in instructions per
+# step against the Rust loop. Usage: instructions.sh [PYTHON] [ROBOTS] [STEPS]
 set -euo pipefail
 py=${1:-python3}
 robots=${2:-1000}
@@ -15,9 +16,9 @@ ir() {
   grep -o 'Collected : [0-9]*' "$tmp/log" | grep -o '[0-9]*$'
 }
 declare -A per
-for v in "rust" "step(n)" "rust nominal" "nominal"; do
-  a=$(ir "$v" 0)
-  b=$(ir "$v" "$steps")
+for v in ${VARIANTS:-"rust" "step(n)" "rust nominal" "nominal"}; do
+  a=$(ir "$v" "$steps")
+  b=$(ir "$v" $((2 * steps)))
   per[$v]=$(( (b - a) / steps ))
   echo "$v: $(( per[$v] )) instructions/step"
 done

@@ -11,6 +11,7 @@ mod qp;
 mod run;
 mod scenario;
 mod simulation;
+mod sweep;
 
 use pyo3::prelude::*;
 
@@ -55,5 +56,7 @@ fn _phaseswarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(qp::cbf_filter, m)?)?;
     m.add_function(wrap_pyfunction!(run::run_recorded, m)?)?;
     m.add_function(wrap_pyfunction!(run::bench_rust_steps, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::run_sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::run_study, m)?)?;
     Ok(())
 }

@@ -38,7 +38,10 @@ impl PyProgress {
     }
     fn draw(&self, end: &str) {
         if self.show {
-            let (d, t) = (self.done.load(Ordering::Relaxed), self.total.load(Ordering::Relaxed));
+            let (d, t) = (
+                self.done.load(Ordering::Relaxed),
+                self.total.load(Ordering::Relaxed),
+            );
             let mut err = std::io::stderr().lock();
             let _ = write!(err, "\r{}: {d}/{t} runs{end}", self.label);
             let _ = err.flush();
@@ -125,7 +128,9 @@ fn sweep_done<'py>(
     d.set_item("runs_csv", out.join(exec::RUNS).display().to_string())?;
     d.set_item(
         "summary_csv",
-        out.join(phaseswarm_runs::sweep::SUMMARY).display().to_string(),
+        out.join(phaseswarm_runs::sweep::SUMMARY)
+            .display()
+            .to_string(),
     )?;
     d.set_item("runs", outcome.shard_runs)?;
     d.set_item("ran", outcome.ran)?;
@@ -146,13 +151,13 @@ pub fn run_sweep<'py>(
     replicates: Option<u64>,
     progress: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let mut sweep = file::load(&path).map_err(|e| {
-        crate::py_error(py, "ScenarioError", e.to_string(), &[])
-    })?;
+    let mut sweep =
+        file::load(&path).map_err(|e| crate::py_error(py, "ScenarioError", e.to_string(), &[]))?;
     if let Some(r) = replicates {
         sweep.replicates = r;
     }
-    let plan = Plan::new(sweep).map_err(|e| crate::py_error(py, "ScenarioError", e.to_string(), &[]))?;
+    let plan =
+        Plan::new(sweep).map_err(|e| crate::py_error(py, "ScenarioError", e.to_string(), &[]))?;
     let out = out.unwrap_or_else(|| exec::default_out(&plan.sweep.name));
     let jobs = jobs.unwrap_or_else(default_jobs).max(1);
     let name = plan.sweep.name.clone();
@@ -178,7 +183,8 @@ pub fn run_study<'py>(
     replicates: Option<u64>,
     progress: bool,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
-    let plans = phaseswarm_runs::study::plans(name, &out, replicates).map_err(|e| runs_error(py, e))?;
+    let plans =
+        phaseswarm_runs::study::plans(name, &out, replicates).map_err(|e| runs_error(py, e))?;
     let jobs = jobs.unwrap_or_else(default_jobs).max(1);
     let mut done = Vec::new();
     for (sweep_name, plan) in plans {
@@ -188,8 +194,7 @@ pub fn run_study<'py>(
         ));
         let dir = out.clone();
         let result = run_interruptible(py, p, move |p| {
-            phaseswarm_runs::study::run_sweep(&dir, sweep_name, plan, jobs, p)
-                .map(|d| d.outcome)
+            phaseswarm_runs::study::run_sweep(&dir, sweep_name, plan, jobs, p).map(|d| d.outcome)
         })?;
         let outcome = result.map_err(|e| runs_error(py, e))?;
         done.push(sweep_done(py, sweep_name, &out.join(sweep_name), &outcome)?);

@@ -53,6 +53,12 @@ pub trait Progress: Sync {
     }
     /// The batch is over (successfully or not).
     fn finish(&self) {}
+    /// Whether the caller wants the batch stopped (e.g. Ctrl-C from Python): no further run is
+    /// started, the runs under way finish and are recorded, and the batch returns an error; run
+    /// again, it resumes.
+    fn cancelled(&self) -> bool {
+        false
+    }
 }
 
 /// A [`Progress`] that reports nothing.

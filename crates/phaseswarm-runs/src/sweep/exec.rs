@@ -488,6 +488,11 @@ pub fn run_parallel<T: Sync, R: Send>(
             .par_iter()
             .with_max_len(1)
             .map(|item| {
+                if progress.cancelled() {
+                    return Err(crate::error::bad(
+                        "interrupted: no further runs were started",
+                    ));
+                }
                 let r = f(item);
                 if r.is_ok() {
                     progress.inc();
