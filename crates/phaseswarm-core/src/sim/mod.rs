@@ -14,9 +14,11 @@
 //! decide context, [`perturbation_noise`], integration). This file is one concept, the
 //! [`Simulation`] (its state, accessors, stages and step), and a little over 600 lines.
 
+mod nominal;
 mod observer;
 mod stages;
 
+pub use nominal::NominalError;
 pub use observer::{Observer, Recorder};
 pub use stages::perturbation_noise;
 use stages::{DecideContext, PARALLEL_APPLY_MIN, Scratch, integrate, sort_by_x};
@@ -76,6 +78,8 @@ pub struct Simulation {
     scratch: Vec<Mutex<Scratch>>,
     pool: Option<Arc<rayon::ThreadPool>>,
     decisions: Vec<Decision>,
+    /// The caller's nominal inputs for the next decide ([`Simulation::step_with_nominal`]).
+    nominal: Vec<Vec2>,
     frame: Frame,
     accumulator: MetricsAccumulator,
     /// What the last [`Simulation::decide`] sensed, for [`Simulation::measure`].
@@ -135,6 +139,7 @@ impl Clone for Simulation {
                 .collect(),
             pool: self.pool.clone(),
             decisions: self.decisions.clone(),
+            nominal: self.nominal.clone(),
             frame: self.frame.clone(),
             accumulator: self.accumulator.clone(),
             sensed: self.sensed,
@@ -204,6 +209,7 @@ impl Simulation {
             scratch: vec![Mutex::new(Scratch::default())],
             pool: None,
             decisions: vec![zero; n],
+            nominal: Vec::new(),
             frame: Frame {
                 step: 0,
                 t: 0.0,
@@ -390,6 +396,7 @@ impl Simulation {
                 .then_some(self.scenario.params.perturbation),
             seed: self.scenario.seed,
             step: self.step,
+            nominal: &self.nominal,
         };
         for s in &mut self.scratch {
             s.get_mut().expect("scratch lock").reset();

@@ -50,6 +50,9 @@ pub(super) struct DecideContext<'a> {
     pub(super) perturbation: Option<f64>,
     pub(super) seed: u64,
     pub(super) step: usize,
+    /// The caller's nominal inputs for this step ([`super::Simulation::step_with_nominal`]);
+    /// empty: Eq. (14).
+    pub(super) nominal: &'a [Vec2],
 }
 
 impl DecideContext<'_> {
@@ -103,7 +106,10 @@ impl DecideContext<'_> {
             Some(a) if role == Role::Follower => perturbation_noise(self.seed, self.step, i, a),
             _ => Vec2::ZERO,
         };
-        self.controller.decide(&own, obs, noise, &mut scratch.rows)
+        match self.nominal.get(i) {
+            Some(&u_hat) => self.controller.filter(&own, obs, u_hat, &mut scratch.rows),
+            None => self.controller.decide(&own, obs, noise, &mut scratch.rows),
+        }
     }
 }
 

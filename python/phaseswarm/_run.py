@@ -1,0 +1,95 @@
+"""Whole runs from Python: :func:`run` and :class:`RunResult`."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any, Dict, Optional, Union
+
+import numpy as np
+
+from ._errors import RunError
+from ._phaseswarm import Scenario, run_recorded
+
+PathLike = Union[str, "os.PathLike[str]"]
+
+
+def _table(columns: Dict[str, np.ndarray]) -> Any:
+    """A pandas DataFrame of ``columns`` when pandas is installed, else a numpy structured array."""
+    try:
+        import pandas as pd  # noqa: PLC0415 (optional dependency)
+    except ImportError:
+        pd = None
+    if pd is not None:
+        return pd.DataFrame(columns)
+    n = len(next(iter(columns.values()))) if columns else 0
+    out = np.empty(n, dtype=[(name, col.dtype) for name, col in columns.items()])
+    for name, col in columns.items():
+        out[name] = col
+    return out
+
+
+class RunResult:
+    """The result of :func:`run`.
+
+    Attributes:
+        summary: dict with the keys and values of the CLI's ``summary.json``.
+        series: ``series.csv`` as a pandas DataFrame (numpy structured array without pandas):
+            t, min_pair_distance, min_obstacle_clearance, center_distance, mean_speed,
+            followers_ahead, one row every ``output.every`` steps and at the last step.
+        trajectories: ``trajectories.csv`` the same way (t, robot, role, x, y, vx, vy, phase,
+            ux, uy, qp), or None when the run was made with ``trajectories=False``.
+        scenario: the :class:`Scenario` that was run.
+        resolved_toml: the resolved scenario file (re-running it reproduces the run).
+        out: the run directory written, or None.
+    """
+
+    def __init__(self, scenario: Scenario, raw: Dict[str, Any], out: Optional[Path]):
+        self.scenario = scenario
+        self.summary: Dict[str, Any] = raw["summary"]
+        self.resolved_toml: str = raw["resolved_toml"]
+        self._series_columns: Dict[str, np.ndarray] = raw["series"]
+        self._trajectory_columns: Optional[Dict[str, np.ndarray]] = raw.get("trajectories")
+        self.series = _table(self._series_columns)
+        self.trajectories = (
+            None if self._trajectory_columns is None else _table(self._trajectory_columns)
+        )
+        self.out = out
+
+    def positions(self) -> np.ndarray:
+        """Recorded positions as an array of shape (frames, N, 2)."""
+        if self._trajectory_columns is None:
+            raise RunError("the run was made with trajectories=False")
+        c = self._trajectory_columns
+        n = self.summary["robots"]
+        frames = len(c["x"]) // n
+        return np.stack([c["x"], c["y"]], axis=1).reshape(frames, n, 2)
+
+    def __repr__(self) -> str:
+        s = self.summary
+        return (
+            f"RunResult(scenario={s['scenario']!r}, method={s['method']!r}, seed={s['seed']}, "
+            f"failure_mode={s['failure_mode']!r}, min_pair_distance={s['min_pair_distance']:.4f})"
+        )
+
+
+def run(
+    scenario: Scenario,
+    out: Optional[PathLike] = None,
+    *,
+    trajectories: bool = True,
+    threads: int = 1,
+) -> RunResult:
+    """Run ``scenario`` to its duration, as ``phaseswarm run`` does.
+
+    The GIL is released while the simulation runs; Ctrl-C raises ``KeyboardInterrupt``.
+    With ``out``, the run directory is written there too, byte for byte as ``phaseswarm run``
+    writes it (summary.json, series.csv, trajectories.csv, scenario.resolved.toml; files go
+    through ``.NAME.partial`` and a rename; ``wall_clock_s`` aside). An existing directory is
+    overwritten file by file (the CLI's refusal of foreign directories is not applied).
+    """
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"run: expected a phaseswarm.Scenario, got {type(scenario).__name__}")
+    path = None if out is None else Path(out)
+    raw = run_recorded(scenario, trajectories=trajectories, threads=threads, out=path)
+    return RunResult(scenario, raw, path)
