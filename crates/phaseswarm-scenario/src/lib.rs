@@ -199,38 +199,37 @@ impl ScenarioSpec {
         let (lo, hi) = s.field;
         let field_ok = lo.is_finite() && hi.is_finite() && lo.x < hi.x && lo.y < hi.y;
         // Core reports bad parameters and a bad field first; our rules need both to be valid.
-        if s.params.validate().is_ok() && field_ok {
+        // Core reports bad parameters, a bad field and bad obstacles first; our rules need all
+        // three to be valid (an obstacle's nearest point is only defined for a valid shape).
+        if s.params.validate().is_ok() && field_ok && s.validate_obstacles().is_ok() {
             let inside = |p: Vec2| lo.x <= p.x && p.x <= hi.x && lo.y <= p.y && p.y <= hi.y;
             let field = format!("[{}, {}] × [{}, {}]", lo.x, hi.x, lo.y, hi.y);
-            let r_so = s.params.obstacle_safety_distance;
-            for (i, x) in s.robots.iter().enumerate() {
-                if !x.is_finite() {
-                    continue; // core's message
-                }
-                let key = format!("robots.positions[{i}]");
-                if !inside(*x) {
-                    return Err(self.error_at(
-                        &key,
-                        format!("is at ({}, {}), outside the field {field}", x.x, x.y),
-                    ));
-                }
-                for (k, o) in s.obstacles.iter().enumerate() {
-                    let d = o.nearest(*x).distance;
-                    if d < r_so {
-                        let what = if d < 0.0 {
-                            "inside".to_string()
-                        } else {
-                            format!("{d:.4} m from")
-                        };
-                        return Err(self.error_at(
-                            &key,
-                            format!(
-                                "is {what} {}, closer than r_so = {r_so}",
-                                self.obstacle_name(s, k)
-                            ),
-                        ));
-                    }
-                }
+            if let Some((i, x)) = s
+                .robots
+                .iter()
+                .enumerate()
+                .find(|(_, x)| x.is_finite() && !inside(**x))
+            {
+                return Err(self.error_at(
+                    &format!("robots.positions[{i}]"),
+                    format!("is at ({}, {}), outside the field {field}", x.x, x.y),
+                ));
+            }
+            // The robot-versus-obstacle rule is core's (one function), named our way.
+            if let Some(o) = s.robot_obstacle_overlap() {
+                let what = if o.distance < 0.0 {
+                    "inside".to_string()
+                } else {
+                    format!("{:.4} m from", o.distance)
+                };
+                return Err(self.error_at(
+                    &format!("robots.positions[{}]", o.robot),
+                    format!(
+                        "is {what} {}, closer than r_so = {}",
+                        self.obstacle_name(s, o.obstacle),
+                        s.params.obstacle_safety_distance
+                    ),
+                ));
             }
             for (k, w) in s.waypoints.iter().enumerate() {
                 if w.is_finite() && !inside(*w) {

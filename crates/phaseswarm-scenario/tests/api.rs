@@ -230,3 +230,28 @@ fn defaults_and_in_memory_specs() {
         "<in-memory>: output.every: must be at least 1 step"
     );
 }
+
+/// Obstacles changed in memory are checked before any robot is measured against them: a bad
+/// shape is an error naming the obstacle (the robot-versus-obstacle rule would otherwise ask a
+/// broken shape for its nearest point).
+#[test]
+fn bad_obstacles_in_memory_are_errors_not_panics() {
+    let inverted = Obstacle::Rect {
+        min: Vec2::new(3.0, 3.0),
+        max: Vec2::new(2.0, 4.0),
+    };
+    let nan = Obstacle::Rect {
+        min: Vec2::new(f64::NAN, 3.0),
+        max: Vec2::new(2.0, 4.0),
+    };
+    let empty = Obstacle::Polygon {
+        vertices: Vec::new(),
+    };
+    for o in [inverted, nan, empty] {
+        let mut s = narrow_passage();
+        s.obstacles.push(o.clone());
+        let k = s.obstacles.len() - 1;
+        let e = ScenarioSpec::new(s, 0.1).resolve().unwrap_err().to_string();
+        assert!(e.contains(&format!("obstacles[{k}]")), "{o:?}: {e}");
+    }
+}
