@@ -68,6 +68,20 @@ fn secs(v: f64) -> String {
     }
 }
 
+/// A configuration's median success time with its interquartile range, or "—".
+fn median_iqr(s: &ConfigStats) -> String {
+    if s.success_time_median.is_finite() {
+        format!(
+            "{} [{:.1}, {:.1}]",
+            secs(s.success_time_median),
+            s.success_time_q1,
+            s.success_time_q3
+        )
+    } else {
+        "—".into()
+    }
+}
+
 fn metres(v: f64) -> String {
     if v.is_finite() {
         format!("{v:.4} m")
@@ -125,16 +139,7 @@ fn table(w: &mut String, d: &Done, first: &str) {
     let _ = writeln!(w, "|---|---|---|---|---|---|---|---|---|");
     for s in &d.stats {
         let c = &d.plan.configs[s.config];
-        let iqr = if s.success_time_median.is_finite() {
-            format!(
-                "{} [{:.1}, {:.1}]",
-                secs(s.success_time_median),
-                s.success_time_q1,
-                s.success_time_q3
-            )
-        } else {
-            "—".into()
-        };
+        let iqr = median_iqr(s);
         let mut label = d.plan.describe(c);
         if s.errors > 0 {
             label.push_str(&format!(" ({} runs could not start)", s.errors));

@@ -5,7 +5,7 @@
 //! Nothing here names a method: the methods are read from the configurations, so a method added
 //! to the study files appears in every table.
 
-use super::{Cmp, Done, cmp, figures, metres, rate_cell, secs};
+use super::{Cmp, Done, cmp, figures, median_iqr, metres, rate_cell};
 use crate::stats::Proportion;
 use crate::sweep::summary::ConfigStats;
 use phaseswarm_core::diagnosis::FailureMode;
@@ -216,16 +216,7 @@ pub fn report(
         let _ = writeln!(w, "|---|---|---|---|---|{}---|---|---|", "---|".repeat(6));
         for s in &d.stats {
             let (m, set) = split_label(d, s);
-            let iqr = if s.success_time_median.is_finite() {
-                format!(
-                    "{} [{:.1}, {:.1}]",
-                    secs(s.success_time_median),
-                    s.success_time_q1,
-                    s.success_time_q3
-                )
-            } else {
-                "—".into()
-            };
+            let iqr = median_iqr(s);
             let mut set = set;
             if s.errors > 0 {
                 set.push_str(&format!(" ({} runs could not start)", s.errors));
