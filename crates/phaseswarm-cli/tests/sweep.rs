@@ -639,7 +639,7 @@ fn bad_input_exits_2_and_writes_nothing() {
     bad(
         tmp.path(),
         &["study", "nope", "--out", s(&tmp.path().join("st"))],
-        &["unknown study `nope`", "paper, robust"],
+        &["unknown study `nope`", "paper, robust, faults"],
     );
 }
 

@@ -340,6 +340,7 @@ impl Scenario {
         let p = &self.params;
         let min_pair = p.safety_distance + 0.02;
         let min_obs = p.obstacle_safety_distance + 0.02;
+        self.check_jitter_reaches_field(amplitude)?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6a69_7474_6572_0001);
         for (x, base) in out.robots.iter_mut().zip(&self.robots) {
             *x = *base + Vec2::new(uniform(&mut rng, amplitude), uniform(&mut rng, amplitude));
@@ -389,6 +390,36 @@ impl Scenario {
                 "no jittered layout with amplitude {amplitude} keeps robots {min_pair:.3} m apart, {min_obs:.3} m from obstacles and inside the field (10,000 draws)"
             ),
         ))
+    }
+}
+
+/// The smallest share of a robot's jitter square that may lie inside the field: below it,
+/// [`Scenario::jittered`] fails at once instead of after its 10,000 rounds of redrawing (a robot
+/// whose square is 0.1 % inside the field needs about 1,000 draws to land in it).
+pub const MIN_JITTER_INSIDE_SHARE: f64 = 1e-3;
+
+impl Scenario {
+    /// Fail fast when some robot's jitter square `base ± amplitude` lies (almost) wholly outside
+    /// the field: its redraws could only land inside by rare chance, and 10,000 rounds of them
+    /// over a large swarm take seconds before the same error.
+    fn check_jitter_reaches_field(&self, amplitude: f64) -> Result<(), ValidationError> {
+        let (lo, hi) = self.field;
+        let side = 2.0 * amplitude;
+        let overlap = |c: f64, a: f64, b: f64| ((c + amplitude).min(b) - (c - amplitude).max(a)).max(0.0);
+        for (k, x) in self.robots.iter().enumerate() {
+            let share = (overlap(x.x, lo.x, hi.x) / side) * (overlap(x.y, lo.y, hi.y) / side);
+            if !(share >= MIN_JITTER_INSIDE_SHARE) {
+                return Err(ValidationError::new(
+                    "robots.jitter",
+                    format!(
+                        "amplitude {amplitude}: robot {k}'s jitter square (±{amplitude} m round its start) lies {:.3}% inside the field, less than {}%: no jittered layout can be drawn; use an amplitude well below the field's size",
+                        100.0 * share,
+                        100.0 * MIN_JITTER_INSIDE_SHARE
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 }
 

@@ -263,3 +263,27 @@ fn robot_inside_an_obstacle_names_both() {
     assert!(o.distance < 0.0);
     assert!(narrow_passage().robot_obstacle_overlap().is_none());
 }
+
+/// A jitter whose square round some robot lies almost wholly outside the field fails at once,
+/// naming the robot (it used to redraw for 10,000 rounds first: a fuzz finding); a large but
+/// possible jitter still draws a layout, and one impossible only by spacing still fails after
+/// its redraws.
+#[test]
+fn jitter_that_cannot_reach_the_field_fails_fast() {
+    let s = narrow_passage();
+    let t = std::time::Instant::now();
+    let e = s.jittered(1000.0, 1).unwrap_err();
+    assert_eq!(e.key, "robots.jitter");
+    assert!(e.reason.starts_with("amplitude 1000: robot 0's jitter square"), "{e}");
+    assert!(e.reason.contains("% inside the field"), "{e}");
+    assert!(t.elapsed() < std::time::Duration::from_millis(50), "{:?}", t.elapsed());
+    // The field is 40 × 16 m: ±2 m squares lie well inside it, and a layout is found.
+    let j = s.jittered(2.0, 7).expect("a ±2 m jitter is possible");
+    assert_eq!(j.robots.len(), s.robots.len());
+    // Every robot on one spot with a ±1 cm jitter: inside the field, but no spacing of r_s.
+    let mut crowded = narrow_passage();
+    let x = crowded.robots[0];
+    crowded.robots.iter_mut().for_each(|r| *r = x);
+    let e = crowded.jittered(0.01, 1).unwrap_err();
+    assert!(e.reason.starts_with("no jittered layout with amplitude 0.01"), "{e}");
+}

@@ -67,8 +67,25 @@ pub const ROBUST_SCENES: [(&str, &str); 2] = [
     ),
 ];
 
+/// The sweep files of the `faults` study (one fault model per file, every method, held-out
+/// seeds), in the order `STUDY.md` reports them.
+pub const FAULTS: [(&str, &str); 6] = [
+    ("noise", include_str!("../../../studies/faults/noise.toml")),
+    ("loss", include_str!("../../../studies/faults/loss.toml")),
+    ("delay", include_str!("../../../studies/faults/delay.toml")),
+    (
+        "failures",
+        include_str!("../../../studies/faults/failures.toml"),
+    ),
+    ("leader", include_str!("../../../studies/faults/leader.toml")),
+    (
+        "input-limit",
+        include_str!("../../../studies/faults/input-limit.toml"),
+    ),
+];
+
 /// Known studies.
-pub const STUDIES: [&str; 2] = ["paper", "robust"];
+pub const STUDIES: [&str; 3] = ["paper", "robust", "faults"];
 
 /// Wall-clock time of a sweep's runs, summed over the sessions that ran them (a study run again
 /// resumes; `timing.json` in the study directory keeps the earlier sessions' times).
@@ -112,6 +129,7 @@ pub fn files(name: &str) -> Result<&'static [(&'static str, &'static str)]> {
     Ok(match name {
         "paper" => &PAPER,
         "robust" => &ROBUST,
+        "faults" => &FAULTS,
         _ => bail!("unknown study `{name}` (known: {})", STUDIES.join(", ")),
     })
 }

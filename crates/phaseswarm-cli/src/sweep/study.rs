@@ -16,6 +16,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
+mod faults;
 mod paper;
 mod robust;
 
@@ -231,6 +232,39 @@ fn phrase(c: Cmp, higher: &str, lower: &str, same: &str) -> String {
     }
 }
 
+/// `## Timing`: every sweep's runs and their wall-clock time over the sessions that ran them.
+fn timing_section(w: &mut String, done: &[Done], total: f64) {
+    let _ = writeln!(w, "## Timing\n");
+    let _ = writeln!(
+        w,
+        "| sweep | runs | wall-clock time of the runs | sessions | threads |"
+    );
+    let _ = writeln!(w, "|---|---|---|---|---|");
+    for d in done {
+        let t = &d.timing;
+        let _ = writeln!(
+            w,
+            "| {} | {} | {:.1} s{} | {} | {} |",
+            d.name,
+            d.outcome.shard_runs,
+            t.seconds,
+            if t.runs == d.outcome.shard_runs {
+                String::new()
+            } else {
+                format!(" for {} of the runs", t.runs)
+            },
+            t.sessions,
+            t.threads
+        );
+    }
+    let _ = writeln!(
+        w,
+        "\nThis session took {total:.1} s ({} runs run now). Times are wall-clock on this machine, shared with \
+         whatever else ran on it.\n",
+        done.iter().map(|d| d.outcome.ran).sum::<u64>()
+    );
+}
+
 /// A study directory is resumed when it holds only what a study writes (its sweeps'
 /// directories, `STUDY.md`, the timing file); each sweep directory is then checked to be that
 /// sweep's when it is run. Anything else is refused (`--force` replaces the directory).
@@ -297,10 +331,10 @@ pub fn study(
         done.push(d);
     }
     let total = t0.elapsed().as_secs_f64();
-    let report = if name == "robust" {
-        robust::report(&done, out, jobs, replicates, total)
-    } else {
-        paper::report(&done, out, jobs, replicates, total)
+    let report = match name {
+        "robust" => robust::report(&done, out, jobs, replicates, total),
+        "faults" => faults::report(&done, out, jobs, replicates, total),
+        _ => paper::report(&done, out, jobs, replicates, total),
     };
     write_atomic(&out.join("STUDY.md"), report.as_bytes())?;
     for d in &done {

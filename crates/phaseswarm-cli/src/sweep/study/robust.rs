@@ -13,7 +13,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 /// The method of a configuration, and the rest of its settings.
-fn split_label(d: &Done, s: &ConfigStats) -> (String, String) {
+pub(super) fn split_label(d: &Done, s: &ConfigStats) -> (String, String) {
     let c = &d.plan.configs[s.config];
     let method = d
         .plan
@@ -37,7 +37,7 @@ fn split_label(d: &Done, s: &ConfigStats) -> (String, String) {
 }
 
 /// Methods in order of first appearance over every sweep.
-fn methods(done: &[Done]) -> Vec<String> {
+pub(super) fn methods(done: &[Done]) -> Vec<String> {
     let mut out: Vec<String> = Vec::new();
     for d in done {
         for s in &d.stats {
@@ -55,7 +55,7 @@ fn short(p: &Proportion) -> String {
     super::pct(p)
 }
 
-fn mode_cell(p: &Proportion) -> String {
+pub(super) fn mode_cell(p: &Proportion) -> String {
     if p.n == 0 || p.k == 0 {
         "·".into()
     } else {
@@ -64,7 +64,7 @@ fn mode_cell(p: &Proportion) -> String {
 }
 
 /// Pool proportions.
-fn pool<'a>(ps: impl Iterator<Item = &'a Proportion>) -> Proportion {
+pub(super) fn pool<'a>(ps: impl Iterator<Item = &'a Proportion>) -> Proportion {
     let (k, n) = ps.fold((0, 0), |(k, n), p| (k + p.k, n + p.n));
     Proportion::wilson(k, n)
 }
@@ -325,36 +325,7 @@ pub fn report(
     }
     let _ = writeln!(w);
 
-    // ---- Timing.
-    let _ = writeln!(w, "## Timing\n");
-    let _ = writeln!(
-        w,
-        "| sweep | runs | wall-clock time of the runs | sessions | threads |"
-    );
-    let _ = writeln!(w, "|---|---|---|---|---|");
-    for d in done {
-        let t = &d.timing;
-        let _ = writeln!(
-            w,
-            "| {} | {} | {:.1} s{} | {} | {} |",
-            d.name,
-            d.outcome.shard_runs,
-            t.seconds,
-            if t.runs == d.outcome.shard_runs {
-                String::new()
-            } else {
-                format!(" for {} of the runs", t.runs)
-            },
-            t.sessions,
-            t.threads
-        );
-    }
-    let _ = writeln!(
-        w,
-        "\nThis session took {total:.1} s ({} runs run now). Times are wall-clock on this machine, shared with \
-         whatever else ran on it.\n",
-        done.iter().map(|d| d.outcome.ran).sum::<u64>()
-    );
+    super::timing_section(w, done, total);
     let _ = writeln!(w, "## Files\n");
     let _ = writeln!(
         w,
