@@ -202,11 +202,12 @@ impl NeighborGrid {
 }
 
 /// `⌊v⌋` as an integer, without a libm call; `as` saturates (and maps NaN to 0), so any
-/// position has a cell.
+/// position has a cell. Below `i64::MIN` the saturated value already compares above `v`: the
+/// step down saturates too (a fuzz finding: a 10⁹⁵ m jitter overflowed here in a debug build).
 #[inline]
 fn floor_i64(v: f64) -> i64 {
     let t = v as i64;
-    if (t as f64) > v { t - 1 } else { t }
+    if (t as f64) > v { t.saturating_sub(1) } else { t }
 }
 
 /// Reference: robots `j ≠ i` with `‖x_j − x_i‖ ≤ r`, by brute force, sorted by index.
@@ -345,6 +346,17 @@ impl ObstacleIndex {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn floor_saturates_at_both_ends() {
+        assert_eq!(floor_i64(-2.5), -3);
+        assert_eq!(floor_i64(2.5), 2);
+        assert_eq!(floor_i64(-3.0), -3);
+        assert_eq!(floor_i64(f64::NAN), 0);
+        assert_eq!(floor_i64(-1e95), i64::MIN);
+        assert_eq!(floor_i64(f64::NEG_INFINITY), i64::MIN);
+        assert_eq!(floor_i64(1e95), i64::MAX);
+    }
 
     /// A small deterministic generator for test positions.
     fn lcg(state: &mut u64) -> f64 {
