@@ -58,7 +58,8 @@ enum Command {
         /// Jitter amplitude of the start positions (m, ± per coordinate).
         #[arg(long, allow_negative_numbers = true)]
         jitter: Option<f64>,
-        /// Override a parameter: NAME=VALUE (repeatable), e.g. --set gamma=2 --set c=0.5.
+        /// Override a parameter: NAME=VALUE (repeatable), e.g. --set gamma=2 --set c=0.5, or a
+        /// fault key, e.g. --set faults.noise.model=uniform --set faults.noise.position=0.02.
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<String>,
         /// Do not write trajectories.csv (written by default up to 10,000 robots).
@@ -436,6 +437,13 @@ fn spec_with_overrides(
         let (k, v) = kv
             .split_once('=')
             .ok_or_else(|| bad(format!("--set {kv}: expected NAME=VALUE")))?;
+        if let Some(key) = k.trim().strip_prefix("faults.") {
+            spec.base
+                .faults
+                .set(key, phaseswarm_core::faults::FaultValue::parse(v))
+                .map_err(|e| bad(format!("--set {kv}: {e}")))?;
+            continue;
+        }
         let value: f64 = v
             .trim()
             .parse()

@@ -6,6 +6,7 @@
 //! of start positions. The built-in scenes are in [`crate::scenes`] (re-exported here).
 
 pub use crate::config::{Integrator, Method, ObstacleCbf};
+use crate::faults::Faults;
 use crate::geometry::Vec2;
 use crate::obstacles::Obstacle;
 use crate::params::ModelParams;
@@ -57,6 +58,9 @@ pub struct Scenario {
     pub seed: u64,
     /// Outputs are recorded every this many control steps.
     pub output_every: usize,
+    /// Fault models (`[faults]`: sensing noise, input limits, …), all off by default.
+    #[serde(default, skip_serializing_if = "Faults::is_default")]
+    pub faults: Faults,
 }
 
 /// A scenario value that breaks a rule.
@@ -98,13 +102,14 @@ impl Scenario {
 
     /// Check every rule a run relies on. Key paths follow the scenario file format. The checks
     /// run in this order, and the first error is returned: parameters and field, swarm and path,
-    /// duration and numerics, obstacle shapes, start layout.
+    /// duration and numerics, obstacle shapes, start layout, faults.
     pub fn validate(&self) -> Result<(), ValidationError> {
         self.validate_params_and_field()?;
         self.validate_swarm_and_path()?;
         self.validate_duration_and_numerics()?;
         self.validate_obstacles()?;
-        self.validate_start_layout()
+        self.validate_start_layout()?;
+        self.faults.validate()
     }
 
     /// The model parameters, and a field with min < max.

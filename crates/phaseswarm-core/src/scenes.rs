@@ -116,6 +116,7 @@ pub fn narrow_passage_with_gap(gap: f64) -> Scenario {
         duration: 200.0,
         seed: 0,
         output_every: 10,
+        faults: crate::faults::Faults::default(),
     }
 }
 
@@ -210,6 +211,7 @@ pub fn scaled_passage(n: usize) -> Scenario {
         duration: 200.0,
         seed: 0,
         output_every: 10,
+        faults: crate::faults::Faults::default(),
     }
 }
 

@@ -66,6 +66,18 @@
 //! [params]                    # optional: overrides of the model parameters by symbol
 //! gamma = 4.0                 # (tc, m, k_d, r_v, k_f, r_c, k_p, k_o, d_o, r_s, r_so, gamma,
 //!                             #  omega_0, omega_l, kappa, c, ...: phaseswarm_core::params)
+//!
+//! [faults.noise]              # optional, all off by default (docs/faults.md)
+//! model = "uniform"           # none (default) | uniform (each component ±bound) | gaussian (σ)
+//! position = 0.02             # m, on each component of a neighbour's relative position (>= 0)
+//! velocity = 0.02             # m/s, on each component of a neighbour's relative velocity (>= 0)
+//! obstacle = 0.02             # m, on each component of an obstacle's surface point (>= 0)
+//! margin = false              # robust CBF margin for these bounds (gaussian: for 3σ)
+//!
+//! [faults.input_limit]        # optional
+//! u_max = 20.0                # N (> 0); absent or inf: no limit
+//! shape = "disc"              # disc (inscribed polygon of `sides` sides) | box (|u_x|, |u_y| ≤ u_max)
+//! sides = 64                  # 3..=4096
 //! ```
 //!
 //! Beyond the rules of [`Scenario::validate`] (safety distances between robots and from
@@ -76,7 +88,7 @@
 //!
 //! Errors carry the key path in the terms above (`robots.positions[3]`, `leader.waypoints[1]`,
 //! `obstacles[2]` — counting the file's `[[obstacles]]` from 0, walls not included —
-//! `params.r_s`) and the line of that key where the file has it.
+//! `params.r_s`, `faults.noise.model`) and the line of that key where the file has it.
 
 use phaseswarm_core::Scenario;
 use phaseswarm_core::geometry::Vec2;

@@ -12,6 +12,7 @@ use std::ops::Range;
 use std::path::Path;
 use toml::de::{DeTable, DeValue};
 
+mod faults;
 mod sections;
 
 /// The only file-format version this build reads.
@@ -32,6 +33,7 @@ const TOP_KEYS: &[&str] = &[
     "target",
     "output",
     "params",
+    "faults",
 ];
 
 /// Names of the obstacle types, in the order the format documents them.
@@ -420,6 +422,7 @@ impl Reader<'_> {
         };
 
         let params = self.params(&top)?;
+        let faults = self.faults(&top)?;
 
         let base = Scenario {
             name,
@@ -438,6 +441,7 @@ impl Reader<'_> {
             duration,
             seed,
             output_every,
+            faults,
         };
         Ok(ScenarioSpec {
             base,

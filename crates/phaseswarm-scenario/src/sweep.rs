@@ -21,6 +21,7 @@
 //! c = { from = 0.0, to = 1.0, count = 5 }
 //! ```
 
+use phaseswarm_core::faults::{FaultValue, Faults};
 use phaseswarm_core::{Method, ModelParams};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -60,6 +61,9 @@ pub enum Kind {
     Count,
     /// A number.
     Number,
+    /// A fault key (`faults.noise.position`): a number (`inf` allowed), a string or a boolean,
+    /// checked by `phaseswarm_core::faults::Faults::set`.
+    Fault,
 }
 
 /// The settings a sweep can fix or sweep, besides every model parameter by its symbol.
@@ -81,19 +85,34 @@ pub const SETTINGS: &[(&str, Kind, &str)] = &[
     ("duration", Kind::Number, "simulated time (s)"),
 ];
 
-/// The kind of the setting `name`: one of [`SETTINGS`] or a model parameter.
+/// The kind of the setting `name`: one of [`SETTINGS`], a model parameter, or a fault key
+/// `faults.…` ([`Faults::KEYS`]).
 pub fn kind_of(name: &str) -> Option<Kind> {
     SETTINGS
         .iter()
         .find(|(n, _, _)| *n == name)
         .map(|(_, k, _)| *k)
         .or_else(|| ModelParams::info(name).map(|_| Kind::Number))
+        .or_else(|| {
+            let key = name.strip_prefix("faults.")?;
+            Faults::key_info(key).map(|_| Kind::Fault)
+        })
 }
 
 fn known_settings() -> String {
-    let mut v: Vec<&str> = SETTINGS.iter().map(|(n, _, _)| *n).collect();
-    v.extend(ModelParams::INFO.iter().map(|p| p.name));
+    let mut v: Vec<String> = SETTINGS.iter().map(|(n, _, _)| n.to_string()).collect();
+    v.extend(ModelParams::INFO.iter().map(|p| p.name.to_string()));
+    v.extend(Faults::KEYS.iter().map(|k| format!("faults.{}", k.key)));
     v.join(", ")
+}
+
+/// A setting's name as a TOML key: quoted when it holds a `.` (`"faults.noise.position"`).
+pub fn toml_key(name: &str) -> String {
+    if name.contains('.') {
+        toml_string(name)
+    } else {
+        name.to_string()
+    }
 }
 
 /// One value of a setting.
@@ -105,6 +124,10 @@ pub enum Scalar {
     Count(u64),
     /// A number.
     Number(f64),
+    /// A text (a fault key's model or shape name).
+    Text(String),
+    /// A boolean (a fault key's switch).
+    Bool(bool),
 }
 
 impl Scalar {
@@ -115,6 +138,8 @@ impl Scalar {
             Scalar::Method(m) => m.name().to_string(),
             Scalar::Count(n) => n.to_string(),
             Scalar::Number(x) => format!("{x}"),
+            Scalar::Text(s) => s.clone(),
+            Scalar::Bool(b) => b.to_string(),
         }
     }
 
@@ -124,6 +149,19 @@ impl Scalar {
             Scalar::Method(m) => format!("\"{}\"", m.name()),
             Scalar::Count(n) => n.to_string(),
             Scalar::Number(x) => toml_float(*x),
+            Scalar::Text(s) => toml_string(s),
+            Scalar::Bool(b) => b.to_string(),
+        }
+    }
+
+    /// As a value of a fault key ([`Faults::set`]).
+    pub fn fault_value(&self) -> FaultValue {
+        match self {
+            Scalar::Method(m) => FaultValue::Text(m.name().to_string()),
+            Scalar::Count(n) => FaultValue::Number(*n as f64),
+            Scalar::Number(x) => FaultValue::Number(*x),
+            Scalar::Text(s) => FaultValue::Text(s.clone()),
+            Scalar::Bool(b) => FaultValue::Bool(*b),
         }
     }
 
@@ -132,7 +170,7 @@ impl Scalar {
         match self {
             Scalar::Number(x) => Some(*x),
             Scalar::Count(n) => Some(*n as f64),
-            Scalar::Method(_) => None,
+            Scalar::Method(_) | Scalar::Text(_) | Scalar::Bool(_) => None,
         }
     }
 }
@@ -353,12 +391,12 @@ impl SweepFile {
         let _ = writeln!(o, "seeding = \"{}\"", self.seeding.name());
         let _ = writeln!(o, "\n[fixed]");
         for s in &self.fixed {
-            let _ = writeln!(o, "{} = {}", s.name, s.value.toml());
+            let _ = writeln!(o, "{} = {}", toml_key(&s.name), s.value.toml());
         }
         let _ = writeln!(o, "\n[axes]");
         for a in &self.axes {
             let vals: Vec<String> = a.values.iter().map(Scalar::toml).collect();
-            let _ = writeln!(o, "{} = [{}]", a.name, vals.join(", "));
+            let _ = writeln!(o, "{} = [{}]", toml_key(&a.name), vals.join(", "));
         }
         o
     }
@@ -486,5 +524,41 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.reason.contains("more than"), "{e}");
+    }
+
+    /// Fault keys are settings: dotted (nested tables) or quoted, numbers (inf too), strings
+    /// and booleans; the resolved file quotes them and reads back the same.
+    #[test]
+    fn fault_keys_are_settings() {
+        let text = "version = 1\n[fixed]\nfaults.noise.model = \"uniform\"\n\"faults.noise.margin\" = true\n\
+                    [axes]\nfaults.noise.position = [0.0, 0.01]\nfaults.input_limit.u_max = [inf, 20]\n\
+                    \"faults.input_limit.shape\" = [\"disc\", \"box\"]\n";
+        let s = p(text).unwrap();
+        assert_eq!(s.fixed[0].name, "faults.noise.model");
+        assert_eq!(s.fixed[0].value, Scalar::Text("uniform".into()));
+        assert_eq!(s.fixed[1].value, Scalar::Bool(true));
+        let names: Vec<&str> = s.axes.iter().map(|a| a.name.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "faults.noise.position",
+                "faults.input_limit.u_max",
+                "faults.input_limit.shape"
+            ]
+        );
+        assert_eq!(s.axes[1].values[0], Scalar::Number(f64::INFINITY));
+        assert_eq!(s.combinations().len(), 8);
+        let resolved = s.resolved_text(BUILTIN);
+        assert!(
+            resolved.contains("\"faults.noise.position\" = [0.0, 0.01]"),
+            "{resolved}"
+        );
+        let back = p(&resolved).unwrap();
+        assert_eq!(back.resolved_text(BUILTIN), resolved);
+        assert_eq!(back.axes, s.axes);
+        let e = p("version = 1\n[axes]\nfaults.noise.loudness = [1, 2]\n").unwrap_err();
+        assert_eq!(e.key.as_deref(), Some("axes.faults.noise.loudness"));
+        assert!(e.reason.contains("faults.noise.position"), "{e}");
+        assert_eq!(e.line, Some(3));
     }
 }

@@ -1,13 +1,15 @@
 //! Writing a resolved [`Scenario`] back as a version-1 file.
 
 use crate::parse::FORMAT_VERSION;
+use phaseswarm_core::faults::Faults;
 use phaseswarm_core::obstacles::Obstacle;
 use phaseswarm_core::{ModelParams, Scenario, Vec2};
 use std::fmt::Write as _;
 
 /// The resolved scenario `s` as a version-1 scenario file: explicit robot positions,
 /// `jitter = 0.0`, `walls = false` with every obstacle (the field walls included) listed in
-/// `[[obstacles]]`, and every model parameter listed in `[params]`.
+/// `[[obstacles]]`, every model parameter listed in `[params]`, and the `[faults.*]` tables
+/// that are not at their defaults.
 ///
 /// Parsing the result and resolving it gives back exactly `s` (floats are written in Rust's
 /// shortest round-trip form), provided `s` is valid; an invalid `s` is written all the same, and
@@ -87,7 +89,31 @@ pub fn to_toml(s: &Scenario) -> String {
         let note = format!("{}, {}", info.unit, info.equation).replace(['\n', '\r'], " ");
         w!("{} = {} # {note}", info.name, toml_float(v));
     }
+    faults(&mut o, &s.faults);
     o
+}
+
+/// The non-default `[faults.*]` tables (nothing when every fault is at its default).
+fn faults(o: &mut String, f: &Faults) {
+    let d = Faults::default();
+    if f.noise != d.noise {
+        let n = &f.noise;
+        let _ = writeln!(o, "\n[faults.noise]");
+        let _ = writeln!(o, "model = {}", toml_string(n.model.name()));
+        let _ = writeln!(o, "position = {}", toml_float(n.position));
+        let _ = writeln!(o, "velocity = {}", toml_float(n.velocity));
+        let _ = writeln!(o, "obstacle = {}", toml_float(n.obstacle));
+        let _ = writeln!(o, "margin = {}", n.margin);
+    }
+    if f.input_limit != d.input_limit {
+        let l = &f.input_limit;
+        let _ = writeln!(o, "\n[faults.input_limit]");
+        if l.is_on() {
+            let _ = writeln!(o, "u_max = {}", toml_float(l.u_max));
+        }
+        let _ = writeln!(o, "shape = {}", toml_string(l.shape.name()));
+        let _ = writeln!(o, "sides = {}", l.sides);
+    }
 }
 
 /// A TOML float that reads back as exactly `x`.

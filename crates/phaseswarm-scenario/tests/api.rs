@@ -255,3 +255,29 @@ fn bad_obstacles_in_memory_are_errors_not_panics() {
         assert!(e.contains(&format!("obstacles[{k}]")), "{o:?}: {e}");
     }
 }
+
+#[test]
+fn faults_are_read_and_written_back() {
+    use phaseswarm_core::faults::{LimitShape, NoiseModel};
+    let s = load(&good("faults.toml")).unwrap();
+    let f = &s.faults;
+    assert_eq!(f.noise.model, NoiseModel::Uniform);
+    assert_eq!(
+        (f.noise.position, f.noise.velocity, f.noise.obstacle),
+        (0.02, 0.01, 0.03)
+    );
+    assert!(f.noise.margin);
+    assert_eq!(f.input_limit.u_max, 20.0);
+    assert_eq!(f.input_limit.shape, LimitShape::Box);
+    assert_eq!(f.input_limit.sides, 16);
+    assert_eq!(round_trip(&s), s);
+    // Default faults write nothing.
+    let plain = load(&good("minimal.toml")).unwrap();
+    assert!(!to_toml(&plain).contains("faults"));
+    // One table off, the other on.
+    let mut only_limit = plain.clone();
+    only_limit.faults.input_limit.u_max = 7.5;
+    let text = to_toml(&only_limit);
+    assert!(text.contains("[faults.input_limit]") && !text.contains("[faults.noise]"));
+    assert_eq!(round_trip(&only_limit), only_limit);
+}

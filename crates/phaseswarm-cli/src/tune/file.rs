@@ -335,7 +335,7 @@ fn read_search(
     for (k, v) in r.table("search", search_table)? {
         let name = k.get_ref().to_string();
         let key = format!("search.{name}");
-        r.setting_kind("search", k)?;
+        r.setting_kind("search", &name, &k.span())?;
         if !searchable(&name) {
             return Err(r.err(
                 &key,

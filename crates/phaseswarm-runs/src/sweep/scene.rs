@@ -119,6 +119,16 @@ pub fn configuration_spec(
                 .map_err(|e| format!("{}: {e}", p.name))?;
         }
     }
+    // Fault keys (`faults.noise.position`), through the one setter.
+    for name in &names {
+        if let Some(key) = name.strip_prefix("faults.") {
+            let v = value(name).expect("listed");
+            spec.base
+                .faults
+                .set(key, v.fault_value())
+                .map_err(|e| format!("{}: {}", e.key, e.reason))?;
+        }
+    }
     if let Some(v) = value("jitter") {
         let j = number("jitter", v)?;
         if !(j.is_finite() && j >= 0.0) {
@@ -198,6 +208,35 @@ mod tests {
         assert_eq!(back.jitter, 0.1);
         assert_eq!(back.base.params.gamma, 3.0);
         assert_eq!(back.base.robots.len(), 12);
+    }
+
+    #[test]
+    fn fault_settings_reach_the_scenario_and_its_file() {
+        let sweep = super::super::file::parse(
+            "version = 1\n[fixed]\nfaults.noise.model = \"uniform\"\n[axes]\nfaults.noise.position = [0.03]\nfaults.input_limit.u_max = [20]\n",
+            "s.toml",
+            std::path::Path::new("."),
+        )
+        .unwrap();
+        let c = &sweep.combinations()[0];
+        let spec = configuration_spec(&sweep, &Base::Builtin, c).unwrap();
+        let f = &spec.base.faults;
+        assert_eq!(f.noise.model.name(), "uniform");
+        assert_eq!((f.noise.position, f.input_limit.u_max), (0.03, 20.0));
+        let text = configuration_file(&spec, "configuration 0");
+        let back = phaseswarm_scenario::parse_spec(&text, "config.toml").unwrap();
+        assert_eq!(back.base, spec.base);
+        let bad = super::super::file::parse(
+            "version = 1\n[axes]\nfaults.noise.model = [\"pink\"]\n",
+            "s.toml",
+            std::path::Path::new("."),
+        )
+        .unwrap();
+        let e = configuration_spec(&bad, &Base::Builtin, &bad.combinations()[0]).unwrap_err();
+        assert_eq!(
+            e,
+            "faults.noise.model: expected \"none\", \"uniform\" or \"gaussian\", got \"pink\""
+        );
     }
 
     #[test]

@@ -2,9 +2,12 @@
 //! axes, the scenario reference) and [`parse`].
 
 use super::*;
-use crate::reader::{Document, Key, Reader, Value, entries};
+use crate::reader::{Document, Reader, Value, entries};
 use std::ops::Range;
 use toml::de::DeValue;
+
+/// A setting's name, the span of its key, and its value.
+pub type NamedValue<'t, 'i> = (String, Range<usize>, &'t Value<'i>);
 
 /// Sweep-specific getters (also used by tune files).
 impl Reader<'_> {
@@ -34,16 +37,59 @@ impl Reader<'_> {
             }
             Kind::Count => Scalar::Count(self.count(key, v)?),
             Kind::Number => Scalar::Number(self.finite_number(key, v)?),
+            Kind::Fault => match v.get_ref() {
+                DeValue::String(s) => Scalar::Text(s.to_string()),
+                DeValue::Boolean(b) => Scalar::Bool(*b),
+                DeValue::Float(_) | DeValue::Integer(_) => Scalar::Number(self.number(key, v)?),
+                _ => return Err(self.type_err(key, v, "a number, a string or true/false")),
+            },
         })
     }
 
-    /// The kind of the setting a key names, or an error listing the known settings.
-    pub fn setting_kind(&self, path: &str, k: &Key<'_>) -> Result<Kind, SweepError> {
-        let name = k.get_ref().as_ref();
+    /// The settings of a `[fixed]` or `[axes]` table, fault keys flattened: `faults.noise.x`
+    /// written as a dotted key (nested tables in TOML) or as one quoted key gives the setting
+    /// `faults.noise.x`.
+    pub fn settings<'t, 'i>(
+        &self,
+        path: &str,
+        t: &'t Value<'i>,
+    ) -> Result<Vec<NamedValue<'t, 'i>>, SweepError> {
+        fn flatten<'t, 'i>(
+            name: String,
+            span: Range<usize>,
+            v: &'t Value<'i>,
+            out: &mut Vec<NamedValue<'t, 'i>>,
+        ) {
+            if kind_of(&name).is_none()
+                && (name == "faults" || name.starts_with("faults."))
+                && let DeValue::Table(t) = v.get_ref()
+            {
+                for (k, item) in entries(t) {
+                    flatten(format!("{name}.{}", k.get_ref()), k.span(), item, out);
+                }
+                return;
+            }
+            out.push((name, span, v));
+        }
+        let mut out = Vec::new();
+        for (k, v) in self.table(path, t)? {
+            flatten(k.get_ref().to_string(), k.span(), v, &mut out);
+        }
+        Ok(out)
+    }
+
+    /// The kind of the setting `name` (its key at `span`), or an error listing the known
+    /// settings.
+    pub fn setting_kind(
+        &self,
+        path: &str,
+        name: &str,
+        span: &Range<usize>,
+    ) -> Result<Kind, SweepError> {
         kind_of(name).ok_or_else(|| {
             self.err(
                 &format!("{path}.{name}"),
-                &k.span(),
+                span,
                 format!("unknown setting `{name}` (known: {})", known_settings()),
             )
         })
@@ -141,15 +187,14 @@ impl Reader<'_> {
         replicates: &str,
     ) -> Result<Vec<(Setting, Range<usize>)>, SweepError> {
         let mut fixed = Vec::new();
-        for (k, v) in self.table("fixed", t)? {
-            let kind = self.setting_kind("fixed", k)?;
-            let name = k.get_ref().to_string();
+        for (name, span, v) in self.settings("fixed", t)? {
+            let kind = self.setting_kind("fixed", &name, &span)?;
             let key = format!("fixed.{name}");
             if name == "replicates" {
-                return Err(self.err(&key, &k.span(), replicates));
+                return Err(self.err(&key, &span, replicates));
             }
             let value = self.scalar(&key, kind, v)?;
-            fixed.push((Setting { value, name }, k.span()));
+            fixed.push((Setting { value, name }, span));
         }
         Ok(fixed)
     }
@@ -275,14 +320,13 @@ fn read_axes(
     let mut axes = Vec::new();
     let mut axis_spans = Vec::new();
     if let Some(t) = t {
-        for (k, v) in r.table("axes", t)? {
-            let kind = r.setting_kind("axes", k)?;
-            let name = k.get_ref().to_string();
+        for (name, span, v) in r.settings("axes", t)? {
+            let kind = r.setting_kind("axes", &name, &span)?;
             let key = format!("axes.{name}");
             if fixed.iter().any(|s| s.name == name) {
                 return Err(r.err(
                     &key,
-                    &k.span(),
+                    &span,
                     format!("`{name}` is both fixed ([fixed]) and swept ([axes]); keep one"),
                 ));
             }
@@ -290,7 +334,7 @@ fn read_axes(
                 values: r.axis(&key, kind, v)?,
                 name,
             });
-            axis_spans.push(k.span());
+            axis_spans.push(span);
         }
     }
     Ok((axes, axis_spans))

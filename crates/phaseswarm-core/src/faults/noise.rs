@@ -1,0 +1,226 @@
+//! Sensing noise on one robot's [`Observation`], applied after sensing and before deciding.
+//!
+//! - A neighbour's relative position `x_ij` and velocity `ẋ_ij` get an error per component.
+//! - An obstacle's nearest surface point (relative to the robot) gets an error per component;
+//!   the distance and normal the robot uses are those of the noisy point (`d̃ = ‖p̃‖`,
+//!   `ñ = −p̃/d̃`, as a range sensor would give them); the curvature `1/ρ` is the true one.
+//!   A robot inside an obstacle (`d ≤ 0`) keeps the true values.
+//! - What is seen is chosen on the true distances (range selection uses the true `‖x_ij‖ ≤ r_v`):
+//!   the sensor detects what is in range, the noise is on the measurement. So two robots see
+//!   each other or neither does, as the reciprocal split of Eq. (13) needs.
+//! - The order of the neighbours (the canonical order of the true observation) is kept.
+//!
+//! Every draw is a counter-based hash of (seed, step, observer, slot, channel) — the slot is the
+//! neighbour's place in the canonical order, or the obstacle's in the observed list — so the noise
+//! is independent of thread count and evaluation order, and of robot numbering (as the
+//! canonical order is). Uniform: `δ (2U − 1)`; Gaussian: `σ` times a Box–Muller normal of two
+//! such draws. The swarm measures (min pair distance, clearance) are taken on the true state.
+
+use super::{Noise, NoiseModel};
+use crate::geometry::Vec2;
+use crate::observation::Observation;
+
+/// A salt that keeps these draws apart from every other use of the seed.
+const SALT: u64 = 0x6e6f_6973_655f_7365;
+
+/// Channels of a draw.
+const POSITION: u64 = 0;
+const VELOCITY: u64 = 2;
+const OBSTACLE: u64 = 4;
+/// Obstacle slots are counted from here, apart from neighbour slots.
+const OBSTACLE_SLOTS: u64 = 1 << 40;
+
+/// SplitMix64 finalizer (the same mixing as the `cbf-perturb` noise).
+#[inline]
+fn mix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// A uniform draw in `[0, 1)` for (seed, step, observer, slot, channel).
+#[inline]
+pub fn uniform01(seed: u64, step: usize, observer: usize, slot: u64, channel: u64) -> f64 {
+    let h = mix(seed ^ SALT)
+        ^ mix((step as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x1)
+        ^ mix((observer as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F) ^ 0x2)
+        ^ mix(slot.wrapping_mul(0x1656_67B1_9E37_79F9) ^ 0x3);
+    (mix(h.wrapping_add(channel)) >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// The two-component error of (slot, channel pair starting at `channel`) with scale `s`.
+#[inline]
+fn error(model: NoiseModel, s: f64, key: (u64, usize, usize), slot: u64, channel: u64) -> Vec2 {
+    let (seed, step, observer) = key;
+    let u = |c: u64| uniform01(seed, step, observer, slot, c);
+    match model {
+        NoiseModel::None => Vec2::ZERO,
+        NoiseModel::Uniform => Vec2::new(
+            s * (2.0 * u(channel) - 1.0),
+            s * (2.0 * u(channel + 1) - 1.0),
+        ),
+        NoiseModel::Gaussian => {
+            // Box–Muller: two normals from two uniforms (1 − U in (0, 1] keeps ln finite).
+            let r = (-2.0 * (1.0 - u(channel)).ln()).sqrt();
+            let (sin, cos) = (std::f64::consts::TAU * u(channel + 1)).sin_cos();
+            Vec2::new(s * r * cos, s * r * sin)
+        }
+    }
+}
+
+impl Noise {
+    /// Add this noise to `obs`, robot `observer`'s observation at `step` of a run seeded `seed`.
+    /// Does nothing (and draws nothing) when the noise is off.
+    pub fn apply(&self, seed: u64, step: usize, observer: usize, obs: &mut Observation) {
+        if !self.is_on() {
+            return;
+        }
+        let key = (seed, step, observer);
+        let m = self.model;
+        for (k, nb) in obs.neighbors.iter_mut().enumerate() {
+            let slot = k as u64;
+            if self.position > 0.0 {
+                let q = nb.rel_position + error(m, self.position, key, slot, POSITION);
+                // A noisy relative position of zero length has no direction: keep the true one
+                // (only possible when the noise is as large as the distance).
+                if q.norm_sq() > 0.0 {
+                    nb.rel_position = q;
+                }
+            }
+            if self.velocity > 0.0 {
+                nb.rel_velocity += error(m, self.velocity, key, slot, VELOCITY);
+            }
+        }
+        if self.obstacle > 0.0 {
+            for (k, o) in obs.obstacles.iter_mut().enumerate() {
+                let slot = OBSTACLE_SLOTS + k as u64;
+                let e = error(m, self.obstacle, key, slot, OBSTACLE);
+                let p = o.rel_point + e;
+                let d = p.norm();
+                if o.distance > 0.0 && d > 0.0 {
+                    o.rel_point = p;
+                    o.distance = d;
+                    o.normal = -p / d;
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Role;
+    use crate::observation::{NeighborObs, ObstacleObs};
+
+    fn observation() -> Observation {
+        let nb = |x: f64, y: f64| NeighborObs {
+            rel_position: Vec2::new(x, y),
+            rel_velocity: Vec2::new(0.1, -0.2),
+            phase: 0.0,
+            role: Role::Follower,
+        };
+        Observation {
+            neighbors: vec![nb(1.0, 0.0), nb(-0.5, 0.9)],
+            obstacles: vec![ObstacleObs {
+                rel_point: Vec2::new(0.0, -0.7),
+                distance: 0.7,
+                normal: Vec2::new(0.0, 1.0),
+                inv_rho: 0.0,
+            }],
+            leader_heading: None,
+        }
+    }
+
+    fn noise(model: NoiseModel) -> Noise {
+        Noise {
+            model,
+            position: 0.05,
+            velocity: 0.03,
+            obstacle: 0.02,
+            margin: false,
+        }
+    }
+
+    #[test]
+    fn off_changes_nothing() {
+        let mut o = observation();
+        Noise::default().apply(1, 2, 3, &mut o);
+        assert_eq!(o, observation());
+        let mut n = noise(NoiseModel::None);
+        n.apply(1, 2, 3, &mut o);
+        assert_eq!(o, observation());
+        n = noise(NoiseModel::Uniform);
+        n.position = 0.0;
+        n.velocity = 0.0;
+        n.obstacle = 0.0;
+        n.apply(1, 2, 3, &mut o);
+        assert_eq!(o, observation());
+    }
+
+    #[test]
+    fn uniform_stays_within_bounds_and_is_deterministic() {
+        let n = noise(NoiseModel::Uniform);
+        let base = observation();
+        let mut seen_x = (f64::INFINITY, f64::NEG_INFINITY);
+        for step in 0..2000 {
+            let mut o = base.clone();
+            n.apply(7, step, 4, &mut o);
+            let mut again = base.clone();
+            n.apply(7, step, 4, &mut again);
+            assert_eq!(o, again);
+            for (a, b) in o.neighbors.iter().zip(&base.neighbors) {
+                let e = a.rel_position - b.rel_position;
+                let f = a.rel_velocity - b.rel_velocity;
+                assert!(e.x.abs() <= 0.05 && e.y.abs() <= 0.05);
+                assert!(f.x.abs() <= 0.03 && f.y.abs() <= 0.03);
+                seen_x = (seen_x.0.min(e.x), seen_x.1.max(e.x));
+            }
+            let (a, b) = (o.obstacles[0], base.obstacles[0]);
+            let e = a.rel_point - b.rel_point;
+            assert!(e.x.abs() <= 0.02 && e.y.abs() <= 0.02);
+            assert!((a.distance - a.rel_point.norm()).abs() < 1e-15);
+            assert!((a.normal + a.rel_point / a.distance).norm() < 1e-15);
+        }
+        // The draws fill the interval.
+        assert!(seen_x.0 < -0.049 && seen_x.1 > 0.049, "{seen_x:?}");
+    }
+
+    #[test]
+    fn draws_differ_by_step_observer_and_slot() {
+        let n = noise(NoiseModel::Uniform);
+        let at = |seed, step, obs| {
+            let mut o = observation();
+            n.apply(seed, step, obs, &mut o);
+            o
+        };
+        let a = at(1, 5, 3);
+        assert_ne!(a, at(2, 5, 3));
+        assert_ne!(a, at(1, 6, 3));
+        assert_ne!(a, at(1, 5, 4));
+        let e0 = a.neighbors[0].rel_position - Vec2::new(1.0, 0.0);
+        let e1 = a.neighbors[1].rel_position - Vec2::new(-0.5, 0.9);
+        assert_ne!(e0, e1);
+    }
+
+    #[test]
+    fn gaussian_has_the_stated_sigma() {
+        let n = noise(NoiseModel::Gaussian);
+        let (mut sum, mut sum_sq, mut count) = (0.0, 0.0, 0.0);
+        for step in 0..20_000 {
+            let mut o = observation();
+            n.apply(3, step, 0, &mut o);
+            let e = o.neighbors[0].rel_position - Vec2::new(1.0, 0.0);
+            for c in [e.x, e.y] {
+                sum += c;
+                sum_sq += c * c;
+                count += 1.0;
+            }
+        }
+        let mean = sum / count;
+        let sd = (sum_sq / count - mean * mean).sqrt();
+        assert!(mean.abs() < 0.002, "{mean}");
+        assert!((sd - 0.05).abs() < 0.002, "{sd}");
+    }
+}
