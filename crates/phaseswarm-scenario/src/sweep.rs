@@ -83,6 +83,11 @@ pub const SETTINGS: &[(&str, Kind, &str)] = &[
     ),
     ("gap", Kind::Number, "gap width in the wall (m)"),
     ("duration", Kind::Number, "simulated time (s)"),
+    (
+        "noise",
+        Kind::Number,
+        "uniform sensing noise: one bound for faults.noise.position (m), .velocity (m/s) and .obstacle (m); the model becomes \"uniform\" when it is above 0 (explicit faults.noise keys win)",
+    ),
 ];
 
 /// The kind of the setting `name`: one of [`SETTINGS`], a model parameter, or a fault key

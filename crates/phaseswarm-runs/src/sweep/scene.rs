@@ -6,6 +6,7 @@
 
 use super::file::{Combination, Scalar, ScenarioRef, SweepFile};
 use phaseswarm_core::Vec2;
+use phaseswarm_core::faults::{FaultValue, Faults};
 use phaseswarm_core::scenario::narrow_passage_with_gap;
 use phaseswarm_scenario::ScenarioSpec;
 
@@ -117,6 +118,22 @@ pub fn configuration_spec(
                 .params
                 .set(p.name, v)
                 .map_err(|e| format!("{}: {e}", p.name))?;
+        }
+    }
+    // `noise`: one uniform bound for every sensing channel, before the explicit fault keys
+    // (which win).
+    if let Some(v) = value("noise") {
+        let d = number("noise", v)?;
+        let faults = &mut spec.base.faults;
+        let set = |f: &mut Faults, key: &str, v: FaultValue| {
+            f.set(key, v)
+                .map_err(|e| format!("noise: {}: {}", e.key, e.reason))
+        };
+        for key in ["noise.position", "noise.velocity", "noise.obstacle"] {
+            set(faults, key, FaultValue::Number(d))?;
+        }
+        if d > 0.0 && faults.noise.model.name() == "none" {
+            set(faults, "noise.model", FaultValue::Text("uniform".into()))?;
         }
     }
     // Fault keys (`faults.noise.position`), through the one setter.
