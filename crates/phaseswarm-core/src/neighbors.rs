@@ -207,7 +207,11 @@ impl NeighborGrid {
 #[inline]
 fn floor_i64(v: f64) -> i64 {
     let t = v as i64;
-    if (t as f64) > v { t.saturating_sub(1) } else { t }
+    if (t as f64) > v {
+        t.saturating_sub(1)
+    } else {
+        t
+    }
 }
 
 /// Reference: robots `j ≠ i` with `‖x_j − x_i‖ ≤ r`, by brute force, sorted by index.

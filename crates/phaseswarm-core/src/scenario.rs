@@ -410,7 +410,8 @@ impl Scenario {
     fn check_jitter_reaches_field(&self, amplitude: f64) -> Result<(), ValidationError> {
         let (lo, hi) = self.field;
         let side = 2.0 * amplitude;
-        let overlap = |c: f64, a: f64, b: f64| ((c + amplitude).min(b) - (c - amplitude).max(a)).max(0.0);
+        let overlap =
+            |c: f64, a: f64, b: f64| ((c + amplitude).min(b) - (c - amplitude).max(a)).max(0.0);
         for (k, x) in self.robots.iter().enumerate() {
             let share = (overlap(x.x, lo.x, hi.x) / side) * (overlap(x.y, lo.y, hi.y) / side);
             if !(share >= MIN_JITTER_INSIDE_SHARE) {

@@ -274,9 +274,17 @@ fn jitter_that_cannot_reach_the_field_fails_fast() {
     let t = std::time::Instant::now();
     let e = s.jittered(1000.0, 1).unwrap_err();
     assert_eq!(e.key, "robots.jitter");
-    assert!(e.reason.starts_with("amplitude 1000: robot 0's jitter square"), "{e}");
+    assert!(
+        e.reason
+            .starts_with("amplitude 1000: robot 0's jitter square"),
+        "{e}"
+    );
     assert!(e.reason.contains("% inside the field"), "{e}");
-    assert!(t.elapsed() < std::time::Duration::from_millis(50), "{:?}", t.elapsed());
+    assert!(
+        t.elapsed() < std::time::Duration::from_millis(50),
+        "{:?}",
+        t.elapsed()
+    );
     // The field is 40 × 16 m: ±2 m squares lie well inside it, and a layout is found.
     let j = s.jittered(2.0, 7).expect("a ±2 m jitter is possible");
     assert_eq!(j.robots.len(), s.robots.len());
@@ -285,5 +293,9 @@ fn jitter_that_cannot_reach_the_field_fails_fast() {
     let x = crowded.robots[0];
     crowded.robots.iter_mut().for_each(|r| *r = x);
     let e = crowded.jittered(0.01, 1).unwrap_err();
-    assert!(e.reason.starts_with("no jittered layout with amplitude 0.01"), "{e}");
+    assert!(
+        e.reason
+            .starts_with("no jittered layout with amplitude 0.01"),
+        "{e}"
+    );
 }

@@ -77,7 +77,10 @@ pub const FAULTS: [(&str, &str); 6] = [
         "failures",
         include_str!("../../../studies/faults/failures.toml"),
     ),
-    ("leader", include_str!("../../../studies/faults/leader.toml")),
+    (
+        "leader",
+        include_str!("../../../studies/faults/leader.toml"),
+    ),
     (
         "input-limit",
         include_str!("../../../studies/faults/input-limit.toml"),

@@ -256,6 +256,32 @@ mod tests {
         );
     }
 
+    /// `noise = δ` sets every channel's bound and the uniform model; an explicit key wins; 0
+    /// leaves the model off.
+    #[test]
+    fn the_noise_setting_sets_every_channel() {
+        let spec_of = |text: &str| {
+            let sweep =
+                super::super::file::parse(text, "s.toml", std::path::Path::new(".")).unwrap();
+            configuration_spec(&sweep, &Base::Builtin, &sweep.combinations()[0]).unwrap()
+        };
+        let f = spec_of("version = 1\n[axes]\nnoise = [0.03]\n").base.faults;
+        assert_eq!(f.noise.model.name(), "uniform");
+        assert_eq!(
+            (f.noise.position, f.noise.velocity, f.noise.obstacle),
+            (0.03, 0.03, 0.03)
+        );
+        let f = spec_of(
+            "version = 1\n[fixed]\n\"faults.noise.velocity\" = 0.5\n\"faults.noise.model\" = \"gaussian\"\n[axes]\nnoise = [0.03]\n",
+        )
+        .base
+        .faults;
+        assert_eq!(f.noise.model.name(), "gaussian");
+        assert_eq!((f.noise.position, f.noise.velocity), (0.03, 0.5));
+        let f = spec_of("version = 1\n[axes]\nnoise = [0.0]\n").base.faults;
+        assert_eq!(f, phaseswarm_core::faults::Faults::default());
+    }
+
     #[test]
     fn rejected_values_are_reported_not_panicked() {
         let sweep = super::super::file::parse(

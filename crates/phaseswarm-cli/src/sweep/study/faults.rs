@@ -65,7 +65,11 @@ fn safety(records: &[&RunRecord], r_s: f64, r_so: f64) -> Safety {
 
 /// The value of `setting` in configuration `s` of sweep `d`, as a number (a count counts).
 fn number(d: &Done, s: &ConfigStats, setting: &str) -> Option<f64> {
-    match d.plan.sweep.value(&d.plan.configs[s.config].combo, setting)? {
+    match d
+        .plan
+        .sweep
+        .value(&d.plan.configs[s.config].combo, setting)?
+    {
         Scalar::Number(x) => Some(*x),
         Scalar::Count(n) => Some(*n as f64),
         _ => None,
@@ -98,7 +102,9 @@ fn guarantee(d: &Done, s: &ConfigStats) -> Option<&'static str> {
         // A limit can make the rows infeasible; the relaxed QP then gives safety up.
         return None;
     }
-    Some("as without faults: the CBF rows use no phase and treat a stopped robot as a still obstacle")
+    Some(
+        "as without faults: the CBF rows use no phase and treat a stopped robot as a still obstacle",
+    )
 }
 
 /// The one-word verdict of a configuration: guaranteed (and kept), observed, or broken.
@@ -184,12 +190,7 @@ fn safety_overview(w: &mut String, done: &[Done], methods: &[String], r_s: f64, 
                     |s| {
                         let safe = safety(&d.records_of(s.config), r_s, r_so);
                         let g = guarantee(d, s);
-                        format!(
-                            "{}/{} {}",
-                            safe.broken,
-                            safe.n,
-                            verdict(g, &safe)
-                        )
+                        format!("{}/{} {}", safe.broken, safe.n, verdict(g, &safe))
                     },
                 );
                 let _ = write!(w, " {cell} |");
@@ -266,7 +267,14 @@ fn headline(w: &mut String, done: &[Done], methods: &[String], r_s: f64, r_so: f
         let (Some(first), Some(last)) = (sets.first(), sets.last()) else {
             continue;
         };
-        let rate = |set: &str| pool(methods.iter().filter_map(|m| find(d, m, set)).map(|s| &s.arrived));
+        let rate = |set: &str| {
+            pool(
+                methods
+                    .iter()
+                    .filter_map(|m| find(d, m, set))
+                    .map(|s| &s.arrived),
+            )
+        };
         let mut broken = 0;
         let mut n = 0;
         for s in &d.stats {
