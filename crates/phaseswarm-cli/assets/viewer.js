@@ -437,7 +437,7 @@
       const i = state.selected, j = f * run.n + i, L = f * run.n + run.leader;
       const id = run.ids[i];
       const role = i === run.leader ? 'leader' : 'follower';
-      const qp = ['none (no QP: method forces)', 'solved', 'relaxed'][run.qp[j]] || '?';
+      const qp = ['none (no QP: method forces)', 'solved', 'relaxed', 'failed (faults.failures)'][run.qp[j]] || '?';
       const sp = Math.hypot(run.vx[j], run.vy[j]);
       const um = Math.hypot(run.ux[j], run.uy[j]);
       const rows = [

@@ -414,6 +414,7 @@ fn write_viewer_with(run_dir: &Path, out: &Path, max_samples: usize) -> Result<V
         QpTag::None => 0u8,
         QpTag::Solved => 1,
         QpTag::Relaxed => 2,
+        QpTag::Failed => 3,
     };
     let (lo, hi) = phase_scale(&frames);
     let leader = frames.first().map_or(0, |f| f.leader);

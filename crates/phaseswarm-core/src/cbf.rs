@@ -78,6 +78,24 @@ pub fn robot_half_plane_split(nb: &NeighborObs, p: &ModelParams, share: f64) -> 
     HalfPlane::new(n * (p.control_period / p.mass), share * budget)
 }
 
+/// Robot `i`'s row for one neighbour: Eq. (13) (`share = None`), or the split row with
+/// `share` of the budget (the robust methods' leader priority); a **failed** neighbour
+/// (`faults.failures`, stopped: `u_j = 0`) takes no share, so `i` takes the whole pair
+/// condition, `(Tc/m) n · u_i ≤ L_f h + γ h`, which then holds exactly.
+#[inline]
+pub fn neighbor_half_plane(
+    nb: &NeighborObs,
+    p: &ModelParams,
+    share: Option<f64>,
+    failed: bool,
+) -> HalfPlane {
+    match (failed, share) {
+        (true, _) => robot_half_plane_split(nb, p, 1.0),
+        (false, Some(w)) => robot_half_plane_split(nb, p, w),
+        (false, None) => robot_half_plane(nb, p),
+    }
+}
+
 /// The obstacle CBF for one observed obstacle, as `a · u_i ≤ b`; `velocity` is `ẋ_i`.
 #[inline]
 pub fn obstacle_half_plane(

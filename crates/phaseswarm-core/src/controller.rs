@@ -124,7 +124,12 @@ impl Controller {
             }
         };
         // Eq. (13) per neighbour and the obstacle CBF per observed obstacle.
-        rows.extend(obs.neighbors.iter().map(|nb| cbf::robot_half_plane(nb, p)));
+        rows.extend(
+            obs.neighbors
+                .iter()
+                .enumerate()
+                .map(|(k, nb)| cbf::neighbor_half_plane(nb, p, None, obs.neighbor_failed(k))),
+        );
         rows.extend(
             obs.obstacles
                 .iter()
@@ -182,13 +187,10 @@ impl Controller {
             ..*p
         };
         let p = &q;
-        if priority {
-            rows.extend(obs.neighbors.iter().map(|nb| {
-                cbf::robot_half_plane_split(nb, p, robust::pair_share(own.role, nb.role, p))
-            }));
-        } else {
-            rows.extend(obs.neighbors.iter().map(|nb| cbf::robot_half_plane(nb, p)));
-        }
+        rows.extend(obs.neighbors.iter().enumerate().map(|(k, nb)| {
+            let share = priority.then(|| robust::pair_share(own.role, nb.role, p));
+            cbf::neighbor_half_plane(nb, p, share, obs.neighbor_failed(k))
+        }));
         rows.extend(
             obs.obstacles
                 .iter()

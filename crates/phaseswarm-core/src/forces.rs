@@ -45,12 +45,13 @@ pub fn spacing_force(neighbors: &[NeighborObs], p: &ModelParams) -> Vec2 {
 }
 
 /// Eq. (9): the phase-gradient force,
-/// `f^P = k_P F/‖F‖`, `F = Σ_j (ⁱφ_j − φ_i) x_ij/‖x_ij‖`, and 0 when `‖F‖ ≤ 1e-12`.
+/// `f^P = k_P F/‖F‖`, `F = Σ_j (ⁱφ_j − φ_i) x_ij/‖x_ij‖`, and 0 when `‖F‖ ≤ 1e-12`; the sum
+/// is over the neighbours whose phase is known ([`NeighborObs::phase_known`]).
 pub fn phase_gradient_force(own_phase: f64, neighbors: &[NeighborObs], p: &ModelParams) -> Vec2 {
     let mut big_f = Vec2::ZERO;
     for n in neighbors {
         let r = n.rel_position.norm();
-        if r == 0.0 {
+        if r == 0.0 || !n.phase_known() {
             continue;
         }
         big_f += n.rel_position * ((n.phase - own_phase) / r);
@@ -97,6 +98,11 @@ mod tests {
             Vec2::ZERO
         );
         assert_eq!(phase_gradient_force(1.0, &[], &p), Vec2::ZERO);
+        let unknown = nb(-1.0, 0.0, crate::observation::PHASE_UNKNOWN);
+        assert_eq!(
+            phase_gradient_force(1.0, &[nb(1.0, 0.0, 2.0), unknown], &p),
+            f
+        );
     }
 
     #[test]

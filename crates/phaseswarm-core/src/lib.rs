@@ -49,6 +49,7 @@ pub mod cbf;
 pub mod controller;
 pub mod diagnosis;
 pub mod dynamics;
+pub mod faults;
 pub mod forces;
 pub mod metrics;
 pub mod neighbors;

@@ -7,6 +7,11 @@ use crate::config::Role;
 use crate::geometry::Vec2;
 use crate::obstacles::SurfacePoint;
 
+/// The phase of a neighbour whose phase is unknown (`faults.messages`: no message within the
+/// timeout, or a failed robot): NaN, left out of Eq. (8) and (9) (see
+/// [`crate::faults::messages`]). Never produced without a fault model.
+pub const PHASE_UNKNOWN: f64 = f64::NAN;
+
 /// One neighbour as robot `i` sees it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NeighborObs {
@@ -14,10 +19,19 @@ pub struct NeighborObs {
     pub rel_position: Vec2,
     /// `ẋ_ij = ẋ_j − ẋ_i` (m/s).
     pub rel_velocity: Vec2,
-    /// `ⁱφ_j`: the phase `i` observes for `j` (Eq. 16 shift included when it applies).
+    /// `ⁱφ_j`: the phase `i` observes for `j` (Eq. 16 shift included when it applies);
+    /// [`PHASE_UNKNOWN`] when `i` does not know it.
     pub phase: f64,
     /// `j`'s role.
     pub role: Role,
+}
+
+impl NeighborObs {
+    /// Whether `i` knows `j`'s phase (always, without `faults.messages` or failures).
+    #[inline]
+    pub fn phase_known(&self) -> bool {
+        !self.phase.is_nan()
+    }
 }
 
 /// One obstacle as robot `i` sees it.
@@ -56,6 +70,10 @@ pub struct Observation {
     /// Eq. (16) already assumes followers perceive; read by the robust methods only
     /// (`crate::robust`), modelled there as one message from the leader to robots within r_v.
     pub leader_heading: Option<Vec2>,
+    /// Which neighbours have failed and stopped (`faults.failures`, flagged by their beacon),
+    /// by position in `neighbors`; empty when no robot can fail. A failed neighbour takes no
+    /// share of the pair constraint: the observer takes all of it.
+    pub failed: Vec<bool>,
 }
 
 impl Observation {
@@ -64,6 +82,13 @@ impl Observation {
         self.neighbors.clear();
         self.obstacles.clear();
         self.leader_heading = None;
+        self.failed.clear();
+    }
+
+    /// Whether neighbour `k` (an index into `neighbors`) has failed.
+    #[inline]
+    pub fn neighbor_failed(&self, k: usize) -> bool {
+        self.failed.get(k).copied().unwrap_or(false)
     }
 
     /// Put the neighbours in the canonical order: by relative position (x, then y), then by

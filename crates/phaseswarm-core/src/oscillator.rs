@@ -17,13 +17,23 @@ pub fn natural_frequency(role: Role, p: &ModelParams) -> f64 {
 
 /// Eq. (8) with linear coupling:
 /// `φ̇_i = Ω_i + κ/|N_i| Σ_{j∈N_i} (ⁱφ_j − φ_i)`, and `φ̇_i = Ω_i` when `N_i` is empty.
+/// `N_i` is the neighbours whose phase is known ([`NeighborObs::phase_known`]; all of them
+/// without `faults.messages` or failures).
 #[inline]
 pub fn phase_rate(own_phase: f64, omega: f64, kappa: f64, neighbors: &[NeighborObs]) -> f64 {
-    if neighbors.is_empty() {
+    let mut known = 0usize;
+    let sum: f64 = neighbors
+        .iter()
+        .filter(|n| n.phase_known())
+        .map(|n| {
+            known += 1;
+            n.phase - own_phase
+        })
+        .sum();
+    if known == 0 {
         return omega;
     }
-    let sum: f64 = neighbors.iter().map(|n| n.phase - own_phase).sum();
-    omega + kappa * sum / neighbors.len() as f64
+    omega + kappa * sum / known as f64
 }
 
 /// Eq. (16): follower `i` observes the leader's phase as `φ_l + c |θ_li|`, where
@@ -61,6 +71,10 @@ mod tests {
         assert_eq!(phase_rate(1.0, 0.4, 11.5, &[]), 0.4);
         let r = phase_rate(1.0, 0.4, 10.0, &[nb(2.0), nb(0.5)]);
         assert!((r - (0.4 + 10.0 * (1.0 - 0.5) / 2.0)).abs() < 1e-15);
+        // An unknown phase is left out of the sum and of the count.
+        let unknown = nb(crate::observation::PHASE_UNKNOWN);
+        assert_eq!(phase_rate(1.0, 0.4, 10.0, &[nb(2.0), unknown, nb(0.5)]), r);
+        assert_eq!(phase_rate(1.0, 0.4, 10.0, &[unknown]), 0.4);
     }
 
     #[test]

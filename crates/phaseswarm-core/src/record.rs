@@ -16,6 +16,8 @@ pub enum QpTag {
     Solved,
     /// Infeasible; solved with the smallest uniform relaxation.
     Relaxed,
+    /// The robot has failed (`faults.failures`): no decision, `u = 0`.
+    Failed,
 }
 
 impl QpTag {
@@ -25,6 +27,7 @@ impl QpTag {
             QpTag::None => "none",
             QpTag::Solved => "solved",
             QpTag::Relaxed => "relaxed",
+            QpTag::Failed => "failed",
         }
     }
 }

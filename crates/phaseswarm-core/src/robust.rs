@@ -140,7 +140,7 @@ pub fn queued_phase_gradient(own_phase: f64, obs: &Observation, p: &ModelParams)
     for n in &obs.neighbors {
         let y = queue_target(n, obs.leader_heading, p);
         let r = y.norm();
-        if r == 0.0 {
+        if r == 0.0 || !n.phase_known() {
             continue;
         }
         big_f += y * ((n.phase - own_phase) / r);
@@ -259,6 +259,7 @@ mod tests {
             neighbors: vec![nb(-1.0, -0.3, Role::Leader)],
             obstacles: vec![],
             leader_heading: Some(e),
+            failed: vec![],
         };
         let f = yield_force(&obs, &p);
         assert!(f.y > 0.0 && f.x > 0.0, "{f:?}");
@@ -280,6 +281,7 @@ mod tests {
                 neighbors: vec![nb(x, y, Role::Leader)],
                 obstacles: vec![],
                 leader_heading: h,
+                failed: vec![],
             };
             assert_eq!(yield_force(&o, &p), Vec2::ZERO);
         }
@@ -288,6 +290,7 @@ mod tests {
             neighbors: vec![nb(-1.0, 0.0, Role::Leader)],
             obstacles: vec![],
             leader_heading: Some(e),
+            failed: vec![],
         };
         assert!(yield_force(&o, &p).y > 0.0);
     }
@@ -304,6 +307,7 @@ mod tests {
             neighbors: vec![l],
             obstacles: vec![],
             leader_heading: Some(e),
+            failed: vec![],
         };
         let f = queued_phase_gradient(0.0, &obs, &p);
         let expect = Vec2::new(-p.queue_distance, 1.0).try_unit(0.0).unwrap() * p.k_p;

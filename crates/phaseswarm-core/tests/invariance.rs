@@ -894,7 +894,7 @@ proptest! {
         prop_assume!(a.well_posed(&p));
         let obs = a.observe(w.shift, &p);
         let phase_i = a.phases[0];
-        let mut shuf = Observation { neighbors: shuffled(&obs.neighbors, seed), obstacles: obs.obstacles.clone(), leader_heading: obs.leader_heading };
+        let mut shuf = Observation { neighbors: shuffled(&obs.neighbors, seed), obstacles: obs.obstacles.clone(), leader_heading: obs.leader_heading, failed: obs.failed.clone() };
         let (f0, f1) = (forces(&obs, phase_i, &p), forces(&shuf, phase_i, &p));
         let tol_f = 1e-12 * spacing_scale(&obs.neighbors, &p);
         prop_assert!(close(f0.f, f1.f, tol_f), "f^F {:?} vs {:?}", f0.f, f1.f);

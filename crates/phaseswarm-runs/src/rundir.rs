@@ -291,10 +291,11 @@ impl RunDir {
                     "none" => QpTag::None,
                     "solved" => QpTag::Solved,
                     "relaxed" => QpTag::Relaxed,
+                    "failed" => QpTag::Failed,
                     other => {
                         return Err(c.error(
                             "qp",
-                            format!("`{other}` is not one of none, solved, relaxed"),
+                            format!("`{other}` is not one of none, solved, relaxed, failed"),
                         ));
                     }
                 },

@@ -14,13 +14,17 @@
 //! decide context, [`perturbation_noise`], integration). This file is one concept, the
 //! [`Simulation`] (its state, accessors, stages and step), and a little over 600 lines.
 
+mod faults;
 mod nominal;
 mod observer;
 mod stages;
 
+pub use faults::FaultReport;
+use faults::FaultRuntime;
 pub use nominal::NominalError;
 pub use observer::{Observer, Recorder};
 pub use stages::perturbation_noise;
+pub(crate) use stages::splitmix64;
 use stages::{DecideContext, PARALLEL_APPLY_MIN, Scratch, integrate, sort_by_x};
 
 use crate::config::{Method, Role};
@@ -89,6 +93,8 @@ pub struct Simulation {
     diagnosis: DiagnosisRecorder,
     /// The diagnosis, once the run has finished.
     diagnosed: Option<Diagnosis>,
+    /// The active fault models (`None` when all are off: the plain step).
+    faults: Option<Box<FaultRuntime>>,
 }
 
 /// What the robots sensed in one decide stage, handed to the measure stage: the swarm-wide
@@ -146,6 +152,7 @@ impl Clone for Simulation {
             timing: self.timing,
             diagnosis: self.diagnosis.clone(),
             diagnosed: self.diagnosed,
+            faults: self.faults.clone(),
         }
     }
 }
@@ -188,6 +195,11 @@ impl Simulation {
             memory: Memory::default(),
         };
         let obstacle_index = ObstacleIndex::new(&scenario.obstacles, p.visible_range);
+        let faults = FaultRuntime::new(
+            scenario,
+            &crate::faults::MessageFaults::default(),
+            &crate::faults::FailureFaults::default(),
+        )?;
         Ok(Simulation {
             controller,
             sensor,
@@ -221,6 +233,7 @@ impl Simulation {
             timing: None,
             diagnosis: DiagnosisRecorder::new(&p, scenario.target_radius, scenario.cruise_speed),
             diagnosed: None,
+            faults,
             scenario: scenario.clone(),
         })
     }
@@ -365,28 +378,13 @@ impl Simulation {
         }
     }
 
-    /// Sense and decide for every robot, from the current snapshot.
-    pub fn decide(&mut self) {
-        let t0 = self.timing.map(|_| Instant::now());
-        if self.positions.len() > crate::sense::BRUTE_FORCE_BELOW {
-            self.grid
-                .rebuild(&self.positions, self.scenario.params.visible_range);
-            self.by_x.clear();
-        } else {
-            sort_by_x(&mut self.by_x, &self.positions);
-        }
-        let t1 = self.timing.map(|_| Instant::now());
-        let ctx = DecideContext {
-            snapshot: Snapshot {
-                positions: &self.positions,
-                velocities: &self.velocities,
-                phases: &self.phases,
-                leader: self.scenario.leader,
-                leader_heading: self.leader_heading,
-                obstacles: &self.scenario.obstacles,
-            },
+    /// What every robot decides from at the current step: the snapshot and the configuration;
+    /// `by_x` as in [`DecideContext`].
+    fn context<'a>(&'a self, by_x: &'a [u32]) -> DecideContext<'a> {
+        DecideContext {
+            snapshot: self.snapshot(),
             grid: &self.grid,
-            by_x: &self.by_x,
+            by_x,
             obstacle_index: &self.obstacle_index,
             sensor: &self.sensor,
             controller: &self.controller,
@@ -397,25 +395,62 @@ impl Simulation {
             seed: self.scenario.seed,
             step: self.step,
             nominal: &self.nominal,
+            faults: self.faults.as_deref(),
+        }
+    }
+
+    /// What robot `i` observes at the current step with the fault models applied (what
+    /// [`Simulation::decide`] hands its controller): phases from the newest delivered
+    /// messages, failed neighbours flagged, vanished ones removed. Without fault models, the
+    /// same as [`Simulation::observe`].
+    pub fn observe_with_faults(&mut self, i: usize, out: &mut Observation) {
+        let Some(f) = &mut self.faults else {
+            return self.observe(i, out);
         };
+        f.begin_step(self.step, &self.phases, &mut self.velocities);
+        let all: Vec<u32> = (0..self.positions.len() as u32).collect();
+        let mut scratch = Scratch::default();
+        if let Some(f) = self.faults.as_deref() {
+            f.observe(&self.context(&all), i, &mut scratch);
+        }
+        std::mem::swap(out, &mut scratch.observation);
+    }
+
+    /// Sense and decide for every robot, from the current snapshot.
+    pub fn decide(&mut self) {
+        let t0 = self.timing.map(|_| Instant::now());
+        if let Some(f) = &mut self.faults {
+            f.begin_step(self.step, &self.phases, &mut self.velocities);
+        }
+        if self.positions.len() > crate::sense::BRUTE_FORCE_BELOW {
+            self.grid
+                .rebuild(&self.positions, self.scenario.params.visible_range);
+            self.by_x.clear();
+        } else {
+            sort_by_x(&mut self.by_x, &self.positions);
+        }
+        let t1 = self.timing.map(|_| Instant::now());
         for s in &mut self.scratch {
             s.get_mut().expect("scratch lock").reset();
         }
-        let decisions = &mut self.decisions;
+        // Taken out while every robot decides from the context (which borrows the rest).
+        let mut decisions = std::mem::take(&mut self.decisions);
+        let ctx = self.context(&self.by_x);
+        let decisions_out = &mut decisions;
         match &self.pool {
             None => {
-                let scratch = self.scratch[0].get_mut().expect("scratch lock");
-                for (i, d) in decisions.iter_mut().enumerate() {
-                    *d = ctx.decide_one(i, scratch);
+                let mut scratch = self.scratch[0].lock().expect("scratch lock");
+                for (i, d) in decisions_out.iter_mut().enumerate() {
+                    *d = ctx.decide_one(i, &mut scratch);
                 }
             }
             Some(pool) => {
                 use rayon::prelude::*;
                 let threads = self.scratch.len();
-                let chunk = (decisions.len() / (threads * 8)).max(64);
+                let chunk = (decisions_out.len() / (threads * 8)).max(64);
                 let scratch = &self.scratch;
                 pool.install(|| {
-                    decisions
+                    decisions_out
                         .par_chunks_mut(chunk)
                         .enumerate()
                         .for_each(|(c, ds)| {
@@ -428,12 +463,16 @@ impl Simulation {
                 });
             }
         }
+        self.decisions = decisions;
         let (mut pair_sq, mut clearance, mut neighbors) = (f64::INFINITY, f64::INFINITY, 0u64);
         for s in &mut self.scratch {
             let s = s.get_mut().expect("scratch lock");
             pair_sq = pair_sq.min(s.pair_sq);
             clearance = clearance.min(s.clearance);
             neighbors += s.neighbors;
+            if let Some(f) = &mut self.faults {
+                f.fold(&s.tally);
+            }
         }
         self.sensed = Some(Sensed {
             step: self.step,
@@ -456,6 +495,13 @@ impl Simulation {
         let n = self.positions.len();
         let r_v = self.scenario.params.visible_range;
         let sensed = self.sensed.filter(|s| s.step == self.step);
+        if let Some(f) = self.faults.as_ref().filter(|f| f.has_failures()) {
+            return f.measure(
+                self,
+                sensed.map(|s| s.min_pair_sq),
+                sensed.map(|s| s.min_clearance),
+            );
+        }
         let min_pair_distance = match sensed {
             Some(s) if s.min_pair_sq <= r_v * r_v => s.min_pair_sq.sqrt(),
             _ => metrics::min_pair_distance_grid(&self.positions),
@@ -485,15 +531,7 @@ impl Simulation {
     }
 
     fn brute_force_clearance(&self) -> f64 {
-        let mut clearance = f64::INFINITY;
-        for x in &self.positions {
-            for o in &self.scenario.obstacles {
-                if o.distance_lower_bound(*x) < clearance {
-                    clearance = clearance.min(o.nearest(*x).distance);
-                }
-            }
-        }
-        clearance
+        brute_force_clearance(&self.positions, &self.scenario.obstacles)
     }
 
     /// Integrate every robot over one control period with the decided inputs; returns the first
@@ -609,12 +647,14 @@ impl Simulation {
         let row = self.measure();
         self.accumulator.observe(k, &row);
         let lead = &self.decisions[self.scenario.leader];
-        let center = metrics::center(&self.positions);
+        let running = self.running_positions();
+        let positions = running.as_ref().map_or(&self.positions[..], |r| &r.0);
+        let center = metrics::center(positions);
         self.diagnosis
             .observe(k, &row, center, lead.nominal, lead.input);
         if self.diagnosis.hold_check_step() == Some(k) {
             let groups =
-                crate::diagnosis::components(&self.positions, self.scenario.params.visible_range);
+                crate::diagnosis::components(positions, self.scenario.params.visible_range);
             self.diagnosis.observe_hold_check(k, groups);
         }
         if let (Some(t), Some(tm)) = (self.timing.as_mut(), tm) {
@@ -639,12 +679,59 @@ impl Simulation {
     /// End the run: final step count and the diagnosis.
     fn finish(&mut self) -> StepOutcome {
         self.accumulator.metrics.steps = self.step;
+        let running = self.running_positions();
+        let (positions, leader) = running
+            .as_ref()
+            .map_or((&self.positions[..], self.scenario.leader), |r| {
+                (&r.0[..], r.1)
+            });
         self.diagnosed = Some(self.diagnosis.finish(
             &self.scenario.params,
             &self.scenario.obstacles,
-            &self.positions,
-            self.scenario.leader,
+            positions,
+            leader,
         ));
         StepOutcome::Finished
     }
+
+    /// With failures: the positions of the robots still running and the leader's index among
+    /// them (what the success rule and the diagnosis look at); `None` when no robot can fail.
+    fn running_positions(&self) -> Option<(Vec<Vec2>, usize)> {
+        self.faults
+            .as_ref()
+            .filter(|f| f.has_failures())
+            .map(|f| f.running_positions(self.step, &self.positions))
+    }
+
+    /// What the fault models did so far (robots failed, messages lost, phase ages); `None`
+    /// when every fault model is off.
+    pub fn fault_report(&self) -> Option<FaultReport> {
+        self.faults.as_ref().map(|f| f.report(self.step))
+    }
+
+    /// Replace the fault models of phase messages and failures (checked like the scenario's);
+    /// for tests before the scenario carries them.
+    #[doc(hidden)]
+    pub fn set_fault_models(
+        &mut self,
+        messages: &crate::faults::MessageFaults,
+        failures: &crate::faults::FailureFaults,
+    ) -> Result<(), ValidationError> {
+        self.faults = FaultRuntime::new(&self.scenario, messages, failures)?;
+        Ok(())
+    }
+}
+
+/// Smallest robot-to-obstacle-surface distance over `positions` (every robot against every
+/// obstacle's bounding box first).
+fn brute_force_clearance(positions: &[Vec2], obstacles: &[crate::obstacles::Obstacle]) -> f64 {
+    let mut clearance = f64::INFINITY;
+    for x in positions {
+        for o in obstacles {
+            if o.distance_lower_bound(*x) < clearance {
+                clearance = clearance.min(o.nearest(*x).distance);
+            }
+        }
+    }
+    clearance
 }

@@ -133,13 +133,14 @@ impl Controller {
             ..*p
         };
         let priority = robust && self.method.uses_leader_priority();
-        for nb in &obs.neighbors {
-            rows.push(if priority {
-                let share = robust::pair_share(own.role, nb.role, &q);
-                cbf::robot_half_plane_split(nb, &q, share)
-            } else {
-                cbf::robot_half_plane(nb, &q)
-            });
+        for (k, nb) in obs.neighbors.iter().enumerate() {
+            let share = priority.then(|| robust::pair_share(own.role, nb.role, &q));
+            rows.push(cbf::neighbor_half_plane(
+                nb,
+                &q,
+                share,
+                obs.neighbor_failed(k),
+            ));
         }
         for o in &obs.obstacles {
             rows.push(cbf::obstacle_half_plane(

@@ -2,6 +2,7 @@
 //! context every robot decides from, the `cbf-perturb` noise, the x order of small swarms and
 //! the integration of a slice of robots.
 
+use super::faults::{FaultRuntime, FaultTally, failed_decision};
 use crate::config::Role;
 use crate::controller::{Controller, Decision, OwnState};
 use crate::dynamics::Discretization;
@@ -25,6 +26,10 @@ pub(super) struct Scratch {
     pub(super) clearance: f64,
     /// Neighbours sensed this step (summed over robots).
     pub(super) neighbors: u64,
+    /// Grid candidates of one robot (fault models only).
+    pub(super) ids: Vec<u32>,
+    /// What the fault models counted this step.
+    pub(super) tally: FaultTally,
 }
 
 impl Scratch {
@@ -32,6 +37,7 @@ impl Scratch {
         self.pair_sq = f64::INFINITY;
         self.clearance = f64::INFINITY;
         self.neighbors = 0;
+        self.tally = FaultTally::default();
     }
 }
 
@@ -53,30 +59,21 @@ pub(super) struct DecideContext<'a> {
     /// The caller's nominal inputs for this step ([`super::Simulation::step_with_nominal`]);
     /// empty: Eq. (14).
     pub(super) nominal: &'a [Vec2],
+    /// The active fault models (`None`: all off).
+    pub(super) faults: Option<&'a FaultRuntime>,
 }
 
 impl DecideContext<'_> {
     #[inline]
     pub(super) fn decide_one(&self, i: usize, scratch: &mut Scratch) -> Decision {
         let w = &self.snapshot;
-        if self.by_x.is_empty() {
-            self.sensor.observe_indexed(
-                w,
-                i,
-                self.grid,
-                self.obstacle_index,
-                &mut scratch.observation,
-            );
-        } else {
-            self.sensor.observe_scan(
-                w,
-                i,
-                self.by_x,
-                self.obstacle_index,
-                &mut scratch.cand,
-                &mut scratch.observation,
-            );
-        }
+        let failed = match self.faults {
+            Some(f) => f.observe(self, i, scratch),
+            None => {
+                self.observe(i, scratch);
+                false
+            }
+        };
         let obs = &scratch.observation;
         for nb in &obs.neighbors {
             scratch.pair_sq = scratch.pair_sq.min(nb.rel_position.norm_sq());
@@ -102,6 +99,9 @@ impl DecideContext<'_> {
             },
             memory: self.memories[i],
         };
+        if failed {
+            return failed_decision(own.progress, own.memory);
+        }
         let noise = match self.perturbation {
             Some(a) if role == Role::Follower => perturbation_noise(self.seed, self.step, i, a),
             _ => Vec2::ZERO,
@@ -109,6 +109,30 @@ impl DecideContext<'_> {
         match self.nominal.get(i) {
             Some(&u_hat) => self.controller.filter(&own, obs, u_hat, &mut scratch.rows),
             None => self.controller.decide(&own, obs, noise, &mut scratch.rows),
+        }
+    }
+
+    /// Robot `i`'s observation without fault models, in `scratch.observation`.
+    #[inline]
+    fn observe(&self, i: usize, scratch: &mut Scratch) {
+        let w = &self.snapshot;
+        if self.by_x.is_empty() {
+            self.sensor.observe_indexed(
+                w,
+                i,
+                self.grid,
+                self.obstacle_index,
+                &mut scratch.observation,
+            );
+        } else {
+            self.sensor.observe_scan(
+                w,
+                i,
+                self.by_x,
+                self.obstacle_index,
+                &mut scratch.cand,
+                &mut scratch.observation,
+            );
         }
     }
 }
@@ -175,7 +199,7 @@ pub(super) fn integrate(
 }
 
 /// SplitMix64 finalizer.
-pub(super) fn splitmix64(mut z: u64) -> u64 {
+pub(crate) fn splitmix64(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);

@@ -1,0 +1,253 @@
+//! Phase messages (`[faults.messages]`): the phases `ⁱφ_j` a robot uses in Eq. (8), (9) and
+//! (16) arrive as messages that can be lost and are late.
+//!
+//! # The model
+//! Every control step `s`, every robot `j` broadcasts its phase `φ_j(s)`. The message `j → i`
+//! sent at step `s` is **lost** with probability `loss`, decided by a counter-based hash of
+//! (seed, s, i, j) ([`is_lost`]), so it does not depend on thread count or evaluation order; a
+//! message that is not lost is **delivered** `delay` control periods later, at step `s + delay`.
+//! At step `k`, robot `i` uses, for each neighbour `j` it senses within r_v, the **newest**
+//! message from `j` delivered by then: the one sent at
+//! `σ = max{ s ≤ k − delay : the message sent at s is not lost }`; its **age** is `k − σ` periods
+//! (at least `delay`). When no message was delivered within the last `timeout` periods
+//! (`k − σ > timeout`, or `j` was never heard from, as in the first `delay` steps), `j`'s phase is
+//! **unknown** ([`crate::observation::PHASE_UNKNOWN`]).
+//!
+//! The receiver keeps no state per pair: "the newest delivered message" is a function of the
+//! hash sequence, so it is found by walking back from `k − delay` over at most
+//! `timeout − delay + 1` sending steps (on average `1/(1 − loss)` of them). What it needs is each
+//! robot's phase history over the last `timeout + 1` steps ([`PhaseHistory`], `delay + 1` steps
+//! when nothing is lost): memory O(N · (timeout + 1)), no per-pair state.
+//!
+//! Range: a message reaches every robot (the radio reaches at least r_v, the robots move little
+//! within `timeout` periods); only neighbours `i` senses within r_v *now* are looked up, so a
+//! neighbour that left r_v and came back is known again from its newest delivered message.
+//!
+//! Eq. (16) under `cbf-cos`: the message carries the leader's phase `φ_l(σ)`; the shift
+//! `c|θ_li|` is geometry, perceived now, and added on reception.
+//!
+//! What the controller does with an unknown phase: the neighbour is left out of the phase
+//! coupling sum of Eq. (8) (the mean is over the neighbours whose phase is known; none known:
+//! `φ̇_i = Ω_i`) and out of the phase force of Eq. (9) (and of its queued form in the robust
+//! methods). It stays in the spacing force (Eq. 4) and in the CBF rows: avoidance never depends
+//! on messages.
+//!
+//! A robot that has failed ([`super::failures`]) sends nothing from its failure step on.
+//!
+//! Off (`loss = 0`, `delay = 0`): the phases are observed directly, as before: no history, no
+//! hash is drawn, every output is bit-identical.
+
+use serde::{Deserialize, Serialize};
+
+/// Default `timeout` (control periods): 1 s at Tc = 0.02 s.
+pub const DEFAULT_TIMEOUT: usize = 50;
+
+/// The `[faults.messages]` table.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MessageFaults {
+    /// Probability that a message `j → i` is lost, per ordered pair and step, in [0, 1].
+    pub loss: f64,
+    /// Control periods between sending and receiving.
+    pub delay: usize,
+    /// A received phase older than this many periods counts as unknown.
+    pub timeout: usize,
+}
+
+impl Default for MessageFaults {
+    fn default() -> Self {
+        MessageFaults {
+            loss: 0.0,
+            delay: 0,
+            timeout: DEFAULT_TIMEOUT,
+        }
+    }
+}
+
+/// The largest `delay` or `timeout` accepted (control periods).
+pub const MAX_PERIODS: usize = 100_000;
+
+impl MessageFaults {
+    /// Whether messages differ from direct observation (`loss > 0` or `delay > 0`).
+    pub fn is_active(&self) -> bool {
+        self.loss > 0.0 || self.delay > 0
+    }
+
+    /// Check the values; the error names the key (`loss`, `delay`, `timeout`) and the reason.
+    pub fn check(&self) -> Result<(), (&'static str, String)> {
+        if !(self.loss.is_finite() && (0.0..=1.0).contains(&self.loss)) {
+            return Err(("loss", format!("must be in [0, 1], got {}", self.loss)));
+        }
+        for (key, v) in [("delay", self.delay), ("timeout", self.timeout)] {
+            if v > MAX_PERIODS {
+                return Err((
+                    key,
+                    format!("must be at most {MAX_PERIODS} periods, got {v}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Steps of phase history the receivers need: `timeout + 1` when messages can be lost (the
+    /// newest delivered message may be that old), `delay + 1` otherwise.
+    pub fn history_len(&self) -> usize {
+        if self.loss > 0.0 {
+            self.timeout.max(self.delay) + 1
+        } else {
+            self.delay + 1
+        }
+    }
+
+    /// The step the newest message from `sender` that `receiver` has at step `now` was sent
+    /// at, or `None` when `sender`'s phase is unknown (nothing delivered within `timeout`).
+    /// `sends_before`: the sender sends only at steps `< sends_before` (its failure step).
+    pub fn newest_delivered(
+        &self,
+        seed: u64,
+        now: usize,
+        receiver: usize,
+        sender: usize,
+        sends_before: usize,
+    ) -> Option<usize> {
+        let newest = now.checked_sub(self.delay)?;
+        let oldest = now.saturating_sub(self.timeout);
+        let mut s = newest.min(sends_before.checked_sub(1)?);
+        loop {
+            if s < oldest {
+                return None;
+            }
+            if !is_lost(seed, s, receiver, sender, self.loss) {
+                return Some(s);
+            }
+            s = s.checked_sub(1)?;
+        }
+    }
+}
+
+/// Whether the message `sender → receiver` sent at step `sent` is lost: a uniform draw from a
+/// counter-based hash of (seed, step, receiver, sender) below `loss`. No draw for `loss` 0 or 1.
+pub fn is_lost(seed: u64, sent: usize, receiver: usize, sender: usize, loss: f64) -> bool {
+    if loss <= 0.0 {
+        return false;
+    }
+    if loss >= 1.0 {
+        return true;
+    }
+    unit_draw(
+        seed,
+        CHANNEL_LOSS,
+        sent as u64,
+        receiver as u64,
+        sender as u64,
+    ) < loss
+}
+
+/// Hash channel of message loss.
+const CHANNEL_LOSS: u64 = 0x6d65_7373_6167_6573; // "messages"
+
+/// A uniform draw in [0, 1) from a counter-based hash of (seed, channel, a, b, c): independent
+/// of thread count and evaluation order, like `cbf-perturb`'s noise.
+pub(crate) fn unit_draw(seed: u64, channel: u64, a: u64, b: u64, c: u64) -> f64 {
+    use crate::sim::splitmix64;
+    let mut h = splitmix64(seed ^ channel);
+    for x in [a, b, c] {
+        h = splitmix64(h ^ x);
+    }
+    (h >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// Every robot's phase over the last `len` steps, a ring buffer (row `s mod len` holds the
+/// phases at step `s`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PhaseHistory {
+    len: usize,
+    robots: usize,
+    data: Vec<f64>,
+}
+
+impl PhaseHistory {
+    /// A history of `len ≥ 1` steps of `robots` phases.
+    pub fn new(len: usize, robots: usize) -> Self {
+        let len = len.max(1);
+        PhaseHistory {
+            len,
+            robots,
+            data: vec![0.0; len * robots],
+        }
+    }
+
+    /// Record the phases of step `step`.
+    pub fn push(&mut self, step: usize, phases: &[f64]) {
+        let row = (step % self.len) * self.robots;
+        self.data[row..row + self.robots].copy_from_slice(phases);
+    }
+
+    /// Robot `j`'s phase at step `step` (which must be among the last `len` pushed).
+    #[inline]
+    pub fn get(&self, step: usize, j: usize) -> f64 {
+        self.data[(step % self.len) * self.robots + j]
+    }
+
+    /// Heap bytes held.
+    pub fn heap_bytes(&self) -> usize {
+        self.data.capacity() * std::mem::size_of::<f64>()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn off_draws_nothing_and_is_inactive() {
+        let m = MessageFaults::default();
+        assert!(!m.is_active());
+        assert_eq!(m.history_len(), 1);
+        assert!(!is_lost(1, 2, 3, 4, 0.0));
+        assert!(is_lost(1, 2, 3, 4, 1.0));
+        // No loss: the newest message is the one sent `delay` periods ago.
+        let m = MessageFaults { delay: 3, ..m };
+        assert_eq!(m.newest_delivered(7, 10, 0, 1, usize::MAX), Some(7));
+        assert_eq!(m.newest_delivered(7, 2, 0, 1, usize::MAX), None);
+        // A sender that stopped at step 5 was last heard at 4, unknown once 4 is too old.
+        assert_eq!(m.newest_delivered(7, 10, 0, 1, 5), Some(4));
+        assert_eq!(m.newest_delivered(7, 60, 0, 1, 5), None);
+    }
+
+    #[test]
+    fn newest_delivered_walks_the_hash_sequence() {
+        let m = MessageFaults {
+            loss: 0.5,
+            delay: 2,
+            timeout: 8,
+        };
+        let mut unknown = 0;
+        for now in 0..400 {
+            let got = m.newest_delivered(11, now, 3, 5, usize::MAX);
+            // Independent: scan every sending step from the newest possible one.
+            let mut want = None;
+            for s in (0..=now).rev() {
+                if s + m.delay <= now && now - s <= m.timeout && !is_lost(11, s, 3, 5, 0.5) {
+                    want = Some(s);
+                    break;
+                }
+            }
+            assert_eq!(got, want, "now {now}");
+            unknown += usize::from(got.is_none());
+        }
+        // About 0.5^7 of the steps have no message within the window.
+        assert!(unknown < 30, "{unknown}");
+        assert!(MessageFaults { loss: 1.5, ..m }.check().is_err());
+    }
+
+    #[test]
+    fn history_ring() {
+        let mut h = PhaseHistory::new(3, 2);
+        for s in 0..5 {
+            h.push(s, &[s as f64, -(s as f64)]);
+        }
+        assert_eq!(h.get(4, 0), 4.0);
+        assert_eq!(h.get(2, 1), -2.0);
+    }
+}

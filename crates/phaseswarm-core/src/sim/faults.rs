@@ -1,0 +1,350 @@
+//! The fault models of [`crate::faults`] inside the step: phase messages rewrite the phases in
+//! each robot's observation, failures remove or flag robots and switch their controllers off.
+//! Built only when a model is active ([`FaultRuntime::new`] gives `None` otherwise), so the
+//! no-fault step is the plain one.
+
+use super::stages::{DecideContext, Scratch};
+use crate::controller::Decision;
+use crate::faults::failures::NEVER;
+use crate::faults::messages::{PhaseHistory, is_lost};
+use crate::faults::{FailureFaults, FailureKind, MessageFaults};
+use crate::geometry::Vec2;
+use crate::metrics;
+use crate::observation::PHASE_UNKNOWN;
+use crate::oscillator;
+use crate::record::{QpTag, SeriesRow};
+use crate::scenario::{Scenario, ValidationError};
+use serde::{Deserialize, Serialize};
+
+/// What the fault models did in a run (the fault columns of `summary.json` and `runs.csv`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct FaultReport {
+    /// Robots that failed during the run.
+    pub robots_failed: usize,
+    /// When the first robot failed (s), if one did.
+    pub first_failure_time: Option<f64>,
+    /// When the leader failed (s), if it did.
+    pub leader_failed_time: Option<f64>,
+    /// Phase messages due at a receiver (from a neighbour within r_v, sent `delay` periods
+    /// before, by a robot still running), summed over receivers and steps.
+    pub messages_due: u64,
+    /// Of those, the lost ones.
+    pub messages_lost: u64,
+    /// Largest age of a phase in use (periods).
+    pub phase_age_max: u64,
+    /// Mean age of the phases in use (periods; NaN when none was known).
+    pub phase_age_mean: f64,
+    /// Share of sensed neighbours whose phase was unknown (timed out, never heard, or failed).
+    pub phase_unknown_fraction: f64,
+}
+
+impl FaultReport {
+    /// `messages_lost / messages_due` (NaN when none was due).
+    pub fn message_loss_fraction(&self) -> f64 {
+        self.messages_lost as f64 / self.messages_due as f64
+    }
+}
+
+/// What the fault models counted in one decide stage (per thread, then summed).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(super) struct FaultTally {
+    due: u64,
+    lost: u64,
+    known: u64,
+    unknown: u64,
+    age_sum: u64,
+    age_max: u64,
+}
+
+impl FaultTally {
+    fn add(&mut self, o: &FaultTally) {
+        self.due += o.due;
+        self.lost += o.lost;
+        self.known += o.known;
+        self.unknown += o.unknown;
+        self.age_sum += o.age_sum;
+        self.age_max = self.age_max.max(o.age_max);
+    }
+}
+
+/// The active fault models of a run and what they counted.
+#[derive(Debug, Clone)]
+pub(super) struct FaultRuntime {
+    messages: MessageFaults,
+    /// Every robot's recent phases; `Some` iff messages are active.
+    history: Option<PhaseHistory>,
+    kind: FailureKind,
+    /// Each robot's failure step ([`NEVER`]); empty iff no robot can fail.
+    fail_step: Vec<usize>,
+    leader: usize,
+    seed: u64,
+    tc: f64,
+    tally: FaultTally,
+}
+
+impl FaultRuntime {
+    /// The runtime of `scenario`'s fault models, `None` when they are all off.
+    pub(super) fn new(
+        scenario: &Scenario,
+        messages: &MessageFaults,
+        failures: &FailureFaults,
+    ) -> Result<Option<Box<FaultRuntime>>, ValidationError> {
+        messages
+            .check()
+            .map_err(|(k, r)| ValidationError::new(format!("faults.messages.{k}"), r))?;
+        let n = scenario.robots.len();
+        failures
+            .check_swarm(n, scenario.leader)
+            .map_err(|(k, r)| ValidationError::new(format!("faults.failures.{k}"), r))?;
+        if !messages.is_active() && !failures.is_active() {
+            return Ok(None);
+        }
+        let tc = scenario.params.control_period;
+        Ok(Some(Box::new(FaultRuntime {
+            messages: *messages,
+            history: messages
+                .is_active()
+                .then(|| PhaseHistory::new(messages.history_len(), n)),
+            kind: failures.mode,
+            fail_step: if failures.is_active() {
+                failures.schedule(scenario.seed, n, scenario.leader, tc)
+            } else {
+                Vec::new()
+            },
+            leader: scenario.leader,
+            seed: scenario.seed,
+            tc,
+            tally: FaultTally::default(),
+        })))
+    }
+
+    fn failed(&self, j: usize, step: usize) -> bool {
+        self.fail_step.get(j).is_some_and(|&k| step >= k)
+    }
+
+    fn vanished(&self, j: usize, step: usize) -> bool {
+        self.kind == FailureKind::Vanish && self.failed(j, step)
+    }
+
+    /// Whether any robot can fail (the measures then leave failed robots out).
+    pub(super) fn has_failures(&self) -> bool {
+        !self.fail_step.is_empty()
+    }
+
+    /// Start of step `step`, before sensing: the phases go into the history, and a robot that
+    /// vanishes now is put at rest (with `u = 0` it then stays where it vanished).
+    pub(super) fn begin_step(&mut self, step: usize, phases: &[f64], velocities: &mut [Vec2]) {
+        if let Some(h) = &mut self.history {
+            h.push(step, phases);
+        }
+        if self.kind == FailureKind::Vanish {
+            for (v, &k) in velocities.iter_mut().zip(&self.fail_step) {
+                if k == step {
+                    *v = Vec2::ZERO;
+                }
+            }
+        }
+    }
+
+    /// Robot `i`'s observation under the fault models, in `scratch.observation`: sensed as
+    /// without faults (through [`crate::sense::SensorModel::observe_scan`], which also gives
+    /// each neighbour's index), vanished robots removed, failed ones flagged with an unknown
+    /// phase, the others' phases from their newest delivered message. Returns whether `i`
+    /// itself has failed (its decision is then [`failed_decision`]).
+    pub(super) fn observe(&self, ctx: &DecideContext<'_>, i: usize, scratch: &mut Scratch) -> bool {
+        let (step, w) = (ctx.step, &ctx.snapshot);
+        let Scratch {
+            observation: obs,
+            cand,
+            ids,
+            tally,
+            ..
+        } = scratch;
+        if self.vanished(i, step) {
+            obs.clear();
+            return true;
+        }
+        let order: &[u32] = if ctx.by_x.is_empty() {
+            ids.clear();
+            ctx.grid
+                .for_each_candidate(w.positions[i], |j| ids.push(j as u32));
+            ids
+        } else {
+            ctx.by_x
+        };
+        ctx.sensor
+            .observe_scan(w, i, order, ctx.obstacle_index, cand, obs);
+        let flag = self.has_failures();
+        let mut keep = 0;
+        for k in 0..obs.neighbors.len() {
+            let j = cand[k].1 as usize;
+            let failed = self.failed(j, step);
+            if failed && self.kind == FailureKind::Vanish {
+                continue;
+            }
+            let mut nb = obs.neighbors[k];
+            if failed {
+                nb.phase = PHASE_UNKNOWN;
+                tally.unknown += 1;
+            } else if let Some(h) = &self.history {
+                let m = &self.messages;
+                let sends_before = self.fail_step.get(j).copied().unwrap_or(NEVER);
+                if let Some(sent) = step.checked_sub(m.delay).filter(|&s| s < sends_before) {
+                    tally.due += 1;
+                    tally.lost += u64::from(is_lost(self.seed, sent, i, j, m.loss));
+                }
+                match m.newest_delivered(self.seed, step, i, j, sends_before) {
+                    Some(sent) => {
+                        let phase = h.get(sent, j);
+                        nb.phase = match ctx.sensor.phase_shift {
+                            Some(c) if j == w.leader => oscillator::observed_leader_phase(
+                                phase,
+                                c,
+                                w.leader_heading,
+                                -nb.rel_position,
+                            ),
+                            _ => phase,
+                        };
+                        let age = (step - sent) as u64;
+                        tally.known += 1;
+                        tally.age_sum += age;
+                        tally.age_max = tally.age_max.max(age);
+                    }
+                    None => {
+                        nb.phase = PHASE_UNKNOWN;
+                        tally.unknown += 1;
+                    }
+                }
+            } else {
+                tally.known += 1;
+            }
+            obs.neighbors[keep] = nb;
+            if flag {
+                obs.failed.push(failed);
+            }
+            keep += 1;
+        }
+        obs.neighbors.truncate(keep);
+        if self.vanished(w.leader, step) {
+            obs.leader_heading = None;
+        }
+        self.failed(i, step)
+    }
+
+    /// Fold one decide stage's tallies in.
+    pub(super) fn fold(&mut self, t: &FaultTally) {
+        self.tally.add(t);
+    }
+
+    /// The robots still running at `step` (neither stopped nor vanished) and those still
+    /// present (not vanished), for the swarm measures.
+    fn running(&self, step: usize) -> impl Fn(usize) -> bool + '_ {
+        move |j| !self.failed(j, step)
+    }
+
+    /// Positions of the robots running at `step`, and the leader's index among them (0 when
+    /// the leader has failed): what the success rule and the diagnosis look at.
+    pub(super) fn running_positions(&self, step: usize, positions: &[Vec2]) -> (Vec<Vec2>, usize) {
+        let run = self.running(step);
+        let leader = (0..self.leader).filter(|&j| run(j)).count();
+        let xs = (0..positions.len())
+            .filter(|&j| run(j))
+            .map(|j| positions[j])
+            .collect();
+        (xs, if run(self.leader) { leader } else { 0 })
+    }
+
+    /// The swarm measures with failed robots (module docs of [`crate::faults::failures`]):
+    /// pair distances and clearance over the robots present (stopped ones included), centre,
+    /// speed and followers ahead over the running ones. `sensed`: the decide stage's minima
+    /// (over what present robots sensed), if they are of this step.
+    pub(super) fn measure(
+        &self,
+        sim: &super::Simulation,
+        sensed_pair_sq: Option<f64>,
+        sensed_clearance: Option<f64>,
+    ) -> SeriesRow {
+        let step = sim.step;
+        let r_v = sim.scenario.params.visible_range;
+        let present: Vec<Vec2> = (0..sim.positions.len())
+            .filter(|&j| !self.vanished(j, step))
+            .map(|j| sim.positions[j])
+            .collect();
+        let min_pair_distance = match sensed_pair_sq {
+            Some(s) if s <= r_v * r_v => s.sqrt(),
+            _ => metrics::min_pair_distance_grid(&present),
+        };
+        let clearance = match sensed_clearance {
+            Some(c) if c <= r_v => c,
+            _ => super::brute_force_clearance(&present, &sim.scenario.obstacles),
+        };
+        let run = self.running(step);
+        let (running, _) = self.running_positions(step, &sim.positions);
+        let speeds: Vec<f64> = (0..sim.positions.len())
+            .filter(|&j| run(j))
+            .map(|j| sim.velocities[j].norm())
+            .collect();
+        let x_l = sim.positions[self.leader];
+        let heading = sim.leader_heading;
+        let followers_ahead = if self.vanished(self.leader, step) {
+            0
+        } else {
+            (0..sim.positions.len())
+                .filter(|&j| {
+                    let rel = sim.positions[j] - x_l;
+                    j != self.leader
+                        && run(j)
+                        && rel.norm_sq() <= r_v * r_v
+                        && rel.dot(heading) > 0.0
+                })
+                .count()
+        };
+        SeriesRow {
+            t: sim.time(),
+            min_pair_distance,
+            min_obstacle_clearance: clearance,
+            center_distance: metrics::center(&running).distance(sim.scenario.target),
+            mean_speed: speeds.iter().sum::<f64>() / speeds.len() as f64,
+            followers_ahead,
+        }
+    }
+
+    /// The report at the end of a run of `steps` steps.
+    pub(super) fn report(&self, steps: usize) -> FaultReport {
+        let t = self.tally;
+        let failed: Vec<usize> = self
+            .fail_step
+            .iter()
+            .copied()
+            .filter(|&k| k <= steps)
+            .collect();
+        let time = |k: usize| k as f64 * self.tc;
+        FaultReport {
+            robots_failed: failed.len(),
+            first_failure_time: failed.iter().min().map(|&k| time(k)),
+            leader_failed_time: self
+                .fail_step
+                .get(self.leader)
+                .filter(|&&k| k <= steps)
+                .map(|&k| time(k)),
+            messages_due: t.due,
+            messages_lost: t.lost,
+            phase_age_max: t.age_max,
+            phase_age_mean: t.age_sum as f64 / t.known as f64,
+            phase_unknown_fraction: t.unknown as f64 / (t.known + t.unknown) as f64,
+        }
+    }
+}
+
+/// The decision of a failed robot: controller off, `u = 0`, phase frozen.
+pub(super) fn failed_decision(progress: f64, memory: crate::robust::Memory) -> Decision {
+    Decision {
+        input: Vec2::ZERO,
+        nominal: Vec2::ZERO,
+        phase_rate: 0.0,
+        qp: QpTag::Failed,
+        relaxation: 0.0,
+        progress,
+        memory,
+    }
+}
