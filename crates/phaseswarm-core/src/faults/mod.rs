@@ -3,6 +3,8 @@
 
 pub mod failures;
 pub mod messages;
+pub mod report;
 
 pub use failures::{FailureFaults, FailureKind};
 pub use messages::MessageFaults;
+pub use report::FaultReport;

@@ -7,6 +7,7 @@ use super::stages::{DecideContext, Scratch};
 use crate::controller::Decision;
 use crate::faults::failures::NEVER;
 use crate::faults::messages::{PhaseHistory, is_lost};
+pub use crate::faults::report::FaultReport;
 use crate::faults::{FailureFaults, FailureKind, MessageFaults};
 use crate::geometry::Vec2;
 use crate::metrics;
@@ -14,36 +15,6 @@ use crate::observation::PHASE_UNKNOWN;
 use crate::oscillator;
 use crate::record::{QpTag, SeriesRow};
 use crate::scenario::{Scenario, ValidationError};
-use serde::{Deserialize, Serialize};
-
-/// What the fault models did in a run (the fault columns of `summary.json` and `runs.csv`).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub struct FaultReport {
-    /// Robots that failed during the run.
-    pub robots_failed: usize,
-    /// When the first robot failed (s), if one did.
-    pub first_failure_time: Option<f64>,
-    /// When the leader failed (s), if it did.
-    pub leader_failed_time: Option<f64>,
-    /// Phase messages due at a receiver (from a neighbour within r_v, sent `delay` periods
-    /// before, by a robot still running), summed over receivers and steps.
-    pub messages_due: u64,
-    /// Of those, the lost ones.
-    pub messages_lost: u64,
-    /// Largest age of a phase in use (periods).
-    pub phase_age_max: u64,
-    /// Mean age of the phases in use (periods; NaN when none was known).
-    pub phase_age_mean: f64,
-    /// Share of sensed neighbours whose phase was unknown (timed out, never heard, or failed).
-    pub phase_unknown_fraction: f64,
-}
-
-impl FaultReport {
-    /// `messages_lost / messages_due` (NaN when none was due).
-    pub fn message_loss_fraction(&self) -> f64 {
-        self.messages_lost as f64 / self.messages_due as f64
-    }
-}
 
 /// What the fault models counted in one decide stage (per thread, then summed).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]

@@ -1,0 +1,92 @@
+//! What the fault models did in a run: [`FaultReport`], from [`crate::sim::Simulation::fault_report`]
+//! (the fault columns of `summary.json` and `runs.csv`), and the failure cause a diagnosis names.
+
+use crate::diagnosis::FailureMode;
+use serde::{Deserialize, Serialize};
+
+/// What the fault models did in a run (the fault columns of `summary.json` and `runs.csv`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct FaultReport {
+    /// Robots that failed during the run.
+    pub robots_failed: usize,
+    /// When the first robot failed (s), if one did.
+    pub first_failure_time: Option<f64>,
+    /// When the leader failed (s), if it did.
+    pub leader_failed_time: Option<f64>,
+    /// Phase messages due at a receiver (from a neighbour within r_v, sent `delay` periods
+    /// before, by a robot still running), summed over receivers and steps.
+    pub messages_due: u64,
+    /// Of those, the lost ones.
+    pub messages_lost: u64,
+    /// Largest age of a phase in use (periods).
+    pub phase_age_max: u64,
+    /// Mean age of the phases in use (periods; NaN when none was known).
+    pub phase_age_mean: f64,
+    /// Share of sensed neighbours whose phase was unknown (timed out, never heard, or failed).
+    pub phase_unknown_fraction: f64,
+}
+
+impl FaultReport {
+    /// `messages_lost / messages_due` (NaN when none was due).
+    pub fn message_loss_fraction(&self) -> f64 {
+        self.messages_lost as f64 / self.messages_due as f64
+    }
+}
+
+/// The fault behind a failed run, in words, when there is one: a failed leader
+/// (`leader failed at 30.0 s`), failed robots (`3 robots failed, the first at 30.0 s`), or phases
+/// mostly unknown (`phases unknown for 62 % of sensed neighbours`, when at least
+/// [`UNKNOWN_CAUSE`] of them were). `None` for a run that reached the target.
+pub fn failure_cause(mode: FailureMode, r: &FaultReport) -> Option<String> {
+    if mode == FailureMode::Reached {
+        return None;
+    }
+    if let Some(t) = r.leader_failed_time {
+        return Some(format!("leader failed at {t:.1} s"));
+    }
+    if let (n @ 1.., Some(t)) = (r.robots_failed, r.first_failure_time) {
+        let s = if n == 1 { "robot" } else { "robots" };
+        return Some(format!("{n} {s} failed, the first at {t:.1} s"));
+    }
+    if r.phase_unknown_fraction >= UNKNOWN_CAUSE {
+        return Some(format!(
+            "phases unknown for {:.0} % of sensed neighbours",
+            100.0 * r.phase_unknown_fraction
+        ));
+    }
+    None
+}
+
+/// Share of unknown neighbour phases from which [`failure_cause`] names them.
+pub const UNKNOWN_CAUSE: f64 = 0.25;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn causes_in_order() {
+        let mut r = FaultReport {
+            phase_unknown_fraction: 0.5,
+            ..FaultReport::default()
+        };
+        assert_eq!(failure_cause(FailureMode::Reached, &r), None);
+        let m = FailureMode::StalledOther;
+        assert_eq!(
+            failure_cause(m, &r).as_deref(),
+            Some("phases unknown for 50 % of sensed neighbours")
+        );
+        r.robots_failed = 3;
+        r.first_failure_time = Some(30.0);
+        assert_eq!(
+            failure_cause(m, &r).as_deref(),
+            Some("3 robots failed, the first at 30.0 s")
+        );
+        r.leader_failed_time = Some(30.0);
+        assert_eq!(
+            failure_cause(m, &r).as_deref(),
+            Some("leader failed at 30.0 s")
+        );
+        assert_eq!(failure_cause(m, &FaultReport::default()), None);
+    }
+}
