@@ -3,7 +3,7 @@
 //! the loss hash sequence; failed robots avoided, at rest, removed; determinism.
 
 use phaseswarm_core::faults::messages::is_lost;
-use phaseswarm_core::faults::{FailureFaults, FailureKind, MessageFaults};
+use phaseswarm_core::faults::{FailureFaults, FailureKind, Faults, MessageFaults};
 use phaseswarm_core::observation::Observation;
 use phaseswarm_core::oscillator::observed_leader_phase;
 use phaseswarm_core::scenario::narrow_passage;
@@ -18,10 +18,19 @@ fn scenario(method: Method, duration: f64) -> Scenario {
     }
 }
 
+fn with_faults(s: &Scenario, messages: MessageFaults, failures: FailureFaults) -> Scenario {
+    Scenario {
+        faults: Faults {
+            messages,
+            failures,
+            ..Faults::default()
+        },
+        ..s.clone()
+    }
+}
+
 fn sim_with(s: &Scenario, m: MessageFaults, f: FailureFaults) -> Simulation {
-    let mut sim = Simulation::new(s).expect("valid scenario");
-    sim.set_fault_models(&m, &f).expect("valid faults");
-    sim
+    Simulation::new(&with_faults(s, m, f)).expect("valid scenario")
 }
 
 /// The robot at relative position `rel` from robot `i` (exact: relative positions are computed
@@ -176,24 +185,20 @@ fn off_is_no_runtime() {
     let sim = sim_with(&s, m, FailureFaults::default());
     assert!(sim.fault_report().is_none());
     // Bad values are errors naming the key.
-    let mut sim = Simulation::new(&s).unwrap();
     let bad = MessageFaults {
         loss: -0.1,
         ..MessageFaults::default()
     };
-    let e = sim
-        .set_fault_models(&bad, &FailureFaults::default())
-        .unwrap_err();
+    let e = Simulation::new(&with_faults(&s, bad, FailureFaults::default())).unwrap_err();
     assert_eq!(e.key, "faults.messages.loss");
     let bad = FailureFaults {
         robots: vec![99],
         time: Some(1.0),
         ..FailureFaults::default()
     };
-    let e = sim
-        .set_fault_models(&MessageFaults::default(), &bad)
-        .unwrap_err();
+    let e = Simulation::new(&with_faults(&s, MessageFaults::default(), bad)).unwrap_err();
     assert_eq!(e.key, "faults.failures.robots[0]");
+    assert!(e.reason.contains("no robot 99"), "{}", e.reason);
 }
 
 /// The robots nearest the gap at the start: the rest of the swarm must pass them.

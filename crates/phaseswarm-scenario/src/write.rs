@@ -1,13 +1,15 @@
 //! Writing a resolved [`Scenario`] back as a version-1 file.
 
 use crate::parse::FORMAT_VERSION;
+use phaseswarm_core::faults::Faults;
 use phaseswarm_core::obstacles::Obstacle;
 use phaseswarm_core::{ModelParams, Scenario, Vec2};
 use std::fmt::Write as _;
 
 /// The resolved scenario `s` as a version-1 scenario file: explicit robot positions,
 /// `jitter = 0.0`, `walls = false` with every obstacle (the field walls included) listed in
-/// `[[obstacles]]`, and every model parameter listed in `[params]`.
+/// `[[obstacles]]`, every model parameter listed in `[params]`, and the `[faults.*]` tables
+/// that are not at their defaults.
 ///
 /// Parsing the result and resolving it gives back exactly `s` (floats are written in Rust's
 /// shortest round-trip form), provided `s` is valid; an invalid `s` is written all the same, and
@@ -87,7 +89,55 @@ pub fn to_toml(s: &Scenario) -> String {
         let note = format!("{}, {}", info.unit, info.equation).replace(['\n', '\r'], " ");
         w!("{} = {} # {note}", info.name, toml_float(v));
     }
+    faults(&mut o, &s.faults);
     o
+}
+
+/// The non-default `[faults.*]` tables (nothing when every fault is at its default).
+fn faults(o: &mut String, f: &Faults) {
+    let d = Faults::default();
+    if f.noise != d.noise {
+        let n = &f.noise;
+        let _ = writeln!(o, "\n[faults.noise]");
+        let _ = writeln!(o, "model = {}", toml_string(n.model.name()));
+        let _ = writeln!(o, "position = {}", toml_float(n.position));
+        let _ = writeln!(o, "velocity = {}", toml_float(n.velocity));
+        let _ = writeln!(o, "obstacle = {}", toml_float(n.obstacle));
+        let _ = writeln!(o, "margin = {}", n.margin);
+    }
+    if f.input_limit != d.input_limit {
+        let l = &f.input_limit;
+        let _ = writeln!(o, "\n[faults.input_limit]");
+        if l.is_on() {
+            let _ = writeln!(o, "u_max = {}", toml_float(l.u_max));
+        }
+        let _ = writeln!(o, "shape = {}", toml_string(l.shape.name()));
+        let _ = writeln!(o, "sides = {}", l.sides);
+    }
+    if f.messages != d.messages {
+        let m = &f.messages;
+        let _ = writeln!(o, "\n[faults.messages]");
+        let _ = writeln!(o, "loss = {}", toml_float(m.loss));
+        let _ = writeln!(o, "delay = {}", m.delay);
+        let _ = writeln!(o, "timeout = {}", m.timeout);
+    }
+    if f.failures != d.failures {
+        let x = &f.failures;
+        let _ = writeln!(o, "\n[faults.failures]");
+        let _ = writeln!(o, "mode = {}", toml_string(x.mode.name()));
+        if let Some(t) = x.time {
+            let _ = writeln!(o, "time = {}", toml_float(t));
+        }
+        if x.count > 0 {
+            let _ = writeln!(o, "count = {}", x.count);
+        }
+        if !x.robots.is_empty() {
+            let list: Vec<String> = x.robots.iter().map(|j| j.to_string()).collect();
+            let _ = writeln!(o, "robots = [{}]", list.join(", "));
+        }
+        let _ = writeln!(o, "leader = {}", x.leader);
+        let _ = writeln!(o, "rate = {}", toml_float(x.rate));
+    }
 }
 
 /// A TOML float that reads back as exactly `x`.

@@ -255,3 +255,51 @@ fn bad_obstacles_in_memory_are_errors_not_panics() {
         assert!(e.contains(&format!("obstacles[{k}]")), "{o:?}: {e}");
     }
 }
+
+#[test]
+fn faults_are_read_and_written_back() {
+    use phaseswarm_core::faults::{LimitShape, NoiseModel};
+    let s = load(&good("faults.toml")).unwrap();
+    let f = &s.faults;
+    assert_eq!(f.noise.model, NoiseModel::Uniform);
+    assert_eq!(
+        (f.noise.position, f.noise.velocity, f.noise.obstacle),
+        (0.02, 0.01, 0.03)
+    );
+    assert!(f.noise.margin);
+    assert_eq!(f.input_limit.u_max, 20.0);
+    assert_eq!(f.input_limit.shape, LimitShape::Box);
+    assert_eq!(f.input_limit.sides, 16);
+    assert_eq!(round_trip(&s), s);
+    // Default faults write nothing.
+    let plain = load(&good("minimal.toml")).unwrap();
+    assert!(!to_toml(&plain).contains("faults"));
+    // One table off, the other on.
+    let mut only_limit = plain.clone();
+    only_limit.faults.input_limit.u_max = 7.5;
+    let text = to_toml(&only_limit);
+    assert!(text.contains("[faults.input_limit]") && !text.contains("[faults.noise]"));
+    assert_eq!(round_trip(&only_limit), only_limit);
+}
+
+#[test]
+fn message_and_failure_faults_are_read_and_written_back() {
+    use phaseswarm_core::faults::FailureKind;
+    let s = load(&good("faults-messages-failures.toml")).unwrap();
+    let f = &s.faults;
+    assert_eq!((f.messages.loss, f.messages.delay), (0.1, 5));
+    assert_eq!(f.messages.timeout, 50);
+    assert_eq!(f.failures.mode, FailureKind::Vanish);
+    assert_eq!(f.failures.time, Some(30.0));
+    assert_eq!(f.failures.robots, [2, 1]);
+    assert!(f.failures.leader && f.failures.count == 0);
+    assert_eq!(round_trip(&s), s);
+    // Only the tables that differ from the defaults are written.
+    let mut only_count = load(&good("minimal.toml")).unwrap();
+    only_count.faults.failures.count = 1;
+    only_count.faults.failures.rate = 0.01;
+    let text = to_toml(&only_count);
+    assert!(text.contains("[faults.failures]") && !text.contains("[faults.messages]"));
+    assert!(!text.contains("time =") && !text.contains("robots ="));
+    assert_eq!(round_trip(&only_count), only_count);
+}

@@ -99,6 +99,51 @@ impl FailureFaults {
         self.count > 0 || !self.robots.is_empty() || self.leader || self.rate > 0.0
     }
 
+    /// Set `key` (`mode`, `time`, `count`, `robots`, `leader`, `rate`) from a fault value: the
+    /// one setter of [`super::Faults::set`]; the error is the reason (the caller adds the key
+    /// path). Exclusions (`time`/`rate`, `count`/`robots`) are checked by `validate`.
+    pub fn set(&mut self, key: &str, value: &super::FaultValue) -> Result<(), String> {
+        use super::FaultValue as V;
+        match (key, value) {
+            ("mode", V::Text(s)) => {
+                self.mode = FailureKind::from_name(s)
+                    .ok_or_else(|| format!("expected \"stop\" or \"vanish\", got {s:?}"))?
+            }
+            ("mode", v) => {
+                return Err(format!(
+                    "expected \"stop\" or \"vanish\", got {}",
+                    v.describe()
+                ));
+            }
+            ("time", v) => self.time = Some(super::non_negative(v)?),
+            ("rate", v) => self.rate = super::non_negative(v)?,
+            ("count", v) => self.count = super::whole(v, crate::scenario::MAX_ROBOTS)?,
+            ("robots", V::List(xs)) => {
+                self.robots = xs
+                    .iter()
+                    .map(|x| super::whole(&V::Number(*x), crate::scenario::MAX_ROBOTS))
+                    .collect::<Result<_, _>>()?
+            }
+            ("robots", V::Number(x)) => {
+                self.robots = vec![super::whole(&V::Number(*x), crate::scenario::MAX_ROBOTS)?]
+            }
+            ("robots", v) => {
+                return Err(format!(
+                    "expected a list of robot indices, got {}",
+                    v.describe()
+                ));
+            }
+            ("leader", V::Bool(b)) => self.leader = *b,
+            ("leader", v) => return Err(format!("expected true or false, got {}", v.describe())),
+            _ => {
+                return Err(format!(
+                    "unknown key `{key}` (known: mode, time, count, robots, leader, rate)"
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Check the values on their own; the error names the key and the reason.
     pub fn check(&self) -> Result<(), (&'static str, String)> {
         if let Some(t) = self.time.filter(|t| !(t.is_finite() && *t >= 0.0)) {

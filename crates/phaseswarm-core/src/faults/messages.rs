@@ -89,6 +89,22 @@ impl MessageFaults {
         Ok(())
     }
 
+    /// Set `key` (`loss`, `delay`, `timeout`) from a fault value: the one setter of
+    /// [`super::Faults::set`]; the error is the reason (the caller adds the key path).
+    pub fn set(&mut self, key: &str, value: &super::FaultValue) -> Result<(), String> {
+        match key {
+            "loss" => match value {
+                super::FaultValue::Number(x) if (0.0..=1.0).contains(x) => self.loss = *x,
+                super::FaultValue::Number(x) => return Err(format!("must be in [0, 1], got {x}")),
+                v => return Err(format!("expected a probability, got {}", v.describe())),
+            },
+            "delay" => self.delay = super::whole(value, MAX_PERIODS)?,
+            "timeout" => self.timeout = super::whole(value, MAX_PERIODS)?,
+            _ => return Err(format!("unknown key `{key}` (known: loss, delay, timeout)")),
+        }
+        Ok(())
+    }
+
     /// Steps of phase history the receivers need: `timeout + 1` when messages can be lost (the
     /// newest delivered message may be that old), `delay + 1` otherwise.
     pub fn history_len(&self) -> usize {

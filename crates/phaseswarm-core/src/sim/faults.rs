@@ -14,7 +14,7 @@ use crate::metrics;
 use crate::observation::PHASE_UNKNOWN;
 use crate::oscillator;
 use crate::record::{QpTag, SeriesRow};
-use crate::scenario::{Scenario, ValidationError};
+use crate::scenario::Scenario;
 
 /// What the fault models counted in one decide stage (per thread, then summed).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -54,24 +54,19 @@ pub(super) struct FaultRuntime {
 }
 
 impl FaultRuntime {
-    /// The runtime of `scenario`'s fault models, `None` when they are all off.
+    /// The runtime of `scenario`'s fault models (validated with the scenario), `None` when
+    /// they are all off.
     pub(super) fn new(
         scenario: &Scenario,
         messages: &MessageFaults,
         failures: &FailureFaults,
-    ) -> Result<Option<Box<FaultRuntime>>, ValidationError> {
-        messages
-            .check()
-            .map_err(|(k, r)| ValidationError::new(format!("faults.messages.{k}"), r))?;
-        let n = scenario.robots.len();
-        failures
-            .check_swarm(n, scenario.leader)
-            .map_err(|(k, r)| ValidationError::new(format!("faults.failures.{k}"), r))?;
+    ) -> Option<Box<FaultRuntime>> {
         if !messages.is_active() && !failures.is_active() {
-            return Ok(None);
+            return None;
         }
+        let n = scenario.robots.len();
         let tc = scenario.params.control_period;
-        Ok(Some(Box::new(FaultRuntime {
+        Some(Box::new(FaultRuntime {
             messages: *messages,
             history: messages
                 .is_active()
@@ -86,7 +81,7 @@ impl FaultRuntime {
             seed: scenario.seed,
             tc,
             tally: FaultTally::default(),
-        })))
+        }))
     }
 
     fn failed(&self, j: usize, step: usize) -> bool {

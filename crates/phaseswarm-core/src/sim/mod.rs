@@ -197,9 +197,9 @@ impl Simulation {
         let obstacle_index = ObstacleIndex::new(&scenario.obstacles, p.visible_range);
         let faults = FaultRuntime::new(
             scenario,
-            &crate::faults::MessageFaults::default(),
-            &crate::faults::FailureFaults::default(),
-        )?;
+            &scenario.faults.messages,
+            &scenario.faults.failures,
+        );
         Ok(Simulation {
             controller,
             sensor,
@@ -707,18 +707,6 @@ impl Simulation {
     /// when every fault model is off.
     pub fn fault_report(&self) -> Option<FaultReport> {
         self.faults.as_ref().map(|f| f.report(self.step))
-    }
-
-    /// Replace the fault models of phase messages and failures (checked like the scenario's);
-    /// for tests before the scenario carries them.
-    #[doc(hidden)]
-    pub fn set_fault_models(
-        &mut self,
-        messages: &crate::faults::MessageFaults,
-        failures: &crate::faults::FailureFaults,
-    ) -> Result<(), ValidationError> {
-        self.faults = FaultRuntime::new(&self.scenario, messages, failures)?;
-        Ok(())
     }
 }
 
