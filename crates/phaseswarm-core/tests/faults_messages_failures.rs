@@ -133,13 +133,9 @@ fn lost_messages_age_exactly_and_time_out() {
     let r = sim.fault_report().unwrap();
     assert_eq!(r.phase_age_max, *ages.iter().max().unwrap() as u64);
     let mean = ages.iter().sum::<usize>() as f64 / ages.len() as f64;
-    // The report also counts the steps' decisions: the same sequence, once more per step.
-    assert!(
-        (r.phase_age_mean - mean).abs() < 1e-9,
-        "{} {mean}",
-        r.phase_age_mean
-    );
-    let lost = r.message_loss_fraction();
+    // The report counts the decisions' phases: the same pairs and the same sequence.
+    assert_eq!(r.phase_age_mean, Some(mean));
+    let lost = r.message_loss_fraction.unwrap();
     assert!((0.45..0.55).contains(&lost), "{lost}");
 }
 
@@ -162,7 +158,8 @@ fn all_messages_lost_every_phase_unknown_and_r_s_kept() {
         }
         let metrics = sim.run(&mut ());
         let r = sim.fault_report().unwrap();
-        assert_eq!(r.phase_unknown_fraction, 1.0);
+        assert_eq!(r.phase_unknown_fraction, Some(1.0));
+        assert_eq!(r.phase_age_mean, None);
         assert_eq!(r.messages_lost, r.messages_due);
         // No phase: Eq. (8) is Ω_i for everyone; the CBF keeps r_s without phases.
         assert!(

@@ -130,6 +130,7 @@ mod tests {
                 inv_rho: 0.0,
             }],
             leader_heading: None,
+            failed: Vec::new(),
         }
     }
 

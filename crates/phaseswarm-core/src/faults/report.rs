@@ -18,19 +18,20 @@ pub struct FaultReport {
     pub messages_due: u64,
     /// Of those, the lost ones.
     pub messages_lost: u64,
-    /// Largest age of a phase in use (periods).
+    /// `messages_lost / messages_due` (`None` when none was due).
+    pub message_loss_fraction: Option<f64>,
+    /// Largest age of a phase in use (periods; 0 when phases are observed directly).
     pub phase_age_max: u64,
-    /// Mean age of the phases in use (periods; NaN when none was known).
-    pub phase_age_mean: f64,
-    /// Share of sensed neighbours whose phase was unknown (timed out, never heard, or failed).
-    pub phase_unknown_fraction: f64,
+    /// Mean age of the phases in use (periods; `None` when none was known).
+    pub phase_age_mean: Option<f64>,
+    /// Share of sensed neighbours whose phase was unknown (timed out, never heard from, or
+    /// failed); `None` when no neighbour was sensed.
+    pub phase_unknown_fraction: Option<f64>,
 }
 
-impl FaultReport {
-    /// `messages_lost / messages_due` (NaN when none was due).
-    pub fn message_loss_fraction(&self) -> f64 {
-        self.messages_lost as f64 / self.messages_due as f64
-    }
+/// `a / b`, `None` when `b` is 0.
+pub(crate) fn ratio(a: u64, b: u64) -> Option<f64> {
+    (b > 0).then(|| a as f64 / b as f64)
 }
 
 /// The fault behind a failed run, in words, when there is one: a failed leader
@@ -48,10 +49,10 @@ pub fn failure_cause(mode: FailureMode, r: &FaultReport) -> Option<String> {
         let s = if n == 1 { "robot" } else { "robots" };
         return Some(format!("{n} {s} failed, the first at {t:.1} s"));
     }
-    if r.phase_unknown_fraction >= UNKNOWN_CAUSE {
+    if let Some(u) = r.phase_unknown_fraction.filter(|&u| u >= UNKNOWN_CAUSE) {
         return Some(format!(
             "phases unknown for {:.0} % of sensed neighbours",
-            100.0 * r.phase_unknown_fraction
+            100.0 * u
         ));
     }
     None
@@ -67,7 +68,7 @@ mod tests {
     #[test]
     fn causes_in_order() {
         let mut r = FaultReport {
-            phase_unknown_fraction: 0.5,
+            phase_unknown_fraction: Some(0.5),
             ..FaultReport::default()
         };
         assert_eq!(failure_cause(FailureMode::Reached, &r), None);

@@ -8,6 +8,7 @@ use crate::controller::Decision;
 use crate::faults::failures::NEVER;
 use crate::faults::messages::{PhaseHistory, is_lost};
 pub use crate::faults::report::FaultReport;
+use crate::faults::report::ratio;
 use crate::faults::{FailureFaults, FailureKind, MessageFaults};
 use crate::geometry::Vec2;
 use crate::metrics;
@@ -295,9 +296,10 @@ impl FaultRuntime {
                 .map(|&k| time(k)),
             messages_due: t.due,
             messages_lost: t.lost,
+            message_loss_fraction: ratio(t.lost, t.due),
             phase_age_max: t.age_max,
-            phase_age_mean: t.age_sum as f64 / t.known as f64,
-            phase_unknown_fraction: t.unknown as f64 / (t.known + t.unknown) as f64,
+            phase_age_mean: ratio(t.age_sum, t.known),
+            phase_unknown_fraction: ratio(t.unknown, t.known + t.unknown),
         }
     }
 }
