@@ -109,7 +109,8 @@ impl Scenario {
         self.validate_duration_and_numerics()?;
         self.validate_obstacles()?;
         self.validate_start_layout()?;
-        self.faults.validate()
+        self.faults.validate()?;
+        self.faults.validate_swarm(self.robots.len(), self.leader)
     }
 
     /// The model parameters, and a field with min < max.

@@ -114,6 +114,30 @@ fn faults(o: &mut String, f: &Faults) {
         let _ = writeln!(o, "shape = {}", toml_string(l.shape.name()));
         let _ = writeln!(o, "sides = {}", l.sides);
     }
+    if f.messages != d.messages {
+        let m = &f.messages;
+        let _ = writeln!(o, "\n[faults.messages]");
+        let _ = writeln!(o, "loss = {}", toml_float(m.loss));
+        let _ = writeln!(o, "delay = {}", m.delay);
+        let _ = writeln!(o, "timeout = {}", m.timeout);
+    }
+    if f.failures != d.failures {
+        let x = &f.failures;
+        let _ = writeln!(o, "\n[faults.failures]");
+        let _ = writeln!(o, "mode = {}", toml_string(x.mode.name()));
+        if let Some(t) = x.time {
+            let _ = writeln!(o, "time = {}", toml_float(t));
+        }
+        if x.count > 0 {
+            let _ = writeln!(o, "count = {}", x.count);
+        }
+        if !x.robots.is_empty() {
+            let list: Vec<String> = x.robots.iter().map(|j| j.to_string()).collect();
+            let _ = writeln!(o, "robots = [{}]", list.join(", "));
+        }
+        let _ = writeln!(o, "leader = {}", x.leader);
+        let _ = writeln!(o, "rate = {}", toml_float(x.rate));
+    }
 }
 
 /// A TOML float that reads back as exactly `x`.

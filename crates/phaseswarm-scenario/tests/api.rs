@@ -281,3 +281,25 @@ fn faults_are_read_and_written_back() {
     assert!(text.contains("[faults.input_limit]") && !text.contains("[faults.noise]"));
     assert_eq!(round_trip(&only_limit), only_limit);
 }
+
+#[test]
+fn message_and_failure_faults_are_read_and_written_back() {
+    use phaseswarm_core::faults::FailureKind;
+    let s = load(&good("faults-messages-failures.toml")).unwrap();
+    let f = &s.faults;
+    assert_eq!((f.messages.loss, f.messages.delay), (0.1, 5));
+    assert_eq!(f.messages.timeout, 50);
+    assert_eq!(f.failures.mode, FailureKind::Vanish);
+    assert_eq!(f.failures.time, Some(30.0));
+    assert_eq!(f.failures.robots, [2, 1]);
+    assert!(f.failures.leader && f.failures.count == 0);
+    assert_eq!(round_trip(&s), s);
+    // Only the tables that differ from the defaults are written.
+    let mut only_count = load(&good("minimal.toml")).unwrap();
+    only_count.faults.failures.count = 1;
+    only_count.faults.failures.rate = 0.01;
+    let text = to_toml(&only_count);
+    assert!(text.contains("[faults.failures]") && !text.contains("[faults.messages]"));
+    assert!(!text.contains("time =") && !text.contains("robots ="));
+    assert_eq!(round_trip(&only_count), only_count);
+}

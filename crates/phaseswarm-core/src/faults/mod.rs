@@ -8,13 +8,25 @@
 //!   (derived in `docs/faults.md`).
 //! - [`InputLimitConfig`] (`[faults.input_limit]`): `‖u‖ ≤ u_max` (an inscribed polygon) or
 //!   `|u_x|, |u_y| ≤ u_max`, enforced inside every robot's QP ([`crate::qp::solve_limited`]).
+//! - [`MessageFaults`] (`[faults.messages]`): the neighbours' phases arrive as messages, lost
+//!   with a probability and late by a number of periods, unknown after a timeout ([`messages`]).
+//! - [`FailureFaults`] (`[faults.failures]`): robots (the leader included) stop or vanish at a
+//!   time or at random times ([`failures`]); what the models did is a [`FaultReport`]
+//!   ([`report`]).
 //!
 //! Every key is set through one function, [`Faults::set`], by its path below `faults`
 //! (`noise.position`): the scenario reader, `--set faults.noise.position=0.02` and sweep axes
 //! named `faults.noise.position` all go through it. With everything off a run is bit-identical
 //! to one without this module (no random number is drawn).
 
+pub mod failures;
+pub mod messages;
 pub mod noise;
+pub mod report;
+
+pub use failures::{FailureFaults, FailureKind};
+pub use messages::MessageFaults;
+pub use report::FaultReport;
 
 use crate::qp::{DISC_SIDES, InputLimit, LimitSet, MAX_DISC_SIDES, MAX_MAGNITUDE};
 use crate::scenario::ValidationError;
@@ -28,6 +40,10 @@ pub struct Faults {
     pub noise: Noise,
     /// Input limits (`[faults.input_limit]`).
     pub input_limit: InputLimitConfig,
+    /// Phase messages (`[faults.messages]`).
+    pub messages: MessageFaults,
+    /// Robot failures (`[faults.failures]`).
+    pub failures: FailureFaults,
 }
 
 /// The distribution of the sensing noise.
@@ -272,6 +288,12 @@ pub enum FaultKind {
     Name(&'static [&'static str]),
     /// `true` or `false`.
     Bool,
+    /// A probability, in [0, 1].
+    Probability,
+    /// An integer ≥ 0.
+    Whole,
+    /// A list of robot indices.
+    Indices,
 }
 
 /// One settable key: its path below `faults`, kind and meaning (the reference in
@@ -290,6 +312,7 @@ pub struct FaultKey {
 
 const NOISE_MODELS: &[&str] = &["none", "uniform", "gaussian"];
 const LIMIT_SHAPES: &[&str] = &["disc", "box"];
+const FAILURE_MODES: &[&str] = &["stop", "vanish"];
 
 impl Faults {
     /// Every key [`Faults::set`] takes, by sub-table.
@@ -342,10 +365,64 @@ impl Faults {
             unit: "-",
             meaning: "sides of the disc's inscribed polygon",
         },
+        FaultKey {
+            key: "messages.loss",
+            kind: FaultKind::Probability,
+            unit: "-",
+            meaning: "probability that a phase message j→i is lost, per ordered pair and step",
+        },
+        FaultKey {
+            key: "messages.delay",
+            kind: FaultKind::Whole,
+            unit: "periods",
+            meaning: "control periods between sending and receiving a phase message",
+        },
+        FaultKey {
+            key: "messages.timeout",
+            kind: FaultKind::Whole,
+            unit: "periods",
+            meaning: "a received phase older than this is unknown (default 50)",
+        },
+        FaultKey {
+            key: "failures.mode",
+            kind: FaultKind::Name(FAILURE_MODES),
+            unit: "-",
+            meaning: "stop (coasts to rest, a still obstacle) or vanish (removed)",
+        },
+        FaultKey {
+            key: "failures.time",
+            kind: FaultKind::NonNegative,
+            unit: "s",
+            meaning: "when the chosen robots fail (exclusive with rate)",
+        },
+        FaultKey {
+            key: "failures.count",
+            kind: FaultKind::Whole,
+            unit: "-",
+            meaning: "this many followers fail, chosen at random (seeded)",
+        },
+        FaultKey {
+            key: "failures.robots",
+            kind: FaultKind::Indices,
+            unit: "-",
+            meaning: "these robots fail (indices, not the leader; exclusive with count)",
+        },
+        FaultKey {
+            key: "failures.leader",
+            kind: FaultKind::Bool,
+            unit: "-",
+            meaning: "the leader fails too",
+        },
+        FaultKey {
+            key: "failures.rate",
+            kind: FaultKind::NonNegative,
+            unit: "1/s",
+            meaning: "per robot: random exponential failure times instead of time",
+        },
     ];
 
     /// The sub-tables of `[faults]`.
-    pub const TABLES: &'static [&'static str] = &["noise", "input_limit"];
+    pub const TABLES: &'static [&'static str] = &["noise", "input_limit", "messages", "failures"];
 
     /// The entry of `key` (a path below `faults`).
     pub fn key_info(key: &str) -> Option<&'static FaultKey> {
@@ -362,7 +439,10 @@ impl Faults {
 
     /// Whether every fault is off (then a run is exactly a run without faults).
     pub fn is_off(&self) -> bool {
-        !self.noise.is_on() && !self.input_limit.is_on()
+        !self.noise.is_on()
+            && !self.input_limit.is_on()
+            && !self.messages.is_active()
+            && !self.failures.is_active()
     }
 
     /// Whether this is the default (nothing written in a file).
@@ -388,6 +468,13 @@ impl Faults {
                 ),
             )
         })?;
+        let sub = |r: Result<(), String>| r.map_err(|reason| ValidationError::new(&path, reason));
+        if let Some(k) = key.strip_prefix("messages.") {
+            return sub(self.messages.set(k, &value));
+        }
+        if let Some(k) = key.strip_prefix("failures.") {
+            return sub(self.failures.set(k, &value));
+        }
         let bad = |expected: &str| {
             ValidationError::new(
                 &path,
@@ -435,6 +522,10 @@ impl Faults {
                 }
             }
             (FaultKind::Name(names), _) => return Err(bad(&quoted_choices(names))),
+            // Only `messages.*` and `failures.*` keys (handled above) have these kinds.
+            (FaultKind::Probability | FaultKind::Whole | FaultKind::Indices, _) => {
+                return Err(bad("a key of [faults.messages] or [faults.failures]"));
+            }
         }
         Ok(())
     }
@@ -450,12 +541,49 @@ impl Faults {
         check_u_max("faults.input_limit.u_max", l.u_max)?;
         check_sides("faults.input_limit.sides", l.sides as f64)?;
         l.limit_set()?;
+        self.messages
+            .check()
+            .map_err(|(k, r)| ValidationError::new(format!("faults.messages.{k}"), r))?;
+        self.failures
+            .check()
+            .map_err(|(k, r)| ValidationError::new(format!("faults.failures.{k}"), r))?;
         Ok(())
+    }
+
+    /// The checks that need the swarm: `faults.failures` against `n` robots with leader
+    /// `leader` (indices, count).
+    pub fn validate_swarm(&self, n: usize, leader: usize) -> Result<(), ValidationError> {
+        self.failures
+            .check_swarm(n, leader)
+            .map_err(|(k, r)| ValidationError::new(format!("faults.failures.{k}"), r))
+    }
+}
+
+/// A whole number ≥ 0 from a fault value (`key`'s reasons name what was given).
+pub(crate) fn whole(value: &FaultValue, max: usize) -> Result<usize, String> {
+    match value {
+        FaultValue::Number(x) if x.fract() == 0.0 && (0.0..=max as f64).contains(x) => {
+            Ok(*x as usize)
+        }
+        FaultValue::Number(x) => Err(format!("must be an integer from 0 to {max}, got {x}")),
+        v => Err(format!("expected an integer, got {}", v.describe())),
+    }
+}
+
+/// A finite number ≥ 0 from a fault value.
+pub(crate) fn non_negative(value: &FaultValue) -> Result<f64, String> {
+    match value {
+        FaultValue::Number(x) if x.is_finite() && *x >= 0.0 => Ok(*x),
+        FaultValue::Number(x) => Err(format!("must be a finite number >= 0, got {x}")),
+        v => Err(format!(
+            "expected a finite number >= 0, got {}",
+            v.describe()
+        )),
     }
 }
 
 /// `"a", "b" or "c"`.
-fn quoted_choices(names: &[&str]) -> String {
+pub(crate) fn quoted_choices(names: &[&str]) -> String {
     let q: Vec<String> = names.iter().map(|n| format!("{n:?}")).collect();
     match q.split_last() {
         Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
@@ -580,6 +708,11 @@ mod tests {
             ["model", "position", "velocity", "obstacle", "margin"]
         );
         assert_eq!(Faults::keys_of("input_limit"), ["u_max", "shape", "sides"]);
+        assert_eq!(Faults::keys_of("messages"), ["loss", "delay", "timeout"]);
+        assert_eq!(
+            Faults::keys_of("failures"),
+            ["mode", "time", "count", "robots", "leader", "rate"]
+        );
         for k in Faults::KEYS {
             let table = k.key.split('.').next().unwrap();
             assert!(Faults::TABLES.contains(&table));
