@@ -107,6 +107,18 @@ fn guarantee(d: &Done, s: &ConfigStats) -> Option<&'static str> {
     )
 }
 
+/// How far below its bound the worst distance fell: µm for the numerical misses of a CBF in
+/// discrete time, mm or cm for real ones.
+fn depth(m: f64) -> String {
+    if m < 1e-3 {
+        format!("{:.1} µm", m * 1e6)
+    } else if m < 0.1 {
+        format!("{:.1} mm", m * 1e3)
+    } else {
+        format!("{:.1} cm", m * 1e2)
+    }
+}
+
 /// The one-word verdict of a configuration: guaranteed (and kept), observed, or broken.
 fn verdict(guaranteed: Option<&str>, s: &Safety) -> &'static str {
     match (s.broken, guaranteed) {
@@ -168,7 +180,9 @@ fn safety_overview(w: &mut String, done: &[Done], methods: &[String], r_s: f64, 
          **guaranteed**: docs/faults.md proves h ≥ 0 at this level (for the continuous-time CBF \
          condition with exact QPs; discrete time and relaxed QPs can still lose it, and the counts say \
          whether they did) and no run broke it; **observed**: no proof covers this level, and no run \
-         broke it; **broken**: some run broke it. The column `proof` says what the proof rests on.\n"
+         broke it; **broken**: some run broke it, by as much as the cell says (a miss of a few µm is the \
+         discrete-time step of a CBF that holds in continuous time; centimetres are a real loss of \
+         safety). The column `proof` says what the proof rests on.\n"
     );
     let _ = write!(w, "| fault level | proof |");
     for m in methods {
@@ -189,8 +203,13 @@ fn safety_overview(w: &mut String, done: &[Done], methods: &[String], r_s: f64, 
                     || "—".into(),
                     |s| {
                         let safe = safety(&d.records_of(s.config), r_s, r_so);
-                        let g = guarantee(d, s);
-                        format!("{}/{} {}", safe.broken, safe.n, verdict(g, &safe))
+                        let v = verdict(guarantee(d, s), &safe);
+                        let worst = (r_s - safe.min_pair).max(r_so - safe.min_clearance);
+                        if safe.broken > 0 {
+                            format!("{}/{} {v}, {} below", safe.broken, safe.n, depth(worst))
+                        } else {
+                            format!("0/{} {v}", safe.n)
+                        }
                     },
                 );
                 let _ = write!(w, " {cell} |");
