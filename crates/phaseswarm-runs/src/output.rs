@@ -301,7 +301,8 @@ pub fn run_to_dir_with(
         }
     }
     let diagnosis = *sim.diagnosis().expect("a finished run has a diagnosis");
-    let summary = RunSummary::new(scenario, jitter, &metrics, &diagnosis, wall);
+    let summary = RunSummary::new(scenario, jitter, &metrics, &diagnosis, wall)
+        .with_faults(scenario, sim.fault_report());
     write_atomic(
         &dir.join("scenario.resolved.toml"),
         phaseswarm_scenario::to_toml(scenario).as_bytes(),

@@ -17,7 +17,7 @@ use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
 mod summary;
-pub use summary::RunSummary;
+pub use summary::{FaultSummary, RunSummary};
 
 /// The files of a run directory, in the order they are reported when missing.
 pub const RUN_FILES: [&str; 4] = [

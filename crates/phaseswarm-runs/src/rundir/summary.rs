@@ -2,6 +2,7 @@
 
 use phaseswarm_core::Scenario;
 use phaseswarm_core::diagnosis::{Diagnosis, FailureMode};
+use phaseswarm_core::faults::FaultReport;
 use phaseswarm_core::metrics::{RunMetrics, Termination};
 use serde::{Deserialize, Serialize};
 
@@ -100,10 +101,44 @@ pub struct RunSummary {
     /// The narrow threshold `2 r_so + 3 r_c` (m).
     #[serde(deserialize_with = "null_is_infinite", default)]
     pub narrow_width: f64,
+    /// What the fault models did (docs/faults.md); absent when every fault model is off.
+    #[serde(flatten, default, skip_serializing_if = "Option::is_none")]
+    pub faults: Option<FaultSummary>,
     /// Wall-clock time of the simulation (s). The only field that differs between two runs with
     /// the same inputs.
     #[serde(deserialize_with = "null_is_infinite")]
     pub wall_clock_s: f64,
+}
+
+/// The fault fields of `summary.json` (docs/faults.md): the success rule, what the phase
+/// messages and failures did, and the fault a failed run is put down to.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FaultSummary {
+    /// `all-robots`, or `running-robots` when robots can fail: whose centre must reach the
+    /// target (a stopped or vanished robot is not counted).
+    pub success_rule: String,
+    /// Robots failed, messages lost, phase ages, unknown phases.
+    #[serde(flatten)]
+    pub report: FaultReport,
+    /// The fault behind a run that did not reach the target, e.g. `leader failed at 30.0 s`;
+    /// null otherwise.
+    pub failure_cause: Option<String>,
+}
+
+impl FaultSummary {
+    /// From a run's fault report; `failures`: whether robots could fail.
+    pub fn new(report: FaultReport, failures: bool, mode: FailureMode) -> FaultSummary {
+        FaultSummary {
+            success_rule: if failures {
+                "running-robots"
+            } else {
+                "all-robots"
+            }
+            .to_string(),
+            report,
+            failure_cause: phaseswarm_core::faults::report::failure_cause(mode, &report),
+        }
+    }
 }
 
 impl RunSummary {
@@ -155,8 +190,19 @@ impl RunSummary {
             end_leader_blocked_share: f.window.leader_blocked_share(),
             constriction_width: f.constriction_width,
             narrow_width: f.narrow_width,
+            faults: None,
             wall_clock_s,
         }
+    }
+
+    /// With the fault fields of a run whose fault report is `report` (`Simulation::fault_report`;
+    /// `None`: every fault model off, no fields).
+    pub fn with_faults(mut self, s: &Scenario, report: Option<FaultReport>) -> RunSummary {
+        self.faults = report.map(|r| {
+            let mode = self.failure_mode.unwrap_or(FailureMode::Reached);
+            FaultSummary::new(r, s.faults.failures.is_active(), mode)
+        });
+        self
     }
 
     /// Pretty JSON. Non-finite numbers (e.g. no obstacle: clearance = inf) become null.

@@ -337,6 +337,7 @@ pub fn run_one(plan: &Plan, run: u64) -> RunRecord {
         error: String::new(),
         metrics: None,
         wall_clock_s: 0.0,
+        fault_columns: plan.faults,
     };
     let spec = match &cfg.spec {
         Ok(s) => s,
@@ -369,14 +370,15 @@ pub fn run_one(plan: &Plan, run: u64) -> RunRecord {
         };
         let m = sim.run(&mut obs);
         let d = *sim.diagnosis().expect("a finished run has a diagnosis");
-        Ok::<_, String>((m, d, obs.shape))
+        Ok::<_, String>((m, d, obs.shape, sim.fault_report()))
     }));
     let wall = t0.elapsed().as_secs_f64();
     match result {
         Err(p) => rec.error = format!("the simulation panicked: {}", panic_message(&*p)),
         Ok(Err(e)) => rec.error = e,
-        Ok(Ok((m, d, shape))) => {
-            let summary = RunSummary::new(&scenario, spec.jitter, &m, &d, wall);
+        Ok(Ok((m, d, shape, faults))) => {
+            let summary = RunSummary::new(&scenario, spec.jitter, &m, &d, wall)
+                .with_faults(&scenario, faults);
             rec.status = records::status_of(&m.termination);
             if rec.status == Status::NonFinite {
                 rec.error = summary.termination.clone();

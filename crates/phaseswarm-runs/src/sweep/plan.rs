@@ -38,6 +38,9 @@ pub struct Plan {
     pub base_copy: Option<String>,
     /// Total runs.
     pub total: u64,
+    /// Whether a configuration has an active fault model: `runs.csv` and `summary.csv` then have
+    /// the fault columns (docs/faults.md).
+    pub faults: bool,
 }
 
 /// The file name of configuration `c`.
@@ -133,7 +136,11 @@ impl Plan {
             })
             .collect::<Vec<_>>();
         let total = configs.iter().map(|c| c.combo.replicates).sum();
+        let faults = configs
+            .iter()
+            .any(|c| c.spec.as_ref().is_ok_and(|s| !s.base.faults.is_off()));
         Ok(Plan {
+            faults,
             resolved: sweep.resolved_text(&scenario_value),
             sweep,
             configs,
@@ -145,7 +152,7 @@ impl Plan {
 
     /// The header of `runs.csv`.
     pub fn runs_header(&self) -> String {
-        records::header(&self.columns)
+        records::header(&self.columns, self.faults)
     }
 
     /// The configuration and replicate of run `run`.

@@ -5,7 +5,8 @@
 //! Rust's shortest round-trip form; an absent value (no success, an infinite distance, a run
 //! that could not start) is an empty cell.
 
-use crate::rundir::RunSummary;
+use crate::rundir::{FaultSummary, RunSummary};
+use phaseswarm_core::faults::FaultReport;
 use phaseswarm_core::metrics::Termination;
 use std::borrow::Cow;
 
@@ -41,11 +42,31 @@ pub const TAIL: [&str; 25] = [
     "wall_clock_s",
 ];
 
-/// The header of `runs.csv` for these configuration columns.
-pub fn header(config_columns: &[String]) -> String {
+/// The columns after [`TAIL`] in a sweep with an active fault model (docs/faults.md); a sweep
+/// without one has none of them.
+pub const FAULT_TAIL: [&str; 11] = [
+    "success_rule",
+    "robots_failed",
+    "first_failure_time",
+    "leader_failed_time",
+    "messages_due",
+    "messages_lost",
+    "message_loss_fraction",
+    "phase_age_max",
+    "phase_age_mean",
+    "phase_unknown_fraction",
+    "failure_cause",
+];
+
+/// The header of `runs.csv` for these configuration columns, with the [`FAULT_TAIL`] columns
+/// when `faults`.
+pub fn header(config_columns: &[String], faults: bool) -> String {
     let mut cols: Vec<&str> = LEAD.to_vec();
     cols.extend(config_columns.iter().map(String::as_str));
     cols.extend(TAIL);
+    if faults {
+        cols.extend(FAULT_TAIL);
+    }
     cols.join(",")
 }
 
@@ -119,6 +140,8 @@ pub struct Metrics {
     pub constriction_width: f64,
     /// Scenario name.
     pub scenario: String,
+    /// What the fault models did (`None`: every fault model off in this run).
+    pub faults: Option<FaultSummary>,
 }
 
 /// One row of `runs.csv`.
@@ -142,6 +165,8 @@ pub struct RunRecord {
     pub metrics: Option<Metrics>,
     /// Wall-clock time of the simulation (s): the only cell that differs between two sweeps.
     pub wall_clock_s: f64,
+    /// Whether the row has the [`FAULT_TAIL`] columns (the sweep has an active fault model).
+    pub fault_columns: bool,
 }
 
 /// Shape measures a sweep adds to a run's summary (from the recorded frames).
@@ -181,6 +206,7 @@ impl Metrics {
             end_leader_blocked_share: s.end_leader_blocked_share,
             constriction_width: s.constriction_width,
             scenario: s.scenario.clone(),
+            faults: s.faults.clone(),
         }
     }
 }
@@ -312,6 +338,12 @@ impl RunRecord {
             }
         }
         cells.push(num(self.wall_clock_s));
+        if self.fault_columns {
+            match self.metrics.as_ref().and_then(|m| m.faults.as_ref()) {
+                None => cells.extend(std::iter::repeat_n(String::new(), FAULT_TAIL.len())),
+                Some(f) => cells.extend(fault_cells(f)),
+            }
+        }
         let mut line = cells.join(",");
         line.push('\n');
         line
@@ -322,7 +354,8 @@ impl RunRecord {
     pub fn parse(line: &str, config_columns: usize) -> Result<RunRecord, String> {
         let cells = split(line)?;
         let want = LEAD.len() + config_columns + TAIL.len();
-        if cells.len() != want {
+        let fault_columns = cells.len() == want + FAULT_TAIL.len();
+        if cells.len() != want && !fault_columns {
             return Err(format!("{} cells, the header has {want}", cells.len()));
         }
         let int = |i: usize| -> Result<u64, String> {
@@ -377,6 +410,11 @@ impl RunRecord {
                 end_leader_blocked_share: float(t + 21)?,
                 constriction_width: float(t + 22)?,
                 scenario: cells[t + 23].clone(),
+                faults: if fault_columns {
+                    parse_faults(&cells[want..])?
+                } else {
+                    None
+                },
             })
         };
         Ok(RunRecord {
@@ -389,8 +427,61 @@ impl RunRecord {
             error: cells[t + 1].clone(),
             metrics,
             wall_clock_s: float(t + TAIL.len() - 1)?,
+            fault_columns,
         })
     }
+}
+
+/// The [`FAULT_TAIL`] cells of a run.
+fn fault_cells(f: &FaultSummary) -> Vec<String> {
+    let r = &f.report;
+    vec![
+        cell(&f.success_rule).into_owned(),
+        r.robots_failed.to_string(),
+        opt(r.first_failure_time),
+        opt(r.leader_failed_time),
+        r.messages_due.to_string(),
+        r.messages_lost.to_string(),
+        opt(r.message_loss_fraction),
+        r.phase_age_max.to_string(),
+        opt(r.phase_age_mean),
+        opt(r.phase_unknown_fraction),
+        cell(f.failure_cause.as_deref().unwrap_or("")).into_owned(),
+    ]
+}
+
+/// Read the [`FAULT_TAIL`] cells back (all empty: the run had no active fault model).
+fn parse_faults(c: &[String]) -> Result<Option<FaultSummary>, String> {
+    if c.iter().all(String::is_empty) {
+        return Ok(None);
+    }
+    let int = |i: usize| -> Result<u64, String> {
+        c[i].parse::<u64>()
+            .map_err(|_| format!("{} is not an integer: {:?}", FAULT_TAIL[i], c[i]))
+    };
+    let optf = |i: usize| -> Result<Option<f64>, String> {
+        if c[i].is_empty() {
+            return Ok(None);
+        }
+        c[i].parse::<f64>()
+            .map(Some)
+            .map_err(|_| format!("{} is not a number: {:?}", FAULT_TAIL[i], c[i]))
+    };
+    Ok(Some(FaultSummary {
+        success_rule: c[0].clone(),
+        report: FaultReport {
+            robots_failed: int(1)? as usize,
+            first_failure_time: optf(2)?,
+            leader_failed_time: optf(3)?,
+            messages_due: int(4)?,
+            messages_lost: int(5)?,
+            message_loss_fraction: optf(6)?,
+            phase_age_max: int(7)?,
+            phase_age_mean: optf(8)?,
+            phase_unknown_fraction: optf(9)?,
+        },
+        failure_cause: (!c[10].is_empty()).then(|| c[10].clone()),
+    }))
 }
 
 #[cfg(test)]
@@ -432,6 +523,7 @@ mod tests {
             end_leader_blocked_share: 0.0,
             constriction_width: f64::INFINITY,
             scenario: "narrow, passage".into(),
+            faults: None,
         };
         let r = RunRecord {
             run: 5,
@@ -441,8 +533,9 @@ mod tests {
             labels: vec!["cbf-cos".into(), "0.1".into()],
             status: Status::Ok,
             error: String::new(),
-            metrics: Some(m),
+            metrics: Some(m.clone()),
             wall_clock_s: 0.0421,
+            fault_columns: false,
         };
         let line = r.to_line();
         assert_eq!(line.matches('\n').count(), 1);
@@ -452,13 +545,58 @@ mod tests {
             status: Status::Error,
             error: "gamma: parameter `gamma` = -1 is invalid, really".into(),
             metrics: None,
-            ..r
+            ..r.clone()
         };
         let line = e.to_line();
         assert_eq!(RunRecord::parse(line.trim_end(), 2).unwrap(), e);
         assert_eq!(
-            header(&["method".into()]).split(',').count(),
+            header(&["method".into()], false).split(',').count(),
             LEAD.len() + 1 + TAIL.len()
         );
+        // With fault columns: a run with faults and one without (empty cells) read back.
+        let faulted = RunRecord {
+            metrics: Some(Metrics {
+                faults: Some(FaultSummary {
+                    success_rule: "running-robots".into(),
+                    report: FaultReport {
+                        robots_failed: 3,
+                        first_failure_time: Some(30.0),
+                        messages_due: 100,
+                        messages_lost: 9,
+                        message_loss_fraction: Some(0.09),
+                        phase_age_max: 7,
+                        phase_age_mean: Some(2.5),
+                        phase_unknown_fraction: Some(0.01),
+                        ..FaultReport::default()
+                    },
+                    failure_cause: Some("3 robots failed, the first at 30.0 s".into()),
+                }),
+                ..m
+            }),
+            fault_columns: true,
+            ..r.clone()
+        };
+        let plain = RunRecord {
+            fault_columns: true,
+            ..r.clone()
+        };
+        for rec in [
+            faulted,
+            plain,
+            RunRecord {
+                fault_columns: true,
+                ..e
+            },
+        ] {
+            let line = rec.to_line();
+            assert_eq!(
+                split(line.trim_end()).unwrap().len(),
+                header(&["method".into(), "jitter".into()], true)
+                    .split(',')
+                    .count(),
+                "{line}"
+            );
+            assert_eq!(RunRecord::parse(line.trim_end(), 2).unwrap(), rec);
+        }
     }
 }

@@ -60,7 +60,72 @@ pub struct ConfigStats {
     pub arrived: Proportion,
     /// Runs of each failure mode (in the order of [`FailureMode::ALL`]), of the runs that started.
     pub modes: [Proportion; 6],
+    /// What the fault models did, over the runs that started with one active.
+    pub faults: FaultStats,
 }
+
+/// What the fault models did in a configuration's runs (the [`SUMMARY_FAULT_TAIL`] columns).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FaultStats {
+    /// The success rule of its runs (`all-robots`, `running-robots`), empty without faults.
+    pub success_rule: String,
+    /// Mean robots failed per run.
+    pub robots_failed_mean: f64,
+    /// Lost phase messages over all runs, of those due.
+    pub message_loss_fraction: f64,
+    /// Largest phase age in any run (periods).
+    pub phase_age_max: f64,
+    /// Mean over runs of the mean phase age (periods).
+    pub phase_age_mean: f64,
+    /// Mean over runs of the share of unknown neighbour phases.
+    pub phase_unknown_fraction: f64,
+}
+
+impl FaultStats {
+    fn of(runs: &[&super::records::Metrics]) -> FaultStats {
+        let f: Vec<_> = runs.iter().filter_map(|m| m.faults.as_ref()).collect();
+        let Some(first) = f.first() else {
+            return FaultStats {
+                success_rule: String::new(),
+                robots_failed_mean: f64::NAN,
+                message_loss_fraction: f64::NAN,
+                phase_age_max: f64::NAN,
+                phase_age_mean: f64::NAN,
+                phase_unknown_fraction: f64::NAN,
+            };
+        };
+        let mean = |v: Vec<f64>| v.iter().sum::<f64>() / v.len() as f64;
+        let (due, lost) = f.iter().fold((0u64, 0u64), |(d, l), x| {
+            (d + x.report.messages_due, l + x.report.messages_lost)
+        });
+        FaultStats {
+            success_rule: first.success_rule.clone(),
+            robots_failed_mean: mean(f.iter().map(|x| x.report.robots_failed as f64).collect()),
+            message_loss_fraction: lost as f64 / due as f64,
+            phase_age_max: f
+                .iter()
+                .map(|x| x.report.phase_age_max as f64)
+                .fold(0.0, f64::max),
+            phase_age_mean: mean(f.iter().filter_map(|x| x.report.phase_age_mean).collect()),
+            phase_unknown_fraction: mean(
+                f.iter()
+                    .filter_map(|x| x.report.phase_unknown_fraction)
+                    .collect(),
+            ),
+        }
+    }
+}
+
+/// The columns of `summary.csv` after [`SUMMARY_TAIL`] in a sweep with an active fault model
+/// (docs/faults.md); an empty number cell: not defined (no message was due, no phase known).
+pub const SUMMARY_FAULT_TAIL: [&str; 6] = [
+    "success_rule",
+    "robots_failed_mean",
+    "message_loss_fraction",
+    "phase_age_max",
+    "phase_age_mean",
+    "phase_unknown_fraction",
+];
 
 /// The `summary.csv` column stem of a failure mode: `mode_leader_encircled`.
 #[cfg(test)]
@@ -193,6 +258,7 @@ pub fn summarize<'a>(
                 arrived: Proportion::wilson(count(&|m| m.arrived_and_stayed), n),
                 modes: FailureMode::ALL
                     .map(|mode| Proportion::wilson(count(&|m| m.failure_mode == mode.name()), n)),
+                faults: FaultStats::of(&started),
             }
         })
         .collect()
@@ -203,6 +269,9 @@ pub fn summary_csv(plan: &Plan, stats: &[ConfigStats]) -> String {
     let mut cols: Vec<&str> = vec!["config"];
     cols.extend(plan.columns.iter().map(String::as_str));
     cols.extend(SUMMARY_TAIL);
+    if plan.faults {
+        cols.extend(SUMMARY_FAULT_TAIL);
+    }
     let mut out = cols.join(",");
     out.push('\n');
     let rate = |p: &Proportion| -> [String; 3] {
@@ -240,6 +309,20 @@ pub fn summary_csv(plan: &Plan, stats: &[ConfigStats]) -> String {
         for p in std::iter::once(&s.arrived).chain(&s.modes) {
             cells.push(p.k.to_string());
             cells.extend(rate(p));
+        }
+        if plan.faults {
+            let f = &s.faults;
+            cells.push(cell(&f.success_rule).into_owned());
+            cells.extend(
+                [
+                    f.robots_failed_mean,
+                    f.message_loss_fraction,
+                    f.phase_age_max,
+                    f.phase_age_mean,
+                    f.phase_unknown_fraction,
+                ]
+                .map(num),
+            );
         }
         out.push_str(&cells.join(","));
         out.push('\n');
