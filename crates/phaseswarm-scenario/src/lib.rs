@@ -78,6 +78,19 @@
 //! u_max = 20.0                # N (> 0); absent or inf: no limit
 //! shape = "disc"              # disc (inscribed polygon of `sides` sides) | box (|u_x|, |u_y| ≤ u_max)
 //! sides = 64                  # 3..=4096
+//!
+//! [faults.messages]           # optional: the neighbours' phases arrive as messages
+//! loss = 0.1                  # probability a message j→i is lost, per ordered pair and step, [0, 1]
+//! delay = 5                   # control periods from sending to receiving (integer >= 0)
+//! timeout = 50                # default 50: a phase older than this many periods is unknown
+//!
+//! [faults.failures]           # optional: robots fail (stop or vanish)
+//! mode = "stop"               # stop (default: coasts to rest, a still obstacle) | vanish (removed)
+//! time = 30.0                 # s: the chosen robots fail at step round(time/Tc); or
+//! rate = 0.0                  # per robot per second: exponential failure times (not with time)
+//! count = 3                   # this many followers, chosen at random (seeded); or
+//! robots = [4, 7]             # these robots (indices, not the leader; not with count)
+//! leader = false              # the leader fails too
 //! ```
 //!
 //! Beyond the rules of [`Scenario::validate`] (safety distances between robots and from
