@@ -108,12 +108,45 @@ fn with_delay_k_robot_i_uses_phi_j_of_s_minus_k() {
 }
 
 #[test]
+fn prediction_advances_a_phase_by_its_natural_frequency_over_its_age() {
+    let s = scenario(Method::CbfCos, 60.0);
+    let m = MessageFaults {
+        loss: 0.4,
+        delay: 3,
+        timeout: 10,
+        predict: true,
+    };
+    let mut sim = sim_with(&s, m, FailureFaults::default());
+    let (p, seed, tc) = (s.params, s.seed, s.params.control_period);
+    let (known, _) = check_phases(&mut sim, 300, |sim, hist, step, i, j| {
+        let sent = (0..=step)
+            .rev()
+            .filter(|&t| step - t >= m.delay && step - t <= m.timeout)
+            .find(|&t| !is_lost(seed, t, i, j, m.loss))?;
+        let omega = if j == s.leader {
+            p.omega_0 + p.omega_l
+        } else {
+            p.omega_0
+        };
+        let phase = hist[sent][j] + omega * (tc * (step - sent) as f64);
+        Some(if j == s.leader {
+            let rel = sim.positions()[j] - sim.positions()[i];
+            observed_leader_phase(phase, p.phase_shift, sim.leader_heading(), -rel)
+        } else {
+            phase
+        })
+    });
+    assert!(known > 1000, "{known}");
+}
+
+#[test]
 fn lost_messages_age_exactly_and_time_out() {
     let s = scenario(Method::Cbf, 60.0);
     let m = MessageFaults {
         loss: 0.5,
         delay: 2,
         timeout: 6,
+        predict: false,
     };
     let mut sim = sim_with(&s, m, FailureFaults::default());
     let seed = s.seed;
@@ -339,6 +372,7 @@ fn failures_are_seeded_and_thread_count_independent() {
             loss: 0.3,
             delay: 2,
             timeout: 20,
+            predict: true,
         };
         let mut sim = sim_with(&s, m, f);
         sim.set_threads(threads).unwrap();

@@ -83,6 +83,7 @@
 //! loss = 0.1                  # probability a message j→i is lost, per ordered pair and step, [0, 1]
 //! delay = 5                   # control periods from sending to receiving (integer >= 0)
 //! timeout = 50                # default 50: a phase older than this many periods is unknown
+//! predict = false             # advance a received phase by Ω_j·Tc·age (not in the paper)
 //!
 //! [faults.failures]           # optional: robots fail (stop or vanish)
 //! mode = "stop"               # stop (default: coasts to rest, a still obstacle) | vanish (removed)

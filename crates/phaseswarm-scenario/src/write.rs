@@ -120,6 +120,7 @@ fn faults(o: &mut String, f: &Faults) {
         let _ = writeln!(o, "loss = {}", toml_float(m.loss));
         let _ = writeln!(o, "delay = {}", m.delay);
         let _ = writeln!(o, "timeout = {}", m.timeout);
+        let _ = writeln!(o, "predict = {}", m.predict);
     }
     if f.failures != d.failures {
         let x = &f.failures;

@@ -32,6 +32,14 @@
 //! methods). It stays in the spacing force (Eq. 4) and in the CBF rows: avoidance never depends
 //! on messages.
 //!
+//! **Prediction** (`predict = true`, off by default; not in the paper): the receiver advances a
+//! received phase by its sender's natural frequency over the message's age,
+//! `ⁱφ_j = φ_j(σ) + Ω_j · Tc · (k − σ)` (Eq. 10's `Ω_j`, known from `j`'s role), instead of using
+//! it as it came. Without it a late phase lags by about `Ω · Tc · age` (0.008 rad per period
+//! with Table 1) for *every* neighbour alike, and Eq. (9) normalizes `F`: once that common lag
+//! exceeds the phase differences across the swarm (a few thousandths of a radian under `cbf`),
+//! the phase force points away from the neighbours instead of up the gradient.
+//!
 //! A robot that has failed ([`super::failures`]) sends nothing from its failure step on.
 //!
 //! Off (`loss = 0`, `delay = 0`): the phases are observed directly, as before: no history, no
@@ -52,6 +60,8 @@ pub struct MessageFaults {
     pub delay: usize,
     /// A received phase older than this many periods counts as unknown.
     pub timeout: usize,
+    /// Advance a received phase by the sender's natural frequency over its age (module docs).
+    pub predict: bool,
 }
 
 impl Default for MessageFaults {
@@ -60,6 +70,7 @@ impl Default for MessageFaults {
             loss: 0.0,
             delay: 0,
             timeout: DEFAULT_TIMEOUT,
+            predict: false,
         }
     }
 }
@@ -89,7 +100,7 @@ impl MessageFaults {
         Ok(())
     }
 
-    /// Set `key` (`loss`, `delay`, `timeout`) from a fault value: the one setter of
+    /// Set `key` (`loss`, `delay`, `timeout`, `predict`) from a fault value: the one setter of
     /// [`super::Faults::set`]; the error is the reason (the caller adds the key path).
     pub fn set(&mut self, key: &str, value: &super::FaultValue) -> Result<(), String> {
         match key {
@@ -100,7 +111,15 @@ impl MessageFaults {
             },
             "delay" => self.delay = super::whole(value, MAX_PERIODS)?,
             "timeout" => self.timeout = super::whole(value, MAX_PERIODS)?,
-            _ => return Err(format!("unknown key `{key}` (known: loss, delay, timeout)")),
+            "predict" => match value {
+                super::FaultValue::Bool(b) => self.predict = *b,
+                v => return Err(format!("expected true or false, got {}", v.describe())),
+            },
+            _ => {
+                return Err(format!(
+                    "unknown key `{key}` (known: loss, delay, timeout, predict)"
+                ));
+            }
         }
         Ok(())
     }
@@ -237,6 +256,7 @@ mod tests {
             loss: 0.5,
             delay: 2,
             timeout: 8,
+            predict: false,
         };
         let mut unknown = 0;
         for now in 0..400 {

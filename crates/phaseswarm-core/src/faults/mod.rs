@@ -384,6 +384,12 @@ impl Faults {
             meaning: "a received phase older than this is unknown (default 50)",
         },
         FaultKey {
+            key: "messages.predict",
+            kind: FaultKind::Bool,
+            unit: "-",
+            meaning: "advance a received phase by the sender's natural frequency over its age",
+        },
+        FaultKey {
             key: "failures.mode",
             kind: FaultKind::Name(FAILURE_MODES),
             unit: "-",
@@ -708,7 +714,10 @@ mod tests {
             ["model", "position", "velocity", "obstacle", "margin"]
         );
         assert_eq!(Faults::keys_of("input_limit"), ["u_max", "shape", "sides"]);
-        assert_eq!(Faults::keys_of("messages"), ["loss", "delay", "timeout"]);
+        assert_eq!(
+            Faults::keys_of("messages"),
+            ["loss", "delay", "timeout", "predict"]
+        );
         assert_eq!(
             Faults::keys_of("failures"),
             ["mode", "time", "count", "robots", "leader", "rate"]

@@ -4,6 +4,7 @@
 //! no-fault step is the plain one.
 
 use super::stages::{DecideContext, Scratch};
+use crate::config::Role;
 use crate::controller::Decision;
 use crate::faults::failures::NEVER;
 use crate::faults::messages::{PhaseHistory, is_lost};
@@ -162,7 +163,17 @@ impl FaultRuntime {
                 }
                 match m.newest_delivered(self.seed, step, i, j, sends_before) {
                     Some(sent) => {
-                        let phase = h.get(sent, j);
+                        let age = (step - sent) as u64;
+                        let mut phase = h.get(sent, j);
+                        if m.predict {
+                            let role = if j == w.leader {
+                                Role::Leader
+                            } else {
+                                Role::Follower
+                            };
+                            let omega = oscillator::natural_frequency(role, &ctx.controller.params);
+                            phase += omega * (self.tc * age as f64);
+                        }
                         nb.phase = match ctx.sensor.phase_shift {
                             Some(c) if j == w.leader => oscillator::observed_leader_phase(
                                 phase,
@@ -172,7 +183,6 @@ impl FaultRuntime {
                             ),
                             _ => phase,
                         };
-                        let age = (step - sent) as u64;
                         tally.known += 1;
                         tally.age_sum += age;
                         tally.age_max = tally.age_max.max(age);
