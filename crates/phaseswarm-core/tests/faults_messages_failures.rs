@@ -79,6 +79,35 @@ fn check_phases(
     (known, unknown)
 }
 
+fn messages(loss: f64, delay: usize, timeout: usize, predict: bool) -> MessageFaults {
+    MessageFaults {
+        loss,
+        delay,
+        timeout,
+        predict,
+    }
+}
+
+/// Independently of the simulator: the newest sending step whose message `j → i` is not lost,
+/// at least `delay` and at most `timeout` periods before `step`.
+fn newest_sent(seed: u64, m: &MessageFaults, step: usize, i: usize, j: usize) -> Option<usize> {
+    (0..=step)
+        .rev()
+        .filter(|&t| step - t >= m.delay && step - t <= m.timeout)
+        .find(|&t| !is_lost(seed, t, i, j, m.loss))
+}
+
+/// The phase `i` perceives for `j` when it has `phase` for it: Eq. (16)'s shift on the leader
+/// under `cbf-cos`, added on reception with the current geometry.
+fn perceived(sim: &Simulation, s: &Scenario, i: usize, j: usize, phase: f64) -> f64 {
+    if s.method == Method::CbfCos && j == s.leader {
+        let rel = sim.positions()[j] - sim.positions()[i];
+        observed_leader_phase(phase, s.params.phase_shift, sim.leader_heading(), -rel)
+    } else {
+        phase
+    }
+}
+
 #[test]
 fn with_delay_k_robot_i_uses_phi_j_of_s_minus_k() {
     for (method, k) in [(Method::Cbf, 5), (Method::CbfCos, 3), (Method::Cbf, 1)] {
@@ -88,16 +117,9 @@ fn with_delay_k_robot_i_uses_phi_j_of_s_minus_k() {
             ..MessageFaults::default()
         };
         let mut sim = sim_with(&s, m, FailureFaults::default());
-        let c = s.params.phase_shift;
         let (known, unknown) = check_phases(&mut sim, 400, |sim, hist, step, i, j| {
             let sent = step.checked_sub(k)?;
-            let phase = hist[sent][j];
-            Some(if method == Method::CbfCos && j == s.leader {
-                let rel = sim.positions()[j] - sim.positions()[i];
-                observed_leader_phase(phase, c, sim.leader_heading(), -rel)
-            } else {
-                phase
-            })
+            Some(perceived(sim, &s, i, j, hist[sent][j]))
         });
         // Never heard of in the first k steps; known from then on.
         assert!(known > 1000 && unknown > 0, "{known} {unknown}");
@@ -110,31 +132,18 @@ fn with_delay_k_robot_i_uses_phi_j_of_s_minus_k() {
 #[test]
 fn prediction_advances_a_phase_by_its_natural_frequency_over_its_age() {
     let s = scenario(Method::CbfCos, 60.0);
-    let m = MessageFaults {
-        loss: 0.4,
-        delay: 3,
-        timeout: 10,
-        predict: true,
-    };
+    let m = messages(0.4, 3, 10, true);
     let mut sim = sim_with(&s, m, FailureFaults::default());
-    let (p, seed, tc) = (s.params, s.seed, s.params.control_period);
+    let (p, tc) = (s.params, s.params.control_period);
     let (known, _) = check_phases(&mut sim, 300, |sim, hist, step, i, j| {
-        let sent = (0..=step)
-            .rev()
-            .filter(|&t| step - t >= m.delay && step - t <= m.timeout)
-            .find(|&t| !is_lost(seed, t, i, j, m.loss))?;
+        let sent = newest_sent(s.seed, &m, step, i, j)?;
         let omega = if j == s.leader {
             p.omega_0 + p.omega_l
         } else {
             p.omega_0
         };
         let phase = hist[sent][j] + omega * (tc * (step - sent) as f64);
-        Some(if j == s.leader {
-            let rel = sim.positions()[j] - sim.positions()[i];
-            observed_leader_phase(phase, p.phase_shift, sim.leader_heading(), -rel)
-        } else {
-            phase
-        })
+        Some(perceived(sim, &s, i, j, phase))
     });
     assert!(known > 1000, "{known}");
 }
@@ -142,22 +151,12 @@ fn prediction_advances_a_phase_by_its_natural_frequency_over_its_age() {
 #[test]
 fn lost_messages_age_exactly_and_time_out() {
     let s = scenario(Method::Cbf, 60.0);
-    let m = MessageFaults {
-        loss: 0.5,
-        delay: 2,
-        timeout: 6,
-        predict: false,
-    };
+    let m = messages(0.5, 2, 6, false);
     let mut sim = sim_with(&s, m, FailureFaults::default());
     let seed = s.seed;
     let mut ages = Vec::new();
     let (known, unknown) = check_phases(&mut sim, 400, |_, hist, step, i, j| {
-        // Independently: the newest sending step whose message is not lost, at least `delay`
-        // and at most `timeout` periods ago.
-        let sent = (0..=step)
-            .rev()
-            .filter(|&t| step - t >= m.delay && step - t <= m.timeout)
-            .find(|&t| !is_lost(seed, t, i, j, m.loss))?;
+        let sent = newest_sent(seed, &m, step, i, j)?;
         ages.push(step - sent);
         Some(hist[sent][j])
     });
@@ -368,12 +367,7 @@ fn failures_are_seeded_and_thread_count_independent() {
             rate: 0.05,
             ..FailureFaults::default()
         };
-        let m = MessageFaults {
-            loss: 0.3,
-            delay: 2,
-            timeout: 20,
-            predict: true,
-        };
+        let m = messages(0.3, 2, 20, true);
         let mut sim = sim_with(&s, m, f);
         sim.set_threads(threads).unwrap();
         let metrics = sim.run(&mut ());

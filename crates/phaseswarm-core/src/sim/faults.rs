@@ -144,8 +144,9 @@ impl FaultRuntime {
             .observe_scan(w, i, order, ctx.obstacle_index, cand, obs);
         let flag = self.has_failures();
         let mut keep = 0;
-        for k in 0..obs.neighbors.len() {
-            let j = cand[k].1 as usize;
+        // `cand` holds (relative position, index) of every neighbour in the observation's order.
+        for (k, &(_, j)) in cand.iter().enumerate() {
+            let j = j as usize;
             let failed = self.failed(j, step);
             if failed && self.kind == FailureKind::Vanish {
                 continue;
