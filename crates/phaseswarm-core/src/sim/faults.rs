@@ -4,6 +4,7 @@
 //! no-fault step is the plain one.
 
 use super::stages::{DecideContext, Scratch};
+use crate::config::Role;
 use crate::controller::Decision;
 use crate::faults::failures::NEVER;
 use crate::faults::messages::{PhaseHistory, is_lost};
@@ -143,8 +144,9 @@ impl FaultRuntime {
             .observe_scan(w, i, order, ctx.obstacle_index, cand, obs);
         let flag = self.has_failures();
         let mut keep = 0;
-        for k in 0..obs.neighbors.len() {
-            let j = cand[k].1 as usize;
+        // `cand` holds (relative position, index) of every neighbour in the observation's order.
+        for (k, &(_, j)) in cand.iter().enumerate() {
+            let j = j as usize;
             let failed = self.failed(j, step);
             if failed && self.kind == FailureKind::Vanish {
                 continue;
@@ -162,7 +164,17 @@ impl FaultRuntime {
                 }
                 match m.newest_delivered(self.seed, step, i, j, sends_before) {
                     Some(sent) => {
-                        let phase = h.get(sent, j);
+                        let age = (step - sent) as u64;
+                        let mut phase = h.get(sent, j);
+                        if m.predict {
+                            let role = if j == w.leader {
+                                Role::Leader
+                            } else {
+                                Role::Follower
+                            };
+                            let omega = oscillator::natural_frequency(role, &ctx.controller.params);
+                            phase += omega * (self.tc * age as f64);
+                        }
                         nb.phase = match ctx.sensor.phase_shift {
                             Some(c) if j == w.leader => oscillator::observed_leader_phase(
                                 phase,
@@ -172,7 +184,6 @@ impl FaultRuntime {
                             ),
                             _ => phase,
                         };
-                        let age = (step - sent) as u64;
                         tally.known += 1;
                         tally.age_sum += age;
                         tally.age_max = tally.age_max.max(age);
