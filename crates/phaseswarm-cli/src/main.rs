@@ -266,9 +266,11 @@ fn dispatch(cli: Cli) -> Result<()> {
                 if s.arrived_and_stayed == Some(true) {
                     "arrived and stayed".to_string()
                 } else {
+                    let cause = s.faults.as_ref().and_then(|f| f.failure_cause.as_deref());
                     format!(
-                        "failure mode {} (docs/failure-modes.md)",
-                        s.failure_mode.map_or("", |m| m.name())
+                        "failure mode {}{} (docs/failure-modes.md)",
+                        s.failure_mode.map_or("", |m| m.name()),
+                        cause.map_or(String::new(), |c| format!(", {c}"))
                     )
                 },
                 s.min_pair_distance,

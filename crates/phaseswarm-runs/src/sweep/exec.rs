@@ -287,9 +287,11 @@ impl Observer for ShapeObserver {
         self.parent.clear();
         self.parent.extend(0..n);
         let r2 = self.visible_range * self.visible_range;
-        let mut groups = n;
-        for i in 0..n {
-            for j in i + 1..n {
+        // Over the robots still running (a failed robot's QP tag is `failed`; docs/faults.md).
+        let running = |k: usize| f.robots[k].qp != phaseswarm_core::QpTag::Failed;
+        let mut groups = (0..n).filter(|&k| running(k)).count();
+        for i in (0..n).filter(|&k| running(k)) {
+            for j in (i + 1..n).filter(|&k| running(k)) {
                 let d = f.robots[i].position - f.robots[j].position;
                 if d.norm_sq() <= r2 {
                     let (a, b) = (
@@ -308,7 +310,10 @@ impl Observer for ShapeObserver {
         self.shape.robots_in_target = f
             .robots
             .iter()
-            .filter(|r| r.position.distance(self.target) <= self.target_radius)
+            .filter(|r| {
+                r.qp != phaseswarm_core::QpTag::Failed
+                    && r.position.distance(self.target) <= self.target_radius
+            })
             .count() as u64;
     }
 }
