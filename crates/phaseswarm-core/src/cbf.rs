@@ -106,6 +106,93 @@ pub fn obstacle_half_plane(
     HalfPlane::new(n * (-tc / p.mass), b)
 }
 
+/// The robust margin against bounded observation errors (`[faults.noise] margin = true`;
+/// derivation in `docs/faults.md`): how much to lower a row's offset `b` so that the row built
+/// from a noisy observation implies the row of the true observation for every error within the
+/// bounds and every input with `‖u‖ ≤ u_bound`.
+///
+/// With `ε_x = √2 δ_x`, `ε_v = √2 δ_v`, `ε_o = √2 δ_o` (per-component bounds → norms), the noisy
+/// distance `ρ̃` (or `d̃`), `ν = min(2, 2ε/ρ̃)` (a bound on `‖n − ñ‖`) and
+/// `k₁ = 1 − Tc η/m + γ Tc`, a row `a·u ≤ w·B` (share `w` of a budget `B`) is lowered by
+/// ```text
+///   w · M_B + ‖a‖ ν U,
+///   M_B = Tc ‖q̃₂⊥‖²/ρ̃ + |k₁| (ε_v + ν ‖q̃₂‖) + γ ε_x       (pair),
+///   M_B = Tc (1/ρ) ‖v⊥‖² + |k₁| ν ‖v‖ + γ ε_o               (obstacle; own velocity v exact).
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobustMargin {
+    /// Norm bound on a neighbour's relative position error, `√2 δ_x` (m).
+    pub eps_position: f64,
+    /// Norm bound on a neighbour's relative velocity error, `√2 δ_v` (m/s).
+    pub eps_velocity: f64,
+    /// Norm bound on an obstacle surface point's error, `√2 δ_o` (m).
+    pub eps_obstacle: f64,
+    /// The bound `U` on `‖u‖` the direction term assumes (N).
+    pub u_bound: f64,
+}
+
+impl RobustMargin {
+    /// The margin for per-component bounds `b` and an input bound `u_bound`.
+    pub fn new(b: &crate::faults::NoiseBounds, u_bound: f64) -> Self {
+        let r2 = std::f64::consts::SQRT_2;
+        RobustMargin {
+            eps_position: r2 * b.position,
+            eps_velocity: r2 * b.velocity,
+            eps_obstacle: r2 * b.obstacle,
+            u_bound,
+        }
+    }
+
+    /// `|1 − Tc η/m + γ Tc|`, the weight of the approach speed in a row's offset.
+    fn k1(p: &ModelParams) -> f64 {
+        (1.0 - p.control_period * p.damping_rate() + p.gamma * p.control_period).abs()
+    }
+
+    /// The amount to lower the offset of `row`, the pair row of neighbour `nb` (as observed)
+    /// with share `share` of the pair budget (1 for Eq. 13's row).
+    pub fn pair(&self, nb: &NeighborObs, p: &ModelParams, row: &HalfPlane, share: f64) -> f64 {
+        let (q1, q2) = (nb.rel_position, nb.rel_velocity);
+        let rho = q1.norm();
+        let n = q1 / rho;
+        let nq2 = n.dot(q2);
+        let nu = (2.0 * self.eps_position / rho).min(2.0);
+        let tangential = (q2.norm_sq() - nq2 * nq2).max(0.0);
+        let budget = p.control_period * tangential / rho
+            + Self::k1(p) * (self.eps_velocity + nu * q2.norm())
+            + p.gamma * self.eps_position;
+        share * budget + row.a.norm() * nu * self.u_bound
+    }
+
+    /// The amount to lower the offset of `row`, the obstacle row of `obs` (as observed) for a
+    /// robot with velocity `velocity` under reading `mode`.
+    pub fn obstacle(
+        &self,
+        obs: &ObstacleObs,
+        velocity: Vec2,
+        p: &ModelParams,
+        row: &HalfPlane,
+        mode: ObstacleCbf,
+    ) -> f64 {
+        let d = obs.distance;
+        let nu = if d > 0.0 {
+            (2.0 * self.eps_obstacle / d).min(2.0)
+        } else {
+            2.0
+        };
+        let inv_rho = match mode {
+            ObstacleCbf::Surface => obs.inv_rho,
+            ObstacleCbf::FixedPoint if d > 0.0 => 1.0 / d,
+            ObstacleCbf::FixedPoint => 0.0,
+        };
+        let nv = obs.normal.dot(velocity);
+        let tangential = (velocity.norm_sq() - nv * nv).max(0.0);
+        let budget = p.control_period * inv_rho.max(0.0) * tangential
+            + Self::k1(p) * nu * velocity.norm()
+            + p.gamma * self.eps_obstacle;
+        budget + row.a.norm() * nu * self.u_bound
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,15 +4,16 @@
 //! from its sensors, call [`Controller::decide`], apply `input` for one control period and
 //! advance its phase by `Tc · phase_rate`.
 
-use crate::cbf;
+use crate::cbf::{self, RobustMargin};
 use crate::config::{Method, ObstacleCbf, Role};
+use crate::faults::{Faults, NoiseBounds};
 use crate::forces;
 use crate::geometry::Vec2;
 use crate::observation::Observation;
 use crate::oscillator;
 use crate::params::ModelParams;
 use crate::path::PathFollower;
-use crate::qp::{self, HalfPlane};
+use crate::qp::{self, HalfPlane, InputLimit, LimitSet, QpSolution, QpStatus};
 use crate::record::QpTag;
 use crate::robust::{self, Memory};
 
@@ -52,6 +53,22 @@ pub struct Decision {
     pub progress: f64,
     /// The robot's memory for the next period (the input memory under the paper's methods).
     pub memory: Memory,
+    /// The input is on the boundary of the input limit (`[faults.input_limit]`; false without).
+    pub at_limit: bool,
+    /// The QP was relaxed within the input limit although its rows alone were feasible: the
+    /// limit made it infeasible.
+    pub limit_relaxed: bool,
+}
+
+/// Rounds of the a-posteriori bound on `‖u‖` of the robust margin without an input limit.
+const MARGIN_ROUNDS: usize = 8;
+
+/// The outcome of the constrained QP: the solution and what the input limit did.
+#[derive(Debug, Clone, Copy)]
+struct Constrained {
+    sol: QpSolution,
+    at_limit: bool,
+    limit_relaxed: bool,
 }
 
 /// The controller every robot runs, configured once.
@@ -65,9 +82,26 @@ pub struct Controller {
     pub obstacle_cbf: ObstacleCbf,
     /// The leader's path follower (`u_trace`).
     pub leader_path: PathFollower,
+    /// Per-component bounds of the observation errors the CBF rows are made robust to
+    /// ([`RobustMargin`]; `None`: the rows as written).
+    pub margin: Option<NoiseBounds>,
+    /// The input limit every robot's input keeps (`None`: no limit): inside the QP
+    /// ([`qp::solve_limited`]), or, under `forces`, by projecting Eq. (2)'s input onto it.
+    pub limits: Option<LimitSet>,
 }
 
 impl Controller {
+    /// This controller with the margin and input limit of `faults` (everything else of the
+    /// faults acts outside the controller).
+    pub fn with_faults(
+        mut self,
+        faults: &Faults,
+    ) -> Result<Self, crate::scenario::ValidationError> {
+        self.margin = faults.noise.margin_bounds();
+        self.limits = faults.input_limit.limit_set()?;
+        Ok(self)
+    }
+
     /// Decide from `own` state and observation `obs`. `perturbation` is added to a follower's û
     /// (method `cbf-perturb`; pass zero otherwise). `rows` is scratch space for the CBF
     /// half-planes, reused across calls; it holds the rows of this decision afterwards.
@@ -101,14 +135,17 @@ impl Controller {
                         + forces::phase_gradient_force(own.phase, &obs.neighbors, p)
                 }
             };
+            let (input, at_limit) = self.limit_direct(nominal);
             return Decision {
-                input: nominal,
+                input,
                 nominal,
                 phase_rate,
                 qp: QpTag::None,
                 relaxation: 0.0,
                 progress,
                 memory: own.memory,
+                at_limit,
+                limit_relaxed: false,
             };
         }
         if !self.method.is_paper_method() {
@@ -123,23 +160,18 @@ impl Controller {
                     + perturbation
             }
         };
-        // Eq. (13) per neighbour and the obstacle CBF per observed obstacle.
-        rows.extend(obs.neighbors.iter().map(|nb| cbf::robot_half_plane(nb, p)));
-        rows.extend(
-            obs.obstacles
-                .iter()
-                .map(|o| cbf::obstacle_half_plane(o, own.velocity, p, self.obstacle_cbf)),
-        );
-        // Eq. (15).
-        let sol = qp::solve(nominal, rows);
+        // Eq. (13) per neighbour and the obstacle CBF per observed obstacle; Eq. (15).
+        let c = self.constrained(own, obs, nominal, rows);
         Decision {
-            input: sol.u,
+            input: c.sol.u,
             nominal,
             phase_rate,
-            qp: sol.status.into(),
-            relaxation: sol.relaxation,
+            qp: c.sol.status.into(),
+            relaxation: c.sol.relaxation,
             progress,
             memory: own.memory,
+            at_limit: c.at_limit,
+            limit_relaxed: c.limit_relaxed,
         }
     }
 
@@ -175,26 +207,10 @@ impl Controller {
         } else {
             (nominal, own.memory)
         };
-        // The rows keep r_s + margin and r_so + margin (the sampled-data margin).
-        let q = ModelParams {
-            safety_distance: p.safety_distance + p.safety_margin,
-            obstacle_safety_distance: p.obstacle_safety_distance + p.safety_margin,
-            ..*p
-        };
-        let p = &q;
-        if priority {
-            rows.extend(obs.neighbors.iter().map(|nb| {
-                cbf::robot_half_plane_split(nb, p, robust::pair_share(own.role, nb.role, p))
-            }));
-        } else {
-            rows.extend(obs.neighbors.iter().map(|nb| cbf::robot_half_plane(nb, p)));
-        }
-        rows.extend(
-            obs.obstacles
-                .iter()
-                .map(|o| cbf::obstacle_half_plane(o, own.velocity, p, self.obstacle_cbf)),
-        );
-        let sol = qp::solve(nominal, rows);
+        // The rows keep r_s + margin and r_so + margin (the sampled-data margin), with the
+        // leader's share under leader priority ([`Controller::safety_rows`]).
+        let c = self.constrained(own, obs, nominal, rows);
+        let sol = c.sol;
         let memory = if breaking {
             let blocked = robust::is_blocked(nominal, sol.u, own.velocity, p);
             robust::next_memory(&memory, blocked, p)
@@ -209,6 +225,174 @@ impl Controller {
             relaxation: sol.relaxation,
             progress,
             memory,
+            at_limit: c.at_limit,
+            limit_relaxed: c.limit_relaxed,
         }
     }
+
+    /// The CBF half-planes `a · u ≤ b` this controller's QP keeps for a robot with state `own`
+    /// and observation `obs` (written to `rows`, cleared first): Eq. (13) per neighbour and the
+    /// obstacle CBF per observed obstacle; the robust methods add `safety_margin` to r_s and r_so
+    /// and, with leader priority, split each pair's budget. No rows under `forces`. With a
+    /// robust margin ([`Controller::margin`]) each offset is lowered by [`RobustMargin`] for an
+    /// input bound `u_bound`.
+    pub fn safety_rows(&self, own: &OwnState, obs: &Observation, rows: &mut Vec<HalfPlane>) {
+        self.rows_with_margin(own, obs, rows, None);
+    }
+
+    fn rows_with_margin(
+        &self,
+        own: &OwnState,
+        obs: &Observation,
+        rows: &mut Vec<HalfPlane>,
+        margin: Option<&RobustMargin>,
+    ) {
+        rows.clear();
+        if !self.method.uses_cbf() {
+            return;
+        }
+        let robust = !self.method.is_paper_method();
+        let p = &self.params;
+        let extra = if robust { p.safety_margin } else { 0.0 };
+        let q = ModelParams {
+            safety_distance: p.safety_distance + extra,
+            obstacle_safety_distance: p.obstacle_safety_distance + extra,
+            ..*p
+        };
+        let priority = robust && self.method.uses_leader_priority();
+        for nb in &obs.neighbors {
+            let (mut row, share) = if priority {
+                let share = robust::pair_share(own.role, nb.role, &q);
+                (cbf::robot_half_plane_split(nb, &q, share), share)
+            } else {
+                (cbf::robot_half_plane(nb, &q), 1.0)
+            };
+            if let Some(m) = margin {
+                row.b -= m.pair(nb, &q, &row, share);
+            }
+            rows.push(row);
+        }
+        for o in &obs.obstacles {
+            let mut row = cbf::obstacle_half_plane(o, own.velocity, &q, self.obstacle_cbf);
+            if let Some(m) = margin {
+                row.b -= m.obstacle(o, own.velocity, &q, &row, self.obstacle_cbf);
+            }
+            rows.push(row);
+        }
+    }
+
+    /// The QP of Eq. (15) over the method's rows (with the robust margin when set) within the
+    /// input limit (when set). The margin's direction term needs a bound `U` on `‖u*‖`, found a
+    /// posteriori: `U = 0` first, then `1.1 ‖u*‖` of the last round (capped by the input limit's
+    /// `‖u‖` bound), until the solution keeps its `U` — verified, so the margin's implication
+    /// holds — or [`MARGIN_ROUNDS`] rounds are done (the last solution is used; the step is
+    /// then not covered by the proof).
+    fn constrained(
+        &self,
+        own: &OwnState,
+        obs: &Observation,
+        nominal: Vec2,
+        rows: &mut Vec<HalfPlane>,
+    ) -> Constrained {
+        let Some(bounds) = self.margin else {
+            self.rows_with_margin(own, obs, rows, None);
+            return self.solve_within_limits(nominal, rows);
+        };
+        let cap = self
+            .limits
+            .as_ref()
+            .map_or(f64::INFINITY, |l| match l.limit() {
+                InputLimit::None => f64::INFINITY,
+                InputLimit::Box { u_max } => u_max * std::f64::consts::SQRT_2,
+                InputLimit::Disc { u_max, .. } => u_max,
+            });
+        let mut u_bound = 0.0;
+        let mut round = 0;
+        loop {
+            let m = RobustMargin::new(&bounds, u_bound);
+            self.rows_with_margin(own, obs, rows, Some(&m));
+            let c = self.solve_within_limits(nominal, rows);
+            round += 1;
+            let norm = c.sol.u.norm();
+            if norm <= u_bound || u_bound >= cap || round == MARGIN_ROUNDS {
+                return c;
+            }
+            u_bound = (1.1 * norm).min(cap);
+        }
+    }
+
+    /// [`qp::solve`], or [`qp::solve_limited`] within the input limit.
+    fn solve_within_limits(&self, nominal: Vec2, rows: &[HalfPlane]) -> Constrained {
+        let Some(limits) = &self.limits else {
+            return Constrained {
+                sol: qp::solve(nominal, rows),
+                at_limit: false,
+                limit_relaxed: false,
+            };
+        };
+        match qp::solve_limited(nominal, rows, limits) {
+            Ok(sol) => Constrained {
+                sol,
+                at_limit: on_boundary(limits, sol.u),
+                limit_relaxed: sol.status == QpStatus::Relaxed
+                    && qp::solve(nominal, rows).status == QpStatus::Solved,
+            },
+            // Only for a non-finite nominal input or row (a run whose state is no longer
+            // finite, which ends there): no input, inside any limit.
+            Err(_) => Constrained {
+                sol: QpSolution {
+                    u: Vec2::ZERO,
+                    status: QpStatus::Relaxed,
+                    relaxation: f64::INFINITY,
+                },
+                at_limit: false,
+                limit_relaxed: false,
+            },
+        }
+    }
+
+    /// The input for the nominal input `u_hat` ([`Controller::filter`]): the QP of Eq. (15) with
+    /// the faults' margin and limit, or, under `forces`, `u_hat` within the limit; as (input,
+    /// QP tag, relaxation, at the limit, relaxed because of the limit).
+    pub(crate) fn safety_filter(
+        &self,
+        own: &OwnState,
+        obs: &Observation,
+        u_hat: Vec2,
+        rows: &mut Vec<HalfPlane>,
+    ) -> (Vec2, QpTag, f64, bool, bool) {
+        if self.method.uses_cbf() {
+            let c = self.constrained(own, obs, u_hat, rows);
+            (
+                c.sol.u,
+                c.sol.status.into(),
+                c.sol.relaxation,
+                c.at_limit,
+                c.limit_relaxed,
+            )
+        } else {
+            rows.clear();
+            let (u, at_limit) = self.limit_direct(u_hat);
+            (u, QpTag::None, 0.0, at_limit, false)
+        }
+    }
+
+    /// Under `forces` (no QP): Eq. (2)'s input projected onto the input limit (the nearest
+    /// admissible input: a clamp per component for the box, onto the polygon for the disc),
+    /// and whether it is at the limit.
+    fn limit_direct(&self, u: Vec2) -> (Vec2, bool) {
+        if self.limits.is_none() {
+            return (u, false);
+        }
+        let c = self.solve_within_limits(u, &[]);
+        (c.sol.u, c.at_limit)
+    }
+}
+
+/// Whether `u` is on the boundary of the limit set (some limit row active to 1e-9 relative).
+fn on_boundary(limits: &LimitSet, u: Vec2) -> bool {
+    limits
+        .rows()
+        .iter()
+        .any(|r| r.a.dot(u) >= r.b * (1.0 - 1e-9))
 }

@@ -51,6 +51,13 @@ pub struct RunMetrics {
     pub qp_relaxed_count: u64,
     /// Largest relaxation t* over the run.
     pub max_relaxation: f64,
+    /// Robot-steps whose input was at the input limit (`[faults.input_limit]`; 0 without).
+    #[serde(default)]
+    pub input_limited_count: u64,
+    /// Robot-steps whose QP was relaxed because of the input limit (its rows alone were
+    /// feasible).
+    #[serde(default)]
+    pub limit_relaxed_count: u64,
     /// Control steps simulated.
     pub steps: usize,
     /// How the run ended.
@@ -86,6 +93,8 @@ impl MetricsAccumulator {
                 final_center_distance: f64::NAN,
                 qp_relaxed_count: 0,
                 max_relaxation: 0.0,
+                input_limited_count: 0,
+                limit_relaxed_count: 0,
                 steps: 0,
                 termination: Termination::Completed,
             },
@@ -128,6 +137,14 @@ impl MetricsAccumulator {
             self.metrics.qp_relaxed_count += 1;
             self.metrics.max_relaxation = self.metrics.max_relaxation.max(relaxation);
         }
+    }
+}
+
+impl MetricsAccumulator {
+    /// Count what the input limit did to one robot's decision.
+    pub fn observe_limit(&mut self, at_limit: bool, limit_relaxed: bool) {
+        self.metrics.input_limited_count += u64::from(at_limit);
+        self.metrics.limit_relaxed_count += u64::from(limit_relaxed);
     }
 }
 

@@ -263,6 +263,8 @@ fn the_golden_parser_reads_debug_output() {
         final_center_distance: -3.5e300,
         qp_relaxed_count: 17,
         max_relaxation: 5e-324,
+        input_limited_count: 0,
+        limit_relaxed_count: 0,
         steps: 42,
         termination: Termination::NonFinite { t: 0.84, robot: 3 },
     };

@@ -5,7 +5,7 @@
 //!   `±bound` per component or Gaussian with `σ` per component, drawn from a counter-based hash
 //!   of (seed, step, observer, neighbour, channel) ([`noise`]); optionally the robust CBF margin
 //!   that keeps the true CBF rows for every noise realisation within the bounds
-//!   (derived in `docs/faults.md`).
+//!   ([`crate::cbf::RobustMargin`], derived in `docs/faults.md`).
 //! - [`InputLimitConfig`] (`[faults.input_limit]`): `‖u‖ ≤ u_max` (an inscribed polygon) or
 //!   `|u_x|, |u_y| ≤ u_max`, enforced inside every robot's QP ([`crate::qp::solve_limited`]).
 //!

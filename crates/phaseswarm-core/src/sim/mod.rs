@@ -173,7 +173,10 @@ impl Simulation {
             method: scenario.method,
             obstacle_cbf: scenario.obstacle_cbf,
             leader_path,
-        };
+            margin: None,
+            limits: None,
+        }
+        .with_faults(&scenario.faults)?;
         let sensor = SensorModel {
             visible_range: p.visible_range,
             phase_shift: scenario.method.uses_phase_shift().then_some(p.phase_shift),
@@ -186,6 +189,8 @@ impl Simulation {
             relaxation: 0.0,
             progress: 0.0,
             memory: Memory::default(),
+            at_limit: false,
+            limit_relaxed: false,
         };
         let obstacle_index = ObstacleIndex::new(&scenario.obstacles, p.visible_range);
         Ok(Simulation {
@@ -397,6 +402,7 @@ impl Simulation {
             seed: self.scenario.seed,
             step: self.step,
             nominal: &self.nominal,
+            noise: &self.scenario.faults.noise,
         };
         for s in &mut self.scratch {
             s.get_mut().expect("scratch lock").reset();
@@ -583,6 +589,7 @@ impl Simulation {
         for d in &self.decisions {
             self.accumulator
                 .observe_qp(d.qp == QpTag::Relaxed, d.relaxation);
+            self.accumulator.observe_limit(d.at_limit, d.limit_relaxed);
         }
         if let Some(robot) = self.apply() {
             self.accumulator.metrics.termination = Termination::NonFinite {

@@ -7,14 +7,11 @@
 //! [`Simulation::step`].
 
 use super::{Observer, Simulation, StepOutcome};
-use crate::cbf;
 use crate::controller::{Controller, Decision, OwnState};
 use crate::geometry::Vec2;
 use crate::oscillator;
-use crate::params::ModelParams;
-use crate::qp::{self, HalfPlane};
-use crate::record::{QpTag, Role};
-use crate::robust;
+use crate::qp::HalfPlane;
+use crate::record::Role;
 use crate::sense::Observation;
 
 /// Why [`Simulation::step_with_nominal`] refused a nominal input (the state is unchanged).
@@ -97,13 +94,8 @@ impl Controller {
         } else {
             own.progress
         };
-        self.safety_rows(own, obs, rows);
-        let (input, qp, relaxation) = if self.method.uses_cbf() {
-            let sol = qp::solve(u_hat, rows);
-            (sol.u, sol.status.into(), sol.relaxation)
-        } else {
-            (u_hat, QpTag::None, 0.0)
-        };
+        let (input, qp, relaxation, at_limit, limit_relaxed) =
+            self.safety_filter(own, obs, u_hat, rows);
         Decision {
             input,
             nominal: u_hat,
@@ -112,42 +104,8 @@ impl Controller {
             relaxation,
             progress,
             memory: own.memory,
-        }
-    }
-
-    /// The CBF half-planes `a · u ≤ b` this controller's QP keeps for a robot with state `own`
-    /// and observation `obs` (written to `rows`, cleared first): Eq. (13) per neighbour and the
-    /// obstacle CBF per observed obstacle; the robust methods add `safety_margin` to r_s and r_so
-    /// and, with leader priority, split each pair's budget. No rows under `forces`.
-    pub fn safety_rows(&self, own: &OwnState, obs: &Observation, rows: &mut Vec<HalfPlane>) {
-        rows.clear();
-        if !self.method.uses_cbf() {
-            return;
-        }
-        let robust = !self.method.is_paper_method();
-        let p = &self.params;
-        let margin = if robust { p.safety_margin } else { 0.0 };
-        let q = ModelParams {
-            safety_distance: p.safety_distance + margin,
-            obstacle_safety_distance: p.obstacle_safety_distance + margin,
-            ..*p
-        };
-        let priority = robust && self.method.uses_leader_priority();
-        for nb in &obs.neighbors {
-            rows.push(if priority {
-                let share = robust::pair_share(own.role, nb.role, &q);
-                cbf::robot_half_plane_split(nb, &q, share)
-            } else {
-                cbf::robot_half_plane(nb, &q)
-            });
-        }
-        for o in &obs.obstacles {
-            rows.push(cbf::obstacle_half_plane(
-                o,
-                own.velocity,
-                &q,
-                self.obstacle_cbf,
-            ));
+            at_limit,
+            limit_relaxed,
         }
     }
 }

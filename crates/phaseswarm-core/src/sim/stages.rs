@@ -53,6 +53,9 @@ pub(super) struct DecideContext<'a> {
     /// The caller's nominal inputs for this step ([`super::Simulation::step_with_nominal`]);
     /// empty: Eq. (14).
     pub(super) nominal: &'a [Vec2],
+    /// Sensing noise (`[faults.noise]`), added to each observation after the sensed
+    /// distances are taken ([`crate::faults::noise`]).
+    pub(super) noise: &'a crate::faults::Noise,
 }
 
 impl DecideContext<'_> {
@@ -85,6 +88,9 @@ impl DecideContext<'_> {
             scratch.clearance = scratch.clearance.min(o.distance);
         }
         scratch.neighbors += obs.neighbors.len() as u64;
+        self.noise
+            .apply(self.seed, self.step, i, &mut scratch.observation);
+        let obs = &scratch.observation;
         let role = if i == w.leader {
             Role::Leader
         } else {

@@ -98,6 +98,8 @@ pub fn follower_controller(
             lookahead: p.lookahead,
             slowdown_radius: p.slowdown_radius,
         },
+        margin: None,
+        limits: None,
     }
 }
 

@@ -100,6 +100,13 @@ pub struct RunSummary {
     /// The narrow threshold `2 r_so + 3 r_c` (m).
     #[serde(deserialize_with = "null_is_infinite", default)]
     pub narrow_width: f64,
+    /// Robot-steps whose input was at the input limit (present only with `[faults.input_limit]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub input_limited_count: Option<u64>,
+    /// Robot-steps whose QP was relaxed because of the input limit, its rows alone being
+    /// feasible (present only with `[faults.input_limit]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub limit_relaxed_count: Option<u64>,
     /// Wall-clock time of the simulation (s). The only field that differs between two runs with
     /// the same inputs.
     #[serde(deserialize_with = "null_is_infinite")]
@@ -155,6 +162,16 @@ impl RunSummary {
             end_leader_blocked_share: f.window.leader_blocked_share(),
             constriction_width: f.constriction_width,
             narrow_width: f.narrow_width,
+            input_limited_count: s
+                .faults
+                .input_limit
+                .is_on()
+                .then_some(m.input_limited_count),
+            limit_relaxed_count: s
+                .faults
+                .input_limit
+                .is_on()
+                .then_some(m.limit_relaxed_count),
             wall_clock_s,
         }
     }
