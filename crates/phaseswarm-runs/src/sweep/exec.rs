@@ -452,7 +452,7 @@ pub fn execute(
         if rec.status == Status::Error {
             errors.fetch_add(1, Ordering::Relaxed);
         }
-        let line = rec.to_line();
+        let line = rec.to_line_with_faults(plan.fault_columns);
         let mut f: std::sync::MutexGuard<'_, File> = file.lock().expect("runs.csv lock");
         f.write_all(line.as_bytes())
             .and_then(|()| f.flush())

@@ -38,6 +38,9 @@ pub struct Plan {
     pub base_copy: Option<String>,
     /// Total runs.
     pub total: u64,
+    /// Whether `runs.csv` has the fault columns ([`records::FAULT_TAIL`]): some configuration
+    /// has an input limit.
+    pub fault_columns: bool,
 }
 
 /// The file name of configuration `c`.
@@ -133,7 +136,13 @@ impl Plan {
             })
             .collect::<Vec<_>>();
         let total = configs.iter().map(|c| c.combo.replicates).sum();
+        let fault_columns = configs.iter().any(|c| {
+            c.spec
+                .as_ref()
+                .is_ok_and(|s| s.base.faults.input_limit.is_on())
+        });
         Ok(Plan {
+            fault_columns,
             resolved: sweep.resolved_text(&scenario_value),
             sweep,
             configs,
@@ -145,7 +154,7 @@ impl Plan {
 
     /// The header of `runs.csv`.
     pub fn runs_header(&self) -> String {
-        records::header(&self.columns)
+        records::header_with_faults(&self.columns, self.fault_columns)
     }
 
     /// The configuration and replicate of run `run`.

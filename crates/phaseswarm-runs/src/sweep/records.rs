@@ -41,11 +41,25 @@ pub const TAIL: [&str; 25] = [
     "wall_clock_s",
 ];
 
+/// The columns after [`TAIL`] in a sweep where some configuration has an input limit
+/// (`[faults.input_limit]`); absent otherwise, so a sweep without faults writes the same file
+/// as before they existed.
+pub const FAULT_TAIL: [&str; 2] = ["input_limited_count", "limit_relaxed_count"];
+
 /// The header of `runs.csv` for these configuration columns.
 pub fn header(config_columns: &[String]) -> String {
+    header_with_faults(config_columns, false)
+}
+
+/// The header of `runs.csv` for these configuration columns, with [`FAULT_TAIL`] when
+/// `fault_columns`.
+pub fn header_with_faults(config_columns: &[String], fault_columns: bool) -> String {
     let mut cols: Vec<&str> = LEAD.to_vec();
     cols.extend(config_columns.iter().map(String::as_str));
     cols.extend(TAIL);
+    if fault_columns {
+        cols.extend(FAULT_TAIL);
+    }
     cols.join(",")
 }
 
@@ -119,6 +133,10 @@ pub struct Metrics {
     pub constriction_width: f64,
     /// Scenario name.
     pub scenario: String,
+    /// Robot-steps at the input limit (a run with `[faults.input_limit]`).
+    pub input_limited_count: Option<u64>,
+    /// Robot-steps whose QP was relaxed because of the input limit.
+    pub limit_relaxed_count: Option<u64>,
 }
 
 /// One row of `runs.csv`.
@@ -181,6 +199,8 @@ impl Metrics {
             end_leader_blocked_share: s.end_leader_blocked_share,
             constriction_width: s.constriction_width,
             scenario: s.scenario.clone(),
+            input_limited_count: s.input_limited_count,
+            limit_relaxed_count: s.limit_relaxed_count,
         }
     }
 }
@@ -270,8 +290,14 @@ pub fn split(line: &str) -> Result<Vec<String>, String> {
 }
 
 impl RunRecord {
-    /// The line of `runs.csv`, with its newline.
+    /// The line of `runs.csv`, with its newline (no [`FAULT_TAIL`] cells).
     pub fn to_line(&self) -> String {
+        self.to_line_with_faults(false)
+    }
+
+    /// The line of `runs.csv`, with its newline, and the [`FAULT_TAIL`] cells when
+    /// `fault_columns` (empty for a run without a limit or that could not start).
+    pub fn to_line_with_faults(&self, fault_columns: bool) -> String {
         let mut cells: Vec<String> = vec![
             self.run.to_string(),
             self.config.to_string(),
@@ -312,19 +338,35 @@ impl RunRecord {
             }
         }
         cells.push(num(self.wall_clock_s));
+        if fault_columns {
+            let m = self.metrics.as_ref();
+            let count = |c: Option<u64>| c.map(|n| n.to_string()).unwrap_or_default();
+            cells.push(count(m.and_then(|m| m.input_limited_count)));
+            cells.push(count(m.and_then(|m| m.limit_relaxed_count)));
+        }
         let mut line = cells.join(",");
         line.push('\n');
         line
     }
 
-    /// Read a line written by [`RunRecord::to_line`] (without its newline), for a sweep with
-    /// `config_columns` configuration columns.
+    /// Read a line written by [`RunRecord::to_line`] or [`RunRecord::to_line_with_faults`]
+    /// (without its newline), for a sweep with `config_columns` configuration columns.
     pub fn parse(line: &str, config_columns: usize) -> Result<RunRecord, String> {
         let cells = split(line)?;
         let want = LEAD.len() + config_columns + TAIL.len();
-        if cells.len() != want {
+        let with_faults = cells.len() == want + FAULT_TAIL.len();
+        if cells.len() != want && !with_faults {
             return Err(format!("{} cells, the header has {want}", cells.len()));
         }
+        let fault_count = |k: usize| -> Result<Option<u64>, String> {
+            match cells.get(want + k) {
+                Some(c) if !c.is_empty() => c
+                    .parse::<u64>()
+                    .map(Some)
+                    .map_err(|_| format!("cell {} is not an integer: {c:?}", want + k + 1)),
+                _ => Ok(None),
+            }
+        };
         let int = |i: usize| -> Result<u64, String> {
             cells[i]
                 .parse::<u64>()
@@ -377,6 +419,8 @@ impl RunRecord {
                 end_leader_blocked_share: float(t + 21)?,
                 constriction_width: float(t + 22)?,
                 scenario: cells[t + 23].clone(),
+                input_limited_count: fault_count(0)?,
+                limit_relaxed_count: fault_count(1)?,
             })
         };
         Ok(RunRecord {
@@ -432,6 +476,8 @@ mod tests {
             end_leader_blocked_share: 0.0,
             constriction_width: f64::INFINITY,
             scenario: "narrow, passage".into(),
+            input_limited_count: None,
+            limit_relaxed_count: None,
         };
         let r = RunRecord {
             run: 5,
@@ -448,12 +494,30 @@ mod tests {
         assert_eq!(line.matches('\n').count(), 1);
         let back = RunRecord::parse(line.trim_end_matches('\n'), 2).unwrap();
         assert_eq!(back, r);
+        // With the fault columns: the counts read back; a run without them has empty cells.
+        let mut limited = r.clone();
+        if let Some(m) = limited.metrics.as_mut() {
+            m.input_limited_count = Some(123);
+            m.limit_relaxed_count = Some(4);
+        }
+        for rec in [&limited, &r] {
+            let line = rec.to_line_with_faults(true);
+            assert_eq!(line.split(',').count(), r.to_line().split(',').count() + 2);
+            assert_eq!(&RunRecord::parse(line.trim_end(), 2).unwrap(), rec);
+        }
+        assert!(limited.to_line_with_faults(true).ends_with(",123,4\n"));
+        assert_eq!(
+            header_with_faults(&["method".into()], true),
+            format!("{},{}", header(&["method".into()]), FAULT_TAIL.join(","))
+        );
         let e = RunRecord {
             status: Status::Error,
             error: "gamma: parameter `gamma` = -1 is invalid, really".into(),
             metrics: None,
             ..r
         };
+        let line = e.to_line_with_faults(true);
+        assert_eq!(RunRecord::parse(line.trim_end(), 2).unwrap(), e);
         let line = e.to_line();
         assert_eq!(RunRecord::parse(line.trim_end(), 2).unwrap(), e);
         assert_eq!(

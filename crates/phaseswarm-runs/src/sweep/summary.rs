@@ -60,7 +60,15 @@ pub struct ConfigStats {
     pub arrived: Proportion,
     /// Runs of each failure mode (in the order of [`FailureMode::ALL`]), of the runs that started.
     pub modes: [Proportion; 6],
+    /// Robot-steps at the input limit over all runs (runs with `[faults.input_limit]`).
+    pub input_limited_count: u64,
+    /// Robot-steps whose QP was relaxed because of the input limit, over all runs.
+    pub limit_relaxed_count: u64,
 }
+
+/// The columns after [`SUMMARY_TAIL`] in a sweep with fault columns
+/// ([`super::records::FAULT_TAIL`]): the sums over the configuration's runs.
+pub const SUMMARY_FAULT_TAIL: [&str; 2] = ["input_limited_count", "limit_relaxed_count"];
 
 /// The `summary.csv` column stem of a failure mode: `mode_leader_encircled`.
 #[cfg(test)]
@@ -193,6 +201,8 @@ pub fn summarize<'a>(
                 arrived: Proportion::wilson(count(&|m| m.arrived_and_stayed), n),
                 modes: FailureMode::ALL
                     .map(|mode| Proportion::wilson(count(&|m| m.failure_mode == mode.name()), n)),
+                input_limited_count: started.iter().filter_map(|m| m.input_limited_count).sum(),
+                limit_relaxed_count: started.iter().filter_map(|m| m.limit_relaxed_count).sum(),
             }
         })
         .collect()
@@ -203,6 +213,9 @@ pub fn summary_csv(plan: &Plan, stats: &[ConfigStats]) -> String {
     let mut cols: Vec<&str> = vec!["config"];
     cols.extend(plan.columns.iter().map(String::as_str));
     cols.extend(SUMMARY_TAIL);
+    if plan.fault_columns {
+        cols.extend(SUMMARY_FAULT_TAIL);
+    }
     let mut out = cols.join(",");
     out.push('\n');
     let rate = |p: &Proportion| -> [String; 3] {
@@ -240,6 +253,10 @@ pub fn summary_csv(plan: &Plan, stats: &[ConfigStats]) -> String {
         for p in std::iter::once(&s.arrived).chain(&s.modes) {
             cells.push(p.k.to_string());
             cells.extend(rate(p));
+        }
+        if plan.fault_columns {
+            cells.push(s.input_limited_count.to_string());
+            cells.push(s.limit_relaxed_count.to_string());
         }
         out.push_str(&cells.join(","));
         out.push('\n');
