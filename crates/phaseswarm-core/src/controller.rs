@@ -285,8 +285,8 @@ impl Controller {
     /// input limit (when set). The margin's direction term needs a bound `U` on `‖u*‖`, found a
     /// posteriori: `U = 0` first, then `1.1 ‖u*‖` of the last round (capped by the input limit's
     /// `‖u‖` bound), until the solution keeps its `U` — verified, so the margin's implication
-    /// holds — or [`MARGIN_ROUNDS`] rounds are done (the last solution is used; the step is
-    /// then not covered by the proof).
+    /// holds — or the QP is relaxed, or [`MARGIN_ROUNDS`] rounds are done (the last solution is
+    /// used; the step is then not covered by the proof).
     fn constrained(
         &self,
         own: &OwnState,
@@ -314,7 +314,10 @@ impl Controller {
             let c = self.solve_within_limits(nominal, rows);
             round += 1;
             let norm = c.sol.u.norm();
-            if norm <= u_bound || u_bound >= cap || round == MARGIN_ROUNDS {
+            // A relaxed QP keeps no row, margined or not: raising U would only widen the
+            // relaxation, so the smallest margin that was tried is kept.
+            let relaxed = c.sol.status == QpStatus::Relaxed;
+            if relaxed || norm <= u_bound || u_bound >= cap || round == MARGIN_ROUNDS {
                 return c;
             }
             u_bound = (1.1 * norm).min(cap);
