@@ -7,6 +7,7 @@ use phaseswarm_core::config::Role;
 use phaseswarm_core::faults::{FaultValue, LimitShape, NoiseBounds};
 use phaseswarm_core::observation::{NeighborObs, ObstacleObs};
 use phaseswarm_core::obstacles::Obstacle;
+use phaseswarm_core::qp::HalfPlane;
 use phaseswarm_core::scenario::narrow_passage;
 use phaseswarm_core::{Method, ModelParams, ObstacleCbf, RunMetrics, Scenario, Simulation, Vec2};
 
@@ -202,22 +203,7 @@ fn margined_rows_imply_the_true_rows() {
         let true_row = robot_half_plane(&truth, &p);
         let mut row = robot_half_plane(&seen, &p);
         row.b -= m.pair(&seen, &p, &row, 1.0);
-        // The worst inputs within ‖u‖ ≤ U for the true row among those the margined row
-        // admits: points on the disc's boundary and on the margined row's line.
-        for k in 0..32 {
-            let angle = k as f64 * std::f64::consts::TAU / 32.0;
-            let u = Vec2::new(angle.cos(), angle.sin()) * u_bound;
-            for u in [u, project_onto_line(u, row.a, row.b)] {
-                if u.norm() <= u_bound * (1.0 + 1e-12) && row.a.dot(u) <= row.b {
-                    let slack = true_row.b - true_row.a.dot(u);
-                    tight = tight.min(slack);
-                    assert!(
-                        slack >= -1e-12,
-                        "pair case {case}: true row violated by {slack}"
-                    );
-                }
-            }
-        }
+        tight = tight.min(worst_slack(&row, &true_row, u_bound, "pair", case));
         // Obstacle rows: a flat face at y = 0 and a circle, robot above it.
         let x = Vec2::new(rng.uniform(-1.0, 1.0), rng.uniform(0.45, 1.4));
         let v = rng.unit_vec() * rng.uniform(0.0, 1.5);
@@ -243,23 +229,39 @@ fn margined_rows_imply_the_true_rows() {
             let true_row = obstacle_half_plane(&truth, v, &p, ObstacleCbf::Surface);
             let mut row = obstacle_half_plane(&seen, v, &p, ObstacleCbf::Surface);
             row.b -= m.obstacle(&seen, v, &p, &row, ObstacleCbf::Surface);
-            for k in 0..32 {
-                let angle = k as f64 * std::f64::consts::TAU / 32.0;
-                let u = Vec2::new(angle.cos(), angle.sin()) * u_bound;
-                for u in [u, project_onto_line(u, row.a, row.b)] {
-                    if u.norm() <= u_bound * (1.0 + 1e-12) && row.a.dot(u) <= row.b {
-                        let slack = true_row.b - true_row.a.dot(u);
-                        assert!(
-                            slack >= -1e-12,
-                            "obstacle case {case}: true row violated by {slack}"
-                        );
-                    }
-                }
-            }
+            worst_slack(&row, &true_row, u_bound, "obstacle", case);
         }
     }
     // Not vacuous: the bound is nearly attained somewhere.
     assert!(tight < 0.05, "the margin is never nearly tight: {tight}");
+}
+
+/// The smallest slack of `true_row` over the worst inputs with `‖u‖ ≤ u_bound` that `row`
+/// admits (points of the disc's boundary and their projections onto the row's line), asserting
+/// that none violates it.
+fn worst_slack(
+    row: &HalfPlane,
+    true_row: &HalfPlane,
+    u_bound: f64,
+    what: &str,
+    case: usize,
+) -> f64 {
+    let mut tight = f64::INFINITY;
+    for k in 0..32 {
+        let angle = k as f64 * std::f64::consts::TAU / 32.0;
+        let u = Vec2::new(angle.cos(), angle.sin()) * u_bound;
+        for u in [u, project_onto_line(u, row.a, row.b)] {
+            if u.norm() <= u_bound * (1.0 + 1e-12) && row.a.dot(u) <= row.b {
+                let slack = true_row.b - true_row.a.dot(u);
+                tight = tight.min(slack);
+                assert!(
+                    slack >= -1e-12,
+                    "{what} case {case}: true row violated by {slack}"
+                );
+            }
+        }
+    }
+    tight
 }
 
 fn project_onto_line(u: Vec2, a: Vec2, b: f64) -> Vec2 {

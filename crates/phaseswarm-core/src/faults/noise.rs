@@ -30,14 +30,7 @@ const OBSTACLE: u64 = 4;
 /// Obstacle slots are counted from here, apart from neighbour slots.
 const OBSTACLE_SLOTS: u64 = 1 << 40;
 
-/// SplitMix64 finalizer (the same mixing as the `cbf-perturb` noise).
-#[inline]
-fn mix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+use crate::robust::splitmix64 as mix;
 
 /// A uniform draw in `[0, 1)` for (seed, step, observer, slot, channel).
 #[inline]
