@@ -325,5 +325,7 @@ pub(super) fn failed_decision(progress: f64, memory: crate::robust::Memory) -> D
         relaxation: 0.0,
         progress,
         memory,
+        at_limit: false,
+        limit_relaxed: false,
     }
 }

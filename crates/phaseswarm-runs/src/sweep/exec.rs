@@ -342,7 +342,6 @@ pub fn run_one(plan: &Plan, run: u64) -> RunRecord {
         error: String::new(),
         metrics: None,
         wall_clock_s: 0.0,
-        fault_columns: plan.faults,
     };
     let spec = match &cfg.spec {
         Ok(s) => s,
@@ -459,7 +458,7 @@ pub fn execute(
         if rec.status == Status::Error {
             errors.fetch_add(1, Ordering::Relaxed);
         }
-        let line = rec.to_line();
+        let line = rec.to_line_with_faults(plan.fault_columns);
         let mut f: std::sync::MutexGuard<'_, File> = file.lock().expect("runs.csv lock");
         f.write_all(line.as_bytes())
             .and_then(|()| f.flush())

@@ -42,9 +42,15 @@ pub const TAIL: [&str; 25] = [
     "wall_clock_s",
 ];
 
-/// The columns after [`TAIL`] in a sweep with an active fault model (docs/faults.md); a sweep
-/// without one has none of them.
-pub const FAULT_TAIL: [&str; 11] = [
+/// The columns after [`TAIL`] in a sweep where some configuration has an input limit
+/// (`[faults.input_limit]`); absent otherwise, so a sweep without faults writes the same file
+/// as before they existed.
+pub const FAULT_TAIL: [&str; 2] = ["input_limited_count", "limit_relaxed_count"];
+
+/// The columns after [`TAIL`] (and [`FAULT_TAIL`]) in a sweep where some configuration has
+/// phase messages or failures (`[faults.messages]`, `[faults.failures]`; docs/faults.md); absent
+/// otherwise.
+pub const MESSAGE_FAILURE_TAIL: [&str; 11] = [
     "success_rule",
     "robots_failed",
     "first_failure_time",
@@ -58,14 +64,31 @@ pub const FAULT_TAIL: [&str; 11] = [
     "failure_cause",
 ];
 
-/// The header of `runs.csv` for these configuration columns, with the [`FAULT_TAIL`] columns
-/// when `faults`.
-pub fn header(config_columns: &[String], faults: bool) -> String {
+/// Which optional column blocks a sweep's `runs.csv` (and `summary.csv`) has.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FaultColumns {
+    /// [`FAULT_TAIL`]: some configuration has an input limit.
+    pub limit: bool,
+    /// [`MESSAGE_FAILURE_TAIL`]: some configuration has phase messages or failures.
+    pub messages_failures: bool,
+}
+
+/// The header of `runs.csv` for these configuration columns.
+pub fn header(config_columns: &[String]) -> String {
+    header_with_faults(config_columns, FaultColumns::default())
+}
+
+/// The header of `runs.csv` for these configuration columns, with the optional fault blocks of
+/// `fault_columns`.
+pub fn header_with_faults(config_columns: &[String], fault_columns: FaultColumns) -> String {
     let mut cols: Vec<&str> = LEAD.to_vec();
     cols.extend(config_columns.iter().map(String::as_str));
     cols.extend(TAIL);
-    if faults {
+    if fault_columns.limit {
         cols.extend(FAULT_TAIL);
+    }
+    if fault_columns.messages_failures {
+        cols.extend(MESSAGE_FAILURE_TAIL);
     }
     cols.join(",")
 }
@@ -140,7 +163,11 @@ pub struct Metrics {
     pub constriction_width: f64,
     /// Scenario name.
     pub scenario: String,
-    /// What the fault models did (`None`: every fault model off in this run).
+    /// Robot-steps at the input limit (a run with `[faults.input_limit]`).
+    pub input_limited_count: Option<u64>,
+    /// Robot-steps whose QP was relaxed because of the input limit.
+    pub limit_relaxed_count: Option<u64>,
+    /// What phase messages and failures did (`None`: neither active in this run).
     pub faults: Option<FaultSummary>,
 }
 
@@ -165,8 +192,6 @@ pub struct RunRecord {
     pub metrics: Option<Metrics>,
     /// Wall-clock time of the simulation (s): the only cell that differs between two sweeps.
     pub wall_clock_s: f64,
-    /// Whether the row has the [`FAULT_TAIL`] columns (the sweep has an active fault model).
-    pub fault_columns: bool,
 }
 
 /// Shape measures a sweep adds to a run's summary (from the recorded frames).
@@ -206,6 +231,8 @@ impl Metrics {
             end_leader_blocked_share: s.end_leader_blocked_share,
             constriction_width: s.constriction_width,
             scenario: s.scenario.clone(),
+            input_limited_count: s.input_limited_count,
+            limit_relaxed_count: s.limit_relaxed_count,
             faults: s.faults.clone(),
         }
     }
@@ -296,8 +323,14 @@ pub fn split(line: &str) -> Result<Vec<String>, String> {
 }
 
 impl RunRecord {
-    /// The line of `runs.csv`, with its newline.
+    /// The line of `runs.csv`, with its newline (no fault cells).
     pub fn to_line(&self) -> String {
+        self.to_line_with_faults(FaultColumns::default())
+    }
+
+    /// The line of `runs.csv`, with its newline, and the fault blocks of `fault_columns` (empty
+    /// cells for a run without that fault or that could not start).
+    pub fn to_line_with_faults(&self, fault_columns: FaultColumns) -> String {
         let mut cells: Vec<String> = vec![
             self.run.to_string(),
             self.config.to_string(),
@@ -338,9 +371,18 @@ impl RunRecord {
             }
         }
         cells.push(num(self.wall_clock_s));
-        if self.fault_columns {
+        if fault_columns.limit {
+            let m = self.metrics.as_ref();
+            let count = |c: Option<u64>| c.map(|n| n.to_string()).unwrap_or_default();
+            cells.push(count(m.and_then(|m| m.input_limited_count)));
+            cells.push(count(m.and_then(|m| m.limit_relaxed_count)));
+        }
+        if fault_columns.messages_failures {
             match self.metrics.as_ref().and_then(|m| m.faults.as_ref()) {
-                None => cells.extend(std::iter::repeat_n(String::new(), FAULT_TAIL.len())),
+                None => cells.extend(std::iter::repeat_n(
+                    String::new(),
+                    MESSAGE_FAILURE_TAIL.len(),
+                )),
                 Some(f) => cells.extend(fault_cells(f)),
             }
         }
@@ -349,15 +391,28 @@ impl RunRecord {
         line
     }
 
-    /// Read a line written by [`RunRecord::to_line`] (without its newline), for a sweep with
-    /// `config_columns` configuration columns.
+    /// Read a line written by [`RunRecord::to_line`] or [`RunRecord::to_line_with_faults`]
+    /// (without its newline), for a sweep with `config_columns` configuration columns.
     pub fn parse(line: &str, config_columns: usize) -> Result<RunRecord, String> {
         let cells = split(line)?;
         let want = LEAD.len() + config_columns + TAIL.len();
-        let fault_columns = cells.len() == want + FAULT_TAIL.len();
-        if cells.len() != want && !fault_columns {
+        // The optional blocks differ in length, so the cell count tells which are present.
+        let (a, b) = (FAULT_TAIL.len(), MESSAGE_FAILURE_TAIL.len());
+        let extra = cells.len().checked_sub(want);
+        let with_faults = extra == Some(a) || extra == Some(a + b);
+        let with_messages = extra == Some(b) || extra == Some(a + b);
+        if extra != Some(0) && !with_faults && !with_messages {
             return Err(format!("{} cells, the header has {want}", cells.len()));
         }
+        let fault_count = |k: usize| -> Result<Option<u64>, String> {
+            match cells.get(want + k).filter(|_| with_faults) {
+                Some(c) if !c.is_empty() => c
+                    .parse::<u64>()
+                    .map(Some)
+                    .map_err(|_| format!("cell {} is not an integer: {c:?}", want + k + 1)),
+                _ => Ok(None),
+            }
+        };
         let int = |i: usize| -> Result<u64, String> {
             cells[i]
                 .parse::<u64>()
@@ -410,8 +465,10 @@ impl RunRecord {
                 end_leader_blocked_share: float(t + 21)?,
                 constriction_width: float(t + 22)?,
                 scenario: cells[t + 23].clone(),
-                faults: if fault_columns {
-                    parse_faults(&cells[want..])?
+                input_limited_count: fault_count(0)?,
+                limit_relaxed_count: fault_count(1)?,
+                faults: if with_messages {
+                    parse_faults(&cells[cells.len() - b..])?
                 } else {
                     None
                 },
@@ -427,12 +484,11 @@ impl RunRecord {
             error: cells[t + 1].clone(),
             metrics,
             wall_clock_s: float(t + TAIL.len() - 1)?,
-            fault_columns,
         })
     }
 }
 
-/// The [`FAULT_TAIL`] cells of a run.
+/// The [`MESSAGE_FAILURE_TAIL`] cells of a run.
 fn fault_cells(f: &FaultSummary) -> Vec<String> {
     let r = &f.report;
     vec![
@@ -450,14 +506,14 @@ fn fault_cells(f: &FaultSummary) -> Vec<String> {
     ]
 }
 
-/// Read the [`FAULT_TAIL`] cells back (all empty: the run had no active fault model).
+/// Read the [`MESSAGE_FAILURE_TAIL`] cells back (all empty: the run had no active fault model).
 fn parse_faults(c: &[String]) -> Result<Option<FaultSummary>, String> {
     if c.iter().all(String::is_empty) {
         return Ok(None);
     }
     let int = |i: usize| -> Result<u64, String> {
         c[i].parse::<u64>()
-            .map_err(|_| format!("{} is not an integer: {:?}", FAULT_TAIL[i], c[i]))
+            .map_err(|_| format!("{} is not an integer: {:?}", MESSAGE_FAILURE_TAIL[i], c[i]))
     };
     let optf = |i: usize| -> Result<Option<f64>, String> {
         if c[i].is_empty() {
@@ -465,7 +521,7 @@ fn parse_faults(c: &[String]) -> Result<Option<FaultSummary>, String> {
         }
         c[i].parse::<f64>()
             .map(Some)
-            .map_err(|_| format!("{} is not a number: {:?}", FAULT_TAIL[i], c[i]))
+            .map_err(|_| format!("{} is not a number: {:?}", MESSAGE_FAILURE_TAIL[i], c[i]))
     };
     Ok(Some(FaultSummary {
         success_rule: c[0].clone(),
@@ -502,6 +558,10 @@ mod tests {
 
     #[test]
     fn records_round_trip() {
+        const LIMIT: FaultColumns = FaultColumns {
+            limit: true,
+            messages_failures: false,
+        };
         let m = Metrics {
             success_time: Some(12.5),
             stall_time: None,
@@ -523,6 +583,8 @@ mod tests {
             end_leader_blocked_share: 0.0,
             constriction_width: f64::INFINITY,
             scenario: "narrow, passage".into(),
+            input_limited_count: None,
+            limit_relaxed_count: None,
             faults: None,
         };
         let r = RunRecord {
@@ -533,27 +595,45 @@ mod tests {
             labels: vec!["cbf-cos".into(), "0.1".into()],
             status: Status::Ok,
             error: String::new(),
-            metrics: Some(m.clone()),
+            metrics: Some(m),
             wall_clock_s: 0.0421,
-            fault_columns: false,
         };
         let line = r.to_line();
         assert_eq!(line.matches('\n').count(), 1);
         let back = RunRecord::parse(line.trim_end_matches('\n'), 2).unwrap();
         assert_eq!(back, r);
+        // With the fault columns: the counts read back; a run without them has empty cells.
+        let mut limited = r.clone();
+        if let Some(m) = limited.metrics.as_mut() {
+            m.input_limited_count = Some(123);
+            m.limit_relaxed_count = Some(4);
+        }
+        for rec in [&limited, &r] {
+            let line = rec.to_line_with_faults(LIMIT);
+            assert_eq!(line.split(',').count(), r.to_line().split(',').count() + 2);
+            assert_eq!(&RunRecord::parse(line.trim_end(), 2).unwrap(), rec);
+        }
+        assert!(limited.to_line_with_faults(LIMIT).ends_with(",123,4\n"));
+        assert_eq!(
+            header_with_faults(&["method".into()], LIMIT),
+            format!("{},{}", header(&["method".into()]), FAULT_TAIL.join(","))
+        );
         let e = RunRecord {
             status: Status::Error,
             error: "gamma: parameter `gamma` = -1 is invalid, really".into(),
             metrics: None,
             ..r.clone()
         };
+        let line = e.to_line_with_faults(LIMIT);
+        assert_eq!(RunRecord::parse(line.trim_end(), 2).unwrap(), e);
         let line = e.to_line();
         assert_eq!(RunRecord::parse(line.trim_end(), 2).unwrap(), e);
         assert_eq!(
-            header(&["method".into()], false).split(',').count(),
+            header(&["method".into()]).split(',').count(),
             LEAD.len() + 1 + TAIL.len()
         );
-        // With fault columns: a run with faults and one without (empty cells) read back.
+        // With the message and failure columns (alone, or after the limit's): a run with
+        // faults and runs without them (empty cells) read back.
         let faulted = RunRecord {
             metrics: Some(Metrics {
                 faults: Some(FaultSummary {
@@ -571,32 +651,27 @@ mod tests {
                     },
                     failure_cause: Some("3 robots failed, the first at 30.0 s".into()),
                 }),
-                ..m
+                ..limited.metrics.clone().unwrap()
             }),
-            fault_columns: true,
             ..r.clone()
         };
-        let plain = RunRecord {
-            fault_columns: true,
-            ..r.clone()
-        };
-        for rec in [
-            faulted,
-            plain,
-            RunRecord {
-                fault_columns: true,
-                ..e
-            },
-        ] {
-            let line = rec.to_line();
-            assert_eq!(
-                split(line.trim_end()).unwrap().len(),
-                header(&["method".into(), "jitter".into()], true)
-                    .split(',')
-                    .count(),
-                "{line}"
-            );
-            assert_eq!(RunRecord::parse(line.trim_end(), 2).unwrap(), rec);
+        for limit in [false, true] {
+            let cols = FaultColumns {
+                limit,
+                messages_failures: true,
+            };
+            let labels = ["method".into(), "jitter".into()];
+            let width = header_with_faults(&labels, cols).split(',').count();
+            for rec in [&faulted, &r, &e] {
+                let line = rec.to_line_with_faults(cols);
+                assert_eq!(split(line.trim_end()).unwrap().len(), width, "{line}");
+                let mut want = rec.clone();
+                if let (false, Some(m)) = (limit, want.metrics.as_mut()) {
+                    m.input_limited_count = None;
+                    m.limit_relaxed_count = None;
+                }
+                assert_eq!(RunRecord::parse(line.trim_end(), 2).unwrap(), want);
+            }
         }
     }
 }
