@@ -180,7 +180,10 @@ impl Simulation {
             method: scenario.method,
             obstacle_cbf: scenario.obstacle_cbf,
             leader_path,
-        };
+            margin: None,
+            limits: None,
+        }
+        .with_faults(&scenario.faults)?;
         let sensor = SensorModel {
             visible_range: p.visible_range,
             phase_shift: scenario.method.uses_phase_shift().then_some(p.phase_shift),
@@ -193,6 +196,8 @@ impl Simulation {
             relaxation: 0.0,
             progress: 0.0,
             memory: Memory::default(),
+            at_limit: false,
+            limit_relaxed: false,
         };
         let obstacle_index = ObstacleIndex::new(&scenario.obstacles, p.visible_range);
         let faults = FaultRuntime::new(
@@ -396,16 +401,19 @@ impl Simulation {
             step: self.step,
             nominal: &self.nominal,
             faults: self.faults.as_deref(),
+            noise: &self.scenario.faults.noise,
         }
     }
 
     /// What robot `i` observes at the current step with the fault models applied (what
     /// [`Simulation::decide`] hands its controller): phases from the newest delivered
-    /// messages, failed neighbours flagged, vanished ones removed. Without fault models, the
-    /// same as [`Simulation::observe`].
+    /// messages, failed neighbours flagged, vanished ones removed, sensing noise added.
+    /// Without fault models, the same as [`Simulation::observe`].
     pub fn observe_with_faults(&mut self, i: usize, out: &mut Observation) {
+        let noise = self.scenario.faults.noise;
         let Some(f) = &mut self.faults else {
-            return self.observe(i, out);
+            self.observe(i, out);
+            return noise.apply(self.scenario.seed, self.step, i, out);
         };
         f.begin_step(self.step, &self.phases, &mut self.velocities);
         let all: Vec<u32> = (0..self.positions.len() as u32).collect();
@@ -414,6 +422,7 @@ impl Simulation {
             f.observe(&self.context(&all), i, &mut scratch);
         }
         std::mem::swap(out, &mut scratch.observation);
+        noise.apply(self.scenario.seed, self.step, i, out);
     }
 
     /// Sense and decide for every robot, from the current snapshot.
@@ -621,6 +630,7 @@ impl Simulation {
         for d in &self.decisions {
             self.accumulator
                 .observe_qp(d.qp == QpTag::Relaxed, d.relaxation);
+            self.accumulator.observe_limit(d.at_limit, d.limit_relaxed);
         }
         if let Some(robot) = self.apply() {
             self.accumulator.metrics.termination = Termination::NonFinite {

@@ -38,9 +38,10 @@ pub struct Plan {
     pub base_copy: Option<String>,
     /// Total runs.
     pub total: u64,
-    /// Whether a configuration has an active fault model: `runs.csv` and `summary.csv` then have
-    /// the fault columns (docs/faults.md).
-    pub faults: bool,
+    /// Which fault columns `runs.csv` and `summary.csv` have: [`records::FAULT_TAIL`] when some
+    /// configuration has an input limit, [`records::MESSAGE_FAILURE_TAIL`] when some has phase
+    /// messages or failures (docs/faults.md).
+    pub fault_columns: records::FaultColumns,
 }
 
 /// The file name of configuration `c`.
@@ -136,11 +137,17 @@ impl Plan {
             })
             .collect::<Vec<_>>();
         let total = configs.iter().map(|c| c.combo.replicates).sum();
-        let faults = configs
-            .iter()
-            .any(|c| c.spec.as_ref().is_ok_and(|s| !s.base.faults.is_off()));
+        let any = |f: &dyn Fn(&phaseswarm_core::faults::Faults) -> bool| {
+            configs
+                .iter()
+                .any(|c| c.spec.as_ref().is_ok_and(|s| f(&s.base.faults)))
+        };
+        let fault_columns = records::FaultColumns {
+            limit: any(&|f| f.input_limit.is_on()),
+            messages_failures: any(&|f| f.messages.is_active() || f.failures.is_active()),
+        };
         Ok(Plan {
-            faults,
+            fault_columns,
             resolved: sweep.resolved_text(&scenario_value),
             sweep,
             configs,
@@ -152,7 +159,7 @@ impl Plan {
 
     /// The header of `runs.csv`.
     pub fn runs_header(&self) -> String {
-        records::header(&self.columns, self.faults)
+        records::header_with_faults(&self.columns, self.fault_columns)
     }
 
     /// The configuration and replicate of run `run`.

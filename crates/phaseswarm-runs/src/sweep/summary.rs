@@ -60,11 +60,19 @@ pub struct ConfigStats {
     pub arrived: Proportion,
     /// Runs of each failure mode (in the order of [`FailureMode::ALL`]), of the runs that started.
     pub modes: [Proportion; 6],
-    /// What the fault models did, over the runs that started with one active.
+    /// Robot-steps at the input limit over all runs (runs with `[faults.input_limit]`).
+    pub input_limited_count: u64,
+    /// Robot-steps whose QP was relaxed because of the input limit, over all runs.
+    pub limit_relaxed_count: u64,
+    /// What phase messages and failures did, over the runs that started with them.
     pub faults: FaultStats,
 }
 
-/// What the fault models did in a configuration's runs (the [`SUMMARY_FAULT_TAIL`] columns).
+/// The columns after [`SUMMARY_TAIL`] in a sweep with fault columns
+/// ([`super::records::FAULT_TAIL`]): the sums over the configuration's runs.
+pub const SUMMARY_FAULT_TAIL: [&str; 2] = ["input_limited_count", "limit_relaxed_count"];
+
+/// What the fault models did in a configuration's runs (the [`SUMMARY_MESSAGE_FAILURE_TAIL`] columns).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FaultStats {
     /// The success rule of its runs (`all-robots`, `running-robots`), empty without faults.
@@ -116,9 +124,9 @@ impl FaultStats {
     }
 }
 
-/// The columns of `summary.csv` after [`SUMMARY_TAIL`] in a sweep with an active fault model
-/// (docs/faults.md); an empty number cell: not defined (no message was due, no phase known).
-pub const SUMMARY_FAULT_TAIL: [&str; 6] = [
+/// The columns of `summary.csv` after [`SUMMARY_TAIL`] (and [`SUMMARY_FAULT_TAIL`]) in a sweep
+/// with phase messages or failures (docs/faults.md); an empty number cell: not defined (no message was due, no phase known).
+pub const SUMMARY_MESSAGE_FAILURE_TAIL: [&str; 6] = [
     "success_rule",
     "robots_failed_mean",
     "message_loss_fraction",
@@ -258,6 +266,8 @@ pub fn summarize<'a>(
                 arrived: Proportion::wilson(count(&|m| m.arrived_and_stayed), n),
                 modes: FailureMode::ALL
                     .map(|mode| Proportion::wilson(count(&|m| m.failure_mode == mode.name()), n)),
+                input_limited_count: started.iter().filter_map(|m| m.input_limited_count).sum(),
+                limit_relaxed_count: started.iter().filter_map(|m| m.limit_relaxed_count).sum(),
                 faults: FaultStats::of(&started),
             }
         })
@@ -269,8 +279,11 @@ pub fn summary_csv(plan: &Plan, stats: &[ConfigStats]) -> String {
     let mut cols: Vec<&str> = vec!["config"];
     cols.extend(plan.columns.iter().map(String::as_str));
     cols.extend(SUMMARY_TAIL);
-    if plan.faults {
+    if plan.fault_columns.limit {
         cols.extend(SUMMARY_FAULT_TAIL);
+    }
+    if plan.fault_columns.messages_failures {
+        cols.extend(SUMMARY_MESSAGE_FAILURE_TAIL);
     }
     let mut out = cols.join(",");
     out.push('\n');
@@ -310,7 +323,11 @@ pub fn summary_csv(plan: &Plan, stats: &[ConfigStats]) -> String {
             cells.push(p.k.to_string());
             cells.extend(rate(p));
         }
-        if plan.faults {
+        if plan.fault_columns.limit {
+            cells.push(s.input_limited_count.to_string());
+            cells.push(s.limit_relaxed_count.to_string());
+        }
+        if plan.fault_columns.messages_failures {
             let f = &s.faults;
             cells.push(cell(&f.success_rule).into_owned());
             cells.extend(
