@@ -1127,6 +1127,52 @@ fn bad_set_out_of_range() {
 }
 
 #[test]
+fn set_fault_keys() {
+    let tmp = TempDir::new().unwrap();
+    let out = tmp.path().join("out");
+    ok(
+        tmp.path(),
+        &[
+            "run",
+            p(&small()),
+            "--set",
+            "faults.input_limit.u_max=1.5",
+            "--set",
+            "faults.noise.model=uniform",
+            "--set",
+            "faults.noise.position=0.01",
+            "--out",
+            p(&out),
+        ],
+    );
+    let s = summary(&out);
+    assert!(s["input_limited_count"].as_u64().unwrap() > 0, "{s}");
+    let resolved = read(&out.join("scenario.resolved.toml"));
+    for line in [
+        "[faults.noise]",
+        "model = \"uniform\"",
+        "position = 0.01",
+        "u_max = 1.5",
+    ] {
+        assert!(resolved.lines().any(|l| l == line), "{line}: {resolved}");
+    }
+    let tmp = TempDir::new().unwrap();
+    bad_run(
+        &tmp,
+        &[p(&small()), "--set", "faults.noise.model=pink"],
+        &[
+            "--set faults.noise.model=pink",
+            "\"none\", \"uniform\" or \"gaussian\"",
+        ],
+    );
+    bad_run(
+        &tmp,
+        &[p(&small()), "--set", "faults.noise.loud=1"],
+        &["unknown fault key", "faults.noise.position"],
+    );
+}
+
+#[test]
 fn bad_set_without_value() {
     let tmp = TempDir::new().unwrap();
     bad_run(
