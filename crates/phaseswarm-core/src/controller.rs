@@ -283,10 +283,12 @@ impl Controller {
 
     /// The QP of Eq. (15) over the method's rows (with the robust margin when set) within the
     /// input limit (when set). The margin's direction term needs a bound `U` on `‖u*‖`, found a
-    /// posteriori: `U = 0` first, then `1.1 ‖u*‖` of the last round (capped by the input limit's
-    /// `‖u‖` bound), until the solution keeps its `U` — verified, so the margin's implication
-    /// holds — or the QP is relaxed, or [`MARGIN_ROUNDS`] rounds are done (the last solution is
-    /// used; the step is then not covered by the proof).
+    /// posteriori: the first round takes `U = 0`; each further round `U = 1.1 ‖u*‖` of the last
+    /// (capped by the input limit's `‖u‖` bound), and a round whose solution is solved and keeps
+    /// its `U` is used — verified, so the margin's implication holds. If no round up to
+    /// [`MARGIN_ROUNDS`] verifies (or one is relaxed), the first round's solution is used, and
+    /// the step is not covered by the proof: raising `U` moves the vertex of two nearly parallel
+    /// rows far out, and repeating that lets the input grow without bound.
     fn constrained(
         &self,
         own: &OwnState,
@@ -306,22 +308,30 @@ impl Controller {
                 InputLimit::Box { u_max } => u_max * std::f64::consts::SQRT_2,
                 InputLimit::Disc { u_max, .. } => u_max,
             });
-        let mut u_bound = 0.0;
-        let mut round = 0;
-        loop {
+        let solve_with = |u_bound: f64, rows: &mut Vec<HalfPlane>| {
             let m = RobustMargin::new(&bounds, u_bound);
             self.rows_with_margin(own, obs, rows, Some(&m));
-            let c = self.solve_within_limits(nominal, rows);
-            round += 1;
+            self.solve_within_limits(nominal, rows)
+        };
+        let first = solve_with(0.0, rows);
+        let relaxed = |c: &Constrained| c.sol.status == QpStatus::Relaxed;
+        if relaxed(&first) || first.sol.u.norm() == 0.0 {
+            return first;
+        }
+        let mut u_bound = (1.1 * first.sol.u.norm()).min(cap);
+        for _ in 1..MARGIN_ROUNDS {
+            let c = solve_with(u_bound, rows);
+            if relaxed(&c) {
+                break;
+            }
             let norm = c.sol.u.norm();
-            // A relaxed QP keeps no row, margined or not: raising U would only widen the
-            // relaxation, so the smallest margin that was tried is kept.
-            let relaxed = c.sol.status == QpStatus::Relaxed;
-            if relaxed || norm <= u_bound || u_bound >= cap || round == MARGIN_ROUNDS {
+            if norm <= u_bound {
                 return c;
             }
             u_bound = (1.1 * norm).min(cap);
         }
+        // Not verified: the first round's solution, and its rows.
+        solve_with(0.0, rows)
     }
 
     /// [`qp::solve`], or [`qp::solve_limited`] within the input limit.

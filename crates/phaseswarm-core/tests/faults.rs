@@ -312,9 +312,15 @@ fn margin_keeps_r_s_in_jittered_narrow_passages_and_no_margin_breaks_it() {
         for seed in 0..3u64 {
             let base = short(method, 120.0).jittered(0.1, 7_000 + seed).unwrap();
             for delta in [0.01, 0.03] {
-                let m = Simulation::new(&noisy(&base, delta, true))
-                    .unwrap()
-                    .run(&mut ());
+                let mut sim = Simulation::new(&noisy(&base, delta, true)).unwrap();
+                let m = sim.run(&mut ());
+                // No robot is flung out of the field (the a-posteriori bound once did that).
+                assert!(
+                    sim.positions()
+                        .iter()
+                        .all(|x| x.x.abs() < 20.0 && x.y.abs() < 20.0),
+                    "{method:?} seed {seed} δ = {delta}: a robot left the field"
+                );
                 worst_with = worst_with.min(m.min_pair_distance.value);
                 assert!(
                     m.min_pair_distance.value >= 0.8 - 1e-6,
