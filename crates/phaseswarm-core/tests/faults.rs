@@ -179,8 +179,8 @@ fn sample(rng: &mut Rng, b: &NoiseBounds) -> (NeighborObs, NeighborObs, Vec2) {
 
 /// The proven part (docs/faults.md): for every error within the bounds and every input with
 /// `‖u‖ ≤ U`, an input that satisfies the margined row built from the noisy observation
-/// satisfies the true row — for pair rows (Eq. 13) and obstacle rows, at the worst inputs (on
-/// the margined row's boundary and the disc of radius U).
+/// satisfies the true row — for pair rows (Eq. 13) and obstacle rows, checked at inputs on the
+/// circle of radius U and on the margined row's line, where the true row is nearest to failing.
 #[test]
 fn margined_rows_imply_the_true_rows() {
     let p = ModelParams {
