@@ -324,15 +324,13 @@ impl Scenario {
     }
 
     /// Replace the start positions by a seeded jitter of them: each coordinate moves by a
-    /// uniform draw in `[−amplitude, amplitude]`, clipped to the field (a coordinate whose
-    /// interval crosses the field's edge is drawn uniformly in the part inside it: the
-    /// distribution rejection would give, without the redraws; an interval inside the field is
-    /// drawn exactly as it always was); while any pair is closer than `r_s + 0.02`, or a robot
-    /// is closer than `r_so + 0.02` to an obstacle, the offending robots (the later robot of a
-    /// close pair) are drawn again. A layout valid at the first draw is kept as drawn;
-    /// redrawing only offenders keeps large swarms tractable. Deterministic in `seed`. Fails (as
-    /// a validation error on `robots.jitter`) at once when a robot's interval does not reach
-    /// into the field, and after 10,000 rounds of redrawing otherwise.
+    /// uniform draw in `[−amplitude, amplitude]`; while any pair is closer than `r_s + 0.02`,
+    /// or a robot is closer than `r_so + 0.02` to an obstacle or outside the field, the
+    /// offending robots (the later robot of a close pair) are drawn again. A layout valid at the
+    /// first draw is kept as drawn; redrawing only offenders keeps large swarms tractable.
+    /// Deterministic in `seed`. Fails (as a validation error on `robots.jitter`) at once when
+    /// some robot's jitter square lies less than [`MIN_JITTER_INSIDE_SHARE`] inside the field,
+    /// and after 10,000 rounds of redrawing otherwise.
     pub fn jittered(&self, amplitude: f64, seed: u64) -> Result<Scenario, ValidationError> {
         if !(amplitude.is_finite() && amplitude >= 0.0) {
             return Err(ValidationError::new(
@@ -351,16 +349,13 @@ impl Scenario {
         let min_obs = p.obstacle_safety_distance + 0.02;
         self.check_jitter_reaches_field(amplitude)?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6a69_7474_6572_0001);
-        let (lo, hi) = self.field;
         let draw = |rng: &mut ChaCha8Rng, base: Vec2| {
-            Vec2::new(
-                jitter_coordinate(rng, base.x, amplitude, lo.x, hi.x),
-                jitter_coordinate(rng, base.y, amplitude, lo.y, hi.y),
-            )
+            base + Vec2::new(uniform(rng, amplitude), uniform(rng, amplitude))
         };
         for (x, base) in out.robots.iter_mut().zip(&self.robots) {
             *x = draw(&mut rng, *base);
         }
+        let (lo, hi) = self.field;
         let placed_ok = |x: &Vec2| {
             x.x > lo.x
                 && x.x < hi.x
@@ -407,39 +402,36 @@ impl Scenario {
     }
 }
 
+/// The smallest share of a robot's jitter square that must lie inside the field: below it,
+/// [`Scenario::jittered`] fails at once instead of after its 10,000 rounds of redrawing (a robot
+/// whose square is 1 % inside the field lands in it about once in 100 draws; such a jitter is
+/// far larger than the field and most likely a mistake).
+pub const MIN_JITTER_INSIDE_SHARE: f64 = 0.01;
+
 impl Scenario {
-    /// Fail fast when some robot's jitter interval `base ± amplitude` does not reach into the
-    /// field in some coordinate: no draw could place it (the rule used to surface only after
-    /// 10,000 rounds of redrawing).
+    /// Fail fast when some robot's jitter square `base ± amplitude` lies (almost) wholly outside
+    /// the field: its redraws could land inside only by rare chance, and 10,000 rounds of them
+    /// over a large swarm take seconds before the same error (a fuzz finding).
     fn check_jitter_reaches_field(&self, amplitude: f64) -> Result<(), ValidationError> {
         let (lo, hi) = self.field;
-        let reaches = |c: f64, a: f64, b: f64| c + amplitude > a && c - amplitude < b;
+        let side = 2.0 * amplitude;
+        let overlap =
+            |c: f64, a: f64, b: f64| ((c + amplitude).min(b) - (c - amplitude).max(a)).max(0.0);
         for (k, x) in self.robots.iter().enumerate() {
-            if !(reaches(x.x, lo.x, hi.x) && reaches(x.y, lo.y, hi.y)) {
+            let share = (overlap(x.x, lo.x, hi.x) / side) * (overlap(x.y, lo.y, hi.y) / side);
+            if share.is_nan() || share < MIN_JITTER_INSIDE_SHARE {
                 return Err(ValidationError::new(
                     "robots.jitter",
                     format!(
-                        "amplitude {amplitude}: robot {k} starts at ({}, {}), and its jitter square (±{amplitude} m) does not reach into the field: no jittered layout can be drawn",
-                        x.x, x.y
+                        "no jittered layout with amplitude {amplitude}: robot {k}'s jitter square (±{amplitude} m round its start) lies {:.3}% inside the field, less than {}%; use an amplitude well below the field's size",
+                        100.0 * share,
+                        100.0 * MIN_JITTER_INSIDE_SHARE
                     ),
                 ));
             }
         }
         Ok(())
     }
-}
-
-/// One jittered coordinate: `base + u`, `u` uniform in `[−a, a]`, when that interval lies inside
-/// the field's `(lo, hi)` (the draw of every layout before clipping existed, bit for bit);
-/// otherwise uniform in the interval's part inside the field, `(max(base − a, lo), min(base +
-/// a, hi))`. The caller has checked that the part is not empty.
-fn jitter_coordinate(rng: &mut ChaCha8Rng, base: f64, a: f64, lo: f64, hi: f64) -> f64 {
-    if base - a > lo && base + a < hi {
-        return base + uniform(rng, a);
-    }
-    let (l, h) = ((base - a).max(lo), (base + a).min(hi));
-    let unit = (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
-    l + unit * (h - l)
 }
 
 /// A robot that starts too close to an obstacle ([`Scenario::robot_obstacle_overlap`]).

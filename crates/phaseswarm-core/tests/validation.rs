@@ -264,54 +264,30 @@ fn robot_inside_an_obstacle_names_both() {
     assert!(narrow_passage().robot_obstacle_overlap().is_none());
 }
 
-/// A jitter is clipped to the field: even ±1000 m in a 40 m field draws a layout at once (it
-/// used to redraw out-of-field robots for 10,000 rounds before failing: a fuzz finding), every
-/// robot inside the field and within its interval; a robot whose interval does not reach the
-/// field fails at once, naming it; one impossible only by spacing still fails after its redraws.
+/// A jitter whose square round some robot lies almost wholly outside the field fails at once,
+/// naming the robot (it used to redraw for 10,000 rounds first: a fuzz finding); a large but
+/// possible jitter still draws a layout, and one impossible only by spacing still fails after
+/// its redraws.
 #[test]
-fn jitter_is_clipped_to_the_field() {
+fn jitter_that_cannot_reach_the_field_fails_fast() {
     let s = narrow_passage();
-    let (lo, hi) = s.field;
     let t = std::time::Instant::now();
-    let j = s
-        .jittered(1000.0, 1)
-        .expect("a clipped ±1000 m jitter draws a layout");
-    assert!(
-        t.elapsed() < std::time::Duration::from_secs(1),
-        "{:?}",
-        t.elapsed()
-    );
-    assert_eq!(
-        j,
-        s.jittered(1000.0, 1).unwrap(),
-        "deterministic in the seed"
-    );
-    for x in &j.robots {
-        assert!(
-            x.x > lo.x && x.x < hi.x && x.y > lo.y && x.y < hi.y,
-            "{x:?}"
-        );
-    }
-    // Near an edge: the coordinate stays within both the interval and the field.
-    let mut near = narrow_passage();
-    near.obstacles.clear();
-    near.robots[0] = V(lo.x + 0.5, hi.y - 0.5);
-    for seed in 0..20 {
-        // In the top-left corner (no walls in this scene): x in (−0.1, 1.1) is clipped to
-        // (0, 1.1), y likewise below the top.
-        let x = near.jittered(0.6, seed).unwrap().robots[0];
-        assert!(x.x > lo.x && x.x <= lo.x + 1.1, "{x:?}");
-        assert!(x.y < hi.y && x.y >= hi.y - 1.1, "{x:?}");
-    }
-    let mut outside = narrow_passage();
-    outside.robots[3] = V(lo.x - 5.0, 3.0);
-    let e = outside.jittered(0.1, 1).unwrap_err();
+    let e = s.jittered(1000.0, 1).unwrap_err();
     assert_eq!(e.key, "robots.jitter");
     assert!(
         e.reason
-            .starts_with("amplitude 0.1: robot 3 starts at (-5, 3)"),
+            .starts_with("no jittered layout with amplitude 1000: robot 0's jitter square"),
         "{e}"
     );
+    assert!(e.reason.contains("% inside the field, less than 1%"), "{e}");
+    assert!(
+        t.elapsed() < std::time::Duration::from_millis(50),
+        "{:?}",
+        t.elapsed()
+    );
+    // The field is 40 × 16 m: ±2 m squares lie well inside it, and a layout is found.
+    let j = s.jittered(2.0, 7).expect("a ±2 m jitter is possible");
+    assert_eq!(j.robots.len(), s.robots.len());
     // Every robot on one spot with a ±1 cm jitter: inside the field, but no spacing of r_s.
     let mut crowded = narrow_passage();
     let x = crowded.robots[0];
@@ -319,7 +295,7 @@ fn jitter_is_clipped_to_the_field() {
     let e = crowded.jittered(0.01, 1).unwrap_err();
     assert!(
         e.reason
-            .starts_with("no jittered layout with amplitude 0.01"),
+            .starts_with("no jittered layout with amplitude 0.01 keeps"),
         "{e}"
     );
 }
