@@ -106,6 +106,21 @@ struct Sensed {
     mean_neighbors: f64,
 }
 
+/// Robots per chunk of [`Simulation::brute_force_clearance`] (fixed: the chunks must not depend
+/// on the thread count).
+const CLEARANCE_CHUNK: usize = 4096;
+
+/// The smaller of two distances, ignoring NaN like `f64::min`, and `−0` before `+0`: unlike
+/// `f64::min`, commutative and associative on every pair of values, so a minimum combined from
+/// parts in any grouping or order is the same bits.
+fn min_of(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b < a || (b == a && b.is_sign_negative()) {
+        b
+    } else {
+        a
+    }
+}
+
 /// What [`Simulation::step`] did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StepOutcome {
@@ -484,16 +499,43 @@ impl Simulation {
         }
     }
 
+    /// The smallest robot-to-obstacle distance by a scan of every robot against every obstacle
+    /// (skipping an obstacle whose bounding box is no nearer than the best so far).
+    ///
+    /// Large swarms far from every obstacle pay this every step, O(N·M), so the robots are
+    /// scanned in fixed chunks of [`CLEARANCE_CHUNK`] (on the pool when there is one) and the
+    /// chunks' minima combined by [`min_of`], which is commutative and associative: the result
+    /// does not depend on the thread count or on the order chunks finish in. A swarm of at most
+    /// one chunk is the one serial scan.
     fn brute_force_clearance(&self) -> f64 {
-        let mut clearance = f64::INFINITY;
-        for x in &self.positions {
-            for o in &self.scenario.obstacles {
-                if o.distance_lower_bound(*x) < clearance {
-                    clearance = clearance.min(o.nearest(*x).distance);
+        let obstacles = &self.scenario.obstacles;
+        let scan = |xs: &[Vec2]| {
+            let mut clearance = f64::INFINITY;
+            for x in xs {
+                for o in obstacles {
+                    if o.distance_lower_bound(*x) < clearance {
+                        clearance = clearance.min(o.nearest(*x).distance);
+                    }
                 }
             }
+            clearance
+        };
+        match &self.pool {
+            Some(pool) if self.positions.len() > CLEARANCE_CHUNK => {
+                use rayon::prelude::*;
+                pool.install(|| {
+                    self.positions
+                        .par_chunks(CLEARANCE_CHUNK)
+                        .map(scan)
+                        .reduce(|| f64::INFINITY, min_of)
+                })
+            }
+            _ => self
+                .positions
+                .chunks(CLEARANCE_CHUNK)
+                .map(scan)
+                .fold(f64::INFINITY, min_of),
         }
-        clearance
     }
 
     /// Integrate every robot over one control period with the decided inputs; returns the first
@@ -646,5 +688,31 @@ impl Simulation {
             self.scenario.leader,
         ));
         StepOutcome::Finished
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::min_of;
+
+    /// `min_of` is the minimum, ignores NaN, puts −0 before +0, and gives the same bits for
+    /// every grouping and order of its arguments (what the chunked clearance relies on).
+    #[test]
+    fn min_of_is_order_independent() {
+        let vals = [3.0, -0.0, 0.0, f64::NAN, 1.5, f64::INFINITY, -2.0, 0.0, -0.0];
+        assert_eq!(min_of(2.0, 1.0), 1.0);
+        assert_eq!(min_of(f64::NAN, 1.0), 1.0);
+        assert_eq!(min_of(1.0, f64::NAN), 1.0);
+        assert!(min_of(0.0, -0.0).is_sign_negative() && min_of(-0.0, 0.0).is_sign_negative());
+        for &a in &vals {
+            for &b in &vals {
+                assert_eq!(min_of(a, b).to_bits(), min_of(b, a).to_bits(), "{a} {b}");
+                for &c in &vals {
+                    let l = min_of(min_of(a, b), c);
+                    let r = min_of(a, min_of(b, c));
+                    assert_eq!(l.to_bits(), r.to_bits(), "{a} {b} {c}");
+                }
+            }
+        }
     }
 }
