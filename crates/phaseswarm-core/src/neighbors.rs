@@ -8,6 +8,12 @@
 use crate::geometry::Vec2;
 use crate::obstacles::Obstacle;
 
+/// Swarms this large have their grid rebuilt on the thread pool ([`NeighborGrid::rebuild_on`]).
+pub const PARALLEL_REBUILD_MIN: usize = 8192;
+
+/// Robots per parallel chunk of [`NeighborGrid::rebuild_on`].
+const REBUILD_CHUNK: usize = 4096;
+
 /// Uniform grid over robot positions.
 ///
 /// Cells have side `min_cell` whatever the spread of the swarm. When the swarm's bounding box
@@ -81,17 +87,57 @@ impl NeighborGrid {
 
     /// Rebuild over `positions` with cells of side `min_cell` (the query radius, > 0).
     pub fn rebuild(&mut self, positions: &[Vec2], min_cell: f64) {
+        self.rebuild_on(positions, min_cell, None);
+    }
+
+    /// [`NeighborGrid::rebuild`], with the per-robot passes (each robot's cell, for the bounding
+    /// box and for its slot) on `pool` when there is one and the swarm has at least
+    /// [`PARALLEL_REBUILD_MIN`] robots. The grid is the same for any pool: the bounding box is
+    /// a min/max of integers (exact in any grouping) and every robot's slot is computed on its
+    /// own; counting and scattering stay serial, in robot order (tested in
+    /// `parallel_rebuild_is_the_serial_one`).
+    pub fn rebuild_on(
+        &mut self,
+        positions: &[Vec2],
+        min_cell: f64,
+        pool: Option<&rayon::ThreadPool>,
+    ) {
         let n = positions.len();
         assert!(n < u32::MAX as usize, "too many robots for the grid");
         // A hair above the radius, so rounding never puts two robots exactly r apart two cells
         // apart.
         self.inv_cell = 1.0 / (min_cell * (1.0 + 1e-9));
-        let (mut lo, mut hi) = ((i64::MAX, i64::MAX), (i64::MIN, i64::MIN));
-        for p in positions {
-            let (cx, cy) = self.cell(*p);
-            lo = (lo.0.min(cx), lo.1.min(cy));
-            hi = (hi.0.max(cx), hi.1.max(cy));
-        }
+        let pool = pool.filter(|_| n >= PARALLEL_REBUILD_MIN);
+        let empty = ((i64::MAX, i64::MAX), (i64::MIN, i64::MIN));
+        let bounds = |ps: &[Vec2]| {
+            let (mut lo, mut hi) = empty;
+            for p in ps {
+                let (cx, cy) = self.cell(*p);
+                lo = (lo.0.min(cx), lo.1.min(cy));
+                hi = (hi.0.max(cx), hi.1.max(cy));
+            }
+            (lo, hi)
+        };
+        let (lo, hi) = match pool {
+            Some(pool) => {
+                use rayon::prelude::*;
+                pool.install(|| {
+                    positions
+                        .par_chunks(REBUILD_CHUNK)
+                        .map(bounds)
+                        .reduce(
+                            || empty,
+                            |(alo, ahi), (blo, bhi)| {
+                                (
+                                    (alo.0.min(blo.0), alo.1.min(blo.1)),
+                                    (ahi.0.max(bhi.0), ahi.1.max(bhi.1)),
+                                )
+                            },
+                        )
+                })
+            }
+            None => bounds(positions),
+        };
         let (cols, rows) = if n == 0 {
             (1, 1)
         } else {
@@ -109,10 +155,38 @@ impl NeighborGrid {
         self.slot_start.clear();
         self.slot_start.resize(slots + 1, 0);
         self.robot_slot.clear();
-        for p in positions {
-            let s = self.slot_of(*p) as u32;
-            self.robot_slot.push(s);
-            self.slot_start[s as usize + 1] += 1;
+        match pool {
+            Some(pool) => {
+                use rayon::prelude::*;
+                self.robot_slot.resize(n, 0);
+                // The slots read only the geometry just set (copied, so the slots can be written).
+                let geometry = NeighborGrid {
+                    inv_cell: self.inv_cell,
+                    dense: self.dense,
+                    mask: self.mask,
+                    ..NeighborGrid::default()
+                };
+                pool.install(|| {
+                    self.robot_slot
+                        .par_chunks_mut(REBUILD_CHUNK)
+                        .zip(positions.par_chunks(REBUILD_CHUNK))
+                        .for_each(|(out, ps)| {
+                            for (o, p) in out.iter_mut().zip(ps) {
+                                *o = geometry.slot_of(*p) as u32;
+                            }
+                        })
+                });
+                for &s in &self.robot_slot {
+                    self.slot_start[s as usize + 1] += 1;
+                }
+            }
+            None => {
+                for p in positions {
+                    let s = self.slot_of(*p) as u32;
+                    self.robot_slot.push(s);
+                    self.slot_start[s as usize + 1] += 1;
+                }
+            }
         }
         for s in 0..slots {
             self.slot_start[s + 1] += self.slot_start[s];
@@ -374,6 +448,37 @@ mod tests {
                 grid.within(&pos, i, r, &mut a);
                 brute_force_within(&pos, i, r, &mut b);
                 assert_eq!(a, b, "n={n} side={side} robot {i}");
+            }
+        }
+    }
+
+    /// The grid rebuilt on a pool (2 or 3 threads) is the serial one, buffer for buffer, dense
+    /// and hashed (a far outlier), at sizes around the chunk and threshold sizes.
+    #[test]
+    fn parallel_rebuild_is_the_serial_one() {
+        let pools: Vec<rayon::ThreadPool> = [2, 3]
+            .map(|t| rayon::ThreadPoolBuilder::new().num_threads(t).build().unwrap())
+            .into();
+        let mut st = 5u64;
+        for (n, outlier) in [(PARALLEL_REBUILD_MIN, false), (20_001, false), (20_001, true)] {
+            let mut pos: Vec<Vec2> = (0..n)
+                .map(|_| Vec2::new(lcg(&mut st) * 150.0 - 20.0, lcg(&mut st) * 140.0))
+                .collect();
+            if outlier {
+                pos[7] = Vec2::new(-3e9, 1e9);
+            }
+            let mut serial = NeighborGrid::new();
+            serial.rebuild(&pos, 1.5);
+            assert_eq!(serial.dense.is_none(), outlier);
+            for pool in &pools {
+                let mut par = NeighborGrid::new();
+                par.rebuild_on(&pos, 1.5, Some(pool));
+                assert_eq!(par.inv_cell.to_bits(), serial.inv_cell.to_bits());
+                assert_eq!(par.dense, serial.dense);
+                assert_eq!(par.mask, serial.mask);
+                assert_eq!(par.slot_start, serial.slot_start, "n = {n}");
+                assert_eq!(par.sorted, serial.sorted, "n = {n}");
+                assert_eq!(par.robot_slot, serial.robot_slot, "n = {n}");
             }
         }
     }

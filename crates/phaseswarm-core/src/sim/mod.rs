@@ -384,8 +384,11 @@ impl Simulation {
     pub fn decide(&mut self) {
         let t0 = self.timing.map(|_| Instant::now());
         if self.positions.len() > crate::sense::BRUTE_FORCE_BELOW {
-            self.grid
-                .rebuild(&self.positions, self.scenario.params.visible_range);
+            self.grid.rebuild_on(
+                &self.positions,
+                self.scenario.params.visible_range,
+                self.pool.as_deref(),
+            );
             self.by_x.clear();
         } else {
             sort_by_x(&mut self.by_x, &self.positions);
