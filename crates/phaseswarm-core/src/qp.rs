@@ -219,9 +219,25 @@ fn max_violation(rows: &[HalfPlane], u: Vec2, slack: f64) -> f64 {
 /// row (stopping at the first violated row). The same answer: the maximum is ≤ `tol` exactly
 /// when no row's violation is > `tol` (a NaN violation is skipped by `f64::max` and is not
 /// `> tol` either; no rows give −inf ≤ `tol`).
+///
+/// Written as two plain loops (the same arithmetic as [`Rows::iter`]: a hard row's slack is
+/// 0): the chained iterator was left out of line by the compiler in some builds, which cost
+/// about 1 % of a narrow-passage run.
 #[inline]
 fn all_within(rows: Rows<'_>, u: Vec2, tol: f64) -> bool {
-    !rows.iter().any(|(n, c, slack)| n.dot(u) - c - slack > tol)
+    for &(n, c) in rows.hard {
+        if n.dot(u) - c - 0.0 > tol {
+            return false;
+        }
+    }
+    for row in rows.soft {
+        if let Some((n, c)) = normalized(row) {
+            if n.dot(u) - c - rows.slack > tol {
+                return false;
+            }
+        }
+    }
+    true
 }
 
 /// The 1-D step: the point of the line `u = p0 + s d` nearest `u_hat` that satisfies `prev`
