@@ -4,15 +4,26 @@
 # (wall-clock times vary with load; instruction counts do not).
 #
 #   scripts/bench-instructions.sh [BINARY] [METHOD]
+#   PARTS="run sweep threads" scripts/bench-instructions.sh ...   (the default: run only)
 #
 # BINARY defaults to target/release/phaseswarm (built first if missing), METHOD to cbf-cos.
-# Prints, for a run with all outputs and one without trajectories.csv (`--no-trajectories`,
-# what a sweep run costs minus its summary), the instructions per run, per robot-step, and per
-# stage (inclusive counts of the functions that implement each stage). Needs valgrind.
+# Parts (environment variable PARTS, space-separated):
+#   run      a run with all outputs and one without trajectories.csv (`--no-trajectories`, what
+#            a sweep run costs minus its summary): instructions per run, per robot-step, and per
+#            stage (inclusive counts of the functions that implement each stage)
+#   sweep    the methods study's sweep (studies/paper/methods.toml, forces/cbf/cbf-cos) with
+#            SWEEP_REPLICATES (default 2) replicates, one job: instructions per run, and the
+#            share spent outside the simulation (scene, records, runs.csv)
+#   threads  `phaseswarm bench --threads 2` at THREADS_ROBOTS (default 100000) robots, callgrind
+#            per thread: instructions per step on the calling thread (serial: what the pool
+#            waits for) and on the pool, and the speed-up they allow (Amdahl: (serial + pool) /
+#            (serial + pool / 2)), an upper bound for the wall-clock speed-up on 2 free cores
+# Needs valgrind. KEEP=1 keeps the callgrind files.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 BIN=${1:-target/release/phaseswarm}
 METHOD=${2:-cbf-cos}
+PARTS=${PARTS:-run}
 if [[ ! -x $BIN ]]; then
   cargo build --release -q
 fi
@@ -26,13 +37,17 @@ stage() { # inclusive Ir of the first function matching $2 in annotate output $1
   grep -E "$2" "$1" | head -1 | awk '{gsub(",", "", $1); print $1}' || true
 }
 
+collected() { # total Ir from a valgrind log
+  grep -E "Collected" "$1" | awk '{print $4}' | tr -d ,
+}
+
 report() { # label, extra args
   local label=$1; shift
   local out=$TMP/cg.$label
   valgrind --tool=callgrind --callgrind-out-file="$out" "$BIN" run --method "$METHOD" "$@" \
     --out "$TMP/run-$label" >/dev/null 2>"$TMP/vg.$label"
   local total
-  total=$(grep -E "Collected" "$TMP/vg.$label" | awk '{print $4}' | tr -d ,)
+  total=$(collected "$TMP/vg.$label")
   # From $TMP, so that annotate does not find the sources (it then splits inlined code apart).
   (cd "$TMP" && callgrind_annotate --inclusive=yes "$out" 2>/dev/null > "$out.txt")
   printf '%-18s %12s instructions/run %8.0f /robot-step\n' "$label" \
@@ -41,9 +56,11 @@ report() { # label, extra args
            "  sensing:sense::SensorModel::observe_(scan|indexed) \[" \
            "  controller:controller::Controller::decide \[" \
            "    qp:qp::solve \[" \
+           "    exp (libm):w_exp_template.c:exp" \
            "measure:sim::Simulation::measure \[" \
            "apply:sim::Simulation::apply \[" \
-           "outputs:RunWriter as phaseswarm_core::sim::Observer>::record \["; do
+           "diagnosis (end):DiagnosisRecorder::finish \[" \
+           "outputs:RunWriter as phaseswarm_core::sim::(observer::)?Observer>::record \["; do
     local name=${s%%:*} pat=${s#*:}
     local ir
     ir=$(stage "$out.txt" "$pat")
@@ -53,6 +70,62 @@ report() { # label, extra args
   done
 }
 
-echo "phaseswarm run --method $METHOD (built-in narrow passage, $ROBOT_STEPS robot-steps), callgrind:"
-report with-outputs
-report no-trajectories --no-trajectories
+sweep_part() {
+  local reps=${SWEEP_REPLICATES:-2}
+  local runs=$((3 * reps))
+  local out=$TMP/cg.sweep
+  valgrind --tool=callgrind --callgrind-out-file="$out" "$BIN" sweep studies/paper/methods.toml \
+    --replicates "$reps" --jobs 1 --out "$TMP/sweep" --force >/dev/null 2>"$TMP/vg.sweep"
+  local total sim
+  total=$(collected "$TMP/vg.sweep")
+  (cd "$TMP" && callgrind_annotate --inclusive=yes "$out" 2>/dev/null > "$out.txt")
+  sim=$(stage "$out.txt" "sim::Simulation::run \[")
+  printf 'sweep methods.toml (%d runs: forces, cbf, cbf-cos × %d), 1 job:\n' "$runs" "$reps"
+  printf '  %-16s %12.0f instructions/run\n' "whole sweep" "$(echo "$total / $runs" | bc -l)"
+  printf '  %-16s %12.0f instructions/run (%.1f %% of the sweep)\n' "simulation" \
+    "$(echo "$sim / $runs" | bc -l)" "$(echo "100 * $sim / $total" | bc -l)"
+}
+
+threads_part() {
+  local n=${THREADS_ROBOTS:-100000}
+  # Two runs (1 and 4 timed steps, no warm-up) so that the set-up cancels: the difference is
+  # three steps.
+  local s
+  for s in 1 4; do
+    valgrind --tool=callgrind --separate-threads=yes --callgrind-out-file="$TMP/cg.thr$s" \
+      "$BIN" bench --robots "$n" --threads 2 --steps "$s" --repeats 1 --warmup 0 --method "$METHOD" \
+      >/dev/null 2>"$TMP/vg.thr$s"
+  done
+  thread_ir() { # file prefix, main|pool
+    local main=0 pool=0 f ir
+    for f in "$1"-*; do
+      ir=$(grep -E '^(summary|totals):' "$f" | head -1 | awk '{print $2}')
+      if [[ $f == *-01 ]]; then main=$((main + ir)); else pool=$((pool + ir)); fi
+    done
+    if [[ $2 == main ]]; then echo "$main"; else echo "$pool"; fi
+  }
+  local m1 m4 p1 p4
+  m1=$(thread_ir "$TMP/cg.thr1" main); m4=$(thread_ir "$TMP/cg.thr4" main)
+  p1=$(thread_ir "$TMP/cg.thr1" pool); p4=$(thread_ir "$TMP/cg.thr4" pool)
+  local serial pool
+  serial=$(echo "($m4 - $m1) / 3" | bc -l)
+  pool=$(echo "($p4 - $p1) / 3" | bc -l)
+  printf 'bench --robots %d --threads 2 (%s), instructions per step:\n' "$n" "$METHOD"
+  printf '  %-16s %12.0f %8.0f /robot\n' "serial" "$serial" "$(echo "$serial / $n" | bc -l)"
+  printf '  %-16s %12.0f %8.0f /robot\n' "on the pool" "$pool" "$(echo "$pool / $n" | bc -l)"
+  printf '  %-16s %12.2f×\n' "Amdahl, 2 cores" \
+    "$(echo "($serial + $pool) / ($serial + $pool / 2)" | bc -l)"
+}
+
+for part in $PARTS; do
+  case $part in
+    run)
+      echo "phaseswarm run --method $METHOD (built-in narrow passage, $ROBOT_STEPS robot-steps), callgrind:"
+      report with-outputs
+      report no-trajectories --no-trajectories
+      ;;
+    sweep) sweep_part ;;
+    threads) threads_part ;;
+    *) echo "error: unknown part \"$part\" (expected run, sweep or threads)" >&2; exit 2 ;;
+  esac
+done

@@ -122,18 +122,15 @@ impl NeighborGrid {
             Some(pool) => {
                 use rayon::prelude::*;
                 pool.install(|| {
-                    positions
-                        .par_chunks(REBUILD_CHUNK)
-                        .map(bounds)
-                        .reduce(
-                            || empty,
-                            |(alo, ahi), (blo, bhi)| {
-                                (
-                                    (alo.0.min(blo.0), alo.1.min(blo.1)),
-                                    (ahi.0.max(bhi.0), ahi.1.max(bhi.1)),
-                                )
-                            },
-                        )
+                    positions.par_chunks(REBUILD_CHUNK).map(bounds).reduce(
+                        || empty,
+                        |(alo, ahi), (blo, bhi)| {
+                            (
+                                (alo.0.min(blo.0), alo.1.min(blo.1)),
+                                (ahi.0.max(bhi.0), ahi.1.max(bhi.1)),
+                            )
+                        },
+                    )
                 })
             }
             None => bounds(positions),
@@ -457,10 +454,19 @@ mod tests {
     #[test]
     fn parallel_rebuild_is_the_serial_one() {
         let pools: Vec<rayon::ThreadPool> = [2, 3]
-            .map(|t| rayon::ThreadPoolBuilder::new().num_threads(t).build().unwrap())
+            .map(|t| {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(t)
+                    .build()
+                    .unwrap()
+            })
             .into();
         let mut st = 5u64;
-        for (n, outlier) in [(PARALLEL_REBUILD_MIN, false), (20_001, false), (20_001, true)] {
+        for (n, outlier) in [
+            (PARALLEL_REBUILD_MIN, false),
+            (20_001, false),
+            (20_001, true),
+        ] {
             let mut pos: Vec<Vec2> = (0..n)
                 .map(|_| Vec2::new(lcg(&mut st) * 150.0 - 20.0, lcg(&mut st) * 140.0))
                 .collect();

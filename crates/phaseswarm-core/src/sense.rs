@@ -37,6 +37,96 @@ pub struct Snapshot<'a> {
 /// Swarms this small are scanned robot by robot instead of through the grid.
 pub const BRUTE_FORCE_BELOW: usize = 48;
 
+/// Which robots of a small swarm are within r_v of each other, for
+/// [`SensorModel::observe_scan`]: for every robot a bit set over the positions (ranks) of a scan
+/// order, built once per step from every pair, so each pair's distance is computed once instead
+/// of once by each of the two robots.
+///
+/// Robot `order[r]` is marked visible from robot `i` exactly when `observe` would take it:
+/// `j ≠ i` and not `‖x_j − x_i‖² > r_v²`. The pair is tested once, as `x_b − x_a` for ranks
+/// `a < b`; the other robot's `x_a − x_b` is its exact negation (IEEE subtraction is
+/// antisymmetric), with the same squared norm, so the two tests agree bit for bit.
+#[derive(Debug, Clone, Default)]
+pub struct ScanTable {
+    /// 64-bit words per robot.
+    words: usize,
+    /// `visible[i * words + r / 64]` bit `r % 64`: robot `order[r]` is visible from robot `i`.
+    visible: Vec<u64>,
+    /// Scratch: the positions in scan order.
+    in_order: Vec<Vec2>,
+}
+
+impl ScanTable {
+    /// Rebuild for `positions` scanned in `order` (a permutation of the robots) with range
+    /// `visible_range`. Allocates only when the swarm grows.
+    pub fn rebuild(&mut self, positions: &[Vec2], order: &[u32], visible_range: f64) {
+        let n = order.len();
+        let words = n.div_ceil(64);
+        self.words = words;
+        self.visible.clear();
+        self.visible.resize(positions.len() * words, 0);
+        let r2 = visible_range * visible_range;
+        if n <= 64 {
+            self.rebuild_one_word(positions, order, r2);
+            return;
+        }
+        for (a, &ia) in order.iter().enumerate() {
+            let xa = positions[ia as usize];
+            for (b, &ib) in order.iter().enumerate().skip(a + 1) {
+                let rel = positions[ib as usize] - xa;
+                // The test of `push_neighbor` (a NaN distance is "visible" there too).
+                if rel.norm_sq() > r2 {
+                    continue;
+                }
+                self.visible[ia as usize * words + b / 64] |= 1 << (b % 64);
+                self.visible[ib as usize * words + a / 64] |= 1 << (a % 64);
+            }
+        }
+    }
+
+    /// [`ScanTable::rebuild`] for at most 64 robots (one word each), the same bits: the
+    /// positions are copied in scan order, and when that order is sorted by x (as a simulation
+    /// keeps it) the pairs of a robot stop at the first robot beyond r_v along x — every later
+    /// one is beyond it too, since `dx = x_b − x_a` rounds monotonically in `x_b`, and then the
+    /// rounded `‖x_b − x_a‖²` is at least the rounded `dx² > r_v²`. An unsorted order (or a NaN)
+    /// tests every pair.
+    fn rebuild_one_word(&mut self, positions: &[Vec2], order: &[u32], r2: f64) {
+        let n = order.len();
+        self.in_order.clear();
+        self.in_order
+            .extend(order.iter().map(|&j| positions[j as usize]));
+        let xs = &self.in_order;
+        let sorted = xs.windows(2).all(|w| w[0].x <= w[1].x);
+        let mut by_rank = [0u64; 64];
+        for a in 0..n {
+            let xa = xs[a];
+            let mut row = by_rank[a];
+            for (b, xb) in xs.iter().enumerate().skip(a + 1) {
+                let rel = *xb - xa;
+                if sorted && rel.x * rel.x > r2 {
+                    break;
+                }
+                // The test of `push_neighbor` (a NaN distance is "visible" there too).
+                let far = rel.norm_sq() > r2;
+                if !far {
+                    row |= 1 << b;
+                    by_rank[b] |= 1 << a;
+                }
+            }
+            by_rank[a] = row;
+        }
+        for (r, &j) in order.iter().enumerate() {
+            self.visible[j as usize] = by_rank[r];
+        }
+    }
+
+    /// Heap bytes held.
+    pub fn heap_bytes(&self) -> usize {
+        self.visible.capacity() * std::mem::size_of::<u64>()
+            + self.in_order.capacity() * std::mem::size_of::<Vec2>()
+    }
+}
+
 /// Sensing parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensorModel {
@@ -89,11 +179,17 @@ impl SensorModel {
     /// position x, the candidates arrive sorted by `x_ij.x` already (`x_j.x − x_i.x` rounds
     /// monotonically in `x_j.x`), and the sort only compares neighbours once each, instead of
     /// moving whole observations around. `cand` is scratch space.
+    ///
+    /// The robots within r_v are read from `table`, built for these positions, this `order`
+    /// and this sensor's r_v ([`ScanTable::rebuild`]): they are the robots the scan of `order`
+    /// would keep, in the same order, so only they are visited.
+    #[allow(clippy::too_many_arguments)]
     pub fn observe_scan(
         &self,
         world: &Snapshot<'_>,
         i: usize,
         order: &[u32],
+        table: &ScanTable,
         index: &ObstacleIndex,
         cand: &mut Vec<(Vec2, u32)>,
         out: &mut Observation,
@@ -101,14 +197,14 @@ impl SensorModel {
         out.clear();
         cand.clear();
         let xi = world.positions[i];
-        let r2 = self.visible_range * self.visible_range;
-        for &j in order {
-            let rel = world.positions[j as usize] - xi;
-            // The same test as `push_neighbor` (j = i has rel = 0 and is skipped second).
-            if rel.norm_sq() > r2 || j as usize == i {
-                continue;
+        let words = &table.visible[i * table.words..(i + 1) * table.words];
+        for (w, &word) in words.iter().enumerate() {
+            let mut bits = word;
+            while bits != 0 {
+                let j = order[w * 64 + bits.trailing_zeros() as usize];
+                bits &= bits - 1;
+                cand.push((world.positions[j as usize] - xi, j));
             }
-            cand.push((rel, j));
         }
         let vi = world.velocities[i];
         let less = |a: &(Vec2, u32), b: &(Vec2, u32)| -> bool {
@@ -250,6 +346,47 @@ mod tests {
         (*state >> 11) as f64 / (1u64 << 53) as f64
     }
 
+    /// The table marks robot `order[r]` visible from `i` exactly when `push_neighbor` would
+    /// take it (`j ≠ i`, not `‖x_j − x_i‖² > r_v²`), for one word and several, sorted and
+    /// unsorted scan orders, robots exactly r_v apart and a NaN position.
+    #[test]
+    fn scan_table_is_the_pairwise_test() {
+        let mut st = 3u64;
+        for (n, sorted, nan) in [
+            (40, true, false),
+            (40, false, false),
+            (64, true, true),
+            (65, true, false),
+            (150, false, true),
+        ] {
+            let mut pos: Vec<Vec2> = (0..n)
+                .map(|_| Vec2::new(lcg(&mut st) * 5.0, lcg(&mut st) * 3.0))
+                .collect();
+            pos[1] = pos[0] + Vec2::new(1.5, 0.0);
+            pos[2] = pos[0] + Vec2::new(0.0, -1.5);
+            if nan {
+                pos[3].x = f64::NAN;
+            }
+            let mut order: Vec<u32> = (0..n as u32).collect();
+            if sorted {
+                order.sort_by(|&a, &b| pos[a as usize].x.total_cmp(&pos[b as usize].x));
+            } else {
+                order.reverse();
+            }
+            let mut table = ScanTable::default();
+            table.rebuild(&pos, &order, 1.5);
+            for i in 0..n {
+                for (r, &j) in order.iter().enumerate() {
+                    let j = j as usize;
+                    let far = (pos[j] - pos[i]).norm_sq() > 2.25;
+                    let expect = j != i && !far;
+                    let bit = table.visible[i * table.words + r / 64] >> (r % 64) & 1 == 1;
+                    assert_eq!(bit, expect, "n {n}, sorted {sorted}: {i} sees {j}?");
+                }
+            }
+        }
+    }
+
     /// `observe_scan` (any scan order) gives exactly what the brute-force `observe` gives,
     /// including robots that share an x coordinate, a relative position, or everything but the
     /// phase (ordered by index, as the stable sort of `observe` orders them).
@@ -295,9 +432,11 @@ mod tests {
                 order.reverse();
             }
             let (mut a, mut b, mut cand) = (Observation::default(), Observation::default(), vec![]);
+            let mut table = ScanTable::default();
+            table.rebuild(&pos, &order, sensor.visible_range);
             for i in 0..n {
                 sensor.observe(&world, i, &mut a);
-                sensor.observe_scan(&world, i, &order, &index, &mut cand, &mut b);
+                sensor.observe_scan(&world, i, &order, &table, &index, &mut cand, &mut b);
                 assert_eq!(a, b, "trial {trial}, robot {i}");
             }
         }

@@ -35,7 +35,7 @@ use crate::path::{Path, PathFollower};
 use crate::record::{Frame, QpTag, RobotSample, SeriesRow};
 use crate::robust::Memory;
 use crate::scenario::{Scenario, ValidationError};
-use crate::sense::{SensorModel, Snapshot};
+use crate::sense::{ScanTable, SensorModel, Snapshot};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -74,6 +74,8 @@ pub struct Simulation {
     /// Small swarms (see [`crate::sense::BRUTE_FORCE_BELOW`]): robot indices sorted by
     /// position x, kept from step to step (nearly sorted, so re-sorting is cheap).
     by_x: Vec<u32>,
+    /// Small swarms: who sees whom this step, in `by_x` order.
+    scan: ScanTable,
     obstacle_index: ObstacleIndex,
     scratch: Vec<Mutex<Scratch>>,
     pool: Option<Arc<rayon::ThreadPool>>,
@@ -148,6 +150,7 @@ impl Clone for Simulation {
             step: self.step,
             grid: self.grid.clone(),
             by_x: self.by_x.clone(),
+            scan: ScanTable::default(),
             obstacle_index: self.obstacle_index.clone(),
             scratch: (0..self.scratch.len())
                 .map(|_| Mutex::new(Scratch::default()))
@@ -220,6 +223,7 @@ impl Simulation {
             step: 0,
             grid: NeighborGrid::new(),
             by_x: Vec::new(),
+            scan: ScanTable::default(),
             obstacle_index,
             scratch: vec![Mutex::new(Scratch::default())],
             pool: None,
@@ -285,6 +289,7 @@ impl Simulation {
             + self.scenario.robots.capacity() * size_of::<Vec2>()
             + self.frame.robots.capacity() * size_of::<RobotSample>()
             + self.grid.heap_bytes()
+            + self.scan.heap_bytes()
     }
 
     /// The scenario being run.
@@ -392,6 +397,11 @@ impl Simulation {
             self.by_x.clear();
         } else {
             sort_by_x(&mut self.by_x, &self.positions);
+            self.scan.rebuild(
+                &self.positions,
+                &self.by_x,
+                self.scenario.params.visible_range,
+            );
         }
         let t1 = self.timing.map(|_| Instant::now());
         let ctx = DecideContext {
@@ -405,6 +415,7 @@ impl Simulation {
             },
             grid: &self.grid,
             by_x: &self.by_x,
+            scan: &self.scan,
             obstacle_index: &self.obstacle_index,
             sensor: &self.sensor,
             controller: &self.controller,
@@ -702,7 +713,17 @@ mod tests {
     /// every grouping and order of its arguments (what the chunked clearance relies on).
     #[test]
     fn min_of_is_order_independent() {
-        let vals = [3.0, -0.0, 0.0, f64::NAN, 1.5, f64::INFINITY, -2.0, 0.0, -0.0];
+        let vals = [
+            3.0,
+            -0.0,
+            0.0,
+            f64::NAN,
+            1.5,
+            f64::INFINITY,
+            -2.0,
+            0.0,
+            -0.0,
+        ];
         assert_eq!(min_of(2.0, 1.0), 1.0);
         assert_eq!(min_of(f64::NAN, 1.0), 1.0);
         assert_eq!(min_of(1.0, f64::NAN), 1.0);

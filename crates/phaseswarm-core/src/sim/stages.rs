@@ -10,7 +10,7 @@ use crate::neighbors::{NeighborGrid, ObstacleIndex};
 use crate::observation::Observation;
 use crate::qp::HalfPlane;
 use crate::robust::Memory;
-use crate::sense::{SensorModel, Snapshot};
+use crate::sense::{ScanTable, SensorModel, Snapshot};
 
 /// Per-thread scratch space of the decide stage.
 #[derive(Debug, Default)]
@@ -42,6 +42,8 @@ pub(super) struct DecideContext<'a> {
     /// Small swarms: robots sorted by position x, scanned by [`SensorModel::observe_scan`];
     /// empty when the grid is used.
     pub(super) by_x: &'a [u32],
+    /// Small swarms: who sees whom, for `by_x` ([`crate::sense::ScanTable`]).
+    pub(super) scan: &'a ScanTable,
     pub(super) obstacle_index: &'a ObstacleIndex,
     pub(super) sensor: &'a SensorModel,
     pub(super) controller: &'a Controller,
@@ -72,6 +74,7 @@ impl DecideContext<'_> {
                 w,
                 i,
                 self.by_x,
+                self.scan,
                 self.obstacle_index,
                 &mut scratch.cand,
                 &mut scratch.observation,
