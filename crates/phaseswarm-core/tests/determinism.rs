@@ -317,11 +317,18 @@ fn thread_count_does_not_change_the_run() {
     }
 }
 
-/// Above a few thousand robots the integration also runs on the pool (in chunks): 1, 2 and 3
-/// threads still give bit-identical states, step by step.
+/// Above a few thousand robots the integration and the obstacle clearance also run on the pool
+/// (in chunks), above 8,192 the grid rebuild too: 1, 2 and 3 threads still give bit-identical
+/// states, step by step.
 #[test]
 fn thread_count_does_not_change_a_large_swarm() {
-    let s = phaseswarm_core::scenario::scaled_passage(6000);
+    for (n, steps) in [(6000, 25), (9000, 4)] {
+        large_swarm_agrees(n, steps);
+    }
+}
+
+fn large_swarm_agrees(n: usize, steps: usize) {
+    let s = phaseswarm_core::scenario::scaled_passage(n);
     let mut sims: Vec<Simulation> = [1, 2, 3]
         .into_iter()
         .map(|t| {
@@ -330,7 +337,7 @@ fn thread_count_does_not_change_a_large_swarm() {
             sim
         })
         .collect();
-    for step in 0..25 {
+    for step in 0..steps {
         let mut states = Vec::new();
         for sim in &mut sims {
             sim.decide();
@@ -345,7 +352,7 @@ fn thread_count_does_not_change_a_large_swarm() {
         }
         assert!(
             states.windows(2).all(|w| w[0] == w[1]),
-            "step {step}: thread counts disagree"
+            "{n} robots, step {step}: thread counts disagree"
         );
     }
 }
