@@ -132,16 +132,16 @@ impl FaultRuntime {
             obs.clear();
             return true;
         }
-        let order: &[u32] = if ctx.by_x.is_empty() {
+        if ctx.by_x.is_empty() {
             ids.clear();
             ctx.grid
                 .for_each_candidate(w.positions[i], |j| ids.push(j as u32));
-            ids
+            ctx.sensor
+                .observe_listed(w, i, ids, ctx.obstacle_index, cand, obs);
         } else {
-            ctx.by_x
-        };
-        ctx.sensor
-            .observe_scan(w, i, order, ctx.obstacle_index, cand, obs);
+            ctx.sensor
+                .observe_scan(w, i, ctx.by_x, ctx.scan, ctx.obstacle_index, cand, obs);
+        }
         let flag = self.has_failures();
         let mut keep = 0;
         // `cand` holds (relative position, index) of every neighbour in the observation's order.

@@ -39,7 +39,7 @@ use crate::path::{Path, PathFollower};
 use crate::record::{Frame, QpTag, RobotSample, SeriesRow};
 use crate::robust::Memory;
 use crate::scenario::{Scenario, ValidationError};
-use crate::sense::{SensorModel, Snapshot};
+use crate::sense::{ScanTable, SensorModel, Snapshot};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -78,6 +78,8 @@ pub struct Simulation {
     /// Small swarms (see [`crate::sense::BRUTE_FORCE_BELOW`]): robot indices sorted by
     /// position x, kept from step to step (nearly sorted, so re-sorting is cheap).
     by_x: Vec<u32>,
+    /// Small swarms: who sees whom this step, in `by_x` order.
+    scan: ScanTable,
     obstacle_index: ObstacleIndex,
     scratch: Vec<Mutex<Scratch>>,
     pool: Option<Arc<rayon::ThreadPool>>,
@@ -112,6 +114,21 @@ struct Sensed {
     mean_neighbors: f64,
 }
 
+/// Robots per chunk of [`Simulation::brute_force_clearance`] (fixed: the chunks must not depend
+/// on the thread count).
+const CLEARANCE_CHUNK: usize = 4096;
+
+/// The smaller of two distances, ignoring NaN like `f64::min`, and `−0` before `+0`: unlike
+/// `f64::min`, commutative and associative on every pair of values, so a minimum combined from
+/// parts in any grouping or order is the same bits.
+fn min_of(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b < a || (b == a && b.is_sign_negative()) {
+        b
+    } else {
+        a
+    }
+}
+
 /// What [`Simulation::step`] did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StepOutcome {
@@ -139,6 +156,7 @@ impl Clone for Simulation {
             step: self.step,
             grid: self.grid.clone(),
             by_x: self.by_x.clone(),
+            scan: ScanTable::default(),
             obstacle_index: self.obstacle_index.clone(),
             scratch: (0..self.scratch.len())
                 .map(|_| Mutex::new(Scratch::default()))
@@ -222,6 +240,7 @@ impl Simulation {
             step: 0,
             grid: NeighborGrid::new(),
             by_x: Vec::new(),
+            scan: ScanTable::default(),
             obstacle_index,
             scratch: vec![Mutex::new(Scratch::default())],
             pool: None,
@@ -288,6 +307,7 @@ impl Simulation {
             + self.scenario.robots.capacity() * size_of::<Vec2>()
             + self.frame.robots.capacity() * size_of::<RobotSample>()
             + self.grid.heap_bytes()
+            + self.scan.heap_bytes()
     }
 
     /// The scenario being run.
@@ -384,12 +404,13 @@ impl Simulation {
     }
 
     /// What every robot decides from at the current step: the snapshot and the configuration;
-    /// `by_x` as in [`DecideContext`].
-    fn context<'a>(&'a self, by_x: &'a [u32]) -> DecideContext<'a> {
+    /// `by_x` and `scan` as in [`DecideContext`].
+    fn context<'a>(&'a self, by_x: &'a [u32], scan: &'a ScanTable) -> DecideContext<'a> {
         DecideContext {
             snapshot: self.snapshot(),
             grid: &self.grid,
             by_x,
+            scan,
             obstacle_index: &self.obstacle_index,
             sensor: &self.sensor,
             controller: &self.controller,
@@ -416,10 +437,14 @@ impl Simulation {
             return noise.apply(self.scenario.seed, self.step, i, out);
         };
         f.begin_step(self.step, &self.phases, &mut self.velocities);
-        let all: Vec<u32> = (0..self.positions.len() as u32).collect();
+        // Every robot scanned, in x order with its own pair table (the grid is not rebuilt).
+        let mut order = Vec::new();
+        sort_by_x(&mut order, &self.positions);
+        let mut table = ScanTable::default();
+        table.rebuild(&self.positions, &order, self.scenario.params.visible_range);
         let mut scratch = Scratch::default();
         if let Some(f) = self.faults.as_deref() {
-            f.observe(&self.context(&all), i, &mut scratch);
+            f.observe(&self.context(&order, &table), i, &mut scratch);
         }
         std::mem::swap(out, &mut scratch.observation);
         noise.apply(self.scenario.seed, self.step, i, out);
@@ -432,11 +457,19 @@ impl Simulation {
             f.begin_step(self.step, &self.phases, &mut self.velocities);
         }
         if self.positions.len() > crate::sense::BRUTE_FORCE_BELOW {
-            self.grid
-                .rebuild(&self.positions, self.scenario.params.visible_range);
+            self.grid.rebuild_on(
+                &self.positions,
+                self.scenario.params.visible_range,
+                self.pool.as_deref(),
+            );
             self.by_x.clear();
         } else {
             sort_by_x(&mut self.by_x, &self.positions);
+            self.scan.rebuild(
+                &self.positions,
+                &self.by_x,
+                self.scenario.params.visible_range,
+            );
         }
         let t1 = self.timing.map(|_| Instant::now());
         for s in &mut self.scratch {
@@ -444,7 +477,7 @@ impl Simulation {
         }
         // Taken out while every robot decides from the context (which borrows the rest).
         let mut decisions = std::mem::take(&mut self.decisions);
-        let ctx = self.context(&self.by_x);
+        let ctx = self.context(&self.by_x, &self.scan);
         let decisions_out = &mut decisions;
         match &self.pool {
             None => {
@@ -539,8 +572,33 @@ impl Simulation {
         }
     }
 
+    /// The smallest robot-to-obstacle distance by a scan of every robot against every obstacle
+    /// (skipping an obstacle whose bounding box is no nearer than the best so far).
+    ///
+    /// Large swarms far from every obstacle pay this every step, O(N·M), so the robots are
+    /// scanned in fixed chunks of [`CLEARANCE_CHUNK`] (on the pool when there is one) and the
+    /// chunks' minima combined by [`min_of`], which is commutative and associative: the result
+    /// does not depend on the thread count or on the order chunks finish in. A swarm of at most
+    /// one chunk is the one serial scan.
     fn brute_force_clearance(&self) -> f64 {
-        brute_force_clearance(&self.positions, &self.scenario.obstacles)
+        let obstacles = &self.scenario.obstacles;
+        let scan = |xs: &[Vec2]| brute_force_clearance(xs, obstacles);
+        match &self.pool {
+            Some(pool) if self.positions.len() > CLEARANCE_CHUNK => {
+                use rayon::prelude::*;
+                pool.install(|| {
+                    self.positions
+                        .par_chunks(CLEARANCE_CHUNK)
+                        .map(scan)
+                        .reduce(|| f64::INFINITY, min_of)
+                })
+            }
+            _ => self
+                .positions
+                .chunks(CLEARANCE_CHUNK)
+                .map(scan)
+                .fold(f64::INFINITY, min_of),
+        }
     }
 
     /// Integrate every robot over one control period with the decided inputs; returns the first
@@ -732,4 +790,40 @@ fn brute_force_clearance(positions: &[Vec2], obstacles: &[crate::obstacles::Obst
         }
     }
     clearance
+}
+
+#[cfg(test)]
+mod tests {
+    use super::min_of;
+
+    /// `min_of` is the minimum, ignores NaN, puts −0 before +0, and gives the same bits for
+    /// every grouping and order of its arguments (what the chunked clearance relies on).
+    #[test]
+    fn min_of_is_order_independent() {
+        let vals = [
+            3.0,
+            -0.0,
+            0.0,
+            f64::NAN,
+            1.5,
+            f64::INFINITY,
+            -2.0,
+            0.0,
+            -0.0,
+        ];
+        assert_eq!(min_of(2.0, 1.0), 1.0);
+        assert_eq!(min_of(f64::NAN, 1.0), 1.0);
+        assert_eq!(min_of(1.0, f64::NAN), 1.0);
+        assert!(min_of(0.0, -0.0).is_sign_negative() && min_of(-0.0, 0.0).is_sign_negative());
+        for &a in &vals {
+            for &b in &vals {
+                assert_eq!(min_of(a, b).to_bits(), min_of(b, a).to_bits(), "{a} {b}");
+                for &c in &vals {
+                    let l = min_of(min_of(a, b), c);
+                    let r = min_of(a, min_of(b, c));
+                    assert_eq!(l.to_bits(), r.to_bits(), "{a} {b} {c}");
+                }
+            }
+        }
+    }
 }

@@ -11,7 +11,7 @@ use crate::neighbors::{NeighborGrid, ObstacleIndex};
 use crate::observation::Observation;
 use crate::qp::HalfPlane;
 use crate::robust::Memory;
-use crate::sense::{SensorModel, Snapshot};
+use crate::sense::{ScanTable, SensorModel, Snapshot};
 
 /// Per-thread scratch space of the decide stage.
 #[derive(Debug, Default)]
@@ -48,6 +48,8 @@ pub(super) struct DecideContext<'a> {
     /// Small swarms: robots sorted by position x, scanned by [`SensorModel::observe_scan`];
     /// empty when the grid is used.
     pub(super) by_x: &'a [u32],
+    /// Small swarms: who sees whom, for `by_x` ([`crate::sense::ScanTable`]).
+    pub(super) scan: &'a ScanTable,
     pub(super) obstacle_index: &'a ObstacleIndex,
     pub(super) sensor: &'a SensorModel,
     pub(super) controller: &'a Controller,
@@ -135,6 +137,7 @@ impl DecideContext<'_> {
                 w,
                 i,
                 self.by_x,
+                self.scan,
                 self.obstacle_index,
                 &mut scratch.cand,
                 &mut scratch.observation,
