@@ -289,6 +289,49 @@ mod tests {
     }
 
     #[test]
+    fn the_setter_takes_every_key_and_names_bad_values() {
+        use crate::faults::{FaultValue as V, Faults};
+        let mut f = Faults::default();
+        f.set("failures.mode", V::Text("vanish".into())).unwrap();
+        f.set("failures.time", V::Number(30.0)).unwrap();
+        f.set("failures.robots", V::List(vec![3.0, 5.0])).unwrap();
+        f.set("failures.leader", V::Bool(true)).unwrap();
+        f.set("messages.loss", V::Number(0.25)).unwrap();
+        f.set("messages.delay", V::Number(4.0)).unwrap();
+        f.set("messages.predict", V::Bool(true)).unwrap();
+        assert_eq!(f.failures.mode, FailureKind::Vanish);
+        assert_eq!(
+            (f.failures.time, &f.failures.robots[..]),
+            (Some(30.0), &[3, 5][..])
+        );
+        assert!(f.failures.leader && f.messages.predict);
+        assert_eq!((f.messages.loss, f.messages.delay), (0.25, 4));
+        assert!(!f.is_off());
+        f.validate().unwrap();
+        for (key, value, reason) in [
+            (
+                "failures.mode",
+                V::Text("melt".into()),
+                "expected \"stop\" or \"vanish\"",
+            ),
+            ("failures.count", V::Number(1.5), "must be an integer"),
+            ("failures.robots", V::List(vec![-1.0]), "must be an integer"),
+            ("failures.leader", V::Number(1.0), "expected true or false"),
+            ("failures.time", V::Number(f64::NAN), "finite number"),
+            ("messages.loss", V::Number(2.0), "must be in [0, 1]"),
+            (
+                "messages.timeout",
+                V::Text("long".into()),
+                "expected an integer",
+            ),
+        ] {
+            let e = f.set(key, value).unwrap_err();
+            assert_eq!(e.key, format!("faults.{key}"));
+            assert!(e.reason.contains(reason), "{key}: {}", e.reason);
+        }
+    }
+
+    #[test]
     fn schedule_is_seeded_and_exact() {
         let f = FailureFaults {
             time: Some(30.0),
