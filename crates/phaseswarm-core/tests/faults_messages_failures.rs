@@ -3,7 +3,7 @@
 //! the loss hash sequence; failed robots avoided, at rest, removed; determinism.
 
 use phaseswarm_core::faults::messages::is_lost;
-use phaseswarm_core::faults::{FailureFaults, FailureKind, Faults, MessageFaults};
+use phaseswarm_core::faults::{FailureFaults, FailureKind, FaultReport, Faults, MessageFaults};
 use phaseswarm_core::observation::Observation;
 use phaseswarm_core::oscillator::observed_leader_phase;
 use phaseswarm_core::scenario::narrow_passage;
@@ -355,6 +355,26 @@ fn vanished_robots_leave_every_observation() {
     assert_eq!(r.leader_failed_time, Some(2.0));
 }
 
+/// A whole run with `threads` threads: the final positions and phases (bits), the metrics and
+/// the fault report.
+fn run_bits(
+    s: &Scenario,
+    m: MessageFaults,
+    f: FailureFaults,
+    threads: usize,
+) -> (Vec<u64>, phaseswarm_core::RunMetrics, FaultReport) {
+    let mut sim = sim_with(s, m, f);
+    sim.set_threads(threads).unwrap();
+    let metrics = sim.run(&mut ());
+    let bits: Vec<u64> = sim
+        .positions()
+        .iter()
+        .flat_map(|x| [x.x.to_bits(), x.y.to_bits()])
+        .chain(sim.phases().iter().map(|p| p.to_bits()))
+        .collect();
+    (bits, metrics, sim.fault_report().unwrap())
+}
+
 #[test]
 fn failures_are_seeded_and_thread_count_independent() {
     let run = |seed: u64, threads: usize| {
@@ -367,21 +387,33 @@ fn failures_are_seeded_and_thread_count_independent() {
             rate: 0.05,
             ..FailureFaults::default()
         };
-        let m = messages(0.3, 2, 20, true);
-        let mut sim = sim_with(&s, m, f);
-        sim.set_threads(threads).unwrap();
-        let metrics = sim.run(&mut ());
-        let bits: Vec<u64> = sim
-            .positions()
-            .iter()
-            .flat_map(|x| [x.x.to_bits(), x.y.to_bits()])
-            .chain(sim.phases().iter().map(|p| p.to_bits()))
-            .collect();
-        (bits, metrics, sim.fault_report().unwrap())
+        run_bits(&s, messages(0.3, 2, 20, true), f, threads)
     };
     let a = run(3, 1);
     assert!(a.2.robots_failed > 0);
     assert_eq!(a, run(3, 2));
     assert_eq!(a, run(3, 1));
     assert_ne!(a.0, run(4, 1).0);
+}
+
+/// A swarm sensed through the neighbour grid (more than `sense::BRUTE_FORCE_BELOW` robots):
+/// the same under 1 and 3 threads, with messages, failures and vanished robots.
+#[test]
+fn large_swarms_are_thread_count_independent_too() {
+    let s = Scenario {
+        duration: 20.0,
+        seed: 9,
+        ..phaseswarm_core::scenes::scaled_passage(80)
+    };
+    let f = FailureFaults {
+        mode: FailureKind::Vanish,
+        time: Some(3.0),
+        count: 6,
+        ..FailureFaults::default()
+    };
+    let run = |threads: usize| run_bits(&s, messages(0.2, 3, 30, false), f.clone(), threads);
+    let a = run(1);
+    assert_eq!(a.2.robots_failed, 6);
+    assert!(a.2.messages_lost > 0);
+    assert_eq!(a, run(3));
 }
