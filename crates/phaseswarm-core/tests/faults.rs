@@ -179,8 +179,8 @@ fn sample(rng: &mut Rng, b: &NoiseBounds) -> (NeighborObs, NeighborObs, Vec2) {
 
 /// The proven part (docs/faults.md): for every error within the bounds and every input with
 /// `‖u‖ ≤ U`, an input that satisfies the margined row built from the noisy observation
-/// satisfies the true row — for pair rows (Eq. 13) and obstacle rows, at the worst inputs (on
-/// the margined row's boundary and the disc of radius U).
+/// satisfies the true row — for pair rows (Eq. 13) and obstacle rows, checked at inputs on the
+/// circle of radius U and on the margined row's line, where the true row is nearest to failing.
 #[test]
 fn margined_rows_imply_the_true_rows() {
     let p = ModelParams {
@@ -312,9 +312,15 @@ fn margin_keeps_r_s_in_jittered_narrow_passages_and_no_margin_breaks_it() {
         for seed in 0..3u64 {
             let base = short(method, 120.0).jittered(0.1, 7_000 + seed).unwrap();
             for delta in [0.01, 0.03] {
-                let m = Simulation::new(&noisy(&base, delta, true))
-                    .unwrap()
-                    .run(&mut ());
+                let mut sim = Simulation::new(&noisy(&base, delta, true)).unwrap();
+                let m = sim.run(&mut ());
+                // No robot is flung out of the field (the a-posteriori bound once did that).
+                assert!(
+                    sim.positions()
+                        .iter()
+                        .all(|x| x.x.abs() < 20.0 && x.y.abs() < 20.0),
+                    "{method:?} seed {seed} δ = {delta}: a robot left the field"
+                );
                 worst_with = worst_with.min(m.min_pair_distance.value);
                 assert!(
                     m.min_pair_distance.value >= 0.8 - 1e-6,
