@@ -959,3 +959,74 @@ fn a_study_directory_holding_other_files_is_refused() {
     );
     assert_eq!(read(&dir.join("thesis.tex")), "x");
 }
+
+#[test]
+fn the_faults_study_runs_every_fault_model_and_says_what_safety_rests_on() {
+    let tmp = TempDir::new().unwrap();
+    let dir = tmp.path().join("faults");
+    ok(
+        tmp.path(),
+        &["study", "faults", "--replicates", "1", "--out", s(&dir)],
+    );
+    let md = read(&dir.join("STUDY.md"));
+    for needle in [
+        "# phaseswarm study `faults`",
+        "`phaseswarm study faults --replicates 1`",
+        "## Headline",
+        "## Arrive-and-stay rate by fault level and method",
+        "## Safety by fault level: guaranteed, observed, broken",
+        "| noise: noise = 0.1, faults.noise.margin = true | robust margin:",
+        "| noise: noise = 0.1, faults.noise.margin = false | none |",
+        "| leader: faults.failures.mode = vanish |",
+        "| input-limit: faults.input_limit.u_max = 1 |",
+        "(loss/plots/arrived_vs_faults.messages.loss.png)",
+    ] {
+        assert!(md.contains(needle), "STUDY.md lacks {needle:?}:\n{md}");
+    }
+    let methods = [
+        "cbf",
+        "cbf-cos",
+        "cbf-perturb",
+        "cbf-rhr",
+        "cbf-yield",
+        "cbf-robust",
+    ];
+    for (sweep, levels) in [
+        ("noise", 8),
+        ("loss", 4),
+        ("delay", 4),
+        ("failures", 4),
+        ("leader", 2),
+        ("input-limit", 7),
+    ] {
+        let runs = rows(&dir.join(sweep).join("runs.csv"));
+        assert_eq!(runs.len(), levels * methods.len(), "{sweep}");
+        for r in &runs {
+            assert_eq!(r["seed"], "1000", "{sweep}");
+            assert_eq!(r["status"], "ok", "{sweep}: {r:?}");
+        }
+        let got: Vec<&str> = runs
+            .iter()
+            .take(methods.len())
+            .map(|r| r["method"].as_str())
+            .collect();
+        assert_eq!(got, methods, "{sweep}: every method, in file order");
+    }
+    // The fault columns: every failure run reports the failed robots, every limited run its
+    // steps at the limit.
+    for r in rows(&dir.join("failures").join("runs.csv")) {
+        // No failure: that run has no active fault model, and its fault cells are empty.
+        let want = match r["faults.failures.count"].as_str() {
+            "0" => "",
+            n => n,
+        };
+        assert_eq!(r["robots_failed"], want, "{r:?}");
+    }
+    for r in rows(&dir.join("leader").join("runs.csv")) {
+        assert_eq!(r["leader_failed_time"], "30", "{r:?}");
+    }
+    for r in rows(&dir.join("input-limit").join("runs.csv")) {
+        let limited = r["faults.input_limit.u_max"] != "inf";
+        assert_eq!(r["input_limited_count"].is_empty(), !limited, "{r:?}");
+    }
+}

@@ -57,7 +57,7 @@ pub fn fixture_in(dir: &str, name: &str) -> PathBuf {
         .join(name)
 }
 
-/// Rows of a CSV without quoted commas, as maps from header to cell.
+/// Rows of a CSV (quoted cells as the sweep writes them), as maps from header to cell.
 pub fn rows(path: &Path) -> Vec<HashMap<String, String>> {
     let t = read(path);
     let mut lines = t.lines();
@@ -69,13 +69,9 @@ pub fn rows(path: &Path) -> Vec<HashMap<String, String>> {
         .collect();
     lines
         .map(|l| {
-            let cells: Vec<&str> = l.split(',').collect();
+            let cells = phaseswarm_runs::sweep::records::split(l).expect("a CSV row");
             assert_eq!(cells.len(), header.len(), "{l}");
-            header
-                .iter()
-                .cloned()
-                .zip(cells.into_iter().map(String::from))
-                .collect()
+            header.iter().cloned().zip(cells).collect()
         })
         .collect()
 }

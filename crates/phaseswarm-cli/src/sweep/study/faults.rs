@@ -86,25 +86,39 @@ fn text(d: &Done, s: &ConfigStats, setting: &str) -> String {
 }
 
 /// How strongly safety (h ≥ 0 for every pair and obstacle) is backed in configuration `s`:
-/// `Some(reason)` when docs/faults.md proves it for the fault at this level, `None` when only
-/// runs can tell. The rule reads the configuration's settings, so a new level of a known fault
-/// model is classified without touching this function.
+/// `Some(what the proof rests on)` when docs/faults.md proves, at this level, the property the
+/// fault-free method has (each robot's input satisfies its true CBF rows at every sampling
+/// instant where its QP is solved), `None` when only runs can tell. The rule reads the
+/// configuration's settings, so a new level of a known fault model is classified without
+/// touching this function.
 fn guarantee(d: &Done, s: &ConfigStats) -> Option<&'static str> {
     let noise = number(d, s, "noise").unwrap_or(0.0);
     let margin = matches!(text(d, s, "faults.noise.margin").as_str(), "true" | "1");
     if noise > 0.0 {
         return margin.then_some(
-            "the margin covers every noise draw within the bound (docs/faults.md, robust margin)",
+            "robust margin: the noisy rows imply the true ones at solved QPs with ‖u‖ ≤ U (docs/faults.md); relaxed QPs are not covered",
         );
     }
     let u_max = number(d, s, "faults.input_limit.u_max").unwrap_or(f64::INFINITY);
     if u_max.is_finite() {
-        // A limit can make the rows infeasible; the relaxed QP then gives safety up.
-        return None;
+        return Some(
+            "the limited QP keeps every row where it is solved; a QP the limit relaxes keeps none (counted)",
+        );
     }
-    Some(
-        "as without faults: the CBF rows use no phase and treat a stopped robot as a still obstacle",
-    )
+    if text(d, s, "faults.failures.mode") == "stop"
+        || number(d, s, "faults.failures.count").unwrap_or(0.0) > 0.0
+    {
+        return Some(
+            "a stopped robot has u = 0, and its neighbour takes the whole pair row, which then holds exactly",
+        );
+    }
+    let messages = number(d, s, "faults.messages.loss").unwrap_or(0.0) > 0.0
+        || number(d, s, "faults.messages.delay").unwrap_or(0.0) > 0.0;
+    Some(if messages {
+        "as without faults: the CBF rows use no phase, so messages cannot touch them"
+    } else {
+        "no fault at this level: the method's own property"
+    })
 }
 
 /// How far below its bound the worst distance fell: µm for the numerical misses of a CBF in
@@ -177,10 +191,11 @@ fn safety_overview(w: &mut String, done: &[Done], methods: &[String], r_s: f64, 
         "## Safety by fault level: guaranteed, observed, broken\n\n\
          Each cell: runs whose smallest pair distance fell below r_s − 1e-6 = {r_s} m − 1 µm or whose \
          smallest obstacle clearance fell below r_so − 1e-6, out of the runs, then the verdict. \
-         **guaranteed**: docs/faults.md proves h ≥ 0 at this level (for the continuous-time CBF \
-         condition with exact QPs; discrete time and relaxed QPs can still lose it, and the counts say \
-         whether they did) and no run broke it; **observed**: no proof covers this level, and no run \
-         broke it; **broken**: some run broke it, by as much as the cell says (a miss of a few µm is the \
+         **guaranteed**: docs/faults.md proves at this level what the fault-free method has — every \
+         robot's input satisfies its true CBF rows at each sampling instant where its QP is solved — \
+         and no run broke r_s or r_so (between samples and at relaxed QPs nothing is proven, with or \
+         without faults; the relaxed QPs are counted in the sweep tables); **observed**: no proof \
+         covers this level, and no run broke it; **broken**: some run broke it, by as much as the cell says (a miss of a few µm is the \
          discrete-time step of a CBF that holds in continuous time; centimetres are a real loss of \
          safety). The column `proof` says what the proof rests on.\n"
     );
