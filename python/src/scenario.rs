@@ -142,6 +142,41 @@ impl Scenario {
         Scenario::from_spec(py, spec)
     }
 
+    /// A copy with fault models changed (docs/faults.md), keys as in a scenario file's
+    /// `[faults]` tables or the CLI's `--set faults.KEY=VALUE`, e.g.
+    /// `with_faults({"noise.model": "uniform", "noise.position": 0.03, "messages.loss": 0.1,
+    /// "failures.robots": [4, 7]})` (a leading `faults.` is allowed). Values: numbers, strings,
+    /// booleans, lists of numbers; a wrong key or value raises `ScenarioError`.
+    fn with_faults(&self, py: Python<'_>, faults: &Bound<'_, PyDict>) -> PyResult<Self> {
+        use phaseswarm_core::faults::FaultValue;
+        let mut spec = self.spec.clone();
+        for (k, v) in faults.iter() {
+            let key: String = k
+                .extract()
+                .map_err(|_| value_error(format!("with_faults: key {k}: not a string")))?;
+            let key = key.strip_prefix("faults.").unwrap_or(&key).to_string();
+            // bool before numbers: Python's True is also an int.
+            let value = if let Ok(b) = v.cast::<pyo3::types::PyBool>() {
+                FaultValue::Bool(b.is_true())
+            } else if let Ok(x) = v.extract::<f64>() {
+                FaultValue::Number(x)
+            } else if let Ok(t) = v.extract::<String>() {
+                FaultValue::Text(t)
+            } else if let Ok(xs) = v.extract::<Vec<f64>>() {
+                FaultValue::List(xs)
+            } else {
+                return Err(value_error(format!(
+                    "with_faults: faults.{key} = {v}: expected a number, a string, a boolean or a list of numbers"
+                )));
+            };
+            if let Err(e) = spec.base.faults.set(&key, value) {
+                let err = spec.error_at(&e.key, e.reason);
+                return Err(scenario_error(py, &err));
+            }
+        }
+        Scenario::from_spec(py, spec)
+    }
+
     /// A copy with another method (`forces`, `cbf`, `cbf-cos`, `cbf-perturb`, `cbf-rhr`,
     /// `cbf-yield`, `cbf-robust`).
     fn with_method(&self, py: Python<'_>, method: &str) -> PyResult<Self> {

@@ -177,8 +177,9 @@ impl Simulation {
     fn nominal_inputs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         vec2_array(py, self.sim.decisions().iter().map(|d| d.nominal))
     }
-    /// QP outcome per robot at the current step: `"solved"`, `"relaxed"` or `"none"` (no QP,
-    /// method `forces`), a numpy array of str.
+    /// QP outcome per robot at the current step: `"solved"`, `"relaxed"`, `"none"` (no QP,
+    /// method `forces`) or `"failed"` (a failed robot, `[faults.failures]`), a numpy array of
+    /// str.
     #[getter]
     fn qp_status<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let names: Vec<&str> = self.sim.decisions().iter().map(|d| d.qp.name()).collect();

@@ -193,3 +193,24 @@ def test_cbf_filter_matches_the_simulation(sc):
     assert not np.array_equal(u, u_hat)
     with pytest.raises(ValueError, match="velocities"):
         ps.cbf_filter(sc, x, v[:3], u_hat)
+
+
+def test_with_faults_goes_through_the_one_setter_and_reaches_the_run(sc):
+    f = sc.with_faults(
+        {"failures.robots": [4, 7], "failures.time": 2.0, "faults.failures.mode": "stop"}
+    )
+    s = ps.run(f).summary
+    assert s["robots_failed"] == 2 and s["first_failure_time"] == 2.0
+    assert s["success_rule"] == "running-robots"
+    assert "robots_failed" not in ps.run(sc).summary  # off: no fault fields
+    # An input limit holds in every step (the 64-gon inscribed in the disc).
+    sim = ps.Simulation(sc.with_faults({"input_limit.u_max": 2.0, "input_limit.shape": "box"}))
+    for _ in range(200):
+        sim.step()
+        assert np.abs(sim.inputs).max() <= 2.0 + 1e-9
+    with pytest.raises(ps.ScenarioError, match=r"faults\.noise\.colour"):
+        sc.with_faults({"noise.colour": 1.0})
+    with pytest.raises(ps.ScenarioError, match=r"faults\.noise\.model"):
+        sc.with_faults({"noise.model": "pink"})
+    with pytest.raises(ValueError, match="expected a number, a string"):
+        sc.with_faults({"noise.position": {"a": 1}})
