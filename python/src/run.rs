@@ -3,10 +3,9 @@
 
 use crate::ROBOT_STEPS_PER_SIGNAL_CHECK;
 use crate::scenario::Scenario;
-use crate::simulation::termination_text;
 use numpy::PyArray1;
 use phaseswarm_core::diagnosis::Diagnosis;
-use phaseswarm_core::{Recorder, RunMetrics, StepOutcome};
+use phaseswarm_core::{Recorder, StepOutcome};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use serde_json::{Value, json};
@@ -31,44 +30,6 @@ fn diagnosis_json(d: &Diagnosis) -> Value {
         "constriction_width": f.constriction_width,
         "narrow_width": f.narrow_width,
     })
-}
-
-/// `summary.json` of a finished run, key for key (non-finite numbers are null, as there).
-fn summary_json(
-    s: &phaseswarm_core::Scenario,
-    jitter: f64,
-    m: &RunMetrics,
-    d: &Diagnosis,
-    wall_clock_s: f64,
-) -> Value {
-    let mut v = json!({
-        "version": env!("CARGO_PKG_VERSION"),
-        "scenario": s.name,
-        "method": s.method.name(),
-        "seed": s.seed,
-        "jitter": jitter,
-        "integrator": s.integrator.name(),
-        "obstacle_cbf": s.obstacle_cbf.name(),
-        "robots": s.robots.len(),
-        "duration": s.duration,
-        "params": s.params,
-        "min_pair_distance": m.min_pair_distance.value,
-        "min_pair_distance_time": m.min_pair_distance.t,
-        "min_obstacle_clearance": m.min_obstacle_clearance.value,
-        "min_obstacle_clearance_time": m.min_obstacle_clearance.t,
-        "success_time": m.success_time,
-        "stall_time": m.stall_time,
-        "final_center_distance": m.final_center_distance,
-        "qp_relaxed_count": m.qp_relaxed_count,
-        "max_relaxation": m.max_relaxation,
-        "steps": m.steps,
-        "termination": termination_text(&m.termination),
-    });
-    if let (Value::Object(out), Value::Object(diag)) = (&mut v, diagnosis_json(d)) {
-        out.extend(diag);
-        out.insert("wall_clock_s".into(), json!(wall_clock_s));
-    }
-    v
 }
 
 /// A JSON value as a Python object (through `json.loads`, so dicts keep the key order).
@@ -119,7 +80,17 @@ pub fn run_recorded<'py>(
     let diagnosis = sim
         .diagnosis()
         .ok_or_else(|| crate::value_error("the run did not finish"))?;
-    let summary = summary_json(s, scenario.spec.jitter, sim.metrics(), diagnosis, wall);
+    // The CLI's own summary (phaseswarm-runs), so the two cannot drift apart.
+    let summary = phaseswarm_runs::rundir::RunSummary::new(
+        s,
+        scenario.spec.jitter,
+        sim.metrics(),
+        diagnosis,
+        wall,
+    )
+    .with_faults(s, sim.fault_report());
+    let summary = serde_json::to_value(&summary)
+        .map_err(|e| crate::value_error(format!("cannot encode the summary: {e}")))?;
     if let Some(dir) = &out {
         let written = py.detach(|| write_run_dir(dir, s, &summary, &rec));
         written.map_err(|e| {
