@@ -8,12 +8,11 @@
 //! configurations. What the theory guarantees is stated per fault model ([`guarantee`]), from
 //! the settings of a configuration; what was observed is counted.
 
-use super::robust::{methods, mode_cell, pool, split_label};
-use super::{Done, figures, metres, pct, rate_cell};
+use super::robust::{config_row_head, config_table_head, methods, pool, split_label};
+use super::{Done, figures, metres, pct};
 use crate::sweep::file::Scalar;
 use crate::sweep::records::RunRecord;
 use crate::sweep::summary::ConfigStats;
-use phaseswarm_core::diagnosis::FailureMode;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -243,38 +242,20 @@ fn sweep_section(w: &mut String, d: &Done, dir: &Path, r_s: f64, r_so: f64) {
         d.name,
         d.plan.sweep.description.as_deref().unwrap_or("")
     );
-    let _ = write!(
+    config_table_head(
         w,
-        "| fault level | method | arrive and stay | reach | median time to target [IQR] |"
-    );
-    for mode in FailureMode::ALL {
-        let _ = write!(w, " {mode} |");
-    }
-    let _ = writeln!(
-        w,
-        " min pair distance | runs below r_s | min obstacle clearance | runs below r_so | relaxed QPs (runs) |"
-    );
-    let _ = writeln!(
-        w,
-        "|---|---|---|---|---|{}---|---|---|---|---|",
-        "---|".repeat(FailureMode::ALL.len())
+        "fault level",
+        &[
+            "min pair distance",
+            "runs below r_s",
+            "min obstacle clearance",
+            "runs below r_so",
+            "relaxed QPs (runs)",
+        ],
     );
     for s in &d.stats {
-        let (m, mut set) = split_label(d, s);
-        if s.errors > 0 {
-            set.push_str(&format!(" ({} runs could not start)", s.errors));
-        }
+        config_row_head(w, d, s);
         let safe = safety(&d.records_of(s.config), r_s, r_so);
-        let _ = write!(
-            w,
-            "| {set} | `{m}` | {} | {} | {} |",
-            rate_cell(&s.arrived),
-            pct(&s.success),
-            super::median_iqr(s)
-        );
-        for p in &s.modes {
-            let _ = write!(w, " {} |", mode_cell(p));
-        }
         let _ = writeln!(
             w,
             " {} | {}/{} | {} | {}/{} | {} ({}) |",

@@ -69,6 +69,46 @@ pub(super) fn pool<'a>(ps: impl Iterator<Item = &'a Proportion>) -> Proportion {
     Proportion::wilson(k, n)
 }
 
+/// The head of a per-configuration table: `first` (the setting's column), method, arrive and
+/// stay, reach, median time, one column per failure mode, then `tail`.
+pub(super) fn config_table_head(w: &mut String, first: &str, tail: &[&str]) {
+    let _ = write!(
+        w,
+        "| {first} | method | arrive and stay | reach | median time to target [IQR] |"
+    );
+    for mode in FailureMode::ALL {
+        let _ = write!(w, " {mode} |");
+    }
+    for t in tail {
+        let _ = write!(w, " {t} |");
+    }
+    let _ = writeln!(
+        w,
+        "\n|---|---|---|---|---|{}{}",
+        "---|".repeat(FailureMode::ALL.len()),
+        "---|".repeat(tail.len())
+    );
+}
+
+/// The cells of configuration `s` that [`config_table_head`] names before its tail (the row is
+/// left open for the caller's).
+pub(super) fn config_row_head(w: &mut String, d: &Done, s: &ConfigStats) {
+    let (m, mut set) = split_label(d, s);
+    if s.errors > 0 {
+        set.push_str(&format!(" ({} runs could not start)", s.errors));
+    }
+    let _ = write!(
+        w,
+        "| {set} | `{m}` | {} | {} | {} |",
+        rate_cell(&s.arrived),
+        short(&s.success),
+        median_iqr(s)
+    );
+    for p in &s.modes {
+        let _ = write!(w, " {} |", mode_cell(p));
+    }
+}
+
 /// Write the report of the `robust` study.
 pub fn report(
     done: &[Done],
@@ -202,34 +242,17 @@ pub fn report(
             d.name,
             d.plan.sweep.description.as_deref().unwrap_or("")
         );
-        let _ = write!(
+        config_table_head(
             w,
-            "| setting | method | arrive and stay | reach | median time to target [IQR] |"
+            "setting",
+            &[
+                "min pair distance",
+                "min obstacle clearance",
+                "relaxed QPs (runs)",
+            ],
         );
-        for mode in FailureMode::ALL {
-            let _ = write!(w, " {mode} |");
-        }
-        let _ = writeln!(
-            w,
-            " min pair distance | min obstacle clearance | relaxed QPs (runs) |"
-        );
-        let _ = writeln!(w, "|---|---|---|---|---|{}---|---|---|", "---|".repeat(6));
         for s in &d.stats {
-            let (m, set) = split_label(d, s);
-            let iqr = median_iqr(s);
-            let mut set = set;
-            if s.errors > 0 {
-                set.push_str(&format!(" ({} runs could not start)", s.errors));
-            }
-            let _ = write!(
-                w,
-                "| {set} | `{m}` | {} | {} | {iqr} |",
-                rate_cell(&s.arrived),
-                short(&s.success)
-            );
-            for p in &s.modes {
-                let _ = write!(w, " {} |", mode_cell(p));
-            }
+            config_row_head(w, d, s);
             let _ = writeln!(
                 w,
                 " {} | {} | {} ({}) |",
