@@ -48,7 +48,6 @@ fn safety(records: &[&RunRecord], r_s: f64, r_so: f64) -> Safety {
     };
     for m in records.iter().filter_map(|r| r.metrics.as_ref()) {
         s.n += 1;
-        s.below_rs += usize::from(m.min_pair_distance < r_s - TOL);
         let (pair, obstacle) = (
             m.min_pair_distance < r_s - TOL,
             m.min_obstacle_clearance < r_so - TOL,
@@ -104,12 +103,14 @@ fn guarantee(d: &Done, s: &ConfigStats) -> Option<&'static str> {
             "the limited QP keeps every row where it is solved; a QP the limit relaxes keeps none (counted)",
         );
     }
-    if text(d, s, "faults.failures.mode") == "stop"
-        || number(d, s, "faults.failures.count").unwrap_or(0.0) > 0.0
-    {
-        return Some(
-            "a stopped robot has u = 0, and its neighbour takes the whole pair row, which then holds exactly",
-        );
+    let failures = number(d, s, "faults.failures.count").unwrap_or(0.0) > 0.0
+        || text(d, s, "faults.failures.leader") == "true";
+    if failures {
+        return Some(if text(d, s, "faults.failures.mode") == "vanish" {
+            "a vanished robot is in no row; the others keep the method's own property"
+        } else {
+            "a stopped robot has u = 0, and its neighbour takes the whole pair row, which then holds exactly"
+        });
     }
     let messages = number(d, s, "faults.messages.loss").unwrap_or(0.0) > 0.0
         || number(d, s, "faults.messages.delay").unwrap_or(0.0) > 0.0;
