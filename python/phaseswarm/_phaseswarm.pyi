@@ -27,6 +27,12 @@ class Scenario:
         """A copy with model parameters changed by name (``gamma=3.0``, ``r_s=0.7``; the names
         of a scenario file's ``[params]``, see :func:`param_names`). Unknown names and values
         out of range raise ScenarioError (key ``params.NAME``)."""
+    def with_faults(
+        self, faults: dict[str, float | int | str | bool | list[float]]
+    ) -> "Scenario":
+        """A copy with fault models changed (docs/faults.md), keys as in a scenario file's
+        ``[faults]`` tables (``{"noise.position": 0.03, "messages.loss": 0.1}``; a leading
+        ``faults.`` is allowed). A wrong key or value raises ScenarioError (key ``faults.KEY``)."""
     def with_method(self, method: str) -> "Scenario":
         """A copy with another method (see :func:`method_names`); ValueError when unknown."""
     def with_seed(self, seed: int) -> "Scenario":
@@ -151,7 +157,8 @@ class Simulation:
         """The nominal inputs û_i of the last step (Eq. 14, or the caller's), shape (N, 2)."""
     @property
     def qp_status(self) -> StrArray:
-        """Per robot: "solved", "relaxed" (infeasible, uniformly relaxed) or "none" (forces)."""
+        """Per robot: "solved", "relaxed" (infeasible, uniformly relaxed), "none" (forces) or
+        "failed" (a failed robot, ``[faults.failures]``)."""
     @property
     def relaxations(self) -> FloatArray:
         """The QP relaxation t* per robot (0 unless relaxed), shape (N,)."""
