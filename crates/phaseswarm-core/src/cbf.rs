@@ -51,16 +51,15 @@ pub fn obstacle_barrier(obs: &ObstacleObs, velocity: Vec2, p: &ModelParams) -> f
 /// Eq. (13) for one neighbour, as `a · u_i ≤ b`.
 #[inline]
 pub fn robot_half_plane(nb: &NeighborObs, p: &ModelParams) -> HalfPlane {
-    let (n, budget) = pair_budget(nb, p);
-    HalfPlane::new(n * (2.0 * p.control_period / p.mass), budget)
+    neighbor_half_plane_at(nb, nb.rel_position.norm(), p, None, false)
 }
 
-/// The unit direction `n = x_ij/‖x_ij‖` and the pair's budget `L_f h + γ h` (Eq. 11–12).
+/// The unit direction `n = x_ij/‖x_ij‖` and the pair's budget `L_f h + γ h` (Eq. 11–12);
+/// `rho` is `‖x_ij‖` (`nb.rel_position.norm()`, computed once by the caller).
 #[inline]
-fn pair_budget(nb: &NeighborObs, p: &ModelParams) -> (Vec2, f64) {
+fn pair_budget(nb: &NeighborObs, rho: f64, p: &ModelParams) -> (Vec2, f64) {
     let (q1, q2) = (nb.rel_position, nb.rel_velocity);
     let tc = p.control_period;
-    let rho = q1.norm();
     let n = q1 / rho;
     let nq2 = n.dot(q2);
     let h = rho + tc * nq2 - p.safety_distance;
@@ -74,7 +73,12 @@ fn pair_budget(nb: &NeighborObs, p: &ModelParams) -> (Vec2, f64) {
 /// `L_f h + L_g h (u_j − u_i) + γ h ≥ 0`. With `w = ½` it is Eq. (13) divided by 2.
 #[inline]
 pub fn robot_half_plane_split(nb: &NeighborObs, p: &ModelParams, share: f64) -> HalfPlane {
-    let (n, budget) = pair_budget(nb, p);
+    split_row(nb, nb.rel_position.norm(), p, share)
+}
+
+#[inline]
+fn split_row(nb: &NeighborObs, rho: f64, p: &ModelParams, share: f64) -> HalfPlane {
+    let (n, budget) = pair_budget(nb, rho, p);
     HalfPlane::new(n * (p.control_period / p.mass), share * budget)
 }
 
@@ -89,10 +93,26 @@ pub fn neighbor_half_plane(
     share: Option<f64>,
     failed: bool,
 ) -> HalfPlane {
+    neighbor_half_plane_at(nb, nb.rel_position.norm(), p, share, failed)
+}
+
+/// [`neighbor_half_plane`] with `rho = ‖x_ij‖` (`nb.rel_position.norm()`) already computed:
+/// the same row, bit for bit, for a caller that needs the distance anyway.
+#[inline]
+pub fn neighbor_half_plane_at(
+    nb: &NeighborObs,
+    rho: f64,
+    p: &ModelParams,
+    share: Option<f64>,
+    failed: bool,
+) -> HalfPlane {
     match (failed, share) {
-        (true, _) => robot_half_plane_split(nb, p, 1.0),
-        (false, Some(w)) => robot_half_plane_split(nb, p, w),
-        (false, None) => robot_half_plane(nb, p),
+        (true, _) => split_row(nb, rho, p, 1.0),
+        (false, Some(w)) => split_row(nb, rho, p, w),
+        (false, None) => {
+            let (n, budget) = pair_budget(nb, rho, p);
+            HalfPlane::new(n * (2.0 * p.control_period / p.mass), budget)
+        }
     }
 }
 

@@ -112,19 +112,41 @@ impl Controller {
         perturbation: Vec2,
         rows: &mut Vec<HalfPlane>,
     ) -> Decision {
-        let p = &self.params;
-        let omega = oscillator::natural_frequency(own.role, p);
-        let phase_rate = oscillator::phase_rate(own.phase, omega, p.kappa, &obs.neighbors);
-        let (trace, progress) = match own.role {
+        if self.method.is_paper_method() && self.method.uses_cbf() && self.margin.is_none() {
+            return self.decide_paper_one_pass(own, obs, perturbation, rows);
+        }
+        self.decide_general(own, obs, perturbation, rows)
+    }
+
+    /// The leader's path force `u_trace` and its updated progress; zero and the input progress
+    /// for a follower.
+    #[inline]
+    fn trace(&self, own: &OwnState) -> (Vec2, f64) {
+        match own.role {
             Role::Leader => {
                 let t = self
                     .leader_path
-                    .trace(own.position, own.progress, p.damping);
+                    .trace(own.position, own.progress, self.params.damping);
                 (t.force, t.progress)
             }
             Role::Follower => (Vec2::ZERO, own.progress),
-        };
+        }
+    }
+
+    /// [`Controller::decide`] by the definitions, one equation at a time (each its own pass over
+    /// the neighbours): every method, with or without the robust margin.
+    fn decide_general(
+        &self,
+        own: &OwnState,
+        obs: &Observation,
+        perturbation: Vec2,
+        rows: &mut Vec<HalfPlane>,
+    ) -> Decision {
+        let p = &self.params;
+        let omega = oscillator::natural_frequency(own.role, p);
+        let (trace, progress) = self.trace(own);
         rows.clear();
+        let phase_rate = oscillator::phase_rate(own.phase, omega, p.kappa, &obs.neighbors);
         if !self.method.uses_cbf() {
             // Eq. (2): the virtual forces applied directly.
             let f_o = forces::obstacle_force(&obs.obstacles, p);
@@ -162,6 +184,94 @@ impl Controller {
         };
         // Eq. (13) per neighbour and the obstacle CBF per observed obstacle; Eq. (15).
         let c = self.constrained(own, obs, nominal, rows);
+        Decision {
+            input: c.sol.u,
+            nominal,
+            phase_rate,
+            qp: c.sol.status.into(),
+            relaxation: c.sol.relaxation,
+            progress,
+            memory: own.memory,
+            at_limit: c.at_limit,
+            limit_relaxed: c.limit_relaxed,
+        }
+    }
+
+    /// The paper's CBF methods without a robust margin (the common case, and the one every
+    /// study spends its time in): Eq. (8), Eq. (9), Eq. (4) and the Eq. (13) rows in **one pass**
+    /// over the neighbours, then the obstacle rows and the QP of Eq. (15).
+    ///
+    /// Why this is the same decision, bit for bit, as [`Controller::decide_general`]
+    /// (`oscillator::phase_rate`, `forces::phase_gradient_force`, `forces::spacing_force`,
+    /// [`Controller::safety_rows`], each its own loop): every sum has its own accumulator and
+    /// takes the neighbours in the same order with the same operations, and `‖x_ij‖` is the same
+    /// expression wherever it is used (`Vec2::norm`), so computing it once changes no bit. The
+    /// test `one_pass_matches_the_general_path` compares both on random observations.
+    fn decide_paper_one_pass(
+        &self,
+        own: &OwnState,
+        obs: &Observation,
+        perturbation: Vec2,
+        rows: &mut Vec<HalfPlane>,
+    ) -> Decision {
+        let p = &self.params;
+        let omega = oscillator::natural_frequency(own.role, p);
+        let (trace, progress) = self.trace(own);
+        rows.clear();
+        let follower = own.role == Role::Follower;
+        let inv_rc = 1.0 / p.standard_distance;
+        // Eq. (8): as `oscillator::phase_rate` (a float sum starts at −0).
+        let (mut phase_sum, mut known) = (-0.0_f64, 0usize);
+        // Eq. (9) before normalization, and Eq. (4) before k_F.
+        let (mut big_f, mut spacing) = (Vec2::ZERO, Vec2::ZERO);
+        rows.reserve(obs.neighbors.len() + obs.obstacles.len());
+        for (k, nb) in obs.neighbors.iter().enumerate() {
+            let rel = nb.rel_position;
+            let r = rel.norm();
+            if nb.phase_known() {
+                let dphi = nb.phase - own.phase;
+                phase_sum += dphi;
+                known += 1;
+                if follower && r != 0.0 {
+                    big_f += rel * (dphi / r);
+                }
+            }
+            if follower {
+                let d = rel * inv_rc;
+                let rd = d.norm();
+                if rd != 0.0 {
+                    let inv = 1.0 / rd;
+                    spacing -= d * ((inv * inv * inv - inv * inv) * (-rd).exp());
+                }
+            }
+            rows.push(cbf::neighbor_half_plane_at(
+                nb,
+                r,
+                p,
+                None,
+                obs.neighbor_failed(k),
+            ));
+        }
+        for o in &obs.obstacles {
+            rows.push(cbf::obstacle_half_plane(
+                o,
+                own.velocity,
+                p,
+                self.obstacle_cbf,
+            ));
+        }
+        let phase_rate = if known == 0 {
+            omega
+        } else {
+            omega + p.kappa * phase_sum / known as f64
+        };
+        // Eq. (14).
+        let nominal = if follower {
+            forces::phase_gradient_from_sum(big_f, p) + spacing * p.k_f + perturbation
+        } else {
+            trace
+        };
+        let c = self.solve_within_limits(nominal, rows);
         Decision {
             input: c.sol.u,
             nominal,
@@ -408,4 +518,123 @@ fn on_boundary(limits: &LimitSet, u: Vec2) -> bool {
         .rows()
         .iter()
         .any(|r| r.a.dot(u) >= r.b * (1.0 - 1e-9))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::observation::{NeighborObs, ObstacleObs};
+    use crate::path::Path;
+    use proptest::prelude::*;
+
+    fn controller(method: Method, limits: Option<LimitSet>) -> Controller {
+        let p = ModelParams::default();
+        Controller {
+            params: p,
+            method,
+            obstacle_cbf: ObstacleCbf::default(),
+            leader_path: PathFollower {
+                path: Path::new(&[Vec2::new(0.0, 0.0), Vec2::new(10.0, 2.0)]),
+                cruise_speed: 0.5,
+                lookahead: p.lookahead,
+                slowdown_radius: p.slowdown_radius,
+            },
+            margin: None,
+            limits,
+        }
+    }
+
+    fn bits(d: &Decision) -> Vec<u64> {
+        vec![
+            d.input.x.to_bits(),
+            d.input.y.to_bits(),
+            d.nominal.x.to_bits(),
+            d.nominal.y.to_bits(),
+            d.phase_rate.to_bits(),
+            d.relaxation.to_bits(),
+            d.progress.to_bits(),
+        ]
+    }
+
+    /// A neighbour: position in a 3 m square (sometimes exactly on top of the robot, or on an
+    /// axis), velocity, phase (sometimes unknown), role.
+    fn neighbor() -> impl Strategy<Value = NeighborObs> {
+        (
+            prop_oneof![
+                8 => (-3.0..3.0f64, -3.0..3.0f64),
+                1 => Just((0.0, 0.0)),
+                1 => (-3.0..3.0f64).prop_map(|x| (x, 0.0)),
+            ],
+            (-2.0..2.0f64, -2.0..2.0f64),
+            prop_oneof![9 => -10.0..10.0f64, 1 => Just(f64::NAN)],
+            any::<bool>(),
+        )
+            .prop_map(|((x, y), (vx, vy), phase, leader)| NeighborObs {
+                rel_position: Vec2::new(x, y),
+                rel_velocity: Vec2::new(vx, vy),
+                phase,
+                role: if leader { Role::Leader } else { Role::Follower },
+            })
+    }
+
+    fn obstacle() -> impl Strategy<Value = ObstacleObs> {
+        (0.0..2.0f64, 0.0..std::f64::consts::TAU, 0.0..3.0f64).prop_map(|(d, a, k)| {
+            let normal = Vec2::new(a.cos(), a.sin());
+            ObstacleObs {
+                rel_point: normal * -d,
+                distance: d,
+                normal,
+                inv_rho: if k < 1.0 { 0.0 } else { 1.0 / (d + k) },
+            }
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(400))]
+        /// The one-pass path of the paper's CBF methods gives the general path's decision bit
+        /// for bit (and the same rows), for followers and the leader, failed neighbours,
+        /// unknown phases, coincident robots and an input limit.
+        #[test]
+        fn one_pass_matches_the_general_path(
+            neighbors in proptest::collection::vec(neighbor(), 0..25),
+            obstacles in proptest::collection::vec(obstacle(), 0..4),
+            failed_mask in any::<u32>(),
+            with_failed in any::<bool>(),
+            leader in any::<bool>(),
+            method in prop_oneof![Just(Method::Cbf), Just(Method::CbfCos), Just(Method::CbfPerturb)],
+            limit in prop_oneof![Just(None), Just(Some(2.0)), Just(Some(20.0))],
+            (px, py, vx, vy, phase) in (-1.0..11.0f64, -1.0..3.0f64, -1.0..1.0f64, -1.0..1.0f64, -5.0..5.0f64),
+            (ux, uy) in (-3.0..3.0f64, -3.0..3.0f64),
+        ) {
+            let failed = if with_failed {
+                (0..neighbors.len()).map(|k| failed_mask >> (k % 32) & 1 == 1).collect()
+            } else {
+                Vec::new()
+            };
+            let obs = Observation { neighbors, obstacles, leader_heading: None, failed };
+            let limits = limit.map(|u_max| {
+                LimitSet::new(InputLimit::Disc { u_max, sides: qp::DISC_SIDES }).unwrap()
+            });
+            let c = controller(method, limits);
+            let own = OwnState {
+                position: Vec2::new(px, py),
+                velocity: Vec2::new(vx, vy),
+                phase,
+                role: if leader { Role::Leader } else { Role::Follower },
+                progress: 0.5,
+                memory: Memory::default(),
+            };
+            let pert = Vec2::new(ux, uy);
+            let (mut rows_fast, mut rows_general) = (Vec::new(), Vec::new());
+            let fast = c.decide(&own, &obs, pert, &mut rows_fast);
+            let general = c.decide_general(&own, &obs, pert, &mut rows_general);
+            prop_assert_eq!(bits(&fast), bits(&general));
+            prop_assert_eq!(fast.qp, general.qp);
+            prop_assert_eq!((fast.at_limit, fast.limit_relaxed), (general.at_limit, general.limit_relaxed));
+            let row_bits = |rows: &[HalfPlane]| -> Vec<[u64; 3]> {
+                rows.iter().map(|r| [r.a.x.to_bits(), r.a.y.to_bits(), r.b.to_bits()]).collect()
+            };
+            prop_assert_eq!(row_bits(&rows_fast), row_bits(&rows_general));
+        }
+    }
 }
