@@ -56,7 +56,7 @@ pub fn robot_half_plane(nb: &NeighborObs, p: &ModelParams) -> HalfPlane {
 
 /// The unit direction `n = x_ij/‖x_ij‖` and the pair's budget `L_f h + γ h` (Eq. 11–12);
 /// `rho` is `‖x_ij‖` (`nb.rel_position.norm()`, computed once by the caller).
-#[inline]
+#[inline(always)]
 fn pair_budget(nb: &NeighborObs, rho: f64, p: &ModelParams) -> (Vec2, f64) {
     let (q1, q2) = (nb.rel_position, nb.rel_velocity);
     let tc = p.control_period;
@@ -98,7 +98,7 @@ pub fn neighbor_half_plane(
 
 /// [`neighbor_half_plane`] with `rho = ‖x_ij‖` (`nb.rel_position.norm()`) already computed:
 /// the same row, bit for bit, for a caller that needs the distance anyway.
-#[inline]
+#[inline(always)]
 pub fn neighbor_half_plane_at(
     nb: &NeighborObs,
     rho: f64,

@@ -60,6 +60,19 @@ pub struct Decision {
     pub limit_relaxed: bool,
 }
 
+/// What [`Controller::neighbor_pass`] sums over the neighbours.
+#[derive(Debug, Clone, Copy)]
+struct NeighborSums {
+    /// Σ (φ_j − φ_i) over the neighbours whose phase is known (Eq. 8).
+    phase_sum: f64,
+    /// How many neighbours' phases are known.
+    known: usize,
+    /// Eq. (9)'s sum before its normalization (followers).
+    gradient: Vec2,
+    /// Eq. (4)'s sum before `k_F` (followers).
+    spacing: Vec2,
+}
+
 /// Rounds of the a-posteriori bound on `‖u‖` of the robust margin without an input limit.
 const MARGIN_ROUNDS: usize = 8;
 
@@ -112,8 +125,8 @@ impl Controller {
         perturbation: Vec2,
         rows: &mut Vec<HalfPlane>,
     ) -> Decision {
-        if self.method.is_paper_method() && self.method.uses_cbf() && self.margin.is_none() {
-            return self.decide_paper_one_pass(own, obs, perturbation, rows);
+        if self.method.uses_cbf() && self.margin.is_none() {
+            return self.decide_one_pass(own, obs, perturbation, rows);
         }
         self.decide_general(own, obs, perturbation, rows)
     }
@@ -197,17 +210,20 @@ impl Controller {
         }
     }
 
-    /// The paper's CBF methods without a robust margin (the common case, and the one every
-    /// study spends its time in): Eq. (8), Eq. (9), Eq. (4) and the Eq. (13) rows in **one pass**
-    /// over the neighbours, then the obstacle rows and the QP of Eq. (15).
+    /// The CBF methods without a robust margin (the common case, and the one every study spends
+    /// its time in): Eq. (8), Eq. (9) (or the queue point's version), Eq. (4) and the Eq. (13)
+    /// rows in **one pass** over the neighbours ([`Controller::neighbor_pass`]), then the
+    /// obstacle rows, the nominal input and the QP of Eq. (15).
     ///
     /// Why this is the same decision, bit for bit, as [`Controller::decide_general`]
-    /// (`oscillator::phase_rate`, `forces::phase_gradient_force`, `forces::spacing_force`,
-    /// [`Controller::safety_rows`], each its own loop): every sum has its own accumulator and
-    /// takes the neighbours in the same order with the same operations, and `‖x_ij‖` is the same
-    /// expression wherever it is used (`Vec2::norm`), so computing it once changes no bit. The
-    /// test `one_pass_matches_the_general_path` compares both on random observations.
-    fn decide_paper_one_pass(
+    /// (`oscillator::phase_rate`, `forces::phase_gradient_force` or
+    /// `robust::queued_phase_gradient`, `forces::spacing_force`, [`Controller::safety_rows`],
+    /// each its own loop): every sum has its own accumulator and takes the neighbours in the same
+    /// order with the same operations, and `‖x_ij‖` is the same expression wherever it is used
+    /// (`Vec2::norm`), so computing it once changes no bit. The test
+    /// `one_pass_matches_the_general_path` compares both on random observations for every CBF
+    /// method.
+    fn decide_one_pass(
         &self,
         own: &OwnState,
         obs: &Observation,
@@ -217,23 +233,94 @@ impl Controller {
         let p = &self.params;
         let omega = oscillator::natural_frequency(own.role, p);
         let (trace, progress) = self.trace(own);
-        rows.clear();
+        let priority = self.method.uses_leader_priority();
+        // Monomorphized: the paper's methods (no priority, r_s as given) pay for neither.
+        let sums = if priority {
+            self.neighbor_pass::<true>(own, obs, &self.row_params(), obs.leader_heading, rows)
+        } else if self.method.is_paper_method() {
+            self.neighbor_pass::<false>(own, obs, p, None, rows)
+        } else {
+            self.neighbor_pass::<false>(own, obs, &self.row_params(), None, rows)
+        };
+        let phase_rate = if sums.known == 0 {
+            omega
+        } else {
+            omega + p.kappa * sums.phase_sum / sums.known as f64
+        };
+        let follower_nominal =
+            || forces::phase_gradient_from_sum(sums.gradient, p) + sums.spacing * p.k_f;
+        if self.method.is_paper_method() {
+            // Eq. (14).
+            let nominal = match own.role {
+                Role::Leader => trace,
+                Role::Follower => follower_nominal() + perturbation,
+            };
+            let c = self.solve_within_limits(nominal, rows);
+            return Decision {
+                input: c.sol.u,
+                nominal,
+                phase_rate,
+                qp: c.sol.status.into(),
+                relaxation: c.sol.relaxation,
+                progress,
+                memory: own.memory,
+                at_limit: c.at_limit,
+                limit_relaxed: c.limit_relaxed,
+            };
+        }
+        let nominal = match own.role {
+            Role::Leader => trace * robust::leader_pace(obs, p),
+            Role::Follower if priority => follower_nominal() + robust::yield_force(obs, p),
+            Role::Follower => follower_nominal(),
+        };
+        self.finish_robust(own, obs, nominal, phase_rate, progress, rows, true)
+    }
+
+    /// One pass over the neighbours: the sums of Eq. (8), Eq. (9) and Eq. (4), and each
+    /// neighbour's CBF row (with parameters `q`, the pair's share under leader `PRIORITY`),
+    /// then the obstacle rows, into `rows` (cleared first). `queue`: the leader's heading when
+    /// followers aim Eq. (9) at the queue point behind the leader
+    /// ([`robust::queued_phase_gradient`]). Eq. (9) and Eq. (4) are summed for followers only.
+    #[inline(always)]
+    fn neighbor_pass<const PRIORITY: bool>(
+        &self,
+        own: &OwnState,
+        obs: &Observation,
+        q: &ModelParams,
+        queue: Option<Vec2>,
+        rows: &mut Vec<HalfPlane>,
+    ) -> NeighborSums {
         let follower = own.role == Role::Follower;
-        let inv_rc = 1.0 / p.standard_distance;
-        // Eq. (8): as `oscillator::phase_rate` (a float sum starts at −0).
-        let (mut phase_sum, mut known) = (-0.0_f64, 0usize);
-        // Eq. (9) before normalization, and Eq. (4) before k_F.
-        let (mut big_f, mut spacing) = (Vec2::ZERO, Vec2::ZERO);
+        let queue = if PRIORITY { queue } else { None };
+        let inv_rc = 1.0 / q.standard_distance;
+        // A float sum starts at −0, as `oscillator::phase_rate`'s `Iterator::sum`.
+        let mut sums = NeighborSums {
+            phase_sum: -0.0,
+            known: 0,
+            gradient: Vec2::ZERO,
+            spacing: Vec2::ZERO,
+        };
+        rows.clear();
         rows.reserve(obs.neighbors.len() + obs.obstacles.len());
         for (k, nb) in obs.neighbors.iter().enumerate() {
             let rel = nb.rel_position;
             let r = rel.norm();
             if nb.phase_known() {
                 let dphi = nb.phase - own.phase;
-                phase_sum += dphi;
-                known += 1;
-                if follower && r != 0.0 {
-                    big_f += rel * (dphi / r);
+                sums.phase_sum += dphi;
+                sums.known += 1;
+                if follower {
+                    // Eq. (9) towards the neighbour, or the queue point behind the leader.
+                    let (y, ry) = match (nb.role, queue) {
+                        (Role::Leader, Some(e)) => {
+                            let y = rel - e * q.queue_distance;
+                            (y, y.norm())
+                        }
+                        _ => (rel, r),
+                    };
+                    if ry != 0.0 {
+                        sums.gradient += y * (dphi / ry);
+                    }
                 }
             }
             if follower {
@@ -241,14 +328,15 @@ impl Controller {
                 let rd = d.norm();
                 if rd != 0.0 {
                     let inv = 1.0 / rd;
-                    spacing -= d * ((inv * inv * inv - inv * inv) * (-rd).exp());
+                    sums.spacing -= d * ((inv * inv * inv - inv * inv) * (-rd).exp());
                 }
             }
+            let share = PRIORITY.then(|| robust::pair_share(own.role, nb.role, q));
             rows.push(cbf::neighbor_half_plane_at(
                 nb,
                 r,
-                p,
-                None,
+                q,
+                share,
                 obs.neighbor_failed(k),
             ));
         }
@@ -256,33 +344,11 @@ impl Controller {
             rows.push(cbf::obstacle_half_plane(
                 o,
                 own.velocity,
-                p,
+                q,
                 self.obstacle_cbf,
             ));
         }
-        let phase_rate = if known == 0 {
-            omega
-        } else {
-            omega + p.kappa * phase_sum / known as f64
-        };
-        // Eq. (14).
-        let nominal = if follower {
-            forces::phase_gradient_from_sum(big_f, p) + spacing * p.k_f + perturbation
-        } else {
-            trace
-        };
-        let c = self.solve_within_limits(nominal, rows);
-        Decision {
-            input: c.sol.u,
-            nominal,
-            phase_rate,
-            qp: c.sol.status.into(),
-            relaxation: c.sol.relaxation,
-            progress,
-            memory: own.memory,
-            at_limit: c.at_limit,
-            limit_relaxed: c.limit_relaxed,
-        }
+        sums
     }
 
     /// The robust methods (`cbf-rhr`, `cbf-yield`, `cbf-robust`; see [`crate::robust`]): the
@@ -311,6 +377,24 @@ impl Controller {
                     + forces::spacing_force(&obs.neighbors, p)
             }
         };
+        self.finish_robust(own, obs, nominal, phase_rate, progress, rows, false)
+    }
+
+    /// The robust methods from their nominal input on: the right-hand rule's turn, the QP (over
+    /// `rows` when `rows_built`, else over the rows [`Controller::constrained`] builds, with the
+    /// robust margin when set) and the deadlock detector's memory.
+    #[allow(clippy::too_many_arguments)]
+    fn finish_robust(
+        &self,
+        own: &OwnState,
+        obs: &Observation,
+        nominal: Vec2,
+        phase_rate: f64,
+        progress: f64,
+        rows: &mut Vec<HalfPlane>,
+        rows_built: bool,
+    ) -> Decision {
+        let p = &self.params;
         let breaking = self.method.uses_symmetry_breaking();
         let (nominal, memory) = if breaking {
             robust::symmetry_break(nominal, &own.memory, p)
@@ -319,7 +403,11 @@ impl Controller {
         };
         // The rows keep r_s + margin and r_so + margin (the sampled-data margin), with the
         // leader's share under leader priority ([`Controller::safety_rows`]).
-        let c = self.constrained(own, obs, nominal, rows);
+        let c = if rows_built {
+            self.solve_within_limits(nominal, rows)
+        } else {
+            self.constrained(own, obs, nominal, rows)
+        };
         let sol = c.sol;
         let memory = if breaking {
             let blocked = robust::is_blocked(nominal, sol.u, own.velocity, p);
@@ -337,6 +425,23 @@ impl Controller {
             memory,
             at_limit: c.at_limit,
             limit_relaxed: c.limit_relaxed,
+        }
+    }
+
+    /// The parameters the CBF rows use: the model's, with r_s and r_so raised by
+    /// `safety_margin` under the robust methods (the sampled-data margin).
+    #[inline]
+    fn row_params(&self) -> ModelParams {
+        let p = &self.params;
+        let extra = if self.method.is_paper_method() {
+            0.0
+        } else {
+            p.safety_margin
+        };
+        ModelParams {
+            safety_distance: p.safety_distance + extra,
+            obstacle_safety_distance: p.obstacle_safety_distance + extra,
+            ..*p
         }
     }
 
@@ -362,13 +467,7 @@ impl Controller {
             return;
         }
         let robust = !self.method.is_paper_method();
-        let p = &self.params;
-        let extra = if robust { p.safety_margin } else { 0.0 };
-        let q = ModelParams {
-            safety_distance: p.safety_distance + extra,
-            obstacle_safety_distance: p.obstacle_safety_distance + extra,
-            ..*p
-        };
+        let q = self.row_params();
         let priority = robust && self.method.uses_leader_priority();
         for (k, nb) in obs.neighbors.iter().enumerate() {
             // A failed neighbour (faults.failures) leaves the whole pair condition to this robot.
@@ -593,7 +692,8 @@ mod tests {
         #![proptest_config(ProptestConfig::with_cases(400))]
         /// The one-pass path of the paper's CBF methods gives the general path's decision bit
         /// for bit (and the same rows), for followers and the leader, failed neighbours,
-        /// unknown phases, coincident robots and an input limit.
+        /// unknown phases, coincident robots, the leader's heading (the robust methods' queue point
+        /// and yield), a deadlock memory (their right-hand rule) and an input limit.
         #[test]
         fn one_pass_matches_the_general_path(
             neighbors in proptest::collection::vec(neighbor(), 0..25),
@@ -601,17 +701,25 @@ mod tests {
             failed_mask in any::<u32>(),
             with_failed in any::<bool>(),
             leader in any::<bool>(),
-            method in prop_oneof![Just(Method::Cbf), Just(Method::CbfCos), Just(Method::CbfPerturb)],
+            method in prop_oneof![
+                Just(Method::Cbf), Just(Method::CbfCos), Just(Method::CbfPerturb),
+                Just(Method::CbfRhr), Just(Method::CbfYield), Just(Method::CbfRobust),
+            ],
             limit in prop_oneof![Just(None), Just(Some(2.0)), Just(Some(20.0))],
             (px, py, vx, vy, phase) in (-1.0..11.0f64, -1.0..3.0f64, -1.0..1.0f64, -1.0..1.0f64, -5.0..5.0f64),
             (ux, uy) in (-3.0..3.0f64, -3.0..3.0f64),
+            heading in prop_oneof![
+                Just(None),
+                (0.0..std::f64::consts::TAU).prop_map(|a| Some(Vec2::new(a.cos(), a.sin()))),
+            ],
+            (stuck, hold, rng) in (prop_oneof![Just(0.0), 0.0..2.0f64], prop_oneof![Just(0.0), 0.0..2.0f64], any::<u64>()),
         ) {
             let failed = if with_failed {
                 (0..neighbors.len()).map(|k| failed_mask >> (k % 32) & 1 == 1).collect()
             } else {
                 Vec::new()
             };
-            let obs = Observation { neighbors, obstacles, leader_heading: None, failed };
+            let obs = Observation { neighbors, obstacles, leader_heading: heading, failed };
             let limits = limit.map(|u_max| {
                 LimitSet::new(InputLimit::Disc { u_max, sides: qp::DISC_SIDES }).unwrap()
             });
@@ -622,7 +730,7 @@ mod tests {
                 phase,
                 role: if leader { Role::Leader } else { Role::Follower },
                 progress: 0.5,
-                memory: Memory::default(),
+                memory: Memory { stuck, hold, rng },
             };
             let pert = Vec2::new(ux, uy);
             let (mut rows_fast, mut rows_general) = (Vec::new(), Vec::new());
@@ -630,6 +738,7 @@ mod tests {
             let general = c.decide_general(&own, &obs, pert, &mut rows_general);
             prop_assert_eq!(bits(&fast), bits(&general));
             prop_assert_eq!(fast.qp, general.qp);
+            prop_assert_eq!(fast.memory, general.memory);
             prop_assert_eq!((fast.at_limit, fast.limit_relaxed), (general.at_limit, general.limit_relaxed));
             let row_bits = |rows: &[HalfPlane]| -> Vec<[u64; 3]> {
                 rows.iter().map(|r| [r.a.x.to_bits(), r.a.y.to_bits(), r.b.to_bits()]).collect()
