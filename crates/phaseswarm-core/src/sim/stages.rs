@@ -14,7 +14,13 @@ use crate::robust::Memory;
 use crate::sense::{ScanTable, SensorModel, Snapshot};
 
 /// Per-thread scratch space of the decide stage.
+///
+/// Aligned to 128 bytes (two cache lines, what adjacent-line prefetchers pair up), so that the
+/// scratch of two threads, which sit side by side in the simulation's `Vec`, never share a
+/// cache line: each thread updates its `Vec` lengths and minima for every robot it decides, and
+/// a shared line would bounce between the cores at every update (false sharing).
 #[derive(Debug, Default)]
+#[repr(align(128))]
 pub(super) struct Scratch {
     pub(super) observation: Observation,
     pub(super) rows: Vec<HalfPlane>,
