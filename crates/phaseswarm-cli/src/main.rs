@@ -26,7 +26,7 @@ use phaseswarm_runs::{atomic, output, rundir, stats};
 
 use anyhow::{Result, bail};
 use clap::{Parser, Subcommand};
-use phaseswarm_core::Method;
+use phaseswarm_core::{Method, Numerics};
 use phaseswarm_scenario::{ScenarioSpec, builtin_narrow_passage_spec, load_spec};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -59,7 +59,8 @@ enum Command {
         #[arg(long, allow_negative_numbers = true)]
         jitter: Option<f64>,
         /// Override a parameter: NAME=VALUE (repeatable), e.g. --set gamma=2 --set c=0.5, or a
-        /// fault key, e.g. --set faults.noise.model=uniform --set faults.noise.position=0.02.
+        /// fault key, e.g. --set faults.noise.model=uniform --set faults.noise.position=0.02, or
+        /// --set numerics=fast (faster exp/atan2, different bits: docs/fast-math.md).
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<String>,
         /// Do not write trajectories.csv (written by default up to 10,000 robots).
@@ -444,6 +445,16 @@ fn spec_with_overrides(
                 .faults
                 .set(key, phaseswarm_core::faults::FaultValue::parse(v))
                 .map_err(|e| bad(format!("--set {kv}: {e}")))?;
+            continue;
+        }
+        if k.trim() == "numerics" {
+            spec.base.numerics = Numerics::from_name(v.trim()).ok_or_else(|| {
+                bad(format!(
+                    "--set {kv}: unknown numerics \"{}\" (expected one of: {})",
+                    v.trim(),
+                    Numerics::ALL.map(|n| n.name()).join(", ")
+                ))
+            })?;
             continue;
         }
         let value: f64 = v

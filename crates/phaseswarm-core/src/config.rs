@@ -1,5 +1,6 @@
 //! The named choices of a run: which controller ([`Method`]), which discretization of Eq. (1)
-//! ([`Integrator`]), which reading of the obstacle CBF ([`ObstacleCbf`]), and a robot's
+//! ([`Integrator`]), which reading of the obstacle CBF ([`ObstacleCbf`]), how `exp`/`atan2` are
+//! computed ([`Numerics`]), and a robot's
 //! [`Role`]. Each has one name in files and on the command line (`name`, `from_name`).
 //!
 //! (Re-exported where they used to live: `scenario::{Method, Integrator, ObstacleCbf}`,
@@ -128,6 +129,48 @@ pub enum ObstacleCbf {
 
 named_choices!(ObstacleCbf { Surface => "surface", FixedPoint => "fixed-point" });
 
+/// How the per-robot-step transcendental functions are computed: the spacing force's `e^{−r}`
+/// (Eq. 4, once per neighbour) and the observed leader phase's `atan2` (Eq. 16, once per
+/// follower that sees the leader).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Numerics {
+    /// The platform maths library (`f64::exp`, `f64::atan2`): the results every golden test and
+    /// study of this repository were computed with (default).
+    #[default]
+    Exact,
+    /// [`crate::fastmath::exp`] (≤ 2 ulp from `f64::exp`) and [`crate::fastmath::atan2`]
+    /// (≤ 5e-16 rad), inlined: fewer instructions, different bits (docs/fast-math.md).
+    Fast,
+}
+
+named_choices!(Numerics { Exact => "exact", Fast => "fast" });
+
+impl Numerics {
+    /// `e^x` under this choice.
+    #[inline]
+    pub fn exp(self, x: f64) -> f64 {
+        match self {
+            Numerics::Exact => x.exp(),
+            Numerics::Fast => crate::fastmath::exp(x),
+        }
+    }
+
+    /// `atan2(y, x)` under this choice.
+    #[inline]
+    pub fn atan2(self, y: f64, x: f64) -> f64 {
+        match self {
+            Numerics::Exact => y.atan2(x),
+            Numerics::Fast => crate::fastmath::atan2(y, x),
+        }
+    }
+
+    /// Whether this is the default (`exact`): outputs leave the choice out then.
+    pub fn is_default(&self) -> bool {
+        *self == Numerics::Exact
+    }
+}
+
 /// A robot's role.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -182,6 +225,13 @@ mod tests {
         for o in ObstacleCbf::ALL {
             assert_eq!(ObstacleCbf::from_name(o.name()), Some(o));
         }
+        assert_eq!(Numerics::ALL.map(Numerics::name), ["exact", "fast"]);
+        assert_eq!(Numerics::from_name("fast"), Some(Numerics::Fast));
+        assert_eq!(Numerics::default(), Numerics::Exact);
+        assert_eq!(Numerics::Exact.exp(-0.7), (-0.7f64).exp());
+        assert_eq!(Numerics::Exact.atan2(0.3, -2.0), 0.3f64.atan2(-2.0));
+        assert!((Numerics::Fast.exp(-0.7) - (-0.7f64).exp()).abs() < 1e-15);
+        assert!((Numerics::Fast.atan2(0.3, -2.0) - 0.3f64.atan2(-2.0)).abs() < 1e-15);
         assert_eq!(Method::from_name("cbf_cos"), None);
         assert_eq!(Integrator::from_name(""), None);
     }

@@ -5,7 +5,7 @@
 //! advance its phase by `Tc · phase_rate`.
 
 use crate::cbf::{self, RobustMargin};
-use crate::config::{Method, ObstacleCbf, Role};
+use crate::config::{Method, Numerics, ObstacleCbf, Role};
 use crate::faults::{Faults, NoiseBounds};
 use crate::forces;
 use crate::geometry::Vec2;
@@ -88,6 +88,8 @@ pub struct Controller {
     /// The input limit every robot's input keeps (`None`: no limit): inside the QP
     /// ([`qp::solve_limited`]), or, under `forces`, by projecting Eq. (2)'s input onto it.
     pub limits: Option<LimitSet>,
+    /// How `exp` is computed in the spacing force ([`Numerics`]; `exact` by default).
+    pub numerics: Numerics,
 }
 
 impl Controller {
@@ -131,7 +133,7 @@ impl Controller {
             let nominal = match own.role {
                 Role::Leader => trace + f_o,
                 Role::Follower => {
-                    f_o + forces::spacing_force(&obs.neighbors, p)
+                    f_o + forces::spacing_force_with(&obs.neighbors, p, self.numerics)
                         + forces::phase_gradient_force(own.phase, &obs.neighbors, p)
                 }
             };
@@ -156,7 +158,7 @@ impl Controller {
             Role::Leader => trace,
             Role::Follower => {
                 forces::phase_gradient_force(own.phase, &obs.neighbors, p)
-                    + forces::spacing_force(&obs.neighbors, p)
+                    + forces::spacing_force_with(&obs.neighbors, p, self.numerics)
                     + perturbation
             }
         };
@@ -193,12 +195,12 @@ impl Controller {
             Role::Leader => trace * robust::leader_pace(obs, p),
             Role::Follower if priority => {
                 robust::queued_phase_gradient(own.phase, obs, p)
-                    + forces::spacing_force(&obs.neighbors, p)
+                    + forces::spacing_force_with(&obs.neighbors, p, self.numerics)
                     + robust::yield_force(obs, p)
             }
             Role::Follower => {
                 forces::phase_gradient_force(own.phase, &obs.neighbors, p)
-                    + forces::spacing_force(&obs.neighbors, p)
+                    + forces::spacing_force_with(&obs.neighbors, p, self.numerics)
             }
         };
         let breaking = self.method.uses_symmetry_breaking();

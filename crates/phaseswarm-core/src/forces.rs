@@ -1,6 +1,7 @@
 //! Virtual forces: f^O (Eq. 3), f^F (Eq. 4), f^P (Eq. 9). Each is a function of one robot's
 //! observation only.
 
+use crate::config::Numerics;
 use crate::geometry::Vec2;
 use crate::observation::{NeighborObs, ObstacleObs};
 use crate::params::ModelParams;
@@ -27,8 +28,25 @@ pub fn obstacle_force(obstacles: &[ObstacleObs], p: &ModelParams) -> Vec2 {
 
 /// Eq. (4): spacing/cohesion,
 /// `f^F = −k_F Σ_j (1/‖d_ij‖³ − 1/‖d_ij‖²) e^{−‖d_ij‖} d_ij` with `d_ij = x_ij / r_c`:
-/// repulsion inside r_c, attraction outside, zero at r_c (Appendix A).
+/// repulsion inside r_c, attraction outside, zero at r_c (Appendix A). `e^{−r}` by the
+/// platform's `exp` ([`Numerics::Exact`]); [`spacing_force_with`] takes the choice.
 pub fn spacing_force(neighbors: &[NeighborObs], p: &ModelParams) -> Vec2 {
+    spacing_force_with(neighbors, p, Numerics::Exact)
+}
+
+/// [`spacing_force`] with `e^{−r}` computed as `numerics` says ([`Numerics::Fast`]:
+/// [`crate::fastmath::exp`]). The choice is made once, outside the loop over neighbours.
+#[inline]
+pub fn spacing_force_with(neighbors: &[NeighborObs], p: &ModelParams, numerics: Numerics) -> Vec2 {
+    match numerics {
+        Numerics::Exact => spacing_sum(neighbors, p, f64::exp),
+        Numerics::Fast => spacing_sum(neighbors, p, crate::fastmath::exp),
+    }
+}
+
+/// The sum of Eq. (4) with the given `exp`.
+#[inline(always)]
+fn spacing_sum(neighbors: &[NeighborObs], p: &ModelParams, exp: impl Fn(f64) -> f64) -> Vec2 {
     let inv_rc = 1.0 / p.standard_distance;
     let mut f = Vec2::ZERO;
     for n in neighbors {
@@ -38,7 +56,7 @@ pub fn spacing_force(neighbors: &[NeighborObs], p: &ModelParams) -> Vec2 {
             continue;
         }
         let inv = 1.0 / r;
-        let coef = (inv * inv * inv - inv * inv) * (-r).exp();
+        let coef = (inv * inv * inv - inv * inv) * exp(-r);
         f -= d * coef;
     }
     f * p.k_f
@@ -86,6 +104,28 @@ mod tests {
         assert!((inside.x - expect).abs() < 1e-12);
         let outside = spacing_force(&[nb(1.3, 0.0, 0.0)], &p);
         assert!(outside.x > 0.0);
+    }
+
+    #[test]
+    fn spacing_force_fast_is_close_and_exact_is_the_default() {
+        let p = ModelParams::default();
+        let nbs: Vec<NeighborObs> = (0..40)
+            .map(|k| {
+                let a = k as f64 * 0.7;
+                let r = 0.2 + 0.06 * k as f64;
+                nb(r * a.cos(), r * a.sin(), 0.0)
+            })
+            .collect();
+        let exact = spacing_force(&nbs, &p);
+        assert_eq!(spacing_force_with(&nbs, &p, Numerics::Exact), exact);
+        let fast = spacing_force_with(&nbs, &p, Numerics::Fast);
+        // Each term's e^{-r} is within 2 ulp: the sum agrees to rounding of the terms.
+        let scale: f64 = nbs.iter().map(|n| spacing_force(&[*n], &p).norm()).sum();
+        assert!(
+            (fast - exact).norm() <= 1e-14 * scale,
+            "{fast:?} vs {exact:?}"
+        );
+        assert_eq!(spacing_force_with(&[], &p, Numerics::Fast), Vec2::ZERO);
     }
 
     #[test]

@@ -40,7 +40,7 @@ pub mod record;
 pub mod scenario;
 pub mod scenes;
 
-pub use config::{Integrator, Method, ObstacleCbf, Role};
+pub use config::{Integrator, Method, Numerics, ObstacleCbf, Role};
 pub use obstacles::Obstacle;
 pub use params::ModelParams;
 pub use record::{Frame, QpTag, RobotSample, SeriesRow};
@@ -49,6 +49,7 @@ pub mod cbf;
 pub mod controller;
 pub mod diagnosis;
 pub mod dynamics;
+pub mod fastmath;
 pub mod faults;
 pub mod forces;
 pub mod metrics;

@@ -1,7 +1,7 @@
 //! The coupled oscillators: Eq. (8) phase dynamics, Eq. (10) natural frequencies, Eq. (16) the
 //! asymmetric phase shift followers observe on the leader.
 
-use crate::config::Role;
+use crate::config::{Numerics, Role};
 use crate::geometry::Vec2;
 use crate::observation::NeighborObs;
 use crate::params::ModelParams;
@@ -39,6 +39,8 @@ pub fn phase_rate(own_phase: f64, omega: f64, kappa: f64, neighbors: &[NeighborO
 /// Eq. (16): follower `i` observes the leader's phase as `φ_l + c |θ_li|`, where
 /// `θ_li ∈ [−π, π]` is the signed angle from the leader's direction of movement `heading` to
 /// `x_i − x_l` (`follower_from_leader`). Only `|θ_li|` enters, so the sign convention is moot.
+/// `θ_li` by the platform's `atan2` ([`Numerics::Exact`]); [`observed_leader_phase_with`]
+/// takes the choice.
 #[inline]
 pub fn observed_leader_phase(
     leader_phase: f64,
@@ -46,9 +48,29 @@ pub fn observed_leader_phase(
     heading: Vec2,
     follower_from_leader: Vec2,
 ) -> f64 {
-    let theta = heading
-        .cross(follower_from_leader)
-        .atan2(heading.dot(follower_from_leader));
+    observed_leader_phase_with(
+        leader_phase,
+        c,
+        heading,
+        follower_from_leader,
+        Numerics::Exact,
+    )
+}
+
+/// [`observed_leader_phase`] with `atan2` computed as `numerics` says ([`Numerics::Fast`]:
+/// [`crate::fastmath::atan2`]).
+#[inline]
+pub fn observed_leader_phase_with(
+    leader_phase: f64,
+    c: f64,
+    heading: Vec2,
+    follower_from_leader: Vec2,
+    numerics: Numerics,
+) -> f64 {
+    let theta = numerics.atan2(
+        heading.cross(follower_from_leader),
+        heading.dot(follower_from_leader),
+    );
     leader_phase + c * theta.abs()
 }
 
@@ -94,5 +116,13 @@ mod tests {
             side,
             observed_leader_phase(2.0, 0.3, h, Vec2::new(0.0, 3.0))
         );
+        for k in 0..100 {
+            let a = k as f64 * 0.37;
+            let (rel, h) = (Vec2::new(a.cos(), a.sin()) * 2.5, Vec2::new(0.6, -0.8));
+            let exact = observed_leader_phase(2.0, 0.3, h, rel);
+            let with = |n| observed_leader_phase_with(2.0, 0.3, h, rel, n);
+            assert_eq!(with(Numerics::Exact), exact);
+            assert!((with(Numerics::Fast) - exact).abs() < 1e-15);
+        }
     }
 }

@@ -5,7 +5,7 @@
 //! every obstacle is checked, so no distance query meets a broken shape) and the seeded jitter
 //! of start positions. The built-in scenes are in [`crate::scenes`] (re-exported here).
 
-pub use crate::config::{Integrator, Method, ObstacleCbf};
+pub use crate::config::{Integrator, Method, Numerics, ObstacleCbf};
 use crate::faults::Faults;
 use crate::geometry::Vec2;
 use crate::obstacles::Obstacle;
@@ -36,6 +36,10 @@ pub struct Scenario {
     pub integrator: Integrator,
     /// Reading of the obstacle CBF.
     pub obstacle_cbf: ObstacleCbf,
+    /// How `exp` and `atan2` are computed per robot-step (`exact` by default; `fast` is the
+    /// opt-in option of docs/fast-math.md, with different bits).
+    #[serde(default, skip_serializing_if = "Numerics::is_default")]
+    pub numerics: Numerics,
     /// Field bounds `(min, max)`, for figures (walls themselves are obstacles).
     pub field: (Vec2, Vec2),
     /// Static obstacles (validated shapes).

@@ -9,7 +9,7 @@
 //!   `phaseswarm run --robots N` and `phaseswarm bench` build, up to millions of robots;
 //! * [`lattice`] — square and hexagonal lattices for generated swarms.
 
-use crate::config::{Integrator, Method, ObstacleCbf};
+use crate::config::{Integrator, Method, Numerics, ObstacleCbf};
 use crate::geometry::Vec2;
 use crate::obstacles::Obstacle;
 use crate::params::ModelParams;
@@ -105,6 +105,7 @@ pub fn narrow_passage_with_gap(gap: f64) -> Scenario {
         method: Method::CbfCos,
         integrator: Integrator::Zoh,
         obstacle_cbf: ObstacleCbf::Surface,
+        numerics: Numerics::Exact,
         field: (lo, hi),
         obstacles,
         robots,
@@ -200,6 +201,7 @@ pub fn scaled_passage(n: usize) -> Scenario {
         method: Method::CbfCos,
         integrator: Integrator::Zoh,
         obstacle_cbf: ObstacleCbf::Surface,
+        numerics: Numerics::Exact,
         field: (field_lo, field_hi),
         obstacles,
         robots,

@@ -10,7 +10,7 @@
 //! Neighbours are stored in a canonical order (by relative position) so that a decision does not
 //! depend on robot numbering: permuting robots leaves every decision bit-identical.
 
-use crate::config::Role;
+use crate::config::{Numerics, Role};
 use crate::geometry::Vec2;
 use crate::neighbors::{NeighborGrid, ObstacleIndex};
 pub use crate::observation::{NeighborObs, Observation, ObstacleObs};
@@ -134,6 +134,8 @@ pub struct SensorModel {
     pub visible_range: f64,
     /// Phase-shift weight c of Eq. (16), or `None` when followers see true phases.
     pub phase_shift: Option<f64>,
+    /// How `atan2` of Eq. (16) is computed ([`Numerics`]; `exact` by default).
+    pub numerics: Numerics,
 }
 
 impl SensorModel {
@@ -287,11 +289,12 @@ impl SensorModel {
                 out.leader_heading = Some(world.leader_heading);
             }
             let phase = match self.phase_shift {
-                Some(c) if is_leader => oscillator::observed_leader_phase(
+                Some(c) if is_leader => oscillator::observed_leader_phase_with(
                     world.phases[j],
                     c,
                     world.leader_heading,
                     -rel,
+                    self.numerics,
                 ),
                 _ => world.phases[j],
             };
@@ -346,9 +349,13 @@ impl SensorModel {
             out.leader_heading = Some(world.leader_heading);
         }
         let phase = match self.phase_shift {
-            Some(c) if is_leader => {
-                oscillator::observed_leader_phase(world.phases[j], c, world.leader_heading, -rel)
-            }
+            Some(c) if is_leader => oscillator::observed_leader_phase_with(
+                world.phases[j],
+                c,
+                world.leader_heading,
+                -rel,
+                self.numerics,
+            ),
             _ => world.phases[j],
         };
         out.neighbors.push(NeighborObs {
@@ -440,6 +447,7 @@ mod tests {
         let sensor = SensorModel {
             visible_range: 1.5,
             phase_shift: Some(0.3),
+            numerics: Numerics::Exact,
         };
         let index = ObstacleIndex::new(&obstacles, sensor.visible_range);
         let mut st = 9u64;

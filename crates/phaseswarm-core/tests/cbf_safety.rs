@@ -41,7 +41,7 @@ use phaseswarm_core::obstacles::Obstacle;
 use phaseswarm_core::qp::HalfPlane;
 use phaseswarm_core::record::QpTag;
 use phaseswarm_core::sense::{Observation, ObstacleObs, SensorModel, Snapshot};
-use phaseswarm_core::{Integrator, Method, ModelParams, ObstacleCbf, Vec2};
+use phaseswarm_core::{Integrator, Method, ModelParams, Numerics, ObstacleCbf, Vec2};
 use std::f64::consts::PI;
 
 mod common;
@@ -152,6 +152,7 @@ fn run_pair(case: &PairCase, p: &ModelParams, integrator: Integrator, steps: usi
     let sensor = SensorModel {
         visible_range: p.visible_range,
         phase_shift: None,
+        numerics: Numerics::Exact,
     };
     let disc = Discretization::new(p, integrator);
     let sub = sub_discretization(p, integrator);
@@ -374,6 +375,7 @@ fn run_crowd(x0: &[Vec2], v0: &[Vec2], push: f64, p: &ModelParams, steps: usize)
     let sensor = SensorModel {
         visible_range: p.visible_range,
         phase_shift: None,
+        numerics: Numerics::Exact,
     };
     let disc = Discretization::new(p, Integrator::Zoh);
     let sub = sub_discretization(p, Integrator::Zoh);
@@ -658,6 +660,7 @@ fn run_wall(
     let sensor = SensorModel {
         visible_range: p.visible_range,
         phase_shift: None,
+        numerics: Numerics::Exact,
     };
     let disc = Discretization::new(p, integrator);
     let sub = sub_discretization(p, integrator);
@@ -838,6 +841,7 @@ fn constant_push(
     let sensor = SensorModel {
         visible_range: p.visible_range,
         phase_shift: None,
+        numerics: Numerics::Exact,
     };
     let disc = Discretization::new(p, Integrator::Zoh);
     let sub = sub_discretization(p, Integrator::Zoh);

@@ -31,7 +31,7 @@ use phaseswarm_core::obstacles::Obstacle;
 use phaseswarm_core::oscillator;
 use phaseswarm_core::record::Role;
 use phaseswarm_core::sense::{NeighborObs, Observation, SensorModel, Snapshot};
-use phaseswarm_core::{Method, ModelParams, ObstacleCbf, OwnState, Vec2};
+use phaseswarm_core::{Method, ModelParams, Numerics, ObstacleCbf, OwnState, Vec2};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed, TestRunner};
 use std::cell::Cell;
@@ -345,6 +345,7 @@ impl Abs {
         let sensor = SensorModel {
             visible_range: p.visible_range,
             phase_shift: shift.then_some(p.phase_shift),
+            numerics: Numerics::Exact,
         };
         let mut obs = Observation::default();
         sensor.observe(&snap, 0, &mut obs);
@@ -1002,7 +1003,7 @@ proptest! {
         }
         let a = Abs { velocities: vec![Vec2::ZERO; n], phases: vec![0.0; n], positions: points.clone(), leader: usize::MAX, heading: Vec2::new(1.0, 0.0), obstacles: vec![] };
         let snap = Snapshot { positions: &a.positions, velocities: &a.velocities, phases: &a.phases, leader: usize::MAX, leader_heading: a.heading, obstacles: &[] };
-        let sensor = SensorModel { visible_range: p.visible_range, phase_shift: None };
+        let sensor = SensorModel { visible_range: p.visible_range, phase_shift: None, numerics: Numerics::Exact };
         let (mut sum, mut scale, mut obs) = (Vec2::ZERO, 0.0, Observation::default());
         for i in 0..n {
             sensor.observe(&snap, i, &mut obs);

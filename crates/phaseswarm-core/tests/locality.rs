@@ -90,6 +90,7 @@ impl State {
                 .method
                 .uses_phase_shift()
                 .then_some(sc.params.phase_shift),
+            numerics: sc.numerics,
         };
         let snap = Snapshot {
             positions: &self.positions,

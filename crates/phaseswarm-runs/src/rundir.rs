@@ -487,6 +487,33 @@ mod tests {
     use super::*;
 
     #[test]
+    fn summaries_name_fast_numerics_and_leave_the_default_out() {
+        let tmp = tempfile::tempdir().unwrap();
+        let mut s = phaseswarm_core::scenario::narrow_passage();
+        s.duration = 2.0;
+        let sel = crate::output::OutputSelection { trajectories: true };
+        let exact = crate::output::run_to_dir(&s, 0.0, &tmp.path().join("e"), sel, false, 1);
+        s.numerics = phaseswarm_core::Numerics::Fast;
+        let fast = crate::output::run_to_dir(&s, 0.0, &tmp.path().join("f"), sel, false, 1);
+        let (exact, fast) = (exact.unwrap(), fast.unwrap());
+        let (e, f) = (
+            RunDir::open(&tmp.path().join("e")).unwrap(),
+            RunDir::open(&tmp.path().join("f")).unwrap(),
+        );
+        assert!(e.json.get("numerics").is_none());
+        assert_eq!(e.summary.numerics, phaseswarm_core::Numerics::Exact);
+        assert_eq!(f.json["numerics"], "fast");
+        assert_eq!(f.summary, fast.summary);
+        assert_eq!(e.summary, exact.summary);
+        // The resolved scenario re-runs the same numerics.
+        let resolved = |d: &str| {
+            std::fs::read_to_string(tmp.path().join(d).join("scenario.resolved.toml")).unwrap()
+        };
+        assert!(resolved("f").contains("\nnumerics = \"fast\"\n"));
+        assert!(!resolved("e").contains("numerics"));
+    }
+
+    #[test]
     fn summaries_read_back_with_their_diagnosis() {
         let tmp = tempfile::tempdir().unwrap();
         let dir = tmp.path().join("run");

@@ -26,6 +26,8 @@
 //!                             # cbf-rhr | cbf-yield | cbf-robust (docs/robust-methods.md)
 //! integrator = "zoh"          # zoh | euler (default zoh)
 //! obstacle_cbf = "surface"    # surface | fixed-point (default surface)
+//! numerics = "exact"          # exact | fast (default exact): how exp (Eq. 4) and atan2 (Eq. 16)
+//!                             # are computed; fast is faster and changes bits (docs/fast-math.md)
 //! seed = 0                    # non-negative integer (u64), default 0: seeds jitter and perturbations
 //! duration = 200.0            # required: simulated time in s (> 0, at least one control period)
 //!

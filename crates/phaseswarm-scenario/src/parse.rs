@@ -6,7 +6,9 @@ use crate::error::{Locations, ScenarioError};
 use crate::reader::{self, Key, LineIndex, Value, entries};
 use phaseswarm_core::obstacles::{Obstacle, ObstacleError};
 use phaseswarm_core::params::ParamError;
-use phaseswarm_core::scenario::{Integrator, LatticeKind, Method, ObstacleCbf, Scenario, lattice};
+use phaseswarm_core::scenario::{
+    Integrator, LatticeKind, Method, Numerics, ObstacleCbf, Scenario, lattice,
+};
 use phaseswarm_core::{ModelParams, Vec2};
 use std::ops::Range;
 use std::path::Path;
@@ -24,6 +26,7 @@ const TOP_KEYS: &[&str] = &[
     "method",
     "integrator",
     "obstacle_cbf",
+    "numerics",
     "seed",
     "duration",
     "field",
@@ -391,6 +394,13 @@ impl Reader<'_> {
             )?,
             None => ObstacleCbf::default(),
         };
+        let numerics = match top.get("numerics") {
+            Some(v) => {
+                let options = Numerics::ALL.map(|n| (n.name(), n));
+                self.choice("numerics", v, "numerics", &options)?
+            }
+            None => Numerics::default(),
+        };
         let seed = match top.get("seed") {
             Some(v) => self.unsigned("seed", v)?,
             None => 0,
@@ -430,6 +440,7 @@ impl Reader<'_> {
             method,
             integrator,
             obstacle_cbf,
+            numerics,
             field: (lo, hi),
             obstacles,
             robots,

@@ -22,7 +22,7 @@
 //! ```
 
 use phaseswarm_core::faults::{FaultValue, Faults};
-use phaseswarm_core::{Method, ModelParams};
+use phaseswarm_core::{Method, ModelParams, Numerics};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -64,11 +64,18 @@ pub enum Kind {
     /// A fault key (`faults.noise.position`): a number (`inf` allowed), a string or a boolean,
     /// checked by `phaseswarm_core::faults::Faults::set`.
     Fault,
+    /// A [`Numerics`] name (`exact`, `fast`), held as [`Scalar::Text`].
+    Numerics,
 }
 
 /// The settings a sweep can fix or sweep, besides every model parameter by its symbol.
 pub const SETTINGS: &[(&str, Kind, &str)] = &[
     ("method", Kind::Method, "controller"),
+    (
+        "numerics",
+        Kind::Numerics,
+        "how exp and atan2 are computed: exact (default) | fast (docs/fast-math.md)",
+    ),
     (
         "jitter",
         Kind::Number,

@@ -8,8 +8,8 @@ use std::fmt::Write as _;
 
 /// The resolved scenario `s` as a version-1 scenario file: explicit robot positions,
 /// `jitter = 0.0`, `walls = false` with every obstacle (the field walls included) listed in
-/// `[[obstacles]]`, every model parameter listed in `[params]`, and the `[faults.*]` tables
-/// that are not at their defaults.
+/// `[[obstacles]]`, every model parameter listed in `[params]`, `numerics` unless it is the
+/// default `exact`, and the `[faults.*]` tables that are not at their defaults.
 ///
 /// Parsing the result and resolving it gives back exactly `s` (floats are written in Rust's
 /// shortest round-trip form), provided `s` is valid; an invalid `s` is written all the same, and
@@ -29,6 +29,10 @@ pub fn to_toml(s: &Scenario) -> String {
     w!("method = {}", toml_string(s.method.name()));
     w!("integrator = {}", toml_string(s.integrator.name()));
     w!("obstacle_cbf = {}", toml_string(s.obstacle_cbf.name()));
+    if !s.numerics.is_default() {
+        // Only when not the default, so that the files of default runs stay as they were.
+        w!("numerics = {}", toml_string(s.numerics.name()));
+    }
     w!("seed = {}", s.seed);
     w!("duration = {}", toml_float(s.duration));
     w!();

@@ -73,6 +73,7 @@ fn to_toml_round_trips_awkward_values_exactly() {
     s.method = Method::CbfPerturb;
     s.integrator = phaseswarm_core::Integrator::Euler;
     s.obstacle_cbf = phaseswarm_core::ObstacleCbf::FixedPoint;
+    s.numerics = phaseswarm_core::Numerics::Fast;
     s.cruise_speed = 0.1 + 0.2; // 0.30000000000000004
     s.duration = 1e3 / 3.0;
     s.target_radius = std::f64::consts::PI;
@@ -303,4 +304,38 @@ fn message_and_failure_faults_are_read_and_written_back() {
     assert!(text.contains("[faults.failures]") && !text.contains("[faults.messages]"));
     assert!(!text.contains("time =") && !text.contains("robots ="));
     assert_eq!(round_trip(&only_count), only_count);
+}
+
+#[test]
+fn numerics_is_read_written_only_when_fast_and_rejected_when_unknown() {
+    use phaseswarm_core::Numerics;
+    let s = narrow_passage();
+    assert_eq!(s.numerics, Numerics::Exact);
+    // The default is left out of the written file (the files of default runs are unchanged).
+    assert!(!to_toml(&s).contains("numerics"));
+    let fast = Scenario {
+        numerics: Numerics::Fast,
+        ..s.clone()
+    };
+    let text = to_toml(&fast);
+    assert_eq!(
+        line_of(&text, "numerics"),
+        line_of(&text, "obstacle_cbf") + 1
+    );
+    assert!(text.contains("numerics = \"fast\""));
+    assert_eq!(round_trip(&fast), fast);
+    // A file: explicit exact, fast, and a bad value and type with the line of the value.
+    let base = "version = 1\nduration = 10\nnumerics = VALUE\n[field]\nmin = [0, 0]\nmax = [10, 10]\n\
+                [robots]\npositions = [[2, 5], [1, 5]]\n[leader]\nwaypoints = [[2, 5], [8, 5]]\n\
+                cruise_speed = 0.1\n[target]\npoint = [8, 5]\n";
+    let read = |v: &str| parse_spec(&base.replace("VALUE", v), "n.toml").and_then(|s| s.resolve());
+    assert_eq!(read("\"exact\"").unwrap().numerics, Numerics::Exact);
+    assert_eq!(read("\"fast\"").unwrap().numerics, Numerics::Fast);
+    let e = read("\"Fast\"").unwrap_err().to_string();
+    assert_eq!(
+        e,
+        "n.toml:3: numerics: unknown numerics \"Fast\" (expected one of: exact, fast)"
+    );
+    let e = read("true").unwrap_err().to_string();
+    assert!(e.starts_with("n.toml:3: numerics: "), "{e}");
 }

@@ -223,7 +223,7 @@ fn write_rate_plots(
                     y_desc: &y_desc,
                     categories: &cats,
                     series: &series,
-                    connect: kind_of(&axis.name) != Some(Kind::Method),
+                    connect: !matches!(kind_of(&axis.name), Some(Kind::Method | Kind::Numerics)),
                 },
             )
             .map_err(viz)?;

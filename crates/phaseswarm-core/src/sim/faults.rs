@@ -176,11 +176,12 @@ impl FaultRuntime {
                             phase += omega * (self.tc * age as f64);
                         }
                         nb.phase = match ctx.sensor.phase_shift {
-                            Some(c) if j == w.leader => oscillator::observed_leader_phase(
+                            Some(c) if j == w.leader => oscillator::observed_leader_phase_with(
                                 phase,
                                 c,
                                 w.leader_heading,
                                 -nb.rel_position,
+                                ctx.sensor.numerics,
                             ),
                             _ => phase,
                         };

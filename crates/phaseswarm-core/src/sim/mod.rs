@@ -200,11 +200,13 @@ impl Simulation {
             leader_path,
             margin: None,
             limits: None,
+            numerics: scenario.numerics,
         }
         .with_faults(&scenario.faults)?;
         let sensor = SensorModel {
             visible_range: p.visible_range,
             phase_shift: scenario.method.uses_phase_shift().then_some(p.phase_shift),
+            numerics: scenario.numerics,
         };
         let zero = Decision {
             input: Vec2::ZERO,

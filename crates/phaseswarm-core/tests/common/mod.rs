@@ -3,7 +3,9 @@
 #![allow(dead_code)]
 
 use phaseswarm_core::path::{Path, PathFollower};
-use phaseswarm_core::{Controller, Method, ModelParams, ObstacleCbf, OwnState, Role, Vec2};
+use phaseswarm_core::{
+    Controller, Method, ModelParams, Numerics, ObstacleCbf, OwnState, Role, Vec2,
+};
 use std::f64::consts::PI;
 
 /// Deterministic generator for the tests (SplitMix64), fixed seeds: the same stream on every
@@ -100,6 +102,7 @@ pub fn follower_controller(
         },
         margin: None,
         limits: None,
+        numerics: Numerics::Exact,
     }
 }
 

@@ -27,6 +27,10 @@ pub struct RunSummary {
     pub integrator: String,
     /// Obstacle CBF reading.
     pub obstacle_cbf: String,
+    /// How `exp` and `atan2` were computed: written only when not the default `exact`
+    /// (`"numerics": "fast"`, docs/fast-math.md), so a default run's summary is unchanged.
+    #[serde(default, skip_serializing_if = "phaseswarm_core::Numerics::is_default")]
+    pub numerics: phaseswarm_core::Numerics,
     /// Number of robots.
     pub robots: usize,
     /// Simulated duration (s).
@@ -166,6 +170,7 @@ impl RunSummary {
             jitter,
             integrator: s.integrator.name().to_string(),
             obstacle_cbf: s.obstacle_cbf.name().to_string(),
+            numerics: s.numerics,
             robots: s.robots.len(),
             duration: s.duration,
             params: s.params,

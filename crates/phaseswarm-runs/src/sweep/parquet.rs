@@ -126,9 +126,11 @@ fn config_columns(plan: &Plan, cells: &[Vec<String>]) -> Vec<Column> {
             let kind = super::file::kind_of(name);
             let col = cells.iter().map(|row| row[i].as_str());
             let data = match kind {
-                Some(super::file::Kind::Method | super::file::Kind::Fault) => {
-                    Data::Str(col.map(|s| Some(s.to_string())).collect())
-                }
+                Some(
+                    super::file::Kind::Method
+                    | super::file::Kind::Fault
+                    | super::file::Kind::Numerics,
+                ) => Data::Str(col.map(|s| Some(s.to_string())).collect()),
                 Some(super::file::Kind::Count) => Data::Int(col.map(|s| s.parse().ok()).collect()),
                 _ => Data::Float(col.map(|s| s.parse().ok()).collect()),
             };

@@ -79,6 +79,10 @@ pub fn configuration_spec(
     if let Some(Scalar::Method(m)) = value("method") {
         spec.base.method = *m;
     }
+    if let Some(v) = value("numerics") {
+        spec.base.numerics = phaseswarm_core::Numerics::from_name(&v.label())
+            .ok_or_else(|| format!("numerics: expected exact or fast, got {}", v.label()))?;
+    }
     if let Some(v) = value("robots") {
         let Scalar::Count(n) = v else {
             return Err(format!("robots: expected a count, got {}", v.label()));

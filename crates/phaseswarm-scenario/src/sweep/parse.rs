@@ -35,6 +35,10 @@ impl Reader<'_> {
                     Method::ALL.iter().map(|m| (m.name(), *m)).collect();
                 Scalar::Method(self.choice(key, v, "value", &methods)?)
             }
+            Kind::Numerics => {
+                let options = Numerics::ALL.map(|n| (n.name(), n));
+                Scalar::Text(self.choice(key, v, "value", &options)?.name().to_string())
+            }
             Kind::Count => Scalar::Count(self.count(key, v)?),
             Kind::Number => Scalar::Number(self.finite_number(key, v)?),
             Kind::Fault => match v.get_ref() {
