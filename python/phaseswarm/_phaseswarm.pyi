@@ -35,6 +35,10 @@ class Scenario:
         ``faults.`` is allowed). A wrong key or value raises ScenarioError (key ``faults.KEY``)."""
     def with_method(self, method: str) -> "Scenario":
         """A copy with another method (see :func:`method_names`); ValueError when unknown."""
+    def with_numerics(self, numerics: str) -> "Scenario":
+        """A copy with ``exp``/``atan2`` computed ``"exact"`` (the default, the platform maths
+        library) or ``"fast"`` (fewer instructions, different bits; docs/fast-math.md);
+        ValueError when unknown."""
     def with_seed(self, seed: int) -> "Scenario":
         """A copy with another seed (jitter and ``cbf-perturb``'s perturbations); seed >= 0."""
     def with_jitter(self, jitter: float) -> "Scenario":
@@ -49,6 +53,9 @@ class Scenario:
     def name(self) -> str: ...
     @property
     def method(self) -> str: ...
+    @property
+    def numerics(self) -> str:
+        """``"exact"`` or ``"fast"`` (:meth:`with_numerics`)."""
     @property
     def seed(self) -> int: ...
     @property

@@ -5,7 +5,7 @@
 use crate::arrays::vec2_array;
 use crate::{py_error, value_error};
 use numpy::PyArray2;
-use phaseswarm_core::{Method, ModelParams};
+use phaseswarm_core::{Method, ModelParams, Numerics};
 use phaseswarm_scenario::{ScenarioError, ScenarioSpec};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
@@ -189,6 +189,18 @@ impl Scenario {
         self.changed(py, |s| s.base.method = m)
     }
 
+    /// A copy with another way of computing `exp` and `atan2`: `exact` (the default) or `fast`
+    /// (fewer instructions, different bits; docs/fast-math.md).
+    fn with_numerics(&self, py: Python<'_>, numerics: &str) -> PyResult<Self> {
+        let n = Numerics::from_name(numerics).ok_or_else(|| {
+            value_error(format!(
+                "with_numerics: unknown numerics \"{numerics}\" (expected one of: {})",
+                Numerics::ALL.map(Numerics::name).join(", ")
+            ))
+        })?;
+        self.changed(py, |s| s.base.numerics = n)
+    }
+
     /// A copy with another seed (jitter and perturbations).
     fn with_seed(&self, py: Python<'_>, seed: u64) -> PyResult<Self> {
         self.changed(py, |s| s.base.seed = seed)
@@ -224,6 +236,11 @@ impl Scenario {
     #[getter]
     fn method(&self) -> &'static str {
         self.resolved.method.name()
+    }
+    /// How `exp` and `atan2` are computed (`exact` or `fast`).
+    #[getter]
+    fn numerics(&self) -> &'static str {
+        self.resolved.numerics.name()
     }
     /// Seed.
     #[getter]

@@ -61,6 +61,17 @@ def test_scenario_changes_are_copies(sc):
     assert "cbf" in ps.method_names() and "gamma" in ps.param_names()
 
 
+def test_with_numerics_is_a_copy_that_reaches_the_run_and_the_file(sc):
+    f = sc.with_numerics("fast")
+    assert (f.numerics, sc.numerics) == ("fast", "exact")
+    assert ps.load_scenario(f.to_toml()) == f and 'numerics = "fast"' in f.to_toml()
+    assert "numerics" not in sc.to_toml()
+    assert ps.run(f).summary["numerics"] == "fast"
+    assert "numerics" not in ps.run(sc).summary
+    with pytest.raises(ValueError, match="unknown numerics"):
+        sc.with_numerics("quick")
+
+
 def test_bad_toml_is_a_scenario_error_with_file_line_and_key(tmp_path):
     text = crowd_toml().replace("cruise_speed = 0.1", "cruise_speed = -0.1")
     line = text.splitlines().index("cruise_speed = -0.1") + 1

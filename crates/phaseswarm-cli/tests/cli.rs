@@ -1126,6 +1126,47 @@ fn bad_set_out_of_range() {
     bad_run(&tmp, &[p(&small()), "--set", "r_s=2"], &["r_s", "r_v"]);
 }
 
+/// `--set numerics=fast`: the summary and the resolved scenario say so, the trajectory differs
+/// from the default's, and a bad name is refused with the choices.
+#[test]
+fn set_numerics_fast() {
+    let tmp = TempDir::new().unwrap();
+    let (exact, fast) = (tmp.path().join("exact"), tmp.path().join("fast"));
+    ok(tmp.path(), &["run", p(&small()), "--out", p(&exact)]);
+    ok(
+        tmp.path(),
+        &[
+            "run",
+            p(&small()),
+            "--set",
+            "numerics=fast",
+            "--out",
+            p(&fast),
+        ],
+    );
+    assert_eq!(summary(&fast)["numerics"], "fast");
+    assert!(summary(&exact).get("numerics").is_none());
+    let resolved = read(&fast.join("scenario.resolved.toml"));
+    assert!(
+        resolved.lines().any(|l| l == "numerics = \"fast\""),
+        "{resolved}"
+    );
+    assert_ne!(
+        read(&fast.join("trajectories.csv")),
+        read(&exact.join("trajectories.csv"))
+    );
+    let tmp = TempDir::new().unwrap();
+    bad_run(
+        &tmp,
+        &[p(&small()), "--set", "numerics=quick"],
+        &[
+            "--set numerics=quick",
+            "unknown numerics \"quick\"",
+            "exact, fast",
+        ],
+    );
+}
+
 #[test]
 fn set_fault_keys() {
     let tmp = TempDir::new().unwrap();

@@ -538,6 +538,35 @@ mod tests {
         assert!(e.reason.contains("more than"), "{e}");
     }
 
+    /// `numerics` is a setting: fixed or an axis of its two names; others are refused with the
+    /// line of the value; the resolved file reads back the same.
+    #[test]
+    fn numerics_is_a_setting() {
+        let s = p("version = 1\n[axes]\nmethod = [\"cbf\"]\nnumerics = [\"exact\", \"fast\"]\n")
+            .unwrap();
+        assert_eq!(kind_of("numerics"), Some(Kind::Numerics));
+        let labels: Vec<String> = s.axes[1].values.iter().map(Scalar::label).collect();
+        assert_eq!(labels, ["exact", "fast"]);
+        let again = parse(&s.resolved_text(BUILTIN), "s.toml", Path::new(".")).unwrap();
+        assert_eq!(again, s);
+        let f = p("version = 1\n[fixed]\nnumerics = \"fast\"\n").unwrap();
+        assert_eq!(f.fixed[0].value, Scalar::Text("fast".into()));
+        let e = p("version = 1\n[axes]\nnumerics = [\"exact\", \"rapid\"]\n").unwrap_err();
+        assert_eq!(
+            (e.line, e.key.as_deref()),
+            (Some(3), Some("axes.numerics[1]"))
+        );
+        assert!(
+            e.reason.contains("\"rapid\"") && e.reason.contains("exact, fast"),
+            "{e}"
+        );
+        let e = p("version = 1\n[fixed]\nnumerics = 1\n").unwrap_err();
+        assert_eq!(
+            (e.line, e.key.as_deref()),
+            (Some(3), Some("fixed.numerics"))
+        );
+    }
+
     /// Fault keys are settings: dotted (nested tables) or quoted, numbers (inf too), strings
     /// and booleans; the resolved file quotes them and reads back the same.
     #[test]
