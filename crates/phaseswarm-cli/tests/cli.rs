@@ -1127,7 +1127,7 @@ fn bad_set_out_of_range() {
 }
 
 /// `--set numerics=fast`: the summary and the resolved scenario say so, the trajectory differs
-/// from the default's, and a bad name is refused with the choices.
+/// from the default's.
 #[test]
 fn set_numerics_fast() {
     let tmp = TempDir::new().unwrap();
@@ -1151,20 +1151,19 @@ fn set_numerics_fast() {
         resolved.lines().any(|l| l == "numerics = \"fast\""),
         "{resolved}"
     );
-    assert_ne!(
-        read(&fast.join("trajectories.csv")),
-        read(&exact.join("trajectories.csv"))
-    );
+    let trajectory = |dir: &Path| read(&dir.join("trajectories.csv"));
+    assert!(trajectory(&fast) != trajectory(&exact), "no bit changed");
+}
+
+#[test]
+fn bad_set_numerics() {
     let tmp = TempDir::new().unwrap();
-    bad_run(
-        &tmp,
-        &[p(&small()), "--set", "numerics=quick"],
-        &[
-            "--set numerics=quick",
-            "unknown numerics \"quick\"",
-            "exact, fast",
-        ],
-    );
+    let needles = [
+        "--set numerics=quick",
+        "unknown numerics \"quick\"",
+        "exact, fast",
+    ];
+    bad_run(&tmp, &[p(&small()), "--set", "numerics=quick"], &needles);
 }
 
 #[test]

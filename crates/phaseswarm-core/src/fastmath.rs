@@ -11,7 +11,7 @@
 //! (`256 k + j` is `x · 256 / ln 2` rounded to the nearest integer by the usual `1.5 · 2^52`
 //! shift; `r` is computed with `ln 2 / 256` split in two, the high part with 33 significant
 //! bits so `kd · hi` is exact for every `|x| ≤ 746`). Then `e^x = 2^k · 2^{j/256} · e^r`:
-//! `2^{j/256}` is [`EXP_TABLE`] (each entry the correctly rounded double, generated in decimal
+//! `2^{j/256}` is `EXP_TABLE` (each entry the correctly rounded double, generated in decimal
 //! arithmetic, stored minus `j << 44` so that adding `(256 k + j) << 44` puts `k` into the
 //! exponent field), `e^r − 1 ≈ r + r²/2 + r³/6 + r⁴/24` (truncation ≤ `r⁵/120 ≈ 3.8e-17`
 //! relative). Error: table entry ≤ 0.5 ulp, final rounding ≤ 0.5 ulp, polynomial and reduction
