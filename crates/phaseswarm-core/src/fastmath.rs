@@ -22,7 +22,7 @@
 //! results (the scale `2^k` is built with an exponent bias and applied in one last
 //! multiplication, so the result is rounded once, to the subnormal grid).
 //!
-//! # `atan2`: one division and a degree-19 odd polynomial
+//! # `atan2`: one division and a degree-21 odd polynomial
 //! With `a = min(|x|,|y|)`, `b = max(|x|,|y|)`: `t = a/b ∈ [0, 1]`; for `t > tan(π/8)` the
 //! identity `atan t = π/4 + atan((t−1)/(t+1))` brings the argument to `|u| ≤ tan(π/8)`, computed
 //! as `u = (a−b)/(a+b)` (so one division either way). `atan u = u + u s P(s)`, `s = u²`, `P` of
