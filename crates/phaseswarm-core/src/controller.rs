@@ -236,13 +236,11 @@ impl Controller {
         let omega = oscillator::natural_frequency(own.role, p);
         let (trace, progress) = self.trace(own);
         let priority = self.method.uses_leader_priority();
-        // Monomorphized: the paper's methods (no priority, r_s as given) pay for neither.
-        let sums = if priority {
-            self.neighbor_pass::<true>(own, obs, &self.row_params(), obs.leader_heading, rows)
-        } else if self.method.is_paper_method() {
-            self.neighbor_pass::<false>(own, obs, p, None, rows)
-        } else {
-            self.neighbor_pass::<false>(own, obs, &self.row_params(), None, rows)
+        // Monomorphized: the paper's methods (no priority, r_s as given) pay for neither, and
+        // the `exp` of Eq. (4) is chosen once, outside the loop.
+        let sums = match self.numerics {
+            Numerics::Exact => self.pass_with(own, obs, priority, f64::exp, rows),
+            Numerics::Fast => self.pass_with(own, obs, priority, crate::fastmath::exp, rows),
         };
         let phase_rate = if sums.known == 0 {
             omega
@@ -278,11 +276,33 @@ impl Controller {
         self.finish_robust(own, obs, nominal, phase_rate, progress, rows, true)
     }
 
+    /// [`Controller::neighbor_pass`] for this method, with `exp` for Eq. (4).
+    #[inline(always)]
+    fn pass_with(
+        &self,
+        own: &OwnState,
+        obs: &Observation,
+        priority: bool,
+        exp: impl Fn(f64) -> f64 + Copy,
+        rows: &mut Vec<HalfPlane>,
+    ) -> NeighborSums {
+        if priority {
+            let q = self.row_params();
+            self.neighbor_pass::<true>(own, obs, &q, obs.leader_heading, exp, rows)
+        } else if self.method.is_paper_method() {
+            self.neighbor_pass::<false>(own, obs, &self.params, None, exp, rows)
+        } else {
+            let q = self.row_params();
+            self.neighbor_pass::<false>(own, obs, &q, None, exp, rows)
+        }
+    }
+
     /// One pass over the neighbours: the sums of Eq. (8), Eq. (9) and Eq. (4), and each
     /// neighbour's CBF row (with parameters `q`, the pair's share under leader `PRIORITY`),
     /// then the obstacle rows, into `rows` (cleared first). `queue`: the leader's heading when
     /// followers aim Eq. (9) at the queue point behind the leader
-    /// ([`robust::queued_phase_gradient`]). Eq. (9) and Eq. (4) are summed for followers only.
+    /// ([`robust::queued_phase_gradient`]); `exp` computes Eq. (4)'s `e^{−r}` (as
+    /// [`Controller::numerics`] says). Eq. (9) and Eq. (4) are summed for followers only.
     #[inline(always)]
     fn neighbor_pass<const PRIORITY: bool>(
         &self,
@@ -290,6 +310,7 @@ impl Controller {
         obs: &Observation,
         q: &ModelParams,
         queue: Option<Vec2>,
+        exp: impl Fn(f64) -> f64 + Copy,
         rows: &mut Vec<HalfPlane>,
     ) -> NeighborSums {
         let follower = own.role == Role::Follower;
@@ -330,7 +351,7 @@ impl Controller {
                 let rd = d.norm();
                 if rd != 0.0 {
                     let inv = 1.0 / rd;
-                    sums.spacing -= d * ((inv * inv * inv - inv * inv) * (-rd).exp());
+                    sums.spacing -= d * ((inv * inv * inv - inv * inv) * exp(-rd));
                 }
             }
             let share = PRIORITY.then(|| robust::pair_share(own.role, nb.role, q));
@@ -628,7 +649,7 @@ mod tests {
     use crate::path::Path;
     use proptest::prelude::*;
 
-    fn controller(method: Method, limits: Option<LimitSet>) -> Controller {
+    fn controller(method: Method, limits: Option<LimitSet>, numerics: Numerics) -> Controller {
         let p = ModelParams::default();
         Controller {
             params: p,
@@ -642,6 +663,7 @@ mod tests {
             },
             margin: None,
             limits,
+            numerics,
         }
     }
 
@@ -695,7 +717,7 @@ mod tests {
         /// The one-pass path of the paper's CBF methods gives the general path's decision bit
         /// for bit (and the same rows), for followers and the leader, failed neighbours,
         /// unknown phases, coincident robots, the leader's heading (the robust methods' queue point
-        /// and yield), a deadlock memory (their right-hand rule) and an input limit.
+        /// and yield), a deadlock memory (their right-hand rule), an input limit and both numerics.
         #[test]
         fn one_pass_matches_the_general_path(
             neighbors in proptest::collection::vec(neighbor(), 0..25),
@@ -708,6 +730,7 @@ mod tests {
                 Just(Method::CbfRhr), Just(Method::CbfYield), Just(Method::CbfRobust),
             ],
             limit in prop_oneof![Just(None), Just(Some(2.0)), Just(Some(20.0))],
+            fast in any::<bool>(),
             (px, py, vx, vy, phase) in (-1.0..11.0f64, -1.0..3.0f64, -1.0..1.0f64, -1.0..1.0f64, -5.0..5.0f64),
             (ux, uy) in (-3.0..3.0f64, -3.0..3.0f64),
             heading in prop_oneof![
@@ -725,7 +748,8 @@ mod tests {
             let limits = limit.map(|u_max| {
                 LimitSet::new(InputLimit::Disc { u_max, sides: qp::DISC_SIDES }).unwrap()
             });
-            let c = controller(method, limits);
+            let numerics = if fast { Numerics::Fast } else { Numerics::Exact };
+            let c = controller(method, limits, numerics);
             let own = OwnState {
                 position: Vec2::new(px, py),
                 velocity: Vec2::new(vx, vy),
