@@ -325,8 +325,10 @@ pub struct ObstacleIndex {
     origin: Vec2,
     inv_cell: f64,
     cols: usize,
-    rows: usize,
-    cell_start: Vec<u32>,
+    /// `(cols, rows)` as floats.
+    limit: Vec2,
+    /// `ids[a..b]` of each cell, row by row.
+    cells: Vec<(u32, u32)>,
     ids: Vec<u32>,
 }
 
@@ -338,8 +340,8 @@ impl ObstacleIndex {
             return ObstacleIndex {
                 inv_cell: 1.0,
                 cols: 1,
-                rows: 1,
-                cell_start: vec![0, 0],
+                limit: Vec2::new(1.0, 1.0),
+                cells: vec![(0, 0)],
                 ..Default::default()
             };
         }
@@ -384,19 +386,19 @@ impl ObstacleIndex {
                 }
             }
         }
-        let mut cell_start = Vec::with_capacity(lists.len() + 1);
+        let mut cells = Vec::with_capacity(lists.len());
         let mut ids = Vec::new();
-        cell_start.push(0);
         for l in &lists {
+            let a = ids.len() as u32;
             ids.extend_from_slice(l);
-            cell_start.push(ids.len() as u32);
+            cells.push((a, ids.len() as u32));
         }
         ObstacleIndex {
             origin: lo,
             inv_cell,
             cols,
-            rows,
-            cell_start,
+            limit: Vec2::new(cols as f64, rows as f64),
+            cells,
             ids,
         }
     }
@@ -406,15 +408,15 @@ impl ObstacleIndex {
     pub fn candidates(&self, x: Vec2) -> &[u32] {
         let fx = (x.x - self.origin.x) * self.inv_cell;
         let fy = (x.y - self.origin.y) * self.inv_cell;
-        if !(fx >= 0.0 && fy >= 0.0) {
+        // Inside the grid (false for NaN). `cols` and `rows` are exact as floats (the grid has
+        // at most about a million cells), so for `0 ≤ f < cols` the truncated column is below
+        // `cols`; it fits a `u32`, whose conversion is cheaper than a `usize` one.
+        if !(fx >= 0.0 && fy >= 0.0 && fx < self.limit.x && fy < self.limit.y) {
             return &[];
         }
-        let (cx, cy) = (fx as usize, fy as usize);
-        if cx >= self.cols || cy >= self.rows {
-            return &[];
-        }
-        let c = cy * self.cols + cx;
-        &self.ids[self.cell_start[c] as usize..self.cell_start[c + 1] as usize]
+        let c = fy as u32 as usize * self.cols + fx as u32 as usize;
+        let (a, b) = self.cells[c];
+        &self.ids[a as usize..b as usize]
     }
 }
 
@@ -567,5 +569,55 @@ mod tests {
             }
             assert!(cands.windows(2).all(|w| w[0] < w[1]));
         }
+    }
+
+    /// `candidates` (bounds tested on the floats, then `u32` conversions) gives the cell of
+    /// the plain reading — truncate to `usize`, reject outside `cols × rows` — everywhere,
+    /// including cell edges, the grid's edges, NaN and infinities.
+    #[test]
+    fn obstacle_cell_lookup_is_the_plain_one() {
+        let obstacles = vec![
+            Obstacle::Rect {
+                min: Vec2::new(7.5, 0.0),
+                max: Vec2::new(8.5, 6.75),
+            },
+            Obstacle::Circle {
+                center: Vec2::new(-3.0, 12.0),
+                radius: 1.0,
+            },
+        ];
+        let index = ObstacleIndex::new(&obstacles, 1.5);
+        let (cols, rows) = (index.cols, index.limit.y as usize);
+        assert_eq!(index.cells.len(), cols * rows);
+        let plain = |x: Vec2| -> &[u32] {
+            let fx = (x.x - index.origin.x) * index.inv_cell;
+            let fy = (x.y - index.origin.y) * index.inv_cell;
+            if !(fx >= 0.0 && fy >= 0.0) {
+                return &[];
+            }
+            let (cx, cy) = (fx as usize, fy as usize);
+            if cx >= cols || cy >= rows {
+                return &[];
+            }
+            let (a, b) = index.cells[cy * cols + cx];
+            &index.ids[a as usize..b as usize]
+        };
+        let mut coords = vec![f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -1e300, 1e300];
+        for k in -2..=(cols.max(rows) as i32 + 2) {
+            let edge = k as f64 * 1.5;
+            for d in [-1e-12, 0.0, 1e-12] {
+                coords.push(index.origin.x + edge + d);
+                coords.push(index.origin.y + edge + d);
+            }
+        }
+        let mut st = 5u64;
+        coords.extend((0..200).map(|_| lcg(&mut st) * 30.0 - 8.0));
+        for &x in &coords {
+            for &y in &coords {
+                let p = Vec2::new(x, y);
+                assert_eq!(index.candidates(p), plain(p), "at {p:?}");
+            }
+        }
+        assert!(ObstacleIndex::default().candidates(Vec2::ZERO).is_empty());
     }
 }

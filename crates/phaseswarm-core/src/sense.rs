@@ -120,6 +120,13 @@ impl ScanTable {
         }
     }
 
+    /// Robot `i`'s bits: bit `r % 64` of word `r / 64` is set when robot `order[r]` is
+    /// visible from `i`.
+    #[inline]
+    fn row(&self, i: usize) -> &[u64] {
+        &self.visible[i * self.words..(i + 1) * self.words]
+    }
+
     /// Heap bytes held.
     pub fn heap_bytes(&self) -> usize {
         self.visible.capacity() * std::mem::size_of::<u64>()
@@ -163,26 +170,15 @@ impl SensorModel {
             grid.for_each_candidate(xi, |j| self.push_neighbor(world, i, j, out));
         }
         out.canonicalize();
-        for &k in index.candidates(xi) {
-            self.push_obstacle(&world.obstacles[k as usize], xi, out);
-        }
+        self.push_obstacles(world, xi, index, out);
     }
 
     /// What [`SensorModel::observe`] gives (bit for bit), for a small swarm scanned robot by
     /// robot in the order `order` (a permutation of all robots; the result does not depend on
-    /// it), with the obstacles from `index` as in [`SensorModel::observe_indexed`].
-    ///
-    /// Why it is the same: `observe` pushes the robots within r_v in index order and sorts them
-    /// with a stable insertion sort on the canonical key, i.e. the result is ordered by
-    /// (key, robot index). Here the candidates are sorted by exactly that pair, which is a total
-    /// order on finite values, so the input order does not matter. With `order` sorted by
-    /// position x, the candidates arrive sorted by `x_ij.x` already (`x_j.x − x_i.x` rounds
-    /// monotonically in `x_j.x`), and the sort only compares neighbours once each, instead of
-    /// moving whole observations around. `cand` is scratch space.
-    ///
-    /// The robots within r_v are read from `table`, built for these positions, this `order`
-    /// and this sensor's r_v ([`ScanTable::rebuild`]): they are the robots the scan of `order`
-    /// would keep, in the same order, so only they are visited.
+    /// it), with the obstacles from `index` as in [`SensorModel::observe_indexed`]. `cand` is
+    /// left holding (relative position, robot) of every neighbour in the observation's order
+    /// (what the fault models read); [`SensorModel::observe_scan_fast`] gives the same
+    /// observation without that list.
     #[allow(clippy::too_many_arguments)]
     pub fn observe_scan(
         &self,
@@ -194,19 +190,133 @@ impl SensorModel {
         cand: &mut Vec<(Vec2, u32)>,
         out: &mut Observation,
     ) {
+        if self.scan_table(world, i, order, table, cand, out) {
+            // The fast path found no two neighbours at one relative position, so the canonical
+            // order of (relative position, robot) is the records' order.
+            list_candidates(world, i, order, table.row(i), cand);
+        }
+        self.push_obstacles(world, world.positions[i], index, out);
+    }
+
+    /// What [`SensorModel::observe_scan`] gives in `out`, bit for bit, without listing the
+    /// neighbours in `cand` (which is scratch space here).
+    ///
+    /// Why it is what [`SensorModel::observe`] gives: `observe` pushes the robots within r_v in
+    /// index order and sorts them with a stable insertion sort on the canonical key, i.e. the
+    /// result is ordered by (key, robot index), a total order on finite values, so the order
+    /// they are found in does not matter. The robots within r_v are read from `table`, built
+    /// for these positions, this `order` and this sensor's r_v ([`ScanTable::rebuild`]): they
+    /// are the robots `observe` keeps, so only they are visited.
+    ///
+    /// The fast path: with `order` sorted by position x (as a simulation keeps it), the
+    /// neighbours arrive with `x_ij.x = x_j.x − x_i.x` non-decreasing (the rounded difference
+    /// is monotone in `x_j.x`), and the records are written as they come. A neighbour whose
+    /// `x_ij.x` equals the last one (a shared x — the mirrored lattice of the narrow passage
+    /// keeps many for thousands of steps —, distinct x rounded to one difference, −0 and +0)
+    /// is moved down among those by `x_ij.y`. While no two records share (`x_ij.x`,
+    /// `x_ij.y`), that order is strict and total, so it is the only order the canonical sort
+    /// can give: the velocity and index tie-breaks never decide. Anything else — two robots
+    /// at one relative position, a NaN, an `order` not sorted by x — sends the robot to the
+    /// general path: every candidate collected, sorted by (key, index)
+    /// ([`sort_candidates`]), the records rewritten. Both paths are tested against `observe`
+    /// on ties of every kind and sorted and unsorted orders.
+    #[allow(clippy::too_many_arguments)]
+    pub fn observe_scan_fast(
+        &self,
+        world: &Snapshot<'_>,
+        i: usize,
+        order: &[u32],
+        table: &ScanTable,
+        index: &ObstacleIndex,
+        cand: &mut Vec<(Vec2, u32)>,
+        out: &mut Observation,
+    ) {
+        self.scan_table(world, i, order, table, cand, out);
+        self.push_obstacles(world, world.positions[i], index, out);
+    }
+
+    /// The neighbours of [`SensorModel::observe_scan_fast`] (`out` cleared first); `true`
+    /// when the fast path gave them, `false` when the general path did (`cand` then lists
+    /// them in the observation's order).
+    #[inline(always)]
+    fn scan_table(
+        &self,
+        world: &Snapshot<'_>,
+        i: usize,
+        order: &[u32],
+        table: &ScanTable,
+        cand: &mut Vec<(Vec2, u32)>,
+        out: &mut Observation,
+    ) -> bool {
         out.clear();
-        cand.clear();
         let xi = world.positions[i];
-        let words = &table.visible[i * table.words..(i + 1) * table.words];
+        let vi = world.velocities[i];
+        let words = table.row(i);
+        if self.scan_in_order(world, xi, vi, order, words, out) {
+            return true;
+        }
+        self.scan_sorting(world, i, order, words, cand, out);
+        false
+    }
+
+    /// The general path of [`SensorModel::observe_scan_fast`] (rare in a run: ties in `x_ij.x`):
+    /// the robots marked in `words` listed in `cand`, sorted, and written to `out`.
+    #[cold]
+    #[inline(never)]
+    fn scan_sorting(
+        &self,
+        world: &Snapshot<'_>,
+        i: usize,
+        order: &[u32],
+        words: &[u64],
+        cand: &mut Vec<(Vec2, u32)>,
+        out: &mut Observation,
+    ) {
+        let vi = world.velocities[i];
+        out.neighbors.clear();
+        out.leader_heading = None;
+        list_candidates(world, i, order, words, cand);
+        for &(rel, j) in cand.iter() {
+            self.push_record(world, j as usize, rel, vi, out);
+        }
+    }
+
+    /// The fast path of [`SensorModel::observe_scan_fast`]: the neighbours marked in `words`,
+    /// in scan order, each moved down past the previous ones with the same `x_ij.x` and a
+    /// larger `x_ij.y` ([`sink_by_y`]); `false` at the first one that leaves the records not
+    /// strictly increasing in (`x_ij.x`, `x_ij.y`) (`out` then holds a part of them).
+    #[inline(always)]
+    fn scan_in_order(
+        &self,
+        world: &Snapshot<'_>,
+        xi: Vec2,
+        vi: Vec2,
+        order: &[u32],
+        words: &[u64],
+        out: &mut Observation,
+    ) -> bool {
+        let mut last_x = f64::NEG_INFINITY;
         for (w, &word) in words.iter().enumerate() {
             let mut bits = word;
             while bits != 0 {
-                let j = order[w * 64 + bits.trailing_zeros() as usize];
+                let j = order[w * 64 + bits.trailing_zeros() as usize] as usize;
                 bits &= bits - 1;
-                cand.push((world.positions[j as usize] - xi, j));
+                let rel = world.positions[j] - xi;
+                if rel.x > last_x {
+                    last_x = rel.x;
+                    self.push_record(world, j, rel, vi, out);
+                } else if rel.x == last_x {
+                    self.push_record(world, j, rel, vi, out);
+                    if !sink_by_y(&mut out.neighbors) {
+                        return false;
+                    }
+                } else {
+                    // Below the last x_ij.x (an unsorted `order`) or NaN.
+                    return false;
+                }
             }
         }
-        self.finish_scan(world, i, index, cand, out);
+        true
     }
 
     /// The same observation as [`SensorModel::observe_scan`], with the robots within r_v found
@@ -233,79 +343,23 @@ impl SensorModel {
             }
             cand.push((rel, j));
         }
-        self.finish_scan(world, i, index, cand, out);
+        sort_candidates(world, i, cand);
+        let vi = world.velocities[i];
+        for &(rel, j) in cand.iter() {
+            self.push_record(world, j as usize, rel, vi, out);
+        }
+        self.push_obstacles(world, xi, index, out);
     }
 
-    /// The common end of the scans: `cand` (relative position, robot) sorted by the canonical
-    /// key and the robot index, then the neighbours and the obstacles written to `out`.
-    fn finish_scan(
+    /// The obstacles of `index` near `xi` that are within r_v, in obstacle order.
+    #[inline(always)]
+    fn push_obstacles(
         &self,
         world: &Snapshot<'_>,
-        i: usize,
+        xi: Vec2,
         index: &ObstacleIndex,
-        cand: &mut [(Vec2, u32)],
         out: &mut Observation,
     ) {
-        let xi = world.positions[i];
-        let vi = world.velocities[i];
-        let less = |a: &(Vec2, u32), b: &(Vec2, u32)| -> bool {
-            if a.0.x != b.0.x {
-                return a.0.x < b.0.x;
-            }
-            if a.0.y != b.0.y {
-                return a.0.y < b.0.y;
-            }
-            // Same relative position (never in a valid run): the velocity, then the index.
-            let (va, vb) = (
-                world.velocities[a.1 as usize] - vi,
-                world.velocities[b.1 as usize] - vi,
-            );
-            if va.x != vb.x {
-                return va.x < vb.x;
-            }
-            if va.y != vb.y {
-                return va.y < vb.y;
-            }
-            a.1 < b.1
-        };
-        for k in 1..cand.len() {
-            if !less(&cand[k], &cand[k - 1]) {
-                continue;
-            }
-            let item = cand[k];
-            let mut j = k;
-            while j > 0 && less(&item, &cand[j - 1]) {
-                cand[j] = cand[j - 1];
-                j -= 1;
-            }
-            cand[j] = item;
-        }
-        for &(rel, j) in cand.iter() {
-            let j = j as usize;
-            let is_leader = j == world.leader;
-            if is_leader {
-                out.leader_heading = Some(world.leader_heading);
-            }
-            let phase = match self.phase_shift {
-                Some(c) if is_leader => oscillator::observed_leader_phase(
-                    world.phases[j],
-                    c,
-                    world.leader_heading,
-                    -rel,
-                ),
-                _ => world.phases[j],
-            };
-            out.neighbors.push(NeighborObs {
-                rel_position: rel,
-                rel_velocity: world.velocities[j] - vi,
-                phase,
-                role: if is_leader {
-                    Role::Leader
-                } else {
-                    Role::Follower
-                },
-            });
-        }
         for &k in index.candidates(xi) {
             self.push_obstacle(&world.obstacles[k as usize], xi, out);
         }
@@ -341,6 +395,21 @@ impl SensorModel {
         if rel.norm_sq() > self.visible_range * self.visible_range {
             return;
         }
+        self.push_record(world, j, rel, world.velocities[i], out);
+    }
+
+    /// Append robot `j`, seen at relative position `rel` by a robot moving at `vi`, to `out`:
+    /// its relative velocity, its observed phase (Eq. 16 for the leader under a phase shift)
+    /// and role; the leader also gives its heading.
+    #[inline(always)]
+    fn push_record(
+        &self,
+        world: &Snapshot<'_>,
+        j: usize,
+        rel: Vec2,
+        vi: Vec2,
+        out: &mut Observation,
+    ) {
         let is_leader = j == world.leader;
         if is_leader {
             out.leader_heading = Some(world.leader_heading);
@@ -353,7 +422,7 @@ impl SensorModel {
         };
         out.neighbors.push(NeighborObs {
             rel_position: rel,
-            rel_velocity: world.velocities[j] - world.velocities[i],
+            rel_velocity: world.velocities[j] - vi,
             phase,
             role: if is_leader {
                 Role::Leader
@@ -373,6 +442,120 @@ impl SensorModel {
         if s.distance <= self.visible_range {
             out.obstacles.push(ObstacleObs::from_surface(s, xi));
         }
+    }
+}
+
+/// Move the last record of `v` down past the records before it with the same `x_ij.x` and a
+/// larger `x_ij.y`, keeping `v` strictly increasing in (`x_ij.x`, `x_ij.y`) (compared as the
+/// canonical key compares them: −0 = +0); `false` when it cannot (the same relative position
+/// twice, or a NaN `x_ij.y`), which only the general path orders (by velocity, then index).
+#[inline]
+fn sink_by_y(v: &mut [NeighborObs]) -> bool {
+    let mut k = v.len() - 1;
+    let p = v[k].rel_position;
+    while k > 0 && v[k - 1].rel_position.x == p.x {
+        match v[k - 1].rel_position.y.partial_cmp(&p.y) {
+            Some(std::cmp::Ordering::Less) => break,
+            Some(std::cmp::Ordering::Greater) => {
+                v.swap(k - 1, k);
+                k -= 1;
+            }
+            // Equal, or a NaN.
+            _ => return false,
+        }
+    }
+    true
+}
+
+/// The ranks marked in a row of a [`ScanTable`], in increasing order.
+struct Ranks<'a> {
+    words: &'a [u64],
+    /// Index of the word `bits` came from.
+    w: usize,
+    /// The bits of word `w` not yet given.
+    bits: u64,
+}
+
+impl<'a> Ranks<'a> {
+    fn new(words: &'a [u64]) -> Self {
+        Ranks {
+            words,
+            w: 0,
+            bits: words.first().copied().unwrap_or(0),
+        }
+    }
+}
+
+impl Iterator for Ranks<'_> {
+    type Item = usize;
+
+    #[inline]
+    fn next(&mut self) -> Option<usize> {
+        while self.bits == 0 {
+            self.w += 1;
+            self.bits = *self.words.get(self.w)?;
+        }
+        let r = self.w * 64 + self.bits.trailing_zeros() as usize;
+        self.bits &= self.bits - 1;
+        Some(r)
+    }
+}
+
+/// `cand` := (relative position, robot) of the robots marked in `words` (a row of a
+/// [`ScanTable`] for `order`) as robot `i` sees them, sorted by [`sort_candidates`].
+fn list_candidates(
+    world: &Snapshot<'_>,
+    i: usize,
+    order: &[u32],
+    words: &[u64],
+    cand: &mut Vec<(Vec2, u32)>,
+) {
+    let xi = world.positions[i];
+    cand.clear();
+    cand.extend(Ranks::new(words).map(|r| {
+        let j = order[r];
+        (world.positions[j as usize] - xi, j)
+    }));
+    sort_candidates(world, i, cand);
+}
+
+/// Sort `cand` (relative position, robot) of robot `i` by the canonical key of
+/// [`Observation::canonicalize`] (relative position x, y, then relative velocity x, y), then by
+/// robot index: the order `observe`'s stable sort of robots pushed in index order gives. An
+/// insertion sort that costs one comparison per element when `cand` is nearly sorted.
+fn sort_candidates(world: &Snapshot<'_>, i: usize, cand: &mut [(Vec2, u32)]) {
+    let vi = world.velocities[i];
+    let less = |a: &(Vec2, u32), b: &(Vec2, u32)| -> bool {
+        if a.0.x != b.0.x {
+            return a.0.x < b.0.x;
+        }
+        if a.0.y != b.0.y {
+            return a.0.y < b.0.y;
+        }
+        // Same relative position (never in a valid run): the velocity, then the index.
+        let (va, vb) = (
+            world.velocities[a.1 as usize] - vi,
+            world.velocities[b.1 as usize] - vi,
+        );
+        if va.x != vb.x {
+            return va.x < vb.x;
+        }
+        if va.y != vb.y {
+            return va.y < vb.y;
+        }
+        a.1 < b.1
+    };
+    for k in 1..cand.len() {
+        if !less(&cand[k], &cand[k - 1]) {
+            continue;
+        }
+        let item = cand[k];
+        let mut j = k;
+        while j > 0 && less(&item, &cand[j - 1]) {
+            cand[j] = cand[j - 1];
+            j -= 1;
+        }
+        cand[j] = item;
     }
 }
 
@@ -428,11 +611,100 @@ mod tests {
         }
     }
 
-    /// `observe_scan` (any scan order) gives exactly what the brute-force `observe` gives,
-    /// including robots that share an x coordinate, a relative position, or everything but the
-    /// phase (ordered by index, as the stable sort of `observe` orders them).
+    /// `a` and `b` bit for bit (`==` would take −0 for +0 and never a NaN for itself); `Debug`
+    /// prints every float exactly (shortest round trip, the sign of zero).
+    fn assert_same(a: &Observation, b: &Observation, what: &str) {
+        assert_eq!(format!("{a:?}"), format!("{b:?}"), "{what}");
+    }
+
+    /// Every robot of `world` sensed by `observe_scan_fast`, `observe_scan` and the general
+    /// path alone (`scan_sorting`) from a table for `order`, each compared with the brute-force
+    /// `observe` bit for bit; `observe_scan`'s list must name each neighbour with its robot.
+    /// Returns how many robots the fast path served.
+    fn check_scans(world: &Snapshot<'_>, order: &[u32], sensor: &SensorModel, what: &str) -> usize {
+        let index = ObstacleIndex::new(world.obstacles, sensor.visible_range);
+        let mut table = ScanTable::default();
+        table.rebuild(world.positions, order, sensor.visible_range);
+        let (mut want, mut got, mut cand) =
+            (Observation::default(), Observation::default(), vec![]);
+        let mut fast = 0;
+        let finite = world.positions.iter().all(|p| p.is_finite());
+        for i in 0..world.positions.len() {
+            if finite {
+                sensor.observe(world, i, &mut want);
+            } else {
+                // `observe`'s insertion sort and the sort by (key, index) may order NaN apart
+                // (a NaN state ends a run before it is sensed): the general path is the
+                // reference, as before the fast path.
+                want.clear();
+                sensor.scan_sorting(world, i, order, table.row(i), &mut cand, &mut want);
+                sensor.push_obstacles(world, world.positions[i], &index, &mut want);
+            }
+            sensor.observe_scan_fast(world, i, order, &table, &index, &mut cand, &mut got);
+            assert_same(
+                &want,
+                &got,
+                &format!("{what}: robot {i}, observe_scan_fast"),
+            );
+            sensor.observe_scan(world, i, order, &table, &index, &mut cand, &mut got);
+            assert_same(&want, &got, &format!("{what}: robot {i}, observe_scan"));
+            assert_eq!(cand.len(), got.neighbors.len(), "{what}: robot {i}");
+            let (xi, vi) = (world.positions[i], world.velocities[i]);
+            let same =
+                |a: Vec2, b: Vec2| (a.x.to_bits(), a.y.to_bits()) == (b.x.to_bits(), b.y.to_bits());
+            for (&(rel, j), nb) in cand.iter().zip(&got.neighbors) {
+                let j = j as usize;
+                assert!(j != i && same(rel, nb.rel_position), "{what}: robot {i}");
+                assert!(same(world.positions[j] - xi, rel), "{what}: {i} lists {j}");
+                assert!(
+                    same(world.velocities[j] - vi, nb.rel_velocity),
+                    "{what}: {i}, {j}"
+                );
+            }
+            let mut listed: Vec<u32> = cand.iter().map(|c| c.1).collect();
+            listed.sort_unstable();
+            listed.dedup();
+            assert_eq!(
+                listed.len(),
+                cand.len(),
+                "{what}: robot {i} lists a robot twice"
+            );
+            got.clear();
+            sensor.scan_sorting(world, i, order, table.row(i), &mut cand, &mut got);
+            sensor.push_obstacles(world, world.positions[i], &index, &mut got);
+            assert_same(&want, &got, &format!("{what}: robot {i}, general path"));
+            got.clear();
+            fast += usize::from(sensor.scan_table(world, i, order, &table, &mut cand, &mut got));
+        }
+        fast
+    }
+
+    /// A scan order sorted by x as the simulation keeps it (`<`: ties, −0 and +0, and NaN
+    /// in any order): here ties keep the robot order, or the reverse one.
+    fn by_x(pos: &[Vec2], reverse_ties: bool) -> Vec<u32> {
+        let mut order: Vec<u32> = (0..pos.len() as u32).collect();
+        if reverse_ties {
+            order.reverse();
+        }
+        // The simulation's insertion sort (`sim::stages::sort_by_x`).
+        for k in 1..order.len() {
+            let item = order[k];
+            let mut j = k;
+            while j > 0 && pos[item as usize].x < pos[order[j - 1] as usize].x {
+                order[j] = order[j - 1];
+                j -= 1;
+            }
+            order[j] = item;
+        }
+        order
+    }
+
+    /// The scans give exactly what the brute-force `observe` gives, for sorted and unsorted
+    /// scan orders, including robots that share an x coordinate, a relative position, or
+    /// everything but the phase (ordered by index, as the stable sort of `observe` orders
+    /// them), a NaN position, and obstacles.
     #[test]
-    fn scan_matches_brute_force_for_any_order() {
+    fn scans_match_brute_force_for_any_order() {
         let obstacles = [Obstacle::Rect {
             min: Vec2::new(2.0, 0.0),
             max: Vec2::new(2.5, 1.0),
@@ -441,9 +713,8 @@ mod tests {
             visible_range: 1.5,
             phase_shift: Some(0.3),
         };
-        let index = ObstacleIndex::new(&obstacles, sensor.visible_range);
         let mut st = 9u64;
-        for trial in 0..200 {
+        for trial in 0..300 {
             let n = 2 + trial % 47;
             let mut pos: Vec<Vec2> = (0..n)
                 .map(|_| Vec2::new(lcg(&mut st) * 4.0, lcg(&mut st) * 3.0))
@@ -452,11 +723,15 @@ mod tests {
                 .map(|_| Vec2::new(lcg(&mut st) - 0.5, lcg(&mut st) - 0.5))
                 .collect();
             let phases: Vec<f64> = (0..n).map(|_| lcg(&mut st) * 6.0).collect();
-            if n > 4 {
+            if n > 4 && trial % 3 != 0 {
                 pos[1].x = pos[0].x; // shared x
                 pos[3] = pos[2]; // shared relative position, different velocity
                 pos[4] = pos[2];
                 vel[4] = vel[2]; // 2 and 4: identical but for the phase
+            }
+            if n > 6 && trial % 5 == 0 {
+                pos[5].y = f64::NAN;
+                pos[6].x = f64::NAN;
             }
             let world = Snapshot {
                 positions: &pos,
@@ -466,19 +741,101 @@ mod tests {
                 leader_heading: Vec2::new(0.6, 0.8),
                 obstacles: &obstacles,
             };
-            let mut order: Vec<u32> = (0..n as u32).collect();
-            if trial % 2 == 0 {
-                order.sort_by(|&a, &b| pos[a as usize].x.total_cmp(&pos[b as usize].x));
-            } else {
-                order.reverse();
+            let order = match trial % 3 {
+                0 => by_x(&pos, false),
+                1 => by_x(&pos, true),
+                _ => (0..n as u32).rev().collect(),
+            };
+            let fast = check_scans(&world, &order, &sensor, &format!("trial {trial}"));
+            if trial % 3 == 0 && trial % 5 != 0 {
+                // Distinct random positions sorted by x: every robot takes the fast path.
+                assert_eq!(fast, n, "trial {trial}");
             }
-            let (mut a, mut b, mut cand) = (Observation::default(), Observation::default(), vec![]);
-            let mut table = ScanTable::default();
-            table.rebuild(&pos, &order, sensor.visible_range);
-            for i in 0..n {
-                sensor.observe(&world, i, &mut a);
-                sensor.observe_scan(&world, i, &order, &table, &index, &mut cand, &mut b);
-                assert_eq!(a, b, "trial {trial}, robot {i}");
+        }
+    }
+
+    /// Ties in `x_ij.x` the fast path orders itself (by `x_ij.y`): robots mirrored about a
+    /// horizontal line (shared x, the lattice of the narrow passage), distinct x that round
+    /// to the same difference, and −0 against +0. Robots at one position go to the general
+    /// path.
+    #[test]
+    fn fast_path_orders_ties_in_x_by_y() {
+        let sensor = SensorModel {
+            visible_range: 1.5,
+            phase_shift: Some(0.3),
+        };
+        let mut st = 11u64;
+        // The narrow passage's hexagonal block, mirrored about y = 8: pairs share x.
+        let mut lattice = Vec::new();
+        for c in 0..4 {
+            for r in 0..5 {
+                let x = 1.4 + c as f64 * 0.866_025;
+                let y = 6.0 + r as f64 + if c % 2 == 1 { 0.5 } else { 0.0 };
+                lattice.push(Vec2::new(x, y));
+            }
+        }
+        // x_i negative, x_j ≥ 0.5 and its successor: x_j − x_i ≥ 1 rounds them together
+        // about half the time.
+        let mut rounding = Vec::new();
+        let mut ties = 0;
+        while ties < 6 {
+            let xi = -0.3 - lcg(&mut st) * 0.5;
+            let xj = 0.5 + lcg(&mut st) * 0.4;
+            let xk = xj.next_up();
+            if xk - xi == xj - xi {
+                ties += 1;
+                let y = lcg(&mut st) * 4.0;
+                rounding.push(Vec2::new(xi, y));
+                // The successor lower in y: a tie the fast path must reorder.
+                rounding.push(Vec2::new(xj, y + 0.3));
+                rounding.push(Vec2::new(xk, y - 0.2));
+            }
+        }
+        let zeros = vec![
+            Vec2::new(0.0, 1.0),
+            Vec2::new(-0.0, 0.5),
+            Vec2::new(0.0, 0.0),
+            Vec2::new(-0.0, 1.5),
+            Vec2::new(0.7, 0.2),
+        ];
+        for (name, pos, all_fast) in [
+            ("lattice", lattice.clone(), true),
+            ("rounding", rounding, true),
+            ("zeros", zeros, true),
+            (
+                "duplicate",
+                {
+                    let mut p = lattice;
+                    p[7] = p[3];
+                    p
+                },
+                false,
+            ),
+        ] {
+            let n = pos.len();
+            let vel: Vec<Vec2> = (0..n)
+                .map(|_| Vec2::new(lcg(&mut st) - 0.5, lcg(&mut st) - 0.5))
+                .collect();
+            let phases: Vec<f64> = (0..n).map(|_| lcg(&mut st) * 6.0).collect();
+            for leader in [0, n / 2] {
+                let w = Snapshot {
+                    positions: &pos,
+                    velocities: &vel,
+                    phases: &phases,
+                    leader,
+                    leader_heading: Vec2::new(0.6, 0.8),
+                    obstacles: &[],
+                };
+                for reverse in [false, true] {
+                    let order = by_x(&pos, reverse);
+                    let what = format!("{name}, leader {leader}, reverse {reverse}");
+                    let fast = check_scans(&w, &order, &sensor, &what);
+                    if all_fast {
+                        assert_eq!(fast, n, "{what}");
+                    } else {
+                        assert!(fast < n, "{what}: the duplicate went the fast way");
+                    }
+                }
             }
         }
     }

@@ -133,7 +133,7 @@ impl DecideContext<'_> {
                 &mut scratch.observation,
             );
         } else {
-            self.sensor.observe_scan(
+            self.sensor.observe_scan_fast(
                 w,
                 i,
                 self.by_x,
