@@ -295,6 +295,15 @@ impl SensorModel {
         words: &[u64],
         out: &mut Observation,
     ) -> bool {
+        // The same snapshot with its slices cut to one length, so that one bounds check per
+        // neighbour covers position, velocity and phase.
+        let n = world.positions.len();
+        let world = &Snapshot {
+            positions: &world.positions[..n],
+            velocities: &world.velocities[..n],
+            phases: &world.phases[..n],
+            ..*world
+        };
         let mut last_x = f64::NEG_INFINITY;
         for (w, &word) in words.iter().enumerate() {
             let mut bits = word;
@@ -433,7 +442,7 @@ impl SensorModel {
     }
 
     /// Add obstacle `o` to the observation of a robot at `xi` if its surface is within r_v.
-    #[inline]
+    #[inline(always)]
     fn push_obstacle(&self, o: &Obstacle, xi: Vec2, out: &mut Observation) {
         if o.distance_lower_bound(xi) > self.visible_range {
             return;
