@@ -218,7 +218,7 @@ impl SensorModel {
     /// can give: the velocity and index tie-breaks never decide. Anything else — two robots
     /// at one relative position, a NaN, an `order` not sorted by x — sends the robot to the
     /// general path: every candidate collected, sorted by (key, index)
-    /// ([`sort_candidates`]), the records rewritten. Both paths are tested against `observe`
+    /// (`sort_candidates`), the records rewritten. Both paths are tested against `observe`
     /// on ties of every kind and sorted and unsorted orders.
     #[allow(clippy::too_many_arguments)]
     pub fn observe_scan_fast(
