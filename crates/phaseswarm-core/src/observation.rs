@@ -94,19 +94,25 @@ impl Observation {
     /// Put the neighbours in the canonical order: by relative position (x, then y), then by
     /// relative velocity. An insertion sort: the lists are short (≲ 20).
     pub fn canonicalize(&mut self) {
-        let v = &mut self.neighbors;
-        for k in 1..v.len() {
-            if !canonical_less(&v[k], &v[k - 1]) {
-                continue;
-            }
-            let item = v[k];
-            let mut j = k;
-            while j > 0 && canonical_less(&item, &v[j - 1]) {
-                v[j] = v[j - 1];
-                j -= 1;
-            }
-            v[j] = item;
+        insertion_sort_by(&mut self.neighbors, canonical_less);
+    }
+}
+
+/// Sort `v` by `less`, stably: an insertion sort, which costs one comparison per element when
+/// `v` is sorted already (the lists sensing sorts are short and nearly sorted).
+#[inline]
+pub(crate) fn insertion_sort_by<T: Copy>(v: &mut [T], less: impl Fn(&T, &T) -> bool) {
+    for k in 1..v.len() {
+        if !less(&v[k], &v[k - 1]) {
+            continue;
         }
+        let item = v[k];
+        let mut j = k;
+        while j > 0 && less(&item, &v[j - 1]) {
+            v[j] = v[j - 1];
+            j -= 1;
+        }
+        v[j] = item;
     }
 }
 

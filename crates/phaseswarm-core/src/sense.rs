@@ -13,6 +13,7 @@
 use crate::config::Role;
 use crate::geometry::Vec2;
 use crate::neighbors::{NeighborGrid, ObstacleIndex};
+use crate::observation::insertion_sort_by;
 pub use crate::observation::{NeighborObs, Observation, ObstacleObs};
 use crate::obstacles::Obstacle;
 use crate::oscillator;
@@ -54,6 +55,8 @@ pub struct ScanTable {
     visible: Vec<u64>,
     /// Scratch: the positions in scan order.
     in_order: Vec<Vec2>,
+    /// The scan order the table was built for.
+    order: Vec<u32>,
 }
 
 impl ScanTable {
@@ -63,6 +66,8 @@ impl ScanTable {
         let n = order.len();
         let words = n.div_ceil(64);
         self.words = words;
+        self.order.clear();
+        self.order.extend_from_slice(order);
         self.visible.clear();
         self.visible.resize(positions.len() * words, 0);
         let r2 = visible_range * visible_range;
@@ -131,6 +136,7 @@ impl ScanTable {
     pub fn heap_bytes(&self) -> usize {
         self.visible.capacity() * std::mem::size_of::<u64>()
             + self.in_order.capacity() * std::mem::size_of::<Vec2>()
+            + self.order.capacity() * std::mem::size_of::<u32>()
     }
 }
 
@@ -178,7 +184,8 @@ impl SensorModel {
     /// it), with the obstacles from `index` as in [`SensorModel::observe_indexed`]. `cand` is
     /// left holding (relative position, robot) of every neighbour in the observation's order
     /// (what the fault models read); [`SensorModel::observe_scan_fast`] gives the same
-    /// observation without that list.
+    /// observation without that list. `order` is the one `table` was built for (the table
+    /// keeps a copy, which is what is read).
     #[allow(clippy::too_many_arguments)]
     pub fn observe_scan(
         &self,
@@ -190,10 +197,11 @@ impl SensorModel {
         cand: &mut Vec<(Vec2, u32)>,
         out: &mut Observation,
     ) {
-        if self.scan_table(world, i, order, table, cand, out) {
+        debug_assert_eq!(order, &table.order[..], "a table built for another order");
+        if self.scan_table(world, i, table, cand, out) {
             // The fast path found no two neighbours at one relative position, so the canonical
             // order of (relative position, robot) is the records' order.
-            list_candidates(world, i, order, table.row(i), cand);
+            list_candidates(world, i, &table.order, table.row(i), cand);
         }
         self.push_obstacles(world, world.positions[i], index, out);
     }
@@ -205,10 +213,10 @@ impl SensorModel {
     /// index order and sorts them with a stable insertion sort on the canonical key, i.e. the
     /// result is ordered by (key, robot index), a total order on finite values, so the order
     /// they are found in does not matter. The robots within r_v are read from `table`, built
-    /// for these positions, this `order` and this sensor's r_v ([`ScanTable::rebuild`]): they
+    /// for these positions, a scan order and this sensor's r_v ([`ScanTable::rebuild`]): they
     /// are the robots `observe` keeps, so only they are visited.
     ///
-    /// The fast path: with `order` sorted by position x (as a simulation keeps it), the
+    /// The fast path: with the scan order sorted by position x (as a simulation keeps it), the
     /// neighbours arrive with `x_ij.x = x_j.x − x_i.x` non-decreasing (the rounded difference
     /// is monotone in `x_j.x`), and the records are written as they come. A neighbour whose
     /// `x_ij.x` equals the last one (a shared x — the mirrored lattice of the narrow passage
@@ -216,22 +224,20 @@ impl SensorModel {
     /// is moved down among those by `x_ij.y`. While no two records share (`x_ij.x`,
     /// `x_ij.y`), that order is strict and total, so it is the only order the canonical sort
     /// can give: the velocity and index tie-breaks never decide. Anything else — two robots
-    /// at one relative position, a NaN, an `order` not sorted by x — sends the robot to the
+    /// at one relative position, a NaN, an order not sorted by x — sends the robot to the
     /// general path: every candidate collected, sorted by (key, index)
     /// (`sort_candidates`), the records rewritten. Both paths are tested against `observe`
     /// on ties of every kind and sorted and unsorted orders.
-    #[allow(clippy::too_many_arguments)]
     pub fn observe_scan_fast(
         &self,
         world: &Snapshot<'_>,
         i: usize,
-        order: &[u32],
         table: &ScanTable,
         index: &ObstacleIndex,
         cand: &mut Vec<(Vec2, u32)>,
         out: &mut Observation,
     ) {
-        self.scan_table(world, i, order, table, cand, out);
+        self.scan_table(world, i, table, cand, out);
         self.push_obstacles(world, world.positions[i], index, out);
     }
 
@@ -243,11 +249,11 @@ impl SensorModel {
         &self,
         world: &Snapshot<'_>,
         i: usize,
-        order: &[u32],
         table: &ScanTable,
         cand: &mut Vec<(Vec2, u32)>,
         out: &mut Observation,
     ) -> bool {
+        let order = &table.order[..];
         out.clear();
         let xi = world.positions[i];
         let vi = world.velocities[i];
@@ -554,18 +560,7 @@ fn sort_candidates(world: &Snapshot<'_>, i: usize, cand: &mut [(Vec2, u32)]) {
         }
         a.1 < b.1
     };
-    for k in 1..cand.len() {
-        if !less(&cand[k], &cand[k - 1]) {
-            continue;
-        }
-        let item = cand[k];
-        let mut j = k;
-        while j > 0 && less(&item, &cand[j - 1]) {
-            cand[j] = cand[j - 1];
-            j -= 1;
-        }
-        cand[j] = item;
-    }
+    insertion_sort_by(cand, less);
 }
 
 #[cfg(test)]
@@ -649,7 +644,7 @@ mod tests {
                 sensor.scan_sorting(world, i, order, table.row(i), &mut cand, &mut want);
                 sensor.push_obstacles(world, world.positions[i], &index, &mut want);
             }
-            sensor.observe_scan_fast(world, i, order, &table, &index, &mut cand, &mut got);
+            sensor.observe_scan_fast(world, i, &table, &index, &mut cand, &mut got);
             assert_same(
                 &want,
                 &got,
@@ -683,7 +678,7 @@ mod tests {
             sensor.push_obstacles(world, world.positions[i], &index, &mut got);
             assert_same(&want, &got, &format!("{what}: robot {i}, general path"));
             got.clear();
-            fast += usize::from(sensor.scan_table(world, i, order, &table, &mut cand, &mut got));
+            fast += usize::from(sensor.scan_table(world, i, &table, &mut cand, &mut got));
         }
         fast
     }

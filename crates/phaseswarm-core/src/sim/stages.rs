@@ -136,7 +136,6 @@ impl DecideContext<'_> {
             self.sensor.observe_scan_fast(
                 w,
                 i,
-                self.by_x,
                 self.scan,
                 self.obstacle_index,
                 &mut scratch.cand,
