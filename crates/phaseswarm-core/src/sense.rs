@@ -198,11 +198,10 @@ impl SensorModel {
         out: &mut Observation,
     ) {
         debug_assert_eq!(order, &table.order[..], "a table built for another order");
-        if self.scan_table(world, i, table, cand, out) {
-            // The fast path found no two neighbours at one relative position, so the canonical
-            // order of (relative position, robot) is the records' order.
-            list_candidates(world, i, &table.order, table.row(i), cand);
-        }
+        // The general path: the list is wanted here, and sorting it is what the fast path
+        // would save.
+        out.clear();
+        self.scan_sorting(world, i, &table.order, table.row(i), cand, out);
         self.push_obstacles(world, world.positions[i], index, out);
     }
 
@@ -265,8 +264,9 @@ impl SensorModel {
         false
     }
 
-    /// The general path of [`SensorModel::observe_scan_fast`] (rare in a run: ties in `x_ij.x`):
-    /// the robots marked in `words` listed in `cand`, sorted, and written to `out`.
+    /// The general path of [`SensorModel::observe_scan_fast`] (rare in a run: robots at one
+    /// position, NaN) and the path of [`SensorModel::observe_scan`]: the robots marked in
+    /// `words` listed in `cand`, sorted, and written to `out` (whose obstacles are kept).
     #[cold]
     #[inline(never)]
     fn scan_sorting(
@@ -527,10 +527,10 @@ fn list_candidates(
 ) {
     let xi = world.positions[i];
     cand.clear();
-    cand.extend(Ranks::new(words).map(|r| {
+    for r in Ranks::new(words) {
         let j = order[r];
-        (world.positions[j as usize] - xi, j)
-    }));
+        cand.push((world.positions[j as usize] - xi, j));
+    }
     sort_candidates(world, i, cand);
 }
 
