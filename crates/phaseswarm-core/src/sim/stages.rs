@@ -139,10 +139,9 @@ impl DecideContext<'_> {
                 &mut scratch.observation,
             );
         } else {
-            self.sensor.observe_scan(
+            self.sensor.observe_scan_fast(
                 w,
                 i,
-                self.by_x,
                 self.scan,
                 self.obstacle_index,
                 &mut scratch.cand,
