@@ -154,14 +154,18 @@ pub const DISC_SIDES: usize = 64;
 /// Largest number of polygon sides [`LimitSet::new`] accepts.
 pub const MAX_DISC_SIDES: usize = 4096;
 
+/// A normalized row `(n, c)`: `n = a/‖a‖` (a unit vector), `c = b/‖a‖`.
+type UnitRow = (Vec2, f64);
+
 /// `(a/‖a‖, b/‖a‖)`, or `None` for a zero (or NaN) normal.
 #[inline]
-fn normalized(row: &HalfPlane) -> Option<(Vec2, f64)> {
+fn normalized(row: &HalfPlane) -> Option<UnitRow> {
     let s = row.a.x * row.a.x + row.a.y * row.a.y;
     if (f64::MIN_POSITIVE..=f64::MAX).contains(&s) {
-        // The common case, as `Vec2::norm` computes it.
+        // The common case, as `Vec2::norm` computes it. No zero row can get here: `n` is at
+        // least `sqrt(f64::MIN_POSITIVE)` ≈ 1.5e-154, far above `ZERO_NORMAL`.
         let n = s.sqrt();
-        return (n > ZERO_NORMAL).then(|| (row.a / n, row.b / n));
+        return Some((row.a / n, row.b / n));
     }
     normalized_rescaled(row)
 }
@@ -169,7 +173,7 @@ fn normalized(row: &HalfPlane) -> Option<(Vec2, f64)> {
 /// [`normalized`] for a normal whose squared length overflows or underflows (or is NaN): scale
 /// by the larger coordinate first.
 #[cold]
-fn normalized_rescaled(row: &HalfPlane) -> Option<(Vec2, f64)> {
+fn normalized_rescaled(row: &HalfPlane) -> Option<UnitRow> {
     let m = row.a.x.abs().max(row.a.y.abs());
     if !(m.is_finite() && m > 0.0) {
         return None;
@@ -183,28 +187,14 @@ fn normalized_rescaled(row: &HalfPlane) -> Option<(Vec2, f64)> {
     Some((a / r, row.b / m / r))
 }
 
-/// Rows as the 1-D step and the checks see them: `hard` rows as given (already normalized,
-/// once, by [`LimitSet::new`]), `soft` rows relaxed by `slack`. With no hard rows this is exactly
-/// the slice of rows of the unlimited solver.
+/// Rows as the 1-D step and the checks see them, all normalized: `hard` rows as given (by
+/// [`LimitSet::new`]), `soft` rows (the CBF rows, normalized by [`project`] as it reaches
+/// them, zero rows left out) relaxed by `slack`.
 #[derive(Clone, Copy)]
 struct Rows<'a> {
-    hard: &'a [(Vec2, f64)],
-    soft: &'a [HalfPlane],
+    hard: &'a [UnitRow],
+    soft: &'a [UnitRow],
     slack: f64,
-}
-
-impl<'a> Rows<'a> {
-    /// Normalized rows `(n, c, slack)`: hard ones with slack 0.
-    #[inline]
-    fn iter(self) -> impl Iterator<Item = (Vec2, f64, f64)> + 'a {
-        let slack = self.slack;
-        self.hard.iter().map(|&(n, c)| (n, c, 0.0)).chain(
-            self.soft
-                .iter()
-                .filter_map(normalized)
-                .map(move |(n, c)| (n, c, slack)),
-        )
-    }
 }
 
 /// Largest normalized violation `n_j · u − c_j − slack` over `rows` (−inf when empty).
@@ -215,14 +205,11 @@ fn max_violation(rows: &[HalfPlane], u: Vec2, slack: f64) -> f64 {
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
-/// Whether every row holds within `tol`: `max_violation(rows, u, slack) <= tol`, decided row by
-/// row (stopping at the first violated row). The same answer: the maximum is ≤ `tol` exactly
-/// when no row's violation is > `tol` (a NaN violation is skipped by `f64::max` and is not
-/// `> tol` either; no rows give −inf ≤ `tol`).
-///
-/// Written as two plain loops (the same arithmetic as [`Rows::iter`]: a hard row's slack is
-/// 0): the chained iterator was left out of line by the compiler in some builds, which cost
-/// about 1 % of a narrow-passage run.
+/// Whether every row holds within `tol`: `n_j · u − c_j − slack_j <= tol` for every row (a
+/// hard row's slack is 0), decided row by row (stopping at the first violated row). This is
+/// `max_violation(rows, u, slack) <= tol`: the maximum is ≤ `tol` exactly when no row's
+/// violation is > `tol` (a NaN violation is skipped by `f64::max` and is not `> tol` either; no
+/// rows give −inf ≤ `tol`).
 #[inline]
 fn all_within(rows: Rows<'_>, u: Vec2, tol: f64) -> bool {
     for &(n, c) in rows.hard {
@@ -230,14 +217,76 @@ fn all_within(rows: Rows<'_>, u: Vec2, tol: f64) -> bool {
             return false;
         }
     }
-    for row in rows.soft {
-        if let Some((n, c)) = normalized(row) {
-            if n.dot(u) - c - rows.slack > tol {
-                return false;
-            }
+    for &(n, c) in rows.soft {
+        if n.dot(u) - c - rows.slack > tol {
+            return false;
         }
     }
     true
+}
+
+/// The bounds on `s` the rows of one slice put on the line `u = p0 + s d` (see [`line_step`]),
+/// folded into `bounds`; `Err` when a row parallel to the line excludes all of it.
+#[inline(always)]
+fn fold_bounds<const SKIP_NEGLIGIBLE: bool>(
+    rows: &[UnitRow],
+    slack: f64,
+    line: &Line,
+    bounds: &mut Bounds,
+) -> Result<(), ()> {
+    for &(nj, cj) in rows {
+        let denom = nj.dot(line.d);
+        let num = cj + slack - nj.dot(line.p0);
+        if denom == 0.0 {
+            if num < -line.tol {
+                return Err(());
+            }
+            continue;
+        }
+        let sj = num / denom;
+        // The row's violation at s is denom · (s − s_j) (or its negative).
+        if SKIP_NEGLIGIBLE && (denom * (line.s_opt - sj)) <= line.negligible {
+            continue;
+        }
+        if denom > 0.0 {
+            if sj < bounds.hi {
+                (bounds.hi, bounds.hi_w) = (sj, denom.abs());
+            }
+        } else if sj > bounds.lo {
+            (bounds.lo, bounds.lo_w) = (sj, denom.abs());
+        }
+    }
+    Ok(())
+}
+
+/// The line of a [`line_step`] and the quantities its bounds are judged by.
+#[derive(Clone, Copy)]
+struct Line {
+    p0: Vec2,
+    d: Vec2,
+    s_opt: f64,
+    scale: f64,
+    negligible: f64,
+    tol: f64,
+}
+
+/// The interval `[lo, hi]` of `s` left so far, with the weights `|n_j · d|` of the rows that
+/// set each end.
+struct Bounds {
+    lo: f64,
+    hi: f64,
+    lo_w: f64,
+    hi_w: f64,
+}
+
+/// What one pass of [`line_step`] found.
+enum Pass {
+    /// A point of the line that satisfies every row.
+    Found(Vec2),
+    /// No point of the line does.
+    Infeasible,
+    /// The point found violates a row: try again with every row as a bound.
+    Retry,
 }
 
 /// The 1-D step: the point of the line `u = p0 + s d` nearest `u_hat` that satisfies `prev`
@@ -247,92 +296,150 @@ fn all_within(rows: Rows<'_>, u: Vec2, tol: f64) -> bool {
 /// Bounds are intersections `s_j`; their rounding error grows like `1/|n_j · d|` for rows nearly
 /// parallel to the line, so feasibility is judged by violation, never by the `s` interval alone:
 /// a row is used as a bound only if ignoring it would violate it by more than `tol` at the
-/// unconstrained optimum, an interval that is empty by rounding is resolved at the point of least
-/// violation, and the result is verified against every row. An optimum pushed more than
-/// [`FAR`] times the problem's scale away along the line (or not a number) is taken as
-/// infeasible.
+/// unconstrained optimum (the first pass; a second pass, when the first one's point violates a
+/// row, takes every row as a bound), an interval that is empty by rounding is resolved at the
+/// point of least violation, and the result is verified against every row. An optimum pushed
+/// more than [`FAR`] times the problem's scale away along the line (or not a number) is taken
+/// as infeasible.
+#[inline]
 fn line_step(u_hat: Vec2, p0: Vec2, d: Vec2, prev: Rows<'_>, tol: f64) -> Option<Vec2> {
     let s_opt = (u_hat - p0).dot(d);
     let scale = 1.0 + s_opt.abs() + p0.norm();
     // A change of violation this small is rounding: such a row says nothing about s.
     let negligible = 8.0 * f64::EPSILON * scale;
-    for skip_negligible in [true, false] {
-        let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
-        let (mut lo_w, mut hi_w) = (0.0, 0.0);
-        for (nj, cj, slack) in prev.iter() {
-            let denom = nj.dot(d);
-            let num = cj + slack - nj.dot(p0);
-            if denom == 0.0 {
-                if num < -tol {
-                    return None;
-                }
-                continue;
-            }
-            let sj = num / denom;
-            // The row's violation at s is denom · (s − s_j) (or its negative).
-            if skip_negligible && (denom * (s_opt - sj)) <= negligible {
-                continue;
-            }
-            if denom > 0.0 {
-                if sj < hi {
-                    (hi, hi_w) = (sj, denom.abs());
-                }
-            } else if sj > lo {
-                (lo, lo_w) = (sj, denom.abs());
-            }
-        }
-        let s = if lo <= hi {
-            s_opt.clamp(lo, hi)
-        } else {
-            // Empty, perhaps only by rounding: the point where the two binding rows are violated
-            // equally (violation lo_w·hi_w/(lo_w+hi_w)·(lo − hi)).
-            (lo_w * lo + hi_w * hi) / (lo_w + hi_w)
-        };
-        let shift = (s - s_opt).abs();
-        if shift.is_nan() || shift > FAR * scale {
-            // Only a row nearly parallel to the line can push the optimum this far: the line is
-            // infeasible for every practical purpose (an inconsistent strip, up to rounding).
-            return None;
-        }
-        let u = p0 + d * s;
-        if all_within(prev, u, tol) {
-            return Some(u);
-        }
+    let line = Line {
+        p0,
+        d,
+        s_opt,
+        scale,
+        negligible,
+        tol,
+    };
+    match line_pass::<true>(&line, prev) {
+        Pass::Found(u) => Some(u),
+        Pass::Infeasible => None,
+        Pass::Retry => line_step_again(line, prev),
     }
-    None
 }
+
+/// The second pass of [`line_step`] (rare: never in a narrow-passage run).
+#[cold]
+#[inline(never)]
+fn line_step_again(line: Line, prev: Rows<'_>) -> Option<Vec2> {
+    match line_pass::<false>(&line, prev) {
+        Pass::Found(u) => Some(u),
+        Pass::Infeasible | Pass::Retry => None,
+    }
+}
+
+/// One pass of [`line_step`]: rows whose change of violation at the unconstrained optimum is
+/// negligible are skipped as bounds when `SKIP_NEGLIGIBLE`.
+#[inline(always)]
+fn line_pass<const SKIP_NEGLIGIBLE: bool>(line: &Line, prev: Rows<'_>) -> Pass {
+    let mut b = Bounds {
+        lo: f64::NEG_INFINITY,
+        hi: f64::INFINITY,
+        lo_w: 0.0,
+        hi_w: 0.0,
+    };
+    // Hard rows first, with slack 0, as in `all_within`.
+    if fold_bounds::<SKIP_NEGLIGIBLE>(prev.hard, 0.0, line, &mut b).is_err()
+        || fold_bounds::<SKIP_NEGLIGIBLE>(prev.soft, prev.slack, line, &mut b).is_err()
+    {
+        return Pass::Infeasible;
+    }
+    let s = if b.lo <= b.hi {
+        line.s_opt.clamp(b.lo, b.hi)
+    } else {
+        // Empty, perhaps only by rounding: the point where the two binding rows are violated
+        // equally (violation lo_w·hi_w/(lo_w+hi_w)·(lo − hi)).
+        (b.lo_w * b.lo + b.hi_w * b.hi) / (b.lo_w + b.hi_w)
+    };
+    let shift = (s - line.s_opt).abs();
+    if shift.is_nan() || shift > FAR * line.scale {
+        // Only a row nearly parallel to the line can push the optimum this far: the line is
+        // infeasible for every practical purpose (an inconsistent strip, up to rounding).
+        return Pass::Infeasible;
+    }
+    let u = line.p0 + line.d * s;
+    if all_within(prev, u, line.tol) {
+        Pass::Found(u)
+    } else {
+        Pass::Retry
+    }
+}
+
+/// Rows a program of at most this many soft rows normalizes into a buffer on the stack (larger
+/// ones into a `Vec`).
+const STACK_ROWS: usize = 32;
 
 /// Project `u_hat` onto `{u : hard rows hold, n_k · u ≤ c_k + slack for the soft rows}`; `None`
 /// if that set is empty (beyond the rounding tolerance). Hard rows are taken first.
-fn project(u_hat: Vec2, hard: &[(Vec2, f64)], soft: &[HalfPlane], slack: f64) -> Option<Vec2> {
+///
+/// Each soft row is normalized once, when the incremental projection reaches it, into a buffer
+/// that the 1-D steps of later rows read: the buffer is as small as the program allows (its
+/// initialization is the price of a buffer, so a program of 6 rows does not clear room for 32).
+fn project(u_hat: Vec2, hard: &[UnitRow], soft: &[HalfPlane], slack: f64) -> Option<Vec2> {
+    const ZERO: UnitRow = (Vec2::ZERO, 0.0);
+    match soft.len() {
+        0..=8 => project_into(&mut [ZERO; 8], u_hat, hard, soft, slack),
+        9..=12 => project_into(&mut [ZERO; 12], u_hat, hard, soft, slack),
+        13..=16 => project_into(&mut [ZERO; 16], u_hat, hard, soft, slack),
+        17..=STACK_ROWS => project_into(&mut [ZERO; STACK_ROWS], u_hat, hard, soft, slack),
+        n => project_into(&mut vec![ZERO; n], u_hat, hard, soft, slack),
+    }
+}
+
+/// [`project`] with `unit` (at least `soft.len()` long) as the buffer of normalized soft rows.
+fn project_into(
+    unit: &mut [UnitRow],
+    u_hat: Vec2,
+    hard: &[UnitRow],
+    soft: &[HalfPlane],
+    slack: f64,
+) -> Option<Vec2> {
     let mut u = u_hat;
-    let all = hard.len() + soft.len();
-    for k in 0..all {
-        let (row, prev, row_slack) = if k < hard.len() {
-            let prev = Rows {
-                hard: &hard[..k],
-                soft: &[],
-                slack,
-            };
-            (Some(hard[k]), prev, 0.0)
-        } else {
-            let j = k - hard.len();
-            let prev = Rows {
-                hard,
-                soft: &soft[..j],
-                slack,
-            };
-            (normalized(&soft[j]), prev, slack)
-        };
-        let Some((nk, ck)) = row else {
-            continue;
-        };
-        let ck = ck + row_slack;
+    for (k, &(nk, ck)) in hard.iter().enumerate() {
+        let ck = ck + 0.0;
         if nk.dot(u) <= ck {
             continue;
         }
         // The optimum is on the line n_k · u = c_k: u = p0 + s d.
         let tol = FEAS_TOL * (1.0 + ck.abs() + u_hat.norm());
+        let prev = Rows {
+            hard: &hard[..k],
+            soft: &[],
+            slack,
+        };
+        u = line_step(u_hat, nk * ck, nk.perp(), prev, tol)?;
+    }
+    // The soft rows normalized so far (zero rows left out).
+    let mut m = 0;
+    for row in soft {
+        // `normalized`, spelled out so that the common case stays in registers.
+        let sq = row.a.x * row.a.x + row.a.y * row.a.y;
+        let (nk, ck) = if (f64::MIN_POSITIVE..=f64::MAX).contains(&sq) {
+            let n = sq.sqrt();
+            (row.a / n, row.b / n)
+        } else {
+            match normalized_rescaled(row) {
+                Some(r) => r,
+                None => continue,
+            }
+        };
+        unit[m] = (nk, ck);
+        m += 1;
+        let ck = ck + slack;
+        // (Not `>`: a NaN comparison must take the 1-D step, as it always did.)
+        if nk.dot(u) <= ck {
+            continue;
+        }
+        let tol = FEAS_TOL * (1.0 + ck.abs() + u_hat.norm());
+        let prev = Rows {
+            hard,
+            soft: &unit[..m - 1],
+            slack,
+        };
         u = line_step(u_hat, nk * ck, nk.perp(), prev, tol)?;
     }
     Some(u)
@@ -404,7 +511,7 @@ pub fn solve(u_hat: Vec2, rows: &[HalfPlane]) -> QpSolution {
 
 /// Project onto the soft rows relaxed by `t_star` (plus the margin, widened while rounding
 /// makes the relaxed set look empty) and the hard rows; `None` if even the widest margin fails.
-fn relax(u_hat: Vec2, hard: &[(Vec2, f64)], soft: &[HalfPlane], t_star: f64) -> Option<QpSolution> {
+fn relax(u_hat: Vec2, hard: &[UnitRow], soft: &[HalfPlane], t_star: f64) -> Option<QpSolution> {
     let mut margin = RELAX_MARGIN * (1.0 + t_star);
     for _ in 0..12 {
         if let Some(u) = project(u_hat, hard, soft, t_star + margin) {
@@ -492,7 +599,7 @@ pub struct LimitSet {
     limit: InputLimit,
     rows: Vec<HalfPlane>,
     /// `rows` normalized, as the solver uses them.
-    unit_rows: Vec<(Vec2, f64)>,
+    unit_rows: Vec<UnitRow>,
     vertices: Vec<Vec2>,
 }
 
@@ -786,11 +893,12 @@ mod tests {
                 Vec2::new(-3.0, 1.0),
             ] {
                 for (slack, tol) in [(0.0, 0.0), (0.1, 1e-10), (0.0, 0.6), (0.0, -0.2)] {
+                    let unit: Vec<UnitRow> = rows[..k].iter().filter_map(normalized).collect();
                     assert_eq!(
                         all_within(
                             Rows {
                                 hard: &[],
-                                soft: &rows[..k],
+                                soft: &unit,
                                 slack
                             },
                             u,
