@@ -301,7 +301,7 @@ enum Pass {
 /// point of least violation, and the result is verified against every row. An optimum pushed
 /// more than [`FAR`] times the problem's scale away along the line (or not a number) is taken
 /// as infeasible.
-#[inline]
+#[inline(always)]
 fn line_step(u_hat: Vec2, p0: Vec2, d: Vec2, prev: Rows<'_>, tol: f64) -> Option<Vec2> {
     let s_opt = (u_hat - p0).dot(d);
     let scale = 1.0 + s_opt.abs() + p0.norm();
@@ -379,15 +379,39 @@ const STACK_ROWS: usize = 32;
 /// Each soft row is normalized once, when the incremental projection reaches it, into a buffer
 /// that the 1-D steps of later rows read: the buffer is as small as the program allows (its
 /// initialization is the price of a buffer, so a program of 6 rows does not clear room for 32).
+#[inline(always)]
 fn project(u_hat: Vec2, hard: &[UnitRow], soft: &[HalfPlane], slack: f64) -> Option<Vec2> {
     const ZERO: UnitRow = (Vec2::ZERO, 0.0);
     match soft.len() {
         0..=8 => project_into(&mut [ZERO; 8], u_hat, hard, soft, slack),
-        9..=12 => project_into(&mut [ZERO; 12], u_hat, hard, soft, slack),
-        13..=16 => project_into(&mut [ZERO; 16], u_hat, hard, soft, slack),
+        9..=10 => project_into(&mut [ZERO; 10], u_hat, hard, soft, slack),
+        11..=16 => project_into(&mut [ZERO; 16], u_hat, hard, soft, slack),
         17..=STACK_ROWS => project_into(&mut [ZERO; STACK_ROWS], u_hat, hard, soft, slack),
         n => project_into(&mut vec![ZERO; n], u_hat, hard, soft, slack),
     }
+}
+
+/// The projection of `u_hat` onto the hard rows alone (the first steps of [`project`]); `None`
+/// if they have no common point.
+#[inline(never)]
+fn project_hard(u_hat: Vec2, hard: &[UnitRow]) -> Option<Vec2> {
+    let mut u = u_hat;
+    for (k, &(nk, ck)) in hard.iter().enumerate() {
+        // (`+ 0.0` as for a soft row's slack: it turns a −0 offset into +0.)
+        let ck = ck + 0.0;
+        if nk.dot(u) <= ck {
+            continue;
+        }
+        // The optimum is on the line n_k · u = c_k: u = p0 + s d.
+        let tol = FEAS_TOL * (1.0 + ck.abs() + u_hat.norm());
+        let prev = Rows {
+            hard: &hard[..k],
+            soft: &[],
+            slack: 0.0,
+        };
+        u = line_step(u_hat, nk * ck, nk.perp(), prev, tol)?;
+    }
+    Some(u)
 }
 
 /// [`project`] with `unit` (at least `soft.len()` long) as the buffer of normalized soft rows.
@@ -398,21 +422,11 @@ fn project_into(
     soft: &[HalfPlane],
     slack: f64,
 ) -> Option<Vec2> {
-    let mut u = u_hat;
-    for (k, &(nk, ck)) in hard.iter().enumerate() {
-        let ck = ck + 0.0;
-        if nk.dot(u) <= ck {
-            continue;
-        }
-        // The optimum is on the line n_k · u = c_k: u = p0 + s d.
-        let tol = FEAS_TOL * (1.0 + ck.abs() + u_hat.norm());
-        let prev = Rows {
-            hard: &hard[..k],
-            soft: &[],
-            slack,
-        };
-        u = line_step(u_hat, nk * ck, nk.perp(), prev, tol)?;
-    }
+    let mut u = if hard.is_empty() {
+        u_hat
+    } else {
+        project_hard(u_hat, hard)?
+    };
     // The soft rows normalized so far (zero rows left out).
     let mut m = 0;
     for row in soft {
