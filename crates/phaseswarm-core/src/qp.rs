@@ -369,6 +369,14 @@ fn line_pass<const SKIP_NEGLIGIBLE: bool>(line: &Line, prev: Rows<'_>) -> Pass {
     }
 }
 
+/// A zero row as [`project`] stores it among the normalized rows: `0 · u ≤ +∞`, which no use of
+/// a stored row can tell from an absent one. In [`fold_bounds`] its `n · d` is 0 (or NaN when
+/// the line is not finite) and its `num` is `+∞` (or NaN), so it neither ends the step nor moves
+/// a bound (every comparison with NaN is false); in [`all_within`] its violation is `−∞` (or
+/// NaN), never above the tolerance. So the 1-D steps see exactly the rows they saw when zero
+/// rows were left out, in the same order.
+const NEUTRAL: UnitRow = (Vec2::ZERO, f64::INFINITY);
+
 /// Rows a program of at most this many soft rows normalizes into a buffer on the stack (larger
 /// ones into a `Vec`).
 const STACK_ROWS: usize = 32;
@@ -427,9 +435,11 @@ fn project_into(
     } else {
         project_hard(u_hat, hard)?
     };
-    // The soft rows normalized so far (zero rows left out).
-    let mut m = 0;
-    for row in soft {
+    // `unit[j]` is soft row j normalized, for the 1-D steps of the rows after it; a zero row is
+    // stored as `NEUTRAL`.
+    let unit = &mut unit[..soft.len()];
+    for k in 0..soft.len() {
+        let row = &soft[k];
         // `normalized`, spelled out so that the common case stays in registers.
         let sq = row.a.x * row.a.x + row.a.y * row.a.y;
         let (nk, ck) = if (f64::MIN_POSITIVE..=f64::MAX).contains(&sq) {
@@ -438,11 +448,13 @@ fn project_into(
         } else {
             match normalized_rescaled(row) {
                 Some(r) => r,
-                None => continue,
+                None => {
+                    unit[k] = NEUTRAL;
+                    continue;
+                }
             }
         };
-        unit[m] = (nk, ck);
-        m += 1;
+        unit[k] = (nk, ck);
         let ck = ck + slack;
         // (Not `>`: a NaN comparison must take the 1-D step, as it always did.)
         if nk.dot(u) <= ck {
@@ -451,7 +463,7 @@ fn project_into(
         let tol = FEAS_TOL * (1.0 + ck.abs() + u_hat.norm());
         let prev = Rows {
             hard,
-            soft: &unit[..m - 1],
+            soft: &unit[..k],
             slack,
         };
         u = line_step(u_hat, nk * ck, nk.perp(), prev, tol)?;
