@@ -381,22 +381,42 @@ const NEUTRAL: UnitRow = (Vec2::ZERO, f64::INFINITY);
 /// ones into a `Vec`).
 const STACK_ROWS: usize = 32;
 
+/// `f` called with a buffer of at least `n` rows (zeroed): on the stack, as small as `n` allows
+/// (clearing the buffer is its price, so a program of 6 rows does not clear room for 32; a
+/// buffer of up to 10 rows is cleared by inline stores, larger ones call `memset`), or on the
+/// heap above [`STACK_ROWS`].
+#[inline(always)]
+fn with_unit_buffer<R>(n: usize, f: impl FnOnce(&mut [UnitRow]) -> R) -> R {
+    const ZERO: UnitRow = (Vec2::ZERO, 0.0);
+    match n {
+        0..=8 => f(&mut [ZERO; 8]),
+        9..=10 => f(&mut [ZERO; 10]),
+        11..=16 => f(&mut [ZERO; 16]),
+        17..=STACK_ROWS => f(&mut [ZERO; STACK_ROWS]),
+        _ => f(&mut vec![ZERO; n]),
+    }
+}
+
+/// The rows that are not zero, normalized, in their order, into `unit`; their number.
+fn normalize_into(rows: &[HalfPlane], unit: &mut [UnitRow]) -> usize {
+    let mut n = 0;
+    for (row, slot) in rows.iter().filter_map(normalized).zip(unit.iter_mut()) {
+        *slot = row;
+        n += 1;
+    }
+    n
+}
+
 /// Project `u_hat` onto `{u : hard rows hold, n_k · u ≤ c_k + slack for the soft rows}`; `None`
 /// if that set is empty (beyond the rounding tolerance). Hard rows are taken first.
 ///
 /// Each soft row is normalized once, when the incremental projection reaches it, into a buffer
-/// that the 1-D steps of later rows read: the buffer is as small as the program allows (its
-/// initialization is the price of a buffer, so a program of 6 rows does not clear room for 32).
+/// that the 1-D steps of later rows read.
 #[inline(always)]
 fn project(u_hat: Vec2, hard: &[UnitRow], soft: &[HalfPlane], slack: f64) -> Option<Vec2> {
-    const ZERO: UnitRow = (Vec2::ZERO, 0.0);
-    match soft.len() {
-        0..=8 => project_into(&mut [ZERO; 8], u_hat, hard, soft, slack),
-        9..=10 => project_into(&mut [ZERO; 10], u_hat, hard, soft, slack),
-        11..=16 => project_into(&mut [ZERO; 16], u_hat, hard, soft, slack),
-        17..=STACK_ROWS => project_into(&mut [ZERO; STACK_ROWS], u_hat, hard, soft, slack),
-        n => project_into(&mut vec![ZERO; n], u_hat, hard, soft, slack),
-    }
+    with_unit_buffer(soft.len(), |unit| {
+        project_into(unit, u_hat, hard, soft, slack)
+    })
 }
 
 /// The projection of `u_hat` onto the hard rows alone (the first steps of [`project`]); `None`
@@ -423,6 +443,7 @@ fn project_hard(u_hat: Vec2, hard: &[UnitRow]) -> Option<Vec2> {
 }
 
 /// [`project`] with `unit` (at least `soft.len()` long) as the buffer of normalized soft rows.
+#[inline(never)]
 fn project_into(
     unit: &mut [UnitRow],
     u_hat: Vec2,
@@ -476,23 +497,25 @@ fn project_into(
 /// Returns `-inf` when the normals do not positively span the plane (then the rows can be made
 /// to hold with any margin, and `t*` is unbounded below) and for an empty slice.
 pub fn min_relaxation(rows: &[HalfPlane]) -> f64 {
+    with_unit_buffer(rows.len(), |unit| {
+        let n = normalize_into(rows, unit);
+        min_relaxation_of(&unit[..n])
+    })
+}
+
+/// [`min_relaxation`] of rows already normalized (zero rows left out): every row is normalized
+/// once, not once per pair and triple it is part of.
+fn min_relaxation_of(rows: &[UnitRow]) -> f64 {
     let mut best = f64::NEG_INFINITY;
     let n = rows.len();
     for i in 0..n {
-        let Some((ni, ci)) = normalized(&rows[i]) else {
-            continue;
-        };
+        let (ni, ci) = rows[i];
         for j in (i + 1)..n {
-            let Some((nj, cj)) = normalized(&rows[j]) else {
-                continue;
-            };
+            let (nj, cj) = rows[j];
             if ni.cross(nj).abs() <= PARALLEL && ni.dot(nj) < 0.0 {
                 best = best.max(-0.5 * (ci + cj));
             }
-            for row_k in &rows[(j + 1)..] {
-                let Some((nk, ck)) = normalized(row_k) else {
-                    continue;
-                };
+            for &(nk, ck) in &rows[(j + 1)..] {
                 let (wi, wj, wk) = (nj.cross(nk), nk.cross(ni), ni.cross(nj));
                 let total = wi + wj + wk;
                 if total.abs() <= PARALLEL {
@@ -749,7 +772,25 @@ impl LimitSet {
     /// two rows are equally violated, or an interior point where three are — and every
     /// candidate's value is an upper bound, so the smallest is `t*` (`-inf` without soft rows).
     fn min_relaxation_within(&self, soft: &[HalfPlane]) -> f64 {
-        let f = |u: Vec2| max_violation(soft, u, 0.0);
+        if soft.is_empty() {
+            return f64::NEG_INFINITY;
+        }
+        with_unit_buffer(soft.len(), |unit| {
+            let n = normalize_into(soft, unit);
+            self.min_relaxation_within_of(&unit[..n])
+        })
+    }
+
+    /// [`LimitSet::min_relaxation_within`] of soft rows already normalized (zero rows left
+    /// out, so each row is normalized once, not once per candidate point): the same candidates
+    /// in the same order, the same values.
+    fn min_relaxation_within_of(&self, soft: &[UnitRow]) -> f64 {
+        // `max_violation` of the rows (the same values, folded in the same order).
+        let f = |u: Vec2| {
+            soft.iter()
+                .map(|&(n, c)| n.dot(u) - c - 0.0)
+                .fold(f64::NEG_INFINITY, f64::max)
+        };
         let inside_tol =
             FEAS_TOL * (1.0 + self.vertices.iter().map(|v| v.norm()).fold(0.0, f64::max));
         let inside = |u: Vec2| {
@@ -771,13 +812,9 @@ impl LimitSet {
         let k = self.vertices.len();
         let n = soft.len();
         for i in 0..n {
-            let Some((ni, ci)) = normalized(&soft[i]) else {
-                continue;
-            };
+            let (ni, ci) = soft[i];
             for j in (i + 1)..n {
-                let Some((nj, cj)) = normalized(&soft[j]) else {
-                    continue;
-                };
+                let (nj, cj) = soft[j];
                 // Rows i and j equally violated: g(u) = (n_i − n_j)·u − (c_i − c_j) = 0.
                 let (dn, dc) = (ni - nj, ci - cj);
                 for e in 0..k {
@@ -789,10 +826,7 @@ impl LimitSet {
                         best = best.min(f(u));
                     }
                 }
-                for row_l in &soft[(j + 1)..] {
-                    let Some((nl, cl)) = normalized(row_l) else {
-                        continue;
-                    };
+                for &(nl, cl) in &soft[(j + 1)..] {
                     // And rows i and l: (n_i − n_l)·u = c_i − c_l.
                     let (en, ec) = (ni - nl, ci - cl);
                     let det = dn.cross(en);
@@ -808,7 +842,7 @@ impl LimitSet {
                 }
             }
         }
-        if n == 0 { f64::NEG_INFINITY } else { best }
+        best
     }
 }
 
