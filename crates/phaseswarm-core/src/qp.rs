@@ -189,12 +189,48 @@ fn normalized_rescaled(row: &HalfPlane) -> Option<UnitRow> {
 
 /// Rows as the 1-D step and the checks see them, all normalized: `hard` rows as given (by
 /// [`LimitSet::new`]), `soft` rows (the CBF rows, normalized by [`project`] as it reaches
-/// them, zero rows left out) relaxed by `slack`.
+/// them) relaxed by `slack`.
 #[derive(Clone, Copy)]
 struct Rows<'a> {
-    hard: &'a [UnitRow],
+    hard: Hard<'a>,
     soft: &'a [UnitRow],
     slack: f64,
+}
+
+/// Relative margin of [`Hard::deep_inside`]: 4,500 units of rounding, far above the rounding
+/// error of any quantity it covers (a few units of rounding each).
+const DEEP: f64 = 1e-12;
+
+/// The hard rows of a [`LimitSet`] (or a prefix of them), with the disc every one of them
+/// contains: `inner = min_j c_j` and `c_max = max_j c_j` (unit normals, so a point with
+/// `‖u‖ < inner` satisfies them all).
+#[derive(Clone, Copy)]
+struct Hard<'a> {
+    rows: &'a [UnitRow],
+    inner: f64,
+    c_max: f64,
+}
+
+impl Hard<'_> {
+    /// No hard rows.
+    const NONE: Hard<'static> = Hard {
+        rows: &[],
+        inner: f64::NEG_INFINITY,
+        c_max: 0.0,
+    };
+
+    /// Whether a point of computed norm `r`, computed from quantities of magnitude up to
+    /// `scale`, lies so far inside every hard row (`r ≤ inner − DEEP · (scale + c_max +
+    /// inner)`) that no hard row can tell: its computed violation is negative (whatever the
+    /// rounding of the norm, of `n_j · u − c_j`, or of the 1-D step's `n_j · d` and `s_j`, each
+    /// off by a few units of rounding of `scale + c_max`), so it is no bound in the first pass
+    /// of a 1-D step and holds in every check within a tolerance ≥ 0. A NaN is never inside.
+    /// (Magnitudes are at most ~1e150 and the limit at least 1e-150 where hard rows exist, so
+    /// nothing overflows and an underflow's absolute error, ≤ 5e-324, is far below the margin.)
+    #[inline]
+    fn deep_inside(&self, r: f64, scale: f64) -> bool {
+        r <= self.inner - DEEP * (scale + self.c_max + self.inner)
+    }
 }
 
 /// Largest normalized violation `n_j · u − c_j − slack` over `rows` (−inf when empty).
@@ -210,11 +246,16 @@ fn max_violation(rows: &[HalfPlane], u: Vec2, slack: f64) -> f64 {
 /// `max_violation(rows, u, slack) <= tol`: the maximum is ≤ `tol` exactly when no row's
 /// violation is > `tol` (a NaN violation is skipped by `f64::max` and is not `> tol` either; no
 /// rows give −inf ≤ `tol`).
+///
+/// The hard rows are not looked at when `u` lies deep inside them ([`Hard::deep_inside`]) and
+/// `tol ≥ 0`: then each of them holds.
 #[inline]
 fn all_within(rows: Rows<'_>, u: Vec2, tol: f64) -> bool {
-    for &(n, c) in rows.hard {
-        if n.dot(u) - c - 0.0 > tol {
-            return false;
+    if !rows.hard.rows.is_empty() && !(tol >= 0.0 && rows.hard.deep_inside(u.norm(), u.norm())) {
+        for &(n, c) in rows.hard.rows {
+            if n.dot(u) - c - 0.0 > tol {
+                return false;
+            }
         }
     }
     for &(n, c) in rows.soft {
@@ -342,8 +383,19 @@ fn line_pass<const SKIP_NEGLIGIBLE: bool>(line: &Line, prev: Rows<'_>) -> Pass {
         lo_w: 0.0,
         hi_w: 0.0,
     };
-    // Hard rows first, with slack 0, as in `all_within`.
-    if fold_bounds::<SKIP_NEGLIGIBLE>(prev.hard, 0.0, line, &mut b).is_err()
+    // Hard rows first, with slack 0, as in `all_within`. In the first pass they are skipped
+    // when the unconstrained optimum on the line lies deep inside them: then every one of them
+    // would be skipped as negligible (its computed change of violation is negative), and none
+    // parallel to the line can end the step (its `num` is positive).
+    let hard = prev.hard;
+    let skip_hard = SKIP_NEGLIGIBLE
+        && !hard.rows.is_empty()
+        && line.tol >= 0.0
+        && hard.deep_inside(
+            (line.p0 + line.d * line.s_opt).norm(),
+            line.s_opt.abs() + line.p0.norm(),
+        );
+    if (!skip_hard && fold_bounds::<SKIP_NEGLIGIBLE>(hard.rows, 0.0, line, &mut b).is_err())
         || fold_bounds::<SKIP_NEGLIGIBLE>(prev.soft, prev.slack, line, &mut b).is_err()
     {
         return Pass::Infeasible;
@@ -413,18 +465,29 @@ fn normalize_into(rows: &[HalfPlane], unit: &mut [UnitRow]) -> usize {
 /// Each soft row is normalized once, when the incremental projection reaches it, into a buffer
 /// that the 1-D steps of later rows read.
 #[inline(always)]
-fn project(u_hat: Vec2, hard: &[UnitRow], soft: &[HalfPlane], slack: f64) -> Option<Vec2> {
-    with_unit_buffer(soft.len(), |unit| {
-        project_into(unit, u_hat, hard, soft, slack)
-    })
+fn project(u_hat: Vec2, hard: Hard<'_>, soft: &[HalfPlane], slack: f64) -> Option<Vec2> {
+    // Without hard rows, a copy of `project_into` that has no code for them.
+    if hard.rows.is_empty() {
+        with_unit_buffer(soft.len(), |unit| {
+            project_into::<false>(unit, u_hat, Hard::NONE, soft, slack)
+        })
+    } else {
+        with_unit_buffer(soft.len(), |unit| {
+            project_into::<true>(unit, u_hat, hard, soft, slack)
+        })
+    }
 }
 
 /// The projection of `u_hat` onto the hard rows alone (the first steps of [`project`]); `None`
-/// if they have no common point.
+/// if they have no common point. `u_hat` itself when it lies deep inside them
+/// ([`Hard::deep_inside`]): then every row holds at `u_hat` and none takes a step.
 #[inline(never)]
-fn project_hard(u_hat: Vec2, hard: &[UnitRow]) -> Option<Vec2> {
+fn project_hard(u_hat: Vec2, hard: Hard<'_>) -> Option<Vec2> {
+    if hard.deep_inside(u_hat.norm(), u_hat.norm()) {
+        return Some(u_hat);
+    }
     let mut u = u_hat;
-    for (k, &(nk, ck)) in hard.iter().enumerate() {
+    for (k, &(nk, ck)) in hard.rows.iter().enumerate() {
         // (`+ 0.0` as for a soft row's slack: it turns a −0 offset into +0.)
         let ck = ck + 0.0;
         if nk.dot(u) <= ck {
@@ -432,8 +495,12 @@ fn project_hard(u_hat: Vec2, hard: &[UnitRow]) -> Option<Vec2> {
         }
         // The optimum is on the line n_k · u = c_k: u = p0 + s d.
         let tol = FEAS_TOL * (1.0 + ck.abs() + u_hat.norm());
+        // (A prefix of the rows: the disc inside all of them is inside these.)
         let prev = Rows {
-            hard: &hard[..k],
+            hard: Hard {
+                rows: &hard.rows[..k],
+                ..hard
+            },
             soft: &[],
             slack: 0.0,
         };
@@ -442,16 +509,18 @@ fn project_hard(u_hat: Vec2, hard: &[UnitRow]) -> Option<Vec2> {
     Some(u)
 }
 
-/// [`project`] with `unit` (at least `soft.len()` long) as the buffer of normalized soft rows.
+/// [`project`] with `unit` (at least `soft.len()` long) as the buffer of normalized soft rows;
+/// `hard` is ignored unless `LIMITED`.
 #[inline(never)]
-fn project_into(
+fn project_into<const LIMITED: bool>(
     unit: &mut [UnitRow],
     u_hat: Vec2,
-    hard: &[UnitRow],
+    hard: Hard<'_>,
     soft: &[HalfPlane],
     slack: f64,
 ) -> Option<Vec2> {
-    let mut u = if hard.is_empty() {
+    let hard = if LIMITED { hard } else { Hard::NONE };
+    let mut u = if hard.rows.is_empty() {
         u_hat
     } else {
         project_hard(u_hat, hard)?
@@ -538,7 +607,7 @@ fn min_relaxation_of(rows: &[UnitRow]) -> f64 {
 /// else is unspecified (a row with a NaN normal is ignored, a non-finite `u_hat` gives a
 /// non-finite `u`). [`try_solve`] checks its input and returns the same result.
 pub fn solve(u_hat: Vec2, rows: &[HalfPlane]) -> QpSolution {
-    if let Some(u) = project(u_hat, &[], rows, 0.0) {
+    if let Some(u) = project(u_hat, Hard::NONE, rows, 0.0) {
         return QpSolution {
             u,
             status: QpStatus::Solved,
@@ -546,7 +615,7 @@ pub fn solve(u_hat: Vec2, rows: &[HalfPlane]) -> QpSolution {
         };
     }
     let t_star = min_relaxation(rows).max(0.0);
-    relax(u_hat, &[], rows, t_star).unwrap_or_else(|| {
+    relax(u_hat, Hard::NONE, rows, t_star).unwrap_or_else(|| {
         // Unreachable for finite rows; stay honest if it ever happens: keep û, report its
         // violation.
         let violation = max_violation(rows, u_hat, 0.0).max(0.0);
@@ -560,7 +629,7 @@ pub fn solve(u_hat: Vec2, rows: &[HalfPlane]) -> QpSolution {
 
 /// Project onto the soft rows relaxed by `t_star` (plus the margin, widened while rounding
 /// makes the relaxed set look empty) and the hard rows; `None` if even the widest margin fails.
-fn relax(u_hat: Vec2, hard: &[UnitRow], soft: &[HalfPlane], t_star: f64) -> Option<QpSolution> {
+fn relax(u_hat: Vec2, hard: Hard<'_>, soft: &[HalfPlane], t_star: f64) -> Option<QpSolution> {
     let mut margin = RELAX_MARGIN * (1.0 + t_star);
     for _ in 0..12 {
         if let Some(u) = project(u_hat, hard, soft, t_star + margin) {
@@ -649,6 +718,9 @@ pub struct LimitSet {
     rows: Vec<HalfPlane>,
     /// `rows` normalized, as the solver uses them.
     unit_rows: Vec<UnitRow>,
+    /// The smallest and the largest offset of `unit_rows` (see [`Hard`]).
+    inner: f64,
+    c_max: f64,
     vertices: Vec<Vec2>,
 }
 
@@ -701,13 +773,29 @@ impl LimitSet {
             ];
             (rows, vertices)
         };
-        let unit_rows = rows.iter().filter_map(normalized).collect();
+        let unit_rows: Vec<UnitRow> = rows.iter().filter_map(normalized).collect();
+        let inner = unit_rows.iter().map(|r| r.1).fold(f64::INFINITY, f64::min);
+        let c_max = unit_rows.iter().map(|r| r.1).fold(0.0, f64::max);
         Ok(LimitSet {
             limit,
             rows,
             unit_rows,
+            inner,
+            c_max,
             vertices,
         })
+    }
+
+    /// The hard rows as the solver uses them (none without a finite limit).
+    fn hard(&self) -> Hard<'_> {
+        if self.unit_rows.is_empty() {
+            return Hard::NONE;
+        }
+        Hard {
+            rows: &self.unit_rows,
+            inner: self.inner,
+            c_max: self.c_max,
+        }
     }
 
     /// The limit this set was built from.
@@ -797,7 +885,7 @@ impl LimitSet {
             u.is_finite()
                 && all_within(
                     Rows {
-                        hard: &self.unit_rows,
+                        hard: self.hard(),
                         soft: &[],
                         slack: 0.0,
                     },
@@ -857,8 +945,8 @@ pub fn solve_limited(
     limits: &LimitSet,
 ) -> Result<QpSolution, QpError> {
     check_input(u_hat, rows)?;
-    let hard = &limits.unit_rows[..];
-    if hard.is_empty() {
+    let hard = limits.hard();
+    if hard.rows.is_empty() {
         return Ok(solve(u_hat, rows));
     }
     let sol = if let Some(u) = project(u_hat, hard, rows, 0.0) {
@@ -957,7 +1045,7 @@ mod tests {
                     assert_eq!(
                         all_within(
                             Rows {
-                                hard: &[],
+                                hard: Hard::NONE,
                                 soft: &unit,
                                 slack
                             },
