@@ -251,7 +251,9 @@ fn max_violation(rows: &[HalfPlane], u: Vec2, slack: f64) -> f64 {
 /// `tol ≥ 0`: then each of them holds.
 #[inline]
 fn all_within(rows: Rows<'_>, u: Vec2, tol: f64) -> bool {
-    if !rows.hard.rows.is_empty() && !(tol >= 0.0 && rows.hard.deep_inside(u.norm(), u.norm())) {
+    let hard_hold =
+        rows.hard.rows.is_empty() || (tol >= 0.0 && rows.hard.deep_inside(u.norm(), u.norm()));
+    if !hard_hold {
         for &(n, c) in rows.hard.rows {
             if n.dot(u) - c - 0.0 > tol {
                 return false;
