@@ -1067,4 +1067,94 @@ mod tests {
         let s = solve(Vec2::new(1.0, 1.0), &[hp(0.0, 0.0, -1.0)]);
         assert_eq!((s.u, s.status), (Vec2::new(1.0, 1.0), QpStatus::Solved));
     }
+
+    /// The claims of `Hard::deep_inside`, tested where they are tightest: points and lines at
+    /// radii from `inner · (1 − 1e-8)` to `inner · (1 − 1e-16)`, in every direction. Where the
+    /// test says "deep inside", every hard row's computed violation is negative, and the first
+    /// pass of a 1-D step skips every hard row (no bound, no end of the step). Points it does
+    /// not call deep inside must exist too (the margin is not vacuous).
+    #[test]
+    fn deep_inside_means_every_hard_row_holds() {
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut unit_f64 = move || {
+            // xorshift64*: a fixed stream.
+            state ^= state >> 12;
+            state ^= state << 25;
+            state ^= state >> 27;
+            (state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let limits = [
+            InputLimit::Box { u_max: 1.0 },
+            InputLimit::Box { u_max: 1e-150 },
+            InputLimit::disc(1.0),
+            InputLimit::disc(3.7e140),
+            InputLimit::Disc {
+                u_max: 2e-120,
+                sides: 3,
+            },
+            InputLimit::Disc {
+                u_max: 5.0,
+                sides: MAX_DISC_SIDES,
+            },
+        ];
+        let (mut inside, mut outside) = (0, 0);
+        for limit in limits {
+            let set = LimitSet::new(limit).unwrap();
+            let hard = set.hard();
+            for _ in 0..20_000 {
+                let shrink = 1.0 - 10f64.powf(-8.0 - 8.0 * unit_f64());
+                // Half of them along a row's normal, where the row is closest.
+                let towards = if unit_f64() < 0.5 {
+                    let angle = 2.0 * std::f64::consts::PI * unit_f64();
+                    Vec2::new(angle.cos(), angle.sin())
+                } else {
+                    hard.rows[(unit_f64() * hard.rows.len() as f64) as usize].0
+                };
+                let u = towards * (hard.inner * shrink);
+                if hard.deep_inside(u.norm(), u.norm()) {
+                    inside += 1;
+                    for &(n, c) in hard.rows {
+                        assert!(
+                            n.dot(u) - c - 0.0 < 0.0,
+                            "{limit:?}: {u:?} violates ({n:?}, {c})"
+                        );
+                    }
+                } else {
+                    outside += 1;
+                }
+                // A line through u (its unconstrained optimum), from a point p0 on it.
+                let dir = 2.0 * std::f64::consts::PI * unit_f64();
+                let d = Vec2::new(dir.cos(), dir.sin());
+                let s_opt = (unit_f64() - 0.5) * 4.0 * hard.c_max;
+                let p0 = u - d * s_opt;
+                let line = Line {
+                    p0,
+                    d,
+                    s_opt,
+                    scale: 1.0 + s_opt.abs() + p0.norm(),
+                    negligible: 8.0 * f64::EPSILON * (1.0 + s_opt.abs() + p0.norm()),
+                    tol: 0.0,
+                };
+                let q = line.p0 + line.d * line.s_opt;
+                if hard.deep_inside(q.norm(), line.s_opt.abs() + line.p0.norm()) {
+                    let mut b = Bounds {
+                        lo: f64::NEG_INFINITY,
+                        hi: f64::INFINITY,
+                        lo_w: 0.0,
+                        hi_w: 0.0,
+                    };
+                    assert!(fold_bounds::<true>(hard.rows, 0.0, &line, &mut b).is_ok());
+                    assert_eq!(
+                        (b.lo, b.hi),
+                        (f64::NEG_INFINITY, f64::INFINITY),
+                        "{limit:?}: a hard row bounds the line through {q:?}"
+                    );
+                }
+            }
+        }
+        assert!(
+            inside > 10_000 && outside > 10_000,
+            "{inside} inside, {outside} not"
+        );
+    }
 }
