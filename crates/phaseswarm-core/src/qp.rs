@@ -209,6 +209,41 @@ struct Hard<'a> {
     rows: &'a [UnitRow],
     inner: f64,
     c_max: f64,
+    /// Rows of the whole polygon: row `j` has its normal at the angle `2πj/sides` (the box's
+    /// four rows too); `rows` may be a prefix of them.
+    sides: usize,
+}
+
+/// Hard rows of fewer than this many rows are always scanned whole (a [`Hard::window`] costs
+/// about as much as two rows).
+const WINDOW_MIN_ROWS: usize = 16;
+/// Extra half-width (radians) of a [`Hard::window`]: above the error of [`approx_atan2`]
+/// (0.0038 rad) plus the rounding of everything else (below 1e-7 rad).
+const WINDOW_SLACK: f64 = 0.01;
+
+/// `atan2(y, x)` within 0.0038 rad (for `(x, y) ≠ 0`), without libm: the octant's
+/// `atan t ≈ t (π/4 + 0.273 (1 − t))`, `t ∈ [0, 1]` (Rajan, Wang, Inkol and Joyal 2006; the
+/// bound is checked by a unit test), reflected into place.
+#[inline]
+fn approx_atan2(y: f64, x: f64) -> f64 {
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+    let (ax, ay) = (x.abs(), y.abs());
+    let (t, steep) = if ay > ax {
+        (ax / ay, true)
+    } else {
+        (ay / ax, false)
+    };
+    let a = t * (FRAC_PI_4 + 0.273 * (1.0 - t));
+    let a = if steep { FRAC_PI_2 - a } else { a };
+    let a = if x < 0.0 { PI - a } else { a };
+    if y < 0.0 { -a } else { a }
+}
+
+/// The rows of a [`Hard::window`], ascending: `first` then `second` (each clipped to the rows
+/// present).
+struct Window {
+    first: std::ops::Range<usize>,
+    second: std::ops::Range<usize>,
 }
 
 impl Hard<'_> {
@@ -217,7 +252,61 @@ impl Hard<'_> {
         rows: &[],
         inner: f64::NEG_INFINITY,
         c_max: 0.0,
+        sides: 0,
     };
+
+    /// The rows that can tell at a point `q` (computed from quantities of magnitude up to
+    /// `scale`) outside the disc of [`Hard::deep_inside`]: every other row lies so far inside
+    /// at `q` that, as in `deep_inside`, its computed violation is negative (no bound in the
+    /// first pass of a 1-D step, no violation in a check within a tolerance ≥ 0). `None` (scan
+    /// them all) when the window would hold every row, for a non-finite point, and below
+    /// [`WINDOW_MIN_ROWS`] rows.
+    ///
+    /// Why: with `m = DEEP · (scale + c_max + inner)` and `ρ = (inner − m)/‖q‖ < 1`, a row
+    /// whose normal is more than `acos ρ` away from the direction of `q` has
+    /// `n_j · q ≤ ‖q‖ cos(acos ρ) = inner − m`, so its violation is below `−m` up to a few
+    /// units of rounding of `scale + c_max` (the argument of `deep_inside`). The window holds
+    /// the rows within `(π/2)·√(1 − ρ) ≥ acos ρ` (on `[0, 1)`, `acos x / √(1 − x)` falls from
+    /// π/2 at 0 to √2 near 1) plus [`WINDOW_SLACK`] of the direction of `q` (by [`approx_atan2`]), plus two
+    /// rows on each side (the truncation of the index arithmetic).
+    #[inline(never)]
+    fn window(&self, q: Vec2, scale: f64) -> Option<Window> {
+        if self.rows.len() < WINDOW_MIN_ROWS {
+            return None;
+        }
+        let m = DEEP * (scale + self.c_max + self.inner);
+        let ratio = (self.inner - m) / q.norm();
+        if !(ratio > 0.0 && ratio < 1.0) {
+            return None;
+        }
+        let half_width = std::f64::consts::FRAC_PI_2 * (1.0 - ratio).sqrt() + WINDOW_SLACK;
+        let phi = approx_atan2(q.y, q.x);
+        let per_radian = self.sides as f64 / (2.0 * std::f64::consts::PI);
+        // Truncation moves an index by less than 1 toward 0: two rows of padding cover it.
+        // (|phi| ≤ π and half_width < π/2 + 0.01: the products fit an i64 easily.)
+        let lo = ((phi - half_width) * per_radian) as i64 - 2;
+        let hi = ((phi + half_width) * per_radian) as i64 + 2;
+        let k = self.sides as i64;
+        let count = hi - lo + 1;
+        if count >= k {
+            return None;
+        }
+        let start = lo.rem_euclid(k) as usize;
+        let (count, k) = (count as usize, k as usize);
+        let n = self.rows.len();
+        let clip = |a: usize, b: usize| a.min(n)..b.min(n);
+        Some(if start + count <= k {
+            Window {
+                first: clip(start, start + count),
+                second: 0..0,
+            }
+        } else {
+            Window {
+                first: clip(0, start + count - k),
+                second: clip(start, k),
+            }
+        })
+    }
 
     /// Whether a point of computed norm `r`, computed from quantities of magnitude up to
     /// `scale`, lies so far inside every hard row (`r ≤ inner − DEEP · (scale + c_max +
@@ -249,14 +338,23 @@ fn max_violation(rows: &[HalfPlane], u: Vec2, slack: f64) -> f64 {
 ///
 /// The hard rows are not looked at when `u` lies deep inside them ([`Hard::deep_inside`]) and
 /// `tol ≥ 0`: then each of them holds.
-#[inline]
+#[inline(always)]
 fn all_within(rows: Rows<'_>, u: Vec2, tol: f64) -> bool {
-    let hard_hold =
-        rows.hard.rows.is_empty() || (tol >= 0.0 && rows.hard.deep_inside(u.norm(), u.norm()));
+    let hard = rows.hard;
+    let hard_hold = hard.rows.is_empty() || (tol >= 0.0 && hard.deep_inside(u.norm(), u.norm()));
     if !hard_hold {
-        for &(n, c) in rows.hard.rows {
-            if n.dot(u) - c - 0.0 > tol {
-                return false;
+        let violated = |rows: &[UnitRow]| rows.iter().any(|&(n, c)| n.dot(u) - c - 0.0 > tol);
+        match hard.window(u, u.norm()).filter(|_| tol >= 0.0) {
+            // Only the rows of the window can be violated (the order does not matter here).
+            Some(w) => {
+                if violated(&hard.rows[w.first]) || violated(&hard.rows[w.second]) {
+                    return false;
+                }
+            }
+            None => {
+                if violated(hard.rows) {
+                    return false;
+                }
             }
         }
     }
@@ -389,17 +487,26 @@ fn line_pass<const SKIP_NEGLIGIBLE: bool>(line: &Line, prev: Rows<'_>) -> Pass {
     // when the unconstrained optimum on the line lies deep inside them: then every one of them
     // would be skipped as negligible (its computed change of violation is negative), and none
     // parallel to the line can end the step (its `num` is positive).
+    // Likewise the rows outside the window of that point (`Hard::window`): the others are
+    // folded in their order.
     let hard = prev.hard;
-    let skip_hard = SKIP_NEGLIGIBLE
-        && !hard.rows.is_empty()
-        && line.tol >= 0.0
-        && hard.deep_inside(
-            (line.p0 + line.d * line.s_opt).norm(),
-            line.s_opt.abs() + line.p0.norm(),
-        );
-    if (!skip_hard && fold_bounds::<SKIP_NEGLIGIBLE>(hard.rows, 0.0, line, &mut b).is_err())
-        || fold_bounds::<SKIP_NEGLIGIBLE>(prev.soft, prev.slack, line, &mut b).is_err()
-    {
+    let hard_ok = if hard.rows.is_empty() {
+        true
+    } else if SKIP_NEGLIGIBLE && line.tol >= 0.0 {
+        let q = line.p0 + line.d * line.s_opt;
+        let scale = line.s_opt.abs() + line.p0.norm();
+        if hard.deep_inside(q.norm(), scale) {
+            true
+        } else if let Some(w) = hard.window(q, scale) {
+            fold_bounds::<SKIP_NEGLIGIBLE>(&hard.rows[w.first], 0.0, line, &mut b).is_ok()
+                && fold_bounds::<SKIP_NEGLIGIBLE>(&hard.rows[w.second], 0.0, line, &mut b).is_ok()
+        } else {
+            fold_bounds::<SKIP_NEGLIGIBLE>(hard.rows, 0.0, line, &mut b).is_ok()
+        }
+    } else {
+        fold_bounds::<SKIP_NEGLIGIBLE>(hard.rows, 0.0, line, &mut b).is_ok()
+    };
+    if !hard_ok || fold_bounds::<SKIP_NEGLIGIBLE>(prev.soft, prev.slack, line, &mut b).is_err() {
         return Pass::Infeasible;
     }
     let s = if b.lo <= b.hi {
@@ -797,6 +904,7 @@ impl LimitSet {
             rows: &self.unit_rows,
             inner: self.inner,
             c_max: self.c_max,
+            sides: self.unit_rows.len(),
         }
     }
 
@@ -1155,6 +1263,153 @@ mod tests {
         assert!(
             inside > 10_000 && outside > 10_000,
             "{inside} inside, {outside} not"
+        );
+    }
+
+    /// `approx_atan2` is within 0.0038 rad of `atan2` (dense samples of the octant's `t`, and
+    /// every quadrant).
+    #[test]
+    fn approx_atan2_is_within_its_bound() {
+        let mut worst: f64 = 0.0;
+        for i in 0..=400_000 {
+            let a = std::f64::consts::PI * (i as f64 / 200_000.0 - 1.0);
+            for r in [1e-150, 1.0, 3e140] {
+                let (y, x) = (a.sin() * r, a.cos() * r);
+                let e = (approx_atan2(y, x) - y.atan2(x)).abs();
+                let e = e.min((e - 2.0 * std::f64::consts::PI).abs());
+                worst = worst.max(e);
+            }
+        }
+        assert!(worst < 0.0038, "worst error {worst}");
+        assert!(
+            worst > 0.003,
+            "worst error {worst}: the approximation is not the documented one"
+        );
+        // And the bound `Hard::window` puts on `acos`.
+        for i in 0..1_000_000 {
+            let x = i as f64 / 1e6;
+            assert!(
+                x.acos() <= std::f64::consts::FRAC_PI_2 * (1.0 - x).sqrt(),
+                "acos {x}"
+            );
+        }
+    }
+
+    /// The claim of `Hard::window`: at points outside the inner disc (up to 100 times its
+    /// radius, many of them just outside, some along a row's normal or between two rows), every
+    /// row outside the window has a negative computed violation, at the point and on every line
+    /// through it, and the window is mostly much smaller than the polygon.
+    #[test]
+    fn rows_outside_the_window_hold() {
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut unit_f64 = move || {
+            state ^= state >> 12;
+            state ^= state << 25;
+            state ^= state >> 27;
+            (state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut narrow, mut total) = (0, 0);
+        for limit in [
+            InputLimit::disc(1.0),
+            InputLimit::disc(2e-140),
+            InputLimit::Disc {
+                u_max: 7e120,
+                sides: 17,
+            },
+            InputLimit::Disc {
+                u_max: 3.0,
+                sides: MAX_DISC_SIDES,
+            },
+        ] {
+            let set = LimitSet::new(limit).unwrap();
+            let full = set.hard();
+            for _ in 0..20_000 {
+                // A prefix of the rows now and then, as `project_hard` passes them.
+                let hard = if unit_f64() < 0.3 {
+                    Hard {
+                        rows: &full.rows[..(unit_f64() * full.rows.len() as f64) as usize],
+                        ..full
+                    }
+                } else {
+                    full
+                };
+                let grow = if unit_f64() < 0.5 {
+                    1.0 + 10f64.powf(-16.0 + 14.0 * unit_f64())
+                } else {
+                    10f64.powf(2.0 * unit_f64())
+                };
+                let towards = match (unit_f64() * 3.0) as usize {
+                    0 => full.rows[(unit_f64() * full.rows.len() as f64) as usize].0,
+                    1 => {
+                        let j = (unit_f64() * full.rows.len() as f64) as usize;
+                        let a = 2.0 * std::f64::consts::PI * (j as f64 + 0.5) / full.sides as f64;
+                        Vec2::new(a.cos(), a.sin())
+                    }
+                    _ => {
+                        let a = 2.0 * std::f64::consts::PI * unit_f64();
+                        Vec2::new(a.cos(), a.sin())
+                    }
+                };
+                let q = towards * (hard.inner * grow);
+                // The point as a checked point...
+                let (outside_point, outside_line) = {
+                    let w = hard.window(q, q.norm());
+                    let dir = 2.0 * std::f64::consts::PI * unit_f64();
+                    let d = Vec2::new(dir.cos(), dir.sin());
+                    let s_opt = (unit_f64() - 0.5) * 4.0 * q.norm();
+                    let p0 = q - d * s_opt;
+                    let line = Line {
+                        p0,
+                        d,
+                        s_opt,
+                        scale: 1.0 + s_opt.abs() + p0.norm(),
+                        negligible: 8.0 * f64::EPSILON * (1.0 + s_opt.abs() + p0.norm()),
+                        tol: 0.0,
+                    };
+                    let ql = line.p0 + line.d * line.s_opt;
+                    (w, (hard.window(ql, s_opt.abs() + p0.norm()), line, ql))
+                };
+                if let Some(w) = outside_point {
+                    total += 1;
+                    if w.first.len() + w.second.len() < hard.rows.len() / 2 {
+                        narrow += 1;
+                    }
+                    for (j, &(n, c)) in hard.rows.iter().enumerate() {
+                        if !w.first.contains(&j) && !w.second.contains(&j) {
+                            assert!(
+                                n.dot(q) - c - 0.0 < 0.0,
+                                "{limit:?}: row {j} outside the window at {q:?} is violated"
+                            );
+                        }
+                    }
+                }
+                if let (Some(w), line, ql) = outside_line {
+                    for (j, row) in hard.rows.iter().enumerate() {
+                        if w.first.contains(&j) || w.second.contains(&j) {
+                            continue;
+                        }
+                        let mut b = Bounds {
+                            lo: f64::NEG_INFINITY,
+                            hi: f64::INFINITY,
+                            lo_w: 0.0,
+                            hi_w: 0.0,
+                        };
+                        assert!(
+                            fold_bounds::<true>(std::slice::from_ref(row), 0.0, &line, &mut b)
+                                .is_ok()
+                        );
+                        assert_eq!(
+                            (b.lo, b.hi),
+                            (f64::NEG_INFINITY, f64::INFINITY),
+                            "{limit:?}: row {j} outside the window bounds the line through {ql:?}"
+                        );
+                    }
+                }
+            }
+        }
+        assert!(
+            total > 40_000 && narrow * 2 > total,
+            "{narrow} narrow windows of {total}"
         );
     }
 }

@@ -318,6 +318,30 @@ fn controller_like_programs_are_bit_identical() {
     }
 }
 
+/// Controller-like programs within a disc limit that often binds (the nominal input up to
+/// three times the limit), for the polygons the input-limit study uses and a few others.
+#[test]
+fn limited_controller_like_programs_are_bit_identical() {
+    let mut rng = Rng::new(0x5eed_0004);
+    for index in 0..12_000 {
+        let u_max = [0.5, 1.0, 2.0, 5.0, 40.0][rng.below(5)];
+        let sides = [64, 64, 16, 17, 100, 256][rng.below(6)];
+        let limit = InputLimit::Disc { u_max, sides };
+        let n = rng.int(0, 16);
+        let u_hat = rng.unit_vec() * (u_max * rng.uniform(0.0, 3.0));
+        let rows: Vec<HalfPlane> = (0..n)
+            .map(|_| {
+                let a = rng.unit_vec() * rng.uniform(0.1, 10.0);
+                HalfPlane::new(a, a.dot(u_hat) + rng.uniform(-1.5, 3.0) * u_max)
+            })
+            .collect();
+        let p = Program { u_hat, rows };
+        if let Err(e) = compare_limited(&p, limit) {
+            panic!("program #{index}: {e}\n{}", p.describe());
+        }
+    }
+}
+
 /// The hand-picked corner cases, one by one: they must be bit-identical too.
 #[test]
 fn corner_cases_are_bit_identical() {
