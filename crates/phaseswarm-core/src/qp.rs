@@ -246,6 +246,19 @@ struct Window {
     second: std::ops::Range<usize>,
 }
 
+impl Window {
+    /// The first row of the window at or after `k`, or `n` (the number of rows) if none.
+    fn next(&self, k: usize, n: usize) -> usize {
+        if k < self.first.end {
+            k.max(self.first.start)
+        } else if k < self.second.end {
+            k.max(self.second.start)
+        } else {
+            n
+        }
+    }
+}
+
 impl Hard<'_> {
     /// No hard rows.
     const NONE: Hard<'static> = Hard {
@@ -596,7 +609,19 @@ fn project_hard(u_hat: Vec2, hard: Hard<'_>) -> Option<Vec2> {
         return Some(u_hat);
     }
     let mut u = u_hat;
-    for (k, &(nk, ck)) in hard.rows.iter().enumerate() {
+    // Rows outside the window of the current point hold there (`Hard::window`), so only the
+    // rows of the window are checked; a step moves the point, and the window with it.
+    let mut window = hard.window(u, u.norm());
+    let mut k = 0;
+    while k < hard.rows.len() {
+        if let Some(w) = &window {
+            k = w.next(k, hard.rows.len());
+            if k == hard.rows.len() {
+                break;
+            }
+        }
+        let (nk, ck) = hard.rows[k];
+        k += 1;
         // (`+ 0.0` as for a soft row's slack: it turns a −0 offset into +0.)
         let ck = ck + 0.0;
         if nk.dot(u) <= ck {
@@ -607,13 +632,14 @@ fn project_hard(u_hat: Vec2, hard: Hard<'_>) -> Option<Vec2> {
         // (A prefix of the rows: the disc inside all of them is inside these.)
         let prev = Rows {
             hard: Hard {
-                rows: &hard.rows[..k],
+                rows: &hard.rows[..k - 1],
                 ..hard
             },
             soft: &[],
             slack: 0.0,
         };
         u = line_step(u_hat, nk * ck, nk.perp(), prev, tol)?;
+        window = hard.window(u, u.norm());
     }
     Some(u)
 }
