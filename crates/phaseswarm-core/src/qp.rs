@@ -1202,6 +1202,45 @@ mod tests {
         assert_eq!((s.u, s.status), (Vec2::new(1.0, 1.0), QpStatus::Solved));
     }
 
+    /// A fixed stream of numbers in `[0, 1)` (xorshift64*).
+    fn stream(mut state: u64) -> impl FnMut() -> f64 {
+        move || {
+            state ^= state >> 12;
+            state ^= state << 25;
+            state ^= state >> 27;
+            (state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// The line of a 1-D step in direction `angle` whose unconstrained optimum is `q`, at
+    /// `s_opt` from its point `p0` (tolerance 0), and that optimum as the step computes it.
+    fn line_through(q: Vec2, angle: f64, s_opt: f64) -> (Line, Vec2) {
+        let d = Vec2::new(angle.cos(), angle.sin());
+        let p0 = q - d * s_opt;
+        let scale = 1.0 + s_opt.abs() + p0.norm();
+        let line = Line {
+            p0,
+            d,
+            s_opt,
+            scale,
+            negligible: 8.0 * f64::EPSILON * scale,
+            tol: 0.0,
+        };
+        (line, p0 + d * s_opt)
+    }
+
+    /// Whether the first pass of a 1-D step along `line` skips every one of `rows`.
+    fn first_pass_skips(rows: &[UnitRow], line: &Line) -> bool {
+        let mut b = Bounds {
+            lo: f64::NEG_INFINITY,
+            hi: f64::INFINITY,
+            lo_w: 0.0,
+            hi_w: 0.0,
+        };
+        fold_bounds::<true>(rows, 0.0, line, &mut b).is_ok()
+            && (b.lo, b.hi) == (f64::NEG_INFINITY, f64::INFINITY)
+    }
+
     /// The claims of `Hard::deep_inside`, tested where they are tightest: points and lines at
     /// radii from `inner · (1 − 1e-8)` to `inner · (1 − 1e-16)`, in every direction. Where the
     /// test says "deep inside", every hard row's computed violation is negative, and the first
@@ -1209,14 +1248,7 @@ mod tests {
     /// not call deep inside must exist too (the margin is not vacuous).
     #[test]
     fn deep_inside_means_every_hard_row_holds() {
-        let mut state = 0x2545_f491_4f6c_dd1d_u64;
-        let mut unit_f64 = move || {
-            // xorshift64*: a fixed stream.
-            state ^= state >> 12;
-            state ^= state << 25;
-            state ^= state >> 27;
-            (state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut unit_f64 = stream(0x2545_f491_4f6c_dd1d);
         let limits = [
             InputLimit::Box { u_max: 1.0 },
             InputLimit::Box { u_max: 1e-150 },
@@ -1257,30 +1289,12 @@ mod tests {
                     outside += 1;
                 }
                 // A line through u (its unconstrained optimum), from a point p0 on it.
-                let dir = 2.0 * std::f64::consts::PI * unit_f64();
-                let d = Vec2::new(dir.cos(), dir.sin());
+                let angle = 2.0 * std::f64::consts::PI * unit_f64();
                 let s_opt = (unit_f64() - 0.5) * 4.0 * hard.c_max;
-                let p0 = u - d * s_opt;
-                let line = Line {
-                    p0,
-                    d,
-                    s_opt,
-                    scale: 1.0 + s_opt.abs() + p0.norm(),
-                    negligible: 8.0 * f64::EPSILON * (1.0 + s_opt.abs() + p0.norm()),
-                    tol: 0.0,
-                };
-                let q = line.p0 + line.d * line.s_opt;
+                let (line, q) = line_through(u, angle, s_opt);
                 if hard.deep_inside(q.norm(), line.s_opt.abs() + line.p0.norm()) {
-                    let mut b = Bounds {
-                        lo: f64::NEG_INFINITY,
-                        hi: f64::INFINITY,
-                        lo_w: 0.0,
-                        hi_w: 0.0,
-                    };
-                    assert!(fold_bounds::<true>(hard.rows, 0.0, &line, &mut b).is_ok());
-                    assert_eq!(
-                        (b.lo, b.hi),
-                        (f64::NEG_INFINITY, f64::INFINITY),
+                    assert!(
+                        first_pass_skips(hard.rows, &line),
                         "{limit:?}: a hard row bounds the line through {q:?}"
                     );
                 }
@@ -1327,13 +1341,7 @@ mod tests {
     /// through it, and the window is mostly much smaller than the polygon.
     #[test]
     fn rows_outside_the_window_hold() {
-        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut unit_f64 = move || {
-            state ^= state >> 12;
-            state ^= state << 25;
-            state ^= state >> 27;
-            (state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut unit_f64 = stream(0x9e37_79b9_7f4a_7c15);
         let (mut narrow, mut total) = (0, 0);
         for limit in [
             InputLimit::disc(1.0),
@@ -1377,24 +1385,11 @@ mod tests {
                     }
                 };
                 let q = towards * (hard.inner * grow);
-                // The point as a checked point...
-                let (outside_point, outside_line) = {
-                    let w = hard.window(q, q.norm());
-                    let dir = 2.0 * std::f64::consts::PI * unit_f64();
-                    let d = Vec2::new(dir.cos(), dir.sin());
-                    let s_opt = (unit_f64() - 0.5) * 4.0 * q.norm();
-                    let p0 = q - d * s_opt;
-                    let line = Line {
-                        p0,
-                        d,
-                        s_opt,
-                        scale: 1.0 + s_opt.abs() + p0.norm(),
-                        negligible: 8.0 * f64::EPSILON * (1.0 + s_opt.abs() + p0.norm()),
-                        tol: 0.0,
-                    };
-                    let ql = line.p0 + line.d * line.s_opt;
-                    (w, (hard.window(ql, s_opt.abs() + p0.norm()), line, ql))
-                };
+                // The point as a checked point, and as the optimum of a line through it.
+                let outside_point = hard.window(q, q.norm());
+                let angle = 2.0 * std::f64::consts::PI * unit_f64();
+                let (line, ql) = line_through(q, angle, (unit_f64() - 0.5) * 4.0 * q.norm());
+                let outside_line = hard.window(ql, line.s_opt.abs() + line.p0.norm());
                 if let Some(w) = outside_point {
                     total += 1;
                     if w.first.len() + w.second.len() < hard.rows.len() / 2 {
@@ -1409,26 +1404,14 @@ mod tests {
                         }
                     }
                 }
-                if let (Some(w), line, ql) = outside_line {
+                if let Some(w) = outside_line {
                     for (j, row) in hard.rows.iter().enumerate() {
-                        if w.first.contains(&j) || w.second.contains(&j) {
-                            continue;
+                        if !w.first.contains(&j) && !w.second.contains(&j) {
+                            assert!(
+                                first_pass_skips(std::slice::from_ref(row), &line),
+                                "{limit:?}: row {j} outside the window bounds the line through {ql:?}"
+                            );
                         }
-                        let mut b = Bounds {
-                            lo: f64::NEG_INFINITY,
-                            hi: f64::INFINITY,
-                            lo_w: 0.0,
-                            hi_w: 0.0,
-                        };
-                        assert!(
-                            fold_bounds::<true>(std::slice::from_ref(row), 0.0, &line, &mut b)
-                                .is_ok()
-                        );
-                        assert_eq!(
-                            (b.lo, b.hi),
-                            (f64::NEG_INFINITY, f64::INFINITY),
-                            "{limit:?}: row {j} outside the window bounds the line through {ql:?}"
-                        );
                     }
                 }
             }

@@ -11,10 +11,11 @@
 use phaseswarm_core::Vec2;
 use phaseswarm_core::qp::{self, HalfPlane, InputLimit, LimitSet, QpSolution, QpStatus};
 use std::f64::consts::PI;
-use std::fmt::Write as _;
 
 mod common;
 use common::Rng;
+#[path = "qp_common/mod.rs"]
+mod qp_common;
 
 /// What `reference.rs` calls `crate::geometry`.
 mod geometry {
@@ -39,19 +40,7 @@ impl Program {
     }
 
     fn describe(&self) -> String {
-        let mut s = format!(
-            "    let u_hat = Vec2::new({:?}, {:?});\n    let rows = [\n",
-            self.u_hat.x, self.u_hat.y
-        );
-        for r in &self.rows {
-            let _ = writeln!(
-                s,
-                "        HalfPlane::new(Vec2::new({:?}, {:?}), {:?}),",
-                r.a.x, r.a.y, r.b
-            );
-        }
-        s.push_str("    ];\n");
-        s
+        qp_common::rust_source(self.u_hat, &self.rows)
     }
 }
 

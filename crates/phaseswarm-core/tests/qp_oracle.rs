@@ -36,6 +36,8 @@ use std::fmt::Write as _;
 
 mod common;
 use common::Rng;
+#[path = "qp_common/mod.rs"]
+mod qp_common;
 
 fn unit(angle: f64) -> Vec2 {
     let (s, c) = angle.sin_cos();
@@ -71,18 +73,8 @@ impl Instance {
 }
 
 fn describe(family: &str, index: usize, inst: &Instance) -> String {
-    let mut s = format!(
-        "family {family} #{index}\n    let u_hat = Vec2::new({:?}, {:?});\n    let rows = [\n",
-        inst.u_hat.x, inst.u_hat.y
-    );
-    for r in &inst.rows {
-        let _ = writeln!(
-            s,
-            "        HalfPlane::new(Vec2::new({:?}, {:?}), {:?}),",
-            r.a.x, r.a.y, r.b
-        );
-    }
-    s.push_str("    ];\n");
+    let mut s = format!("family {family} #{index}\n");
+    s.push_str(&qp_common::rust_source(inst.u_hat, &inst.rows));
     if let Some(p) = inst.expect_u {
         let _ = writeln!(s, "    expected u = ({:?}, {:?})", p.x, p.y);
     }
