@@ -11,7 +11,8 @@
 //! if it satisfies row `k` it stays, otherwise the new optimum lies on row `k`'s boundary line
 //! (strict convexity), where it is the projection of `û` onto the line, clamped to the interval
 //! the earlier rows leave: a one-dimensional problem solved in closed form. Exact up to floating
-//! point, `O(n²)` in the worst case, no iteration tolerance and no allocation.
+//! point, `O(n²)` in the worst case, no iteration tolerance and no allocation (up to
+//! 128 rows; more are normalized into one `Vec`).
 //!
 //! **Infeasible case.** With rows normalized (`n_k = a_k/‖a_k‖`, `c_k = b_k/‖a_k‖`) find the
 //! smallest uniform relaxation
@@ -26,6 +27,13 @@
 //! normalized with `sqrt(a_x² + a_y²)` when that sum is a normal float, and with a rescaled
 //! norm when it would overflow or underflow, so huge (`1e300`) and tiny (`1e-250`) coefficients
 //! describe the same half-plane as moderate ones.
+//!
+//! **Cost** (bit for bit the results of the straightforward implementation, which
+//! `tests/qp_bits.rs` keeps as its oracle): each row is normalized once per projection, into a
+//! buffer on the stack sized to the program, which the 1-D steps read. Input-limit rows are
+//! skipped where the point lies deep inside the limit polygon (`Hard::deep_inside`), and
+//! otherwise all but the few rows facing the point (`Hard::window`): with a margin of 1e-12
+//! relative, which covers every rounding error, such rows would have been skipped anyway.
 //!
 //! **Checked entry points.** [`solve`] trusts its input (finite, as the controller builds it).
 //! [`try_solve`] and [`solve_limited`] first reject what cannot describe an input — a
@@ -551,9 +559,9 @@ fn line_pass<const SKIP_NEGLIGIBLE: bool>(line: &Line, prev: Rows<'_>) -> Pass {
 /// rows were left out, in the same order.
 const NEUTRAL: UnitRow = (Vec2::ZERO, f64::INFINITY);
 
-/// Rows a program of at most this many soft rows normalizes into a buffer on the stack (larger
-/// ones into a `Vec`).
-const STACK_ROWS: usize = 32;
+/// Rows a program of at most this many rows normalizes into a buffer on the stack (larger ones
+/// into a `Vec`).
+const STACK_ROWS: usize = 128;
 
 /// `f` called with a buffer of at least `n` rows (zeroed): on the stack, as small as `n` allows
 /// (clearing the buffer is its price, so a program of 6 rows does not clear room for 32; a
@@ -566,7 +574,8 @@ fn with_unit_buffer<R>(n: usize, f: impl FnOnce(&mut [UnitRow]) -> R) -> R {
         0..=8 => f(&mut [ZERO; 8]),
         9..=10 => f(&mut [ZERO; 10]),
         11..=16 => f(&mut [ZERO; 16]),
-        17..=STACK_ROWS => f(&mut [ZERO; STACK_ROWS]),
+        17..=32 => f(&mut [ZERO; 32]),
+        33..=STACK_ROWS => f(&mut [ZERO; STACK_ROWS]),
         _ => f(&mut vec![ZERO; n]),
     }
 }

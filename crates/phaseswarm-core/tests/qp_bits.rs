@@ -307,6 +307,33 @@ fn controller_like_programs_are_bit_identical() {
     }
 }
 
+/// Programs larger than every stack buffer of the solver (up to 160 rows), feasible and not.
+#[test]
+fn large_programs_are_bit_identical() {
+    let mut rng = Rng::new(0x5eed_0005);
+    for index in 0..12 {
+        let n = rng.int(100, 160);
+        let u_hat = rng.point(2.0);
+        let infeasible = index % 2 == 1;
+        let rows: Vec<HalfPlane> = (0..n)
+            .map(|_| {
+                let a = rng.unit_vec() * rng.uniform(0.1, 10.0);
+                let b = if infeasible {
+                    -rng.uniform(0.0, 1.0) * a.norm()
+                } else {
+                    a.dot(u_hat) + rng.uniform(-0.5, 30.0)
+                };
+                HalfPlane::new(a, b)
+            })
+            .collect();
+        let p = Program { u_hat, rows };
+        let check = compare_unlimited(&p).and_then(|()| compare_limited(&p, InputLimit::disc(3.0)));
+        if let Err(e) = check {
+            panic!("program #{index}: {e}\n{}", p.describe());
+        }
+    }
+}
+
 /// Controller-like programs within a disc limit that often binds (the nominal input up to
 /// three times the limit), for the polygons the input-limit study uses and a few others.
 #[test]
