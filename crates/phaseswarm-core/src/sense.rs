@@ -774,6 +774,7 @@ mod tests {
         let sensor = SensorModel {
             visible_range: 1.5,
             phase_shift: Some(0.3),
+            numerics: Numerics::default(),
         };
         let mut st = 11u64;
         // The narrow passage's hexagonal block, mirrored about y = 8: pairs share x.
