@@ -34,6 +34,8 @@ pub struct NeighborGrid {
     slot_start: Vec<u32>,
     /// Robot indices grouped by slot (by index within a slot).
     sorted: Vec<u32>,
+    /// The same groups, each sorted by position x ([`NeighborGrid::rows_by_x`]).
+    by_x: Vec<u32>,
     /// Slot of each robot.
     robot_slot: Vec<u32>,
 }
@@ -200,6 +202,50 @@ impl NeighborGrid {
             self.slot_start[s] = self.slot_start[s - 1];
         }
         self.slot_start[0] = 0;
+        self.by_x.clear();
+        self.by_x.extend_from_slice(&self.sorted);
+        if self.dense.is_some() {
+            for s in 0..slots {
+                let (a, b) = (self.slot_start[s] as usize, self.slot_start[s + 1] as usize);
+                if b - a > 1 {
+                    self.by_x[a..b].sort_unstable_by(|&p, &q| {
+                        positions[p as usize].x.total_cmp(&positions[q as usize].x)
+                    });
+                }
+            }
+        }
+    }
+
+    /// The robots of [`NeighborGrid::for_each_candidate`] for `x` as up to three runs (one per
+    /// row of the 3 × 3 block; empty runs for rows outside the box), each sorted by position
+    /// x (by `f64::total_cmp`): a row's cells are adjacent columns, and a robot's column never
+    /// decreases with its x. `None` in the hashed layout, for an empty grid, or a query the
+    /// candidate walk would leave without candidates. The runs hold exactly the robots the
+    /// walk gives, in another order.
+    #[inline]
+    pub fn rows_by_x(&self, x: Vec2) -> Option<[&[u32]; 3]> {
+        if self.slot_start.len() < 2 {
+            return None;
+        }
+        let d @ (x0, y0, cols, rows) = self.dense?;
+        let fx = x.x * self.inv_cell - x0;
+        let fy = x.y * self.inv_cell - y0;
+        if !(fx >= -1.0 && fy >= -1.0 && fx < cols as f64 + 1.0 && fy < rows as f64 + 1.0) {
+            return None;
+        }
+        let (cx, cy) = Self::dense_cell(x, self.inv_cell, d);
+        let (lx, hx) = (cx.saturating_sub(1), (cx + 1).min(cols - 1));
+        let (ly, hy) = (cy.saturating_sub(1), (cy + 1).min(rows - 1));
+        let mut out: [&[u32]; 3] = [&[], &[], &[]];
+        for (k, r) in (ly..=hy).enumerate() {
+            let base = r * cols;
+            let (a, b) = (
+                self.slot_start[base + lx] as usize,
+                self.slot_start[base + hx + 1] as usize,
+            );
+            out[k] = &self.by_x[a..b];
+        }
+        Some(out)
     }
 
     /// Call `f` with every robot in the 3 × 3 cells around `x` (and any robot sharing their
@@ -268,7 +314,10 @@ impl NeighborGrid {
 
     /// Heap bytes held by the grid's buffers.
     pub fn heap_bytes(&self) -> usize {
-        4 * (self.slot_start.capacity() + self.sorted.capacity() + self.robot_slot.capacity())
+        4 * (self.slot_start.capacity()
+            + self.sorted.capacity()
+            + self.by_x.capacity()
+            + self.robot_slot.capacity())
     }
 }
 

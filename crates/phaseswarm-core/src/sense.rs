@@ -174,11 +174,114 @@ impl SensorModel {
             for j in 0..world.positions.len() {
                 self.push_neighbor(world, i, j, out);
             }
-        } else {
-            grid.for_each_candidate(xi, |j| self.push_neighbor(world, i, j, out));
+            out.canonicalize();
+        } else if !self.grid_in_order(world, i, grid, out) {
+            self.grid_sorting(world, i, grid, out);
         }
-        out.canonicalize();
         self.push_obstacles(world, xi, index, out);
+    }
+
+    /// The general grid path of [`SensorModel::observe_indexed`] (and the oracle of
+    /// [`SensorModel::grid_in_order`]): the candidates of the 3 × 3 cells pushed in grid order
+    /// and sorted (`out`'s neighbours replaced).
+    #[cold]
+    #[inline(never)]
+    fn grid_sorting(
+        &self,
+        world: &Snapshot<'_>,
+        i: usize,
+        grid: &NeighborGrid,
+        out: &mut Observation,
+    ) {
+        out.neighbors.clear();
+        out.leader_heading = None;
+        let xi = world.positions[i];
+        grid.for_each_candidate(xi, |j| self.push_neighbor(world, i, j, out));
+        out.canonicalize();
+    }
+
+    /// The fast grid path of [`SensorModel::observe_indexed`]: the robots of the 3 × 3 cells
+    /// as three runs sorted by x ([`NeighborGrid::rows_by_x`]), merged by `x_ij.x` (which
+    /// never decreases along a run: the rounded difference is monotone in `x_j.x`), the ones
+    /// within r_v written as they come, ties in `x_ij.x` sunk by `x_ij.y` ([`sink_by_y`]) —
+    /// the reasoning of [`SensorModel::observe_scan_fast`]: while the records are strictly
+    /// increasing in (`x_ij.x`, `x_ij.y`) they are in the only order the canonical sort can
+    /// give them, and they are the robots the general path keeps. `false` (`out` then holds a
+    /// part of them) for the hashed layout, two robots at one relative position, a NaN, or
+    /// runs out of order; the general path ([`SensorModel::grid_sorting`]) then decides.
+    #[inline(always)]
+    fn grid_in_order(
+        &self,
+        world: &Snapshot<'_>,
+        i: usize,
+        grid: &NeighborGrid,
+        out: &mut Observation,
+    ) -> bool {
+        let n = world.positions.len();
+        let world = &Snapshot {
+            positions: &world.positions[..n],
+            velocities: &world.velocities[..n],
+            phases: &world.phases[..n],
+            ..*world
+        };
+        let xi = world.positions[i];
+        let Some(rows) = grid.rows_by_x(xi) else {
+            return false;
+        };
+        let vi = world.velocities[i];
+        let r2 = self.visible_range * self.visible_range;
+        // The next robot of a run within r_v (the test of `push_neighbor`).
+        let next = |row: &[u32], c: &mut usize| -> Option<(Vec2, usize)> {
+            while let Some(&j) = row.get(*c) {
+                *c += 1;
+                let j = j as usize;
+                let rel = world.positions[j] - xi;
+                if rel.norm_sq() > r2 || j == i {
+                    continue;
+                }
+                return Some((rel, j));
+            }
+            None
+        };
+        let mut cur = [0usize; 3];
+        let mut head = [
+            next(rows[0], &mut cur[0]),
+            next(rows[1], &mut cur[1]),
+            next(rows[2], &mut cur[2]),
+        ];
+        let mut last_x = f64::NEG_INFINITY;
+        loop {
+            // The run whose head has the least x_ij.x (a NaN head is taken in its turn and
+            // sends the robot to the general path).
+            let mut k = 3;
+            let mut kx = 0.0;
+            for (r, h) in head.iter().enumerate() {
+                if let Some((rel, _)) = h {
+                    if k == 3 || rel.x < kx {
+                        k = r;
+                        kx = rel.x;
+                    }
+                }
+            }
+            if k == 3 {
+                return true;
+            }
+            let Some((rel, j)) = head[k] else {
+                return true;
+            };
+            head[k] = next(rows[k], &mut cur[k]);
+            if rel.x > last_x {
+                last_x = rel.x;
+                self.push_record(world, j, rel, vi, out);
+            } else if rel.x == last_x {
+                self.push_record(world, j, rel, vi, out);
+                if !sink_by_y(&mut out.neighbors) {
+                    return false;
+                }
+            } else {
+                return false;
+            }
+        }
     }
 
     /// What [`SensorModel::observe`] gives (bit for bit), for a small swarm scanned robot by
@@ -850,5 +953,103 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// `observe_indexed` on large swarms (the merged grid runs) gives exactly what the general
+    /// grid path (`grid_sorting`, the sorting path it replaced) gives, and what `observe`
+    /// gives when every position is finite: random swarms, lattices whose rows and columns
+    /// share x, coincident robots (also identical but for the phase), −0 and +0, robots
+    /// exactly r_v apart, a NaN position, and a far outlier (the hashed layout). Both
+    /// paths must be taken.
+    #[test]
+    fn indexed_merge_is_the_sorting_path() {
+        let obstacles = [Obstacle::Rect {
+            min: Vec2::new(2.0, 0.0),
+            max: Vec2::new(2.5, 1.0),
+        }];
+        let mut st = 17u64;
+        let (mut fast, mut general) = (0usize, 0usize);
+        for trial in 0..120 {
+            let n = BRUTE_FORCE_BELOW + 1 + (trial * 7) % 150;
+            let sensor = SensorModel {
+                visible_range: [1.5, 0.5, 1.0][trial % 3],
+                phase_shift: if trial % 2 == 0 { Some(0.3) } else { None },
+                numerics: Numerics::Exact,
+            };
+            let lattice = trial % 4 == 1;
+            let mut pos: Vec<Vec2> = (0..n)
+                .map(|k| {
+                    if lattice {
+                        // Spacing 0.5 (exactly r_v apart at r_v = 0.5), mirrored about 0.
+                        let (c, r) = ((k % 12) as f64 - 6.0, (k / 12) as f64 - 3.0);
+                        Vec2::new(0.5 * c, 0.5 * r)
+                    } else {
+                        Vec2::new(lcg(&mut st) * 6.0 - 1.0, lcg(&mut st) * 4.0 - 1.0)
+                    }
+                })
+                .collect();
+            let mut vel: Vec<Vec2> = (0..n)
+                .map(|_| Vec2::new(lcg(&mut st) - 0.5, lcg(&mut st) - 0.5))
+                .collect();
+            let phases: Vec<f64> = (0..n).map(|_| lcg(&mut st) * 6.0).collect();
+            if trial % 3 != 0 {
+                pos[1].x = pos[0].x; // shared x
+                pos[7].y = pos[8].y; // shared y
+            }
+            if trial % 5 == 2 {
+                pos[3] = pos[2]; // one relative position, different velocity
+                pos[4] = pos[2];
+                vel[4] = vel[2]; // 2 and 4: identical but for the phase
+                pos[10] = Vec2::new(0.0, 0.0);
+                pos[11] = Vec2::new(-0.0, 0.25);
+                pos[12] = Vec2::new(0.0, -0.25);
+            }
+            if trial % 7 == 3 {
+                pos[5].y = f64::NAN;
+                pos[6].x = f64::NAN;
+            }
+            if trial % 11 == 4 {
+                pos[9] = Vec2::new(1e6, -1e6); // the hashed layout
+            }
+            let world = Snapshot {
+                positions: &pos,
+                velocities: &vel,
+                phases: &phases,
+                leader: trial % n,
+                leader_heading: Vec2::new(0.6, 0.8),
+                obstacles: &obstacles,
+            };
+            let index = ObstacleIndex::new(world.obstacles, sensor.visible_range);
+            let mut grid = NeighborGrid::new();
+            grid.rebuild(&pos, sensor.visible_range);
+            let finite = pos.iter().all(|p| p.is_finite());
+            let (mut want, mut got, mut brute) = (
+                Observation::default(),
+                Observation::default(),
+                Observation::default(),
+            );
+            for i in 0..n {
+                let what = format!("trial {trial}, robot {i}");
+                want.clear();
+                sensor.grid_sorting(&world, i, &grid, &mut want);
+                sensor.push_obstacles(&world, pos[i], &index, &mut want);
+                sensor.observe_indexed(&world, i, &grid, &index, &mut got);
+                assert_same(&want, &got, &what);
+                if finite {
+                    sensor.observe(&world, i, &mut brute);
+                    assert_same(&brute, &got, &format!("{what}, observe"));
+                }
+                got.clear();
+                if sensor.grid_in_order(&world, i, &grid, &mut got) {
+                    fast += 1;
+                } else {
+                    general += 1;
+                }
+            }
+        }
+        assert!(
+            fast > 1000 && general > 20,
+            "fast {fast}, general {general}"
+        );
     }
 }
