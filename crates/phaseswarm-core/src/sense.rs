@@ -1028,11 +1028,11 @@ mod tests {
                 Observation::default(),
                 Observation::default(),
             );
-            for i in 0..n {
+            for (i, &xi) in pos.iter().enumerate() {
                 let what = format!("trial {trial}, robot {i}");
                 want.clear();
                 sensor.grid_sorting(&world, i, &grid, &mut want);
-                sensor.push_obstacles(&world, pos[i], &index, &mut want);
+                sensor.push_obstacles(&world, xi, &index, &mut want);
                 sensor.observe_indexed(&world, i, &grid, &index, &mut got);
                 assert_same(&want, &got, &what);
                 if finite {
