@@ -36,6 +36,8 @@ pub struct NeighborGrid {
     sorted: Vec<u32>,
     /// The same groups, each sorted by position x ([`NeighborGrid::rows_by_x`]).
     by_x: Vec<u32>,
+    /// Whether every position of the last rebuild was finite (else `rows_by_x` gives `None`).
+    finite: bool,
     /// Slot of each robot.
     robot_slot: Vec<u32>,
 }
@@ -204,7 +206,8 @@ impl NeighborGrid {
         self.slot_start[0] = 0;
         self.by_x.clear();
         self.by_x.extend_from_slice(&self.sorted);
-        if self.dense.is_some() {
+        self.finite = positions.iter().all(|p| p.x.is_finite() && p.y.is_finite());
+        if self.dense.is_some() && self.finite {
             for s in 0..slots {
                 let (a, b) = (self.slot_start[s] as usize, self.slot_start[s + 1] as usize);
                 if b - a > 1 {
@@ -219,12 +222,12 @@ impl NeighborGrid {
     /// The robots of [`NeighborGrid::for_each_candidate`] for `x` as up to three runs (one per
     /// row of the 3 × 3 block; empty runs for rows outside the box), each sorted by position
     /// x (by `f64::total_cmp`): a row's cells are adjacent columns, and a robot's column never
-    /// decreases with its x. `None` in the hashed layout, for an empty grid, or a query the
-    /// candidate walk would leave without candidates. The runs hold exactly the robots the
-    /// walk gives, in another order.
+    /// decreases with its x. `None` in the hashed layout, for an empty grid, a grid over a
+    /// position that is not finite, or a query the candidate walk would leave without
+    /// candidates. The runs hold exactly the robots the walk gives, in another order.
     #[inline]
     pub fn rows_by_x(&self, x: Vec2) -> Option<[&[u32]; 3]> {
-        if self.slot_start.len() < 2 {
+        if self.slot_start.len() < 2 || !self.finite {
             return None;
         }
         let d @ (x0, y0, cols, rows) = self.dense?;

@@ -230,13 +230,20 @@ impl SensorModel {
         };
         let vi = world.velocities[i];
         let r2 = self.visible_range * self.visible_range;
-        // The next robot of a run within r_v (the test of `push_neighbor`).
+        // The next robot of a run within r_v (the test of `push_neighbor`). The grid's
+        // positions are finite (`rows_by_x`), so along a run x_ij.x never decreases: past the
+        // first x_ij.x > 0 with x_ij.x² > r_v², every x_ij.x² is larger and `‖x_ij‖²`
+        // (x² + y², rounded, never below x²) too — the run is done.
         let next = |row: &[u32], c: &mut usize| -> Option<(Vec2, usize)> {
             while let Some(&j) = row.get(*c) {
                 *c += 1;
                 let j = j as usize;
                 let rel = world.positions[j] - xi;
                 if rel.norm_sq() > r2 || j == i {
+                    if rel.x > 0.0 && rel.x * rel.x > r2 {
+                        *c = row.len();
+                        return None;
+                    }
                     continue;
                 }
                 return Some((rel, j));
