@@ -210,18 +210,32 @@ impl NeighborGrid {
         if self.dense.is_some() && self.finite {
             for s in 0..slots {
                 let (a, b) = (self.slot_start[s] as usize, self.slot_start[s + 1] as usize);
-                if b - a > 1 {
-                    self.by_x[a..b].sort_unstable_by(|&p, &q| {
+                let cell = &mut self.by_x[a..b];
+                if cell.len() > 32 {
+                    cell.sort_unstable_by(|&p, &q| {
                         positions[p as usize].x.total_cmp(&positions[q as usize].x)
                     });
+                    continue;
+                }
+                // A few robots: an insertion sort on `<` (finite values; −0 and +0 are one x
+                // to the merge, in either order).
+                for k in 1..cell.len() {
+                    let item = cell[k];
+                    let x = positions[item as usize].x;
+                    let mut m = k;
+                    while m > 0 && x < positions[cell[m - 1] as usize].x {
+                        cell[m] = cell[m - 1];
+                        m -= 1;
+                    }
+                    cell[m] = item;
                 }
             }
         }
     }
 
     /// The robots of [`NeighborGrid::for_each_candidate`] for `x` as up to three runs (one per
-    /// row of the 3 × 3 block; empty runs for rows outside the box), each sorted by position
-    /// x (by `f64::total_cmp`): a row's cells are adjacent columns, and a robot's column never
+    /// row of the 3 × 3 block; empty runs for rows outside the box), each non-decreasing in
+    /// position x: a row's cells are adjacent columns, and a robot's column never
     /// decreases with its x. `None` in the hashed layout, for an empty grid, a grid over a
     /// position that is not finite, or a query the candidate walk would leave without
     /// candidates. The runs hold exactly the robots the walk gives, in another order.
@@ -521,6 +535,48 @@ mod tests {
 
     /// The grid rebuilt on a pool (2 or 3 threads) is the serial one, buffer for buffer, dense
     /// and hashed (a far outlier), at sizes around the chunk and threshold sizes.
+    /// `rows_by_x` gives the robots of `for_each_candidate`, each once, in runs whose x never
+    /// decreases (shared x, −0 and +0 included); `None` once a position is NaN.
+    #[test]
+    fn rows_by_x_are_the_candidates_sorted() {
+        let mut st = 5u64;
+        for trial in 0..40 {
+            let n = 50 + trial * 13;
+            let mut pos: Vec<Vec2> = (0..n)
+                .map(|k| {
+                    if trial % 2 == 0 {
+                        Vec2::new(lcg(&mut st) * 8.0, lcg(&mut st) * 5.0)
+                    } else {
+                        Vec2::new(0.25 * (k % 9) as f64, 0.5 * (k / 9) as f64)
+                    }
+                })
+                .collect();
+            pos[1] = Vec2::new(-0.0, 1.0);
+            pos[2] = Vec2::new(0.0, 1.1);
+            let mut grid = NeighborGrid::new();
+            grid.rebuild(&pos, 1.0);
+            for &q in pos.iter().take(30) {
+                let mut want = vec![];
+                grid.for_each_candidate(q, |j| want.push(j as u32));
+                let rows = grid.rows_by_x(q).expect("a dense, finite grid");
+                let mut got = vec![];
+                for run in rows {
+                    assert!(
+                        run.windows(2)
+                            .all(|w| pos[w[0] as usize].x <= pos[w[1] as usize].x)
+                    );
+                    got.extend_from_slice(run);
+                }
+                want.sort_unstable();
+                got.sort_unstable();
+                assert_eq!(want, got, "trial {trial}");
+            }
+            pos[3].y = f64::NAN;
+            grid.rebuild(&pos, 1.0);
+            assert!(grid.rows_by_x(pos[0]).is_none());
+        }
+    }
+
     #[test]
     fn parallel_rebuild_is_the_serial_one() {
         let pools: Vec<rayon::ThreadPool> = [2, 3]
