@@ -217,13 +217,7 @@ impl SensorModel {
         grid: &NeighborGrid,
         out: &mut Observation,
     ) -> bool {
-        let n = world.positions.len();
-        let world = &Snapshot {
-            positions: &world.positions[..n],
-            velocities: &world.velocities[..n],
-            phases: &world.phases[..n],
-            ..*world
-        };
+        let world = &cut_to_one_length(world);
         let xi = world.positions[i];
         let Some(rows) = grid.rows_by_x(xi) else {
             return false;
@@ -277,17 +271,35 @@ impl SensorModel {
                 return true;
             };
             head[k] = next(rows[k], &mut cur[k]);
-            if rel.x > last_x {
-                last_x = rel.x;
-                self.push_record(world, j, rel, vi, out);
-            } else if rel.x == last_x {
-                self.push_record(world, j, rel, vi, out);
-                if !sink_by_y(&mut out.neighbors) {
-                    return false;
-                }
-            } else {
+            if !self.push_in_order(world, j, rel, vi, &mut last_x, out) {
                 return false;
             }
+        }
+    }
+
+    /// Append robot `j` ([`SensorModel::push_record`]) to records strictly increasing in
+    /// (`x_ij.x`, `x_ij.y`) whose last `x_ij.x` is `last_x`, keeping them so: a tie in
+    /// `x_ij.x` is sunk by `x_ij.y` ([`sink_by_y`]); `false` when that order cannot hold (a
+    /// smaller `x_ij.x` — an unsorted order —, a NaN, a relative position seen twice).
+    #[inline(always)]
+    fn push_in_order(
+        &self,
+        world: &Snapshot<'_>,
+        j: usize,
+        rel: Vec2,
+        vi: Vec2,
+        last_x: &mut f64,
+        out: &mut Observation,
+    ) -> bool {
+        if rel.x > *last_x {
+            *last_x = rel.x;
+            self.push_record(world, j, rel, vi, out);
+            true
+        } else if rel.x == *last_x {
+            self.push_record(world, j, rel, vi, out);
+            sink_by_y(&mut out.neighbors)
+        } else {
+            false
         }
     }
 
@@ -413,15 +425,7 @@ impl SensorModel {
         words: &[u64],
         out: &mut Observation,
     ) -> bool {
-        // The same snapshot with its slices cut to one length, so that one bounds check per
-        // neighbour covers position, velocity and phase.
-        let n = world.positions.len();
-        let world = &Snapshot {
-            positions: &world.positions[..n],
-            velocities: &world.velocities[..n],
-            phases: &world.phases[..n],
-            ..*world
-        };
+        let world = &cut_to_one_length(world);
         let mut last_x = f64::NEG_INFINITY;
         for (w, &word) in words.iter().enumerate() {
             let mut bits = word;
@@ -429,16 +433,7 @@ impl SensorModel {
                 let j = order[w * 64 + bits.trailing_zeros() as usize] as usize;
                 bits &= bits - 1;
                 let rel = world.positions[j] - xi;
-                if rel.x > last_x {
-                    last_x = rel.x;
-                    self.push_record(world, j, rel, vi, out);
-                } else if rel.x == last_x {
-                    self.push_record(world, j, rel, vi, out);
-                    if !sink_by_y(&mut out.neighbors) {
-                        return false;
-                    }
-                } else {
-                    // Below the last x_ij.x (an unsorted `order`) or NaN.
+                if !self.push_in_order(world, j, rel, vi, &mut last_x, out) {
                     return false;
                 }
             }
@@ -573,6 +568,19 @@ impl SensorModel {
         if s.distance <= self.visible_range {
             out.obstacles.push(ObstacleObs::from_surface(s, xi));
         }
+    }
+}
+
+/// The same snapshot with its robot slices cut to one length, so that one bounds check per
+/// neighbour covers position, velocity and phase.
+#[inline(always)]
+fn cut_to_one_length<'w>(world: &Snapshot<'w>) -> Snapshot<'w> {
+    let n = world.positions.len();
+    Snapshot {
+        positions: &world.positions[..n],
+        velocities: &world.velocities[..n],
+        phases: &world.phases[..n],
+        ..*world
     }
 }
 
