@@ -739,6 +739,24 @@ mod tests {
         }
     }
 
+    /// A snapshot of these robots with the leader heading (0.6, 0.8).
+    fn test_world<'a>(
+        pos: &'a [Vec2],
+        vel: &'a [Vec2],
+        phases: &'a [f64],
+        leader: usize,
+        obstacles: &'a [Obstacle],
+    ) -> Snapshot<'a> {
+        Snapshot {
+            positions: pos,
+            velocities: vel,
+            phases,
+            leader,
+            leader_heading: Vec2::new(0.6, 0.8),
+            obstacles,
+        }
+    }
+
     /// `a` and `b` bit for bit (`==` would take −0 for +0 and never a NaN for itself); `Debug`
     /// prints every float exactly (shortest round trip, the sign of zero).
     fn assert_same(a: &Observation, b: &Observation, what: &str) {
@@ -862,14 +880,7 @@ mod tests {
                 pos[5].y = f64::NAN;
                 pos[6].x = f64::NAN;
             }
-            let world = Snapshot {
-                positions: &pos,
-                velocities: &vel,
-                phases: &phases,
-                leader: trial % n,
-                leader_heading: Vec2::new(0.6, 0.8),
-                obstacles: &obstacles,
-            };
+            let world = test_world(&pos, &vel, &phases, trial % n, &obstacles);
             let order = match trial % 3 {
                 0 => by_x(&pos, false),
                 1 => by_x(&pos, true),
@@ -1026,14 +1037,7 @@ mod tests {
             if trial % 11 == 4 {
                 pos[9] = Vec2::new(1e6, -1e6); // the hashed layout
             }
-            let world = Snapshot {
-                positions: &pos,
-                velocities: &vel,
-                phases: &phases,
-                leader: trial % n,
-                leader_heading: Vec2::new(0.6, 0.8),
-                obstacles: &obstacles,
-            };
+            let world = test_world(&pos, &vel, &phases, trial % n, &obstacles);
             let index = ObstacleIndex::new(world.obstacles, sensor.visible_range);
             let mut grid = NeighborGrid::new();
             grid.rebuild(&pos, sensor.visible_range);
