@@ -242,11 +242,8 @@ impl Controller {
             Numerics::Exact => self.pass_with(own, obs, priority, f64::exp, rows),
             Numerics::Fast => self.pass_with(own, obs, priority, crate::fastmath::exp, rows),
         };
-        let phase_rate = if sums.known == 0 {
-            omega
-        } else {
-            omega + p.kappa * sums.phase_sum / sums.known as f64
-        };
+        let phase_rate =
+            oscillator::phase_rate_from_sum(sums.phase_sum, sums.known, omega, p.kappa);
         let follower_nominal =
             || forces::phase_gradient_from_sum(sums.gradient, p) + sums.spacing * p.k_f;
         if self.method.is_paper_method() {
@@ -347,11 +344,8 @@ impl Controller {
                 }
             }
             if follower {
-                let d = rel * inv_rc;
-                let rd = d.norm();
-                if rd != 0.0 {
-                    let inv = 1.0 / rd;
-                    sums.spacing -= d * ((inv * inv * inv - inv * inv) * exp(-rd));
+                if let Some(t) = forces::spacing_term(rel * inv_rc, exp) {
+                    sums.spacing -= t;
                 }
             }
             let share = PRIORITY.then(|| robust::pair_share(own.role, nb.role, q));

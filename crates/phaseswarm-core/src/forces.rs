@@ -50,16 +50,23 @@ fn spacing_sum(neighbors: &[NeighborObs], p: &ModelParams, exp: impl Fn(f64) -> 
     let inv_rc = 1.0 / p.standard_distance;
     let mut f = Vec2::ZERO;
     for n in neighbors {
-        let d = n.rel_position * inv_rc;
-        let r = d.norm();
-        if r == 0.0 {
-            continue;
+        if let Some(t) = spacing_term(n.rel_position * inv_rc, &exp) {
+            f -= t;
         }
-        let inv = 1.0 / r;
-        let coef = (inv * inv * inv - inv * inv) * exp(-r);
-        f -= d * coef;
     }
     f * p.k_f
+}
+
+/// One neighbour's term of Eq. (4)'s sum before `−k_F`: `(1/‖d‖³ − 1/‖d‖²) e^{−‖d‖} d` for
+/// `d = x_ij / r_c` (`None` for `d = 0`, which adds nothing), with `exp` for `e^x`.
+#[inline(always)]
+pub(crate) fn spacing_term(d: Vec2, exp: impl Fn(f64) -> f64) -> Option<Vec2> {
+    let r = d.norm();
+    if r == 0.0 {
+        return None;
+    }
+    let inv = 1.0 / r;
+    Some(d * ((inv * inv * inv - inv * inv) * exp(-r)))
 }
 
 /// Eq. (9): the phase-gradient force,
