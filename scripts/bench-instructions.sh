@@ -18,6 +18,10 @@
 #            per thread: instructions per step on the calling thread (serial: what the pool
 #            waits for) and on the pool, and the speed-up they allow (Amdahl: (serial + pool) /
 #            (serial + pool / 2)), an upper bound for the wall-clock speed-up on 2 free cores
+#   floor    the arithmetic floor: the core crate's `arithmetic_floor` example (only the
+#            per-neighbour equations — Eq. 4 with libm exp, Eq. 8/9 sums, Eq. 13 rows normalized,
+#            the nominal tested against them — for 200,000 robot-steps × 6.2 neighbours, on flat
+#            arrays): instructions per robot-step, the scalar bit-identical lower bound of a run
 # Needs valgrind. KEEP=1 keeps the callgrind files.
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -117,6 +121,20 @@ threads_part() {
     "$(echo "($serial + $pool) / ($serial + $pool / 2)" | bc -l)"
 }
 
+floor_part() {
+  cargo build --release -q -p phaseswarm-core --example arithmetic_floor || exit 2
+  valgrind --tool=callgrind --callgrind-out-file="$TMP/cg.floor" \
+    target/release/examples/arithmetic_floor >/dev/null 2>"$TMP/vg.floor"
+  local total
+  total=$(collected "$TMP/vg.floor")
+  (cd "$TMP" && callgrind_annotate --inclusive=yes "$TMP/cg.floor" 2>/dev/null > "$TMP/cg.floor.txt")
+  local exp_ir
+  exp_ir=$(stage "$TMP/cg.floor.txt" "w_exp_template.c:exp")
+  echo "arithmetic floor (examples/arithmetic_floor.rs: per-neighbour equations only, 6.2 neighbours):"
+  printf '  %-16s %12s %8.0f /robot-step\n' "whole" "$total" "$(echo "$total / $ROBOT_STEPS" | bc -l)"
+  printf '  %-16s %12s %8.0f /robot-step\n' "  exp (libm)" "$exp_ir" "$(echo "$exp_ir / $ROBOT_STEPS" | bc -l)"
+}
+
 for part in $PARTS; do
   case $part in
     run)
@@ -126,6 +144,7 @@ for part in $PARTS; do
       ;;
     sweep) sweep_part ;;
     threads) threads_part ;;
-    *) echo "error: unknown part \"$part\" (expected run, sweep or threads)" >&2; exit 2 ;;
+    floor) floor_part ;;
+    *) echo "error: unknown part \"$part\" (expected run, sweep, threads or floor)" >&2; exit 2 ;;
   esac
 done
