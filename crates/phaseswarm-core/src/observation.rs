@@ -85,6 +85,18 @@ impl Observation {
         self.failed.clear();
     }
 
+    /// Make `self` a copy of `other`, keeping `self`'s buffers (no allocation once they have
+    /// grown; `clone_from` of a derived `Clone` allocates anew).
+    pub fn copy_from(&mut self, other: &Observation) {
+        self.neighbors.clear();
+        self.neighbors.extend_from_slice(&other.neighbors);
+        self.obstacles.clear();
+        self.obstacles.extend_from_slice(&other.obstacles);
+        self.leader_heading = other.leader_heading;
+        self.failed.clear();
+        self.failed.extend_from_slice(&other.failed);
+    }
+
     /// Whether neighbour `k` (an index into `neighbors`) has failed.
     #[inline]
     pub fn neighbor_failed(&self, k: usize) -> bool {

@@ -57,12 +57,32 @@ pub struct ScanTable {
     in_order: Vec<Vec2>,
     /// The scan order the table was built for.
     order: Vec<u32>,
+    /// By rank: the observation of robot `order[r]`, built with the table by
+    /// [`ScanTable::rebuild_observing`] (kept, unread, after [`ScanTable::rebuild`]: its
+    /// buffers are reused).
+    observed: Vec<Observation>,
+    /// By robot: its rank in `order` (where `observed` keeps its observation).
+    rank: Vec<u32>,
+    /// Scratch: velocities and phases in scan order.
+    v_in_order: Vec<Vec2>,
+    phase_in_order: Vec<f64>,
+    /// By robot: whether `observed` holds its observation (`false`: the records of this robot
+    /// came out of canonical order, and [`SensorModel::observe_scan_fast`] must sense it).
+    ready: Vec<bool>,
+    /// Whether the last rebuild was [`ScanTable::rebuild_observing`]'s.
+    observing: bool,
+    /// The smallest `‖x_j − x_i‖²` of a pair marked visible (∞ when none; a NaN is skipped).
+    min_pair_sq: f64,
+    /// The smallest obstacle distance in the observations built (∞ when none).
+    min_clearance: f64,
 }
 
 impl ScanTable {
     /// Rebuild for `positions` scanned in `order` (a permutation of the robots) with range
     /// `visible_range`. Allocates only when the swarm grows.
     pub fn rebuild(&mut self, positions: &[Vec2], order: &[u32], visible_range: f64) {
+        self.ready.clear();
+        self.observing = false;
         let n = order.len();
         let words = n.div_ceil(64);
         self.words = words;
@@ -125,6 +145,168 @@ impl ScanTable {
         }
     }
 
+    /// [`ScanTable::rebuild`] for `world`'s positions, and with it every robot's observation
+    /// as [`SensorModel::observe_scan_fast`] gives it (bit for bit), built in the same pass over
+    /// the pairs: each pair's distance is tested once, its records written for both robots,
+    /// and no robot pays a sensing call of its own. Read back with
+    /// [`ScanTable::observation`]; also kept: the smallest squared pair distance and obstacle
+    /// distance sensed ([`ScanTable::sensed_minima`]). Swarms of more than 64 robots get the
+    /// table alone (every robot then sensed by [`SensorModel::observe_scan_fast`]). Allocates
+    /// only when the swarm's size changes.
+    ///
+    /// Why the observations are those of `observe_scan_fast`: in the pass, robot `order[a]`
+    /// meets its neighbours in increasing rank — the pairs `(b, a)`, `b < a`, come in the outer
+    /// loop's order, then the pairs `(a, b)`, `b > a`, in the inner loop's — which is the order
+    /// in which `observe_scan_fast` reads them from the table's row of `order[a]`; each record
+    /// is appended as [`SensorModel::push_in_order`] appends it (for a neighbour that is not
+    /// the leader, [`push_follower`] writes the record `push_record` writes), from the same
+    /// values: `x_j − x_i` and `ẋ_j − ẋ_i` are computed in this direction for each robot of
+    /// the pair, never negated (`−(+0)` is `−0`). A robot whose records leave the canonical
+    /// order (the fast path's `false`) gets no observation here, and is sensed alone; the
+    /// obstacles are those of [`SensorModel::push_obstacles`]. The unit tests compare every
+    /// observation built with `observe`'s, on ties, NaN and unsorted orders.
+    pub fn rebuild_observing(
+        &mut self,
+        world: &Snapshot<'_>,
+        order: &[u32],
+        sensor: &SensorModel,
+        index: &ObstacleIndex,
+    ) {
+        let n = order.len();
+        if n > 64 || n != world.positions.len() {
+            self.rebuild(world.positions, order, sensor.visible_range);
+            return;
+        }
+        let world = &cut_to_one_length(world);
+        self.words = 1;
+        self.order.clear();
+        self.order.extend_from_slice(order);
+        self.visible.clear();
+        self.visible.resize(n, 0);
+        if self.observed.len() != n {
+            // Room for every robot and obstacle at once: no allocation in later steps.
+            self.observed.clear();
+            self.observed.extend((0..n).map(|_| Observation {
+                neighbors: Vec::with_capacity(n - 1),
+                obstacles: Vec::with_capacity(world.obstacles.len()),
+                ..Observation::default()
+            }));
+        }
+        self.ready.clear();
+        self.ready.resize(n, false);
+        self.rank.clear();
+        self.rank.resize(n, 0);
+        // By rank: position, velocity, phase.
+        self.in_order.clear();
+        self.in_order
+            .extend(order.iter().map(|&j| world.positions[j as usize]));
+        self.v_in_order.clear();
+        self.v_in_order
+            .extend(order.iter().map(|&j| world.velocities[j as usize]));
+        self.phase_in_order.clear();
+        self.phase_in_order
+            .extend(order.iter().map(|&j| world.phases[j as usize]));
+        let xs = &self.in_order[..n];
+        let vs = &self.v_in_order[..n];
+        let phases = &self.phase_in_order[..n];
+        let observed = &mut self.observed[..n];
+        for o in observed.iter_mut() {
+            o.clear();
+        }
+        let sorted = xs.windows(2).all(|w| w[0].x <= w[1].x);
+        // `usize::MAX`: the leader is not in `order` (no record is the leader's).
+        let leader_rank = order
+            .iter()
+            .position(|&j| j as usize == world.leader)
+            .unwrap_or(usize::MAX);
+        let r2 = sensor.visible_range * sensor.visible_range;
+        let mut by_rank = [0u64; 64];
+        // By rank: the last x_ij.x written ([`SensorModel::push_in_order`]) and whether the
+        // records are still in canonical order (once not, the rest of them do not matter).
+        let mut last_x = [f64::NEG_INFINITY; 64];
+        let mut in_order = [true; 64];
+        let mut min_sq = f64::INFINITY;
+        for a in 0..n {
+            let (xa, va) = (xs[a], vs[a]);
+            // The ranks b > a within r_v of rank a, then their records in increasing b.
+            let later = if sorted {
+                later_within::<true>(xs, a, r2)
+            } else {
+                later_within::<false>(xs, a, r2)
+            };
+            by_rank[a] |= later;
+            let mut bits = later;
+            while bits != 0 {
+                let b = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                by_rank[b] |= 1 << a;
+                let xb = xs[b];
+                let rel = xb - xa;
+                // `<`, not `f64::min`: a norm is never −0, and a NaN is skipped either way.
+                let d = rel.norm_sq();
+                if d < min_sq {
+                    min_sq = d;
+                }
+                let back = xa - xb;
+                if a == leader_rank || b == leader_rank {
+                    // Through `push_record`, which knows the leader (Eq. 16).
+                    let (ia, ib) = (order[a] as usize, order[b] as usize);
+                    in_order[a] &=
+                        sensor.push_in_order(world, ib, rel, va, &mut last_x[a], &mut observed[a]);
+                    in_order[b] &= sensor.push_in_order(
+                        world,
+                        ia,
+                        back,
+                        vs[b],
+                        &mut last_x[b],
+                        &mut observed[b],
+                    );
+                    continue;
+                }
+                let vb = vs[b];
+                in_order[a] &=
+                    push_follower(rel, vb - va, phases[b], &mut last_x[a], &mut observed[a]);
+                in_order[b] &=
+                    push_follower(back, va - vb, phases[a], &mut last_x[b], &mut observed[b]);
+            }
+        }
+        let mut clearance = f64::INFINITY;
+        for (r, &j) in order.iter().enumerate() {
+            let j = j as usize;
+            self.visible[j] = by_rank[r];
+            self.ready[j] = in_order[r];
+            self.rank[j] = r as u32;
+            let out = &mut observed[r];
+            sensor.push_obstacles(world, xs[r], index, out);
+            for o in &out.obstacles {
+                clearance = clearance.min(o.distance);
+            }
+        }
+        self.min_pair_sq = min_sq;
+        self.min_clearance = clearance;
+        self.observing = true;
+    }
+
+    /// Robot `i`'s observation from [`ScanTable::rebuild_observing`], if it built one.
+    #[inline]
+    pub fn observation(&self, i: usize) -> Option<&Observation> {
+        match self.ready.get(i) {
+            Some(true) => self.observed.get(self.rank[i] as usize),
+            _ => None,
+        }
+    }
+
+    /// What the observations of [`ScanTable::rebuild_observing`] sensed, over every robot
+    /// (with or without an observation here): the smallest `‖x_ij‖²` of a neighbour and the
+    /// smallest obstacle distance (∞ when none; NaN values skipped, as `f64::min` skips them).
+    /// Every pair within r_v is in both robots' observations, so the first is the smallest
+    /// over the pairs the table marks. `None` after [`ScanTable::rebuild`].
+    #[inline]
+    pub fn sensed_minima(&self) -> Option<(f64, f64)> {
+        self.observing
+            .then_some((self.min_pair_sq, self.min_clearance))
+    }
+
     /// Robot `i`'s bits: bit `r % 64` of word `r / 64` is set when robot `order[r]` is
     /// visible from `i`.
     #[inline]
@@ -137,6 +319,19 @@ impl ScanTable {
         self.visible.capacity() * std::mem::size_of::<u64>()
             + self.in_order.capacity() * std::mem::size_of::<Vec2>()
             + self.order.capacity() * std::mem::size_of::<u32>()
+            + self.ready.capacity()
+            + self.rank.capacity() * std::mem::size_of::<u32>()
+            + self.v_in_order.capacity() * std::mem::size_of::<Vec2>()
+            + self.phase_in_order.capacity() * std::mem::size_of::<f64>()
+            + self.observed.capacity() * std::mem::size_of::<Observation>()
+            + self
+                .observed
+                .iter()
+                .map(|o| {
+                    o.neighbors.capacity() * std::mem::size_of::<NeighborObs>()
+                        + o.obstacles.capacity() * std::mem::size_of::<ObstacleObs>()
+                })
+                .sum::<usize>()
     }
 }
 
@@ -571,6 +766,55 @@ impl SensorModel {
     }
 }
 
+/// The ranks `b > a` (bits of the result) within r_v of rank `a` among the positions `xs`
+/// (at most 64): the test of `push_neighbor` (not `‖x_b − x_a‖² > r_v²`; a NaN distance is
+/// "visible" there too). `SORTED` (`xs` sorted by x): the scan stops at the first `b` beyond
+/// r_v along x — every later one is beyond it too, since `dx = x_b − x_a` rounds monotonically
+/// in `x_b`, and the rounded `‖x_b − x_a‖²` is at least the rounded `dx² > r_v²`.
+#[inline(always)]
+fn later_within<const SORTED: bool>(xs: &[Vec2], a: usize, r2: f64) -> u64 {
+    let xa = xs[a];
+    let mut later = 0u64;
+    for (b, &xb) in xs.iter().enumerate().skip(a + 1) {
+        let rel = xb - xa;
+        if SORTED && rel.x * rel.x > r2 {
+            break;
+        }
+        let far = rel.norm_sq() > r2;
+        later |= u64::from(!far) << (b & 63);
+    }
+    later
+}
+
+/// [`SensorModel::push_in_order`] for a neighbour that is not the leader (its phase is its
+/// own, its role `Follower`; `push_record` writes the same record), seen at `rel` with
+/// relative velocity `rel_velocity`.
+#[inline(always)]
+fn push_follower(
+    rel: Vec2,
+    rel_velocity: Vec2,
+    phase: f64,
+    last_x: &mut f64,
+    out: &mut Observation,
+) -> bool {
+    let record = NeighborObs {
+        rel_position: rel,
+        rel_velocity,
+        phase,
+        role: Role::Follower,
+    };
+    if rel.x > *last_x {
+        *last_x = rel.x;
+        out.neighbors.push(record);
+        true
+    } else if rel.x == *last_x {
+        out.neighbors.push(record);
+        sink_by_y(&mut out.neighbors)
+    } else {
+        false
+    }
+}
+
 /// The same snapshot with its robot slices cut to one length, so that one bounds check per
 /// neighbour covers position, velocity and phase.
 #[inline(always)]
@@ -764,16 +1008,27 @@ mod tests {
     }
 
     /// Every robot of `world` sensed by `observe_scan_fast`, `observe_scan` and the general
-    /// path alone (`scan_sorting`) from a table for `order`, each compared with the brute-force
-    /// `observe` bit for bit; `observe_scan`'s list must name each neighbour with its robot.
-    /// Returns how many robots the fast path served.
+    /// path alone (`scan_sorting`) from a table for `order`, and read from a table built by
+    /// `rebuild_observing` when it has the robot's observation, each compared with the
+    /// brute-force `observe` bit for bit; `observe_scan`'s list must name each neighbour with
+    /// its robot; the observing table must mark the same pairs and report the smallest
+    /// `‖x_ij‖²` and obstacle distance of all observations. Returns how many robots the fast
+    /// path served; asserts that the observing table built exactly those.
     fn check_scans(world: &Snapshot<'_>, order: &[u32], sensor: &SensorModel, what: &str) -> usize {
         let index = ObstacleIndex::new(world.obstacles, sensor.visible_range);
         let mut table = ScanTable::default();
         table.rebuild(world.positions, order, sensor.visible_range);
+        assert_eq!(table.sensed_minima(), None, "{what}");
+        let mut observing = ScanTable::default();
+        // Twice: the second rebuild reuses the buffers of the first.
+        for _ in 0..2 {
+            observing.rebuild_observing(world, order, sensor, &index);
+        }
+        assert_eq!(observing.visible, table.visible, "{what}: the pairs marked");
         let (mut want, mut got, mut cand) =
             (Observation::default(), Observation::default(), vec![]);
         let mut fast = 0;
+        let (mut built, mut pair_sq, mut clearance) = (0, f64::INFINITY, f64::INFINITY);
         let finite = world.positions.iter().all(|p| p.is_finite());
         for i in 0..world.positions.len() {
             if finite {
@@ -792,6 +1047,16 @@ mod tests {
                 &got,
                 &format!("{what}: robot {i}, observe_scan_fast"),
             );
+            for nb in &got.neighbors {
+                pair_sq = pair_sq.min(nb.rel_position.norm_sq());
+            }
+            for o in &got.obstacles {
+                clearance = clearance.min(o.distance);
+            }
+            if let Some(o) = observing.observation(i) {
+                assert_same(&want, o, &format!("{what}: robot {i}, rebuild_observing"));
+                built += 1;
+            }
             sensor.observe_scan(world, i, order, &table, &index, &mut cand, &mut got);
             assert_same(&want, &got, &format!("{what}: robot {i}, observe_scan"));
             assert_eq!(cand.len(), got.neighbors.len(), "{what}: robot {i}");
@@ -822,6 +1087,13 @@ mod tests {
             got.clear();
             fast += usize::from(sensor.scan_table(world, i, &table, &mut cand, &mut got));
         }
+        assert_eq!(built, fast, "{what}: observations built");
+        let (p, c) = observing.sensed_minima().expect("an observing table");
+        assert_eq!(
+            (p.to_bits(), c.to_bits()),
+            (pair_sq.to_bits(), clearance.to_bits()),
+            "{what}: minima"
+        );
         fast
     }
 

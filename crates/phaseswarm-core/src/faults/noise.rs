@@ -65,10 +65,17 @@ fn error(model: NoiseModel, s: f64, key: (u64, usize, usize), slot: u64, channel
 impl Noise {
     /// Add this noise to `obs`, robot `observer`'s observation at `step` of a run seeded `seed`.
     /// Does nothing (and draws nothing) when the noise is off.
+    #[inline]
     pub fn apply(&self, seed: u64, step: usize, observer: usize, obs: &mut Observation) {
-        if !self.is_on() {
-            return;
+        if self.is_on() {
+            self.apply_on(seed, step, observer, obs);
         }
+    }
+
+    /// [`Noise::apply`] when the noise is on (out of line: a run without noise, the common
+    /// case, pays only the test).
+    #[inline(never)]
+    fn apply_on(&self, seed: u64, step: usize, observer: usize, obs: &mut Observation) {
         let key = (seed, step, observer);
         let m = self.model;
         for (k, nb) in obs.neighbors.iter_mut().enumerate() {

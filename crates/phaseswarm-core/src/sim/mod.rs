@@ -467,11 +467,22 @@ impl Simulation {
             self.by_x.clear();
         } else {
             sort_by_x(&mut self.by_x, &self.positions);
-            self.scan.rebuild(
-                &self.positions,
-                &self.by_x,
-                self.scenario.params.visible_range,
-            );
+            // Without fault models the table also builds every robot's observation.
+            let mut scan = std::mem::take(&mut self.scan);
+            match self.faults {
+                Some(_) => scan.rebuild(
+                    &self.positions,
+                    &self.by_x,
+                    self.scenario.params.visible_range,
+                ),
+                None => scan.rebuild_observing(
+                    &self.snapshot(),
+                    &self.by_x,
+                    &self.sensor,
+                    &self.obstacle_index,
+                ),
+            }
+            self.scan = scan;
         }
         let t1 = self.timing.map(|_| Instant::now());
         for s in &mut self.scratch {

@@ -45,6 +45,20 @@ impl Scratch {
         self.neighbors = 0;
         self.tally = FaultTally::default();
     }
+
+    /// Count what `self.observation` sensed (before any noise): its neighbours, its smallest
+    /// `‖x_ij‖²` and obstacle distance.
+    #[inline]
+    fn note_observation(&mut self) {
+        let obs = &self.observation;
+        for nb in &obs.neighbors {
+            self.pair_sq = self.pair_sq.min(nb.rel_position.norm_sq());
+        }
+        for o in &obs.obstacles {
+            self.clearance = self.clearance.min(o.distance);
+        }
+        self.neighbors += obs.neighbors.len() as u64;
+    }
 }
 
 /// What every robot's decision reads: the snapshot and the shared, read-only configuration.
@@ -78,24 +92,26 @@ impl DecideContext<'_> {
     #[inline]
     pub(super) fn decide_one(&self, i: usize, scratch: &mut Scratch) -> Decision {
         let w = &self.snapshot;
-        let failed = match self.faults {
-            Some(f) => f.observe(self, i, scratch),
-            None => {
-                self.observe(i, scratch);
-                false
+        // `Some`: the observation the scan table built; `None`: it is in `scratch.observation`.
+        let (built, failed) = match self.faults {
+            Some(f) => {
+                let failed = f.observe(self, i, scratch);
+                scratch.note_observation();
+                (None, failed)
+            }
+            None => (self.observe(i, scratch), false),
+        };
+        let obs = match built {
+            Some(o) if !self.noise.is_on() => o,
+            _ => {
+                if let Some(o) = built {
+                    scratch.observation.copy_from(o);
+                }
+                self.noise
+                    .apply(self.seed, self.step, i, &mut scratch.observation);
+                &scratch.observation
             }
         };
-        let obs = &scratch.observation;
-        for nb in &obs.neighbors {
-            scratch.pair_sq = scratch.pair_sq.min(nb.rel_position.norm_sq());
-        }
-        for o in &obs.obstacles {
-            scratch.clearance = scratch.clearance.min(o.distance);
-        }
-        scratch.neighbors += obs.neighbors.len() as u64;
-        self.noise
-            .apply(self.seed, self.step, i, &mut scratch.observation);
-        let obs = &scratch.observation;
         let role = if i == w.leader {
             Role::Leader
         } else {
@@ -126,9 +142,11 @@ impl DecideContext<'_> {
         }
     }
 
-    /// Robot `i`'s observation without fault models, in `scratch.observation`.
+    /// Robot `i`'s observation without fault models, counted in `scratch` (what it sensed,
+    /// before noise): the one the scan table built ([`ScanTable::rebuild_observing`]), or
+    /// `None` when it was sensed into `scratch.observation`.
     #[inline]
-    fn observe(&self, i: usize, scratch: &mut Scratch) {
+    fn observe<'s>(&'s self, i: usize, scratch: &mut Scratch) -> Option<&'s Observation> {
         let w = &self.snapshot;
         if self.by_x.is_empty() {
             self.sensor.observe_indexed(
@@ -138,16 +156,38 @@ impl DecideContext<'_> {
                 self.obstacle_index,
                 &mut scratch.observation,
             );
-        } else {
-            self.sensor.observe_scan_fast(
-                w,
-                i,
-                self.scan,
-                self.obstacle_index,
-                &mut scratch.cand,
-                &mut scratch.observation,
-            );
+            scratch.note_observation();
+            return None;
         }
+        let Some((pair_sq, clearance)) = self.scan.sensed_minima() else {
+            self.observe_scan(i, scratch);
+            scratch.note_observation();
+            return None;
+        };
+        // The table's minima are over every robot's observation (the same values each robot's
+        // records give, taken once per pair): folding them in for each robot is idempotent.
+        scratch.pair_sq = scratch.pair_sq.min(pair_sq);
+        scratch.clearance = scratch.clearance.min(clearance);
+        let built = self.scan.observation(i);
+        if built.is_none() {
+            self.observe_scan(i, scratch);
+        }
+        let n = built.map_or(&scratch.observation, |o| o).neighbors.len();
+        scratch.neighbors += n as u64;
+        built
+    }
+
+    /// Robot `i` sensed from the scan table into `scratch.observation`.
+    #[inline]
+    fn observe_scan(&self, i: usize, scratch: &mut Scratch) {
+        self.sensor.observe_scan_fast(
+            &self.snapshot,
+            i,
+            self.scan,
+            self.obstacle_index,
+            &mut scratch.cand,
+            &mut scratch.observation,
+        );
     }
 }
 
