@@ -61,14 +61,14 @@ pub struct ScanTable {
     /// [`ScanTable::rebuild_observing`] (kept, unread, after [`ScanTable::rebuild`]: its
     /// buffers are reused).
     observed: Vec<Observation>,
-    /// By robot: its rank in `order` (where `observed` keeps its observation).
-    rank: Vec<u32>,
+    /// By robot: its rank in `order`, where `observed` keeps its observation, or
+    /// [`NOT_BUILT`] (none: the robot's records came out of canonical order, and
+    /// [`SensorModel::observe_scan_fast`] must sense it; every robot after
+    /// [`ScanTable::rebuild`]).
+    slot: Vec<u32>,
     /// Scratch: velocities and phases in scan order.
     v_in_order: Vec<Vec2>,
     phase_in_order: Vec<f64>,
-    /// By robot: whether `observed` holds its observation (`false`: the records of this robot
-    /// came out of canonical order, and [`SensorModel::observe_scan_fast`] must sense it).
-    ready: Vec<bool>,
     /// Whether the last rebuild was [`ScanTable::rebuild_observing`]'s.
     observing: bool,
     /// The smallest `‖x_j − x_i‖²` of a pair marked visible (∞ when none; a NaN is skipped).
@@ -81,7 +81,7 @@ impl ScanTable {
     /// Rebuild for `positions` scanned in `order` (a permutation of the robots) with range
     /// `visible_range`. Allocates only when the swarm grows.
     pub fn rebuild(&mut self, positions: &[Vec2], order: &[u32], visible_range: f64) {
-        self.ready.clear();
+        self.slot.clear();
         self.observing = false;
         let n = order.len();
         let words = n.div_ceil(64);
@@ -192,20 +192,21 @@ impl ScanTable {
                 ..Observation::default()
             }));
         }
-        self.ready.clear();
-        self.ready.resize(n, false);
-        self.rank.clear();
-        self.rank.resize(n, 0);
+        self.slot.clear();
+        self.slot.resize(n, NOT_BUILT);
         // By rank: position, velocity, phase.
-        self.in_order.clear();
-        self.in_order
-            .extend(order.iter().map(|&j| world.positions[j as usize]));
-        self.v_in_order.clear();
-        self.v_in_order
-            .extend(order.iter().map(|&j| world.velocities[j as usize]));
-        self.phase_in_order.clear();
-        self.phase_in_order
-            .extend(order.iter().map(|&j| world.phases[j as usize]));
+        self.in_order.resize(n, Vec2::ZERO);
+        self.v_in_order.resize(n, Vec2::ZERO);
+        self.phase_in_order.resize(n, 0.0);
+        for (((&j, x), v), phase) in order
+            .iter()
+            .zip(&mut self.in_order[..n])
+            .zip(&mut self.v_in_order[..n])
+            .zip(&mut self.phase_in_order[..n])
+        {
+            let j = j as usize;
+            (*x, *v, *phase) = (world.positions[j], world.velocities[j], world.phases[j]);
+        }
         let xs = &self.in_order[..n];
         let vs = &self.v_in_order[..n];
         let phases = &self.phase_in_order[..n];
@@ -274,8 +275,9 @@ impl ScanTable {
         for (r, &j) in order.iter().enumerate() {
             let j = j as usize;
             self.visible[j] = by_rank[r];
-            self.ready[j] = in_order[r];
-            self.rank[j] = r as u32;
+            if in_order[r] {
+                self.slot[j] = r as u32;
+            }
             let out = &mut observed[r];
             sensor.push_obstacles(world, xs[r], index, out);
             for o in &out.obstacles {
@@ -290,10 +292,7 @@ impl ScanTable {
     /// Robot `i`'s observation from [`ScanTable::rebuild_observing`], if it built one.
     #[inline]
     pub fn observation(&self, i: usize) -> Option<&Observation> {
-        match self.ready.get(i) {
-            Some(true) => self.observed.get(self.rank[i] as usize),
-            _ => None,
-        }
+        self.observed.get(*self.slot.get(i)? as usize)
     }
 
     /// What the observations of [`ScanTable::rebuild_observing`] sensed, over every robot
@@ -319,8 +318,7 @@ impl ScanTable {
         self.visible.capacity() * std::mem::size_of::<u64>()
             + self.in_order.capacity() * std::mem::size_of::<Vec2>()
             + self.order.capacity() * std::mem::size_of::<u32>()
-            + self.ready.capacity()
-            + self.rank.capacity() * std::mem::size_of::<u32>()
+            + self.slot.capacity() * std::mem::size_of::<u32>()
             + self.v_in_order.capacity() * std::mem::size_of::<Vec2>()
             + self.phase_in_order.capacity() * std::mem::size_of::<f64>()
             + self.observed.capacity() * std::mem::size_of::<Observation>()
@@ -334,6 +332,9 @@ impl ScanTable {
                 .sum::<usize>()
     }
 }
+
+/// [`ScanTable`]'s slot of a robot it has no observation of.
+const NOT_BUILT: u32 = u32::MAX;
 
 /// Sensing parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -210,11 +210,23 @@ pub(super) fn sort_by_x(order: &mut Vec<u32>, positions: &[Vec2]) {
         order.extend(0..positions.len() as u32);
     }
     let x = |j: u32| positions[j as usize].x;
+    let Some(&first) = order.first() else {
+        return;
+    };
+    // The x of `order[k - 1]`: after step k − 1 it is the largest of the sorted part, and a
+    // robot moved down leaves it in place (the one it passes moves up into slot k).
+    let mut last = x(first);
     for k in 1..order.len() {
         let item = order[k];
-        let mut j = k;
+        let xi = x(item);
         // `<` is false for NaN: any order is fine.
-        while j > 0 && x(item) < x(order[j - 1]) {
+        let moves = xi < last;
+        if !moves {
+            last = xi;
+            continue;
+        }
+        let mut j = k;
+        while j > 0 && xi < x(order[j - 1]) {
             order[j] = order[j - 1];
             j -= 1;
         }
@@ -258,4 +270,63 @@ pub(crate) fn splitmix64(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `sort_by_x` gives the order the plain insertion sort gives (every step comparing with
+    /// the robot before), from any previous order: sorted by x, ties and NaN kept in place.
+    #[test]
+    fn sort_by_x_is_the_insertion_sort() {
+        let plain = |order: &mut Vec<u32>, positions: &[Vec2]| {
+            if order.len() != positions.len() {
+                order.clear();
+                order.extend(0..positions.len() as u32);
+            }
+            for k in 1..order.len() {
+                let item = order[k];
+                let mut j = k;
+                while j > 0 && positions[item as usize].x < positions[order[j - 1] as usize].x {
+                    order[j] = order[j - 1];
+                    j -= 1;
+                }
+                order[j] = item;
+            }
+        };
+        let mut st = 5u64;
+        let mut draw = || {
+            st = splitmix64(st);
+            (st >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for trial in 0..100 {
+            let n = trial % 40;
+            let mut pos: Vec<Vec2> = (0..n)
+                .map(|_| Vec2::new((draw() * 8.0).floor() * 0.5, draw()))
+                .collect();
+            let (mut fast, mut slow) = (Vec::new(), Vec::new());
+            // Robots move between steps: each sort starts from the last one's order.
+            for step in 0..6 {
+                for p in &mut pos {
+                    p.x += (draw() * 4.0).floor() * 0.25 - 0.5;
+                }
+                if trial % 7 == 3 && n > 2 && step == 3 {
+                    pos[n / 2].x = f64::NAN;
+                }
+                sort_by_x(&mut fast, &pos);
+                plain(&mut slow, &pos);
+                assert_eq!(fast, slow, "trial {trial}, step {step}");
+                if pos.iter().all(|p| p.x.is_finite()) {
+                    assert!(
+                        fast.windows(2)
+                            .all(|w| pos[w[0] as usize].x <= pos[w[1] as usize].x)
+                    );
+                }
+            }
+            let mut sorted = fast.clone();
+            sorted.sort_unstable();
+            assert_eq!(sorted, (0..n as u32).collect::<Vec<_>>(), "a permutation");
+        }
+    }
 }
