@@ -158,12 +158,12 @@ impl ScanTable {
     /// meets its neighbours in increasing rank — the pairs `(b, a)`, `b < a`, come in the outer
     /// loop's order, then the pairs `(a, b)`, `b > a`, in the inner loop's — which is the order
     /// in which `observe_scan_fast` reads them from the table's row of `order[a]`; each record
-    /// is appended as [`SensorModel::push_in_order`] appends it (for a neighbour that is not
-    /// the leader, [`push_follower`] writes the record `push_record` writes), from the same
+    /// is appended as `SensorModel::push_in_order` appends it (for a neighbour that is not
+    /// the leader, `push_follower` writes the record `push_record` writes), from the same
     /// values: `x_j − x_i` and `ẋ_j − ẋ_i` are computed in this direction for each robot of
     /// the pair, never negated (`−(+0)` is `−0`). A robot whose records leave the canonical
     /// order (the fast path's `false`) gets no observation here, and is sensed alone; the
-    /// obstacles are those of [`SensorModel::push_obstacles`]. The unit tests compare every
+    /// obstacles are those of `SensorModel::push_obstacles`. The unit tests compare every
     /// observation built with `observe`'s, on ties, NaN and unsorted orders.
     pub fn rebuild_observing(
         &mut self,
@@ -1105,16 +1105,8 @@ mod tests {
         if reverse_ties {
             order.reverse();
         }
-        // The simulation's insertion sort (`sim::stages::sort_by_x`).
-        for k in 1..order.len() {
-            let item = order[k];
-            let mut j = k;
-            while j > 0 && pos[item as usize].x < pos[order[j - 1] as usize].x {
-                order[j] = order[j - 1];
-                j -= 1;
-            }
-            order[j] = item;
-        }
+        // The simulation's insertion sort (`sim::stages::sort_by_x`, tested against this one).
+        insertion_sort_by(&mut order, |a, b| pos[*a as usize].x < pos[*b as usize].x);
         order
     }
 

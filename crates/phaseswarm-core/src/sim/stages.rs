@@ -285,15 +285,8 @@ mod tests {
                 order.clear();
                 order.extend(0..positions.len() as u32);
             }
-            for k in 1..order.len() {
-                let item = order[k];
-                let mut j = k;
-                while j > 0 && positions[item as usize].x < positions[order[j - 1] as usize].x {
-                    order[j] = order[j - 1];
-                    j -= 1;
-                }
-                order[j] = item;
-            }
+            let x = |j: &u32| positions[*j as usize].x;
+            crate::observation::insertion_sort_by(order, |a, b| x(a) < x(b));
         };
         let mut st = 5u64;
         let mut draw = || {
