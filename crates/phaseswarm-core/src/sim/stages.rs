@@ -45,6 +45,20 @@ impl Scratch {
         self.neighbors = 0;
         self.tally = FaultTally::default();
     }
+
+    /// Count what `self.observation` sensed (before any noise): its neighbours, its smallest
+    /// `‖x_ij‖²` and obstacle distance.
+    #[inline]
+    fn note_observation(&mut self) {
+        let obs = &self.observation;
+        for nb in &obs.neighbors {
+            self.pair_sq = self.pair_sq.min(nb.rel_position.norm_sq());
+        }
+        for o in &obs.obstacles {
+            self.clearance = self.clearance.min(o.distance);
+        }
+        self.neighbors += obs.neighbors.len() as u64;
+    }
 }
 
 /// What every robot's decision reads: the snapshot and the shared, read-only configuration.
@@ -78,24 +92,26 @@ impl DecideContext<'_> {
     #[inline]
     pub(super) fn decide_one(&self, i: usize, scratch: &mut Scratch) -> Decision {
         let w = &self.snapshot;
-        let failed = match self.faults {
-            Some(f) => f.observe(self, i, scratch),
-            None => {
-                self.observe(i, scratch);
-                false
+        // `Some`: the observation the scan table built; `None`: it is in `scratch.observation`.
+        let (built, failed) = match self.faults {
+            Some(f) => {
+                let failed = f.observe(self, i, scratch);
+                scratch.note_observation();
+                (None, failed)
+            }
+            None => (self.observe(i, scratch), false),
+        };
+        let obs = match built {
+            Some(o) if !self.noise.is_on() => o,
+            _ => {
+                if let Some(o) = built {
+                    scratch.observation.copy_from(o);
+                }
+                self.noise
+                    .apply(self.seed, self.step, i, &mut scratch.observation);
+                &scratch.observation
             }
         };
-        let obs = &scratch.observation;
-        for nb in &obs.neighbors {
-            scratch.pair_sq = scratch.pair_sq.min(nb.rel_position.norm_sq());
-        }
-        for o in &obs.obstacles {
-            scratch.clearance = scratch.clearance.min(o.distance);
-        }
-        scratch.neighbors += obs.neighbors.len() as u64;
-        self.noise
-            .apply(self.seed, self.step, i, &mut scratch.observation);
-        let obs = &scratch.observation;
         let role = if i == w.leader {
             Role::Leader
         } else {
@@ -126,9 +142,11 @@ impl DecideContext<'_> {
         }
     }
 
-    /// Robot `i`'s observation without fault models, in `scratch.observation`.
+    /// Robot `i`'s observation without fault models, counted in `scratch` (what it sensed,
+    /// before noise): the one the scan table built ([`ScanTable::rebuild_observing`]), or
+    /// `None` when it was sensed into `scratch.observation`.
     #[inline]
-    fn observe(&self, i: usize, scratch: &mut Scratch) {
+    fn observe<'s>(&'s self, i: usize, scratch: &mut Scratch) -> Option<&'s Observation> {
         let w = &self.snapshot;
         if self.by_x.is_empty() {
             self.sensor.observe_indexed(
@@ -138,16 +156,38 @@ impl DecideContext<'_> {
                 self.obstacle_index,
                 &mut scratch.observation,
             );
-        } else {
-            self.sensor.observe_scan_fast(
-                w,
-                i,
-                self.scan,
-                self.obstacle_index,
-                &mut scratch.cand,
-                &mut scratch.observation,
-            );
+            scratch.note_observation();
+            return None;
         }
+        let Some((pair_sq, clearance)) = self.scan.sensed_minima() else {
+            self.observe_scan(i, scratch);
+            scratch.note_observation();
+            return None;
+        };
+        // The table's minima are over every robot's observation (the same values each robot's
+        // records give, taken once per pair): folding them in for each robot is idempotent.
+        scratch.pair_sq = scratch.pair_sq.min(pair_sq);
+        scratch.clearance = scratch.clearance.min(clearance);
+        let built = self.scan.observation(i);
+        if built.is_none() {
+            self.observe_scan(i, scratch);
+        }
+        let n = built.map_or(&scratch.observation, |o| o).neighbors.len();
+        scratch.neighbors += n as u64;
+        built
+    }
+
+    /// Robot `i` sensed from the scan table into `scratch.observation`.
+    #[inline]
+    fn observe_scan(&self, i: usize, scratch: &mut Scratch) {
+        self.sensor.observe_scan_fast(
+            &self.snapshot,
+            i,
+            self.scan,
+            self.obstacle_index,
+            &mut scratch.cand,
+            &mut scratch.observation,
+        );
     }
 }
 
@@ -170,11 +210,23 @@ pub(super) fn sort_by_x(order: &mut Vec<u32>, positions: &[Vec2]) {
         order.extend(0..positions.len() as u32);
     }
     let x = |j: u32| positions[j as usize].x;
+    let Some(&first) = order.first() else {
+        return;
+    };
+    // The x of `order[k - 1]`: after step k − 1 it is the largest of the sorted part, and a
+    // robot moved down leaves it in place (the one it passes moves up into slot k).
+    let mut last = x(first);
     for k in 1..order.len() {
         let item = order[k];
-        let mut j = k;
+        let xi = x(item);
         // `<` is false for NaN: any order is fine.
-        while j > 0 && x(item) < x(order[j - 1]) {
+        let moves = xi < last;
+        if !moves {
+            last = xi;
+            continue;
+        }
+        let mut j = k;
+        while j > 0 && xi < x(order[j - 1]) {
             order[j] = order[j - 1];
             j -= 1;
         }
@@ -218,4 +270,56 @@ pub(crate) fn splitmix64(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `sort_by_x` gives the order the plain insertion sort gives (every step comparing with
+    /// the robot before), from any previous order: sorted by x, ties and NaN kept in place.
+    #[test]
+    fn sort_by_x_is_the_insertion_sort() {
+        let plain = |order: &mut Vec<u32>, positions: &[Vec2]| {
+            if order.len() != positions.len() {
+                order.clear();
+                order.extend(0..positions.len() as u32);
+            }
+            let x = |j: &u32| positions[*j as usize].x;
+            crate::observation::insertion_sort_by(order, |a, b| x(a) < x(b));
+        };
+        let mut st = 5u64;
+        let mut draw = || {
+            st = splitmix64(st);
+            (st >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for trial in 0..100 {
+            let n = trial % 40;
+            let mut pos: Vec<Vec2> = (0..n)
+                .map(|_| Vec2::new((draw() * 8.0).floor() * 0.5, draw()))
+                .collect();
+            let (mut fast, mut slow) = (Vec::new(), Vec::new());
+            // Robots move between steps: each sort starts from the last one's order.
+            for step in 0..6 {
+                for p in &mut pos {
+                    p.x += (draw() * 4.0).floor() * 0.25 - 0.5;
+                }
+                if trial % 7 == 3 && n > 2 && step == 3 {
+                    pos[n / 2].x = f64::NAN;
+                }
+                sort_by_x(&mut fast, &pos);
+                plain(&mut slow, &pos);
+                assert_eq!(fast, slow, "trial {trial}, step {step}");
+                if pos.iter().all(|p| p.x.is_finite()) {
+                    assert!(
+                        fast.windows(2)
+                            .all(|w| pos[w[0] as usize].x <= pos[w[1] as usize].x)
+                    );
+                }
+            }
+            let mut sorted = fast.clone();
+            sorted.sort_unstable();
+            assert_eq!(sorted, (0..n as u32).collect::<Vec<_>>(), "a permutation");
+        }
+    }
 }
