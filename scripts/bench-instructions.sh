@@ -57,7 +57,7 @@ report() { # label, extra args
   printf '%-18s %12s instructions/run %8.0f /robot-step\n' "$label" \
     "$total" "$(echo "$total / $ROBOT_STEPS" | bc -l)"
   for s in "sense+decide:sim::Simulation::decide \[" \
-           "  sensing:sense::SensorModel::observe_(scan|scan_fast|indexed) \[" \
+           "  sensing:sense::(SensorModel::observe_(scan|scan_fast|indexed)|ScanTable::rebuild_observing) \[" \
            "  controller:controller::Controller::decide \[" \
            "    qp:qp::solve \[" \
            "    exp (libm):w_exp_template.c:exp" \
