@@ -570,14 +570,35 @@ const STACK_ROWS: usize = 128;
 #[inline(always)]
 fn with_unit_buffer<R>(n: usize, f: impl FnOnce(&mut [UnitRow]) -> R) -> R {
     const ZERO: UnitRow = (Vec2::ZERO, 0.0);
-    match n {
-        0..=8 => f(&mut [ZERO; 8]),
-        9..=10 => f(&mut [ZERO; 10]),
-        11..=16 => f(&mut [ZERO; 16]),
-        17..=32 => f(&mut [ZERO; 32]),
-        33..=STACK_ROWS => f(&mut [ZERO; STACK_ROWS]),
-        _ => f(&mut vec![ZERO; n]),
-    }
+    // One call of `f` (which may be inlined here) whatever the size.
+    let (mut b8, mut b10, mut b16, mut b32, mut b128, mut heap);
+    let buffer: &mut [UnitRow] = match n {
+        0..=8 => {
+            b8 = [ZERO; 8];
+            &mut b8
+        }
+        9..=10 => {
+            b10 = [ZERO; 10];
+            &mut b10
+        }
+        11..=16 => {
+            b16 = [ZERO; 16];
+            &mut b16
+        }
+        17..=32 => {
+            b32 = [ZERO; 32];
+            &mut b32
+        }
+        33..=STACK_ROWS => {
+            b128 = [ZERO; STACK_ROWS];
+            &mut b128
+        }
+        _ => {
+            heap = vec![ZERO; n];
+            &mut heap
+        }
+    };
+    f(buffer)
 }
 
 /// The rows that are not zero, normalized, in their order, into `unit`; their number.
@@ -657,6 +678,19 @@ fn project_hard(u_hat: Vec2, hard: Hard<'_>) -> Option<Vec2> {
 /// `hard` is ignored unless `LIMITED`.
 #[inline(never)]
 fn project_into<const LIMITED: bool>(
+    unit: &mut [UnitRow],
+    u_hat: Vec2,
+    hard: Hard<'_>,
+    soft: &[HalfPlane],
+    slack: f64,
+) -> Option<Vec2> {
+    project_into_inline::<LIMITED>(unit, u_hat, hard, soft, slack)
+}
+
+/// [`project_into`], inlined into its caller: [`solve`]'s first projection, which every
+/// decision makes, pays for no second call.
+#[inline(always)]
+fn project_into_inline<const LIMITED: bool>(
     unit: &mut [UnitRow],
     u_hat: Vec2,
     hard: Hard<'_>,
@@ -751,13 +785,24 @@ fn min_relaxation_of(rows: &[UnitRow]) -> f64 {
 /// else is unspecified (a row with a NaN normal is ignored, a non-finite `u_hat` gives a
 /// non-finite `u`). [`try_solve`] checks its input and returns the same result.
 pub fn solve(u_hat: Vec2, rows: &[HalfPlane]) -> QpSolution {
-    if let Some(u) = project(u_hat, Hard::NONE, rows, 0.0) {
-        return QpSolution {
+    // `project(u_hat, Hard::NONE, rows, 0.0)`, with the projection inlined here.
+    let solved = with_unit_buffer(rows.len(), |unit| {
+        project_into_inline::<false>(unit, u_hat, Hard::NONE, rows, 0.0)
+    });
+    match solved {
+        Some(u) => QpSolution {
             u,
             status: QpStatus::Solved,
             relaxation: 0.0,
-        };
+        },
+        None => solve_relaxed(u_hat, rows),
     }
+}
+
+/// [`solve`] when the rows have no common point.
+#[cold]
+#[inline(never)]
+fn solve_relaxed(u_hat: Vec2, rows: &[HalfPlane]) -> QpSolution {
     let t_star = min_relaxation(rows).max(0.0);
     relax(u_hat, Hard::NONE, rows, t_star).unwrap_or_else(|| {
         // Unreachable for finite rows; stay honest if it ever happens: keep û, report its
