@@ -561,14 +561,21 @@ impl Controller {
     }
 
     /// [`qp::solve`], or [`qp::solve_limited`] within the input limit.
+    #[inline(always)]
     fn solve_within_limits(&self, nominal: Vec2, rows: &[HalfPlane]) -> Constrained {
-        let Some(limits) = &self.limits else {
-            return Constrained {
+        match &self.limits {
+            None => Constrained {
                 sol: qp::solve(nominal, rows),
                 at_limit: false,
                 limit_relaxed: false,
-            };
-        };
+            },
+            Some(limits) => Self::solve_within(limits, nominal, rows),
+        }
+    }
+
+    /// [`qp::solve_limited`] within `limits`, and what the limit did.
+    #[inline(never)]
+    fn solve_within(limits: &LimitSet, nominal: Vec2, rows: &[HalfPlane]) -> Constrained {
         match qp::solve_limited(nominal, rows, limits) {
             Ok(sol) => Constrained {
                 sol,
