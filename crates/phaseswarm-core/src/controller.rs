@@ -285,12 +285,18 @@ impl Controller {
     ) -> NeighborSums {
         if priority {
             let q = self.row_params();
-            self.neighbor_pass::<true>(own, obs, &q, obs.leader_heading, exp, rows)
+            self.neighbor_pass::<true, true>(own, obs, &q, obs.leader_heading, exp, rows)
         } else if self.method.is_paper_method() {
-            self.neighbor_pass::<false>(own, obs, &self.params, None, exp, rows)
+            // Without failures (`faults.failures` off: `obs.failed` empty), no lookup per
+            // neighbour.
+            if obs.failed.is_empty() {
+                self.neighbor_pass::<false, false>(own, obs, &self.params, None, exp, rows)
+            } else {
+                self.neighbor_pass::<false, true>(own, obs, &self.params, None, exp, rows)
+            }
         } else {
             let q = self.row_params();
-            self.neighbor_pass::<false>(own, obs, &q, None, exp, rows)
+            self.neighbor_pass::<false, true>(own, obs, &q, None, exp, rows)
         }
     }
 
@@ -300,8 +306,10 @@ impl Controller {
     /// followers aim Eq. (9) at the queue point behind the leader
     /// ([`robust::queued_phase_gradient`]); `exp` computes Eq. (4)'s `e^{−r}` (as
     /// [`Controller::numerics`] says). Eq. (9) and Eq. (4) are summed for followers only.
+    /// Without `FAILURES` no neighbour is taken as failed (for an observation whose `failed`
+    /// is empty, where [`Observation::neighbor_failed`] is false for every neighbour).
     #[inline(always)]
-    fn neighbor_pass<const PRIORITY: bool>(
+    fn neighbor_pass<const PRIORITY: bool, const FAILURES: bool>(
         &self,
         own: &OwnState,
         obs: &Observation,
@@ -354,7 +362,7 @@ impl Controller {
                 r,
                 q,
                 share,
-                obs.neighbor_failed(k),
+                FAILURES && obs.neighbor_failed(k),
             ));
         }
         for o in &obs.obstacles {
