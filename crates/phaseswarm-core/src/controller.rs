@@ -285,18 +285,26 @@ impl Controller {
     ) -> NeighborSums {
         if priority {
             let q = self.row_params();
-            self.neighbor_pass::<true, true>(own, obs, &q, obs.leader_heading, exp, rows)
+            self.neighbor_pass::<true, true, false>(own, obs, &q, obs.leader_heading, exp, rows)
         } else if self.method.is_paper_method() {
             // Without failures (`faults.failures` off: `obs.failed` empty), no lookup per
             // neighbour.
-            if obs.failed.is_empty() {
-                self.neighbor_pass::<false, false>(own, obs, &self.params, None, exp, rows)
-            } else {
-                self.neighbor_pass::<false, true>(own, obs, &self.params, None, exp, rows)
+            // and a follower's pass without a test of its role per neighbour.
+            let p = &self.params;
+            match (obs.failed.is_empty(), own.role) {
+                (true, Role::Follower) => {
+                    self.neighbor_pass::<false, false, true>(own, obs, p, None, exp, rows)
+                }
+                (true, Role::Leader) => {
+                    self.neighbor_pass::<false, false, false>(own, obs, p, None, exp, rows)
+                }
+                (false, _) => {
+                    self.neighbor_pass::<false, true, false>(own, obs, p, None, exp, rows)
+                }
             }
         } else {
             let q = self.row_params();
-            self.neighbor_pass::<false, true>(own, obs, &q, None, exp, rows)
+            self.neighbor_pass::<false, true, false>(own, obs, &q, None, exp, rows)
         }
     }
 
@@ -307,9 +315,10 @@ impl Controller {
     /// ([`robust::queued_phase_gradient`]); `exp` computes Eq. (4)'s `e^{−r}` (as
     /// [`Controller::numerics`] says). Eq. (9) and Eq. (4) are summed for followers only.
     /// Without `FAILURES` no neighbour is taken as failed (for an observation whose `failed`
-    /// is empty, where [`Observation::neighbor_failed`] is false for every neighbour).
+    /// is empty, where [`Observation::neighbor_failed`] is false for every neighbour). With
+    /// `FOLLOWER` the robot is a follower (the caller has checked `own.role`).
     #[inline(always)]
-    fn neighbor_pass<const PRIORITY: bool, const FAILURES: bool>(
+    fn neighbor_pass<const PRIORITY: bool, const FAILURES: bool, const FOLLOWER: bool>(
         &self,
         own: &OwnState,
         obs: &Observation,
@@ -318,7 +327,7 @@ impl Controller {
         exp: impl Fn(f64) -> f64 + Copy,
         rows: &mut Vec<HalfPlane>,
     ) -> NeighborSums {
-        let follower = own.role == Role::Follower;
+        let follower = FOLLOWER || own.role == Role::Follower;
         let queue = if PRIORITY { queue } else { None };
         let inv_rc = 1.0 / q.standard_distance;
         // A float sum starts at −0, as `oscillator::phase_rate`'s `Iterator::sum`.
