@@ -570,33 +570,22 @@ const STACK_ROWS: usize = 128;
 #[inline(always)]
 fn with_unit_buffer<R>(n: usize, f: impl FnOnce(&mut [UnitRow]) -> R) -> R {
     const ZERO: UnitRow = (Vec2::ZERO, 0.0);
-    // One call of `f` (which may be inlined here) whatever the size.
+    // One call of `f` (which may be inlined here) whatever the size: each arm initializes
+    // its own array.
     let (mut b8, mut b10, mut b16, mut b32, mut b128, mut heap);
+    macro_rules! zeroed {
+        ($buffer:ident = $init:expr) => {{
+            $buffer = $init;
+            &mut $buffer
+        }};
+    }
     let buffer: &mut [UnitRow] = match n {
-        0..=8 => {
-            b8 = [ZERO; 8];
-            &mut b8
-        }
-        9..=10 => {
-            b10 = [ZERO; 10];
-            &mut b10
-        }
-        11..=16 => {
-            b16 = [ZERO; 16];
-            &mut b16
-        }
-        17..=32 => {
-            b32 = [ZERO; 32];
-            &mut b32
-        }
-        33..=STACK_ROWS => {
-            b128 = [ZERO; STACK_ROWS];
-            &mut b128
-        }
-        _ => {
-            heap = vec![ZERO; n];
-            &mut heap
-        }
+        0..=8 => zeroed!(b8 = [ZERO; 8]),
+        9..=10 => zeroed!(b10 = [ZERO; 10]),
+        11..=16 => zeroed!(b16 = [ZERO; 16]),
+        17..=32 => zeroed!(b32 = [ZERO; 32]),
+        33..=STACK_ROWS => zeroed!(b128 = [ZERO; STACK_ROWS]),
+        _ => zeroed!(heap = vec![ZERO; n]),
     };
     f(buffer)
 }
@@ -616,7 +605,7 @@ fn normalize_into(rows: &[HalfPlane], unit: &mut [UnitRow]) -> usize {
 ///
 /// Each soft row is normalized once, when the incremental projection reaches it, into a buffer
 /// that the 1-D steps of later rows read.
-#[inline(always)]
+#[inline(never)]
 fn project(u_hat: Vec2, hard: Hard<'_>, soft: &[HalfPlane], slack: f64) -> Option<Vec2> {
     // Without hard rows, a copy of `project_into` that has no code for them.
     if hard.rows.is_empty() {
@@ -675,22 +664,10 @@ fn project_hard(u_hat: Vec2, hard: Hard<'_>) -> Option<Vec2> {
 }
 
 /// [`project`] with `unit` (at least `soft.len()` long) as the buffer of normalized soft rows;
-/// `hard` is ignored unless `LIMITED`.
-#[inline(never)]
-fn project_into<const LIMITED: bool>(
-    unit: &mut [UnitRow],
-    u_hat: Vec2,
-    hard: Hard<'_>,
-    soft: &[HalfPlane],
-    slack: f64,
-) -> Option<Vec2> {
-    project_into_inline::<LIMITED>(unit, u_hat, hard, soft, slack)
-}
-
-/// [`project_into`], inlined into its caller: [`solve`]'s first projection, which every
-/// decision makes, pays for no second call.
+/// `hard` is ignored unless `LIMITED`. Inlined: into [`project`], and into [`solve`], whose
+/// first projection every decision makes, so that it pays for no second call.
 #[inline(always)]
-fn project_into_inline<const LIMITED: bool>(
+fn project_into<const LIMITED: bool>(
     unit: &mut [UnitRow],
     u_hat: Vec2,
     hard: Hard<'_>,
@@ -787,7 +764,7 @@ fn min_relaxation_of(rows: &[UnitRow]) -> f64 {
 pub fn solve(u_hat: Vec2, rows: &[HalfPlane]) -> QpSolution {
     // `project(u_hat, Hard::NONE, rows, 0.0)`, with the projection inlined here.
     let solved = with_unit_buffer(rows.len(), |unit| {
-        project_into_inline::<false>(unit, u_hat, Hard::NONE, rows, 0.0)
+        project_into::<false>(unit, u_hat, Hard::NONE, rows, 0.0)
     });
     match solved {
         Some(u) => QpSolution {
