@@ -285,12 +285,26 @@ impl Controller {
     ) -> NeighborSums {
         if priority {
             let q = self.row_params();
-            self.neighbor_pass::<true>(own, obs, &q, obs.leader_heading, exp, rows)
+            self.neighbor_pass::<true, true, false>(own, obs, &q, obs.leader_heading, exp, rows)
         } else if self.method.is_paper_method() {
-            self.neighbor_pass::<false>(own, obs, &self.params, None, exp, rows)
+            // Without failures (`faults.failures` off: `obs.failed` empty), no lookup per
+            // neighbour.
+            // and a follower's pass without a test of its role per neighbour.
+            let p = &self.params;
+            match (obs.failed.is_empty(), own.role) {
+                (true, Role::Follower) => {
+                    self.neighbor_pass::<false, false, true>(own, obs, p, None, exp, rows)
+                }
+                (true, Role::Leader) => {
+                    self.neighbor_pass::<false, false, false>(own, obs, p, None, exp, rows)
+                }
+                (false, _) => {
+                    self.neighbor_pass::<false, true, false>(own, obs, p, None, exp, rows)
+                }
+            }
         } else {
             let q = self.row_params();
-            self.neighbor_pass::<false>(own, obs, &q, None, exp, rows)
+            self.neighbor_pass::<false, true, false>(own, obs, &q, None, exp, rows)
         }
     }
 
@@ -300,8 +314,11 @@ impl Controller {
     /// followers aim Eq. (9) at the queue point behind the leader
     /// ([`robust::queued_phase_gradient`]); `exp` computes Eq. (4)'s `e^{−r}` (as
     /// [`Controller::numerics`] says). Eq. (9) and Eq. (4) are summed for followers only.
+    /// Without `FAILURES` no neighbour is taken as failed (for an observation whose `failed`
+    /// is empty, where [`Observation::neighbor_failed`] is false for every neighbour). With
+    /// `FOLLOWER` the robot is a follower (the caller has checked `own.role`).
     #[inline(always)]
-    fn neighbor_pass<const PRIORITY: bool>(
+    fn neighbor_pass<const PRIORITY: bool, const FAILURES: bool, const FOLLOWER: bool>(
         &self,
         own: &OwnState,
         obs: &Observation,
@@ -310,7 +327,7 @@ impl Controller {
         exp: impl Fn(f64) -> f64 + Copy,
         rows: &mut Vec<HalfPlane>,
     ) -> NeighborSums {
-        let follower = own.role == Role::Follower;
+        let follower = FOLLOWER || own.role == Role::Follower;
         let queue = if PRIORITY { queue } else { None };
         let inv_rc = 1.0 / q.standard_distance;
         // A float sum starts at −0, as `oscillator::phase_rate`'s `Iterator::sum`.
@@ -354,7 +371,7 @@ impl Controller {
                 r,
                 q,
                 share,
-                obs.neighbor_failed(k),
+                FAILURES && obs.neighbor_failed(k),
             ));
         }
         for o in &obs.obstacles {
@@ -561,14 +578,21 @@ impl Controller {
     }
 
     /// [`qp::solve`], or [`qp::solve_limited`] within the input limit.
+    #[inline(always)]
     fn solve_within_limits(&self, nominal: Vec2, rows: &[HalfPlane]) -> Constrained {
-        let Some(limits) = &self.limits else {
-            return Constrained {
+        match &self.limits {
+            None => Constrained {
                 sol: qp::solve(nominal, rows),
                 at_limit: false,
                 limit_relaxed: false,
-            };
-        };
+            },
+            Some(limits) => Self::solve_within(limits, nominal, rows),
+        }
+    }
+
+    /// [`qp::solve_limited`] within `limits`, and what the limit did.
+    #[inline(never)]
+    fn solve_within(limits: &LimitSet, nominal: Vec2, rows: &[HalfPlane]) -> Constrained {
         match qp::solve_limited(nominal, rows, limits) {
             Ok(sol) => Constrained {
                 sol,
