@@ -25,6 +25,15 @@ pub fn push_f64(out: &mut Vec<u8>, v: f64) {
     // The common case: no possible tie, and zmij chose its plain decimal form (|v| roughly in
     // [1e-5, 1e16)), which is `Display`'s layout but for the `.0` zmij puts after an integer.
     if !may_be_tie(v) {
+        // zmij writes the plain form when the shortest decimal's leading digit is at 10^-5 to
+        // 10^15. For 1e-5 ≤ |v| < 1e15 it is: the shortest decimal rounds to v, and rounding is
+        // monotone, so it lies in [10^-5, 10^15) as v does (1e-5 is the double nearest 10^-5,
+        // which is also the shortest decimal of that double; 1e15 is exact).
+        let a = v.abs();
+        if (1e-5..1e15).contains(&a) {
+            out.extend_from_slice(s.strip_suffix(b".0").unwrap_or(s));
+            return;
+        }
         // An exponent is at most `e-324`: look for the `e` among the last five bytes only.
         let Some(k) = (s.len().saturating_sub(5)..s.len()).find(|&k| s[k] == b'e') else {
             out.extend_from_slice(s.strip_suffix(b".0").unwrap_or(s));

@@ -47,6 +47,15 @@ pub fn push_series_line(out: &mut Vec<u8>, r: &SeriesRow) {
 /// Append the `trajectories.csv` lines of one frame to `out` (the bytes `format!` with `Num`
 /// would write, checked in the tests; see [`crate::numfmt`]).
 pub fn push_frame(out: &mut Vec<u8>, f: &Frame) {
+    push_frame_with(out, f, |out, _, v| crate::numfmt::push_cell(out, v));
+}
+
+/// The float columns of a `trajectories.csv` line (x, y, vx, vy, phase, ux, uy).
+const FRAME_FLOATS: usize = 7;
+
+/// [`push_frame`] with the float cells written by `cell(out, k, v)`, `k` numbering the frame's
+/// float cells (robot-major, [`FRAME_FLOATS`] per robot).
+fn push_frame_with(out: &mut Vec<u8>, f: &Frame, mut cell: impl FnMut(&mut Vec<u8>, usize, f64)) {
     use crate::numfmt::{push_cell, push_usize};
     // `t` is the same on every line: format it once.
     let mut t = Vec::with_capacity(24);
@@ -62,7 +71,7 @@ pub fn push_frame(out: &mut Vec<u8>, f: &Frame) {
         push_usize(out, i);
         out.push(b',');
         out.extend_from_slice(role.name().as_bytes());
-        for v in [
+        let values = [
             r.position.x,
             r.position.y,
             r.velocity.x,
@@ -70,13 +79,57 @@ pub fn push_frame(out: &mut Vec<u8>, f: &Frame) {
             r.phase,
             r.input.x,
             r.input.y,
-        ] {
+        ];
+        for (c, v) in values.into_iter().enumerate() {
             out.push(b',');
-            push_cell(out, v);
+            cell(out, i * FRAME_FLOATS + c, v);
         }
         out.push(b',');
         out.extend_from_slice(r.qp.name().as_bytes());
         out.push(b'\n');
+    }
+}
+
+/// Writes frames as [`push_frame`] does, reusing the text of a cell whose value has the same
+/// bits as the same cell (robot and column) of the previous frame: a stalled swarm keeps most
+/// positions, velocities and inputs bit for bit from one frame to the next, and copying their
+/// text costs a fraction of formatting it again. Formatting is a function of the bits alone,
+/// so the bytes are [`push_frame`]'s (tested).
+#[derive(Debug, Default)]
+pub struct FrameText {
+    /// The frame being written.
+    cur: Vec<u8>,
+    /// The previous frame's text, which `cells` point into.
+    prev: Vec<u8>,
+    /// Per float cell of the previous frame: its bits and the range of its text in `prev`.
+    cells: Vec<(u64, usize, usize)>,
+}
+
+impl FrameText {
+    /// The lines of frame `f` (valid until the next call).
+    pub fn write(&mut self, f: &Frame) -> &[u8] {
+        std::mem::swap(&mut self.cur, &mut self.prev);
+        self.cur.clear();
+        // A fresh cell holds NaN and an empty range: the text of NaN (an empty cell) is empty.
+        // A frame of another size starts afresh (no cell may point into an older frame).
+        let n = f.robots.len() * FRAME_FLOATS;
+        if self.cells.len() != n {
+            self.cells.clear();
+            self.cells.resize(n, (f64::NAN.to_bits(), 0, 0));
+        }
+        let (prev, cells) = (&self.prev, &mut self.cells);
+        push_frame_with(&mut self.cur, f, |out, k, v| {
+            let bits = v.to_bits();
+            let start = out.len();
+            let (old_bits, a, b) = cells[k];
+            if old_bits == bits {
+                out.extend_from_slice(&prev[a..b]);
+            } else {
+                crate::numfmt::push_cell(out, v);
+            }
+            cells[k] = (bits, start, out.len());
+        });
+        &self.cur
     }
 }
 
@@ -100,6 +153,8 @@ pub struct RunWriter<'p> {
     control_period: f64,
     /// Line buffer, reused.
     buf: Vec<u8>,
+    /// The trajectory text of the frames, reusing unchanged cells.
+    frame_text: FrameText,
 }
 
 impl<'p> RunWriter<'p> {
@@ -126,13 +181,16 @@ impl<'p> RunWriter<'p> {
             progress: &crate::NoProgress,
             control_period: 1.0,
             buf: Vec::new(),
+            frame_text: FrameText::default(),
         })
     }
 
-    fn write_frame(w: &mut BufWriter<File>, f: &Frame, buf: &mut Vec<u8>) -> std::io::Result<()> {
-        buf.clear();
-        push_frame(buf, f);
-        w.write_all(buf)
+    fn write_frame(
+        w: &mut BufWriter<File>,
+        f: &Frame,
+        text: &mut FrameText,
+    ) -> std::io::Result<()> {
+        w.write_all(text.write(f))
     }
 
     /// Flush and rename every streamed file into place.
@@ -164,7 +222,7 @@ impl Observer for RunWriter<'_> {
         let due = self.recorded % self.trajectory_stride.max(1) == 0;
         self.recorded += 1;
         if let (Some(t), Some(f), true) = (self.trajectories.as_mut(), frame, due) {
-            res = res.and_then(|_| Self::write_frame(t.writer(), f, &mut self.buf));
+            res = res.and_then(|_| Self::write_frame(t.writer(), f, &mut self.frame_text));
         }
         self.progress
             .set_position((row.t / self.control_period).round() as u64);
@@ -414,5 +472,41 @@ mod tests {
             push_frame(&mut out, f);
             assert_eq!(String::from_utf8(out).unwrap(), frame_reference(f));
         }
+    }
+
+    #[test]
+    fn frame_text_reuses_unchanged_cells_and_writes_push_frame_bytes() {
+        let mut s = phaseswarm_core::scenario::narrow_passage();
+        s.duration = 2.0;
+        let mut rec = phaseswarm_core::Recorder::new(true);
+        phaseswarm_core::Simulation::new(&s).unwrap().run(&mut rec);
+        let mut frames = rec.frames.clone();
+        // Repeated frames (every cell reused), a frame with NaN, ±0 and a changed value, a
+        // smaller and a larger swarm (the cells start afresh), and the same frame again.
+        let last = frames.last().unwrap().clone();
+        frames.push(last.clone());
+        frames.push(last.clone());
+        let mut odd = last.clone();
+        odd.robots[0].position.x = f64::NAN;
+        odd.robots[1].velocity.y = -0.0;
+        odd.robots[2].phase += 1e-12;
+        odd.robots[3].input.x = f64::INFINITY;
+        frames.push(odd.clone());
+        frames.push(last.clone());
+        let mut small = last.clone();
+        small.robots.truncate(3);
+        small.leader = 0;
+        frames.push(small);
+        frames.push(odd);
+        frames.push(last);
+        let mut text = FrameText::default();
+        let mut reused = 0;
+        for (k, f) in frames.iter().enumerate() {
+            let mut out = Vec::new();
+            push_frame(&mut out, f);
+            assert_eq!(text.write(f), &out[..], "frame {k}");
+            reused += usize::from(k > 0 && f == &frames[k - 1]);
+        }
+        assert!(reused >= 2);
     }
 }
