@@ -51,13 +51,57 @@ pub fn components(positions: &[Vec2], r: f64) -> usize {
     groups
 }
 
+/// An obstacle and its bounding box, as the chord searches query it (the box is computed once,
+/// not at every query as [`Obstacle::distance_lower_bound`] does).
+#[derive(Debug, Clone, Copy)]
+struct Near<'a> {
+    lo: Vec2,
+    hi: Vec2,
+    rect: bool,
+    obstacle: &'a Obstacle,
+}
+
+impl<'a> Near<'a> {
+    fn new(obstacle: &'a Obstacle) -> Self {
+        let (lo, hi) = obstacle.bounds();
+        Near {
+            lo,
+            hi,
+            rect: matches!(obstacle, Obstacle::Rect { .. }),
+            obstacle,
+        }
+    }
+
+    /// [`Obstacle::distance_lower_bound`]: the same operations on the same box, so the same bits.
+    #[inline]
+    fn lower_bound(&self, x: Vec2) -> f64 {
+        let dx = (self.lo.x - x.x).max(x.x - self.hi.x).max(0.0);
+        let dy = (self.lo.y - x.y).max(x.y - self.hi.y).max(0.0);
+        (dx * dx + dy * dy).sqrt()
+    }
+
+    /// `nearest(x).distance`, given `lb = self.lower_bound(x)`. A rectangle is its own box:
+    /// outside it (`lb > 0`) its nearest point is `x` clamped to it, and `x − clamp(x)` has the
+    /// components `∓dx`, `∓dy` of the lower bound (IEEE subtraction is sign-symmetric), so the
+    /// distance `sqrt(r.x² + r.y²)` is `lb` bit for bit (tested against `nearest`).
+    #[inline]
+    fn distance(&self, x: Vec2, lb: f64) -> f64 {
+        if self.rect && lb > 0.0 {
+            lb
+        } else {
+            self.obstacle.nearest(x).distance
+        }
+    }
+}
+
 /// Signed distance from `x` to the nearest obstacle surface among `obstacles` (negative inside
 /// a closed shape), looking only at obstacles that could be closer than `cap`; `cap` if none.
-fn clearance(obstacles: &[&Obstacle], x: Vec2, cap: f64) -> f64 {
+fn clearance(obstacles: &[Near], x: Vec2, cap: f64) -> f64 {
     let mut best = cap;
     for o in obstacles {
-        if o.distance_lower_bound(x) < best {
-            best = best.min(o.nearest(x).distance);
+        let lb = o.lower_bound(x);
+        if lb < best {
+            best = best.min(o.distance(x, lb));
         }
     }
     best
@@ -65,7 +109,7 @@ fn clearance(obstacles: &[&Obstacle], x: Vec2, cap: f64) -> f64 {
 
 /// Distance from `q` along unit `u` to the first obstacle surface, by sphere tracing on the
 /// distance function; `max` if none is hit within `max`.
-fn ray(obstacles: &[&Obstacle], q: Vec2, u: Vec2, max: f64) -> f64 {
+fn ray(obstacles: &[Near], q: Vec2, u: Vec2, max: f64) -> f64 {
     const HIT: f64 = 1e-4;
     let mut s = 0.0;
     for _ in 0..200 {
@@ -81,25 +125,39 @@ fn ray(obstacles: &[&Obstacle], q: Vec2, u: Vec2, max: f64) -> f64 {
     s.min(max)
 }
 
+/// The [`CHORD_DIRECTIONS`](super::CHORD_DIRECTIONS) chord directions, spread over half a turn.
+fn chord_directions() -> [Vec2; CHORD_DIRECTIONS] {
+    std::array::from_fn(|k| {
+        let a = std::f64::consts::PI * k as f64 / CHORD_DIRECTIONS as f64;
+        Vec2::new(a.cos(), a.sin())
+    })
+}
+
 /// The free width at `q` (module docs), searched up to `max`: the shortest chord through `q`
 /// between obstacle surfaces over [`CHORD_DIRECTIONS`](super::CHORD_DIRECTIONS) directions; `max` when every chord is
 /// at least that long, NaN when `q` is not in free space (inside an obstacle or within 1 mm of one).
 pub fn free_width(obstacles: &[Obstacle], q: Vec2, max: f64) -> f64 {
-    let near: Vec<&Obstacle> = obstacles.iter().collect();
-    free_width_among(&near, q, max)
+    let near: Vec<Near> = obstacles.iter().map(Near::new).collect();
+    let d = clearance(&near, q, max);
+    free_width_among(&near, q, max, d, &chord_directions())
 }
 
 /// A sample point closer than this to an obstacle surface (or inside one) is not free space (m).
 const FREE_MIN: f64 = 1e-3;
 
-fn free_width_among(obstacles: &[&Obstacle], q: Vec2, max: f64) -> f64 {
-    if clearance(obstacles, q, max) < FREE_MIN {
+/// [`free_width`] among `obstacles`, given `d = clearance(obstacles, q, max)`.
+fn free_width_among(
+    obstacles: &[Near],
+    q: Vec2,
+    max: f64,
+    d: f64,
+    dirs: &[Vec2; CHORD_DIRECTIONS],
+) -> f64 {
+    if d < FREE_MIN {
         return f64::NAN;
     }
     let mut best = max;
-    for k in 0..CHORD_DIRECTIONS {
-        let a = std::f64::consts::PI * k as f64 / CHORD_DIRECTIONS as f64;
-        let u = Vec2::new(a.cos(), a.sin());
+    for &u in dirs {
         let fwd = ray(obstacles, q, u, best);
         if fwd >= best {
             continue;
@@ -151,14 +209,15 @@ pub fn constriction_width(
     }
     cells.sort_unstable();
     cells.dedup();
+    let all: Vec<Near> = obstacles.iter().map(Near::new).collect();
+    let dirs = chord_directions();
+    let mut near: Vec<Near> = Vec::with_capacity(all.len());
     let mut best = max;
     for (i, j) in cells {
         let q = Vec2::new(i as f64 * h, j as f64 * h);
         // A chord through q is at least twice q's clearance: skip points that cannot beat `best`.
-        let near: Vec<&Obstacle> = obstacles
-            .iter()
-            .filter(|o| o.distance_lower_bound(q) < best)
-            .collect();
+        near.clear();
+        near.extend(all.iter().filter(|o| o.lower_bound(q) < best));
         if near.is_empty() {
             continue;
         }
@@ -166,10 +225,67 @@ pub fn constriction_width(
         if d < FREE_MIN || 2.0 * d >= best {
             continue;
         }
-        let w = free_width_among(&near, q, best);
+        let w = free_width_among(&near, q, best, d, &dirs);
         if w < best {
             best = w;
         }
     }
     if best >= max { f64::INFINITY } else { best }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The chord searches' distance queries give `distance_lower_bound` and `nearest().distance`
+    /// bit for bit: points inside, on and around every kind of shape (rectangles take the
+    /// shortcut outside), on a grid that hits the boundaries exactly.
+    #[test]
+    fn near_queries_match_the_obstacle_bit_for_bit() {
+        let shapes = [
+            Obstacle::Rect {
+                min: Vec2::new(7.5, 0.0),
+                max: Vec2::new(8.5, 6.75),
+            },
+            Obstacle::Rect {
+                min: Vec2::new(-0.3, 1.1),
+                max: Vec2::new(0.7, 1.3),
+            },
+            Obstacle::Circle {
+                center: Vec2::new(1.0, -2.0),
+                radius: 0.75,
+            },
+            Obstacle::Segment {
+                a: Vec2::new(-1.0, 0.5),
+                b: Vec2::new(2.0, 3.0),
+            },
+            Obstacle::Polygon {
+                vertices: vec![
+                    Vec2::new(0.0, 0.0),
+                    Vec2::new(2.0, 0.5),
+                    Vec2::new(0.5, 2.0),
+                ],
+            },
+        ];
+        let mut rect_outside = 0;
+        for o in shapes {
+            let o = o.validated().unwrap();
+            let near = Near::new(&o);
+            for i in -60..=60 {
+                for j in -60..=60 {
+                    let x = Vec2::new(i as f64 * 0.1 + 4.0, j as f64 * 0.125 + 1.0);
+                    let lb = near.lower_bound(x);
+                    assert_eq!(
+                        lb.to_bits(),
+                        o.distance_lower_bound(x).to_bits(),
+                        "{o:?} {x:?}"
+                    );
+                    let d = near.distance(x, lb);
+                    assert_eq!(d.to_bits(), o.nearest(x).distance.to_bits(), "{o:?} {x:?}");
+                    rect_outside += usize::from(near.rect && lb > 0.0);
+                }
+            }
+        }
+        assert!(rect_outside > 10_000);
+    }
 }
