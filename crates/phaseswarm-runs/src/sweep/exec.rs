@@ -265,15 +265,60 @@ struct ShapeObserver {
     target_radius: f64,
     shape: Shape,
     parent: Vec<usize>,
+    /// Positions of the robots still running in the frame, reused.
+    running: Vec<phaseswarm_core::Vec2>,
 }
 
 impl ShapeObserver {
+    fn new(scenario: &phaseswarm_core::Scenario) -> Self {
+        ShapeObserver {
+            visible_range: scenario.params.visible_range,
+            target: scenario.target,
+            target_radius: scenario.target_radius,
+            shape: Shape::default(),
+            parent: Vec::new(),
+            running: Vec::new(),
+        }
+    }
+
     fn find(parent: &mut [usize], mut i: usize) -> usize {
         while parent[i] != i {
             parent[i] = parent[parent[i]];
             i = parent[i];
         }
         i
+    }
+
+    /// Connected components of `xs` (linked when `‖x_i − x_j‖² ≤ r2`), sorting `xs` by x.
+    ///
+    /// Scanned in x order, a robot's partners stop at the first robot whose x difference alone
+    /// has `dx² > r2` (then `‖·‖² ≥ dx² > r2`, for it and every robot after it): the same links as
+    /// every pair, so the same count. Non-finite coordinates link to nothing either way.
+    fn groups(parent: &mut Vec<usize>, xs: &mut [phaseswarm_core::Vec2], r2: f64) -> usize {
+        xs.sort_unstable_by(|a, b| a.x.total_cmp(&b.x));
+        parent.clear();
+        parent.extend(0..xs.len());
+        let mut groups = xs.len();
+        for (i, &x) in xs.iter().enumerate() {
+            // One group cannot become fewer: the count is final.
+            if groups <= 1 {
+                break;
+            }
+            for (j, &y) in xs.iter().enumerate().skip(i + 1) {
+                let dx = y.x - x.x;
+                if dx * dx > r2 {
+                    break;
+                }
+                if (x - y).norm_sq() <= r2 {
+                    let (a, b) = (Self::find(parent, i), Self::find(parent, j));
+                    if a != b {
+                        parent[a] = b;
+                        groups -= 1;
+                    }
+                }
+            }
+        }
+        groups
     }
 }
 
@@ -283,37 +328,22 @@ impl Observer for ShapeObserver {
     }
     fn record(&mut self, _row: &SeriesRow, frame: Option<&Frame>) {
         let Some(f) = frame else { return };
-        let n = f.robots.len();
-        self.parent.clear();
-        self.parent.extend(0..n);
-        let r2 = self.visible_range * self.visible_range;
         // Over the robots still running (a failed robot's QP tag is `failed`; docs/faults.md).
-        let running = |k: usize| f.robots[k].qp != phaseswarm_core::QpTag::Failed;
-        let mut groups = (0..n).filter(|&k| running(k)).count();
-        for i in (0..n).filter(|&k| running(k)) {
-            for j in (i + 1..n).filter(|&k| running(k)) {
-                let d = f.robots[i].position - f.robots[j].position;
-                if d.norm_sq() <= r2 {
-                    let (a, b) = (
-                        Self::find(&mut self.parent, i),
-                        Self::find(&mut self.parent, j),
-                    );
-                    if a != b {
-                        self.parent[a] = b;
-                        groups -= 1;
-                    }
-                }
-            }
-        }
+        self.running.clear();
+        self.running.extend(
+            f.robots
+                .iter()
+                .filter(|r| r.qp != phaseswarm_core::QpTag::Failed)
+                .map(|r| r.position),
+        );
+        let r2 = self.visible_range * self.visible_range;
+        let groups = Self::groups(&mut self.parent, &mut self.running, r2);
         self.shape.final_components = groups as u64;
         self.shape.max_components = self.shape.max_components.max(groups as u64);
-        self.shape.robots_in_target = f
-            .robots
+        self.shape.robots_in_target = self
+            .running
             .iter()
-            .filter(|r| {
-                r.qp != phaseswarm_core::QpTag::Failed
-                    && r.position.distance(self.target) <= self.target_radius
-            })
+            .filter(|x| x.distance(self.target) <= self.target_radius)
             .count() as u64;
     }
 }
@@ -365,13 +395,7 @@ pub fn run_one(plan: &Plan, run: u64) -> RunRecord {
     let t0 = Instant::now();
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         let mut sim = Simulation::new(&scenario).map_err(|e| e.to_string())?;
-        let mut obs = ShapeObserver {
-            visible_range: scenario.params.visible_range,
-            target: scenario.target,
-            target_radius: scenario.target_radius,
-            shape: Shape::default(),
-            parent: Vec::new(),
-        };
+        let mut obs = ShapeObserver::new(&scenario);
         let m = sim.run(&mut obs);
         let d = *sim.diagnosis().expect("a finished run has a diagnosis");
         Ok::<_, String>((m, d, obs.shape, sim.fault_report()))
@@ -564,5 +588,43 @@ mod tests {
             assert!(Shard::parse(bad).is_err(), "{bad}");
         }
         assert_eq!(Shard::from_manifest(&s.manifest(8)), Some(s));
+    }
+
+    #[test]
+    fn shape_groups_match_the_diagnosis_components() {
+        use phaseswarm_core::Vec2;
+        // Swarms of 0 to 30 robots spread over growing squares (one group to many), a NaN robot
+        // (a group of its own) and robots exactly r apart.
+        let mut st = 7u64;
+        let mut next = || {
+            st = st
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (st >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut parent = Vec::new();
+        let mut counts = std::collections::BTreeSet::new();
+        for n in 0..=30 {
+            for side in [1.0, 4.0, 8.0, 16.0] {
+                let mut xs: Vec<Vec2> = (0..n)
+                    .map(|_| Vec2::new(next() * side, next() * side))
+                    .collect();
+                if n > 3 {
+                    xs[2] = Vec2::new(f64::NAN, 0.0);
+                    xs[3] = xs[1] + Vec2::new(1.5, 0.0);
+                }
+                if n > 6 {
+                    xs[4] = Vec2::new(f64::NEG_INFINITY, 1.0);
+                    // Shared x (a lattice column) and a robot just beyond r in x.
+                    xs[5] = Vec2::new(xs[0].x, xs[0].y + 1.4);
+                    xs[6] = Vec2::new(xs[0].x + 1.5000000000000002, xs[0].y);
+                }
+                let want = phaseswarm_core::diagnosis::components(&xs, 1.5);
+                let g = ShapeObserver::groups(&mut parent, &mut xs, 1.5 * 1.5);
+                assert_eq!(g, want, "{xs:?}");
+                counts.insert(g);
+            }
+        }
+        assert!(counts.len() > 5, "{counts:?}");
     }
 }
