@@ -289,13 +289,9 @@ impl ShapeObserver {
         i
     }
 
-    /// Connected components of `xs` (linked when `‖x_i − x_j‖² ≤ r2`), sorting `xs` by x.
-    ///
-    /// Scanned in x order, a robot's partners stop at the first robot whose x difference alone
-    /// has `dx² > r2` (then `‖·‖² ≥ dx² > r2`, for it and every robot after it): the same links as
-    /// every pair, so the same count. Non-finite coordinates link to nothing either way.
-    fn groups(parent: &mut Vec<usize>, xs: &mut [phaseswarm_core::Vec2], r2: f64) -> usize {
-        xs.sort_unstable_by(|a, b| a.x.total_cmp(&b.x));
+    /// Connected components of `xs` (linked when `‖x_i − x_j‖² ≤ r2`). (Sorting by x to stop
+    /// each robot's partners early cost more than it saved: the swarm is compact in x.)
+    fn groups(parent: &mut Vec<usize>, xs: &[phaseswarm_core::Vec2], r2: f64) -> usize {
         parent.clear();
         parent.extend(0..xs.len());
         let mut groups = xs.len();
@@ -305,10 +301,6 @@ impl ShapeObserver {
                 break;
             }
             for (j, &y) in xs.iter().enumerate().skip(i + 1) {
-                let dx = y.x - x.x;
-                if dx * dx > r2 {
-                    break;
-                }
                 if (x - y).norm_sq() <= r2 {
                     let (a, b) = (Self::find(parent, i), Self::find(parent, j));
                     if a != b {
@@ -337,7 +329,7 @@ impl Observer for ShapeObserver {
                 .map(|r| r.position),
         );
         let r2 = self.visible_range * self.visible_range;
-        let groups = Self::groups(&mut self.parent, &mut self.running, r2);
+        let groups = Self::groups(&mut self.parent, &self.running, r2);
         self.shape.final_components = groups as u64;
         self.shape.max_components = self.shape.max_components.max(groups as u64);
         self.shape.robots_in_target = self
@@ -620,7 +612,7 @@ mod tests {
                     xs[6] = Vec2::new(xs[0].x + 1.5000000000000002, xs[0].y);
                 }
                 let want = phaseswarm_core::diagnosis::components(&xs, 1.5);
-                let g = ShapeObserver::groups(&mut parent, &mut xs, 1.5 * 1.5);
+                let g = ShapeObserver::groups(&mut parent, &xs, 1.5 * 1.5);
                 assert_eq!(g, want, "{xs:?}");
                 counts.insert(g);
             }
