@@ -57,8 +57,16 @@ pub fn components(positions: &[Vec2], r: f64) -> usize {
 struct Near<'a> {
     lo: Vec2,
     hi: Vec2,
-    rect: bool,
+    shape: Shape,
     obstacle: &'a Obstacle,
+}
+
+/// What [`Near::distance`] computes itself (the rest asks [`Obstacle::nearest`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Shape {
+    Rect,
+    Segment(Vec2, Vec2),
+    Other,
 }
 
 impl<'a> Near<'a> {
@@ -67,7 +75,11 @@ impl<'a> Near<'a> {
         Near {
             lo,
             hi,
-            rect: matches!(obstacle, Obstacle::Rect { .. }),
+            shape: match obstacle {
+                Obstacle::Rect { .. } => Shape::Rect,
+                Obstacle::Segment { a, b } => Shape::Segment(*a, *b),
+                _ => Shape::Other,
+            },
             obstacle,
         }
     }
@@ -83,13 +95,26 @@ impl<'a> Near<'a> {
     /// `nearest(x).distance`, given `lb = self.lower_bound(x)`. A rectangle is its own box:
     /// outside it (`lb > 0`) its nearest point is `x` clamped to it, and `x − clamp(x)` has the
     /// components `∓dx`, `∓dy` of the lower bound (IEEE subtraction is sign-symmetric), so the
-    /// distance `sqrt(r.x² + r.y²)` is `lb` bit for bit (tested against `nearest`).
+    /// distance `sqrt(r.x² + r.y²)` is `lb` bit for bit. A segment's distance is computed here
+    /// with `nearest`'s operations (projection clamped to the ends, `‖x − p‖`, 0 when that is
+    /// not positive), without the normal and curvature it also divides out. Both tested
+    /// against `nearest` bit for bit.
     #[inline]
     fn distance(&self, x: Vec2, lb: f64) -> f64 {
-        if self.rect && lb > 0.0 {
-            lb
-        } else {
-            self.obstacle.nearest(x).distance
+        match self.shape {
+            Shape::Rect if lb > 0.0 => lb,
+            Shape::Segment(a, b) => {
+                let ab = b - a;
+                let t = (x - a).dot(ab) / ab.norm_sq();
+                let p = match t {
+                    t if t <= 0.0 => a,
+                    t if t >= 1.0 => b,
+                    t => a + ab * t,
+                };
+                let d = (x - p).norm();
+                if d > 0.0 { d } else { 0.0 }
+            }
+            _ => self.obstacle.nearest(x).distance,
         }
     }
 }
@@ -259,6 +284,15 @@ mod tests {
                 a: Vec2::new(-1.0, 0.5),
                 b: Vec2::new(2.0, 3.0),
             },
+            // Field walls: vertical and horizontal, on the grid's lines.
+            Obstacle::Segment {
+                a: Vec2::new(4.0, 0.0),
+                b: Vec2::new(4.0, 10.0),
+            },
+            Obstacle::Segment {
+                a: Vec2::new(15.3, 1.0),
+                b: Vec2::new(-2.0, 1.0),
+            },
             Obstacle::Polygon {
                 vertices: vec![
                     Vec2::new(0.0, 0.0),
@@ -282,7 +316,7 @@ mod tests {
                     );
                     let d = near.distance(x, lb);
                     assert_eq!(d.to_bits(), o.nearest(x).distance.to_bits(), "{o:?} {x:?}");
-                    rect_outside += usize::from(near.rect && lb > 0.0);
+                    rect_outside += usize::from(near.shape == Shape::Rect && lb > 0.0);
                 }
             }
         }
