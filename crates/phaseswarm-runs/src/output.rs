@@ -430,13 +430,19 @@ mod tests {
         s
     }
 
+    /// The rows and frames of a narrow-passage run of `duration` s.
+    fn recorded(duration: f64) -> phaseswarm_core::Recorder {
+        let mut s = phaseswarm_core::scenario::narrow_passage();
+        s.duration = duration;
+        let mut rec = phaseswarm_core::Recorder::new(true);
+        phaseswarm_core::Simulation::new(&s).unwrap().run(&mut rec);
+        rec
+    }
+
     #[test]
     fn fast_csv_lines_match_the_formatted_reference() {
         // A real run's rows and frames, plus awkward values.
-        let mut s = phaseswarm_core::scenario::narrow_passage();
-        s.duration = 4.0;
-        let mut rec = phaseswarm_core::Recorder::new(true);
-        phaseswarm_core::Simulation::new(&s).unwrap().run(&mut rec);
+        let rec = recorded(4.0);
         let mut rows = rec.series.clone();
         rows.push(SeriesRow {
             t: 1e-7,
@@ -476,11 +482,7 @@ mod tests {
 
     #[test]
     fn frame_text_reuses_unchanged_cells_and_writes_push_frame_bytes() {
-        let mut s = phaseswarm_core::scenario::narrow_passage();
-        s.duration = 2.0;
-        let mut rec = phaseswarm_core::Recorder::new(true);
-        phaseswarm_core::Simulation::new(&s).unwrap().run(&mut rec);
-        let mut frames = rec.frames.clone();
+        let mut frames = recorded(2.0).frames;
         // Repeated frames (every cell reused), a frame with NaN, ±0 and a changed value, a
         // smaller and a larger swarm (the cells start afresh), and the same frame again.
         let last = frames.last().unwrap().clone();

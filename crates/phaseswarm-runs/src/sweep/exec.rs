@@ -587,12 +587,11 @@ mod tests {
         use phaseswarm_core::Vec2;
         // Swarms of 0 to 30 robots spread over growing squares (one group to many), a NaN robot
         // (a group of its own) and robots exactly r apart.
-        let mut st = 7u64;
+        // Weyl sequence of the golden ratio: spread in [0, 1), deterministic.
+        let mut k = 0u32;
         let mut next = || {
-            st = st
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (st >> 11) as f64 / (1u64 << 53) as f64
+            k += 1;
+            (f64::from(k) * 0.618_033_988_749_895).fract()
         };
         let mut parent = Vec::new();
         let mut counts = std::collections::BTreeSet::new();
