@@ -15,6 +15,24 @@
 /// Append `v` to `out` exactly as `format!("{v}")` would write it (finite or not).
 #[inline]
 pub fn push_f64(out: &mut Vec<u8>, v: f64) {
+    // The common case: no possible tie, and zmij writes its plain decimal form, which is
+    // `Display`'s layout but for the `.0` zmij puts after an integer. zmij writes the plain
+    // form when the shortest decimal's leading digit is at 10^-5 to 10^15. For
+    // 1e-5 ≤ |v| < 1e15 it is: the shortest decimal rounds to v, and rounding is monotone, so it
+    // lies in [10^-5, 10^15) as v does (1e-5 is the double nearest 10^-5, which is also the
+    // shortest decimal of that double; 1e15 is exact). Everything else, out of line.
+    if (1e-5..1e15).contains(&v.abs()) && !may_be_tie(v) {
+        let mut buf = zmij::Buffer::new();
+        let s = buf.format_finite(v).as_bytes();
+        out.extend_from_slice(s.strip_suffix(b".0").unwrap_or(s));
+    } else {
+        push_f64_other(out, v);
+    }
+}
+
+/// [`push_f64`] for the values its fast path leaves: non-finite, exponent form, possible ties.
+#[inline(never)]
+fn push_f64_other(out: &mut Vec<u8>, v: f64) {
     if !v.is_finite() {
         // Rare: let core::fmt spell `inf`/`NaN`.
         out.extend_from_slice(format!("{v}").as_bytes());
@@ -22,18 +40,7 @@ pub fn push_f64(out: &mut Vec<u8>, v: f64) {
     }
     let mut buf = zmij::Buffer::new();
     let s = buf.format_finite(v).as_bytes();
-    // The common case: no possible tie, and zmij chose its plain decimal form (|v| roughly in
-    // [1e-5, 1e16)), which is `Display`'s layout but for the `.0` zmij puts after an integer.
     if !may_be_tie(v) {
-        // zmij writes the plain form when the shortest decimal's leading digit is at 10^-5 to
-        // 10^15. For 1e-5 ≤ |v| < 1e15 it is: the shortest decimal rounds to v, and rounding is
-        // monotone, so it lies in [10^-5, 10^15) as v does (1e-5 is the double nearest 10^-5,
-        // which is also the shortest decimal of that double; 1e15 is exact).
-        let a = v.abs();
-        if (1e-5..1e15).contains(&a) {
-            out.extend_from_slice(s.strip_suffix(b".0").unwrap_or(s));
-            return;
-        }
         // An exponent is at most `e-324`: look for the `e` among the last five bytes only.
         let Some(k) = (s.len().saturating_sub(5)..s.len()).find(|&k| s[k] == b'e') else {
             out.extend_from_slice(s.strip_suffix(b".0").unwrap_or(s));
