@@ -356,3 +356,57 @@ fn large_swarm_agrees(n: usize, steps: usize) {
         );
     }
 }
+
+/// Every bit of a simulation's per-robot state (positions, velocities, phases, memories) and
+/// the leader's heading.
+fn state_bits(sim: &Simulation) -> Vec<u64> {
+    let mut b = Vec::new();
+    for ((x, v), p) in sim
+        .positions()
+        .iter()
+        .zip(sim.velocities())
+        .zip(sim.phases())
+    {
+        b.extend([x.x.to_bits(), x.y.to_bits(), v.x.to_bits(), v.y.to_bits()]);
+        b.push(p.to_bits());
+    }
+    for m in sim.memories() {
+        b.extend([m.stuck.to_bits(), m.hold.to_bits(), m.rng]);
+    }
+    let h = sim.leader_heading();
+    b.extend([h.x.to_bits(), h.y.to_bits(), sim.step_index() as u64]);
+    b
+}
+
+/// The decide stage integrates each robot into a second state buffer, which `apply` swaps in;
+/// a copy made between decide and apply has no such buffer and integrates in place (in
+/// parallel chunks from 4,096 robots on a pool). Both give the same state bit for bit, step
+/// after step, on 1, 2 and 3 threads, for the paper's and the robust methods (memories), and
+/// an `apply` without a decide first integrates in place with the last decisions.
+#[test]
+fn apply_of_the_decided_state_is_the_in_place_integration() {
+    let mut robust = narrow_passage();
+    robust.method = Method::CbfRobust;
+    let large = phaseswarm_core::scenario::scaled_passage(5000);
+    for (name, s, steps) in [("narrow", robust, 40), ("5,000 robots", large, 3)] {
+        for threads in [1, 2, 3] {
+            let mut sim = Simulation::new(&s).unwrap();
+            sim.set_threads(threads).expect("thread pool");
+            for step in 0..steps {
+                sim.decide();
+                // The copy shares the pool.
+                let mut copy = sim.clone();
+                let (a, b) = (sim.apply(), copy.apply());
+                let at = format!("{name}, {threads} threads, step {step}");
+                assert_eq!(a, b, "{at}");
+                assert!(state_bits(&sim) == state_bits(&copy), "{at}: states differ");
+                if step == 1 {
+                    // No decide: both integrate in place with the decisions of step 1.
+                    let mut copy = sim.clone();
+                    assert_eq!(sim.apply(), copy.apply());
+                    assert!(state_bits(&sim) == state_bits(&copy), "{at}: second apply");
+                }
+            }
+        }
+    }
+}

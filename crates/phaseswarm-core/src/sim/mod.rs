@@ -25,7 +25,10 @@ pub use nominal::NominalError;
 pub use observer::{Observer, Recorder};
 pub use stages::perturbation_noise;
 pub(crate) use stages::splitmix64;
-use stages::{DecideContext, PARALLEL_APPLY_MIN, Scratch, integrate, sort_by_x};
+use stages::{
+    DecideContext, Next, NextChunk, PARALLEL_APPLY_MIN, Scratch, decide_and_integrate, integrate,
+    sort_by_x,
+};
 
 use crate::config::{Method, Role};
 use crate::controller::{Controller, Decision, OwnState};
@@ -48,11 +51,13 @@ use std::time::{Duration, Instant};
 pub struct StageTimes {
     /// Rebuilding the neighbour grid (the shared part of sensing).
     pub sense: Duration,
-    /// Per robot: gathering its observation, the forces, the CBF rows and the QP.
+    /// Per robot: gathering its observation, the forces, the CBF rows and the QP, and its
+    /// integration into the next state.
     pub decide: Duration,
     /// Swarm measures and metrics.
     pub measure: Duration,
-    /// Integration of every robot.
+    /// Not timed here: what [`Simulation::apply`] does (a swap of the state decide integrated,
+    /// or the integration of every robot) is timed by its caller.
     pub apply: Duration,
     /// Steps timed.
     pub steps: u64,
@@ -84,6 +89,8 @@ pub struct Simulation {
     scratch: Vec<Mutex<Scratch>>,
     pool: Option<Arc<rayon::ThreadPool>>,
     decisions: Vec<Decision>,
+    /// The state after this step, integrated by [`Simulation::decide`] ([`Next`]).
+    next: Next,
     /// The caller's nominal inputs for the next decide ([`Simulation::step_with_nominal`]).
     nominal: Vec<Vec2>,
     frame: Frame,
@@ -163,6 +170,8 @@ impl Clone for Simulation {
                 .collect(),
             pool: self.pool.clone(),
             decisions: self.decisions.clone(),
+            // Fresh: the copy's `apply` integrates in place (the same bits).
+            next: Next::default(),
             nominal: self.nominal.clone(),
             frame: self.frame.clone(),
             accumulator: self.accumulator.clone(),
@@ -247,6 +256,7 @@ impl Simulation {
             scratch: vec![Mutex::new(Scratch::default())],
             pool: None,
             decisions: vec![zero; n],
+            next: Next::default(),
             nominal: Vec::new(),
             frame: Frame {
                 step: 0,
@@ -310,6 +320,7 @@ impl Simulation {
             + self.frame.robots.capacity() * size_of::<RobotSample>()
             + self.grid.heap_bytes()
             + self.scan.heap_bytes()
+            + self.next.heap_bytes()
     }
 
     /// The scenario being run.
@@ -439,6 +450,8 @@ impl Simulation {
             return noise.apply(self.scenario.seed, self.step, i, out);
         };
         f.begin_step(self.step, &self.phases, &mut self.velocities);
+        // The velocities may have changed since decide integrated them.
+        self.next.ready = None;
         // Every robot scanned, in x order with its own pair table (the grid is not rebuilt).
         let mut order = Vec::new();
         sort_by_x(&mut order, &self.positions);
@@ -479,35 +492,62 @@ impl Simulation {
         }
         // Taken out while every robot decides from the context (which borrows the rest).
         let mut decisions = std::mem::take(&mut self.decisions);
+        let mut next = std::mem::take(&mut self.next);
+        next.resize(decisions.len());
+        let tc = self.scenario.params.control_period;
+        let disc = &self.discretization;
         let ctx = self.context(&self.by_x, &self.scan);
-        let decisions_out = &mut decisions;
-        match &self.pool {
+        // Each robot is decided and, right after, integrated into `next` (see `Next`).
+        let bad = match &self.pool {
             None => {
                 let mut scratch = self.scratch[0].lock().expect("scratch lock");
-                for (i, d) in decisions_out.iter_mut().enumerate() {
-                    *d = ctx.decide_one(i, &mut scratch);
-                }
+                let chunk = NextChunk {
+                    positions: &mut next.positions,
+                    velocities: &mut next.velocities,
+                    phases: &mut next.phases,
+                    memories: &mut next.memories,
+                };
+                decide_and_integrate(&ctx, disc, tc, 0, &mut decisions, chunk, &mut scratch)
             }
             Some(pool) => {
                 use rayon::prelude::*;
                 let threads = self.scratch.len();
-                let chunk = (decisions_out.len() / (threads * 8)).max(64);
+                let chunk = (decisions.len() / (threads * 8)).max(64);
                 let scratch = &self.scratch;
+                let Next {
+                    positions,
+                    velocities,
+                    phases,
+                    memories,
+                    ..
+                } = &mut next;
                 pool.install(|| {
-                    decisions_out
+                    decisions
                         .par_chunks_mut(chunk)
+                        .zip(positions.par_chunks_mut(chunk))
+                        .zip(velocities.par_chunks_mut(chunk))
+                        .zip(phases.par_chunks_mut(chunk))
+                        .zip(memories.par_chunks_mut(chunk))
                         .enumerate()
-                        .for_each(|(c, ds)| {
+                        .filter_map(|(c, ((((ds, x), v), p), m))| {
                             let t = rayon::current_thread_index().unwrap_or(0) % threads;
                             let mut s = scratch[t].lock().expect("scratch lock");
-                            for (k, d) in ds.iter_mut().enumerate() {
-                                *d = ctx.decide_one(c * chunk + k, &mut s);
-                            }
+                            let next = NextChunk {
+                                positions: x,
+                                velocities: v,
+                                phases: p,
+                                memories: m,
+                            };
+                            decide_and_integrate(&ctx, disc, tc, c * chunk, ds, next, &mut s)
                         })
-                });
+                        // The first non-finite robot: the smallest of the chunks' first ones.
+                        .min()
+                })
             }
-        }
+        };
+        next.ready = Some((self.step, bad));
         self.decisions = decisions;
+        self.next = next;
         let (mut pair_sq, mut clearance, mut neighbors) = (f64::INFINITY, f64::INFINITY, 0u64);
         for s in &mut self.scratch {
             let s = s.get_mut().expect("scratch lock");
@@ -606,6 +646,31 @@ impl Simulation {
     /// Integrate every robot over one control period with the decided inputs; returns the first
     /// robot whose state became non-finite, if any.
     pub fn apply(&mut self) -> Option<usize> {
+        let bad = match self.next.ready.take() {
+            // Integrated by this step's decide: swap the buffers.
+            Some((step, bad)) if step == self.step => {
+                let next = &mut self.next;
+                std::mem::swap(&mut self.positions, &mut next.positions);
+                std::mem::swap(&mut self.velocities, &mut next.velocities);
+                std::mem::swap(&mut self.phases, &mut next.phases);
+                std::mem::swap(&mut self.memories, &mut next.memories);
+                bad
+            }
+            _ => self.integrate_in_place(),
+        };
+        let leader = self.scenario.leader;
+        self.leader_progress = self.decisions[leader].progress;
+        let v_l = self.velocities[leader];
+        if v_l.norm() > self.scenario.params.heading_min_speed {
+            self.leader_heading = v_l / v_l.norm();
+        }
+        self.step += 1;
+        bad
+    }
+
+    /// [`Simulation::apply`] without the decide stage's next state: every robot integrated in
+    /// place with its decision, and its memory taken from it.
+    fn integrate_in_place(&mut self) -> Option<usize> {
         let tc = self.scenario.params.control_period;
         let disc = self.discretization;
         let n = self.positions.len();
@@ -642,13 +707,6 @@ impl Simulation {
         for (m, d) in self.memories.iter_mut().zip(&self.decisions) {
             *m = d.memory;
         }
-        let leader = self.scenario.leader;
-        self.leader_progress = self.decisions[leader].progress;
-        let v_l = self.velocities[leader];
-        if v_l.norm() > self.scenario.params.heading_min_speed {
-            self.leader_heading = v_l / v_l.norm();
-        }
-        self.step += 1;
         bad
     }
 

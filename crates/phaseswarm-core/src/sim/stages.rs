@@ -182,8 +182,31 @@ pub(super) fn sort_by_x(order: &mut Vec<u32>, positions: &[Vec2]) {
     }
 }
 
-/// Swarms this large are integrated on the thread pool (when there is one).
+/// Swarms this large are integrated on the thread pool (when there is one) by
+/// [`super::Simulation::apply`] when it has to integrate itself (see [`Next`]).
 pub(super) const PARALLEL_APPLY_MIN: usize = 4096;
+
+/// One robot's state after one period with decision `d`: Eq. (1) over Tc by `disc`, the phase
+/// advanced by Tc·φ̇; and whether that state is finite. The one definition of the integration,
+/// used in place ([`integrate`]) and into the next-state buffers ([`decide_and_integrate`]).
+#[inline(always)]
+fn integrate_one(
+    disc: &Discretization,
+    tc: f64,
+    x: Vec2,
+    v: Vec2,
+    phase: f64,
+    d: &Decision,
+) -> (Vec2, Vec2, f64, bool) {
+    let (x, v) = disc.step(x, v, d.input);
+    let phase = phase + tc * d.phase_rate;
+    (
+        x,
+        v,
+        phase,
+        x.is_finite() && v.is_finite() && phase.is_finite(),
+    )
+}
 
 /// Integrate robots `x, v, phase` with their decisions `d` over one period; the index (in these
 /// slices) of the first robot whose state became non-finite, if any.
@@ -203,9 +226,91 @@ pub(super) fn integrate(
         .zip(ds)
         .enumerate()
     {
-        (*x, *v) = disc.step(*x, *v, d.input);
-        *phase += tc * d.phase_rate;
-        if bad.is_none() && !(x.is_finite() && v.is_finite() && phase.is_finite()) {
+        let finite;
+        (*x, *v, *phase, finite) = integrate_one(disc, tc, *x, *v, *phase, d);
+        if bad.is_none() && !finite {
+            bad = Some(i);
+        }
+    }
+    bad
+}
+
+/// The state after the current step, integrated by the decide stage robot by robot (a second
+/// buffer of each per-robot state; [`super::Simulation::apply`] swaps it in).
+///
+/// Deciding robot `i` reads only the snapshot of step k, and integrating `i` needs only `i`'s
+/// own state and decision, so each of decide's chunks can integrate its robots right after
+/// deciding them, while the decision and the robot's state are still in the core's cache:
+/// one pass over the swarm and one fork-join fewer per step. The result is the in-place
+/// integration's bit for bit (the same [`integrate_one`] on the same inputs).
+#[derive(Debug, Clone, Default)]
+pub(super) struct Next {
+    pub(super) positions: Vec<Vec2>,
+    pub(super) velocities: Vec<Vec2>,
+    pub(super) phases: Vec<f64>,
+    pub(super) memories: Vec<Memory>,
+    /// `Some((k, bad))` once the decide stage of step `k` has filled the buffers from the
+    /// current state and decisions (`bad`: the first robot whose next state is not finite);
+    /// `None` when they are stale (anything that changes the state between decide and apply
+    /// clears it, and apply then integrates in place).
+    pub(super) ready: Option<(usize, Option<usize>)>,
+}
+
+impl Next {
+    /// Size the buffers for `n` robots (allocates only when `n` grows).
+    pub(super) fn resize(&mut self, n: usize) {
+        self.ready = None;
+        self.positions.resize(n, Vec2::ZERO);
+        self.velocities.resize(n, Vec2::ZERO);
+        self.phases.resize(n, 0.0);
+        self.memories.resize(n, Memory::default());
+    }
+
+    /// Heap bytes held by the buffers.
+    pub(super) fn heap_bytes(&self) -> usize {
+        use std::mem::size_of;
+        self.positions.capacity() * size_of::<Vec2>()
+            + self.velocities.capacity() * size_of::<Vec2>()
+            + self.phases.capacity() * size_of::<f64>()
+            + self.memories.capacity() * size_of::<Memory>()
+    }
+}
+
+/// One chunk of the next-state buffers: robots `first..first + len` ([`Next`]).
+pub(super) struct NextChunk<'a> {
+    pub(super) positions: &'a mut [Vec2],
+    pub(super) velocities: &'a mut [Vec2],
+    pub(super) phases: &'a mut [f64],
+    pub(super) memories: &'a mut [Memory],
+}
+
+/// Decide robots `first..first + ds.len()` into `ds` and integrate each into `next` (the same
+/// robots); the index (in the swarm) of the first robot whose next state is not finite.
+pub(super) fn decide_and_integrate(
+    ctx: &DecideContext<'_>,
+    disc: &Discretization,
+    tc: f64,
+    first: usize,
+    ds: &mut [Decision],
+    next: NextChunk<'_>,
+    scratch: &mut Scratch,
+) -> Option<usize> {
+    let w = &ctx.snapshot;
+    let mut bad = None;
+    for (k, (((d, x), v), (phase, m))) in ds
+        .iter_mut()
+        .zip(next.positions)
+        .zip(next.velocities)
+        .zip(next.phases.iter_mut().zip(next.memories))
+        .enumerate()
+    {
+        let i = first + k;
+        *d = ctx.decide_one(i, scratch);
+        let finite;
+        (*x, *v, *phase, finite) =
+            integrate_one(disc, tc, w.positions[i], w.velocities[i], w.phases[i], d);
+        *m = d.memory;
+        if bad.is_none() && !finite {
             bad = Some(i);
         }
     }
