@@ -838,14 +838,64 @@ impl Simulation {
     }
 }
 
-/// Smallest robot-to-obstacle-surface distance over `positions` (every robot against every
-/// obstacle's bounding box first).
+/// Robots per block of [`brute_force_clearance`], whose bounding box culls obstacles.
+const CLEARANCE_BLOCK: usize = 64;
+
+/// Smallest robot-to-obstacle-surface distance over `positions`: every robot against every
+/// obstacle's bounding box first ([`Obstacle::distance_lower_bound`]), the surface only when
+/// that box is nearer than the best so far.
+///
+/// The robots are taken in blocks of [`CLEARANCE_BLOCK`]; an obstacle whose box is no nearer
+/// to the block's bounding box than the best so far is passed over for the whole block. That
+/// skips only pairs the robot-by-robot test skips too: for a robot inside the block's box each
+/// term of [`Obstacle::distance_lower_bound`] is at least the same term taken from the box's
+/// side (rounding is monotone), so the robot's bound is at least the block's, hence at least
+/// the best so far, which only decreases within the block. Robots and obstacles are still
+/// visited in order, so the result is the robot-by-robot scan's bit for bit (tested against
+/// it). A block with a non-finite position, and obstacles past the 64th, are not culled.
+///
+/// [`Obstacle::distance_lower_bound`]: crate::obstacles::Obstacle::distance_lower_bound
 fn brute_force_clearance(positions: &[Vec2], obstacles: &[crate::obstacles::Obstacle]) -> f64 {
     let mut clearance = f64::INFINITY;
-    for x in positions {
-        for o in obstacles {
-            if o.distance_lower_bound(*x) < clearance {
-                clearance = clearance.min(o.nearest(*x).distance);
+    let culled = obstacles.len().min(64);
+    for block in positions.chunks(CLEARANCE_BLOCK) {
+        let mut lo = Vec2::new(f64::INFINITY, f64::INFINITY);
+        let mut hi = -lo;
+        let mut finite = true;
+        for x in block {
+            lo = Vec2::new(lo.x.min(x.x), lo.y.min(x.y));
+            hi = Vec2::new(hi.x.max(x.x), hi.y.max(x.y));
+            finite &= x.is_finite();
+        }
+        // Bit k: obstacle k may be nearer than `clearance` to a robot of the block.
+        let mut near = if culled == 64 {
+            u64::MAX
+        } else {
+            (1u64 << culled) - 1
+        };
+        if finite {
+            for (k, o) in obstacles[..culled].iter().enumerate() {
+                let (a, b) = o.bounds();
+                let dx = (a.x - hi.x).max(lo.x - b.x).max(0.0);
+                let dy = (a.y - hi.y).max(lo.y - b.y).max(0.0);
+                if a.is_finite() && b.is_finite() && (dx * dx + dy * dy).sqrt() >= clearance {
+                    near &= !(1u64 << k);
+                }
+            }
+        }
+        for x in block {
+            let mut bits = near;
+            while bits != 0 {
+                let o = &obstacles[bits.trailing_zeros() as usize];
+                bits &= bits - 1;
+                if o.distance_lower_bound(*x) < clearance {
+                    clearance = clearance.min(o.nearest(*x).distance);
+                }
+            }
+            for o in &obstacles[culled..] {
+                if o.distance_lower_bound(*x) < clearance {
+                    clearance = clearance.min(o.nearest(*x).distance);
+                }
             }
         }
     }
@@ -854,7 +904,94 @@ fn brute_force_clearance(positions: &[Vec2], obstacles: &[crate::obstacles::Obst
 
 #[cfg(test)]
 mod tests {
-    use super::min_of;
+    use super::{brute_force_clearance, min_of};
+    use crate::geometry::Vec2;
+    use crate::obstacles::Obstacle;
+
+    /// The plain scan the culled one must equal: every robot, every obstacle, in order.
+    fn plain_clearance(positions: &[Vec2], obstacles: &[Obstacle]) -> f64 {
+        let mut clearance = f64::INFINITY;
+        for x in positions {
+            for o in obstacles {
+                if o.distance_lower_bound(*x) < clearance {
+                    clearance = clearance.min(o.nearest(*x).distance);
+                }
+            }
+        }
+        clearance
+    }
+
+    /// Culling obstacles by each block's bounding box gives the plain scan's bits: swarms far
+    /// from, near and inside obstacles, in lattice and shuffled order, with ties at a cell
+    /// edge, −0, NaN and infinite positions, and more than 64 obstacles.
+    #[test]
+    fn culled_clearance_is_the_plain_scan() {
+        let mut st = 11u64;
+        let mut rnd = move || {
+            st = st
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (st >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut obstacles = vec![
+            Obstacle::Rect {
+                min: Vec2::new(7.5, 0.0),
+                max: Vec2::new(8.5, 6.75),
+            },
+            Obstacle::Segment {
+                a: Vec2::new(0.0, 0.0),
+                b: Vec2::new(16.0, 0.0),
+            },
+            Obstacle::Circle {
+                center: Vec2::new(3.0, 12.0),
+                radius: 1.0,
+            },
+            Obstacle::Polygon {
+                vertices: vec![
+                    Vec2::new(10.0, 10.0),
+                    Vec2::new(12.0, 10.0),
+                    Vec2::new(11.0, 12.0),
+                ],
+            },
+        ];
+        for trial in 0..60 {
+            if trial == 40 {
+                // Past the 64 culled ones.
+                for k in 0..70 {
+                    obstacles.push(Obstacle::Circle {
+                        center: Vec2::new(20.0 + k as f64, -5.0),
+                        radius: 0.5,
+                    });
+                }
+            }
+            let n = 1 + trial * 37 % 700;
+            let spread = [0.5, 3.0, 20.0, 200.0][trial % 4];
+            let mut pos: Vec<Vec2> = (0..n)
+                .map(|k| {
+                    if trial % 3 == 0 {
+                        Vec2::new(0.2 * (k % 40) as f64 - 30.0, 0.2 * (k / 40) as f64 + 3.0)
+                    } else {
+                        Vec2::new(rnd() * spread - 2.0, rnd() * spread - 2.0)
+                    }
+                })
+                .collect();
+            if trial % 5 == 1 && n > 3 {
+                pos[n / 2] = Vec2::new(f64::NAN, 4.0);
+                pos[1] = Vec2::new(-0.0, 1.0);
+            }
+            if trial % 7 == 2 && n > 2 {
+                pos[n - 1] = Vec2::new(f64::INFINITY, -1.0);
+                pos[0] = Vec2::new(7.5, 7.0);
+            }
+            let want = plain_clearance(&pos, &obstacles);
+            let got = brute_force_clearance(&pos, &obstacles);
+            assert_eq!(
+                got.to_bits(),
+                want.to_bits(),
+                "trial {trial}: {got} vs {want}"
+            );
+        }
+    }
 
     /// `min_of` is the minimum, ignores NaN, puts −0 before +0, and gives the same bits for
     /// every grouping and order of its arguments (what the chunked clearance relies on).
