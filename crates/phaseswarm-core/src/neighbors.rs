@@ -112,26 +112,29 @@ impl NeighborGrid {
         // apart.
         self.inv_cell = 1.0 / (min_cell * (1.0 + 1e-9));
         let pool = pool.filter(|_| n >= PARALLEL_REBUILD_MIN);
-        let empty = ((i64::MAX, i64::MAX), (i64::MIN, i64::MIN));
+        // The box of cells, and whether every position is finite (in the same pass).
+        let empty = ((i64::MAX, i64::MAX), (i64::MIN, i64::MIN), true);
         let bounds = |ps: &[Vec2]| {
-            let (mut lo, mut hi) = empty;
+            let (mut lo, mut hi, mut finite) = empty;
             for p in ps {
                 let (cx, cy) = self.cell(*p);
                 lo = (lo.0.min(cx), lo.1.min(cy));
                 hi = (hi.0.max(cx), hi.1.max(cy));
+                finite &= p.x.is_finite() && p.y.is_finite();
             }
-            (lo, hi)
+            (lo, hi, finite)
         };
-        let (lo, hi) = match pool {
+        let (lo, hi, finite) = match pool {
             Some(pool) => {
                 use rayon::prelude::*;
                 pool.install(|| {
                     positions.par_chunks(REBUILD_CHUNK).map(bounds).reduce(
                         || empty,
-                        |(alo, ahi), (blo, bhi)| {
+                        |(alo, ahi, af), (blo, bhi, bf)| {
                             (
                                 (alo.0.min(blo.0), alo.1.min(blo.1)),
                                 (ahi.0.max(bhi.0), ahi.1.max(bhi.1)),
+                                af && bf,
                             )
                         },
                     )
@@ -206,29 +209,13 @@ impl NeighborGrid {
         self.slot_start[0] = 0;
         self.by_x.clear();
         self.by_x.extend_from_slice(&self.sorted);
-        self.finite = positions.iter().all(|p| p.x.is_finite() && p.y.is_finite());
+        self.finite = finite;
         if self.dense.is_some() && self.finite {
-            for s in 0..slots {
-                let (a, b) = (self.slot_start[s] as usize, self.slot_start[s + 1] as usize);
-                let cell = &mut self.by_x[a..b];
-                if cell.len() > 32 {
-                    cell.sort_unstable_by(|&p, &q| {
-                        positions[p as usize].x.total_cmp(&positions[q as usize].x)
-                    });
-                    continue;
-                }
-                // A few robots: an insertion sort on `<` (finite values; −0 and +0 are one x
-                // to the merge, in either order).
-                for k in 1..cell.len() {
-                    let item = cell[k];
-                    let x = positions[item as usize].x;
-                    let mut m = k;
-                    while m > 0 && x < positions[cell[m - 1] as usize].x {
-                        cell[m] = cell[m - 1];
-                        m -= 1;
-                    }
-                    cell[m] = item;
-                }
+            let cells = &mut self.by_x[..];
+            let starts = &self.slot_start[..];
+            match pool {
+                Some(pool) => pool.install(|| sort_cells(starts, 0, slots, cells, 0, positions)),
+                None => sort_cells_serially(starts, 0, slots, cells, 0, positions),
             }
         }
     }
@@ -335,6 +322,63 @@ impl NeighborGrid {
             + self.sorted.capacity()
             + self.by_x.capacity()
             + self.robot_slot.capacity())
+    }
+}
+
+/// Sort each cell of slots `lo..hi` by position x: `cells` holds their robots, from robot
+/// `offset` of the grid's order on. Slot ranges of more than [`REBUILD_CHUNK`] robots are halved
+/// and sorted on the pool (`rayon::join`); each cell is sorted on its own, so the result is
+/// the serial one.
+fn sort_cells(
+    starts: &[u32],
+    lo: usize,
+    hi: usize,
+    cells: &mut [u32],
+    offset: usize,
+    positions: &[Vec2],
+) {
+    if cells.len() <= REBUILD_CHUNK || hi - lo < 2 {
+        return sort_cells_serially(starts, lo, hi, cells, offset, positions);
+    }
+    let mid = lo + (hi - lo) / 2;
+    let cut = starts[mid] as usize - offset;
+    let (left, right) = cells.split_at_mut(cut);
+    rayon::join(
+        || sort_cells(starts, lo, mid, left, offset, positions),
+        || sort_cells(starts, mid, hi, right, offset + cut, positions),
+    );
+}
+
+/// [`sort_cells`] on the calling thread.
+fn sort_cells_serially(
+    starts: &[u32],
+    lo: usize,
+    hi: usize,
+    cells: &mut [u32],
+    offset: usize,
+    positions: &[Vec2],
+) {
+    for s in lo..hi {
+        let (a, b) = (starts[s] as usize - offset, starts[s + 1] as usize - offset);
+        let cell = &mut cells[a..b];
+        if cell.len() > 32 {
+            cell.sort_unstable_by(|&p, &q| {
+                positions[p as usize].x.total_cmp(&positions[q as usize].x)
+            });
+            continue;
+        }
+        // A few robots: an insertion sort on `<` (finite values; −0 and +0 are one x to the
+        // merge, in either order).
+        for k in 1..cell.len() {
+            let item = cell[k];
+            let x = positions[item as usize].x;
+            let mut m = k;
+            while m > 0 && x < positions[cell[m - 1] as usize].x {
+                cell[m] = cell[m - 1];
+                m -= 1;
+            }
+            cell[m] = item;
+        }
     }
 }
 
@@ -588,20 +632,28 @@ mod tests {
             })
             .into();
         let mut st = 5u64;
-        for (n, outlier) in [
-            (PARALLEL_REBUILD_MIN, false),
-            (20_001, false),
-            (20_001, true),
+        // (robots, side of the square they are spread over, an outlier, a NaN position):
+        // about 2 robots per cell, about 200 (cells sorted by `sort_unstable_by`), hashed.
+        for (n, side, outlier, nan) in [
+            (PARALLEL_REBUILD_MIN, 150.0, false, false),
+            (20_001, 150.0, false, false),
+            (20_001, 15.0, false, false),
+            (20_001, 150.0, true, false),
+            (20_001, 150.0, false, true),
         ] {
             let mut pos: Vec<Vec2> = (0..n)
-                .map(|_| Vec2::new(lcg(&mut st) * 150.0 - 20.0, lcg(&mut st) * 140.0))
+                .map(|_| Vec2::new(lcg(&mut st) * side - 20.0, lcg(&mut st) * side))
                 .collect();
             if outlier {
                 pos[7] = Vec2::new(-3e9, 1e9);
             }
+            if nan {
+                pos[n - 3].x = f64::NAN;
+            }
             let mut serial = NeighborGrid::new();
             serial.rebuild(&pos, 1.5);
             assert_eq!(serial.dense.is_none(), outlier);
+            assert_eq!(serial.finite, !nan);
             for pool in &pools {
                 let mut par = NeighborGrid::new();
                 par.rebuild_on(&pos, 1.5, Some(pool));
@@ -611,6 +663,8 @@ mod tests {
                 assert_eq!(par.slot_start, serial.slot_start, "n = {n}");
                 assert_eq!(par.sorted, serial.sorted, "n = {n}");
                 assert_eq!(par.robot_slot, serial.robot_slot, "n = {n}");
+                assert_eq!(par.by_x, serial.by_x, "n = {n}");
+                assert_eq!(par.finite, serial.finite, "n = {n}");
             }
         }
     }

@@ -594,22 +594,28 @@ impl Simulation {
             Some(s) if s.min_clearance <= r_v => s.min_clearance,
             _ => self.brute_force_clearance(),
         };
-        let mean_speed = self.velocities.iter().map(|v| v.norm()).sum::<f64>() / n as f64;
         let leader = self.scenario.leader;
         let x_l = self.positions[leader];
         let r2 = self.scenario.params.visible_range.powi(2);
-        let followers_ahead = (0..n)
-            .filter(|&j| {
-                let rel = self.positions[j] - x_l;
-                j != leader && rel.norm_sq() <= r2 && rel.dot(self.leader_heading) > 0.0
-            })
-            .count();
+        // One pass over the swarm (it is serial: the sums must keep robot order); each sum is
+        // its own accumulator, in robot order, so the bits are those of `Iterator::sum` and
+        // `metrics::center`.
+        let (mut speed_sum, mut position_sum, mut followers_ahead) = (-0.0, Vec2::ZERO, 0);
+        for (j, (x, v)) in self.positions.iter().zip(&self.velocities).enumerate() {
+            speed_sum += v.norm();
+            position_sum += *x;
+            let rel = *x - x_l;
+            followers_ahead += usize::from(
+                j != leader && rel.norm_sq() <= r2 && rel.dot(self.leader_heading) > 0.0,
+            );
+        }
+        let center = position_sum / n as f64;
         SeriesRow {
             t: self.time(),
             min_pair_distance,
             min_obstacle_clearance: clearance,
-            center_distance: metrics::center(&self.positions).distance(self.scenario.target),
-            mean_speed,
+            center_distance: center.distance(self.scenario.target),
+            mean_speed: speed_sum / n as f64,
             followers_ahead,
         }
     }
