@@ -5,6 +5,13 @@
 //! nanoseconds per robot-step, the time per stage, the mean number of neighbours, the heap held
 //! by the simulation and the process's peak resident memory. Ratios are against the first
 //! configuration measured in the same run (cost per robot-step) and against T = 1 (speed-up).
+//!
+//! Also the CPU time per robot-step, summed over every thread of the process (Linux:
+//! `/proc/self/task/*/schedstat`, nanoseconds): on a machine shared with other work, time
+//! slicing stretches the wall clock but not the CPU time, so CPU ns at T = 2 against T = 1 shows
+//! what a second thread costs in stalls, waiting and overhead, whatever the load. The speed-up
+//! two free cores would give is about `2 × cpu(T=1) / cpu(T=2)` when the pool is busy; the
+//! serial parts are not in that ratio (see `scripts/bench-instructions.sh`, part `threads`).
 
 use anyhow::{Context, Result, bail};
 use phaseswarm_core::scenario::scaled_passage;
@@ -47,6 +54,8 @@ struct Row {
     min: f64,
     max: f64,
     stages: [f64; 4],
+    /// CPU nanoseconds per robot-step, all threads (`None` without /proc).
+    cpu_ns: Option<f64>,
     neighbors: f64,
     heap_per_robot: f64,
     peak_rss: Option<u64>,
@@ -58,6 +67,17 @@ fn peak_rss() -> Option<u64> {
     let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
     let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kb * 1024)
+}
+
+/// CPU time (ns) used so far by the live threads of this process, from
+/// `/proc/self/task/*/schedstat` (its first field); `None` where that is not available.
+fn process_cpu_ns() -> Option<u64> {
+    let mut total = 0u64;
+    for task in std::fs::read_dir("/proc/self/task").ok()? {
+        let stat = std::fs::read_to_string(task.ok()?.path().join("schedstat")).ok()?;
+        total += stat.split_whitespace().next()?.parse::<u64>().ok()?;
+    }
+    Some(total)
 }
 
 fn measure(n: usize, threads: usize, method: Method, a: &BenchArgs) -> Result<Row> {
@@ -78,8 +98,10 @@ fn measure(n: usize, threads: usize, method: Method, a: &BenchArgs) -> Result<Ro
     let mut rates = Vec::with_capacity(a.repeats);
     let mut stage_total = [0.0; 4];
     let mut stepped = 0u64;
+    let mut cpu_total = Some(0u64);
     for _ in 0..a.repeats {
         sim.enable_timing(true);
+        let cpu0 = process_cpu_ns();
         let t0 = Instant::now();
         for _ in 0..a.steps {
             sim.decide();
@@ -92,6 +114,10 @@ fn measure(n: usize, threads: usize, method: Method, a: &BenchArgs) -> Result<Ro
             stage_total[3] += ta.elapsed().as_secs_f64();
         }
         let dt = t0.elapsed().as_secs_f64();
+        cpu_total = match (cpu_total, cpu0, process_cpu_ns()) {
+            (Some(t), Some(c0), Some(c1)) => Some(t + c1.saturating_sub(c0)),
+            _ => None,
+        };
         let st = sim.stage_times().expect("timing on");
         stage_total[0] += st.sense.as_secs_f64();
         stage_total[1] += st.decide.as_secs_f64();
@@ -107,6 +133,7 @@ fn measure(n: usize, threads: usize, method: Method, a: &BenchArgs) -> Result<Ro
         min: rates[0],
         max: rates[rates.len() - 1],
         stages: stage_total.map(per_step),
+        cpu_ns: cpu_total.map(|c| c as f64 / (stepped as f64 * n as f64)),
         neighbors: sim.mean_neighbors(),
         heap_per_robot: sim.heap_bytes() as f64 / n as f64,
         peak_rss: peak_rss(),
@@ -160,13 +187,14 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     );
     say!(
-        "{:>9} {:>3} {:>14} {:>21} {:>10} {:>30} {:>6} {:>10} {:>12} {:>8} {:>8}",
+        "{:>9} {:>3} {:>14} {:>21} {:>10} {:>30} {:>10} {:>6} {:>10} {:>12} {:>8} {:>8}",
         "N",
         "T",
         "robot-steps/s",
         "spread (min..max)",
         "ns/r-step",
         "sense/decide/measure/apply ns",
+        "CPU ns/r-s",
         "nbrs",
         "heap B/r",
         "peak RSS",
@@ -175,7 +203,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
     );
     let mut rows: Vec<Row> = Vec::new();
     let mut csv = String::from(
-        "robots,threads,robot_steps_per_s_median,robot_steps_per_s_min,robot_steps_per_s_max,ns_per_robot_step,sense_ns,decide_ns,measure_ns,apply_ns,mean_neighbors,heap_bytes_per_robot,peak_rss_bytes\n",
+        "robots,threads,robot_steps_per_s_median,robot_steps_per_s_min,robot_steps_per_s_max,ns_per_robot_step,sense_ns,decide_ns,measure_ns,apply_ns,mean_neighbors,heap_bytes_per_robot,peak_rss_bytes,cpu_ns_per_robot_step\n",
     );
     for &n in &sizes {
         for &t in &threads {
@@ -192,7 +220,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
                 .peak_rss
                 .map_or("?".to_string(), |b| format!("{:.1} MB", b as f64 / 1e6));
             say!(
-                "{:>9} {:>3} {:>14.0} {:>21} {:>10.1} {:>30} {:>6.2} {:>10.0} {:>12} {:>7.2}× {:>8}",
+                "{:>9} {:>3} {:>14.0} {:>21} {:>10.1} {:>30} {:>10} {:>6.2} {:>10.0} {:>12} {:>7.2}× {:>8}",
                 n,
                 t,
                 r.median,
@@ -202,6 +230,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
                     "{:.0}/{:.0}/{:.0}/{:.0}",
                     r.stages[0], r.stages[1], r.stages[2], r.stages[3]
                 ),
+                r.cpu_ns.map_or("?".to_string(), |c| format!("{c:.1}")),
                 r.neighbors,
                 r.heap_per_robot,
                 rss,
@@ -210,7 +239,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
             );
             let _ = writeln!(
                 csv,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 n,
                 t,
                 r.median,
@@ -223,13 +252,14 @@ pub fn bench(a: BenchArgs) -> Result<()> {
                 r.stages[3],
                 r.neighbors,
                 r.heap_per_robot,
-                r.peak_rss.map_or(String::new(), |b| b.to_string())
+                r.peak_rss.map_or(String::new(), |b| b.to_string()),
+                r.cpu_ns.map_or(String::new(), |c| c.to_string())
             );
             rows.push(r);
         }
     }
     say!(
-        "(stages: sense = neighbour-grid rebuild; decide = per-robot observation, forces, CBF rows and QP; peak RSS is the process's high-water mark so far)"
+        "(stages: sense = neighbour-grid rebuild; decide = per-robot observation, forces, CBF rows, QP and integration; apply = the swap of the integrated state; CPU ns = all threads' CPU time per robot-step, which other load on the machine does not stretch; peak RSS is the process's high-water mark so far)"
     );
     if let (Some(mut f), Some(path)) = (csv_file.take(), &a.csv) {
         use std::io::Write as _;
