@@ -14,21 +14,6 @@ pub const PARALLEL_REBUILD_MIN: usize = 8192;
 /// Robots per parallel chunk of [`NeighborGrid::rebuild_on`].
 const REBUILD_CHUNK: usize = 4096;
 
-/// Whether a parallel pass over the robots should visit them in reverse on this thread.
-///
-/// Rayon gives the worker that picks up a parallel job the first half of its items and lets
-/// the other worker steal the second half; which worker picks the job up varies from pass to
-/// pass. Then about half the robots' state is read on the other core than the one that wrote
-/// it a pass earlier (a cache-to-cache transfer per line). Reversing the items on every worker
-/// but worker 0 gives worker 0 the first half each time (on two threads), so each half stays
-/// in one core's cache from pass to pass. Only the order of the work changes: every pass that
-/// uses this combines its per-chunk results with a commutative, associative reduction (or
-/// writes disjoint outputs), so its result is the same.
-#[inline]
-pub(crate) fn reversed_on_this_worker() -> bool {
-    rayon::current_thread_index().is_some_and(|t| t != 0)
-}
-
 /// Uniform grid over robot positions.
 ///
 /// Cells have side `min_cell` whatever the spread of the swarm. When the swarm's bounding box
@@ -128,8 +113,7 @@ impl NeighborGrid {
         self.inv_cell = 1.0 / (min_cell * (1.0 + 1e-9));
         let pool = pool.filter(|_| n >= PARALLEL_REBUILD_MIN);
         // The box of cells, and whether every position is finite (in the same pass).
-        type Bounds = ((i64, i64), (i64, i64), bool);
-        let empty: Bounds = ((i64::MAX, i64::MAX), (i64::MIN, i64::MIN), true);
+        let empty = ((i64::MAX, i64::MAX), (i64::MIN, i64::MIN), true);
         let bounds = |ps: &[Vec2]| {
             let (mut lo, mut hi, mut finite) = empty;
             for p in ps {
@@ -143,20 +127,17 @@ impl NeighborGrid {
         let (lo, hi, finite) = match pool {
             Some(pool) => {
                 use rayon::prelude::*;
-                let join = |(alo, ahi, af): Bounds, (blo, bhi, bf): Bounds| {
-                    (
-                        (alo.0.min(blo.0), alo.1.min(blo.1)),
-                        (ahi.0.max(bhi.0), ahi.1.max(bhi.1)),
-                        af && bf,
-                    )
-                };
                 pool.install(|| {
-                    let chunks = positions.par_chunks(REBUILD_CHUNK);
-                    if reversed_on_this_worker() {
-                        chunks.rev().map(bounds).reduce(|| empty, join)
-                    } else {
-                        chunks.map(bounds).reduce(|| empty, join)
-                    }
+                    positions.par_chunks(REBUILD_CHUNK).map(bounds).reduce(
+                        || empty,
+                        |(alo, ahi, af), (blo, bhi, bf)| {
+                            (
+                                (alo.0.min(blo.0), alo.1.min(blo.1)),
+                                (ahi.0.max(bhi.0), ahi.1.max(bhi.1)),
+                                af && bf,
+                            )
+                        },
+                    )
                 })
             }
             None => bounds(positions),
@@ -189,21 +170,15 @@ impl NeighborGrid {
                     mask: self.mask,
                     ..NeighborGrid::default()
                 };
-                let slots_of = |(out, ps): (&mut [u32], &[Vec2])| {
-                    for (o, p) in out.iter_mut().zip(ps) {
-                        *o = geometry.slot_of(*p) as u32;
-                    }
-                };
                 pool.install(|| {
-                    let chunks = self
-                        .robot_slot
+                    self.robot_slot
                         .par_chunks_mut(REBUILD_CHUNK)
-                        .zip(positions.par_chunks(REBUILD_CHUNK));
-                    if reversed_on_this_worker() {
-                        chunks.rev().for_each(slots_of)
-                    } else {
-                        chunks.for_each(slots_of)
-                    }
+                        .zip(positions.par_chunks(REBUILD_CHUNK))
+                        .for_each(|(out, ps)| {
+                            for (o, p) in out.iter_mut().zip(ps) {
+                                *o = geometry.slot_of(*p) as u32;
+                            }
+                        })
                 });
                 for &s in &self.robot_slot {
                     self.slot_start[s as usize + 1] += 1;
@@ -368,14 +343,10 @@ fn sort_cells(
     let mid = lo + (hi - lo) / 2;
     let cut = starts[mid] as usize - offset;
     let (left, right) = cells.split_at_mut(cut);
-    let left = || sort_cells(starts, lo, mid, left, offset, positions);
-    let right = || sort_cells(starts, mid, hi, right, offset + cut, positions);
-    // `join` runs its first closure here and offers the second to the other workers.
-    if reversed_on_this_worker() {
-        rayon::join(right, left);
-    } else {
-        rayon::join(left, right);
-    }
+    rayon::join(
+        || sort_cells(starts, lo, mid, left, offset, positions),
+        || sort_cells(starts, mid, hi, right, offset + cut, positions),
+    );
 }
 
 /// [`sort_cells`] on the calling thread.

@@ -36,7 +36,7 @@ use crate::diagnosis::{Diagnosis, DiagnosisRecorder};
 use crate::dynamics::Discretization;
 use crate::geometry::Vec2;
 use crate::metrics::{self, MetricsAccumulator, RunMetrics, Termination};
-use crate::neighbors::{NeighborGrid, ObstacleIndex, reversed_on_this_worker};
+use crate::neighbors::{NeighborGrid, ObstacleIndex};
 use crate::observation::Observation;
 use crate::path::{Path, PathFollower};
 use crate::record::{Frame, QpTag, RobotSample, SeriesRow};
@@ -465,21 +465,8 @@ impl Simulation {
         noise.apply(self.scenario.seed, self.step, i, out);
     }
 
-    /// Sense and decide for every robot, from the current snapshot (and integrate each into
-    /// the next state, which [`Simulation::apply`] swaps in).
-    ///
-    /// With a pool, the whole stage runs on it: its serial parts (the grid's counting sort)
-    /// run on a worker, whose cache the parallel passes then start from, and the calling
-    /// thread is woken once at the end rather than after every parallel pass.
+    /// Sense and decide for every robot, from the current snapshot.
     pub fn decide(&mut self) {
-        match self.pool.clone() {
-            Some(pool) => pool.install(|| self.decide_here()),
-            None => self.decide_here(),
-        }
-    }
-
-    /// [`Simulation::decide`] on the current thread (parallel passes on the pool, if any).
-    fn decide_here(&mut self) {
         let t0 = self.timing.map(|_| Instant::now());
         if let Some(f) = &mut self.faults {
             f.begin_step(self.step, &self.phases, &mut self.velocities);
@@ -534,31 +521,27 @@ impl Simulation {
                     memories,
                     ..
                 } = &mut next;
-                let decide = |(c, ((((ds, x), v), p), m))| {
-                    let t = rayon::current_thread_index().unwrap_or(0) % threads;
-                    let mut s = scratch[t].lock().expect("scratch lock");
-                    let next = NextChunk {
-                        positions: x,
-                        velocities: v,
-                        phases: p,
-                        memories: m,
-                    };
-                    decide_and_integrate(&ctx, disc, tc, c * chunk, ds, next, &mut s)
-                };
                 pool.install(|| {
-                    let chunks = decisions
+                    decisions
                         .par_chunks_mut(chunk)
                         .zip(positions.par_chunks_mut(chunk))
                         .zip(velocities.par_chunks_mut(chunk))
                         .zip(phases.par_chunks_mut(chunk))
                         .zip(memories.par_chunks_mut(chunk))
-                        .enumerate();
-                    // The first non-finite robot: the smallest of the chunks' first ones.
-                    if reversed_on_this_worker() {
-                        chunks.rev().filter_map(decide).min()
-                    } else {
-                        chunks.filter_map(decide).min()
-                    }
+                        .enumerate()
+                        .filter_map(|(c, ((((ds, x), v), p), m))| {
+                            let t = rayon::current_thread_index().unwrap_or(0) % threads;
+                            let mut s = scratch[t].lock().expect("scratch lock");
+                            let next = NextChunk {
+                                positions: x,
+                                velocities: v,
+                                phases: p,
+                                memories: m,
+                            };
+                            decide_and_integrate(&ctx, disc, tc, c * chunk, ds, next, &mut s)
+                        })
+                        // The first non-finite robot: the smallest of the chunks' first ones.
+                        .min()
                 })
             }
         };
@@ -652,12 +635,10 @@ impl Simulation {
             Some(pool) if self.positions.len() > CLEARANCE_CHUNK => {
                 use rayon::prelude::*;
                 pool.install(|| {
-                    let chunks = self.positions.par_chunks(CLEARANCE_CHUNK);
-                    if reversed_on_this_worker() {
-                        chunks.rev().map(scan).reduce(|| f64::INFINITY, min_of)
-                    } else {
-                        chunks.map(scan).reduce(|| f64::INFINITY, min_of)
-                    }
+                    self.positions
+                        .par_chunks(CLEARANCE_CHUNK)
+                        .map(scan)
+                        .reduce(|| f64::INFINITY, min_of)
                 })
             }
             _ => self
