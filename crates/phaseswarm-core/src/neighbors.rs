@@ -214,8 +214,10 @@ impl NeighborGrid {
             let cells = &mut self.by_x[..];
             let starts = &self.slot_start[..];
             match pool {
-                Some(pool) => pool.install(|| sort_cells(starts, 0, slots, cells, 0, positions)),
-                None => sort_cells_serially(starts, 0, slots, cells, 0, positions),
+                Some(pool) => {
+                    pool.install(|| sort_cells(starts, (0, slots), cells, 0, positions, true))
+                }
+                None => sort_cells(starts, (0, slots), cells, 0, positions, false),
             }
         }
     }
@@ -326,38 +328,27 @@ impl NeighborGrid {
 }
 
 /// Sort each cell of slots `lo..hi` by position x: `cells` holds their robots, from robot
-/// `offset` of the grid's order on. Slot ranges of more than [`REBUILD_CHUNK`] robots are halved
-/// and sorted on the pool (`rayon::join`); each cell is sorted on its own, so the result is
-/// the serial one.
+/// `offset` of the grid's order on. `on_pool`: slot ranges of more than [`REBUILD_CHUNK`]
+/// robots are halved and sorted in parallel (`rayon::join`, on the pool it is called in);
+/// each cell is sorted on its own, so the result is the serial one.
 fn sort_cells(
     starts: &[u32],
-    lo: usize,
-    hi: usize,
+    (lo, hi): (usize, usize),
     cells: &mut [u32],
     offset: usize,
     positions: &[Vec2],
+    on_pool: bool,
 ) {
-    if cells.len() <= REBUILD_CHUNK || hi - lo < 2 {
-        return sort_cells_serially(starts, lo, hi, cells, offset, positions);
+    if on_pool && cells.len() > REBUILD_CHUNK && hi - lo >= 2 {
+        let mid = lo + (hi - lo) / 2;
+        let cut = starts[mid] as usize - offset;
+        let (left, right) = cells.split_at_mut(cut);
+        rayon::join(
+            || sort_cells(starts, (lo, mid), left, offset, positions, true),
+            || sort_cells(starts, (mid, hi), right, offset + cut, positions, true),
+        );
+        return;
     }
-    let mid = lo + (hi - lo) / 2;
-    let cut = starts[mid] as usize - offset;
-    let (left, right) = cells.split_at_mut(cut);
-    rayon::join(
-        || sort_cells(starts, lo, mid, left, offset, positions),
-        || sort_cells(starts, mid, hi, right, offset + cut, positions),
-    );
-}
-
-/// [`sort_cells`] on the calling thread.
-fn sort_cells_serially(
-    starts: &[u32],
-    lo: usize,
-    hi: usize,
-    cells: &mut [u32],
-    offset: usize,
-    positions: &[Vec2],
-) {
     for s in lo..hi {
         let (a, b) = (starts[s] as usize - offset, starts[s + 1] as usize - offset);
         let cell = &mut cells[a..b];
