@@ -9,7 +9,11 @@ use crate::geometry::Vec2;
 use crate::obstacles::Obstacle;
 
 /// Swarms this large have their grid rebuilt on the thread pool ([`NeighborGrid::rebuild_on`]).
-pub const PARALLEL_REBUILD_MIN: usize = 8192;
+///
+/// Measured with `phaseswarm bench` on 2 threads (quiet machine): the parallel passes lose
+/// against the serial rebuild at 10,000–20,000 robots (sense 13–17 → 25–33 ns per robot-step),
+/// break even at 50,000 and win a little at 100,000 (22–25 → 18–21 ns).
+pub const PARALLEL_REBUILD_MIN: usize = 65_536;
 
 /// Robots per parallel chunk of [`NeighborGrid::rebuild_on`].
 const REBUILD_CHUNK: usize = 4096;
@@ -624,13 +628,13 @@ mod tests {
             .into();
         let mut st = 5u64;
         // (robots, side of the square they are spread over, an outlier, a NaN position):
-        // about 2 robots per cell, about 200 (cells sorted by `sort_unstable_by`), hashed.
+        // about 8 robots per cell, about 800 (cells sorted by `sort_unstable_by`), hashed.
         for (n, side, outlier, nan) in [
             (PARALLEL_REBUILD_MIN, 150.0, false, false),
-            (20_001, 150.0, false, false),
-            (20_001, 15.0, false, false),
-            (20_001, 150.0, true, false),
-            (20_001, 150.0, false, true),
+            (PARALLEL_REBUILD_MIN + 11_809, 150.0, false, false),
+            (PARALLEL_REBUILD_MIN + 11_809, 15.0, false, false),
+            (PARALLEL_REBUILD_MIN + 11_809, 150.0, true, false),
+            (PARALLEL_REBUILD_MIN + 11_809, 150.0, false, true),
         ] {
             let mut pos: Vec<Vec2> = (0..n)
                 .map(|_| Vec2::new(lcg(&mut st) * side - 20.0, lcg(&mut st) * side))

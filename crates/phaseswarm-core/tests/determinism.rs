@@ -317,12 +317,12 @@ fn thread_count_does_not_change_the_run() {
     }
 }
 
-/// Above a few thousand robots the integration and the obstacle clearance also run on the pool
-/// (in chunks), above 8,192 the grid rebuild too: 1, 2 and 3 threads still give bit-identical
+/// Robots are decided and integrated in parallel chunks; from 65,536 robots the grid rebuild
+/// and the obstacle clearance run on the pool too: 1, 2 and 3 threads still give bit-identical
 /// states, step by step.
 #[test]
 fn thread_count_does_not_change_a_large_swarm() {
-    for (n, steps) in [(6000, 25), (9000, 4)] {
+    for (n, steps) in [(6000, 25), (9000, 4), (66_000, 2)] {
         large_swarm_agrees(n, steps);
     }
 }

@@ -125,6 +125,12 @@ struct Sensed {
 /// on the thread count).
 const CLEARANCE_CHUNK: usize = 4096;
 
+/// Swarms this large scan the obstacle clearance on the pool (when there is one). Since the
+/// scan culls obstacles by blocks (about 50 instructions per robot at 100,000 robots), the
+/// parallel scan loses at 10,000–20,000 robots on 2 threads (measure 7–10 → 13–14 ns per
+/// robot-step, `phaseswarm bench`) and breaks even at 50,000–100,000.
+const PARALLEL_CLEARANCE_MIN: usize = 65_536;
+
 /// The smaller of two distances, ignoring NaN like `f64::min`, and `−0` before `+0`: unlike
 /// `f64::min`, commutative and associative on every pair of values, so a minimum combined from
 /// parts in any grouping or order is the same bits.
@@ -624,7 +630,8 @@ impl Simulation {
     /// (skipping an obstacle whose bounding box is no nearer than the best so far).
     ///
     /// Large swarms far from every obstacle pay this every step, O(N·M), so the robots are
-    /// scanned in fixed chunks of [`CLEARANCE_CHUNK`] (on the pool when there is one) and the
+    /// scanned in fixed chunks of [`CLEARANCE_CHUNK`] (on the pool when there is one and the
+    /// swarm has at least [`PARALLEL_CLEARANCE_MIN`] robots) and the
     /// chunks' minima combined by [`min_of`], which is commutative and associative: the result
     /// does not depend on the thread count or on the order chunks finish in. A swarm of at most
     /// one chunk is the one serial scan.
@@ -632,7 +639,7 @@ impl Simulation {
         let obstacles = &self.scenario.obstacles;
         let scan = |xs: &[Vec2]| brute_force_clearance(xs, obstacles);
         match &self.pool {
-            Some(pool) if self.positions.len() > CLEARANCE_CHUNK => {
+            Some(pool) if self.positions.len() >= PARALLEL_CLEARANCE_MIN => {
                 use rayon::prelude::*;
                 pool.install(|| {
                     self.positions
