@@ -25,7 +25,10 @@ pub use nominal::NominalError;
 pub use observer::{Observer, Recorder};
 pub use stages::perturbation_noise;
 pub(crate) use stages::splitmix64;
-use stages::{DecideContext, PARALLEL_APPLY_MIN, Scratch, integrate, sort_by_x};
+use stages::{
+    DecideContext, Next, NextChunk, PARALLEL_APPLY_MIN, Scratch, decide_and_integrate, integrate,
+    sort_by_x,
+};
 
 use crate::config::{Method, Role};
 use crate::controller::{Controller, Decision, OwnState};
@@ -48,11 +51,13 @@ use std::time::{Duration, Instant};
 pub struct StageTimes {
     /// Rebuilding the neighbour grid (the shared part of sensing).
     pub sense: Duration,
-    /// Per robot: gathering its observation, the forces, the CBF rows and the QP.
+    /// Per robot: gathering its observation, the forces, the CBF rows and the QP, and its
+    /// integration into the next state.
     pub decide: Duration,
     /// Swarm measures and metrics.
     pub measure: Duration,
-    /// Integration of every robot.
+    /// Not timed here: what [`Simulation::apply`] does (a swap of the state decide integrated,
+    /// or the integration of every robot) is timed by its caller.
     pub apply: Duration,
     /// Steps timed.
     pub steps: u64,
@@ -84,6 +89,8 @@ pub struct Simulation {
     scratch: Vec<Mutex<Scratch>>,
     pool: Option<Arc<rayon::ThreadPool>>,
     decisions: Vec<Decision>,
+    /// The state after this step, integrated by [`Simulation::decide`] ([`Next`]).
+    next: Next,
     /// The caller's nominal inputs for the next decide ([`Simulation::step_with_nominal`]).
     nominal: Vec<Vec2>,
     frame: Frame,
@@ -117,6 +124,12 @@ struct Sensed {
 /// Robots per chunk of [`Simulation::brute_force_clearance`] (fixed: the chunks must not depend
 /// on the thread count).
 const CLEARANCE_CHUNK: usize = 4096;
+
+/// Swarms this large scan the obstacle clearance on the pool (when there is one). Since the
+/// scan culls obstacles by blocks (about 50 instructions per robot at 100,000 robots), the
+/// parallel scan loses at 10,000–20,000 robots on 2 threads (measure 7–10 → 13–14 ns per
+/// robot-step, `phaseswarm bench`) and breaks even at 50,000–100,000.
+const PARALLEL_CLEARANCE_MIN: usize = 65_536;
 
 /// The smaller of two distances, ignoring NaN like `f64::min`, and `−0` before `+0`: unlike
 /// `f64::min`, commutative and associative on every pair of values, so a minimum combined from
@@ -163,6 +176,8 @@ impl Clone for Simulation {
                 .collect(),
             pool: self.pool.clone(),
             decisions: self.decisions.clone(),
+            // Fresh: the copy's `apply` integrates in place (the same bits).
+            next: Next::default(),
             nominal: self.nominal.clone(),
             frame: self.frame.clone(),
             accumulator: self.accumulator.clone(),
@@ -247,6 +262,7 @@ impl Simulation {
             scratch: vec![Mutex::new(Scratch::default())],
             pool: None,
             decisions: vec![zero; n],
+            next: Next::default(),
             nominal: Vec::new(),
             frame: Frame {
                 step: 0,
@@ -310,6 +326,7 @@ impl Simulation {
             + self.frame.robots.capacity() * size_of::<RobotSample>()
             + self.grid.heap_bytes()
             + self.scan.heap_bytes()
+            + self.next.heap_bytes()
     }
 
     /// The scenario being run.
@@ -439,6 +456,8 @@ impl Simulation {
             return noise.apply(self.scenario.seed, self.step, i, out);
         };
         f.begin_step(self.step, &self.phases, &mut self.velocities);
+        // The velocities may have changed since decide integrated them.
+        self.next.ready = None;
         // Every robot scanned, in x order with its own pair table (the grid is not rebuilt).
         let mut order = Vec::new();
         sort_by_x(&mut order, &self.positions);
@@ -490,35 +509,62 @@ impl Simulation {
         }
         // Taken out while every robot decides from the context (which borrows the rest).
         let mut decisions = std::mem::take(&mut self.decisions);
+        let mut next = std::mem::take(&mut self.next);
+        next.resize(decisions.len());
+        let tc = self.scenario.params.control_period;
+        let disc = &self.discretization;
         let ctx = self.context(&self.by_x, &self.scan);
-        let decisions_out = &mut decisions;
-        match &self.pool {
+        // Each robot is decided and, right after, integrated into `next` (see `Next`).
+        let bad = match &self.pool {
             None => {
                 let mut scratch = self.scratch[0].lock().expect("scratch lock");
-                for (i, d) in decisions_out.iter_mut().enumerate() {
-                    *d = ctx.decide_one(i, &mut scratch);
-                }
+                let chunk = NextChunk {
+                    positions: &mut next.positions,
+                    velocities: &mut next.velocities,
+                    phases: &mut next.phases,
+                    memories: &mut next.memories,
+                };
+                decide_and_integrate(&ctx, disc, tc, 0, &mut decisions, chunk, &mut scratch)
             }
             Some(pool) => {
                 use rayon::prelude::*;
                 let threads = self.scratch.len();
-                let chunk = (decisions_out.len() / (threads * 8)).max(64);
+                let chunk = (decisions.len() / (threads * 8)).max(64);
                 let scratch = &self.scratch;
+                let Next {
+                    positions,
+                    velocities,
+                    phases,
+                    memories,
+                    ..
+                } = &mut next;
                 pool.install(|| {
-                    decisions_out
+                    decisions
                         .par_chunks_mut(chunk)
+                        .zip(positions.par_chunks_mut(chunk))
+                        .zip(velocities.par_chunks_mut(chunk))
+                        .zip(phases.par_chunks_mut(chunk))
+                        .zip(memories.par_chunks_mut(chunk))
                         .enumerate()
-                        .for_each(|(c, ds)| {
+                        .filter_map(|(c, ((((ds, x), v), p), m))| {
                             let t = rayon::current_thread_index().unwrap_or(0) % threads;
                             let mut s = scratch[t].lock().expect("scratch lock");
-                            for (k, d) in ds.iter_mut().enumerate() {
-                                *d = ctx.decide_one(c * chunk + k, &mut s);
-                            }
+                            let next = NextChunk {
+                                positions: x,
+                                velocities: v,
+                                phases: p,
+                                memories: m,
+                            };
+                            decide_and_integrate(&ctx, disc, tc, c * chunk, ds, next, &mut s)
                         })
-                });
+                        // The first non-finite robot: the smallest of the chunks' first ones.
+                        .min()
+                })
             }
-        }
+        };
+        next.ready = Some((self.step, bad));
         self.decisions = decisions;
+        self.next = next;
         let (mut pair_sq, mut clearance, mut neighbors) = (f64::INFINITY, f64::INFINITY, 0u64);
         for s in &mut self.scratch {
             let s = s.get_mut().expect("scratch lock");
@@ -565,22 +611,28 @@ impl Simulation {
             Some(s) if s.min_clearance <= r_v => s.min_clearance,
             _ => self.brute_force_clearance(),
         };
-        let mean_speed = self.velocities.iter().map(|v| v.norm()).sum::<f64>() / n as f64;
         let leader = self.scenario.leader;
         let x_l = self.positions[leader];
         let r2 = self.scenario.params.visible_range.powi(2);
-        let followers_ahead = (0..n)
-            .filter(|&j| {
-                let rel = self.positions[j] - x_l;
-                j != leader && rel.norm_sq() <= r2 && rel.dot(self.leader_heading) > 0.0
-            })
-            .count();
+        // One pass over the swarm (it is serial: the sums must keep robot order); each sum is
+        // its own accumulator, in robot order, so the bits are those of `Iterator::sum` and
+        // `metrics::center`.
+        let (mut speed_sum, mut position_sum, mut followers_ahead) = (-0.0, Vec2::ZERO, 0);
+        for (j, (x, v)) in self.positions.iter().zip(&self.velocities).enumerate() {
+            speed_sum += v.norm();
+            position_sum += *x;
+            let rel = *x - x_l;
+            followers_ahead += usize::from(
+                j != leader && rel.norm_sq() <= r2 && rel.dot(self.leader_heading) > 0.0,
+            );
+        }
+        let center = position_sum / n as f64;
         SeriesRow {
             t: self.time(),
             min_pair_distance,
             min_obstacle_clearance: clearance,
-            center_distance: metrics::center(&self.positions).distance(self.scenario.target),
-            mean_speed,
+            center_distance: center.distance(self.scenario.target),
+            mean_speed: speed_sum / n as f64,
             followers_ahead,
         }
     }
@@ -589,7 +641,8 @@ impl Simulation {
     /// (skipping an obstacle whose bounding box is no nearer than the best so far).
     ///
     /// Large swarms far from every obstacle pay this every step, O(N·M), so the robots are
-    /// scanned in fixed chunks of [`CLEARANCE_CHUNK`] (on the pool when there is one) and the
+    /// scanned in fixed chunks of [`CLEARANCE_CHUNK`] (on the pool when there is one and the
+    /// swarm has at least [`PARALLEL_CLEARANCE_MIN`] robots) and the
     /// chunks' minima combined by [`min_of`], which is commutative and associative: the result
     /// does not depend on the thread count or on the order chunks finish in. A swarm of at most
     /// one chunk is the one serial scan.
@@ -597,7 +650,7 @@ impl Simulation {
         let obstacles = &self.scenario.obstacles;
         let scan = |xs: &[Vec2]| brute_force_clearance(xs, obstacles);
         match &self.pool {
-            Some(pool) if self.positions.len() > CLEARANCE_CHUNK => {
+            Some(pool) if self.positions.len() >= PARALLEL_CLEARANCE_MIN => {
                 use rayon::prelude::*;
                 pool.install(|| {
                     self.positions
@@ -617,6 +670,31 @@ impl Simulation {
     /// Integrate every robot over one control period with the decided inputs; returns the first
     /// robot whose state became non-finite, if any.
     pub fn apply(&mut self) -> Option<usize> {
+        let bad = match self.next.ready.take() {
+            // Integrated by this step's decide: swap the buffers.
+            Some((step, bad)) if step == self.step => {
+                let next = &mut self.next;
+                std::mem::swap(&mut self.positions, &mut next.positions);
+                std::mem::swap(&mut self.velocities, &mut next.velocities);
+                std::mem::swap(&mut self.phases, &mut next.phases);
+                std::mem::swap(&mut self.memories, &mut next.memories);
+                bad
+            }
+            _ => self.integrate_in_place(),
+        };
+        let leader = self.scenario.leader;
+        self.leader_progress = self.decisions[leader].progress;
+        let v_l = self.velocities[leader];
+        if v_l.norm() > self.scenario.params.heading_min_speed {
+            self.leader_heading = v_l / v_l.norm();
+        }
+        self.step += 1;
+        bad
+    }
+
+    /// [`Simulation::apply`] without the decide stage's next state: every robot integrated in
+    /// place with its decision, and its memory taken from it.
+    fn integrate_in_place(&mut self) -> Option<usize> {
         let tc = self.scenario.params.control_period;
         let disc = self.discretization;
         let n = self.positions.len();
@@ -653,13 +731,6 @@ impl Simulation {
         for (m, d) in self.memories.iter_mut().zip(&self.decisions) {
             *m = d.memory;
         }
-        let leader = self.scenario.leader;
-        self.leader_progress = self.decisions[leader].progress;
-        let v_l = self.velocities[leader];
-        if v_l.norm() > self.scenario.params.heading_min_speed {
-            self.leader_heading = v_l / v_l.norm();
-        }
-        self.step += 1;
         bad
     }
 
@@ -791,14 +862,64 @@ impl Simulation {
     }
 }
 
-/// Smallest robot-to-obstacle-surface distance over `positions` (every robot against every
-/// obstacle's bounding box first).
+/// Robots per block of [`brute_force_clearance`], whose bounding box culls obstacles.
+const CLEARANCE_BLOCK: usize = 64;
+
+/// Smallest robot-to-obstacle-surface distance over `positions`: every robot against every
+/// obstacle's bounding box first ([`Obstacle::distance_lower_bound`]), the surface only when
+/// that box is nearer than the best so far.
+///
+/// The robots are taken in blocks of [`CLEARANCE_BLOCK`]; an obstacle whose box is no nearer
+/// to the block's bounding box than the best so far is passed over for the whole block. That
+/// skips only pairs the robot-by-robot test skips too: for a robot inside the block's box each
+/// term of [`Obstacle::distance_lower_bound`] is at least the same term taken from the box's
+/// side (rounding is monotone), so the robot's bound is at least the block's, hence at least
+/// the best so far, which only decreases within the block. Robots and obstacles are still
+/// visited in order, so the result is the robot-by-robot scan's bit for bit (tested against
+/// it). A block with a non-finite position, and obstacles past the 64th, are not culled.
+///
+/// [`Obstacle::distance_lower_bound`]: crate::obstacles::Obstacle::distance_lower_bound
 fn brute_force_clearance(positions: &[Vec2], obstacles: &[crate::obstacles::Obstacle]) -> f64 {
     let mut clearance = f64::INFINITY;
-    for x in positions {
-        for o in obstacles {
-            if o.distance_lower_bound(*x) < clearance {
-                clearance = clearance.min(o.nearest(*x).distance);
+    let culled = obstacles.len().min(64);
+    for block in positions.chunks(CLEARANCE_BLOCK) {
+        let mut lo = Vec2::new(f64::INFINITY, f64::INFINITY);
+        let mut hi = -lo;
+        let mut finite = true;
+        for x in block {
+            lo = Vec2::new(lo.x.min(x.x), lo.y.min(x.y));
+            hi = Vec2::new(hi.x.max(x.x), hi.y.max(x.y));
+            finite &= x.is_finite();
+        }
+        // Bit k: obstacle k may be nearer than `clearance` to a robot of the block.
+        let mut near = if culled == 64 {
+            u64::MAX
+        } else {
+            (1u64 << culled) - 1
+        };
+        if finite {
+            for (k, o) in obstacles[..culled].iter().enumerate() {
+                let (a, b) = o.bounds();
+                let dx = (a.x - hi.x).max(lo.x - b.x).max(0.0);
+                let dy = (a.y - hi.y).max(lo.y - b.y).max(0.0);
+                if a.is_finite() && b.is_finite() && (dx * dx + dy * dy).sqrt() >= clearance {
+                    near &= !(1u64 << k);
+                }
+            }
+        }
+        for x in block {
+            let mut bits = near;
+            while bits != 0 {
+                let o = &obstacles[bits.trailing_zeros() as usize];
+                bits &= bits - 1;
+                if o.distance_lower_bound(*x) < clearance {
+                    clearance = clearance.min(o.nearest(*x).distance);
+                }
+            }
+            for o in &obstacles[culled..] {
+                if o.distance_lower_bound(*x) < clearance {
+                    clearance = clearance.min(o.nearest(*x).distance);
+                }
             }
         }
     }
@@ -807,7 +928,94 @@ fn brute_force_clearance(positions: &[Vec2], obstacles: &[crate::obstacles::Obst
 
 #[cfg(test)]
 mod tests {
-    use super::min_of;
+    use super::{brute_force_clearance, min_of};
+    use crate::geometry::Vec2;
+    use crate::obstacles::Obstacle;
+
+    /// The plain scan the culled one must equal: every robot, every obstacle, in order.
+    fn plain_clearance(positions: &[Vec2], obstacles: &[Obstacle]) -> f64 {
+        let mut clearance = f64::INFINITY;
+        for x in positions {
+            for o in obstacles {
+                if o.distance_lower_bound(*x) < clearance {
+                    clearance = clearance.min(o.nearest(*x).distance);
+                }
+            }
+        }
+        clearance
+    }
+
+    /// Culling obstacles by each block's bounding box gives the plain scan's bits: swarms far
+    /// from, near and inside obstacles, in lattice and shuffled order, with ties at a cell
+    /// edge, −0, NaN and infinite positions, and more than 64 obstacles.
+    #[test]
+    fn culled_clearance_is_the_plain_scan() {
+        let mut st = 11u64;
+        let mut rnd = move || {
+            st = st
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (st >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut obstacles = vec![
+            Obstacle::Rect {
+                min: Vec2::new(7.5, 0.0),
+                max: Vec2::new(8.5, 6.75),
+            },
+            Obstacle::Segment {
+                a: Vec2::new(0.0, 0.0),
+                b: Vec2::new(16.0, 0.0),
+            },
+            Obstacle::Circle {
+                center: Vec2::new(3.0, 12.0),
+                radius: 1.0,
+            },
+            Obstacle::Polygon {
+                vertices: vec![
+                    Vec2::new(10.0, 10.0),
+                    Vec2::new(12.0, 10.0),
+                    Vec2::new(11.0, 12.0),
+                ],
+            },
+        ];
+        for trial in 0..60 {
+            if trial == 40 {
+                // Past the 64 culled ones.
+                for k in 0..70 {
+                    obstacles.push(Obstacle::Circle {
+                        center: Vec2::new(20.0 + k as f64, -5.0),
+                        radius: 0.5,
+                    });
+                }
+            }
+            let n = 1 + trial * 37 % 700;
+            let spread = [0.5, 3.0, 20.0, 200.0][trial % 4];
+            let mut pos: Vec<Vec2> = (0..n)
+                .map(|k| {
+                    if trial % 3 == 0 {
+                        Vec2::new(0.2 * (k % 40) as f64 - 30.0, 0.2 * (k / 40) as f64 + 3.0)
+                    } else {
+                        Vec2::new(rnd() * spread - 2.0, rnd() * spread - 2.0)
+                    }
+                })
+                .collect();
+            if trial % 5 == 1 && n > 3 {
+                pos[n / 2] = Vec2::new(f64::NAN, 4.0);
+                pos[1] = Vec2::new(-0.0, 1.0);
+            }
+            if trial % 7 == 2 && n > 2 {
+                pos[n - 1] = Vec2::new(f64::INFINITY, -1.0);
+                pos[0] = Vec2::new(7.5, 7.0);
+            }
+            let want = plain_clearance(&pos, &obstacles);
+            let got = brute_force_clearance(&pos, &obstacles);
+            assert_eq!(
+                got.to_bits(),
+                want.to_bits(),
+                "trial {trial}: {got} vs {want}"
+            );
+        }
+    }
 
     /// `min_of` is the minimum, ignores NaN, puts −0 before +0, and gives the same bits for
     /// every grouping and order of its arguments (what the chunked clearance relies on).
