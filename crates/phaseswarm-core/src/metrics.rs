@@ -146,6 +146,69 @@ impl MetricsAccumulator {
         self.metrics.input_limited_count += u64::from(at_limit);
         self.metrics.limit_relaxed_count += u64::from(limit_relaxed);
     }
+
+    /// Fold in one step's [`DecisionTally`]: the same counts and maximum as
+    /// [`MetricsAccumulator::observe_qp`] and [`MetricsAccumulator::observe_limit`] on every
+    /// decision of the step, in any order.
+    pub fn observe_decisions(&mut self, tally: &DecisionTally) {
+        let m = &mut self.metrics;
+        m.qp_relaxed_count += tally.relaxed;
+        if tally.relaxed > 0 {
+            m.max_relaxation = m.max_relaxation.max(tally.max_relaxation);
+        }
+        m.input_limited_count += tally.at_limit;
+        m.limit_relaxed_count += tally.limit_relaxed;
+    }
+}
+
+/// What a set of decisions did with the QP and the input limit: counts, and the largest
+/// relaxation of a relaxed QP.
+///
+/// Counts are integer sums and the maximum is `f64::max`, which ignores NaN; both come out the
+/// same whatever the grouping or order of the decisions, so the decide stage tallies each
+/// thread's robots on its own and the tallies are merged.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DecisionTally {
+    /// Decisions whose QP was relaxed (infeasible).
+    pub relaxed: u64,
+    /// The largest relaxation among them (−∞ when there is none).
+    pub max_relaxation: f64,
+    /// Decisions whose input the limit `u_max` clipped.
+    pub at_limit: u64,
+    /// Decisions where the limit had to give way.
+    pub limit_relaxed: u64,
+}
+
+impl Default for DecisionTally {
+    fn default() -> Self {
+        DecisionTally {
+            relaxed: 0,
+            max_relaxation: f64::NEG_INFINITY,
+            at_limit: 0,
+            limit_relaxed: 0,
+        }
+    }
+}
+
+impl DecisionTally {
+    /// Count one decision.
+    #[inline]
+    pub fn note(&mut self, relaxed: bool, relaxation: f64, at_limit: bool, limit_relaxed: bool) {
+        if relaxed {
+            self.relaxed += 1;
+            self.max_relaxation = self.max_relaxation.max(relaxation);
+        }
+        self.at_limit += u64::from(at_limit);
+        self.limit_relaxed += u64::from(limit_relaxed);
+    }
+
+    /// Both tallies together.
+    pub fn merge(&mut self, other: &DecisionTally) {
+        self.relaxed += other.relaxed;
+        self.max_relaxation = self.max_relaxation.max(other.max_relaxation);
+        self.at_limit += other.at_limit;
+        self.limit_relaxed += other.limit_relaxed;
+    }
 }
 
 /// The swarm centre: the mean position.
@@ -237,6 +300,78 @@ mod tests {
             (acc.metrics.stall_time, acc.metrics.success_time),
             (None, Some(0.0))
         );
+    }
+
+    /// Tallies of the decisions in groups, merged in any order, fold in exactly what counting
+    /// every decision in order does (NaN relaxations included, and a step with no relaxed QP).
+    #[test]
+    fn merged_decision_tallies_are_the_per_decision_counts() {
+        let mut st = 11u64;
+        let mut next = || {
+            st = st
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            st >> 33
+        };
+        for trial in 0..200 {
+            let n = (next() % 300) as usize;
+            let rate = next() % 4; // 0: no relaxed QP at all
+            let ds: Vec<(bool, f64, bool, bool)> = (0..n)
+                .map(|_| {
+                    let relaxed = rate > 0 && next() % (4 * rate) == 0;
+                    let relaxation = match next() % 10 {
+                        0 => f64::NAN,
+                        1 => 0.0,
+                        k => k as f64 * 1e-3 + next() as f64 * 1e-12,
+                    };
+                    (relaxed, relaxation, next() % 3 == 0, next() % 7 == 0)
+                })
+                .collect();
+            let start = (next() % 3) as f64 * 0.004;
+            let mut serial = MetricsAccumulator::new(1.0, 0.02);
+            serial.metrics.max_relaxation = start;
+            let mut grouped = serial.clone();
+            for &(r, t, a, l) in &ds {
+                serial.observe_qp(r, t);
+                serial.observe_limit(a, l);
+            }
+            // Groups of random sizes, tallied on their own, merged last group first.
+            let mut tallies = Vec::new();
+            let mut rest = &ds[..];
+            while !rest.is_empty() {
+                let take = (1 + next() as usize % 64).min(rest.len());
+                let mut t = DecisionTally::default();
+                for &(r, x, a, l) in &rest[..take] {
+                    t.note(r, x, a, l);
+                }
+                tallies.push(t);
+                rest = &rest[take..];
+            }
+            let mut total = DecisionTally::default();
+            for t in tallies.iter().rev() {
+                total.merge(t);
+            }
+            grouped.observe_decisions(&total);
+            let (a, b) = (&serial.metrics, &grouped.metrics);
+            assert_eq!(
+                (
+                    a.qp_relaxed_count,
+                    a.input_limited_count,
+                    a.limit_relaxed_count
+                ),
+                (
+                    b.qp_relaxed_count,
+                    b.input_limited_count,
+                    b.limit_relaxed_count
+                ),
+                "trial {trial}"
+            );
+            assert_eq!(
+                a.max_relaxation.to_bits(),
+                b.max_relaxation.to_bits(),
+                "trial {trial}"
+            );
+        }
     }
 
     #[test]

@@ -35,7 +35,7 @@ use crate::controller::{Controller, Decision, OwnState};
 use crate::diagnosis::{Diagnosis, DiagnosisRecorder};
 use crate::dynamics::Discretization;
 use crate::geometry::Vec2;
-use crate::metrics::{self, MetricsAccumulator, RunMetrics, Termination};
+use crate::metrics::{self, DecisionTally, MetricsAccumulator, RunMetrics, Termination};
 use crate::neighbors::{NeighborGrid, ObstacleIndex};
 use crate::observation::Observation;
 use crate::path::{Path, PathFollower};
@@ -119,6 +119,9 @@ struct Sensed {
     min_clearance: f64,
     /// Mean number of neighbours per robot.
     mean_neighbors: f64,
+    /// What the decisions did with the QP and the input limit (counted by each thread as it
+    /// decides, so the step needs no pass over the decisions).
+    decisions: DecisionTally,
 }
 
 /// Robots per chunk of [`Simulation::brute_force_clearance`] (fixed: the chunks must not depend
@@ -566,11 +569,13 @@ impl Simulation {
         self.decisions = decisions;
         self.next = next;
         let (mut pair_sq, mut clearance, mut neighbors) = (f64::INFINITY, f64::INFINITY, 0u64);
+        let mut tally = DecisionTally::default();
         for s in &mut self.scratch {
             let s = s.get_mut().expect("scratch lock");
             pair_sq = pair_sq.min(s.pair_sq);
             clearance = clearance.min(s.clearance);
             neighbors += s.neighbors;
+            tally.merge(&s.decisions);
             if let Some(f) = &mut self.faults {
                 f.fold(&s.tally);
             }
@@ -580,6 +585,7 @@ impl Simulation {
             min_pair_sq: pair_sq,
             min_clearance: clearance,
             mean_neighbors: neighbors as f64 / self.positions.len() as f64,
+            decisions: tally,
         });
         if let (Some(t), Some(t0), Some(t1)) = (self.timing.as_mut(), t0, t1) {
             t.sense += t1 - t0;
@@ -593,15 +599,23 @@ impl Simulation {
     /// clearance come from what the robots sensed (exact whenever they are within r_v, since
     /// robots sense everything within r_v); otherwise they are computed by brute force.
     pub fn measure(&self) -> SeriesRow {
+        self.measure_with_center().0
+    }
+
+    /// [`Simulation::measure`], and the swarm centre `metrics::center(positions)` when it was
+    /// computed on the way (no robot can have failed): the measure stage needs it too, and a
+    /// second pass over a large swarm is serial time.
+    fn measure_with_center(&self) -> (SeriesRow, Option<Vec2>) {
         let n = self.positions.len();
         let r_v = self.scenario.params.visible_range;
         let sensed = self.sensed.filter(|s| s.step == self.step);
         if let Some(f) = self.faults.as_ref().filter(|f| f.has_failures()) {
-            return f.measure(
+            let row = f.measure(
                 self,
                 sensed.map(|s| s.min_pair_sq),
                 sensed.map(|s| s.min_clearance),
             );
+            return (row, None);
         }
         let min_pair_distance = match sensed {
             Some(s) if s.min_pair_sq <= r_v * r_v => s.min_pair_sq.sqrt(),
@@ -627,14 +641,15 @@ impl Simulation {
             );
         }
         let center = position_sum / n as f64;
-        SeriesRow {
+        let row = SeriesRow {
             t: self.time(),
             min_pair_distance,
             min_obstacle_clearance: clearance,
             center_distance: center.distance(self.scenario.target),
             mean_speed: speed_sum / n as f64,
             followers_ahead,
-        }
+        };
+        (row, Some(center))
     }
 
     /// The smallest robot-to-obstacle distance by a scan of every robot against every obstacle
@@ -769,10 +784,8 @@ impl Simulation {
         if k == self.scenario.steps() {
             return self.finish();
         }
-        for d in &self.decisions {
-            self.accumulator
-                .observe_qp(d.qp == QpTag::Relaxed, d.relaxation);
-            self.accumulator.observe_limit(d.at_limit, d.limit_relaxed);
+        if let Some(s) = self.sensed {
+            self.accumulator.observe_decisions(&s.decisions);
         }
         if let Some(robot) = self.apply() {
             self.accumulator.metrics.termination = Termination::NonFinite {
@@ -796,12 +809,15 @@ impl Simulation {
     /// diagnosis facts.
     fn measure_and_fold(&mut self, k: usize) -> SeriesRow {
         let tm = self.timing.map(|_| Instant::now());
-        let row = self.measure();
+        let (row, center) = self.measure_with_center();
         self.accumulator.observe(k, &row);
         let lead = &self.decisions[self.scenario.leader];
         let running = self.running_positions();
         let positions = running.as_ref().map_or(&self.positions[..], |r| &r.0);
-        let center = metrics::center(positions);
+        let center = match (center, &running) {
+            (Some(c), None) => c,
+            _ => metrics::center(positions),
+        };
         self.diagnosis
             .observe(k, &row, center, lead.nominal, lead.input);
         if self.diagnosis.hold_check_step() == Some(k) {

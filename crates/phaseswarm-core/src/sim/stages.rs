@@ -7,9 +7,11 @@ use crate::config::Role;
 use crate::controller::{Controller, Decision, OwnState};
 use crate::dynamics::Discretization;
 use crate::geometry::Vec2;
+use crate::metrics::DecisionTally;
 use crate::neighbors::{NeighborGrid, ObstacleIndex};
 use crate::observation::Observation;
 use crate::qp::HalfPlane;
+use crate::record::QpTag;
 use crate::robust::Memory;
 use crate::sense::{ScanTable, SensorModel, Snapshot};
 
@@ -36,6 +38,8 @@ pub(super) struct Scratch {
     pub(super) ids: Vec<u32>,
     /// What the fault models counted this step.
     pub(super) tally: FaultTally,
+    /// What this thread's decisions did with the QP and the input limit this step.
+    pub(super) decisions: DecisionTally,
 }
 
 impl Scratch {
@@ -44,6 +48,7 @@ impl Scratch {
         self.clearance = f64::INFINITY;
         self.neighbors = 0;
         self.tally = FaultTally::default();
+        self.decisions = DecisionTally::default();
     }
 
     /// Count what `self.observation` sensed (before any noise): its neighbours, its smallest
@@ -358,6 +363,12 @@ pub(super) fn decide_and_integrate(
     {
         let i = first + k;
         *d = ctx.decide_one(i, scratch);
+        scratch.decisions.note(
+            d.qp == QpTag::Relaxed,
+            d.relaxation,
+            d.at_limit,
+            d.limit_relaxed,
+        );
         let finite;
         (*x, *v, *phase, finite) =
             integrate_one(disc, tc, w.positions[i], w.velocities[i], w.phases[i], d);
