@@ -865,6 +865,102 @@ fn parquet_files_hold_the_csv_rows() {
         first.contains("method: \"cbf-cos\"") && first.contains("success: true"),
         "{first}"
     );
+    parquet_matches_csv(&dir.join("runs.parquet"), &dir.join("runs.csv"));
+    parquet_matches_csv(&dir.join("summary.parquet"), &dir.join("summary.csv"));
+}
+
+/// A sweep with every optional fault block (input limit; lost messages and a failed robot):
+/// `runs.parquet` and `summary.parquet` have the columns of the CSV files, in their order, and
+/// the same values.
+#[cfg(feature = "parquet")]
+#[test]
+fn parquet_files_have_the_fault_columns_of_the_csv_files() {
+    let tmp = TempDir::new().unwrap();
+    let dir = tmp.path().join("f");
+    ok(
+        tmp.path(),
+        &[
+            "sweep",
+            s(&fixture("faults.toml")),
+            "--out",
+            s(&dir),
+            "--parquet",
+        ],
+    );
+    let header = read(&dir.join("runs.csv"));
+    for c in ["input_limited_count", "messages_lost", "failure_cause"] {
+        assert!(header.lines().next().unwrap().contains(c), "{c}");
+    }
+    let summary = read(&dir.join("summary.csv"));
+    for c in ["input_limited_count", "robots_failed_mean", "success_rule"] {
+        assert!(summary.lines().next().unwrap().contains(c), "{c}");
+    }
+    parquet_matches_csv(&dir.join("runs.parquet"), &dir.join("runs.csv"));
+    parquet_matches_csv(&dir.join("summary.parquet"), &dir.join("summary.csv"));
+}
+
+/// The cells of one CSV line (RFC 4180 quoting).
+#[cfg(feature = "parquet")]
+fn csv_cells(line: &str) -> Vec<String> {
+    let (mut cells, mut cur, mut quoted) = (Vec::new(), String::new(), false);
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match c {
+            '"' if quoted && chars.peek() == Some(&'"') => {
+                cur.push('"');
+                chars.next();
+            }
+            '"' => quoted = !quoted,
+            ',' if !quoted => cells.push(std::mem::take(&mut cur)),
+            c => cur.push(c),
+        }
+    }
+    cells.push(cur);
+    cells
+}
+
+/// Every row of the Parquet file is the CSV file's row: the same column names in the same
+/// order; null for an empty cell; integers, strings and flags (`1`/`0`) equal; doubles equal
+/// to the cell read as a number.
+#[cfg(feature = "parquet")]
+fn parquet_matches_csv(parquet_path: &Path, csv_path: &Path) {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    use parquet::record::Field;
+    let csv = read(csv_path);
+    let mut lines = csv.lines();
+    let header = csv_cells(lines.next().unwrap());
+    let rows: Vec<Vec<String>> = lines.map(csv_cells).collect();
+    let r = SerializedFileReader::new(fs::File::open(parquet_path).unwrap()).unwrap();
+    let got: Vec<_> = r
+        .get_row_iter(None)
+        .unwrap()
+        .map(|row| row.unwrap())
+        .collect();
+    assert_eq!(got.len(), rows.len(), "{}", parquet_path.display());
+    for (k, (row, cells)) in got.iter().zip(&rows).enumerate() {
+        let names: Vec<&String> = row.get_column_iter().map(|(n, _)| n).collect();
+        assert_eq!(
+            names,
+            header.iter().collect::<Vec<_>>(),
+            "{}",
+            parquet_path.display()
+        );
+        for ((name, field), cell) in row.get_column_iter().zip(cells) {
+            let at = format!("{} row {k} column {name}", parquet_path.display());
+            match field {
+                Field::Null => assert!(cell.is_empty(), "{at}: null against {cell:?}"),
+                Field::Long(v) => assert_eq!(v.to_string(), *cell, "{at}"),
+                Field::ULong(v) => assert_eq!(v.to_string(), *cell, "{at}"),
+                Field::Str(v) => assert_eq!(v, cell, "{at}"),
+                Field::Bool(v) => assert_eq!(if *v { "1" } else { "0" }, cell, "{at}"),
+                Field::Double(v) => {
+                    let c: f64 = cell.parse().unwrap_or_else(|_| panic!("{at}: {cell:?}"));
+                    assert_eq!(v.to_bits(), c.to_bits(), "{at}");
+                }
+                other => panic!("{at}: unexpected field {other:?}"),
+            }
+        }
+    }
 }
 
 /// The full `paper` study (4,600 runs of 10,000 steps): `cargo test --release -p phaseswarm

@@ -1,10 +1,12 @@
 //! `runs.parquet` and `summary.parquet` (feature `parquet`): the same columns as the CSV files,
 //! typed — integers as INT64 (the seed as unsigned), rates, times and distances as DOUBLE,
 //! `success`/`stall` as BOOLEAN, names and messages as UTF-8 strings; an empty CSV cell is null.
+//! The optional fault blocks are there exactly when the CSV files have them
+//! ([`super::records::FaultColumns`]).
 
 use super::plan::Plan;
-use super::records::{LEAD, RunRecord, TAIL};
-use super::summary::{ConfigStats, SUMMARY_TAIL};
+use super::records::{FAULT_TAIL, LEAD, MESSAGE_FAILURE_TAIL, RunRecord, TAIL};
+use super::summary::{ConfigStats, SUMMARY_FAULT_TAIL, SUMMARY_MESSAGE_FAILURE_TAIL, SUMMARY_TAIL};
 use crate::atomic::AtomicFile;
 use crate::error::{Context, Result, bail};
 use parquet::basic::Compression;
@@ -204,6 +206,35 @@ pub fn write_runs(path: &Path, plan: &Plan, recs: &[&RunRecord]) -> Result<()> {
         name: (*n).into(),
         data,
     }));
+    let mut extra: Vec<(&str, Data)> = Vec::new();
+    if plan.fault_columns.limit {
+        let count = |f: fn(&super::records::Metrics) -> Option<u64>| {
+            ints(&move |r| m(r).and_then(|m| f(&m)).map(|n| n as i64))
+        };
+        extra.push((FAULT_TAIL[0], count(|m| m.input_limited_count)));
+        extra.push((FAULT_TAIL[1], count(|m| m.limit_relaxed_count)));
+    }
+    if plan.fault_columns.messages_failures {
+        let f = |r: &RunRecord| r.metrics.as_ref().and_then(|m| m.faults.clone());
+        let data = [
+            strs(&|r| f(r).map(|f| f.success_rule)),
+            ints(&|r| f(r).map(|f| f.report.robots_failed as i64)),
+            floats(&|r| f(r).and_then(|f| f.report.first_failure_time)),
+            floats(&|r| f(r).and_then(|f| f.report.leader_failed_time)),
+            ints(&|r| f(r).map(|f| f.report.messages_due as i64)),
+            ints(&|r| f(r).map(|f| f.report.messages_lost as i64)),
+            floats(&|r| f(r).and_then(|f| f.report.message_loss_fraction)),
+            ints(&|r| f(r).map(|f| f.report.phase_age_max as i64)),
+            floats(&|r| f(r).and_then(|f| f.report.phase_age_mean)),
+            floats(&|r| f(r).and_then(|f| f.report.phase_unknown_fraction)),
+            strs(&|r| f(r).and_then(|f| f.failure_cause)),
+        ];
+        extra.extend(MESSAGE_FAILURE_TAIL.into_iter().zip(data));
+    }
+    cols.extend(extra.into_iter().map(|(n, data)| Column {
+        name: n.into(),
+        data,
+    }));
     write(path, "runs", &cols)
 }
 
@@ -276,7 +307,41 @@ pub fn write_summary(path: &Path, plan: &Plan, stats: &[ConfigStats]) -> Result<
         tail.push(rate(&p, 1));
         tail.push(rate(&p, 2));
     }
-    cols.extend(SUMMARY_TAIL.iter().zip(tail).map(|(n, data)| Column {
+    if plan.fault_columns.limit {
+        tail.push(ints(&|s| s.input_limited_count as i64));
+        tail.push(ints(&|s| s.limit_relaxed_count as i64));
+    }
+    if plan.fault_columns.messages_failures {
+        tail.push(Data::Str(
+            stats
+                .iter()
+                .map(|s| Some(s.faults.success_rule.clone()).filter(|r| !r.is_empty()))
+                .collect(),
+        ));
+        tail.push(floats(&|s| s.faults.robots_failed_mean));
+        tail.push(floats(&|s| s.faults.message_loss_fraction));
+        tail.push(floats(&|s| s.faults.phase_age_max));
+        tail.push(floats(&|s| s.faults.phase_age_mean));
+        tail.push(floats(&|s| s.faults.phase_unknown_fraction));
+    }
+    let names = SUMMARY_TAIL
+        .iter()
+        .chain(
+            plan.fault_columns
+                .limit
+                .then_some(&SUMMARY_FAULT_TAIL[..])
+                .into_iter()
+                .flatten(),
+        )
+        .chain(
+            plan.fault_columns
+                .messages_failures
+                .then_some(&SUMMARY_MESSAGE_FAILURE_TAIL[..])
+                .into_iter()
+                .flatten(),
+        );
+    debug_assert_eq!(names.clone().count(), tail.len());
+    cols.extend(names.zip(tail).map(|(n, data)| Column {
         name: (*n).into(),
         data,
     }));
