@@ -899,26 +899,6 @@ fn parquet_files_have_the_fault_columns_of_the_csv_files() {
     parquet_matches_csv(&dir.join("summary.parquet"), &dir.join("summary.csv"));
 }
 
-/// The cells of one CSV line (RFC 4180 quoting).
-#[cfg(feature = "parquet")]
-fn csv_cells(line: &str) -> Vec<String> {
-    let (mut cells, mut cur, mut quoted) = (Vec::new(), String::new(), false);
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match c {
-            '"' if quoted && chars.peek() == Some(&'"') => {
-                cur.push('"');
-                chars.next();
-            }
-            '"' => quoted = !quoted,
-            ',' if !quoted => cells.push(std::mem::take(&mut cur)),
-            c => cur.push(c),
-        }
-    }
-    cells.push(cur);
-    cells
-}
-
 /// Every row of the Parquet file is the CSV file's row: the same column names in the same
 /// order; null for an empty cell; integers, strings and flags (`1`/`0`) equal; doubles equal
 /// to the cell read as a number.
@@ -928,8 +908,9 @@ fn parquet_matches_csv(parquet_path: &Path, csv_path: &Path) {
     use parquet::record::Field;
     let csv = read(csv_path);
     let mut lines = csv.lines();
-    let header = csv_cells(lines.next().unwrap());
-    let rows: Vec<Vec<String>> = lines.map(csv_cells).collect();
+    let cells = |l: &str| phaseswarm_runs::sweep::records::split(l).expect("a CSV row");
+    let header = cells(lines.next().unwrap());
+    let rows: Vec<Vec<String>> = lines.map(cells).collect();
     let r = SerializedFileReader::new(fs::File::open(parquet_path).unwrap()).unwrap();
     let got: Vec<_> = r
         .get_row_iter(None)

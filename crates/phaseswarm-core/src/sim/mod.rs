@@ -814,10 +814,8 @@ impl Simulation {
         let lead = &self.decisions[self.scenario.leader];
         let running = self.running_positions();
         let positions = running.as_ref().map_or(&self.positions[..], |r| &r.0);
-        let center = match (center, &running) {
-            (Some(c), None) => c,
-            _ => metrics::center(positions),
-        };
+        // `None` exactly when robots can fail, and then of the running robots only.
+        let center = center.unwrap_or_else(|| metrics::center(positions));
         self.diagnosis
             .observe(k, &row, center, lead.nominal, lead.input);
         if self.diagnosis.hold_check_step() == Some(k) {

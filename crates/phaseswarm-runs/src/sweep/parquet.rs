@@ -208,11 +208,11 @@ pub fn write_runs(path: &Path, plan: &Plan, recs: &[&RunRecord]) -> Result<()> {
     }));
     let mut extra: Vec<(&str, Data)> = Vec::new();
     if plan.fault_columns.limit {
-        let count = |f: fn(&super::records::Metrics) -> Option<u64>| {
-            ints(&move |r| m(r).and_then(|m| f(&m)).map(|n| n as i64))
-        };
-        extra.push((FAULT_TAIL[0], count(|m| m.input_limited_count)));
-        extra.push((FAULT_TAIL[1], count(|m| m.limit_relaxed_count)));
+        let data = [
+            ints(&|r| Some(r.metrics.as_ref()?.input_limited_count? as i64)),
+            ints(&|r| Some(r.metrics.as_ref()?.limit_relaxed_count? as i64)),
+        ];
+        extra.extend(FAULT_TAIL.into_iter().zip(data));
     }
     if plan.fault_columns.messages_failures {
         let f = |r: &RunRecord| r.metrics.as_ref().and_then(|m| m.faults.clone());
@@ -307,42 +307,34 @@ pub fn write_summary(path: &Path, plan: &Plan, stats: &[ConfigStats]) -> Result<
         tail.push(rate(&p, 1));
         tail.push(rate(&p, 2));
     }
+    cols.extend(SUMMARY_TAIL.iter().zip(tail).map(|(n, data)| Column {
+        name: (*n).into(),
+        data,
+    }));
+    let mut extra: Vec<(&str, Data)> = Vec::new();
     if plan.fault_columns.limit {
-        tail.push(ints(&|s| s.input_limited_count as i64));
-        tail.push(ints(&|s| s.limit_relaxed_count as i64));
+        let data = [
+            ints(&|s| s.input_limited_count as i64),
+            ints(&|s| s.limit_relaxed_count as i64),
+        ];
+        extra.extend(SUMMARY_FAULT_TAIL.into_iter().zip(data));
     }
     if plan.fault_columns.messages_failures {
-        tail.push(Data::Str(
-            stats
-                .iter()
-                .map(|s| Some(s.faults.success_rule.clone()).filter(|r| !r.is_empty()))
-                .collect(),
-        ));
-        tail.push(floats(&|s| s.faults.robots_failed_mean));
-        tail.push(floats(&|s| s.faults.message_loss_fraction));
-        tail.push(floats(&|s| s.faults.phase_age_max));
-        tail.push(floats(&|s| s.faults.phase_age_mean));
-        tail.push(floats(&|s| s.faults.phase_unknown_fraction));
+        let rule = stats
+            .iter()
+            .map(|s| Some(s.faults.success_rule.clone()).filter(|r| !r.is_empty()));
+        let data = [
+            Data::Str(rule.collect()),
+            floats(&|s| s.faults.robots_failed_mean),
+            floats(&|s| s.faults.message_loss_fraction),
+            floats(&|s| s.faults.phase_age_max),
+            floats(&|s| s.faults.phase_age_mean),
+            floats(&|s| s.faults.phase_unknown_fraction),
+        ];
+        extra.extend(SUMMARY_MESSAGE_FAILURE_TAIL.into_iter().zip(data));
     }
-    let names = SUMMARY_TAIL
-        .iter()
-        .chain(
-            plan.fault_columns
-                .limit
-                .then_some(&SUMMARY_FAULT_TAIL[..])
-                .into_iter()
-                .flatten(),
-        )
-        .chain(
-            plan.fault_columns
-                .messages_failures
-                .then_some(&SUMMARY_MESSAGE_FAILURE_TAIL[..])
-                .into_iter()
-                .flatten(),
-        );
-    debug_assert_eq!(names.clone().count(), tail.len());
-    cols.extend(names.zip(tail).map(|(n, data)| Column {
-        name: (*n).into(),
+    cols.extend(extra.into_iter().map(|(n, data)| Column {
+        name: n.into(),
         data,
     }));
     write(path, "summary", &cols)
