@@ -438,7 +438,10 @@ impl Controller {
         // The rows keep r_s + margin and r_so + margin (the sampled-data margin), with the
         // leader's share under leader priority ([`Controller::safety_rows`]).
         let c = if rows_built {
-            self.solve_within_limits(nominal, rows)
+            let q = self.row_params();
+            let priority = self.method.uses_leader_priority();
+            crate::sampled::tighten(rows, own.role, own.velocity, obs, &q, priority, None);
+            self.solve_method_rows(nominal, rows, obs.neighbors.len())
         } else {
             self.constrained(own, obs, nominal, rows)
         };
@@ -522,6 +525,10 @@ impl Controller {
             }
             rows.push(row);
         }
+        if robust {
+            // The sampled-data rows, merged into the CBF rows they share a normal with.
+            crate::sampled::tighten(rows, own.role, own.velocity, obs, &q, priority, margin);
+        }
     }
 
     /// The QP of Eq. (15) over the method's rows (with the robust margin when set) within the
@@ -539,9 +546,10 @@ impl Controller {
         nominal: Vec2,
         rows: &mut Vec<HalfPlane>,
     ) -> Constrained {
+        let hard_from = obs.neighbors.len();
         let Some(bounds) = self.margin else {
             self.rows_with_margin(own, obs, rows, None);
-            return self.solve_within_limits(nominal, rows);
+            return self.solve_method_rows(nominal, rows, hard_from);
         };
         let cap = self
             .limits
@@ -554,7 +562,7 @@ impl Controller {
         let solve_with = |u_bound: f64, rows: &mut Vec<HalfPlane>| {
             let m = RobustMargin::new(&bounds, u_bound);
             self.rows_with_margin(own, obs, rows, Some(&m));
-            self.solve_within_limits(nominal, rows)
+            self.solve_method_rows(nominal, rows, hard_from)
         };
         let first = solve_with(0.0, rows);
         let relaxed = |c: &Constrained| c.sol.status == QpStatus::Relaxed;
@@ -575,6 +583,43 @@ impl Controller {
         }
         // Not verified: the first round's solution, and its rows.
         solve_with(0.0, rows)
+    }
+
+    /// The method's QP over `rows` (pair rows first, obstacle rows from `hard_from` on): the
+    /// paper's methods relax every row uniformly when the rows have no common point
+    /// ([`Controller::solve_within_limits`]); the robust methods keep the obstacle rows hard and
+    /// relax the pair rows only ([`qp::solve_prioritized`]), unless the obstacle rows themselves
+    /// (with the input limit) have no common point, where every row is relaxed uniformly.
+    #[inline(always)]
+    fn solve_method_rows(&self, nominal: Vec2, rows: &[HalfPlane], hard_from: usize) -> Constrained {
+        let c = self.solve_within_limits(nominal, rows);
+        if c.sol.status == QpStatus::Solved || self.method.is_paper_method() {
+            return c;
+        }
+        self.solve_obstacles_first(nominal, rows, hard_from, c)
+    }
+
+    /// [`Controller::solve_method_rows`] for a relaxed program of a robust method.
+    #[cold]
+    #[inline(never)]
+    fn solve_obstacles_first(
+        &self,
+        nominal: Vec2,
+        rows: &[HalfPlane],
+        hard_from: usize,
+        uniform: Constrained,
+    ) -> Constrained {
+        match qp::solve_prioritized(nominal, rows, hard_from, self.limits.as_ref()) {
+            Some(sol) => Constrained {
+                sol,
+                at_limit: self
+                    .limits
+                    .as_ref()
+                    .is_some_and(|l| on_boundary(l, sol.u)),
+                limit_relaxed: uniform.limit_relaxed,
+            },
+            None => uniform,
+        }
     }
 
     /// [`qp::solve`], or [`qp::solve_limited`] within the input limit.

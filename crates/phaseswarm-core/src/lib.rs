@@ -58,6 +58,7 @@ pub mod observation;
 pub mod oscillator;
 pub mod path;
 pub mod robust;
+pub mod sampled;
 pub mod sense;
 pub mod sim;
 

@@ -59,6 +59,9 @@
 
 use crate::geometry::Vec2;
 
+mod priority;
+pub use priority::solve_prioritized;
+
 /// One linear constraint `a · u ≤ b` on the input.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HalfPlane {

@@ -148,7 +148,36 @@ struct PairRun {
 }
 
 fn run_pair(case: &PairCase, p: &ModelParams, integrator: Integrator, steps: usize) -> PairRun {
-    let ctrl = follower_controller(*p, Method::Cbf, ObstacleCbf::Surface);
+    run_pair_method(case, p, integrator, steps, Method::Cbf)
+}
+
+/// One robot's decision with the push `push` as its nominal input: Eq. (14) plus the push
+/// (through `decide`'s perturbation, with `k_F = k_P = 0` the push alone) for the paper's
+/// methods; the push as the nominal input of [`Controller::filter`] for the robust methods
+/// (whose nominal input takes no perturbation).
+fn decide_pushed(
+    ctrl: &phaseswarm_core::Controller,
+    own: &phaseswarm_core::OwnState,
+    obs: &Observation,
+    push: Vec2,
+    rows: &mut Vec<HalfPlane>,
+) -> phaseswarm_core::Decision {
+    if ctrl.method.is_paper_method() {
+        ctrl.decide(own, obs, push, rows)
+    } else {
+        ctrl.filter(own, obs, push, rows)
+    }
+}
+
+/// [`run_pair`] under `method`.
+fn run_pair_method(
+    case: &PairCase,
+    p: &ModelParams,
+    integrator: Integrator,
+    steps: usize,
+    method: Method,
+) -> PairRun {
+    let ctrl = follower_controller(*p, method, ObstacleCbf::Surface);
     let sensor = SensorModel {
         visible_range: p.visible_range,
         phase_shift: None,
@@ -194,7 +223,7 @@ fn run_pair(case: &PairCase, p: &ModelParams, integrator: Integrator, steps: usi
             sensor.observe(&snap, i, &mut obs);
             let towards = (x[1 - i] - x[i]) / x[0].distance(x[1]);
             let push = towards.rotated(case.angle[i]) * case.push[i];
-            let d = ctrl.decide(&follower(x[i], v[i]), &obs, push, &mut rows);
+            let d = decide_pushed(&ctrl, &follower(x[i], v[i]), &obs, push, &mut rows);
             binding |= d.input != d.nominal;
             relaxed |= d.qp == QpTag::Relaxed;
             u[i] = d.input;
@@ -655,8 +684,20 @@ fn run_wall(
     integrator: Integrator,
     steps: usize,
 ) -> WallRun {
+    run_wall_method(case, p, mode, integrator, steps, Method::Cbf)
+}
+
+/// [`run_wall`] under `method`.
+fn run_wall_method(
+    case: &WallCase,
+    p: &ModelParams,
+    mode: ObstacleCbf,
+    integrator: Integrator,
+    steps: usize,
+    method: Method,
+) -> WallRun {
     let obstacles = world(case.shape);
-    let ctrl = follower_controller(*p, Method::Cbf, mode);
+    let ctrl = follower_controller(*p, method, mode);
     let sensor = SensorModel {
         visible_range: p.visible_range,
         phase_shift: None,
@@ -702,7 +743,8 @@ fn run_wall(
         };
         sensor.observe(&snap, 0, &mut obs);
         let towards = -nearest_obs(&obstacles, x).normal;
-        let d = ctrl.decide(
+        let d = decide_pushed(
+            &ctrl,
             &follower(x, v),
             &obs,
             towards.rotated(case.angle) * case.push,
@@ -1113,24 +1155,45 @@ fn sliding_contact_sampling_error_is_second_order_and_bounded() {
     }
 }
 
-/// The strict claim at a sliding contact — fails today by 1.97e-4 m (see the test above):
-/// `cargo test -p phaseswarm-core --test cbf_safety -- --ignored` reproduces it.
+/// The strict claim at a sliding contact, for the robust methods: their sampled-data rows
+/// (`phaseswarm_core::sampled`) keep the true distance at or above r_s (indeed r_s +
+/// `safety_margin`, here 0) at every sampling instant and between them (ten sub-instants per period),
+/// pressed together with 40 N each while sliding at tangential speeds up to 1 m/s (2 m/s too),
+/// pair against pair and robot against a circle. The paper's `cbf` at the same contact loses
+/// `0.4 v_t² Tc²/r_s` (the test above).
 #[test]
-#[ignore = "known discrete-time CBF violation at a sliding contact (r_s − 1.97e-4 m at v_t = 1 m/s)"]
 fn sliding_contact_keeps_r_s() {
+    // Without the `safety_margin` buffer: the guarantee is the sampled-data rows' alone.
     let p = ModelParams {
         k_f: 0.0,
         k_p: 0.0,
+        safety_margin: 0.0,
         ..ModelParams::default()
     };
-    let case = pressed_sliding_pair(1.0);
-    let r = run_pair(&case, &p, Integrator::Zoh, STEPS);
-    assert!(
-        r.min_h >= -H_TOL,
-        "min h = {:e} at step {}: {}",
-        r.min_h,
-        r.min_h_step,
-        case.reproducer(&p, Integrator::Zoh)
-    );
-    assert!(r.min_dist >= p.safety_distance - D_TOL, "{r:?}");
+    for method in [Method::CbfRhr, Method::CbfYield, Method::CbfRobust] {
+        for vt in [0.1, 0.25, 0.5, 0.75, 1.0, 2.0] {
+            let case = pressed_sliding_pair(vt);
+            let r = run_pair_method(&case, &p, Integrator::Zoh, STEPS, method);
+            assert!(r.binding_steps > 0, "{method:?} v_t {vt}: the CBF never binds");
+            assert_eq!(r.relaxed_steps, 0, "{method:?} v_t {vt}");
+            assert!(
+                r.min_dist >= p.safety_distance && r.min_dist_between >= p.safety_distance,
+                "{method:?} v_t {vt}: {r:?}"
+            );
+            let wall = WallCase {
+                shape: Shape::Circle,
+                x: Vec2::new(0.0, 0.7 + p.obstacle_safety_distance + p.safety_margin),
+                v: Vec2::new(vt, 0.0),
+                push: 40.0,
+                angle: 0.0,
+            };
+            let w = run_wall_method(&wall, &p, ObstacleCbf::Surface, Integrator::Zoh, STEPS, method);
+            assert!(w.binding_steps > 0, "{method:?} v_t {vt}: the wall row never binds");
+            assert!(
+                w.min_clearance >= p.obstacle_safety_distance
+                    && w.min_clearance_between >= p.obstacle_safety_distance,
+                "{method:?} v_t {vt} on a circle: {w:?}"
+            );
+        }
+    }
 }
