@@ -73,6 +73,13 @@ struct NeighborSums {
     spacing: Vec2,
 }
 
+thread_local! {
+    /// The disc `‖u‖ ≤ input_bound` of the robust methods without an input limit, built once per
+    /// thread and bound.
+    static INPUT_BOUND: std::cell::RefCell<Option<(f64, LimitSet)>> =
+        const { std::cell::RefCell::new(None) };
+}
+
 /// Rounds of the a-posteriori bound on `‖u‖` of the robust margin without an input limit.
 const MARGIN_ROUNDS: usize = 8;
 
@@ -131,6 +138,12 @@ impl Controller {
             return self.decide_one_pass(own, obs, perturbation, rows);
         }
         self.decide_general(own, obs, perturbation, rows)
+    }
+
+    /// [`robust::lost_guidance`] with this controller's path.
+    #[inline]
+    fn lost_guidance(&self, own: &OwnState, obs: &Observation) -> Vec2 {
+        robust::lost_guidance(own.phase, own.position, obs, &self.leader_path, &self.params)
     }
 
     /// The leader's path force `u_trace` and its updated progress; zero and the input progress
@@ -267,8 +280,10 @@ impl Controller {
         }
         let nominal = match own.role {
             Role::Leader => trace * robust::leader_pace(obs, p),
-            Role::Follower if priority => follower_nominal() + robust::yield_force(obs, p),
-            Role::Follower => follower_nominal(),
+            Role::Follower if priority => {
+                follower_nominal() + robust::yield_force(obs, p) + self.lost_guidance(own, obs)
+            }
+            Role::Follower => follower_nominal() + self.lost_guidance(own, obs),
         };
         self.finish_robust(own, obs, nominal, phase_rate, progress, rows, true)
     }
@@ -405,10 +420,12 @@ impl Controller {
                 robust::queued_phase_gradient(own.phase, obs, p)
                     + forces::spacing_force_with(&obs.neighbors, p, self.numerics)
                     + robust::yield_force(obs, p)
+                    + self.lost_guidance(own, obs)
             }
             Role::Follower => {
                 forces::phase_gradient_force(own.phase, &obs.neighbors, p)
                     + forces::spacing_force_with(&obs.neighbors, p, self.numerics)
+                    + self.lost_guidance(own, obs)
             }
         };
         self.finish_robust(own, obs, nominal, phase_rate, progress, rows, false)
@@ -551,11 +568,16 @@ impl Controller {
             self.rows_with_margin(own, obs, rows, None);
             return self.solve_method_rows(nominal, rows, hard_from);
         };
+        let robust_cap = if self.method.is_paper_method() {
+            f64::INFINITY
+        } else {
+            self.params.input_bound
+        };
         let cap = self
             .limits
             .as_ref()
-            .map_or(f64::INFINITY, |l| match l.limit() {
-                InputLimit::None => f64::INFINITY,
+            .map_or(robust_cap, |l| match l.limit() {
+                InputLimit::None => robust_cap,
                 InputLimit::Box { u_max } => u_max * std::f64::consts::SQRT_2,
                 InputLimit::Disc { u_max, .. } => u_max,
             });
@@ -581,7 +603,15 @@ impl Controller {
             }
             u_bound = (1.1 * norm).min(cap);
         }
-        // Not verified: the first round's solution, and its rows.
+        // Not verified. The robust methods' input never exceeds the cap (`input_bound`, or the
+        // input limit): a solved round at U = cap is verified whatever its `‖u*‖`.
+        if cap.is_finite() {
+            let c = solve_with(cap, rows);
+            if !relaxed(&c) && c.sol.u.norm() <= cap {
+                return c;
+            }
+        }
+        // The first round's solution, and its rows: this step is not covered.
         solve_with(0.0, rows)
     }
 
@@ -593,7 +623,10 @@ impl Controller {
     #[inline(always)]
     fn solve_method_rows(&self, nominal: Vec2, rows: &[HalfPlane], hard_from: usize) -> Constrained {
         let c = self.solve_within_limits(nominal, rows);
-        if c.sol.status == QpStatus::Solved || self.method.is_paper_method() {
+        if self.method.is_paper_method()
+            || (c.sol.status == QpStatus::Solved
+                && (self.limits.is_some() || c.sol.u.norm() <= self.params.input_bound))
+        {
             return c;
         }
         self.solve_obstacles_first(nominal, rows, hard_from, c)
@@ -609,17 +642,41 @@ impl Controller {
         hard_from: usize,
         uniform: Constrained,
     ) -> Constrained {
-        match qp::solve_prioritized(nominal, rows, hard_from, self.limits.as_ref()) {
-            Some(sol) => Constrained {
-                sol,
-                at_limit: self
-                    .limits
-                    .as_ref()
-                    .is_some_and(|l| on_boundary(l, sol.u)),
-                limit_relaxed: uniform.limit_relaxed,
-            },
-            None => uniform,
+        if let Some(limits) = &self.limits {
+            return match qp::solve_prioritized(nominal, rows, hard_from, Some(limits)) {
+                Some(sol) => Constrained {
+                    sol,
+                    at_limit: on_boundary(limits, sol.u),
+                    limit_relaxed: uniform.limit_relaxed,
+                },
+                None => uniform,
+            };
         }
+        // Without an input limit: within the disc of radius `input_bound`.
+        INPUT_BOUND.with(|cell| {
+            let mut cached = cell.borrow_mut();
+            let u_max = self.params.input_bound;
+            if cached.as_ref().is_none_or(|(b, _)| *b != u_max) {
+                let set = LimitSet::new(InputLimit::Disc {
+                    u_max,
+                    sides: qp::DISC_SIDES,
+                });
+                *cached = set.ok().map(|set| (u_max, set));
+            }
+            let Some((_, bound)) = cached.as_ref() else {
+                return uniform;
+            };
+            let sol = qp::solve_prioritized(nominal, rows, hard_from, Some(bound))
+                .or_else(|| qp::solve_limited(nominal, rows, bound).ok());
+            match sol {
+                Some(sol) => Constrained {
+                    sol,
+                    at_limit: false,
+                    limit_relaxed: false,
+                },
+                None => uniform,
+            }
+        })
     }
 
     /// [`qp::solve`], or [`qp::solve_limited`] within the input limit.

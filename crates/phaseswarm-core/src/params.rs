@@ -170,8 +170,17 @@ params! {
     leader_wait: "leader_wait", "1", "leader pace (cbf-rhr, cbf-yield, cbf-robust)", 0.0, NonNegative, "Leader slows when it sees fewer followers than this (0: off).";
     /// Fraction by which the leader's `u_trace` drops while it sees an obstacle (0: off).
     leader_obstacle_slowdown: "leader_obstacle_slowdown", "1", "leader pace (cbf-rhr, cbf-yield, cbf-robust)", 0.0, UnitInterval, "Leader slows by this fraction while an obstacle is within r_v (0: off).";
-    /// Margin added to r_s and r_so in the robust methods' CBF rows, for the sampled-data gap.
+    /// Buffer added to r_s and r_so in the robust methods' rows. Their sampled-data rows keep
+    /// the distances at r_s + safety_margin without it; the buffer absorbs the rare relaxed pair
+    /// row (a relaxation t* costs at most (φ₂/m)·t*, 0.18 mm per N with Table 1).
     safety_margin: "safety_margin", "m", "CBF rows (cbf-rhr, cbf-yield, cbf-robust)", 1e-3, NonNegative, "Added to r_s and r_so in the robust methods' half-planes.";
+    /// Weight of a lost follower's own path following (`robust::lost_guidance`), relative to the
+    /// leader's `u_trace` (0: off).
+    lost_guidance: "lost_guidance", "1", "lost followers (cbf-rhr, cbf-yield, cbf-robust)", 1.0, NonNegative, "A follower that senses neither the leader nor a phase ahead of its own follows the path (times u_trace; 0: off).";
+    /// The largest input the robust methods apply: a QP whose solution lies beyond it is solved
+    /// within it, with the obstacle rows and this bound hard and the pair rows relaxed (two
+    /// nearly opposite pair rows otherwise meet only at a far vertex).
+    input_bound: "input_bound", "N", "QP (cbf-rhr, cbf-yield, cbf-robust)", 40.0, Positive, "Largest input norm of the robust methods (the QP is solved within it).";
     /// Hold time of the arrive-and-stay criterion: the centre must still be within the target
     /// radius, and the swarm one connected component, this long after it first entered.
     /// Evaluation only: it does not change the dynamics.

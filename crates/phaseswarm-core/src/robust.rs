@@ -93,6 +93,34 @@ pub fn pair_share(own: Role, other: Role, p: &ModelParams) -> f64 {
     }
 }
 
+/// Mission guidance of a **lost** follower: one that senses neither the leader nor any
+/// neighbour whose phase is known and ahead of its own, so that Eq. (9) has no gradient to climb
+/// (a group cut off from the leader, e.g. behind a wall, pulls only towards its own front robot).
+/// It follows the mission path itself, as the leader does (`u_trace` from its own position, the
+/// nearest path point plus the look-ahead), scaled by `lost_guidance`; the robots behind it climb
+/// its phase as before. Zero for a follower that is not lost, and when `lost_guidance` is 0.
+///
+/// What it uses besides the observation: the mission path (mission data, known to every robot)
+/// and the robot's own position on it (self-localization, as the leader's path following).
+#[inline]
+pub fn lost_guidance(
+    own_phase: f64,
+    own_position: Vec2,
+    obs: &Observation,
+    path: &crate::path::PathFollower,
+    p: &ModelParams,
+) -> Vec2 {
+    if p.lost_guidance == 0.0
+        || obs
+            .neighbors
+            .iter()
+            .any(|nb| nb.role == Role::Leader || (nb.phase_known() && nb.phase > own_phase))
+    {
+        return Vec2::ZERO;
+    }
+    path.trace(own_position, 0.0, p.damping).force * p.lost_guidance
+}
+
 /// The leader's pace factor: `min(1, n / leader_wait)` with `n` the number of robots it sees
 /// (1 when `leader_wait` is 0): a leader that sees fewer than `leader_wait` followers slows
 /// down, so the swarm does not lose it; times `1 − leader_obstacle_slowdown` while it sees an obstacle.

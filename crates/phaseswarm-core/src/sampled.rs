@@ -18,45 +18,52 @@
 //! ```text
 //!   p(Tc) = ρ + φ₁ n·q₂ + (φ₂/m) n·(u_j − u_i),        φ₁ = φ₁(Tc), φ₂ = φ₂(Tc),
 //! ```
-//! an affine function of the inputs. Robot *i* keeps its share `w` of the budget
-//! `B_p = ρ − r̄_s + φ₁ n·q₂` (`r̄_s = r_s + safety_margin`),
+//! an affine function of the inputs. The discrete-time barrier asks that the excess over
+//! `r̄_s = r_s + safety_margin` shrink by at most the fraction `λ = min(1, γ Tc)` per period,
+//! `p(Tc) − r̄_s ≥ (1 − λ)(ρ − r̄_s)` (the sampled counterpart of Eq. (12)'s `ḣ ≥ −γ h`; `λ = 1`
+//! would ask for the whole correction within one period, with inputs 1/λ times larger). Robot *i*
+//! keeps its share `w` of the budget `B_p = λ (ρ − r̄_s) + φ₁ n·q₂`,
 //! ```text
 //!   (φ₂/m) n · u_i ≤ w B_p,
 //! ```
 //! and robot *j* its share `1 − w` with `n → −n` (the shares of [`crate::robust::pair_share`]; ½
 //! without leader priority; a failed neighbour holds `u_j = 0` and leaves the whole budget). The two
-//! rows add up to `p(Tc) ≥ r̄_s`, hence **`‖x_ij‖ ≥ r_s + safety_margin` at the next sampling
-//! instant**. The row has the same normal `n` as the pair's CBF row, so the two are merged into one
-//! (the tighter offset): no row is added to the QP.
+//! rows add up to `p(Tc) − r̄_s ≥ (1 − λ)(ρ − r̄_s)`, so by induction **a pair that starts at or
+//! beyond `r̄_s` stays at or beyond `r_s + safety_margin` at every sampling instant** at which both
+//! robots' QPs are solved. The row has the same normal `n` as the pair's CBF row, so the two are
+//! merged into one (the tighter offset): no row is added to the QP.
 //!
 //! # The obstacle row
 //! Every obstacle is convex, so the distance `d` to it is a convex function of the position and
 //! `d(x') ≥ d(x) + ∇d(x)·(x' − x)` (the tangent half-plane at the nearest point holds the whole
 //! obstacle on its far side). With `x(Tc) − x = φ₁ ẋ + φ₂ u/m`, the row
-//! `−(φ₂/m) ∇d · u ≤ d − r̄_so + φ₁ ∇d·ẋ` gives `d ≥ r_so + safety_margin` at the next instant; it
-//! shares its normal with the obstacle CBF row and is merged into it.
+//! `−(φ₂/m) ∇d · u ≤ λ (d − r̄_so) + φ₁ ∇d·ẋ` gives `d − r̄_so ≥ (1 − λ)(d₀ − r̄_so)` at the next
+//! instant, so `d ≥ r_so + safety_margin` at every instant; it shares its normal with the
+//! obstacle CBF row and is merged into it.
 //!
 //! # Between the instants
 //! Along the fixed direction `n`, `p(t) = ρ + φ₁(t) n·q₂ + φ₂(t) a/m` with `a = n·(u_j − u_i)`, and
 //! `ρ(t) ≥ p(t)`. `φ₂(t)/φ₂(Tc) ≤ φ₁(t)/φ₁(Tc) = s ∈ [0, 1]`, so for `a ≤ 0`,
 //! `p(t) − r̄_s ≥ (1 − s)(ρ − r̄_s) + s (p(Tc) − r̄_s) ≥ 0`: the distance stays above `r̄_s` for the
 //! whole period. For `a > 0` (the pair brakes), `p(t) ≥ ρ + φ₁ min(0, n·q₂)`, which stays above
-//! `r̄_s` when `ρ − r̄_s ≥ −φ₁ n·q₂` — true whenever the pair's barrier of Eq. (11),
-//! `h = ρ + Tc n·q₂ − r̄_s ≥ 0`, holds (`φ₁ < Tc`). The same holds for obstacles.
+//! `r̄_s` when `ρ − r̄_s ≥ −φ₁ n·q₂`: a condition on the state at the instant, not on the inputs,
+//! which holds whenever the pair's barrier of Eq. (11), `h = ρ + Tc n·q₂ − r̄_s`, is ≥ 0
+//! (`φ₁ < Tc`). The same holds for obstacles.
 //!
 //! # Observation errors
 //! With the robust margin ([`RobustMargin`], bounds `ε_x`, `ε_v`, `ε_o` on the errors' norms,
 //! `ν = min(2, 2ε/ρ̃)` on `‖n − ñ‖`, and `U ≥ ‖u‖`), the same steps as for the CBF rows give the
-//! row from the noisy observation lowered by `w (ε_x + φ₁ (ε_v + ν ‖q̃₂‖))` in its offset and by
-//! `(φ₂/m) ν U` for its direction (obstacles: `ε_o + φ₁ ν_o ‖ẋ‖` and `(φ₂/m) ν_o U`), which implies
-//! the row of the true observation.
+//! row from the noisy observation lowered by `w (λ ε_x + φ₁ (ε_v + ν ‖q̃₂‖))` in its offset and by
+//! `(φ₂/m) ν U` for its direction (obstacles: `λ ε_o + φ₁ ν_o ‖ẋ‖` and `(φ₂/m) ν_o U`), which
+//! implies the row of the true observation.
 //!
 //! # Relaxed steps
 //! A relaxed QP satisfies its normalized rows to within its relaxation `t*` (N): `n·u_i` may exceed
 //! its bound by `t*`. The pair's distance at the next instant then stays at least
-//! `r̄_s − (φ₂/m)(t*_i + t*_j)` (with Table 1, `φ₂/m` = 0.176 mm/N), which is what the
-//! `safety_margin` buffer absorbs. Obstacle rows are not relaxed by the robust methods
-//! ([`crate::qp::solve_prioritized`]).
+//! `r̄_s + (1 − λ)(ρ − r̄_s) − (φ₂/m)(t*_i + t*_j)` (with Table 1, `φ₂/m` = 0.176 mm/N), which is
+//! what the `safety_margin` buffer absorbs. Obstacle rows are not relaxed by the robust methods
+//! ([`crate::qp::solve_prioritized`]), except when the obstacle rows and the input bound have no
+//! common point.
 //!
 //! The guarantee assumes the exact zero-order hold (`integrator = "zoh"`, the default) and the
 //! model's `m`, `η`; under `integrator = "euler"` the rows are the same and nothing is proven.
@@ -76,6 +83,9 @@ pub struct Hold {
     pub phi1: f64,
     /// Weight of `u/m` in the displacement over one period (s²).
     pub phi2: f64,
+    /// The decay `λ = min(1, γ Tc)` of the discrete-time barrier: the distance's excess over
+    /// `r̄` may shrink by at most this fraction per period (module docs).
+    pub decay: f64,
 }
 
 impl Hold {
@@ -95,6 +105,7 @@ impl Hold {
         Hold {
             phi1: tc * f1,
             phi2: tc * tc * f2,
+            decay: (p.gamma * tc).clamp(0.0, 1.0),
         }
     }
 
@@ -119,11 +130,11 @@ pub fn pair_bound(
     let (q1, q2) = (nb.rel_position, nb.rel_velocity);
     let rho = q1.norm();
     let nq2 = q1.dot(q2) / rho;
-    let mut budget = rho - p.safety_distance + hold.phi1 * nq2;
+    let mut budget = hold.decay * (rho - p.safety_distance) + hold.phi1 * nq2;
     let mut direction = 0.0;
     if let Some(m) = margin {
         let nu = (2.0 * m.eps_position / rho).min(2.0);
-        budget -= m.eps_position + hold.phi1 * (m.eps_velocity + nu * q2.norm());
+        budget -= hold.decay * m.eps_position + hold.phi1 * (m.eps_velocity + nu * q2.norm());
         direction = nu * m.u_bound;
     }
     share * budget * p.mass / hold.phi2 - direction
@@ -141,7 +152,8 @@ pub fn obstacle_bound(
     margin: Option<&RobustMargin>,
 ) -> f64 {
     let d = o.distance;
-    let mut budget = d - p.obstacle_safety_distance + hold.phi1 * o.normal.dot(velocity);
+    let mut budget =
+        hold.decay * (d - p.obstacle_safety_distance) + hold.phi1 * o.normal.dot(velocity);
     let mut direction = 0.0;
     if let Some(m) = margin {
         let nu = if d > 0.0 {
@@ -149,7 +161,7 @@ pub fn obstacle_bound(
         } else {
             2.0
         };
-        budget -= m.eps_obstacle + hold.phi1 * nu * velocity.norm();
+        budget -= hold.decay * m.eps_obstacle + hold.phi1 * nu * velocity.norm();
         direction = nu * m.u_bound;
     }
     budget * p.mass / hold.phi2 - direction

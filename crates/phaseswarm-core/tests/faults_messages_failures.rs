@@ -84,7 +84,7 @@ fn messages(loss: f64, delay: usize, timeout: usize, predict: bool) -> MessageFa
         loss,
         delay,
         timeout,
-        predict,
+        predict: Some(predict),
     }
 }
 

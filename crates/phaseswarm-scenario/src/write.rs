@@ -124,7 +124,9 @@ fn faults(o: &mut String, f: &Faults) {
         let _ = writeln!(o, "loss = {}", toml_float(m.loss));
         let _ = writeln!(o, "delay = {}", m.delay);
         let _ = writeln!(o, "timeout = {}", m.timeout);
-        let _ = writeln!(o, "predict = {}", m.predict);
+        if let Some(p) = m.predict {
+            let _ = writeln!(o, "predict = {p}");
+        }
     }
     if f.failures != d.failures {
         let x = &f.failures;

@@ -290,7 +290,7 @@ fn message_and_failure_faults_are_read_and_written_back() {
     let f = &s.faults;
     assert_eq!((f.messages.loss, f.messages.delay), (0.1, 5));
     assert_eq!(f.messages.timeout, 50);
-    assert!(f.messages.predict);
+    assert_eq!(f.messages.predict, Some(true));
     assert_eq!(f.failures.mode, FailureKind::Vanish);
     assert_eq!(f.failures.time, Some(30.0));
     assert_eq!(f.failures.robots, [2, 1]);

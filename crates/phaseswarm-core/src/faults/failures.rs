@@ -304,7 +304,7 @@ mod tests {
             (f.failures.time, &f.failures.robots[..]),
             (Some(30.0), &[3, 5][..])
         );
-        assert!(f.failures.leader && f.messages.predict);
+        assert!(f.failures.leader && f.messages.predict == Some(true));
         assert_eq!((f.messages.loss, f.messages.delay), (0.25, 4));
         assert!(!f.is_off());
         f.validate().unwrap();

@@ -60,8 +60,11 @@ pub struct MessageFaults {
     pub delay: usize,
     /// A received phase older than this many periods counts as unknown.
     pub timeout: usize,
-    /// Advance a received phase by the sender's natural frequency over its age (module docs).
-    pub predict: bool,
+    /// Advance a received phase by the sender's natural frequency over its age (module docs):
+    /// `Some(true)`/`Some(false)` as set; `None` (the default): the method's default — on for
+    /// the robust methods, off for the paper's ([`MessageFaults::predicts`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub predict: Option<bool>,
 }
 
 impl Default for MessageFaults {
@@ -70,7 +73,7 @@ impl Default for MessageFaults {
             loss: 0.0,
             delay: 0,
             timeout: DEFAULT_TIMEOUT,
-            predict: false,
+            predict: None,
         }
     }
 }
@@ -100,6 +103,14 @@ impl MessageFaults {
         Ok(())
     }
 
+    /// Whether received phases are advanced by their sender's natural frequency under `method`:
+    /// as set, or by default for the robust methods (`cbf-rhr`, `cbf-yield`, `cbf-robust`) and not
+    /// for the paper's, whose Eq. (8)–(9) use a phase as it is received.
+    pub fn predicts(&self, method: crate::config::Method) -> bool {
+        self.predict
+            .unwrap_or(!method.is_paper_method() && method.uses_cbf())
+    }
+
     /// Set `key` (`loss`, `delay`, `timeout`, `predict`) from a fault value: the one setter of
     /// [`super::Faults::set`]; the error is the reason (the caller adds the key path).
     pub fn set(&mut self, key: &str, value: &super::FaultValue) -> Result<(), String> {
@@ -112,7 +123,7 @@ impl MessageFaults {
             "delay" => self.delay = super::whole(value, MAX_PERIODS)?,
             "timeout" => self.timeout = super::whole(value, MAX_PERIODS)?,
             "predict" => match value {
-                super::FaultValue::Bool(b) => self.predict = *b,
+                super::FaultValue::Bool(b) => self.predict = Some(*b),
                 v => return Err(format!("expected true or false, got {}", v.describe())),
             },
             _ => {
@@ -256,7 +267,7 @@ mod tests {
             loss: 0.5,
             delay: 2,
             timeout: 8,
-            predict: false,
+            predict: None,
         };
         let mut unknown = 0;
         for now in 0..400 {

@@ -166,7 +166,7 @@ impl FaultRuntime {
                     Some(sent) => {
                         let age = (step - sent) as u64;
                         let mut phase = h.get(sent, j);
-                        if m.predict {
+                        if m.predicts(ctx.controller.method) {
                             let role = if j == w.leader {
                                 Role::Leader
                             } else {

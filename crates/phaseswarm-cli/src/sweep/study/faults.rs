@@ -35,6 +35,8 @@ struct Safety {
     min_pair: f64,
     /// Smallest obstacle clearance over the runs.
     min_clearance: f64,
+    /// Runs with a step the proof does not cover (a relaxed QP).
+    uncovered: usize,
 }
 
 fn safety(records: &[&RunRecord], r_s: f64, r_so: f64) -> Safety {
@@ -45,6 +47,7 @@ fn safety(records: &[&RunRecord], r_s: f64, r_so: f64) -> Safety {
         broken: 0,
         min_pair: f64::INFINITY,
         min_clearance: f64::INFINITY,
+        uncovered: 0,
     };
     for m in records.iter().filter_map(|r| r.metrics.as_ref()) {
         s.n += 1;
@@ -55,6 +58,7 @@ fn safety(records: &[&RunRecord], r_s: f64, r_so: f64) -> Safety {
         s.below_rs += usize::from(pair);
         s.below_rso += usize::from(obstacle);
         s.broken += usize::from(pair || obstacle);
+        s.uncovered += usize::from(m.qp_relaxed_count > 0);
         s.min_pair = s.min_pair.min(m.min_pair_distance);
         s.min_clearance = s.min_clearance.min(m.min_obstacle_clearance);
     }
@@ -133,11 +137,13 @@ fn depth(m: f64) -> String {
     }
 }
 
-/// The one-word verdict of a configuration: guaranteed (and kept), observed, or broken.
+/// The one-word verdict of a configuration: guaranteed (a proof covers this level and every
+/// step of every run: no run had a relaxed QP, and none broke r_s or r_so), observed (none broke
+/// them, but no proof covers this level or some run had a step outside it), or broken.
 fn verdict(guaranteed: Option<&str>, s: &Safety) -> &'static str {
-    match (s.broken, guaranteed) {
-        (0, Some(_)) => "guaranteed",
-        (0, None) => "observed",
+    match (s.broken, guaranteed, s.uncovered) {
+        (0, Some(_), 0) => "guaranteed",
+        (0, _, _) => "observed",
         _ => "broken",
     }
 }
@@ -193,9 +199,9 @@ fn safety_overview(w: &mut String, done: &[Done], methods: &[String], r_s: f64, 
          smallest obstacle clearance fell below r_so − 1e-6, out of the runs, then the verdict. \
          **guaranteed**: docs/faults.md proves at this level what the fault-free method has — every \
          robot's input satisfies its true CBF rows at each sampling instant where its QP is solved — \
-         and no run broke r_s or r_so (between samples and at relaxed QPs nothing is proven, with or \
-         without faults; the relaxed QPs are counted in the sweep tables); **observed**: no proof \
-         covers this level, and no run broke it; **broken**: some run broke it, by as much as the cell says (a miss of a few µm is the \
+         no run had a relaxed QP (a step the proof does not cover), and no run broke r_s or r_so; \
+         **observed**: no run broke them, but no proof covers this level or some run had relaxed \
+         QPs (their number of runs in brackets); **broken**: some run broke it, by as much as the cell says (a miss of a few µm is the \
          discrete-time step of a CBF that holds in continuous time; centimetres are a real loss of \
          safety). The column `proof` says what the proof rests on.\n"
     );
@@ -220,10 +226,20 @@ fn safety_overview(w: &mut String, done: &[Done], methods: &[String], r_s: f64, 
                         let safe = safety(&d.records_of(s.config), r_s, r_so);
                         let v = verdict(guarantee(d, s), &safe);
                         let worst = (r_s - safe.min_pair).max(r_so - safe.min_clearance);
-                        if safe.broken > 0 {
-                            format!("{}/{} {v}, {} below", safe.broken, safe.n, depth(worst))
+                        let uncovered = if safe.uncovered > 0 {
+                            format!(" ({} runs with relaxed QPs)", safe.uncovered)
                         } else {
-                            format!("0/{} {v}", safe.n)
+                            String::new()
+                        };
+                        if safe.broken > 0 {
+                            format!(
+                                "{}/{} {v}, {} below{uncovered}",
+                                safe.broken,
+                                safe.n,
+                                depth(worst)
+                            )
+                        } else {
+                            format!("0/{} {v}{uncovered}", safe.n)
                         }
                     },
                 );
