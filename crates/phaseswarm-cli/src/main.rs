@@ -15,6 +15,7 @@ macro_rules! say {
 
 mod animate;
 mod bench;
+mod export;
 mod outdir;
 mod progress;
 mod reproduce;
@@ -125,6 +126,8 @@ enum Command {
     Animate(animate::AnimateArgs),
     /// Write a self-contained interactive HTML viewer of a run directory.
     View(view::ViewArgs),
+    /// Export a run directory for other tools: MCAP for Foxglove or ROS 2 (`ros2 bag play`, RViz).
+    Export(export::ExportArgs),
     /// Measure simulation speed and memory at several swarm sizes.
     Bench(bench::BenchArgs),
 }
@@ -337,6 +340,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Tune(a) => tune::tune(a),
         Command::Animate(a) => animate::animate(a),
         Command::View(a) => view::view(a),
+        Command::Export(a) => export::export(a),
         Command::Bench(a) => bench::bench(a),
         Command::Params => {
             say!(

@@ -1,4 +1,4 @@
-//! Integration tests of `phaseswarm animate` and `phaseswarm view`: the real binary on a real
+//! Integration tests of `phaseswarm animate`, `view` and `export`: the real binary on a real
 //! run directory (the built-in narrow passage, 200 s, made once per test process under
 //! `CARGO_TARGET_TMPDIR`), and on damaged copies of it.
 
@@ -238,6 +238,11 @@ fn animate_rejects_bad_flags_and_writes_nothing() {
     fs::create_dir(&dir).unwrap();
     bad(&["animate", r, "--out", p(&dir)], &["is a directory"]);
     bad(&["view", r, "--out", p(&dir)], &["is a directory"]);
+    bad(&["export", r, "--out", p(&dir)], &["is a directory"]);
+    let nodir = tmp.path().join("nope").join("a.mcap");
+    bad(&["export", r, "--out", p(&nodir)], &["does not exist"]);
+    bad(&["export", r, "--format", "bag"], &["mcap"]);
+    bad(&["export", r, "--profile", "ros1"], &["foxglove", "ros2"]);
     fs::remove_dir(&dir).unwrap();
     assert_only_run_files(&run);
     assert_eq!(files(tmp.path()), ["run"]);
@@ -289,10 +294,13 @@ fn animate_mp4_through_ffmpeg_when_it_is_installed() {
 // ---------------------------------------------------------------------------------------------
 // Bad run directories (both commands)
 
-/// Both commands fail on `dir` with exit 2 and every needle, and leave no file in `dir`.
+/// Every command reading a run directory fails on `dir` with exit 2 and every needle, and
+/// leaves no file in `dir`.
 fn both_reject(dir: &Path, needles: &[&str]) {
     bad(&["animate", p(dir)], needles);
     bad(&["view", p(dir)], needles);
+    bad(&["export", p(dir)], needles);
+    bad(&["export", p(dir), "--profile", "ros2"], needles);
     if dir.is_dir() {
         assert_only_run_files(dir);
     }
@@ -384,6 +392,7 @@ fn damaged_csv_files_are_rejected_with_file_and_line() {
     )
     .unwrap();
     bad(&["view", p(&series)], &["series.csv:3"]);
+    bad(&["export", p(&series)], &["series.csv:3"]);
     assert_only_run_files(&series);
 }
 
@@ -498,4 +507,63 @@ fn a_run_stopped_by_a_non_finite_state_is_shown_up_to_its_last_finite_frame() {
     let d = page_data(&fs::read_to_string(run.join("viewer.html")).unwrap());
     assert_eq!(d["frames"]["count"], 1001);
     ok(&["animate", p(&run), "--speed", "100", "--fps", "2"]);
+}
+
+// ---------------------------------------------------------------------------------------------
+// export
+
+#[test]
+fn export_writes_mcap_files_with_one_message_per_frame() {
+    let tmp = TempDir::new().unwrap();
+    let run = copy_run(&tmp, "run");
+    let frames = fs::read_to_string(run.join("trajectories.csv"))
+        .unwrap()
+        .lines()
+        .filter(|l| l.split(',').nth(1) == Some("0"))
+        .count();
+    let rows = fs::read_to_string(run.join("series.csv"))
+        .unwrap()
+        .lines()
+        .count()
+        - 1;
+    let out = ok(&["export", p(&run)]);
+    assert!(
+        out.contains("foxglove.mcap") && out.contains("/scene"),
+        "{out}"
+    );
+    let out = ok(&["export", p(&run), "--format", "mcap", "--profile", "ros2"]);
+    assert!(
+        out.contains("ros2.mcap") && out.contains("/markers"),
+        "{out}"
+    );
+    let elsewhere = tmp.path().join("x.mcap");
+    ok(&["export", p(&run), "--out", p(&elsewhere)]);
+    assert_eq!(
+        fs::read(&elsewhere).unwrap(),
+        fs::read(run.join("foxglove.mcap")).unwrap()
+    );
+    for (file, topics) in [
+        (
+            "foxglove.mcap",
+            &["/scene", "/scene/static", "/robots", "/tf", "/series"][..],
+        ),
+        ("ros2.mcap", &["/markers", "/poses"][..]),
+    ] {
+        let bytes = fs::read(run.join(file)).unwrap();
+        assert!(bytes.starts_with(b"\x89MCAP0\r\n"), "{file}: MCAP magic");
+        let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+        let stats = summary.stats.unwrap();
+        for t in topics {
+            let (id, _) = summary
+                .channels
+                .iter()
+                .find(|(_, c)| c.topic == *t)
+                .unwrap_or_else(|| panic!("{file}: no channel {t}"));
+            let n = stats.channel_message_counts[id] as usize;
+            assert_eq!(n, if *t == "/series" { rows } else { frames }, "{file} {t}");
+        }
+    }
+    let mut names = files(&run);
+    names.retain(|f| f.ends_with(".mcap"));
+    assert_eq!(names, ["foxglove.mcap", "ros2.mcap"]);
 }

@@ -16,6 +16,7 @@
 //! | [`center_distance_seeds_figure`] | Fig. 9 over seeds | median, middle 50 % band and every run faint, per method |
 //! | [`distribution_figure`] | — | one value per run (e.g. min pair distance) per group, with a reference line |
 //! | [`convergence::convergence_figure`] | — | a parameter search's objective and best so far vs evaluations |
+//! | [`mcap::write_mcap`] | — | a run as an MCAP file for Foxglove (JSON, Foxglove schemas) or ROS 2 (CDR markers and poses) |
 //!
 //! Files are rendered to a hidden temporary name in the destination directory and renamed into
 //! place once both are complete, so a failure never leaves a half-written figure; errors are
@@ -26,6 +27,7 @@ mod colormap;
 pub mod convergence;
 mod font;
 mod lines;
+pub mod mcap;
 mod output;
 mod seeds;
 mod snapshot;
