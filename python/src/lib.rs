@@ -7,6 +7,7 @@
 //! steps. The Python-facing docs are in `phaseswarm/_phaseswarm.pyi`.
 
 mod arrays;
+mod env;
 mod qp;
 mod run;
 mod scenario;
@@ -57,6 +58,10 @@ fn _phaseswarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run::run_recorded, m)?)?;
     m.add_function(wrap_pyfunction!(run::bench_rust_steps, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::run_sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(env::step_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(env::observe_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(env::shipped_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(env::render_rgb, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::run_study, m)?)?;
     Ok(())
 }

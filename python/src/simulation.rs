@@ -3,7 +3,7 @@
 use crate::arrays::{read_vec2_rows, vec2_array};
 use crate::scenario::Scenario;
 use crate::{ROBOT_STEPS_PER_SIGNAL_CHECK, value_error};
-use numpy::{PyArray1, PyArray2};
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use phaseswarm_core::metrics::Termination;
 use phaseswarm_core::{RunMetrics, StepOutcome, Vec2};
 use pyo3::prelude::*;
@@ -12,10 +12,10 @@ use pyo3::types::{PyDict, PyList};
 /// A simulation of one scenario, stepped by [`Simulation::step`].
 #[pyclass(module = "phaseswarm")]
 pub struct Simulation {
-    sim: phaseswarm_core::Simulation,
-    finished: bool,
+    pub(crate) sim: phaseswarm_core::Simulation,
+    pub(crate) finished: bool,
     /// The caller's nominal inputs of the current step (reused buffer).
-    nominal: Vec<Vec2>,
+    pub(crate) nominal: Vec<Vec2>,
 }
 
 /// `termination` as `summary.json` writes it.
@@ -192,6 +192,32 @@ impl Simulation {
         let t: Vec<f64> = self.sim.decisions().iter().map(|d| d.relaxation).collect();
         PyArray1::from_vec(py, t)
     }
+    /// Every robot's local observation now, float32 N × (8 + 5·neighbors + 3·obstacles): own
+    /// velocity, cos/sin of its phase, a leader flag, the leader's heading when received, the
+    /// `neighbors` nearest robots within r_v (relative position and velocity, mask) and the
+    /// `obstacles` nearest obstacle points within r_v (relative position, mask).
+    #[pyo3(signature = (neighbors = 6, obstacles = 2))]
+    fn local_observations<'py>(
+        &self,
+        py: Python<'py>,
+        neighbors: usize,
+        obstacles: usize,
+    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        crate::env::check_counts(neighbors, obstacles)?;
+        let n = self.sim.positions().len();
+        let d = crate::env::obs_len(neighbors, obstacles);
+        let mut flat = vec![0f32; n * d];
+        crate::env::write_all(&self.sim, neighbors, obstacles, &mut flat);
+        PyArray1::from_vec(py, flat).reshape([n, d])
+    }
+
+    /// The leader's direction of movement (unit vector).
+    #[getter]
+    fn leader_heading(&self) -> (f64, f64) {
+        let h = self.sim.leader_heading();
+        (h.x, h.y)
+    }
+
     /// The metrics so far, with `summary.json`'s keys.
     #[getter]
     fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {

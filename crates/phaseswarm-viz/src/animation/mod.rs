@@ -151,4 +151,4 @@ use glyphs::*;
 use layout::*;
 use palette::*;
 use renderer::*;
-pub use writers::{render_rgb_frames, write_gif, write_png_frame};
+pub use writers::{render_rgb_frame, render_rgb_frames, write_gif, write_png_frame};

@@ -264,6 +264,26 @@ pub fn write_png_frame(
     })
 }
 
+/// Render the animation frame at simulated time `t` (clamped to the recording) in memory, as
+/// raw RGB bytes (`width × height × 3`, rows top to bottom) — what [`write_png_frame`] encodes.
+pub fn render_rgb_frame(
+    scenario: &Scenario,
+    frames: &[Frame],
+    t: f64,
+    opts: &AnimationOptions,
+) -> Result<Vec<u8>, VizError> {
+    let path = Path::new("<frame>");
+    if !t.is_finite() {
+        return Err(VizError::Input {
+            path: path.to_path_buf(),
+            reason: format!("the time of the frame must be a finite number, got {t}"),
+        });
+    }
+    let mut r = Renderer::new(path, scenario, frames, opts)?;
+    let (first, last) = (frames[0].t, frames[frames.len() - 1].t);
+    Ok(r.render(t.clamp(first, last), false).px.clone())
+}
+
 /// Render every animation frame as raw RGB bytes (`width × height × 3`, rows top to bottom) and
 /// hand each to `sink`, in order — for an external video encoder. `video` is the file the frames
 /// are for (named in errors). Returns what was rendered (`bytes` 0).
