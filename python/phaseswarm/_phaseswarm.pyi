@@ -178,6 +178,14 @@ class Simulation:
     def diagnosis(self) -> Optional[Dict[str, Any]]:
         """Once finished: failure_mode, arrived_and_stayed and the facts behind them, with
         summary.json's keys; None while running."""
+    def local_observations(self, neighbors: int = 6, obstacles: int = 2) -> Any:
+        """Every robot's local observation, float32 (N, 8 + 5·neighbors + 3·obstacles): own
+        velocity, cos/sin φ, leader flag, the leader's heading and a received flag, the
+        nearest robots within r_v (relative position, relative velocity, mask), the nearest
+        obstacle points within r_v (relative position, mask); see phaseswarm.pettingzoo."""
+    @property
+    def leader_heading(self) -> Tuple[float, float]:
+        """The leader's direction of movement (unit vector)."""
 
 def project(
     u_hat: ArrayLike, a: ArrayLike, b: ArrayLike
@@ -211,3 +219,22 @@ def run_recorded(
 
 def bench_rust_steps(scenario: Scenario, steps: int, nominal: Optional[ArrayLike] = None) -> float:
     """Benchmark helper: seconds for ``steps`` steps of the core loop in Rust alone."""
+
+def step_batch(
+    sims: List[Simulation], nominal: ArrayLike, threads: int = 1
+) -> Tuple[Any, FloatArray, FloatArray]:
+    """Step each simulation once with ``nominal[e]`` (E, N, 2) through its CBF-QPs, GIL
+    released, ``threads`` threads across simulations; returns ``(running (E,) bool, centre
+    (E, 2), intervention ‖u − û‖ (E, N))``. Finished simulations are not stepped."""
+
+def observe_batch(
+    sims: List[Simulation], neighbors: int = 6, obstacles: int = 2, threads: int = 1
+) -> Any:
+    """:meth:`Simulation.local_observations` of each simulation, float32 (E, N, D)."""
+
+def shipped_scenario(name: str) -> str:
+    """The TOML text of a shipped scene: narrow-passage, course-slalom, course-forest."""
+
+def render_rgb(scenario: Scenario, frames: List[Any], width: int = 640, height: int = 480) -> Any:
+    """The last of ``frames`` ((t, positions, velocities, phases, inputs) tuples, earlier ones
+    for the trails) drawn by phaseswarm's animation renderer: uint8 (height, width, 3)."""

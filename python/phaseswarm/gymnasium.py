@@ -173,6 +173,11 @@ class PhaseswarmVectorEnv(VectorEnv):
         self.observation_space = spaces.Box(-np.inf, np.inf, (self.num_envs, n, d), np.float32)
         self._needs_reset = np.zeros(self.num_envs, dtype=bool)
         self._distance = np.zeros(self.num_envs)
+        # Per environment: steps taken, since when the centre is inside the target (NaN: it is
+        # not), whether the swarm has arrived and stayed.
+        self._steps = np.zeros(self.num_envs, dtype=np.int64)
+        self._inside_since = np.full(self.num_envs, np.nan)
+        self._arrived = np.zeros(self.num_envs, dtype=bool)
         self._seed_rng = np.random.default_rng()
 
     def _sims(self):
@@ -186,6 +191,9 @@ class PhaseswarmVectorEnv(VectorEnv):
         ep = self._eps[e]
         ep.reset(seed)
         self._distance[e] = ep.center_distance()
+        self._steps[e] = 0
+        self._inside_since[e] = np.nan
+        self._arrived[e] = False
 
     def reset(self, *, seed=None, options: Optional[dict] = None):
         if seed is None:
@@ -211,50 +219,50 @@ class PhaseswarmVectorEnv(VectorEnv):
         if not np.all(np.isfinite(u)):
             raise ValueError("actions: every nominal input must be finite")
         u = np.clip(u, -ep0.max_input, ep0.max_input)
-        resetting = self._needs_reset.copy()
-        for e in np.flatnonzero(resetting):
-            self._reset_one(int(e), int(self._seed_rng.integers(0, 2**31 - 1)))
-        stepping = ~resetting
-        sims = [ep.sim for ep, s in zip(self._eps, stepping) if s]
+        resetting = self._needs_reset
         rewards = np.zeros(self.num_envs)
         terminated = np.zeros(self.num_envs, dtype=bool)
         truncated = np.zeros(self.num_envs, dtype=bool)
         intervention = np.zeros((self.num_envs, ep0.n))
-        if sims:
-            running, center, interv = _native.step_batch(sims, u[stepping], self.threads)
-            idx = np.flatnonzero(stepping)
-            dist = np.hypot(*(center - ep0.target).T)
+        if resetting.any():
+            for e in np.flatnonzero(resetting):
+                self._reset_one(int(e), int(self._seed_rng.integers(0, 2**31 - 1)))
+            idx = np.flatnonzero(~resetting)
+            sims = [self._eps[e].sim for e in idx]
+            u = u[idx]
+        else:
+            idx = slice(None)
+            sims = self._sims()
+        if len(sims):
+            running, center, interv = _native.step_batch(sims, u, self.threads)
+            before = self._distance[idx].copy()
+            after = np.hypot(center[:, 0] - ep0.target[0], center[:, 1] - ep0.target[1])
+            self._distance[idx] = after
             intervention[idx] = interv
-            for j, e in enumerate(idx):
-                ep = self._eps[e]
-                before = self._distance[e]
-                self._distance[e] = dist[j]
-                r, term, trunc = self._finish(ep, before, dist[j], bool(running[j]), interv[j])
-                rewards[e], terminated[e], truncated[e] = r, term, trunc
+            self._steps[idx] += 1
+            t = self._steps[idx] * ep0.tc
+            inside = after <= ep0.target_radius
+            since = np.where(inside, np.fmin(self._inside_since[idx], t), np.nan)
+            self._inside_since[idx] = since
+            was = self._arrived[idx]
+            now = inside & ~was & (t - since >= ep0.hold - 1e-9)
+            arrived = was | now
+            self._arrived[idx] = arrived
+            w = ep0.weights
+            if w is not None:
+                rewards[idx] = (
+                    w.progress * (before - after) + w.arrive * now - w.intervention * interv.mean(axis=1)
+                )
+            else:
+                for j, e in enumerate(np.arange(self.num_envs)[idx]):
+                    ep = self._eps[e]
+                    facts = _envcore.StepFacts(before[j], after[j], interv[j], bool(now[j]), ep.sim)
+                    rewards[e] = float(np.mean(ep.reward_fn(facts)))
+            terminated[idx] = arrived
+            truncated[idx] = ~running & ~arrived
         self._needs_reset = terminated | truncated
         infos = {"intervention": intervention.mean(axis=1), "center_distance": self._distance.copy()}
         return self._observe(), rewards, terminated, truncated, infos
-
-    @staticmethod
-    def _finish(ep: SwarmEpisode, before: float, after: float, running: bool, interv: np.ndarray):
-        t = ep.sim.time
-        arrived_now = False
-        if after <= ep.target_radius:
-            if ep.inside_since is None:
-                ep.inside_since = t
-            if not ep.arrived and t - ep.inside_since >= ep.hold - 1e-9:
-                ep.arrived = arrived_now = True
-        else:
-            ep.inside_since = None
-        if ep.weights is not None:
-            w = ep.weights
-            shared = w.progress * (before - after) + (w.arrive if arrived_now else 0.0)
-            r = shared - w.intervention * float(interv.mean())
-        else:
-            facts = _envcore.StepFacts(before, after, interv, arrived_now, ep.sim)
-            r = float(np.mean(ep.reward_fn(facts)))
-        terminated = ep.arrived
-        return r, terminated, (not running) and not terminated
 
     def close_extras(self, **kwargs) -> None:
         self._eps = []

@@ -95,13 +95,96 @@ fn write_one(
     }
 }
 
-/// Every robot's observation of `sim`, into `out` (N × [`obs_len`], row-major).
+/// Every robot's observation of `sim`, into `out` (N × [`obs_len`], row-major). Without fault
+/// models (nothing sensed differs from the true state) and for small swarms it is computed
+/// from the state directly, the same values as the sensor model's; otherwise from
+/// `Simulation::observe`, robot by robot.
 pub fn write_all(sim: &phaseswarm_core::Simulation, k: usize, m: usize, out: &mut [f32]) {
+    if sim.scenario().faults.is_off() && sim.positions().len() <= DIRECT_BELOW {
+        return write_all_direct(sim, k, m, out);
+    }
+    write_all_sensed(sim, k, m, out);
+}
+
+/// Up to this many robots the direct path tests every pair (N² work, cheap for small swarms).
+const DIRECT_BELOW: usize = 256;
+
+/// [`write_all`] through `Simulation::observe` (the sensor model with its fault models).
+pub fn write_all_sensed(sim: &phaseswarm_core::Simulation, k: usize, m: usize, out: &mut [f32]) {
     let d = obs_len(k, m);
     let mut obs = Observation::default();
     let mut order = Vec::new();
     for (i, row) in out.chunks_exact_mut(d).enumerate() {
         write_one(sim, i, k, m, &mut obs, &mut order, row);
+    }
+}
+
+/// [`write_all`] from the true state: robots j ≠ i with ‖x_j − x_i‖² ≤ r_v², obstacles whose
+/// nearest surface point is within r_v (as the sensor model decides).
+fn write_all_direct(sim: &phaseswarm_core::Simulation, k: usize, m: usize, out: &mut [f32]) {
+    let d = obs_len(k, m);
+    let sc = sim.scenario();
+    let r_v = sc.params.visible_range;
+    let r2 = r_v * r_v;
+    let (p, v, phases) = (sim.positions(), sim.velocities(), sim.phases());
+    let leader = sc.leader;
+    let heading = sim.leader_heading();
+    let mut near: Vec<(f64, usize)> = Vec::new();
+    let mut points: Vec<(f64, usize, Vec2)> = Vec::new();
+    for (i, row) in out.chunks_exact_mut(d).enumerate() {
+        row.fill(0.0);
+        let xi = p[i];
+        row[0] = v[i].x as f32;
+        row[1] = v[i].y as f32;
+        row[2] = phases[i].cos() as f32;
+        row[3] = phases[i].sin() as f32;
+        row[4] = f32::from(u8::from(i == leader));
+        near.clear();
+        for (j, &xj) in p.iter().enumerate() {
+            if j != i {
+                let d2 = (xj - xi).norm_sq();
+                if !(d2 > r2) {
+                    near.push((d2, j));
+                }
+            }
+        }
+        let sees_leader = i == leader || near.iter().any(|&(_, j)| j == leader);
+        if sees_leader && heading.is_finite() {
+            row[5] = heading.x as f32;
+            row[6] = heading.y as f32;
+            row[7] = 1.0;
+        }
+        near.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        for (slot, &(_, j)) in near.iter().take(k).enumerate() {
+            let (rp, rv) = (p[j] - xi, v[j] - v[i]);
+            let o = &mut row[8 + 5 * slot..8 + 5 * slot + 5];
+            o[0] = rp.x as f32;
+            o[1] = rp.y as f32;
+            o[2] = rv.x as f32;
+            o[3] = rv.y as f32;
+            o[4] = 1.0;
+        }
+        if m > 0 {
+            points.clear();
+            for (j, ob) in sc.obstacles.iter().enumerate() {
+                if ob.distance_lower_bound(xi) > r_v {
+                    continue;
+                }
+                let s = ob.nearest(xi);
+                if s.distance <= r_v {
+                    let rel = s.point - xi;
+                    points.push((rel.norm_sq(), j, rel));
+                }
+            }
+            points.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            let base = 8 + 5 * k;
+            for (slot, &(_, _, rel)) in points.iter().take(m).enumerate() {
+                let o = &mut row[base + 3 * slot..base + 3 * slot + 3];
+                o[0] = rel.x as f32;
+                o[1] = rel.y as f32;
+                o[2] = 1.0;
+            }
+        }
     }
 }
 
@@ -249,14 +332,17 @@ pub fn step_batch<'py>(
 
 /// Every robot's local observation in each simulation of `sims`: float32, E × N × D (see the
 /// module docs for the layout), computed on `threads` threads with the GIL released.
+/// `sensed = True` always goes through the sensor model (for tests: the direct path must
+/// give the same values).
 #[pyfunction]
-#[pyo3(signature = (sims, neighbors = 6, obstacles = 2, threads = 1))]
+#[pyo3(signature = (sims, neighbors = 6, obstacles = 2, threads = 1, sensed = false))]
 pub fn observe_batch<'py>(
     py: Python<'py>,
     sims: &Bound<'py, PyList>,
     neighbors: usize,
     obstacles: usize,
     threads: usize,
+    sensed: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     check_counts(neighbors, obstacles)?;
     if threads == 0 {
@@ -278,7 +364,13 @@ pub fn observe_batch<'py>(
         pool.install(|| {
             flat.par_chunks_mut((n * d).max(1))
                 .zip(work.par_iter())
-                .for_each(|(out, sim)| write_all(sim, neighbors, obstacles, out));
+                .for_each(|(out, sim)| {
+                    if sensed {
+                        write_all_sensed(sim, neighbors, obstacles, out)
+                    } else {
+                        write_all(sim, neighbors, obstacles, out)
+                    }
+                });
         })
     });
     let e = guards.len();

@@ -267,3 +267,35 @@ def test_batch_functions_reject_bad_input():
         native.observe_batch([a], threads=0)
     with pytest.raises(ValueError, match="shipped"):
         native.shipped_scenario("nope")
+
+
+@pytest.mark.parametrize("scene", ["narrow-passage", "course-slalom"])
+def test_direct_observations_equal_the_sensor_models(scene):
+    from phaseswarm import _phaseswarm as native
+
+    env = parallel_env(scene, neighbors=8, obstacles=3, duration=3.0)
+    env.reset(seed=4)
+    rng = np.random.default_rng(1)
+    for k in range(150):
+        env.step({a: rng.uniform(-6, 6, 2) for a in env.agents})
+        if k % 30 == 0:
+            sims = [env.simulation]
+            direct = native.observe_batch(sims, 8, 3)
+            sensed = native.observe_batch(sims, 8, 3, sensed=True)
+            np.testing.assert_array_equal(direct, sensed)
+            assert direct[0, :, 12].sum() > 0  # neighbours were seen
+
+
+def test_policy_gradient_example_runs():
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "examples" / "policy_gradient.py"
+    p = subprocess.run(
+        [sys.executable, str(script), "--minutes", "0.02", "--envs", "2", "--horizon", "0.5",
+         "--eval-seeds", "1", "--eval-duration", "5"],
+        capture_output=True, text=True, timeout=300,
+    )
+    assert p.returncode == 0, p.stderr
+    assert "| learned |" in p.stdout and "| cbf-robust |" in p.stdout

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The Python package: build the wheel from ./python in a fresh virtual environment
-# (`pip install ./python`, which runs maturin and cargo), install pytest and numpy, and run
-# python/tests — once without pandas (numpy structured arrays) and once with it (DataFrames)
-# when pandas installs. The CLI comparisons use target/release/phaseswarm (built here when it is
+# (`pip install ./python[env]`, which runs maturin and cargo), install pytest, numpy and the
+# MCAP readers (mcap, rosbags), and run python/tests — once without pandas (numpy structured
+# arrays) and once with it (DataFrames) when pandas installs. PettingZoo's parallel_api_test
+# and parallel_seed_test and Gymnasium's check_env run in tests/test_env.py. The CLI comparisons use target/release/phaseswarm (built here when it is
 # missing). Prints the time of each phase. Exits non-zero on any failure.
 #
 # Environment: PYTHON (default python3, >= 3.9), PYTHON_TEST_VENV (default
@@ -37,8 +38,21 @@ if [ ! -x target/release/phaseswarm ]; then
 fi
 export PHASESWARM_BIN="$repo/target/release/phaseswarm"
 
-"$vpy" -m pip install --quiet ./python pytest numpy
-phase "pip install ./python pytest numpy (wheel build)"
+# The package with its [env] extra (pettingzoo, gymnasium: the environments' tests run their
+# API checks); without it when the extra cannot be installed (those tests then skip).
+if "$vpy" -m pip install --quiet "./python[env]" pytest numpy; then
+  phase "pip install ./python[env] pytest numpy (wheel build)"
+else
+  say "the [env] extra (pettingzoo, gymnasium) could not be installed: the environment tests are skipped"
+  "$vpy" -m pip install --quiet ./python pytest numpy
+  phase "pip install ./python pytest numpy (wheel build)"
+fi
+# Readers of the MCAP exports (test_mcap_export.py): the mcap reader and rosbags.
+if "$vpy" -m pip install --quiet mcap rosbags; then
+  phase "pip install mcap rosbags"
+else
+  say "mcap or rosbags could not be installed: the MCAP read-back tests are skipped"
+fi
 
 # From the repository root, so that `import phaseswarm` is the installed package.
 "$venv/bin/pytest" -q python/tests -p no:cacheprovider
