@@ -15,7 +15,7 @@ use std::path::PathBuf;
 /// File formats `export` writes.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
-    /// MCAP (https://mcap.dev), the default storage of ROS 2 bags, opened by Foxglove.
+    /// MCAP (mcap.dev), the default storage of ROS 2 bags, opened by Foxglove.
     Mcap,
 }
 
