@@ -17,8 +17,8 @@ kept out of CI. To run the VMAS half:
     pip install torch --index-url https://download.pytorch.org/whl/cpu   # CPU-only torch
     pip install vmas
 
-Without vmas the script measures phaseswarm alone and prints the VMAS figures the issue
-reports for this machine type (VMAS 1.5.2, CPU, one torch thread).
+Without vmas the script measures phaseswarm alone and prints the VMAS figures reported
+for this machine type (VMAS 1.5.2, CPU, one torch thread).
 """
 
 from __future__ import annotations
