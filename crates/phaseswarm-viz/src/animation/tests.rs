@@ -195,3 +195,18 @@ fn rgb_frames_have_the_picture_size() {
     .unwrap();
     assert_eq!((info.frames, n), (11, 11));
 }
+
+#[test]
+fn an_rgb_frame_in_memory_is_the_png_still() {
+    let dir = tempfile::tempdir().unwrap();
+    let (sc, frames) = recording(Some(10));
+    let opts = AnimationOptions::default();
+    let path = dir.path().join("f.png");
+    write_png_frame(&path, &sc, &frames, 2.0, &opts).unwrap();
+    let png = image::open(&path).unwrap().to_rgb8().into_raw();
+    let px = render_rgb_frame(&sc, &frames, 2.0, &opts).unwrap();
+    assert_eq!(px.len(), (DEFAULT_SIZE.0 * DEFAULT_SIZE.1 * 3) as usize);
+    assert!(px == png, "the same picture as the PNG still");
+    assert!(render_rgb_frame(&sc, &frames, f64::NAN, &opts).is_err());
+    assert!(render_rgb_frame(&sc, &[], 0.0, &opts).is_err());
+}
