@@ -143,7 +143,8 @@ fn write_all_direct(sim: &phaseswarm_core::Simulation, k: usize, m: usize, out: 
         for (j, &xj) in p.iter().enumerate() {
             if j != i {
                 let d2 = (xj - xi).norm_sq();
-                if !(d2 > r2) {
+                // As the sensor model: not ‖x_j − x_i‖² > r_v² (a NaN is seen, as there).
+                if d2 <= r2 || d2.is_nan() {
                     near.push((d2, j));
                 }
             }
@@ -228,6 +229,13 @@ fn borrow_all<'py>(sims: &Bound<'py, PyList>) -> PyResult<Vec<PyRefMut<'py, Simu
         .collect()
 }
 
+/// What [`step_batch`] returns: running (E,), centre (E × 2), intervention (E × N).
+type StepBatch<'py> = (
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyAny>,
+    Bound<'py, PyAny>,
+);
+
 /// Step every simulation of `sims` once with its nominal input `nominal[e]` (E × N × 2,
 /// through every robot's CBF-QP), with the GIL released, on `threads` threads across
 /// simulations. Finished simulations are left as they are. Returns `(running, center,
@@ -240,11 +248,7 @@ pub fn step_batch<'py>(
     sims: &Bound<'py, PyList>,
     nominal: &Bound<'py, PyAny>,
     threads: usize,
-) -> PyResult<(
-    Bound<'py, PyArray1<bool>>,
-    Bound<'py, PyAny>,
-    Bound<'py, PyAny>,
-)> {
+) -> PyResult<StepBatch<'py>> {
     if threads == 0 {
         return Err(value_error("threads: must be at least 1"));
     }
