@@ -143,7 +143,13 @@ impl Controller {
     /// [`robust::lost_guidance`] with this controller's path.
     #[inline]
     fn lost_guidance(&self, own: &OwnState, obs: &Observation) -> Vec2 {
-        robust::lost_guidance(own.phase, own.position, obs, &self.leader_path, &self.params)
+        robust::lost_guidance(
+            own.phase,
+            own.position,
+            obs,
+            &self.leader_path,
+            &self.params,
+        )
     }
 
     /// The leader's path force `u_trace` and its updated progress; zero and the input progress
@@ -621,7 +627,12 @@ impl Controller {
     /// relax the pair rows only ([`qp::solve_prioritized`]), unless the obstacle rows themselves
     /// (with the input limit) have no common point, where every row is relaxed uniformly.
     #[inline(always)]
-    fn solve_method_rows(&self, nominal: Vec2, rows: &[HalfPlane], hard_from: usize) -> Constrained {
+    fn solve_method_rows(
+        &self,
+        nominal: Vec2,
+        rows: &[HalfPlane],
+        hard_from: usize,
+    ) -> Constrained {
         let c = self.solve_within_limits(nominal, rows);
         if self.method.is_paper_method()
             || (c.sol.status == QpStatus::Solved

@@ -175,8 +175,8 @@ params! {
     /// row (a relaxation t* costs at most (φ₂/m)·t*, 0.18 mm per N with Table 1).
     safety_margin: "safety_margin", "m", "CBF rows (cbf-rhr, cbf-yield, cbf-robust)", 1e-3, NonNegative, "Added to r_s and r_so in the robust methods' half-planes.";
     /// Weight of a lost follower's own path following (`robust::lost_guidance`), relative to the
-    /// leader's `u_trace` (0: off).
-    lost_guidance: "lost_guidance", "1", "lost followers (cbf-rhr, cbf-yield, cbf-robust)", 1.0, NonNegative, "A follower that senses neither the leader nor a phase ahead of its own follows the path (times u_trace; 0: off).";
+    /// phase-gradient pull k_P it lacks (0: off).
+    lost_guidance: "lost_guidance", "1", "lost followers (cbf-rhr, cbf-yield, cbf-robust)", 1.0, NonNegative, "A follower that senses neither the leader nor a phase ahead of its own follows the mission path with this times k_P (0: off).";
     /// The largest input the robust methods apply: a QP whose solution lies beyond it is solved
     /// within it, with the obstacle rows and this bound hard and the pair rows relaxed (two
     /// nearly opposite pair rows otherwise meet only at a far vertex).

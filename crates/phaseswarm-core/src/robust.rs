@@ -96,8 +96,9 @@ pub fn pair_share(own: Role, other: Role, p: &ModelParams) -> f64 {
 /// Mission guidance of a **lost** follower: one that senses neither the leader nor any
 /// neighbour whose phase is known and ahead of its own, so that Eq. (9) has no gradient to climb
 /// (a group cut off from the leader, e.g. behind a wall, pulls only towards its own front robot).
-/// It follows the mission path itself, as the leader does (`u_trace` from its own position, the
-/// nearest path point plus the look-ahead), scaled by `lost_guidance`; the robots behind it climb
+/// It follows the mission path itself, as the leader does — towards the path point `lookahead`
+/// beyond the point nearest to it, slowing within `slowdown_radius` of the end — with the
+/// magnitude `lost_guidance · k_P` of the phase-gradient pull it lacks; the robots behind it climb
 /// its phase as before. Zero for a follower that is not lost, and when `lost_guidance` is 0.
 ///
 /// What it uses besides the observation: the mission path (mission data, known to every robot)
@@ -118,7 +119,11 @@ pub fn lost_guidance(
     {
         return Vec2::ZERO;
     }
-    path.trace(own_position, 0.0, p.damping).force * p.lost_guidance
+    let full = p.damping * path.cruise_speed;
+    if full <= 0.0 {
+        return Vec2::ZERO;
+    }
+    path.trace(own_position, 0.0, p.damping).force * (p.lost_guidance * p.k_p / full)
 }
 
 /// The leader's pace factor: `min(1, n / leader_wait)` with `n` the number of robots it sees

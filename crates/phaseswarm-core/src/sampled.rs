@@ -204,8 +204,8 @@ pub fn tighten(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dynamics::Discretization;
     use crate::Integrator;
+    use crate::dynamics::Discretization;
 
     /// φ₁ and φ₂ are the zero-order hold's: the displacement matches `Discretization::step`.
     #[test]

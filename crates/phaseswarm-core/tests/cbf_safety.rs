@@ -1174,7 +1174,10 @@ fn sliding_contact_keeps_r_s() {
         for vt in [0.1, 0.25, 0.5, 0.75, 1.0, 2.0] {
             let case = pressed_sliding_pair(vt);
             let r = run_pair_method(&case, &p, Integrator::Zoh, STEPS, method);
-            assert!(r.binding_steps > 0, "{method:?} v_t {vt}: the CBF never binds");
+            assert!(
+                r.binding_steps > 0,
+                "{method:?} v_t {vt}: the CBF never binds"
+            );
             assert_eq!(r.relaxed_steps, 0, "{method:?} v_t {vt}");
             assert!(
                 r.min_dist >= p.safety_distance && r.min_dist_between >= p.safety_distance,
@@ -1187,8 +1190,18 @@ fn sliding_contact_keeps_r_s() {
                 push: 40.0,
                 angle: 0.0,
             };
-            let w = run_wall_method(&wall, &p, ObstacleCbf::Surface, Integrator::Zoh, STEPS, method);
-            assert!(w.binding_steps > 0, "{method:?} v_t {vt}: the wall row never binds");
+            let w = run_wall_method(
+                &wall,
+                &p,
+                ObstacleCbf::Surface,
+                Integrator::Zoh,
+                STEPS,
+                method,
+            );
+            assert!(
+                w.binding_steps > 0,
+                "{method:?} v_t {vt}: the wall row never binds"
+            );
             assert!(
                 w.min_clearance >= p.obstacle_safety_distance
                     && w.min_clearance_between >= p.obstacle_safety_distance,

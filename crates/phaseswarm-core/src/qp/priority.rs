@@ -155,7 +155,10 @@ mod tests {
         let rows = [row(-1.0, 0.0, -1.0), row(1.0, 0.0, 0.0)];
         let plain = solve(Vec2::new(0.5, 0.3), &rows);
         assert_eq!(plain.status, QpStatus::Relaxed);
-        assert!(plain.u.x > 1e-3, "uniform relaxation splits the difference: {plain:?}");
+        assert!(
+            plain.u.x > 1e-3,
+            "uniform relaxation splits the difference: {plain:?}"
+        );
         let s = solve_prioritized(Vec2::new(0.5, 0.3), &rows, 1, None).unwrap();
         assert_eq!(s.status, QpStatus::Relaxed);
         assert!(s.u.x <= 1e-12, "{s:?}");
@@ -228,7 +231,11 @@ mod tests {
     /// Hard rows without a common point: `None`.
     #[test]
     fn infeasible_hard_rows_give_none() {
-        let rows = [row(0.0, 1.0, 0.0), row(1.0, 0.0, -1.0), row(-1.0, 0.0, -1.0)];
+        let rows = [
+            row(0.0, 1.0, 0.0),
+            row(1.0, 0.0, -1.0),
+            row(-1.0, 0.0, -1.0),
+        ];
         assert!(solve_prioritized(Vec2::ZERO, &rows, 1, None).is_none());
     }
 }
