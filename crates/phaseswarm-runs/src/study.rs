@@ -69,7 +69,7 @@ pub const ROBUST_SCENES: [(&str, &str); 2] = [
 
 /// The sweep files of the `faults` study (one fault model per file, every method, held-out
 /// seeds), in the order `STUDY.md` reports them.
-pub const FAULTS: [(&str, &str); 6] = [
+pub const FAULTS: [(&str, &str); 7] = [
     ("noise", include_str!("../../../studies/faults/noise.toml")),
     ("loss", include_str!("../../../studies/faults/loss.toml")),
     ("delay", include_str!("../../../studies/faults/delay.toml")),
@@ -84,6 +84,10 @@ pub const FAULTS: [(&str, &str); 6] = [
     (
         "input-limit",
         include_str!("../../../studies/faults/input-limit.toml"),
+    ),
+    (
+        "real-conditions",
+        include_str!("../../../studies/faults/real-conditions.toml"),
     ),
 ];
 
