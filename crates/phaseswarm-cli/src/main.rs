@@ -49,7 +49,7 @@ enum Command {
         /// Scenario file (TOML); the built-in narrow passage when omitted.
         scenario: Option<PathBuf>,
         /// Method: forces, cbf, cbf-cos, cbf-perturb (the paper's), or cbf-rhr, cbf-yield,
-        /// cbf-robust (issue 8, docs/robust-methods.md).
+        /// cbf-robust (not in the paper: docs/robust-methods.md).
         #[arg(long)]
         method: Option<String>,
         /// Seed of the jitter (and of cbf-perturb's perturbations).

@@ -43,16 +43,16 @@ pub enum Method {
     /// `cbf` plus a seeded uniform perturbation of amplitude `perturbation` on each
     /// follower's û, the baseline Section 3.2 argues against.
     CbfPerturb,
-    /// Not in the paper (issue 8): `cbf-cos` plus on-demand symmetry breaking — a robot whose
+    /// Not in the paper (docs/robust-methods.md): `cbf-cos` plus on-demand symmetry breaking — a robot whose
     /// QP has held it still against a large nominal input for `deadlock_dwell` seconds turns its
     /// nominal input right by `rhr_angle` for `deadlock_hold` seconds (a right-hand rule),
     /// before the QP. See `crate::robust` and docs/robust-methods.md.
     CbfRhr,
-    /// Not in the paper (issue 8): `cbf-cos` plus leader priority in the pair constraints
+    /// Not in the paper (docs/robust-methods.md): `cbf-cos` plus leader priority in the pair constraints
     /// (`leader_share`), a lateral yield term for followers in the leader's path (`k_y`) and a
     /// phase gradient that points followers at a point behind the leader (`queue_distance`).
     CbfYield,
-    /// Not in the paper (issue 8): `cbf-yield` and `cbf-rhr` together.
+    /// Not in the paper (docs/robust-methods.md): `cbf-yield` and `cbf-rhr` together.
     CbfRobust,
 }
 

@@ -1,4 +1,4 @@
-//! Fast `exp` and `atan2` for the opt-in [`crate::config::Numerics::Fast`] option (issue 13).
+//! Fast `exp` and `atan2` for the opt-in [`crate::config::Numerics::Fast`] option (docs/fast-math.md).
 //!
 //! Not the default: a run with `numerics = "fast"` gives different bits (and, through the
 //! model's chaos, different trajectories) from the platform maths library the default uses.

@@ -1,4 +1,4 @@
-//! The robust methods of issue 8 (not in the paper): `cbf-rhr`, `cbf-yield`, `cbf-robust`.
+//! The robust methods (not in the paper; docs/robust-methods.md): `cbf-rhr`, `cbf-yield`, `cbf-robust`.
 //!
 //! Every piece below changes either the **nominal input** û before the QP of Eq. (15), or the
 //! **split** of a pair constraint between the two robots of the pair; neither touches what makes

@@ -55,7 +55,7 @@ pub fn lattice(
         .collect()
 }
 
-/// The paper's Fig. 5 scene in our reading (Section 3 of the foundation issue): field
+/// The paper's Fig. 5 scene in our reading (our reading of the paper's Section 4 and Fig. 5; ARCHITECTURE.md): field
 /// `[0,16]²` closed by boundary walls (segments), one wall `x ∈ [7.5, 8.5]` with a 2.5 m gap at
 /// `y ∈ [6.75, 9.25]`, 20 robots in a hexagonal block with the leader (index 0) at (5, 8), path
 /// (5,8) → (6.5,8) → (9.5,8) → (12,8) at 0.10 m/s, target (12, 8) with radius 2 m, 200 s,

@@ -1,4 +1,4 @@
-//! Issue 14A's fault models in whole runs: off is bit-identical, input limits hold in every
+//! The noise and input-limit fault models in whole runs: off is bit-identical, input limits hold in every
 //! step for every method, the robust margin's row implication (the proven part), and what the
 //! margin does in runs (the observed part) — see `docs/faults.md`.
 

@@ -1,4 +1,4 @@
-//! Bit-for-bit comparison of [`phaseswarm_core::qp`] with the solver as it was before issue 13
+//! Bit-for-bit comparison of [`phaseswarm_core::qp`] with the solver as it was before the performance work
 //! made it cheaper (`qp_bits/reference.rs`, a verbatim copy): tens of thousands of seeded
 //! pseudo-random programs — 0 to 40 rows, feasible and infeasible, near-parallel, duplicate and
 //! antiparallel rows, rows through the origin or through the nominal input, zero and tiny

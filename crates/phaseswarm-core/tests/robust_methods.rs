@@ -1,4 +1,4 @@
-//! The robust methods of issue 8 (`cbf-rhr`, `cbf-yield`, `cbf-robust`; `phaseswarm_core::robust`):
+//! The robust methods (`cbf-rhr`, `cbf-yield`, `cbf-robust`; `phaseswarm_core::robust`):
 //! safety end to end (min pair distance ≥ r_s − 1e-6, min obstacle clearance ≥ r_so − 1e-6) on
 //! the narrow passage, at the default and the narrowest gap; a leader with followers standing in
 //! its way gets through; the deadlock detector

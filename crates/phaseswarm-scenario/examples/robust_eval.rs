@@ -1,4 +1,4 @@
-//! Batch evaluation of the arrive-and-stay criterion (issue 8), used to tune and to measure the
+//! Batch evaluation of the arrive-and-stay criterion, used to tune and to measure the
 //! robust methods (docs/robust-methods.md).
 //!
 //! ```text

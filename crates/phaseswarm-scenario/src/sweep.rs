@@ -441,7 +441,7 @@ mod tests {
         assert_eq!(z.total_runs(), 2);
     }
 
-    /// The robust methods of issue 8 are sweep axis values like any other method.
+    /// The robust methods are sweep axis values like any other method.
     #[test]
     fn robust_methods_are_axis_values() {
         let s = p("version = 1\n[axes]\nmethod = [\"cbf-rhr\", \"cbf-yield\", \"cbf-robust\"]\n")

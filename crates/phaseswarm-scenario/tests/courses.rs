@@ -1,5 +1,5 @@
-//! The open-field obstacle courses of issue 8 (`scenarios/course-*.toml`): they load and
-//! validate, have what the issue asks for (50+ robots, circles and convex polygons, a curved
+//! The open-field obstacle courses (`scenarios/course-*.toml`): they load and
+//! validate, have what a course needs (50+ robots, circles and convex polygons, a curved
 //! multi-waypoint path, the leader at the front of its lattice), and the robust methods keep the
 //! safety distances on one of them end to end.
 

@@ -1,4 +1,4 @@
-//! The QP solver as it was at 7fd33bd (before issue 13 made it cheaper), kept verbatim below
+//! The QP solver as it was at 7fd33bd (before the performance work made it cheaper), kept verbatim below
 //! this header as the test-only reference of `tests/qp_bits.rs`: the optimized
 //! `phaseswarm_core::qp` must return exactly the same bits for every input. Only its module
 //! documentation and unit tests are left out. Do not edit the code: it is the oracle.
