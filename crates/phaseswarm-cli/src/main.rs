@@ -81,10 +81,11 @@ enum Command {
         /// Worker threads for one run (results are identical for any count); default: all cores.
         #[arg(long, value_name = "T")]
         threads: Option<usize>,
-        /// Output directory. One holding anything but an earlier run of the same scenario is
-        /// refused.
+        /// Output directory [default: out/run/NAME-METHOD-SEED, e.g.
+        /// out/run/narrow-passage-cbf-cos-0]. One holding anything but an earlier run of the same
+        /// scenario is refused.
         #[arg(long)]
-        out: PathBuf,
+        out: Option<PathBuf>,
         /// Replace the output directory whole, whatever it holds.
         #[arg(long)]
         force: bool,
@@ -243,6 +244,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                     1
                 }
             });
+            let out = out.unwrap_or_else(|| default_run_dir(&resolved));
             outdir::claim(&out, "run", &phaseswarm_scenario::to_toml(&resolved), force)?;
             let opts = output::RunOptions {
                 trajectory_stride: stride,
@@ -359,6 +361,25 @@ fn dispatch(cli: Cli) -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// `run`'s default output directory: `out/run/NAME-METHOD-SEED`, the scenario name reduced to
+/// characters that are safe in a path.
+fn default_run_dir(s: &phaseswarm_core::Scenario) -> PathBuf {
+    let name: String = s
+        .name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let name = name.trim_start_matches('.');
+    let name = if name.is_empty() { "scenario" } else { name };
+    PathBuf::from("out/run").join(format!("{name}-{}-{}", s.method.name(), s.seed))
 }
 
 /// Seconds without trailing zeros: `0.1`, `2`, `0.02`.

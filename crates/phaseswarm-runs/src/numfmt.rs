@@ -1,33 +1,60 @@
-//! Fast CSV number formatting, byte-identical to Rust's `{}` (`Display`) for `f64`.
+//! Fast CSV number formatting: the shortest decimal that round-trips, laid out as Python's
+//! `repr` lays out a float — plain (as Rust's `{}` writes it: `0.00012`, `1234500`, `1.5`, `-0`)
+//! when the decimal exponent is from −4 to 15, and in exponent form beyond that (`1e-05`,
+//! `2.5e-08`, `-3.7e-310`, `1e+16`), so a tiny or subnormal value is a short cell instead of
+//! hundreds of zeros. Every CSV file phaseswarm writes uses it.
 //!
-//! `Display` for `f64` prints the shortest decimal that round-trips, laid out without an
-//! exponent (`0.00012`, `1234500`, `1.5`, `-0`). Going through `core::fmt` costs about a
-//! thousand instructions per number (Grisu plus the formatting machinery), the largest single
-//! cost of writing `trajectories.csv`. Here the shortest digits come from `zmij` (Schubfach:
-//! shortest, correctly rounded, ties to even at the interval ends, the same specification Rust's
-//! Grisu/Dragon implementation meets), and are then re-laid out the way `Display` lays them out.
-//! The one difference is the exact tie: when `v` lies exactly halfway between the two closest
-//! shortest candidates, zmij rounds to even and `core::fmt` rounds up (away from zero); see
-//! `tie_rounds_up`.
-//! `tests::matches_display_*` check the two against each other on edge cases and millions of
-//! random values; `format!("{}")` stays the reference.
+//! Going through `core::fmt` costs about a thousand instructions per number (Grisu plus the
+//! formatting machinery), the largest single cost of writing `trajectories.csv`. Here the
+//! shortest digits come from `zmij` (Schubfach: shortest, correctly rounded, ties to even at the
+//! interval ends, the same specification Rust's Grisu/Dragon implementation meets), and are then
+//! re-laid out. The one difference from `core::fmt`'s digits is the exact tie: when `v` lies
+//! exactly halfway between the two closest shortest candidates, zmij rounds to even and
+//! `core::fmt` rounds up (away from zero); see `tie_rounds_up`. We keep `core::fmt`'s digits.
+//! `tests::matches_reference_*` check the text against `format!("{}")` (plain range) and
+//! `format!("{:e}")` (exponent range) on edge cases and millions of random values, and that it
+//! parses back to the same bits.
 
-/// Append `v` to `out` exactly as `format!("{v}")` would write it (finite or not).
+/// Decimal exponents (of the leading digit) written without an exponent: Python's `repr` range.
+const PLAIN_EXP: std::ops::RangeInclusive<i32> = -4..=15;
+
+/// Append `v` to `out` in its shortest round-trip form (see the module documentation; `inf`,
+/// `-inf` and `NaN` as `core::fmt` spells them).
 #[inline]
 pub fn push_f64(out: &mut Vec<u8>, v: f64) {
     // The common case: no possible tie, and zmij writes its plain decimal form, which is
     // `Display`'s layout but for the `.0` zmij puts after an integer. zmij writes the plain
     // form when the shortest decimal's leading digit is at 10^-5 to 10^15. For
-    // 1e-5 ≤ |v| < 1e15 it is: the shortest decimal rounds to v, and rounding is monotone, so it
-    // lies in [10^-5, 10^15) as v does (1e-5 is the double nearest 10^-5, which is also the
-    // shortest decimal of that double; 1e15 is exact). Everything else, out of line.
-    if (1e-5..1e15).contains(&v.abs()) && !may_be_tie(v) {
+    // 1e-4 ≤ |v| < 1e15 it is, and in the plain range: the shortest decimal rounds to v, and
+    // rounding is monotone, so it lies in [10^-4, 10^15) as v does (1e-4 is the double nearest
+    // 10^-4, which is also the shortest decimal of that double; 1e15 is exact). Everything else,
+    // out of line.
+    if (1e-4..1e15).contains(&v.abs()) && !may_be_tie(v) {
         let mut buf = zmij::Buffer::new();
         let s = buf.format_finite(v).as_bytes();
         out.extend_from_slice(s.strip_suffix(b".0").unwrap_or(s));
     } else {
         push_f64_other(out, v);
     }
+}
+
+/// `-?D[.DDD]e±XX`, the exponent with a sign and at least two digits (Python's layout).
+fn push_exponent_form(out: &mut Vec<u8>, neg: bool, lead: u8, frac: &[u8], exp: i32) {
+    if neg {
+        out.push(b'-');
+    }
+    out.push(lead);
+    if !frac.is_empty() {
+        out.push(b'.');
+        out.extend_from_slice(frac);
+    }
+    out.push(b'e');
+    out.push(if exp < 0 { b'-' } else { b'+' });
+    let a = exp.unsigned_abs();
+    if a < 10 {
+        out.push(b'0');
+    }
+    push_usize(out, a as usize);
 }
 
 /// [`push_f64`] for the values its fast path leaves: non-finite, exponent form, possible ties.
@@ -42,43 +69,47 @@ fn push_f64_other(out: &mut Vec<u8>, v: f64) {
     let s = buf.format_finite(v).as_bytes();
     if !may_be_tie(v) {
         // An exponent is at most `e-324`: look for the `e` among the last five bytes only.
-        let Some(k) = (s.len().saturating_sub(5)..s.len()).find(|&k| s[k] == b'e') else {
-            out.extend_from_slice(s.strip_suffix(b".0").unwrap_or(s));
-            return;
-        };
-        // Exponent form `-?D[.DDD]e±XX`: |v| < 1e-5 or ≥ 1e16, so Display writes `0.000DDDD` or
-        // `DDDD000` (no point inside the digits).
-        let (neg, mant) = match s[..k].split_first() {
-            Some((b'-', rest)) => (true, rest),
-            _ => (false, &s[..k]),
-        };
-        let frac = mant.get(2..).unwrap_or(&[]);
-        let mut nz = frac.len();
-        while nz > 0 && frac[nz - 1] == b'0' {
-            nz -= 1;
-        }
-        let frac = &frac[..nz];
-        // v = 0.D DDD × 10^e.
-        let e = parse_exp(&s[k + 1..]) + 1;
-        let digits = 1 + frac.len() as i32;
-        if mant[0] != b'0' && (e <= 0 || e >= digits) {
-            if neg {
-                out.push(b'-');
+        let e_at = (s.len().saturating_sub(5)..s.len()).find(|&k| s[k] == b'e');
+        match e_at {
+            // zmij's plain form in our plain range (1e15 ≤ |v| < 1e16, or zero).
+            None if v == 0.0 || v.abs() >= 1e-4 => {
+                out.extend_from_slice(s.strip_suffix(b".0").unwrap_or(s));
+                return;
             }
-            if e <= 0 {
-                out.extend_from_slice(b"0.");
-                out.resize(out.len() + (-e) as usize, b'0');
-                out.push(mant[0]);
-                out.extend_from_slice(frac);
-            } else {
-                out.push(mant[0]);
-                out.extend_from_slice(frac);
-                out.resize(out.len() + (e - digits) as usize, b'0');
+            // Its plain form at 10^-5 ≤ |v| < 10^-4: ours is the exponent form (general path).
+            None => {}
+            Some(k) => {
+                if push_zmij_exponent(out, &s[..k], &s[k + 1..]) {
+                    return;
+                }
             }
-            return;
         }
-        // Anything else (never seen): the general path below.
     }
+    push_general(out, v, s);
+}
+
+/// zmij's exponent form `-?D[.DDD]e±XX` (|v| < 1e-5 or ≥ 1e16, outside the plain range) in
+/// ours, the fraction's trailing zeros dropped; false when it is not that form (never seen).
+fn push_zmij_exponent(out: &mut Vec<u8>, m: &[u8], exp: &[u8]) -> bool {
+    let (neg, mant) = match m.split_first() {
+        Some((b'-', rest)) => (true, rest),
+        _ => (false, m),
+    };
+    let frac = mant.get(2..).unwrap_or(&[]);
+    let mut nz = frac.len();
+    while nz > 0 && frac[nz - 1] == b'0' {
+        nz -= 1;
+    }
+    let exp = parse_exp(exp);
+    if mant.first().is_some_and(|&c| c != b'0') && !PLAIN_EXP.contains(&exp) {
+        push_exponent_form(out, neg, mant[0], &frac[..nz], exp);
+        return true;
+    }
+    false
+}
+
+/// The general layout from zmij's text `s` of `v`, with `core::fmt`'s choice at exact ties.
+fn push_general(out: &mut Vec<u8>, v: f64, s: &[u8]) {
     // zmij writes `-?D[.DDD][e±XX]` or a plain decimal `-?DDD.DDD` (always with a point).
     let (neg, s) = match s.split_first() {
         Some((b'-', rest)) => (true, rest),
@@ -135,6 +166,10 @@ fn push_f64_other(out: &mut Vec<u8>, v: f64) {
     if d.is_empty() {
         // ±0.
         out.push(b'0');
+        return;
+    }
+    if !PLAIN_EXP.contains(&(e - 1)) {
+        push_exponent_form(out, false, d[0], &d[1..], e - 1);
         return;
     }
     // The layout of core::fmt's `to_shortest_str` with no minimum of fractional digits.
@@ -263,12 +298,59 @@ mod tests {
         String::from_utf8(out).unwrap()
     }
 
+    /// The reference text: `format!("{}")` in the plain range, `format!("{:e}")` (the same
+    /// shortest digits) with Python's exponent layout beyond it.
+    fn reference(v: f64) -> String {
+        let sci = format!("{v:e}");
+        let Some((mant, exp)) = sci.split_once('e') else {
+            return format!("{v}"); // inf, NaN
+        };
+        let exp: i32 = exp.parse().unwrap();
+        if v == 0.0 || PLAIN_EXP.contains(&exp) {
+            format!("{v}")
+        } else {
+            format!("{mant}e{}{:02}", if exp < 0 { '-' } else { '+' }, exp.abs())
+        }
+    }
+
     fn check(v: f64) {
-        assert_eq!(fast(v), format!("{v}"), "bits {:#018x}", v.to_bits());
+        let text = fast(v);
+        assert_eq!(text, reference(v), "bits {:#018x}", v.to_bits());
+        if v.is_finite() {
+            // The exact round trip, in Rust and in the form every CSV reader accepts.
+            let back: f64 = text.parse().unwrap();
+            assert_eq!(back.to_bits(), v.to_bits(), "{text} does not parse back");
+        }
     }
 
     #[test]
-    fn matches_display_on_edge_cases() {
+    fn exponent_form_beyond_the_plain_range() {
+        for (v, text) in [
+            (1e-5, "1e-05"),
+            (-2.5e-8, "-2.5e-08"),
+            (5e-324, "5e-324"),
+            (1.2345e-310, "1.2345e-310"),
+            (1e16, "1e+16"),
+            (1.5e300, "1.5e+300"),
+            (123456789012345680.0, "1.2345678901234568e+17"),
+            (9.999999999999999e-5, "9.999999999999999e-05"),
+            // The plain range keeps its text.
+            (1e-4, "0.0001"),
+            (0.00012, "0.00012"),
+            (1e15, "1000000000000000"),
+            (9007199254740992.0, "9007199254740992"),
+            (0.30000000000000004, "0.30000000000000004"),
+            (-0.0, "-0"),
+            (0.0, "0"),
+        ] {
+            assert_eq!(fast(v), text);
+        }
+        // A subnormal velocity is a short cell, not hundreds of zeros.
+        assert!(fast(f64::from_bits(0x000F_FFFF_FFFF_FFFF)).len() < 26);
+    }
+
+    #[test]
+    fn matches_reference_on_edge_cases() {
         let cases = [
             0.0,
             -0.0,
@@ -331,7 +413,7 @@ mod tests {
     }
 
     #[test]
-    fn matches_display_on_random_bit_patterns() {
+    fn matches_reference_on_random_bit_patterns() {
         let mut st = 1u64;
         for _ in 0..300_000 {
             check(f64::from_bits(next(&mut st)));
@@ -341,7 +423,7 @@ mod tests {
     /// Doubles with few significant bits: exactly representable in few decimal digits, where
     /// ties between two shortest candidates occur.
     #[test]
-    fn matches_display_on_short_mantissas() {
+    fn matches_reference_on_short_mantissas() {
         let mut st = 3u64;
         for _ in 0..400_000 {
             let bits = 1 + next(&mut st) % 53;
@@ -356,7 +438,7 @@ mod tests {
     /// The long version of the randomized checks (`cargo test --release -- --ignored numfmt`).
     #[test]
     #[ignore = "long: 40 million values"]
-    fn matches_display_on_many_values() {
+    fn matches_reference_on_many_values() {
         let mut st = 4u64;
         for _ in 0..10_000_000 {
             check(f64::from_bits(next(&mut st)));
@@ -373,7 +455,7 @@ mod tests {
 
     /// Values like those a run writes: positions, velocities, phases, inputs, times.
     #[test]
-    fn matches_display_on_simulation_like_values() {
+    fn matches_reference_on_simulation_like_values() {
         let mut st = 2u64;
         for k in 0..300_000u64 {
             let u = (next(&mut st) >> 11) as f64 / (1u64 << 53) as f64;

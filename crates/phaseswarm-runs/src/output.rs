@@ -378,16 +378,25 @@ mod tests {
     use super::*;
     use phaseswarm_core::{QpTag, RobotSample, Vec2};
 
-    /// The reference: a float for CSV in its shortest round-trip form through `core::fmt`;
+    /// The reference: a float for CSV in its shortest round-trip form through `core::fmt`
+    /// (`{}` for decimal exponents −4 to 15, `{:e}` in Python's layout beyond);
     /// `inf`/`NaN` as empty cells. The fast writers must produce exactly these bytes.
     struct Num(f64);
 
     impl std::fmt::Display for Num {
         fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-            if self.0.is_finite() {
-                write!(f, "{}", self.0)
+            let v = self.0;
+            if !v.is_finite() {
+                return Ok(());
+            }
+            let sci = format!("{v:e}");
+            let (mant, exp) = sci.split_once('e').unwrap();
+            let exp: i32 = exp.parse().unwrap();
+            if v == 0.0 || (-4..=15).contains(&exp) {
+                write!(f, "{v}")
             } else {
-                Ok(())
+                let sign = if exp < 0 { '-' } else { '+' };
+                write!(f, "{mant}e{sign}{:02}", exp.abs())
             }
         }
     }

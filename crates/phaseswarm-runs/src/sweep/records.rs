@@ -246,13 +246,12 @@ pub fn status_of(t: &Termination) -> Status {
     }
 }
 
-/// A float cell: shortest round-trip form, empty when not finite.
+/// A float cell: shortest round-trip form (exponent form beyond 1e-4 … 1e16, see
+/// [`crate::numfmt`]), empty when not finite.
 pub fn num(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v}")
-    } else {
-        String::new()
-    }
+    let mut out = Vec::with_capacity(24);
+    crate::numfmt::push_cell(&mut out, v);
+    String::from_utf8(out).expect("numbers are ASCII")
 }
 
 fn opt(v: Option<f64>) -> String {
