@@ -32,7 +32,12 @@ pub struct TuneArgs {
     /// Runs in parallel (default: the number of cores); each run is single-threaded.
     #[arg(long, value_parser = parse_jobs)]
     pub jobs: Option<usize>,
-    /// Evaluations per optimizer instead of the file's `budget`.
+    /// Evaluations per optimizer instead of the file's `budget` (at least 1). A tune runs
+    /// 2·budget·training + 2·min(best, budget)·reevaluate + 3·held_out runs (without the random
+    /// baseline: budget·training + min(best, budget)·reevaluate + 2·held_out); with the defaults
+    /// (50 training, best 3 on 100 re-evaluation, 200 held-out layouts) that is
+    /// 100·budget + 1,200 runs from budget 3 on, and --budget 1 costs 900 runs (100 training,
+    /// 200 re-evaluation, 600 held-out).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=file::MAX_BUDGET))]
     pub budget: Option<u64>,
 }
@@ -80,9 +85,10 @@ pub fn tune(args: TuneArgs) -> Result<()> {
     report::write_all(&t, &r, &out)?;
     let secs = t0.elapsed().as_secs_f64();
     say!(
-        "tune {}: {} evaluations per optimizer, {} runs ({} now in {secs:.1} s on {jobs} thread{}, {} already done)",
+        "tune {}: {} evaluation{} per optimizer, {} runs ({} now in {secs:.1} s on {jobs} thread{}, {} already done)",
         t.file.name,
         budget,
+        if budget == 1 { "" } else { "s" },
         r.runs.0,
         r.runs.1,
         if jobs == 1 { "" } else { "s" },
@@ -91,11 +97,13 @@ pub fn tune(args: TuneArgs) -> Result<()> {
     for e in &r.held_out {
         let s = e.value.success();
         say!(
-            "  held-out {}: objective {:.4} [{:.4}, {:.4}], success {s}",
+            "  held-out {}: objective {:.4} [{:.4}, {:.4}], success {s}, {} of {} runs below r_s or r_so (failed runs)",
             e.label(),
             e.value.value,
             e.value.lo,
-            e.value.hi
+            e.value.hi,
+            e.value.violations,
+            e.value.n
         );
     }
     let c = &r.cma[r.chosen];
@@ -104,9 +112,12 @@ pub fn tune(args: TuneArgs) -> Result<()> {
         .search
         .iter()
         .zip(&c.values)
-        .map(|(p, v)| format!("{} = {v:.4}", p.name))
+        .map(|(p, v)| format!("{} = {}", p.name, report::short(*v)))
         .collect();
     say!("  chosen ({}): {}", c.label(), chosen.join(", "));
+    if let Some(w) = report::warning(&t, &r) {
+        say!("  warning: {w}");
+    }
     say!("wrote {}", out.display());
     Ok(())
 }

@@ -337,3 +337,43 @@ fn bad_tune_files_exit_2_and_write_nothing() {
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o.stderr).contains("is not a tune's output directory"));
 }
+
+/// The smallest budget: the report says how many candidates were re-evaluated (one, not the
+/// file's two), names each held-out choice once, and every row reports its violations.
+#[test]
+fn a_budget_of_one_reports_what_it_did() {
+    let tmp = TempDir::new().unwrap();
+    let out = tmp.path().join("t");
+    let stdout = text(
+        &ok(
+            tmp.path(),
+            &[
+                "tune",
+                s(&fixture("corridor-time.toml")),
+                "--out",
+                s(&out),
+                "--budget",
+                "1",
+                "--jobs",
+                "1",
+            ],
+        )
+        .stdout,
+    );
+    assert!(stdout.contains("runs below r_s or r_so"), "{stdout}");
+    let rows = csv_rows(&out.join("tune.csv"));
+    // 2 optimizers × (1 training + 1 re-evaluation) + 3 held-out evaluations.
+    assert_eq!(rows.len(), 7, "{rows:?}");
+    for r in &rows {
+        assert_eq!(r["violations"], "0", "{r:?}");
+    }
+    let report = read(&out.join("TUNE.md"));
+    assert!(
+        report.contains("The best candidate of each optimizer (2 asked"),
+        "{report}"
+    );
+    assert_eq!(report.matches("(CMA-ES's choice)").count(), 1, "{report}");
+    assert_eq!(report.matches("(random search's choice)").count(), 1);
+    assert!(!report.contains("(chosen)"), "{report}");
+    assert!(report.contains("| violated r_s or r_so |"), "{report}");
+}

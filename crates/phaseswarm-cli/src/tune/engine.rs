@@ -188,6 +188,7 @@ impl Tune {
         let scale = RunScale {
             duration: base.base.duration,
             r_s: base.base.params.safety_distance,
+            r_so: base.base.params.obstacle_safety_distance,
             r_v: base.base.params.visible_range,
         };
         Ok(Tune {
@@ -322,10 +323,20 @@ impl Ctx<'_> {
         }
         self.runs += plan.total;
         let existing = exec::read_runs(&dir.join(exec::RUNS), &plan, Shard::ALL)?;
+        // The safety distances of this configuration (a tune may search r_s or r_so).
+        let (r_s, r_so) = plan.configs[0].spec.as_ref().map_or(
+            (self.tune.scale.r_s, self.tune.scale.r_so),
+            |s| {
+                (
+                    s.base.params.safety_distance,
+                    s.base.params.obstacle_safety_distance,
+                )
+            },
+        );
         let outcomes: Vec<_> = existing
             .rows
             .values()
-            .map(|(_, r)| f.objective.outcome(r))
+            .map(|(_, r)| f.objective.outcome(r, r_s, r_so))
             .collect();
         if outcomes.len() as u64 != plan.total {
             bail!(

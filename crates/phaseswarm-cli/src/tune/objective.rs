@@ -9,10 +9,17 @@
 //!
 //! (`t` the time to target as for `time`, `T` the duration, `d_min` the run's minimum pair
 //! distance.) A run that could not start counts as the worst run: no success, time `T`,
-//! distance 0. What "succeeded" means is the [`Criterion`]: today the swarm centre reaching the
-//! target (`success_time` set); further criteria are one more variant.
+//! distance 0. A run that violates safety — its closest pair below r_s − 1e-6 m or its closest
+//! obstacle approach below r_so − 1e-6 m ([`SAFETY_TOLERANCE`]) — counts as a failed run in
+//! every objective (no success, time `T`), and each evaluation reports how many runs did.
+//! What "succeeded" means is the [`Criterion`]: today the swarm centre reaching the target
+//! (`success_time` set); further criteria are one more variant.
 
 use crate::stats::Proportion;
+
+/// How far below r_s or r_so a run may come and still count as safe (m): the CBF is imposed at
+/// the sampling instants only, so robots sliding past each other can dip inside by far less.
+pub const SAFETY_TOLERANCE: f64 = 1e-6;
 use crate::sweep::records::{Metrics, RunRecord};
 
 /// When a run counts as a success.
@@ -39,6 +46,12 @@ impl Criterion {
             Criterion::Reached => m.success_time,
         }
     }
+}
+
+/// Whether a run with this closest pair distance and closest obstacle approach violates safety
+/// distances `r_s` and `r_so` (by more than [`SAFETY_TOLERANCE`]).
+pub fn violates(min_pair_distance: f64, min_obstacle_clearance: f64, r_s: f64, r_so: f64) -> bool {
+    min_pair_distance < r_s - SAFETY_TOLERANCE || min_obstacle_clearance < r_so - SAFETY_TOLERANCE
 }
 
 /// The kind of objective.
@@ -86,6 +99,8 @@ pub struct RunScale {
     pub duration: f64,
     /// Safety distance r_s (m).
     pub r_s: f64,
+    /// Safety distance to obstacles r_so (m).
+    pub r_so: f64,
     /// Visible range r_v (m).
     pub r_v: f64,
 }
@@ -99,6 +114,15 @@ pub struct RunOutcome {
     pub success_time: Option<f64>,
     /// Its minimum pair distance (m; infinite with one robot).
     pub min_pair_distance: f64,
+    /// Whether it came below r_s or r_so by more than [`SAFETY_TOLERANCE`] (a failed run).
+    pub violated: bool,
+}
+
+impl RunOutcome {
+    /// Whether the run counts as a success: it succeeded under the criterion and kept safety.
+    pub fn succeeded(&self) -> bool {
+        self.success_time.is_some() && !self.violated
+    }
 }
 
 /// An evaluation's objective value with its 95 % interval.
@@ -116,6 +140,9 @@ pub struct Value {
     pub successes: usize,
     /// Runs that could not start.
     pub errors: usize,
+    /// Runs that violated safety (below r_s or r_so by more than [`SAFETY_TOLERANCE`]),
+    /// counted as failed runs.
+    pub violations: usize,
 }
 
 impl Value {
@@ -148,26 +175,30 @@ impl Objective {
         }
     }
 
-    /// What the objective reads from a run.
-    pub fn outcome(&self, rec: &RunRecord) -> RunOutcome {
+    /// What the objective reads from a run with safety distances `r_s` and `r_so` (those of
+    /// the run's own configuration).
+    pub fn outcome(&self, rec: &RunRecord, r_s: f64, r_so: f64) -> RunOutcome {
         match &rec.metrics {
             None => RunOutcome {
                 started: false,
                 success_time: None,
                 min_pair_distance: 0.0,
+                violated: false,
             },
             Some(m) => RunOutcome {
                 started: true,
                 success_time: self.criterion.success_time(m),
                 min_pair_distance: m.min_pair_distance,
+                violated: violates(m.min_pair_distance, m.min_obstacle_clearance, r_s, r_so),
             },
         }
     }
 
     /// The score of one run (see the module docs).
     pub fn run_score(&self, o: &RunOutcome, scale: RunScale) -> f64 {
-        let t = o.success_time.unwrap_or(scale.duration);
-        let success = f64::from(u8::from(o.success_time.is_some()));
+        let ok = o.succeeded();
+        let t = o.success_time.filter(|_| ok).unwrap_or(scale.duration);
+        let success = f64::from(u8::from(ok));
         match self.kind {
             ObjectiveKind::Success => success,
             ObjectiveKind::Time => t,
@@ -189,8 +220,9 @@ impl Objective {
     /// The value over an evaluation's runs.
     pub fn evaluate(&self, runs: &[RunOutcome], scale: RunScale) -> Value {
         let scores: Vec<f64> = runs.iter().map(|o| self.run_score(o, scale)).collect();
-        let successes = runs.iter().filter(|o| o.success_time.is_some()).count();
+        let successes = runs.iter().filter(|o| o.succeeded()).count();
         let errors = runs.iter().filter(|o| !o.started).count();
+        let violations = runs.iter().filter(|o| o.violated).count();
         let n = runs.len();
         let (value, lo, hi) = match self.kind {
             ObjectiveKind::Success => {
@@ -206,6 +238,7 @@ impl Objective {
             n,
             successes,
             errors,
+            violations,
         }
     }
 
@@ -246,6 +279,7 @@ mod tests {
     const SCALE: RunScale = RunScale {
         duration: 100.0,
         r_s: 0.8,
+        r_so: 0.4,
         r_v: 1.5,
     };
 
@@ -254,6 +288,7 @@ mod tests {
             started: true,
             success_time,
             min_pair_distance: d,
+            violated: false,
         }
     }
 
@@ -266,6 +301,7 @@ mod tests {
                 started: false,
                 success_time: None,
                 min_pair_distance: 0.0,
+                violated: false,
             },
         ];
         let o = |kind| Objective {
@@ -293,5 +329,42 @@ mod tests {
         assert!(o(ObjectiveKind::Success).better(2.0, 1.0));
         assert_eq!(o(ObjectiveKind::Time).loss(&t, SCALE), t.value / 100.0);
         assert_eq!(o(ObjectiveKind::Success).loss(&s, SCALE), -s.value);
+    }
+
+    /// A run below r_s or r_so (by more than the tolerance) is a failed run in every objective,
+    /// however fast it reached the target; the evaluation counts it.
+    #[test]
+    fn a_violating_run_fails_in_every_objective() {
+        let run_at = |d: f64, clearance: f64| RunOutcome {
+            started: true,
+            success_time: Some(20.0),
+            min_pair_distance: d,
+            violated: violates(d, clearance, 0.8, 0.4),
+        };
+        let o = |kind| Objective {
+            kind,
+            criterion: Criterion::Reached,
+        };
+        let sc = o(ObjectiveKind::Success);
+        let safe = run_at(0.8 - 0.5e-6, 0.4 - 0.5e-6);
+        let pair = run_at(0.8 - 2e-6, 0.5);
+        let wall = run_at(0.9, 0.4 - 4.9e-6);
+        assert!(!safe.violated && safe.succeeded());
+        assert!(pair.violated && !pair.succeeded());
+        assert!(wall.violated && !wall.succeeded());
+        let runs = [safe, pair, wall];
+        let s = sc.evaluate(&runs, SCALE);
+        assert_eq!((s.successes, s.violations, s.n), (1, 2, 3));
+        assert_eq!(s.value, 1.0 / 3.0);
+        let t = o(ObjectiveKind::Time).evaluate(&runs, SCALE);
+        assert_eq!(t.value, (20.0 + 100.0 + 100.0) / 3.0);
+        let w = o(ObjectiveKind::Weighted {
+            w_success: 1.0,
+            w_time: 1.0,
+            w_distance: 0.0,
+        })
+        .evaluate(&runs, SCALE);
+        assert_eq!(w.value, ((1.0 - 0.2) - 1.0 - 1.0) / 3.0);
+        assert_eq!(w.violations, 2);
     }
 }

@@ -46,7 +46,7 @@ pub fn csv(tune: &Tune, r: &TuneResult) -> String {
         o.push_str(&p.name);
     }
     o.push_str(
-        ",objective,objective_lo,objective_hi,best_so_far,successes,success_rate,success_lo,success_hi,could_not_start,dir\n",
+        ",objective,objective_lo,objective_hi,best_so_far,successes,success_rate,success_lo,success_hi,could_not_start,violations,dir\n",
     );
     let bests = [best_so_far(tune, &r.cma), best_so_far(tune, &r.random)];
     let rows = r
@@ -73,7 +73,7 @@ pub fn csv(tune: &Tune, r: &TuneResult) -> String {
         }
         let _ = writeln!(
             o,
-            ",{},{},{},{},{},{},{},{},{},{}",
+            ",{},{},{},{},{},{},{},{},{},{},{}",
             num(e.value.value),
             num(e.value.lo),
             num(e.value.hi),
@@ -83,6 +83,7 @@ pub fn csv(tune: &Tune, r: &TuneResult) -> String {
             num(s.lo),
             num(s.hi),
             e.value.errors,
+            e.value.violations,
             cell(&e.dir)
         );
     }
@@ -92,16 +93,30 @@ pub fn csv(tune: &Tune, r: &TuneResult) -> String {
 /// The text of `best.toml`, checked to load back as the chosen configuration.
 pub fn best_toml(tune: &Tune, r: &TuneResult) -> Result<String> {
     let c = &r.cma[r.chosen];
-    let mut header = format!(
-        "Tuned parameters of tune \"{}\" (phaseswarm {}): CMA-ES candidate {} of {}.\n",
+    let mut header = String::new();
+    if let Some(w) = warning(tune, r) {
+        let _ = writeln!(header, "WARNING: {w}");
+    }
+    let _ = writeln!(
+        header,
+        "Tuned parameters of tune \"{}\" (phaseswarm {}): CMA-ES candidate {} of {}.",
         tune.file.name,
         env!("CARGO_PKG_VERSION"),
         c.index,
         r.cma.len()
     );
     for (p, v) in tune.file.search.iter().zip(&c.values) {
-        let _ = writeln!(header, "  {} = {v}", p.name);
+        let _ = writeln!(header, "  {} = {}", p.name, short(*v));
     }
+    let held = &r.held_out[1].value;
+    let _ = writeln!(
+        header,
+        "Held-out ({} layouts): success {}; {} of {} runs below r_s or r_so by more than 1e-6 m.",
+        held.n,
+        fmt_success(held),
+        held.violations,
+        held.n
+    );
     let _ = write!(
         header,
         "Not the paper's Table 1: a separate, tuned configuration. A layout: \
@@ -122,6 +137,43 @@ pub fn best_toml(tune: &Tune, r: &TuneResult) -> Result<String> {
         }
     }
     Ok(text)
+}
+
+/// A value for people: 6 significant digits (`0.4`, not `0.39999999999999997`); files that are
+/// read back keep every digit.
+pub fn short(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let digits = (5 - v.abs().log10().floor() as i32).clamp(0, 17) as usize;
+    let t = format!("{v:.digits$}");
+    if t.contains('.') {
+        t.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        t
+    }
+}
+
+/// Why the chosen parameters should not be used as they are, if so: they do worse than the base
+/// parameters on the held-out layouts, or some of their held-out runs violate safety.
+pub fn warning(tune: &Tune, r: &TuneResult) -> Option<String> {
+    let (base, tuned) = (&r.held_out[0].value, &r.held_out[1].value);
+    let mut w = Vec::new();
+    if !tune.file.objective.better(tuned.value, base.value) {
+        w.push(format!(
+            "not better than {} on the held-out layouts ({} against {})",
+            base_name(tune, r),
+            fmt_value(tune, tuned),
+            fmt_value(tune, base)
+        ));
+    }
+    if tuned.violations > 0 {
+        w.push(format!(
+            "not safe: {} of {} held-out runs come below r_s or r_so by more than 1e-6 m",
+            tuned.violations, tuned.n
+        ));
+    }
+    (!w.is_empty()).then(|| format!("the tuned parameters are {}.", w.join("; and ")))
 }
 
 fn fmt_value(tune: &Tune, v: &Value) -> String {
@@ -192,6 +244,37 @@ pub fn base_name(tune: &Tune, r: &TuneResult) -> &'static str {
     }
 }
 
+/// "The best 3 candidates of each optimizer are", or what the budget left of them.
+fn reevaluated_words(best: u64, re: &[Evaluation]) -> String {
+    let per = |o: super::engine::Optimizer| re.iter().filter(|e| e.optimizer == Some(o)).count();
+    let (c, r) = (
+        per(super::engine::Optimizer::Cma),
+        per(super::engine::Optimizer::Random),
+    );
+    let n = |k: usize| {
+        if k == 1 {
+            "The best candidate".to_string()
+        } else {
+            format!("The best {k} candidates")
+        }
+    };
+    if c as u64 == best && (r == 0 || r as u64 == best) {
+        format!("{} of each optimizer are", n(best as usize))
+    } else if r == 0 || r == c {
+        format!(
+            "{} of each optimizer ({best} asked; the budget gave no more distinct ones) {}",
+            n(c),
+            if c == 1 { "is" } else { "are" }
+        )
+    } else {
+        format!(
+            "{} of CMA-ES and {} of random search are",
+            n(c),
+            n(r).to_lowercase()
+        )
+    }
+}
+
 /// The text of `TUNE.md`.
 pub fn report(tune: &Tune, r: &TuneResult, plot: Option<&str>) -> String {
     let f = &tune.file;
@@ -222,8 +305,8 @@ pub fn report(tune: &Tune, r: &TuneResult, plot: Option<&str>) -> String {
     );
     let _ = writeln!(
         o,
-        "CMA-ES (population {}, initial step {} on the unit box, seed {}) {}: {} evaluations each, every one on the same {} training layouts (seeds {}–{}: common random numbers). \
-         The best {} of each optimizer are re-evaluated on {} further layouts (seeds {}–{}) and the best there is chosen. \
+        "CMA-ES (population {}, initial step {} on the unit box, seed {}) {}: {} evaluation{} each, every one on the same {} training layouts (seeds {}–{}: common random numbers). \
+         {} re-evaluated on {} further layouts (seeds {}–{}) and the best there is chosen. \
          The choices and the base parameters are then compared on {} held-out layouts (seeds {}–{}), never used before. \
          {} runs in all.\n",
         f.population(),
@@ -235,10 +318,11 @@ pub fn report(tune: &Tune, r: &TuneResult, plot: Option<&str>) -> String {
             "and uniform random search in the same box (same budget, same seeds)"
         },
         r.cma.len(),
+        if r.cma.len() == 1 { "" } else { "s" },
         f.training.count,
         f.training.first,
         f.training.last(),
-        f.reevaluate_best,
+        reevaluated_words(f.reevaluate_best, &r.reevaluated),
         f.reevaluate.count,
         f.reevaluate.first,
         f.reevaluate.last(),
@@ -248,25 +332,35 @@ pub fn report(tune: &Tune, r: &TuneResult, plot: Option<&str>) -> String {
         r.runs.0
     );
     let _ = writeln!(o, "## Held-out result\n");
+    if let Some(w) = warning(tune, r) {
+        let _ = writeln!(o, "**Warning: {w}**\n");
+    }
     let _ = writeln!(
         o,
-        "| parameters | objective (95 % interval) | success rate [95 % Wilson] | could not start |"
+        "| parameters | objective (95 % interval) | success rate [95 % Wilson] | violated r_s or r_so | could not start |"
     );
-    let _ = writeln!(o, "|---|---|---|---|");
+    let _ = writeln!(o, "|---|---|---|---|---|");
     for e in &r.held_out {
         let name = match e.optimizer {
             None => format!("base: {}", base_name(tune, r)),
-            Some(_) => format!("{} (chosen)", e.label()),
+            Some(super::engine::Optimizer::Cma) => format!("{} (CMA-ES's choice)", e.label()),
+            Some(super::engine::Optimizer::Random) => {
+                format!("{} (random search's choice)", e.label())
+            }
         };
         let _ = writeln!(
             o,
-            "| {name} | {} | {} | {} |",
+            "| {name} | {} | {} | {} | {} |",
             fmt_value(tune, &e.value),
             fmt_success(&e.value),
+            e.value.violations,
             e.value.errors
         );
     }
-    o.push('\n');
+    let _ = writeln!(
+        o,
+        "\nA run that comes below r_s or r_so by more than 1e-6 m counts as a failed run in the objective and the success rate, whatever it reached.\n"
+    );
     let base = &r.held_out[0];
     let tuned = &r.held_out[1];
     let _ = writeln!(
@@ -353,7 +447,10 @@ pub fn report(tune: &Tune, r: &TuneResult, plot: Option<&str>) -> String {
     }
     if !r.reevaluated.is_empty() {
         let _ = writeln!(o, "\n## Re-evaluation of the best candidates\n");
-        let _ = writeln!(o, "| candidate | training | re-evaluation |\n|---|---|---|");
+        let _ = writeln!(
+            o,
+            "| candidate | training | violated (training) | re-evaluation | violated (re-evaluation) |\n|---|---|---|---|---|"
+        );
         for e in &r.reevaluated {
             let train = match e.optimizer {
                 Some(super::engine::Optimizer::Cma) => &r.cma[e.index as usize],
@@ -361,10 +458,14 @@ pub fn report(tune: &Tune, r: &TuneResult, plot: Option<&str>) -> String {
             };
             let _ = writeln!(
                 o,
-                "| {} | {} | {} |",
+                "| {} | {} | {}/{} | {} | {}/{} |",
                 e.label(),
                 fmt_value(tune, &train.value),
-                fmt_value(tune, &e.value)
+                train.value.violations,
+                train.value.n,
+                fmt_value(tune, &e.value),
+                e.value.violations,
+                e.value.n
             );
         }
         let _ = writeln!(
