@@ -504,7 +504,7 @@ fn claims_section(w: &mut String, c: &Ctx<'_>) {
          smallest pair distance is {:.9} m (r_s = {r_s} m) and the smallest obstacle clearance {:.9} m \
          (r_so = {r_so} m). *Tolerance:* a distance counts as keeping r_s when it is at least r_s − 1e-6 m, \
          because the CBF (Eq. 11–13) is imposed at the sampling instants only (every Tc = {} s): robots sliding \
-         past each other at contact dip inside r_s by about 0.4·v²·Tc²/r_s ≈ 1e-7 m between two instants \
+         past each other at contact dip inside r_s by about 0.4·v_t²·Tc²/r_s for a relative sliding speed v_t (2·10⁻⁷ m at v_t = 0.03 m/s, 2·10⁻⁶ m at 0.1 m/s) between two instants \
          (`crates/phaseswarm-core/tests/cbf_safety.rs` checks this bound). Below the tolerance would be a violation.\n",
         if holds2 {
             "**Holds.**"
