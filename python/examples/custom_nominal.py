@@ -1,6 +1,6 @@
 """Bring your own nominal controller: go-to-goal for every robot, through the CBF filter.
 
-    python python/examples/custom_nominal.py [--out custom_nominal.png] [--steps 3000]
+    python python/examples/custom_nominal.py [--out out/custom_nominal.png] [--steps 3000]
 
 Every robot is driven straight at the target, u_hat = k (goal - x) - k_d v, which would pile
 the swarm into one point; `sim.step(nominal=u_hat)` runs each robot's CBF-QP on it, so the
@@ -30,7 +30,7 @@ def go_to_goal(sim: ps.Simulation, goal: np.ndarray, k: float = 2.0, k_d: float 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="custom_nominal.png")
+    ap.add_argument("--out", default="out/custom_nominal.png")
     ap.add_argument("--steps", type=int, default=3000)
     args = ap.parse_args()
 

@@ -1,6 +1,6 @@
 """The paper's Fig. 9 from Python: centre-to-target distance over time, cbf and cbf-cos.
 
-    python python/examples/fig9.py [--out fig9.png] [--duration 200]
+    python python/examples/fig9.py [--out out/fig9.png] [--duration 200]
 
 One `phaseswarm.run` per method on the built-in narrow passage (the paper's Fig. 5 scene);
 matplotlib draws one panel per run with the target radius and the success or stall time.
@@ -17,7 +17,7 @@ from _plotting import pyplot, save
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="fig9.png", help="figure file (PNG, SVG, PDF)")
+    ap.add_argument("--out", default="out/fig9.png", help="figure file (PNG, SVG, PDF)")
     ap.add_argument("--duration", type=float, default=200.0, help="simulated time (s)")
     args = ap.parse_args()
 

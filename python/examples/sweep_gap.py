@@ -1,6 +1,6 @@
 """A small sweep from Python: success rate against gap width, with Wilson 95 % intervals.
 
-    python python/examples/sweep_gap.py [--seeds 8] [--jobs 2] [--out sweep_gap.png]
+    python python/examples/sweep_gap.py [--seeds 8] [--jobs 2] [--out out/sweep_gap.png]
 
 For each gap width, `--seeds` jittered runs (±0.1 m) of the narrow passage under cbf and
 cbf-cos; a run succeeds when the swarm arrived and stayed (summary.json's
@@ -41,7 +41,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=8)
     ap.add_argument("--jobs", type=int, default=2)
-    ap.add_argument("--out", default="sweep_gap.png")
+    ap.add_argument("--out", default="out/sweep_gap.png")
     args = ap.parse_args()
 
     jobs = [(m, g, s) for m in METHODS for g in GAPS for s in range(args.seeds)]

@@ -20,19 +20,22 @@ class Scenario:
     """A scenario: parameters, method, robots, obstacles, leader path, target, duration, seed.
 
     Immutable: the ``with_*`` methods return changed copies, validated again; their errors are
-    :class:`phaseswarm.ScenarioError` naming the file, line and key, as the CLI's.
+    :class:`phaseswarm.ScenarioError` naming the call (``with_params``, ``with_faults``) or the
+    file and line, and the key, as the CLI's. The repr shows parameters that differ from
+    Table 1 and the fault keys set.
     """
 
     def with_params(self, **params: float) -> "Scenario":
         """A copy with model parameters changed by name (``gamma=3.0``, ``r_s=0.7``; the names
         of a scenario file's ``[params]``, see :func:`param_names`). Unknown names and values
-        out of range raise ScenarioError (key ``params.NAME``)."""
-    def with_faults(
-        self, faults: dict[str, float | int | str | bool | list[float]]
-    ) -> "Scenario":
+        out of range raise ScenarioError (origin ``with_params``, key ``params.NAME``; a
+        misspelt name gets a suggestion)."""
+    def with_faults(self, faults: Dict[str, Any]) -> "Scenario":
         """A copy with fault models changed (docs/faults.md), keys as in a scenario file's
-        ``[faults]`` tables (``{"noise.position": 0.03, "messages.loss": 0.1}``; a leading
-        ``faults.`` is allowed). A wrong key or value raises ScenarioError (key ``faults.KEY``)."""
+        ``[faults]`` tables, nested (``{"noise": {"model": "uniform", "position": 0.03}}``) or
+        dotted (``{"noise.position": 0.03, "messages.loss": 0.1}``; a leading ``faults.`` is
+        allowed). Values: numbers, strings, booleans, lists of numbers. A wrong key or value
+        raises ScenarioError (origin ``with_faults``, key ``faults.KEY``)."""
     def with_method(self, method: str) -> "Scenario":
         """A copy with another method (see :func:`method_names`); ValueError when unknown."""
     def with_numerics(self, numerics: str) -> "Scenario":
@@ -116,11 +119,12 @@ class Simulation:
     """
 
     def __init__(self, scenario: Scenario, threads: int = 1) -> None:
-        """``threads`` > 1 decides on a thread pool (bit-identical results)."""
+        """``threads`` worker threads (default 1) decide on a thread pool; the results are
+        bit-identical for any count, and more than 1 pays off only for thousands of robots."""
     def step(self, n: int = 1, nominal: Optional[ArrayLike] = None) -> bool:
         """Advance ``n`` control steps; returns whether the run goes on (False once the last
         step, duration / Tc, has been measured, or a state became non-finite; further calls
-        do nothing).
+        do nothing). ``n`` must be a whole number >= 0 (ValueError otherwise).
 
         ``nominal`` (shape (N, 2), only with ``n == 1``) replaces Eq. (14)'s nominal input û
         of every robot for this step; each robot's CBF-QP (Eq. 15, the method's half-planes)
@@ -133,6 +137,8 @@ class Simulation:
         """
     def run_to_end(self) -> None:
         """Step until the run has finished (GIL released, Ctrl-C -> KeyboardInterrupt)."""
+    def run(self) -> None:
+        """The same as :meth:`run_to_end`."""
     @property
     def finished(self) -> bool: ...
     @property
@@ -158,10 +164,11 @@ class Simulation:
         """Oscillator phases, shape (N,), rad (not wrapped)."""
     @property
     def inputs(self) -> FloatArray:
-        """The inputs u_i of the last step (after the QP), shape (N, 2), N."""
+        """The inputs u_i of the last step (after the QP), shape (N, 2), in newtons."""
     @property
     def nominal_inputs(self) -> FloatArray:
-        """The nominal inputs û_i of the last step (Eq. 14, or the caller's), shape (N, 2)."""
+        """The nominal inputs û_i of the last step (Eq. 14, or the caller's), shape (N, 2), in
+        newtons."""
     @property
     def qp_status(self) -> StrArray:
         """Per robot: "solved", "relaxed" (infeasible, uniformly relaxed), "none" (forces) or
@@ -171,9 +178,10 @@ class Simulation:
         """The QP relaxation t* per robot (0 unless relaxed), shape (N,)."""
     @property
     def metrics(self) -> Dict[str, Any]:
-        """The metrics so far, with summary.json's keys: min_pair_distance(_time),
+        """The metrics so far, with the names summary.json gives them: min_pair_distance(_time),
         min_obstacle_clearance(_time), success_time, stall_time, final_center_distance,
-        qp_relaxed_count, max_relaxation, steps, termination."""
+        qp_relaxed_count, max_relaxation, steps, termination. The end-of-run keys
+        (failure_mode, arrived_and_stayed, ...) are in :attr:`diagnosis`."""
     @property
     def diagnosis(self) -> Optional[Dict[str, Any]]:
         """Once finished: failure_mode, arrived_and_stayed and the facts behind them, with

@@ -14,14 +14,22 @@ from ._phaseswarm import Scenario, run_recorded
 PathLike = Union[str, "os.PathLike[str]"]
 
 
-def _table(columns: Dict[str, np.ndarray]) -> Any:
-    """A pandas DataFrame of ``columns`` when pandas is installed, else a numpy structured array."""
+def _pandas(caller: str):
+    """pandas, or an ImportError that says how to get it."""
     try:
         import pandas as pd  # noqa: PLC0415 (optional dependency)
-    except ImportError:
-        pd = None
-    if pd is not None:
-        return pd.DataFrame(columns)
+    except ImportError as e:
+        raise ImportError(
+            f"{caller}(as_frame=True) needs pandas: pip install pandas "
+            '(or pip install "./python[pandas]")'
+        ) from e
+    return pd
+
+
+def _table(columns: Dict[str, np.ndarray], as_frame: bool = False, caller: str = "run") -> Any:
+    """``columns`` as a numpy structured array, or as a pandas DataFrame with ``as_frame=True``."""
+    if as_frame:
+        return _pandas(caller).DataFrame(columns)
     n = len(next(iter(columns.values()))) if columns else 0
     out = np.empty(n, dtype=[(name, col.dtype) for name, col in columns.items()])
     for name, col in columns.items():
@@ -34,32 +42,45 @@ class RunResult:
 
     Attributes:
         summary: dict with the keys and values of the CLI's ``summary.json``.
-        series: ``series.csv`` as a pandas DataFrame (numpy structured array without pandas):
-            t, min_pair_distance, min_obstacle_clearance, center_distance, mean_speed,
-            followers_ahead, one row every ``output.every`` steps and at the last step.
+        series: ``series.csv`` as a numpy structured array (a pandas DataFrame when the run
+            was made with ``as_frame=True``): t, min_pair_distance, min_obstacle_clearance,
+            center_distance, mean_speed, followers_ahead, one row every ``output.every`` steps
+            and at the last step.
         trajectories: ``trajectories.csv`` the same way (t, robot, role, x, y, vx, vy, phase,
             ux, uy, qp), or None when the run was made with ``trajectories=False``.
+        positions: the recorded positions, an array of shape (frames, N, 2) in m (a property,
+            like ``Simulation.positions``; RunError when the run was made with
+            ``trajectories=False``).
         scenario: the :class:`Scenario` that was run.
         resolved_toml: the resolved scenario file (re-running it reproduces the run).
         out: the run directory written, or None.
     """
 
-    def __init__(self, scenario: Scenario, raw: Dict[str, Any], out: Optional[Path]):
+    def __init__(
+        self,
+        scenario: Scenario,
+        raw: Dict[str, Any],
+        out: Optional[Path],
+        as_frame: bool = False,
+    ):
         self.scenario = scenario
         self.summary: Dict[str, Any] = raw["summary"]
         self.resolved_toml: str = raw["resolved_toml"]
         self._series_columns: Dict[str, np.ndarray] = raw["series"]
         self._trajectory_columns: Optional[Dict[str, np.ndarray]] = raw.get("trajectories")
-        self.series = _table(self._series_columns)
+        self.series = _table(self._series_columns, as_frame)
         self.trajectories = (
-            None if self._trajectory_columns is None else _table(self._trajectory_columns)
+            None
+            if self._trajectory_columns is None
+            else _table(self._trajectory_columns, as_frame)
         )
         self.out = out
 
+    @property
     def positions(self) -> np.ndarray:
-        """Recorded positions as an array of shape (frames, N, 2)."""
+        """Recorded positions, an array of shape (frames, N, 2) in m."""
         if self._trajectory_columns is None:
-            raise RunError("the run was made with trajectories=False")
+            raise RunError("the run was made with trajectories=False: no positions were recorded")
         c = self._trajectory_columns
         n = self.summary["robots"]
         frames = len(c["x"]) // n
@@ -79,10 +100,15 @@ def run(
     *,
     trajectories: bool = True,
     threads: int = 1,
+    as_frame: bool = False,
 ) -> RunResult:
     """Run ``scenario`` to its duration, as ``phaseswarm run`` does.
 
-    The GIL is released while the simulation runs; Ctrl-C raises ``KeyboardInterrupt``.
+    ``trajectories=False`` records no trajectories (faster, less memory). ``threads`` worker
+    threads step the robots (results are identical for any count; 1 by default, worth more only
+    for thousands of robots). The tables ``series`` and ``trajectories`` are numpy structured
+    arrays, or pandas DataFrames with ``as_frame=True`` (needs pandas). The GIL is released
+    while the simulation runs; Ctrl-C raises ``KeyboardInterrupt``.
     With ``out``, the run directory is written there too, byte for byte as ``phaseswarm run``
     writes it (summary.json, series.csv, trajectories.csv, scenario.resolved.toml; files go
     through ``.NAME.partial`` and a rename; ``wall_clock_s`` aside). An existing directory is
@@ -90,6 +116,8 @@ def run(
     """
     if not isinstance(scenario, Scenario):
         raise TypeError(f"run: expected a phaseswarm.Scenario, got {type(scenario).__name__}")
+    if as_frame:
+        _pandas("run")
     path = None if out is None else Path(out)
     raw = run_recorded(scenario, trajectories=trajectories, threads=threads, out=path)
-    return RunResult(scenario, raw, path)
+    return RunResult(scenario, raw, path, as_frame)

@@ -17,6 +17,7 @@ import numpy as np
 
 from . import _phaseswarm
 from ._errors import RunError
+from ._run import _pandas
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -34,14 +35,11 @@ def _column(values: List[str]) -> np.ndarray:
         return np.array(values, dtype=str)
 
 
-def read_table(path: PathLike) -> Any:
-    """A CSV file of a sweep directory as a pandas DataFrame (numpy structured array without pandas)."""
-    try:
-        import pandas as pd  # noqa: PLC0415 (optional dependency)
-    except ImportError:
-        pd = None
-    if pd is not None:
-        return pd.read_csv(path, keep_default_na=True)
+def read_table(path: PathLike, as_frame: bool = False) -> Any:
+    """A CSV file of a sweep directory as a numpy structured array (int64, float64 or str
+    columns; empty numeric cells are NaN), or as a pandas DataFrame with ``as_frame=True``."""
+    if as_frame:
+        return _pandas("read_table").read_csv(path, keep_default_na=True)
     with open(path, encoding="utf-8", newline="") as f:
         rows = list(csv.reader(f))
     header, body = rows[0], rows[1:]
@@ -58,22 +56,23 @@ class SweepResult:
     Attributes:
         name: the sweep's name.
         out: its output directory.
-        runs: ``runs.csv`` (one row per run) as a DataFrame / structured array.
+        runs: ``runs.csv`` (one row per run) as a numpy structured array (a pandas DataFrame
+            with ``as_frame=True``; see :func:`read_table`).
         summary: ``summary.csv`` (one row per configuration: success and other rates with
             Wilson 95 % intervals, success-time quartiles, ...).
         ran, skipped, errors: runs done by this call, found done already, that could not start.
         seconds: time spent running in this call.
     """
 
-    def __init__(self, done: Dict[str, Any]):
+    def __init__(self, done: Dict[str, Any], as_frame: bool = False):
         self.name: str = done["name"]
         self.out = Path(done["out"])
         self.ran: int = done["ran"]
         self.skipped: int = done["skipped"]
         self.errors: int = done["errors"]
         self.seconds: float = done["seconds"]
-        self.runs = read_table(done["runs_csv"])
-        self.summary = read_table(done["summary_csv"])
+        self.runs = read_table(done["runs_csv"], as_frame)
+        self.summary = read_table(done["summary_csv"], as_frame)
 
     def __repr__(self) -> str:
         return (
@@ -98,6 +97,7 @@ def sweep(
     progress: bool = True,
     *,
     replicates: Optional[int] = None,
+    as_frame: bool = False,
 ) -> SweepResult:
     """Run the sweep file ``path`` as ``phaseswarm sweep`` does, into ``out`` (default
     ``out/sweeps/NAME``) on ``jobs`` threads (default: all cores), resuming what ``out`` holds.
@@ -105,11 +105,14 @@ def sweep(
     ``progress`` draws a one-line run counter on stderr. Ctrl-C raises KeyboardInterrupt after
     the runs under way are recorded; calling ``sweep`` again resumes. Errors in the sweep file
     raise ScenarioError (file, line, key); an unusable output directory RunError.
+    ``as_frame=True`` gives the tables as pandas DataFrames instead of numpy structured arrays.
     """
+    if as_frame:
+        _pandas("sweep")
     done = _engine("run_sweep")(
         Path(path), None if out is None else Path(out), jobs, replicates, progress
     )
-    return SweepResult(done)
+    return SweepResult(done, as_frame)
 
 
 def study(
@@ -119,9 +122,20 @@ def study(
     progress: bool = True,
     *,
     replicates: Optional[int] = None,
+    as_frame: bool = False,
 ) -> Dict[str, SweepResult]:
-    """Run the study ``name`` (``paper`` or ``robust``: lists of sweeps, as ``phaseswarm study``)
-    into ``out``, each sweep in ``out/SWEEP``; returns the sweeps by name. Resumable like
-    :func:`sweep`; ``replicates`` replaces the files' replicates per configuration."""
+    """Run the study ``name`` into ``out``, as ``phaseswarm study`` does, each sweep in
+    ``out/SWEEP``; returns the sweeps by name. The studies (lists of sweep files under
+    ``studies/``; ``phaseswarm study --help`` gives their run counts and times):
+
+    - ``paper``: the paper's three methods and their parameters (4,600 runs);
+    - ``robust``: every method, the robust ones included, over gaps, swarm sizes, leader speeds
+      and the obstacle courses (18,200 runs);
+    - ``faults``: each fault model against six methods (34,800 runs).
+
+    Resumable like :func:`sweep`; ``replicates`` replaces the files' replicates per
+    configuration (e.g. 2 for a quick trial); ``as_frame`` as in :func:`sweep`."""
+    if as_frame:
+        _pandas("study")
     done = _engine("run_study")(name, Path(out), jobs, replicates, progress)
-    return {d["name"]: SweepResult(d) for d in done}
+    return {d["name"]: SweepResult(d, as_frame) for d in done}

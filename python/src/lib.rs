@@ -1,7 +1,7 @@
 //! `phaseswarm._phaseswarm`: the compiled part of the Python package `phaseswarm`.
 //!
 //! Built on the library crates only (`phaseswarm-core`, `phaseswarm-scenario`): scenarios,
-//! a [`simulation::Simulation`] stepped from Python with numpy arrays (and a caller's own nominal
+//! a `Simulation` stepped from Python with numpy arrays (and a caller's own nominal
 //! input through every robot's CBF-QP), the exact 2-D QP vectorized over robots, and whole runs.
 //! Long calls release the GIL and check for signals (Ctrl-C → `KeyboardInterrupt`) between
 //! steps. The Python-facing docs are in `phaseswarm/_phaseswarm.pyi`.

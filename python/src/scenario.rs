@@ -125,52 +125,61 @@ pub fn param_names() -> Vec<&'static str> {
 
 #[pymethods]
 impl Scenario {
-    /// A copy with model parameters changed, e.g. `with_params(gamma=3.0, r_s=0.7)`.
+    /// A copy with model parameters changed, e.g. `with_params(gamma=3.0, r_s=0.7)` (names as
+    /// in `param_names()` and `phaseswarm params`). An unknown name or a value out of range
+    /// raises `ScenarioError` naming the call and the key.
     #[pyo3(signature = (**params))]
     fn with_params(&self, py: Python<'_>, params: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
         let mut spec = self.spec.clone();
         for (k, v) in params.into_iter().flat_map(|d| d.iter()) {
             let name: String = k.extract()?;
+            let call_error = |reason: String| {
+                let mut e = ScenarioError::new("with_params", reason);
+                e.key = Some(format!("params.{name}"));
+                scenario_error(py, &e)
+            };
             let value: f64 = v
                 .extract()
-                .map_err(|_| value_error(format!("with_params: {name} = {v}: not a number")))?;
+                .map_err(|_| call_error(format!("{name} = {v}: not a number")))?;
             if let Err(e) = spec.base.params.set(&name, value) {
-                let err = spec.error_at(&format!("params.{name}"), e.to_string());
-                return Err(scenario_error(py, &err));
+                let reason = match &e {
+                    phaseswarm_core::params::ParamError::Unknown { .. } => {
+                        match closest(&name, ModelParams::INFO.iter().map(|p| p.name)) {
+                            Some(s) => format!("unknown parameter `{name}`; did you mean `{s}`? (known: {})", ModelParams::known_names()),
+                            None => e.to_string(),
+                        }
+                    }
+                    _ => e.to_string(),
+                };
+                return Err(call_error(reason));
             }
         }
+        // A change that makes two parameters inconsistent is the call's doing too.
+        spec.resolve().map_err(|e| {
+            let mut e = e;
+            if e.key.as_deref().is_some_and(|k| k.starts_with("params")) {
+                e.origin = "with_params".into();
+                e.line = None;
+            }
+            scenario_error(py, &e)
+        })?;
         Scenario::from_spec(py, spec)
     }
 
     /// A copy with fault models changed (docs/faults.md), keys as in a scenario file's
-    /// `[faults]` tables or the CLI's `--set faults.KEY=VALUE`, e.g.
-    /// `with_faults({"noise.model": "uniform", "noise.position": 0.03, "messages.loss": 0.1,
-    /// "failures.robots": [4, 7]})` (a leading `faults.` is allowed). Values: numbers, strings,
-    /// booleans, lists of numbers; a wrong key or value raises `ScenarioError`.
+    /// `[faults]` tables or the CLI's `--set faults.KEY=VALUE`: nested like the tables,
+    /// `with_faults({"noise": {"model": "uniform", "position": 0.03}, "messages": {"loss": 0.1}})`,
+    /// or dotted, `with_faults({"noise.model": "uniform", "failures.robots": [4, 7]})` (a leading
+    /// `faults.` is allowed). Values: numbers, strings, booleans, lists of numbers; a wrong key
+    /// or value raises `ScenarioError` naming the call and the key.
     fn with_faults(&self, py: Python<'_>, faults: &Bound<'_, PyDict>) -> PyResult<Self> {
-        use phaseswarm_core::faults::FaultValue;
+        let mut flat = Vec::new();
+        flatten_faults(py, faults, "", &mut flat)?;
         let mut spec = self.spec.clone();
-        for (k, v) in faults.iter() {
-            let key: String = k
-                .extract()
-                .map_err(|_| value_error(format!("with_faults: key {k}: not a string")))?;
-            let key = key.strip_prefix("faults.").unwrap_or(&key).to_string();
-            // bool before numbers: Python's True is also an int.
-            let value = if let Ok(b) = v.cast::<pyo3::types::PyBool>() {
-                FaultValue::Bool(b.is_true())
-            } else if let Ok(x) = v.extract::<f64>() {
-                FaultValue::Number(x)
-            } else if let Ok(t) = v.extract::<String>() {
-                FaultValue::Text(t)
-            } else if let Ok(xs) = v.extract::<Vec<f64>>() {
-                FaultValue::List(xs)
-            } else {
-                return Err(value_error(format!(
-                    "with_faults: faults.{key} = {v}: expected a number, a string, a boolean or a list of numbers"
-                )));
-            };
+        for (key, value) in flat {
             if let Err(e) = spec.base.faults.set(&key, value) {
-                let err = spec.error_at(&e.key, e.reason);
+                let mut err = ScenarioError::new("with_faults", e.reason);
+                err.key = Some(e.key);
                 return Err(scenario_error(py, &err));
             }
         }
@@ -303,18 +312,127 @@ impl Scenario {
     }
 
     fn __repr__(&self) -> String {
-        format!(
-            "Scenario(name={:?}, method={:?}, robots={}, seed={}, jitter={}, duration={})",
+        let mut s = format!(
+            "Scenario(name={:?}, method={:?}, robots={}, seed={}, jitter={}, duration={}",
             self.resolved.name,
             self.resolved.method.name(),
             self.resolved.robots.len(),
             self.resolved.seed,
             self.spec.jitter,
             self.resolved.duration
-        )
+        );
+        // Parameters that differ from Table 1, and the fault keys set.
+        let defaults = ModelParams::default();
+        let changed: Vec<String> = ModelParams::INFO
+            .iter()
+            .filter_map(|p| {
+                let v = self.resolved.params.get(p.name)?;
+                (defaults.get(p.name) != Some(v)).then(|| format!("{}={v}", p.name))
+            })
+            .collect();
+        if !changed.is_empty() {
+            s.push_str(&format!(", params={{{}}}", changed.join(", ")));
+        }
+        if self.resolved.faults != phaseswarm_core::faults::Faults::default() {
+            let text = phaseswarm_scenario::to_toml(&self.resolved);
+            let keys = fault_lines(&text);
+            s.push_str(&format!(", faults={{{}}}", keys.join(", ")));
+        }
+        if self.resolved.numerics != Numerics::default() {
+            s.push_str(&format!(", numerics={:?}", self.resolved.numerics.name()));
+        }
+        s.push(')');
+        s
     }
 
     fn __eq__(&self, other: &Self) -> bool {
         self.resolved == other.resolved
     }
+}
+
+/// The `key = value` lines of the resolved file's `[faults.*]` tables, as `noise.position=0.03`.
+fn fault_lines(toml: &str) -> Vec<String> {
+    let mut table: Option<String> = None;
+    let mut out = Vec::new();
+    for line in toml.lines() {
+        let line = line.split('#').next().unwrap_or("").trim();
+        if let Some(name) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+            table = name.strip_prefix("faults.").map(str::to_string);
+            continue;
+        }
+        if let (Some(t), Some((k, v))) = (&table, line.split_once('=')) {
+            out.push(format!("{t}.{}={}", k.trim(), v.trim()));
+        }
+    }
+    out
+}
+
+/// The flat `(key, value)` pairs of a `with_faults` dict: nested dicts become dotted keys.
+fn flatten_faults(
+    py: Python<'_>,
+    d: &Bound<'_, PyDict>,
+    prefix: &str,
+    out: &mut Vec<(String, phaseswarm_core::faults::FaultValue)>,
+) -> PyResult<()> {
+    use phaseswarm_core::faults::FaultValue;
+    for (k, v) in d.iter() {
+        let key: String = k.extract().map_err(|_| {
+            let mut e = ScenarioError::new("with_faults", format!("key {k}: not a string"));
+            e.key = (!prefix.is_empty()).then(|| format!("faults.{prefix}"));
+            scenario_error(py, &e)
+        })?;
+        let key = if prefix.is_empty() {
+            key.strip_prefix("faults.").unwrap_or(&key).to_string()
+        } else {
+            format!("{prefix}.{key}")
+        };
+        if let Ok(sub) = v.cast::<PyDict>() {
+            flatten_faults(py, sub, &key, out)?;
+            continue;
+        }
+        // bool before numbers: Python's True is also an int.
+        let value = if let Ok(b) = v.cast::<pyo3::types::PyBool>() {
+            FaultValue::Bool(b.is_true())
+        } else if let Ok(x) = v.extract::<f64>() {
+            FaultValue::Number(x)
+        } else if let Ok(t) = v.extract::<String>() {
+            FaultValue::Text(t)
+        } else if let Ok(xs) = v.extract::<Vec<f64>>() {
+            FaultValue::List(xs)
+        } else {
+            let mut e = ScenarioError::new(
+                "with_faults",
+                format!("{v}: expected a number, a string, a boolean, a list of numbers or a dict of those"),
+            );
+            e.key = Some(format!("faults.{key}"));
+            return Err(scenario_error(py, &e));
+        };
+        out.push((key, value));
+    }
+    Ok(())
+}
+
+/// The candidate closest to `name` by edit distance, when it is close (at most 2 edits, and
+/// fewer than half of `name`'s length).
+fn closest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> Option<&'a str> {
+    let dist = |a: &str, b: &str| {
+        let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
+        let mut prev: Vec<usize> = (0..=b.len()).collect();
+        for (i, ca) in a.iter().enumerate() {
+            let mut cur = vec![i + 1; b.len() + 1];
+            for (j, cb) in b.iter().enumerate() {
+                cur[j + 1] = (prev[j] + usize::from(ca != cb))
+                    .min(prev[j + 1] + 1)
+                    .min(cur[j] + 1);
+            }
+            prev = cur;
+        }
+        prev[b.len()]
+    };
+    let lower = name.to_lowercase();
+    candidates
+        .map(|c| (dist(&lower, &c.to_lowercase()), c))
+        .filter(|&(d, _)| d <= 2 && 2 * d < name.chars().count())
+        .min_by_key(|&(d, _)| d)
+        .map(|(_, c)| c)
 }

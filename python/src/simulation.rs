@@ -9,7 +9,11 @@ use phaseswarm_core::{RunMetrics, StepOutcome, Vec2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-/// A simulation of one scenario, stepped by [`Simulation::step`].
+/// A simulation of one scenario, stepped by `step` (or run to its end by `run`).
+///
+/// `Simulation(scenario, threads=1)`: `threads` worker threads step the robots (the results are
+/// identical for any count; more than 1 pays off only for thousands of robots). Arrays are numpy
+/// copies: per-robot vectors have shape (N, 2) for N robots, per-robot scalars shape (N,).
 #[pyclass(module = "phaseswarm")]
 pub struct Simulation {
     sim: phaseswarm_core::Simulation,
@@ -84,15 +88,22 @@ impl Simulation {
     /// Advance `n` control steps (default 1); returns whether the run goes on (`False` once the
     /// last step, duration / Tc, has been measured or a state became non-finite).
     ///
-    /// `nominal` (N × 2, only with `n = 1`) replaces Eq. (14)'s nominal input û of every robot
-    /// for this step; the per-robot CBF-QP still filters it.
+    /// `nominal` (shape (N, 2) in N, newtons; only with `n = 1`) replaces Eq. (14)'s nominal
+    /// input û of every robot for this step; the per-robot CBF-QP still filters it. `n` < 0
+    /// raises `ValueError`.
     #[pyo3(signature = (n = 1, nominal = None))]
     fn step(
         &mut self,
         py: Python<'_>,
-        n: usize,
+        n: &Bound<'_, PyAny>,
         nominal: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<bool> {
+        let n: i128 = n
+            .extract()
+            .map_err(|_| value_error(format!("step: n must be a whole number of steps, got {n}")))?;
+        let n = usize::try_from(n).map_err(|_| {
+            value_error(format!("step: n must be a number of steps >= 0, got {n}"))
+        })?;
         let Some(nominal) = nominal else {
             self.advance(py, n)?;
             return Ok(!self.finished);
@@ -118,6 +129,11 @@ impl Simulation {
     /// Step until the run has finished (GIL released; Ctrl-C raises `KeyboardInterrupt` between
     /// steps, leaving the simulation where it stopped).
     fn run_to_end(&mut self, py: Python<'_>) -> PyResult<()> {
+        self.advance(py, usize::MAX)
+    }
+
+    /// The same as `run_to_end`: step until the run has finished.
+    fn run(&mut self, py: Python<'_>) -> PyResult<()> {
         self.advance(py, usize::MAX)
     }
 
@@ -152,27 +168,28 @@ impl Simulation {
         let spec = phaseswarm_scenario::ScenarioSpec::new(self.sim.scenario().clone(), 0.0);
         Scenario::from_spec(py, spec)
     }
-    /// Positions, N × 2 (m): a copy.
+    /// Positions, shape (N, 2), in m: a copy.
     #[getter]
     fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         vec2_array(py, self.sim.positions().iter().copied())
     }
-    /// Velocities, N × 2 (m/s): a copy.
+    /// Velocities, shape (N, 2), in m/s: a copy.
     #[getter]
     fn velocities<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         vec2_array(py, self.sim.velocities().iter().copied())
     }
-    /// Phases φ_i, N (rad): a copy.
+    /// Phases φ_i, shape (N,), in rad: a copy.
     #[getter]
     fn phases<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_slice(py, self.sim.phases())
     }
-    /// Inputs u_i decided at the current step (after the QP), N × 2 (N).
+    /// Inputs u_i decided at the current step (after the QP), shape (N, 2), in newtons.
     #[getter]
     fn inputs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         vec2_array(py, self.sim.decisions().iter().map(|d| d.input))
     }
-    /// Nominal inputs û_i of the current step (Eq. 14, or the caller's), N × 2 (N).
+    /// Nominal inputs û_i of the current step (Eq. 14, or the caller's), shape (N, 2), in
+    /// newtons.
     #[getter]
     fn nominal_inputs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         vec2_array(py, self.sim.decisions().iter().map(|d| d.nominal))
@@ -186,13 +203,16 @@ impl Simulation {
         py.import("numpy")?
             .call_method1("array", (PyList::new(py, names)?, "<U7"))
     }
-    /// The QP relaxation t* per robot at the current step (0 unless relaxed), N.
+    /// The QP relaxation t* per robot at the current step (0 unless relaxed), shape (N,).
     #[getter]
     fn relaxations<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         let t: Vec<f64> = self.sim.decisions().iter().map(|d| d.relaxation).collect();
         PyArray1::from_vec(py, t)
     }
-    /// The metrics so far, with `summary.json`'s keys.
+    /// The metrics so far, with the names and values `summary.json` gives them:
+    /// min_pair_distance(_time), min_obstacle_clearance(_time), success_time, stall_time,
+    /// final_center_distance, qp_relaxed_count, max_relaxation, steps, termination. The
+    /// end-of-run keys (failure_mode, arrived_and_stayed, ...) are in `diagnosis`.
     #[getter]
     fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         metrics_dict(py, self.sim.metrics())

@@ -92,10 +92,14 @@ def test_bad_toml_is_a_scenario_error_with_file_line_and_key(tmp_path):
 
 
 def test_bad_changes_are_errors(sc):
-    with pytest.raises(ps.ScenarioError, match=r"narrow-passage\.toml:\d+: params\.gamma: "):
+    # The call and the key are named, not a file and line the user never touched.
+    with pytest.raises(ps.ScenarioError, match=r"^with_params: params\.gamma: ") as e:
         sc.with_params(gamma=-1.0)
+    assert (e.value.origin, e.value.line, e.value.key) == ("with_params", None, "params.gamma")
     with pytest.raises(ps.ScenarioError, match="params.nope"):
         sc.with_params(nope=1.0)
+    with pytest.raises(ps.ScenarioError, match=r"^with_params: params\.gama: .*did you mean `gamma`\?"):
+        sc.with_params(gama=3)
     with pytest.raises(ValueError, match="not a number"):
         sc.with_params(gamma="fast")
     with pytest.raises(ValueError, match='unknown method "cbff"'):
@@ -223,5 +227,41 @@ def test_with_faults_goes_through_the_one_setter_and_reaches_the_run(sc):
         sc.with_faults({"noise.colour": 1.0})
     with pytest.raises(ps.ScenarioError, match=r"faults\.noise\.model"):
         sc.with_faults({"noise.model": "pink"})
-    with pytest.raises(ValueError, match="expected a number, a string"):
+    with pytest.raises(ps.ScenarioError, match=r"^with_faults: faults\.noise\.position\.a: unknown fault key"):
         sc.with_faults({"noise.position": {"a": 1}})
+    with pytest.raises(ps.ScenarioError, match=r"^with_faults: faults\.noise\.position: .*expected a number"):
+        sc.with_faults({"noise": {"position": object()}})
+
+
+def test_with_faults_accepts_the_nested_form_of_the_tables(sc):
+    nested = sc.with_faults({"noise": {"model": "uniform", "position": 0.01}, "messages": {"loss": 0.1}})
+    dotted = sc.with_faults({"noise.model": "uniform", "noise.position": 0.01, "faults.messages.loss": 0.1})
+    assert nested == dotted and nested != sc
+    assert nested.to_toml() == dotted.to_toml()
+    with pytest.raises(ps.ScenarioError, match=r"faults\.noise\.colour"):
+        sc.with_faults({"noise": {"colour": 1.0}})
+
+
+def test_repr_shows_changed_parameters_and_faults(sc):
+    assert "params=" not in repr(sc) and "faults=" not in repr(sc)
+    r = repr(sc.with_params(gamma=3.0).with_faults({"noise": {"model": "uniform", "position": 0.01}}))
+    assert "params={gamma=3" in r, r
+    assert "faults={" in r and "noise.position=0.01" in r, r
+
+
+def test_step_counts_must_be_whole_and_not_negative(sc):
+    sim = ps.Simulation(sc)
+    for bad in (-1, -(2**70)):
+        with pytest.raises(ValueError, match=">= 0"):
+            sim.step(bad)
+    with pytest.raises(ValueError, match="whole number"):
+        sim.step(1.5)
+    assert sim.step(0) and sim.step_index == 0
+
+
+def test_run_is_run_to_end(sc):
+    a, b = ps.Simulation(sc.with_duration(2.0)), ps.Simulation(sc.with_duration(2.0))
+    a.run()
+    b.run_to_end()
+    assert a.finished and b.finished and a.step_index == b.step_index
+    np.testing.assert_array_equal(a.positions, b.positions)

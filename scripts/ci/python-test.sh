@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The Python package: build the wheel from ./python in a fresh virtual environment
 # (`pip install ./python`, which runs maturin and cargo), install pytest and numpy, and run
-# python/tests — once without pandas (numpy structured arrays) and once with it (DataFrames)
+# python/tests — once without pandas and once with it (as_frame=True DataFrames)
 # when pandas installs. The CLI comparisons use target/release/phaseswarm (built here when it is
 # missing). Prints the time of each phase. Exits non-zero on any failure.
 #

@@ -301,6 +301,9 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Check { scenario } => {
             let spec = load_spec(&scenario).map_err(|e| bad(e.to_string()))?;
             let s = spec.resolve().map_err(|e| bad(e.to_string()))?;
+            for w in scenario_warnings(&spec, &s) {
+                eprintln!("warning: {w}");
+            }
             say!(
                 "{}: ok — {} robots (leader {}), {} obstacles, method {}, {} steps of {} s, jitter {}, seed {}",
                 scenario.display(),
@@ -361,6 +364,75 @@ fn dispatch(cli: Cli) -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// What a valid scenario probably did not mean: a target or a waypoint inside an obstacle, a
+/// target outside the field, a target circle as large as the field. Each names the file, the
+/// line and the key.
+fn scenario_warnings(spec: &ScenarioSpec, s: &phaseswarm_core::Scenario) -> Vec<String> {
+    let mut out = Vec::new();
+    let inside = |p: phaseswarm_core::Vec2| {
+        s.obstacles
+            .iter()
+            .enumerate()
+            .find(|(_, o)| o.nearest(p).distance < 0.0)
+            .map(|(i, o)| format!("inside obstacle {i} (a {})", o.kind()))
+    };
+    let t = s.target;
+    if let Some(what) = inside(t) {
+        out.push(spec.error_at(
+            "target.point",
+            format!(
+                "the target ({}, {}) is {what}: the swarm centre can never settle there",
+                t.x, t.y
+            ),
+        ));
+    }
+    let (lo, hi) = s.field;
+    if t.x < lo.x || t.x > hi.x || t.y < lo.y || t.y > hi.y {
+        out.push(spec.error_at(
+            "target.point",
+            format!(
+                "the target ({}, {}) is outside the field [{}, {}] × [{}, {}]",
+                t.x, t.y, lo.x, hi.x, lo.y, hi.y
+            ),
+        ));
+    }
+    let corners = [
+        lo,
+        hi,
+        phaseswarm_core::Vec2::new(lo.x, hi.y),
+        phaseswarm_core::Vec2::new(hi.x, lo.y),
+    ];
+    let farthest = corners.iter().map(|c| (*c - t).norm()).fold(0.0, f64::max);
+    if s.target_radius >= farthest {
+        out.push(spec.error_at(
+            "target.radius",
+            format!("the target radius {} m covers the whole field (its farthest corner is {farthest:.3} m from the target): every run reaches the target at once", s.target_radius),
+        ));
+    } else if s.target_radius > (hi.x - lo.x).min(hi.y - lo.y) {
+        out.push(spec.error_at(
+            "target.radius",
+            format!(
+                "the target radius {} m is larger than the field's width or height ({} × {} m)",
+                s.target_radius,
+                hi.x - lo.x,
+                hi.y - lo.y
+            ),
+        ));
+    }
+    for (i, w) in s.waypoints.iter().enumerate() {
+        if let Some(what) = inside(*w) {
+            out.push(spec.error_at(
+                &format!("leader.waypoints[{i}]"),
+                format!(
+                    "waypoint {i} ({}, {}) is {what}: the leader is led into it",
+                    w.x, w.y
+                ),
+            ));
+        }
+    }
+    out.into_iter().map(|e| e.to_string()).collect()
 }
 
 /// `run`'s default output directory: `out/run/NAME-METHOD-SEED`, the scenario name reduced to

@@ -90,7 +90,12 @@ pub struct MergeArgs {
 /// Arguments of `phaseswarm study`.
 #[derive(clap::Args, Debug)]
 pub struct StudyArgs {
-    /// The study: `paper` (the studies the paper lacks; sweep files under studies/paper/).
+    /// The study (sweep files under studies/NAME/; runs and the time measured on 2 cores):
+    /// `paper`: the paper's methods and parameters over jittered layouts (4,600 runs, about
+    /// 2 min); `robust`: every method over gaps, swarm sizes, leader speeds and the obstacle
+    /// courses (18,200 runs, about 2 h); `faults`: each fault model against six methods
+    /// (34,800 runs, about 48 min). An estimate is printed before the runs start;
+    /// --replicates 2 makes a quick trial.
     pub name: String,
     /// Output directory (default: out/study-NAME). Running again resumes.
     #[arg(long)]

@@ -1622,3 +1622,59 @@ fn closed_stdout_is_not_a_panic() {
     assert!(!err.contains("panicked"), "stderr: {err}");
     assert_eq!(out.status.code(), Some(0), "stderr: {err}");
 }
+
+/// `check` accepts a scenario whose target or waypoint lies inside an obstacle, or whose target
+/// circle covers the field, but warns on standard error, naming the file, line and key.
+#[test]
+fn check_warns_about_targets_and_waypoints_in_obstacles() {
+    use common::{ok, s};
+    let tmp = TempDir::new().unwrap();
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/narrow-passage.toml");
+    let text = std::fs::read_to_string(shipped).unwrap();
+    let clean = ok(
+        tmp.path(),
+        &[
+            "check",
+            s(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/narrow-passage.toml")),
+        ],
+    );
+    assert!(
+        !text_of(&clean.stderr).contains("warning"),
+        "{}",
+        text_of(&clean.stderr)
+    );
+    let bad = text
+        .replace("point = [12.0, 8.0]", "point = [8.0, 3.0]")
+        .replace("[9.5, 8.0], [12.0, 8.0]]", "[8.0, 12.0], [12.0, 8.0]]");
+    assert_ne!(bad, text);
+    let path = tmp.path().join("bad.toml");
+    std::fs::write(&path, &bad).unwrap();
+    let out = ok(tmp.path(), &["check", s(&path)]);
+    let err = text_of(&out.stderr);
+    let line_of = |needle: &str| 1 + bad.lines().position(|l| l.starts_with(needle)).unwrap();
+    assert!(
+        err.contains(&format!(
+            "bad.toml:{}: target.point: the target (8, 3) is inside obstacle",
+            line_of("point =")
+        )),
+        "{err}"
+    );
+    assert!(
+        err.contains(&format!(
+            "bad.toml:{}: leader.waypoints[2]: waypoint 2 (8, 12) is inside obstacle",
+            line_of("waypoints =")
+        )),
+        "{err}"
+    );
+    let huge = text.replace("radius = 2.0", "radius = 30.0");
+    std::fs::write(&path, &huge).unwrap();
+    let err = text_of(&ok(tmp.path(), &["check", s(&path)]).stderr);
+    assert!(
+        err.contains("target.radius: the target radius 30 m covers the whole field"),
+        "{err}"
+    );
+}
+
+fn text_of(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}

@@ -44,13 +44,6 @@ pub(crate) struct LineFigure<'a> {
     pub marks: Vec<Option<crate::PanelMark>>,
 }
 
-/// `c` blended with white: `a` = 1 is `c`, 0 is white (an opaque stand-in for `c.mix(a)` on
-/// white, for legend samples).
-pub(crate) fn lighten(c: RGBColor, a: f64) -> RGBColor {
-    let f = |v: u8| (255.0 - a * (255.0 - v as f64)).round() as u8;
-    RGBColor(f(c.0), f(c.1), f(c.2))
-}
-
 /// Colour of event marks.
 pub(crate) const MARK: RGBColor = RGBColor(90, 90, 90);
 
@@ -140,7 +133,11 @@ impl Figure for LineFigure<'_> {
                 .x_label_formatter(&x_fmt)
                 .y_label_formatter(&y_fmt)
                 .draw()?;
-            // Reference lines dashed and first, so a curve running along one stays visible.
+            for run in finite_runs(rows, self.value) {
+                chart.draw_series(LineSeries::new(run, CURVE.stroke_width(2)))?;
+            }
+            // Reference lines dashed and over the curve: a curve running along one (cbf on
+            // r_s) shows in the gaps between the dashes, and the line stays visible.
             for r in &self.refs {
                 chart.draw_series(std::iter::once(DashedPathElement::new(
                     vec![(t0, r.value), (t1, r.value)],
@@ -148,9 +145,6 @@ impl Figure for LineFigure<'_> {
                     6,
                     r.color.stroke_width(2),
                 )))?;
-            }
-            for run in finite_runs(rows, self.value) {
-                chart.draw_series(LineSeries::new(run, CURVE.stroke_width(2)))?;
             }
             if let Some(Some(m)) = self.marks.get(k) {
                 draw_mark(&chart, m, (y0, y1))?;
@@ -208,6 +202,40 @@ pub(crate) fn draw_line_legend<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
+    let entries: Vec<(String, RGBColor, Swatch)> = entries
+        .iter()
+        .map(|(l, c, d)| {
+            (
+                l.clone(),
+                *c,
+                if *d { Swatch::Dashed } else { Swatch::Line },
+            )
+        })
+        .collect();
+    draw_legend(area, &entries)
+}
+
+/// How a legend entry is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Swatch {
+    /// A solid line (a measured curve).
+    Line,
+    /// A thin solid line (one faint run among many).
+    Thin,
+    /// A dashed line (a reference).
+    Dashed,
+    /// A filled box (a band).
+    Band,
+}
+
+/// A one-row legend, centred in `area`, each entry drawn as its [`Swatch`].
+pub(crate) fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[(String, RGBColor, Swatch)],
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
     const SAMPLE: i32 = 36;
     const GAP: i32 = 8;
     const SPACING: i32 = 36;
@@ -225,20 +253,23 @@ where
     let (w, h) = area.dim_in_pixel();
     let y = h as i32 / 2;
     let mut x = (w as i32 - total) / 2;
-    for ((label, color, dashed), tw) in entries.iter().zip(&widths) {
-        // Measured curves solid, reference lines dashed (as drawn).
-        if !dashed {
-            area.draw(&PathElement::new(
+    for ((label, color, swatch), tw) in entries.iter().zip(&widths) {
+        // Measured curves solid, reference lines dashed, bands filled (as drawn).
+        match swatch {
+            Swatch::Line | Swatch::Thin => area.draw(&PathElement::new(
                 vec![(x, y), (x + SAMPLE, y)],
-                color.stroke_width(3),
-            ))?;
-        } else {
-            area.draw(&DashedPathElement::new(
+                color.stroke_width(if *swatch == Swatch::Line { 3 } else { 1 }),
+            ))?,
+            Swatch::Dashed => area.draw(&DashedPathElement::new(
                 vec![(x, y), (x + SAMPLE, y)],
                 9,
                 6,
                 color.stroke_width(3),
-            ))?;
+            ))?,
+            Swatch::Band => area.draw(&Rectangle::new(
+                [(x, y - 8), (x + SAMPLE, y + 8)],
+                color.filled(),
+            ))?,
         }
         area.draw_text(label, &style, (x + SAMPLE + GAP, y))?;
         x += SAMPLE + GAP + tw + SPACING;

@@ -2,7 +2,7 @@
 //! every run faint; and a per-run value as a strip plot per method with a reference line.
 
 use crate::font::FONT_FAMILY;
-use crate::lines::{CURVE, LINE_SIZE, REF_RED, draw_line_legend, finite_runs, lighten};
+use crate::lines::{CURVE, LINE_SIZE, REF_RED, Swatch, draw_legend, finite_runs};
 use crate::output::{DrawResult, Figure, tick_formatter};
 use phaseswarm_core::SeriesRow;
 use plotters::coord::Shift;
@@ -60,7 +60,14 @@ pub(crate) struct Band {
     pub q3: f64,
 }
 
-/// Fig. 9 over seeds: per panel every run faint, the 25–75 % band and the median.
+/// Each run of [`SeedLinesFigure`]: grey, so that it is not mistaken for the band.
+const RUN_GREY: RGBColor = RGBColor(150, 150, 150);
+/// The middle-50 % band (pale blue, drawn over the runs, which show through it).
+const BAND: RGBColor = RGBColor(170, 205, 232);
+/// The median (dark blue).
+const MEDIAN: RGBColor = RGBColor(8, 69, 148);
+
+/// Fig. 9 over seeds: per panel every run in grey, the 25–75 % band and the median.
 pub(crate) struct SeedLinesFigure<'a> {
     pub panels: &'a [(&'a str, &'a [&'a [SeriesRow]])],
     pub value: fn(&SeriesRow) -> f64,
@@ -129,34 +136,35 @@ impl Figure for SeedLinesFigure<'_> {
             )))?;
             for run in runs.iter() {
                 for seg in finite_runs(run, self.value) {
-                    chart.draw_series(LineSeries::new(seg, CURVE.mix(0.18).stroke_width(1)))?;
+                    chart.draw_series(LineSeries::new(seg, RUN_GREY.stroke_width(1)))?;
                 }
             }
             let bands = quantile_bands(runs, self.value);
             if !bands.is_empty() {
                 let mut poly: Vec<(f64, f64)> = bands.iter().map(|b| (b.t, b.q3)).collect();
                 poly.extend(bands.iter().rev().map(|b| (b.t, b.q1)));
-                chart.draw_series(std::iter::once(Polygon::new(
-                    poly,
-                    CURVE.mix(0.28).filled(),
-                )))?;
+                chart.draw_series(std::iter::once(Polygon::new(poly, BAND.mix(0.75).filled())))?;
+                // A thin line through at most ~300 points: a thick polyline of thousands of
+                // short segments draws jagged.
+                let step = bands.len().div_ceil(300).max(1);
+                let last = bands.len() - 1;
                 chart.draw_series(LineSeries::new(
-                    bands.iter().map(|b| (b.t, b.median)),
-                    CURVE.stroke_width(3),
+                    bands
+                        .iter()
+                        .enumerate()
+                        .filter(|(k, _)| k % step == 0 || *k == last)
+                        .map(|(_, b)| (b.t, b.median)),
+                    MEDIAN.stroke_width(2),
                 ))?;
             }
         }
         let entries = vec![
-            (format!("median over {n_runs} runs"), CURVE, false),
-            (
-                "middle 50 % of runs (band)".to_string(),
-                lighten(CURVE, 0.28),
-                false,
-            ),
-            ("each run (faint)".to_string(), lighten(CURVE, 0.3), false),
-            (self.reference.1.clone(), REF_RED, true),
+            (format!("median over {n_runs} runs"), MEDIAN, Swatch::Line),
+            ("middle 50 % of runs".to_string(), BAND, Swatch::Band),
+            ("each run".to_string(), RUN_GREY, Swatch::Thin),
+            (self.reference.1.clone(), REF_RED, Swatch::Dashed),
         ];
-        draw_line_legend(&legend, &entries)
+        draw_legend(&legend, &entries)
     }
 }
 
@@ -178,7 +186,11 @@ fn spread(i: usize) -> f64 {
 
 impl Figure for StripFigure<'_> {
     fn size(&self) -> (u32, u32) {
-        ((260 + 220 * self.groups.len() as u32).clamp(800, 2400), 620)
+        // Two panels: the values, and their distance from the reference on a log scale.
+        (
+            2 * (260 + 220 * self.groups.len() as u32).clamp(700, 1400),
+            620,
+        )
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
@@ -200,6 +212,8 @@ impl Figure for StripFigure<'_> {
             (w as i32 / 2, 50),
         )?;
         let body = root.margin(70, 0, 0, 0);
+        let (bw, _) = body.dim_in_pixel();
+        let (body, right) = body.split_horizontally(bw / 2);
         let vals = self
             .groups
             .iter()
@@ -239,13 +253,14 @@ impl Figure for StripFigure<'_> {
             6,
             REF_RED.stroke_width(2),
         )))?;
-        let (rx, ry) = chart.backend_coord(&(n as f64 - 0.5, self.reference.0));
+        // The label at the left end, clear of the dots that sit on the line.
+        let (rx, ry) = chart.backend_coord(&(-0.5, self.reference.0));
         root.draw_text(
             &self.reference.1,
             &TextStyle::from((FONT_FAMILY, 15).into_font())
                 .color(&REF_RED)
-                .pos(Pos::new(HPos::Right, VPos::Bottom)),
-            (rx - 6, ry - 4),
+                .pos(Pos::new(HPos::Left, VPos::Bottom)),
+            (rx + 6, ry - 4),
         )?;
         let label = TextStyle::from((FONT_FAMILY, 16).into_font()).pos(centre);
         for (i, (name, v)) in self.groups.iter().enumerate() {
@@ -265,6 +280,96 @@ impl Figure for StripFigure<'_> {
             let (px, py) = chart.backend_coord(&(x, lo));
             root.draw_text(&format!("{name} ({} runs)", v.len()), &label, (px, py + 18))?;
         }
+        self.draw_gap_panel(root, &right)
+    }
+}
+
+/// The floor of the log panel: a value within this of the reference is drawn on the floor.
+const GAP_FLOOR: f64 = 1e-16;
+
+impl StripFigure<'_> {
+    /// The right panel: |value − reference| per run on a log scale, red below the reference,
+    /// blue at or above it, with the 1e-6 tolerance dashed — the micrometre dips a linear axis
+    /// cannot show.
+    fn draw_gap_panel<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        area: &DrawingArea<DB, Shift>,
+    ) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        let r = self.reference.0;
+        let n = self.groups.len();
+        let top = self
+            .groups
+            .iter()
+            .flat_map(|(_, v)| v.iter())
+            .filter(|v| v.is_finite())
+            .map(|v| (v - r).abs())
+            .fold(1e-5f64, f64::max)
+            * 3.0;
+        let mut chart = ChartBuilder::on(area)
+            .margin(10)
+            .margin_right(30)
+            .x_label_area_size(50)
+            .y_label_area_size(80)
+            .build_cartesian_2d(-0.5..n as f64 - 0.5, (GAP_FLOOR..top).log_scale())?;
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(n.max(2))
+            .x_label_formatter(&|_| String::new())
+            .y_labels(8)
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .y_desc("|distance − reference| (m, log scale)")
+            .axis_desc_style((FONT_FAMILY, 17))
+            .label_style((FONT_FAMILY, 15))
+            .bold_line_style(RGBColor(225, 225, 225))
+            .light_line_style(TRANSPARENT)
+            .draw()?;
+        chart.draw_series(std::iter::once(DashedPathElement::new(
+            vec![(-0.5, 1e-6), (n as f64 - 0.5, 1e-6)],
+            9,
+            6,
+            REF_RED.stroke_width(2),
+        )))?;
+        let (rx, ry) = chart.backend_coord(&(-0.5, 1e-6));
+        root.draw_text(
+            "tolerance 1e-6 m: red dots above it are violations",
+            &TextStyle::from((FONT_FAMILY, 15).into_font())
+                .color(&REF_RED)
+                .pos(Pos::new(HPos::Left, VPos::Bottom)),
+            (rx + 6, ry - 4),
+        )?;
+        let label = TextStyle::from((FONT_FAMILY, 16).into_font())
+            .pos(Pos::new(HPos::Center, VPos::Center));
+        for (i, (name, v)) in self.groups.iter().enumerate() {
+            let x = i as f64;
+            for (k, &y) in v.iter().enumerate().filter(|(_, y)| y.is_finite()) {
+                let gap = (y - r).abs().max(GAP_FLOOR);
+                let p = (x + 0.22 * spread(k), gap);
+                if y < r {
+                    chart.draw_series(std::iter::once(Circle::new(
+                        p,
+                        5,
+                        REF_RED.mix(0.75).filled(),
+                    )))?;
+                } else {
+                    chart.draw_series(std::iter::once(Circle::new(p, 5, CURVE.stroke_width(2))))?;
+                }
+            }
+            let (px, py) = chart.backend_coord(&(x, GAP_FLOOR));
+            root.draw_text(*name, &label, (px, py + 18))?;
+        }
+        let (w, _) = area.dim_in_pixel();
+        area.draw_text(
+            "filled red: below the reference by; open blue: above it by (at the floor: within 1e-16 m)",
+            &TextStyle::from((FONT_FAMILY, 14).into_font())
+                .color(&RGBColor(80, 80, 80))
+                .pos(Pos::new(HPos::Center, VPos::Top)),
+            (w as i32 / 2, 0),
+        )?;
         Ok(())
     }
 }

@@ -315,6 +315,16 @@ pub fn study(
     }
     // Every sweep is checked before anything runs.
     let plans = lib::plans(name, out, replicates)?;
+    let (runs, secs) = estimate(&plans, jobs);
+    let secs = secs * cost_factor(name);
+    eprintln!(
+        "study {name}: {} sweeps, {} runs; estimated {} on {jobs} thread{} (runs already in {} are skipped)",
+        plans.len(),
+        thousands(runs),
+        human_duration(secs),
+        if jobs == 1 { "" } else { "s" },
+        out.display()
+    );
     std::fs::create_dir_all(out)
         .map_err(|e| anyhow!("cannot create output directory {}: {e}", out.display()))?;
     let t0 = Instant::now();
@@ -343,4 +353,93 @@ pub fn study(
     }
     say!("wrote {}", out.join("STUDY.md").display());
     Ok(())
+}
+
+/// Robot-steps per second of one thread, as `phaseswarm bench` measures them on a 2-core machine
+/// (3.0–3.4 million at 1,000 to 100,000 robots; narrow-passage runs with their QPs and outputs
+/// come out at about that rate too: the `paper` study's 920 M robot-steps took 130 s on 2 cores).
+const ROBOT_STEPS_PER_THREAD_SECOND: f64 = 3.3e6;
+
+/// How much slower than [`ROBOT_STEPS_PER_THREAD_SECOND`] a study's robot-steps were measured
+/// to be (the full study's wall-clock time on 2 cores over its robot-steps): the robust
+/// methods, the obstacle courses and the fault models cost more per robot-step than the
+/// narrow passage's paper methods (`robust`: about 2 h where the rate alone gives 22 min;
+/// `faults`: 48 min against 18 min).
+fn cost_factor(study: &str) -> f64 {
+    match study {
+        "robust" => 5.5,
+        "faults" => 2.7,
+        _ => 1.0,
+    }
+}
+
+/// The runs of `plans` and a rough estimate of their wall-clock time on `jobs` threads (s).
+pub fn estimate(plans: &[(&str, crate::sweep::plan::Plan)], jobs: usize) -> (u64, f64) {
+    let mut runs = 0;
+    let mut robot_steps = 0.0;
+    for (_, plan) in plans {
+        runs += plan.total;
+        let per_config = plan.total as f64 / plan.configs.len().max(1) as f64;
+        for c in &plan.configs {
+            if let Ok(spec) = &c.spec {
+                robot_steps +=
+                    per_config * spec.base.robots.len() as f64 * spec.base.steps() as f64;
+            }
+        }
+    }
+    (
+        runs,
+        robot_steps / ROBOT_STEPS_PER_THREAD_SECOND / jobs.max(1) as f64,
+    )
+}
+
+/// `18,200`.
+pub fn thousands(n: u64) -> String {
+    let s = n.to_string();
+    let mut out = String::new();
+    for (i, c) in s.chars().enumerate() {
+        if i > 0 && (s.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// `about 40 s`, `about 12 min`, `about 2.1 h`.
+pub fn human_duration(secs: f64) -> String {
+    if secs < 90.0 {
+        format!("about {:.0} s", secs.max(1.0))
+    } else if secs < 5400.0 {
+        format!("about {:.0} min", secs / 60.0)
+    } else {
+        format!("about {:.1} h", secs / 3600.0)
+    }
+}
+
+#[cfg(test)]
+mod estimate_tests {
+    use super::*;
+
+    #[test]
+    fn numbers_in_words() {
+        assert_eq!(thousands(0), "0");
+        assert_eq!(thousands(999), "999");
+        assert_eq!(thousands(18_200), "18,200");
+        assert_eq!(thousands(1_234_567), "1,234,567");
+        assert_eq!(human_duration(40.2), "about 40 s");
+        assert_eq!(human_duration(720.0), "about 12 min");
+        assert_eq!(human_duration(7560.0), "about 2.1 h");
+    }
+
+    /// The paper study: 4,600 runs of 20 robots × 10,000 steps, estimated near the 130 s it
+    /// takes on 2 cores.
+    #[test]
+    fn the_paper_study_is_estimated_near_its_measured_time() {
+        let dir = tempfile::TempDir::new().unwrap();
+        let plans = lib::plans("paper", dir.path(), None).unwrap();
+        let (runs, secs) = estimate(&plans, 2);
+        assert_eq!(runs, 4_600);
+        assert!((80.0..250.0).contains(&secs), "{secs}");
+    }
 }

@@ -34,7 +34,7 @@ pub struct Rate {
     /// Runs it is computed from.
     pub n: usize,
     /// Share of those runs that violate the safety distance r_s (0 for a safe method); a point
-    /// with a share above 0 is drawn over a hatched bar and labelled
+    /// with a share above 0 gets a hatched bar of that height (explained in the legend), labelled
     /// "violates r_s in N % of runs", so a high success rate bought by collisions cannot pass
     /// for a good one.
     pub violates: f64,

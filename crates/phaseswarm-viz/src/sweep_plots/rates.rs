@@ -7,6 +7,24 @@ pub(super) struct RateFigure<'a> {
 }
 
 impl RateFigure<'_> {
+    /// Whether some point's runs violate r_s (then the legend explains the hatched bars).
+    fn any_violation(&self) -> bool {
+        self.chart
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().flatten())
+            .any(|r| r.violates > 0.0)
+    }
+
+    /// The legend's height: a row when there are several series or hatched bars.
+    fn legend_height(&self) -> u32 {
+        if self.chart.series.len() > 1 || self.any_violation() {
+            44
+        } else {
+            0
+        }
+    }
+
     pub(super) fn label_lines(&self) -> usize {
         self.chart
             .categories
@@ -30,8 +48,10 @@ impl Figure for RateFigure<'_> {
             .unwrap_or(1);
         let per = (9 * widest + 24).max(110);
         let w = (180 + per * n).clamp(900, 3000);
-        let legend = if self.chart.series.len() > 1 { 44 } else { 0 };
-        (w, 600 + 18 * self.label_lines() as u32 + legend)
+        (
+            w,
+            600 + 18 * self.label_lines() as u32 + self.legend_height(),
+        )
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
@@ -40,7 +60,7 @@ impl Figure for RateFigure<'_> {
     {
         let c = &self.chart;
         draw_title(root, c.title, c.subtitle)?;
-        let legend_h = if c.series.len() > 1 { 44 } else { 0 };
+        let legend_h = self.legend_height() as i32;
         let body = root.margin(70, legend_h, 0, 0);
         let mut chart = self.build_axes(&body)?;
         self.draw_category_labels(root, &chart)?;
@@ -66,7 +86,7 @@ impl Figure for RateFigure<'_> {
             };
             draw_marks(root, &mut chart, s, &marks)?;
         }
-        if m > 1 {
+        if legend_h > 0 {
             self.draw_legend(root, legend_h)?;
         }
         Ok(())
@@ -151,25 +171,48 @@ impl RateFigure<'_> {
         DB::ErrorType: 'static,
     {
         let c = &self.chart;
-        let m = c.series.len();
         let (w, h) = root.dim_in_pixel();
         let style =
             TextStyle::from((FONT_FAMILY, 16).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
-        let widths: Vec<i32> = c
-            .series
+        // One series needs no entry of its own; the hatched bars always get one.
+        let mut labels: Vec<&str> = if c.series.len() > 1 {
+            c.series.iter().map(|s| s.label.as_str()).collect()
+        } else {
+            Vec::new()
+        };
+        let n_series = labels.len();
+        if self.any_violation() {
+            labels.push(HATCH_LABEL);
+        }
+        let widths: Vec<i32> = labels
             .iter()
-            .map(|s| {
-                root.estimate_text_size(&s.label, &style)
-                    .map(|(w, _)| w as i32)
-            })
+            .map(|l| root.estimate_text_size(l, &style).map(|(w, _)| w as i32))
             .collect::<Result<_, _>>()?;
-        let total: i32 = widths.iter().map(|w| 24 + w).sum::<i32>() + 30 * (m as i32 - 1);
+        let total: i32 =
+            widths.iter().map(|w| 24 + w).sum::<i32>() + 30 * (labels.len() as i32 - 1);
         let mut x = (w as i32 - total).max(0) / 2;
         let y = h as i32 - legend_h / 2;
-        for (j, (s, tw)) in c.series.iter().zip(&widths).enumerate() {
-            let color = PALETTE[j % PALETTE.len()];
-            root.draw(&Circle::new((x + 8, y), 6, color.filled()))?;
-            root.draw_text(&s.label, &style, (x + 24, y))?;
+        for (j, (label, tw)) in labels.iter().zip(&widths).enumerate() {
+            if j < n_series {
+                let color = PALETTE[j % PALETTE.len()];
+                root.draw(&Circle::new((x + 8, y), 6, color.filled()))?;
+            } else {
+                root.draw(&Rectangle::new(
+                    [(x + 1, y - 8), (x + 15, y + 8)],
+                    UNSAFE.mix(0.08).filled(),
+                ))?;
+                for k in [-4, 2, 8] {
+                    root.draw(&PathElement::new(
+                        vec![(x + 1, y + k + 4), (x + 9 + k.min(6), y - 4 - k.min(0))],
+                        UNSAFE.mix(0.55).stroke_width(1),
+                    ))?;
+                }
+                root.draw(&Rectangle::new(
+                    [(x + 1, y - 8), (x + 15, y + 8)],
+                    UNSAFE.stroke_width(1),
+                ))?;
+            }
+            root.draw_text(label, &style, (x + 24, y))?;
             x += 24 + tw + 30;
         }
         Ok(())
@@ -232,8 +275,9 @@ where
         let Some(r) = p else { continue };
         let x = i as f64 + dx;
         if r.violates > 0.0 {
-            draw_hatched_bar(chart, x, r.rate, (0.45 * spread).max(cap * 1.6))?;
-            let (px, py) = chart.backend_coord(&(x, r.hi));
+            // The bar's height is the share of runs that violate r_s, not the rate.
+            draw_hatched_bar(chart, x, r.violates, (0.45 * spread).max(cap * 1.6))?;
+            let (px, py) = chart.backend_coord(&(x, r.hi.max(r.violates)));
             root.draw_text(
                 &format!("violates r_s in {}% of runs", percent(r.violates)),
                 &TextStyle::from((FONT_FAMILY, 14).into_font())
@@ -262,6 +306,9 @@ where
     }
     Ok(())
 }
+
+/// The legend entry of the hatched bars.
+pub(super) const HATCH_LABEL: &str = "hatched: share of runs below r_s − 1e-6 m";
 
 /// Colour of the marks of unsafe points.
 pub(super) const UNSAFE: RGBColor = RGBColor(200, 30, 30);
