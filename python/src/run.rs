@@ -195,11 +195,12 @@ pub fn bench_rust_steps(
     Ok(start.elapsed().as_secs_f64())
 }
 
-/// A CSV cell as `phaseswarm run` writes it: Rust's shortest `{}` digits, empty when not finite.
+/// A CSV cell as `phaseswarm run` writes it (`phaseswarm_runs::numfmt`: shortest round-trip
+/// digits, exponent form below 1e-4 and from 1e16), empty when not finite.
 fn cell(out: &mut String, v: f64) {
-    if v.is_finite() {
-        let _ = write!(out, "{v}");
-    }
+    let mut b = Vec::with_capacity(24);
+    phaseswarm_runs::numfmt::push_cell(&mut b, v);
+    out.push_str(std::str::from_utf8(&b).expect("numbers are ASCII"));
 }
 
 /// Write `text` to `dir/name` through `dir/.name.partial` and a rename.

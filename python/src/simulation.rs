@@ -95,12 +95,9 @@ impl Simulation {
     fn step(
         &mut self,
         py: Python<'_>,
-        n: &Bound<'_, PyAny>,
+        n: i128,
         nominal: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<bool> {
-        let n: i128 = n
-            .extract()
-            .map_err(|_| value_error(format!("step: n must be a whole number of steps, got {n}")))?;
         let n = usize::try_from(n).map_err(|_| {
             value_error(format!("step: n must be a number of steps >= 0, got {n}"))
         })?;

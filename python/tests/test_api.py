@@ -254,7 +254,7 @@ def test_step_counts_must_be_whole_and_not_negative(sc):
     for bad in (-1, -(2**70)):
         with pytest.raises(ValueError, match=">= 0"):
             sim.step(bad)
-    with pytest.raises(ValueError, match="whole number"):
+    with pytest.raises(TypeError):
         sim.step(1.5)
     assert sim.step(0) and sim.step_index == 0
 

@@ -75,12 +75,7 @@ pub fn reproduce(settings: &ReproduceSettings) -> Result<()> {
     let snapshot_frames: Vec<(Method, Vec<&phaseswarm_core::Frame>)> =
         [Method::Cbf, Method::CbfCos]
             .iter()
-            .map(|&m| {
-                (
-                    m,
-                    phaseswarm_viz::pick_snapshot_frames(&exact(m).out.frames, 6),
-                )
-            })
+            .map(|&m| (m, event_frames(&exact(m).out, 6)))
             .collect();
     let all_frames: Vec<&phaseswarm_core::Frame> = snapshot_frames
         .iter()
@@ -684,4 +679,31 @@ fn describe(s: &RunSummary) -> String {
             s.final_center_distance
         ),
     }
+}
+
+/// `count` snapshot frames chosen from what happens in the run: evenly from the start to the
+/// event that decides it — the success time, or the stall time of a deadlock — and then the last
+/// frame (the state the run ends in). Without an event, evenly over the whole run.
+fn event_frames(
+    out: &phaseswarm_runs::output::RunOutput,
+    count: usize,
+) -> Vec<&phaseswarm_core::Frame> {
+    let frames = &out.frames;
+    let s = &out.summary;
+    let event = match (s.success_time, s.stall_time) {
+        (Some(t), _) => Some(t),
+        (None, Some(t)) => Some(t),
+        (None, None) => None,
+    };
+    let Some(t) = event else {
+        return phaseswarm_viz::pick_snapshot_frames(frames, count);
+    };
+    // Frames up to the event (and the first one after it, so the event itself is shown).
+    let cut = (frames.partition_point(|f| f.t < t) + 1).min(frames.len());
+    if count < 2 || cut + 1 >= frames.len() {
+        return phaseswarm_viz::pick_snapshot_frames(frames, count);
+    }
+    let mut picked = phaseswarm_viz::pick_snapshot_frames(&frames[..cut], count - 1);
+    picked.push(&frames[frames.len() - 1]);
+    picked
 }

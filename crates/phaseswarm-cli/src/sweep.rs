@@ -158,10 +158,24 @@ fn finish_outputs(
 
 /// Print the per-configuration success rates.
 fn print_summary(plan: &plan::Plan, stats: &[summary::ConfigStats]) {
+    print_summary_with(plan, stats, false)
+}
+
+/// [`print_summary`], with the arrive-and-stay rate first when `arrive_first` (the headline of
+/// the `robust` and `faults` studies: reaching the target alone can be a passing visit).
+fn print_summary_with(plan: &plan::Plan, stats: &[summary::ConfigStats], arrive_first: bool) {
     for s in stats {
         let c = &plan.configs[s.config];
         let mut line = if s.success.n == 0 {
             format!("  [{}] {}: no run could start", s.config, plan.describe(c))
+        } else if arrive_first {
+            format!(
+                "  [{}] {}: arrived and stayed {}, reached the target {}",
+                s.config,
+                plan.describe(c),
+                s.arrived,
+                s.success
+            )
         } else {
             format!(
                 "  [{}] {}: reached the target {}",

@@ -119,7 +119,15 @@ impl Figure for ConvergenceFigure<'_> {
             .x_label_area_size(56)
             .y_label_area_size(80)
             .build_cartesian_2d(x0..x1, y0..y1)?;
-        let xf = tick_formatter(x0, x1, 10);
+        // Evaluations are counted: whole-number ticks only (a small budget gives few of them).
+        let n_ticks = n.min(10);
+        let xf = |v: &f64| {
+            if (v - v.round()).abs() < 1e-9 && *v >= 1.0 {
+                format!("{}", v.round() as i64)
+            } else {
+                String::new()
+            }
+        };
         let yf = tick_formatter(y0, y1, 8);
         chart
             .configure_mesh()
@@ -127,7 +135,7 @@ impl Figure for ConvergenceFigure<'_> {
             .y_desc(c.y_desc)
             .axis_desc_style((FONT_FAMILY, 17))
             .label_style((FONT_FAMILY, 14))
-            .x_labels(10)
+            .x_labels(n_ticks + 1)
             .y_labels(8)
             .x_label_formatter(&xf)
             .y_label_formatter(&yf)
@@ -200,21 +208,31 @@ where
 {
     let style =
         TextStyle::from((FONT_FAMILY, 16).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
-    let mut entries: Vec<(String, RGBColor)> = c
+    let mut entries: Vec<(String, RGBColor, bool)> = c
         .series
         .iter()
         .enumerate()
-        .map(|(j, s)| (s.label.clone(), PALETTE[j % PALETTE.len()]))
+        .map(|(j, s)| (s.label.clone(), PALETTE[j % PALETTE.len()], false))
         .collect();
-    entries.extend(c.refs.iter().map(|(l, _)| (l.clone(), REF)));
+    entries.extend(c.refs.iter().map(|(l, _)| (l.clone(), REF, true)));
     let (_, h) = root.dim_in_pixel();
     let y = h as i32 - 24;
     let mut x = 90;
-    for (label, color) in entries {
-        root.draw(&PathElement::new(
-            vec![(x, y), (x + 32, y)],
-            color.stroke_width(3),
-        ))?;
+    for (label, color, dashed) in entries {
+        // The reference lines are dashed in the plot, and so in the legend.
+        if dashed {
+            for k in 0..3 {
+                root.draw(&PathElement::new(
+                    vec![(x + 12 * k, y), (x + 12 * k + 7, y)],
+                    color.stroke_width(2),
+                ))?;
+            }
+        } else {
+            root.draw(&PathElement::new(
+                vec![(x, y), (x + 32, y)],
+                color.stroke_width(3),
+            ))?;
+        }
         root.draw_text(&label, &style, (x + 40, y))?;
         let (tw, _) = root.estimate_text_size(&label, &style)?;
         x += 40 + tw as i32 + 36;

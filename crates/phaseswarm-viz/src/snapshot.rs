@@ -262,7 +262,7 @@ impl SnapshotFigure<'_> {
         let style =
             TextStyle::from((FONT_FAMILY, 17).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
         let robot = format!(
-            "robot (disc radius r_s/2 = {} m)",
+            "robot, coloured by phase (disc radius r_s/2 = {} m)",
             0.5 * self.scenario.params.safety_distance
         );
         let target = format!("target area (radius {} m)", self.scenario.target_radius);
@@ -286,9 +286,13 @@ impl SnapshotFigure<'_> {
             let c = (x + SAMPLE / 2, y);
             match k {
                 0 => {
-                    let mid = 0.5 * (self.scale.lo + self.scale.hi);
-                    area.draw(&Circle::new(c, 9, self.scale.color(mid).filled()))?;
-                    area.draw(&Circle::new(c, 9, BLACK.stroke_width(1)))?;
+                    // Three discs across the colour scale: robots are coloured by phase.
+                    for (dx, f) in [(-11, 0.0), (0, 0.5), (11, 1.0)] {
+                        let v = self.scale.lo + f * (self.scale.hi - self.scale.lo);
+                        let p = (c.0 + dx, c.1);
+                        area.draw(&Circle::new(p, 6, self.scale.color(v).filled()))?;
+                        area.draw(&Circle::new(p, 6, BLACK.stroke_width(1)))?;
+                    }
                 }
                 1 => {
                     area.draw(&Circle::new(c, 9, LEADER_FILL.filled()))?;

@@ -349,7 +349,7 @@ pub fn study(
     write_atomic(&out.join("STUDY.md"), report.as_bytes())?;
     for d in &done {
         say!("{}:", d.name);
-        super::print_summary(&d.plan, &d.stats);
+        super::print_summary_with(&d.plan, &d.stats, name != "paper");
     }
     say!("wrote {}", out.join("STUDY.md").display());
     Ok(())

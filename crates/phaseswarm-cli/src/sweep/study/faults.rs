@@ -298,12 +298,17 @@ fn headline(w: &mut String, done: &[Done], methods: &[String], r_s: f64, r_so: f
             broken += safe.broken;
             n += safe.n;
         }
+        // "noise: noise = 0, …" reads "at noise = 0, …".
+        let prefix = format!("{}: ", d.name);
+        let level = |s: &str| s.strip_prefix(&prefix).unwrap_or(s).to_string();
         let _ = writeln!(
             w,
-            "- `{}`: every method pooled, arrive and stay {} at {first} and {} at {last}; runs that broke r_s or r_so: {broken}/{n}.",
+            "- `{}`: every method pooled, arrive and stay {} at {} and {} at {}; runs that broke r_s or r_so: {broken}/{n}.",
             d.name,
             pct(&rate(first)),
+            level(first),
             pct(&rate(last)),
+            level(last),
         );
     }
     let _ = writeln!(w);
