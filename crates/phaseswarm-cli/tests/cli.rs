@@ -1281,7 +1281,21 @@ fn bad_seed_is_a_usage_error() {
 fn bad_usage_errors_exit_2() {
     let tmp = TempDir::new().unwrap();
     // No --out.
-    bad(tmp.path(), &["run", p(&small())], &["--out"]);
+    // Without --out, `run` writes out/run/NAME-METHOD-SEED under the working directory, and
+    // replaces it when run again (its own output).
+    let own = TempDir::new().unwrap();
+    for _ in 0..2 {
+        let stdout = ok(own.path(), &["run", p(&small()), "--seed", "3"]);
+        assert!(
+            stdout.contains("wrote out/run/small-gap-cbf-cos-3 "),
+            "{stdout}"
+        );
+    }
+    assert!(
+        own.path()
+            .join("out/run/small-gap-cbf-cos-3/summary.json")
+            .exists()
+    );
     bad(tmp.path(), &["frobnicate"], &["frobnicate"]);
     bad(tmp.path(), &["check"], &["SCENARIO"]);
     bad(
