@@ -78,11 +78,8 @@ fn push_f64_other(out: &mut Vec<u8>, v: f64) {
             }
             // Its plain form at 10^-5 ≤ |v| < 10^-4: ours is the exponent form (general path).
             None => {}
-            Some(k) => {
-                if push_zmij_exponent(out, &s[..k], &s[k + 1..]) {
-                    return;
-                }
-            }
+            Some(k) if push_zmij_exponent(out, &s[..k], &s[k + 1..]) => return,
+            Some(_) => {}
         }
     }
     push_general(out, v, s);

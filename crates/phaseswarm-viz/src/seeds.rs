@@ -360,7 +360,7 @@ impl StripFigure<'_> {
                 }
             }
             let (px, py) = chart.backend_coord(&(x, GAP_FLOOR));
-            root.draw_text(*name, &label, (px, py + 18))?;
+            root.draw_text(name, &label, (px, py + 18))?;
         }
         let (w, _) = area.dim_in_pixel();
         area.draw_text(
