@@ -207,7 +207,12 @@ impl<'a> Renderer<'a> {
         for i in 0..n {
             let (x, y) = self.lay.px(pos(i));
             let phase = lerp(f0.robots[i].phase, f1.robots[i].phase) - lead_phase;
-            let c = rgb(self.scale.color(phase));
+            // The leader white (ringed red below), as in Figs. 7 and 8.
+            let c = if i == lead {
+                WHITE
+            } else {
+                rgb(self.scale.color(phase))
+            };
             self.out.disc(x, y, self.disc, c, BLACK, ow);
         }
         self.out.ring(
@@ -305,7 +310,7 @@ fn draw_scene(cv: &mut Canvas, lay: &Layout, sc: &Scenario) {
 /// Metre ticks below and left of the field, and the axis labels.
 fn draw_field_ticks(cv: &mut Canvas, lay: &Layout, text: &Text, (lo, hi): (Vec2, Vec2)) {
     let u = lay.u;
-    let tick = 10.0 * u;
+    let tick = 12.5 * u;
     let (xt, xd) = nice_ticks(lo.x, hi.x, 8);
     for v in xt {
         let (x, _) = lay.px(Vec2::new(v, lo.y));
@@ -321,12 +326,12 @@ fn draw_field_ticks(cv: &mut Canvas, lay: &Layout, text: &Text, (lo, hi): (Vec2,
         text.draw(cv, &label, tick, (lay.fx0 - 6.0 * u, y), 1.0, TEXT);
     }
     let cx = 0.5 * (lay.fx0 + lay.fx1);
-    text.draw(cv, "x (m)", 11.0 * u, (cx, lay.fy1 + 26.0 * u), 0.5, TEXT);
+    text.draw(cv, "x (m)", 13.0 * u, (cx, lay.fy1 + 28.0 * u), 0.5, TEXT);
     text.draw_up(
         cv,
         "y (m)",
-        11.0 * u,
-        lay.fx0 - 36.0 * u,
+        13.0 * u,
+        lay.fx0 - 38.0 * u,
         0.5 * (lay.fy0 + lay.fy1),
         TEXT,
     );
@@ -335,7 +340,7 @@ fn draw_field_ticks(cv: &mut Canvas, lay: &Layout, text: &Text, (lo, hi): (Vec2,
 /// The colour bar of the relative phase, with its ticks and label.
 fn draw_colour_bar(cv: &mut Canvas, lay: &Layout, text: &Text, scale: &Scale) {
     let u = lay.u;
-    let tick = 10.0 * u;
+    let tick = 12.5 * u;
     let (bx0, by0, bx1, by1) = lay.bar;
     let (lo_v, hi_v) = (scale.lo, scale.hi);
     let rows = (by1 - by0).ceil() as i64;
@@ -423,7 +428,7 @@ fn draw_legend(cv: &mut Canvas, lay: &Layout, text: &Text, target_radius: f64) {
         let c = (x + sample / 2.0, y);
         match k {
             0 => {
-                cv.disc(c.0, c.1, r, rgb(mid), BLACK, 1.0);
+                cv.disc(c.0, c.1, r, WHITE, BLACK, 1.0);
                 cv.ring(c.0, c.1, r * 1.35, 2.0 * u, LEADER_RING, 1.0);
             }
             1 => cv.polyline(
