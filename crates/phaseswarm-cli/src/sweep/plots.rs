@@ -181,36 +181,77 @@ fn write_rate_plots(
                     })
                     .collect()
             } else {
-                // Pooled over the other settings.
-                vec![RateSeries {
-                    label: "all other settings pooled".into(),
-                    points: cats
+                // Too many combinations for one series each: one series per value of the other
+                // axis with the fewest values (e.g. a margin on/off), pooled over the rest — so
+                // that a pooled rate never mixes, say, protected and unprotected runs when one
+                // axis can keep them apart.
+                let split = others
+                    .iter()
+                    .copied()
+                    .filter(|&b| sweep.axes[b].values.len() <= MAX_SERIES)
+                    .min_by_key(|&b| sweep.axes[b].values.len());
+                let split_values: Vec<Option<String>> = match split {
+                    Some(b) => sweep.axes[b]
+                        .values
                         .iter()
-                        .map(|cat| {
-                            let (k, n, u) = stats
-                                .iter()
-                                .filter(|s| {
-                                    plan.configs[s.config].combo.values[a].1.label() == *cat
-                                })
-                                .fold((0, 0, 0), |(k, n, u), s| {
-                                    (k + measure.of(s).k, n + measure.of(s).n, u + s.below_rs.k)
-                                });
-                            rate(&Proportion::wilson(k, n)).map(|r| Rate {
-                                violates: u as f64 / n.max(1) as f64,
-                                ..r
-                            })
-                        })
+                        .map(|v| Some(v.label()))
                         .collect(),
-                }]
+                    None => vec![None],
+                };
+                split_values
+                    .iter()
+                    .map(|sv| RateSeries {
+                        label: match (split, sv) {
+                            (Some(b), Some(v)) => format!("{} = {v}", sweep.axes[b].name),
+                            _ => "all other settings pooled".into(),
+                        },
+                        points: cats
+                            .iter()
+                            .map(|cat| {
+                                let (k, n, u) = stats
+                                    .iter()
+                                    .filter(|s| {
+                                        let c = &plan.configs[s.config].combo;
+                                        c.values[a].1.label() == *cat
+                                            && match (split, sv) {
+                                                (Some(b), Some(v)) => c.values[b].1.label() == *v,
+                                                _ => true,
+                                            }
+                                    })
+                                    .fold((0, 0, 0), |(k, n, u), s| {
+                                        (k + measure.of(s).k, n + measure.of(s).n, u + s.below_rs.k)
+                                    });
+                                rate(&Proportion::wilson(k, n)).map(|r| Rate {
+                                    violates: u as f64 / n.max(1) as f64,
+                                    ..r
+                                })
+                            })
+                            .collect(),
+                    })
+                    .collect()
             };
             let pooled = groups.len() > MAX_SERIES;
+            let pooled_names: Vec<&str> = if pooled {
+                let split = others
+                    .iter()
+                    .copied()
+                    .filter(|&b| sweep.axes[b].values.len() <= MAX_SERIES)
+                    .min_by_key(|&b| sweep.axes[b].values.len());
+                others
+                    .iter()
+                    .filter(|&&b| Some(b) != split)
+                    .map(|&b| sweep.axes[b].name.as_str())
+                    .collect()
+            } else {
+                Vec::new()
+            };
             let title = format!(
                 "{name}: {words} vs {}{}",
                 axis.name,
                 if pooled {
-                    " (other settings pooled)"
+                    format!(" ({} pooled)", pooled_names.join(", "))
                 } else {
-                    ""
+                    String::new()
                 }
             );
             let stem = dir.join(format!("{}_vs_{}", measure.stem(), axis.name));
@@ -223,7 +264,8 @@ fn write_rate_plots(
                     y_desc: &y_desc,
                     categories: &cats,
                     series: &series,
-                    connect: !matches!(kind_of(&axis.name), Some(Kind::Method | Kind::Numerics)),
+                    connect: !matches!(kind_of(&axis.name), Some(Kind::Method | Kind::Numerics))
+                        && evenly_spaced(&cats),
                 },
             )
             .map_err(viz)?;
@@ -308,4 +350,36 @@ fn write_rate_plots(
         out.push(files[0].clone());
     }
     Ok(out)
+}
+
+/// Whether category labels are evenly spaced numbers (an axis a line may join: 1, 2, 3 or
+/// 0.1, 0.2, 0.3), not uneven levels such as 0, 0.01, 0.03, 0.1 drawn at equal steps.
+fn evenly_spaced(cats: &[String]) -> bool {
+    let Ok(x) = cats
+        .iter()
+        .map(|c| c.trim().parse::<f64>())
+        .collect::<Result<Vec<f64>, _>>()
+    else {
+        return false;
+    };
+    if x.len() < 3 {
+        return x.iter().all(|v| v.is_finite());
+    }
+    let d = x[1] - x[0];
+    x.windows(2)
+        .all(|w| ((w[1] - w[0]) - d).abs() <= 1e-9 * d.abs().max(1e-300) && w[1].is_finite())
+}
+
+#[cfg(test)]
+mod spacing_tests {
+    use super::evenly_spaced;
+
+    #[test]
+    fn only_evenly_spaced_numbers_are_joined() {
+        let v = |x: &[&str]| x.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        assert!(evenly_spaced(&v(&["2", "2.5", "3"])));
+        assert!(evenly_spaced(&v(&["0.1", "0.2", "0.3"])));
+        assert!(!evenly_spaced(&v(&["0", "0.01", "0.03", "0.1"])));
+        assert!(!evenly_spaced(&v(&["cbf", "cbf-cos"])));
+    }
 }

@@ -202,19 +202,53 @@ where
 {
     let (w, _) = area.dim_in_pixel();
     let centre = Pos::new(HPos::Center, VPos::Center);
+    // A long title or subtitle gets a smaller font rather than being cut at both edges.
+    let fit =
+        |text: &str, size: u32, min: u32| -> Result<u32, DrawingAreaErrorKind<DB::ErrorType>> {
+            let mut size = size;
+            while size > min {
+                let style = TextStyle::from((FONT_FAMILY, size).into_font());
+                let (tw, _) = area.estimate_text_size(text, &style)?;
+                if tw + 24 <= w {
+                    break;
+                }
+                size -= 1;
+            }
+            Ok(size)
+        };
     area.draw_text(
         title,
-        &TextStyle::from((FONT_FAMILY, 24).into_font()).pos(centre),
+        &TextStyle::from((FONT_FAMILY, fit(title, 24, 12)?).into_font()).pos(centre),
         (w as i32 / 2, 22),
     )?;
     if !subtitle.is_empty() {
-        area.draw_text(
-            subtitle,
-            &TextStyle::from((FONT_FAMILY, 16).into_font())
-                .color(&RGBColor(80, 80, 80))
-                .pos(centre),
-            (w as i32 / 2, 50),
-        )?;
+        let grey = RGBColor(80, 80, 80);
+        let size = fit(subtitle, 16, 12)?;
+        let style = TextStyle::from((FONT_FAMILY, size).into_font());
+        if area.estimate_text_size(subtitle, &style)?.0 + 24 <= w {
+            area.draw_text(
+                subtitle,
+                &style.color(&grey).pos(centre),
+                (w as i32 / 2, 50),
+            )?;
+        } else {
+            // Two lines, split at the space nearest the middle.
+            let mid = subtitle.len() / 2;
+            let cut = subtitle
+                .char_indices()
+                .filter(|(_, c)| *c == ' ')
+                .map(|(i, _)| i)
+                .min_by_key(|&i| i.abs_diff(mid))
+                .unwrap_or(mid);
+            let (a, b) = subtitle.split_at(cut);
+            let b = b.trim_start();
+            let longer = if a.len() >= b.len() { a } else { b };
+            let style = TextStyle::from((FONT_FAMILY, fit(longer, 15, 9)?).into_font())
+                .color(&grey)
+                .pos(centre);
+            area.draw_text(a, &style, (w as i32 / 2, 44))?;
+            area.draw_text(b, &style, (w as i32 / 2, 61))?;
+        }
     }
     Ok(())
 }
@@ -230,8 +264,18 @@ fn draw_lines<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
+    let (w, _) = area.dim_in_pixel();
     for (k, line) in text.split('\n').enumerate() {
-        area.draw_text(line, style, (x, y + spacing * k as i32))?;
+        // Kept inside the picture: a wide label under the first or last category is moved
+        // inwards instead of being cut at the edge.
+        let (tw, _) = area.estimate_text_size(line, style)?;
+        let half = tw as i32 / 2 + 4;
+        let cx = if 2 * half >= w as i32 {
+            w as i32 / 2
+        } else {
+            x.clamp(half, w as i32 - half)
+        };
+        area.draw_text(line, style, (cx, y + spacing * k as i32))?;
     }
     Ok(())
 }

@@ -89,6 +89,9 @@ impl Figure for RateFigure<'_> {
         if legend_h > 0 {
             self.draw_legend(root, legend_h)?;
         }
+        if !self.x_desc_fits(&body)? {
+            self.draw_long_x_desc(root, legend_h)?;
+        }
         Ok(())
     }
 }
@@ -120,6 +123,12 @@ impl RateFigure<'_> {
         let c = &self.chart;
         let n = c.categories.len();
         let label_h = 18 * self.label_lines() as u32;
+        // A description too long for one line is drawn in two by `draw_long_x_desc`.
+        let x_desc = if self.x_desc_fits(body)? {
+            c.x_desc
+        } else {
+            ""
+        };
         let mut chart = ChartBuilder::on(body)
             .margin(10)
             .margin_right(30)
@@ -133,7 +142,7 @@ impl RateFigure<'_> {
             .x_label_formatter(&|_| String::new())
             .y_labels(6)
             .y_label_formatter(&|v| percent(*v))
-            .x_desc(c.x_desc)
+            .x_desc(x_desc)
             .y_desc(c.y_desc)
             .axis_desc_style((FONT_FAMILY, 17))
             .label_style((FONT_FAMILY, 15))
@@ -141,6 +150,56 @@ impl RateFigure<'_> {
             .light_line_style(TRANSPARENT)
             .draw()?;
         Ok(chart)
+    }
+
+    /// Whether the x description fits on one line at the axis font.
+    fn x_desc_fits<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+    ) -> Result<bool, DrawingAreaErrorKind<DB::ErrorType>> {
+        let (w, _) = area.dim_in_pixel();
+        let style = TextStyle::from((FONT_FAMILY, 17).into_font());
+        Ok(area.estimate_text_size(self.chart.x_desc, &style)?.0 + 40 <= w)
+    }
+
+    /// A long x description in two centred lines at the bottom of the plot area (above the
+    /// legend), split at the space nearest the middle.
+    fn draw_long_x_desc<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        legend_h: i32,
+    ) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        let d = self.chart.x_desc;
+        let mid = d.len() / 2;
+        let cut = d
+            .char_indices()
+            .filter(|(_, c)| *c == ' ')
+            .map(|(i, _)| i)
+            .min_by_key(|&i| i.abs_diff(mid))
+            .unwrap_or(mid);
+        let (a, b) = d.split_at(cut);
+        let (w, h) = root.dim_in_pixel();
+        let mut size = 16;
+        loop {
+            let style = TextStyle::from((FONT_FAMILY, size).into_font());
+            let widest = root
+                .estimate_text_size(a, &style)?
+                .0
+                .max(root.estimate_text_size(b.trim_start(), &style)?.0);
+            if widest + 24 <= w || size <= 9 {
+                break;
+            }
+            size -= 1;
+        }
+        let style = TextStyle::from((FONT_FAMILY, size).into_font())
+            .pos(Pos::new(HPos::Center, VPos::Center));
+        let y = h as i32 - legend_h - 12;
+        root.draw_text(a, &style, (w as i32 / 2, y - 18))?;
+        root.draw_text(b.trim_start(), &style, (w as i32 / 2, y))?;
+        Ok(())
     }
 
     /// Category labels under the axis, centred on each category.
