@@ -13,6 +13,7 @@
 //! two free cores would give is about `2 × cpu(T=1) / cpu(T=2)` when the pool is busy; the
 //! serial parts are not in that ratio (see `scripts/bench-instructions.sh`, part `threads`).
 
+use crate::sweep::records::num;
 use anyhow::{Context, Result, bail};
 use phaseswarm_core::scenario::scaled_passage;
 use phaseswarm_core::{Method, Simulation};
@@ -242,18 +243,18 @@ pub fn bench(a: BenchArgs) -> Result<()> {
                 "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 n,
                 t,
-                r.median,
-                r.min,
-                r.max,
-                ns,
-                r.stages[0],
-                r.stages[1],
-                r.stages[2],
-                r.stages[3],
-                r.neighbors,
-                r.heap_per_robot,
+                num(r.median),
+                num(r.min),
+                num(r.max),
+                num(ns),
+                num(r.stages[0]),
+                num(r.stages[1]),
+                num(r.stages[2]),
+                num(r.stages[3]),
+                num(r.neighbors),
+                num(r.heap_per_robot),
                 r.peak_rss.map_or(String::new(), |b| b.to_string()),
-                r.cpu_ns.map_or(String::new(), |c| c.to_string())
+                r.cpu_ns.map_or(String::new(), num)
             );
             rows.push(r);
         }

@@ -119,7 +119,15 @@ pub fn write_runs_csv(path: &Path, done: &[Done]) -> Result<()> {
     let mut s = String::from(
         "method,seed,dir,min_pair_distance,min_pair_distance_time,min_obstacle_clearance,success_time,stall_time,final_center_distance,qp_relaxed_count,max_relaxation,wall_clock_s\n",
     );
-    let opt = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
+    // The CSV number format of every file (exponent form beyond 1e-4 … 1e16); `inf` as before.
+    let num = |x: f64| {
+        if x.is_finite() {
+            crate::sweep::records::num(x)
+        } else {
+            x.to_string()
+        }
+    };
+    let opt = |v: Option<f64>| v.map(num).unwrap_or_default();
     for d in done {
         let u = &d.out.summary;
         let dir = d.seed.map_or_else(
@@ -134,15 +142,15 @@ pub fn write_runs_csv(path: &Path, done: &[Done]) -> Result<()> {
                 .map(|x| x.to_string())
                 .unwrap_or_else(|| "exact".into()),
             dir,
-            u.min_pair_distance,
-            u.min_pair_distance_time,
-            u.min_obstacle_clearance,
+            num(u.min_pair_distance),
+            num(u.min_pair_distance_time),
+            num(u.min_obstacle_clearance),
             opt(u.success_time),
             opt(u.stall_time),
-            u.final_center_distance,
+            num(u.final_center_distance),
             u.qp_relaxed_count,
-            u.max_relaxation,
-            u.wall_clock_s
+            num(u.max_relaxation),
+            num(u.wall_clock_s)
         )
         .expect("string write");
     }
