@@ -55,12 +55,18 @@ pub fn axis_desc(name: &str) -> String {
 
 fn runs_note(stats: &[&ConfigStats], heat: bool) -> String {
     let ns: Vec<usize> = stats.iter().map(|s| s.success.n).collect();
+    runs_note_of(&ns, heat)
+}
+
+/// [`runs_note`] from the run counts of the points as drawn (a pooled point holds the runs of
+/// every configuration pooled into it).
+fn runs_note_of(ns: &[usize], heat: bool) -> String {
     let (lo, hi) = (
         ns.iter().copied().min().unwrap_or(0),
         ns.iter().copied().max().unwrap_or(0),
     );
     let n = if lo == hi {
-        format!("{lo} runs per point")
+        format!("{lo} run{} per point", if lo == 1 { "" } else { "s" })
     } else {
         format!("{lo} to {hi} runs per point")
     };
@@ -259,7 +265,13 @@ fn write_rate_plots(
                 &stem,
                 &RateChart {
                     title: &title,
-                    subtitle: &measure.note(runs_note(&all, false)),
+                    subtitle: &measure.note(runs_note_of(
+                        &series
+                            .iter()
+                            .flat_map(|s| s.points.iter().flatten().map(|r| r.n))
+                            .collect::<Vec<_>>(),
+                        false,
+                    )),
                     x_desc: &axis_desc(&axis.name),
                     y_desc: &y_desc,
                     categories: &cats,

@@ -83,6 +83,7 @@ impl Figure for RateFigure<'_> {
                 cap,
                 color,
                 label_values: m == 1,
+                label_violations: m <= 3,
             };
             draw_marks(root, &mut chart, s, &marks)?;
         }
@@ -107,6 +108,9 @@ pub(super) struct Marks {
     pub(super) color: RGBColor,
     /// Write the rate in per cent next to each point (one series only).
     pub(super) label_values: bool,
+    /// Write "violates r_s in N % of runs" over each hatched bar (few series only: with many,
+    /// the labels would overlap; the legend explains the bars and their height is the share).
+    pub(super) label_violations: bool,
 }
 
 type RateChartContext<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
@@ -231,8 +235,7 @@ impl RateFigure<'_> {
     {
         let c = &self.chart;
         let (w, h) = root.dim_in_pixel();
-        let style =
-            TextStyle::from((FONT_FAMILY, 16).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
+        let mut size = 16;
         // One series needs no entry of its own; the hatched bars always get one.
         let mut labels: Vec<&str> = if c.series.len() > 1 {
             c.series.iter().map(|s| s.label.as_str()).collect()
@@ -243,12 +246,21 @@ impl RateFigure<'_> {
         if self.any_violation() {
             labels.push(HATCH_LABEL);
         }
-        let widths: Vec<i32> = labels
-            .iter()
-            .map(|l| root.estimate_text_size(l, &style).map(|(w, _)| w as i32))
-            .collect::<Result<_, _>>()?;
-        let total: i32 =
-            widths.iter().map(|w| 24 + w).sum::<i32>() + 30 * (labels.len() as i32 - 1);
+        // A smaller font when the entries do not fit in one row.
+        let (style, widths, total) = loop {
+            let style = TextStyle::from((FONT_FAMILY, size).into_font())
+                .pos(Pos::new(HPos::Left, VPos::Center));
+            let widths: Vec<i32> = labels
+                .iter()
+                .map(|l| root.estimate_text_size(l, &style).map(|(w, _)| w as i32))
+                .collect::<Result<_, _>>()?;
+            let total: i32 =
+                widths.iter().map(|w| 24 + w).sum::<i32>() + 30 * (labels.len() as i32 - 1);
+            if total + 16 <= w as i32 || size <= 12 {
+                break (style, widths, total);
+            }
+            size -= 1;
+        };
         let mut x = (w as i32 - total).max(0) / 2;
         let y = h as i32 - legend_h / 2;
         for (j, (label, tw)) in labels.iter().zip(&widths).enumerate() {
@@ -329,6 +341,7 @@ where
         cap,
         color,
         label_values,
+        label_violations,
     } = *marks;
     for (i, p) in s.points.iter().enumerate() {
         let Some(r) = p else { continue };
@@ -336,6 +349,8 @@ where
         if r.violates > 0.0 {
             // The bar's height is the share of runs that violate r_s, not the rate.
             draw_hatched_bar(chart, x, r.violates, (0.45 * spread).max(cap * 1.6))?;
+        }
+        if r.violates > 0.0 && label_violations {
             let (px, py) = chart.backend_coord(&(x, r.hi.max(r.violates)));
             root.draw_text(
                 &format!("violates r_s in {}% of runs", percent(r.violates)),
