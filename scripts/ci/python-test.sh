@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The Python package: build the wheel from ./python in a fresh virtual environment
 # (`pip install ./python[env]`, which runs maturin and cargo), install pytest, numpy and the
-# MCAP readers (mcap, rosbags), and run python/tests — once without pandas (numpy structured
-# arrays) and once with it (DataFrames) when pandas installs. PettingZoo's parallel_api_test
-# and parallel_seed_test and Gymnasium's check_env run in tests/test_env.py. The CLI comparisons use target/release/phaseswarm (built here when it is
+# MCAP readers (mcap, rosbags), and run python/tests — once without pandas and once with it
+# (as_frame=True DataFrames) when pandas installs. PettingZoo's parallel_api_test and
+# parallel_seed_test and Gymnasium's check_env run in tests/test_env.py. The CLI comparisons use
+# target/release/phaseswarm (built here when it is
 # missing). Prints the time of each phase. Exits non-zero on any failure.
 #
 # Environment: PYTHON (default python3, >= 3.9), PYTHON_TEST_VENV (default

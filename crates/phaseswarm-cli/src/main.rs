@@ -50,7 +50,7 @@ enum Command {
         /// Scenario file (TOML); the built-in narrow passage when omitted.
         scenario: Option<PathBuf>,
         /// Method: forces, cbf, cbf-cos, cbf-perturb (the paper's), or cbf-rhr, cbf-yield,
-        /// cbf-robust (issue 8, docs/robust-methods.md).
+        /// cbf-robust (not in the paper: docs/robust-methods.md).
         #[arg(long)]
         method: Option<String>,
         /// Seed of the jitter (and of cbf-perturb's perturbations).
@@ -82,10 +82,11 @@ enum Command {
         /// Worker threads for one run (results are identical for any count); default: all cores.
         #[arg(long, value_name = "T")]
         threads: Option<usize>,
-        /// Output directory. One holding anything but an earlier run of the same scenario is
-        /// refused.
+        /// Output directory [default: out/run/NAME-METHOD-SEED, e.g.
+        /// out/run/narrow-passage-cbf-cos-0]. One holding anything but an earlier run of the same
+        /// scenario is refused.
         #[arg(long)]
-        out: PathBuf,
+        out: Option<PathBuf>,
         /// Replace the output directory whole, whatever it holds.
         #[arg(long)]
         force: bool,
@@ -246,6 +247,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                     1
                 }
             });
+            let out = out.unwrap_or_else(|| default_run_dir(&resolved));
             outdir::claim(&out, "run", &phaseswarm_scenario::to_toml(&resolved), force)?;
             let opts = output::RunOptions {
                 trajectory_stride: stride,
@@ -302,6 +304,9 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Check { scenario } => {
             let spec = load_spec(&scenario).map_err(|e| bad(e.to_string()))?;
             let s = spec.resolve().map_err(|e| bad(e.to_string()))?;
+            for w in scenario_warnings(&spec, &s) {
+                eprintln!("warning: {w}");
+            }
             say!(
                 "{}: ok — {} robots (leader {}), {} obstacles, method {}, {} steps of {} s, jitter {}, seed {}",
                 scenario.display(),
@@ -363,6 +368,94 @@ fn dispatch(cli: Cli) -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// What a valid scenario probably did not mean: a target or a waypoint inside an obstacle, a
+/// target outside the field, a target circle as large as the field. Each names the file, the
+/// line and the key.
+fn scenario_warnings(spec: &ScenarioSpec, s: &phaseswarm_core::Scenario) -> Vec<String> {
+    let mut out = Vec::new();
+    let inside = |p: phaseswarm_core::Vec2| {
+        s.obstacles
+            .iter()
+            .enumerate()
+            .find(|(_, o)| o.nearest(p).distance < 0.0)
+            .map(|(i, o)| format!("inside obstacle {i} (a {})", o.kind()))
+    };
+    let t = s.target;
+    if let Some(what) = inside(t) {
+        out.push(spec.error_at(
+            "target.point",
+            format!(
+                "the target ({}, {}) is {what}: the swarm centre can never settle there",
+                t.x, t.y
+            ),
+        ));
+    }
+    let (lo, hi) = s.field;
+    if t.x < lo.x || t.x > hi.x || t.y < lo.y || t.y > hi.y {
+        out.push(spec.error_at(
+            "target.point",
+            format!(
+                "the target ({}, {}) is outside the field [{}, {}] × [{}, {}]",
+                t.x, t.y, lo.x, hi.x, lo.y, hi.y
+            ),
+        ));
+    }
+    let corners = [
+        lo,
+        hi,
+        phaseswarm_core::Vec2::new(lo.x, hi.y),
+        phaseswarm_core::Vec2::new(hi.x, lo.y),
+    ];
+    let farthest = corners.iter().map(|c| (*c - t).norm()).fold(0.0, f64::max);
+    if s.target_radius >= farthest {
+        out.push(spec.error_at(
+            "target.radius",
+            format!("the target radius {} m covers the whole field (its farthest corner is {farthest:.3} m from the target): every run reaches the target at once", s.target_radius),
+        ));
+    } else if s.target_radius > (hi.x - lo.x).min(hi.y - lo.y) {
+        out.push(spec.error_at(
+            "target.radius",
+            format!(
+                "the target radius {} m is larger than the field's width or height ({} × {} m)",
+                s.target_radius,
+                hi.x - lo.x,
+                hi.y - lo.y
+            ),
+        ));
+    }
+    for (i, w) in s.waypoints.iter().enumerate() {
+        if let Some(what) = inside(*w) {
+            out.push(spec.error_at(
+                &format!("leader.waypoints[{i}]"),
+                format!(
+                    "waypoint {i} ({}, {}) is {what}: the leader is led into it",
+                    w.x, w.y
+                ),
+            ));
+        }
+    }
+    out.into_iter().map(|e| e.to_string()).collect()
+}
+
+/// `run`'s default output directory: `out/run/NAME-METHOD-SEED`, the scenario name reduced to
+/// characters that are safe in a path.
+fn default_run_dir(s: &phaseswarm_core::Scenario) -> PathBuf {
+    let name: String = s
+        .name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let name = name.trim_start_matches('.');
+    let name = if name.is_empty() { "scenario" } else { name };
+    PathBuf::from("out/run").join(format!("{name}-{}-{}", s.method.name(), s.seed))
 }
 
 /// Seconds without trailing zeros: `0.1`, `2`, `0.02`.

@@ -75,12 +75,7 @@ pub fn reproduce(settings: &ReproduceSettings) -> Result<()> {
     let snapshot_frames: Vec<(Method, Vec<&phaseswarm_core::Frame>)> =
         [Method::Cbf, Method::CbfCos]
             .iter()
-            .map(|&m| {
-                (
-                    m,
-                    phaseswarm_viz::pick_snapshot_frames(&exact(m).out.frames, 6),
-                )
-            })
+            .map(|&m| (m, event_frames(&exact(m).out, 6)))
             .collect();
     let all_frames: Vec<&phaseswarm_core::Frame> = snapshot_frames
         .iter()
@@ -504,7 +499,7 @@ fn claims_section(w: &mut String, c: &Ctx<'_>) {
          smallest pair distance is {:.9} m (r_s = {r_s} m) and the smallest obstacle clearance {:.9} m \
          (r_so = {r_so} m). *Tolerance:* a distance counts as keeping r_s when it is at least r_s − 1e-6 m, \
          because the CBF (Eq. 11–13) is imposed at the sampling instants only (every Tc = {} s): robots sliding \
-         past each other at contact dip inside r_s by about 0.4·v²·Tc²/r_s ≈ 1e-7 m between two instants \
+         past each other at contact dip inside r_s by about 0.4·v_t²·Tc²/r_s for a relative sliding speed v_t (2·10⁻⁷ m at v_t = 0.03 m/s, 2·10⁻⁶ m at 0.1 m/s) between two instants \
          (`crates/phaseswarm-core/tests/cbf_safety.rs` checks this bound). Below the tolerance would be a violation.\n",
         if holds2 {
             "**Holds.**"
@@ -684,4 +679,31 @@ fn describe(s: &RunSummary) -> String {
             s.final_center_distance
         ),
     }
+}
+
+/// `count` snapshot frames chosen from what happens in the run: evenly from the start to the
+/// event that decides it — the success time, or the stall time of a deadlock — and then the last
+/// frame (the state the run ends in). Without an event, evenly over the whole run.
+fn event_frames(
+    out: &phaseswarm_runs::output::RunOutput,
+    count: usize,
+) -> Vec<&phaseswarm_core::Frame> {
+    let frames = &out.frames;
+    let s = &out.summary;
+    let event = match (s.success_time, s.stall_time) {
+        (Some(t), _) => Some(t),
+        (None, Some(t)) => Some(t),
+        (None, None) => None,
+    };
+    let Some(t) = event else {
+        return phaseswarm_viz::pick_snapshot_frames(frames, count);
+    };
+    // Frames up to the event (and the first one after it, so the event itself is shown).
+    let cut = (frames.partition_point(|f| f.t < t) + 1).min(frames.len());
+    if count < 2 || cut + 1 >= frames.len() {
+        return phaseswarm_viz::pick_snapshot_frames(frames, count);
+    }
+    let mut picked = phaseswarm_viz::pick_snapshot_frames(&frames[..cut], count - 1);
+    picked.push(&frames[frames.len() - 1]);
+    picked
 }

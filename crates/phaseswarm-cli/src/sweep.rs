@@ -90,7 +90,12 @@ pub struct MergeArgs {
 /// Arguments of `phaseswarm study`.
 #[derive(clap::Args, Debug)]
 pub struct StudyArgs {
-    /// The study: `paper` (the studies the paper lacks; sweep files under studies/paper/).
+    /// The study (sweep files under studies/NAME/; runs and the time measured on 2 cores):
+    /// `paper`: the paper's methods and parameters over jittered layouts (4,600 runs, about
+    /// 2 min); `robust`: every method over gaps, swarm sizes, leader speeds and the obstacle
+    /// courses (18,200 runs, about 2 h); `faults`: each fault model against six methods
+    /// (34,800 runs, about 48 min). An estimate is printed before the runs start;
+    /// --replicates 2 makes a quick trial.
     pub name: String,
     /// Output directory (default: out/study-NAME). Running again resumes.
     #[arg(long)]
@@ -153,10 +158,24 @@ fn finish_outputs(
 
 /// Print the per-configuration success rates.
 fn print_summary(plan: &plan::Plan, stats: &[summary::ConfigStats]) {
+    print_summary_with(plan, stats, false)
+}
+
+/// [`print_summary`], with the arrive-and-stay rate first when `arrive_first` (the headline of
+/// the `robust` and `faults` studies: reaching the target alone can be a passing visit).
+fn print_summary_with(plan: &plan::Plan, stats: &[summary::ConfigStats], arrive_first: bool) {
     for s in stats {
         let c = &plan.configs[s.config];
         let mut line = if s.success.n == 0 {
             format!("  [{}] {}: no run could start", s.config, plan.describe(c))
+        } else if arrive_first {
+            format!(
+                "  [{}] {}: arrived and stayed {}, reached the target {}",
+                s.config,
+                plan.describe(c),
+                s.arrived,
+                s.success
+            )
         } else {
             format!(
                 "  [{}] {}: reached the target {}",
