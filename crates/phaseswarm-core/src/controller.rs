@@ -6,10 +6,10 @@
 
 use crate::cbf::{self, RobustMargin};
 use crate::config::{Method, Numerics, ObstacleCbf, Role};
-use crate::faults::{Faults, NoiseBounds};
+use crate::faults::{ActuationBounds, Faults, NoiseBounds};
 use crate::forces;
 use crate::geometry::Vec2;
-use crate::observation::Observation;
+use crate::observation::{NeighborObs, Observation};
 use crate::oscillator;
 use crate::params::ModelParams;
 use crate::path::PathFollower;
@@ -98,6 +98,9 @@ pub struct Controller {
     /// Per-component bounds of the observation errors the CBF rows are made robust to
     /// ([`RobustMargin`]; `None`: the rows as written).
     pub margin: Option<NoiseBounds>,
+    /// Bounds of the actuation error the CBF rows are made robust to
+    /// ([`ActuationBounds::row_margin`]; `None`: none), added to the noise margin.
+    pub actuation: Option<ActuationBounds>,
     /// The input limit every robot's input keeps (`None`: no limit): inside the QP
     /// ([`qp::solve_limited`]), or, under `forces`, by projecting Eq. (2)'s input onto it.
     pub limits: Option<LimitSet>,
@@ -113,6 +116,7 @@ impl Controller {
         faults: &Faults,
     ) -> Result<Self, crate::scenario::ValidationError> {
         self.margin = faults.noise.margin_bounds();
+        self.actuation = faults.actuation.margin_bounds();
         self.limits = faults.input_limit.limit_set()?;
         Ok(self)
     }
@@ -127,7 +131,7 @@ impl Controller {
         perturbation: Vec2,
         rows: &mut Vec<HalfPlane>,
     ) -> Decision {
-        if self.method.uses_cbf() && self.margin.is_none() {
+        if self.method.uses_cbf() && self.margin.is_none() && self.actuation.is_none() {
             return self.decide_one_pass(own, obs, perturbation, rows);
         }
         self.decide_general(own, obs, perturbation, rows)
@@ -489,6 +493,33 @@ impl Controller {
         self.rows_with_margin(own, obs, rows, None);
     }
 
+    /// The actuation margin of a pair row (`failed`: the neighbour is stopped and coasts under
+    /// its own true plant), under the noise margin `noise` when set.
+    fn actuation_pair_margin(
+        act: &ActuationBounds,
+        own: &OwnState,
+        nb: &NeighborObs,
+        q: &ModelParams,
+        row: &HalfPlane,
+        failed: bool,
+        noise: Option<&RobustMargin>,
+    ) -> f64 {
+        let mut stopped = 0.0;
+        if failed {
+            // The neighbour's velocity along n, an interval under sensing noise.
+            let rho = nb.rel_position.norm();
+            let n = nb.rel_position / rho;
+            let v_j = own.velocity + nb.rel_velocity;
+            let err = noise.map_or(0.0, |m| {
+                m.eps_velocity + (2.0 * m.eps_position / rho).min(2.0) * v_j.norm()
+            });
+            let nv = n.dot(v_j);
+            stopped = act.stopped_neighbor_margin(row.a.norm(), q.damping, [nv - err, nv + err]);
+        }
+        let lowered = HalfPlane::new(row.a, row.b - stopped);
+        stopped + act.row_margin(&lowered, own.velocity, q.damping)
+    }
+
     fn rows_with_margin(
         &self,
         own: &OwnState,
@@ -513,12 +544,18 @@ impl Controller {
                 let w = if failed { 1.0 } else { share.unwrap_or(1.0) };
                 row.b -= m.pair(nb, &q, &row, w);
             }
+            if let Some(act) = &self.actuation {
+                row.b -= Self::actuation_pair_margin(act, own, nb, &q, &row, failed, margin);
+            }
             rows.push(row);
         }
         for o in &obs.obstacles {
             let mut row = cbf::obstacle_half_plane(o, own.velocity, &q, self.obstacle_cbf);
             if let Some(m) = margin {
                 row.b -= m.obstacle(o, own.velocity, &q, &row, self.obstacle_cbf);
+            }
+            if let Some(act) = &self.actuation {
+                row.b -= act.row_margin(&row, own.velocity, q.damping);
             }
             rows.push(row);
         }
@@ -543,6 +580,14 @@ impl Controller {
             self.rows_with_margin(own, obs, rows, None);
             return self.solve_within_limits(nominal, rows);
         };
+        // With the actuation margin too, `U` must bound the effective input (the input the
+        // model needs to match the true plant), not only `‖u*‖`.
+        let speed = own.velocity.norm();
+        let effective = |norm: f64| {
+            self.actuation.as_ref().map_or(norm, |a| {
+                a.effective_input_bound(norm, speed, self.params.damping)
+            })
+        };
         let cap = self
             .limits
             .as_ref()
@@ -558,20 +603,20 @@ impl Controller {
         };
         let first = solve_with(0.0, rows);
         let relaxed = |c: &Constrained| c.sol.status == QpStatus::Relaxed;
-        if relaxed(&first) || first.sol.u.norm() == 0.0 {
+        if relaxed(&first) || effective(first.sol.u.norm()) == 0.0 {
             return first;
         }
-        let mut u_bound = (1.1 * first.sol.u.norm()).min(cap);
+        let mut u_bound = (1.1 * effective(first.sol.u.norm())).min(effective(cap));
         for _ in 1..MARGIN_ROUNDS {
             let c = solve_with(u_bound, rows);
             if relaxed(&c) {
                 break;
             }
-            let norm = c.sol.u.norm();
+            let norm = effective(c.sol.u.norm());
             if norm <= u_bound {
                 return c;
             }
-            u_bound = (1.1 * norm).min(cap);
+            u_bound = (1.1 * norm).min(effective(cap));
         }
         // Not verified: the first round's solution, and its rows.
         solve_with(0.0, rows)
@@ -680,6 +725,7 @@ mod tests {
                 slowdown_radius: p.slowdown_radius,
             },
             margin: None,
+            actuation: None,
             limits,
             numerics,
         }

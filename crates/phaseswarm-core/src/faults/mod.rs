@@ -13,17 +13,24 @@
 //! - [`FailureFaults`] (`[faults.failures]`): robots (the leader included) stop or vanish at a
 //!   time or at random times ([`failures`]); what the models did is a [`FaultReport`]
 //!   ([`report`]).
+//! - [`Actuation`] (`[faults.actuation]`): a disturbance on every input and true mass and
+//!   damping other than the model's, applied where robots are integrated ([`actuation`]);
+//!   optionally the robust CBF margin for these bounds ([`ActuationBounds`]).
+//! - `profile = "field"`: one documented set of all of them ([`Profile`]); keys set explicitly
+//!   override it, whatever their order.
 //!
 //! Every key is set through one function, [`Faults::set`], by its path below `faults`
 //! (`noise.position`): the scenario reader, `--set faults.noise.position=0.02` and sweep axes
 //! named `faults.noise.position` all go through it. With everything off a run is bit-identical
 //! to one without this module (no random number is drawn).
 
+pub mod actuation;
 pub mod failures;
 pub mod messages;
 pub mod noise;
 pub mod report;
 
+pub use actuation::{Actuation, ActuationBounds};
 pub use failures::{FailureFaults, FailureKind};
 pub use messages::MessageFaults;
 pub use report::FaultReport;
@@ -44,6 +51,87 @@ pub struct Faults {
     pub messages: MessageFaults,
     /// Robot failures (`[faults.failures]`).
     pub failures: FailureFaults,
+    /// Actuation error (`[faults.actuation]`).
+    #[serde(skip_serializing_if = "actuation_is_default")]
+    pub actuation: Actuation,
+    /// The profile the values start from (`profile`; `None`: every model off).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub profile: Option<Profile>,
+    /// The keys set explicitly, in order, replayed over a profile set later (so a profile and
+    /// explicit keys give the same faults in any order). Not part of the comparison: two
+    /// `Faults` with the same values are equal.
+    #[serde(skip)]
+    explicit: ExplicitKeys,
+}
+
+fn actuation_is_default(a: &Actuation) -> bool {
+    *a == Actuation::default()
+}
+
+/// The keys set explicitly through [`Faults::set`] (equal to any other: only the values count).
+#[derive(Debug, Clone, Default)]
+struct ExplicitKeys(Vec<(String, FaultValue)>);
+
+impl PartialEq for ExplicitKeys {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+/// A named set of fault values (`faults.profile`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Profile {
+    /// Every model off (the default values).
+    None,
+    /// A realistic field robot: uniform sensing noise ±1 cm (m, m/s) on every channel with the
+    /// margin; phase messages 2 periods late, 10 % lost; a disturbance of ±0.2 N per component
+    /// and mass ±5 % per robot, with the margin; one random follower stops at a random
+    /// (exponential, rate 0.02 /s: mean 50 s) time.
+    Field,
+}
+
+impl Profile {
+    /// Every profile.
+    pub const ALL: [Profile; 2] = [Profile::None, Profile::Field];
+    /// The name used in files and on the command line.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Profile::None => "none",
+            Profile::Field => "field",
+        }
+    }
+    /// The profile called `s`.
+    pub fn from_name(s: &str) -> Option<Profile> {
+        Profile::ALL.into_iter().find(|p| p.name() == s)
+    }
+
+    /// The values of this profile (everything it does not name is off).
+    pub fn faults(self) -> Faults {
+        let mut f = Faults::default();
+        if self == Profile::Field {
+            f.noise = Noise {
+                model: NoiseModel::Uniform,
+                position: 0.01,
+                velocity: 0.01,
+                obstacle: 0.01,
+                margin: true,
+            };
+            f.messages.delay = 2;
+            f.messages.loss = 0.1;
+            f.actuation = Actuation {
+                disturbance: 0.2,
+                mass_scale: [0.95, 1.05],
+                damping_scale: [1.0, 1.0],
+                margin: true,
+            };
+            f.failures.mode = FailureKind::Stop;
+            f.failures.count = 1;
+            f.failures.rate = 0.02;
+        }
+        f.profile = Some(self);
+        f
+    }
 }
 
 /// The distribution of the sensing noise.
@@ -294,6 +382,8 @@ pub enum FaultKind {
     Whole,
     /// A list of robot indices.
     Indices,
+    /// A number > 0, or a range `[lo, hi]`.
+    Scale,
 }
 
 /// One settable key: its path below `faults`, kind and meaning (the reference in
@@ -313,6 +403,7 @@ pub struct FaultKey {
 const NOISE_MODELS: &[&str] = &["none", "uniform", "gaussian"];
 const LIMIT_SHAPES: &[&str] = &["disc", "box"];
 const FAILURE_MODES: &[&str] = &["stop", "vanish"];
+const PROFILES: &[&str] = &["none", "field"];
 
 impl Faults {
     /// Every key [`Faults::set`] takes, by sub-table.
@@ -425,10 +516,44 @@ impl Faults {
             unit: "1/s",
             meaning: "per robot: random exponential failure times instead of time",
         },
+        FaultKey {
+            key: "actuation.disturbance",
+            kind: FaultKind::NonNegative,
+            unit: "N",
+            meaning: "bound on each component of a disturbance added to every input, uniform per period",
+        },
+        FaultKey {
+            key: "actuation.mass_scale",
+            kind: FaultKind::Scale,
+            unit: "-",
+            meaning: "true mass over the model's: a value, or [lo, hi] drawn per robot",
+        },
+        FaultKey {
+            key: "actuation.damping_scale",
+            kind: FaultKind::Scale,
+            unit: "-",
+            meaning: "true damping over the model's: a value, or [lo, hi] drawn per robot",
+        },
+        FaultKey {
+            key: "actuation.margin",
+            kind: FaultKind::Bool,
+            unit: "-",
+            meaning: "robust CBF margin for the actuation bounds",
+        },
+        FaultKey {
+            key: "profile",
+            kind: FaultKind::Name(PROFILES),
+            unit: "-",
+            meaning: "start from a documented set of fault values (explicit keys override it)",
+        },
     ];
 
     /// The sub-tables of `[faults]`.
-    pub const TABLES: &'static [&'static str] = &["noise", "input_limit", "messages", "failures"];
+    pub const TABLES: &'static [&'static str] =
+        &["noise", "input_limit", "messages", "failures", "actuation"];
+
+    /// The keys of `[faults]` itself (not in a sub-table).
+    pub const TOP_KEYS: &'static [&'static str] = &["profile"];
 
     /// The entry of `key` (a path below `faults`).
     pub fn key_info(key: &str) -> Option<&'static FaultKey> {
@@ -449,6 +574,7 @@ impl Faults {
             && !self.input_limit.is_on()
             && !self.messages.is_active()
             && !self.failures.is_active()
+            && !self.actuation.is_on()
     }
 
     /// Whether this is the default (nothing written in a file).
@@ -458,7 +584,42 @@ impl Faults {
 
     /// Set `key` (a path below `faults`, e.g. `noise.position`) to `value`, checking its type
     /// and range; the error's key is the full path (`faults.noise.position`).
+    ///
+    /// `profile` resets every value to the profile's and then applies again every key set
+    /// explicitly so far; a key set after a profile applies over it. So the result does not
+    /// depend on whether the profile comes first. (Over a profile, an explicit `failures.time`
+    /// clears the profile's `failures.rate`, and an explicit `failures.robots` its `count`.)
     pub fn set(&mut self, key: &str, value: FaultValue) -> Result<(), ValidationError> {
+        if key == "profile" {
+            let profile = match &value {
+                FaultValue::Text(s) => Profile::from_name(s),
+                _ => None,
+            }
+            .ok_or_else(|| {
+                ValidationError::new(
+                    "faults.profile",
+                    format!(
+                        "expected {}, got {}",
+                        quoted_choices(PROFILES),
+                        value.describe()
+                    ),
+                )
+            })?;
+            let explicit = std::mem::take(&mut self.explicit);
+            *self = profile.faults();
+            for (k, v) in &explicit.0 {
+                self.set_value(k, v.clone())?;
+            }
+            self.explicit = explicit;
+            return Ok(());
+        }
+        self.set_value(key, value.clone())?;
+        self.explicit.0.push((key.to_string(), value));
+        Ok(())
+    }
+
+    /// [`Faults::set`] of one key below `faults` (not `profile`), without recording it.
+    fn set_value(&mut self, key: &str, value: FaultValue) -> Result<(), ValidationError> {
         let path = format!("faults.{key}");
         let info = Self::key_info(key).ok_or_else(|| {
             let known: Vec<&str> = Self::KEYS.iter().map(|k| k.key).collect();
@@ -479,7 +640,17 @@ impl Faults {
             return sub(self.messages.set(k, &value));
         }
         if let Some(k) = key.strip_prefix("failures.") {
+            if self.profile.is_some_and(|p| p != Profile::None) {
+                match k {
+                    "time" => self.failures.rate = 0.0,
+                    "robots" => self.failures.count = 0,
+                    _ => {}
+                }
+            }
             return sub(self.failures.set(k, &value));
+        }
+        if let Some(k) = key.strip_prefix("actuation.") {
+            return sub(self.actuation.set(k, &value));
         }
         let bad = |expected: &str| {
             ValidationError::new(
@@ -528,8 +699,12 @@ impl Faults {
                 }
             }
             (FaultKind::Name(names), _) => return Err(bad(&quoted_choices(names))),
-            // Only `messages.*` and `failures.*` keys (handled above) have these kinds.
-            (FaultKind::Probability | FaultKind::Whole | FaultKind::Indices, _) => {
+            // Only `messages.*`, `failures.*` and `actuation.*` keys (handled above) have these
+            // kinds.
+            (
+                FaultKind::Probability | FaultKind::Whole | FaultKind::Indices | FaultKind::Scale,
+                _,
+            ) => {
                 return Err(bad("a key of [faults.messages] or [faults.failures]"));
             }
         }
@@ -553,6 +728,9 @@ impl Faults {
         self.failures
             .check()
             .map_err(|(k, r)| ValidationError::new(format!("faults.failures.{k}"), r))?;
+        self.actuation
+            .check()
+            .map_err(|(k, r)| ValidationError::new(format!("faults.actuation.{k}"), r))?;
         Ok(())
     }
 
@@ -722,9 +900,65 @@ mod tests {
             Faults::keys_of("failures"),
             ["mode", "time", "count", "robots", "leader", "rate"]
         );
+        assert_eq!(
+            Faults::keys_of("actuation"),
+            ["disturbance", "mass_scale", "damping_scale", "margin"]
+        );
         for k in Faults::KEYS {
-            let table = k.key.split('.').next().unwrap();
-            assert!(Faults::TABLES.contains(&table));
+            match k.key.split_once('.') {
+                Some((table, _)) => assert!(Faults::TABLES.contains(&table)),
+                None => assert!(Faults::TOP_KEYS.contains(&k.key)),
+            }
         }
+    }
+
+    /// The profile sets its documented values, explicit keys override it in either order, and
+    /// a bad profile is an error naming the key.
+    #[test]
+    fn profile_then_explicit_keys_in_any_order() {
+        let field = {
+            let mut f = Faults::default();
+            f.set("profile", FaultValue::parse("field")).unwrap();
+            f
+        };
+        assert_eq!(field.noise.position, 0.01);
+        assert!(field.noise.margin && field.actuation.margin);
+        assert_eq!(field.actuation.disturbance, 0.2);
+        assert_eq!(field.actuation.mass_scale, [0.95, 1.05]);
+        assert_eq!((field.messages.delay, field.messages.loss), (2, 0.1));
+        assert_eq!((field.failures.count, field.failures.rate), (1, 0.02));
+        field.validate().unwrap();
+        assert!(!field.is_off());
+        let keys = [
+            ("actuation.disturbance", FaultValue::Number(0.5)),
+            ("failures.time", FaultValue::Number(30.0)),
+            ("noise.margin", FaultValue::Bool(false)),
+        ];
+        let mut before = Faults::default();
+        for (k, v) in &keys {
+            before.set(k, v.clone()).unwrap();
+        }
+        before.set("profile", FaultValue::parse("field")).unwrap();
+        let mut after = Faults::default();
+        after.set("profile", FaultValue::parse("field")).unwrap();
+        for (k, v) in &keys {
+            after.set(k, v.clone()).unwrap();
+        }
+        assert_eq!(before, after);
+        assert_eq!(after.actuation.disturbance, 0.5);
+        assert_eq!(
+            (after.failures.time, after.failures.rate),
+            (Some(30.0), 0.0)
+        );
+        assert!(!after.noise.margin && after.actuation.margin);
+        after.validate().unwrap();
+        let e = after.set("profile", FaultValue::parse("lab")).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "faults.profile: expected \"none\" or \"field\", got the string \"lab\""
+        );
+        let mut none = Faults::default();
+        none.set("profile", FaultValue::parse("none")).unwrap();
+        assert!(none.is_off());
     }
 }

@@ -26,14 +26,15 @@ pub use observer::{Observer, Recorder};
 pub use stages::perturbation_noise;
 pub(crate) use stages::splitmix64;
 use stages::{
-    DecideContext, Next, NextChunk, PARALLEL_APPLY_MIN, Scratch, decide_and_integrate, integrate,
-    sort_by_x,
+    DecideContext, Dynamics, Next, NextChunk, PARALLEL_APPLY_MIN, Scratch, decide_and_integrate,
+    integrate, sort_by_x,
 };
 
 use crate::config::{Method, Role};
 use crate::controller::{Controller, Decision, OwnState};
 use crate::diagnosis::{Diagnosis, DiagnosisRecorder};
 use crate::dynamics::Discretization;
+use crate::faults::actuation::Plant;
 use crate::geometry::Vec2;
 use crate::metrics::{self, DecisionTally, MetricsAccumulator, RunMetrics, Termination};
 use crate::neighbors::{NeighborGrid, ObstacleIndex};
@@ -104,6 +105,8 @@ pub struct Simulation {
     diagnosed: Option<Diagnosis>,
     /// The active fault models (`None` when all are off: the plain step).
     faults: Option<Box<FaultRuntime>>,
+    /// The true plant under actuation error (`faults.actuation`; `None`: the model is the plant).
+    plant: Option<Box<Plant>>,
 }
 
 /// What the robots sensed in one decide stage, handed to the measure stage: the swarm-wide
@@ -189,6 +192,7 @@ impl Clone for Simulation {
             diagnosis: self.diagnosis.clone(),
             diagnosed: self.diagnosed,
             faults: self.faults.clone(),
+            plant: self.plant.clone(),
         }
     }
 }
@@ -217,6 +221,7 @@ impl Simulation {
             obstacle_cbf: scenario.obstacle_cbf,
             leader_path,
             margin: None,
+            actuation: None,
             limits: None,
             numerics: scenario.numerics,
         }
@@ -279,6 +284,14 @@ impl Simulation {
             diagnosis: DiagnosisRecorder::new(&p, scenario.target_radius, scenario.cruise_speed),
             diagnosed: None,
             faults,
+            plant: Plant::new(
+                &scenario.faults.actuation,
+                scenario.seed,
+                n,
+                &p,
+                scenario.integrator,
+            )
+            .map(Box::new),
             scenario: scenario.clone(),
         })
     }
@@ -515,7 +528,12 @@ impl Simulation {
         let mut next = std::mem::take(&mut self.next);
         next.resize(decisions.len());
         let tc = self.scenario.params.control_period;
-        let disc = &self.discretization;
+        let dy = Dynamics {
+            model: &self.discretization,
+            plant: self.plant.as_deref(),
+            step: self.step,
+        };
+        let disc = &dy;
         let ctx = self.context(&self.by_x, &self.scan);
         // Each robot is decided and, right after, integrated into `next` (see `Next`).
         let bad = match &self.pool {
@@ -711,7 +729,11 @@ impl Simulation {
     /// place with its decision, and its memory taken from it.
     fn integrate_in_place(&mut self) -> Option<usize> {
         let tc = self.scenario.params.control_period;
-        let disc = self.discretization;
+        let dy = Dynamics {
+            model: &self.discretization,
+            plant: self.plant.as_deref(),
+            step: self.step,
+        };
         let n = self.positions.len();
         let bad = match &self.pool {
             // Every robot is integrated on its own, so splitting the robots into chunks changes
@@ -728,14 +750,15 @@ impl Simulation {
                         .zip(ds.par_chunks(chunk))
                         .enumerate()
                         .filter_map(|(c, (((x, v), p), d))| {
-                            integrate(&disc, tc, x, v, p, d).map(|k| c * chunk + k)
+                            integrate(&dy, tc, c * chunk, x, v, p, d).map(|k| c * chunk + k)
                         })
                         .min()
                 })
             }
             _ => integrate(
-                &disc,
+                &dy,
                 tc,
+                0,
                 &mut self.positions,
                 &mut self.velocities,
                 &mut self.phases,

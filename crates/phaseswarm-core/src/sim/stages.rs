@@ -6,6 +6,7 @@ use super::faults::{FaultRuntime, FaultTally, failed_decision};
 use crate::config::Role;
 use crate::controller::{Controller, Decision, OwnState};
 use crate::dynamics::Discretization;
+use crate::faults::actuation::Plant;
 use crate::geometry::Vec2;
 use crate::metrics::DecisionTally;
 use crate::neighbors::{NeighborGrid, ObstacleIndex};
@@ -243,19 +244,33 @@ pub(super) fn sort_by_x(order: &mut Vec<u32>, positions: &[Vec2]) {
 /// [`super::Simulation::apply`] when it has to integrate itself (see [`Next`]).
 pub(super) const PARALLEL_APPLY_MIN: usize = 4096;
 
-/// One robot's state after one period with decision `d`: Eq. (1) over Tc by `disc`, the phase
-/// advanced by Tc·φ̇; and whether that state is finite. The one definition of the integration,
-/// used in place ([`integrate`]) and into the next-state buffers ([`decide_and_integrate`]).
+/// What robots are integrated with: the model's discretization and, with actuation error
+/// (`faults.actuation`), the true plant of step `step`.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Dynamics<'a> {
+    pub(super) model: &'a Discretization,
+    pub(super) plant: Option<&'a Plant>,
+    pub(super) step: usize,
+}
+
+/// One robot's (robot `i`'s) state after one period with decision `d`: Eq. (1) over Tc by the
+/// model's discretization (or the true plant's), the phase advanced by Tc·φ̇; and whether that
+/// state is finite. The one definition of the integration, used in place ([`integrate`]) and
+/// into the next-state buffers ([`decide_and_integrate`]).
 #[inline(always)]
 fn integrate_one(
-    disc: &Discretization,
+    dy: &Dynamics<'_>,
     tc: f64,
+    i: usize,
     x: Vec2,
     v: Vec2,
     phase: f64,
     d: &Decision,
 ) -> (Vec2, Vec2, f64, bool) {
-    let (x, v) = disc.step(x, v, d.input);
+    let (x, v) = match dy.plant {
+        None => dy.model.step(x, v, d.input),
+        Some(plant) => plant.step(dy.model, dy.step, i, x, v, d),
+    };
     let phase = phase + tc * d.phase_rate;
     (
         x,
@@ -265,11 +280,12 @@ fn integrate_one(
     )
 }
 
-/// Integrate robots `x, v, phase` with their decisions `d` over one period; the index (in these
-/// slices) of the first robot whose state became non-finite, if any.
+/// Integrate robots `first..` (`x, v, phase`) with their decisions `d` over one period; the index
+/// (in these slices) of the first robot whose state became non-finite, if any.
 pub(super) fn integrate(
-    disc: &Discretization,
+    dy: &Dynamics<'_>,
     tc: f64,
+    first: usize,
     xs: &mut [Vec2],
     vs: &mut [Vec2],
     phases: &mut [f64],
@@ -284,7 +300,7 @@ pub(super) fn integrate(
         .enumerate()
     {
         let finite;
-        (*x, *v, *phase, finite) = integrate_one(disc, tc, *x, *v, *phase, d);
+        (*x, *v, *phase, finite) = integrate_one(dy, tc, first + i, *x, *v, *phase, d);
         if bad.is_none() && !finite {
             bad = Some(i);
         }
@@ -345,7 +361,7 @@ pub(super) struct NextChunk<'a> {
 /// robots); the index (in the swarm) of the first robot whose next state is not finite.
 pub(super) fn decide_and_integrate(
     ctx: &DecideContext<'_>,
-    disc: &Discretization,
+    dy: &Dynamics<'_>,
     tc: f64,
     first: usize,
     ds: &mut [Decision],
@@ -371,7 +387,7 @@ pub(super) fn decide_and_integrate(
         );
         let finite;
         (*x, *v, *phase, finite) =
-            integrate_one(disc, tc, w.positions[i], w.velocities[i], w.phases[i], d);
+            integrate_one(dy, tc, i, w.positions[i], w.velocities[i], w.phases[i], d);
         *m = d.memory;
         if bad.is_none() && !finite {
             bad = Some(i);

@@ -101,6 +101,7 @@ pub fn follower_controller(
             slowdown_radius: p.slowdown_radius,
         },
         margin: None,
+        actuation: None,
         limits: None,
         numerics: Numerics::Exact,
     }

@@ -1,5 +1,6 @@
-//! `[faults]`: the fault models' sub-tables (`[faults.noise]`, `[faults.input_limit]`), every
-//! key set through [`Faults::set`], the one setter the command line and sweeps use as well.
+//! `[faults]`: the fault models' sub-tables (`[faults.noise]`, `[faults.input_limit]`, …) and
+//! `profile`, every key set through [`Faults::set`], the one setter the command line and sweeps
+//! use as well.
 
 use super::*;
 use phaseswarm_core::faults::{FaultValue, Faults};
@@ -11,9 +12,22 @@ impl Reader<'_> {
         let Some(v) = top.get("faults") else {
             return Ok(faults);
         };
-        let ft = self.checked_table("faults", v, Faults::TABLES)?;
+        let allowed: Vec<&str> = Faults::TABLES
+            .iter()
+            .chain(Faults::TOP_KEYS)
+            .copied()
+            .collect();
+        let ft = self.checked_table("faults", v, &allowed)?;
         for (k, sub) in &ft.entries {
             let table: &str = k.get_ref();
+            if Faults::TOP_KEYS.contains(&table) {
+                // `profile`: order-independent (Faults::set replays the explicit keys).
+                let value = self.fault_value(&format!("faults.{table}"), sub)?;
+                faults
+                    .set(table, value)
+                    .map_err(|e| self.err(&e.key, &sub.span(), e.reason))?;
+                continue;
+            }
             let allowed = Faults::keys_of(table);
             let st = self.checked_table(&format!("faults.{table}"), sub, &allowed)?;
             for (key, val) in &st.entries {
