@@ -143,6 +143,16 @@ fn faults(o: &mut String, f: &Faults) {
         let _ = writeln!(o, "leader = {}", x.leader);
         let _ = writeln!(o, "rate = {}", toml_float(x.rate));
     }
+    // A profile is written as the values it resolved to (explicit keys included).
+    if f.actuation != d.actuation {
+        let a = &f.actuation;
+        let range = |r: [f64; 2]| format!("[{}, {}]", toml_float(r[0]), toml_float(r[1]));
+        let _ = writeln!(o, "\n[faults.actuation]");
+        let _ = writeln!(o, "disturbance = {}", toml_float(a.disturbance));
+        let _ = writeln!(o, "mass_scale = {}", range(a.mass_scale));
+        let _ = writeln!(o, "damping_scale = {}", range(a.damping_scale));
+        let _ = writeln!(o, "margin = {}", a.margin);
+    }
 }
 
 /// A TOML float that reads back as exactly `x`.

@@ -339,3 +339,54 @@ fn numerics_is_read_written_only_when_fast_and_rejected_when_unknown() {
     let e = read("true").unwrap_err().to_string();
     assert!(e.starts_with("n.toml:3: numerics: "), "{e}");
 }
+
+#[test]
+fn actuation_and_the_field_profile_are_read_and_written_back() {
+    let minimal = std::fs::read_to_string(good("minimal.toml")).unwrap();
+    // The explicit key comes first in the file and still overrides the profile.
+    let text = format!(
+        "{minimal}\n[faults]\nactuation.mass_scale = [0.9, 1.1]\nprofile = \"field\"\n\
+         [faults.messages]\ndelay = 3\n"
+    );
+    let s = parse_spec(&text, "field.toml").unwrap().resolve().unwrap();
+    let f = &s.faults;
+    assert_eq!(f.actuation.mass_scale, [0.9, 1.1]);
+    assert_eq!(f.actuation.disturbance, 0.2);
+    assert!(f.actuation.margin && f.noise.margin);
+    assert_eq!((f.messages.delay, f.messages.loss), (3, 0.1));
+    assert_eq!(f.failures.count, 1);
+    let back = round_trip(&s);
+    assert_eq!(back, s);
+    assert!(to_toml(&s).contains("[faults.actuation]"));
+    // Bad values: file:line:key.
+    for (bad, key) in [
+        (
+            "[faults.actuation]\nmass_scale = [1.2, 0.8]\n",
+            "faults.actuation.mass_scale",
+        ),
+        (
+            "[faults.actuation]\ndisturbance = -1\n",
+            "faults.actuation.disturbance",
+        ),
+        (
+            "[faults.actuation]\nmargin = 1\n",
+            "faults.actuation.margin",
+        ),
+        (
+            "[faults.actuation]\nwobble = 1\n",
+            "faults.actuation.wobble",
+        ),
+        ("[faults]\nprofile = \"lab\"\n", "faults.profile"),
+    ] {
+        let text = format!("{minimal}\n{bad}");
+        let e = parse_spec(&text, "bad.toml")
+            .and_then(|s| s.resolve())
+            .unwrap_err();
+        let shown = e.to_string();
+        let line = line_of(&text, bad.lines().nth(1).unwrap());
+        assert!(
+            shown.starts_with(&format!("bad.toml:{line}:")) && shown.contains(key),
+            "{bad:?}: {shown}"
+        );
+    }
+}

@@ -54,12 +54,10 @@ pub struct Faults {
     /// Actuation error (`[faults.actuation]`).
     #[serde(skip_serializing_if = "actuation_is_default")]
     pub actuation: Actuation,
-    /// The profile the values start from (`profile`; `None`: every model off).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub profile: Option<Profile>,
-    /// The keys set explicitly, in order, replayed over a profile set later (so a profile and
-    /// explicit keys give the same faults in any order). Not part of the comparison: two
-    /// `Faults` with the same values are equal.
+    /// The profile the values started from and the keys set explicitly, in order, replayed over
+    /// a profile set later (so a profile and explicit keys give the same faults in any order).
+    /// Not part of the comparison nor of the serialized form: only the values count, and a
+    /// written scenario holds the values a profile resolved to.
     #[serde(skip)]
     explicit: ExplicitKeys,
 }
@@ -68,9 +66,13 @@ fn actuation_is_default(a: &Actuation) -> bool {
     *a == Actuation::default()
 }
 
-/// The keys set explicitly through [`Faults::set`] (equal to any other: only the values count).
+/// The profile and the keys set explicitly through [`Faults::set`] (equal to any other: only
+/// the values count).
 #[derive(Debug, Clone, Default)]
-struct ExplicitKeys(Vec<(String, FaultValue)>);
+struct ExplicitKeys {
+    profile: Option<Profile>,
+    keys: Vec<(String, FaultValue)>,
+}
 
 impl PartialEq for ExplicitKeys {
     fn eq(&self, _: &Self) -> bool {
@@ -129,7 +131,7 @@ impl Profile {
             f.failures.count = 1;
             f.failures.rate = 0.02;
         }
-        f.profile = Some(self);
+        f.explicit.profile = Some(self);
         f
     }
 }
@@ -605,17 +607,22 @@ impl Faults {
                     ),
                 )
             })?;
-            let explicit = std::mem::take(&mut self.explicit);
+            let keys = std::mem::take(&mut self.explicit.keys);
             *self = profile.faults();
-            for (k, v) in &explicit.0 {
+            for (k, v) in &keys {
                 self.set_value(k, v.clone())?;
             }
-            self.explicit = explicit;
+            self.explicit.keys = keys;
             return Ok(());
         }
         self.set_value(key, value.clone())?;
-        self.explicit.0.push((key.to_string(), value));
+        self.explicit.keys.push((key.to_string(), value));
         Ok(())
+    }
+
+    /// The profile set through [`Faults::set`], if any.
+    pub fn profile(&self) -> Option<Profile> {
+        self.explicit.profile
     }
 
     /// [`Faults::set`] of one key below `faults` (not `profile`), without recording it.
@@ -640,7 +647,7 @@ impl Faults {
             return sub(self.messages.set(k, &value));
         }
         if let Some(k) = key.strip_prefix("failures.") {
-            if self.profile.is_some_and(|p| p != Profile::None) {
+            if self.explicit.profile.is_some_and(|p| p != Profile::None) {
                 match k {
                     "time" => self.failures.rate = 0.0,
                     "robots" => self.failures.count = 0,
