@@ -69,7 +69,7 @@ pub const ROBUST_SCENES: [(&str, &str); 2] = [
 
 /// The sweep files of the `faults` study (one fault model per file, every method, held-out
 /// seeds), in the order `STUDY.md` reports them.
-pub const FAULTS: [(&str, &str); 6] = [
+pub const FAULTS: [(&str, &str); 8] = [
     ("noise", include_str!("../../../studies/faults/noise.toml")),
     ("loss", include_str!("../../../studies/faults/loss.toml")),
     ("delay", include_str!("../../../studies/faults/delay.toml")),
@@ -85,6 +85,11 @@ pub const FAULTS: [(&str, &str); 6] = [
         "input-limit",
         include_str!("../../../studies/faults/input-limit.toml"),
     ),
+    (
+        "actuation",
+        include_str!("../../../studies/faults/actuation.toml"),
+    ),
+    ("field", include_str!("../../../studies/faults/field.toml")),
 ];
 
 /// Known studies.

@@ -115,10 +115,56 @@ pub struct RunSummary {
     /// What phase messages and failures did (docs/faults.md); absent when neither is active.
     #[serde(flatten, default, skip_serializing_if = "Option::is_none")]
     pub faults: Option<FaultSummary>,
+    /// The actuation error of the run (`[faults.actuation]`, docs/faults.md): its bounds and the
+    /// scales the robots drew; absent when off.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub actuation: Option<ActuationSummary>,
     /// Wall-clock time of the simulation (s). The only field that differs between two runs with
     /// the same inputs.
     #[serde(deserialize_with = "null_is_infinite")]
     pub wall_clock_s: f64,
+}
+
+/// The `actuation` object of `summary.json`: the bounds the controller knew and the true scales
+/// the robots drew (smallest and largest over the swarm).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ActuationSummary {
+    /// `D` (N) per component.
+    pub disturbance: f64,
+    /// The configured range of the mass scale.
+    pub mass_scale: [f64; 2],
+    /// The configured range of the damping scale.
+    pub damping_scale: [f64; 2],
+    /// Whether the robust margin was on.
+    pub margin: bool,
+    /// Smallest and largest true mass scale drawn over the robots.
+    pub mass_scale_drawn: [f64; 2],
+    /// Smallest and largest true damping scale drawn over the robots.
+    pub damping_scale_drawn: [f64; 2],
+}
+
+impl ActuationSummary {
+    /// The summary of `s`'s actuation error (`None` when off).
+    pub fn of(s: &Scenario) -> Option<ActuationSummary> {
+        let a = &s.faults.actuation;
+        if !a.is_on() {
+            return None;
+        }
+        let (mut m, mut e) = ([f64::INFINITY, f64::NEG_INFINITY], [f64::INFINITY, f64::NEG_INFINITY]);
+        for i in 0..s.robots.len() {
+            let (sm, se) = a.scales(s.seed, i);
+            m = [m[0].min(sm), m[1].max(sm)];
+            e = [e[0].min(se), e[1].max(se)];
+        }
+        Some(ActuationSummary {
+            disturbance: a.disturbance,
+            mass_scale: a.mass_scale,
+            damping_scale: a.damping_scale,
+            margin: a.margin,
+            mass_scale_drawn: m,
+            damping_scale_drawn: e,
+        })
+    }
 }
 
 /// The fault fields of `summary.json` (docs/faults.md): the success rule, what the phase
@@ -213,6 +259,7 @@ impl RunSummary {
                 .is_on()
                 .then_some(m.limit_relaxed_count),
             faults: None,
+            actuation: ActuationSummary::of(s),
             wall_clock_s,
         }
     }
