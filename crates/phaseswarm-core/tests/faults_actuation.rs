@@ -120,7 +120,7 @@ fn margined_rows_keep_the_true_plants_condition() {
         damping: 9.0,
         ..ModelParams::default()
     };
-    let mut rng = Rng(0xAC7_2);
+    let mut rng = Rng(0xAC72);
     let mut tight = f64::INFINITY;
     let mut checked = 0usize;
     for case in 0..20_000 {
@@ -267,7 +267,7 @@ fn margined_rows_keep_the_true_plants_condition() {
 #[test]
 fn rows_without_the_actuation_margin_can_admit_unsafe_inputs() {
     let p = ModelParams::default();
-    let mut rng = Rng(0x5EED_AC7);
+    let mut rng = Rng(0x05EE_DAC7);
     let mut found = [false, false];
     for _ in 0..2000 {
         let q1 = rng.unit_vec() * rng.uniform(0.8, 1.5);
@@ -367,7 +367,7 @@ fn actuation_off_changes_no_bit_and_on_is_thread_independent() {
 /// the margin every run keeps r_s; without it some run breaks it.
 #[test]
 fn actuation_margin_keeps_r_s_in_a_dense_crowd() {
-    let mut rng = Rng(0xC20D_AC7);
+    let mut rng = Rng(0x0C20_DAC7);
     let (mut broke_without, mut worst_with) = (false, f64::INFINITY);
     for idx in 0..12 {
         let n = 4 + idx % 9;

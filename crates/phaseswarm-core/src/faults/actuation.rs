@@ -82,14 +82,12 @@ fn scale(value: &FaultValue) -> Result<[f64; 2], String> {
         FaultValue::Text(t) => {
             // `--set faults.actuation.mass_scale=[0.9,1.1]` arrives as text.
             let inner = t.trim().strip_prefix('[').and_then(|t| t.strip_suffix(']'));
-            let parts: Option<Vec<f64>> = inner
-                .map(|t| {
-                    t.split(',')
-                        .map(|x| x.trim().parse::<f64>())
-                        .collect::<Result<Vec<_>, _>>()
-                        .ok()
-                })
-                .flatten();
+            let parts: Option<Vec<f64>> = inner.and_then(|t| {
+                t.split(',')
+                    .map(|x| x.trim().parse::<f64>())
+                    .collect::<Result<Vec<_>, _>>()
+                    .ok()
+            });
             match parts.as_deref() {
                 Some([lo, hi]) => [*lo, *hi],
                 _ => {

@@ -59,7 +59,7 @@ pub struct Faults {
     /// Not part of the comparison nor of the serialized form: only the values count, and a
     /// written scenario holds the values a profile resolved to.
     #[serde(skip)]
-    explicit: ExplicitKeys,
+    pub explicit: ExplicitKeys,
 }
 
 fn actuation_is_default(a: &Actuation) -> bool {
@@ -69,7 +69,7 @@ fn actuation_is_default(a: &Actuation) -> bool {
 /// The profile and the keys set explicitly through [`Faults::set`] (equal to any other: only
 /// the values count).
 #[derive(Debug, Clone, Default)]
-struct ExplicitKeys {
+pub struct ExplicitKeys {
     profile: Option<Profile>,
     keys: Vec<(String, FaultValue)>,
 }

@@ -150,7 +150,10 @@ impl ActuationSummary {
         if !a.is_on() {
             return None;
         }
-        let (mut m, mut e) = ([f64::INFINITY, f64::NEG_INFINITY], [f64::INFINITY, f64::NEG_INFINITY]);
+        let (mut m, mut e) = (
+            [f64::INFINITY, f64::NEG_INFINITY],
+            [f64::INFINITY, f64::NEG_INFINITY],
+        );
         for i in 0..s.robots.len() {
             let (sm, se) = a.scales(s.seed, i);
             m = [m[0].min(sm), m[1].max(sm)];
