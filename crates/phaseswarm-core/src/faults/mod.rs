@@ -590,7 +590,8 @@ impl Faults {
     /// `profile` resets every value to the profile's and then applies again every key set
     /// explicitly so far; a key set after a profile applies over it. So the result does not
     /// depend on whether the profile comes first. (Over a profile, an explicit `failures.time`
-    /// clears the profile's `failures.rate`, and an explicit `failures.robots` its `count`.)
+    /// clears the profile's `failures.rate`, an explicit `failures.robots` its `count`, and an
+    /// explicit `failures.count = 0` its `rate` unless `failures.rate` is set explicitly too.)
     pub fn set(&mut self, key: &str, value: FaultValue) -> Result<(), ValidationError> {
         if key == "profile" {
             let profile = match &value {
@@ -607,12 +608,12 @@ impl Faults {
                     ),
                 )
             })?;
-            let keys = std::mem::take(&mut self.explicit.keys);
+            let keys = self.explicit.keys.clone();
             *self = profile.faults();
+            self.explicit.keys = keys.clone();
             for (k, v) in &keys {
                 self.set_value(k, v.clone())?;
             }
-            self.explicit.keys = keys;
             return Ok(());
         }
         self.set_value(key, value.clone())?;
@@ -648,9 +649,15 @@ impl Faults {
         }
         if let Some(k) = key.strip_prefix("failures.") {
             if self.explicit.profile.is_some_and(|p| p != Profile::None) {
+                let rate_explicit = self.explicit.keys.iter().any(|(k, _)| k == "failures.rate");
                 match k {
                     "time" => self.failures.rate = 0.0,
                     "robots" => self.failures.count = 0,
+                    // `count = 0` over a profile means no failures, not every follower at the
+                    // profile's rate (unless a rate is given explicitly too).
+                    "count" if value == FaultValue::Number(0.0) && !rate_explicit => {
+                        self.failures.rate = 0.0
+                    }
                     _ => {}
                 }
             }
@@ -964,6 +971,27 @@ mod tests {
             e.to_string(),
             "faults.profile: expected \"none\" or \"field\", got the string \"lab\""
         );
+        // `failures.count = 0` over the profile: no failures, in either order.
+        for order in [[0, 1], [1, 0]] {
+            let mut f = Faults::default();
+            let steps = [
+                ("profile", FaultValue::parse("field")),
+                ("failures.count", FaultValue::Number(0.0)),
+            ];
+            for i in order {
+                f.set(steps[i].0, steps[i].1.clone()).unwrap();
+            }
+            assert!(!f.failures.is_active(), "{order:?}");
+            f.set("failures.rate", FaultValue::Number(0.05)).unwrap();
+            assert_eq!(f.failures.rate, 0.05);
+            f.set("profile", FaultValue::parse("field")).unwrap();
+            assert_eq!((f.failures.count, f.failures.rate), (0, 0.05));
+        }
+        let mut f = Faults::default();
+        f.set("failures.rate", FaultValue::Number(0.05)).unwrap();
+        f.set("failures.count", FaultValue::Number(0.0)).unwrap();
+        f.set("profile", FaultValue::parse("field")).unwrap();
+        assert_eq!((f.failures.count, f.failures.rate), (0, 0.05));
         let mut none = Faults::default();
         none.set("profile", FaultValue::parse("none")).unwrap();
         assert!(none.is_off());
