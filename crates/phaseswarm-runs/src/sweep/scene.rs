@@ -232,6 +232,27 @@ mod tests {
     }
 
     #[test]
+    fn actuation_and_profile_settings_reach_the_scenario_and_its_file() {
+        let sweep = super::super::file::parse(
+            "version = 1\n[fixed]\n\"faults.actuation.mass_scale\" = \"[0.9, 1.1]\"\n[axes]\n\"faults.profile\" = [\"field\"]\n\"faults.actuation.disturbance\" = [0.5]\n",
+            "s.toml",
+            std::path::Path::new("."),
+        )
+        .unwrap();
+        let c = &sweep.combinations()[0];
+        let spec = configuration_spec(&sweep, &Base::Builtin, c).unwrap();
+        let a = &spec.base.faults.actuation;
+        assert_eq!(
+            (a.disturbance, a.mass_scale, a.margin),
+            (0.5, [0.9, 1.1], true)
+        );
+        assert_eq!(spec.base.faults.messages.delay, 2);
+        let text = configuration_file(&spec, "configuration 0");
+        let back = phaseswarm_scenario::parse_spec(&text, "config.toml").unwrap();
+        assert_eq!(back.base, spec.base);
+    }
+
+    #[test]
     fn fault_settings_reach_the_scenario_and_its_file() {
         let sweep = super::super::file::parse(
             "version = 1\n[fixed]\nfaults.noise.model = \"uniform\"\n[axes]\nfaults.noise.position = [0.03]\nfaults.input_limit.u_max = [20]\n",
