@@ -570,9 +570,6 @@ impl Controller {
                 let w = if failed { 1.0 } else { share.unwrap_or(1.0) };
                 row.b -= m.pair(nb, &q, &row, w);
             }
-            if let Some(act) = &self.actuation {
-                row.b -= Self::actuation_pair_margin(act, own, nb, &q, &row, failed, margin);
-            }
             rows.push(row);
         }
         for o in &obs.obstacles {
@@ -580,14 +577,22 @@ impl Controller {
             if let Some(m) = margin {
                 row.b -= m.obstacle(o, own.velocity, &q, &row, self.obstacle_cbf);
             }
-            if let Some(act) = &self.actuation {
-                row.b -= act.row_margin(&row, own.velocity, q.damping);
-            }
             rows.push(row);
         }
         if robust {
             // The sampled-data rows, merged into the CBF rows they share a normal with.
             crate::sampled::tighten(rows, own.role, own.velocity, obs, &q, priority, margin);
+        }
+        // The actuation margin, on the rows as they stand (merged, for the robust methods).
+        if let Some(act) = &self.actuation {
+            let n = obs.neighbors.len();
+            for (k, (row, nb)) in rows.iter_mut().zip(&obs.neighbors).enumerate() {
+                let failed = obs.neighbor_failed(k);
+                row.b -= Self::actuation_pair_margin(act, own, nb, &q, row, failed, margin);
+            }
+            for row in rows.iter_mut().skip(n) {
+                row.b -= act.row_margin(row, own.velocity, q.damping);
+            }
         }
     }
 
