@@ -60,6 +60,7 @@ pub mod path;
 pub mod robust;
 pub mod sense;
 pub mod sim;
+pub mod takeover;
 
 pub use controller::{Controller, Decision, OwnState};
 pub use metrics::RunMetrics;

@@ -114,7 +114,8 @@ impl Scenario {
         self.validate_obstacles()?;
         self.validate_start_layout()?;
         self.faults.validate()?;
-        self.faults.validate_swarm(self.robots.len(), self.leader)
+        self.faults.validate_swarm(self.robots.len(), self.leader)?;
+        crate::takeover::validate(self.method, &self.faults.failures)
     }
 
     /// The model parameters, and a field with min < max.

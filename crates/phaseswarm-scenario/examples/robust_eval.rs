@@ -6,8 +6,15 @@
 //!     SETTING METHOD SEED_FROM SEED_COUNT [NAME=VALUE ...]
 //! ```
 //! SETTING: `gap=2.0`, `robots=40`, `speed=0.08`, or a scenario file path (jitter 0.1 m unless
-//! the file sets one). `duration=S` as a NAME=VALUE overrides the duration; any other NAME is a
-//! model parameter. Two worker threads. Prints one line: successes / runs with the 95 % Wilson
+//! the file sets one). `duration=S` as a NAME=VALUE overrides the duration; `faults.KEY=VALUE`
+//! sets a fault key (`faults.failures.leader=true`); `leader_fails_in_gap=1` makes the leader
+//! fail when it first stands in the middle of the wall (a pilot run without the failure finds
+//! that time per layout); any other NAME is a model parameter.
+//!
+//! With failures it also prints the takeover (time from the leader's failure until a follower
+//! took its role, and until the new leader had passed the failed one along the path), the
+//! failure modes of the failed runs, and the runs in which a stopped robot closes the passage
+//! (`diagnosis::room_beside` below `r_s + r_so`, counted apart). Two worker threads. Prints one line: successes / runs with the 95 % Wilson
 //! interval, the failure counts, the median time to target, min distances, relaxations.
 //!
 //! Success ("arrived and stayed") and the failure counts are core's diagnosis
@@ -15,7 +22,10 @@
 //! component then); the scene of `robots=N` is core's `scenes::narrow_passage_robots`, the one
 //! a sweep's `robots` axis builds.
 
-use phaseswarm_core::diagnosis::Diagnosis;
+use phaseswarm_core::diagnosis::{Diagnosis, room_beside};
+use phaseswarm_core::faults::FaultValue;
+use phaseswarm_core::path::Path;
+use phaseswarm_core::record::QpTag;
 use phaseswarm_core::scenario::narrow_passage_with_gap;
 use phaseswarm_core::scenes::narrow_passage_robots;
 use phaseswarm_core::{Method, Scenario, Simulation, Vec2};
@@ -106,10 +116,26 @@ fn main() {
         (spec.base, j)
     };
     base.method = method;
+    let mut in_gap = false;
     for kv in &args[4..] {
         let (k, v) = kv.split_once('=').expect("NAME=VALUE");
+        if let Some(key) = k.strip_prefix("faults.") {
+            let value = match v {
+                "true" => FaultValue::Bool(true),
+                "false" => FaultValue::Bool(false),
+                _ => v
+                    .parse()
+                    .map_or_else(|_| FaultValue::Text(v.to_string()), FaultValue::Number),
+            };
+            base.faults
+                .set(key, value)
+                .unwrap_or_else(|e| panic!("{e}"));
+            continue;
+        }
         let v: f64 = v.parse().expect("number");
-        if k == "duration" {
+        if k == "leader_fails_in_gap" {
+            in_gap = v != 0.0;
+        } else if k == "duration" {
             base.duration = v;
         } else {
             base.params.set(k, v).unwrap_or_else(|e| panic!("{e}"));
@@ -125,6 +151,12 @@ fn main() {
         relaxed: u64,
         max_relax: f64,
         stalled: bool,
+        mode: String,
+        failed: Vec<usize>,
+        closed: bool,
+        takeover: Option<(f64, usize, usize)>,
+        passed: Option<f64>,
+        fail_time: Option<f64>,
     }
     let results: Mutex<Vec<Out>> = Mutex::new(Vec::new());
     let next = AtomicUsize::new(0);
@@ -141,10 +173,63 @@ fn main() {
                         break;
                     }
                     let seed = from + k;
-                    let s: Scenario = base.jittered(jitter, seed).expect("jitter");
+                    let mut s: Scenario = base.jittered(jitter, seed).expect("jitter");
+                    if in_gap {
+                        // Pilot: the first time the leader stands in the middle of the wall.
+                        let mut p = s.clone();
+                        p.faults.failures.leader = false;
+                        p.faults.failures.time = None;
+                        let mut pilot = Simulation::new(&p).expect("valid");
+                        let mid = s.obstacles.iter().find_map(|o| match o {
+                            phaseswarm_core::Obstacle::Rect { min, max } if max.y - min.y < 8.0 => {
+                                Some(0.5 * (min.x + max.x))
+                            }
+                            _ => None,
+                        });
+                        let mid = mid.expect("a wall");
+                        while pilot.step(&mut ()) == phaseswarm_core::StepOutcome::Running {
+                            if pilot.positions()[s.leader].x >= mid {
+                                break;
+                            }
+                        }
+                        s.faults.failures.time = Some(pilot.time());
+                    }
                     let mut sim = Simulation::new(&s).expect("valid");
-                    let m = sim.run(&mut ());
+                    let path = Path::new(&s.waypoints);
+                    let mut passed = None;
+                    let mut taken: Option<(usize, f64)> = None;
+                    while sim.step(&mut ()) == phaseswarm_core::StepOutcome::Running {
+                        if passed.is_some() {
+                            continue;
+                        }
+                        if let Some(t) = sim.takeover() {
+                            let origin = *taken.get_or_insert_with(|| {
+                                (t.leader, path.nearest_arc_length(sim.positions()[s.leader]))
+                            });
+                            let x = sim.positions()[sim.leader()];
+                            if path.nearest_arc_length(x) > origin.1 + 0.5 {
+                                passed = Some(sim.time());
+                            }
+                        }
+                    }
+                    let m = sim.metrics().clone();
                     let d = *sim.diagnosis().expect("a finished run has a diagnosis");
+                    let failed: Vec<usize> = sim
+                        .decisions()
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, d)| d.qp == QpTag::Failed)
+                        .map(|(j, _)| j)
+                        .collect();
+                    let p = &s.params;
+                    let need = p.safety_distance + p.obstacle_safety_distance;
+                    let vanish =
+                        s.faults.failures.mode == phaseswarm_core::faults::FailureKind::Vanish;
+                    let closed = !vanish
+                        && failed
+                            .iter()
+                            .any(|&j| room_beside(&s.obstacles, sim.positions()[j], 10.0) < need);
+                    let report = sim.fault_report();
                     if std::env::var("DUMP")
                         .ok()
                         .and_then(|v| v.parse::<u64>().ok())
@@ -162,6 +247,12 @@ fn main() {
                         relaxed: m.qp_relaxed_count,
                         max_relax: m.max_relaxation,
                         stalled: m.stall_time.is_some(),
+                        mode: d.mode.to_string(),
+                        failed,
+                        closed,
+                        takeover: sim.takeover().map(|t| (t.time, t.leader, t.winners)),
+                        passed,
+                        fail_time: report.and_then(|r| r.leader_failed_time),
                     });
                 }
             });
@@ -187,6 +278,63 @@ fn main() {
     let relaxed: u64 = r.iter().map(|o| o.relaxed).sum();
     let relaxed_runs = r.iter().filter(|o| o.relaxed > 0).count();
     let max_relax = r.iter().map(|o| o.max_relax).fold(0.0, f64::max);
+    if r.iter().any(|o| !o.failed.is_empty()) {
+        let closed = r.iter().filter(|o| o.closed).count();
+        let open: Vec<&Out> = r.iter().filter(|o| !o.closed).collect();
+        let ok_open = open.iter().filter(|o| o.ok).count();
+        let (lo, hi) = wilson(ok_open, open.len().max(1));
+        let mut modes = std::collections::BTreeMap::<String, usize>::new();
+        for o in r.iter().filter(|o| !o.ok) {
+            *modes.entry(o.mode.clone()).or_default() += 1;
+        }
+        let mut delays: Vec<f64> = r
+            .iter()
+            .filter_map(|o| Some(o.takeover?.0 - o.fail_time?))
+            .collect();
+        delays.sort_by(f64::total_cmp);
+        let mut pass: Vec<f64> = r
+            .iter()
+            .filter_map(|o| Some(o.passed? - o.fail_time?))
+            .collect();
+        pass.sort_by(f64::total_cmp);
+        let med = |v: &[f64]| {
+            if v.is_empty() {
+                f64::NAN
+            } else {
+                v[v.len() / 2]
+            }
+        };
+        let multi = r
+            .iter()
+            .filter(|o| o.takeover.is_some_and(|t| t.2 > 1))
+            .count();
+        let mut ft: Vec<f64> = r.iter().filter_map(|o| o.fail_time).collect();
+        ft.sort_by(f64::total_cmp);
+        println!(
+            "  faults: passage closed by a stopped robot in {closed} runs; the others {ok_open}/{} = {:.1}% [{:.1}, {:.1}] | failure modes {:?} | takeovers {} (max delay {:.2} s, median {:.2} s, >1 winner in {multi}) | new leader passed the failed one in {} runs, median {:.1} s after the failure | leader failure time median {:.1} s [{:.1}, {:.1}]",
+            open.len(),
+            100.0 * ok_open as f64 / open.len().max(1) as f64,
+            100.0 * lo,
+            100.0 * hi,
+            modes,
+            delays.len(),
+            delays.last().copied().unwrap_or(f64::NAN),
+            med(&delays),
+            pass.len(),
+            med(&pass),
+            med(&ft),
+            ft.first().copied().unwrap_or(f64::NAN),
+            ft.last().copied().unwrap_or(f64::NAN),
+        );
+        if std::env::var("VERBOSE").is_ok() {
+            for o in r.iter().filter(|o| !o.ok) {
+                println!(
+                    "  seed {} {} failed {:?} closed {} takeover {:?} passed {:?}",
+                    o.seed, o.mode, o.failed, o.closed, o.takeover, o.passed
+                );
+            }
+        }
+    }
     let fails: Vec<String> = r
         .iter()
         .filter(|o| !o.ok)

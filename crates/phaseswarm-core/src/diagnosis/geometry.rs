@@ -167,6 +167,26 @@ pub fn free_width(obstacles: &[Obstacle], q: Vec2, max: f64) -> f64 {
     free_width_among(&near, q, max, d, &chord_directions())
 }
 
+/// The room beside a robot stopped at `q` (searched up to `max`): along the shortest chord
+/// through `q` (the chord [`free_width`] finds), the longer of the two distances from `q` to
+/// the obstacle surfaces. A running robot passes the stopped one through that chord only if
+/// this is at least `r_s + r_so` (its centre `r_s` from the stopped robot's and `r_so` from the
+/// surface); below that the stopped robot closes the chord. NaN when `q` is not in free space.
+pub fn room_beside(obstacles: &[Obstacle], q: Vec2, max: f64) -> f64 {
+    let near: Vec<Near> = obstacles.iter().map(Near::new).collect();
+    if clearance(&near, q, max) < FREE_MIN {
+        return f64::NAN;
+    }
+    let mut best = (f64::INFINITY, max);
+    for u in chord_directions() {
+        let (a, b) = (ray(&near, q, u, max), ray(&near, q, -u, max));
+        if a + b < best.0 {
+            best = (a + b, a.max(b));
+        }
+    }
+    best.1
+}
+
 /// A sample point closer than this to an obstacle surface (or inside one) is not free space (m).
 const FREE_MIN: f64 = 1e-3;
 

@@ -83,6 +83,11 @@ pub struct FailureFaults {
     pub leader: bool,
     /// Per robot per second: random exponential failure times instead of `time`.
     pub rate: f64,
+    /// Whether a follower takes over from a failed leader ([`crate::takeover`]): absent means
+    /// on under `cbf-rhr`, `cbf-yield` and `cbf-robust`; the paper's methods never take over
+    /// (`true` with one of them is an error).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub takeover: Option<bool>,
 }
 
 /// Never.
@@ -135,9 +140,13 @@ impl FailureFaults {
             }
             ("leader", V::Bool(b)) => self.leader = *b,
             ("leader", v) => return Err(format!("expected true or false, got {}", v.describe())),
+            ("takeover", V::Bool(b)) => self.takeover = Some(*b),
+            ("takeover", v) => {
+                return Err(format!("expected true or false, got {}", v.describe()));
+            }
             _ => {
                 return Err(format!(
-                    "unknown key `{key}` (known: mode, time, count, robots, leader, rate)"
+                    "unknown key `{key}` (known: mode, time, count, robots, leader, rate, takeover)"
                 ));
             }
         }

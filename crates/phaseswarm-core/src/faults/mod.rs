@@ -420,6 +420,12 @@ impl Faults {
             meaning: "the leader fails too",
         },
         FaultKey {
+            key: "failures.takeover",
+            kind: FaultKind::Bool,
+            unit: "-",
+            meaning: "a follower takes over from a failed leader (default: on under the robust methods only)",
+        },
+        FaultKey {
             key: "failures.rate",
             kind: FaultKind::NonNegative,
             unit: "1/s",

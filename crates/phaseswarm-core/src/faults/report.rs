@@ -27,6 +27,13 @@ pub struct FaultReport {
     /// Share of sensed neighbours whose phase was unknown (timed out, never heard from, or
     /// failed); `None` when no neighbour was sensed.
     pub phase_unknown_fraction: Option<f64>,
+    /// When a follower took over from the failed leader (s; robust methods,
+    /// [`crate::takeover`]); `None` when nobody did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub takeover_time: Option<f64>,
+    /// The robot that took over from the failed leader.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub new_leader: Option<usize>,
 }
 
 /// `a / b`, `None` when `b` is 0.
@@ -43,6 +50,11 @@ pub fn failure_cause(mode: FailureMode, r: &FaultReport) -> Option<String> {
         return None;
     }
     if let Some(t) = r.leader_failed_time {
+        if let (Some(tt), Some(j)) = (r.takeover_time, r.new_leader) {
+            return Some(format!(
+                "leader failed at {t:.1} s (robot {j} took over at {tt:.2} s)"
+            ));
+        }
         return Some(format!("leader failed at {t:.1} s"));
     }
     if let (n @ 1.., Some(t)) = (r.robots_failed, r.first_failure_time) {

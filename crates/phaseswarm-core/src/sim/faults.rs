@@ -17,6 +17,7 @@ use crate::observation::PHASE_UNKNOWN;
 use crate::oscillator;
 use crate::record::{QpTag, SeriesRow};
 use crate::scenario::Scenario;
+use crate::takeover::{Election, TakeoverReport};
 
 /// What the fault models counted in one decide stage (per thread, then summed).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -50,9 +51,23 @@ pub(super) struct FaultRuntime {
     /// Each robot's failure step ([`NEVER`]); empty iff no robot can fail.
     fail_step: Vec<usize>,
     leader: usize,
+    /// The robot leading now: `leader` until a takeover ([`crate::takeover`]).
+    acting_leader: usize,
+    /// The takeover of a failed leader (`Some` iff [`crate::takeover::enabled`]).
+    takeover: Option<Box<Takeover>>,
     seed: u64,
     tc: f64,
     tally: FaultTally,
+}
+
+/// The takeover's state in a run: the mission, the election in progress, what it did.
+#[derive(Debug, Clone)]
+struct Takeover {
+    path: crate::path::Path,
+    r_v: f64,
+    election: Option<Election>,
+    report: Option<TakeoverReport>,
+    elections: usize,
 }
 
 impl FaultRuntime {
@@ -80,6 +95,16 @@ impl FaultRuntime {
                 Vec::new()
             },
             leader: scenario.leader,
+            acting_leader: scenario.leader,
+            takeover: crate::takeover::enabled(scenario.method, failures).then(|| {
+                Box::new(Takeover {
+                    path: crate::path::Path::new(&scenario.waypoints),
+                    r_v: scenario.params.visible_range,
+                    election: None,
+                    report: None,
+                    elections: 0,
+                })
+            }),
             seed: scenario.seed,
             tc,
             tally: FaultTally::default(),
@@ -92,6 +117,72 @@ impl FaultRuntime {
 
     fn vanished(&self, j: usize, step: usize) -> bool {
         self.kind == FailureKind::Vanish && self.failed(j, step)
+    }
+
+    /// The robot leading now (the scenario's leader until a takeover).
+    pub(super) fn leader(&self) -> usize {
+        self.acting_leader
+    }
+
+    /// The takeover of a failed leader at the start of step `step` (after
+    /// [`FaultRuntime::begin_step`], before sensing): notice the failure, run one round of the
+    /// election ([`crate::takeover`]); returns the new leader when one takes its role now.
+    /// `progress`: the failed leader's path progress (carried by its heading message).
+    pub(super) fn advance_takeover(
+        &mut self,
+        step: usize,
+        positions: &[Vec2],
+        progress: f64,
+    ) -> Option<usize> {
+        let l = self.acting_leader;
+        let fail_step = &self.fail_step;
+        let t = self.takeover.as_deref_mut()?;
+        let k_l = fail_step.get(l).copied().unwrap_or(NEVER);
+        if step < k_l {
+            return None;
+        }
+        let running = |j: usize| fail_step.get(j).is_none_or(|&k| step < k);
+        if t.election.is_none() {
+            // A stopped leader's beacon is seen from its failure step on; a vanished one is
+            // missed one period later, by the robots that had it within r_v then.
+            let notice = match self.kind {
+                FailureKind::Stop => true,
+                FailureKind::Vanish => step == k_l + 1,
+            };
+            if !notice {
+                return None;
+            }
+            let waypoint = crate::takeover::next_waypoint(&t.path, progress);
+            t.election =
+                Election::start(step, l, positions[l], waypoint, positions, &running, t.r_v);
+            if t.election.is_some() {
+                t.elections += 1;
+            }
+        }
+        let e = t.election.as_mut()?;
+        let winners = e.advance(positions, &running, t.r_v);
+        let best = winners
+            .iter()
+            .copied()
+            .reduce(|a, b| match (e.key(a), e.key(b)) {
+                (Some(ka), Some(kb)) if kb.less(&ka) => b,
+                _ => a,
+            })?;
+        t.report = Some(TakeoverReport {
+            noticed_time: e.start_step() as f64 * self.tc,
+            time: step as f64 * self.tc,
+            leader: best,
+            winners: winners.len(),
+            elections: t.elections,
+        });
+        t.election = None;
+        self.acting_leader = best;
+        Some(best)
+    }
+
+    /// What the last takeover did (`None`: none happened, or takeover is off).
+    pub(super) fn takeover_report(&self) -> Option<TakeoverReport> {
+        self.takeover.as_ref().and_then(|t| t.report)
     }
 
     /// Whether any robot can fail (the measures then leave failed robots out).
@@ -225,12 +316,12 @@ impl FaultRuntime {
     /// the leader has failed): what the success rule and the diagnosis look at.
     pub(super) fn running_positions(&self, step: usize, positions: &[Vec2]) -> (Vec<Vec2>, usize) {
         let run = self.running(step);
-        let leader = (0..self.leader).filter(|&j| run(j)).count();
+        let leader = (0..self.acting_leader).filter(|&j| run(j)).count();
         let xs = (0..positions.len())
             .filter(|&j| run(j))
             .map(|j| positions[j])
             .collect();
-        (xs, if run(self.leader) { leader } else { 0 })
+        (xs, if run(self.acting_leader) { leader } else { 0 })
     }
 
     /// The swarm measures with failed robots (module docs of [`crate::faults::failures`]):
@@ -263,18 +354,16 @@ impl FaultRuntime {
             .filter(|&j| run(j))
             .map(|j| sim.velocities[j].norm())
             .collect();
-        let x_l = sim.positions[self.leader];
+        let acting = self.acting_leader;
+        let x_l = sim.positions[acting];
         let heading = sim.leader_heading;
-        let followers_ahead = if self.vanished(self.leader, step) {
+        let followers_ahead = if self.vanished(acting, step) {
             0
         } else {
             (0..sim.positions.len())
                 .filter(|&j| {
                     let rel = sim.positions[j] - x_l;
-                    j != self.leader
-                        && run(j)
-                        && rel.norm_sq() <= r_v * r_v
-                        && rel.dot(heading) > 0.0
+                    j != acting && run(j) && rel.norm_sq() <= r_v * r_v && rel.dot(heading) > 0.0
                 })
                 .count()
         };
@@ -312,6 +401,8 @@ impl FaultRuntime {
             phase_age_max: t.age_max,
             phase_age_mean: ratio(t.age_sum, t.known),
             phase_unknown_fraction: ratio(t.unknown, t.known + t.unknown),
+            takeover_time: self.takeover_report().map(|r| r.time),
+            new_leader: self.takeover_report().map(|r| r.leader),
         }
     }
 }

@@ -384,8 +384,22 @@ impl Simulation {
         self.diagnosed.as_ref()
     }
 
+    /// The robot leading now: the scenario's leader, or the follower that took over from it
+    /// ([`crate::takeover`]).
+    pub fn leader(&self) -> usize {
+        self.faults
+            .as_ref()
+            .map_or(self.scenario.leader, |f| f.leader())
+    }
+
+    /// What the takeover of a failed leader did (robust methods; `None` when no follower took
+    /// over).
+    pub fn takeover(&self) -> Option<crate::takeover::TakeoverReport> {
+        self.faults.as_ref().and_then(|f| f.takeover_report())
+    }
+
     fn role(&self, i: usize) -> Role {
-        if i == self.scenario.leader {
+        if i == self.leader() {
             Role::Leader
         } else {
             Role::Follower
@@ -398,7 +412,7 @@ impl Simulation {
             positions: &self.positions,
             velocities: &self.velocities,
             phases: &self.phases,
-            leader: self.scenario.leader,
+            leader: self.leader(),
             leader_heading: self.leader_heading,
             obstacles: &self.scenario.obstacles,
         }
@@ -416,7 +430,7 @@ impl Simulation {
             velocity: self.velocities[i],
             phase: self.phases[i],
             role: self.role(i),
-            progress: if i == self.scenario.leader {
+            progress: if i == self.leader() {
                 self.leader_progress
             } else {
                 0.0
@@ -479,6 +493,9 @@ impl Simulation {
         let t0 = self.timing.map(|_| Instant::now());
         if let Some(f) = &mut self.faults {
             f.begin_step(self.step, &self.phases, &mut self.velocities);
+            // The new leader inherits the failed one's path progress (`leader_progress`) and,
+            // until it moves, its heading.
+            f.advance_takeover(self.step, &self.positions, self.leader_progress);
         }
         if self.positions.len() > crate::sense::BRUTE_FORCE_BELOW {
             self.grid.rebuild_on(
@@ -697,7 +714,7 @@ impl Simulation {
             }
             _ => self.integrate_in_place(),
         };
-        let leader = self.scenario.leader;
+        let leader = self.leader();
         self.leader_progress = self.decisions[leader].progress;
         let v_l = self.velocities[leader];
         if v_l.norm() > self.scenario.params.heading_min_speed {
@@ -753,6 +770,7 @@ impl Simulation {
     fn fill_frame(&mut self) {
         self.frame.step = self.step;
         self.frame.t = self.time();
+        self.frame.leader = self.leader();
         self.frame.robots.clear();
         for i in 0..self.positions.len() {
             let d = &self.decisions[i];
@@ -811,7 +829,7 @@ impl Simulation {
         let tm = self.timing.map(|_| Instant::now());
         let (row, center) = self.measure_with_center();
         self.accumulator.observe(k, &row);
-        let lead = &self.decisions[self.scenario.leader];
+        let lead = &self.decisions[self.leader()];
         let running = self.running_positions();
         let positions = running.as_ref().map_or(&self.positions[..], |r| &r.0);
         // `None` exactly when robots can fail, and then of the running robots only.

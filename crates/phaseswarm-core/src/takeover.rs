@@ -1,0 +1,327 @@
+//! Leader takeover (robust methods only): when the leader fails, the robots that notice it
+//! elect a follower to lead, decentralized, within a fixed number of message hops.
+//!
+//! Not in the paper: under the paper's methods (`forces`, `cbf`, `cbf-cos`, `cbf-perturb`) a
+//! failed leader is never replaced. Under `cbf-rhr`, `cbf-yield` and `cbf-robust` it is, unless
+//! `faults.failures.takeover = false`.
+//!
+//! # Information
+//! Every robot knows the **mission**: the waypoint path and the target (the same data the
+//! leader follows). The leader's heading message (`crate::observation::Observation::leader_heading`,
+//! one message from the leader to the robots within r_v per control period) also carries its
+//! path progress `s_l` (one number more); every robot keeps the last one it received.
+//!
+//! # The election
+//! 1. **Noticing.** A stopped leader's failure beacon flags it failed in the observation of
+//!    every robot within r_v (at the failure step); a vanished leader is noticed one period
+//!    later, by its missing heading message, by the robots that had it within r_v. These robots
+//!    are the **witnesses** (running robots only). A stopped leader that no running robot sees
+//!    is noticed by the first that comes within r_v of it.
+//! 2. **Candidacy.** Each witness computes its key: its distance to the leader's **next
+//!    waypoint** (the first waypoint beyond `s_l` — the mission is known), ties broken by its
+//!    own position (x, then y): no robot index enters, so the election does not depend on
+//!    robot numbering.
+//! 3. **Flooding.** For [`ELECTION_ROUNDS`] control periods, each participant (a running robot
+//!    within 2 r_v of where the leader failed: the witnesses and the robots that relay for
+//!    them) broadcasts the smallest key it knows to the robots within r_v — one message of three
+//!    numbers per period, one hop per period — and keeps the smallest of its own and those it
+//!    receives ([`round`]: a function of its own value and its neighbours' messages only).
+//! 4. **Decision.** After the last round, a witness whose own key is still the smallest it knows
+//!    becomes the leader: from the next step on its role is `leader`, it follows the path from
+//!    `s_l` on, and it sends the leader's heading message. Every other robot sees its role
+//!    beacon, as it saw the first leader's.
+//!
+//! With the participants' graph connected within [`ELECTION_ROUNDS`] hops, exactly one witness
+//! wins. If it is not (a split swarm), more than one may: the simulation supports one leader, so
+//! it takes the winner with the smallest key and counts the others
+//! ([`TakeoverReport::winners`]); in every run we measured there was one.
+//!
+//! The new leader fails like any robot; if it does, the election runs again.
+
+use crate::config::Method;
+use crate::faults::FailureFaults;
+use crate::geometry::Vec2;
+use crate::path::Path;
+use crate::scenario::ValidationError;
+
+/// Whether a failed leader is taken over in a run of `method` with `failures`: the leader can
+/// fail, the method is a robust one, and `takeover` is not `false`.
+pub fn enabled(method: Method, failures: &FailureFaults) -> bool {
+    failures.leader && !method.is_paper_method() && failures.takeover != Some(false)
+}
+
+/// `takeover = true` under one of the paper's methods is an error: they never take over.
+pub fn validate(method: Method, failures: &FailureFaults) -> Result<(), ValidationError> {
+    if failures.takeover == Some(true) && method.is_paper_method() {
+        return Err(ValidationError::new(
+            "faults.failures.takeover",
+            format!(
+                "method {method} is one of the paper's, which never replace a failed leader: \
+                 use cbf-rhr, cbf-yield or cbf-robust, or remove the key"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Message hops (control periods) of the flooding: 10 periods, 0.2 s with Table 1.
+pub const ELECTION_ROUNDS: usize = 10;
+
+/// A robot's candidacy key: its distance to the failed leader's next waypoint, then its
+/// position (x, then y) to break ties.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Key {
+    /// Distance to the failed leader's next waypoint (m).
+    pub distance: f64,
+    /// The candidate's position when it computed the key.
+    pub position: Vec2,
+}
+
+impl Key {
+    /// The key of a robot at `x` for next waypoint `w`.
+    pub fn new(x: Vec2, w: Vec2) -> Key {
+        Key {
+            distance: x.distance(w),
+            position: x,
+        }
+    }
+
+    /// Whether `self` beats `other` (total order: distance, x, y, each by `total_cmp`).
+    pub fn less(&self, other: &Key) -> bool {
+        self.distance
+            .total_cmp(&other.distance)
+            .then(self.position.x.total_cmp(&other.position.x))
+            .then(self.position.y.total_cmp(&other.position.y))
+            .is_lt()
+    }
+}
+
+/// One round of flooding at a robot: the smallest of its own value and the values it hears
+/// from its neighbours within r_v (`None`: a robot that knows no candidate yet).
+pub fn round(own: Option<Key>, heard: impl IntoIterator<Item = Option<Key>>) -> Option<Key> {
+    heard.into_iter().flatten().fold(own, |best, k| match best {
+        Some(b) if !k.less(&b) => Some(b),
+        _ => Some(k),
+    })
+}
+
+/// The failed leader's next waypoint: the first waypoint whose arc length exceeds `progress`
+/// (the last waypoint when there is none).
+pub fn next_waypoint(path: &Path, progress: f64) -> Vec2 {
+    let mut s = 0.0;
+    let pts = path.points();
+    for k in 1..pts.len() {
+        s += pts[k - 1].distance(pts[k]);
+        if s > progress {
+            return pts[k];
+        }
+    }
+    path.end()
+}
+
+/// What a takeover did, for the run's report.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TakeoverReport {
+    /// When the failed leader was noticed (s).
+    pub noticed_time: f64,
+    /// When the new leader took its role (s).
+    pub time: f64,
+    /// The new leader's index.
+    pub leader: usize,
+    /// Witnesses that declared themselves leader (1 in a connected election).
+    pub winners: usize,
+    /// Elections held (more than one when a new leader failed too).
+    pub elections: usize,
+}
+
+/// An election in progress, or the last one's result.
+#[derive(Debug, Clone)]
+pub struct Election {
+    /// The failed leader's index.
+    failed_leader: usize,
+    /// The step the failure was noticed (the first round).
+    start: usize,
+    /// Where the leader failed.
+    origin: Vec2,
+    /// The leader's next waypoint.
+    waypoint: Vec2,
+    /// Each robot's own key (witnesses only).
+    own: Vec<Option<Key>>,
+    /// Each robot's smallest known key.
+    best: Vec<Option<Key>>,
+    /// Scratch: the next round's values.
+    next: Vec<Option<Key>>,
+    rounds: usize,
+}
+
+impl Election {
+    /// Start an election over `positions` for the leader `failed_leader` that failed at
+    /// `origin`, noticed at step `start`; `running(j)`: whether robot `j` is running. `None`
+    /// when no running robot is within r_v of `origin` (nobody noticed).
+    pub fn start(
+        start: usize,
+        failed_leader: usize,
+        origin: Vec2,
+        waypoint: Vec2,
+        positions: &[Vec2],
+        running: &dyn Fn(usize) -> bool,
+        r_v: f64,
+    ) -> Option<Election> {
+        let own: Vec<Option<Key>> = positions
+            .iter()
+            .enumerate()
+            .map(|(j, &x)| {
+                (j != failed_leader && running(j) && x.distance(origin) <= r_v)
+                    .then(|| Key::new(x, waypoint))
+            })
+            .collect();
+        own.iter().any(Option::is_some).then(|| Election {
+            failed_leader,
+            start,
+            origin,
+            waypoint,
+            best: own.clone(),
+            next: vec![None; own.len()],
+            own,
+            rounds: 0,
+        })
+    }
+
+    /// The step the failure was noticed.
+    pub fn start_step(&self) -> usize {
+        self.start
+    }
+
+    /// The failed leader.
+    pub fn failed_leader(&self) -> usize {
+        self.failed_leader
+    }
+
+    /// The failed leader's next waypoint, the one the keys measure to.
+    pub fn waypoint(&self) -> Vec2 {
+        self.waypoint
+    }
+
+    /// One round of flooding among the participants (running robots within 2 r_v of the
+    /// origin): each keeps [`round`] of its value and its neighbours' within r_v. Returns the
+    /// winners (witnesses whose own key is their best) after the last round, in index order;
+    /// empty before.
+    pub fn advance(
+        &mut self,
+        positions: &[Vec2],
+        running: &dyn Fn(usize) -> bool,
+        r_v: f64,
+    ) -> Vec<usize> {
+        let part: Vec<usize> = (0..positions.len())
+            .filter(|&j| {
+                j != self.failed_leader
+                    && running(j)
+                    && positions[j].distance(self.origin) <= 2.0 * r_v
+            })
+            .collect();
+        for &i in &part {
+            let heard = part
+                .iter()
+                .filter(|&&j| j != i && positions[j].distance(positions[i]) <= r_v)
+                .map(|&j| self.best[j]);
+            self.next[i] = round(self.best[i], heard);
+        }
+        for &i in &part {
+            self.best[i] = self.next[i];
+        }
+        self.rounds += 1;
+        if self.rounds < ELECTION_ROUNDS {
+            return Vec::new();
+        }
+        (0..positions.len())
+            .filter(|&j| running(j) && self.own[j].is_some() && self.own[j] == self.best[j])
+            .collect()
+    }
+
+    /// The own key of robot `j` (witnesses only).
+    pub fn key(&self, j: usize) -> Option<Key> {
+        self.own[j]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn v(x: f64, y: f64) -> Vec2 {
+        Vec2::new(x, y)
+    }
+
+    #[test]
+    fn round_keeps_the_smallest_key() {
+        let w = v(10.0, 0.0);
+        let a = Key::new(v(9.0, 0.0), w);
+        let b = Key::new(v(5.0, 0.0), w);
+        assert_eq!(round(Some(b), [None, Some(a)]), Some(a));
+        assert_eq!(round(Some(a), [Some(b)]), Some(a));
+        assert_eq!(round(None, [None]), None);
+        // Ties in distance: by x, then y.
+        let c = Key::new(v(10.0, 1.0), w);
+        let d = Key::new(v(10.0, -1.0), w);
+        assert_eq!(round(Some(c), [Some(d)]), Some(d));
+        assert_eq!(round(Some(d), [Some(c)]), Some(d));
+    }
+
+    #[test]
+    fn next_waypoint_is_beyond_the_progress() {
+        let p = Path::new(&[v(0.0, 0.0), v(2.0, 0.0), v(5.0, 0.0)]);
+        assert_eq!(next_waypoint(&p, 0.0), v(2.0, 0.0));
+        assert_eq!(next_waypoint(&p, 1.99), v(2.0, 0.0));
+        assert_eq!(next_waypoint(&p, 2.0), v(5.0, 0.0));
+        assert_eq!(next_waypoint(&p, 9.0), v(5.0, 0.0));
+    }
+
+    /// A chain of robots: the key of the far end travels one hop per round, so it wins only
+    /// when the rounds cover the chain; every witness agrees on one winner.
+    #[test]
+    fn the_nearest_witness_wins_after_the_rounds() {
+        let r_v = 1.5;
+        // Leader (index 0) failed at the origin; witnesses within 1.5 m, relays up to 3 m.
+        let xs = vec![
+            v(0.0, 0.0),
+            v(-1.0, 0.0),
+            v(1.2, 0.0),
+            v(0.0, 1.0),
+            v(2.5, 0.0),
+            v(9.0, 9.0),
+        ];
+        let run = |_: usize| true;
+        let w = v(5.0, 0.0);
+        let mut e = Election::start(3, 0, xs[0], w, &xs, &run, r_v).unwrap();
+        // Robot 4 is beyond r_v of the origin: a relay, not a candidate; robot 5 takes no part.
+        assert!(e.key(4).is_none() && e.key(5).is_none() && e.key(2).is_some());
+        for _ in 1..ELECTION_ROUNDS {
+            assert!(e.advance(&xs, &run, r_v).is_empty());
+        }
+        assert_eq!(e.advance(&xs, &run, r_v), vec![2]);
+        // Nobody within r_v: no election.
+        assert!(Election::start(0, 0, v(50.0, 50.0), w, &xs, &run, r_v).is_none());
+        // Failed robots are no candidates.
+        let not2 = |j: usize| j != 2;
+        let mut e = Election::start(3, 0, xs[0], w, &xs, &not2, r_v).unwrap();
+        let mut won = Vec::new();
+        for _ in 0..ELECTION_ROUNDS {
+            won = e.advance(&xs, &not2, r_v);
+        }
+        assert_eq!(won, vec![3]);
+    }
+
+    /// Two witnesses that cannot hear each other (no relay between them) both win: the case
+    /// the report's `winners` counts.
+    #[test]
+    fn a_disconnected_election_has_two_winners() {
+        let xs = vec![v(0.0, 0.0), v(-1.4, 0.0), v(1.4, 0.0)];
+        let run = |_: usize| true;
+        let mut e = Election::start(0, 0, xs[0], v(5.0, 0.0), &xs, &run, 1.5).unwrap();
+        let mut won = Vec::new();
+        for _ in 0..ELECTION_ROUNDS {
+            won = e.advance(&xs, &run, 1.5);
+        }
+        assert_eq!(won, vec![1, 2]);
+    }
+}
