@@ -242,6 +242,11 @@ impl Election {
     pub fn key(&self, j: usize) -> Option<Key> {
         self.own[j]
     }
+
+    /// The smallest key robot `j` knows so far.
+    pub fn best(&self, j: usize) -> Option<Key> {
+        self.best[j]
+    }
 }
 
 #[cfg(test)]

@@ -535,6 +535,8 @@ fn parse_faults(c: &[String]) -> Result<Option<FaultSummary>, String> {
             phase_age_max: int(7)?,
             phase_age_mean: optf(8)?,
             phase_unknown_fraction: optf(9)?,
+            // Not in the CSV columns (summary.json only).
+            ..FaultReport::default()
         },
         failure_cause: (!c[10].is_empty()).then(|| c[10].clone()),
     }))
