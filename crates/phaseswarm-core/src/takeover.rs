@@ -37,6 +37,13 @@
 //! ([`TakeoverReport::winners`]); in every run we measured there was one.
 //!
 //! The new leader fails like any robot; if it does, the election runs again.
+//!
+//! # The new leader waits for the swarm
+//! A leader that took over keeps the swarm together: every running robot relays the swarm's
+//! **tail** ([`Tail`]: the smallest path progress among the robots connected to it, one hop
+//! per period, one number per message), and the new leader's cruise speed is scaled by
+//! [`wait_pace`] of its lag behind that tail. The robots behind a leader that stopped in the
+//! gap then have time to pass it before the front of the swarm is out of their range.
 
 use crate::config::Method;
 use crate::faults::FailureFaults;
@@ -248,6 +255,87 @@ impl Election {
         self.best[j]
     }
 }
+
+/// The swarm's tail as each robot knows it: the smallest path progress (arc length of the
+/// nearest mission-path point) of the robots connected to it, relayed hop by hop, one hop per
+/// control period: `tail_i ← min(s_i, tail_j of every running j within r_v)`, from the values
+/// of the period before. A robot cut off from the others drops out of their tail within as
+/// many periods as it was hops away.
+#[derive(Debug, Clone, Default)]
+pub struct Tail {
+    value: Vec<f64>,
+    next: Vec<f64>,
+    order: Vec<usize>,
+}
+
+impl Tail {
+    /// One period of relaying.
+    pub fn advance(
+        &mut self,
+        path: &Path,
+        positions: &[Vec2],
+        running: &dyn Fn(usize) -> bool,
+        r_v: f64,
+    ) {
+        let n = positions.len();
+        if self.value.len() != n {
+            self.value = positions
+                .iter()
+                .map(|&x| path.nearest_arc_length(x))
+                .collect();
+            self.next = self.value.clone();
+        }
+        self.order.clear();
+        self.order.extend((0..n).filter(|&j| running(j)));
+        self.order
+            .sort_by(|&a, &b| positions[a].x.total_cmp(&positions[b].x).then(a.cmp(&b)));
+        for (k, &i) in self.order.iter().enumerate() {
+            let x = positions[i];
+            let mut t = path.nearest_arc_length(x);
+            for &j in self.order[..k].iter().rev() {
+                if x.x - positions[j].x > r_v {
+                    break;
+                }
+                if positions[j].distance(x) <= r_v {
+                    t = t.min(self.value[j]);
+                }
+            }
+            for &j in &self.order[k + 1..] {
+                if positions[j].x - x.x > r_v {
+                    break;
+                }
+                if positions[j].distance(x) <= r_v {
+                    t = t.min(self.value[j]);
+                }
+            }
+            self.next[i] = t;
+        }
+        for &i in &self.order {
+            self.value[i] = self.next[i];
+        }
+    }
+
+    /// Robot `i`'s tail value.
+    pub fn get(&self, i: usize) -> f64 {
+        self.value.get(i).copied().unwrap_or(f64::NAN)
+    }
+}
+
+/// The new leader's pace: 1 while the swarm's tail lags it by at most [`TAIL_LAG`] m along
+/// the path, falling linearly to 0 at `TAIL_LAG + TAIL_RAMP` m (NaN lag: 1).
+pub fn wait_pace(lag: f64) -> f64 {
+    if lag.is_nan() {
+        return 1.0;
+    }
+    ((TAIL_LAG + TAIL_RAMP - lag) / TAIL_RAMP).clamp(0.0, 1.0)
+}
+
+/// Lag of the swarm's tail (m) up to which a new leader keeps its pace (tuned on seeds 0–49
+/// among 1.5, 3, 4, 5, 6, 8 m: smaller values keep the exit of the gap crowded, so the rear
+/// cannot pass the stopped leader; larger ones do not wait at all).
+pub const TAIL_LAG: f64 = 4.0;
+/// Beyond [`TAIL_LAG`], the lag over which its pace falls to 0 (m).
+pub const TAIL_RAMP: f64 = 2.0;
 
 #[cfg(test)]
 mod tests {

@@ -157,6 +157,7 @@ fn main() {
         takeover: Option<(f64, usize, usize)>,
         passed: Option<f64>,
         fail_time: Option<f64>,
+        where_: String,
     }
     let results: Mutex<Vec<Out>> = Mutex::new(Vec::new());
     let next = AtomicUsize::new(0);
@@ -230,6 +231,15 @@ fn main() {
                             .iter()
                             .any(|&j| room_beside(&s.obstacles, sim.positions()[j], 10.0) < need);
                     let report = sim.fault_report();
+                    let where_ = failed
+                        .iter()
+                        .map(|&j| {
+                            let x = sim.positions()[j];
+                            let room = room_beside(&s.obstacles, x, 10.0);
+                            format!("({:.2}, {:.2}) room {room:.2}", x.x, x.y)
+                        })
+                        .collect::<Vec<_>>()
+                        .join("; ");
                     if std::env::var("DUMP")
                         .ok()
                         .and_then(|v| v.parse::<u64>().ok())
@@ -253,6 +263,7 @@ fn main() {
                         takeover: sim.takeover().map(|t| (t.time, t.leader, t.winners)),
                         passed,
                         fail_time: report.and_then(|r| r.leader_failed_time),
+                        where_,
                     });
                 }
             });
@@ -329,8 +340,8 @@ fn main() {
         if std::env::var("VERBOSE").is_ok() {
             for o in r.iter().filter(|o| !o.ok) {
                 println!(
-                    "  seed {} {} failed {:?} closed {} takeover {:?} passed {:?}",
-                    o.seed, o.mode, o.failed, o.closed, o.takeover, o.passed
+                    "  seed {} {} failed {:?} at {} closed {} takeover {:?} passed {:?}",
+                    o.seed, o.mode, o.failed, o.where_, o.closed, o.takeover, o.passed
                 );
             }
         }

@@ -68,6 +68,7 @@ struct Takeover {
     election: Option<Election>,
     report: Option<TakeoverReport>,
     elections: usize,
+    tail: crate::takeover::Tail,
 }
 
 impl FaultRuntime {
@@ -103,6 +104,7 @@ impl FaultRuntime {
                     election: None,
                     report: None,
                     elections: 0,
+                    tail: Default::default(),
                 })
             }),
             seed: scenario.seed,
@@ -178,6 +180,24 @@ impl FaultRuntime {
         t.election = None;
         self.acting_leader = best;
         Some(best)
+    }
+
+    /// The pace of a leader that took over: relays the swarm's tail one hop and returns
+    /// [`crate::takeover::wait_pace`] of the leader's lag (1 before any takeover, and without
+    /// takeover).
+    pub(super) fn successor_pace(&mut self, step: usize, positions: &[Vec2]) -> f64 {
+        let fail_step = &self.fail_step;
+        let Some(t) = self.takeover.as_deref_mut() else {
+            return 1.0;
+        };
+        if t.report.is_none() {
+            return 1.0;
+        }
+        let running = |j: usize| fail_step.get(j).is_none_or(|&k| step < k);
+        t.tail.advance(&t.path, positions, &running, t.r_v);
+        let l = self.acting_leader;
+        let lag = t.path.nearest_arc_length(positions[l]) - t.tail.get(l);
+        crate::takeover::wait_pace(lag)
     }
 
     /// What the last takeover did (`None`: none happened, or takeover is off).

@@ -496,6 +496,8 @@ impl Simulation {
             // The new leader inherits the failed one's path progress (`leader_progress`) and,
             // until it moves, its heading.
             f.advance_takeover(self.step, &self.positions, self.leader_progress);
+            let pace = f.successor_pace(self.step, &self.positions);
+            self.controller.leader_path.cruise_speed = self.scenario.cruise_speed * pace;
         }
         if self.positions.len() > crate::sense::BRUTE_FORCE_BELOW {
             self.grid.rebuild_on(
