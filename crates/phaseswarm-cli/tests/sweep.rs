@@ -1073,7 +1073,9 @@ fn the_faults_study_runs_every_fault_model_and_says_what_safety_rests_on() {
         ("loss", 4),
         ("delay", 4),
         ("failures", 4),
+        ("failures-random", 3),
         ("leader", 2),
+        ("takeover", 2),
         ("input-limit", 7),
     ] {
         let runs = rows(&dir.join(sweep).join("runs.csv"));
@@ -1101,6 +1103,9 @@ fn the_faults_study_runs_every_fault_model_and_says_what_safety_rests_on() {
     }
     for r in rows(&dir.join("leader").join("runs.csv")) {
         assert_eq!(r["leader_failed_time"], "30", "{r:?}");
+    }
+    for r in rows(&dir.join("takeover").join("runs.csv")) {
+        assert_eq!(r["leader_failed_time"], "60", "{r:?}");
     }
     for r in rows(&dir.join("input-limit").join("runs.csv")) {
         let limited = r["faults.input_limit.u_max"] != "inf";

@@ -42,7 +42,8 @@
 //! A leader that took over keeps the swarm together: every running robot relays the swarm's
 //! **tail** ([`Tail`]: the smallest path progress among the robots connected to it, one hop
 //! per period, one number per message), and the new leader's cruise speed is scaled by
-//! [`wait_pace`] of its lag behind that tail. The robots behind a leader that stopped in the
+//! [`wait_pace`] of its lag behind that tail (1 up to [`TAIL_LAG`], 0 from
+//! `TAIL_LAG + TAIL_RAMP`). The robots behind a leader that stopped in the
 //! gap then have time to pass it before the front of the swarm is out of their range.
 
 use crate::config::Method;
@@ -257,15 +258,29 @@ impl Election {
 }
 
 /// The swarm's tail as each robot knows it: the smallest path progress (arc length of the
-/// nearest mission-path point) of the robots connected to it, relayed hop by hop, one hop per
-/// control period: `tail_i ← min(s_i, tail_j of every running j within r_v)`, from the values
-/// of the period before. A robot cut off from the others drops out of their tail within as
-/// many periods as it was hops away.
+/// nearest mission-path point) of the robots connected to it within [`TAIL_HOPS`] hops,
+/// relayed hop by hop, one hop per control period. Each message is a pair (progress, hops):
+/// robot `i` keeps the smallest progress among its own `(s_i, 0)` and `(value_j, hops_j + 1)`
+/// of every running `j` within r_v (the period before), dropping pairs beyond [`TAIL_HOPS`]
+/// hops. Every relay adds a hop, so a value whose robot is no longer connected (echoed back and
+/// forth) expires within [`TAIL_HOPS`] periods.
 #[derive(Debug, Clone, Default)]
 pub struct Tail {
-    value: Vec<f64>,
-    next: Vec<f64>,
+    value: Vec<(f64, u32)>,
+    next: Vec<(f64, u32)>,
     order: Vec<usize>,
+}
+
+/// Hops a tail value travels at most (a 20-robot column is about 20 hops long).
+pub const TAIL_HOPS: u32 = 30;
+
+/// The better of two tail pairs: the smaller progress, then the fewer hops.
+fn better(a: (f64, u32), b: (f64, u32)) -> (f64, u32) {
+    if b.0 < a.0 || (b.0 == a.0 && b.1 < a.1) {
+        b
+    } else {
+        a
+    }
 }
 
 impl Tail {
@@ -281,7 +296,7 @@ impl Tail {
         if self.value.len() != n {
             self.value = positions
                 .iter()
-                .map(|&x| path.nearest_arc_length(x))
+                .map(|&x| (path.nearest_arc_length(x), 0))
                 .collect();
             self.next = self.value.clone();
         }
@@ -291,22 +306,24 @@ impl Tail {
             .sort_by(|&a, &b| positions[a].x.total_cmp(&positions[b].x).then(a.cmp(&b)));
         for (k, &i) in self.order.iter().enumerate() {
             let x = positions[i];
-            let mut t = path.nearest_arc_length(x);
+            let mut t = (path.nearest_arc_length(x), 0);
+            let mut hear = |j: usize| {
+                let (v, h) = self.value[j];
+                if h < TAIL_HOPS && positions[j].distance(x) <= r_v {
+                    t = better(t, (v, h + 1));
+                }
+            };
             for &j in self.order[..k].iter().rev() {
                 if x.x - positions[j].x > r_v {
                     break;
                 }
-                if positions[j].distance(x) <= r_v {
-                    t = t.min(self.value[j]);
-                }
+                hear(j);
             }
             for &j in &self.order[k + 1..] {
                 if positions[j].x - x.x > r_v {
                     break;
                 }
-                if positions[j].distance(x) <= r_v {
-                    t = t.min(self.value[j]);
-                }
+                hear(j);
             }
             self.next[i] = t;
         }
@@ -317,7 +334,7 @@ impl Tail {
 
     /// Robot `i`'s tail value.
     pub fn get(&self, i: usize) -> f64 {
-        self.value.get(i).copied().unwrap_or(f64::NAN)
+        self.value.get(i).map_or(f64::NAN, |v| v.0)
     }
 }
 
@@ -330,10 +347,11 @@ pub fn wait_pace(lag: f64) -> f64 {
     ((TAIL_LAG + TAIL_RAMP - lag) / TAIL_RAMP).clamp(0.0, 1.0)
 }
 
-/// Lag of the swarm's tail (m) up to which a new leader keeps its pace (tuned on seeds 0–49
-/// among 1.5, 3, 4, 5, 6, 8 m: smaller values keep the exit of the gap crowded, so the rear
-/// cannot pass the stopped leader; larger ones do not wait at all).
-pub const TAIL_LAG: f64 = 4.0;
+/// Lag of the swarm's tail (m) up to which a new leader keeps its pace. Tuned on seeds 0–49
+/// (leader stopped at 30 s, gaps 2.5 and 3.0 m) over (lag, ramp) in {1, 1.5, 2, 2.5, 3, 4, 6} ×
+/// {1, 2, 2.5, 3} m: a short lag keeps the swarm together but so slow that it arrives after the
+/// run's end; a long one does not wait, and the rear is left behind the stopped leader.
+pub const TAIL_LAG: f64 = 2.5;
 /// Beyond [`TAIL_LAG`], the lag over which its pace falls to 0 (m).
 pub const TAIL_RAMP: f64 = 2.0;
 
@@ -377,9 +395,9 @@ mod tests {
         // Leader (index 0) failed at the origin; witnesses within 1.5 m, relays up to 3 m.
         let xs = vec![
             v(0.0, 0.0),
-            v(-1.0, 0.0),
+            v(-0.5, 0.5),
             v(1.2, 0.0),
-            v(0.0, 1.0),
+            v(0.5, 1.0),
             v(2.5, 0.0),
             v(9.0, 9.0),
         ];
@@ -402,6 +420,51 @@ mod tests {
             won = e.advance(&xs, &not2, r_v);
         }
         assert_eq!(won, vec![3]);
+    }
+
+    /// The tail travels one hop per period along a chain, and a robot cut off from the chain
+    /// drops out of it; the new leader's pace follows its lag.
+    #[test]
+    fn the_tail_is_relayed_hop_by_hop() {
+        let p = Path::new(&[v(0.0, 0.0), v(20.0, 0.0)]);
+        let mut xs = vec![
+            v(10.0, 0.0),
+            v(9.0, 0.0),
+            v(8.0, 0.0),
+            v(7.0, 0.0),
+            v(2.0, 0.0),
+        ];
+        let run = |_: usize| true;
+        let mut t = Tail::default();
+        t.advance(&p, &xs, &run, 1.5);
+        // Robot 4 is out of everyone's range: robot 0 knows robot 1's progress only.
+        assert_eq!((t.get(0), t.get(3), t.get(4)), (9.0, 7.0, 2.0));
+        t.advance(&p, &xs, &run, 1.5);
+        assert_eq!(t.get(0), 8.0);
+        t.advance(&p, &xs, &run, 1.5);
+        assert_eq!(t.get(0), 7.0);
+        // Robot 3 moves out of range: its progress, echoed among the others, expires within
+        // `TAIL_HOPS` periods (and not much sooner).
+        xs[3] = v(30.0, 30.0);
+        for _ in 0..TAIL_HOPS - 5 {
+            t.advance(&p, &xs, &run, 1.5);
+        }
+        assert_eq!(t.get(0), 7.0);
+        for _ in 0..10 {
+            t.advance(&p, &xs, &run, 1.5);
+        }
+        assert_eq!(t.get(0), 8.0);
+        // A failed robot neither relays nor counts.
+        let not1 = |j: usize| j != 1;
+        for _ in 0..TAIL_HOPS + 2 {
+            t.advance(&p, &xs, &not1, 1.5);
+        }
+        assert_eq!(t.get(0), 10.0);
+        assert_eq!(wait_pace(0.0), 1.0);
+        assert_eq!(wait_pace(TAIL_LAG), 1.0);
+        assert_eq!(wait_pace(TAIL_LAG + 0.5 * TAIL_RAMP), 0.5);
+        assert_eq!(wait_pace(TAIL_LAG + TAIL_RAMP + 1.0), 0.0);
+        assert_eq!(wait_pace(f64::NAN), 1.0);
     }
 
     /// Two witnesses that cannot hear each other (no relay between them) both win: the case

@@ -69,7 +69,7 @@ pub const ROBUST_SCENES: [(&str, &str); 2] = [
 
 /// The sweep files of the `faults` study (one fault model per file, every method, held-out
 /// seeds), in the order `STUDY.md` reports them.
-pub const FAULTS: [(&str, &str); 6] = [
+pub const FAULTS: [(&str, &str); 8] = [
     ("noise", include_str!("../../../studies/faults/noise.toml")),
     ("loss", include_str!("../../../studies/faults/loss.toml")),
     ("delay", include_str!("../../../studies/faults/delay.toml")),
@@ -78,8 +78,16 @@ pub const FAULTS: [(&str, &str); 6] = [
         include_str!("../../../studies/faults/failures.toml"),
     ),
     (
+        "failures-random",
+        include_str!("../../../studies/faults/failures-random.toml"),
+    ),
+    (
         "leader",
         include_str!("../../../studies/faults/leader.toml"),
+    ),
+    (
+        "takeover",
+        include_str!("../../../studies/faults/takeover.toml"),
     ),
     (
         "input-limit",
