@@ -154,6 +154,7 @@ fn main() {
         mode: String,
         failed: Vec<usize>,
         closed: bool,
+        tight: bool,
         takeover: Option<(f64, usize, usize)>,
         passed: Option<f64>,
         fail_time: Option<f64>,
@@ -230,6 +231,11 @@ fn main() {
                         && failed
                             .iter()
                             .any(|&j| room_beside(&s.obstacles, sim.positions()[j], 10.0) < need);
+                    let tight_need = p.safety_distance + 2.0 * p.obstacle_safety_distance;
+                    let tight = !vanish
+                        && failed.iter().any(|&j| {
+                            room_beside(&s.obstacles, sim.positions()[j], 10.0) < tight_need
+                        });
                     let report = sim.fault_report();
                     let where_ = failed
                         .iter()
@@ -260,6 +266,7 @@ fn main() {
                         mode: d.mode.to_string(),
                         failed,
                         closed,
+                        tight,
                         takeover: sim.takeover().map(|t| (t.time, t.leader, t.winners)),
                         passed,
                         fail_time: report.and_then(|r| r.leader_failed_time),
@@ -336,6 +343,19 @@ fn main() {
             med(&ft),
             ft.first().copied().unwrap_or(f64::NAN),
             ft.last().copied().unwrap_or(f64::NAN),
+        );
+        let tight: Vec<&Out> = r.iter().filter(|o| o.tight).collect();
+        let tight_ok = tight.iter().filter(|o| o.ok).count();
+        let loose: Vec<&Out> = r.iter().filter(|o| !o.tight).collect();
+        let loose_ok = loose.iter().filter(|o| o.ok).count();
+        let (a, b) = wilson(loose_ok, loose.len().max(1));
+        println!(
+            "  a stopped robot with room beside it below r_s + 2 r_so: {} runs, {tight_ok} arrived and stayed; the other {} runs: {loose_ok} = {:.1}% [{:.1}, {:.1}]",
+            tight.len(),
+            loose.len(),
+            100.0 * loose_ok as f64 / loose.len().max(1) as f64,
+            100.0 * a,
+            100.0 * b
         );
         if std::env::var("VERBOSE").is_ok() {
             for o in r.iter().filter(|o| !o.ok) {
