@@ -122,7 +122,7 @@ impl FaultRuntime {
     }
 
     /// The robot leading now (the scenario's leader until a takeover).
-    pub(super) fn leader(&self) -> usize {
+    pub(super) fn acting_leader(&self) -> usize {
         self.acting_leader
     }
 

@@ -389,7 +389,7 @@ impl Simulation {
     pub fn leader(&self) -> usize {
         self.faults
             .as_ref()
-            .map_or(self.scenario.leader, |f| f.leader())
+            .map_or(self.scenario.leader, |f| f.acting_leader())
     }
 
     /// What the takeover of a failed leader did (robust methods; `None` when no follower took
