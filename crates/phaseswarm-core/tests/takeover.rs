@@ -185,6 +185,54 @@ fn an_election_round_is_local() {
     assert!(changed > 100, "{changed}");
 }
 
+/// One period of the tail relay at robot `i` reads only the robots within r_v of `i`.
+#[test]
+fn a_tail_round_is_local() {
+    use phaseswarm_core::takeover::Tail;
+    let path = phaseswarm_core::path::Path::new(&[Vec2::new(0.0, 0.0), Vec2::new(6.0, 0.0)]);
+    let mut rng = Rng(0x7A70);
+    let r_v = 1.5;
+    let (mut checked, mut changed) = (0, 0);
+    for trial in 0..100 {
+        let n = 8 + rng.below(20);
+        let xs: Vec<Vec2> = (0..n)
+            .map(|_| Vec2::new(rng.uniform(0.0, 6.0), rng.uniform(-1.5, 1.5)))
+            .collect();
+        let run = |_: usize| true;
+        let mut t = Tail::default();
+        for _ in 0..rng.below(8) {
+            t.advance(&path, &xs, &run, r_v);
+        }
+        let mut base = t.clone();
+        base.advance(&path, &xs, &run, r_v);
+        for i in 0..n {
+            let mut moved = xs.clone();
+            for (j, x) in moved.iter_mut().enumerate() {
+                if j != i && x.distance(xs[i]) > r_v {
+                    loop {
+                        let y = Vec2::new(rng.uniform(-3.0, 9.0), rng.uniform(-4.0, 4.0));
+                        if y.distance(xs[i]) > r_v {
+                            *x = y;
+                            break;
+                        }
+                    }
+                }
+            }
+            let mut m = t.clone();
+            m.advance(&path, &moved, &run, r_v);
+            checked += 1;
+            assert_eq!(
+                m.get(i).to_bits(),
+                base.get(i).to_bits(),
+                "trial {trial}: robot {i}"
+            );
+            changed += usize::from(base.get(i) != t.get(i));
+        }
+    }
+    assert!(checked > 1000, "{checked}");
+    assert!(changed > 100, "{changed}");
+}
+
 fn permuted(s: &Scenario, perm: &[usize]) -> Scenario {
     let mut out = s.clone();
     for (k, &pk) in perm.iter().enumerate() {

@@ -726,7 +726,9 @@ mod tests {
         );
         assert_eq!(
             Faults::keys_of("failures"),
-            ["mode", "time", "count", "robots", "leader", "takeover", "rate"]
+            [
+                "mode", "time", "count", "robots", "leader", "takeover", "rate"
+            ]
         );
         for k in Faults::KEYS {
             let table = k.key.split('.').next().unwrap();
