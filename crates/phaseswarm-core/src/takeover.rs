@@ -350,7 +350,9 @@ pub fn wait_pace(lag: f64) -> f64 {
 /// Lag of the swarm's tail (m) up to which a new leader keeps its pace. Tuned on seeds 0–49
 /// (leader stopped at 30 s, gaps 2.5 and 3.0 m) over (lag, ramp) in {1, 1.5, 2, 2.5, 3, 4, 6} ×
 /// {1, 2, 2.5, 3} m: a short lag keeps the swarm together but so slow that it arrives after the
-/// run's end; a long one does not wait, and the rear is left behind the stopped leader.
+/// run's end; a long one does not wait, and the rear is left behind the stopped leader. Not
+/// scaled with the swarm: a swarm longer than `TAIL_LAG + TAIL_RAMP` along the path (the
+/// 56-robot slalom course) keeps a new leader at pace 0 (docs/faults.md, measured).
 pub const TAIL_LAG: f64 = 2.5;
 /// Beyond [`TAIL_LAG`], the lag over which its pace falls to 0 (m).
 pub const TAIL_RAMP: f64 = 2.0;
