@@ -61,6 +61,7 @@ pub mod robust;
 pub mod sampled;
 pub mod sense;
 pub mod sim;
+pub mod takeover;
 
 pub use controller::{Controller, Decision, OwnState};
 pub use metrics::RunMetrics;

@@ -513,6 +513,12 @@ impl Faults {
             meaning: "the leader fails too",
         },
         FaultKey {
+            key: "failures.takeover",
+            kind: FaultKind::Bool,
+            unit: "-",
+            meaning: "a follower takes over from a failed leader (default: on under the robust methods only)",
+        },
+        FaultKey {
             key: "failures.rate",
             kind: FaultKind::NonNegative,
             unit: "1/s",
@@ -912,7 +918,9 @@ mod tests {
         );
         assert_eq!(
             Faults::keys_of("failures"),
-            ["mode", "time", "count", "robots", "leader", "rate"]
+            [
+                "mode", "time", "count", "robots", "leader", "takeover", "rate"
+            ]
         );
         assert_eq!(
             Faults::keys_of("actuation"),
