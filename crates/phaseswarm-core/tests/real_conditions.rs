@@ -30,6 +30,7 @@ fn controller(method: Method, p: ModelParams) -> Controller {
         margin: None,
         limits: None,
         numerics: Numerics::Exact,
+        actuation: None,
     }
 }
 
