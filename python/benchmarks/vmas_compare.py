@@ -12,13 +12,14 @@ device="cpu", n_agents=20)`` with random actions, ``torch.set_num_threads(T)``; 
 integrates the agents' physics and collisions (no QP, no safety layer).
 
 VMAS needs torch, which is several GB from PyPI with its CUDA libraries; this benchmark is
-kept out of CI. To run the VMAS half:
+kept out of CI. To run the VMAS half, in a virtual environment:
 
-    pip install torch --index-url https://download.pytorch.org/whl/cpu   # CPU-only torch
-    pip install vmas
+    pip install torch vmas "./python[env]"
+    # (or a CPU-only torch: pip install torch --index-url https://download.pytorch.org/whl/cpu)
 
-Without vmas the script measures phaseswarm alone and prints the VMAS figures reported
-for this machine type (VMAS 1.5.2, CPU, one torch thread).
+Without vmas the script measures phaseswarm alone and prints, beside its figures, the VMAS
+figures of the side-by-side run in the README (VMAS 1.5.2, torch 2.16.0 on the CPU, one torch
+thread, the idle 2-core development machine).
 """
 
 from __future__ import annotations
@@ -29,8 +30,9 @@ import time
 
 import numpy as np
 
-# VMAS 1.5.2, CPU, one torch thread, navigation with 20 agents (agent-steps/s), as reported.
-VMAS_REFERENCE = {1: 745.0, 64: 1.8e4, 1024: 3.05e4}
+# VMAS 1.5.2 (torch 2.16.0, CPU), one torch thread, navigation with 20 agents: agent-steps per
+# wall-clock second measured by this script beside phaseswarm (README, "Speed against VMAS").
+VMAS_REFERENCE = {1: 587.0, 64: 1.45e4, 1024: 2.94e4}
 
 
 #: "wall" (default) or "cpu": which clock the rates use. CPU time (of the whole process, every
@@ -131,7 +133,7 @@ def main() -> None:
                   + (f", PettingZoo {ps_pz:.3g}/s" if ps_pz else "")
                   + (f", VMAS navigation {vm:.3g}/s" if vm else ""), flush=True)
     print()
-    print("| threads | environments | phaseswarm PettingZoo dicts | phaseswarm vector env | VMAS navigation (measured) | VMAS (reported, 1 thread) | ratio |")
+    print("| threads | environments | phaseswarm PettingZoo dicts | phaseswarm vector env | VMAS navigation (measured) | VMAS (README's run, 1 thread) | ratio |")
     print("|---|---|---|---|---|---|---|")
     for threads, e, pz, vec, vm, ref in rows:
         base = vm if vm else ref
