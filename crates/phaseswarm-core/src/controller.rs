@@ -727,7 +727,14 @@ impl Controller {
             let Some((_, bound)) = cached.as_ref() else {
                 return uniform;
             };
-            let sol = qp::solve_prioritized(nominal, rows, hard_from, Some(bound))
+            // The program without the bound first (its 64 sides make the enumeration of
+            // `solve_prioritized` and every projection many times dearer): when its solution
+            // lies inside the bound, it is the bounded program's solution too (the bound only
+            // removes points, and the least relaxation cannot fall below the unbounded one).
+            let inside = |s: &QpSolution| bound.rows().iter().all(|r| r.a.dot(s.u) <= r.b);
+            let sol = qp::solve_prioritized(nominal, rows, hard_from, None)
+                .filter(|s| s.status == QpStatus::Relaxed && inside(s))
+                .or_else(|| qp::solve_prioritized(nominal, rows, hard_from, Some(bound)))
                 .or_else(|| qp::solve_limited(nominal, rows, bound).ok());
             match sol {
                 Some(sol) => Constrained {
