@@ -458,7 +458,20 @@ impl Controller {
         let p = &self.params;
         let breaking = self.method.uses_symmetry_breaking();
         let (nominal, memory) = if breaking {
-            robust::symmetry_break(nominal, &own.memory, p)
+            // A blocked follower touching a failed robot goes round it; otherwise the
+            // right-hand rule turns the nominal input while the deadlock response is on.
+            match robust::detour(
+                nominal,
+                own.role,
+                own.position,
+                &own.memory,
+                obs,
+                &self.leader_path,
+                p,
+            ) {
+                (Some(around), memory) => (around, memory),
+                (None, memory) => robust::symmetry_break(nominal, &memory, p),
+            }
         } else {
             (nominal, own.memory)
         };
@@ -945,7 +958,7 @@ mod tests {
                 phase,
                 role: if leader { Role::Leader } else { Role::Follower },
                 progress: 0.5,
-                memory: Memory { stuck, hold, rng },
+                memory: Memory { stuck, hold, rng, ..Memory::default() },
             };
             let pert = Vec2::new(ux, uy);
             let (mut rows_fast, mut rows_general) = (Vec::new(), Vec::new());

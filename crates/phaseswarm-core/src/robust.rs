@@ -47,6 +47,13 @@ pub struct Memory {
     /// deadlock. Seeded from the run's seed and the robot's start position
     /// ([`Memory::seeded`]), so it does not depend on robot numbering or thread count.
     pub rng: u64,
+    /// The detour around a failed neighbour ([`detour`]): 0 when off, else the side it goes
+    /// round, +1 counter-clockwise, −1 clockwise.
+    pub detour: f64,
+    /// The robot's arc length along the mission path when its detour began (m).
+    pub detour_from: f64,
+    /// How long the detour has lasted (s).
+    pub detour_time: f64,
 }
 
 impl Memory {
@@ -57,9 +64,8 @@ impl Memory {
             ^ splitmix64(start.x.to_bits())
             ^ splitmix64(start.y.to_bits().rotate_left(17));
         Memory {
-            stuck: 0.0,
-            hold: 0.0,
             rng: splitmix64(h),
+            ..Memory::default()
         }
     }
 
@@ -207,6 +213,108 @@ pub fn symmetry_break(nominal: Vec2, memory: &Memory, p: &ModelParams) -> (Vec2,
     }
 }
 
+/// Distance beyond r_s within which a blocked follower counts as touching a failed neighbour
+/// and starts its detour (m).
+pub const DETOUR_CONTACT: f64 = 0.1;
+/// The detour keeps the robot this far beyond r_s from the failed robot it goes round (m).
+pub const DETOUR_HUG: f64 = 0.1;
+/// A detour ends once the robot is this far along the mission path beyond where it began (m)…
+pub const DETOUR_PAST: f64 = 0.1;
+/// … or the failed robot is more than this beyond r_s away (m), or after [`DETOUR_MAX_TIME`].
+pub const DETOUR_LOST: f64 = 0.6;
+/// The longest detour (s).
+pub const DETOUR_MAX_TIME: f64 = 30.0;
+
+/// The detour around a failed (stopped) neighbour, for a follower of a robust method with the
+/// right-hand rule: a robot pinned between a stopped robot and a wall (or a crowd) has no way
+/// forward, and turning its nominal input (the right-hand rule) only presses it into the
+/// pocket. Like a bug algorithm's boundary following, the robot instead goes round the stopped
+/// robot along its boundary until it is past the point where it was blocked:
+///
+/// - **starts** when the deadlock response is on (`memory.hold > 0`) and the nearest failed
+///   neighbour is within r_s + [`DETOUR_CONTACT`]; the side is the tangent pointing away from
+///   the nearest obstacle surface (out of the pocket), or, with no obstacle in view, the one
+///   nearer the nominal input; it is kept for the whole detour;
+/// - **goes** along that tangent, pulled back to r_s + [`DETOUR_HUG`] from the stopped robot,
+///   with the magnitude `failed_detour · k_P` (or the nominal's, if larger);
+/// - **ends** when the robot's arc length along the mission path exceeds the one where it
+///   began by [`DETOUR_PAST`], when the failed robot is more than r_s + [`DETOUR_LOST`] away,
+///   or after [`DETOUR_MAX_TIME`].
+///
+/// The QP filters the detour like any nominal input, so it changes no safety argument. It uses
+/// the failure beacon (a failed robot's "failed" bit, [`Observation::neighbor_failed`]), the
+/// mission path and the robot's own position on it. Returns the input to use while the detour
+/// is on (else `None`) and the memory with the detour's state updated.
+pub fn detour(
+    nominal: Vec2,
+    role: Role,
+    position: Vec2,
+    memory: &Memory,
+    obs: &Observation,
+    path: &crate::path::PathFollower,
+    p: &ModelParams,
+) -> (Option<Vec2>, Memory) {
+    let off = Memory {
+        detour: 0.0,
+        detour_from: 0.0,
+        detour_time: 0.0,
+        ..*memory
+    };
+    if p.failed_detour == 0.0 || role != Role::Follower || obs.failed.is_empty() {
+        return (None, off);
+    }
+    let nearest = obs
+        .neighbors
+        .iter()
+        .enumerate()
+        .filter(|&(k, _)| obs.neighbor_failed(k))
+        .map(|(_, nb)| (nb.rel_position.norm(), nb.rel_position))
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    let Some((rho, rel)) = nearest else {
+        return (None, off);
+    };
+    if rho <= 0.0 {
+        return (None, off);
+    }
+    let r_s = p.safety_distance;
+    let arc = path.path.nearest_arc_length(position);
+    let away = rel * (-1.0 / rho); // from the failed robot to this one
+    let tangent = Vec2::new(-away.y, away.x); // counter-clockwise round the failed robot
+    let mut m = *memory;
+    if memory.detour == 0.0 {
+        if memory.hold <= 0.0 || rho > r_s + DETOUR_CONTACT {
+            return (None, off);
+        }
+        // Pinned: the nearest obstacle surface is in contact too.
+        let Some(wall) = obs
+            .obstacles
+            .iter()
+            .min_by(|a, b| a.distance.total_cmp(&b.distance))
+            .filter(|o| o.distance <= p.obstacle_safety_distance + DETOUR_CONTACT)
+        else {
+            return (None, off);
+        };
+        let toward = tangent.dot(wall.normal);
+        m.detour = if toward >= 0.0 { 1.0 } else { -1.0 };
+        m.detour_from = arc;
+        m.detour_time = 0.0;
+    } else if arc > memory.detour_from + DETOUR_PAST
+        || rho > r_s + DETOUR_LOST
+        || memory.detour_time >= DETOUR_MAX_TIME
+    {
+        return (None, off);
+    }
+    m.detour_time += p.control_period;
+    let radial = ((rho - (r_s + DETOUR_HUG)) / 0.2).clamp(-1.0, 1.0);
+    let dir = tangent * m.detour - away * radial;
+    let n = dir.norm();
+    if n == 0.0 {
+        return (None, off);
+    }
+    let magnitude = (p.failed_detour * p.k_p).max(nominal.norm());
+    (Some(dir * (magnitude / n)), m)
+}
+
 /// Whether a robot moving at `velocity` is blocked: slow, a nominal input of at least
 /// `deadlock_min_input`, and a QP solution `u` shorter than `deadlock_ratio · ‖nominal‖`.
 #[inline]
@@ -223,19 +331,18 @@ pub fn is_blocked(nominal: Vec2, u: Vec2, velocity: Vec2, p: &ModelParams) -> bo
 /// switches the rotation on for `deadlock_hold`.
 pub fn next_memory(memory: &Memory, blocked: bool, p: &ModelParams) -> Memory {
     let tc = p.control_period;
-    let rng = memory.rng;
     if memory.hold > 0.0 {
         return Memory {
             stuck: 0.0,
             hold: (memory.hold - tc).max(0.0),
-            rng,
+            ..*memory
         };
     }
     if !blocked {
         return Memory {
             stuck: 0.0,
             hold: 0.0,
-            rng,
+            ..*memory
         };
     }
     let stuck = memory.stuck + tc;
@@ -243,13 +350,13 @@ pub fn next_memory(memory: &Memory, blocked: bool, p: &ModelParams) -> Memory {
         Memory {
             stuck: 0.0,
             hold: p.deadlock_hold,
-            rng,
+            ..*memory
         }
     } else {
         Memory {
             stuck,
             hold: 0.0,
-            rng,
+            ..*memory
         }
     }
 }
@@ -257,6 +364,7 @@ pub fn next_memory(memory: &Memory, blocked: bool, p: &ModelParams) -> Memory {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::observation::ObstacleObs;
 
     fn nb(x: f64, y: f64, role: Role) -> NeighborObs {
         NeighborObs {
@@ -265,6 +373,129 @@ mod tests {
             phase: 0.0,
             role,
         }
+    }
+
+    /// The pocket of the narrow passage: a follower pressed against the wall's face (x = 7.5,
+    /// surface to the east) with a stopped robot 0.8 m to its west-south-west, in its deadlock
+    /// response. Its detour goes round the stopped robot away from the wall (north-west), keeps
+    /// that side, and ends once the robot is past where it began along the path.
+    #[test]
+    fn a_pinned_follower_goes_round_the_stopped_robot_away_from_the_wall() {
+        let p = ModelParams::default();
+        let path = crate::path::PathFollower {
+            path: crate::path::Path::new(&[Vec2::new(5.0, 8.0), Vec2::new(12.0, 8.0)]),
+            cruise_speed: 0.1,
+            lookahead: p.lookahead,
+            slowdown_radius: p.slowdown_radius,
+        };
+        let position = Vec2::new(7.1, 9.97);
+        let failed_at = Vec2::new(6.37, 9.64);
+        let wall = ObstacleObs {
+            rel_point: Vec2::new(0.4, 0.0),
+            distance: 0.4,
+            normal: Vec2::new(-1.0, 0.0),
+            inv_rho: 0.0,
+        };
+        let obs = Observation {
+            neighbors: vec![nb(
+                failed_at.x - position.x,
+                failed_at.y - position.y,
+                Role::Follower,
+            )],
+            obstacles: vec![wall],
+            leader_heading: None,
+            failed: vec![true],
+        };
+        let nominal = Vec2::new(3.0, -0.5); // into the wall, towards the gap
+        let holding = Memory {
+            hold: 1.0,
+            ..Memory::default()
+        };
+        let (u, m) = detour(nominal, Role::Follower, position, &holding, &obs, &path, &p);
+        let u = u.expect("a pinned follower in its deadlock response detours");
+        // North along the wall face, round the stopped robot's top (it is 0.8 m away, nearer
+        // than the 0.9 m the detour keeps, hence no westward part yet).
+        assert!(u.y > 0.95 * u.norm(), "north, out of the pocket: {u:?}");
+        assert!(
+            (u.norm() - p.k_p.max(nominal.norm())).abs() < 1e-12,
+            "{u:?}"
+        );
+        assert_eq!(m.detour, 1.0, "counter-clockwise round the stopped robot");
+        // Kept on the next period without the deadlock response, on the same side.
+        let next = Memory { hold: 0.0, ..m };
+        let (u2, m2) = detour(nominal, Role::Follower, position, &next, &obs, &path, &p);
+        assert!(u2.is_some() && m2.detour == 1.0 && m2.detour_time > m.detour_time);
+        // Ends once the robot is 0.1 m further along the path than where it began.
+        let past = Memory {
+            detour_from: m.detour_from - DETOUR_PAST - 1e-3,
+            ..next
+        };
+        let (u3, m3) = detour(nominal, Role::Follower, position, &past, &obs, &path, &p);
+        assert!(u3.is_none() && m3.detour == 0.0);
+        // Never without the deadlock response, a failed neighbour in contact and a wall in
+        // contact; never for the leader; off at failed_detour = 0.
+        let idle = Memory::default();
+        assert!(
+            detour(nominal, Role::Follower, position, &idle, &obs, &path, &p)
+                .0
+                .is_none()
+        );
+        let running = Observation {
+            failed: vec![false],
+            ..obs.clone()
+        };
+        assert!(
+            detour(
+                nominal,
+                Role::Follower,
+                position,
+                &holding,
+                &running,
+                &path,
+                &p
+            )
+            .0
+            .is_none()
+        );
+        let open = Observation {
+            obstacles: vec![],
+            ..obs.clone()
+        };
+        assert!(
+            detour(
+                nominal,
+                Role::Follower,
+                position,
+                &holding,
+                &open,
+                &path,
+                &p
+            )
+            .0
+            .is_none()
+        );
+        assert!(
+            detour(nominal, Role::Leader, position, &holding, &obs, &path, &p)
+                .0
+                .is_none()
+        );
+        let off = ModelParams {
+            failed_detour: 0.0,
+            ..p
+        };
+        assert!(
+            detour(
+                nominal,
+                Role::Follower,
+                position,
+                &holding,
+                &obs,
+                &path,
+                &off
+            )
+            .0
+            .is_none()
+        );
     }
 
     #[test]
