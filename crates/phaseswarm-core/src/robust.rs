@@ -231,10 +231,11 @@ pub const DETOUR_MAX_TIME: f64 = 30.0;
 /// pocket. Like a bug algorithm's boundary following, the robot instead goes round the stopped
 /// robot along its boundary until it is past the point where it was blocked:
 ///
-/// - **starts** when the deadlock response is on (`memory.hold > 0`) and the nearest failed
-///   neighbour is within r_s + [`DETOUR_CONTACT`]; the side is the tangent pointing away from
-///   the nearest obstacle surface (out of the pocket), or, with no obstacle in view, the one
-///   nearer the nominal input; it is kept for the whole detour;
+/// - **starts** when the deadlock response is on (`memory.hold > 0`), the nearest failed
+///   neighbour is within r_s + [`DETOUR_CONTACT`], the nearest obstacle surface within
+///   r_so + [`DETOUR_CONTACT`], and the stopped robot is nearer than r_s + r_so to that
+///   surface point (no robot fits between them: a pocket); the side is the tangent pointing away
+///   from the surface, out of the pocket, and is kept for the whole detour;
 /// - **goes** along that tangent, pulled back to r_s + [`DETOUR_HUG`] from the stopped robot,
 ///   with the magnitude `failed_detour · k_P` (or the nominal's, if larger);
 /// - **ends** when the robot's arc length along the mission path exceeds the one where it
@@ -294,6 +295,10 @@ pub fn detour(
         else {
             return (None, off);
         };
+        // A pocket: the stopped robot is too near that surface for a robot to pass between.
+        if (rel - wall.rel_point).norm() >= r_s + p.obstacle_safety_distance {
+            return (None, off);
+        }
         let toward = tangent.dot(wall.normal);
         m.detour = if toward >= 0.0 { 1.0 } else { -1.0 };
         m.detour_from = arc;
@@ -478,6 +483,25 @@ mod tests {
             detour(nominal, Role::Leader, position, &holding, &obs, &path, &p)
                 .0
                 .is_none()
+        );
+        // Not a pocket: the stopped robot directly west, 1.2 m = r_s + r_so from the wall's
+        // surface, leaves room for a robot between them.
+        let roomy = Observation {
+            neighbors: vec![nb(-0.8, 0.0, Role::Follower)],
+            ..obs.clone()
+        };
+        assert!(
+            detour(
+                nominal,
+                Role::Follower,
+                position,
+                &holding,
+                &roomy,
+                &path,
+                &p
+            )
+            .0
+            .is_none()
         );
         let off = ModelParams {
             failed_detour: 0.0,
