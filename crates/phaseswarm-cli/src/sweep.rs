@@ -93,8 +93,9 @@ pub struct StudyArgs {
     /// The study (sweep files under studies/NAME/; runs and the time measured on 2 cores):
     /// `paper`: the paper's methods and parameters over jittered layouts (4,600 runs, about
     /// 2 min); `robust`: every method over gaps, swarm sizes, leader speeds and the obstacle
-    /// courses (18,200 runs, about 2 h); `faults`: each fault model against six methods
-    /// (34,800 runs, about 48 min). An estimate is printed before the runs start;
+    /// courses (18,200 runs, about 2 h); `faults`: each fault model against six methods, and
+    /// the recommended method under real conditions on the passage and both courses (49,600
+    /// runs, about 2.5 h, estimated from its parts). An estimate is printed before the runs start;
     /// --replicates 2 makes a quick trial.
     pub name: String,
     /// Output directory (default: out/study-NAME). Running again resumes.

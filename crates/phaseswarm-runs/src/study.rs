@@ -53,7 +53,8 @@ pub const ROBUST: [(&str, &str); 6] = [
     ),
 ];
 
-/// Scenario files the `robust` study's sweep files name (relative to `studies/robust/`), built
+/// Scenario files the `robust` and `faults` studies' sweep files name (relative to
+/// `studies/NAME/`), built
 /// in: written under `scenes/` of the study directory, in the repository's layout, before the
 /// sweep files are read.
 pub const ROBUST_SCENES: [(&str, &str); 2] = [
@@ -69,7 +70,7 @@ pub const ROBUST_SCENES: [(&str, &str); 2] = [
 
 /// The sweep files of the `faults` study (one fault model per file, every method, held-out
 /// seeds), in the order `STUDY.md` reports them.
-pub const FAULTS: [(&str, &str); 11] = [
+pub const FAULTS: [(&str, &str); 13] = [
     ("noise", include_str!("../../../studies/faults/noise.toml")),
     ("loss", include_str!("../../../studies/faults/loss.toml")),
     ("delay", include_str!("../../../studies/faults/delay.toml")),
@@ -96,6 +97,14 @@ pub const FAULTS: [(&str, &str); 11] = [
     (
         "real-conditions",
         include_str!("../../../studies/faults/real-conditions.toml"),
+    ),
+    (
+        "real-conditions-slalom",
+        include_str!("../../../studies/faults/real-conditions-slalom.toml"),
+    ),
+    (
+        "real-conditions-forest",
+        include_str!("../../../studies/faults/real-conditions-forest.toml"),
     ),
     (
         "actuation",
@@ -154,14 +163,15 @@ pub fn files(name: &str) -> Result<&'static [(&'static str, &'static str)]> {
     })
 }
 
-/// Write the scenes the study's sweep files name (the `robust` study's, under `out/scenes`) and
-/// return the directory the sweep files' relative paths resolve against.
+/// Write the scenes the study's sweep files name (the obstacle courses of the `robust` and
+/// `faults` studies, under `out/scenes`) and return the directory the sweep files' relative
+/// paths resolve against.
 fn scenes(name: &str, out: &Path) -> Result<PathBuf> {
-    if name != "robust" {
+    if name != "robust" && name != "faults" {
         return Ok(".".into());
     }
-    // The robust study's sweep files name their scenes relative to `studies/robust/`: the
-    // scenes are written under `out/scenes` so that those paths resolve.
+    // The sweep files name their scenes relative to `studies/NAME/`: the scenes are written
+    // under `out/scenes` so that those paths resolve.
     let scenes = out.join("scenes");
     for (path, text) in ROBUST_SCENES {
         let dest = scenes.join(path);
@@ -172,7 +182,7 @@ fn scenes(name: &str, out: &Path) -> Result<PathBuf> {
         write_atomic(&dest, text.as_bytes())?;
     }
     // The sweep files' directory must exist for `..` in their paths to resolve.
-    let base = scenes.join("studies").join("robust");
+    let base = scenes.join("studies").join(name);
     std::fs::create_dir_all(&base)
         .with_context(|| format!("cannot create output directory {}", base.display()))?;
     Ok(base)
