@@ -213,6 +213,9 @@ fn free_width_among(
     best
 }
 
+/// The largest search radius of [`constriction_width`], in grid cells.
+const MAX_SEARCH_CELLS: i64 = 1_000;
+
 /// The constriction width of a swarm: the smallest [`free_width`] (searched up to `max`) over
 /// the free points of a [`SAMPLE_SPACING`](super::SAMPLE_SPACING) grid within `r` of some robot (of the leader and
 /// the centre only above [`SAMPLE_ALL_ROBOTS_UP_TO`](super::SAMPLE_ALL_ROBOTS_UP_TO) robots); `inf` if every chord is at least
@@ -240,9 +243,20 @@ pub fn constriction_width(
     }
     // Grid cells (i, j) ↦ point (i h, j h) within r of a seed.
     let mut cells: Vec<(i64, i64)> = Vec::new();
-    let k = (r / h).ceil() as i64;
+    // At most MAX_SEARCH_CELLS cells either way (200 m at the 0.2 m spacing): the grid around a
+    // seed has (2k + 1)² points.
+    let k = if r > 0.0 {
+        (r / h).ceil().min(MAX_SEARCH_CELLS as f64) as i64
+    } else {
+        0
+    };
     for p in &seeds {
-        let (ci, cj) = ((p.x / h).round() as i64, (p.y / h).round() as i64);
+        let (fi, fj) = ((p.x / h).round(), (p.y / h).round());
+        // A robot flung beyond ±1e15 cells (2e14 m) has no grid index with room around it.
+        if !(fi.abs() < 1e15 && fj.abs() < 1e15) {
+            continue;
+        }
+        let (ci, cj) = (fi as i64, fj as i64);
         for i in ci - k..=ci + k {
             for j in cj - k..=cj + k {
                 let q = Vec2::new(i as f64 * h, j as f64 * h);
@@ -281,6 +295,31 @@ pub fn constriction_width(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A robot flung far out (the `scenario` fuzz target found one at ~1e300 m, whose grid index
+    /// overflowed), a huge visible range and a NaN one: the constriction width is still found
+    /// from the other robots, quickly, with no overflow.
+    #[test]
+    fn far_robots_and_huge_ranges_do_not_overflow_the_grid() {
+        let wall = [Obstacle::Rect {
+            min: Vec2::new(7.5, 0.0),
+            max: Vec2::new(8.5, 6.75),
+        }];
+        let near = [Vec2::new(7.0, 7.5), Vec2::new(6.0, 7.5)];
+        let w = constriction_width(&wall, &near, 0, 1.5, 10.0);
+        let far = [
+            near[0],
+            near[1],
+            Vec2::new(1e300, -1e300),
+            Vec2::new(9.3e18, 0.0),
+        ];
+        assert_eq!(constriction_width(&wall, &far, 0, 1.5, 10.0), w);
+        let start = std::time::Instant::now();
+        let huge = constriction_width(&wall, &near, 0, 1e300, 10.0);
+        assert!(huge <= w, "{huge} > {w}");
+        assert!(start.elapsed() < std::time::Duration::from_secs(30));
+        assert!(constriction_width(&wall, &near, 0, f64::NAN, 10.0) >= w);
+    }
 
     /// The chord searches' distance queries give `distance_lower_bound` and `nearest().distance`
     /// bit for bit: points inside, on and around every kind of shape (rectangles take the
