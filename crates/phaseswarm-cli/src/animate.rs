@@ -204,18 +204,7 @@ pub fn render_animation(run_dir: &Path, out: &Path, opts: &AnimateOptions) -> Re
         None
     };
     let run = RunDir::open(run_dir)?;
-    if out.is_dir() {
-        bail!("--out {}: is a directory; give a file name", out.display());
-    }
-    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        if !dir.is_dir() {
-            bail!(
-                "--out {}: directory {} does not exist",
-                out.display(),
-                dir.display()
-            );
-        }
-    }
+    crate::outdir::check_output_file(out)?;
     let frames = run.read_frames(&FrameSelection::default())?;
     let vopts = AnimationOptions {
         size: opts.size,

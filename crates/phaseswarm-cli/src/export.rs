@@ -6,7 +6,7 @@
 
 use crate::atomic::Partial;
 use crate::rundir::{FrameSelection, RunDir};
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use phaseswarm_viz::mcap::{self as mcap_export, Profile, Recording};
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -55,18 +55,7 @@ pub fn export(args: ExportArgs) -> Result<()> {
         .out
         .unwrap_or_else(|| args.run_dir.join(format!("{}.mcap", profile.name())));
     let run = RunDir::open(&args.run_dir)?;
-    if out.is_dir() {
-        bail!("--out {}: is a directory; give a file name", out.display());
-    }
-    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        if !dir.is_dir() {
-            bail!(
-                "--out {}: directory {} does not exist",
-                out.display(),
-                dir.display()
-            );
-        }
-    }
+    crate::outdir::check_output_file(&out)?;
     let frames = run.read_frames(&FrameSelection::default())?;
     let series = run.read_series()?;
     let mut metadata = BTreeMap::new();

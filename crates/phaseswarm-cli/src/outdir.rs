@@ -30,6 +30,24 @@ pub enum Claimed {
     Forced,
 }
 
+/// An output file given by `--out`: not a directory, and its directory exists (nothing is
+/// created; the error names the flag and the path).
+pub fn check_output_file(out: &Path) -> Result<()> {
+    if out.is_dir() {
+        bail!("--out {}: is a directory; give a file name", out.display());
+    }
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if !dir.is_dir() {
+            bail!(
+                "--out {}: directory {} does not exist",
+                out.display(),
+                dir.display()
+            );
+        }
+    }
+    Ok(())
+}
+
 /// Whether `dir` exists and holds anything.
 pub fn is_nonempty(dir: &Path) -> Result<bool> {
     if !dir.exists() {

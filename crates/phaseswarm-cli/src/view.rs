@@ -343,18 +343,7 @@ fn write_viewer_with(run_dir: &Path, out: &Path, max_samples: usize) -> Result<V
     if out.file_name().is_none() {
         bail!("--out {}: no file name", out.display());
     }
-    if out.is_dir() {
-        bail!("--out {}: is a directory; give a file name", out.display());
-    }
-    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        if !dir.is_dir() {
-            bail!(
-                "--out {}: directory {} does not exist",
-                out.display(),
-                dir.display()
-            );
-        }
-    }
+    crate::outdir::check_output_file(out)?;
     let sc = &run.scenario;
     let n = sc.robots.len();
     let series = run.read_series()?;

@@ -278,7 +278,6 @@ pub fn detour(
         return (None, off);
     }
     let r_s = p.safety_distance;
-    let arc = path.path.nearest_arc_length(position);
     let away = rel * (-1.0 / rho); // from the failed robot to this one
     let tangent = Vec2::new(-away.y, away.x); // counter-clockwise round the failed robot
     let mut m = *memory;
@@ -301,9 +300,9 @@ pub fn detour(
         }
         let toward = tangent.dot(wall.normal);
         m.detour = if toward >= 0.0 { 1.0 } else { -1.0 };
-        m.detour_from = arc;
+        m.detour_from = path.path.nearest_arc_length(position);
         m.detour_time = 0.0;
-    } else if arc > memory.detour_from + DETOUR_PAST
+    } else if path.path.nearest_arc_length(position) > memory.detour_from + DETOUR_PAST
         || rho > r_s + DETOUR_LOST
         || memory.detour_time >= DETOUR_MAX_TIME
     {
@@ -438,88 +437,36 @@ mod tests {
         let (u3, m3) = detour(nominal, Role::Follower, position, &past, &obs, &path, &p);
         assert!(u3.is_none() && m3.detour == 0.0);
         // Never without the deadlock response, a failed neighbour in contact and a wall in
-        // contact; never for the leader; off at failed_detour = 0.
-        let idle = Memory::default();
-        assert!(
-            detour(nominal, Role::Follower, position, &idle, &obs, &path, &p)
+        // contact; never for the leader; never outside a pocket; off at failed_detour = 0.
+        let none = |role: Role, memory: &Memory, obs: &Observation, p: &ModelParams| {
+            detour(nominal, role, position, memory, obs, &path, p)
                 .0
                 .is_none()
-        );
+        };
+        assert!(none(Role::Follower, &Memory::default(), &obs, &p));
         let running = Observation {
             failed: vec![false],
             ..obs.clone()
         };
-        assert!(
-            detour(
-                nominal,
-                Role::Follower,
-                position,
-                &holding,
-                &running,
-                &path,
-                &p
-            )
-            .0
-            .is_none()
-        );
+        assert!(none(Role::Follower, &holding, &running, &p));
         let open = Observation {
             obstacles: vec![],
             ..obs.clone()
         };
-        assert!(
-            detour(
-                nominal,
-                Role::Follower,
-                position,
-                &holding,
-                &open,
-                &path,
-                &p
-            )
-            .0
-            .is_none()
-        );
-        assert!(
-            detour(nominal, Role::Leader, position, &holding, &obs, &path, &p)
-                .0
-                .is_none()
-        );
+        assert!(none(Role::Follower, &holding, &open, &p));
+        assert!(none(Role::Leader, &holding, &obs, &p));
         // Not a pocket: the stopped robot directly west, 1.2 m = r_s + r_so from the wall's
         // surface, leaves room for a robot between them.
         let roomy = Observation {
             neighbors: vec![nb(-0.8, 0.0, Role::Follower)],
             ..obs.clone()
         };
-        assert!(
-            detour(
-                nominal,
-                Role::Follower,
-                position,
-                &holding,
-                &roomy,
-                &path,
-                &p
-            )
-            .0
-            .is_none()
-        );
+        assert!(none(Role::Follower, &holding, &roomy, &p));
         let off = ModelParams {
             failed_detour: 0.0,
             ..p
         };
-        assert!(
-            detour(
-                nominal,
-                Role::Follower,
-                position,
-                &holding,
-                &obs,
-                &path,
-                &off
-            )
-            .0
-            .is_none()
-        );
+        assert!(none(Role::Follower, &holding, &obs, &off));
     }
 
     #[test]
