@@ -94,20 +94,17 @@ pub fn load_scenario(py: Python<'_>, source: &Bound<'_, PyAny>) -> PyResult<Scen
 }
 
 /// The built-in narrow passage (the paper's Fig. 5 scene, `scenarios/narrow-passage.toml`);
-/// with `gap`, the same scene with another gap width (m, centred on y = 8), as a sweep's `gap`
-/// axis builds it.
+/// with `gap` (m) and `robots`, the scene `phaseswarm run --robots N --gap W` and a sweep's
+/// `robots` and `gap` axes build: the paper's 16 m field up to 78 robots, a field grown with
+/// the swarm beyond (duration max(200, 4·N) s).
 #[pyfunction]
-#[pyo3(signature = (gap = None))]
-pub fn narrow_passage(py: Python<'_>, gap: Option<f64>) -> PyResult<Scenario> {
-    let Some(gap) = gap else {
+#[pyo3(signature = (gap = None, robots = None))]
+pub fn narrow_passage(py: Python<'_>, gap: Option<f64>, robots: Option<usize>) -> PyResult<Scenario> {
+    if gap.is_none() && robots.is_none() {
         return Scenario::from_spec(py, phaseswarm_scenario::builtin_narrow_passage_spec());
-    };
-    if !(gap.is_finite() && gap > 0.0 && gap < 16.0) {
-        return Err(value_error(format!(
-            "narrow_passage: gap must be a number of metres in (0, 16), got {gap}"
-        )));
     }
-    let scene = phaseswarm_core::scenario::narrow_passage_with_gap(gap);
+    let scene = phaseswarm_core::scenes::passage(robots.unwrap_or(20), gap.unwrap_or(2.5))
+        .map_err(|e| value_error(format!("narrow_passage: {e}")))?;
     Scenario::from_spec(py, ScenarioSpec::new(scene, 0.0))
 }
 
@@ -208,6 +205,21 @@ impl Scenario {
             ))
         })?;
         self.changed(py, |s| s.base.numerics = n)
+    }
+
+    /// A copy with another leader: `"front"`, `"middle"` or `"back"` of the formation (along
+    /// the path's first leg; the middle is the robot nearest the centroid), or a robot index.
+    fn with_leader(&self, py: Python<'_>, leader: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let text = match leader.extract::<usize>() {
+            Ok(k) => k.to_string(),
+            Err(_) => leader.extract::<String>().map_err(|_| {
+                value_error("with_leader: expected \"front\", \"middle\", \"back\" or a robot index")
+            })?,
+        };
+        let mut spec = self.spec.clone();
+        spec.set("leader", &text)
+            .map_err(|e| value_error(format!("with_leader: {e}")))?;
+        Scenario::from_spec(py, spec)
     }
 
     /// A copy with another seed (jitter and perturbations).

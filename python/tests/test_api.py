@@ -265,3 +265,19 @@ def test_run_is_run_to_end(sc):
     b.run_to_end()
     assert a.finished and b.finished and a.step_index == b.step_index
     np.testing.assert_array_equal(a.positions, b.positions)
+
+
+def test_grown_passage_and_leader_placement():
+    big = ps.narrow_passage(robots=150)
+    assert big.n_robots == 150 and big.duration == 600.0
+    assert ps.narrow_passage(robots=20, gap=2.5).n_robots == 20
+    with pytest.raises(ValueError, match="robots: at least one robot"):
+        ps.narrow_passage(robots=0)
+    with pytest.raises(ValueError, match="gap: must be between 0 and 16 m"):
+        ps.narrow_passage(gap=16.0)
+    sc = ps.narrow_passage()
+    back = sc.with_leader("back")
+    assert back.leader != sc.leader == 0
+    assert sc.with_leader(3).leader == 3
+    with pytest.raises(ValueError, match="expected front, middle, back or a robot index"):
+        sc.with_leader("left")

@@ -27,7 +27,6 @@ use phaseswarm_runs::{atomic, output, rundir, stats};
 
 use anyhow::{Result, bail};
 use clap::{Parser, Subcommand};
-use phaseswarm_core::{Method, Numerics};
 use phaseswarm_scenario::{ScenarioSpec, builtin_narrow_passage_spec, load_spec};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -75,10 +74,19 @@ enum Command {
         /// frame; above it frames are thinned to fit, with a note (--trajectories keeps them all).
         #[arg(long, value_name = "MB", default_value_t = 200)]
         trajectory_budget: u64,
-        /// Instead of a scenario file: the narrow passage scaled to N robots (square lattice at
-        /// spacing r_c, a wall with a gap scaled with the swarm).
+        /// Instead of a scenario file: the built-in narrow passage for N robots, the same scene
+        /// as a sweep's `robots` axis (the paper's 16 m field up to 78 robots, a field grown
+        /// with N beyond, duration max(200, 4·N) s).
         #[arg(long, value_name = "N", conflicts_with = "scenario")]
         robots: Option<usize>,
+        /// The built-in narrow passage's gap width (m) [default: 2.5], as a sweep's `gap` axis.
+        #[arg(
+            long,
+            value_name = "W",
+            conflicts_with = "scenario",
+            allow_negative_numbers = true
+        )]
+        gap: Option<f64>,
         /// Worker threads for one run (results are identical for any count); default: all cores.
         #[arg(long, value_name = "T")]
         threads: Option<usize>,
@@ -178,6 +186,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             trajectories,
             trajectory_budget,
             robots,
+            gap,
             threads,
             out,
             force,
@@ -192,8 +201,14 @@ fn dispatch(cli: Cli) -> Result<()> {
             if threads == Some(0) {
                 bail!(bad("--threads: must be at least 1"));
             }
-            let base = robots
-                .map(|n| ScenarioSpec::new(phaseswarm_core::scenario::scaled_passage(n), 0.0));
+            let base = if robots.is_some() || gap.is_some() {
+                let gap = gap.unwrap_or(phaseswarm_runs::sweep::scene::DEFAULT_GAP);
+                let spec = phaseswarm_runs::sweep::scene::builtin_passage(robots, gap)
+                    .map_err(|e| bad(format!("--{e}")))?;
+                Some(spec)
+            } else {
+                None
+            };
             let spec = spec_with_overrides(
                 base,
                 scenario.as_deref(),
@@ -304,7 +319,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Check { scenario } => {
             let spec = load_spec(&scenario).map_err(|e| bad(e.to_string()))?;
             let s = spec.resolve().map_err(|e| bad(e.to_string()))?;
-            for w in scenario_warnings(&spec, &s) {
+            for w in spec.warnings(&s) {
                 eprintln!("warning: {w}");
             }
             say!(
@@ -368,75 +383,6 @@ fn dispatch(cli: Cli) -> Result<()> {
             Ok(())
         }
     }
-}
-
-/// What a valid scenario probably did not mean: a target or a waypoint inside an obstacle, a
-/// target outside the field, a target circle as large as the field. Each names the file, the
-/// line and the key.
-fn scenario_warnings(spec: &ScenarioSpec, s: &phaseswarm_core::Scenario) -> Vec<String> {
-    let mut out = Vec::new();
-    let inside = |p: phaseswarm_core::Vec2| {
-        s.obstacles
-            .iter()
-            .enumerate()
-            .find(|(_, o)| o.nearest(p).distance < 0.0)
-            .map(|(i, o)| format!("inside obstacle {i} (a {})", o.kind()))
-    };
-    let t = s.target;
-    if let Some(what) = inside(t) {
-        out.push(spec.error_at(
-            "target.point",
-            format!(
-                "the target ({}, {}) is {what}: the swarm centre can never settle there",
-                t.x, t.y
-            ),
-        ));
-    }
-    let (lo, hi) = s.field;
-    if t.x < lo.x || t.x > hi.x || t.y < lo.y || t.y > hi.y {
-        out.push(spec.error_at(
-            "target.point",
-            format!(
-                "the target ({}, {}) is outside the field [{}, {}] × [{}, {}]",
-                t.x, t.y, lo.x, hi.x, lo.y, hi.y
-            ),
-        ));
-    }
-    let corners = [
-        lo,
-        hi,
-        phaseswarm_core::Vec2::new(lo.x, hi.y),
-        phaseswarm_core::Vec2::new(hi.x, lo.y),
-    ];
-    let farthest = corners.iter().map(|c| (*c - t).norm()).fold(0.0, f64::max);
-    if s.target_radius >= farthest {
-        out.push(spec.error_at(
-            "target.radius",
-            format!("the target radius {} m covers the whole field (its farthest corner is {farthest:.3} m from the target): every run reaches the target at once", s.target_radius),
-        ));
-    } else if s.target_radius > (hi.x - lo.x).min(hi.y - lo.y) {
-        out.push(spec.error_at(
-            "target.radius",
-            format!(
-                "the target radius {} m is larger than the field's width or height ({} × {} m)",
-                s.target_radius,
-                hi.x - lo.x,
-                hi.y - lo.y
-            ),
-        ));
-    }
-    for (i, w) in s.waypoints.iter().enumerate() {
-        if let Some(what) = inside(*w) {
-            out.push(spec.error_at(
-                &format!("leader.waypoints[{i}]"),
-                format!(
-                    "waypoint {i} ({}, {}) is {what}: the leader is led into it",
-                    w.x, w.y
-                ),
-            ));
-        }
-    }
-    out.into_iter().map(|e| e.to_string()).collect()
 }
 
 /// `run`'s default output directory: `out/run/NAME-METHOD-SEED`, the scenario name reduced to
@@ -515,12 +461,8 @@ fn spec_with_overrides(
         (None, None) => builtin_narrow_passage_spec(),
     };
     if let Some(m) = method {
-        spec.base.method = Method::from_name(m).ok_or_else(|| {
-            bad(format!(
-                "--method: unknown method \"{m}\" (expected one of: {})",
-                Method::ALL.map(|m| m.name()).join(", ")
-            ))
-        })?;
+        spec.set("method", m)
+            .map_err(|e| bad(format!("--method: {e}")))?;
     }
     if let Some(s) = seed {
         spec.base.seed = s;
@@ -537,30 +479,7 @@ fn spec_with_overrides(
         let (k, v) = kv
             .split_once('=')
             .ok_or_else(|| bad(format!("--set {kv}: expected NAME=VALUE")))?;
-        if let Some(key) = k.trim().strip_prefix("faults.") {
-            spec.base
-                .faults
-                .set(key, phaseswarm_core::faults::FaultValue::parse(v))
-                .map_err(|e| bad(format!("--set {kv}: {e}")))?;
-            continue;
-        }
-        if k.trim() == "numerics" {
-            spec.base.numerics = Numerics::from_name(v.trim()).ok_or_else(|| {
-                bad(format!(
-                    "--set {kv}: unknown numerics \"{}\" (expected one of: {})",
-                    v.trim(),
-                    Numerics::ALL.map(|n| n.name()).join(", ")
-                ))
-            })?;
-            continue;
-        }
-        let value: f64 = v
-            .trim()
-            .parse()
-            .map_err(|_| bad(format!("--set {kv}: `{v}` is not a number")))?;
-        spec.base
-            .params
-            .set(k.trim(), value)
+        spec.set(k.trim(), v)
             .map_err(|e| bad(format!("--set {kv}: {e}")))?;
     }
     Ok(spec)

@@ -28,6 +28,7 @@ macro_rules! named_choices {
         }
     };
 }
+pub(crate) use named_choices;
 
 /// Which controller every robot runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]

@@ -156,6 +156,18 @@ impl Controller {
         )
     }
 
+    /// [`robust::ahead_guidance`] with this controller's path.
+    #[inline]
+    fn ahead_guidance(&self, own: &OwnState, obs: &Observation) -> Option<Vec2> {
+        robust::ahead_guidance(
+            own.phase,
+            own.position,
+            obs,
+            &self.leader_path,
+            &self.params,
+        )
+    }
+
     /// The leader's path force `u_trace` and its updated progress; zero and the input progress
     /// for a follower.
     #[inline]
@@ -288,12 +300,17 @@ impl Controller {
                 limit_relaxed: c.limit_relaxed,
             };
         }
-        let nominal = match own.role {
-            Role::Leader => trace * robust::leader_pace(obs, p),
-            Role::Follower if priority => {
+        let ahead = self.ahead_guidance(own, obs);
+        let nominal = match (own.role, ahead) {
+            (Role::Leader, _) => trace * robust::leader_pace(obs, p),
+            (Role::Follower, Some(g)) if priority => {
+                sums.spacing * p.k_f + robust::yield_force(obs, p) + g
+            }
+            (Role::Follower, Some(g)) => sums.spacing * p.k_f + g,
+            (Role::Follower, None) if priority => {
                 follower_nominal() + robust::yield_force(obs, p) + self.lost_guidance(own, obs)
             }
-            Role::Follower => follower_nominal() + self.lost_guidance(own, obs),
+            (Role::Follower, None) => follower_nominal() + self.lost_guidance(own, obs),
         };
         self.finish_robust(own, obs, nominal, phase_rate, progress, rows, true)
     }
@@ -424,17 +441,20 @@ impl Controller {
     ) -> Decision {
         let p = &self.params;
         let priority = self.method.uses_leader_priority();
-        let nominal = match own.role {
-            Role::Leader => trace * robust::leader_pace(obs, p),
-            Role::Follower if priority => {
+        let spacing = || forces::spacing_force_with(&obs.neighbors, p, self.numerics);
+        let nominal = match (own.role, self.ahead_guidance(own, obs)) {
+            (Role::Leader, _) => trace * robust::leader_pace(obs, p),
+            (Role::Follower, Some(g)) if priority => spacing() + robust::yield_force(obs, p) + g,
+            (Role::Follower, Some(g)) => spacing() + g,
+            (Role::Follower, None) if priority => {
                 robust::queued_phase_gradient(own.phase, obs, p)
-                    + forces::spacing_force_with(&obs.neighbors, p, self.numerics)
+                    + spacing()
                     + robust::yield_force(obs, p)
                     + self.lost_guidance(own, obs)
             }
-            Role::Follower => {
+            (Role::Follower, None) => {
                 forces::phase_gradient_force(own.phase, &obs.neighbors, p)
-                    + forces::spacing_force_with(&obs.neighbors, p, self.numerics)
+                    + spacing()
                     + self.lost_guidance(own, obs)
             }
         };

@@ -177,6 +177,9 @@ params! {
     /// Weight of a lost follower's own path following (`robust::lost_guidance`), relative to the
     /// phase-gradient pull k_P it lacks (0: off).
     lost_guidance: "lost_guidance", "1", "lost followers (cbf-rhr, cbf-yield, cbf-robust)", 1.0, NonNegative, "A follower that senses neither the leader nor a phase ahead of its own follows the mission path with this times k_P (0: off).";
+    /// Weight of the path following of a follower ahead of all its guides
+    /// (`robust::ahead_guidance`), relative to k_P (0: off).
+    ahead_guidance: "ahead_guidance", "1", "followers ahead of the leader (cbf-rhr, cbf-yield, cbf-robust)", 1.0, NonNegative, "A follower whose guides in view (the leader, higher phases) are all behind it along the mission path follows the path with this times k_P instead of turning back to them (0: off).";
     /// Weight of the detour around a stopped neighbour (`robust::detour`), relative to k_P
     /// (0: off).
     failed_detour: "failed_detour", "1", "detour around failed robots (cbf-rhr, cbf-robust)", 1.0, NonNegative, "A blocked follower touching a failed (stopped) robot goes around it, along its boundary, until past where it was blocked (this times k_P; 0: off).";

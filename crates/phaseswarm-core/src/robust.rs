@@ -132,6 +132,82 @@ pub fn lost_guidance(
     path.trace(own_position, 0.0, p.damping).force * (p.lost_guidance * p.k_p / full)
 }
 
+/// How far behind a follower along the mission path (m, in arc length of the nearest path
+/// point) a guide must be for [`ahead_guidance`] to count it as behind.
+pub const GUIDE_BEHIND: f64 = 0.5;
+
+/// How far ahead of a follower along the mission path (m) a guide may be and still count as
+/// level with it, in [`ahead_guidance`].
+pub const GUIDE_LEVEL: f64 = 0.25;
+
+/// A point's place along the path: the arc length of its nearest path point, continued
+/// before the start along the first leg and beyond the end along the last (so a formation that
+/// has not reached the path's start is still ordered along it: negative values).
+fn extended_arc_length(path: &crate::path::Path, x: Vec2) -> f64 {
+    let s = path.nearest_arc_length(x);
+    let pts = path.points();
+    if pts.len() < 2 {
+        return s;
+    }
+    if s <= 0.0 {
+        if let Some(d) = (pts[1] - pts[0]).try_unit(0.0) {
+            return (x - pts[0]).dot(d).min(0.0);
+        }
+    } else if s >= path.length() {
+        let n = pts.len();
+        if let Some(d) = (pts[n - 1] - pts[n - 2]).try_unit(0.0) {
+            return path.length() + (x - pts[n - 1]).dot(d).max(0.0);
+        }
+    }
+    s
+}
+
+/// Mission guidance of a follower **ahead of its guides**: of the guides it senses — the
+/// leader, and the neighbours whose phase is known and ahead of its own — at least one is more
+/// than [`GUIDE_BEHIND`] behind it along the mission path and none is more than [`GUIDE_LEVEL`]
+/// ahead of it (places along the path by the arc length of the nearest path point, continued
+/// before the start and beyond the end). Climbing the phase gradient would turn it back into
+/// the swarm behind it (a leader in the middle or at the back of the formation is otherwise
+/// encircled by the robots ahead of it). Instead it follows the path, as a lost follower does:
+/// `Some` of the force towards the path point `lookahead` beyond its nearest one, of magnitude
+/// `ahead_guidance · k_P`, which replaces the phase-gradient term of its nominal input. `None`
+/// when the rule does not apply (no guide in view, none behind, one ahead, or
+/// `ahead_guidance` = 0).
+///
+/// What it uses besides the observation: the mission path (mission data) and the robot's own
+/// position on it (self-localization); a guide's place on the path comes from its sensed
+/// relative position.
+#[inline]
+pub fn ahead_guidance(
+    own_phase: f64,
+    own_position: Vec2,
+    obs: &Observation,
+    path: &crate::path::PathFollower,
+    p: &ModelParams,
+) -> Option<Vec2> {
+    if p.ahead_guidance == 0.0 {
+        return None;
+    }
+    let mut guides = obs
+        .neighbors
+        .iter()
+        .filter(|nb| nb.role == Role::Leader || (nb.phase_known() && nb.phase > own_phase))
+        .peekable();
+    guides.peek()?;
+    let own_s = extended_arc_length(&path.path, own_position);
+    let (mut behind, mut ahead) = (false, false);
+    for nb in guides {
+        let s = extended_arc_length(&path.path, own_position + nb.rel_position);
+        behind |= s < own_s - GUIDE_BEHIND;
+        ahead |= s > own_s + GUIDE_LEVEL;
+    }
+    let full = p.damping * path.cruise_speed;
+    if !behind || ahead || full <= 0.0 {
+        return None;
+    }
+    Some(path.trace(own_position, 0.0, p.damping).force * (p.ahead_guidance * p.k_p / full))
+}
+
 /// The leader's pace factor: `min(1, n / leader_wait)` with `n` the number of robots it sees
 /// (1 when `leader_wait` is 0): a leader that sees fewer than `leader_wait` followers slows
 /// down, so the swarm does not lose it; times `1 − leader_obstacle_slowdown` while it sees an obstacle.
@@ -377,6 +453,68 @@ mod tests {
             phase: 0.0,
             role,
         }
+    }
+
+    /// A follower ahead of the leader along the path (here: before the path's start, where the
+    /// arc length is continued along the first leg) follows the path instead of climbing back;
+    /// a guide level with it or ahead, no guide at all, or the rule switched off: no guidance.
+    #[test]
+    fn a_follower_ahead_of_its_guides_follows_the_path() {
+        let p = ModelParams::default();
+        let path = crate::path::PathFollower {
+            path: crate::path::Path::new(&[Vec2::new(5.0, 8.0), Vec2::new(12.0, 8.0)]),
+            cruise_speed: 0.1,
+            lookahead: p.lookahead,
+            slowdown_radius: p.slowdown_radius,
+        };
+        let me = Vec2::new(3.0, 8.0);
+        let with = |neighbors: Vec<NeighborObs>| Observation {
+            failed: vec![false; neighbors.len()],
+            neighbors,
+            obstacles: vec![],
+            leader_heading: None,
+        };
+        let higher = |x: f64, y: f64| NeighborObs {
+            phase: 0.1,
+            ..nb(x, y, Role::Follower)
+        };
+        // The leader 1 m behind (west), a lower-phase neighbour ahead: towards the path, east.
+        let behind = with(vec![
+            nb(-1.0, 0.0, Role::Leader),
+            nb(1.0, 0.0, Role::Follower),
+        ]);
+        let g = ahead_guidance(0.0, me, &behind, &path, &p).expect("ahead of its guides");
+        assert!(
+            (g.norm() - p.k_p).abs() < 1e-9 && g.x > 0.99 * g.norm(),
+            "{g:?}"
+        );
+        // A higher phase level with it (0.1 m ahead along the leg, within GUIDE_LEVEL) still
+        // counts as level; one 0.3 m ahead does not.
+        let level = with(vec![nb(-1.0, 0.0, Role::Leader), higher(0.1, 0.9)]);
+        assert!(ahead_guidance(0.0, me, &level, &path, &p).is_some());
+        let ahead = with(vec![nb(-1.0, 0.0, Role::Leader), higher(0.3, 0.9)]);
+        assert_eq!(ahead_guidance(0.0, me, &ahead, &path, &p), None);
+        // A guide only 0.4 m behind is not "behind" (GUIDE_BEHIND = 0.5).
+        let close = with(vec![higher(-0.4, 0.0)]);
+        assert_eq!(ahead_guidance(0.0, me, &close, &path, &p), None);
+        // No guide in view (a lost follower: lost_guidance's case), or the rule off.
+        let lost = with(vec![nb(-1.0, 0.0, Role::Follower)]);
+        assert_eq!(ahead_guidance(0.0, me, &lost, &path, &p), None);
+        let off = ModelParams {
+            ahead_guidance: 0.0,
+            ..p
+        };
+        assert_eq!(ahead_guidance(0.0, me, &behind, &path, &off), None);
+        // On the path, behind the leader (the usual formation): no guidance.
+        let usual = with(vec![nb(1.0, 0.0, Role::Leader)]);
+        assert_eq!(
+            ahead_guidance(0.0, Vec2::new(7.0, 8.0), &usual, &path, &p),
+            None
+        );
+        // The arc length continued before the start and beyond the end.
+        assert_eq!(extended_arc_length(&path.path, Vec2::new(3.0, 9.0)), -2.0);
+        assert_eq!(extended_arc_length(&path.path, Vec2::new(14.0, 7.0)), 9.0);
+        assert_eq!(extended_arc_length(&path.path, Vec2::new(6.0, 7.0)), 1.0);
     }
 
     /// The pocket of the narrow passage: a follower pressed against the wall's face (x = 7.5,

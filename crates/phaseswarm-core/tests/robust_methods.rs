@@ -155,3 +155,42 @@ fn robust_methods_have_names() {
         assert!(!m.uses_symmetry_breaking() && !m.uses_leader_priority());
     }
 }
+
+/// The leader at the back or in the middle of the formation: with the followers ahead of it
+/// following the mission path (`robust::ahead_guidance`), `cbf-robust` arrives and stays,
+/// safely, on held-out layouts; without that rule the robots ahead turn back and encircle the
+/// leader at the back.
+#[test]
+fn cbf_robust_arrives_with_the_leader_at_the_back_or_in_the_middle() {
+    use phaseswarm_core::scenes::LeaderPlacement;
+    for (placement, seed) in [
+        (LeaderPlacement::Back, 1000u64),
+        (LeaderPlacement::Back, 1001),
+        (LeaderPlacement::Middle, 1002),
+    ] {
+        let mut s = narrow_passage();
+        s.method = Method::CbfRobust;
+        s.leader = placement.leader(&s.robots, &s.waypoints).unwrap();
+        assert_ne!(s.leader, 0);
+        let s = s.jittered(0.1, seed).unwrap();
+        let mut sim = Simulation::new(&s).unwrap();
+        let m = sim.run(&mut ());
+        assert_safe(&s, &m);
+        assert!(
+            sim.diagnosis().unwrap().facts.arrived_and_stayed,
+            "{placement:?} seed {seed}: reached at {:?}, final centre distance {}",
+            m.success_time,
+            m.final_center_distance
+        );
+        if placement == LeaderPlacement::Back {
+            let mut off = s.clone();
+            off.params.ahead_guidance = 0.0;
+            let mut sim = Simulation::new(&off).unwrap();
+            sim.run(&mut ());
+            assert!(
+                !sim.diagnosis().unwrap().facts.arrived_and_stayed,
+                "seed {seed}: arrives without the rule too"
+            );
+        }
+    }
+}

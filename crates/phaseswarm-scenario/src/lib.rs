@@ -54,7 +54,10 @@
 //!                             # seeded by `seed`, redrawn until the layout is safe
 //!
 //! [leader]                    # required
-//! index = 0                   # default 0: which robot leads
+//! index = 0                   # default 0: which robot leads; or instead
+//! # placement = "middle"      #   front | middle | back: the robot farthest ahead along the
+//!                             #   first leg (of those within 0.5 m of it, the one nearest the
+//!                             #   leg's line), nearest the centroid, or farthest behind
 //! waypoints = [[5.0, 8.0], [6.5, 8.0], [9.5, 8.0], [12.0, 8.0]]  # required, >= 2 points
 //! cruise_speed = 0.10         # required: m/s (> 0)
 //!
@@ -113,7 +116,9 @@ use std::path::Path;
 mod error;
 mod parse;
 pub mod reader;
+mod set;
 pub mod sweep;
+mod warnings;
 mod write;
 
 use error::Locations;

@@ -416,7 +416,7 @@ impl Reader<'_> {
 
         let (robots, jitter) = self.robots(&top)?;
 
-        let (leader, waypoints, cruise_speed) = self.leader(&top)?;
+        let (leader, waypoints, cruise_speed) = self.leader(&top, &robots)?;
         let (target, target_radius) = self.target(&top)?;
 
         // [output]

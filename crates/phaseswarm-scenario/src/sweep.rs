@@ -66,6 +66,9 @@ pub enum Kind {
     Fault,
     /// A [`Numerics`] name (`exact`, `fast`), held as [`Scalar::Text`].
     Numerics,
+    /// The leader's place: `front`, `middle` or `back` (held as [`Scalar::Text`]) or a robot
+    /// index (an integer ≥ 0, held as [`Scalar::Count`]).
+    Leader,
 }
 
 /// The settings a sweep can fix or sweep, besides every model parameter by its symbol.
@@ -83,6 +86,11 @@ pub const SETTINGS: &[(&str, Kind, &str)] = &[
     ),
     ("replicates", Kind::Count, "runs per configuration"),
     ("robots", Kind::Count, "number of robots"),
+    (
+        "leader",
+        Kind::Leader,
+        "the leader's place in the formation: front | middle | back (along the path's first leg; found after `robots`), or a robot index",
+    ),
     (
         "cruise_speed",
         Kind::Number,

@@ -131,7 +131,8 @@ fn config_columns(plan: &Plan, cells: &[Vec<String>]) -> Vec<Column> {
                 Some(
                     super::file::Kind::Method
                     | super::file::Kind::Fault
-                    | super::file::Kind::Numerics,
+                    | super::file::Kind::Numerics
+                    | super::file::Kind::Leader,
                 ) => Data::Str(col.map(|s| Some(s.to_string())).collect()),
                 Some(super::file::Kind::Count) => Data::Int(col.map(|s| s.parse().ok()).collect()),
                 _ => Data::Float(col.map(|s| s.parse().ok()).collect()),

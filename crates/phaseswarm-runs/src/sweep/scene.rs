@@ -1,29 +1,23 @@
 //! The scenario of one configuration: the base scenario with the configuration's settings.
 //!
-//! The built-in narrow passage takes two geometry settings of its own: `gap` (the gap width,
-//! [`phaseswarm_core::scenario::narrow_passage_with_gap`]) and `robots` ([`narrow_passage_robots`]).
-//! A scenario file takes `robots` as "the first N robots of the file".
+//! The built-in narrow passage takes two geometry settings of its own, `gap` (the gap width) and
+//! `robots`: together they build [`phaseswarm_core::scenes::passage`], the scene
+//! `phaseswarm run --robots N --gap W` builds too (the paper's field up to 78 robots, a grown one
+//! beyond). A scenario file takes `robots` as "the first N robots of the file".
 
 use super::file::{Combination, Scalar, ScenarioRef, SweepFile};
-use phaseswarm_core::Vec2;
 use phaseswarm_core::faults::{FaultValue, Faults};
-use phaseswarm_core::scenario::narrow_passage_with_gap;
 use phaseswarm_scenario::ScenarioSpec;
 
 /// The built-in narrow passage's gap width (m).
 pub const DEFAULT_GAP: f64 = 2.5;
 
-/// Most robots [`narrow_passage_robots`] can place.
-#[cfg(test)]
-pub fn max_narrow_passage_robots() -> usize {
-    phaseswarm_core::scenes::narrow_passage_capacity()
-}
-
-/// Start positions of `n` robots for the built-in narrow passage, leader (index 0) at (5, 8):
-/// [`phaseswarm_core::scenes::narrow_passage_robots`] (the shipped layout, cut or grown on its
-/// lattice).
-pub fn narrow_passage_robots(n: usize) -> Result<Vec<Vec2>, String> {
-    phaseswarm_core::scenes::narrow_passage_robots(n).map_err(|e| e.to_string())
+/// The built-in narrow passage for `n` robots (20 when `None`) with a gap of `gap` m:
+/// [`phaseswarm_core::scenes::passage`], its error as `key: reason`.
+pub fn builtin_passage(n: Option<usize>, gap: f64) -> Result<ScenarioSpec, String> {
+    phaseswarm_core::scenes::passage(n.unwrap_or(20), gap)
+        .map(|s| ScenarioSpec::new(s, 0.0))
+        .map_err(|e| e.to_string())
 }
 
 /// The base scenario of a sweep, loaded once.
@@ -60,18 +54,20 @@ pub fn configuration_spec(
     c: &Combination,
 ) -> Result<ScenarioSpec, String> {
     let value = |name: &str| sweep.value(c, name);
+    let robots = match value("robots") {
+        None => None,
+        Some(Scalar::Count(n)) => {
+            Some(usize::try_from(*n).map_err(|_| format!("robots: {n} is too many"))?)
+        }
+        Some(v) => return Err(format!("robots: expected a count, got {}", v.label())),
+    };
     let mut spec = match base {
         Base::Builtin => {
             let gap = match value("gap") {
                 Some(v) => number("gap", v)?,
                 None => DEFAULT_GAP,
             };
-            if !(gap > 0.0 && gap < 16.0) {
-                return Err(format!(
-                    "gap: must be between 0 and 16 m (the field's height), got {gap}"
-                ));
-            }
-            ScenarioSpec::new(narrow_passage_with_gap(gap), 0.0)
+            builtin_passage(robots, gap)?
         }
         Base::File(s) => (**s).clone(),
     };
@@ -83,29 +79,24 @@ pub fn configuration_spec(
         spec.base.numerics = phaseswarm_core::Numerics::from_name(&v.label())
             .ok_or_else(|| format!("numerics: expected exact or fast, got {}", v.label()))?;
     }
-    if let Some(v) = value("robots") {
-        let Scalar::Count(n) = v else {
-            return Err(format!("robots: expected a count, got {}", v.label()));
-        };
-        let n = usize::try_from(*n).map_err(|_| format!("robots: {n} is too many"))?;
-        match base {
-            Base::Builtin => spec.base.robots = narrow_passage_robots(n)?,
-            Base::File(_) => {
-                let have = spec.base.robots.len();
-                if n > have {
-                    return Err(format!(
-                        "robots: the scenario file has {have} robots; a sweep can take the first N of them, not {n}"
-                    ));
-                }
-                if spec.base.leader >= n {
-                    return Err(format!(
-                        "robots: the leader is robot {} of the scenario file; keeping {n} robots would drop it",
-                        spec.base.leader
-                    ));
-                }
-                spec.base.robots.truncate(n);
-            }
+    if let (Some(n), Base::File(_)) = (robots, base) {
+        let have = spec.base.robots.len();
+        if n > have {
+            return Err(format!(
+                "robots: the scenario file has {have} robots; a sweep can take the first N of them, not {n}"
+            ));
         }
+        if spec.base.leader >= n {
+            return Err(format!(
+                "robots: the leader is robot {} of the scenario file; keeping {n} robots would drop it",
+                spec.base.leader
+            ));
+        }
+        spec.base.robots.truncate(n);
+    }
+    if let Some(v) = value("leader") {
+        spec.set("leader", &v.label())
+            .map_err(|e| format!("leader: {e}"))?;
     }
     if let Some(v) = value("cruise_speed") {
         spec.base.cruise_speed = number("cruise_speed", v)?;
@@ -190,26 +181,27 @@ pub fn configuration_file(spec: &ScenarioSpec, header: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use phaseswarm_core::scenario::NARROW_PASSAGE_ROBOTS;
 
     #[test]
     fn the_robots_axis_builds_core_layouts() {
-        // The lattice growth itself is tested in phaseswarm_core::scenes.
-        let shipped: Vec<Vec2> = NARROW_PASSAGE_ROBOTS
-            .iter()
-            .map(|&[x, y]| Vec2::new(x, y))
-            .collect();
-        assert_eq!(narrow_passage_robots(20).unwrap(), shipped);
+        // The layouts themselves are tested in phaseswarm_core::scenes.
+        let spec = |n: Option<usize>, gap: f64| builtin_passage(n, gap).map(|s| s.base);
         assert_eq!(
-            narrow_passage_robots(0).unwrap_err(),
+            spec(None, 2.5).unwrap(),
+            phaseswarm_core::scenes::narrow_passage()
+        );
+        assert_eq!(
+            spec(Some(300), 2.0).unwrap(),
+            phaseswarm_core::scenes::passage(300, 2.0).unwrap()
+        );
+        assert_eq!(
+            spec(Some(0), 2.5).unwrap_err(),
             "robots: at least one robot is needed"
         );
-        let max = max_narrow_passage_robots();
-        assert_eq!(narrow_passage_robots(max).unwrap().len(), max);
         assert!(
-            narrow_passage_robots(max + 1)
+            spec(Some(20), 16.0)
                 .unwrap_err()
-                .starts_with("robots: the narrow passage's start area holds at most")
+                .starts_with("gap: must be between 0 and 16 m")
         );
     }
 

@@ -2,12 +2,15 @@
 //! with `[[obstacles]]`, `[robots]` (listed positions or a lattice), `[params]`.
 
 use super::*;
+use phaseswarm_core::scenes::LeaderPlacement;
 
 impl Reader<'_> {
-    /// `[leader]`: its index, its waypoints and its cruise speed.
+    /// `[leader]`: its index (given, or found from `placement` among `robots`), its waypoints
+    /// and its cruise speed.
     pub(super) fn leader(
         &mut self,
         top: &Table<'_, '_>,
+        robots: &[Vec2],
     ) -> Result<(usize, Vec<Vec2>, f64), ScenarioError> {
         // [leader]
         let v = self.required(
@@ -15,17 +18,39 @@ impl Reader<'_> {
             "leader",
             "a [leader] table with `waypoints` and `cruise_speed`",
         )?;
-        let lt = self.checked_table("leader", v, &["index", "waypoints", "cruise_speed"])?;
-        let leader = match lt.get("index") {
-            Some(v) => self.count("leader.index", v)?,
-            None => 0,
-        };
+        let lt = self.checked_table(
+            "leader",
+            v,
+            &["index", "placement", "waypoints", "cruise_speed"],
+        )?;
         let v = self.required(
             &lt,
             "waypoints",
             "the leader's path [[x, y], ...], at least two points",
         )?;
         let waypoints = self.points("leader.waypoints", v)?;
+        let leader = match (lt.get("index"), lt.get("placement")) {
+            (Some(_), Some(p)) => {
+                return Err(self.err(
+                    "leader.placement",
+                    &p.span(),
+                    "give `index` or `placement`, not both",
+                ));
+            }
+            (Some(v), None) => self.count("leader.index", v)?,
+            (None, Some(v)) => {
+                let options = LeaderPlacement::ALL.map(|p| (p.name(), p));
+                let placement = self.choice("leader.placement", v, "placement", &options)?;
+                placement.leader(robots, &waypoints).ok_or_else(|| {
+                    self.err(
+                        "leader.placement",
+                        &v.span(),
+                        "needs robots and a first path leg of non-zero length",
+                    )
+                })?
+            }
+            (None, None) => 0,
+        };
         let v = self.required(&lt, "cruise_speed", "the leader's cruise speed in m/s")?;
         let cruise_speed = self.number("leader.cruise_speed", v)?;
         Ok((leader, waypoints, cruise_speed))

@@ -3,6 +3,7 @@
 
 use super::*;
 use crate::reader::{Document, Reader, Value, entries};
+use phaseswarm_core::scenes::LeaderPlacement;
 use std::ops::Range;
 use toml::de::DeValue;
 
@@ -40,6 +41,23 @@ impl Reader<'_> {
                 Scalar::Text(self.choice(key, v, "value", &options)?.name().to_string())
             }
             Kind::Count => Scalar::Count(self.count(key, v)?),
+            Kind::Leader => match v.get_ref() {
+                DeValue::Integer(_) => {
+                    let k = self.integer(key, v)?;
+                    let k = u64::try_from(k).map_err(|_| {
+                        self.err(key, &v.span(), format!("a robot index is ≥ 0, got {k}"))
+                    })?;
+                    Scalar::Count(k)
+                }
+                _ => {
+                    let options = LeaderPlacement::ALL.map(|p| (p.name(), p));
+                    Scalar::Text(
+                        self.choice(key, v, "placement", &options)?
+                            .name()
+                            .to_string(),
+                    )
+                }
+            },
             Kind::Number => Scalar::Number(self.finite_number(key, v)?),
             Kind::Fault => match v.get_ref() {
                 DeValue::String(s) => Scalar::Text(s.to_string()),
