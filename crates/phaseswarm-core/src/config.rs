@@ -8,13 +8,16 @@
 
 use serde::{Deserialize, Serialize};
 
-/// `ALL` (every value, in declaration order), `name` (the name used in files and on the command
-/// line) and `from_name` (its inverse) for a fieldless enum with one name per value.
+/// `ALL` (every value, in declaration order), `NAMES` (their names), `name` (the name used in
+/// files and on the command line) and `from_name` (its inverse) for a fieldless enum with one
+/// name per value: every name table of the crate.
 macro_rules! named_choices {
     ($ty:ident { $($variant:ident => $name:literal),+ $(,)? }) => {
         impl $ty {
             /// Every value, in a stable order.
             pub const ALL: [$ty; [$(stringify!($variant)),+].len()] = [$($ty::$variant),+];
+            /// The name of every value, in the order of `ALL`.
+            pub const NAMES: [&'static str; [$(stringify!($variant)),+].len()] = [$($name),+];
             /// Parse a name as written by `name`.
             pub fn from_name(s: &str) -> Option<$ty> {
                 $ty::ALL.into_iter().find(|m| m.name() == s)
@@ -28,6 +31,8 @@ macro_rules! named_choices {
         }
     };
 }
+
+pub(crate) use named_choices;
 
 /// Which controller every robot runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -181,15 +186,8 @@ pub enum Role {
     Follower,
 }
 
-impl Role {
-    /// The name written to `trajectories.csv`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Role::Leader => "leader",
-            Role::Follower => "follower",
-        }
-    }
-}
+// The names written to `trajectories.csv`.
+named_choices!(Role { Leader => "leader", Follower => "follower" });
 
 #[cfg(test)]
 mod tests {

@@ -20,17 +20,13 @@ pub enum QpTag {
     Failed,
 }
 
-impl QpTag {
-    /// The name written to `trajectories.csv`.
-    pub fn name(self) -> &'static str {
-        match self {
-            QpTag::None => "none",
-            QpTag::Solved => "solved",
-            QpTag::Relaxed => "relaxed",
-            QpTag::Failed => "failed",
-        }
-    }
-}
+// The names written to `trajectories.csv`.
+crate::config::named_choices!(QpTag {
+    None => "none",
+    Solved => "solved",
+    Relaxed => "relaxed",
+    Failed => "failed",
+});
 
 impl From<QpStatus> for QpTag {
     fn from(s: QpStatus) -> Self {

@@ -98,32 +98,15 @@ pub enum FailureMode {
     TimeoutMoving,
 }
 
-impl FailureMode {
-    /// Every mode, in the order of precedence.
-    pub const ALL: [FailureMode; 6] = [
-        FailureMode::Reached,
-        FailureMode::LeaderEncircled,
-        FailureMode::JammedAtGap,
-        FailureMode::Split,
-        FailureMode::StalledOther,
-        FailureMode::TimeoutMoving,
-    ];
-    /// The name in `summary.json` and `runs.csv`.
-    pub const fn name(self) -> &'static str {
-        match self {
-            FailureMode::Reached => "reached",
-            FailureMode::LeaderEncircled => "leader-encircled",
-            FailureMode::JammedAtGap => "jammed-at-gap",
-            FailureMode::Split => "split",
-            FailureMode::StalledOther => "stalled-other",
-            FailureMode::TimeoutMoving => "timeout-moving",
-        }
-    }
-    /// Parse a name written by [`FailureMode::name`].
-    pub fn from_name(s: &str) -> Option<FailureMode> {
-        FailureMode::ALL.into_iter().find(|m| m.name() == s)
-    }
-}
+// The names in `summary.json` and `runs.csv`; `ALL` is in the order of precedence.
+crate::config::named_choices!(FailureMode {
+    Reached => "reached",
+    LeaderEncircled => "leader-encircled",
+    JammedAtGap => "jammed-at-gap",
+    Split => "split",
+    StalledOther => "stalled-other",
+    TimeoutMoving => "timeout-moving",
+});
 
 impl std::fmt::Display for FailureMode {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
