@@ -268,7 +268,7 @@ mod tests {
 
     /// A reproducible stream of arbitrary bit patterns (splitmix64).
     fn patterns(n: usize) -> impl Iterator<Item = f64> {
-        (0..n as u64).map(|i| f64::from_bits(crate::robust::splitmix64(i ^ 0x5eed)))
+        (0..n as u64).map(|i| f64::from_bits(crate::hash::splitmix64(i ^ 0x5eed)))
     }
 
     fn worst_exp(xs: impl Iterator<Item = f64>) -> (u64, f64) {

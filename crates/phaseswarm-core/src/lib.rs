@@ -38,7 +38,7 @@ pub mod qp;
 pub use geometry::Vec2;
 pub mod record;
 pub mod scenario;
-pub mod scenes;
+pub use scenario::scenes;
 
 pub use config::{Integrator, Method, Numerics, ObstacleCbf, Role};
 pub use obstacles::Obstacle;
@@ -52,6 +52,7 @@ pub mod dynamics;
 pub mod fastmath;
 pub mod faults;
 pub mod forces;
+pub(crate) mod hash;
 pub mod metrics;
 pub mod neighbors;
 pub mod observation;
@@ -62,6 +63,7 @@ pub mod sampled;
 pub mod sense;
 pub mod sim;
 pub mod takeover;
+pub mod validation;
 
 pub use controller::{Controller, Decision, OwnState};
 pub use metrics::RunMetrics;

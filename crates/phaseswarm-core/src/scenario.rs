@@ -3,25 +3,28 @@
 //! Scenario *files* (TOML) are the business of the `phaseswarm-scenario` crate; this module holds
 //! the in-memory form, its validation (errors name the key path, e.g. `robots.positions[3]`;
 //! every obstacle is checked, so no distance query meets a broken shape) and the seeded jitter
-//! of start positions. The built-in scenes are in [`crate::scenes`] (re-exported here).
+//! of start positions. The built-in scenes, which are scenarios, are its child
+//! module [`scenes`] (re-exported here and as `crate::scenes`); [`ValidationError`] and
+//! [`MAX_ROBOTS`] come from [`crate::validation`] (re-exported here).
 
 pub use crate::config::{Integrator, Method, Numerics, ObstacleCbf};
 use crate::faults::Faults;
 use crate::geometry::Vec2;
 use crate::obstacles::Obstacle;
 use crate::params::ModelParams;
-pub use crate::scenes::{
+pub use crate::validation::{MAX_ROBOTS, ValidationError};
+pub use scenes::{
     LatticeKind, NARROW_PASSAGE_ROBOTS, lattice, narrow_passage, narrow_passage_with_gap,
     scaled_passage,
 };
+
+pub mod scenes;
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 
 /// The longest run accepted, in control periods.
 pub const MAX_STEPS: u64 = 1_000_000_000;
-/// The largest swarm accepted.
-pub const MAX_ROBOTS: usize = 100_000_000;
 
 /// A resolved, explicit scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -65,26 +68,6 @@ pub struct Scenario {
     /// Fault models (`[faults]`: sensing noise, input limits, …), all off by default.
     #[serde(default, skip_serializing_if = "Faults::is_default")]
     pub faults: Faults,
-}
-
-/// A scenario value that breaks a rule.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{key}: {reason}")]
-pub struct ValidationError {
-    /// Key path in the scenario file's terms, e.g. `robots.positions[3]`.
-    pub key: String,
-    /// What is wrong, and what is expected.
-    pub reason: String,
-}
-
-impl ValidationError {
-    /// An error at `key`.
-    pub fn new(key: impl Into<String>, reason: impl Into<String>) -> Self {
-        ValidationError {
-            key: key.into(),
-            reason: reason.into(),
-        }
-    }
 }
 
 fn positive(key: &str, v: f64) -> Result<(), ValidationError> {

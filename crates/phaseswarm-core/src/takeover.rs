@@ -50,7 +50,7 @@ use crate::config::Method;
 use crate::faults::FailureFaults;
 use crate::geometry::Vec2;
 use crate::path::Path;
-use crate::scenario::ValidationError;
+use crate::validation::ValidationError;
 
 /// Whether a failed leader is taken over in a run of `method` with `failures`: the leader can
 /// fail, the method is a robust one, and `takeover` is not `false`.

@@ -19,16 +19,16 @@
 //! The draws are independent of thread count and evaluation order (counter-based), and of the
 //! order robots are decided in; off (no disturbance, both scales 1) draws nothing.
 
-use crate::controller::Decision;
+use super::model::{FaultModel, RunSetup};
+use super::value::{boolean, non_negative};
+use super::{FaultKey, FaultKind, FaultValue};
+use crate::config::Integrator;
 use crate::dynamics::Discretization;
 use crate::geometry::Vec2;
+use crate::hash::splitmix64 as mix;
 use crate::params::ModelParams;
 use crate::qp::HalfPlane;
-use crate::record::QpTag;
-use crate::robust::splitmix64 as mix;
 use serde::{Deserialize, Serialize};
-
-use super::FaultValue;
 
 /// A salt that keeps these draws apart from every other use of the seed.
 const SALT: u64 = 0x6163_7475_6174_696f;
@@ -141,19 +141,6 @@ impl Actuation {
             mass: self.mass_scale,
             damping: self.damping_scale,
         })
-    }
-
-    /// Set `key` (below `actuation`) to `value`.
-    pub fn set(&mut self, key: &str, value: &FaultValue) -> Result<(), String> {
-        match (key, value) {
-            ("disturbance", v) => self.disturbance = super::non_negative(v)?,
-            ("mass_scale", v) => self.mass_scale = scale(v)?,
-            ("damping_scale", v) => self.damping_scale = scale(v)?,
-            ("margin", FaultValue::Bool(b)) => self.margin = *b,
-            ("margin", v) => return Err(format!("expected true or false, got {}", v.describe())),
-            (k, _) => return Err(format!("unknown key `{k}`")),
-        }
-        Ok(())
     }
 
     /// Check every value; the error is (key, reason).
@@ -283,7 +270,7 @@ impl Plant {
         seed: u64,
         n: usize,
         params: &ModelParams,
-        integrator: crate::config::Integrator,
+        integrator: Integrator,
     ) -> Option<Plant> {
         if !actuation.is_on() {
             return None;
@@ -311,9 +298,11 @@ impl Plant {
         })
     }
 
-    /// Robot `robot`'s state after step `step` with decision `d`, from `x`, `v`; `model` is the
-    /// model's discretization (used when the scales are 1).
+    /// Robot `robot`'s state after step `step` with the decided input `input`, from `x`, `v`;
+    /// `model` is the model's discretization (used when the scales are 1). `motors_off`: a
+    /// failed robot applies no input, so no disturbance either.
     #[inline]
+    #[allow(clippy::too_many_arguments)]
     pub fn step(
         &self,
         model: &Discretization,
@@ -321,15 +310,75 @@ impl Plant {
         robot: usize,
         x: Vec2,
         v: Vec2,
-        d: &Decision,
+        mut input: Vec2,
+        motors_off: bool,
     ) -> (Vec2, Vec2) {
         let disc = self.robots.get(robot).unwrap_or(model);
-        let u = if d.qp == QpTag::Failed {
-            d.input
-        } else {
-            d.input + self.actuation.disturbance_at(self.seed, step, robot)
-        };
-        disc.step(x, v, u)
+        if !motors_off {
+            self.actuation.actuate(self, step, robot, &mut input);
+        }
+        disc.step(x, v, input)
+    }
+}
+
+impl FaultModel for Actuation {
+    const TABLE: &'static str = "actuation";
+    const KEYS: &'static [FaultKey] = &[
+        FaultKey {
+            key: "actuation.disturbance",
+            kind: FaultKind::NonNegative,
+            unit: "N",
+            meaning: "bound on each component of a disturbance added to every input, uniform per period",
+        },
+        FaultKey {
+            key: "actuation.mass_scale",
+            kind: FaultKind::Scale,
+            unit: "-",
+            meaning: "true mass over the model's: a value, or [lo, hi] drawn per robot",
+        },
+        FaultKey {
+            key: "actuation.damping_scale",
+            kind: FaultKind::Scale,
+            unit: "-",
+            meaning: "true damping over the model's: a value, or [lo, hi] drawn per robot",
+        },
+        FaultKey {
+            key: "actuation.margin",
+            kind: FaultKind::Bool,
+            unit: "-",
+            meaning: "robust CBF margin for the actuation bounds",
+        },
+    ];
+    /// The true plant (each robot's discretization).
+    type State = Plant;
+
+    fn is_on(&self) -> bool {
+        Actuation::is_on(self)
+    }
+
+    fn set(&mut self, key: &str, value: &FaultValue) -> Result<(), String> {
+        match key {
+            "disturbance" => self.disturbance = non_negative(value)?,
+            "mass_scale" => self.mass_scale = scale(value)?,
+            "damping_scale" => self.damping_scale = scale(value)?,
+            "margin" => self.margin = boolean(value)?,
+            k => return Err(format!("unknown key `{k}`")),
+        }
+        Ok(())
+    }
+
+    fn check(&self) -> Result<(), (&'static str, String)> {
+        Actuation::check(self)
+    }
+
+    fn start(&self, run: &RunSetup<'_>) -> Option<Plant> {
+        Plant::new(self, run.seed, run.robots, run.params, run.integrator)
+    }
+
+    /// The disturbance of (step, robot) added to the input.
+    #[inline]
+    fn actuate(&self, plant: &Plant, step: usize, robot: usize, input: &mut Vec2) {
+        *input = *input + self.disturbance_at(plant.seed, step, robot);
     }
 }
 

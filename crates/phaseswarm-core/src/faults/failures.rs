@@ -36,7 +36,20 @@
 //! robots still **running** (neither stopped nor vanished); `summary.json` says so in
 //! `success_rule` (`all-robots` without failures, `running-robots` with them). A run in which
 //! every robot failed has no centre and does not succeed.
+//!
+//! As a [`FaultModel`]: `begin_step` puts a robot that vanishes at rest, `observe` removes
+//! vanished neighbours and flags failed ones, `decision` switches a failed robot's controller
+//! off, `presence` keeps failed robots out of the swarm measures, `report` fills the failure
+//! columns. (The takeover of a failed leader, [`crate::takeover`], runs in the simulation.)
 
+use super::model::{DecisionOverride, FaultModel, Presence, ReportEnd, RunSetup, Seen, StepStart};
+use super::value::{boolean, choice, non_negative, whole};
+use super::{FaultKey, FaultKind, FaultReport, FaultValue};
+use crate::config::named_choices;
+use crate::geometry::Vec2;
+use crate::hash::unit_draw;
+use crate::observation::PHASE_UNKNOWN;
+use crate::validation::MAX_ROBOTS;
 use serde::{Deserialize, Serialize};
 
 /// How a robot fails.
@@ -50,21 +63,7 @@ pub enum FailureKind {
     Vanish,
 }
 
-impl FailureKind {
-    /// Every kind.
-    pub const ALL: [FailureKind; 2] = [FailureKind::Stop, FailureKind::Vanish];
-    /// The name in scenario files.
-    pub const fn name(self) -> &'static str {
-        match self {
-            FailureKind::Stop => "stop",
-            FailureKind::Vanish => "vanish",
-        }
-    }
-    /// Parse a name written by [`FailureKind::name`].
-    pub fn from_name(s: &str) -> Option<FailureKind> {
-        FailureKind::ALL.into_iter().find(|k| k.name() == s)
-    }
-}
+named_choices!(FailureKind { Stop => "stop", Vanish => "vanish" });
 
 /// The `[faults.failures]` table.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -102,55 +101,6 @@ impl FailureFaults {
     /// Whether any robot can fail.
     pub fn is_active(&self) -> bool {
         self.count > 0 || !self.robots.is_empty() || self.leader || self.rate > 0.0
-    }
-
-    /// Set `key` (`mode`, `time`, `count`, `robots`, `leader`, `rate`) from a fault value: the
-    /// one setter of [`super::Faults::set`]; the error is the reason (the caller adds the key
-    /// path). Exclusions (`time`/`rate`, `count`/`robots`) are checked by `validate`.
-    pub fn set(&mut self, key: &str, value: &super::FaultValue) -> Result<(), String> {
-        use super::FaultValue as V;
-        match (key, value) {
-            ("mode", V::Text(s)) => {
-                self.mode = FailureKind::from_name(s)
-                    .ok_or_else(|| format!("expected \"stop\" or \"vanish\", got {s:?}"))?
-            }
-            ("mode", v) => {
-                return Err(format!(
-                    "expected \"stop\" or \"vanish\", got {}",
-                    v.describe()
-                ));
-            }
-            ("time", v) => self.time = Some(super::non_negative(v)?),
-            ("rate", v) => self.rate = super::non_negative(v)?,
-            ("count", v) => self.count = super::whole(v, crate::scenario::MAX_ROBOTS)?,
-            ("robots", V::List(xs)) => {
-                self.robots = xs
-                    .iter()
-                    .map(|x| super::whole(&V::Number(*x), crate::scenario::MAX_ROBOTS))
-                    .collect::<Result<_, _>>()?
-            }
-            ("robots", V::Number(x)) => {
-                self.robots = vec![super::whole(&V::Number(*x), crate::scenario::MAX_ROBOTS)?]
-            }
-            ("robots", v) => {
-                return Err(format!(
-                    "expected a list of robot indices, got {}",
-                    v.describe()
-                ));
-            }
-            ("leader", V::Bool(b)) => self.leader = *b,
-            ("leader", v) => return Err(format!("expected true or false, got {}", v.describe())),
-            ("takeover", V::Bool(b)) => self.takeover = Some(*b),
-            ("takeover", v) => {
-                return Err(format!("expected true or false, got {}", v.describe()));
-            }
-            _ => {
-                return Err(format!(
-                    "unknown key `{key}` (known: mode, time, count, robots, leader, rate, takeover)"
-                ));
-            }
-        }
-        Ok(())
     }
 
     /// Check the values on their own; the error names the key and the reason.
@@ -241,7 +191,7 @@ impl FailureFaults {
             let t = match self.time {
                 Some(t) => t,
                 None => {
-                    let u = super::messages::unit_draw(seed, CHANNEL_TIME, j as u64, 0, 0);
+                    let u = unit_draw(seed, CHANNEL_TIME, j as u64, 0, 0);
                     -(1.0 - u).ln() / self.rate
                 }
             };
@@ -258,7 +208,222 @@ impl FailureFaults {
 
 /// The key that orders followers for the random choice of `count` of them.
 fn choice_key(seed: u64, j: usize) -> f64 {
-    super::messages::unit_draw(seed, CHANNEL_CHOICE, j as u64, 0, 0)
+    unit_draw(seed, CHANNEL_CHOICE, j as u64, 0, 0)
+}
+
+impl FaultModel for FailureFaults {
+    const TABLE: &'static str = "failures";
+    const KEYS: &'static [FaultKey] = &[
+        FaultKey {
+            key: "failures.mode",
+            kind: FaultKind::Name(&FailureKind::NAMES),
+            unit: "-",
+            meaning: "stop (coasts to rest, a still obstacle) or vanish (removed)",
+        },
+        FaultKey {
+            key: "failures.time",
+            kind: FaultKind::NonNegative,
+            unit: "s",
+            meaning: "when the chosen robots fail (exclusive with rate)",
+        },
+        FaultKey {
+            key: "failures.count",
+            kind: FaultKind::Whole,
+            unit: "-",
+            meaning: "this many followers fail, chosen at random (seeded)",
+        },
+        FaultKey {
+            key: "failures.robots",
+            kind: FaultKind::Indices,
+            unit: "-",
+            meaning: "these robots fail (indices, not the leader; exclusive with count)",
+        },
+        FaultKey {
+            key: "failures.leader",
+            kind: FaultKind::Bool,
+            unit: "-",
+            meaning: "the leader fails too",
+        },
+        FaultKey {
+            key: "failures.takeover",
+            kind: FaultKind::Bool,
+            unit: "-",
+            meaning: "a follower takes over from a failed leader (default: on under the robust methods only)",
+        },
+        FaultKey {
+            key: "failures.rate",
+            kind: FaultKind::NonNegative,
+            unit: "1/s",
+            meaning: "per robot: random exponential failure times instead of time",
+        },
+    ];
+    const COLUMNS: &'static [&'static str] =
+        &["robots_failed", "first_failure_time", "leader_failed_time"];
+    type State = FailureState;
+
+    fn is_on(&self) -> bool {
+        self.is_active()
+    }
+
+    /// Exclusions (`time`/`rate`, `count`/`robots`) are checked by `check`.
+    fn set(&mut self, key: &str, value: &FaultValue) -> Result<(), String> {
+        match (key, value) {
+            ("mode", v) => self.mode = choice(v, &FailureKind::NAMES, FailureKind::from_name)?,
+            ("time", v) => self.time = Some(non_negative(v)?),
+            ("rate", v) => self.rate = non_negative(v)?,
+            ("count", v) => self.count = whole(v, MAX_ROBOTS)?,
+            ("robots", FaultValue::List(xs)) => {
+                self.robots = xs
+                    .iter()
+                    .map(|x| whole(&FaultValue::Number(*x), MAX_ROBOTS))
+                    .collect::<Result<_, _>>()?
+            }
+            ("robots", FaultValue::Number(x)) => {
+                self.robots = vec![whole(&FaultValue::Number(*x), MAX_ROBOTS)?]
+            }
+            ("robots", v) => {
+                return Err(format!(
+                    "expected a list of robot indices, got {}",
+                    v.describe()
+                ));
+            }
+            ("leader", v) => self.leader = boolean(v)?,
+            ("takeover", v) => self.takeover = Some(boolean(v)?),
+            _ => {
+                return Err(format!(
+                    "unknown key `{key}` (known: mode, time, count, robots, leader, rate, takeover)"
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn check(&self) -> Result<(), (&'static str, String)> {
+        FailureFaults::check(self)
+    }
+
+    fn start(&self, run: &RunSetup<'_>) -> Option<FailureState> {
+        let tc = run.params.control_period;
+        self.is_active().then(|| FailureState {
+            kind: self.mode,
+            fail_step: self.schedule(run.seed, run.robots, run.leader, tc),
+            leader: run.leader,
+        })
+    }
+
+    /// A robot that vanishes now is put at rest (with `u = 0` it then stays where it vanished).
+    fn begin_step(&self, st: &mut FailureState, s: &mut StepStart<'_>) {
+        if st.kind == FailureKind::Vanish {
+            for (v, &k) in s.velocities.iter_mut().zip(&st.fail_step) {
+                if k == s.step {
+                    *v = Vec2::ZERO;
+                }
+            }
+        }
+    }
+
+    /// A vanished robot observes nothing; vanished neighbours are removed, failed ones flagged
+    /// (`failed`) with an unknown phase; a vanished leader's heading is not received.
+    fn observe(&self, st: &FailureState, seen: &mut Seen<'_>) {
+        let step = seen.at.step;
+        let obs = &mut *seen.observation;
+        if st.vanished(seen.robot, step) {
+            obs.clear();
+            seen.neighbors.clear();
+            return;
+        }
+        let mut keep = 0;
+        for k in 0..seen.neighbors.len() {
+            let j = seen.neighbors[k].1 as usize;
+            let failed = st.failed(j, step);
+            if failed && st.kind == FailureKind::Vanish {
+                continue;
+            }
+            let mut nb = obs.neighbors[k];
+            if failed {
+                nb.phase = PHASE_UNKNOWN;
+            }
+            obs.neighbors[keep] = nb;
+            seen.neighbors[keep] = seen.neighbors[k];
+            obs.failed.push(failed);
+            keep += 1;
+        }
+        obs.neighbors.truncate(keep);
+        seen.neighbors.truncate(keep);
+        if st.vanished(seen.at.leader, step) {
+            obs.leader_heading = None;
+        }
+    }
+
+    fn decision(&self, st: &FailureState, step: usize, robot: usize) -> DecisionOverride {
+        if st.failed(robot, step) {
+            DecisionOverride::ControllerOff
+        } else {
+            DecisionOverride::Keep
+        }
+    }
+
+    fn presence(&self, st: &FailureState, step: usize, robot: usize) -> Presence {
+        if !st.failed(robot, step) {
+            Presence::Running
+        } else if st.kind == FailureKind::Vanish {
+            Presence::Gone
+        } else {
+            Presence::Stopped
+        }
+    }
+
+    fn report(&self, st: &FailureState, end: &ReportEnd<'_>, out: &mut FaultReport) {
+        let steps = end.steps;
+        let failed: Vec<usize> = st
+            .fail_step
+            .iter()
+            .copied()
+            .filter(|&k| k <= steps)
+            .collect();
+        let time = |k: usize| k as f64 * end.control_period;
+        out.robots_failed = failed.len();
+        out.first_failure_time = failed.iter().min().map(|&k| time(k));
+        out.leader_failed_time = st
+            .fail_step
+            .get(st.leader)
+            .filter(|&&k| k <= steps)
+            .map(|&k| time(k));
+    }
+}
+
+/// The failures of a run: each robot's failure step.
+#[derive(Debug, Clone)]
+pub struct FailureState {
+    kind: FailureKind,
+    /// Each robot's failure step ([`NEVER`]).
+    fail_step: Vec<usize>,
+    /// The scenario's leader.
+    leader: usize,
+}
+
+impl FailureState {
+    /// Whether robot `j` has failed by `step`.
+    #[inline]
+    pub fn failed(&self, j: usize, step: usize) -> bool {
+        self.fail_step.get(j).is_some_and(|&k| step >= k)
+    }
+
+    /// Whether robot `j` has vanished by `step`.
+    #[inline]
+    pub fn vanished(&self, j: usize, step: usize) -> bool {
+        self.kind == FailureKind::Vanish && self.failed(j, step)
+    }
+
+    /// How robots fail.
+    pub fn kind(&self) -> FailureKind {
+        self.kind
+    }
+
+    /// Each robot's failure step ([`NEVER`] for those that do not fail).
+    pub fn fail_steps(&self) -> &[usize] {
+        &self.fail_step
+    }
 }
 
 #[cfg(test)]

@@ -44,7 +44,19 @@
 //!
 //! Off (`loss = 0`, `delay = 0`): the phases are observed directly, as before: no history, no
 //! hash is drawn, every output is bit-identical.
+//!
+//! As a [`FaultModel`]: `begin_step` records the phases, `observe` rewrites each neighbour's
+//! phase from its newest delivered message, `report` fills the message columns.
 
+use super::failures::NEVER;
+use super::model::{FaultModel, ReportEnd, RunSetup, Seen, StepStart};
+use super::report::ratio;
+use super::value::{boolean, whole};
+use super::{FaultKey, FaultKind, FaultReport, FaultValue};
+use crate::config::Role;
+use crate::hash::unit_draw;
+use crate::observation::PHASE_UNKNOWN;
+use crate::oscillator;
 use serde::{Deserialize, Serialize};
 
 /// Default `timeout` (control periods): 1 s at Tc = 0.02 s.
@@ -111,30 +123,6 @@ impl MessageFaults {
             .unwrap_or(!method.is_paper_method() && method.uses_cbf())
     }
 
-    /// Set `key` (`loss`, `delay`, `timeout`, `predict`) from a fault value: the one setter of
-    /// [`super::Faults::set`]; the error is the reason (the caller adds the key path).
-    pub fn set(&mut self, key: &str, value: &super::FaultValue) -> Result<(), String> {
-        match key {
-            "loss" => match value {
-                super::FaultValue::Number(x) if (0.0..=1.0).contains(x) => self.loss = *x,
-                super::FaultValue::Number(x) => return Err(format!("must be in [0, 1], got {x}")),
-                v => return Err(format!("expected a probability, got {}", v.describe())),
-            },
-            "delay" => self.delay = super::whole(value, MAX_PERIODS)?,
-            "timeout" => self.timeout = super::whole(value, MAX_PERIODS)?,
-            "predict" => match value {
-                super::FaultValue::Bool(b) => self.predict = Some(*b),
-                v => return Err(format!("expected true or false, got {}", v.describe())),
-            },
-            _ => {
-                return Err(format!(
-                    "unknown key `{key}` (known: loss, delay, timeout, predict)"
-                ));
-            }
-        }
-        Ok(())
-    }
-
     /// Steps of phase history the receivers need: `timeout + 1` when messages can be lost (the
     /// newest delivered message may be that old), `delay + 1` otherwise.
     pub fn history_len(&self) -> usize {
@@ -192,15 +180,137 @@ pub fn is_lost(seed: u64, sent: usize, receiver: usize, sender: usize, loss: f64
 /// Hash channel of message loss.
 const CHANNEL_LOSS: u64 = 0x6d65_7373_6167_6573; // "messages"
 
-/// A uniform draw in [0, 1) from a counter-based hash of (seed, channel, a, b, c): independent
-/// of thread count and evaluation order, like `cbf-perturb`'s noise.
-pub(crate) fn unit_draw(seed: u64, channel: u64, a: u64, b: u64, c: u64) -> f64 {
-    use crate::sim::splitmix64;
-    let mut h = splitmix64(seed ^ channel);
-    for x in [a, b, c] {
-        h = splitmix64(h ^ x);
+impl FaultModel for MessageFaults {
+    const TABLE: &'static str = "messages";
+    const KEYS: &'static [FaultKey] = &[
+        FaultKey {
+            key: "messages.loss",
+            kind: FaultKind::Probability,
+            unit: "-",
+            meaning: "probability that a phase message j→i is lost, per ordered pair and step",
+        },
+        FaultKey {
+            key: "messages.delay",
+            kind: FaultKind::Whole,
+            unit: "periods",
+            meaning: "control periods between sending and receiving a phase message",
+        },
+        FaultKey {
+            key: "messages.timeout",
+            kind: FaultKind::Whole,
+            unit: "periods",
+            meaning: "a received phase older than this is unknown (default 50)",
+        },
+        FaultKey {
+            key: "messages.predict",
+            kind: FaultKind::Bool,
+            unit: "-",
+            meaning: "advance a received phase by the sender's natural frequency over its age",
+        },
+    ];
+    const COLUMNS: &'static [&'static str] = &[
+        "messages_due",
+        "messages_lost",
+        "message_loss_fraction",
+        "phase_age_max",
+    ];
+    /// Every robot's recent phases.
+    type State = PhaseHistory;
+
+    fn is_on(&self) -> bool {
+        self.is_active()
     }
-    (h >> 11) as f64 / (1u64 << 53) as f64
+
+    fn set(&mut self, key: &str, value: &FaultValue) -> Result<(), String> {
+        match key {
+            "loss" => match value {
+                FaultValue::Number(x) if (0.0..=1.0).contains(x) => self.loss = *x,
+                FaultValue::Number(x) => return Err(format!("must be in [0, 1], got {x}")),
+                v => return Err(format!("expected a probability, got {}", v.describe())),
+            },
+            "delay" => self.delay = whole(value, MAX_PERIODS)?,
+            "timeout" => self.timeout = whole(value, MAX_PERIODS)?,
+            "predict" => self.predict = Some(boolean(value)?),
+            _ => {
+                return Err(format!(
+                    "unknown key `{key}` (known: loss, delay, timeout, predict)"
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn check(&self) -> Result<(), (&'static str, String)> {
+        MessageFaults::check(self)
+    }
+
+    fn start(&self, run: &RunSetup<'_>) -> Option<PhaseHistory> {
+        self.is_active()
+            .then(|| PhaseHistory::new(self.history_len(), run.robots))
+    }
+
+    fn begin_step(&self, history: &mut PhaseHistory, s: &mut StepStart<'_>) {
+        history.push(s.step, s.phases);
+    }
+
+    /// Each neighbour that has not failed gets the phase of its newest delivered message
+    /// (unknown when none is within `timeout`); counts the messages due and lost, and the ages.
+    fn observe(&self, history: &PhaseHistory, seen: &mut Seen<'_>) {
+        let at = seen.at;
+        let (step, i) = (at.step, seen.robot);
+        let tally = &mut *seen.tally;
+        for (nb, &(_, j)) in seen
+            .observation
+            .neighbors
+            .iter_mut()
+            .zip(seen.neighbors.iter())
+        {
+            let j = j as usize;
+            let sends_before = at.fail_step.get(j).copied().unwrap_or(NEVER);
+            if step >= sends_before {
+                continue; // failed: its phase is unknown (`super::failures`)
+            }
+            if let Some(sent) = step.checked_sub(self.delay).filter(|&s| s < sends_before) {
+                tally.due += 1;
+                tally.lost += u64::from(is_lost(at.seed, sent, i, j, self.loss));
+            }
+            let Some(sent) = self.newest_delivered(at.seed, step, i, j, sends_before) else {
+                nb.phase = PHASE_UNKNOWN;
+                continue;
+            };
+            let age = (step - sent) as u64;
+            let mut phase = history.get(sent, j);
+            if self.predicts(at.method) {
+                let role = if j == at.leader {
+                    Role::Leader
+                } else {
+                    Role::Follower
+                };
+                let omega = oscillator::natural_frequency(role, at.params);
+                phase += omega * (at.params.control_period * age as f64);
+            }
+            nb.phase = match at.phase_shift {
+                Some(c) if j == at.leader => oscillator::observed_leader_phase_with(
+                    phase,
+                    c,
+                    at.leader_heading,
+                    -nb.rel_position,
+                    at.numerics,
+                ),
+                _ => phase,
+            };
+            tally.age_sum += age;
+            tally.age_max = tally.age_max.max(age);
+        }
+    }
+
+    fn report(&self, _history: &PhaseHistory, end: &ReportEnd<'_>, out: &mut FaultReport) {
+        let t = end.tally;
+        out.messages_due = t.due;
+        out.messages_lost = t.lost;
+        out.message_loss_fraction = ratio(t.lost, t.due);
+        out.phase_age_max = t.age_max;
+    }
 }
 
 /// Every robot's phase over the last `len` steps, a ring buffer (row `s mod len` holds the

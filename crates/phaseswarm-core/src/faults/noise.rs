@@ -1,4 +1,9 @@
-//! Sensing noise on one robot's [`Observation`], applied after sensing and before deciding.
+//! Sensing noise (`[faults.noise]`): its values ([`Noise`], [`NoiseModel`]), keys and
+//! [`super::FaultModel`] (the `observe` hook), applied to one robot's [`Observation`] after
+//! sensing and before deciding; optionally the robust CBF margin that keeps the true CBF rows
+//! for every noise realisation within the bounds ([`crate::cbf::RobustMargin`], derived in
+//! `docs/faults.md`).
+//!
 //!
 //! - A neighbour's relative position `x_ij` and velocity `ẋ_ij` get an error per component.
 //! - An obstacle's nearest surface point (relative to the robot) gets an error per component;
@@ -16,9 +21,170 @@
 //! canonical order is). Uniform: `δ (2U − 1)`; Gaussian: `σ` times a Box–Muller normal of two
 //! such draws. The swarm measures (min pair distance, clearance) are taken on the true state.
 
-use super::{Noise, NoiseModel};
+use super::model::{FaultModel, RunSetup, Seen};
+use super::value::{boolean, check_non_negative, choice, non_negative};
+use super::{FaultKey, FaultKind, FaultValue};
+use crate::config::named_choices;
 use crate::geometry::Vec2;
+use crate::hash::splitmix64 as mix;
 use crate::observation::Observation;
+use serde::{Deserialize, Serialize};
+
+/// The distribution of the sensing noise.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum NoiseModel {
+    /// No noise (the default).
+    #[default]
+    None,
+    /// Each component uniform in `[−bound, bound]`.
+    Uniform,
+    /// Each component Gaussian with standard deviation `σ`.
+    Gaussian,
+}
+
+// In the documented order.
+named_choices!(NoiseModel { None => "none", Uniform => "uniform", Gaussian => "gaussian" });
+
+/// Sensing noise (`[faults.noise]`). The bounds are per component: a uniform position error
+/// is at most `√2 · position` in norm.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Noise {
+    /// Distribution (`model`).
+    pub model: NoiseModel,
+    /// δ_x (uniform) or σ_x (Gaussian) on each component of an observed neighbour's relative
+    /// position (m).
+    pub position: f64,
+    /// δ_v or σ_v on each component of an observed neighbour's relative velocity (m/s).
+    pub velocity: f64,
+    /// δ_o or σ_o on each component of an observed obstacle surface point (relative to the
+    /// robot) (m).
+    pub obstacle: f64,
+    /// The robust CBF margin for these bounds (Gaussian: for the bounds
+    /// [`GAUSSIAN_MARGIN_SIGMAS`]`·σ`, not a guarantee).
+    pub margin: bool,
+}
+
+/// The margin under Gaussian noise is computed for the bounds `k · σ` with this `k` (a
+/// component exceeds it with probability 0.27 %): safety is then not guaranteed, only likely.
+pub const GAUSSIAN_MARGIN_SIGMAS: f64 = 3.0;
+
+impl Default for Noise {
+    fn default() -> Self {
+        Noise {
+            model: NoiseModel::None,
+            position: 0.0,
+            velocity: 0.0,
+            obstacle: 0.0,
+            margin: false,
+        }
+    }
+}
+
+impl Noise {
+    /// Whether any noise is drawn.
+    pub fn is_on(&self) -> bool {
+        self.model != NoiseModel::None
+            && (self.position > 0.0 || self.velocity > 0.0 || self.obstacle > 0.0)
+    }
+
+    /// The per-component bounds the robust margin assumes (`None` without noise or margin):
+    /// the uniform bounds, or [`GAUSSIAN_MARGIN_SIGMAS`]` · σ`.
+    pub fn margin_bounds(&self) -> Option<NoiseBounds> {
+        if !(self.margin && self.is_on()) {
+            return None;
+        }
+        let k = match self.model {
+            NoiseModel::Gaussian => GAUSSIAN_MARGIN_SIGMAS,
+            _ => 1.0,
+        };
+        Some(NoiseBounds {
+            position: k * self.position,
+            velocity: k * self.velocity,
+            obstacle: k * self.obstacle,
+        })
+    }
+}
+
+/// Per-component bounds on the observation errors (m, m/s, m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NoiseBounds {
+    /// On each component of a neighbour's relative position.
+    pub position: f64,
+    /// On each component of a neighbour's relative velocity.
+    pub velocity: f64,
+    /// On each component of an obstacle's surface point.
+    pub obstacle: f64,
+}
+
+impl FaultModel for Noise {
+    const TABLE: &'static str = "noise";
+    const KEYS: &'static [FaultKey] = &[
+        FaultKey {
+            key: "noise.model",
+            kind: FaultKind::Name(&NoiseModel::NAMES),
+            unit: "-",
+            meaning: "sensing noise distribution",
+        },
+        FaultKey {
+            key: "noise.position",
+            kind: FaultKind::NonNegative,
+            unit: "m",
+            meaning: "bound (uniform) or σ (gaussian) on each component of a neighbour's relative position",
+        },
+        FaultKey {
+            key: "noise.velocity",
+            kind: FaultKind::NonNegative,
+            unit: "m/s",
+            meaning: "bound or σ on each component of a neighbour's relative velocity",
+        },
+        FaultKey {
+            key: "noise.obstacle",
+            kind: FaultKind::NonNegative,
+            unit: "m",
+            meaning: "bound or σ on each component of an obstacle's observed surface point",
+        },
+        FaultKey {
+            key: "noise.margin",
+            kind: FaultKind::Bool,
+            unit: "-",
+            meaning: "robust CBF margin for the noise bounds (gaussian: 3σ)",
+        },
+    ];
+    type State = ();
+
+    fn is_on(&self) -> bool {
+        Noise::is_on(self)
+    }
+
+    fn set(&mut self, key: &str, value: &FaultValue) -> Result<(), String> {
+        match key {
+            "model" => self.model = choice(value, &NoiseModel::NAMES, NoiseModel::from_name)?,
+            "position" => self.position = non_negative(value)?,
+            "velocity" => self.velocity = non_negative(value)?,
+            "obstacle" => self.obstacle = non_negative(value)?,
+            "margin" => self.margin = boolean(value)?,
+            _ => return Err(format!("unknown key `{key}`")),
+        }
+        Ok(())
+    }
+
+    fn check(&self) -> Result<(), (&'static str, String)> {
+        check_non_negative(self.position).map_err(|r| ("position", r))?;
+        check_non_negative(self.velocity).map_err(|r| ("velocity", r))?;
+        check_non_negative(self.obstacle).map_err(|r| ("obstacle", r))
+    }
+
+    /// Stateless: the draws are a function of (seed, step, observer, slot, channel).
+    fn start(&self, _run: &RunSetup<'_>) -> Option<()> {
+        Noise::is_on(self).then_some(())
+    }
+
+    fn observe(&self, _state: &(), seen: &mut Seen<'_>) {
+        self.apply(seen.at.seed, seen.at.step, seen.robot, seen.observation);
+    }
+}
 
 /// A salt that keeps these draws apart from every other use of the seed.
 const SALT: u64 = 0x6e6f_6973_655f_7365;
@@ -29,8 +195,6 @@ const VELOCITY: u64 = 2;
 const OBSTACLE: u64 = 4;
 /// Obstacle slots are counted from here, apart from neighbour slots.
 const OBSTACLE_SLOTS: u64 = 1 << 40;
-
-use crate::robust::splitmix64 as mix;
 
 /// A uniform draw in `[0, 1)` for (seed, step, observer, slot, channel).
 #[inline]

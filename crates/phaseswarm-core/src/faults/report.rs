@@ -1,5 +1,7 @@
 //! What the fault models did in a run: [`FaultReport`], from [`crate::sim::Simulation::fault_report`]
-//! (the fault columns of `summary.json` and `runs.csv`), and the failure cause a diagnosis names.
+//! (the fault columns of `summary.json` and `runs.csv`; each model fills its own fields,
+//! [`super::FaultModel::report`]), what they counted on the way ([`FaultTally`]), and the
+//! failure cause a diagnosis names.
 
 use crate::diagnosis::FailureMode;
 use serde::{Deserialize, Serialize};
@@ -34,6 +36,45 @@ pub struct FaultReport {
     /// The robot that took over from the failed leader.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub new_leader: Option<usize>,
+}
+
+/// What the fault models counted in one decide stage (per thread, then summed over the run).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FaultTally {
+    /// Phase messages due at a receiver.
+    pub due: u64,
+    /// Of those, the lost ones.
+    pub lost: u64,
+    /// Sensed neighbours whose phase was known.
+    pub known: u64,
+    /// Sensed neighbours whose phase was unknown.
+    pub unknown: u64,
+    /// Sum of the ages of the phases in use (periods).
+    pub age_sum: u64,
+    /// Largest age of a phase in use (periods).
+    pub age_max: u64,
+}
+
+impl FaultTally {
+    /// Add another tally in.
+    pub fn add(&mut self, o: &FaultTally) {
+        self.due += o.due;
+        self.lost += o.lost;
+        self.known += o.known;
+        self.unknown += o.unknown;
+        self.age_sum += o.age_sum;
+        self.age_max = self.age_max.max(o.age_max);
+    }
+}
+
+/// The record columns of the phases in use, whichever models made them unknown or late
+/// (filled by [`phase_columns`]).
+pub const PHASE_COLUMNS: &[&str] = &["phase_age_mean", "phase_unknown_fraction"];
+
+/// Fill the [`PHASE_COLUMNS`] of `out` from the run's tally.
+pub(crate) fn phase_columns(t: &FaultTally, out: &mut FaultReport) {
+    out.phase_age_mean = ratio(t.age_sum, t.known);
+    out.phase_unknown_fraction = ratio(t.unknown, t.known + t.unknown);
 }
 
 /// `a / b`, `None` when `b` is 0.

@@ -9,11 +9,12 @@
 //!   `phaseswarm run --robots N` and `phaseswarm bench` build, up to millions of robots;
 //! * [`lattice`] — square and hexagonal lattices for generated swarms.
 
+use super::Scenario;
 use crate::config::{Integrator, Method, Numerics, ObstacleCbf};
 use crate::geometry::Vec2;
 use crate::obstacles::Obstacle;
 use crate::params::ModelParams;
-use crate::scenario::{Scenario, ValidationError};
+use crate::validation::ValidationError;
 use serde::{Deserialize, Serialize};
 
 /// Lattice shapes for generated swarms.

@@ -10,11 +10,14 @@
 //! hand gets what `run` gets. The bare stages ([`Simulation::decide`], [`Simulation::measure`],
 //! [`Simulation::apply`]) stay public for benchmarks and tests; they fold nothing.
 //!
-//! Submodules: `observer` ([`Observer`], [`Recorder`]) and `stages` (per-thread scratch, the
-//! decide context, [`perturbation_noise`], integration). This file is one concept, the
-//! [`Simulation`] (its state, accessors, stages and step), and a little over 600 lines.
+//! Submodules: `observer` ([`Observer`], [`Recorder`]), `stages` (per-thread scratch, the
+//! decide context, [`perturbation_noise`], integration), `measure` (the measure stage and the
+//! brute-force clearance) and `faults` (the fault models that change observations, through
+//! their [`crate::faults::FaultModel`] hooks). This file is one concept, the [`Simulation`]
+//! (its state, accessors, stages and step).
 
 mod faults;
+mod measure;
 mod nominal;
 mod observer;
 mod stages;
@@ -24,7 +27,6 @@ use faults::FaultRuntime;
 pub use nominal::NominalError;
 pub use observer::{Observer, Recorder};
 pub use stages::perturbation_noise;
-pub(crate) use stages::splitmix64;
 use stages::{
     DecideContext, Dynamics, Next, NextChunk, PARALLEL_APPLY_MIN, Scratch, decide_and_integrate,
     integrate, sort_by_x,
@@ -35,8 +37,9 @@ use crate::controller::{Controller, Decision, OwnState};
 use crate::diagnosis::{Diagnosis, DiagnosisRecorder};
 use crate::dynamics::Discretization;
 use crate::faults::actuation::Plant;
+use crate::faults::{FaultModel, RunSetup, StepFacts};
 use crate::geometry::Vec2;
-use crate::metrics::{self, DecisionTally, MetricsAccumulator, RunMetrics, Termination};
+use crate::metrics::{DecisionTally, MetricsAccumulator, RunMetrics, Termination};
 use crate::neighbors::{NeighborGrid, ObstacleIndex};
 use crate::observation::Observation;
 use crate::path::{Path, PathFollower};
@@ -125,27 +128,6 @@ struct Sensed {
     /// What the decisions did with the QP and the input limit (counted by each thread as it
     /// decides, so the step needs no pass over the decisions).
     decisions: DecisionTally,
-}
-
-/// Robots per chunk of [`Simulation::brute_force_clearance`] (fixed: the chunks must not depend
-/// on the thread count).
-const CLEARANCE_CHUNK: usize = 4096;
-
-/// Swarms this large scan the obstacle clearance on the pool (when there is one). Since the
-/// scan culls obstacles by blocks (about 50 instructions per robot at 100,000 robots), the
-/// parallel scan loses at 10,000–20,000 robots on 2 threads (measure 7–10 → 13–14 ns per
-/// robot-step, `phaseswarm bench`) and breaks even at 50,000–100,000.
-const PARALLEL_CLEARANCE_MIN: usize = 65_536;
-
-/// The smaller of two distances, ignoring NaN like `f64::min`, and `−0` before `+0`: unlike
-/// `f64::min`, commutative and associative on every pair of values, so a minimum combined from
-/// parts in any grouping or order is the same bits.
-fn min_of(a: f64, b: f64) -> f64 {
-    if a.is_nan() || b < a || (b == a && b.is_sign_negative()) {
-        b
-    } else {
-        a
-    }
 }
 
 /// What [`Simulation::step`] did.
@@ -243,11 +225,15 @@ impl Simulation {
             limit_relaxed: false,
         };
         let obstacle_index = ObstacleIndex::new(&scenario.obstacles, p.visible_range);
-        let faults = FaultRuntime::new(
-            scenario,
-            &scenario.faults.messages,
-            &scenario.faults.failures,
-        );
+        let run = RunSetup {
+            seed: scenario.seed,
+            robots: n,
+            leader: scenario.leader,
+            params: &p,
+            integrator: scenario.integrator,
+        };
+        let faults = FaultRuntime::new(scenario, &run);
+        let plant = scenario.faults.actuation.start(&run).map(Box::new);
         Ok(Simulation {
             controller,
             sensor,
@@ -284,14 +270,7 @@ impl Simulation {
             diagnosis: DiagnosisRecorder::new(&p, scenario.target_radius, scenario.cruise_speed),
             diagnosed: None,
             faults,
-            plant: Plant::new(
-                &scenario.faults.actuation,
-                scenario.seed,
-                n,
-                &p,
-                scenario.integrator,
-            )
-            .map(Box::new),
+            plant,
             scenario: scenario.clone(),
         })
     }
@@ -471,6 +450,17 @@ impl Simulation {
             step: self.step,
             nominal: &self.nominal,
             faults: self.faults.as_deref(),
+            facts: StepFacts {
+                step: self.step,
+                seed: self.scenario.seed,
+                fail_step: self.faults.as_ref().map_or(&[], |f| f.fail_steps()),
+                leader: self.leader(),
+                leader_heading: self.leader_heading,
+                method: self.controller.method,
+                params: &self.controller.params,
+                phase_shift: self.sensor.phase_shift,
+                numerics: self.sensor.numerics,
+            },
             noise: &self.scenario.faults.noise,
         }
     }
@@ -480,8 +470,8 @@ impl Simulation {
     /// messages, failed neighbours flagged, vanished ones removed, sensing noise added.
     /// Without fault models, the same as [`Simulation::observe`].
     pub fn observe_with_faults(&mut self, i: usize, out: &mut Observation) {
-        let noise = self.scenario.faults.noise;
         let Some(f) = &mut self.faults else {
+            let noise = self.scenario.faults.noise;
             self.observe(i, out);
             return noise.apply(self.scenario.seed, self.step, i, out);
         };
@@ -495,10 +485,11 @@ impl Simulation {
         table.rebuild(&self.positions, &order, self.scenario.params.visible_range);
         let mut scratch = Scratch::default();
         if let Some(f) = self.faults.as_deref() {
-            f.observe(&self.context(&order, &table), i, &mut scratch);
+            let ctx = self.context(&order, &table);
+            ctx.observe_with(f, i, &mut scratch);
+            ctx.add_noise(i, &mut scratch);
         }
         std::mem::swap(out, &mut scratch.observation);
-        noise.apply(self.scenario.seed, self.step, i, out);
     }
 
     /// Sense and decide for every robot, from the current snapshot.
@@ -627,95 +618,6 @@ impl Simulation {
         if let (Some(t), Some(t0), Some(t1)) = (self.timing.as_mut(), t0, t1) {
             t.sense += t1 - t0;
             t.decide += t1.elapsed();
-        }
-    }
-
-    /// The swarm measures of the current state.
-    ///
-    /// After [`Simulation::decide`] on this state, the smallest pair distance and obstacle
-    /// clearance come from what the robots sensed (exact whenever they are within r_v, since
-    /// robots sense everything within r_v); otherwise they are computed by brute force.
-    pub fn measure(&self) -> SeriesRow {
-        self.measure_with_center().0
-    }
-
-    /// [`Simulation::measure`], and the swarm centre `metrics::center(positions)` when it was
-    /// computed on the way (no robot can have failed): the measure stage needs it too, and a
-    /// second pass over a large swarm is serial time.
-    fn measure_with_center(&self) -> (SeriesRow, Option<Vec2>) {
-        let n = self.positions.len();
-        let r_v = self.scenario.params.visible_range;
-        let sensed = self.sensed.filter(|s| s.step == self.step);
-        if let Some(f) = self.faults.as_ref().filter(|f| f.has_failures()) {
-            let row = f.measure(
-                self,
-                sensed.map(|s| s.min_pair_sq),
-                sensed.map(|s| s.min_clearance),
-            );
-            return (row, None);
-        }
-        let min_pair_distance = match sensed {
-            Some(s) if s.min_pair_sq <= r_v * r_v => s.min_pair_sq.sqrt(),
-            _ => metrics::min_pair_distance_grid(&self.positions),
-        };
-        let clearance = match sensed {
-            Some(s) if s.min_clearance <= r_v => s.min_clearance,
-            _ => self.brute_force_clearance(),
-        };
-        let leader = self.scenario.leader;
-        let x_l = self.positions[leader];
-        let r2 = self.scenario.params.visible_range.powi(2);
-        // One pass over the swarm (it is serial: the sums must keep robot order); each sum is
-        // its own accumulator, in robot order, so the bits are those of `Iterator::sum` and
-        // `metrics::center`.
-        let (mut speed_sum, mut position_sum, mut followers_ahead) = (-0.0, Vec2::ZERO, 0);
-        for (j, (x, v)) in self.positions.iter().zip(&self.velocities).enumerate() {
-            speed_sum += v.norm();
-            position_sum += *x;
-            let rel = *x - x_l;
-            followers_ahead += usize::from(
-                j != leader && rel.norm_sq() <= r2 && rel.dot(self.leader_heading) > 0.0,
-            );
-        }
-        let center = position_sum / n as f64;
-        let row = SeriesRow {
-            t: self.time(),
-            min_pair_distance,
-            min_obstacle_clearance: clearance,
-            center_distance: center.distance(self.scenario.target),
-            mean_speed: speed_sum / n as f64,
-            followers_ahead,
-        };
-        (row, Some(center))
-    }
-
-    /// The smallest robot-to-obstacle distance by a scan of every robot against every obstacle
-    /// (skipping an obstacle whose bounding box is no nearer than the best so far).
-    ///
-    /// Large swarms far from every obstacle pay this every step, O(N·M), so the robots are
-    /// scanned in fixed chunks of [`CLEARANCE_CHUNK`] (on the pool when there is one and the
-    /// swarm has at least [`PARALLEL_CLEARANCE_MIN`] robots) and the
-    /// chunks' minima combined by [`min_of`], which is commutative and associative: the result
-    /// does not depend on the thread count or on the order chunks finish in. A swarm of at most
-    /// one chunk is the one serial scan.
-    fn brute_force_clearance(&self) -> f64 {
-        let obstacles = &self.scenario.obstacles;
-        let scan = |xs: &[Vec2]| brute_force_clearance(xs, obstacles);
-        match &self.pool {
-            Some(pool) if self.positions.len() >= PARALLEL_CLEARANCE_MIN => {
-                use rayon::prelude::*;
-                pool.install(|| {
-                    self.positions
-                        .par_chunks(CLEARANCE_CHUNK)
-                        .map(scan)
-                        .reduce(|| f64::INFINITY, min_of)
-                })
-            }
-            _ => self
-                .positions
-                .chunks(CLEARANCE_CHUNK)
-                .map(scan)
-                .fold(f64::INFINITY, min_of),
         }
     }
 
@@ -848,30 +750,6 @@ impl Simulation {
         self.accumulator.metrics.clone()
     }
 
-    /// The measure stage of step `k`: the swarm measures, folded into the metrics and the
-    /// diagnosis facts.
-    fn measure_and_fold(&mut self, k: usize) -> SeriesRow {
-        let tm = self.timing.map(|_| Instant::now());
-        let (row, center) = self.measure_with_center();
-        self.accumulator.observe(k, &row);
-        let lead = &self.decisions[self.leader()];
-        let running = self.running_positions();
-        let positions = running.as_ref().map_or(&self.positions[..], |r| &r.0);
-        // `None` exactly when robots can fail, and then of the running robots only.
-        let center = center.unwrap_or_else(|| metrics::center(positions));
-        self.diagnosis
-            .observe(k, &row, center, lead.nominal, lead.input);
-        if self.diagnosis.hold_check_step() == Some(k) {
-            let groups =
-                crate::diagnosis::components(positions, self.scenario.params.visible_range);
-            self.diagnosis.observe_hold_check(k, groups);
-        }
-        if let (Some(t), Some(tm)) = (self.timing.as_mut(), tm) {
-            t.measure += tm.elapsed();
-        }
-        row
-    }
-
     /// The record stage of step `k`: hand the row (and the frame, if wanted) to `observer` at
     /// the output interval and at the last step.
     fn record(&mut self, k: usize, row: &SeriesRow, observer: &mut dyn Observer) {
@@ -903,205 +781,9 @@ impl Simulation {
         StepOutcome::Finished
     }
 
-    /// With failures: the positions of the robots still running and the leader's index among
-    /// them (what the success rule and the diagnosis look at); `None` when no robot can fail.
-    fn running_positions(&self) -> Option<(Vec<Vec2>, usize)> {
-        self.faults
-            .as_ref()
-            .filter(|f| f.has_failures())
-            .map(|f| f.running_positions(self.step, &self.positions))
-    }
-
     /// What the fault models did so far (robots failed, messages lost, phase ages); `None`
     /// when every fault model is off.
     pub fn fault_report(&self) -> Option<FaultReport> {
         self.faults.as_ref().map(|f| f.report(self.step))
-    }
-}
-
-/// Robots per block of [`brute_force_clearance`], whose bounding box culls obstacles.
-const CLEARANCE_BLOCK: usize = 64;
-
-/// Smallest robot-to-obstacle-surface distance over `positions`: every robot against every
-/// obstacle's bounding box first ([`Obstacle::distance_lower_bound`]), the surface only when
-/// that box is nearer than the best so far.
-///
-/// The robots are taken in blocks of [`CLEARANCE_BLOCK`]; an obstacle whose box is no nearer
-/// to the block's bounding box than the best so far is passed over for the whole block. That
-/// skips only pairs the robot-by-robot test skips too: for a robot inside the block's box each
-/// term of [`Obstacle::distance_lower_bound`] is at least the same term taken from the box's
-/// side (rounding is monotone), so the robot's bound is at least the block's, hence at least
-/// the best so far, which only decreases within the block. Robots and obstacles are still
-/// visited in order, so the result is the robot-by-robot scan's bit for bit (tested against
-/// it). A block with a non-finite position, and obstacles past the 64th, are not culled.
-///
-/// [`Obstacle::distance_lower_bound`]: crate::obstacles::Obstacle::distance_lower_bound
-fn brute_force_clearance(positions: &[Vec2], obstacles: &[crate::obstacles::Obstacle]) -> f64 {
-    let mut clearance = f64::INFINITY;
-    let culled = obstacles.len().min(64);
-    for block in positions.chunks(CLEARANCE_BLOCK) {
-        let mut lo = Vec2::new(f64::INFINITY, f64::INFINITY);
-        let mut hi = -lo;
-        let mut finite = true;
-        for x in block {
-            lo = Vec2::new(lo.x.min(x.x), lo.y.min(x.y));
-            hi = Vec2::new(hi.x.max(x.x), hi.y.max(x.y));
-            finite &= x.is_finite();
-        }
-        // Bit k: obstacle k may be nearer than `clearance` to a robot of the block.
-        let mut near = if culled == 64 {
-            u64::MAX
-        } else {
-            (1u64 << culled) - 1
-        };
-        if finite {
-            for (k, o) in obstacles[..culled].iter().enumerate() {
-                let (a, b) = o.bounds();
-                let dx = (a.x - hi.x).max(lo.x - b.x).max(0.0);
-                let dy = (a.y - hi.y).max(lo.y - b.y).max(0.0);
-                if a.is_finite() && b.is_finite() && (dx * dx + dy * dy).sqrt() >= clearance {
-                    near &= !(1u64 << k);
-                }
-            }
-        }
-        for x in block {
-            let mut bits = near;
-            while bits != 0 {
-                let o = &obstacles[bits.trailing_zeros() as usize];
-                bits &= bits - 1;
-                if o.distance_lower_bound(*x) < clearance {
-                    clearance = clearance.min(o.nearest(*x).distance);
-                }
-            }
-            for o in &obstacles[culled..] {
-                if o.distance_lower_bound(*x) < clearance {
-                    clearance = clearance.min(o.nearest(*x).distance);
-                }
-            }
-        }
-    }
-    clearance
-}
-
-#[cfg(test)]
-mod tests {
-    use super::{brute_force_clearance, min_of};
-    use crate::geometry::Vec2;
-    use crate::obstacles::Obstacle;
-
-    /// The plain scan the culled one must equal: every robot, every obstacle, in order.
-    fn plain_clearance(positions: &[Vec2], obstacles: &[Obstacle]) -> f64 {
-        let mut clearance = f64::INFINITY;
-        for x in positions {
-            for o in obstacles {
-                if o.distance_lower_bound(*x) < clearance {
-                    clearance = clearance.min(o.nearest(*x).distance);
-                }
-            }
-        }
-        clearance
-    }
-
-    /// Culling obstacles by each block's bounding box gives the plain scan's bits: swarms far
-    /// from, near and inside obstacles, in lattice and shuffled order, with ties at a cell
-    /// edge, −0, NaN and infinite positions, and more than 64 obstacles.
-    #[test]
-    fn culled_clearance_is_the_plain_scan() {
-        let mut st = 11u64;
-        let mut rnd = move || {
-            st = st
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (st >> 11) as f64 / (1u64 << 53) as f64
-        };
-        let mut obstacles = vec![
-            Obstacle::Rect {
-                min: Vec2::new(7.5, 0.0),
-                max: Vec2::new(8.5, 6.75),
-            },
-            Obstacle::Segment {
-                a: Vec2::new(0.0, 0.0),
-                b: Vec2::new(16.0, 0.0),
-            },
-            Obstacle::Circle {
-                center: Vec2::new(3.0, 12.0),
-                radius: 1.0,
-            },
-            Obstacle::Polygon {
-                vertices: vec![
-                    Vec2::new(10.0, 10.0),
-                    Vec2::new(12.0, 10.0),
-                    Vec2::new(11.0, 12.0),
-                ],
-            },
-        ];
-        for trial in 0..60 {
-            if trial == 40 {
-                // Past the 64 culled ones.
-                for k in 0..70 {
-                    obstacles.push(Obstacle::Circle {
-                        center: Vec2::new(20.0 + k as f64, -5.0),
-                        radius: 0.5,
-                    });
-                }
-            }
-            let n = 1 + trial * 37 % 700;
-            let spread = [0.5, 3.0, 20.0, 200.0][trial % 4];
-            let mut pos: Vec<Vec2> = (0..n)
-                .map(|k| {
-                    if trial % 3 == 0 {
-                        Vec2::new(0.2 * (k % 40) as f64 - 30.0, 0.2 * (k / 40) as f64 + 3.0)
-                    } else {
-                        Vec2::new(rnd() * spread - 2.0, rnd() * spread - 2.0)
-                    }
-                })
-                .collect();
-            if trial % 5 == 1 && n > 3 {
-                pos[n / 2] = Vec2::new(f64::NAN, 4.0);
-                pos[1] = Vec2::new(-0.0, 1.0);
-            }
-            if trial % 7 == 2 && n > 2 {
-                pos[n - 1] = Vec2::new(f64::INFINITY, -1.0);
-                pos[0] = Vec2::new(7.5, 7.0);
-            }
-            let want = plain_clearance(&pos, &obstacles);
-            let got = brute_force_clearance(&pos, &obstacles);
-            assert_eq!(
-                got.to_bits(),
-                want.to_bits(),
-                "trial {trial}: {got} vs {want}"
-            );
-        }
-    }
-
-    /// `min_of` is the minimum, ignores NaN, puts −0 before +0, and gives the same bits for
-    /// every grouping and order of its arguments (what the chunked clearance relies on).
-    #[test]
-    fn min_of_is_order_independent() {
-        let vals = [
-            3.0,
-            -0.0,
-            0.0,
-            f64::NAN,
-            1.5,
-            f64::INFINITY,
-            -2.0,
-            0.0,
-            -0.0,
-        ];
-        assert_eq!(min_of(2.0, 1.0), 1.0);
-        assert_eq!(min_of(f64::NAN, 1.0), 1.0);
-        assert_eq!(min_of(1.0, f64::NAN), 1.0);
-        assert!(min_of(0.0, -0.0).is_sign_negative() && min_of(-0.0, 0.0).is_sign_negative());
-        for &a in &vals {
-            for &b in &vals {
-                assert_eq!(min_of(a, b).to_bits(), min_of(b, a).to_bits(), "{a} {b}");
-                for &c in &vals {
-                    let l = min_of(min_of(a, b), c);
-                    let r = min_of(a, min_of(b, c));
-                    assert_eq!(l.to_bits(), r.to_bits(), "{a} {b} {c}");
-                }
-            }
-        }
     }
 }

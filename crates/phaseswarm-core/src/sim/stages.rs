@@ -2,12 +2,14 @@
 //! context every robot decides from, the `cbf-perturb` noise, the x order of small swarms and
 //! the integration of a slice of robots.
 
-use super::faults::{FaultRuntime, FaultTally, failed_decision};
+use super::faults::{FaultRuntime, failed_decision};
 use crate::config::Role;
 use crate::controller::{Controller, Decision, OwnState};
 use crate::dynamics::Discretization;
 use crate::faults::actuation::Plant;
+use crate::faults::{FaultModel, FaultTally, Seen, StepFacts};
 use crate::geometry::Vec2;
+use crate::hash::splitmix64;
 use crate::metrics::DecisionTally;
 use crate::neighbors::{NeighborGrid, ObstacleIndex};
 use crate::observation::Observation;
@@ -89,6 +91,8 @@ pub(super) struct DecideContext<'a> {
     pub(super) nominal: &'a [Vec2],
     /// Phase messages and failures (`None`: both off).
     pub(super) faults: Option<&'a FaultRuntime>,
+    /// What the fault models' hooks read of this step.
+    pub(super) facts: StepFacts<'a>,
     /// Sensing noise (`[faults.noise]`), added to each observation after the sensed
     /// distances are taken ([`crate::faults::noise`]).
     pub(super) noise: &'a crate::faults::Noise,
@@ -101,7 +105,7 @@ impl DecideContext<'_> {
         // `Some`: the observation the scan table built; `None`: it is in `scratch.observation`.
         let (built, failed) = match self.faults {
             Some(f) => {
-                let failed = f.observe(self, i, scratch);
+                let failed = self.observe_with(f, i, scratch);
                 scratch.note_observation();
                 (None, failed)
             }
@@ -113,8 +117,7 @@ impl DecideContext<'_> {
                 if let Some(o) = built {
                     scratch.observation.copy_from(o);
                 }
-                self.noise
-                    .apply(self.seed, self.step, i, &mut scratch.observation);
+                self.add_noise(i, scratch);
                 &scratch.observation
             }
         };
@@ -146,6 +149,45 @@ impl DecideContext<'_> {
             Some(&u_hat) => self.controller.filter(&own, obs, u_hat, &mut scratch.rows),
             None => self.controller.decide(&own, obs, noise, &mut scratch.rows),
         }
+    }
+
+    /// Robot `i`'s observation under the fault models of `f`, in `scratch.observation`: sensed
+    /// as without faults (through [`SensorModel::observe_scan`] or the grid, which also give each
+    /// neighbour's index), then [`FaultRuntime::observe`]. Returns whether `i`'s controller is
+    /// off.
+    pub(super) fn observe_with(&self, f: &FaultRuntime, i: usize, scratch: &mut Scratch) -> bool {
+        let w = &self.snapshot;
+        let Scratch {
+            observation: obs,
+            cand,
+            ids,
+            tally,
+            ..
+        } = scratch;
+        if self.by_x.is_empty() {
+            ids.clear();
+            self.grid
+                .for_each_candidate(w.positions[i], |j| ids.push(j as u32));
+            self.sensor
+                .observe_listed(w, i, ids, self.obstacle_index, cand, obs);
+        } else {
+            self.sensor
+                .observe_scan(w, i, self.by_x, self.scan, self.obstacle_index, cand, obs);
+        }
+        f.observe(&self.facts, i, obs, cand, tally)
+    }
+
+    /// The sensing noise's [`FaultModel::observe`] on `scratch.observation`.
+    #[inline]
+    pub(super) fn add_noise(&self, i: usize, scratch: &mut Scratch) {
+        let mut seen = Seen {
+            at: &self.facts,
+            robot: i,
+            observation: &mut scratch.observation,
+            neighbors: &mut scratch.cand,
+            tally: &mut scratch.tally,
+        };
+        self.noise.observe(&(), &mut seen);
     }
 
     /// Robot `i`'s observation without fault models, counted in `scratch` (what it sensed,
@@ -269,7 +311,7 @@ fn integrate_one(
 ) -> (Vec2, Vec2, f64, bool) {
     let (x, v) = match dy.plant {
         None => dy.model.step(x, v, d.input),
-        Some(plant) => plant.step(dy.model, dy.step, i, x, v, d),
+        Some(plant) => plant.step(dy.model, dy.step, i, x, v, d.input, d.qp == QpTag::Failed),
     };
     let phase = phase + tc * d.phase_rate;
     (
@@ -394,14 +436,6 @@ pub(super) fn decide_and_integrate(
         }
     }
     bad
-}
-
-/// SplitMix64 finalizer.
-pub(crate) fn splitmix64(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
 }
 
 #[cfg(test)]
