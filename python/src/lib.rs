@@ -8,6 +8,7 @@
 
 mod arrays;
 mod env;
+mod obsvec;
 mod qp;
 mod run;
 mod scenario;

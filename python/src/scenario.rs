@@ -145,7 +145,10 @@ impl Scenario {
                 let reason = match &e {
                     phaseswarm_core::params::ParamError::Unknown { .. } => {
                         match closest(&name, ModelParams::INFO.iter().map(|p| p.name)) {
-                            Some(s) => format!("unknown parameter `{name}`; did you mean `{s}`? (known: {})", ModelParams::known_names()),
+                            Some(s) => format!(
+                                "unknown parameter `{name}`; did you mean `{s}`? (known: {})",
+                                ModelParams::known_names()
+                            ),
                             None => e.to_string(),
                         }
                     }
@@ -402,7 +405,9 @@ fn flatten_faults(
         } else {
             let mut e = ScenarioError::new(
                 "with_faults",
-                format!("{v}: expected a number, a string, a boolean, a list of numbers or a dict of those"),
+                format!(
+                    "{v}: expected a number, a string, a boolean, a list of numbers or a dict of those"
+                ),
             );
             e.key = Some(format!("faults.{key}"));
             return Err(scenario_error(py, &e));

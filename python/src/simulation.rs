@@ -98,9 +98,8 @@ impl Simulation {
         n: i128,
         nominal: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<bool> {
-        let n = usize::try_from(n).map_err(|_| {
-            value_error(format!("step: n must be a number of steps >= 0, got {n}"))
-        })?;
+        let n = usize::try_from(n)
+            .map_err(|_| value_error(format!("step: n must be a number of steps >= 0, got {n}")))?;
         let Some(nominal) = nominal else {
             self.advance(py, n)?;
             return Ok(!self.finished);
@@ -217,11 +216,11 @@ impl Simulation {
         neighbors: usize,
         obstacles: usize,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        crate::env::check_counts(neighbors, obstacles)?;
+        crate::obsvec::check_counts(neighbors, obstacles)?;
         let n = self.sim.positions().len();
-        let d = crate::env::obs_len(neighbors, obstacles);
+        let d = crate::obsvec::obs_len(neighbors, obstacles);
         let mut flat = vec![0f32; n * d];
-        crate::env::write_all(&self.sim, neighbors, obstacles, &mut flat);
+        crate::obsvec::write_all(&self.sim, neighbors, obstacles, &mut flat);
         PyArray1::from_vec(py, flat).reshape([n, d])
     }
 

@@ -28,6 +28,7 @@
 
 pub mod atomic;
 mod error;
+pub mod format;
 pub mod numfmt;
 pub mod output;
 pub mod reproduce;

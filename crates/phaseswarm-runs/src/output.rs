@@ -20,11 +20,7 @@ pub struct OutputSelection {
     pub trajectories: bool,
 }
 
-/// Header of `series.csv`.
-pub const SERIES_HEADER: &str =
-    "t,min_pair_distance,min_obstacle_clearance,center_distance,mean_speed,followers_ahead";
-/// Header of `trajectories.csv`.
-pub const TRAJECTORY_HEADER: &str = "t,robot,role,x,y,vx,vy,phase,ux,uy,qp";
+pub use crate::format::{SERIES_HEADER, TRAJECTORY_HEADER};
 
 /// Append one `series.csv` line (without newline) to `out`: the same bytes as `Num` through
 /// `format!` (the reference in the tests), written by [`crate::numfmt`] (no `core::fmt`, no allocation).
@@ -519,5 +515,73 @@ mod tests {
             reused += usize::from(k > 0 && f == &frames[k - 1]);
         }
         assert!(reused >= 2);
+    }
+
+    // Written here, read back by `crate::rundir`.
+    #[test]
+    fn summaries_name_fast_numerics_and_leave_the_default_out() {
+        let tmp = tempfile::tempdir().unwrap();
+        let mut s = phaseswarm_core::scenario::narrow_passage();
+        s.duration = 2.0;
+        let sel = OutputSelection { trajectories: true };
+        let exact = run_to_dir(&s, 0.0, &tmp.path().join("e"), sel, false, 1);
+        s.numerics = phaseswarm_core::Numerics::Fast;
+        let fast = run_to_dir(&s, 0.0, &tmp.path().join("f"), sel, false, 1);
+        let (exact, fast) = (exact.unwrap(), fast.unwrap());
+        let (e, f) = (
+            crate::rundir::RunDir::open(&tmp.path().join("e")).unwrap(),
+            crate::rundir::RunDir::open(&tmp.path().join("f")).unwrap(),
+        );
+        assert!(e.json.get("numerics").is_none());
+        assert_eq!(e.summary.numerics, phaseswarm_core::Numerics::Exact);
+        assert_eq!(f.json["numerics"], "fast");
+        assert_eq!(f.summary, fast.summary);
+        assert_eq!(e.summary, exact.summary);
+        // The resolved scenario re-runs the same numerics.
+        let resolved = |d: &str| {
+            std::fs::read_to_string(tmp.path().join(d).join("scenario.resolved.toml")).unwrap()
+        };
+        assert!(resolved("f").contains("\nnumerics = \"fast\"\n"));
+        assert!(!resolved("e").contains("numerics"));
+    }
+
+    #[test]
+    fn summaries_read_back_with_their_diagnosis() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("run");
+        let mut s = phaseswarm_core::scenario::narrow_passage();
+        s.duration = 4.0;
+        let sel = OutputSelection { trajectories: true };
+        let out = run_to_dir(&s, 0.0, &dir, sel, false, 1).unwrap();
+        let back = crate::rundir::RunDir::open(&dir).unwrap();
+        assert_eq!(
+            out.summary.failure_mode,
+            Some(phaseswarm_core::diagnosis::FailureMode::TimeoutMoving)
+        );
+        // Written and read by the same type: what was written comes back.
+        assert_eq!(back.summary, out.summary);
+        assert_eq!(back.summary.arrived_and_stayed, Some(false));
+        assert_eq!(back.json["hold"], 30.0);
+        assert_eq!(back.json["final_components"], 1);
+        assert!(back.json["hold_check_time"].is_null());
+        // A damaged mode is an error naming the field; a summary without one reads as None.
+        let path = dir.join("summary.json");
+        let text = std::fs::read_to_string(&path).unwrap();
+        let bad = text.replace("\"timeout-moving\"", "\"lost\"");
+        std::fs::write(&path, bad).unwrap();
+        let e = crate::rundir::RunDir::open(&dir).unwrap_err().to_string();
+        assert!(
+            e.contains("`failure_mode`") && e.contains("leader-encircled"),
+            "{e}"
+        );
+        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        v.as_object_mut().unwrap().remove("failure_mode");
+        v.as_object_mut().unwrap().remove("arrived_and_stayed");
+        std::fs::write(&path, v.to_string()).unwrap();
+        let old = crate::rundir::RunDir::open(&dir).unwrap();
+        assert_eq!(
+            (old.summary.failure_mode, old.summary.arrived_and_stayed),
+            (None, None)
+        );
     }
 }

@@ -1,5 +1,5 @@
 //! Reading a run directory back: `summary.json`, `series.csv`, `trajectories.csv` and
-//! `scenario.resolved.toml`, as written by [`crate::output`].
+//! `scenario.resolved.toml`, as written by `crate::output` (in the formats of [`crate::format`]).
 //!
 //! [`RunDir::open`] checks what every reader needs before anything is read in bulk: the
 //! directory exists and holds the four files (naming each one missing), `summary.json` was
@@ -8,7 +8,7 @@
 //! ones this version writes); an error names the file, the line and the column.
 
 use crate::error::{Result, bail, invalid};
-use crate::output::{SERIES_HEADER, TRAJECTORY_HEADER};
+use crate::format::{SERIES_HEADER, TRAJECTORY_HEADER};
 use phaseswarm_core::diagnosis::FailureMode;
 use phaseswarm_core::{Frame, QpTag, RobotSample, Scenario, SeriesRow, Vec2};
 use serde::Deserialize;
@@ -485,70 +485,6 @@ impl<'a> Cells<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn summaries_name_fast_numerics_and_leave_the_default_out() {
-        let tmp = tempfile::tempdir().unwrap();
-        let mut s = phaseswarm_core::scenario::narrow_passage();
-        s.duration = 2.0;
-        let sel = crate::output::OutputSelection { trajectories: true };
-        let exact = crate::output::run_to_dir(&s, 0.0, &tmp.path().join("e"), sel, false, 1);
-        s.numerics = phaseswarm_core::Numerics::Fast;
-        let fast = crate::output::run_to_dir(&s, 0.0, &tmp.path().join("f"), sel, false, 1);
-        let (exact, fast) = (exact.unwrap(), fast.unwrap());
-        let (e, f) = (
-            RunDir::open(&tmp.path().join("e")).unwrap(),
-            RunDir::open(&tmp.path().join("f")).unwrap(),
-        );
-        assert!(e.json.get("numerics").is_none());
-        assert_eq!(e.summary.numerics, phaseswarm_core::Numerics::Exact);
-        assert_eq!(f.json["numerics"], "fast");
-        assert_eq!(f.summary, fast.summary);
-        assert_eq!(e.summary, exact.summary);
-        // The resolved scenario re-runs the same numerics.
-        let resolved = |d: &str| {
-            std::fs::read_to_string(tmp.path().join(d).join("scenario.resolved.toml")).unwrap()
-        };
-        assert!(resolved("f").contains("\nnumerics = \"fast\"\n"));
-        assert!(!resolved("e").contains("numerics"));
-    }
-
-    #[test]
-    fn summaries_read_back_with_their_diagnosis() {
-        let tmp = tempfile::tempdir().unwrap();
-        let dir = tmp.path().join("run");
-        let mut s = phaseswarm_core::scenario::narrow_passage();
-        s.duration = 4.0;
-        let sel = crate::output::OutputSelection { trajectories: true };
-        let out = crate::output::run_to_dir(&s, 0.0, &dir, sel, false, 1).unwrap();
-        let back = RunDir::open(&dir).unwrap();
-        assert_eq!(out.summary.failure_mode, Some(FailureMode::TimeoutMoving));
-        // Written and read by the same type: what was written comes back.
-        assert_eq!(back.summary, out.summary);
-        assert_eq!(back.summary.arrived_and_stayed, Some(false));
-        assert_eq!(back.json["hold"], 30.0);
-        assert_eq!(back.json["final_components"], 1);
-        assert!(back.json["hold_check_time"].is_null());
-        // A damaged mode is an error naming the field; a summary without one reads as None.
-        let path = dir.join("summary.json");
-        let text = std::fs::read_to_string(&path).unwrap();
-        let bad = text.replace("\"timeout-moving\"", "\"lost\"");
-        std::fs::write(&path, bad).unwrap();
-        let e = RunDir::open(&dir).unwrap_err().to_string();
-        assert!(
-            e.contains("`failure_mode`") && e.contains("leader-encircled"),
-            "{e}"
-        );
-        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
-        v.as_object_mut().unwrap().remove("failure_mode");
-        v.as_object_mut().unwrap().remove("arrived_and_stayed");
-        std::fs::write(&path, v.to_string()).unwrap();
-        let old = RunDir::open(&dir).unwrap();
-        assert_eq!(
-            (old.summary.failure_mode, old.summary.arrived_and_stayed),
-            (None, None)
-        );
-    }
 
     #[test]
     fn versions_compare_by_major_minor() {
