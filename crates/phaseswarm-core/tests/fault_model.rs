@@ -35,8 +35,8 @@ impl FaultModel for Blind {
         },
     ];
     const COLUMNS: &'static [&'static str] = &["blind_steps"];
-    /// No state: the hook reads the step.
-    type State = ();
+    /// The step it goes blind from.
+    type State = usize;
 
     fn is_on(&self) -> bool {
         self.robot.is_some()
@@ -59,19 +59,19 @@ impl FaultModel for Blind {
         Ok(())
     }
 
-    fn start(&self, _run: &RunSetup<'_>) -> Option<()> {
-        self.is_on().then_some(())
+    fn start(&self, _run: &RunSetup<'_>) -> Option<usize> {
+        self.is_on().then_some(self.from)
     }
 
-    fn observe(&self, _: &(), seen: &mut Seen<'_>) {
-        if Some(seen.robot) == self.robot && seen.at.step >= self.from {
+    fn observe(&self, from: &usize, seen: &mut Seen<'_>) {
+        if Some(seen.robot) == self.robot && seen.at.step >= *from {
             seen.observation.obstacles.clear();
         }
     }
 
-    fn report(&self, _: &(), end: &ReportEnd<'_>, out: &mut FaultReport) {
+    fn report(&self, from: &usize, end: &ReportEnd<'_>, out: &mut FaultReport) {
         // A real model adds its field to `FaultReport`; the toy reuses one.
-        out.robots_failed = end.steps.saturating_sub(self.from);
+        out.robots_failed = end.steps.saturating_sub(*from);
     }
 }
 

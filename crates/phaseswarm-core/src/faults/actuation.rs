@@ -378,7 +378,7 @@ impl FaultModel for Actuation {
     /// The disturbance of (step, robot) added to the input.
     #[inline]
     fn actuate(&self, plant: &Plant, step: usize, robot: usize, input: &mut Vec2) {
-        *input = *input + self.disturbance_at(plant.seed, step, robot);
+        *input += self.disturbance_at(plant.seed, step, robot);
     }
 }
 

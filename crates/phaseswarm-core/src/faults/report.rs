@@ -68,7 +68,7 @@ impl FaultTally {
 }
 
 /// The record columns of the phases in use, whichever models made them unknown or late
-/// (filled by [`phase_columns`]).
+/// (filled at the end of a run from the [`FaultTally`]).
 pub const PHASE_COLUMNS: &[&str] = &["phase_age_mean", "phase_unknown_fraction"];
 
 /// Fill the [`PHASE_COLUMNS`] of `out` from the run's tally.
