@@ -20,7 +20,7 @@
 //! order robots are decided in; off (no disturbance, both scales 1) draws nothing.
 
 use super::model::{FaultModel, RunSetup};
-use super::value::{boolean, non_negative};
+use super::value::{boolean, non_negative, unknown_key};
 use super::{FaultKey, FaultKind, FaultValue};
 use crate::config::Integrator;
 use crate::dynamics::Discretization;
@@ -362,7 +362,7 @@ impl FaultModel for Actuation {
             "mass_scale" => self.mass_scale = scale(value)?,
             "damping_scale" => self.damping_scale = scale(value)?,
             "margin" => self.margin = boolean(value)?,
-            k => return Err(format!("unknown key `{k}`")),
+            _ => return Err(unknown_key(key, Self::KEYS)),
         }
         Ok(())
     }

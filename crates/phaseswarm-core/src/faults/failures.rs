@@ -43,7 +43,7 @@
 //! columns. (The takeover of a failed leader, [`crate::takeover`], runs in the simulation.)
 
 use super::model::{DecisionOverride, FaultModel, Presence, ReportEnd, RunSetup, Seen, StepStart};
-use super::value::{boolean, choice, non_negative, whole};
+use super::value::{boolean, choice, non_negative, unknown_key, whole};
 use super::{FaultKey, FaultKind, FaultReport, FaultValue};
 use crate::config::named_choices;
 use crate::geometry::Vec2;
@@ -289,11 +289,7 @@ impl FaultModel for FailureFaults {
             }
             ("leader", v) => self.leader = boolean(v)?,
             ("takeover", v) => self.takeover = Some(boolean(v)?),
-            _ => {
-                return Err(format!(
-                    "unknown key `{key}` (known: mode, time, count, robots, leader, rate, takeover)"
-                ));
-            }
+            _ => return Err(unknown_key(key, Self::KEYS)),
         }
         Ok(())
     }

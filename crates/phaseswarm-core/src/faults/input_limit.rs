@@ -4,7 +4,7 @@
 //! ([`InputLimitConfig::limit_set`]).
 
 use super::model::{FaultModel, RunSetup};
-use super::value::choice;
+use super::value::{choice, unknown_key};
 use super::{FaultKey, FaultKind, FaultValue};
 use crate::config::named_choices;
 use crate::qp::{DISC_SIDES, InputLimit, LimitSet, MAX_DISC_SIDES, MAX_MAGNITUDE};
@@ -129,7 +129,7 @@ impl FaultModel for InputLimitConfig {
             ("shape", v) => self.shape = choice(v, &LimitShape::NAMES, LimitShape::from_name)?,
             ("sides", FaultValue::Number(x)) => self.sides = check_sides(*x)?,
             ("sides", v) => return Err(format!("expected an integer, got {}", v.describe())),
-            _ => return Err(format!("unknown key `{key}`")),
+            _ => return Err(unknown_key(key, Self::KEYS)),
         }
         Ok(())
     }

@@ -51,7 +51,7 @@
 use super::failures::NEVER;
 use super::model::{FaultModel, ReportEnd, RunSetup, Seen, StepStart};
 use super::report::ratio;
-use super::value::{boolean, whole};
+use super::value::{boolean, unknown_key, whole};
 use super::{FaultKey, FaultKind, FaultReport, FaultValue};
 use crate::config::Role;
 use crate::hash::unit_draw;
@@ -231,11 +231,7 @@ impl FaultModel for MessageFaults {
             "delay" => self.delay = whole(value, MAX_PERIODS)?,
             "timeout" => self.timeout = whole(value, MAX_PERIODS)?,
             "predict" => self.predict = Some(boolean(value)?),
-            _ => {
-                return Err(format!(
-                    "unknown key `{key}` (known: loss, delay, timeout, predict)"
-                ));
-            }
+            _ => return Err(unknown_key(key, Self::KEYS)),
         }
         Ok(())
     }

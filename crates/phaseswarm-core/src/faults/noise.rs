@@ -22,7 +22,7 @@
 //! such draws. The swarm measures (min pair distance, clearance) are taken on the true state.
 
 use super::model::{FaultModel, RunSetup, Seen};
-use super::value::{boolean, check_non_negative, choice, non_negative};
+use super::value::{boolean, check_non_negative, choice, non_negative, unknown_key};
 use super::{FaultKey, FaultKind, FaultValue};
 use crate::config::named_choices;
 use crate::geometry::Vec2;
@@ -165,7 +165,7 @@ impl FaultModel for Noise {
             "velocity" => self.velocity = non_negative(value)?,
             "obstacle" => self.obstacle = non_negative(value)?,
             "margin" => self.margin = boolean(value)?,
-            _ => return Err(format!("unknown key `{key}`")),
+            _ => return Err(unknown_key(key, Self::KEYS)),
         }
         Ok(())
     }

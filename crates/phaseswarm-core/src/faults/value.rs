@@ -160,6 +160,15 @@ pub(crate) fn check_non_negative(x: f64) -> Result<(), String> {
     }
 }
 
+/// The reason for a key `key` that is not one of `keys` (paths below `faults`, one table's).
+pub(crate) fn unknown_key(key: &str, keys: &[FaultKey]) -> String {
+    let known: Vec<&str> = keys
+        .iter()
+        .filter_map(|k| k.key.split_once('.').map(|(_, k)| k))
+        .collect();
+    format!("unknown key `{key}` (known: {})", known.join(", "))
+}
+
 /// `"a", "b" or "c"`.
 pub(crate) fn quoted_choices(names: &[&str]) -> String {
     let q: Vec<String> = names.iter().map(|n| format!("{n:?}")).collect();
