@@ -9,11 +9,12 @@
 //!   √N, so that a swarm of millions flows; what `phaseswarm bench` builds;
 //! * [`lattice`] — square and hexagonal lattices for generated swarms.
 
+use super::Scenario;
 use crate::config::{Integrator, Method, Numerics, ObstacleCbf};
 use crate::geometry::Vec2;
 use crate::obstacles::Obstacle;
 use crate::params::ModelParams;
-use crate::scenario::{MAX_ROBOTS, Scenario, ValidationError};
+use crate::validation::{MAX_ROBOTS, ValidationError};
 use serde::{Deserialize, Serialize};
 
 /// Lattice shapes for generated swarms.
