@@ -13,10 +13,10 @@
 //! two free cores would give is about `2 × cpu(T=1) / cpu(T=2)` when the pool is busy; the
 //! serial parts are not in that ratio (see `scripts/bench-instructions.sh`, part `threads`).
 
-use crate::sweep::records::num;
 use anyhow::{Context, Result, bail};
 use phaseswarm_core::scenario::scaled_passage;
 use phaseswarm_core::{Method, Simulation};
+use phaseswarm_runs::sweep::records::num;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -169,7 +169,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
     }
     // Open the CSV destination first, so a bad path fails before minutes of measuring.
     let mut csv_file = match &a.csv {
-        Some(p) => Some(crate::atomic::AtomicFile::create(p)?),
+        Some(p) => Some(phaseswarm_runs::atomic::AtomicFile::create(p)?),
         None => None,
     };
     let threads = if a.threads.is_empty() {

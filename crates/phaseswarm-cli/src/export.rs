@@ -4,9 +4,9 @@
 //! The messages are built by `phaseswarm_viz::mcap`; the file is written under a temporary name
 //! and renamed into place when complete.
 
-use crate::atomic::Partial;
-use crate::rundir::{FrameSelection, RunDir};
 use anyhow::{Context, Result};
+use phaseswarm_runs::atomic::Partial;
+use phaseswarm_runs::rundir::{FrameSelection, RunDir};
 use phaseswarm_viz::mcap::{self as mcap_export, Profile, Recording};
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -55,7 +55,7 @@ pub fn export(args: ExportArgs) -> Result<()> {
         .out
         .unwrap_or_else(|| args.run_dir.join(format!("{}.mcap", profile.name())));
     let run = RunDir::open(&args.run_dir)?;
-    crate::outdir::check_output_file(&out)?;
+    phaseswarm_runs::outdir::check_output_file(&out)?;
     let frames = run.read_frames(&FrameSelection::default())?;
     let series = run.read_series()?;
     let mut metadata = BTreeMap::new();

@@ -13,22 +13,18 @@ macro_rules! say {
     };
 }
 
-mod animate;
 mod bench;
 mod export;
-mod outdir;
 mod progress;
-mod reproduce;
+mod render;
 mod sweep;
 mod tune;
-mod view;
-
-use phaseswarm_runs::{atomic, output, rundir, stats};
 
 use anyhow::{Result, bail};
 use clap::{Parser, Subcommand};
-use phaseswarm_core::{Method, Numerics};
-use phaseswarm_scenario::{ScenarioSpec, builtin_narrow_passage_spec, load_spec};
+use phaseswarm_runs::policy::{self, Overrides, TrajectoryPlan, TrajectoryRequest, fmt_secs};
+use phaseswarm_runs::{outdir, output};
+use phaseswarm_scenario::{ScenarioSpec, load_spec};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -124,17 +120,14 @@ enum Command {
     /// Tune a method's parameters (CMA-ES vs random search), with a held-out comparison.
     Tune(tune::TuneArgs),
     /// Render a run directory as an animation (GIF, or MP4 through ffmpeg).
-    Animate(animate::AnimateArgs),
+    Animate(render::AnimateArgs),
     /// Write a self-contained interactive HTML viewer of a run directory.
-    View(view::ViewArgs),
+    View(render::ViewArgs),
     /// Export a run directory for other tools: MCAP for Foxglove or ROS 2 (`ros2 bag play`, RViz).
     Export(export::ExportArgs),
     /// Measure simulation speed and memory at several swarm sizes.
     Bench(bench::BenchArgs),
 }
-
-/// Above this many robots `run` writes no trajectories unless asked.
-const TRAJECTORY_ROBOTS: usize = 10_000;
 
 /// An error for bad input (exit code 2, like every error of this tool).
 fn bad(msg: impl Into<String>) -> anyhow::Error {
@@ -194,61 +187,26 @@ fn dispatch(cli: Cli) -> Result<()> {
             }
             let base = robots
                 .map(|n| ScenarioSpec::new(phaseswarm_core::scenario::scaled_passage(n), 0.0));
-            let spec = spec_with_overrides(
-                base,
-                scenario.as_deref(),
-                method.as_deref(),
+            let ov = Overrides {
+                method: method.as_deref(),
                 seed,
                 jitter,
-                &set,
-            )?;
-            let resolved = spec.resolve().map_err(|e| blame_flag(e, jitter, &set))?;
-            // Trajectories of huge swarms run to terabytes: off by default above this size.
-            let big = resolved.robots.len() > TRAJECTORY_ROBOTS;
-            if big && !no_trajectories && !trajectories {
-                eprintln!(
-                    "note: {} robots: trajectories.csv is not written above {TRAJECTORY_ROBOTS} robots unless --trajectories is given",
-                    resolved.robots.len()
-                );
-            }
-            let sel = output::OutputSelection {
-                trajectories: !no_trajectories && (!big || trajectories),
+                set: &set,
             };
-            // Trajectories are estimated before the run; above the budget they are thinned
-            // (every k-th recorded frame) unless --trajectories asks for all of them.
-            let budget = trajectory_budget.saturating_mul(1_000_000);
-            let full = output::trajectory_bytes(&resolved, 1);
-            let stride = if sel.trajectories && !trajectories {
-                output::trajectory_stride(&resolved, budget)
-            } else {
-                1
+            let spec = ov.apply(base, scenario.as_deref())?;
+            let resolved = spec.resolve().map_err(|e| ov.blame(e))?;
+            let req = TrajectoryRequest {
+                none: no_trajectories,
+                all: trajectories,
+                budget_mb: trajectory_budget,
             };
-            let tc = resolved.params.control_period;
-            let interval = |k: usize| (k * resolved.output_every) as f64 * tc;
-            if stride > 1 {
-                eprintln!(
-                    "note: trajectories.csv at every {} s would be about {}, above --trajectory-budget {trajectory_budget} MB; recording every {} s instead (about {}); --trajectories records every frame",
-                    fmt_secs(interval(1)),
-                    output::human_bytes(full),
-                    fmt_secs(interval(stride)),
-                    output::human_bytes(output::trajectory_bytes(&resolved, stride))
-                );
-            } else if sel.trajectories && full > budget {
-                eprintln!(
-                    "note: trajectories.csv will be about {} (--trajectories)",
-                    output::human_bytes(full)
-                );
-            }
-            // By default a pool only pays off for large swarms (results are identical anyway).
-            let threads = threads.unwrap_or_else(|| {
-                if resolved.robots.len() >= 1_000 {
-                    std::thread::available_parallelism().map_or(1, |n| n.get())
-                } else {
-                    1
-                }
-            });
-            let out = out.unwrap_or_else(|| default_run_dir(&resolved));
-            outdir::claim(&out, "run", &phaseswarm_scenario::to_toml(&resolved), force)?;
+            let tp = TrajectoryPlan::new(&resolved, req);
+            print_trajectory_notes(&resolved, &tp, trajectory_budget);
+            let stride = tp.stride;
+            let interval = |k: usize| TrajectoryPlan::interval(&resolved, k);
+            let threads = threads.unwrap_or_else(|| policy::default_threads(resolved.robots.len()));
+            let out = out.unwrap_or_else(|| policy::default_run_dir(&resolved));
+            claim(&out, "run", &phaseswarm_scenario::to_toml(&resolved), force)?;
             let opts = output::RunOptions {
                 trajectory_stride: stride,
             };
@@ -256,7 +214,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                 &resolved,
                 spec.jitter,
                 &out,
-                sel,
+                tp.selection,
                 false,
                 threads,
                 &opts,
@@ -268,7 +226,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                 s.scenario,
                 s.method,
                 s.seed,
-                outcome_words(s.success_time, s.stall_time),
+                policy::outcome_words(s.success_time, s.stall_time),
                 if s.arrived_and_stayed == Some(true) {
                     "arrived and stayed".to_string()
                 } else {
@@ -304,7 +262,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Check { scenario } => {
             let spec = load_spec(&scenario).map_err(|e| bad(e.to_string()))?;
             let s = spec.resolve().map_err(|e| bad(e.to_string()))?;
-            for w in scenario_warnings(&spec, &s) {
+            for w in policy::scenario_warnings(&spec, &s) {
                 eprintln!("warning: {w}");
             }
             say!(
@@ -332,7 +290,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                     "--jitter: must be a finite number >= 0, got {jitter}"
                 )));
             }
-            reproduce::reproduce(&reproduce::ReproduceSettings {
+            reproduce(&phaseswarm_report::reproduce::ReproduceSettings {
                 seeds: seeds as usize,
                 jitter,
                 out,
@@ -343,8 +301,8 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Merge(a) => sweep::merge(a),
         Command::Study(a) => sweep::study(a),
         Command::Tune(a) => tune::tune(a),
-        Command::Animate(a) => animate::animate(a),
-        Command::View(a) => view::view(a),
+        Command::Animate(a) => render::animate(a),
+        Command::View(a) => render::view(a),
         Command::Export(a) => export::export(a),
         Command::Bench(a) => bench::bench(a),
         Command::Params => {
@@ -370,198 +328,70 @@ fn dispatch(cli: Cli) -> Result<()> {
     }
 }
 
-/// What a valid scenario probably did not mean: a target or a waypoint inside an obstacle, a
-/// target outside the field, a target circle as large as the field. Each names the file, the
-/// line and the key.
-fn scenario_warnings(spec: &ScenarioSpec, s: &phaseswarm_core::Scenario) -> Vec<String> {
-    let mut out = Vec::new();
-    let inside = |p: phaseswarm_core::Vec2| {
-        s.obstacles
-            .iter()
-            .enumerate()
-            .find(|(_, o)| o.nearest(p).distance < 0.0)
-            .map(|(i, o)| format!("inside obstacle {i} (a {})", o.kind()))
-    };
-    let t = s.target;
-    if let Some(what) = inside(t) {
-        out.push(spec.error_at(
-            "target.point",
-            format!(
-                "the target ({}, {}) is {what}: the swarm centre can never settle there",
-                t.x, t.y
-            ),
-        ));
+/// The notes of `run` on its trajectories: none above the robot limit, thinned above the
+/// budget, or written whole above it.
+fn print_trajectory_notes(s: &phaseswarm_core::Scenario, tp: &TrajectoryPlan, budget_mb: u64) {
+    if tp.skipped_big {
+        eprintln!(
+            "note: {} robots: trajectories.csv is not written above {} robots unless --trajectories is given",
+            s.robots.len(),
+            policy::TRAJECTORY_ROBOTS
+        );
     }
-    let (lo, hi) = s.field;
-    if t.x < lo.x || t.x > hi.x || t.y < lo.y || t.y > hi.y {
-        out.push(spec.error_at(
-            "target.point",
-            format!(
-                "the target ({}, {}) is outside the field [{}, {}] × [{}, {}]",
-                t.x, t.y, lo.x, hi.x, lo.y, hi.y
-            ),
-        ));
-    }
-    let corners = [
-        lo,
-        hi,
-        phaseswarm_core::Vec2::new(lo.x, hi.y),
-        phaseswarm_core::Vec2::new(hi.x, lo.y),
-    ];
-    let farthest = corners.iter().map(|c| (*c - t).norm()).fold(0.0, f64::max);
-    if s.target_radius >= farthest {
-        out.push(spec.error_at(
-            "target.radius",
-            format!("the target radius {} m covers the whole field (its farthest corner is {farthest:.3} m from the target): every run reaches the target at once", s.target_radius),
-        ));
-    } else if s.target_radius > (hi.x - lo.x).min(hi.y - lo.y) {
-        out.push(spec.error_at(
-            "target.radius",
-            format!(
-                "the target radius {} m is larger than the field's width or height ({} × {} m)",
-                s.target_radius,
-                hi.x - lo.x,
-                hi.y - lo.y
-            ),
-        ));
-    }
-    for (i, w) in s.waypoints.iter().enumerate() {
-        if let Some(what) = inside(*w) {
-            out.push(spec.error_at(
-                &format!("leader.waypoints[{i}]"),
-                format!(
-                    "waypoint {i} ({}, {}) is {what}: the leader is led into it",
-                    w.x, w.y
-                ),
-            ));
-        }
-    }
-    out.into_iter().map(|e| e.to_string()).collect()
-}
-
-/// `run`'s default output directory: `out/run/NAME-METHOD-SEED`, the scenario name reduced to
-/// characters that are safe in a path.
-fn default_run_dir(s: &phaseswarm_core::Scenario) -> PathBuf {
-    let name: String = s
-        .name
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    let name = name.trim_start_matches('.');
-    let name = if name.is_empty() { "scenario" } else { name };
-    PathBuf::from("out/run").join(format!("{name}-{}-{}", s.method.name(), s.seed))
-}
-
-/// Seconds without trailing zeros: `0.1`, `2`, `0.02`.
-fn fmt_secs(s: f64) -> String {
-    let t = format!("{s:.3}");
-    t.trim_end_matches('0').trim_end_matches('.').to_string()
-}
-
-/// A run's outcome in words, with the vocabulary of `docs/terms.md`: reached the target (at a
-/// time), deadlocked (stalled and never reached it), or neither.
-pub(crate) fn outcome_words(success: Option<f64>, stall: Option<f64>) -> String {
-    match (success, stall) {
-        (Some(t), None) => format!("reached the target at {t:.2} s"),
-        (Some(t), Some(st)) => {
-            format!("stalled at {st:.2} s, then reached the target at {t:.2} s")
-        }
-        (None, Some(st)) => format!("deadlocked: stalled from {st:.2} s, never reached the target"),
-        (None, None) => "did not reach the target (kept moving, never stalled)".into(),
+    if tp.stride > 1 {
+        eprintln!(
+            "note: trajectories.csv at every {} s would be about {}, above --trajectory-budget {budget_mb} MB; recording every {} s instead (about {}); --trajectories records every frame",
+            fmt_secs(TrajectoryPlan::interval(s, 1)),
+            output::human_bytes(tp.full_bytes),
+            fmt_secs(TrajectoryPlan::interval(s, tp.stride)),
+            output::human_bytes(output::trajectory_bytes(s, tp.stride))
+        );
+    } else if tp.selection.trajectories && tp.full_bytes > tp.budget {
+        eprintln!(
+            "note: trajectories.csv will be about {} (--trajectories)",
+            output::human_bytes(tp.full_bytes)
+        );
     }
 }
 
-/// An error of the resolved scenario, attributed to the command-line flag that set the value
-/// when there is one (the file did not say it).
-fn blame_flag(
-    e: phaseswarm_scenario::ScenarioError,
-    jitter: Option<f64>,
-    set: &[String],
-) -> anyhow::Error {
-    let key = e.key.as_deref().unwrap_or("");
-    if let Some(j) = jitter.filter(|_| key == "robots.jitter") {
-        return bad(format!("--jitter {j}: {}", e.reason));
+/// Take `dir` for `command`'s output ([`outdir::claim`]), telling what was replaced.
+fn claim(dir: &Path, command: &str, inputs: &str, force: bool) -> Result<()> {
+    let claimed = outdir::claim(dir, command, inputs, force)?;
+    if let Some(note) = claimed.note(dir, command) {
+        eprintln!("{note}");
     }
-    for kv in set {
-        let name = kv.split_once('=').map_or(kv.as_str(), |(k, _)| k.trim());
-        // The key names the parameter, or (for two inconsistent ones) the reason does.
-        let named = key == format!("params.{name}")
-            || (key.starts_with("params") && e.reason.contains(&format!("{name} =")));
-        if named {
-            return bad(format!("--set {kv}: {}", e.reason));
-        }
-    }
-    bad(e.to_string())
+    Ok(())
 }
 
-/// The given spec, or the scenario file, or the built-in one, with command-line overrides.
-fn spec_with_overrides(
-    base: Option<ScenarioSpec>,
-    path: Option<&Path>,
-    method: Option<&str>,
-    seed: Option<u64>,
-    jitter: Option<f64>,
-    set: &[String],
-) -> Result<ScenarioSpec> {
-    let mut spec = match (base, path) {
-        (Some(spec), _) => spec,
-        (None, Some(p)) => load_spec(p).map_err(|e| bad(e.to_string()))?,
-        (None, None) => builtin_narrow_passage_spec(),
-    };
-    if let Some(m) = method {
-        spec.base.method = Method::from_name(m).ok_or_else(|| {
-            bad(format!(
-                "--method: unknown method \"{m}\" (expected one of: {})",
-                Method::ALL.map(|m| m.name()).join(", ")
-            ))
-        })?;
+/// `--force` on a directory: remove it whole, telling so.
+fn force_clear(dir: &Path, command: &str) -> Result<()> {
+    if outdir::force_clear(dir)? {
+        eprintln!("{}", outdir::forced_note(dir, command));
     }
-    if let Some(s) = seed {
-        spec.base.seed = s;
-    }
-    if let Some(j) = jitter {
-        if !(j.is_finite() && j >= 0.0) {
-            return Err(bad(format!(
-                "--jitter: must be a finite number >= 0, got {j}"
-            )));
-        }
-        spec.jitter = j;
-    }
-    for kv in set {
-        let (k, v) = kv
-            .split_once('=')
-            .ok_or_else(|| bad(format!("--set {kv}: expected NAME=VALUE")))?;
-        if let Some(key) = k.trim().strip_prefix("faults.") {
-            spec.base
-                .faults
-                .set(key, phaseswarm_core::faults::FaultValue::parse(v))
-                .map_err(|e| bad(format!("--set {kv}: {e}")))?;
-            continue;
-        }
-        if k.trim() == "numerics" {
-            spec.base.numerics = Numerics::from_name(v.trim()).ok_or_else(|| {
-                bad(format!(
-                    "--set {kv}: unknown numerics \"{}\" (expected one of: {})",
-                    v.trim(),
-                    Numerics::ALL.map(|n| n.name()).join(", ")
-                ))
-            })?;
-            continue;
-        }
-        let value: f64 = v
-            .trim()
-            .parse()
-            .map_err(|_| bad(format!("--set {kv}: `{v}` is not a number")))?;
-        spec.base
-            .params
-            .set(k.trim(), value)
-            .map_err(|e| bad(format!("--set {kv}: {e}")))?;
-    }
-    Ok(spec)
+    Ok(())
+}
+
+/// Run `phaseswarm reproduce`.
+fn reproduce(settings: &phaseswarm_report::reproduce::ReproduceSettings) -> Result<()> {
+    let t0 = std::time::Instant::now();
+    let out = &settings.out;
+    // Every scenario is resolved (and every jittered layout drawn) before anything is written, so
+    // a jitter with no safe layout is reported without leaving output behind.
+    let (base, jobs) = phaseswarm_runs::reproduce::jobs(settings.seeds, settings.jitter, out)?;
+    let inputs = format!("seeds = {}\njitter = {}\n", settings.seeds, settings.jitter);
+    claim(out, "reproduce", &inputs, settings.force)?;
+    let done = phaseswarm_runs::reproduce::run(
+        &jobs,
+        settings.jitter,
+        policy::available_threads(),
+        &progress::RunsProgress::new("reproduce"),
+    )?;
+    let sim_time = t0.elapsed().as_secs_f64();
+    let total = phaseswarm_report::reproduce::write_outputs(settings, &base, &done, t0, sim_time)?;
+    eprintln!(
+        "reproduce: {} runs in {total:.1} s; report at {}",
+        done.len(),
+        out.join("REPORT.md").display()
+    );
+    Ok(())
 }

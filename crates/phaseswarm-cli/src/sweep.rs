@@ -22,14 +22,13 @@
 //! | `plots/` | success rate vs each swept setting (PNG + SVG), a heat map for two-setting grids |
 //! | `runs.parquet`, `summary.parquet` | with `--parquet`, in builds with the `parquet` feature |
 
-mod plots;
-mod study;
-
-pub(crate) use phaseswarm_runs::sweep::{exec, file, merge, plan, records, scene, summary};
+use phaseswarm_runs::policy::available_threads as default_jobs;
+use phaseswarm_runs::sweep::{exec, file, merge, plan, summary};
 
 use anyhow::{Result, anyhow, bail};
 use exec::Shard;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
+use std::time::Instant;
 
 /// An error for bad input (exit code 2, like every error of this tool).
 fn bad(msg: impl Into<String>) -> anyhow::Error {
@@ -112,10 +111,6 @@ pub struct StudyArgs {
     pub force: bool,
 }
 
-fn default_jobs() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
-}
-
 fn check_parquet(flag: bool) -> Result<()> {
     if flag && !cfg!(feature = "parquet") {
         bail!(bad(
@@ -143,18 +138,6 @@ fn warn_rejected(plan: &plan::Plan, label: &str) {
             rejected.len() - 10
         );
     }
-}
-
-/// Write `summary.csv`, the plots and (when asked) the Parquet files of a complete sweep
-/// directory, all from its `runs.csv`.
-fn finish_outputs(
-    plan: &plan::Plan,
-    dir: &Path,
-    parquet: bool,
-) -> Result<Vec<summary::ConfigStats>> {
-    let stats = phaseswarm_runs::sweep::finish(plan, dir, parquet)?;
-    plots::write_plots(plan, &stats, &dir.join("plots"))?;
-    Ok(stats)
 }
 
 /// Print the per-configuration success rates.
@@ -228,7 +211,7 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
     };
     warn_rejected(&plan, &label);
     if args.force {
-        crate::outdir::force_clear(&out, "sweep")?;
+        crate::force_clear(&out, "sweep")?;
     }
     let o = exec::execute(
         &plan,
@@ -257,7 +240,7 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
         );
         return Ok(());
     }
-    let stats = finish_outputs(&plan, &out, args.parquet)?;
+    let stats = phaseswarm_report::finish_sweep(&plan, &out, args.parquet)?;
     print_summary(&plan, &stats);
     say!("wrote {}", out.display());
     Ok(())
@@ -267,7 +250,7 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
 pub fn merge(args: MergeArgs) -> Result<()> {
     check_parquet(args.parquet)?;
     let (plan, n) = merge::merge(&args.dirs, &args.out)?;
-    let stats = finish_outputs(&plan, &args.out, args.parquet)?;
+    let stats = phaseswarm_report::finish_sweep(&plan, &args.out, args.parquet)?;
     say!(
         "merge {}: {} runs from {n} shard directories",
         plan.sweep.name,
@@ -278,17 +261,54 @@ pub fn merge(args: MergeArgs) -> Result<()> {
     Ok(())
 }
 
-/// Run `phaseswarm study`.
+/// Run `phaseswarm study`: the study's sweeps into their directories (the directory policy
+/// first: nothing is written into a directory that is not this study's), then its `STUDY.md`.
 pub fn study(args: StudyArgs) -> Result<()> {
+    use phaseswarm_report::study as report;
+    let name = args.name.as_str();
     let out = args
         .out
         .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("out/study-{}", args.name)));
-    study::study(
-        &args.name,
+        .unwrap_or_else(|| PathBuf::from(format!("out/study-{name}")));
+    let jobs = args.jobs.unwrap_or_else(default_jobs);
+    let files = phaseswarm_runs::study::files(name)?;
+    if args.force {
+        crate::force_clear(&out, "study")?;
+    } else {
+        let names: Vec<&str> = files.iter().map(|(n, _)| *n).collect();
+        report::check_dir(&out, &names)?;
+    }
+    // Every sweep is checked before anything runs.
+    let plans = phaseswarm_runs::study::plans(name, &out, args.replicates)?;
+    let (runs, secs) = report::estimate_study(name, &plans, jobs);
+    eprintln!(
+        "study {name}: {} sweeps, {} runs; estimated {} on {jobs} thread{} (runs already in {} are skipped)",
+        plans.len(),
+        report::thousands(runs),
+        report::human_duration(secs),
+        if jobs == 1 { "" } else { "s" },
+        out.display()
+    );
+    let t0 = Instant::now();
+    let done = report::run(
+        name,
         &out,
-        args.jobs.unwrap_or_else(default_jobs),
-        args.replicates,
-        args.force,
-    )
+        plans,
+        jobs,
+        crate::progress::RunsProgress::new,
+        |label, d| {
+            eprintln!(
+                "{label}: {} runs ({} now) in {:.1} s",
+                d.outcome.shard_runs, d.outcome.ran, d.outcome.seconds
+            )
+        },
+    )?;
+    let total = t0.elapsed().as_secs_f64();
+    report::write_report(name, &done, &out, jobs, args.replicates, total)?;
+    for d in &done {
+        say!("{}:", d.name);
+        print_summary_with(&d.plan, &d.stats, name != "paper");
+    }
+    say!("wrote {}", out.join("STUDY.md").display());
+    Ok(())
 }

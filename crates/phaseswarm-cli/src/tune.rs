@@ -1,22 +1,10 @@
-//! `phaseswarm tune`: find a method's best parameters by black-box optimization (CMA-ES, with
-//! uniform random search at the same budget as the baseline), and compare the choice with the
-//! base parameters on held-out layouts.
-//!
-//! The core — the tune file (`file`), the objective (`objective`), the optimizers (`search`),
-//! the loop over evaluations (`engine`) and the outputs (`report`) — knows nothing of the
-//! command line; this module wires it to clap and to the sweep engine's progress display.
+//! `phaseswarm tune`: the arguments and the printed summary of a tune; the tune itself (the
+//! file, the objective, the optimizers, the loop and the outputs) is [`phaseswarm_tune`].
 //! Format and method: `docs/tune.md`.
 
-pub mod engine;
-pub mod file;
-pub mod objective;
-pub mod report;
-pub mod search;
-
-use crate::sweep::exec::{self, Shard};
-use crate::sweep::plan::Plan;
 use anyhow::{Result, anyhow};
-use std::path::{Path, PathBuf};
+use phaseswarm_tune::{engine, file, report};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// Arguments of `phaseswarm tune`.
@@ -49,25 +37,6 @@ fn parse_jobs(s: &str) -> Result<usize, String> {
     }
 }
 
-/// Runs each evaluation with the sweep engine (parallel runs, `runs.csv` appended and flushed
-/// run by run, a progress bar).
-struct SweepRunner {
-    jobs: usize,
-}
-
-impl engine::Runner for SweepRunner {
-    fn run(&self, plan: &Plan, dir: &Path, label: &str) -> Result<u64> {
-        Ok(exec::execute(
-            plan,
-            dir,
-            Shard::ALL,
-            self.jobs,
-            &crate::progress::RunsProgress::new(label),
-        )?
-        .ran)
-    }
-}
-
 /// Run `phaseswarm tune`.
 pub fn tune(args: TuneArgs) -> Result<()> {
     let f = file::load(&args.tune).map_err(|e| anyhow!(e.to_string()))?;
@@ -79,9 +48,13 @@ pub fn tune(args: TuneArgs) -> Result<()> {
         .unwrap_or_else(|| engine::default_out(&t.file.name));
     let jobs = args
         .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+        .unwrap_or_else(phaseswarm_runs::policy::available_threads);
     let t0 = Instant::now();
-    let r = engine::run_tune(&t, &out, budget, &SweepRunner { jobs })?;
+    let runner = engine::SweepRunner {
+        jobs,
+        progress: crate::progress::RunsProgress::new,
+    };
+    let r = engine::run_tune(&t, &out, budget, &runner)?;
     report::write_all(&t, &r, &out)?;
     let secs = t0.elapsed().as_secs_f64();
     say!(

@@ -26,12 +26,12 @@ pub enum Error {
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 /// An [`Error::Invalid`] with `msg`.
-pub(crate) fn bad(msg: impl Into<String>) -> Error {
+pub fn bad(msg: impl Into<String>) -> Error {
     Error::Invalid(msg.into())
 }
 
 /// Context for fallible results and options, as `anyhow::Context` gives it.
-pub(crate) trait Context<T> {
+pub trait Context<T> {
     /// Wrap the error (or absence) with `context`.
     fn context(self, context: impl Display) -> Result<T>;
     /// Wrap the error (or absence) with the context `f` makes.
@@ -57,7 +57,7 @@ impl<T> Context<T> for Option<T> {
 }
 
 /// An [`Error::Failed`]: `source` while doing `context`.
-pub(crate) fn failed(
+pub fn failed(
     context: impl Display,
     source: impl std::error::Error + Send + Sync + 'static,
 ) -> Error {

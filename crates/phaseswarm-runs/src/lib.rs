@@ -12,6 +12,10 @@
 //! - [`study`]: the named studies (`paper`, `robust`) as lists of sweep files.
 //! - [`reproduce`]: the runs of the paper's Section 4, run in parallel by the sweep executor.
 //! - [`stats`] (Wilson intervals, medians, quantiles) and [`numfmt`] (the one CSV number format).
+//! - [`outdir`]: the one output-directory policy (fresh, the command's own, refused, `--force`)
+//!   and the one check of whether an output directory is empty.
+//! - [`policy`]: the run policy of `phaseswarm run` — command-line overrides of a scenario,
+//!   the trajectory default and stride, the default thread count, the default directory.
 //!
 //! Errors are [`Error`] values (never a panic on bad input); progress is reported through the
 //! [`Progress`] trait, which the caller implements (the CLI draws a bar; [`NoProgress`] draws
@@ -29,14 +33,16 @@
 pub mod atomic;
 mod error;
 pub mod numfmt;
+pub mod outdir;
 pub mod output;
+pub mod policy;
 pub mod reproduce;
 pub mod rundir;
 pub mod stats;
 pub mod study;
 pub mod sweep;
 
-pub use error::{Error, Result};
+pub use error::{Context, Error, Result, bad, failed};
 
 /// How a batch reports its progress: called from the worker threads, so it must be `Sync`.
 pub trait Progress: Sync {

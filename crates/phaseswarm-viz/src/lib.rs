@@ -17,11 +17,14 @@
 //! | [`distribution_figure`] | — | one value per run (e.g. min pair distance) per group, with a reference line |
 //! | [`convergence::convergence_figure`] | — | a parameter search's objective and best so far vs evaluations |
 //! | [`mcap::write_mcap`] | — | a run as an MCAP file for Foxglove (JSON, Foxglove schemas) or ROS 2 (CDR markers and poses) |
+//! | [`animate::render_animation`] | — | a run directory as a GIF, an MP4 (through `ffmpeg`) or one PNG still |
+//! | [`viewer::write_viewer`] | — | a run directory as one self-contained interactive HTML page |
 //!
 //! Files are rendered to a hidden temporary name in the destination directory and renamed into
 //! place once both are complete, so a failure never leaves a half-written figure; errors are
 //! [`VizError`]s naming the figure's path.
 
+pub mod animate;
 pub mod animation;
 mod colormap;
 pub mod convergence;
@@ -33,6 +36,7 @@ mod seeds;
 mod snapshot;
 pub mod sweep_plots;
 mod text;
+pub mod viewer;
 
 pub use font::FONT_FAMILY;
 use lines::{LineFigure, REF_GREEN, REF_RED, RefLine};

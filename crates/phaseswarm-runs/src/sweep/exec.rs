@@ -216,18 +216,11 @@ pub fn prepare_dir(dir: &Path, plan: &Plan, shard: Shard) -> Result<bool> {
         }
         true
     } else {
-        if dir.exists() {
-            let nonempty = !dir.is_dir()
-                || fs::read_dir(dir)
-                    .with_context(|| format!("cannot read directory {}", dir.display()))?
-                    .next()
-                    .is_some();
-            if nonempty {
-                bail!(bad(format!(
-                    "{} exists and is not a sweep's output directory (no {RESOLVED}); choose another --out",
-                    dir.display()
-                )));
-            }
+        if crate::outdir::is_nonempty(dir)? {
+            bail!(bad(format!(
+                "{} exists and is not a sweep's output directory (no {RESOLVED}); choose another --out",
+                dir.display()
+            )));
         }
         false
     };

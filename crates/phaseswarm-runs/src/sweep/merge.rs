@@ -5,7 +5,7 @@
 use super::exec::{self, RESOLVED, RUNS, SHARD, Shard};
 use super::file;
 use super::plan::{BASE_COPY, Plan};
-use crate::error::{Context, Result, bad, bail};
+use crate::error::{Result, bad, bail};
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -122,11 +122,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(Plan, usize)> {
                 .ok()
                 .and_then(|m| Shard::from_manifest(&m))
                 == Some(Shard::ALL);
-        let empty = out.is_dir()
-            && fs::read_dir(out)
-                .with_context(|| format!("cannot read {}", out.display()))?
-                .next()
-                .is_none();
+        let empty = !crate::outdir::is_nonempty(out)?;
         if (is_input && n > 1) || !(same || empty) {
             bail!(bad(format!(
                 "--out {}: exists and is not an earlier merge of this sweep; choose a new directory",

@@ -27,8 +27,8 @@
 //! first_seed = 0
 //! ```
 
-use super::objective::{Criterion, Objective, ObjectiveKind};
-use crate::sweep::file::{Kind, ScenarioRef, Setting, SweepError};
+use crate::objective::{Criterion, Objective, ObjectiveKind};
+use phaseswarm_runs::sweep::file::{Kind, ScenarioRef, Setting, SweepError};
 use phaseswarm_scenario::reader::{Document, Reader, Value};
 use phaseswarm_scenario::{toml_float, toml_string};
 use std::fmt::Write as _;
@@ -253,7 +253,7 @@ impl TuneFile {
 /// The settings a tune file may search: the numeric ones (model parameters and the numeric
 /// sweep settings, e.g. `cruise_speed`).
 fn searchable(name: &str) -> bool {
-    name != "gap" && crate::sweep::file::kind_of(name) == Some(Kind::Number)
+    name != "gap" && phaseswarm_runs::sweep::file::kind_of(name) == Some(Kind::Number)
 }
 
 /// A sub-table's entries, rejecting keys not in `allowed`.
@@ -696,9 +696,12 @@ mod tests {
         assert_eq!(t.population(), 4);
         let t = p("version = 1\nname = \"x\"\nseed = 3\n[fixed]\nmethod = \"cbf\"\njitter = 0.1\n[search]\nc = { min = 0.0, max = 3.0 }\nkappa = { min = 1, max = 40, scale = \"log\" }\n[objective]\nkind = \"weighted\"\nw_time = 0.5\n[training]\nlayouts = 7\n[reevaluate]\nbest = 2\n[cma]\nsigma = 0.2\n")
             .unwrap();
-        let text = t.resolved_text(crate::sweep::file::BUILTIN);
+        let text = t.resolved_text(phaseswarm_runs::sweep::file::BUILTIN);
         let back = p(&text).unwrap();
-        assert_eq!(back.resolved_text(crate::sweep::file::BUILTIN), text);
+        assert_eq!(
+            back.resolved_text(phaseswarm_runs::sweep::file::BUILTIN),
+            text
+        );
         let key = |f: &TuneFile| {
             f.search
                 .iter()
@@ -720,7 +723,7 @@ mod tests {
             (t.budget, t.training.count, t.held_out.count),
             (60, 50, 200)
         );
-        let tune = super::super::engine::Tune::new(t).unwrap();
+        let tune = crate::engine::Tune::new(t).unwrap();
         // The search starts from Table 1.
         let table1: Vec<f64> = names
             .iter()

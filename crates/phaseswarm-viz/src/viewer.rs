@@ -1,4 +1,5 @@
-//! `phaseswarm view RUN_DIR`: one self-contained HTML page that plays a run.
+//! The viewer of a run directory (`phaseswarm view RUN_DIR`): one self-contained HTML page that
+//! plays a run.
 //!
 //! The page (template, styles and script in `assets/`, embedded in the binary) carries the run
 //! as JSON inside a `<script type="application/json">` element — the scene, the recorded frames
@@ -12,24 +13,11 @@
 //! robots (the leader always among them) — and the series at most [`MAX_SERIES_ROWS`] rows
 //! (minimum columns as minima over each bucket). The page says when it did so.
 
-use crate::rundir::{FrameSelection, RunDir};
-use anyhow::{Result, bail};
 use phaseswarm_core::{Frame, Obstacle, QpTag, SeriesRow};
+use phaseswarm_runs::rundir::{FrameSelection, RunDir};
+use phaseswarm_runs::{Context, Result, bad};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
-
-/// Arguments of `phaseswarm view`.
-#[derive(clap::Args, Debug)]
-pub struct ViewArgs {
-    /// Run directory (as written by `phaseswarm run --out DIR`, with trajectories.csv).
-    pub run_dir: PathBuf,
-    /// Output HTML file (default: RUN_DIR/viewer.html).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Most robot samples (frames × robots) to embed before down-sampling (for tests).
-    #[arg(long, hide = true, default_value_t = MAX_SAMPLES)]
-    pub max_samples: usize,
-}
 
 /// Most robot samples (recorded frames × robots) one page embeds: about 39 bytes each, so
 /// about 16 MB.
@@ -263,7 +251,7 @@ fn summary_rows(run: &RunDir) -> Vec<(String, String)> {
         ),
         (
             "outcome".into(),
-            crate::outcome_words(
+            phaseswarm_runs::policy::outcome_words(
                 g("success_time").and_then(Value::as_f64),
                 g("stall_time").and_then(Value::as_f64),
             ),
@@ -338,12 +326,13 @@ pub fn write_viewer(run_dir: &Path, out: &Path) -> Result<ViewerReport> {
     write_viewer_with(run_dir, out, MAX_SAMPLES)
 }
 
-fn write_viewer_with(run_dir: &Path, out: &Path, max_samples: usize) -> Result<ViewerReport> {
+/// [`write_viewer`] with at most `max_samples` robot samples embedded.
+pub fn write_viewer_with(run_dir: &Path, out: &Path, max_samples: usize) -> Result<ViewerReport> {
     let run = RunDir::open(run_dir)?;
     if out.file_name().is_none() {
-        bail!("--out {}: no file name", out.display());
+        return Err(bad(format!("--out {}: no file name", out.display())));
     }
-    crate::outdir::check_output_file(out)?;
+    phaseswarm_runs::outdir::check_output_file(out)?;
     let sc = &run.scenario;
     let n = sc.robots.len();
     let series = run.read_series()?;
@@ -457,7 +446,9 @@ fn write_viewer_with(run_dir: &Path, out: &Path, max_samples: usize) -> Result<V
     });
     // `<` only occurs inside JSON strings, where `\u003c` means the same: the text can then
     // never close the <script> element it sits in.
-    let data = serde_json::to_string(&data)?.replace('<', "\\u003c");
+    let data = serde_json::to_string(&data)
+        .context("cannot encode the viewer's data")?
+        .replace('<', "\\u003c");
     let html = fill(
         TEMPLATE,
         &[
@@ -469,14 +460,14 @@ fn write_viewer_with(run_dir: &Path, out: &Path, max_samples: usize) -> Result<V
         ],
     );
     if html.len() > MAX_PAGE_BYTES {
-        bail!(
+        return Err(bad(format!(
             "the viewer page of {} would be {:.1} MB, more than {} MB",
             run_dir.display(),
             html.len() as f64 / 1e6,
             MAX_PAGE_BYTES / 1_000_000
-        );
+        )));
     }
-    crate::atomic::write_atomic(out, html.as_bytes())?;
+    phaseswarm_runs::atomic::write_atomic(out, html.as_bytes())?;
     Ok(ViewerReport {
         path: out.to_path_buf(),
         bytes: html.len(),
@@ -484,33 +475,6 @@ fn write_viewer_with(run_dir: &Path, out: &Path, max_samples: usize) -> Result<V
         robots: (n, m),
         downsampled: !notes.is_empty(),
     })
-}
-
-/// Run `phaseswarm view`.
-pub fn view(args: ViewArgs) -> Result<()> {
-    if args.max_samples < 100 {
-        bail!(
-            "--max-samples: must be at least 100, got {}",
-            args.max_samples
-        );
-    }
-    let out = args.out.unwrap_or_else(|| args.run_dir.join("viewer.html"));
-    let r = if args.max_samples == MAX_SAMPLES {
-        write_viewer(&args.run_dir, &out)?
-    } else {
-        write_viewer_with(&args.run_dir, &out, args.max_samples)?
-    };
-    say!(
-        "wrote {} ({:.2} MB): {} of {} frames, {} of {} robots{}; open it in a web browser",
-        r.path.display(),
-        r.bytes as f64 / 1e6,
-        r.frames.1,
-        r.frames.0,
-        r.robots.1,
-        r.robots.0,
-        if r.downsampled { " (down-sampled)" } else { "" }
-    );
-    Ok(())
 }
 
 #[cfg(test)]

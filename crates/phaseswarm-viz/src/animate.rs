@@ -1,41 +1,18 @@
-//! `phaseswarm animate RUN_DIR`: a run directory as an animated GIF (written here), an MP4
-//! (through `ffmpeg` on PATH) or one PNG still.
+//! A run directory as an animated GIF (written here), an MP4 (through `ffmpeg` on PATH) or one
+//! PNG still: what `phaseswarm animate RUN_DIR` and `phaseswarm reproduce` write.
 //!
-//! What a frame shows is documented in [`phaseswarm_viz::animation`]. Bad input (a missing,
+//! What a frame shows is documented in [`crate::animation`]. Bad input (a missing,
 //! incomplete or foreign run directory, a bad flag, an MP4 without ffmpeg) is reported before
 //! anything is written; every file is written under a temporary name and renamed into place, so
 //! no partial file is ever left.
 
-use crate::rundir::{FrameSelection, RunDir};
-use anyhow::{Context, Result, bail};
-use phaseswarm_viz::animation::{self as anim, AnimationOptions};
+use crate::animation::{self as anim, AnimationOptions};
+use phaseswarm_runs::rundir::{FrameSelection, RunDir};
+use phaseswarm_runs::{Context, Result, bad};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Instant;
-
-/// Arguments of `phaseswarm animate`.
-#[derive(clap::Args, Debug)]
-pub struct AnimateArgs {
-    /// Run directory (as written by `phaseswarm run --out DIR`, with trajectories.csv).
-    pub run_dir: PathBuf,
-    /// Output file: FILE.gif (default: RUN_DIR/animation.gif), FILE.mp4 (needs `ffmpeg` on
-    /// PATH) or FILE.png (one still frame, at --at).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Animation frames per second (a GIF plays at most 50).
-    #[arg(long, default_value_t = anim::DEFAULT_FPS, allow_negative_numbers = true)]
-    pub fps: f64,
-    /// Speed-up: simulated seconds per second of animation.
-    #[arg(long, default_value_t = anim::DEFAULT_SPEED, allow_negative_numbers = true)]
-    pub speed: f64,
-    /// Picture size in pixels, WIDTHxHEIGHT.
-    #[arg(long, default_value = "720x600")]
-    pub size: String,
-    /// Simulated time (s) of a .png still (default: the end of the run).
-    #[arg(long, allow_negative_numbers = true)]
-    pub at: Option<f64>,
-}
 
 /// Settings of [`render_animation`].
 #[derive(Debug, Clone, PartialEq)]
@@ -100,21 +77,26 @@ impl Format {
             Some("gif") => Ok(Format::Gif),
             Some("mp4") => Ok(Format::Mp4),
             Some("png") => Ok(Format::Png),
-            _ => bail!(
-                "--out {}: unknown format; the file name must end in .gif, .mp4 or .png",
-                path.display()
-            ),
+            _ => {
+                return Err(bad(format!(
+                    "--out {}: unknown format; the file name must end in .gif, .mp4 or .png",
+                    path.display()
+                )));
+            }
         }
     }
 }
 
 /// Parse `WIDTHxHEIGHT`.
 pub fn parse_size(s: &str) -> Result<(u32, u32)> {
-    let bad =
-        || anyhow::anyhow!("--size: expected WIDTHxHEIGHT in pixels (e.g. 720x600), got `{s}`");
-    let (w, h) = s.trim().split_once(['x', 'X', '×']).ok_or_else(bad)?;
-    let w: u32 = w.trim().parse().map_err(|_| bad())?;
-    let h: u32 = h.trim().parse().map_err(|_| bad())?;
+    let wrong = || {
+        bad(format!(
+            "--size: expected WIDTHxHEIGHT in pixels (e.g. 720x600), got `{s}`"
+        ))
+    };
+    let (w, h) = s.trim().split_once(['x', 'X', '×']).ok_or_else(wrong)?;
+    let w: u32 = w.trim().parse().map_err(|_| wrong())?;
+    let h: u32 = h.trim().parse().map_err(|_| wrong())?;
     Ok((w, h))
 }
 
@@ -131,35 +113,32 @@ fn check(opts: &AnimateOptions, format: Format) -> Result<()> {
         } else {
             ""
         };
-        bail!(
+        return Err(bad(format!(
             "--fps: must be a number > 0 and <= {max_fps}{why}, got {}",
             opts.fps
-        );
+        )));
     }
     if !(opts.speed.is_finite() && opts.speed > 0.0 && opts.speed <= anim::MAX_SPEED) {
-        bail!(
+        return Err(bad(format!(
             "--speed: must be a number > 0 and <= {} (simulated seconds per second of animation), got {}",
             anim::MAX_SPEED,
             opts.speed
-        );
+        )));
     }
     let (w, h) = opts.size;
     let (lo, hi) = (anim::MIN_SIZE, anim::MAX_SIZE);
     if !(lo.0..=hi.0).contains(&w) || !(lo.1..=hi.1).contains(&h) {
-        bail!(
+        return Err(bad(format!(
             "--size {w}x{h}: out of range; width {}..={}, height {}..={} pixels",
-            lo.0,
-            hi.0,
-            lo.1,
-            hi.1
-        );
+            lo.0, hi.0, lo.1, hi.1
+        )));
     }
     if let Some(t) = opts.at {
         if format != Format::Png {
-            bail!("--at: only for a .png still (--out FILE.png)");
+            return Err(bad(format!("--at: only for a .png still (--out FILE.png)")));
         }
         if !t.is_finite() {
-            bail!("--at: must be a finite time in s, got {t}");
+            return Err(bad(format!("--at: must be a finite time in s, got {t}")));
         }
     }
     Ok(())
@@ -195,16 +174,14 @@ pub fn render_animation(run_dir: &Path, out: &Path, opts: &AnimateOptions) -> Re
     check(opts, format)?;
     let ffmpeg = if format == Format::Mp4 {
         Some(find_on_path("ffmpeg").ok_or_else(|| {
-            anyhow::anyhow!(
-                "--out {}: MP4 output needs `ffmpeg`, which is not on PATH; install ffmpeg, or write a GIF (--out FILE.gif), which needs no external program",
-                out.display()
-            )
+            bad(format!("--out {}: MP4 output needs `ffmpeg`, which is not on PATH; install ffmpeg, or write a GIF (--out FILE.gif), which needs no external program",
+                out.display()))
         })?)
     } else {
         None
     };
     let run = RunDir::open(run_dir)?;
-    crate::outdir::check_output_file(out)?;
+    phaseswarm_runs::outdir::check_output_file(out)?;
     let frames = run.read_frames(&FrameSelection::default())?;
     let vopts = AnimationOptions {
         size: opts.size,
@@ -212,7 +189,7 @@ pub fn render_animation(run_dir: &Path, out: &Path, opts: &AnimateOptions) -> Re
         speed: opts.speed,
         title: run.title(),
     };
-    let viz = |e: phaseswarm_viz::VizError| anyhow::anyhow!("{e}");
+    let viz = |e: crate::VizError| bad(e.to_string());
     let info = match format {
         Format::Gif => anim::write_gif(out, &run.scenario, &frames, &vopts).map_err(viz)?,
         Format::Png => {
@@ -279,50 +256,16 @@ fn write_mp4(
     let status = child.wait().context("ffmpeg did not finish")?;
     let log = drain.join().unwrap_or_default();
     if !status.success() {
-        bail!(
+        return Err(bad(format!(
             "ffmpeg failed ({status}) writing {}: {}",
             out.display(),
             log.trim()
-        );
+        )));
     }
-    let info = rendered.map_err(|e| anyhow::anyhow!("{e}"))?;
+    let info = rendered.map_err(|e| bad(e.to_string()))?;
     tmp.commit()?;
     let bytes = std::fs::metadata(out).map(|m| m.len()).unwrap_or(0);
     Ok(anim::AnimationInfo { bytes, ..info })
-}
-
-/// Run `phaseswarm animate`.
-pub fn animate(args: AnimateArgs) -> Result<()> {
-    let opts = AnimateOptions {
-        fps: args.fps,
-        speed: args.speed,
-        size: parse_size(&args.size)?,
-        at: args.at,
-    };
-    let out = args
-        .out
-        .unwrap_or_else(|| args.run_dir.join("animation.gif"));
-    let r = render_animation(&args.run_dir, &out, &opts)?;
-    let (w, h) = opts.size;
-    match r.format {
-        Format::Png => say!(
-            "wrote {}: one {w}x{h} frame, {:.1} kB, in {:.2} s",
-            r.path.display(),
-            r.bytes as f64 / 1e3,
-            r.seconds
-        ),
-        _ => say!(
-            "wrote {}: {} frames of {w}x{h}, {:.1} s at {} fps ({}x real time), {:.2} MB, in {:.2} s",
-            r.path.display(),
-            r.frames,
-            r.duration,
-            opts.fps,
-            opts.speed,
-            r.bytes as f64 / 1e6,
-            r.seconds
-        ),
-    }
-    Ok(())
 }
 
 #[cfg(test)]

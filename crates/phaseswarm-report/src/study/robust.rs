@@ -5,10 +5,10 @@
 //! Nothing here names a method: the methods are read from the configurations, so a method added
 //! to the study files appears in every table.
 
-use super::{Cmp, Done, cmp, figures, median_iqr, metres, rate_cell};
-use crate::stats::Proportion;
-use crate::sweep::summary::ConfigStats;
+use super::tables::{Cmp, Done, cmp, figures, median_iqr, metres, rate_cell};
 use phaseswarm_core::diagnosis::FailureMode;
+use phaseswarm_runs::stats::Proportion;
+use phaseswarm_runs::sweep::summary::ConfigStats;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -52,7 +52,7 @@ pub(super) fn methods(done: &[Done]) -> Vec<String> {
 
 /// A rate with its interval, as in `study paper`'s tables.
 fn short(p: &Proportion) -> String {
-    super::pct(p)
+    super::tables::pct(p)
 }
 
 pub(super) fn mode_cell(p: &Proportion) -> String {
@@ -348,7 +348,7 @@ pub fn report(
     }
     let _ = writeln!(w);
 
-    super::timing_section(w, done, total);
+    super::tables::timing_section(w, done, total);
     let _ = writeln!(w, "## Files\n");
     let _ = writeln!(
         w,

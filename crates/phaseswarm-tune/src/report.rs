@@ -2,11 +2,11 @@
 //! scenario file), `TUNE.md` (convergence plot, held-out table, chosen values next to the base
 //! ones) and `plots/convergence.{png,svg}`.
 
-use super::engine::{Evaluation, Tune, TuneResult};
-use super::objective::{ObjectiveKind, Value};
-use crate::atomic::write_atomic;
-use crate::sweep::records::{cell, num};
-use anyhow::{Result, anyhow, bail};
+use crate::engine::{Evaluation, Tune, TuneResult};
+use crate::objective::{ObjectiveKind, Value};
+use phaseswarm_runs::atomic::write_atomic;
+use phaseswarm_runs::sweep::records::{cell, num};
+use phaseswarm_runs::{Context, Result, bad};
 use phaseswarm_viz::convergence::{ConvergenceChart, ConvergenceSeries, convergence_figure};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -125,15 +125,20 @@ pub fn best_toml(tune: &Tune, r: &TuneResult) -> Result<String> {
     // A name of its own, so that its runs are not mistaken for the base scenario's.
     let mut spec = r.chosen_spec.clone();
     spec.base.name = format!("{}-tuned-{}", spec.base.name, tune.file.name);
-    let text = crate::sweep::scene::configuration_file(&spec, &header);
+    let text = phaseswarm_runs::sweep::scene::configuration_file(&spec, &header);
     let back = phaseswarm_scenario::parse_spec(&text, BEST)
-        .map_err(|e| anyhow!("the written {BEST} does not read back: {e}"))?;
+        .map_err(|e| bad(format!("the written {BEST} does not read back: {e}")))?;
     if back.base != spec.base || back.jitter != spec.jitter {
-        bail!("the written {BEST} reads back as a different scenario");
+        return Err(bad(format!(
+            "the written {BEST} reads back as a different scenario"
+        )));
     }
     for (p, v) in tune.file.search.iter().zip(&c.values) {
-        if super::engine::setting_value(&back, &p.name) != Some(*v) {
-            bail!("the written {BEST} does not hold {} = {v}", p.name);
+        if crate::engine::setting_value(&back, &p.name) != Some(*v) {
+            return Err(bad(format!(
+                "the written {BEST} does not hold {} = {v}",
+                p.name
+            )));
         }
     }
     Ok(text)
@@ -246,10 +251,10 @@ pub fn base_name(tune: &Tune, r: &TuneResult) -> &'static str {
 
 /// "The best 3 candidates of each optimizer are", or what the budget left of them.
 fn reevaluated_words(best: u64, re: &[Evaluation]) -> String {
-    let per = |o: super::engine::Optimizer| re.iter().filter(|e| e.optimizer == Some(o)).count();
+    let per = |o: crate::engine::Optimizer| re.iter().filter(|e| e.optimizer == Some(o)).count();
     let (c, r) = (
-        per(super::engine::Optimizer::Cma),
-        per(super::engine::Optimizer::Random),
+        per(crate::engine::Optimizer::Cma),
+        per(crate::engine::Optimizer::Random),
     );
     let n = |k: usize| {
         if k == 1 {
@@ -343,8 +348,8 @@ pub fn report(tune: &Tune, r: &TuneResult, plot: Option<&str>) -> String {
     for e in &r.held_out {
         let name = match e.optimizer {
             None => format!("base: {}", base_name(tune, r)),
-            Some(super::engine::Optimizer::Cma) => format!("{} (CMA-ES's choice)", e.label()),
-            Some(super::engine::Optimizer::Random) => {
+            Some(crate::engine::Optimizer::Cma) => format!("{} (CMA-ES's choice)", e.label()),
+            Some(crate::engine::Optimizer::Random) => {
                 format!("{} (random search's choice)", e.label())
             }
         };
@@ -453,7 +458,7 @@ pub fn report(tune: &Tune, r: &TuneResult, plot: Option<&str>) -> String {
         );
         for e in &r.reevaluated {
             let train = match e.optimizer {
-                Some(super::engine::Optimizer::Cma) => &r.cma[e.index as usize],
+                Some(crate::engine::Optimizer::Cma) => &r.cma[e.index as usize],
                 _ => &r.random[e.index as usize],
             };
             let _ = writeln!(
@@ -483,7 +488,7 @@ pub fn report(tune: &Tune, r: &TuneResult, plot: Option<&str>) -> String {
 /// Write `plots/convergence.{png,svg}`; returns the PNG path relative to `out`.
 pub fn plot(tune: &Tune, r: &TuneResult, out: &Path) -> Result<String> {
     let dir = out.join("plots");
-    std::fs::create_dir_all(&dir)?;
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let series = |name: &str, evals: &[Evaluation]| ConvergenceSeries {
         label: name.to_string(),
         values: evals.iter().map(|e| e.value.value).collect(),
@@ -522,7 +527,7 @@ pub fn plot(tune: &Tune, r: &TuneResult, out: &Path) -> Result<String> {
             refs: &refs,
         },
     )
-    .map_err(|e| anyhow!("{e}"))?;
+    .map_err(|e| bad(format!("{e}")))?;
     Ok("plots/convergence.png".into())
 }
 

@@ -1,11 +1,11 @@
 //! The figures of a sweep: success rate against each swept setting, and a heat map when two
 //! settings span a grid.
 
-use super::file::{Kind, Mode, SETTINGS, kind_of};
-use super::plan::Plan;
-use super::summary::ConfigStats;
-use crate::stats::Proportion;
-use anyhow::Result;
+use phaseswarm_runs::stats::Proportion;
+use phaseswarm_runs::sweep::file::{Kind, Mode, SETTINGS, kind_of};
+use phaseswarm_runs::sweep::plan::Plan;
+use phaseswarm_runs::sweep::summary::ConfigStats;
+use phaseswarm_runs::{Context, Result};
 use phaseswarm_viz::sweep_plots::{
     HeatMap, Rate, RateChart, RateSeries, heatmap_figure, rate_figure,
 };
@@ -133,10 +133,10 @@ fn write_rate_plots(
     dir: &Path,
     measure: Measure,
 ) -> Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(dir)?;
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let words = measure.words();
     let y_desc = format!("{words} (%)");
-    let viz = |e: phaseswarm_viz::VizError| anyhow::anyhow!("{e}");
+    let viz = |e: phaseswarm_viz::VizError| phaseswarm_runs::bad(e.to_string());
     let mut out = Vec::new();
     let sweep = &plan.sweep;
     let name = &sweep.name;

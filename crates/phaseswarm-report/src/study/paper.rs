@@ -1,7 +1,11 @@
 //! STUDY.md of the `paper` study: the set-up, the three methods of Section 4, `cbf-cos` against
 //! each swept setting, the `cbf-perturb` baseline, timing and files — one function a section.
 
-use super::*;
+use super::tables::*;
+use phaseswarm_runs::sweep::file::Scalar;
+use phaseswarm_runs::sweep::summary::ConfigStats;
+use std::fmt::Write as _;
+use std::path::Path;
 
 /// What every section of the `paper` study's STUDY.md reads.
 struct Ctx<'a> {

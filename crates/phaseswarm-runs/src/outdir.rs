@@ -10,9 +10,12 @@
 //! - `--force` replaces the directory whole (it is removed first, so nothing stale survives).
 //!
 //! `run` and `reproduce` mark their directories with [`MARKER`] (the command and its inputs);
-//! sweeps are recognised by their `sweep.resolved.toml`.
+//! sweeps are recognised by their `sweep.resolved.toml`, tunes by their `tune.resolved.toml`.
+//! Whether a directory is empty is decided in one place, [`is_nonempty`], for all of them.
+//!
+//! Nothing here prints: [`claim`] says what it did ([`Claimed`]), and the caller tells the user.
 
-use anyhow::{Context, Result, anyhow, bail};
+use crate::error::{Context, Result, bad};
 use std::fs;
 use std::path::{Path, PathBuf};
 
@@ -30,25 +33,51 @@ pub enum Claimed {
     Forced,
 }
 
+impl Claimed {
+    /// The note to tell the user of what [`claim`] did for `command` in `dir`, if any.
+    pub fn note(self, dir: &Path, command: &str) -> Option<String> {
+        match self {
+            Claimed::Fresh => None,
+            Claimed::ReplacedOwn => Some(format!(
+                "{command}: replacing the earlier output of the same {command} in {}",
+                dir.display()
+            )),
+            Claimed::Forced => Some(forced_note(dir, command)),
+        }
+    }
+}
+
+/// The note after `--force` removed the earlier contents of `dir`.
+pub fn forced_note(dir: &Path, command: &str) -> String {
+    format!(
+        "{command}: --force: removed the earlier contents of {}",
+        dir.display()
+    )
+}
+
 /// An output file given by `--out`: not a directory, and its directory exists (nothing is
 /// created; the error names the flag and the path).
 pub fn check_output_file(out: &Path) -> Result<()> {
     if out.is_dir() {
-        bail!("--out {}: is a directory; give a file name", out.display());
+        return Err(bad(format!(
+            "--out {}: is a directory; give a file name",
+            out.display()
+        )));
     }
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         if !dir.is_dir() {
-            bail!(
+            return Err(bad(format!(
                 "--out {}: directory {} does not exist",
                 out.display(),
                 dir.display()
-            );
+            )));
         }
     }
     Ok(())
 }
 
-/// Whether `dir` exists and holds anything.
+/// Whether `dir` exists and holds anything (a file of that name counts as holding something):
+/// the one emptiness check of every output directory.
 pub fn is_nonempty(dir: &Path) -> Result<bool> {
     if !dir.exists() {
         return Ok(false);
@@ -108,10 +137,10 @@ fn check_removable(dir: &Path) -> Result<()> {
         .map(PathBuf::from)
         .and_then(|h| h.canonicalize().ok());
     if cwd.is_some_and(|c| c.starts_with(&canon)) || home.is_some_and(|h| h == canon) {
-        bail!(anyhow!(
+        return Err(bad(format!(
             "--force: refusing to remove {}: it holds the working directory (or is the home directory); give a subdirectory as --out",
             dir.display()
-        ));
+        )));
     }
     Ok(())
 }
@@ -127,17 +156,13 @@ pub fn remove_whole(dir: &Path) -> Result<()> {
     .with_context(|| format!("cannot remove {}", dir.display()))
 }
 
-/// `--force` on a directory that is not empty: remove it whole, with a note. Returns whether it
-/// did.
-pub fn force_clear(dir: &Path, command: &str) -> Result<bool> {
+/// `--force` on a directory that is not empty: remove it whole. Returns whether it did (the
+/// caller tells the user, [`forced_note`]).
+pub fn force_clear(dir: &Path) -> Result<bool> {
     if !is_nonempty(dir)? {
         return Ok(false);
     }
     remove_whole(dir)?;
-    eprintln!(
-        "{command}: --force: removed the earlier contents of {}",
-        dir.display()
-    );
     Ok(true)
 }
 
@@ -148,45 +173,45 @@ pub fn claim(dir: &Path, command: &str, inputs: &str, force: bool) -> Result<Cla
     let claimed = if !is_nonempty(dir)? {
         Claimed::Fresh
     } else if force {
-        force_clear(dir, command)?;
+        force_clear(dir)?;
         Claimed::Forced
     } else if !dir.is_dir() {
-        bail!(anyhow!(
+        return Err(bad(format!(
             "cannot create output directory {}: a file of that name exists",
             dir.display()
-        ));
+        )));
     } else {
         match read_marker(dir) {
             Some((c, i)) if c == command && i == inputs => {
                 remove_whole(dir)?;
-                eprintln!(
-                    "{command}: replacing the earlier output of the same {command} in {}",
-                    dir.display()
-                );
                 Claimed::ReplacedOwn
             }
-            Some((c, _)) if c == command => bail!(anyhow!(
-                "{} holds the output of another `phaseswarm {command}` (different inputs); choose another --out, or pass --force to replace the directory whole",
-                dir.display()
-            )),
-            Some((c, _)) => bail!(anyhow!(
-                "{} holds the output of `phaseswarm {c}`, not of `{command}`; choose another --out, or pass --force to replace the directory whole",
-                dir.display()
-            )),
-            None => bail!(anyhow!(
-                "{} already holds files phaseswarm {command} did not write ({}); choose another --out, or pass --force to replace the directory whole",
-                dir.display(),
-                some_entries(dir)
-            )),
+            Some((c, _)) if c == command => {
+                return Err(bad(format!(
+                    "{} holds the output of another `phaseswarm {command}` (different inputs); choose another --out, or pass --force to replace the directory whole",
+                    dir.display()
+                )));
+            }
+            Some((c, _)) => {
+                return Err(bad(format!(
+                    "{} holds the output of `phaseswarm {c}`, not of `{command}`; choose another --out, or pass --force to replace the directory whole",
+                    dir.display()
+                )));
+            }
+            None => {
+                return Err(bad(format!(
+                    "{} already holds files phaseswarm {command} did not write ({}); choose another --out, or pass --force to replace the directory whole",
+                    dir.display(),
+                    some_entries(dir)
+                )));
+            }
         }
     };
     fs::create_dir_all(dir)
         .with_context(|| format!("cannot create output directory {}", dir.display()))?;
     let marker = serde_json::json!({ "command": command, "inputs": inputs });
-    crate::atomic::write_atomic(
-        &dir.join(MARKER),
-        (serde_json::to_string_pretty(&marker)? + "\n").as_bytes(),
-    )?;
+    let text = serde_json::to_string_pretty(&marker).context("cannot encode the output marker")?;
+    crate::atomic::write_atomic(&dir.join(MARKER), (text + "\n").as_bytes())?;
     Ok(claimed)
 }
 

@@ -9,10 +9,10 @@
 //! the settings of a configuration; what was observed is counted.
 
 use super::robust::{config_row_head, config_table_head, methods, pool, split_label};
-use super::{Done, figures, metres, pct};
-use crate::sweep::file::Scalar;
-use crate::sweep::records::RunRecord;
-use crate::sweep::summary::ConfigStats;
+use super::tables::{Done, figures, metres, pct};
+use phaseswarm_runs::sweep::file::Scalar;
+use phaseswarm_runs::sweep::records::RunRecord;
+use phaseswarm_runs::sweep::summary::ConfigStats;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -372,7 +372,7 @@ pub fn report(
     for d in done {
         sweep_section(w, d, dir, r_s, r_so);
     }
-    super::timing_section(w, done, total);
+    super::tables::timing_section(w, done, total);
     let _ = writeln!(
         w,
         "## Files\n\nOne directory per fault model (`noise/`, `loss/`, …), each with `runs.csv` (one row per \

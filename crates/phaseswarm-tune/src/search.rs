@@ -13,7 +13,7 @@
 //! distribution back into the box. When CMA-ES stops on one of its own termination criteria
 //! before the budget is spent, it restarts from the best point so far with a new seed.
 
-use super::file::{Scale, SearchParam};
+use crate::file::{Scale, SearchParam};
 use cmaes::{CMAESOptions, DVector};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};

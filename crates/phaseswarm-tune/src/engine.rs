@@ -10,13 +10,13 @@
 //! | `reevaluate/OPT-NNNN/` | the best candidates again, on the re-evaluation layouts |
 //! | `held-out/base/`, `held-out/OPT-NNNN/` | the base parameters and each optimizer's choice on the held-out layouts |
 
-use super::file::{Baseline, Seeds, TuneFile};
-use super::objective::{RunScale, Value};
-use super::search::{self, CmaSettings, Space};
-use crate::sweep::exec::{self, Shard};
-use crate::sweep::file::{Mode, Scalar, Seeding, Setting, SweepError, SweepFile};
-use crate::sweep::plan::Plan;
-use anyhow::{Context, Result, anyhow, bail};
+use crate::file::{Baseline, Seeds, TuneFile};
+use crate::objective::{RunScale, Value};
+use crate::search::{self, CmaSettings, Space};
+use phaseswarm_runs::sweep::exec::{self, Shard};
+use phaseswarm_runs::sweep::file::{Mode, Scalar, Seeding, Setting, SweepError, SweepFile};
+use phaseswarm_runs::sweep::plan::Plan;
+use phaseswarm_runs::{Context, Result, bad};
 use phaseswarm_scenario::ScenarioSpec;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -24,10 +24,31 @@ use std::path::{Path, PathBuf};
 /// The marker file of a tune directory: the resolved tune file.
 pub const RESOLVED: &str = "tune.resolved.toml";
 
-/// Runs a plan into a directory (the CLI supplies one with a progress display).
+/// Runs a plan into a directory (the caller supplies one, e.g. with a progress display:
+/// [`SweepRunner`] runs it with the sweep engine).
 pub trait Runner {
     /// Run the runs of `plan` that `dir` does not hold yet; return how many were run now.
     fn run(&self, plan: &Plan, dir: &Path, label: &str) -> Result<u64>;
+}
+
+/// A [`Runner`] that runs each evaluation with the sweep engine (parallel runs, `runs.csv`
+/// appended and flushed run by run), reporting to the progress display `progress` makes for
+/// the evaluation's label.
+pub struct SweepRunner<F> {
+    /// Runs in parallel.
+    pub jobs: usize,
+    /// The progress display of one evaluation, from its label.
+    pub progress: F,
+}
+
+impl<F, P> Runner for SweepRunner<F>
+where
+    F: Fn(&str) -> P,
+    P: phaseswarm_runs::Progress,
+{
+    fn run(&self, plan: &Plan, dir: &Path, label: &str) -> Result<u64> {
+        Ok(exec::execute(plan, dir, Shard::ALL, self.jobs, &(self.progress)(label))?.ran)
+    }
 }
 
 /// An optimizer.
@@ -182,8 +203,12 @@ impl Tune {
             }
         }
         let scenario_value = match &file.scenario {
-            crate::sweep::file::ScenarioRef::Builtin => crate::sweep::file::BUILTIN.to_string(),
-            crate::sweep::file::ScenarioRef::File { path, .. } => path.display().to_string(),
+            phaseswarm_runs::sweep::file::ScenarioRef::Builtin => {
+                phaseswarm_runs::sweep::file::BUILTIN.to_string()
+            }
+            phaseswarm_runs::sweep::file::ScenarioRef::File { path, .. } => {
+                path.display().to_string()
+            }
         };
         let scale = RunScale {
             duration: base.base.duration,
@@ -248,31 +273,21 @@ fn prepare(dir: &Path, tune: &Tune) -> Result<()> {
         let have = fs::read_to_string(&marker)
             .with_context(|| format!("cannot read {}", marker.display()))?;
         if have != tune.resolved {
-            bail!(anyhow!(
+            return Err(bad(format!(
                 "{} holds the results of a different tune ({RESOLVED} differs); use another --out, or remove the directory to start over",
                 dir.display()
-            ));
+            )));
         }
         return Ok(());
     }
-    if dir.exists() {
-        let nonempty = !dir.is_dir()
-            || fs::read_dir(dir)
-                .with_context(|| format!("cannot read directory {}", dir.display()))?
-                .next()
-                .is_some();
-        if nonempty {
-            bail!(anyhow!(
-                "{} exists and is not a tune's output directory (no {RESOLVED}); choose another --out",
-                dir.display()
-            ));
-        }
+    if phaseswarm_runs::outdir::is_nonempty(dir)? {
+        return Err(bad(format!(
+            "{} exists and is not a tune's output directory (no {RESOLVED}); choose another --out",
+            dir.display()
+        )));
     }
     fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    Ok(crate::atomic::write_atomic(
-        &marker,
-        tune.resolved.as_bytes(),
-    )?)
+    phaseswarm_runs::atomic::write_atomic(&marker, tune.resolved.as_bytes())
 }
 
 /// Whether `dir` holds every run of `plan` already.
@@ -315,7 +330,7 @@ impl Ctx<'_> {
         };
         let rel = format!("{sub}/{stem}");
         let given = optimizer.map(|_| values.as_slice());
-        let plan = plan_for(f, given, seeds, &rel).map_err(|e| anyhow!("{e}"))?;
+        let plan = plan_for(f, given, seeds, &rel).map_err(|e| bad(format!("{e}")))?;
         let dir = self.out.join(&rel);
         if !complete(&plan, &dir) {
             let label = format!("tune {}: {} {rel}", f.name, phase.name());
@@ -339,12 +354,12 @@ impl Ctx<'_> {
             .map(|(_, r)| f.objective.outcome(r, r_s, r_so))
             .collect();
         if outcomes.len() as u64 != plan.total {
-            bail!(
+            return Err(bad(format!(
                 "{}: {} of {} runs found after running",
                 dir.display(),
                 outcomes.len(),
                 plan.total
-            );
+            )));
         }
         Ok(Evaluation {
             optimizer,
@@ -420,7 +435,7 @@ pub fn run_tune(tune: &Tune, out: &Path, budget: u64, runner: &dyn Runner) -> Re
     let mut cma: Vec<Evaluation> = Vec::new();
     let mut losses = Vec::new();
     for k in 0..budget {
-        let z = search::cma_candidate(&settings, &losses).map_err(|e| anyhow!(e))?;
+        let z = search::cma_candidate(&settings, &losses).map_err(bad)?;
         let e = ctx.evaluate(
             Some(Optimizer::Cma),
             k,
@@ -457,11 +472,11 @@ pub fn run_tune(tune: &Tune, out: &Path, budget: u64, runner: &dyn Runner) -> Re
         held_out.push(ctx.evaluate(c.optimizer, c.index, Phase::HeldOut, c.values.clone())?);
     }
     let chosen_spec = plan_for(f, Some(&cma[chosen].values), f.held_out, "chosen")
-        .map_err(|e| anyhow!("{e}"))?
+        .map_err(|e| bad(format!("{e}")))?
         .configs[0]
         .spec
         .clone()
-        .map_err(|e| anyhow!("the chosen parameters are rejected: {e}"))?;
+        .map_err(|e| bad(format!("the chosen parameters are rejected: {e}")))?;
     Ok(TuneResult {
         cma,
         random,
@@ -479,5 +494,5 @@ pub fn run_tune(tune: &Tune, out: &Path, budget: u64, runner: &dyn Runner) -> Re
 pub fn default_out(name: &str) -> PathBuf {
     PathBuf::from("out")
         .join("tune")
-        .join(crate::sweep::exec::safe_name(name))
+        .join(phaseswarm_runs::sweep::exec::safe_name(name))
 }

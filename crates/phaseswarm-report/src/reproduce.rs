@@ -1,14 +1,13 @@
-//! `phaseswarm reproduce`: the paper's Section 4 on the built-in narrow passage.
-//!
-//! Runs the three methods on the exact scene (Figs. 6–9), then `seeds` jittered copies of the
-//! scene per method, in parallel; writes the figures, `runs.csv` and `REPORT.md`.
+//! The outputs of `phaseswarm reproduce`, the paper's Section 4 on the built-in narrow passage:
+//! once [`phaseswarm_runs::reproduce`] has run the three methods on the exact scene (Figs. 6–9)
+//! and `seeds` jittered copies of the scene per method, [`write_outputs`] writes the figures,
+//! the animations and viewer pages, `runs.csv` and `REPORT.md`.
 
-use crate::progress::RunsProgress;
-use crate::rundir::RunSummary;
-use crate::stats::Proportion;
-use anyhow::Result;
 use phaseswarm_core::{Method, Scenario};
 use phaseswarm_runs::reproduce::{self as lib, Done, METHODS, SeedStats, seed_stats};
+use phaseswarm_runs::rundir::RunSummary;
+use phaseswarm_runs::stats::Proportion;
+use phaseswarm_runs::{Context, Result, bad};
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -27,37 +26,28 @@ pub struct ReproduceSettings {
     pub force: bool,
 }
 
-/// Run the reproduction.
-pub fn reproduce(settings: &ReproduceSettings) -> Result<()> {
-    let t0 = Instant::now();
+/// Write the outputs of a reproduction into `settings.out` (claimed, holding the run
+/// directories of `done`): the figures, the animations and viewer pages of the cbf and cbf-cos
+/// runs, `runs.csv` and `REPORT.md`. `t0` is when the reproduction started and `sim_time` the
+/// seconds its runs took; returns the seconds from `t0` to the report.
+pub fn write_outputs(
+    settings: &ReproduceSettings,
+    base: &Scenario,
+    done: &[Done],
+    t0: Instant,
+    sim_time: f64,
+) -> Result<f64> {
     let out = &settings.out;
-    // Every scenario is resolved (and every jittered layout drawn) before anything is written, so
-    // a jitter with no safe layout is reported without leaving output behind.
-    let (base, jobs) = lib::jobs(settings.seeds, settings.jitter, out)?;
-    crate::outdir::claim(
-        out,
-        "reproduce",
-        &format!("seeds = {}\njitter = {}\n", settings.seeds, settings.jitter),
-        settings.force,
-    )?;
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let done = lib::run(
-        &jobs,
-        settings.jitter,
-        threads,
-        &RunsProgress::new("reproduce"),
-    )?;
-    let sim_time = t0.elapsed().as_secs_f64();
-
     let figures = out.join("figures");
-    std::fs::create_dir_all(&figures)?;
+    std::fs::create_dir_all(&figures)
+        .with_context(|| format!("cannot create {}", figures.display()))?;
     let exact = |m: Method| {
         done.iter()
             .find(|d| d.method == m && d.seed.is_none())
             .expect("exact run")
     };
     let p = base.params;
-    let viz = |e: phaseswarm_viz::VizError| anyhow::anyhow!("{e}");
+    let viz = |e: phaseswarm_viz::VizError| bad(e.to_string());
     phaseswarm_viz::min_distance_figure(
         &figures.join("fig6_min_distance"),
         &[
@@ -104,7 +94,7 @@ pub fn reproduce(settings: &ReproduceSettings) -> Result<()> {
         let sum = &exact(m).out.summary;
         let title = format!(
             "{title}: {}",
-            crate::outcome_words(sum.success_time, sum.stall_time)
+            phaseswarm_runs::policy::outcome_words(sum.success_time, sum.stall_time)
         );
         phaseswarm_viz::snapshot_figure_with(
             &figures.join(name),
@@ -133,7 +123,7 @@ pub fn reproduce(settings: &ReproduceSettings) -> Result<()> {
         &[mark(Method::Cbf), mark(Method::CbfCos)],
     )
     .map_err(viz)?;
-    seed_figures(&figures, &base, settings, &done)?;
+    seed_figures(&figures, base, settings, done)?;
 
     // Animations and viewer pages of the cbf and cbf-cos runs (exact scene and seed 0).
     let animations: Vec<&Done> = done
@@ -144,25 +134,20 @@ pub fn reproduce(settings: &ReproduceSettings) -> Result<()> {
         .par_iter()
         .map(|d| {
             let dir = lib::run_dir(out, d.method, d.seed);
-            crate::animate::render_animation(
+            phaseswarm_viz::animate::render_animation(
                 &dir,
                 &dir.join("animation.gif"),
-                &crate::animate::AnimateOptions::default(),
+                &phaseswarm_viz::animate::AnimateOptions::default(),
             )?;
-            crate::view::write_viewer(&dir, &dir.join("viewer.html"))?;
+            phaseswarm_viz::viewer::write_viewer(&dir, &dir.join("viewer.html"))?;
             Ok(())
         })
         .collect::<Result<Vec<()>>>()?;
-    lib::write_runs_csv(&out.join("runs.csv"), &done)?;
+    lib::write_runs_csv(&out.join("runs.csv"), done)?;
     let total = t0.elapsed().as_secs_f64();
-    let report = report(&base, settings, &done, sim_time, total, phase_range);
-    crate::atomic::write_atomic(&out.join("REPORT.md"), report.as_bytes())?;
-    eprintln!(
-        "reproduce: {} runs in {total:.1} s; report at {}",
-        done.len(),
-        out.join("REPORT.md").display()
-    );
-    Ok(())
+    let report = report(base, settings, done, sim_time, total, phase_range);
+    phaseswarm_runs::atomic::write_atomic(&out.join("REPORT.md"), report.as_bytes())?;
+    Ok(total)
 }
 
 /// Figures over the jittered seeds: Fig. 9 as median, band and every run; success and deadlock
@@ -173,7 +158,7 @@ fn seed_figures(
     settings: &ReproduceSettings,
     done: &[Done],
 ) -> Result<()> {
-    let viz = |e: phaseswarm_viz::VizError| anyhow::anyhow!("{e}");
+    let viz = |e: phaseswarm_viz::VizError| bad(e.to_string());
     let r_s = base.params.safety_distance;
     let seeds_of = |m: Method| -> Vec<&Done> {
         done.iter()
@@ -416,7 +401,7 @@ fn exact_section(w: &mut String, c: &Ctx<'_>) {
         let _ = writeln!(
             w,
             "| {m} | {} | {:.4} m (t = {:.2} s) | {:.4} m | {} | {} | {:.2} m | {} |",
-            crate::outcome_words(s.success_time, s.stall_time),
+            phaseswarm_runs::policy::outcome_words(s.success_time, s.stall_time),
             s.min_pair_distance,
             s.min_pair_distance_time,
             s.min_obstacle_clearance,

@@ -15,12 +15,12 @@
 //! What "succeeded" means is the [`Criterion`]: today the swarm centre reaching the target
 //! (`success_time` set); further criteria are one more variant.
 
-use crate::stats::Proportion;
+use phaseswarm_runs::stats::Proportion;
 
 /// How far below r_s or r_so a run may come and still count as safe (m): the CBF is imposed at
 /// the sampling instants only, so robots sliding past each other can dip inside by far less.
 pub const SAFETY_TOLERANCE: f64 = 1e-6;
-use crate::sweep::records::{Metrics, RunRecord};
+use phaseswarm_runs::sweep::records::{Metrics, RunRecord};
 
 /// When a run counts as a success.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
