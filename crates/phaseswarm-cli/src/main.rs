@@ -22,9 +22,11 @@ mod tune;
 
 use anyhow::{Result, bail};
 use clap::{Parser, Subcommand};
-use phaseswarm_runs::policy::{self, Overrides, TrajectoryPlan, TrajectoryRequest, fmt_secs};
+use phaseswarm_runs::policy::{
+    self, Overrides, RunRequest, TrajectoryPlan, TrajectoryRequest, fmt_secs,
+};
 use phaseswarm_runs::{outdir, output};
-use phaseswarm_scenario::{ScenarioSpec, load_spec};
+use phaseswarm_scenario::load_spec;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -175,51 +177,33 @@ fn dispatch(cli: Cli) -> Result<()> {
             out,
             force,
         } => {
-            if let Some(n) = robots.filter(|&n| n == 0 || n > phaseswarm_core::scenario::MAX_ROBOTS)
-            {
-                bail!(bad(format!(
-                    "--robots {n}: must be between 1 and {}",
-                    phaseswarm_core::scenario::MAX_ROBOTS
-                )));
-            }
-            if threads == Some(0) {
-                bail!(bad("--threads: must be at least 1"));
-            }
-            let base = robots
-                .map(|n| ScenarioSpec::new(phaseswarm_core::scenario::scaled_passage(n), 0.0));
-            let ov = Overrides {
-                method: method.as_deref(),
-                seed,
-                jitter,
-                set: &set,
-            };
-            let spec = ov.apply(base, scenario.as_deref())?;
-            let resolved = spec.resolve().map_err(|e| ov.blame(e))?;
-            let req = TrajectoryRequest {
-                none: no_trajectories,
-                all: trajectories,
-                budget_mb: trajectory_budget,
-            };
-            let tp = TrajectoryPlan::new(&resolved, req);
-            print_trajectory_notes(&resolved, &tp, trajectory_budget);
-            let stride = tp.stride;
-            let interval = |k: usize| TrajectoryPlan::interval(&resolved, k);
-            let threads = threads.unwrap_or_else(|| policy::default_threads(resolved.robots.len()));
-            let out = out.unwrap_or_else(|| policy::default_run_dir(&resolved));
-            claim(&out, "run", &phaseswarm_scenario::to_toml(&resolved), force)?;
-            let opts = output::RunOptions {
-                trajectory_stride: stride,
-            };
-            let run = output::run_to_dir_with(
-                &resolved,
-                spec.jitter,
-                &out,
-                tp.selection,
-                false,
+            let req = RunRequest {
+                scenario: scenario.as_deref(),
+                robots,
+                overrides: Overrides {
+                    method: method.as_deref(),
+                    seed,
+                    jitter,
+                    set: &set,
+                },
+                trajectories: TrajectoryRequest {
+                    none: no_trajectories,
+                    all: trajectories,
+                    budget_mb: trajectory_budget,
+                },
                 threads,
-                &opts,
-                &progress::StepsProgress::default(),
-            )?;
+                out,
+                force,
+            };
+            let prepared = req.prepare()?;
+            let (resolved, out) = (&prepared.resolved, &prepared.out);
+            print_trajectory_notes(resolved, &prepared.trajectories, trajectory_budget);
+            let stride = prepared.trajectories.stride;
+            let interval = |k: usize| TrajectoryPlan::interval(resolved, k);
+            if let Some(note) = prepared.claim()?.note(out, "run") {
+                eprintln!("{note}");
+            }
+            let run = prepared.execute(&progress::StepsProgress::default())?;
             let s = &run.summary;
             say!(
                 "{} {} seed {}: {}; {}; min pair distance {:.4} m, min clearance {:.4} m, {} relaxed QPs, {:.3} s wall clock",

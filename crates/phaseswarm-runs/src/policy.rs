@@ -286,3 +286,97 @@ pub fn scenario_warnings(spec: &ScenarioSpec, s: &Scenario) -> Vec<String> {
     }
     out.into_iter().map(|e| e.to_string()).collect()
 }
+
+/// What `phaseswarm run` is asked: a scenario (a file, the scaled passage of `robots` robots,
+/// or the built-in one), its overrides, the trajectory flags, threads and the directory.
+#[derive(Debug, Clone)]
+pub struct RunRequest<'a> {
+    /// Scenario file; the built-in narrow passage when `None` (and no `robots`).
+    pub scenario: Option<&'a Path>,
+    /// The narrow passage scaled to this many robots instead of a file.
+    pub robots: Option<usize>,
+    /// The command-line overrides.
+    pub overrides: Overrides<'a>,
+    /// The trajectory flags.
+    pub trajectories: TrajectoryRequest,
+    /// Worker threads (default: [`default_threads`]).
+    pub threads: Option<usize>,
+    /// Output directory (default: [`default_run_dir`]).
+    pub out: Option<PathBuf>,
+    /// Replace the output directory whole, whatever it holds.
+    pub force: bool,
+}
+
+/// A run checked and decided, not started: what [`RunRequest::prepare`] resolved.
+#[derive(Debug, Clone)]
+pub struct PreparedRun {
+    /// The scenario as given, with the overrides.
+    pub spec: ScenarioSpec,
+    /// The scenario resolved (jitter applied).
+    pub resolved: Scenario,
+    /// How trajectories are written.
+    pub trajectories: TrajectoryPlan,
+    /// Worker threads.
+    pub threads: usize,
+    /// Output directory.
+    pub out: PathBuf,
+    /// Replace the output directory whole.
+    pub force: bool,
+}
+
+impl RunRequest<'_> {
+    /// Check the flags, build and resolve the scenario, decide trajectories, threads and the
+    /// directory; nothing is written.
+    pub fn prepare(&self) -> Result<PreparedRun> {
+        let max = phaseswarm_core::scenario::MAX_ROBOTS;
+        if let Some(n) = self.robots.filter(|&n| n == 0 || n > max) {
+            return Err(bad(format!("--robots {n}: must be between 1 and {max}")));
+        }
+        if self.threads == Some(0) {
+            return Err(bad("--threads: must be at least 1"));
+        }
+        let base = self
+            .robots
+            .map(|n| ScenarioSpec::new(phaseswarm_core::scenario::scaled_passage(n), 0.0));
+        let spec = self.overrides.apply(base, self.scenario)?;
+        let resolved = spec.resolve().map_err(|e| self.overrides.blame(e))?;
+        let trajectories = TrajectoryPlan::new(&resolved, self.trajectories);
+        Ok(PreparedRun {
+            threads: self
+                .threads
+                .unwrap_or_else(|| default_threads(resolved.robots.len())),
+            out: self
+                .out
+                .clone()
+                .unwrap_or_else(|| default_run_dir(&resolved)),
+            force: self.force,
+            spec,
+            resolved,
+            trajectories,
+        })
+    }
+}
+
+impl PreparedRun {
+    /// Take the output directory ([`crate::outdir::claim`]).
+    pub fn claim(&self) -> Result<crate::outdir::Claimed> {
+        let inputs = phaseswarm_scenario::to_toml(&self.resolved);
+        crate::outdir::claim(&self.out, "run", &inputs, self.force)
+    }
+
+    /// Run into the claimed directory, reporting the steps to `progress`.
+    pub fn execute(&self, progress: &dyn crate::Progress) -> Result<output::RunOutput> {
+        output::run_to_dir_with(
+            &self.resolved,
+            self.spec.jitter,
+            &self.out,
+            self.trajectories.selection,
+            false,
+            self.threads,
+            &output::RunOptions {
+                trajectory_stride: self.trajectories.stride,
+            },
+            progress,
+        )
+    }
+}

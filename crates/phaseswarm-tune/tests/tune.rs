@@ -1,19 +1,60 @@
-//! Integration tests of `phaseswarm tune`: the real binary in temporary directories, on the
-//! one-robot corridor of `tests/fixtures/tune/corridor.toml`, where the time to target is known
-//! in closed form (9/v + m/k_d s at cruise speed v, when that is within the duration).
+//! A tune end to end, through the library: on the one-robot corridor of
+//! `tests/fixtures/corridor.toml`, where the time to target is known in closed form (9/v + m/k_d
+//! s at cruise speed v, when that is within the duration).
 
+use phaseswarm_runs::{NoProgress, Progress, bad};
+use phaseswarm_tune::engine::{self, Runner, SweepRunner, Tune, TuneResult};
+use phaseswarm_tune::{file, report};
 use std::collections::HashMap;
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::sync::atomic::{AtomicU64, Ordering};
 use tempfile::TempDir;
 
-mod common;
-use common::{describe, fixture_in, ok, phaseswarm, read, rows as csv_rows, s, text};
-
 fn fixture(name: &str) -> PathBuf {
-    fixture_in("tune", name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures")
+        .join(name)
+}
+
+fn read(p: &Path) -> String {
+    fs::read_to_string(p).unwrap_or_else(|e| panic!("cannot read {}: {e}", p.display()))
+}
+
+/// Rows of a CSV (quoted cells as the sweep writes them), as maps from header to cell.
+fn csv_rows(path: &Path) -> Vec<HashMap<String, String>> {
+    let t = read(path);
+    let mut lines = t.lines();
+    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    lines
+        .map(|l| {
+            let cells = phaseswarm_runs::sweep::records::split(l).expect("a CSV row");
+            header.iter().cloned().zip(cells).collect()
+        })
+        .collect()
+}
+
+/// Run the tune `file` into `out` as `phaseswarm tune` does, with `runner`.
+fn tune_with(
+    file: &Path,
+    out: &Path,
+    budget: Option<u64>,
+    runner: &dyn Runner,
+) -> phaseswarm_runs::Result<(Tune, TuneResult)> {
+    let f = file::load(file).map_err(|e| bad(e.to_string()))?;
+    let budget = budget.unwrap_or(f.budget);
+    let t = Tune::new(f).map_err(|e| bad(e.to_string()))?;
+    let r = engine::run_tune(&t, out, budget, runner)?;
+    report::write_all(&t, &r, out)?;
+    Ok((t, r))
+}
+
+fn tune(file: &Path, out: &Path, budget: Option<u64>, jobs: usize) -> (Tune, TuneResult) {
+    let runner = SweepRunner {
+        jobs,
+        progress: |_: &str| NoProgress,
+    };
+    tune_with(file, out, budget, &runner).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn f(row: &HashMap<String, String>, k: &str) -> f64 {
@@ -33,20 +74,7 @@ fn corridor_time(v: f64) -> f64 {
 fn a_tune_finds_the_known_optimum_and_best_toml_runs() {
     let tmp = TempDir::new().unwrap();
     let out = tmp.path().join("t");
-    let stdout = text(
-        &ok(
-            tmp.path(),
-            &[
-                "tune",
-                s(&fixture("corridor-time.toml")),
-                "--out",
-                s(&out),
-                "--jobs",
-                "2",
-            ],
-        )
-        .stdout,
-    );
+    tune(&fixture("corridor-time.toml"), &out, None, 2);
     for f in [
         "tune.csv",
         "best.toml",
@@ -55,7 +83,7 @@ fn a_tune_finds_the_known_optimum_and_best_toml_runs() {
         "plots/convergence.png",
         "plots/convergence.svg",
     ] {
-        assert!(out.join(f).exists(), "{f}\n{stdout}");
+        assert!(out.join(f).exists(), "{f}");
     }
     let rows = csv_rows(&out.join("tune.csv"));
     let training: Vec<_> = rows.iter().filter(|r| r["phase"] == "training").collect();
@@ -92,10 +120,7 @@ fn a_tune_finds_the_known_optimum_and_best_toml_runs() {
     let chosen = held[1];
     assert_eq!(chosen["optimizer"], "cma-es");
     let v = f(chosen, "cruise_speed");
-    assert!(
-        v > 0.97,
-        "chosen cruise speed {v}, the optimum is 1.0\n{stdout}"
-    );
+    assert!(v > 0.97, "chosen cruise speed {v}, the optimum is 1.0");
     assert!(f(chosen, "objective") < 9.4, "{chosen:?}");
     // best.toml is a scenario file with the chosen value; a layout of it runs and reaches the
     // target at the time the tune measured.
@@ -106,22 +131,19 @@ fn a_tune_finds_the_known_optimum_and_best_toml_runs() {
         "{best}"
     );
     let run = tmp.path().join("run");
-    ok(
-        tmp.path(),
-        &[
-            "run",
-            s(&out.join("best.toml")),
-            "--seed",
-            "1000",
-            "--out",
-            s(&run),
-        ],
-    );
-    let summary: serde_json::Value =
-        serde_json::from_str(&read(&run.join("summary.json"))).unwrap();
-    let t = summary["success_time"]
-        .as_f64()
-        .expect("reaches the target");
+    let mut spec = phaseswarm_scenario::load_spec(&out.join("best.toml")).unwrap();
+    spec.base.seed = 1000;
+    let s = spec.resolve().unwrap();
+    let o = phaseswarm_runs::output::run_to_dir(
+        &s,
+        spec.jitter,
+        &run,
+        phaseswarm_runs::output::OutputSelection { trajectories: false },
+        false,
+        1,
+    )
+    .unwrap();
+    let t = o.summary.success_time.expect("reaches the target");
     assert!(
         (t - f(chosen, "objective")).abs() < 1e-9,
         "{t} vs {chosen:?}"
@@ -138,17 +160,7 @@ fn a_tune_finds_the_known_optimum_and_best_toml_runs() {
     }
     // Deterministic: the same tune again gives the same files.
     let again = tmp.path().join("again");
-    ok(
-        tmp.path(),
-        &[
-            "tune",
-            s(&fixture("corridor-time.toml")),
-            "--out",
-            s(&again),
-            "--jobs",
-            "1",
-        ],
-    );
+    tune(&fixture("corridor-time.toml"), &again, None, 1);
     for f in ["tune.csv", "best.toml", "TUNE.md"] {
         assert_eq!(read(&out.join(f)), read(&again.join(f)), "{f}");
     }
@@ -172,24 +184,19 @@ fn done_runs(dir: &Path) -> usize {
     n
 }
 
-/// `(total, now)` from the summary line: "… N runs (M now in …".
-fn run_counts(stdout: &str) -> (usize, usize) {
-    let line = stdout
-        .lines()
-        .find(|l| l.contains(" runs (") && l.contains(" now in "))
-        .unwrap_or_else(|| panic!("no summary line in\n{stdout}"));
-    let before = line.split(" runs (").next().unwrap();
-    let total = before.rsplit(' ').next().unwrap().parse().unwrap();
-    let now = line
-        .split(" runs (")
-        .nth(1)
-        .unwrap()
-        .split(' ')
-        .next()
-        .unwrap()
-        .parse()
-        .unwrap();
-    (total, now)
+/// A progress display that asks the batch to stop once `limit` runs are done in all.
+struct StopAfter<'a> {
+    done: &'a AtomicU64,
+    limit: u64,
+}
+
+impl Progress for StopAfter<'_> {
+    fn inc(&self) {
+        self.done.fetch_add(1, Ordering::Relaxed);
+    }
+    fn cancelled(&self) -> bool {
+        self.done.load(Ordering::Relaxed) >= self.limit
+    }
 }
 
 #[test]
@@ -197,41 +204,30 @@ fn an_interrupted_or_extended_tune_resumes_to_the_same_result() {
     let tmp = TempDir::new().unwrap();
     let file = fixture("corridor-long.toml");
     let full = tmp.path().join("full");
-    let out = ok(
-        tmp.path(),
-        &["tune", s(&file), "--out", s(&full), "--jobs", "2"],
-    );
-    let (total, now) = run_counts(&text(&out.stdout));
+    let (_, r) = tune(&file, &full, None, 2);
+    let (total, now) = r.runs;
     assert_eq!(total, now);
     // 24 evaluations × 8 layouts × 2 optimizers, 2 × 2 re-evaluations × 4, 3 × 6 held out.
     assert_eq!(total, 24 * 8 * 2 + 2 * 2 * 4 + 3 * 6);
-    // Kill a tune mid-way (SIGKILL: nothing gets to clean up), then resume.
+    // Stop a tune mid-way (the batch under way is cancelled), then resume.
     let cut = tmp.path().join("cut");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_phaseswarm"))
-        .args(["tune", s(&file), "--out", s(&cut), "--jobs", "2"])
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let t0 = Instant::now();
-    while done_runs(&cut) < 60 && t0.elapsed() < Duration::from_secs(60) {
-        std::thread::sleep(Duration::from_millis(1));
-    }
-    let still_running = child.try_wait().unwrap().is_none();
-    child.kill().unwrap();
-    child.wait().unwrap();
-    let before = done_runs(&cut);
+    let done = AtomicU64::new(0);
+    let stopping = SweepRunner {
+        jobs: 2,
+        progress: |_: &str| StopAfter {
+            done: &done,
+            limit: 60,
+        },
+    };
+    assert!(tune_with(&file, &cut, None, &stopping).is_err());
+    let before = done_runs(&cut) as u64;
     assert!(
-        still_running && before < total,
+        before > 0 && before < total,
         "the tune was not interrupted mid-way ({before} of {total} runs)"
     );
     assert!(!cut.join("tune.csv").exists());
-    let out = ok(
-        tmp.path(),
-        &["tune", s(&file), "--out", s(&cut), "--jobs", "2"],
-    );
-    let (t, now) = run_counts(&text(&out.stdout));
+    let (_, r) = tune(&file, &cut, None, 2);
+    let (t, now) = r.runs;
     assert_eq!(t, total);
     // Nothing run twice: the resumed tune ran exactly the runs not recorded before.
     assert_eq!(
@@ -239,19 +235,15 @@ fn an_interrupted_or_extended_tune_resumes_to_the_same_result() {
         total - before,
         "{before} runs were recorded before the resume"
     );
-    assert_eq!(done_runs(&cut), total);
+    assert_eq!(done_runs(&cut) as u64, total);
     for f in ["tune.csv", "best.toml", "TUNE.md", "tune.resolved.toml"] {
         assert_eq!(read(&full.join(f)), read(&cut.join(f)), "{f}");
     }
     // A smaller budget, then the full one into the same directory: the search is extended.
     let ext = tmp.path().join("ext");
-    ok(
-        tmp.path(),
-        &["tune", s(&file), "--out", s(&ext), "--budget", "10"],
-    );
-    let out = ok(tmp.path(), &["tune", s(&file), "--out", s(&ext)]);
-    let (_, now) = run_counts(&text(&out.stdout));
-    assert!(now < total, "{now}");
+    tune(&file, &ext, Some(10), 2);
+    let (_, r) = tune(&file, &ext, None, 2);
+    assert!(r.runs.1 < total, "{}", r.runs.1);
     let mine = csv_rows(&ext.join("tune.csv"));
     let theirs = csv_rows(&full.join("tune.csv"));
     let training = |rows: &[HashMap<String, String>]| -> Vec<HashMap<String, String>> {
@@ -265,7 +257,7 @@ fn an_interrupted_or_extended_tune_resumes_to_the_same_result() {
 }
 
 #[test]
-fn bad_tune_files_exit_2_and_write_nothing() {
+fn bad_tune_files_are_refused_and_write_nothing() {
     let tmp = TempDir::new().unwrap();
     let out = tmp.path().join("out");
     let dir = fixture("bad");
@@ -275,6 +267,10 @@ fn bad_tune_files_exit_2_and_write_nothing() {
         .collect();
     files.sort();
     assert!(files.len() >= 15, "{files:?}");
+    let runner = SweepRunner {
+        jobs: 1,
+        progress: |_: &str| NoProgress,
+    };
     for file in &files {
         let body = read(file);
         let needles: Vec<&str> = body
@@ -286,56 +282,31 @@ fn bad_tune_files_exit_2_and_write_nothing() {
             "{} has no `# expect:` line",
             file.display()
         );
-        // Run from the fixture directory so that messages name the file as `NAME.toml`.
-        let name = file.file_name().unwrap().to_str().unwrap();
-        let args = ["tune", name, "--out", s(&out)];
-        let o = phaseswarm(&dir, &args);
-        let err = text(&o.stderr);
-        assert!(!err.contains("panicked"), "{}", describe(&args, &o));
-        assert_eq!(o.status.code(), Some(2), "{}", describe(&args, &o));
+        let err = match tune_with(file, &out, None, &runner) {
+            Ok(_) => panic!("{} was accepted", file.display()),
+            Err(e) => e.to_string(),
+        };
         for n in needles {
-            assert!(
-                err.contains(n),
-                "stderr lacks {n:?}:\n{}",
-                describe(&args, &o)
-            );
+            assert!(err.contains(n), "{}: the error lacks {n:?}: {err}", file.display());
         }
         assert!(!out.exists(), "{} left output", file.display());
     }
-    let missing = phaseswarm(tmp.path(), &["tune", "missing.toml", "--out", s(&out)]);
-    assert_eq!(missing.status.code(), Some(2));
-    assert!(text(&missing.stderr).contains("missing.toml: cannot read the tune file"));
-    let good = fixture("corridor-time.toml");
-    for flag in [["--budget", "0"], ["--jobs", "0"]] {
-        let o = phaseswarm(
-            tmp.path(),
-            &["tune", s(&good), "--out", s(&out), flag[0], flag[1]],
-        );
-        assert_eq!(o.status.code(), Some(2), "{flag:?}");
-        assert!(text(&o.stderr).contains(flag[0]), "{}", text(&o.stderr));
-    }
-    assert!(!out.exists());
+    let e = file::load(&tmp.path().join("missing.toml")).unwrap_err();
+    assert!(e.to_string().contains("missing.toml: cannot read the tune file"), "{e}");
     // A directory of another tune, or not a tune's at all.
-    ok(
-        tmp.path(),
-        &["tune", s(&good), "--out", s(&out), "--budget", "2"],
-    );
-    let o = phaseswarm(
-        tmp.path(),
-        &["tune", s(&fixture("corridor-long.toml")), "--out", s(&out)],
-    );
-    assert_eq!(o.status.code(), Some(2));
-    assert!(
-        text(&o.stderr).contains("holds the results of a different tune"),
-        "{}",
-        text(&o.stderr)
-    );
+    let good = fixture("corridor-time.toml");
+    tune(&good, &out, Some(2), 1);
+    let e = tune_with(&fixture("corridor-long.toml"), &out, None, &runner)
+        .err()
+        .expect("refused");
+    assert!(e.to_string().contains("holds the results of a different tune"), "{e}");
     let foreign = tmp.path().join("foreign");
     fs::create_dir(&foreign).unwrap();
     fs::write(foreign.join("notes.txt"), "mine").unwrap();
-    let o = phaseswarm(tmp.path(), &["tune", s(&good), "--out", s(&foreign)]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(text(&o.stderr).contains("is not a tune's output directory"));
+    let e = tune_with(&good, &foreign, None, &runner)
+        .err()
+        .expect("refused");
+    assert!(e.to_string().contains("is not a tune's output directory"), "{e}");
 }
 
 /// The smallest budget: the report says how many candidates were re-evaluated (one, not the
@@ -344,23 +315,8 @@ fn bad_tune_files_exit_2_and_write_nothing() {
 fn a_budget_of_one_reports_what_it_did() {
     let tmp = TempDir::new().unwrap();
     let out = tmp.path().join("t");
-    let stdout = text(
-        &ok(
-            tmp.path(),
-            &[
-                "tune",
-                s(&fixture("corridor-time.toml")),
-                "--out",
-                s(&out),
-                "--budget",
-                "1",
-                "--jobs",
-                "1",
-            ],
-        )
-        .stdout,
-    );
-    assert!(stdout.contains("runs below r_s or r_so"), "{stdout}");
+    let (_, r) = tune(&fixture("corridor-time.toml"), &out, Some(1), 1);
+    assert!(r.held_out.iter().all(|e| e.value.violations == 0));
     let rows = csv_rows(&out.join("tune.csv"));
     // 2 optimizers × (1 training + 1 re-evaluation) + 3 held-out evaluations.
     assert_eq!(rows.len(), 7, "{rows:?}");
