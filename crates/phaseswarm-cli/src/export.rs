@@ -1,15 +1,10 @@
 //! `phaseswarm export RUN_DIR --format mcap`: a run directory as an MCAP file for Foxglove
 //! (`--profile foxglove`, the default: JSON with the Foxglove schemas) or for ROS 2 tools
 //! (`--profile ros2`: CDR `visualization_msgs/msg/MarkerArray` and `geometry_msgs/msg/PoseArray`).
-//! The messages are built by `phaseswarm_viz::mcap`; the file is written under a temporary name
-//! and renamed into place when complete.
+//! The file is written by [`phaseswarm_viz::export::export_mcap`].
 
-use anyhow::{Context, Result};
-use phaseswarm_runs::atomic::Partial;
-use phaseswarm_runs::rundir::{FrameSelection, RunDir};
-use phaseswarm_viz::mcap::{self as mcap_export, Profile, Recording};
-use std::collections::BTreeMap;
-use std::io::Write;
+use anyhow::Result;
+use phaseswarm_viz::mcap::Profile;
 use std::path::PathBuf;
 
 /// File formats `export` writes.
@@ -54,37 +49,7 @@ pub fn export(args: ExportArgs) -> Result<()> {
     let out = args
         .out
         .unwrap_or_else(|| args.run_dir.join(format!("{}.mcap", profile.name())));
-    let run = RunDir::open(&args.run_dir)?;
-    phaseswarm_runs::outdir::check_output_file(&out)?;
-    let frames = run.read_frames(&FrameSelection::default())?;
-    let series = run.read_series()?;
-    let mut metadata = BTreeMap::new();
-    if let Some(obj) = run.json.as_object() {
-        for (k, v) in obj {
-            let text = match v {
-                serde_json::Value::String(s) => s.clone(),
-                other => other.to_string(),
-            };
-            metadata.insert(k.clone(), text);
-        }
-    }
-    let rec = Recording {
-        scenario: &run.scenario,
-        frames: &frames,
-        series: &series,
-        metadata: &metadata,
-    };
-    let partial = Partial::new(&out)?;
-    let file = std::fs::File::create(partial.path())
-        .with_context(|| format!("cannot create {}", partial.path().display()))?;
-    let mut w = std::io::BufWriter::new(file);
-    let report = mcap_export::write_mcap(&mut w, &rec, profile)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", args.run_dir.display()))?;
-    w.flush()
-        .with_context(|| format!("cannot write {}", partial.path().display()))?;
-    drop(w);
-    partial.commit()?;
-    let bytes = std::fs::metadata(&out).map(|m| m.len()).unwrap_or(0);
+    let (report, bytes) = phaseswarm_viz::export::export_mcap(&args.run_dir, &out, profile)?;
     let topics: Vec<String> = report
         .topics
         .iter()

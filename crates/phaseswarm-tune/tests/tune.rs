@@ -138,7 +138,9 @@ fn a_tune_finds_the_known_optimum_and_best_toml_runs() {
         &s,
         spec.jitter,
         &run,
-        phaseswarm_runs::output::OutputSelection { trajectories: false },
+        phaseswarm_runs::output::OutputSelection {
+            trajectories: false,
+        },
         false,
         1,
     )
@@ -287,26 +289,41 @@ fn bad_tune_files_are_refused_and_write_nothing() {
             Err(e) => e.to_string(),
         };
         for n in needles {
-            assert!(err.contains(n), "{}: the error lacks {n:?}: {err}", file.display());
+            assert!(
+                err.contains(n),
+                "{}: the error lacks {n:?}: {err}",
+                file.display()
+            );
         }
         assert!(!out.exists(), "{} left output", file.display());
     }
     let e = file::load(&tmp.path().join("missing.toml")).unwrap_err();
-    assert!(e.to_string().contains("missing.toml: cannot read the tune file"), "{e}");
+    assert!(
+        e.to_string()
+            .contains("missing.toml: cannot read the tune file"),
+        "{e}"
+    );
     // A directory of another tune, or not a tune's at all.
     let good = fixture("corridor-time.toml");
     tune(&good, &out, Some(2), 1);
     let e = tune_with(&fixture("corridor-long.toml"), &out, None, &runner)
         .err()
         .expect("refused");
-    assert!(e.to_string().contains("holds the results of a different tune"), "{e}");
+    assert!(
+        e.to_string()
+            .contains("holds the results of a different tune"),
+        "{e}"
+    );
     let foreign = tmp.path().join("foreign");
     fs::create_dir(&foreign).unwrap();
     fs::write(foreign.join("notes.txt"), "mine").unwrap();
     let e = tune_with(&good, &foreign, None, &runner)
         .err()
         .expect("refused");
-    assert!(e.to_string().contains("is not a tune's output directory"), "{e}");
+    assert!(
+        e.to_string().contains("is not a tune's output directory"),
+        "{e}"
+    );
 }
 
 /// The smallest budget: the report says how many candidates were re-evaluated (one, not the

@@ -18,6 +18,7 @@
 //! | [`convergence::convergence_figure`] | — | a parameter search's objective and best so far vs evaluations |
 //! | [`mcap::write_mcap`] | — | a run as an MCAP file for Foxglove (JSON, Foxglove schemas) or ROS 2 (CDR markers and poses) |
 //! | [`animate::render_animation`] | — | a run directory as a GIF, an MP4 (through `ffmpeg`) or one PNG still |
+//! | [`export::export_mcap`] | — | a run directory as an MCAP file |
 //! | [`viewer::write_viewer`] | — | a run directory as one self-contained interactive HTML page |
 //!
 //! Files are rendered to a hidden temporary name in the destination directory and renamed into
@@ -28,6 +29,7 @@ pub mod animate;
 pub mod animation;
 mod colormap;
 pub mod convergence;
+pub mod export;
 mod font;
 mod lines;
 pub mod mcap;
