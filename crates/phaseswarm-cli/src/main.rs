@@ -362,8 +362,7 @@ fn reproduce(settings: &phaseswarm_report::reproduce::ReproduceSettings) -> Resu
     // Every scenario is resolved (and every jittered layout drawn) before anything is written, so
     // a jitter with no safe layout is reported without leaving output behind.
     let (base, jobs) = phaseswarm_runs::reproduce::jobs(settings.seeds, settings.jitter, out)?;
-    let inputs = format!("seeds = {}\njitter = {}\n", settings.seeds, settings.jitter);
-    claim(out, "reproduce", &inputs, settings.force)?;
+    claim(out, "reproduce", &settings.marker_inputs(), settings.force)?;
     let done = phaseswarm_runs::reproduce::run(
         &jobs,
         settings.jitter,

@@ -26,6 +26,15 @@ pub struct ReproduceSettings {
     pub force: bool,
 }
 
+impl ReproduceSettings {
+    /// The inputs recorded in the output directory's marker
+    /// ([`phaseswarm_runs::outdir::claim`]): an earlier reproduction with the same inputs is
+    /// replaced whole, any other refused.
+    pub fn marker_inputs(&self) -> String {
+        format!("seeds = {}\njitter = {}\n", self.seeds, self.jitter)
+    }
+}
+
 /// Write the outputs of a reproduction into `settings.out` (claimed, holding the run
 /// directories of `done`): the figures, the animations and viewer pages of the cbf and cbf-cos
 /// runs, `runs.csv` and `REPORT.md`. `t0` is when the reproduction started and `sim_time` the

@@ -62,6 +62,10 @@ fn run_job(jitter: f64, job: &Job) -> Result<Done> {
 /// jittered seeds per method, jitter `jitter`, into `out`: every scenario resolved and every
 /// jittered layout drawn, nothing written.
 pub fn jobs(seeds: usize, jitter: f64, out: &Path) -> Result<(Scenario, Vec<Job>)> {
+    if seeds == 0 {
+        // The figures and statistics over the seeds need at least one.
+        return Err(invalid!("--seeds: must be at least 1, got 0"));
+    }
     let base = phaseswarm_scenario::builtin_narrow_passage_spec().resolve()?;
     let mut jobs = Vec::new();
     for m in METHODS {

@@ -930,3 +930,62 @@ fn rerunning_the_resolved_scenario_reproduces_the_run() {
         }
     }
 }
+
+#[test]
+fn set_numerics_fast() {
+    let tmp = TempDir::new().unwrap();
+    let (exact, fast) = (tmp.path().join("exact"), tmp.path().join("fast"));
+    ok(tmp.path(), &["run", p(&small()), "--out", p(&exact)]);
+    ok(
+        tmp.path(),
+        &[
+            "run",
+            p(&small()),
+            "--set",
+            "numerics=fast",
+            "--out",
+            p(&fast),
+        ],
+    );
+    assert_eq!(summary(&fast)["numerics"], "fast");
+    assert!(summary(&exact).get("numerics").is_none());
+    let resolved = read(&fast.join("scenario.resolved.toml"));
+    assert!(
+        resolved.lines().any(|l| l == "numerics = \"fast\""),
+        "{resolved}"
+    );
+    let trajectory = |dir: &Path| read(&dir.join("trajectories.csv"));
+    assert!(trajectory(&fast) != trajectory(&exact), "no bit changed");
+}
+
+#[test]
+fn set_fault_keys() {
+    let tmp = TempDir::new().unwrap();
+    let out = tmp.path().join("out");
+    ok(
+        tmp.path(),
+        &[
+            "run",
+            p(&small()),
+            "--set",
+            "faults.input_limit.u_max=1.5",
+            "--set",
+            "faults.noise.model=uniform",
+            "--set",
+            "faults.noise.position=0.01",
+            "--out",
+            p(&out),
+        ],
+    );
+    let s = summary(&out);
+    assert!(s["input_limited_count"].as_u64().unwrap() > 0, "{s}");
+    let resolved = read(&out.join("scenario.resolved.toml"));
+    for line in [
+        "[faults.noise]",
+        "model = \"uniform\"",
+        "position = 0.01",
+        "u_max = 1.5",
+    ] {
+        assert!(resolved.lines().any(|l| l == line), "{line}: {resolved}");
+    }
+}
