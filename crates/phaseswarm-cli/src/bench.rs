@@ -1,25 +1,11 @@
-//! `phaseswarm bench`: simulation speed and memory on scaled narrow passages.
-//!
-//! For every swarm size N and thread count T: warm up, then time `repeats` batches of `steps`
-//! steps (decide, measure, apply) and report the median and the spread of robot-steps per second,
-//! nanoseconds per robot-step, the time per stage, the mean number of neighbours, the heap held
-//! by the simulation and the process's peak resident memory. Ratios are against the first
+//! `phaseswarm bench`: simulation speed and memory on scaled narrow passages, measured by
+//! [`phaseswarm_runs::bench`] and printed here as a table. Ratios are against the first
 //! configuration measured in the same run (cost per robot-step) and against T = 1 (speed-up).
-//!
-//! Also the CPU time per robot-step, summed over every thread of the process (Linux:
-//! `/proc/self/task/*/schedstat`, nanoseconds): on a machine shared with other work, time
-//! slicing stretches the wall clock but not the CPU time, so CPU ns at T = 2 against T = 1 shows
-//! what a second thread costs in stalls, waiting and overhead, whatever the load. The speed-up
-//! two free cores would give is about `2 × cpu(T=1) / cpu(T=2)` when the pool is busy; the
-//! serial parts are not in that ratio (see `scripts/bench-instructions.sh`, part `threads`).
 
-use anyhow::{Context, Result, bail};
-use phaseswarm_core::scenario::scaled_passage;
-use phaseswarm_core::{Method, Simulation};
-use phaseswarm_runs::sweep::records::num;
-use std::fmt::Write as _;
+use anyhow::{Result, bail};
+use phaseswarm_core::Method;
+use phaseswarm_runs::bench::{BenchSettings, CSV_HEADER, Measurement, measure};
 use std::path::PathBuf;
-use std::time::Instant;
 
 /// Arguments of `phaseswarm bench`.
 #[derive(clap::Args, Debug)]
@@ -45,100 +31,6 @@ pub struct BenchArgs {
     /// Also write the table as CSV.
     #[arg(long)]
     csv: Option<PathBuf>,
-}
-
-/// One measured configuration.
-struct Row {
-    n: usize,
-    threads: usize,
-    median: f64,
-    min: f64,
-    max: f64,
-    stages: [f64; 4],
-    /// CPU nanoseconds per robot-step, all threads (`None` without /proc).
-    cpu_ns: Option<f64>,
-    neighbors: f64,
-    heap_per_robot: f64,
-    peak_rss: Option<u64>,
-}
-
-/// Peak resident set size of this process (bytes), from /proc/self/status.
-fn peak_rss() -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024)
-}
-
-/// CPU time (ns) used so far by the live threads of this process, from
-/// `/proc/self/task/*/schedstat` (its first field); `None` where that is not available.
-fn process_cpu_ns() -> Option<u64> {
-    let mut total = 0u64;
-    for task in std::fs::read_dir("/proc/self/task").ok()? {
-        let stat = std::fs::read_to_string(task.ok()?.path().join("schedstat")).ok()?;
-        total += stat.split_whitespace().next()?.parse::<u64>().ok()?;
-    }
-    Some(total)
-}
-
-fn measure(n: usize, threads: usize, method: Method, a: &BenchArgs) -> Result<Row> {
-    let mut s = scaled_passage(n);
-    s.method = method;
-    let mut sim = Simulation::new(&s).map_err(|e| anyhow::anyhow!("{e}"))?;
-    drop(s);
-    sim.set_threads(threads)
-        .context("cannot start the thread pool")?;
-    let step = |sim: &mut Simulation| {
-        sim.decide();
-        std::hint::black_box(sim.measure());
-        sim.apply();
-    };
-    for _ in 0..a.warmup {
-        step(&mut sim);
-    }
-    let mut rates = Vec::with_capacity(a.repeats);
-    let mut stage_total = [0.0; 4];
-    let mut stepped = 0u64;
-    let mut cpu_total = Some(0u64);
-    for _ in 0..a.repeats {
-        sim.enable_timing(true);
-        let cpu0 = process_cpu_ns();
-        let t0 = Instant::now();
-        for _ in 0..a.steps {
-            sim.decide();
-            let tm = Instant::now();
-            std::hint::black_box(sim.measure());
-            let measure = tm.elapsed().as_secs_f64();
-            let ta = Instant::now();
-            sim.apply();
-            stage_total[2] += measure;
-            stage_total[3] += ta.elapsed().as_secs_f64();
-        }
-        let dt = t0.elapsed().as_secs_f64();
-        cpu_total = match (cpu_total, cpu0, process_cpu_ns()) {
-            (Some(t), Some(c0), Some(c1)) => Some(t + c1.saturating_sub(c0)),
-            _ => None,
-        };
-        let st = sim.stage_times().expect("timing on");
-        stage_total[0] += st.sense.as_secs_f64();
-        stage_total[1] += st.decide.as_secs_f64();
-        stepped += a.steps as u64;
-        rates.push((n * a.steps) as f64 / dt);
-    }
-    rates.sort_by(f64::total_cmp);
-    let per_step = |t: f64| 1e9 * t / (stepped as f64 * n as f64);
-    Ok(Row {
-        n,
-        threads,
-        median: rates[rates.len() / 2],
-        min: rates[0],
-        max: rates[rates.len() - 1],
-        stages: stage_total.map(per_step),
-        cpu_ns: cpu_total.map(|c| c as f64 / (stepped as f64 * n as f64)),
-        neighbors: sim.mean_neighbors(),
-        heap_per_robot: sim.heap_bytes() as f64 / n as f64,
-        peak_rss: peak_rss(),
-    })
 }
 
 /// Run `phaseswarm bench`.
@@ -202,13 +94,16 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         "vs first",
         "speedup"
     );
-    let mut rows: Vec<Row> = Vec::new();
-    let mut csv = String::from(
-        "robots,threads,robot_steps_per_s_median,robot_steps_per_s_min,robot_steps_per_s_max,ns_per_robot_step,sense_ns,decide_ns,measure_ns,apply_ns,mean_neighbors,heap_bytes_per_robot,peak_rss_bytes,cpu_ns_per_robot_step\n",
-    );
+    let mut rows: Vec<Measurement> = Vec::new();
+    let mut csv = String::from(CSV_HEADER);
+    let settings = BenchSettings {
+        steps: a.steps,
+        repeats: a.repeats,
+        warmup: a.warmup,
+    };
     for &n in &sizes {
         for &t in &threads {
-            let r = measure(n, t, method, &a)?;
+            let r = measure(n, t, method, &settings)?;
             let ns = 1e9 / r.median;
             let first = rows.first().map_or(1.0, |f| ns / (1e9 / f.median));
             let speedup = rows
@@ -238,24 +133,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
                 first,
                 speedup
             );
-            let _ = writeln!(
-                csv,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                n,
-                t,
-                num(r.median),
-                num(r.min),
-                num(r.max),
-                num(ns),
-                num(r.stages[0]),
-                num(r.stages[1]),
-                num(r.stages[2]),
-                num(r.stages[3]),
-                num(r.neighbors),
-                num(r.heap_per_robot),
-                r.peak_rss.map_or(String::new(), |b| b.to_string()),
-                r.cpu_ns.map_or(String::new(), num)
-            );
+            csv.push_str(&r.csv_line());
             rows.push(r);
         }
     }
