@@ -20,7 +20,7 @@ mod render;
 mod sweep;
 mod tune;
 
-use anyhow::{Result, bail};
+use anyhow::Result;
 use clap::{Parser, Subcommand};
 use phaseswarm_runs::policy::{
     self, Overrides, RunRequest, TrajectoryPlan, TrajectoryRequest, fmt_secs,
@@ -129,6 +129,14 @@ enum Command {
     Export(export::ExportArgs),
     /// Measure simulation speed and memory at several swarm sizes.
     Bench(bench::BenchArgs),
+}
+
+/// `--jobs`: a positive integer.
+fn parse_jobs(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(n),
+        _ => Err(format!("`{s}` is not a positive integer")),
+    }
 }
 
 /// An error for bad input (exit code 2, like every error of this tool).
@@ -268,19 +276,12 @@ fn dispatch(cli: Cli) -> Result<()> {
             jitter,
             out,
             force,
-        } => {
-            if !(jitter.is_finite() && jitter >= 0.0) {
-                bail!(bad(format!(
-                    "--jitter: must be a finite number >= 0, got {jitter}"
-                )));
-            }
-            reproduce(&phaseswarm_report::reproduce::ReproduceSettings {
-                seeds: seeds as usize,
-                jitter,
-                out,
-                force,
-            })
-        }
+        } => reproduce(&phaseswarm_report::reproduce::ReproduceSettings {
+            seeds: seeds as usize,
+            jitter,
+            out,
+            force,
+        }),
         Command::Sweep(a) => sweep::sweep(a),
         Command::Merge(a) => sweep::merge(a),
         Command::Study(a) => sweep::study(a),

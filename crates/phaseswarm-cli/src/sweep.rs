@@ -1,46 +1,16 @@
-//! `phaseswarm sweep`, `phaseswarm merge` and `phaseswarm study`: seeded Monte Carlo sweeps.
-//!
-//! A sweep file (`file`, format in `docs/sweeps.md`) names a base scenario, fixed settings,
-//! axes, a combination mode and replicates. The sweep becomes a [`plan::Plan`]: one scenario per
-//! configuration (or the reason the model rejects it), each written as `configs/config-NNNN.toml`,
-//! so that any run can be repeated alone with `phaseswarm run configs/config-NNNN.toml --seed S`.
-//! Runs go in parallel across runs (each single-threaded), every finished run is appended to
-//! `runs.csv` and flushed; an interrupted sweep run again with the same arguments skips what is
-//! done. `--shard K/N` runs the runs whose index is K modulo N; `merge` joins shard directories
-//! into what a single-machine sweep writes.
-//!
-//! Output directory:
-//!
-//! | file | content |
-//! |---|---|
-//! | `sweep.resolved.toml` | the sweep with every default explicit (marks the directory as this sweep's) |
-//! | `scenario.base.toml` | the base scenario, resolved (scenario files only) |
-//! | `shard.json` | which shard the directory holds (`0` of `1` for a whole sweep) |
-//! | `configs/config-NNNN.toml` | the scenario of each configuration (jitter included, seed from the run) |
-//! | `runs.csv` | one row per run, sorted by run index |
-//! | `summary.csv` | one row per configuration: rates with 95% Wilson intervals, success-time quartiles, … |
-//! | `plots/` | success rate vs each swept setting (PNG + SVG), a heat map for two-setting grids |
-//! | `runs.parquet`, `summary.parquet` | with `--parquet`, in builds with the `parquet` feature |
+//! `phaseswarm sweep`, `phaseswarm merge` and `phaseswarm study`: the arguments and the printed
+//! summaries of seeded Monte Carlo sweeps. Sweeps, shards and merges are
+//! [`phaseswarm_runs::sweep`] (format in `docs/sweeps.md`); the plots, the studies and their
+//! `STUDY.md` are [`phaseswarm_report`].
 
 use phaseswarm_runs::policy::available_threads as default_jobs;
 use phaseswarm_runs::sweep::{exec, file, merge, plan, summary};
 
-use anyhow::{Result, anyhow, bail};
+use crate::{bad, parse_jobs};
+use anyhow::{Result, bail};
 use exec::Shard;
 use std::path::PathBuf;
 use std::time::Instant;
-
-/// An error for bad input (exit code 2, like every error of this tool).
-fn bad(msg: impl Into<String>) -> anyhow::Error {
-    anyhow!(msg.into())
-}
-
-fn parse_jobs(s: &str) -> Result<usize, String> {
-    match s.trim().parse::<usize>() {
-        Ok(n) if n >= 1 => Ok(n),
-        _ => Err(format!("`{s}` is not a positive integer")),
-    }
-}
 
 /// Arguments of `phaseswarm sweep`.
 #[derive(clap::Args, Debug)]

@@ -18,7 +18,7 @@ pub struct TuneArgs {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Runs in parallel (default: the number of cores); each run is single-threaded.
-    #[arg(long, value_parser = parse_jobs)]
+    #[arg(long, value_parser = crate::parse_jobs)]
     pub jobs: Option<usize>,
     /// Evaluations per optimizer instead of the file's `budget` (at least 1). A tune runs
     /// 2·budget·training + 2·min(best, budget)·reevaluate + 3·held_out runs (without the random
@@ -28,13 +28,6 @@ pub struct TuneArgs {
     /// 200 re-evaluation, 600 held-out).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=file::MAX_BUDGET))]
     pub budget: Option<u64>,
-}
-
-fn parse_jobs(s: &str) -> Result<usize, String> {
-    match s.trim().parse::<usize>() {
-        Ok(n) if n >= 1 => Ok(n),
-        _ => Err(format!("`{s}` is not a positive integer")),
-    }
 }
 
 /// Run `phaseswarm tune`.

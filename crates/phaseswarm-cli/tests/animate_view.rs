@@ -6,13 +6,13 @@ use std::fs;
 use tempfile::TempDir;
 
 mod common;
-use common::{fixture_in, ok, s, text};
+use common::{fixture, ok, s, text};
 
 #[test]
 fn animate_view_and_export_print_what_they_wrote() {
     let tmp = TempDir::new().unwrap();
     let run = tmp.path().join("run");
-    let small = fixture_in("", "small-gap.toml");
+    let small = fixture("small-gap.toml");
     ok(tmp.path(), &["run", s(&small), "--out", s(&run)]);
     let out = text(&ok(tmp.path(), &["animate", s(&run)]).stdout);
     assert!(

@@ -10,18 +10,9 @@ use std::path::{Path, PathBuf};
 use tempfile::TempDir;
 
 mod common;
-use common::{describe, phaseswarm, text};
+use common::{bad, fixture, phaseswarm, s as p, text};
 
-// ---------------------------------------------------------------------------------------------
 // Helpers
-// ---------------------------------------------------------------------------------------------
-
-fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests")
-        .join("fixtures")
-        .join(name)
-}
 
 fn small() -> PathBuf {
     fixture("small-gap.toml")
@@ -29,39 +20,7 @@ fn small() -> PathBuf {
 
 /// Run and require exit code 0; returns stdout.
 fn ok(cwd: &Path, args: &[&str]) -> String {
-    let out = phaseswarm(cwd, args);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "expected success:\n{}",
-        describe(args, &out)
-    );
-    text(&out.stdout)
-}
-
-/// Run and require exit code 2, no panic, and a stderr naming each of `needles`; returns stderr.
-fn bad(cwd: &Path, args: &[&str], needles: &[&str]) -> String {
-    let out = phaseswarm(cwd, args);
-    let stderr = text(&out.stderr);
-    assert!(
-        !stderr.contains("panicked"),
-        "the binary panicked:\n{}",
-        describe(args, &out)
-    );
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "expected exit code 2:\n{}",
-        describe(args, &out)
-    );
-    for n in needles {
-        assert!(
-            stderr.contains(n),
-            "stderr does not mention {n:?}:\n{}",
-            describe(args, &out)
-        );
-    }
-    stderr
+    text(&common::ok(cwd, args).stdout)
 }
 
 /// `dir` is absent, or an empty directory.
@@ -99,13 +58,7 @@ fn read(path: &Path) -> String {
     fs::read_to_string(path).unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()))
 }
 
-fn p(path: &Path) -> &str {
-    path.to_str().expect("utf-8 path")
-}
-
-// ---------------------------------------------------------------------------------------------
 // check and params
-// ---------------------------------------------------------------------------------------------
 
 #[test]
 fn check_accepts_good_files() {
@@ -143,9 +96,7 @@ fn params_lists_the_parameters() {
     }
 }
 
-// ---------------------------------------------------------------------------------------------
 // Bad input: exit 2, a message naming the problem, no output directory
-// ---------------------------------------------------------------------------------------------
 
 /// A copy of the small scene with `from` replaced by `to`, written as `name` in `dir`.
 fn variant(dir: &Path, name: &str, from: &str, to: &str) -> PathBuf {
@@ -470,9 +421,7 @@ fn bad_output_directory() {
     assert_eq!(read(&file), "x");
 }
 
-// ---------------------------------------------------------------------------------------------
 // reproduce
-// ---------------------------------------------------------------------------------------------
 
 #[test]
 fn reproduce_rejects_a_negative_jitter() {
@@ -515,60 +464,4 @@ fn closed_stdout_is_not_a_panic() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!err.contains("panicked"), "stderr: {err}");
     assert_eq!(out.status.code(), Some(0), "stderr: {err}");
-}
-
-/// `check` accepts a scenario whose target or waypoint lies inside an obstacle, or whose target
-/// circle covers the field, but warns on standard error, naming the file, line and key.
-#[test]
-fn check_warns_about_targets_and_waypoints_in_obstacles() {
-    use common::{ok, s};
-    let tmp = TempDir::new().unwrap();
-    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/narrow-passage.toml");
-    let text = std::fs::read_to_string(shipped).unwrap();
-    let clean = ok(
-        tmp.path(),
-        &[
-            "check",
-            s(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/narrow-passage.toml")),
-        ],
-    );
-    assert!(
-        !text_of(&clean.stderr).contains("warning"),
-        "{}",
-        text_of(&clean.stderr)
-    );
-    let bad = text
-        .replace("point = [12.0, 8.0]", "point = [8.0, 3.0]")
-        .replace("[9.5, 8.0], [12.0, 8.0]]", "[8.0, 12.0], [12.0, 8.0]]");
-    assert_ne!(bad, text);
-    let path = tmp.path().join("bad.toml");
-    std::fs::write(&path, &bad).unwrap();
-    let out = ok(tmp.path(), &["check", s(&path)]);
-    let err = text_of(&out.stderr);
-    let line_of = |needle: &str| 1 + bad.lines().position(|l| l.starts_with(needle)).unwrap();
-    assert!(
-        err.contains(&format!(
-            "bad.toml:{}: target.point: the target (8, 3) is inside obstacle",
-            line_of("point =")
-        )),
-        "{err}"
-    );
-    assert!(
-        err.contains(&format!(
-            "bad.toml:{}: leader.waypoints[2]: waypoint 2 (8, 12) is inside obstacle",
-            line_of("waypoints =")
-        )),
-        "{err}"
-    );
-    let huge = text.replace("radius = 2.0", "radius = 30.0");
-    std::fs::write(&path, &huge).unwrap();
-    let err = text_of(&ok(tmp.path(), &["check", s(&path)]).stderr);
-    assert!(
-        err.contains("target.radius: the target radius 30 m covers the whole field"),
-        "{err}"
-    );
-}
-
-fn text_of(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
 }

@@ -3,32 +3,16 @@
 //! are tested in phaseswarm-report's tests/sweep.rs, the tunes in phaseswarm-tune's).
 
 use std::fs;
-use std::path::Path;
 use tempfile::TempDir;
 
 mod common;
-use common::{describe, fixture_in, ok, phaseswarm, s, text};
-
-/// Exit code 2, no panic, stderr naming every needle.
-fn bad(cwd: &Path, args: &[&str], needles: &[&str]) {
-    let out = phaseswarm(cwd, args);
-    let err = text(&out.stderr);
-    assert!(!err.contains("panicked"), "{}", describe(args, &out));
-    assert_eq!(out.status.code(), Some(2), "{}", describe(args, &out));
-    for n in needles {
-        assert!(
-            err.contains(n),
-            "stderr lacks {n:?}:\n{}",
-            describe(args, &out)
-        );
-    }
-}
+use common::{bad, fixture, ok, s, text};
 
 #[test]
 fn sweep_merge_and_study_print_progress_summaries_and_notes() {
     let tmp = TempDir::new().unwrap();
     let t = tmp.path();
-    let (sweep, a) = (fixture_in("", "small-sweep.toml"), t.join("a"));
+    let (sweep, a) = (fixture("small-sweep.toml"), t.join("a"));
     let out = ok(t, &["sweep", s(&sweep), "--out", s(&a), "--jobs", "2"]);
     let stdout = text(&out.stdout);
     assert!(stdout.contains("sweep small: 24 runs"), "{stdout}");
@@ -80,7 +64,7 @@ fn sweep_merge_and_study_print_progress_summaries_and_notes() {
     );
     assert!(text(&m.stdout).contains("merge small: 24 runs from 2 shard directories"));
     // A configuration the model rejects is warned about, and the sweep goes on.
-    fs::copy(fixture_in("", "small-gap.toml"), t.join("small-gap.toml")).unwrap();
+    fs::copy(fixture("small-gap.toml"), t.join("small-gap.toml")).unwrap();
     let errors = t.join("errors.toml");
     let body = "version = 1\nname = \"e\"\nscenario = \"small-gap.toml\"\nreplicates = 1\n[axes]\ngamma = [4, -1]\n";
     fs::write(&errors, body).unwrap();
@@ -118,7 +102,7 @@ fn sweep_merge_and_study_print_progress_summaries_and_notes() {
         &["study", "nope", "--out", s(&t.join("st"))],
         &["unknown study `nope`"],
     );
-    let tune = fixture_in("", "missing-tune.toml");
+    let tune = fixture("missing-tune.toml");
     bad(
         t,
         &["tune", s(&tune), "--out", o],

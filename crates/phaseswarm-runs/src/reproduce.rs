@@ -66,6 +66,11 @@ pub fn jobs(seeds: usize, jitter: f64, out: &Path) -> Result<(Scenario, Vec<Job>
         // The figures and statistics over the seeds need at least one.
         return Err(invalid!("--seeds: must be at least 1, got 0"));
     }
+    if !(jitter.is_finite() && jitter >= 0.0) {
+        return Err(invalid!(
+            "--jitter: must be a finite number >= 0, got {jitter}"
+        ));
+    }
     let base = phaseswarm_scenario::builtin_narrow_passage_spec().resolve()?;
     let mut jobs = Vec::new();
     for m in METHODS {

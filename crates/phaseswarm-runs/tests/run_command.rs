@@ -989,3 +989,48 @@ fn set_fault_keys() {
         assert!(resolved.lines().any(|l| l == line), "{line}: {resolved}");
     }
 }
+
+/// A scenario whose target or waypoint lies inside an obstacle, or whose target circle covers
+/// the field, is valid but warned about (`phaseswarm check` prints the warnings), naming the
+/// file, line and key.
+#[test]
+fn warnings_about_targets_and_waypoints_in_obstacles() {
+    let tmp = TempDir::new().unwrap();
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/narrow-passage.toml");
+    let text = fs::read_to_string(&shipped).unwrap();
+    let warnings = |path: &Path| {
+        let spec = phaseswarm_scenario::load_spec(path).unwrap();
+        let s = spec.resolve().unwrap();
+        phaseswarm_runs::policy::scenario_warnings(&spec, &s).join("\n")
+    };
+    assert_eq!(warnings(&shipped), "");
+    let bad = text
+        .replace("point = [12.0, 8.0]", "point = [8.0, 3.0]")
+        .replace("[9.5, 8.0], [12.0, 8.0]]", "[8.0, 12.0], [12.0, 8.0]]");
+    assert_ne!(bad, text);
+    let path = tmp.path().join("bad.toml");
+    fs::write(&path, &bad).unwrap();
+    let err = warnings(&path);
+    let line_of = |needle: &str| 1 + bad.lines().position(|l| l.starts_with(needle)).unwrap();
+    assert!(
+        err.contains(&format!(
+            "bad.toml:{}: target.point: the target (8, 3) is inside obstacle",
+            line_of("point =")
+        )),
+        "{err}"
+    );
+    assert!(
+        err.contains(&format!(
+            "bad.toml:{}: leader.waypoints[2]: waypoint 2 (8, 12) is inside obstacle",
+            line_of("waypoints =")
+        )),
+        "{err}"
+    );
+    let huge = text.replace("radius = 2.0", "radius = 30.0");
+    fs::write(&path, &huge).unwrap();
+    let err = warnings(&path);
+    assert!(
+        err.contains("target.radius: the target radius 30 m covers the whole field"),
+        "{err}"
+    );
+}

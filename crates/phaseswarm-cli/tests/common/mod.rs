@@ -2,7 +2,6 @@
 //! file uses some of them).
 #![allow(dead_code)]
 
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
@@ -39,39 +38,31 @@ pub fn ok(cwd: &Path, args: &[&str]) -> Output {
     out
 }
 
-/// A file's text, or a panic naming it.
-pub fn read(p: &Path) -> String {
-    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("cannot read {}: {e}", p.display()))
-}
-
 /// A path as the `&str` an argument list takes.
 pub fn s(p: &Path) -> &str {
     p.to_str().expect("utf-8 path")
 }
 
-/// `tests/fixtures/DIR/NAME`.
-pub fn fixture_in(dir: &str, name: &str) -> PathBuf {
+/// `tests/fixtures/NAME`.
+pub fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/fixtures")
-        .join(dir)
         .join(name)
 }
 
-/// Rows of a CSV (quoted cells as the sweep writes them), as maps from header to cell.
-pub fn rows(path: &Path) -> Vec<HashMap<String, String>> {
-    let t = read(path);
-    let mut lines = t.lines();
-    let header: Vec<String> = lines
-        .next()
-        .expect("header")
-        .split(',')
-        .map(String::from)
-        .collect();
-    lines
-        .map(|l| {
-            let cells = phaseswarm_runs::sweep::records::split(l).expect("a CSV row");
-            assert_eq!(cells.len(), header.len(), "{l}");
-            header.iter().cloned().zip(cells).collect()
-        })
-        .collect()
+/// Run the binary and require exit code 2, no panic, and a standard error naming each of
+/// `needles`; returns the standard error.
+pub fn bad(cwd: &Path, args: &[&str], needles: &[&str]) -> String {
+    let out = phaseswarm(cwd, args);
+    let err = text(&out.stderr);
+    assert!(!err.contains("panicked"), "{}", describe(args, &out));
+    assert_eq!(out.status.code(), Some(2), "{}", describe(args, &out));
+    for n in needles {
+        assert!(
+            err.contains(n),
+            "stderr lacks {n:?}:\n{}",
+            describe(args, &out)
+        );
+    }
+    err
 }
