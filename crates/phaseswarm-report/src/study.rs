@@ -106,7 +106,7 @@ pub fn estimate_study(name: &str, plans: &[(&str, Plan)], jobs: usize) -> (u64, 
 /// Robot-steps per second of one thread, as `phaseswarm bench` measures them on a 2-core machine
 /// (3.0–3.4 million at 1,000 to 100,000 robots; narrow-passage runs with their QPs and outputs
 /// come out at about that rate too: the `paper` study's 920 M robot-steps took 130 s on 2 cores).
-const ROBOT_STEPS_PER_THREAD_SECOND: f64 = 3.3e6;
+pub const ROBOT_STEPS_PER_THREAD_SECOND: f64 = 3.3e6;
 
 /// How much slower than [`ROBOT_STEPS_PER_THREAD_SECOND`] a study's robot-steps were measured
 /// to be (the full study's wall-clock time on 2 cores over its robot-steps): the robust

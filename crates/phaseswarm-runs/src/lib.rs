@@ -12,7 +12,7 @@
 //! - [`study`]: the named studies (`paper`, `robust`) as lists of sweep files.
 //! - [`reproduce`]: the runs of the paper's Section 4, run in parallel by the sweep executor.
 //! - [`stats`] (Wilson intervals, medians, quantiles) and [`numfmt`] (the one CSV number format).
-//! - [`bench`]: the speed and memory of the simulation on scaled narrow passages.
+//! - [`bench`](mod@bench): the speed and memory of the simulation on scaled narrow passages.
 //! - [`outdir`]: the one output-directory policy (fresh, the command's own, refused, `--force`)
 //!   and the one check of whether an output directory is empty.
 //! - [`policy`]: the run policy of `phaseswarm run` — command-line overrides of a scenario,

@@ -20,11 +20,7 @@ pub struct OutputSelection {
     pub trajectories: bool,
 }
 
-/// Header of `series.csv`.
-pub const SERIES_HEADER: &str =
-    "t,min_pair_distance,min_obstacle_clearance,center_distance,mean_speed,followers_ahead";
-/// Header of `trajectories.csv`.
-pub const TRAJECTORY_HEADER: &str = "t,robot,role,x,y,vx,vy,phase,ux,uy,qp";
+pub use crate::rundir::{SERIES_HEADER, TRAJECTORY_HEADER};
 
 /// Append one `series.csv` line (without newline) to `out`: the same bytes as `Num` through
 /// `format!` (the reference in the tests), written by [`crate::numfmt`] (no `core::fmt`, no allocation).

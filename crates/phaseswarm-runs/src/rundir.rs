@@ -8,7 +8,6 @@
 //! ones this version writes); an error names the file, the line and the column.
 
 use crate::error::{Result, bail, invalid};
-use crate::output::{SERIES_HEADER, TRAJECTORY_HEADER};
 use phaseswarm_core::diagnosis::FailureMode;
 use phaseswarm_core::{Frame, QpTag, RobotSample, Scenario, SeriesRow, Vec2};
 use serde::Deserialize;
@@ -18,6 +17,12 @@ use std::path::{Path, PathBuf};
 
 mod summary;
 pub use summary::{FaultSummary, RunSummary};
+
+/// Header of `series.csv`.
+pub const SERIES_HEADER: &str =
+    "t,min_pair_distance,min_obstacle_clearance,center_distance,mean_speed,followers_ahead";
+/// Header of `trajectories.csv`.
+pub const TRAJECTORY_HEADER: &str = "t,robot,role,x,y,vx,vy,phase,ux,uy,qp";
 
 /// The files of a run directory, in the order they are reported when missing.
 pub const RUN_FILES: [&str; 4] = [

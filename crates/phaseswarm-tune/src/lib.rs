@@ -2,7 +2,7 @@
 //! uniform random search at the same budget as the baseline), and compare the choice with the
 //! base parameters on held-out layouts — what `phaseswarm tune` does, as a library.
 //!
-//! - [`file`]: the tune file (TOML), read with the sweep files' error style;
+//! - [`file`](mod@file): the tune file (TOML), read with the sweep files' error style;
 //! - [`objective`]: what an evaluation's runs score;
 //! - [`search`]: the optimizers (CMA-ES, random search) over the scaled search box;
 //! - [`engine`]: the loop over evaluations, each a one-configuration sweep run by a

@@ -77,12 +77,10 @@ impl Format {
             Some("gif") => Ok(Format::Gif),
             Some("mp4") => Ok(Format::Mp4),
             Some("png") => Ok(Format::Png),
-            _ => {
-                return Err(bad(format!(
-                    "--out {}: unknown format; the file name must end in .gif, .mp4 or .png",
-                    path.display()
-                )));
-            }
+            _ => Err(bad(format!(
+                "--out {}: unknown format; the file name must end in .gif, .mp4 or .png",
+                path.display()
+            ))),
         }
     }
 }
@@ -135,7 +133,7 @@ fn check(opts: &AnimateOptions, format: Format) -> Result<()> {
     }
     if let Some(t) = opts.at {
         if format != Format::Png {
-            return Err(bad(format!("--at: only for a .png still (--out FILE.png)")));
+            return Err(bad("--at: only for a .png still (--out FILE.png)"));
         }
         if !t.is_finite() {
             return Err(bad(format!("--at: must be a finite time in s, got {t}")));
