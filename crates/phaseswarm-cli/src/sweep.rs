@@ -1,47 +1,16 @@
-//! `phaseswarm sweep`, `phaseswarm merge` and `phaseswarm study`: seeded Monte Carlo sweeps.
-//!
-//! A sweep file (`file`, format in `docs/sweeps.md`) names a base scenario, fixed settings,
-//! axes, a combination mode and replicates. The sweep becomes a [`plan::Plan`]: one scenario per
-//! configuration (or the reason the model rejects it), each written as `configs/config-NNNN.toml`,
-//! so that any run can be repeated alone with `phaseswarm run configs/config-NNNN.toml --seed S`.
-//! Runs go in parallel across runs (each single-threaded), every finished run is appended to
-//! `runs.csv` and flushed; an interrupted sweep run again with the same arguments skips what is
-//! done. `--shard K/N` runs the runs whose index is K modulo N; `merge` joins shard directories
-//! into what a single-machine sweep writes.
-//!
-//! Output directory:
-//!
-//! | file | content |
-//! |---|---|
-//! | `sweep.resolved.toml` | the sweep with every default explicit (marks the directory as this sweep's) |
-//! | `scenario.base.toml` | the base scenario, resolved (scenario files only) |
-//! | `shard.json` | which shard the directory holds (`0` of `1` for a whole sweep) |
-//! | `configs/config-NNNN.toml` | the scenario of each configuration (jitter included, seed from the run) |
-//! | `runs.csv` | one row per run, sorted by run index |
-//! | `summary.csv` | one row per configuration: rates with 95% Wilson intervals, success-time quartiles, … |
-//! | `plots/` | success rate vs each swept setting (PNG + SVG), a heat map for two-setting grids |
-//! | `runs.parquet`, `summary.parquet` | with `--parquet`, in builds with the `parquet` feature |
+//! `phaseswarm sweep`, `phaseswarm merge` and `phaseswarm study`: the arguments and the printed
+//! summaries of seeded Monte Carlo sweeps. Sweeps, shards and merges are
+//! [`phaseswarm_runs::sweep`] (format in `docs/sweeps.md`); the plots, the studies and their
+//! `STUDY.md` are [`phaseswarm_report`].
 
-mod plots;
-mod study;
+use phaseswarm_runs::policy::available_threads as default_jobs;
+use phaseswarm_runs::sweep::{exec, file, merge, plan, summary};
 
-pub(crate) use phaseswarm_runs::sweep::{exec, file, merge, plan, records, scene, summary};
-
-use anyhow::{Result, anyhow, bail};
+use crate::{bad, parse_jobs};
+use anyhow::{Result, bail};
 use exec::Shard;
-use std::path::{Path, PathBuf};
-
-/// An error for bad input (exit code 2, like every error of this tool).
-fn bad(msg: impl Into<String>) -> anyhow::Error {
-    anyhow!(msg.into())
-}
-
-fn parse_jobs(s: &str) -> Result<usize, String> {
-    match s.trim().parse::<usize>() {
-        Ok(n) if n >= 1 => Ok(n),
-        _ => Err(format!("`{s}` is not a positive integer")),
-    }
-}
+use std::path::PathBuf;
+use std::time::Instant;
 
 /// Arguments of `phaseswarm sweep`.
 #[derive(clap::Args, Debug)]
@@ -112,10 +81,6 @@ pub struct StudyArgs {
     pub force: bool,
 }
 
-fn default_jobs() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
-}
-
 fn check_parquet(flag: bool) -> Result<()> {
     if flag && !cfg!(feature = "parquet") {
         bail!(bad(
@@ -143,18 +108,6 @@ fn warn_rejected(plan: &plan::Plan, label: &str) {
             rejected.len() - 10
         );
     }
-}
-
-/// Write `summary.csv`, the plots and (when asked) the Parquet files of a complete sweep
-/// directory, all from its `runs.csv`.
-fn finish_outputs(
-    plan: &plan::Plan,
-    dir: &Path,
-    parquet: bool,
-) -> Result<Vec<summary::ConfigStats>> {
-    let stats = phaseswarm_runs::sweep::finish(plan, dir, parquet)?;
-    plots::write_plots(plan, &stats, &dir.join("plots"))?;
-    Ok(stats)
 }
 
 /// Print the per-configuration success rates.
@@ -228,7 +181,7 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
     };
     warn_rejected(&plan, &label);
     if args.force {
-        crate::outdir::force_clear(&out, "sweep")?;
+        crate::force_clear(&out, "sweep")?;
     }
     let o = exec::execute(
         &plan,
@@ -257,7 +210,7 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
         );
         return Ok(());
     }
-    let stats = finish_outputs(&plan, &out, args.parquet)?;
+    let stats = phaseswarm_report::finish_sweep(&plan, &out, args.parquet)?;
     print_summary(&plan, &stats);
     say!("wrote {}", out.display());
     Ok(())
@@ -267,7 +220,7 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
 pub fn merge(args: MergeArgs) -> Result<()> {
     check_parquet(args.parquet)?;
     let (plan, n) = merge::merge(&args.dirs, &args.out)?;
-    let stats = finish_outputs(&plan, &args.out, args.parquet)?;
+    let stats = phaseswarm_report::finish_sweep(&plan, &args.out, args.parquet)?;
     say!(
         "merge {}: {} runs from {n} shard directories",
         plan.sweep.name,
@@ -278,17 +231,54 @@ pub fn merge(args: MergeArgs) -> Result<()> {
     Ok(())
 }
 
-/// Run `phaseswarm study`.
+/// Run `phaseswarm study`: the study's sweeps into their directories (the directory policy
+/// first: nothing is written into a directory that is not this study's), then its `STUDY.md`.
 pub fn study(args: StudyArgs) -> Result<()> {
+    use phaseswarm_report::study as report;
+    let name = args.name.as_str();
     let out = args
         .out
         .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("out/study-{}", args.name)));
-    study::study(
-        &args.name,
+        .unwrap_or_else(|| PathBuf::from(format!("out/study-{name}")));
+    let jobs = args.jobs.unwrap_or_else(default_jobs);
+    let files = phaseswarm_runs::study::files(name)?;
+    if args.force {
+        crate::force_clear(&out, "study")?;
+    } else {
+        let names: Vec<&str> = files.iter().map(|(n, _)| *n).collect();
+        report::check_dir(&out, &names)?;
+    }
+    // Every sweep is checked before anything runs.
+    let plans = phaseswarm_runs::study::plans(name, &out, args.replicates)?;
+    let (runs, secs) = report::estimate_study(name, &plans, jobs);
+    eprintln!(
+        "study {name}: {} sweeps, {} runs; estimated {} on {jobs} thread{} (runs already in {} are skipped)",
+        plans.len(),
+        report::thousands(runs),
+        report::human_duration(secs),
+        if jobs == 1 { "" } else { "s" },
+        out.display()
+    );
+    let t0 = Instant::now();
+    let done = report::run(
+        name,
         &out,
-        args.jobs.unwrap_or_else(default_jobs),
-        args.replicates,
-        args.force,
-    )
+        plans,
+        jobs,
+        crate::progress::RunsProgress::new,
+        |label, d| {
+            eprintln!(
+                "{label}: {} runs ({} now) in {:.1} s",
+                d.outcome.shard_runs, d.outcome.ran, d.outcome.seconds
+            )
+        },
+    )?;
+    let total = t0.elapsed().as_secs_f64();
+    report::write_report(name, &done, &out, jobs, args.replicates, total)?;
+    for d in &done {
+        say!("{}:", d.name);
+        print_summary_with(&d.plan, &d.stats, name != "paper");
+    }
+    say!("wrote {}", out.join("STUDY.md").display());
+    Ok(())
 }

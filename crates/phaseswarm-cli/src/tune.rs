@@ -1,22 +1,10 @@
-//! `phaseswarm tune`: find a method's best parameters by black-box optimization (CMA-ES, with
-//! uniform random search at the same budget as the baseline), and compare the choice with the
-//! base parameters on held-out layouts.
-//!
-//! The core — the tune file (`file`), the objective (`objective`), the optimizers (`search`),
-//! the loop over evaluations (`engine`) and the outputs (`report`) — knows nothing of the
-//! command line; this module wires it to clap and to the sweep engine's progress display.
+//! `phaseswarm tune`: the arguments and the printed summary of a tune; the tune itself (the
+//! file, the objective, the optimizers, the loop and the outputs) is [`phaseswarm_tune`].
 //! Format and method: `docs/tune.md`.
 
-pub mod engine;
-pub mod file;
-pub mod objective;
-pub mod report;
-pub mod search;
-
-use crate::sweep::exec::{self, Shard};
-use crate::sweep::plan::Plan;
 use anyhow::{Result, anyhow};
-use std::path::{Path, PathBuf};
+use phaseswarm_tune::{engine, file, report};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// Arguments of `phaseswarm tune`.
@@ -30,7 +18,7 @@ pub struct TuneArgs {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Runs in parallel (default: the number of cores); each run is single-threaded.
-    #[arg(long, value_parser = parse_jobs)]
+    #[arg(long, value_parser = crate::parse_jobs)]
     pub jobs: Option<usize>,
     /// Evaluations per optimizer instead of the file's `budget` (at least 1). A tune runs
     /// 2·budget·training + 2·min(best, budget)·reevaluate + 3·held_out runs (without the random
@@ -40,32 +28,6 @@ pub struct TuneArgs {
     /// 200 re-evaluation, 600 held-out).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=file::MAX_BUDGET))]
     pub budget: Option<u64>,
-}
-
-fn parse_jobs(s: &str) -> Result<usize, String> {
-    match s.trim().parse::<usize>() {
-        Ok(n) if n >= 1 => Ok(n),
-        _ => Err(format!("`{s}` is not a positive integer")),
-    }
-}
-
-/// Runs each evaluation with the sweep engine (parallel runs, `runs.csv` appended and flushed
-/// run by run, a progress bar).
-struct SweepRunner {
-    jobs: usize,
-}
-
-impl engine::Runner for SweepRunner {
-    fn run(&self, plan: &Plan, dir: &Path, label: &str) -> Result<u64> {
-        Ok(exec::execute(
-            plan,
-            dir,
-            Shard::ALL,
-            self.jobs,
-            &crate::progress::RunsProgress::new(label),
-        )?
-        .ran)
-    }
 }
 
 /// Run `phaseswarm tune`.
@@ -79,9 +41,13 @@ pub fn tune(args: TuneArgs) -> Result<()> {
         .unwrap_or_else(|| engine::default_out(&t.file.name));
     let jobs = args
         .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+        .unwrap_or_else(phaseswarm_runs::policy::available_threads);
     let t0 = Instant::now();
-    let r = engine::run_tune(&t, &out, budget, &SweepRunner { jobs })?;
+    let runner = engine::SweepRunner {
+        jobs,
+        progress: crate::progress::RunsProgress::new,
+    };
+    let r = engine::run_tune(&t, &out, budget, &runner)?;
     report::write_all(&t, &r, &out)?;
     let secs = t0.elapsed().as_secs_f64();
     say!(

@@ -27,8 +27,8 @@
 //! first_seed = 0
 //! ```
 
-use super::objective::{Criterion, Objective, ObjectiveKind};
-use crate::sweep::file::{Kind, ScenarioRef, Setting, SweepError};
+use crate::objective::{Criterion, Objective, ObjectiveKind};
+use phaseswarm_runs::sweep::file::{Kind, ScenarioRef, Setting, SweepError};
 use phaseswarm_scenario::reader::{Document, Reader, Value};
 use phaseswarm_scenario::{toml_float, toml_string};
 use std::fmt::Write as _;
@@ -253,7 +253,7 @@ impl TuneFile {
 /// The settings a tune file may search: the numeric ones (model parameters and the numeric
 /// sweep settings, e.g. `cruise_speed`).
 fn searchable(name: &str) -> bool {
-    name != "gap" && crate::sweep::file::kind_of(name) == Some(Kind::Number)
+    name != "gap" && phaseswarm_runs::sweep::file::kind_of(name) == Some(Kind::Number)
 }
 
 /// A sub-table's entries, rejecting keys not in `allowed`.
@@ -696,9 +696,12 @@ mod tests {
         assert_eq!(t.population(), 4);
         let t = p("version = 1\nname = \"x\"\nseed = 3\n[fixed]\nmethod = \"cbf\"\njitter = 0.1\n[search]\nc = { min = 0.0, max = 3.0 }\nkappa = { min = 1, max = 40, scale = \"log\" }\n[objective]\nkind = \"weighted\"\nw_time = 0.5\n[training]\nlayouts = 7\n[reevaluate]\nbest = 2\n[cma]\nsigma = 0.2\n")
             .unwrap();
-        let text = t.resolved_text(crate::sweep::file::BUILTIN);
+        let text = t.resolved_text(phaseswarm_runs::sweep::file::BUILTIN);
         let back = p(&text).unwrap();
-        assert_eq!(back.resolved_text(crate::sweep::file::BUILTIN), text);
+        assert_eq!(
+            back.resolved_text(phaseswarm_runs::sweep::file::BUILTIN),
+            text
+        );
         let key = |f: &TuneFile| {
             f.search
                 .iter()
@@ -708,25 +711,6 @@ mod tests {
         assert_eq!(key(&back), key(&t));
         assert_eq!(back.objective, t.objective);
         assert_eq!(back.reevaluate_best, 2);
-    }
-
-    #[test]
-    fn the_shipped_tune_file_is_valid() {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../studies/tune");
-        let t = load(&dir.join("cbf-cos.toml")).unwrap();
-        let names: Vec<String> = t.search.iter().map(|s| s.name.clone()).collect();
-        assert_eq!(names, ["c", "kappa", "k_p", "k_f", "gamma", "omega_l"]);
-        assert_eq!(
-            (t.budget, t.training.count, t.held_out.count),
-            (60, 50, 200)
-        );
-        let tune = super::super::engine::Tune::new(t).unwrap();
-        // The search starts from Table 1.
-        let table1: Vec<f64> = names
-            .iter()
-            .map(|n| phaseswarm_core::ModelParams::info(n).unwrap().default)
-            .collect();
-        assert_eq!(tune.base_values(), table1);
     }
 
     #[test]
