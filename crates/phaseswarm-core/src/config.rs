@@ -1,4 +1,5 @@
-//! The named choices of a run: which controller ([`Method`]), which discretization of Eq. (1)
+//! The named choices of a run: which controller ([`Method`], defined with each method's spec in
+//! [`crate::methods`]), which discretization of Eq. (1)
 //! ([`Integrator`]), which reading of the obstacle CBF ([`ObstacleCbf`]), how `exp`/`atan2` are
 //! computed ([`Numerics`]), and a robot's
 //! [`Role`]. Each has one name in files and on the command line (`name`, `from_name`).
@@ -28,78 +29,9 @@ macro_rules! named_choices {
         }
     };
 }
+pub(crate) use named_choices;
 
-/// Which controller every robot runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Method {
-    /// Eq. (2) applied directly: leader `u_trace + f^O`, followers `f^O + f^F + f^P`. No CBF,
-    /// no phase shift.
-    Forces,
-    /// Eq. (14)–(15): nominal input inside the CBF half-planes (robots and obstacles). No shift.
-    Cbf,
-    /// `cbf` plus the asymmetric phase shift of Eq. (16): the paper's method.
-    CbfCos,
-    /// `cbf` plus a seeded uniform perturbation of amplitude `perturbation` on each
-    /// follower's û, the baseline Section 3.2 argues against.
-    CbfPerturb,
-    /// Not in the paper (docs/robust-methods.md): `cbf-cos` plus on-demand symmetry breaking — a robot whose
-    /// QP has held it still against a large nominal input for `deadlock_dwell` seconds turns its
-    /// nominal input right by `rhr_angle` for `deadlock_hold` seconds (a right-hand rule),
-    /// before the QP. See `crate::robust` and docs/robust-methods.md.
-    CbfRhr,
-    /// Not in the paper (docs/robust-methods.md): `cbf-cos` plus leader priority in the pair constraints
-    /// (`leader_share`), a lateral yield term for followers in the leader's path (`k_y`) and a
-    /// phase gradient that points followers at a point behind the leader (`queue_distance`).
-    CbfYield,
-    /// Not in the paper (docs/robust-methods.md): `cbf-yield` and `cbf-rhr` together.
-    CbfRobust,
-}
-
-named_choices!(Method {
-    Forces => "forces",
-    Cbf => "cbf",
-    CbfCos => "cbf-cos",
-    CbfPerturb => "cbf-perturb",
-    CbfRhr => "cbf-rhr",
-    CbfYield => "cbf-yield",
-    CbfRobust => "cbf-robust",
-});
-
-impl Method {
-    /// Whether the QP of Eq. (15) is solved.
-    pub fn uses_cbf(self) -> bool {
-        !matches!(self, Method::Forces)
-    }
-    /// Whether followers see the leader's phase shifted by Eq. (16).
-    pub fn uses_phase_shift(self) -> bool {
-        matches!(
-            self,
-            Method::CbfCos | Method::CbfRhr | Method::CbfYield | Method::CbfRobust
-        )
-    }
-    /// Whether robots break deadlocks by the right-hand rule (`crate::robust`).
-    pub fn uses_symmetry_breaking(self) -> bool {
-        matches!(self, Method::CbfRhr | Method::CbfRobust)
-    }
-    /// Whether the leader has priority and followers yield to it (`crate::robust`).
-    pub fn uses_leader_priority(self) -> bool {
-        matches!(self, Method::CbfYield | Method::CbfRobust)
-    }
-    /// Whether the method is one of the paper's (`forces`, `cbf`, `cbf-cos`, `cbf-perturb`).
-    pub fn is_paper_method(self) -> bool {
-        matches!(
-            self,
-            Method::Forces | Method::Cbf | Method::CbfCos | Method::CbfPerturb
-        )
-    }
-}
-
-impl std::fmt::Display for Method {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
+pub use crate::methods::Method;
 
 /// Discretization of Eq. (1) over one control period with the input held.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
@@ -197,23 +129,6 @@ mod tests {
 
     #[test]
     fn names_round_trip_in_declaration_order() {
-        let methods: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
-        assert_eq!(
-            methods,
-            [
-                "forces",
-                "cbf",
-                "cbf-cos",
-                "cbf-perturb",
-                "cbf-rhr",
-                "cbf-yield",
-                "cbf-robust"
-            ]
-        );
-        for m in Method::ALL {
-            assert_eq!(Method::from_name(m.name()), Some(m));
-            assert_eq!(m.to_string(), m.name());
-        }
         assert_eq!(Integrator::ALL, [Integrator::Zoh, Integrator::Euler]);
         for i in Integrator::ALL {
             assert_eq!(Integrator::from_name(i.name()), Some(i));
@@ -232,7 +147,6 @@ mod tests {
         assert_eq!(Numerics::Exact.atan2(0.3, -2.0), 0.3f64.atan2(-2.0));
         assert!((Numerics::Fast.exp(-0.7) - (-0.7f64).exp()).abs() < 1e-15);
         assert!((Numerics::Fast.atan2(0.3, -2.0) - 0.3f64.atan2(-2.0)).abs() < 1e-15);
-        assert_eq!(Method::from_name("cbf_cos"), None);
         assert_eq!(Integrator::from_name(""), None);
     }
 }

@@ -52,6 +52,7 @@ pub mod dynamics;
 pub mod fastmath;
 pub mod faults;
 pub mod forces;
+pub mod methods;
 pub mod metrics;
 pub mod neighbors;
 pub mod observation;

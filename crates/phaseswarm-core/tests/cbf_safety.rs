@@ -151,10 +151,11 @@ fn run_pair(case: &PairCase, p: &ModelParams, integrator: Integrator, steps: usi
     run_pair_method(case, p, integrator, steps, Method::Cbf)
 }
 
-/// One robot's decision with the push `push` as its nominal input: Eq. (14) plus the push
-/// (through `decide`'s perturbation, with `k_F = k_P = 0` the push alone) for the paper's
-/// methods; the push as the nominal input of [`Controller::filter`] for the robust methods
-/// (whose nominal input takes no perturbation).
+/// One robot's decision with the push `push` as its nominal input (with `k_F = k_P = 0`, what
+/// Eq. (14) adds is zero): the push through [`Controller::filter`], the method's half-planes
+/// and QP.
+///
+/// [`Controller::filter`]: phaseswarm_core::Controller::filter
 fn decide_pushed(
     ctrl: &phaseswarm_core::Controller,
     own: &phaseswarm_core::OwnState,
@@ -162,11 +163,7 @@ fn decide_pushed(
     push: Vec2,
     rows: &mut Vec<HalfPlane>,
 ) -> phaseswarm_core::Decision {
-    if ctrl.method.is_paper_method() {
-        ctrl.decide(own, obs, push, rows)
-    } else {
-        ctrl.filter(own, obs, push, rows)
-    }
+    ctrl.filter(own, obs, push, rows)
 }
 
 /// [`run_pair`] under `method`.
@@ -449,7 +446,7 @@ fn run_crowd(x0: &[Vec2], v0: &[Vec2], push: f64, p: &ModelParams, steps: usize)
         for i in 0..n {
             sensor.observe(&snap, i, &mut obs);
             let towards = (centroid - x[i]).try_unit(1e-9).unwrap_or(Vec2::ZERO);
-            let dec = ctrl.decide(&follower(x[i], v[i]), &obs, towards * push, &mut rows);
+            let dec = ctrl.filter(&follower(x[i], v[i]), &obs, towards * push, &mut rows);
             all_solved &= dec.qp == QpTag::Solved;
             u[i] = dec.input;
         }
@@ -903,7 +900,7 @@ fn constant_push(
             obstacles,
         };
         sensor.observe(&snap, 0, &mut obs);
-        let d = ctrl.decide(&follower(x, v), &obs, u_hat, &mut rows);
+        let d = ctrl.filter(&follower(x, v), &obs, u_hat, &mut rows);
         let (mut xb, mut vb) = (x, v);
         for _ in 0..SUB {
             (xb, vb) = sub.step(xb, vb, d.input);

@@ -423,14 +423,7 @@ fn close(a: Vec2, b: Vec2, tol: f64) -> bool {
 }
 
 fn own(a: &Abs) -> OwnState {
-    OwnState {
-        position: a.positions[0],
-        velocity: a.velocities[0],
-        phase: a.phases[0],
-        role: Role::Follower,
-        progress: 0.0,
-        memory: Default::default(),
-    }
+    OwnState::new(a.positions[0], a.velocities[0], a.phases[0], Role::Follower)
 }
 
 /// Eq. (3), (4), (9) and (16) evaluated here, straight from the paper, on the absolute world
@@ -684,8 +677,8 @@ fn check_symmetry(
     for method in [Method::Forces, Method::Cbf, Method::CbfCos] {
         let ctrl = follower_controller(p, method, ObstacleCbf::Surface);
         let (mut rows_a, mut rows_b) = (Vec::new(), Vec::new());
-        let da = ctrl.decide(&own(a), &oa, Vec2::ZERO, &mut rows_a);
-        let db = ctrl.decide(&own(b), &ob, Vec2::ZERO, &mut rows_b);
+        let da = ctrl.decide(&own(a), &oa, &mut rows_a);
+        let db = ctrl.decide(&own(b), &ob, &mut rows_b);
         let tol_nominal =
             tol_f + phase_tol(phase_i, &oa.neighbors, &p, rel).unwrap_or(2.0 * p.k_p) + rel * p.k_o;
         prop_assert!(
@@ -911,8 +904,8 @@ proptest! {
         for method in [Method::Forces, Method::Cbf, Method::CbfCos, Method::CbfRhr, Method::CbfYield, Method::CbfRobust] {
             let ctrl = follower_controller(p, method, ObstacleCbf::Surface);
             let (mut r0, mut r1) = (Vec::new(), Vec::new());
-            let d0 = ctrl.decide(&own(&a), &obs, Vec2::ZERO, &mut r0);
-            let d1 = ctrl.decide(&own(&a), &shuf, Vec2::ZERO, &mut r1);
+            let d0 = ctrl.decide(&own(&a), &obs, &mut r0);
+            let d1 = ctrl.decide(&own(&a), &shuf, &mut r1);
             prop_assert_eq!(format!("{d0:?}"), format!("{d1:?}"));
         }
         // Shuffling the robots in the snapshot (robot i stays first) yields the same

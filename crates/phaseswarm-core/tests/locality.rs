@@ -107,7 +107,7 @@ impl State {
         own.velocity = self.velocities[i];
         own.phase = self.phases[i];
         let mut rows: Vec<HalfPlane> = Vec::new();
-        sim.controller().decide(&own, &obs, Vec2::ZERO, &mut rows)
+        sim.controller().decide(&own, &obs, &mut rows)
     }
 
     fn sees(&self, i: usize, x: Vec2, r_v: f64) -> bool {
@@ -122,34 +122,18 @@ fn advance(sim: &mut Simulation, steps: usize) {
     }
 }
 
-/// The reference pipeline reproduces `Simulation::decide` bit for bit. With `cbf-perturb`,
-/// followers add a seeded draw in `[−a, a]²` to û that the pipeline (passing zero) does not
-/// know: there the phase rate must still match exactly and the nominal input within `a`.
+/// The reference pipeline reproduces `Simulation::decide` bit for bit, for every method
+/// (`cbf-perturb`'s draw is keyed by the robot and step its own state carries).
 fn assert_pipeline_matches(sim: &mut Simulation) {
     sim.decide();
     let st = State::of(sim);
-    let perturb = sim.scenario().method == Method::CbfPerturb;
-    let amplitude = sim.scenario().params.perturbation;
     for i in 0..st.positions.len() {
         let (mine, theirs) = (st.decide(sim, i), sim.decisions()[i]);
-        if perturb && i != st.leader {
-            assert_eq!(
-                mine.phase_rate.to_bits(),
-                theirs.phase_rate.to_bits(),
-                "robot {i}"
-            );
-            let dn = theirs.nominal - mine.nominal;
-            assert!(
-                dn.x.abs() <= amplitude && dn.y.abs() <= amplitude,
-                "robot {i}: {dn:?}"
-            );
-        } else {
-            assert_eq!(
-                bits(&mine),
-                bits(&theirs),
-                "robot {i}: pipeline differs from Simulation::decide"
-            );
-        }
+        assert_eq!(
+            bits(&mine),
+            bits(&theirs),
+            "robot {i}: pipeline differs from Simulation::decide"
+        );
     }
 }
 

@@ -8,7 +8,7 @@ use phaseswarm_core::faults::{FaultValue, MessageFaults};
 use phaseswarm_core::observation::{NeighborObs, Observation, ObstacleObs};
 use phaseswarm_core::path::{Path, PathFollower};
 use phaseswarm_core::qp::{self, HalfPlane, QpStatus};
-use phaseswarm_core::robust::{self, Memory};
+use phaseswarm_core::robust;
 use phaseswarm_core::scenario::narrow_passage_with_gap;
 use phaseswarm_core::{
     Controller, Method, ModelParams, Numerics, ObstacleCbf, OwnState, QpTag, Simulation, Vec2,
@@ -31,18 +31,12 @@ fn controller(method: Method, p: ModelParams) -> Controller {
         limits: None,
         numerics: Numerics::Exact,
         actuation: None,
+        seed: 0,
     }
 }
 
 fn own(position: Vec2, velocity: Vec2, phase: f64) -> OwnState {
-    OwnState {
-        position,
-        velocity,
-        phase,
-        role: Role::Follower,
-        progress: 0.0,
-        memory: Memory::default(),
-    }
+    OwnState::new(position, velocity, phase, Role::Follower)
 }
 
 fn neighbor(rel: Vec2, vel: Vec2, phase: f64, role: Role) -> NeighborObs {
@@ -80,7 +74,7 @@ fn obstacle_rows_are_never_relaxed_by_the_robust_methods() {
         me.position,
     ));
     let mut rows = Vec::new();
-    let paper = controller(Method::Cbf, p).decide(&me, &obs, Vec2::ZERO, &mut rows);
+    let paper = controller(Method::Cbf, p).decide(&me, &obs, &mut rows);
     assert_eq!(paper.qp, QpTag::Relaxed, "the case must be infeasible");
     let wall_row = *rows.last().unwrap();
     assert!(
@@ -195,11 +189,11 @@ fn lost_followers_follow_the_mission_path() {
     );
     // And it is in the robust nominal input, not in the paper's.
     let mut rows = Vec::new();
-    let robust_d = ctrl.decide(&me, &obs, Vec2::ZERO, &mut rows);
-    let no_lost = controller(Method::CbfRobust, off).decide(&me, &obs, Vec2::ZERO, &mut rows);
+    let robust_d = ctrl.decide(&me, &obs, &mut rows);
+    let no_lost = controller(Method::CbfRobust, off).decide(&me, &obs, &mut rows);
     assert!((robust_d.nominal - no_lost.nominal - want).norm() < 1e-9);
-    let cos = controller(Method::CbfCos, p).decide(&me, &obs, Vec2::ZERO, &mut rows);
-    let cos_off = controller(Method::CbfCos, off).decide(&me, &obs, Vec2::ZERO, &mut rows);
+    let cos = controller(Method::CbfCos, p).decide(&me, &obs, &mut rows);
+    let cos_off = controller(Method::CbfCos, off).decide(&me, &obs, &mut rows);
     assert_eq!(cos.nominal, cos_off.nominal);
 }
 

@@ -429,15 +429,5 @@ impl FaultRuntime {
 
 /// The decision of a failed robot: controller off, `u = 0`, phase frozen.
 pub(super) fn failed_decision(progress: f64, memory: crate::robust::Memory) -> Decision {
-    Decision {
-        input: Vec2::ZERO,
-        nominal: Vec2::ZERO,
-        phase_rate: 0.0,
-        qp: QpTag::Failed,
-        relaxation: 0.0,
-        progress,
-        memory,
-        at_limit: false,
-        limit_relaxed: false,
-    }
+    Decision::off(QpTag::Failed, progress, memory)
 }

@@ -11,7 +11,7 @@
 //! [`Simulation::apply`]) stay public for benchmarks and tests; they fold nothing.
 //!
 //! Submodules: `observer` ([`Observer`], [`Recorder`]) and `stages` (per-thread scratch, the
-//! decide context, [`perturbation_noise`], integration). This file is one concept, the
+//! decide context, integration). This file is one concept, the
 //! [`Simulation`] (its state, accessors, stages and step), and a little over 600 lines.
 
 mod faults;
@@ -19,18 +19,18 @@ mod nominal;
 mod observer;
 mod stages;
 
+pub use crate::methods::perturbation_noise;
 pub use faults::FaultReport;
 use faults::FaultRuntime;
 pub use nominal::NominalError;
 pub use observer::{Observer, Recorder};
-pub use stages::perturbation_noise;
 pub(crate) use stages::splitmix64;
 use stages::{
     DecideContext, Dynamics, Next, NextChunk, PARALLEL_APPLY_MIN, Scratch, decide_and_integrate,
     integrate, sort_by_x,
 };
 
-use crate::config::{Method, Role};
+use crate::config::Role;
 use crate::controller::{Controller, Decision, OwnState};
 use crate::diagnosis::{Diagnosis, DiagnosisRecorder};
 use crate::dynamics::Discretization;
@@ -39,7 +39,6 @@ use crate::geometry::Vec2;
 use crate::metrics::{self, DecisionTally, MetricsAccumulator, RunMetrics, Termination};
 use crate::neighbors::{NeighborGrid, ObstacleIndex};
 use crate::observation::Observation;
-use crate::path::{Path, PathFollower};
 use crate::record::{Frame, QpTag, RobotSample, SeriesRow};
 use crate::robust::Memory;
 use crate::scenario::{Scenario, ValidationError};
@@ -202,46 +201,20 @@ impl Simulation {
     pub fn new(scenario: &Scenario) -> Result<Simulation, ValidationError> {
         scenario.validate()?;
         let p = scenario.params;
-        let leader_path = PathFollower {
-            path: Path::new(&scenario.waypoints),
-            cruise_speed: scenario.cruise_speed,
-            lookahead: p.lookahead,
-            slowdown_radius: p.slowdown_radius,
-        };
+        let controller = Controller::for_valid(scenario)?;
         let n = scenario.robots.len();
         let x_l = scenario.robots[scenario.leader];
-        let first = leader_path.trace(x_l, 0.0, p.damping);
+        let first = controller.leader_path.trace(x_l, 0.0, p.damping);
         let heading = (first.lookahead_point - x_l)
             .try_unit(1e-12)
             .or_else(|| (scenario.waypoints[1] - scenario.waypoints[0]).try_unit(0.0))
             .unwrap_or(Vec2::new(1.0, 0.0));
-        let controller = Controller {
-            params: p,
-            method: scenario.method,
-            obstacle_cbf: scenario.obstacle_cbf,
-            leader_path,
-            margin: None,
-            actuation: None,
-            limits: None,
-            numerics: scenario.numerics,
-        }
-        .with_faults(&scenario.faults)?;
         let sensor = SensorModel {
             visible_range: p.visible_range,
             phase_shift: scenario.method.uses_phase_shift().then_some(p.phase_shift),
             numerics: scenario.numerics,
         };
-        let zero = Decision {
-            input: Vec2::ZERO,
-            nominal: Vec2::ZERO,
-            phase_rate: 0.0,
-            qp: QpTag::None,
-            relaxation: 0.0,
-            progress: 0.0,
-            memory: Memory::default(),
-            at_limit: false,
-            limit_relaxed: false,
-        };
+        let zero = Decision::off(QpTag::None, 0.0, Memory::default());
         let obstacle_index = ObstacleIndex::new(&scenario.obstacles, p.visible_range);
         let faults = FaultRuntime::new(
             scenario,
@@ -411,14 +384,6 @@ impl Simulation {
         self.faults.as_ref().and_then(|f| f.takeover_report())
     }
 
-    fn role(&self, i: usize) -> Role {
-        if i == self.leader() {
-            Role::Leader
-        } else {
-            Role::Follower
-        }
-    }
-
     /// The snapshot robots sense from.
     pub fn snapshot(&self) -> Snapshot<'_> {
         Snapshot {
@@ -438,18 +403,13 @@ impl Simulation {
 
     /// Robot `i`'s own state now.
     pub fn own_state(&self, i: usize) -> OwnState {
-        OwnState {
-            position: self.positions[i],
-            velocity: self.velocities[i],
-            phase: self.phases[i],
-            role: self.role(i),
-            progress: if i == self.leader() {
-                self.leader_progress
-            } else {
-                0.0
-            },
-            memory: self.memories[i],
-        }
+        own_state(
+            &self.snapshot(),
+            i,
+            self.leader_progress,
+            self.memories[i],
+            self.step,
+        )
     }
 
     /// What every robot decides from at the current step: the snapshot and the configuration;
@@ -465,8 +425,6 @@ impl Simulation {
             controller: &self.controller,
             leader_progress: self.leader_progress,
             memories: &self.memories,
-            perturbation: (self.scenario.method == Method::CbfPerturb)
-                .then_some(self.scenario.params.perturbation),
             seed: self.scenario.seed,
             step: self.step,
             nominal: &self.nominal,
@@ -917,6 +875,33 @@ impl Simulation {
     pub fn fault_report(&self) -> Option<FaultReport> {
         self.faults.as_ref().map(|f| f.report(self.step))
     }
+}
+
+/// Robot `i`'s own state in the snapshot `w` at step `step`, with its `memory`: the one place it
+/// is read off the simulation's state (the leader's path progress is `leader_progress`, a
+/// follower's 0).
+#[inline]
+fn own_state(
+    w: &Snapshot<'_>,
+    i: usize,
+    leader_progress: f64,
+    memory: Memory,
+    step: usize,
+) -> OwnState {
+    let role = if i == w.leader {
+        Role::Leader
+    } else {
+        Role::Follower
+    };
+    let progress = if role == Role::Leader {
+        leader_progress
+    } else {
+        0.0
+    };
+    OwnState::new(w.positions[i], w.velocities[i], w.phases[i], role)
+        .with_progress(progress)
+        .with_memory(memory)
+        .at(i, step)
 }
 
 /// Robots per block of [`brute_force_clearance`], whose bounding box culls obstacles.

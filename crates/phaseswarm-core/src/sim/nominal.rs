@@ -7,12 +7,7 @@
 //! [`Simulation::step`].
 
 use super::{Observer, Simulation, StepOutcome};
-use crate::controller::{Controller, Decision, OwnState};
 use crate::geometry::Vec2;
-use crate::oscillator;
-use crate::qp::HalfPlane;
-use crate::record::Role;
-use crate::sense::Observation;
 
 /// Why [`Simulation::step_with_nominal`] refused a nominal input (the state is unchanged).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -40,7 +35,7 @@ pub enum NominalError {
 impl Simulation {
     /// One [`Simulation::step`] in which robot `i`'s nominal input is `nominal[i]` instead of
     /// Eq. (14)'s; the method's CBF half-planes and QP still filter it (see
-    /// [`Controller::filter`]). An empty `nominal` is a plain [`Simulation::step`].
+    /// [`crate::Controller::filter`]). An empty `nominal` is a plain [`Simulation::step`].
     ///
     /// Errors (and changes nothing) when `nominal` does not have one finite input per robot.
     pub fn step_with_nominal(
@@ -68,44 +63,5 @@ impl Simulation {
         let outcome = self.step(observer);
         self.nominal.clear();
         Ok(outcome)
-    }
-}
-
-impl Controller {
-    /// The decision of a robot whose nominal input is `u_hat` (the caller's, instead of
-    /// Eq. (14)'s): phase rate (Eq. 8) and the leader's path progress as in
-    /// [`Controller::decide`], the method's half-planes ([`Controller::safety_rows`]) and the QP
-    /// of Eq. (15). Under `forces` (no CBF) the input is `u_hat` itself. The robust methods'
-    /// symmetry breaking does not turn a caller's input, and their memory is kept as it is.
-    pub fn filter(
-        &self,
-        own: &OwnState,
-        obs: &Observation,
-        u_hat: Vec2,
-        rows: &mut Vec<HalfPlane>,
-    ) -> Decision {
-        let p = &self.params;
-        let omega = oscillator::natural_frequency(own.role, p);
-        let phase_rate = oscillator::phase_rate(own.phase, omega, p.kappa, &obs.neighbors);
-        let progress = if own.role == Role::Leader {
-            self.leader_path
-                .trace(own.position, own.progress, p.damping)
-                .progress
-        } else {
-            own.progress
-        };
-        let (input, qp, relaxation, at_limit, limit_relaxed) =
-            self.safety_filter(own, obs, u_hat, rows);
-        Decision {
-            input,
-            nominal: u_hat,
-            phase_rate,
-            qp,
-            relaxation,
-            progress,
-            memory: own.memory,
-            at_limit,
-            limit_relaxed,
-        }
     }
 }

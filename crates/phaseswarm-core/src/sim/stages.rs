@@ -1,10 +1,9 @@
 //! The per-robot machinery of the decide and apply stages: per-thread scratch, the read-only
-//! context every robot decides from, the `cbf-perturb` noise, the x order of small swarms and
-//! the integration of a slice of robots.
+//! context every robot decides from, the x order of small swarms and the integration of a slice
+//! of robots.
 
 use super::faults::{FaultRuntime, FaultTally, failed_decision};
-use crate::config::Role;
-use crate::controller::{Controller, Decision, OwnState};
+use crate::controller::{Controller, Decision};
 use crate::dynamics::Discretization;
 use crate::faults::actuation::Plant;
 use crate::geometry::Vec2;
@@ -81,7 +80,6 @@ pub(super) struct DecideContext<'a> {
     pub(super) controller: &'a Controller,
     pub(super) leader_progress: f64,
     pub(super) memories: &'a [Memory],
-    pub(super) perturbation: Option<f64>,
     pub(super) seed: u64,
     pub(super) step: usize,
     /// The caller's nominal inputs for this step ([`super::Simulation::step_with_nominal`]);
@@ -118,33 +116,13 @@ impl DecideContext<'_> {
                 &scratch.observation
             }
         };
-        let role = if i == w.leader {
-            Role::Leader
-        } else {
-            Role::Follower
-        };
-        let own = OwnState {
-            position: w.positions[i],
-            velocity: w.velocities[i],
-            phase: w.phases[i],
-            role,
-            progress: if role == Role::Leader {
-                self.leader_progress
-            } else {
-                0.0
-            },
-            memory: self.memories[i],
-        };
+        let own = super::own_state(w, i, self.leader_progress, self.memories[i], self.step);
         if failed {
             return failed_decision(own.progress, own.memory);
         }
-        let noise = match self.perturbation {
-            Some(a) if role == Role::Follower => perturbation_noise(self.seed, self.step, i, a),
-            _ => Vec2::ZERO,
-        };
         match self.nominal.get(i) {
             Some(&u_hat) => self.controller.filter(&own, obs, u_hat, &mut scratch.rows),
-            None => self.controller.decide(&own, obs, noise, &mut scratch.rows),
+            None => self.controller.decide(&own, obs, &mut scratch.rows),
         }
     }
 
@@ -195,16 +173,6 @@ impl DecideContext<'_> {
             &mut scratch.observation,
         );
     }
-}
-
-/// The `cbf-perturb` noise of robot `i` at step `k`: two uniform draws in `[−a, a]` from a
-/// counter-based hash of (seed, step, robot), so it does not depend on thread count or order.
-pub fn perturbation_noise(seed: u64, step: usize, robot: usize, a: f64) -> Vec2 {
-    let base = seed
-        ^ (step as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        ^ (robot as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
-    let u = |k: u64| (splitmix64(base.wrapping_add(k)) >> 11) as f64 / (1u64 << 53) as f64;
-    Vec2::new(a * (2.0 * u(1) - 1.0), a * (2.0 * u(2) - 1.0))
 }
 
 /// Keep `order` a permutation of the robots sorted by position x (only a speed hint for

@@ -104,17 +104,11 @@ pub fn follower_controller(
         actuation: None,
         limits: None,
         numerics: Numerics::Exact,
+        seed: 0,
     }
 }
 
 /// A follower at `x` with velocity `v`, phase 0 and a fresh memory.
 pub fn follower(x: Vec2, v: Vec2) -> OwnState {
-    OwnState {
-        position: x,
-        velocity: v,
-        phase: 0.0,
-        role: Role::Follower,
-        progress: 0.0,
-        memory: Default::default(),
-    }
+    OwnState::new(x, v, 0.0, Role::Follower)
 }

@@ -1,0 +1,214 @@
+//! The controller's one route ([`Controller::decide`], [`Controller::filter`]) against the route
+//! of one equation per loop it replaced (`controller_oracle/reference.rs`, kept as it was): the
+//! same decision bit for bit, and the same rows, on random observations for every method —
+//! followers and the leader, failed neighbours, unknown phases, coincident robots, the leader's
+//! heading (the robust methods' queue point and yield), a deadlock memory (their right-hand
+//! rule and detour), the noise and actuation margins, an input limit and both numerics.
+
+use phaseswarm_core::controller::{Controller, Decision, OwnState};
+use phaseswarm_core::faults::{ActuationBounds, NoiseBounds};
+use phaseswarm_core::methods::perturbation_noise;
+use phaseswarm_core::observation::{NeighborObs, Observation, ObstacleObs};
+use phaseswarm_core::path::{Path, PathFollower};
+use phaseswarm_core::qp::{self, HalfPlane, InputLimit, LimitSet};
+use phaseswarm_core::robust::Memory;
+use phaseswarm_core::{Method, ModelParams, Numerics, ObstacleCbf, Role, Vec2};
+use proptest::prelude::*;
+use proptest::test_runner::{Config, RngSeed};
+
+#[path = "controller_oracle/reference.rs"]
+mod reference;
+use reference::Reference;
+
+const CASES: u32 = 600;
+
+/// The methods the reference knows.
+const METHODS: [Method; 7] = [
+    Method::Forces,
+    Method::Cbf,
+    Method::CbfCos,
+    Method::CbfPerturb,
+    Method::CbfRhr,
+    Method::CbfYield,
+    Method::CbfRobust,
+];
+
+fn config(seed: u64) -> Config {
+    Config {
+        cases: CASES,
+        rng_seed: RngSeed::Fixed(seed),
+        failure_persistence: None,
+        ..Config::default()
+    }
+}
+
+fn controller(
+    method: Method,
+    limits: Option<LimitSet>,
+    numerics: Numerics,
+    seed: u64,
+) -> Controller {
+    let p = ModelParams::default();
+    Controller {
+        params: p,
+        method,
+        obstacle_cbf: ObstacleCbf::default(),
+        leader_path: PathFollower {
+            path: Path::new(&[Vec2::new(0.0, 0.0), Vec2::new(10.0, 2.0)]),
+            cruise_speed: 0.5,
+            lookahead: p.lookahead,
+            slowdown_radius: p.slowdown_radius,
+        },
+        margin: None,
+        actuation: None,
+        limits,
+        numerics,
+        seed,
+    }
+}
+
+fn bits(d: &Decision) -> Vec<u64> {
+    vec![
+        d.input.x.to_bits(),
+        d.input.y.to_bits(),
+        d.nominal.x.to_bits(),
+        d.nominal.y.to_bits(),
+        d.phase_rate.to_bits(),
+        d.relaxation.to_bits(),
+        d.progress.to_bits(),
+    ]
+}
+
+fn row_bits(rows: &[HalfPlane]) -> Vec<[u64; 3]> {
+    rows.iter()
+        .map(|r| [r.a.x.to_bits(), r.a.y.to_bits(), r.b.to_bits()])
+        .collect()
+}
+
+/// A neighbour: position in a 3 m square (sometimes exactly on top of the robot, or on an
+/// axis), velocity, phase (sometimes unknown), role.
+fn neighbor() -> impl Strategy<Value = NeighborObs> {
+    (
+        prop_oneof![
+            8 => (-3.0..3.0f64, -3.0..3.0f64),
+            1 => Just((0.0, 0.0)),
+            1 => (-3.0..3.0f64).prop_map(|x| (x, 0.0)),
+        ],
+        (-2.0..2.0f64, -2.0..2.0f64),
+        prop_oneof![9 => -10.0..10.0f64, 1 => Just(f64::NAN)],
+        any::<bool>(),
+    )
+        .prop_map(|((x, y), (vx, vy), phase, leader)| NeighborObs {
+            rel_position: Vec2::new(x, y),
+            rel_velocity: Vec2::new(vx, vy),
+            phase,
+            role: if leader { Role::Leader } else { Role::Follower },
+        })
+}
+
+fn obstacle() -> impl Strategy<Value = ObstacleObs> {
+    (0.0..2.0f64, 0.0..std::f64::consts::TAU, 0.0..3.0f64).prop_map(|(d, a, k)| {
+        let normal = Vec2::new(a.cos(), a.sin());
+        ObstacleObs {
+            rel_point: normal * -d,
+            distance: d,
+            normal,
+            inv_rho: if k < 1.0 { 0.0 } else { 1.0 / (d + k) },
+        }
+    })
+}
+
+/// The margins of the faults: none, sensing noise, actuation error, or both.
+fn margins() -> impl Strategy<Value = (Option<NoiseBounds>, Option<ActuationBounds>)> {
+    let noise =
+        (0.0..0.05f64, 0.0..0.05f64, 0.0..0.05f64).prop_map(|(position, velocity, obstacle)| {
+            NoiseBounds {
+                position,
+                velocity,
+                obstacle,
+            }
+        });
+    let actuation =
+        (0.0..0.5f64, 0.0..0.1f64, 0.0..0.1f64).prop_map(|(disturbance, m, e)| ActuationBounds {
+            disturbance,
+            mass: [1.0 - m, 1.0 + m],
+            damping: [1.0 - e, 1.0 + e],
+        });
+    prop_oneof![
+        3 => Just((None, None)),
+        1 => noise.clone().prop_map(|n| (Some(n), None)),
+        1 => actuation.clone().prop_map(|a| (None, Some(a))),
+        1 => (noise, actuation).prop_map(|(n, a)| (Some(n), Some(a))),
+    ]
+}
+
+proptest! {
+    #![proptest_config(config(0xc0_7201))]
+    #[test]
+    fn one_route_matches_the_reference(
+        neighbors in proptest::collection::vec(neighbor(), 0..25),
+        obstacles in proptest::collection::vec(obstacle(), 0..4),
+        failed_mask in any::<u32>(),
+        with_failed in any::<bool>(),
+        leader in any::<bool>(),
+        method in proptest::sample::select(METHODS.to_vec()),
+        limit in prop_oneof![Just(None), Just(Some(2.0)), Just(Some(20.0))],
+        (margin, actuation) in margins(),
+        fast in any::<bool>(),
+        (px, py, vx, vy, phase) in (-1.0..11.0f64, -1.0..3.0f64, -1.0..1.0f64, -1.0..1.0f64, -5.0..5.0f64),
+        (ux, uy) in (-3.0..3.0f64, -3.0..3.0f64),
+        heading in prop_oneof![
+            Just(None),
+            (0.0..std::f64::consts::TAU).prop_map(|a| Some(Vec2::new(a.cos(), a.sin()))),
+        ],
+        (stuck, hold, rng) in (prop_oneof![Just(0.0), 0.0..2.0f64], prop_oneof![Just(0.0), 0.0..2.0f64], any::<u64>()),
+        (robot, step, seed) in (0..500usize, 0..100_000usize, any::<u64>()),
+    ) {
+        let failed = if with_failed {
+            (0..neighbors.len()).map(|k| failed_mask >> (k % 32) & 1 == 1).collect()
+        } else {
+            Vec::new()
+        };
+        let obs = Observation { neighbors, obstacles, leader_heading: heading, failed };
+        let limits = limit.map(|u_max| {
+            LimitSet::new(InputLimit::Disc { u_max, sides: qp::DISC_SIDES }).unwrap()
+        });
+        let numerics = if fast { Numerics::Fast } else { Numerics::Exact };
+        let c = Controller {
+            margin,
+            actuation,
+            ..controller(method, limits, numerics, seed)
+        };
+        let role = if leader { Role::Leader } else { Role::Follower };
+        let memory = Memory { stuck, hold, rng, ..Memory::default() };
+        let own = OwnState::new(Vec2::new(px, py), Vec2::new(vx, vy), phase, role)
+            .with_progress(0.5)
+            .with_memory(memory)
+            .at(robot, step);
+        // What the simulation handed the old route: the draw of `cbf-perturb` for a follower.
+        let perturbation = if method == Method::CbfPerturb && !leader {
+            perturbation_noise(seed, step, robot, c.params.perturbation)
+        } else {
+            Vec2::ZERO
+        };
+        let reference = Reference(&c);
+        let u_hat = Vec2::new(ux, uy);
+        let (mut rows, mut rows_ref) = (Vec::new(), Vec::new());
+        for (new, old) in [
+            (c.decide(&own, &obs, &mut rows), reference.decide(&own, &obs, perturbation, &mut rows_ref)),
+            (c.filter(&own, &obs, u_hat, &mut rows), reference.filter(&own, &obs, u_hat, &mut rows_ref)),
+        ] {
+            prop_assert_eq!(bits(&new), bits(&old));
+            prop_assert_eq!(new.qp, old.qp);
+            prop_assert_eq!(new.memory, old.memory);
+            prop_assert_eq!((new.at_limit, new.limit_relaxed), (old.at_limit, old.limit_relaxed));
+            prop_assert_eq!(row_bits(&rows), row_bits(&rows_ref));
+        }
+        if margin.is_none() {
+            // The public rows are the QP's.
+            let mut public = Vec::new();
+            c.safety_rows(&own, &obs, &mut public);
+            prop_assert_eq!(row_bits(&public), row_bits(&rows));
+        }
+    }
+}
