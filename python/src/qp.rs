@@ -130,10 +130,9 @@ pub fn cbf_filter<'py>(
         return Err(value_error("cbf_filter: no robots (positions has 0 rows)"));
     }
     let leader = s.leader.min(n - 1);
-    let sim = phaseswarm_core::Simulation::new(s).map_err(|e| {
+    let controller = phaseswarm_core::Controller::for_scenario(s).map_err(|e| {
         crate::scenario::scenario_error(py, &scenario.spec.error_at(&e.key, e.reason))
     })?;
-    let controller = sim.controller().clone();
     let sensor = phaseswarm_core::sense::SensorModel {
         visible_range: s.params.visible_range,
         phase_shift: None,
@@ -153,18 +152,12 @@ pub fn cbf_filter<'py>(
         (0..n)
             .map(|i| {
                 sensor.observe(&snapshot, i, &mut obs);
-                let own = OwnState {
-                    position: x[i],
-                    velocity: v[i],
-                    phase: 0.0,
-                    role: if i == leader {
-                        Role::Leader
-                    } else {
-                        Role::Follower
-                    },
-                    progress: 0.0,
-                    memory: Default::default(),
+                let role = if i == leader {
+                    Role::Leader
+                } else {
+                    Role::Follower
                 };
+                let own = OwnState::new(x[i], v[i], 0.0, role).at(i, 0);
                 controller.filter(&own, &obs, u[i], &mut rows)
             })
             .collect::<Vec<_>>()
