@@ -70,7 +70,8 @@ pub struct MethodSpec {
     /// input within `input_bound` ([`crate::qp::solve_prioritized`]).
     pub robust: bool,
     /// The leader takes `leader_share` of each pair's budget and followers aim Eq. (9) at the
-    /// queue point behind it ([`robust::pair_share`], [`robust::queued_phase_gradient`]).
+    /// queue point behind it ([`robust::pair_share`], [`robust::queued_phase_gradient`]). Only
+    /// with `robust`, as `symmetry_breaking`.
     pub leader_priority: bool,
     /// The right-hand rule, the detour round a stopped robot and the deadlock detector's
     /// memory ([`robust::symmetry_break`], [`robust::detour`], [`robust::next_memory`]).
@@ -319,9 +320,14 @@ mod tests {
         assert_eq!(names(|s| s.robust), [CbfRhr, CbfYield, CbfRobust]);
         assert_eq!(names(|s| s.leader_priority), [CbfYield, CbfRobust]);
         assert_eq!(names(|s| s.symmetry_breaking), [CbfRhr, CbfRobust]);
-        // Leader priority comes with the yield rule, and only the robust methods have either.
+        // Leader priority comes with the yield rule, and only the robust methods have either, or
+        // symmetry breaking (the controller's route for the paper's CBF methods relies on it).
         for m in Method::ALL {
             let s = m.spec();
+            assert!(
+                s.robust || !(s.leader_priority || s.symmetry_breaking),
+                "{m}"
+            );
             assert_eq!(s.leader_priority, s.nominal == Nominal::Yield, "{m}");
             assert_eq!(
                 s.robust,

@@ -5,7 +5,7 @@
 //! heading (the robust methods' queue point and yield), a deadlock memory (their right-hand
 //! rule and detour), the noise and actuation margins, an input limit and both numerics.
 
-use phaseswarm_core::controller::{Controller, Decision, OwnState};
+use phaseswarm_core::controller::{Controller, OwnState};
 use phaseswarm_core::faults::{ActuationBounds, NoiseBounds};
 use phaseswarm_core::methods::perturbation_noise;
 use phaseswarm_core::observation::{NeighborObs, Observation, ObstacleObs};
@@ -16,22 +16,17 @@ use phaseswarm_core::{Method, ModelParams, Numerics, ObstacleCbf, Role, Vec2};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 
+mod common;
+use common::decision_bits;
 #[path = "controller_oracle/reference.rs"]
 mod reference;
 use reference::Reference;
 
 const CASES: u32 = 600;
 
-/// The methods the reference knows.
-const METHODS: [Method; 7] = [
-    Method::Forces,
-    Method::Cbf,
-    Method::CbfCos,
-    Method::CbfPerturb,
-    Method::CbfRhr,
-    Method::CbfYield,
-    Method::CbfRobust,
-];
+/// The methods the reference knows: the first seven, `forces` to `cbf-robust` (a new method
+/// comes after them; `methods.rs` tests the order).
+const KNOWN: usize = 7;
 
 fn config(seed: u64) -> Config {
     Config {
@@ -65,18 +60,6 @@ fn controller(
         numerics,
         seed,
     }
-}
-
-fn bits(d: &Decision) -> Vec<u64> {
-    vec![
-        d.input.x.to_bits(),
-        d.input.y.to_bits(),
-        d.nominal.x.to_bits(),
-        d.nominal.y.to_bits(),
-        d.phase_rate.to_bits(),
-        d.relaxation.to_bits(),
-        d.progress.to_bits(),
-    ]
 }
 
 fn row_bits(rows: &[HalfPlane]) -> Vec<[u64; 3]> {
@@ -151,7 +134,7 @@ proptest! {
         failed_mask in any::<u32>(),
         with_failed in any::<bool>(),
         leader in any::<bool>(),
-        method in proptest::sample::select(METHODS.to_vec()),
+        method in proptest::sample::select(Method::ALL[..KNOWN].to_vec()),
         limit in prop_oneof![Just(None), Just(Some(2.0)), Just(Some(20.0))],
         (margin, actuation) in margins(),
         fast in any::<bool>(),
@@ -198,7 +181,7 @@ proptest! {
             (c.decide(&own, &obs, &mut rows), reference.decide(&own, &obs, perturbation, &mut rows_ref)),
             (c.filter(&own, &obs, u_hat, &mut rows), reference.filter(&own, &obs, u_hat, &mut rows_ref)),
         ] {
-            prop_assert_eq!(bits(&new), bits(&old));
+            prop_assert_eq!(decision_bits(&new), decision_bits(&old));
             prop_assert_eq!(new.qp, old.qp);
             prop_assert_eq!(new.memory, old.memory);
             prop_assert_eq!((new.at_limit, new.limit_relaxed), (old.at_limit, old.limit_relaxed));

@@ -35,20 +35,8 @@ const METHODS: [Method; 6] = [
 ];
 
 /// Every field of a decision, as bits (so that `-0.0 != 0.0` and NaNs compare by payload).
-fn bits(d: &Decision) -> ([u64; 8], String) {
-    (
-        [
-            d.input.x.to_bits(),
-            d.input.y.to_bits(),
-            d.nominal.x.to_bits(),
-            d.nominal.y.to_bits(),
-            d.phase_rate.to_bits(),
-            d.relaxation.to_bits(),
-            d.progress.to_bits(),
-            0,
-        ],
-        format!("{:?}", d.qp),
-    )
+fn bits(d: &Decision) -> ([u64; 7], String) {
+    (common::decision_bits(d), format!("{:?}", d.qp))
 }
 
 fn scenario(method: Method, seed: u64) -> Scenario {

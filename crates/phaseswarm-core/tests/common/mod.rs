@@ -4,7 +4,7 @@
 
 use phaseswarm_core::path::{Path, PathFollower};
 use phaseswarm_core::{
-    Controller, Method, ModelParams, Numerics, ObstacleCbf, OwnState, Role, Vec2,
+    Controller, Decision, Method, ModelParams, Numerics, ObstacleCbf, OwnState, Role, Vec2,
 };
 use std::f64::consts::PI;
 
@@ -111,4 +111,18 @@ pub fn follower_controller(
 /// A follower at `x` with velocity `v`, phase 0 and a fresh memory.
 pub fn follower(x: Vec2, v: Vec2) -> OwnState {
     OwnState::new(x, v, 0.0, Role::Follower)
+}
+
+/// A decision's numbers as bits (so that `-0.0 != 0.0` and NaNs compare by payload): input,
+/// nominal input, phase rate, relaxation, progress.
+pub fn decision_bits(d: &Decision) -> [u64; 7] {
+    [
+        d.input.x.to_bits(),
+        d.input.y.to_bits(),
+        d.nominal.x.to_bits(),
+        d.nominal.y.to_bits(),
+        d.phase_rate.to_bits(),
+        d.relaxation.to_bits(),
+        d.progress.to_bits(),
+    ]
 }
