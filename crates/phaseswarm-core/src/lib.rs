@@ -53,6 +53,7 @@ pub mod fastmath;
 pub mod faults;
 pub mod forces;
 pub(crate) mod hash;
+pub mod methods;
 pub mod metrics;
 pub mod neighbors;
 pub mod observation;

@@ -33,6 +33,7 @@
 
 use crate::config::Role;
 use crate::geometry::Vec2;
+use crate::hash::splitmix64;
 use crate::observation::{NeighborObs, Observation};
 use crate::params::ModelParams;
 
@@ -77,14 +78,6 @@ impl Memory {
         let v = Vec2::new(a * (2.0 * u(s1) - 1.0), a * (2.0 * u(s2) - 1.0));
         (v, Memory { rng: s2, ..*self })
     }
-}
-
-/// SplitMix64 finalizer (also the mixing of the sensing noise, `faults::noise`).
-pub(crate) fn splitmix64(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
 }
 
 /// The share of a pair's CBF budget robot `own` takes against a neighbour with role `other`:
