@@ -1,6 +1,5 @@
-//! `phaseswarm bench`: simulation speed and memory on scaled narrow passages, measured by
-//! [`phaseswarm_runs::bench`] and printed here as a table. Ratios are against the first
-//! configuration measured in the same run (cost per robot-step) and against T = 1 (speed-up).
+//! `phaseswarm bench`: speed and memory on the benchmark scene ([`phaseswarm_runs::bench`]) as a
+//! table; ratios against the first configuration of the same run and against T = 1 (speed-up).
 
 use anyhow::{Result, bail};
 use phaseswarm_core::Method;

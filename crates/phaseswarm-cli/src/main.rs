@@ -73,18 +73,11 @@ enum Command {
         /// frame; above it frames are thinned to fit, with a note (--trajectories keeps them all).
         #[arg(long, value_name = "MB", default_value_t = 200)]
         trajectory_budget: u64,
-        /// Instead of a scenario file: the built-in narrow passage for N robots, the same scene
-        /// as a sweep's `robots` axis (the paper's 16 m field up to 78 robots, a field grown
-        /// with N beyond, duration max(200, 4·N) s).
+        /// Instead of a scenario file: the narrow passage for N robots, as a sweep's robots axis.
         #[arg(long, value_name = "N", conflicts_with = "scenario")]
         robots: Option<usize>,
-        /// The built-in narrow passage's gap width (m) [default: 2.5], as a sweep's `gap` axis.
-        #[arg(
-            long,
-            value_name = "W",
-            conflicts_with = "scenario",
-            allow_negative_numbers = true
-        )]
+        /// The built-in narrow passage's gap (m) [default: 2.5], as a sweep's `gap` axis.
+        #[arg(long, value_name = "W", conflicts_with = "scenario")]
         gap: Option<f64>,
         /// Worker threads for one run (results are identical for any count); default: all cores.
         #[arg(long, value_name = "T")]

@@ -34,8 +34,6 @@ macro_rules! named_choices {
 }
 pub(crate) use named_choices;
 
-pub use crate::methods::Method;
-
 /// Discretization of Eq. (1) over one control period with the input held.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]

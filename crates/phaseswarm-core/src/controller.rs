@@ -11,13 +11,15 @@
 //! and one [`Decision`]. What a method does is read from its [`crate::methods::MethodSpec`],
 //! never from its name.
 
+mod nominal;
 mod pass;
 mod solve;
 
-use crate::config::{Method, Numerics, ObstacleCbf, Role};
+use crate::config::{Numerics, ObstacleCbf, Role};
 use crate::faults::{ActuationBounds, Faults, NoiseBounds};
 use crate::geometry::Vec2;
-use crate::methods::{MethodSpec, Terms};
+use crate::methods::Method;
+use crate::methods::MethodSpec;
 use crate::observation::Observation;
 use crate::oscillator;
 use crate::params::ModelParams;
@@ -26,6 +28,7 @@ use crate::qp::{HalfPlane, LimitSet};
 use crate::record::QpTag;
 use crate::robust::{self, Memory};
 use crate::scenario::{Scenario, ValidationError};
+use nominal::Terms;
 
 /// What a robot knows about itself.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -40,7 +40,8 @@ pub mod record;
 pub mod scenario;
 pub use scenario::scenes;
 
-pub use config::{Integrator, Method, Numerics, ObstacleCbf, Role};
+pub use config::{Integrator, Numerics, ObstacleCbf, Role};
+pub use methods::Method;
 pub use obstacles::Obstacle;
 pub use params::ModelParams;
 pub use record::{Frame, QpTag, RobotSample, SeriesRow};

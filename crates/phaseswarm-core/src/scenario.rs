@@ -7,9 +7,10 @@
 //! module [`scenes`] (re-exported here and as `crate::scenes`); [`ValidationError`] and
 //! [`MAX_ROBOTS`] come from [`crate::validation`] (re-exported here).
 
-pub use crate::config::{Integrator, Method, Numerics, ObstacleCbf};
+pub use crate::config::{Integrator, Numerics, ObstacleCbf};
 use crate::faults::Faults;
 use crate::geometry::Vec2;
+pub use crate::methods::Method;
 use crate::obstacles::Obstacle;
 use crate::params::ModelParams;
 pub use crate::validation::{MAX_ROBOTS, ValidationError};

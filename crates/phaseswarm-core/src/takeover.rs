@@ -46,9 +46,9 @@
 //! `TAIL_LAG + TAIL_RAMP`). The robots behind a leader that stopped in the
 //! gap then have time to pass it before the front of the swarm is out of their range.
 
-use crate::config::Method;
 use crate::faults::FailureFaults;
 use crate::geometry::Vec2;
+use crate::methods::Method;
 use crate::path::Path;
 use crate::validation::ValidationError;
 

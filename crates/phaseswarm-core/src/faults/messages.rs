@@ -118,7 +118,7 @@ impl MessageFaults {
     /// Whether received phases are advanced by their sender's natural frequency under `method`:
     /// as set, or by default for the robust methods (`cbf-rhr`, `cbf-yield`, `cbf-robust`) and not
     /// for the paper's, whose Eq. (8)–(9) use a phase as it is received.
-    pub fn predicts(&self, method: crate::config::Method) -> bool {
+    pub fn predicts(&self, method: crate::methods::Method) -> bool {
         self.predict
             .unwrap_or(!method.is_paper_method() && method.uses_cbf())
     }

@@ -8,8 +8,9 @@
 //! fields; a hook a model does not need keeps its default, which does nothing.
 
 use super::{FaultKey, FaultReport, FaultTally, FaultValue};
-use crate::config::{Integrator, Method, Numerics};
+use crate::config::{Integrator, Numerics};
 use crate::geometry::Vec2;
+use crate::methods::Method;
 use crate::observation::Observation;
 use crate::params::ModelParams;
 

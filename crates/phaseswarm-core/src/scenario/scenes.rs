@@ -10,8 +10,9 @@
 //! * [`lattice`] — square and hexagonal lattices for generated swarms.
 
 use super::Scenario;
-use crate::config::{Integrator, Method, Numerics, ObstacleCbf};
+use crate::config::{Integrator, Numerics, ObstacleCbf};
 use crate::geometry::Vec2;
+use crate::methods::Method;
 use crate::obstacles::Obstacle;
 use crate::params::ModelParams;
 use crate::validation::{MAX_ROBOTS, ValidationError};
