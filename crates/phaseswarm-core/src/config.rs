@@ -1,5 +1,5 @@
-//! The named choices of a run: which controller ([`Method`], defined with each method's spec in
-//! [`crate::methods`]), which discretization of Eq. (1)
+//! The named choices of a run: which controller ([`Method`](crate::methods::Method), defined
+//! with each method's spec in [`crate::methods`]), which discretization of Eq. (1)
 //! ([`Integrator`]), which reading of the obstacle CBF ([`ObstacleCbf`]), how `exp`/`atan2` are
 //! computed ([`Numerics`]), and a robot's
 //! [`Role`]. Each has one name in files and on the command line (`name`, `from_name`).

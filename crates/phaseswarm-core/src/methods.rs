@@ -64,11 +64,11 @@ pub struct MethodSpec {
     /// input within `input_bound` ([`crate::qp::solve_prioritized`]).
     pub robust: bool,
     /// The leader takes `leader_share` of each pair's budget and followers aim Eq. (9) at the
-    /// queue point behind it ([`robust::pair_share`], [`robust::queued_phase_gradient`]). Only
+    /// queue point behind it ([`robust::pair_share`](crate::robust::pair_share), [`robust::queued_phase_gradient`](crate::robust::queued_phase_gradient)). Only
     /// with `robust`, as `symmetry_breaking`.
     pub leader_priority: bool,
     /// The right-hand rule, the detour round a stopped robot and the deadlock detector's
-    /// memory ([`robust::symmetry_break`], [`robust::detour`], [`robust::next_memory`]).
+    /// memory ([`robust::symmetry_break`](crate::robust::symmetry_break), [`robust::detour`](crate::robust::detour), [`robust::next_memory`](crate::robust::next_memory)).
     pub symmetry_breaking: bool,
     /// The nominal input.
     pub nominal: Nominal,
@@ -176,12 +176,12 @@ pub enum Nominal {
     /// method draws one).
     Paper,
     /// The robust methods without leader priority: leader `u_trace` at its pace
-    /// ([`robust::leader_pace`]), followers `f^P + f^F` plus the lost followers' guidance
-    /// ([`robust::lost_guidance`]); a follower ahead of all its guides `f^F` plus its path
-    /// guidance instead ([`robust::ahead_guidance`]).
+    /// ([`robust::leader_pace`](crate::robust::leader_pace)), followers `f^P + f^F` plus the lost followers' guidance
+    /// ([`robust::lost_guidance`](crate::robust::lost_guidance)); a follower ahead of all its guides `f^F` plus its path
+    /// guidance instead ([`robust::ahead_guidance`](crate::robust::ahead_guidance)).
     Robust,
     /// The robust methods with leader priority: as [`Nominal::Robust`], with `f^P` aimed at the
-    /// queue point and the yield term ([`robust::yield_force`]) before the guidance.
+    /// queue point and the yield term ([`robust::yield_force`](crate::robust::yield_force)) before the guidance.
     Yield,
 }
 
