@@ -110,19 +110,31 @@ pub fn lost_guidance(
     path: &crate::path::PathFollower,
     p: &ModelParams,
 ) -> Vec2 {
-    if p.lost_guidance == 0.0
-        || obs
-            .neighbors
-            .iter()
-            .any(|nb| nb.role == Role::Leader || (nb.phase_known() && nb.phase > own_phase))
-    {
+    if p.lost_guidance == 0.0 || obs.neighbors.iter().any(|nb| is_guide(nb, own_phase)) {
         return Vec2::ZERO;
     }
+    path_pull(own_position, path, p, p.lost_guidance).unwrap_or(Vec2::ZERO)
+}
+
+/// A guide of a follower with phase `own_phase`: the leader, or a neighbour whose phase is known
+/// and ahead of its own.
+#[inline]
+fn is_guide(nb: &NeighborObs, own_phase: f64) -> bool {
+    nb.role == Role::Leader || (nb.phase_known() && nb.phase > own_phase)
+}
+
+/// A follower's own path following: towards the path point `lookahead` beyond the one nearest to
+/// it, slowing within `slowdown_radius` of the end, with `weight · k_P` at cruise speed; `None`
+/// when the cruise speed (or η) is 0.
+#[inline]
+fn path_pull(
+    own_position: Vec2,
+    path: &crate::path::PathFollower,
+    p: &ModelParams,
+    weight: f64,
+) -> Option<Vec2> {
     let full = p.damping * path.cruise_speed;
-    if full <= 0.0 {
-        return Vec2::ZERO;
-    }
-    path.trace(own_position, 0.0, p.damping).force * (p.lost_guidance * p.k_p / full)
+    (full > 0.0).then(|| path.trace(own_position, 0.0, p.damping).force * (weight * p.k_p / full))
 }
 
 /// How far behind a follower along the mission path (m, in arc length of the nearest path
@@ -181,24 +193,20 @@ pub fn ahead_guidance(
     if p.ahead_guidance == 0.0 {
         return None;
     }
-    let mut guides = obs
-        .neighbors
-        .iter()
-        .filter(|nb| nb.role == Role::Leader || (nb.phase_known() && nb.phase > own_phase))
-        .peekable();
-    guides.peek()?;
-    let own_s = extended_arc_length(&path.path, own_position);
-    let (mut behind, mut ahead) = (false, false);
-    for nb in guides {
+    let mut own_s = None;
+    let mut behind = false;
+    for nb in obs.neighbors.iter().filter(|nb| is_guide(nb, own_phase)) {
+        let own_s = *own_s.get_or_insert_with(|| extended_arc_length(&path.path, own_position));
         let s = extended_arc_length(&path.path, own_position + nb.rel_position);
+        if s > own_s + GUIDE_LEVEL {
+            return None;
+        }
         behind |= s < own_s - GUIDE_BEHIND;
-        ahead |= s > own_s + GUIDE_LEVEL;
     }
-    let full = p.damping * path.cruise_speed;
-    if !behind || ahead || full <= 0.0 {
+    if !behind {
         return None;
     }
-    Some(path.trace(own_position, 0.0, p.damping).force * (p.ahead_guidance * p.k_p / full))
+    path_pull(own_position, path, p, p.ahead_guidance)
 }
 
 /// The leader's pace factor: `min(1, n / leader_wait)` with `n` the number of robots it sees

@@ -509,7 +509,7 @@ pub(crate) mod tests {
     fn walls_match_core() {
         let np = phaseswarm_core::scenario::narrow_passage();
         assert_eq!(
-            sections::field_walls(np.field.0, np.field.1).to_vec(),
+            phaseswarm_core::scenes::field_walls(np.field.0, np.field.1).to_vec(),
             np.obstacles[..4].to_vec()
         );
     }

@@ -57,6 +57,30 @@ pub fn lattice(
         .collect()
 }
 
+/// The four boundary walls of the field `[lo, hi]` as segments, in the order bottom, right, top,
+/// left (what a scenario file's `field.walls = true` adds before its own obstacles).
+pub fn field_walls(lo: Vec2, hi: Vec2) -> [Obstacle; 4] {
+    let v = Vec2::new;
+    [
+        Obstacle::Segment {
+            a: v(lo.x, lo.y),
+            b: v(hi.x, lo.y),
+        },
+        Obstacle::Segment {
+            a: v(hi.x, lo.y),
+            b: v(hi.x, hi.y),
+        },
+        Obstacle::Segment {
+            a: v(hi.x, hi.y),
+            b: v(lo.x, hi.y),
+        },
+        Obstacle::Segment {
+            a: v(lo.x, hi.y),
+            b: v(lo.x, lo.y),
+        },
+    ]
+}
+
 /// The paper's Fig. 5 scene in our reading (our reading of the paper's Section 4 and Fig. 5; ARCHITECTURE.md): field
 /// `[0,16]²` closed by boundary walls (segments), one wall `x ∈ [7.5, 8.5]` with a 2.5 m gap at
 /// `y ∈ [6.75, 9.25]`, 20 robots in a hexagonal block with the leader (index 0) at (5, 8), path
@@ -71,23 +95,8 @@ pub fn narrow_passage_with_gap(gap: f64) -> Scenario {
     let v = Vec2::new;
     let (lo, hi) = (v(0.0, 0.0), v(16.0, 16.0));
     let (g0, g1) = (8.0 - gap / 2.0, 8.0 + gap / 2.0);
-    let obstacles = vec![
-        Obstacle::Segment {
-            a: v(0.0, 0.0),
-            b: v(16.0, 0.0),
-        },
-        Obstacle::Segment {
-            a: v(16.0, 0.0),
-            b: v(16.0, 16.0),
-        },
-        Obstacle::Segment {
-            a: v(16.0, 16.0),
-            b: v(0.0, 16.0),
-        },
-        Obstacle::Segment {
-            a: v(0.0, 16.0),
-            b: v(0.0, 0.0),
-        },
+    let mut obstacles = field_walls(lo, hi).to_vec();
+    obstacles.extend([
         Obstacle::Rect {
             min: v(7.5, 0.0),
             max: v(8.5, g0),
@@ -96,7 +105,7 @@ pub fn narrow_passage_with_gap(gap: f64) -> Scenario {
             min: v(7.5, g1),
             max: v(8.5, 16.0),
         },
-    ];
+    ]);
     let robots = NARROW_PASSAGE_ROBOTS
         .iter()
         .map(|&[x, y]| v(x, y))
@@ -168,24 +177,7 @@ pub fn scaled_passage(n: usize) -> Scenario {
     let field_lo = v(0.0, 0.0);
     let field_hi = v(target.x + 2.0 * scale + 2.0, origin.y + height + 2.0);
     let (g0, g1) = (x_l.y - gap / 2.0, x_l.y + gap / 2.0);
-    let mut obstacles = vec![
-        Obstacle::Segment {
-            a: v(field_lo.x, field_lo.y),
-            b: v(field_hi.x, field_lo.y),
-        },
-        Obstacle::Segment {
-            a: v(field_hi.x, field_lo.y),
-            b: v(field_hi.x, field_hi.y),
-        },
-        Obstacle::Segment {
-            a: v(field_hi.x, field_hi.y),
-            b: v(field_lo.x, field_hi.y),
-        },
-        Obstacle::Segment {
-            a: v(field_lo.x, field_hi.y),
-            b: v(field_lo.x, field_lo.y),
-        },
-    ];
+    let mut obstacles = field_walls(field_lo, field_hi).to_vec();
     if g0 > field_lo.y {
         obstacles.push(Obstacle::Rect {
             min: v(wall_x, field_lo.y),
@@ -506,23 +498,8 @@ fn grown_passage_scene(area: &StartArea, n: usize, gap: f64) -> Scenario {
     let (g0, g1) = (x_l.y - gap / 2.0, x_l.y + gap / 2.0);
     let mut s = narrow_passage_with_gap(gap);
     s.field = (lo, hi);
-    s.obstacles = vec![
-        Obstacle::Segment {
-            a: v(lo.x, lo.y),
-            b: v(hi.x, lo.y),
-        },
-        Obstacle::Segment {
-            a: v(hi.x, lo.y),
-            b: v(hi.x, hi.y),
-        },
-        Obstacle::Segment {
-            a: v(hi.x, hi.y),
-            b: v(lo.x, hi.y),
-        },
-        Obstacle::Segment {
-            a: v(lo.x, hi.y),
-            b: v(lo.x, lo.y),
-        },
+    s.obstacles = field_walls(lo, hi).to_vec();
+    s.obstacles.extend([
         Obstacle::Rect {
             min: v(wall, lo.y),
             max: v(wall + 1.0, g0),
@@ -531,7 +508,7 @@ fn grown_passage_scene(area: &StartArea, n: usize, gap: f64) -> Scenario {
             min: v(wall, g1),
             max: v(wall + 1.0, hi.y),
         },
-    ];
+    ]);
     s.waypoints = vec![x_l, v(wall - 1.0, x_l.y), v(wall + 2.0, x_l.y), target];
     s.target = target;
     s

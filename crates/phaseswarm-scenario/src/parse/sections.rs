@@ -99,7 +99,7 @@ impl Reader<'_> {
         };
         let mut obstacles = Vec::new();
         if walls {
-            obstacles.extend(field_walls(lo, hi));
+            obstacles.extend(phaseswarm_core::scenes::field_walls(lo, hi));
         }
 
         // [[obstacles]]
@@ -323,28 +323,4 @@ impl Reader<'_> {
             err
         })
     }
-}
-
-/// The four boundary walls of the field, in the order bottom, right, top, left (as
-/// `phaseswarm_core::scenario::narrow_passage` builds them).
-pub(super) fn field_walls(lo: Vec2, hi: Vec2) -> [Obstacle; 4] {
-    let v = Vec2::new;
-    [
-        Obstacle::Segment {
-            a: v(lo.x, lo.y),
-            b: v(hi.x, lo.y),
-        },
-        Obstacle::Segment {
-            a: v(hi.x, lo.y),
-            b: v(hi.x, hi.y),
-        },
-        Obstacle::Segment {
-            a: v(hi.x, hi.y),
-            b: v(lo.x, hi.y),
-        },
-        Obstacle::Segment {
-            a: v(lo.x, hi.y),
-            b: v(lo.x, lo.y),
-        },
-    ]
 }
