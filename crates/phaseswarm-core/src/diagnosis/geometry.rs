@@ -241,6 +241,7 @@ pub fn constriction_width(
     if c.is_finite() {
         seeds.push(c);
     }
+    let all: Vec<Near> = obstacles.iter().map(Near::new).collect();
     // Grid cells (i, j) ↦ point (i h, j h) within r of a seed.
     let mut cells: Vec<(i64, i64)> = Vec::new();
     // At most MAX_SEARCH_CELLS cells either way (200 m at the 0.2 m spacing): the grid around a
@@ -250,6 +251,11 @@ pub fn constriction_width(
     } else {
         0
     };
+    // A point farther than max/2 from every obstacle has no chord shorter than `max` (a chord is
+    // at least twice the point's clearance), so each seed's square of cells is cut to the box
+    // around the obstacles' boxes grown by max/2: the same width, without enumerating the open
+    // space of a huge visible range.
+    let reach = max / 2.0;
     for p in &seeds {
         let (fi, fj) = ((p.x / h).round(), (p.y / h).round());
         // A robot flung beyond ±1e15 cells (2e14 m) has no grid index with room around it.
@@ -257,8 +263,29 @@ pub fn constriction_width(
             continue;
         }
         let (ci, cj) = (fi as i64, fj as i64);
-        for i in ci - k..=ci + k {
-            for j in cj - k..=cj + k {
+        // The square [c - k, c + k]² cut to each grown box (`max`/`min` ignore a NaN bound and
+        // keep the casts in range); the cells kept span the cut boxes.
+        let cut = |c: i64, lo: f64, hi: f64| {
+            let (a, b) = ((c - k) as f64, (c + k) as f64);
+            let first = ((lo - reach) / h).floor().max(a);
+            let last = ((hi + reach) / h).ceil().min(b);
+            (first <= last).then_some((first as i64, last as i64))
+        };
+        let mut span: Option<(i64, i64, i64, i64)> = None;
+        for o in &all {
+            if let (Some((i0, i1)), Some((j0, j1))) =
+                (cut(ci, o.lo.x, o.hi.x), cut(cj, o.lo.y, o.hi.y))
+            {
+                span = Some(span.map_or((i0, i1, j0, j1), |(a0, a1, b0, b1)| {
+                    (a0.min(i0), a1.max(i1), b0.min(j0), b1.max(j1))
+                }));
+            }
+        }
+        let Some((i0, i1, j0, j1)) = span else {
+            continue;
+        };
+        for i in i0..=i1 {
+            for j in j0..=j1 {
                 let q = Vec2::new(i as f64 * h, j as f64 * h);
                 if q.distance(*p) <= r {
                     cells.push((i, j));
@@ -268,7 +295,6 @@ pub fn constriction_width(
     }
     cells.sort_unstable();
     cells.dedup();
-    let all: Vec<Near> = obstacles.iter().map(Near::new).collect();
     let dirs = chord_directions();
     let mut near: Vec<Near> = Vec::with_capacity(all.len());
     let mut best = max;
@@ -319,6 +345,83 @@ mod tests {
         assert!(huge <= w, "{huge} > {w}");
         assert!(start.elapsed() < std::time::Duration::from_secs(30));
         assert!(constriction_width(&wall, &near, 0, f64::NAN, 10.0) >= w);
+    }
+
+    /// Cutting each seed's square to the obstacles' grown boxes changes no width: the cut search
+    /// equals the whole square's, point for point, on walls with a gap, a forest of discs and a
+    /// segment, for visible ranges from 0.5 m to 30 m and several search limits.
+    #[test]
+    fn cut_search_equals_the_whole_square() {
+        fn whole_square(obstacles: &[Obstacle], positions: &[Vec2], r: f64, max: f64) -> f64 {
+            let h = SAMPLE_SPACING;
+            let dirs = chord_directions();
+            let k = (r / h).ceil() as i64;
+            let mut seeds = positions.to_vec();
+            seeds.push(crate::metrics::center(positions));
+            let mut best = max;
+            for p in &seeds {
+                let (ci, cj) = ((p.x / h).round() as i64, (p.y / h).round() as i64);
+                for i in ci - k..=ci + k {
+                    for j in cj - k..=cj + k {
+                        let q = Vec2::new(i as f64 * h, j as f64 * h);
+                        if q.distance(*p) > r {
+                            continue;
+                        }
+                        // The same pruning as the search itself (a chord is at least
+                        // twice q's clearance).
+                        let near: Vec<Near> = obstacles
+                            .iter()
+                            .map(Near::new)
+                            .filter(|o| o.lower_bound(q) < best)
+                            .collect();
+                        if near.is_empty() {
+                            continue;
+                        }
+                        let d = clearance(&near, q, best);
+                        if d < FREE_MIN || 2.0 * d >= best {
+                            continue;
+                        }
+                        best = best.min(free_width_among(&near, q, best, d, &dirs));
+                    }
+                }
+            }
+            if best >= max { f64::INFINITY } else { best }
+        }
+        let walls = vec![
+            Obstacle::Rect {
+                min: Vec2::new(7.5, 0.0),
+                max: Vec2::new(8.5, 3.75),
+            },
+            Obstacle::Rect {
+                min: Vec2::new(7.5, 6.25),
+                max: Vec2::new(8.5, 10.0),
+            },
+            Obstacle::Segment {
+                a: Vec2::new(12.0, 1.0),
+                b: Vec2::new(14.0, 2.5),
+            },
+        ];
+        let forest: Vec<Obstacle> = (0..12)
+            .map(|n| Obstacle::Circle {
+                center: Vec2::new(3.0 + 1.7 * f64::from(n % 4), 2.0 + 2.3 * f64::from(n / 4)),
+                radius: 0.3 + 0.05 * f64::from(n % 3),
+            })
+            .collect();
+        let robots = [
+            Vec2::new(5.0, 5.0),
+            Vec2::new(6.1, 4.4),
+            Vec2::new(9.3, 5.2),
+            Vec2::new(4.2, 3.1),
+        ];
+        for obstacles in [&walls, &forest] {
+            for r in [0.5, 1.5, 4.0, 30.0] {
+                for max in [1.0, 3.8, 7.6] {
+                    let cut = constriction_width(obstacles, &robots, 0, r, max);
+                    let whole = whole_square(obstacles, &robots, r, max);
+                    assert_eq!(cut.to_bits(), whole.to_bits(), "r {r}, max {max}");
+                }
+            }
+        }
     }
 
     /// The chord searches' distance queries give `distance_lower_bound` and `nearest().distance`
