@@ -183,6 +183,9 @@ params! {
     /// Weight of the detour around a stopped neighbour (`robust::detour`), relative to k_P
     /// (0: off).
     failed_detour: "failed_detour", "1", "detour around failed robots (cbf-rhr, cbf-robust)", 1.0, NonNegative, "A blocked follower touching a failed (stopped) robot goes around it, along its boundary, until past where it was blocked (this times k_P; 0: off).";
+    /// Weight of a failed (stopped) neighbour in a follower's Eq. (4) spacing sum under the
+    /// robust methods (1: as any neighbour, as in the paper's methods; 0: left out).
+    failed_spacing: "failed_spacing", "1", "failed robots (cbf-rhr, cbf-yield, cbf-robust)", 1.0, UnitInterval, "Weight of a failed (stopped) neighbour in a follower's spacing force, Eq. (4) (1: as any neighbour; 0: left out, which helps with stopped followers and hurts with a stopped leader; docs/robust-methods.md).";
     /// The largest input the robust methods apply: a QP whose solution lies beyond it is solved
     /// within it, with the obstacle rows and this bound hard and the pair rows relaxed (two
     /// nearly opposite pair rows otherwise meet only at a far vertex).

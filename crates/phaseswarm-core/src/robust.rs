@@ -309,10 +309,13 @@ pub const DETOUR_MAX_TIME: f64 = 30.0;
 /// robot along its boundary until it is past the point where it was blocked:
 ///
 /// - **starts** when the deadlock response is on (`memory.hold > 0`), the nearest failed
-///   neighbour is within r_s + [`DETOUR_CONTACT`], the nearest obstacle surface within
-///   r_so + [`DETOUR_CONTACT`], and the stopped robot is nearer than r_s + r_so to that
-///   surface point (no robot fits between them: a pocket); the side is the tangent pointing away
-///   from the surface, out of the pocket, and is kept for the whole detour;
+///   neighbour is within r_s + [`DETOUR_CONTACT`], and a *blocker* is in contact too, with no
+///   room for a robot between it and the stopped robot (a pocket): the nearest obstacle surface
+///   within r_so + [`DETOUR_CONTACT`] and nearer than r_s + r_so to the stopped robot, or else
+///   another stopped robot within r_s + [`DETOUR_CONTACT`] and nearer than 2 r_s to the first
+///   (a chain of stopped robots); the side is the tangent pointing away from the blocker, out of
+///   the pocket, and is kept for the whole detour (round the next stopped robot of a chain too,
+///   once that one is the nearest: the boundary of the chain is followed);
 /// - **goes** along that tangent, pulled back to r_s + [`DETOUR_HUG`] from the stopped robot,
 ///   with the magnitude `failed_detour · k_P` (or the nominal's, if larger);
 /// - **ends** when the robot's arc length along the mission path exceeds the one where it
@@ -362,20 +365,30 @@ pub fn detour(
         if memory.hold <= 0.0 || rho > r_s + DETOUR_CONTACT {
             return (None, off);
         }
-        // Pinned: the nearest obstacle surface is in contact too.
-        let Some(wall) = obs
+        // Pinned: the nearest obstacle surface, or another stopped robot, is in contact too, and
+        // no robot fits between it and the stopped robot (a pocket). `normal` points from the
+        // blocker to this robot.
+        let wall = obs
             .obstacles
             .iter()
             .min_by(|a, b| a.distance.total_cmp(&b.distance))
             .filter(|o| o.distance <= p.obstacle_safety_distance + DETOUR_CONTACT)
-        else {
+            .filter(|o| (rel - o.rel_point).norm() < r_s + p.obstacle_safety_distance)
+            .map(|o| o.normal);
+        let normal = wall.or_else(|| {
+            obs.neighbors
+                .iter()
+                .enumerate()
+                .filter(|&(k, nb)| obs.neighbor_failed(k) && nb.rel_position != rel)
+                .map(|(_, nb)| nb.rel_position)
+                .filter(|&b| b.norm() <= r_s + DETOUR_CONTACT && (b - rel).norm() < 2.0 * r_s)
+                .min_by(|a, b| a.norm().total_cmp(&b.norm()))
+                .map(|b| b * (-1.0 / b.norm()))
+        });
+        let Some(normal) = normal else {
             return (None, off);
         };
-        // A pocket: the stopped robot is too near that surface for a robot to pass between.
-        if (rel - wall.rel_point).norm() >= r_s + p.obstacle_safety_distance {
-            return (None, off);
-        }
-        let toward = tangent.dot(wall.normal);
+        let toward = tangent.dot(normal);
         m.detour = if toward >= 0.0 { 1.0 } else { -1.0 };
         m.detour_from = path.path.nearest_arc_length(position);
         m.detour_time = 0.0;
@@ -606,6 +619,71 @@ mod tests {
             ..p
         };
         assert!(none(Role::Follower, &holding, &obs, &off));
+    }
+
+    /// A chain of stopped robots 0.8 m apart (no room between them) with no wall near: a
+    /// follower pressed against the chain's first robot, in its deadlock response, goes round
+    /// it away from the second, out of the pocket; with the two 1.65 m apart (room for a robot
+    /// between them) it does not.
+    #[test]
+    fn a_follower_pinned_at_a_chain_of_stopped_robots_goes_round_its_end() {
+        let p = ModelParams::default();
+        let path = crate::path::PathFollower {
+            path: crate::path::Path::new(&[Vec2::new(0.0, 8.0), Vec2::new(12.0, 8.0)]),
+            cruise_speed: 0.1,
+            lookahead: p.lookahead,
+            slowdown_radius: p.slowdown_radius,
+        };
+        let position = Vec2::new(2.5, 8.4);
+        // The nearest stopped robot 0.8 m east-south-east, the next 0.8 m north-east of it.
+        let first = Vec2::new(0.62, -0.5) * (0.8 / Vec2::new(0.62, -0.5).norm());
+        let second = first + Vec2::new(0.19, 0.78) * (0.8 / Vec2::new(0.19, 0.78).norm());
+        let chain = |second: Vec2| Observation {
+            neighbors: vec![
+                nb(first.x, first.y, Role::Follower),
+                nb(second.x, second.y, Role::Follower),
+            ],
+            obstacles: vec![],
+            leader_heading: None,
+            failed: vec![true, true],
+        };
+        let holding = Memory {
+            hold: 1.0,
+            ..Memory::default()
+        };
+        let nominal = Vec2::new(3.0, 0.0); // along the path, into the chain
+        let (u, m) = detour(
+            nominal,
+            Role::Follower,
+            position,
+            &holding,
+            &chain(second),
+            &path,
+            &p,
+        );
+        let u = u.expect("pinned at a chain: a detour");
+        let blocker = (second - first) * (1.0 / (second - first).norm());
+        assert!(
+            u.dot(blocker) < 0.0,
+            "away from the chain's next robot: {u:?}"
+        );
+        assert!(m.detour != 0.0);
+        // The second one in contact too but on the far side, 1.65 m from the first: room for a
+        // robot between them, not a pocket.
+        let far = first * (-0.85 / 0.8);
+        assert!(
+            detour(
+                nominal,
+                Role::Follower,
+                position,
+                &holding,
+                &chain(far),
+                &path,
+                &p
+            )
+            .0
+            .is_none()
+        );
     }
 
     #[test]

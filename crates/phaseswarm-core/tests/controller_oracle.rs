@@ -43,7 +43,12 @@ fn controller(
     numerics: Numerics,
     seed: u64,
 ) -> Controller {
-    let p = ModelParams::default();
+    // A failed neighbour weighs in Eq. (4)'s sum as any other (`failed_spacing` = 1), as it
+    // did when the reference was frozen; `failed_spacing_leaves_a_stopped_robot_out` tests 0.
+    let p = ModelParams {
+        failed_spacing: 1.0,
+        ..ModelParams::default()
+    };
     Controller {
         params: p,
         method,
@@ -194,4 +199,52 @@ proptest! {
             prop_assert_eq!(row_bits(&public), row_bits(&rows));
         }
     }
+}
+
+/// `failed_spacing` = 0 (an option of the robust methods) leaves a failed neighbour out of a
+/// follower's Eq. (4) sum: its nominal input is the one it has without that neighbour (whose
+/// phase, as a failed robot's, is unknown), while the neighbour's CBF row stays. At 1, and
+/// always under the paper's methods, the stopped robot pulls as any neighbour.
+#[test]
+fn failed_spacing_leaves_a_stopped_robot_out() {
+    let stopped = NeighborObs {
+        rel_position: Vec2::new(1.3, 0.4),
+        rel_velocity: Vec2::new(-0.1, 0.0),
+        phase: f64::NAN,
+        role: Role::Follower,
+    };
+    let with = Observation {
+        neighbors: vec![stopped],
+        obstacles: vec![],
+        leader_heading: None,
+        failed: vec![true],
+    };
+    let without = Observation {
+        neighbors: vec![],
+        obstacles: vec![],
+        leader_heading: None,
+        failed: vec![],
+    };
+    let own = OwnState::new(
+        Vec2::new(2.0, 0.5),
+        Vec2::new(0.05, 0.0),
+        1.0,
+        Role::Follower,
+    );
+    let nominal = |method: Method, weight: f64, obs: &Observation| {
+        let mut c = controller(method, None, Numerics::Exact, 7);
+        c.params.failed_spacing = weight;
+        let mut rows = Vec::new();
+        let d = c.decide(&own, obs, &mut rows);
+        (d.nominal, rows.len())
+    };
+    let alone = nominal(Method::CbfRobust, 0.0, &without).0;
+    let (left_out, rows) = nominal(Method::CbfRobust, 0.0, &with);
+    assert_eq!(left_out, alone);
+    assert_eq!(rows, 1, "the stopped robot's CBF row stays");
+    assert_ne!(nominal(Method::CbfRobust, 1.0, &with).0, alone);
+    // The paper's methods do not read the parameter.
+    let paper = nominal(Method::CbfCos, 0.0, &with).0;
+    assert_eq!(paper, nominal(Method::CbfCos, 1.0, &with).0);
+    assert_ne!(paper, nominal(Method::CbfCos, 0.0, &without).0);
 }

@@ -67,11 +67,12 @@ impl Controller {
         let p = &self.params;
         if spec.robust {
             let q = self.row_params(spec);
+            let w = q.failed_spacing;
             return if spec.leader_priority {
                 let queue = obs.leader_heading;
-                self.neighbor_pass::<true, true, false, true>(own, obs, &q, queue, exp, rows)
+                self.neighbor_pass::<true, true, false, true>(own, obs, &q, queue, w, exp, rows)
             } else {
-                self.neighbor_pass::<false, true, false, true>(own, obs, &q, None, exp, rows)
+                self.neighbor_pass::<false, true, false, true>(own, obs, &q, None, w, exp, rows)
             };
         }
         if !spec.cbf {
@@ -79,13 +80,13 @@ impl Controller {
         }
         match (obs.failed.is_empty(), own.role) {
             (true, Role::Follower) => {
-                self.neighbor_pass::<false, false, true, true>(own, obs, p, None, exp, rows)
+                self.neighbor_pass::<false, false, true, true>(own, obs, p, None, 1.0, exp, rows)
             }
             (true, Role::Leader) => {
-                self.neighbor_pass::<false, false, false, true>(own, obs, p, None, exp, rows)
+                self.neighbor_pass::<false, false, false, true>(own, obs, p, None, 1.0, exp, rows)
             }
             (false, _) => {
-                self.neighbor_pass::<false, true, false, true>(own, obs, p, None, exp, rows)
+                self.neighbor_pass::<false, true, false, true>(own, obs, p, None, 1.0, exp, rows)
             }
         }
     }
@@ -100,14 +101,16 @@ impl Controller {
         rows: &mut Vec<HalfPlane>,
     ) -> NeighborSums {
         let p = &self.params;
-        self.neighbor_pass::<false, false, false, false>(own, obs, p, None, exp, rows)
+        self.neighbor_pass::<false, false, false, false>(own, obs, p, None, 1.0, exp, rows)
     }
 
     /// One pass over the neighbours: the sums of Eq. (8), Eq. (9) and Eq. (4), and with `ROWS`
     /// each neighbour's CBF row (with parameters `q`, the pair's share under leader
     /// `PRIORITY`), then the obstacle rows, into `rows` (cleared first). `queue`: the leader's
     /// heading when followers aim Eq. (9) at the queue point behind the leader
-    /// ([`robust::queued_phase_gradient`]); `exp` computes Eq. (4)'s `e^{−r}` (as
+    /// ([`robust::queued_phase_gradient`]); `failed_weight`: a failed neighbour's weight in
+    /// Eq. (4)'s sum (1 under the paper's methods, `failed_spacing` under the robust ones);
+    /// `exp` computes Eq. (4)'s `e^{−r}` (as
     /// [`Controller::numerics`] says). Eq. (9) and Eq. (4) are summed for followers only.
     /// Without `FAILURES` no neighbour is taken as failed (for an observation whose `failed`
     /// is empty, where [`Observation::neighbor_failed`] is false for every neighbour). With
@@ -124,6 +127,7 @@ impl Controller {
         obs: &Observation,
         q: &ModelParams,
         queue: Option<Vec2>,
+        failed_weight: f64,
         exp: impl Fn(f64) -> f64 + Copy,
         rows: &mut Vec<HalfPlane>,
     ) -> NeighborSums {
@@ -164,7 +168,11 @@ impl Controller {
             }
             if follower {
                 if let Some(t) = forces::spacing_term(rel * inv_rc, exp) {
-                    sums.spacing -= t;
+                    if FAILURES && obs.neighbor_failed(k) {
+                        sums.spacing -= t * failed_weight;
+                    } else {
+                        sums.spacing -= t;
+                    }
                 }
             }
             if ROWS {

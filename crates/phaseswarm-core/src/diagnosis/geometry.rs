@@ -318,6 +318,128 @@ pub fn constriction_width(
     if best >= max { f64::INFINITY } else { best }
 }
 
+/// The grid spacing of [`cut_off`] (m); grown for a field so large that the grid would hold
+/// more than [`CUT_OFF_MAX_CELLS`] points.
+pub const CUT_OFF_SPACING: f64 = 0.05;
+/// The most grid points [`cut_off`] uses.
+pub const CUT_OFF_MAX_CELLS: usize = 2_000_000;
+/// How far beyond the field [`cut_off`] searches (m): a field without walls does not confine a
+/// way round.
+pub const CUT_OFF_BEYOND: f64 = 2.0;
+
+/// How many of the `running` robots the `stopped` ones (and the obstacles) **cut off** from the
+/// target: a running robot is cut off when no path leads its centre into the target circle
+/// while keeping r_s from every stopped robot's centre and r_so from every obstacle surface.
+///
+/// This is a certified count, never an over-count. The search runs on a square grid of spacing
+/// h ([`CUT_OFF_SPACING`]) over the field grown by [`CUT_OFF_BEYOND`], 8-connected, and counts a
+/// grid point as open when it is within δ = h/√2 of meeting those distances (and of the target
+/// circle). Any free point lies within δ of its cell's grid point, and a continuous path passes
+/// through a chain of 8-adjacent cells, so every free path maps to an open grid path: a robot
+/// found without one has no free path at all. (The converse does not hold: a gap narrower than
+/// about 2δ may count as open.) `None` when the target is not finite.
+#[allow(clippy::too_many_arguments)]
+pub fn cut_off(
+    obstacles: &[Obstacle],
+    field: (Vec2, Vec2),
+    stopped: &[Vec2],
+    running: &[Vec2],
+    target: Vec2,
+    target_radius: f64,
+    r_s: f64,
+    r_so: f64,
+) -> Option<usize> {
+    if running.is_empty() {
+        return Some(0);
+    }
+    let lo = field.0 - Vec2::new(CUT_OFF_BEYOND, CUT_OFF_BEYOND);
+    let hi = field.1 + Vec2::new(CUT_OFF_BEYOND, CUT_OFF_BEYOND);
+    let (w, hgt) = (hi.x - lo.x, hi.y - lo.y);
+    if !(target.is_finite() && target_radius.is_finite() && w.is_finite() && hgt.is_finite()) {
+        return None;
+    }
+    let max_cells = CUT_OFF_MAX_CELLS as f64;
+    let h = CUT_OFF_SPACING.max((w * hgt / max_cells).sqrt());
+    let nx = (w / h).ceil() as usize + 1;
+    let ny = (hgt / h).ceil() as usize + 1;
+    if nx.saturating_mul(ny) > 4 * CUT_OFF_MAX_CELLS {
+        return None;
+    }
+    let delta = h * std::f64::consts::FRAC_1_SQRT_2;
+    let all: Vec<Near> = obstacles.iter().map(Near::new).collect();
+    let point = |i: usize, j: usize| Vec2::new(lo.x + i as f64 * h, lo.y + j as f64 * h);
+    let open = |q: Vec2| {
+        stopped.iter().all(|s| q.distance(*s) >= r_s - delta)
+            && clearance(&all, q, r_so) >= r_so - delta
+    };
+    // 0 unknown, 1 open and not yet reached, 2 closed, 3 reached from the target.
+    let mut state = vec![0u8; nx * ny];
+    let mut queue: Vec<usize> = Vec::new();
+    let test = |k: usize, state: &mut Vec<u8>| -> bool {
+        if state[k] == 0 {
+            state[k] = if open(point(k % nx, k / nx)) { 1 } else { 2 };
+        }
+        state[k] == 1
+    };
+    // Seeds: the open grid points within δ of the target circle.
+    let reach = target_radius + delta;
+    let cell = |x: f64, n: usize| ((x / h).floor().max(0.0) as usize).min(n - 1);
+    let (i0, i1) = (
+        cell(target.x - reach - lo.x, nx),
+        cell(target.x + reach - lo.x, nx) + 1,
+    );
+    let (j0, j1) = (
+        cell(target.y - reach - lo.y, ny),
+        cell(target.y + reach - lo.y, ny) + 1,
+    );
+    for j in j0..=j1.min(ny - 1) {
+        for i in i0..=i1.min(nx - 1) {
+            let k = j * nx + i;
+            if point(i, j).distance(target) <= reach && test(k, &mut state) {
+                state[k] = 3;
+                queue.push(k);
+            }
+        }
+    }
+    while let Some(k) = queue.pop() {
+        let (i, j) = ((k % nx) as i64, (k / nx) as i64);
+        for (di, dj) in [
+            (-1, -1),
+            (0, -1),
+            (1, -1),
+            (-1, 0),
+            (1, 0),
+            (-1, 1),
+            (0, 1),
+            (1, 1),
+        ] {
+            let (a, b) = (i + di, j + dj);
+            if a < 0 || b < 0 || a >= nx as i64 || b >= ny as i64 {
+                continue;
+            }
+            let n = b as usize * nx + a as usize;
+            if test(n, &mut state) {
+                state[n] = 3;
+                queue.push(n);
+            }
+        }
+    }
+    // A robot is connected when its nearest grid point (within δ of it) was reached.
+    let reached = |x: Vec2| {
+        let (fx, fy) = (((x.x - lo.x) / h).round(), ((x.y - lo.y) / h).round());
+        if !(fx >= 0.0 && fy >= 0.0 && fx < nx as f64 && fy < ny as f64) {
+            return true; // beyond the searched area: not shown to be cut off
+        }
+        state[fy as usize * nx + fx as usize] == 3
+    };
+    Some(
+        running
+            .iter()
+            .filter(|x| x.is_finite() && !reached(**x))
+            .count(),
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -422,6 +544,47 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// [`cut_off`] on the cases its certificate is about: nothing stopped, a robot ringed by
+    /// four stopped ones (no way out: cut off), a stopped robot in the middle of a 2.5 m gap
+    /// (a 5 cm lane for centres on either side: not cut off) and of a 2.2 m gap (closed: the
+    /// robot behind it is cut off, the one already through is not).
+    #[test]
+    fn cut_off_counts_only_robots_with_no_free_path() {
+        let field = (Vec2::new(0.0, 0.0), Vec2::new(20.0, 10.0));
+        let (target, radius, r_s, r_so) = (Vec2::new(15.0, 5.0), 1.0, 0.8, 0.4);
+        let count = |obstacles: &[Obstacle], stopped: &[Vec2], running: &[Vec2]| {
+            cut_off(
+                obstacles, field, stopped, running, target, radius, r_s, r_so,
+            )
+            .unwrap()
+        };
+        let me = Vec2::new(4.0, 5.0);
+        assert_eq!(count(&[], &[], &[me]), 0);
+        let ring: Vec<Vec2> = [(0.8, 0.0), (0.0, 0.8), (-0.8, 0.0), (0.0, -0.8)]
+            .iter()
+            .map(|&(x, y)| me + Vec2::new(x, y))
+            .collect();
+        assert_eq!(count(&[], &ring, &[me, Vec2::new(10.0, 2.0)]), 1);
+        // Walls across the field and beyond the searched margin, with a gap round y = 5.
+        let wall = |gap: f64| {
+            vec![
+                Obstacle::Rect {
+                    min: Vec2::new(7.5, -5.0),
+                    max: Vec2::new(8.5, 5.0 - gap / 2.0),
+                },
+                Obstacle::Rect {
+                    min: Vec2::new(7.5, 5.0 + gap / 2.0),
+                    max: Vec2::new(8.5, 15.0),
+                },
+            ]
+        };
+        let leader = [Vec2::new(8.0, 5.0)];
+        let through = Vec2::new(12.0, 5.0);
+        assert_eq!(count(&wall(2.5), &leader, &[me, through]), 0);
+        assert_eq!(count(&wall(2.2), &leader, &[me, through]), 1);
+        assert_eq!(count(&wall(2.2), &[], &[me, through]), 0);
     }
 
     /// The chord searches' distance queries give `distance_lower_bound` and `nearest().distance`

@@ -52,7 +52,7 @@
 //! corner narrower than `w_n` counts as one (a dead end the swarm can jam in).
 
 mod geometry;
-pub use geometry::{components, constriction_width, free_width, room_beside};
+pub use geometry::{components, constriction_width, cut_off, free_width, room_beside};
 
 use crate::geometry::Vec2;
 use crate::obstacles::Obstacle;

@@ -257,8 +257,12 @@ impl FaultModel for FailureFaults {
             meaning: "per robot: random exponential failure times instead of time",
         },
     ];
-    const COLUMNS: &'static [&'static str] =
-        &["robots_failed", "first_failure_time", "leader_failed_time"];
+    const COLUMNS: &'static [&'static str] = &[
+        "robots_failed",
+        "first_failure_time",
+        "leader_failed_time",
+        "robots_cut_off",
+    ];
     type State = FailureState;
 
     fn is_on(&self) -> bool {

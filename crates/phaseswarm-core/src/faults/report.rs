@@ -36,6 +36,12 @@ pub struct FaultReport {
     /// The robot that took over from the failed leader.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub new_leader: Option<usize>,
+    /// Running robots that the stopped ones physically cut off from the target at the end: no
+    /// path leads their centre into the target circle keeping r_s from every stopped robot and
+    /// r_so from every obstacle ([`crate::diagnosis::cut_off`], a certified count); `None` when
+    /// no robot stopped.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robots_cut_off: Option<usize>,
 }
 
 /// What the fault models counted in one decide stage (per thread, then summed over the run).
@@ -100,7 +106,14 @@ pub fn failure_cause(mode: FailureMode, r: &FaultReport) -> Option<String> {
     }
     if let (n @ 1.., Some(t)) = (r.robots_failed, r.first_failure_time) {
         let s = if n == 1 { "robot" } else { "robots" };
-        return Some(format!("{n} {s} failed, the first at {t:.1} s"));
+        let failed = format!("{n} {s} failed, the first at {t:.1} s");
+        return Some(match r.robots_cut_off {
+            Some(k @ 1..) => {
+                let s = if k == 1 { "robot" } else { "robots" };
+                format!("{failed}; {k} running {s} cut off from the target by stopped ones")
+            }
+            _ => failed,
+        });
     }
     if let Some(u) = r.phase_unknown_fraction.filter(|&u| u >= UNKNOWN_CAUSE) {
         return Some(format!(

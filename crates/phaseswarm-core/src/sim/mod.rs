@@ -741,7 +741,38 @@ impl Simulation {
     /// What the fault models did so far (robots failed, messages lost, phase ages); `None`
     /// when every fault model is off.
     pub fn fault_report(&self) -> Option<FaultReport> {
-        self.faults.as_ref().map(|f| f.report(self.step))
+        self.faults.as_ref().map(|f| {
+            let mut r = f.report(self.step);
+            if r.robots_failed > 0 {
+                r.robots_cut_off = self.robots_cut_off(f);
+            }
+            r
+        })
+    }
+
+    /// [`FaultReport::robots_cut_off`]: the running robots no free path leads past the stopped
+    /// ones (not the vanished) into the target circle, now.
+    fn robots_cut_off(&self, f: &faults::FaultRuntime) -> Option<usize> {
+        let run = f.running(self.step);
+        let (mut stopped, mut running) = (Vec::new(), Vec::new());
+        for (j, &x) in self.positions.iter().enumerate() {
+            if run(j) {
+                running.push(x);
+            } else if !f.vanished(j, self.step) {
+                stopped.push(x);
+            }
+        }
+        let s = &self.scenario;
+        crate::diagnosis::cut_off(
+            &s.obstacles,
+            s.field,
+            &stopped,
+            &running,
+            s.target,
+            s.target_radius,
+            s.params.safety_distance,
+            s.params.obstacle_safety_distance,
+        )
     }
 }
 

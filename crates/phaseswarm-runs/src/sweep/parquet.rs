@@ -222,6 +222,7 @@ pub fn write_runs(path: &Path, plan: &Plan, recs: &[&RunRecord]) -> Result<()> {
             ints(&|r| f(r).map(|f| f.report.robots_failed as i64)),
             floats(&|r| f(r).and_then(|f| f.report.first_failure_time)),
             floats(&|r| f(r).and_then(|f| f.report.leader_failed_time)),
+            ints(&|r| f(r).and_then(|f| f.report.robots_cut_off.map(|k| k as i64))),
             ints(&|r| f(r).map(|f| f.report.messages_due as i64)),
             ints(&|r| f(r).map(|f| f.report.messages_lost as i64)),
             floats(&|r| f(r).and_then(|f| f.report.message_loss_fraction)),
@@ -331,6 +332,7 @@ pub fn write_summary(path: &Path, plan: &Plan, stats: &[ConfigStats]) -> Result<
             floats(&|s| s.faults.phase_age_max),
             floats(&|s| s.faults.phase_age_mean),
             floats(&|s| s.faults.phase_unknown_fraction),
+            floats(&|s| s.faults.cut_off_runs),
         ];
         extra.extend(SUMMARY_MESSAGE_FAILURE_TAIL.into_iter().zip(data));
     }

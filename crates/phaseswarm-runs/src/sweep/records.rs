@@ -50,11 +50,12 @@ pub const FAULT_TAIL: [&str; 2] = ["input_limited_count", "limit_relaxed_count"]
 /// The columns after [`TAIL`] (and [`FAULT_TAIL`]) in a sweep where some configuration has
 /// phase messages or failures (`[faults.messages]`, `[faults.failures]`; docs/faults.md); absent
 /// otherwise.
-pub const MESSAGE_FAILURE_TAIL: [&str; 11] = [
+pub const MESSAGE_FAILURE_TAIL: [&str; 12] = [
     "success_rule",
     "robots_failed",
     "first_failure_time",
     "leader_failed_time",
+    "robots_cut_off",
     "messages_due",
     "messages_lost",
     "message_loss_fraction",
@@ -495,6 +496,7 @@ fn fault_cells(f: &FaultSummary) -> Vec<String> {
         r.robots_failed.to_string(),
         opt(r.first_failure_time),
         opt(r.leader_failed_time),
+        r.robots_cut_off.map_or(String::new(), |k| k.to_string()),
         r.messages_due.to_string(),
         r.messages_lost.to_string(),
         opt(r.message_loss_fraction),
@@ -528,16 +530,17 @@ fn parse_faults(c: &[String]) -> Result<Option<FaultSummary>, String> {
             robots_failed: int(1)? as usize,
             first_failure_time: optf(2)?,
             leader_failed_time: optf(3)?,
-            messages_due: int(4)?,
-            messages_lost: int(5)?,
-            message_loss_fraction: optf(6)?,
-            phase_age_max: int(7)?,
-            phase_age_mean: optf(8)?,
-            phase_unknown_fraction: optf(9)?,
+            robots_cut_off: optf(4)?.map(|k| k as usize),
+            messages_due: int(5)?,
+            messages_lost: int(6)?,
+            message_loss_fraction: optf(7)?,
+            phase_age_max: int(8)?,
+            phase_age_mean: optf(9)?,
+            phase_unknown_fraction: optf(10)?,
             // Not in the CSV columns (summary.json only).
             ..FaultReport::default()
         },
-        failure_cause: (!c[10].is_empty()).then(|| c[10].clone()),
+        failure_cause: (!c[11].is_empty()).then(|| c[11].clone()),
     }))
 }
 

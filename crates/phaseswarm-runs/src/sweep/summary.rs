@@ -87,6 +87,9 @@ pub struct FaultStats {
     pub phase_age_mean: f64,
     /// Mean over runs of the share of unknown neighbour phases.
     pub phase_unknown_fraction: f64,
+    /// Runs that ended with a running robot cut off from the target by stopped ones
+    /// (`robots_cut_off` ≥ 1: no free path exists, so no controller could have arrived).
+    pub cut_off_runs: f64,
 }
 
 impl FaultStats {
@@ -100,6 +103,7 @@ impl FaultStats {
                 phase_age_max: f64::NAN,
                 phase_age_mean: f64::NAN,
                 phase_unknown_fraction: f64::NAN,
+                cut_off_runs: f64::NAN,
             };
         };
         let mean = |v: Vec<f64>| v.iter().sum::<f64>() / v.len() as f64;
@@ -120,19 +124,24 @@ impl FaultStats {
                     .filter_map(|x| x.report.phase_unknown_fraction)
                     .collect(),
             ),
+            cut_off_runs: f
+                .iter()
+                .filter(|x| x.report.robots_cut_off.is_some_and(|k| k > 0))
+                .count() as f64,
         }
     }
 }
 
 /// The columns of `summary.csv` after [`SUMMARY_TAIL`] (and [`SUMMARY_FAULT_TAIL`]) in a sweep
 /// with phase messages or failures (docs/faults.md); an empty number cell: not defined (no message was due, no phase known).
-pub const SUMMARY_MESSAGE_FAILURE_TAIL: [&str; 6] = [
+pub const SUMMARY_MESSAGE_FAILURE_TAIL: [&str; 7] = [
     "success_rule",
     "robots_failed_mean",
     "message_loss_fraction",
     "phase_age_max",
     "phase_age_mean",
     "phase_unknown_fraction",
+    "cut_off_runs",
 ];
 
 /// The `summary.csv` column stem of a failure mode: `mode_leader_encircled`.
@@ -337,6 +346,7 @@ pub fn summary_csv(plan: &Plan, stats: &[ConfigStats]) -> String {
                     f.phase_age_max,
                     f.phase_age_mean,
                     f.phase_unknown_fraction,
+                    f.cut_off_runs,
                 ]
                 .map(num),
             );
