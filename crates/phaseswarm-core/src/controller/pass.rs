@@ -116,6 +116,7 @@ impl Controller {
     /// is empty, where [`Observation::neighbor_failed`] is false for every neighbour). With
     /// `FOLLOWER` the robot is a follower (the caller has checked `own.role`).
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)] // the hot loop's inputs, kept as plain values
     fn neighbor_pass<
         const PRIORITY: bool,
         const FAILURES: bool,
