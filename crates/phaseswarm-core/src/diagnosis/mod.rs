@@ -52,7 +52,10 @@
 //! corner narrower than `w_n` counts as one (a dead end the swarm can jam in).
 
 mod geometry;
-pub use geometry::{components, constriction_width, cut_off, free_width, room_beside};
+pub use geometry::{
+    CUT_OFF_BEYOND, CUT_OFF_MAX_CELLS, CUT_OFF_SPACING, components, constriction_width, cut_off,
+    free_width, room_beside,
+};
 
 use crate::geometry::Vec2;
 use crate::obstacles::Obstacle;
