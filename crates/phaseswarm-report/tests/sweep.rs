@@ -969,6 +969,7 @@ fn the_faults_study_runs_every_fault_model_and_says_what_safety_rests_on() {
         "| leader: faults.failures.mode = vanish |",
         "| input-limit: faults.input_limit.u_max = 1 |",
         "(loss/plots/arrived_vs_faults.messages.loss.png)",
+        "runs with a robot cut off · arrive and stay without them",
     ] {
         assert!(md.contains(needle), "STUDY.md lacks {needle:?}:\n{md}");
     }
@@ -1012,6 +1013,12 @@ fn the_faults_study_runs_every_fault_model_and_says_what_safety_rests_on() {
             n => n,
         };
         assert_eq!(r["robots_failed"], want, "{r:?}");
+        // A run with a stopped robot says how many running ones it cut off (a count).
+        if want.is_empty() {
+            assert_eq!(r["robots_cut_off"], "", "{r:?}");
+        } else {
+            r["robots_cut_off"].parse::<usize>().expect("a count");
+        }
     }
     for r in rows(&dir.join("leader").join("runs.csv")) {
         assert_eq!(r["leader_failed_time"], "30", "{r:?}");

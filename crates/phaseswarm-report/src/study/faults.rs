@@ -252,6 +252,38 @@ fn safety_overview(w: &mut String, done: &[Done], methods: &[String], r_s: f64, 
 }
 
 /// One sweep: every configuration with its rates, failure modes and safety.
+/// Runs whose stopped robots cut a running robot off from the target (`robots_cut_off` ≥ 1),
+/// and the arrive-and-stay rate with them counted apart; `None` when no run had a robot stop.
+fn cut_off(records: &[&RunRecord]) -> Option<String> {
+    let faults: Vec<_> = records
+        .iter()
+        .filter_map(|r| r.metrics.as_ref())
+        .filter_map(|m| {
+            Some((
+                m.arrived_and_stayed,
+                m.faults.as_ref()?.report.robots_cut_off?,
+            ))
+        })
+        .collect();
+    if faults.is_empty() {
+        return None;
+    }
+    let cut = faults.iter().filter(|(_, c)| *c > 0).count();
+    let rest: Vec<bool> = faults
+        .iter()
+        .filter(|(_, c)| *c == 0)
+        .map(|(a, _)| *a)
+        .collect();
+    let arrived = rest.iter().filter(|&&a| a).count();
+    let rate = if rest.is_empty() {
+        "–".to_string()
+    } else {
+        let share = 100.0 * arrived as f64 / rest.len() as f64;
+        format!("{arrived}/{} = {share:.1} %", rest.len())
+    };
+    Some(format!("{cut} · {rate}"))
+}
+
 fn sweep_section(w: &mut String, d: &Done, dir: &Path, r_s: f64, r_so: f64) {
     let _ = writeln!(
         w,
@@ -259,21 +291,27 @@ fn sweep_section(w: &mut String, d: &Done, dir: &Path, r_s: f64, r_so: f64) {
         d.name,
         d.plan.sweep.description.as_deref().unwrap_or("")
     );
-    config_table_head(
-        w,
-        "fault level",
-        &[
-            "min pair distance",
-            "runs below r_s",
-            "min obstacle clearance",
-            "runs below r_so",
-            "relaxed QPs (runs)",
-        ],
-    );
-    for s in &d.stats {
+    let cuts: Vec<Option<String>> = d
+        .stats
+        .iter()
+        .map(|s| cut_off(&d.records_of(s.config)))
+        .collect();
+    let with_cuts = cuts.iter().any(Option::is_some);
+    let mut columns = vec![
+        "min pair distance",
+        "runs below r_s",
+        "min obstacle clearance",
+        "runs below r_so",
+        "relaxed QPs (runs)",
+    ];
+    if with_cuts {
+        columns.push("runs with a robot cut off · arrive and stay without them");
+    }
+    config_table_head(w, "fault level", &columns);
+    for (s, cut) in d.stats.iter().zip(&cuts) {
         config_row_head(w, d, s);
         let safe = safety(&d.records_of(s.config), r_s, r_so);
-        let _ = writeln!(
+        let _ = write!(
             w,
             " {} | {}/{} | {} | {}/{} | {} ({}) |",
             metres(safe.min_pair),
@@ -284,6 +322,18 @@ fn sweep_section(w: &mut String, d: &Done, dir: &Path, r_s: f64, r_so: f64) {
             safe.n,
             s.qp_relaxed_count,
             s.qp_relaxed_runs
+        );
+        if with_cuts {
+            let _ = write!(w, " {} |", cut.as_deref().unwrap_or("–"));
+        }
+        let _ = writeln!(w);
+    }
+    if with_cuts {
+        let _ = writeln!(
+            w,
+            "\nA robot is *cut off* when the stopped robots leave it no free path to the target \
+             (`robots_cut_off`, a certified count: docs/faults.md); no controller could bring \
+             it there, so those runs are counted apart here and kept in the rates above."
         );
     }
     let _ = writeln!(w);
