@@ -118,9 +118,15 @@ class Simulation:
     -> measure -> apply; ``inputs`` and ``nominal_inputs`` are the decisions of the last step.
     """
 
-    def __init__(self, scenario: Scenario, threads: int = 1) -> None:
+    def __init__(
+        self, scenario: Scenario, threads: int = 1, stop_when_decided: Optional[bool] = None
+    ) -> None:
         """``threads`` worker threads (default 1) decide on a thread pool; the results are
-        bit-identical for any count, and more than 1 pays off only for thousands of robots."""
+        bit-identical for any count, and more than 1 pays off only for thousands of robots.
+        ``stop_when_decided=True`` finishes the run at the step where the swarm has arrived and
+        stayed (the check ``hold`` s after it entered the target) instead of at duration / Tc;
+        ``metrics["ended"]`` is then ``"decided"``. Default ``None``: as the scenario says (off
+        unless its file sets ``stop_when_decided = true``)."""
     def step(self, n: int = 1, nominal: Optional[ArrayLike] = None) -> bool:
         """Advance ``n`` control steps; returns whether the run goes on (False once the last
         step, duration / Tc, has been measured, or a state became non-finite; further calls
@@ -180,7 +186,8 @@ class Simulation:
     def metrics(self) -> Dict[str, Any]:
         """The metrics so far, with the names summary.json gives them: min_pair_distance(_time),
         min_obstacle_clearance(_time), success_time, stall_time, final_center_distance,
-        qp_relaxed_count, max_relaxation, steps, termination. The end-of-run keys
+        qp_relaxed_count, max_relaxation, steps, termination, ended (``duration``, ``decided``
+        or ``non-finite``), each over the steps simulated so far. The end-of-run keys
         (failure_mode, arrived_and_stayed, ...) are in :attr:`diagnosis`."""
     @property
     def diagnosis(self) -> Optional[Dict[str, Any]]:
@@ -220,6 +227,7 @@ def run_recorded(
     trajectories: bool = True,
     threads: int = 1,
     out: Optional["os.PathLike[str]"] = None,
+    stop_when_decided: Optional[bool] = None,
 ) -> Dict[str, Any]:
     """The engine of :func:`phaseswarm.run`: a dict with ``summary``, ``resolved_toml``,
     ``series`` and ``trajectories`` (dicts of numpy columns); with ``out``, the run directory

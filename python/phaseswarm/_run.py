@@ -101,8 +101,16 @@ def run(
     trajectories: bool = True,
     threads: int = 1,
     as_frame: bool = False,
+    stop_when_decided: Optional[bool] = None,
 ) -> RunResult:
     """Run ``scenario`` to its duration, as ``phaseswarm run`` does.
+
+    ``stop_when_decided=True`` ends the run once the swarm has arrived and stayed (the check
+    ``hold`` s after it entered the target) instead of at the duration, as
+    ``phaseswarm run --stop-when-decided`` does: the verdict is the one the whole duration
+    gives, every metric covers the simulated span (``summary["ended"]``,
+    ``summary["simulated_s"]``). Default ``None``: as the scenario says (off unless its file sets
+    ``stop_when_decided = true``); ``False`` runs the whole duration.
 
     ``trajectories=False`` records no trajectories (faster, less memory). ``threads`` worker
     threads step the robots (results are identical for any count; 1 by default, worth more only
@@ -119,5 +127,11 @@ def run(
     if as_frame:
         _pandas("run")
     path = None if out is None else Path(out)
-    raw = run_recorded(scenario, trajectories=trajectories, threads=threads, out=path)
+    raw = run_recorded(
+        scenario,
+        trajectories=trajectories,
+        threads=threads,
+        out=path,
+        stop_when_decided=stop_when_decided,
+    )
     return RunResult(scenario, raw, path, as_frame)

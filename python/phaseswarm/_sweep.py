@@ -98,6 +98,7 @@ def sweep(
     *,
     replicates: Optional[int] = None,
     as_frame: bool = False,
+    stop_when_decided: Optional[bool] = None,
 ) -> SweepResult:
     """Run the sweep file ``path`` as ``phaseswarm sweep`` does, into ``out`` (default
     ``out/sweeps/NAME``) on ``jobs`` threads (default: all cores), resuming what ``out`` holds.
@@ -106,11 +107,18 @@ def sweep(
     the runs under way are recorded; calling ``sweep`` again resumes. Errors in the sweep file
     raise ScenarioError (file, line, key); an unusable output directory RunError.
     ``as_frame=True`` gives the tables as pandas DataFrames instead of numpy structured arrays.
+    ``stop_when_decided`` replaces the sweep file's (default there: on, each run ends once it
+    has arrived and stayed; ``False`` runs every run to its duration, ``--full-duration``).
     """
     if as_frame:
         _pandas("sweep")
     done = _engine("run_sweep")(
-        Path(path), None if out is None else Path(out), jobs, replicates, progress
+        Path(path),
+        None if out is None else Path(out),
+        jobs,
+        replicates,
+        progress,
+        stop_when_decided,
     )
     return SweepResult(done, as_frame)
 
@@ -123,6 +131,7 @@ def study(
     *,
     replicates: Optional[int] = None,
     as_frame: bool = False,
+    stop_when_decided: Optional[bool] = None,
 ) -> Dict[str, SweepResult]:
     """Run the study ``name`` into ``out``, as ``phaseswarm study`` does, each sweep in
     ``out/SWEEP``; returns the sweeps by name. The studies (lists of sweep files under
@@ -134,8 +143,9 @@ def study(
     - ``faults``: each fault model against six methods (34,800 runs).
 
     Resumable like :func:`sweep`; ``replicates`` replaces the files' replicates per
-    configuration (e.g. 2 for a quick trial); ``as_frame`` as in :func:`sweep`."""
+    configuration (e.g. 2 for a quick trial); ``as_frame`` as in :func:`sweep`; runs end once
+    they have arrived and stayed unless ``stop_when_decided=False`` (``--full-duration``)."""
     if as_frame:
         _pandas("study")
-    done = _engine("run_study")(name, Path(out), jobs, replicates, progress)
+    done = _engine("run_study")(name, Path(out), jobs, replicates, progress, stop_when_decided)
     return {d["name"]: SweepResult(d, as_frame) for d in done}

@@ -51,15 +51,16 @@ fn column<'py>(py: Python<'py>, v: Vec<f64>) -> Bound<'py, PyAny> {
 /// numpy columns named as in series.csv and trajectories.csv).
 /// With `out`, the run directory is written there as `phaseswarm run` writes it.
 #[pyfunction]
-#[pyo3(signature = (scenario, trajectories = true, threads = 1, out = None))]
+#[pyo3(signature = (scenario, trajectories = true, threads = 1, out = None, stop_when_decided = None))]
 pub fn run_recorded<'py>(
     py: Python<'py>,
     scenario: &Scenario,
     trajectories: bool,
     threads: usize,
     out: Option<PathBuf>,
+    stop_when_decided: Option<bool>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let s = &scenario.resolved;
+    let s = &scenario.with_stop(stop_when_decided);
     let start = Instant::now();
     let mut sim = phaseswarm_core::Simulation::new(s).map_err(|e| {
         crate::scenario::scenario_error(py, &scenario.spec.error_at(&e.key, e.reason))

@@ -453,3 +453,15 @@ fn closest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> Option<
         .min_by_key(|&(d, _)| d)
         .map(|(_, c)| c)
 }
+
+impl Scenario {
+    /// The resolved scenario, with `stop_when_decided` replaced when given (`None`: as the
+    /// scenario says, off unless its file sets `stop_when_decided = true`).
+    pub(crate) fn with_stop(&self, stop_when_decided: Option<bool>) -> phaseswarm_core::Scenario {
+        let mut s = self.resolved.clone();
+        if let Some(stop) = stop_when_decided {
+            s.stop_when_decided = stop;
+        }
+        s
+    }
+}

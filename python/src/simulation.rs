@@ -4,7 +4,6 @@ use crate::arrays::{read_vec2_rows, vec2_array};
 use crate::scenario::Scenario;
 use crate::{ROBOT_STEPS_PER_SIGNAL_CHECK, value_error};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
-use phaseswarm_core::metrics::Termination;
 use phaseswarm_core::{RunMetrics, StepOutcome, Vec2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -22,15 +21,6 @@ pub struct Simulation {
     pub(crate) nominal: Vec<Vec2>,
 }
 
-/// `termination` as `summary.json` writes it.
-pub fn termination_text(t: &Termination) -> String {
-    match t {
-        Termination::Completed => "completed".into(),
-        Termination::NonFinite { t, robot } => {
-            format!("non-finite state of robot {robot} at t = {t} s")
-        }
-    }
-}
 
 /// The metric keys of `summary.json` (the same names and values).
 pub fn metrics_dict<'py>(py: Python<'py>, m: &RunMetrics) -> PyResult<Bound<'py, PyDict>> {
@@ -45,7 +35,8 @@ pub fn metrics_dict<'py>(py: Python<'py>, m: &RunMetrics) -> PyResult<Bound<'py,
     d.set_item("qp_relaxed_count", m.qp_relaxed_count)?;
     d.set_item("max_relaxation", m.max_relaxation)?;
     d.set_item("steps", m.steps)?;
-    d.set_item("termination", termination_text(&m.termination))?;
+    d.set_item("termination", m.termination.to_string())?;
+    d.set_item("ended", m.termination.ended())?;
     Ok(d)
 }
 
@@ -70,9 +61,15 @@ impl Simulation {
 #[pymethods]
 impl Simulation {
     #[new]
-    #[pyo3(signature = (scenario, threads = 1))]
-    fn new(py: Python<'_>, scenario: &Scenario, threads: usize) -> PyResult<Self> {
-        let mut sim = phaseswarm_core::Simulation::new(&scenario.resolved).map_err(|e| {
+    #[pyo3(signature = (scenario, threads = 1, stop_when_decided = None))]
+    fn new(
+        py: Python<'_>,
+        scenario: &Scenario,
+        threads: usize,
+        stop_when_decided: Option<bool>,
+    ) -> PyResult<Self> {
+        let resolved = scenario.with_stop(stop_when_decided);
+        let mut sim = phaseswarm_core::Simulation::new(&resolved).map_err(|e| {
             // The spec resolved, so this is unreachable in practice; report it as the file would.
             crate::scenario::scenario_error(py, &scenario.spec.error_at(&e.key, e.reason))
         })?;

@@ -142,7 +142,7 @@ fn sweep_done<'py>(
 
 /// Run the sweep file `path` into `out` (default `out/sweeps/NAME`), resuming what is done.
 #[pyfunction]
-#[pyo3(signature = (path, out = None, jobs = None, replicates = None, progress = true))]
+#[pyo3(signature = (path, out = None, jobs = None, replicates = None, progress = true, stop_when_decided = None))]
 pub fn run_sweep<'py>(
     py: Python<'py>,
     path: PathBuf,
@@ -150,11 +150,15 @@ pub fn run_sweep<'py>(
     jobs: Option<usize>,
     replicates: Option<u64>,
     progress: bool,
+    stop_when_decided: Option<bool>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let mut sweep =
         file::load(&path).map_err(|e| crate::py_error(py, "ScenarioError", e.to_string(), &[]))?;
     if let Some(r) = replicates {
         sweep.replicates = r;
+    }
+    if let Some(stop) = stop_when_decided {
+        sweep.stop_when_decided = stop;
     }
     let plan =
         Plan::new(sweep).map_err(|e| crate::py_error(py, "ScenarioError", e.to_string(), &[]))?;
@@ -174,7 +178,7 @@ pub fn run_sweep<'py>(
 
 /// Run the study `name` (`paper`, `robust`) into `out`, every sweep resumed where it stopped.
 #[pyfunction]
-#[pyo3(signature = (name, out, jobs = None, replicates = None, progress = true))]
+#[pyo3(signature = (name, out, jobs = None, replicates = None, progress = true, stop_when_decided = None))]
 pub fn run_study<'py>(
     py: Python<'py>,
     name: &str,
@@ -182,9 +186,10 @@ pub fn run_study<'py>(
     jobs: Option<usize>,
     replicates: Option<u64>,
     progress: bool,
+    stop_when_decided: Option<bool>,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
-    let plans =
-        phaseswarm_runs::study::plans(name, &out, replicates).map_err(|e| runs_error(py, e))?;
+    let plans = phaseswarm_runs::study::plans_with(name, &out, replicates, stop_when_decided)
+        .map_err(|e| runs_error(py, e))?;
     let jobs = jobs.unwrap_or_else(default_jobs).max(1);
     let mut done = Vec::new();
     for (sweep_name, plan) in plans {

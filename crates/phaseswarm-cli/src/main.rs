@@ -79,6 +79,16 @@ enum Command {
         /// The built-in narrow passage's gap (m) [default: 2.5], as a sweep's `gap` axis.
         #[arg(long, value_name = "W", conflicts_with = "scenario")]
         gap: Option<f64>,
+        /// End the run once its outcome is decided: when the swarm has arrived and stayed (the
+        /// check `hold` s after it entered the target, docs/failure-modes.md) instead of at the
+        /// duration; the verdict is the same, every metric covers the simulated span
+        /// (summary.json: `ended`, `simulated_s`). Off by default, unless the scenario file sets
+        /// `stop_when_decided = true`.
+        #[arg(long, conflicts_with = "full_duration")]
+        stop_when_decided: bool,
+        /// Run the whole duration even when the scenario file sets `stop_when_decided = true`.
+        #[arg(long)]
+        full_duration: bool,
         /// Worker threads for one run (results are identical for any count); default: all cores.
         #[arg(long, value_name = "T")]
         threads: Option<usize>,
@@ -184,10 +194,16 @@ fn dispatch(cli: Cli) -> Result<()> {
             trajectory_budget,
             robots,
             gap,
+            stop_when_decided,
+            full_duration,
             threads,
             out,
             force,
         } => {
+            let mut set = set;
+            if stop_when_decided || full_duration {
+                set.push(format!("stop_when_decided={stop_when_decided}"));
+            }
             let req = RunRequest {
                 scenario: scenario.as_deref(),
                 robots,

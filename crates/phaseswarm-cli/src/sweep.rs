@@ -40,6 +40,21 @@ pub struct SweepArgs {
     /// Also write runs.parquet and summary.parquet (needs a build with `--features parquet`).
     #[arg(long)]
     pub parquet: bool,
+    /// End each run once its outcome is decided (the swarm has arrived and stayed: the check
+    /// `hold` s after it entered the target) instead of at its duration. The default of a sweep,
+    /// unless its file sets `stop_when_decided = false`; arrive-and-stay rates are the same
+    /// either way, every other measure covers the simulated span (runs.csv: `ended`,
+    /// `simulated_s`; docs/sweeps.md).
+    #[arg(long, conflicts_with = "full_duration")]
+    pub stop_when_decided: bool,
+    /// Run every run to its duration (the sweep file's `stop_when_decided = false`).
+    #[arg(long)]
+    pub full_duration: bool,
+}
+
+/// `--stop-when-decided` / `--full-duration`: the choice given, if any.
+fn stop_flag(stop_when_decided: bool, full_duration: bool) -> Option<bool> {
+    (stop_when_decided || full_duration).then_some(stop_when_decided)
 }
 
 /// Arguments of `phaseswarm merge`.
@@ -79,6 +94,12 @@ pub struct StudyArgs {
     /// Replace the output directory whole (no resuming), whatever it holds.
     #[arg(long)]
     pub force: bool,
+    /// Run every run to its duration. By default a study's runs end once their outcome is
+    /// decided (the swarm has arrived and stayed); arrive-and-stay rates are the same either
+    /// way, the other measures cover the simulated span. The output directory is then that of
+    /// a different study run (resuming one made without the flag is refused).
+    #[arg(long)]
+    pub full_duration: bool,
 }
 
 fn check_parquet(flag: bool) -> Result<()> {
@@ -168,6 +189,9 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
         }
         sweep.replicates = r;
     }
+    if let Some(stop) = stop_flag(args.stop_when_decided, args.full_duration) {
+        sweep.stop_when_decided = stop;
+    }
     let plan = plan::Plan::new(sweep).map_err(|e| bad(e.to_string()))?;
     let out = args
         .out
@@ -249,7 +273,8 @@ pub fn study(args: StudyArgs) -> Result<()> {
         report::check_dir(&out, &names)?;
     }
     // Every sweep is checked before anything runs.
-    let plans = phaseswarm_runs::study::plans(name, &out, args.replicates)?;
+    let stop = stop_flag(false, args.full_duration);
+    let plans = phaseswarm_runs::study::plans_with(name, &out, args.replicates, stop)?;
     let (runs, secs) = report::estimate_study(name, &plans, jobs);
     eprintln!(
         "study {name}: {} sweeps, {} runs; estimated {} on {jobs} thread{} (runs already in {} are skipped)",

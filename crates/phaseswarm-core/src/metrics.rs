@@ -24,6 +24,13 @@ pub struct Extremum {
 pub enum Termination {
     /// Ran for the whole duration.
     Completed,
+    /// Ended early, its outcome decided (`Scenario::stop_when_decided`): the swarm arrived and
+    /// stayed, confirmed at the arrive-and-stay check ([`crate::diagnosis`]). The metrics cover
+    /// the steps up to it; the verdict is the one the whole duration would give.
+    Decided {
+        /// Time (s) of the arrive-and-stay check, the last step simulated.
+        t: f64,
+    },
     /// A robot's state became non-finite; the run stopped there.
     NonFinite {
         /// Time (s) of the first non-finite state.
@@ -33,7 +40,35 @@ pub enum Termination {
     },
 }
 
-/// The numbers a run produces (the measured part of `summary.json`).
+impl Termination {
+    /// How the run ended, as `summary.json` and `runs.csv` write it (`ended`): `duration`,
+    /// `decided` or `non-finite`.
+    pub fn ended(&self) -> &'static str {
+        match self {
+            Termination::Completed => "duration",
+            Termination::Decided { .. } => "decided",
+            Termination::NonFinite { .. } => "non-finite",
+        }
+    }
+}
+
+/// The `termination` of `summary.json`: `completed`, `decided at t = 61.4 s (arrived and
+/// stayed)`, or `non-finite state of robot 3 at t = 0.84 s`.
+impl std::fmt::Display for Termination {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Termination::Completed => f.write_str("completed"),
+            Termination::Decided { t } => write!(f, "decided at t = {t} s (arrived and stayed)"),
+            Termination::NonFinite { t, robot } => {
+                write!(f, "non-finite state of robot {robot} at t = {t} s")
+            }
+        }
+    }
+}
+
+/// The numbers a run produces (the measured part of `summary.json`). Every measure is taken over
+/// the steps simulated (`steps`): the whole duration, or up to where the run ended
+/// ([`Termination`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunMetrics {
     /// Smallest centre-to-centre distance over all pairs and all steps.

@@ -66,6 +66,12 @@ pub struct Scenario {
     pub seed: u64,
     /// Outputs are recorded every this many control steps.
     pub output_every: usize,
+    /// End the run once its outcome is decided: at the arrive-and-stay check
+    /// ([`crate::diagnosis`]) when the swarm arrived and stayed, instead of at `duration`
+    /// (the run's metrics then cover the simulated span only; [`crate::metrics::Termination`]).
+    /// Off by default.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub stop_when_decided: bool,
     /// Fault models (`[faults]`: sensing noise, input limits, …), all off by default.
     #[serde(default, skip_serializing_if = "Faults::is_default")]
     pub faults: Faults,

@@ -190,7 +190,20 @@ fn scenes(name: &str, out: &Path) -> Result<PathBuf> {
 
 /// The plans of the study `name` (with `replicates` per configuration instead of the files'),
 /// every sweep checked before anything runs; the scenes they name are written under `out`.
+/// Every run ends once it has arrived and stayed ([`file::DEFAULT_STOP_WHEN_DECIDED`]); see
+/// [`plans_with`].
 pub fn plans(name: &str, out: &Path, replicates: Option<u64>) -> Result<Vec<(&'static str, Plan)>> {
+    plans_with(name, out, replicates, None)
+}
+
+/// [`plans`], with `stop_when_decided` for every sweep instead of the files' (`Some(false)`:
+/// `phaseswarm study --full-duration`, every run to its duration).
+pub fn plans_with(
+    name: &str,
+    out: &Path,
+    replicates: Option<u64>,
+    stop_when_decided: Option<bool>,
+) -> Result<Vec<(&'static str, Plan)>> {
     let files = files(name)?;
     let base_dir = scenes(name, out)?;
     let mut plans = Vec::new();
@@ -199,6 +212,9 @@ pub fn plans(name: &str, out: &Path, replicates: Option<u64>) -> Result<Vec<(&'s
         let mut sweep = file::parse(text, &origin, &base_dir)?;
         if let Some(r) = replicates {
             sweep.replicates = r;
+        }
+        if let Some(stop) = stop_when_decided {
+            sweep.stop_when_decided = stop;
         }
         plans.push((sweep_name, Plan::new(sweep)?));
     }

@@ -30,6 +30,9 @@
 //!                             # are computed; fast is faster and changes bits (docs/fast-math.md)
 //! seed = 0                    # non-negative integer (u64), default 0: seeds jitter and perturbations
 //! duration = 200.0            # required: simulated time in s (> 0, at least one control period)
+//! stop_when_decided = false   # default false: end the run at the arrive-and-stay check when the
+//!                             # swarm arrived and stayed, not at `duration` (its metrics then cover
+//!                             # the simulated span; docs/failure-modes.md); a sweep sets it itself
 //!
 //! [field]                     # required
 //! min = [0.0, 0.0]            # required: lower-left corner

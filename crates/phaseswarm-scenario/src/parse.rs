@@ -29,6 +29,7 @@ const TOP_KEYS: &[&str] = &[
     "numerics",
     "seed",
     "duration",
+    "stop_when_decided",
     "field",
     "obstacles",
     "robots",
@@ -411,6 +412,10 @@ impl Reader<'_> {
             "the simulated time in seconds, e.g. `duration = 200.0`",
         )?;
         let duration = self.number("duration", v)?;
+        let stop_when_decided = match top.get("stop_when_decided") {
+            Some(v) => self.boolean("stop_when_decided", v)?,
+            None => false,
+        };
 
         let (lo, hi, walls, obstacles, file_obstacles) = self.field_and_obstacles(&top)?;
 
@@ -452,6 +457,7 @@ impl Reader<'_> {
             duration,
             seed,
             output_every,
+            stop_when_decided,
             faults,
         };
         Ok(ScenarioSpec {

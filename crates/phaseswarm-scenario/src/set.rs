@@ -11,6 +11,7 @@ impl ScenarioSpec {
     /// - `faults.KEY` — a fault key (docs/faults.md), through `Faults::set`;
     /// - `method`, `numerics` — by name;
     /// - `duration` (s), `cruise_speed` (the leader's, m/s) — numbers > 0;
+    /// - `stop_when_decided` — `true` or `false`;
     /// - `leader` — the leader's place in the formation, `front`, `middle` or `back`
     ///   ([`LeaderPlacement`], found among the robots as they are now: set it after the robots),
     ///   or a robot index;
@@ -57,6 +58,13 @@ impl ScenarioSpec {
                 } else {
                     self.base.cruise_speed = x;
                 }
+            }
+            "stop_when_decided" => {
+                self.base.stop_when_decided = match v {
+                    "true" => true,
+                    "false" => false,
+                    _ => return Err(format!("expected true or false, got \"{v}\"")),
+                };
             }
             "leader" => {
                 self.base.leader = match (LeaderPlacement::from_name(v), v.parse::<usize>()) {

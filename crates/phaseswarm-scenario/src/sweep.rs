@@ -12,6 +12,7 @@
 //! replicates = 200                      # runs per configuration (or an axis `replicates`)
 //! seed = 0                              # base seed
 //! seeding = "per-run"                   # per-run: base + run index | per-replicate: base + replicate
+//! stop_when_decided = true              # default true: a run ends once it has arrived and stayed
 //!
 //! [fixed]                               # settings of every run
 //! jitter = 0.1
@@ -44,9 +45,16 @@ const TOP_KEYS: &[&str] = &[
     "replicates",
     "seed",
     "seeding",
+    "stop_when_decided",
     "fixed",
     "axes",
 ];
+
+/// Whether a sweep's runs end once their outcome is decided when the sweep file does not say
+/// (`stop_when_decided`): on, since a sweep is a batch whose rates are read, and arrive-and-stay
+/// is decided at its check ([`phaseswarm_core::diagnosis`]); `phaseswarm sweep --full-duration`
+/// or `stop_when_decided = false` runs every run to its duration.
+pub const DEFAULT_STOP_WHEN_DECIDED: bool = true;
 
 /// Why a sweep file (or a flag) is bad input: the same shape as a scenario file's error,
 /// displayed as `{origin}:{line}: {key}: {reason}`, leaving out the parts that are absent.
@@ -285,6 +293,10 @@ pub struct SweepFile {
     pub seed: u64,
     /// Seed derivation.
     pub seeding: Seeding,
+    /// Whether every run ends once it has arrived and stayed (the scenario's
+    /// `stop_when_decided`, set for every configuration: the sweep's choice replaces the base
+    /// scenario's); default [`DEFAULT_STOP_WHEN_DECIDED`].
+    pub stop_when_decided: bool,
     /// Settings of every run.
     pub fixed: Vec<Setting>,
     /// Swept settings, in file order.
@@ -409,6 +421,7 @@ impl SweepFile {
         }
         let _ = writeln!(o, "seed = {}", self.seed);
         let _ = writeln!(o, "seeding = \"{}\"", self.seeding.name());
+        let _ = writeln!(o, "stop_when_decided = {}", self.stop_when_decided);
         let _ = writeln!(o, "\n[fixed]");
         for s in &self.fixed {
             let _ = writeln!(o, "{} = {}", toml_key(&s.name), s.value.toml());

@@ -35,6 +35,10 @@ pub fn to_toml(s: &Scenario) -> String {
     }
     w!("seed = {}", s.seed);
     w!("duration = {}", toml_float(s.duration));
+    if s.stop_when_decided {
+        // Only when on, so that the files of default runs stay as they were.
+        w!("stop_when_decided = true");
+    }
     w!();
     w!("[field]");
     w!("min = {}", point(s.field.0));

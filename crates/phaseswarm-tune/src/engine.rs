@@ -261,6 +261,9 @@ pub fn plan_for(
         replicates: seeds.count,
         seed: seeds.first,
         seeding: Seeding::PerReplicate,
+        // Every evaluation runs its whole duration: the objectives read the measures of the
+        // whole run (its safety over the duration), as before runs could end early.
+        stop_when_decided: false,
         fixed,
         axes: Vec::new(),
     })

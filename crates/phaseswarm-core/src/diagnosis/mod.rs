@@ -16,6 +16,12 @@
 //! centres are within r_v of each other). A swarm that streams through the target, or reaches it
 //! and scatters, does not count; neither does one that arrives less than `hold` s before the end.
 //!
+//! The verdict is made once, at that step, and nothing after it changes it: a run with
+//! `stop_when_decided` ([`crate::Scenario::stop_when_decided`]) that passes the check ends there
+//! ([`crate::metrics::Termination::Decided`]), with the verdict and the mode (`reached`) the whole
+//! duration gives; its end-window facts are those of its last step. A run that fails the check,
+//! or never reaches the target, runs to `duration` as before.
+//!
 //! # Failure modes
 //!
 //! The facts are taken over the **end window**: the last [`END_WINDOW`] s of the run (all of it
@@ -297,6 +303,14 @@ impl DiagnosisRecorder {
     pub fn observe_hold_check(&mut self, step: usize, components: usize) {
         let inside = self.last_center_distance <= self.target_radius;
         self.hold_check = Some((step, inside && components == 1));
+    }
+
+    /// Whether the run has arrived and stayed, confirmed by the check at `step` (the
+    /// [`DiagnosisRecorder::hold_check_step`]): from then on its verdict is decided, whatever
+    /// follows (a run that stops there gets the verdict and the failure mode `reached` of the
+    /// whole duration).
+    pub fn arrived_and_stayed_at(&self, step: usize) -> bool {
+        self.hold_check == Some((step, true))
     }
 
     /// The facts at the end of the run, from the final positions and the scene.

@@ -128,6 +128,7 @@ pub fn narrow_passage_with_gap(gap: f64) -> Scenario {
         duration: 200.0,
         seed: 0,
         output_every: 10,
+        stop_when_decided: false,
         faults: crate::faults::Faults::default(),
     }
 }
@@ -208,6 +209,7 @@ pub fn scaled_passage(n: usize) -> Scenario {
         duration: 200.0,
         seed: 0,
         output_every: 10,
+        stop_when_decided: false,
         faults: crate::faults::Faults::default(),
     }
 }

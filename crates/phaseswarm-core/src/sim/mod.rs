@@ -672,7 +672,8 @@ impl Simulation {
     ///
     /// The measures of the state the robots decided on are folded into the metrics and the
     /// diagnosis and handed to `observer` (at step 0, every `output_every` steps and at the last
-    /// step); the last step (k = duration/Tc) is measured but not integrated. Stepping by hand
+    /// step); the last step (k = duration/Tc, or with `stop_when_decided` the step whose
+    /// arrive-and-stay check passed) is measured but not integrated. Stepping by hand
     /// until [`StepOutcome::Finished`] gives exactly the metrics, diagnosis and outputs of
     /// [`Simulation::run`].
     pub fn step(&mut self, observer: &mut dyn Observer) -> StepOutcome {
@@ -682,8 +683,16 @@ impl Simulation {
         let k = self.step;
         self.decide();
         let row = self.measure_and_fold(k);
-        self.record(k, &row, observer);
+        // Arrived and stayed, confirmed at this step's check: with `stop_when_decided`, the last.
+        let decided = self.scenario.stop_when_decided
+            && k < self.scenario.steps()
+            && self.diagnosis.arrived_and_stayed_at(k);
+        self.record(k, &row, decided, observer);
         if k == self.scenario.steps() {
+            return self.finish();
+        }
+        if decided {
+            self.accumulator.metrics.termination = Termination::Decided { t: self.time() };
             return self.finish();
         }
         if let Some(s) = self.sensed {
@@ -700,7 +709,8 @@ impl Simulation {
         StepOutcome::Running
     }
 
-    /// Run to the scenario's duration (or until a state becomes non-finite), reporting outputs
+    /// Run to the scenario's duration (or until a state becomes non-finite, or with
+    /// `stop_when_decided` until the run has arrived and stayed), reporting outputs
     /// to `observer`: [`Simulation::step`] until the run has finished.
     pub fn run(&mut self, observer: &mut dyn Observer) -> RunMetrics {
         while self.step(observer) == StepOutcome::Running {}
@@ -708,9 +718,9 @@ impl Simulation {
     }
 
     /// The record stage of step `k`: hand the row (and the frame, if wanted) to `observer` at
-    /// the output interval and at the last step.
-    fn record(&mut self, k: usize, row: &SeriesRow, observer: &mut dyn Observer) {
-        if k % self.scenario.output_every == 0 || k == self.scenario.steps() {
+    /// the output interval and at the last step (`k = duration/Tc`, or `last`: the run ends here).
+    fn record(&mut self, k: usize, row: &SeriesRow, last: bool, observer: &mut dyn Observer) {
+        if last || k % self.scenario.output_every == 0 || k == self.scenario.steps() {
             if observer.wants_frames() {
                 self.fill_frame();
                 observer.record(row, Some(&self.frame));

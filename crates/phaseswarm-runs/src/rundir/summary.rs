@@ -3,7 +3,7 @@
 use phaseswarm_core::Scenario;
 use phaseswarm_core::diagnosis::{Diagnosis, FailureMode};
 use phaseswarm_core::faults::FaultReport;
-use phaseswarm_core::metrics::{RunMetrics, Termination};
+use phaseswarm_core::metrics::RunMetrics;
 use serde::{Deserialize, Serialize};
 
 /// A run's result: the content of `summary.json`, written by [`RunSummary::to_json`] and read
@@ -64,8 +64,18 @@ pub struct RunSummary {
     pub max_relaxation: f64,
     /// Steps simulated.
     pub steps: usize,
-    /// `completed`, or `non-finite` with time and robot.
+    /// `completed`, `decided at t = … s (arrived and stayed)`, or `non-finite` with time and
+    /// robot.
     pub termination: String,
+    /// How the run ended: `duration` (it ran its whole duration), `decided` (it stopped once it
+    /// had arrived and stayed, `stop_when_decided`) or `non-finite`. Empty in summaries written
+    /// before it existed.
+    #[serde(default)]
+    pub ended: String,
+    /// The simulated span (s): `steps` × Tc, the span every measure of the run is taken over
+    /// (`duration` unless the run ended early).
+    #[serde(deserialize_with = "null_is_infinite", default)]
+    pub simulated_s: f64,
     /// Arrive and stay: the centre entered the target radius, was still inside `hold` s later,
     /// and the swarm was then one connected component (docs/failure-modes.md).
     #[serde(default)]
@@ -233,12 +243,9 @@ impl RunSummary {
             qp_relaxed_count: m.qp_relaxed_count,
             max_relaxation: m.max_relaxation,
             steps: m.steps,
-            termination: match &m.termination {
-                Termination::Completed => "completed".into(),
-                Termination::NonFinite { t, robot } => {
-                    format!("non-finite state of robot {robot} at t = {t} s")
-                }
-            },
+            termination: m.termination.to_string(),
+            ended: m.termination.ended().to_string(),
+            simulated_s: m.steps as f64 * s.params.control_period,
             arrived_and_stayed: Some(f.arrived_and_stayed),
             hold: d.hold,
             hold_check_time: d.hold_check_time,

@@ -192,6 +192,8 @@ pub fn write_runs(path: &Path, plan: &Plan, recs: &[&RunRecord]) -> Result<()> {
         floats(&|r| m(r).and_then(|m| finite(m.max_relaxation))),
         ints(&|r| m(r).map(|m| m.steps as i64)),
         strs(&|r| m(r).map(|m| m.termination)),
+        strs(&|r| m(r).map(|m| m.ended)),
+        floats(&|r| m(r).and_then(|m| finite(m.simulated_s))),
         ints(&|r| m(r).map(|m| m.final_components as i64)),
         ints(&|r| m(r).map(|m| m.max_components as i64)),
         ints(&|r| m(r).map(|m| m.robots_in_target as i64)),
@@ -203,6 +205,7 @@ pub fn write_runs(path: &Path, plan: &Plan, recs: &[&RunRecord]) -> Result<()> {
         strs(&|r| m(r).map(|m| m.scenario)),
         floats(&|r| Some(r.wall_clock_s)),
     ];
+    assert_eq!(tail.len(), TAIL.len(), "one column of data per TAIL name");
     cols.extend(TAIL.iter().zip(tail).map(|(n, data)| Column {
         name: (*n).into(),
         data,
@@ -270,6 +273,8 @@ pub fn write_summary(path: &Path, plan: &Plan, stats: &[ConfigStats]) -> Result<
         ints(&|s| s.runs as i64),
         ints(&|s| s.errors as i64),
         ints(&|s| s.non_finite as i64),
+        ints(&|s| s.decided as i64),
+        floats(&|s| s.simulated_s_mean),
         ints(&|s| s.success.n as i64),
         ints(&|s| s.success.k as i64),
         rate(&|s| s.success, 0),
@@ -308,6 +313,7 @@ pub fn write_summary(path: &Path, plan: &Plan, stats: &[ConfigStats]) -> Result<
         tail.push(rate(&p, 1));
         tail.push(rate(&p, 2));
     }
+    assert_eq!(tail.len(), SUMMARY_TAIL.len(), "one column of data per SUMMARY_TAIL name");
     cols.extend(SUMMARY_TAIL.iter().zip(tail).map(|(n, data)| Column {
         name: (*n).into(),
         data,

@@ -14,7 +14,7 @@ use std::borrow::Cow;
 pub const LEAD: [&str; 4] = ["run", "config", "replicate", "seed"];
 
 /// The columns after the configuration's own columns.
-pub const TAIL: [&str; 25] = [
+pub const TAIL: [&str; 27] = [
     "status",
     "error",
     "success",
@@ -30,6 +30,8 @@ pub const TAIL: [&str; 25] = [
     "max_relaxation",
     "steps",
     "termination",
+    "ended",
+    "simulated_s",
     "final_components",
     "max_components",
     "robots_in_target",
@@ -96,7 +98,7 @@ pub fn header_with_faults(config_columns: &[String], fault_columns: FaultColumns
 /// How a run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Status {
-    /// Ran to its duration.
+    /// Ran to its duration, or to where its outcome was decided (`ended`).
     Ok,
     /// Stopped on a non-finite state (the metrics are those up to that point).
     NonFinite,
@@ -143,8 +145,12 @@ pub struct Metrics {
     pub max_relaxation: f64,
     /// Steps simulated.
     pub steps: u64,
-    /// `completed` or the non-finite state's description.
+    /// `completed`, the decided run's or the non-finite state's description.
     pub termination: String,
+    /// `duration`, `decided` or `non-finite` (`summary.json`'s `ended`).
+    pub ended: String,
+    /// The simulated span (s), which every measure of the run covers.
+    pub simulated_s: f64,
     /// Groups of the swarm at the end (connected components of the graph of robots within r_v).
     pub final_components: u64,
     /// Most groups at any recorded step.
@@ -220,6 +226,8 @@ impl Metrics {
             max_relaxation: s.max_relaxation,
             steps: s.steps as u64,
             termination: s.termination.clone(),
+            ended: s.ended.clone(),
+            simulated_s: s.simulated_s,
             final_components: shape.final_components,
             max_components: shape.max_components,
             robots_in_target: shape.robots_in_target,
@@ -241,7 +249,7 @@ impl Metrics {
 /// The status of a finished run from its termination.
 pub fn status_of(t: &Termination) -> Status {
     match t {
-        Termination::Completed => Status::Ok,
+        Termination::Completed | Termination::Decided { .. } => Status::Ok,
         Termination::NonFinite { .. } => Status::NonFinite,
     }
 }
@@ -357,6 +365,8 @@ impl RunRecord {
                     num(m.max_relaxation),
                     m.steps.to_string(),
                     cell(&m.termination).into_owned(),
+                    cell(&m.ended).into_owned(),
+                    num(m.simulated_s),
                     m.final_components.to_string(),
                     m.max_components.to_string(),
                     m.robots_in_target.to_string(),
@@ -451,19 +461,21 @@ impl RunRecord {
                 max_relaxation: float(t + 12)?,
                 steps: int(t + 13)?,
                 termination: cells[t + 14].clone(),
-                final_components: int(t + 15)?,
-                max_components: int(t + 16)?,
-                robots_in_target: int(t + 17)?,
-                arrived_and_stayed: match cells[t + 18].as_str() {
+                ended: cells[t + 15].clone(),
+                simulated_s: float(t + 16)?,
+                final_components: int(t + 17)?,
+                max_components: int(t + 18)?,
+                robots_in_target: int(t + 19)?,
+                arrived_and_stayed: match cells[t + 20].as_str() {
                     "1" => true,
                     "0" => false,
-                    c => return Err(format!("cell {} is not 0 or 1: {c:?}", t + 19)),
+                    c => return Err(format!("cell {} is not 0 or 1: {c:?}", t + 21)),
                 },
-                failure_mode: cells[t + 19].clone(),
-                end_followers_ahead_share: float(t + 20)?,
-                end_leader_blocked_share: float(t + 21)?,
-                constriction_width: float(t + 22)?,
-                scenario: cells[t + 23].clone(),
+                failure_mode: cells[t + 21].clone(),
+                end_followers_ahead_share: float(t + 22)?,
+                end_leader_blocked_share: float(t + 23)?,
+                constriction_width: float(t + 24)?,
+                scenario: cells[t + 25].clone(),
                 input_limited_count: fault_count(0)?,
                 limit_relaxed_count: fault_count(1)?,
                 faults: if with_messages {
@@ -575,6 +587,8 @@ mod tests {
             max_relaxation: 1e-9,
             steps: 10_000,
             termination: "completed".into(),
+            ended: "duration".into(),
+            simulated_s: 200.0,
             final_components: 1,
             max_components: 2,
             robots_in_target: 20,

@@ -71,6 +71,8 @@ pub fn configuration_spec(
         }
         Base::File(s) => (**s).clone(),
     };
+    // The sweep decides whether its runs end once they have arrived and stayed.
+    spec.base.stop_when_decided = sweep.stop_when_decided;
     // Settings in a fixed order, so that the first error reported does not depend on the file.
     if let Some(Scalar::Method(m)) = value("method") {
         spec.base.method = *m;

@@ -30,6 +30,10 @@ pub struct ConfigStats {
     pub errors: usize,
     /// Runs stopped on a non-finite state.
     pub non_finite: usize,
+    /// Runs that ended once they had arrived and stayed (`ended = decided`, `stop_when_decided`).
+    pub decided: usize,
+    /// Mean simulated span of the runs that started (s): the span their measures cover.
+    pub simulated_s_mean: f64,
     /// Runs whose swarm centre reached the target, of the runs that started.
     pub success: Proportion,
     /// Runs that stalled at some time (a 5 s window below 0.01 m/s outside the target, see
@@ -142,10 +146,12 @@ fn mode_column(m: FailureMode) -> String {
 }
 
 /// The columns of `summary.csv` after the configuration's cells.
-pub const SUMMARY_TAIL: [&str; 58] = [
+pub const SUMMARY_TAIL: [&str; 60] = [
     "runs",
     "errors",
     "non_finite",
+    "decided",
+    "simulated_s_mean",
     "started",
     "successes",
     "success_rate",
@@ -239,6 +245,8 @@ pub fn summarize<'a>(
                 runs: rs.len(),
                 errors: rs.iter().filter(|r| r.status == Status::Error).count(),
                 non_finite: rs.iter().filter(|r| r.status == Status::NonFinite).count(),
+                decided: count(&|m| m.ended == "decided"),
+                simulated_s_mean: started.iter().map(|m| m.simulated_s).sum::<f64>() / n as f64,
                 success: Proportion::wilson(count(&|m| m.success_time.is_some()), n),
                 stall: Proportion::wilson(count(&|m| m.stall_time.is_some()), n),
                 deadlock: Proportion::wilson(
@@ -300,6 +308,8 @@ pub fn summary_csv(plan: &Plan, stats: &[ConfigStats]) -> String {
         cells.push(s.runs.to_string());
         cells.push(s.errors.to_string());
         cells.push(s.non_finite.to_string());
+        cells.push(s.decided.to_string());
+        cells.push(num(s.simulated_s_mean));
         cells.push(s.success.n.to_string());
         cells.push(s.success.k.to_string());
         cells.extend(rate(&s.success));

@@ -287,6 +287,10 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<SweepFile, Swe
         })
         .transpose()?
         .unwrap_or(Seeding::PerRun);
+    let stop_when_decided = get("stop_when_decided")
+        .map(|v| r.boolean("stop_when_decided", v))
+        .transpose()?
+        .unwrap_or(DEFAULT_STOP_WHEN_DECIDED);
 
     let (fixed, fixed_lines): (Vec<Setting>, Vec<Range<usize>>) = match get("fixed") {
         Some(t) => r
@@ -325,6 +329,7 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<SweepFile, Swe
         replicates,
         seed,
         seeding,
+        stop_when_decided,
         fixed,
         axes,
     };
