@@ -588,6 +588,26 @@ mod tests {
         );
     }
 
+    /// `stop_when_decided`: on unless the file says otherwise, written explicitly in the resolved
+    /// file; a value that is not a boolean is refused with its line.
+    #[test]
+    fn stop_when_decided_defaults_on_and_reads_back() {
+        let s = p("version = 1\n").unwrap();
+        assert_eq!(s.stop_when_decided, DEFAULT_STOP_WHEN_DECIDED);
+        assert!(s.stop_when_decided);
+        let off = p("version = 1\nstop_when_decided = false\n").unwrap();
+        assert!(!off.stop_when_decided);
+        let text = off.resolved_text(BUILTIN);
+        assert!(text.contains("\nstop_when_decided = false\n"), "{text}");
+        assert_eq!(p(&text).unwrap(), off);
+        let e = p("version = 1\nstop_when_decided = \"no\"\n").unwrap_err();
+        assert_eq!(
+            (e.line, e.key.as_deref()),
+            (Some(2), Some("stop_when_decided"))
+        );
+        assert!(e.reason.contains("true or false"), "{e}");
+    }
+
     /// Fault keys are settings: dotted (nested tables) or quoted, numbers (inf too), strings
     /// and booleans; the resolved file quotes them and reads back the same.
     #[test]

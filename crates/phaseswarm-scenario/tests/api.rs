@@ -340,6 +340,43 @@ fn numerics_is_read_written_only_when_fast_and_rejected_when_unknown() {
     assert!(e.starts_with("n.toml:3: numerics: "), "{e}");
 }
 
+/// `stop_when_decided`: off by default and then left out of the written file; read as a
+/// boolean with the file, line and key of a bad value; set by name as `--set` does.
+#[test]
+fn stop_when_decided_is_read_written_only_when_on_and_rejected_when_not_a_boolean() {
+    let s = narrow_passage();
+    assert!(!s.stop_when_decided);
+    assert!(!to_toml(&s).contains("stop_when_decided"));
+    let on = Scenario {
+        stop_when_decided: true,
+        ..s.clone()
+    };
+    let text = to_toml(&on);
+    assert_eq!(
+        line_of(&text, "stop_when_decided"),
+        line_of(&text, "duration") + 1
+    );
+    assert_eq!(round_trip(&on), on);
+    let base = "version = 1\nduration = 10\nstop_when_decided = VALUE\n[field]\nmin = [0, 0]\nmax = [10, 10]\n\
+                [robots]\npositions = [[2, 5], [1, 5]]\n[leader]\nwaypoints = [[2, 5], [8, 5]]\n\
+                cruise_speed = 0.1\n[target]\npoint = [8, 5]\n";
+    let read = |v: &str| parse_spec(&base.replace("VALUE", v), "d.toml").and_then(|s| s.resolve());
+    assert!(read("true").unwrap().stop_when_decided);
+    assert!(!read("false").unwrap().stop_when_decided);
+    let e = read("\"yes\"").unwrap_err().to_string();
+    assert!(
+        e.starts_with("d.toml:3: stop_when_decided: ") && e.contains("true or false"),
+        "{e}"
+    );
+    let e = read("1").unwrap_err().to_string();
+    assert!(e.starts_with("d.toml:3: stop_when_decided: "), "{e}");
+    let mut spec = builtin_narrow_passage_spec();
+    spec.set("stop_when_decided", "true").unwrap();
+    assert!(spec.base.stop_when_decided);
+    let e = spec.set("stop_when_decided", "on").unwrap_err();
+    assert!(e.contains("true or false"), "{e}");
+}
+
 #[test]
 fn actuation_and_the_field_profile_are_read_and_written_back() {
     let minimal = std::fs::read_to_string(good("minimal.toml")).unwrap();

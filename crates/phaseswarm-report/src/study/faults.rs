@@ -356,7 +356,7 @@ pub fn report(
          (the held-out layouts of `study robust`), and one fault model at one level; the fault models \
          and their parameters are in docs/faults.md. **Arrive and stay** and the failure modes are those \
          of `study robust` (docs/failure-modes.md); rates are k/n with 95% Wilson intervals.\n",
-        replicates.map_or(String::new(), |r| format!(" --replicates {r}")),
+        super::tables::flags(replicates, done),
         env!("CARGO_PKG_VERSION"),
         methods
             .iter()
@@ -366,6 +366,7 @@ pub fn report(
         base.cruise_speed,
         base.duration,
     );
+    super::tables::span_note(w, done);
     headline(w, done, &methods, r_s, r_so);
     overview(w, done, &methods);
     safety_overview(w, done, &methods, r_s, r_so);

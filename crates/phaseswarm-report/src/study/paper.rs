@@ -94,7 +94,7 @@ fn intro(w: &mut String, c: &Ctx<'_>) {
          start positions are jittered by ±0.1 m per coordinate. Replicate r uses seed r in every \
          configuration (common random numbers), so configurations are compared on the same {reps} start \
          layouts; the first 20 are those of `phaseswarm reproduce`.\n",
-        replicates.map_or(String::new(), |r| format!(" --replicates {r}")),
+        super::tables::flags(*replicates, c.done),
         env!("CARGO_PKG_VERSION"),
         base.robots.len(),
         2.5,
@@ -116,6 +116,7 @@ fn intro(w: &mut String, c: &Ctx<'_>) {
          tuned: the study files under `studies/paper/` fix every setting before any run.\n",
         base.target_radius, p.visible_range
     );
+    super::tables::span_note(w, c.done);
 }
 
 /// The three methods of Section 4.
@@ -365,15 +366,17 @@ fn timing_and_files(w: &mut String, c: &Ctx<'_>) {
     let _ = writeln!(w, "## Timing\n");
     let _ = writeln!(
         w,
-        "| sweep | runs | steps per run | robots | wall-clock time of the runs | sessions | threads |"
+        "| sweep | runs | steps per run | steps simulated (of the durations) | robots | wall-clock time of the runs | sessions | threads |"
     );
-    let _ = writeln!(w, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(w, "|---|---|---|---|---|---|---|---|");
     for d in done.iter() {
+        // The duration's steps (a run that ended once decided simulated fewer).
         let steps = d
-            .records
+            .plan
+            .configs
             .iter()
-            .filter_map(|r| r.metrics.as_ref())
-            .map(|m| m.steps)
+            .filter_map(|c| c.spec.as_ref().ok())
+            .map(|s| s.base.steps())
             .max()
             .unwrap_or(0);
         let mut robots: Vec<String> = d.stats.iter().map(|s| s.labels[2].clone()).collect();
@@ -389,9 +392,10 @@ fn timing_and_files(w: &mut String, c: &Ctx<'_>) {
         };
         let _ = writeln!(
             w,
-            "| {} | {} | {steps} | {} | {time} | {} | {} |",
+            "| {} | {} | {steps} | {} | {} | {time} | {} | {} |",
             d.name,
             d.outcome.shard_runs,
+            super::tables::simulated_cell(d),
             robots.join(", "),
             t.sessions,
             t.threads
@@ -412,14 +416,14 @@ fn timing_and_files(w: &mut String, c: &Ctx<'_>) {
     };
     let _ = writeln!(
         w,
-        "\nBenchmark: the `methods` sweep — {} runs of {} steps with {} robots — {how}; this session took \
-         {total:.1} s for the whole study ({} runs run now). Times are wall-clock on this machine, shared with \
-         whatever else ran on it.\n",
+        "\nBenchmark: the `methods` sweep — {} runs of {} steps with {} robots, {} of those steps simulated — \
+         {how}.",
         methods.outcome.shard_runs,
         base.steps(),
         base.robots.len(),
-        done.iter().map(|d| d.outcome.ran).sum::<u64>()
+        super::tables::simulated_cell(methods),
     );
+    super::tables::wall_time_line(w, done, *total);
     let _ = writeln!(w, "## Files\n");
     let _ = writeln!(
         w,

@@ -147,7 +147,7 @@ pub fn report(
          settings are the built-in scene (20 robots, gap 2.5 m, leader at {} m/s, {} s, Table 1 \
          parameters) but for the setting a sweep varies; `course-slalom` and `course-forest` are the open-field \
          obstacle courses of `scenarios/` (56 and 72 robots).\n",
-        replicates.map_or(String::new(), |r| format!(" --replicates {r}")),
+        super::tables::flags(replicates, done),
         env!("CARGO_PKG_VERSION"),
         methods
             .iter()
@@ -173,6 +173,7 @@ pub fn report(
         p.visible_range,
         phaseswarm_core::diagnosis::narrow_width(&p)
     );
+    super::tables::span_note(w, done);
 
     // ---- Overview.
     let _ = writeln!(w, "## Arrive-and-stay rate by setting and method\n");

@@ -221,21 +221,93 @@ pub(super) fn phrase(c: Cmp, higher: &str, lower: &str, same: &str) -> String {
     }
 }
 
-/// `## Timing`: every sweep's runs and their wall-clock time over the sessions that ran them.
+/// The flags a study was run with, as written after `phaseswarm study NAME`: ` --replicates N`,
+/// ` --full-duration`.
+pub(super) fn flags(replicates: Option<u64>, done: &[Done]) -> String {
+    let mut f = replicates.map_or(String::new(), |r| format!(" --replicates {r}"));
+    if done.iter().any(|d| !d.plan.sweep.stop_when_decided) {
+        f.push_str(" --full-duration");
+    }
+    f
+}
+
+/// Steps simulated and the steps of the runs' whole durations, over the runs that started.
+pub(super) fn simulated_steps(d: &Done) -> (u64, u64) {
+    let mut simulated = 0;
+    let mut durations = 0;
+    for r in &d.records {
+        let (Some(m), Ok(spec)) = (&r.metrics, &d.plan.configs[r.config].spec) else {
+            continue;
+        };
+        simulated += m.steps;
+        durations += spec.base.steps() as u64;
+    }
+    (simulated, durations)
+}
+
+/// The share of the durations' steps simulated, as a table cell (`52%`).
+pub(super) fn simulated_cell(d: &Done) -> String {
+    let (simulated, durations) = simulated_steps(d);
+    if durations == 0 {
+        return "—".into();
+    }
+    format!("{:.0}%", 100.0 * simulated as f64 / durations as f64)
+}
+
+/// How long the runs were: the paragraph after the study's terms. Runs that end once decided
+/// (the default) are told apart from runs of the whole duration (`--full-duration`).
+pub(super) fn span_note(w: &mut String, done: &[Done]) {
+    let decided: usize = done
+        .iter()
+        .flat_map(|d| &d.records)
+        .filter(|r| r.metrics.as_ref().is_some_and(|m| m.ended == "decided"))
+        .count();
+    let started: usize = done
+        .iter()
+        .flat_map(|d| &d.records)
+        .filter(|r| r.metrics.is_some())
+        .count();
+    let (simulated, durations) = done
+        .iter()
+        .map(simulated_steps)
+        .fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+    if done.iter().all(|d| d.plan.sweep.stop_when_decided) {
+        let _ = writeln!(
+            w,
+            "**Simulated span.** A run ends once its outcome is decided: when it has arrived and stayed \
+             (at the arrive-and-stay check, `ended = decided` in `runs.csv`; {decided} of {started} runs), \
+             otherwise at its duration. The verdict and the failure mode are those of the whole duration; \
+             every other measure (closest distances, violations, relaxed QPs, stalls, the end-of-run facts) \
+             is over the simulated span (`simulated_s`), {:.0}% of the durations' steps here. \
+             `--full-duration` runs every run to its duration.\n",
+            100.0 * simulated as f64 / durations.max(1) as f64
+        );
+    } else {
+        let _ = writeln!(
+            w,
+            "**Simulated span.** Every run ran its whole duration (`--full-duration`): every measure is \
+             over the duration.\n"
+        );
+    }
+}
+
+/// `## Timing`: every sweep's runs, the share of their durations simulated, and their
+/// wall-clock time over the sessions that ran them; then the wall time of this session.
 pub(super) fn timing_section(w: &mut String, done: &[Done], total: f64) {
     let _ = writeln!(w, "## Timing\n");
     let _ = writeln!(
         w,
-        "| sweep | runs | wall-clock time of the runs | sessions | threads |"
+        "| sweep | runs | steps simulated (of the durations) | wall-clock time of the runs | sessions | threads |"
     );
-    let _ = writeln!(w, "|---|---|---|---|---|");
+    let _ = writeln!(w, "|---|---|---|---|---|---|");
     for d in done {
         let t = &d.timing;
         let _ = writeln!(
             w,
-            "| {} | {} | {:.1} s{} | {} | {} |",
+            "| {} | {} | {} | {:.1} s{} | {} | {} |",
             d.name,
             d.outcome.shard_runs,
+            simulated_cell(d),
             t.seconds,
             if t.runs == d.outcome.shard_runs {
                 String::new()
@@ -246,10 +318,15 @@ pub(super) fn timing_section(w: &mut String, done: &[Done], total: f64) {
             t.threads
         );
     }
+    wall_time_line(w, done, total);
+}
+
+/// `Wall time: …`: the measured wall-clock time of this session of the study.
+pub(super) fn wall_time_line(w: &mut String, done: &[Done], total: f64) {
     let _ = writeln!(
         w,
-        "\nThis session took {total:.1} s ({} runs run now). Times are wall-clock on this machine, shared with \
-         whatever else ran on it.\n",
+        "\n**Wall time**: this session took {total:.1} s ({} runs run now). Times are wall-clock on this \
+         machine, shared with whatever else ran on it.\n",
         done.iter().map(|d| d.outcome.ran).sum::<u64>()
     );
 }

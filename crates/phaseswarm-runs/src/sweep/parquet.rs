@@ -313,7 +313,11 @@ pub fn write_summary(path: &Path, plan: &Plan, stats: &[ConfigStats]) -> Result<
         tail.push(rate(&p, 1));
         tail.push(rate(&p, 2));
     }
-    assert_eq!(tail.len(), SUMMARY_TAIL.len(), "one column of data per SUMMARY_TAIL name");
+    assert_eq!(
+        tail.len(),
+        SUMMARY_TAIL.len(),
+        "one column of data per SUMMARY_TAIL name"
+    );
     cols.extend(SUMMARY_TAIL.iter().zip(tail).map(|(n, data)| Column {
         name: (*n).into(),
         data,
