@@ -281,3 +281,26 @@ def test_grown_passage_and_leader_placement():
     assert sc.with_leader(3).leader == 3
     with pytest.raises(ValueError, match="expected front, middle, back or a robot index"):
         sc.with_leader("left")
+
+
+def test_stop_when_decided_ends_at_the_check_with_the_full_verdict():
+    sc = ps.narrow_passage().with_method("cbf")  # arrives and stays: checked at 94.94 s of 200
+    full = ps.run(sc, trajectories=False).summary
+    assert (full["ended"], full["simulated_s"]) == ("duration", sc.duration)
+    decided = ps.run(sc, trajectories=False, stop_when_decided=True).summary
+    assert decided["ended"] == "decided"
+    assert decided["simulated_s"] == pytest.approx(full["hold_check_time"])
+    for k in ("arrived_and_stayed", "failure_mode", "hold_check_time", "success_time"):
+        assert decided[k] == full[k], k
+    assert decided["min_pair_distance"] >= full["min_pair_distance"]
+    # Stepping by hand stops at the same step; off by default, and False keeps it off.
+    sim = ps.Simulation(sc, stop_when_decided=True)
+    sim.run()
+    assert sim.finished and sim.step_index == decided["steps"] < sc.steps
+    assert sim.metrics["ended"] == "decided"
+    assert ps.Simulation(sc).metrics["ended"] == "duration"
+    off = ps.run(sc, trajectories=False, stop_when_decided=False).summary
+    assert off["steps"] == full["steps"] == sc.steps
+    # A run that does not arrive and stay is not stopped.
+    cos = ps.run(ps.narrow_passage(), trajectories=False, stop_when_decided=True).summary
+    assert cos["ended"] == "duration" and cos["arrived_and_stayed"] is False

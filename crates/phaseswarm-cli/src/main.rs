@@ -239,7 +239,12 @@ fn dispatch(cli: Cli) -> Result<()> {
                 s.method,
                 s.seed,
                 policy::outcome_words(s.success_time, s.stall_time),
-                if s.arrived_and_stayed == Some(true) {
+                if s.arrived_and_stayed == Some(true) && s.ended == "decided" {
+                    format!(
+                        "arrived and stayed, run ended there ({} s simulated)",
+                        s.simulated_s
+                    )
+                } else if s.arrived_and_stayed == Some(true) {
                     "arrived and stayed".to_string()
                 } else {
                     let cause = s.faults.as_ref().and_then(|f| f.failure_cause.as_deref());

@@ -74,13 +74,14 @@ pub struct MergeArgs {
 /// Arguments of `phaseswarm study`.
 #[derive(clap::Args, Debug)]
 pub struct StudyArgs {
-    /// The study (sweep files under studies/NAME/; runs and the time measured on 2 cores):
-    /// `paper`: the paper's methods and parameters over jittered layouts (4,600 runs, about
-    /// 2 min); `robust`: every method over gaps, swarm sizes, leader speeds and the obstacle
-    /// courses (18,200 runs, about 2 h); `faults`: each fault model against six methods, and
-    /// the recommended method under real conditions on the passage and both courses (49,600
-    /// runs, about 2.5 h, estimated from its parts). An estimate is printed before the runs start;
-    /// --replicates 2 makes a quick trial.
+    /// The study (sweep files under studies/NAME/; runs and the time on 2 cores, with runs
+    /// ending once decided, the default, and with --full-duration): `paper`: the paper's
+    /// methods and parameters over jittered layouts (4,600 runs, about 2 min either way);
+    /// `robust`: every method over gaps, swarm sizes, leader speeds and the obstacle courses
+    /// (18,200 runs, about 1.3 h; 2 h with --full-duration); `faults`: each fault model against
+    /// six methods, and the recommended method under real conditions on the passage and both
+    /// courses (49,600 runs, about 1.6 h; 2.5 h with --full-duration, estimated from its
+    /// parts). An estimate is printed before the runs start; --replicates 2 makes a quick trial.
     pub name: String,
     /// Output directory (default: out/study-NAME). Running again resumes.
     #[arg(long)]

@@ -117,3 +117,69 @@ fn sweep_merge_and_study_print_progress_summaries_and_notes() {
     }
     assert!(!t.join("st").exists());
 }
+
+/// `--stop-when-decided` and `--full-duration`: `run` is full by default and stops when asked,
+/// `sweep` stops by default and runs full when asked; the two flags exclude each other; a sweep
+/// directory made one way is not resumed the other way.
+#[test]
+fn runs_stop_when_decided_where_asked() {
+    let tmp = TempDir::new().unwrap();
+    let t = tmp.path();
+    let summary = |dir: &std::path::Path| -> serde_json::Value {
+        serde_json::from_str(&fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+    };
+    let (full, dec) = (t.join("full"), t.join("dec"));
+    let base = ["run", "--method", "cbf", "--no-trajectories", "--out"];
+    ok(t, &[&base[..], &[s(&full)]].concat());
+    let out = ok(t, &[&base[..], &[s(&dec), "--stop-when-decided"]].concat());
+    assert!(
+        text(&out.stdout).contains("arrived and stayed, run ended there (94.94 s simulated)"),
+        "{}",
+        text(&out.stdout)
+    );
+    let (f, d) = (summary(&full), summary(&dec));
+    assert_eq!(
+        (f["ended"].as_str(), f["simulated_s"].as_f64()),
+        (Some("duration"), Some(200.0))
+    );
+    assert_eq!(
+        (d["ended"].as_str(), d["simulated_s"].as_f64()),
+        (Some("decided"), Some(94.94))
+    );
+    for k in [
+        "arrived_and_stayed",
+        "failure_mode",
+        "hold_check_time",
+        "success_time",
+    ] {
+        assert_eq!(f[k], d[k], "{k}");
+    }
+    bad(
+        t,
+        &["run", "--stop-when-decided", "--full-duration"],
+        &["--full-duration"],
+    );
+    let sweep = fixture("small-sweep.toml");
+    let (on, off) = (t.join("on"), t.join("off"));
+    ok(t, &["sweep", s(&sweep), "--out", s(&on), "--jobs", "1"]);
+    ok(
+        t,
+        &["sweep", s(&sweep), "--out", s(&off), "--full-duration"],
+    );
+    let resolved = |d: &std::path::Path| fs::read_to_string(d.join("sweep.resolved.toml")).unwrap();
+    assert!(resolved(&on).contains("\nstop_when_decided = true\n"));
+    assert!(resolved(&off).contains("\nstop_when_decided = false\n"));
+    let runs = fs::read_to_string(off.join("runs.csv")).unwrap();
+    assert!(
+        runs.lines()
+            .next()
+            .unwrap()
+            .contains(",termination,ended,simulated_s,")
+    );
+    assert!(!runs.contains(",decided,"), "{runs}");
+    bad(
+        t,
+        &["sweep", s(&sweep), "--out", s(&on), "--full-duration"],
+        &["a different sweep", "stop_when_decided = true"],
+    );
+}

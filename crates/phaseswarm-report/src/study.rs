@@ -97,10 +97,26 @@ pub fn write_report(
 }
 
 /// The runs of `plans` of the study `name` and the estimate of their wall-clock time on
-/// `jobs` threads (s), corrected by the study's measured cost.
+/// `jobs` threads (s), corrected by the study's measured cost and, when its runs end once
+/// decided (the default), by the measured share of the full-duration time that takes.
 pub fn estimate_study(name: &str, plans: &[(&str, Plan)], jobs: usize) -> (u64, f64) {
     let (runs, secs) = estimate(plans, jobs);
-    (runs, secs * cost_factor(name))
+    let decided = plans.iter().all(|(_, p)| p.sweep.stop_when_decided);
+    let share = if decided { decided_share(name) } else { 1.0 };
+    (runs, secs * cost_factor(name) * share)
+}
+
+/// The wall-clock time of a study whose runs end once decided (the default), as a share of the
+/// same study with `--full-duration`: measured on reduced studies, one job, in one session
+/// (docs/performance.md#decided-runs). `robust` (`--replicates 20`): 0.62–0.69 (67 % of the
+/// steps simulated; the steps after arrival are the dearer ones); `faults` (`--replicates 3`):
+/// 0.64 (69 % of the steps); `paper` (`--replicates 20`): 0.86 (84 % of the steps).
+pub fn decided_share(study: &str) -> f64 {
+    match study {
+        "robust" => 0.65,
+        "faults" => 0.64,
+        _ => 0.86,
+    }
 }
 
 /// Robot-steps per second of one thread, as `phaseswarm bench` measures them on a 2-core machine
