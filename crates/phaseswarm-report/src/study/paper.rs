@@ -416,14 +416,16 @@ fn timing_and_files(w: &mut String, c: &Ctx<'_>) {
     };
     let _ = writeln!(
         w,
-        "\nBenchmark: the `methods` sweep — {} runs of {} steps with {} robots, {} of those steps simulated — \
-         {how}.",
+        "\nBenchmark: the `methods` sweep — {} runs of {} steps with {} robots — {how}; this session took \
+         {total:.1} s for the whole study ({} runs run now). Times are wall-clock on this machine, shared with \
+         whatever else ran on it. Of the `methods` sweep's steps, {} were simulated (runs end once decided \
+         unless `--full-duration`).\n",
         methods.outcome.shard_runs,
         base.steps(),
         base.robots.len(),
+        done.iter().map(|d| d.outcome.ran).sum::<u64>(),
         super::tables::simulated_cell(methods),
     );
-    super::tables::wall_time_line(w, done, *total);
     let _ = writeln!(w, "## Files\n");
     let _ = writeln!(
         w,
