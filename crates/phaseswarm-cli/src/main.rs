@@ -283,7 +283,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                 eprintln!("warning: {w}");
             }
             say!(
-                "{}: ok — {} robots (leader {}), {} obstacles, method {}, {} steps of {} s, jitter {}, seed {}",
+                "{}: ok — {} robots (leader {}), {} obstacles, method {}, {} steps of {} s{}, jitter {}, seed {}",
                 scenario.display(),
                 s.robots.len(),
                 s.leader,
@@ -291,6 +291,11 @@ fn dispatch(cli: Cli) -> Result<()> {
                 s.method,
                 s.steps(),
                 s.params.control_period,
+                if s.stop_when_decided {
+                    " (or until arrived and stayed: stop_when_decided)"
+                } else {
+                    ""
+                },
                 spec.jitter,
                 s.seed
             );
