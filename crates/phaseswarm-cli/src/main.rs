@@ -79,6 +79,16 @@ enum Command {
         /// The built-in narrow passage's gap (m) [default: 2.5], as a sweep's `gap` axis.
         #[arg(long, value_name = "W", conflicts_with = "scenario")]
         gap: Option<f64>,
+        /// End the run once its outcome is decided: when the swarm has arrived and stayed (the
+        /// check `hold` s after it entered the target, docs/failure-modes.md) instead of at the
+        /// duration; the verdict is the same, every metric covers the simulated span
+        /// (summary.json: `ended`, `simulated_s`). Off by default, unless the scenario file sets
+        /// `stop_when_decided = true`.
+        #[arg(long, conflicts_with = "full_duration")]
+        stop_when_decided: bool,
+        /// Run the whole duration even when the scenario file sets `stop_when_decided = true`.
+        #[arg(long)]
+        full_duration: bool,
         /// Worker threads for one run (results are identical for any count); default: all cores.
         #[arg(long, value_name = "T")]
         threads: Option<usize>,
@@ -184,10 +194,16 @@ fn dispatch(cli: Cli) -> Result<()> {
             trajectory_budget,
             robots,
             gap,
+            stop_when_decided,
+            full_duration,
             threads,
             out,
             force,
         } => {
+            let mut set = set;
+            if stop_when_decided || full_duration {
+                set.push(format!("stop_when_decided={stop_when_decided}"));
+            }
             let req = RunRequest {
                 scenario: scenario.as_deref(),
                 robots,
@@ -223,7 +239,12 @@ fn dispatch(cli: Cli) -> Result<()> {
                 s.method,
                 s.seed,
                 policy::outcome_words(s.success_time, s.stall_time),
-                if s.arrived_and_stayed == Some(true) {
+                if s.arrived_and_stayed == Some(true) && s.ended == "decided" {
+                    format!(
+                        "arrived and stayed, run ended there ({} s simulated)",
+                        s.simulated_s
+                    )
+                } else if s.arrived_and_stayed == Some(true) {
                     "arrived and stayed".to_string()
                 } else {
                     let cause = s.faults.as_ref().and_then(|f| f.failure_cause.as_deref());
@@ -262,7 +283,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                 eprintln!("warning: {w}");
             }
             say!(
-                "{}: ok — {} robots (leader {}), {} obstacles, method {}, {} steps of {} s, jitter {}, seed {}",
+                "{}: ok — {} robots (leader {}), {} obstacles, method {}, {} steps of {} s{}, jitter {}, seed {}",
                 scenario.display(),
                 s.robots.len(),
                 s.leader,
@@ -270,6 +291,11 @@ fn dispatch(cli: Cli) -> Result<()> {
                 s.method,
                 s.steps(),
                 s.params.control_period,
+                if s.stop_when_decided {
+                    " (or until arrived and stayed: stop_when_decided)"
+                } else {
+                    ""
+                },
                 spec.jitter,
                 s.seed
             );
