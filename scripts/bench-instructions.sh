@@ -10,7 +10,10 @@
 # Parts (environment variable PARTS, space-separated):
 #   run      a run with all outputs and one without trajectories.csv (`--no-trajectories`, what
 #            a sweep run costs minus its summary): instructions per run, per robot-step, and per
-#            stage (inclusive counts of the functions that implement each stage)
+#            stage (inclusive counts of the functions that implement each stage; "sensing"
+#            includes the pair table's shared terms, "decide" the controllers it feeds — the
+#            controller appears on its own only where it is not inlined, and "exp" counts libm's
+#            calls wherever they are made)
 #   sweep    the methods study's sweep (studies/paper/methods.toml, forces/cbf/cbf-cos) with
 #            SWEEP_REPLICATES (default 2) replicates, one job: instructions per run, and the
 #            share spent outside the simulation (scene, records, runs.csv)
@@ -58,8 +61,9 @@ report() { # label, extra args
     "$total" "$(echo "$total / $ROBOT_STEPS" | bc -l)"
   for s in "sense+decide:sim::Simulation::decide \[" \
            "  sensing:sense::(SensorModel::observe_(scan|scan_fast|indexed)|ScanTable::rebuild_observing) \[" \
+           "  decide:sim::stages::decide_and_integrate \[" \
            "  controller:controller::Controller::decide \[" \
-           "    qp:qp::solve \[" \
+           "    qp:qp::solve(_normalized)? \[" \
            "    exp (libm):w_exp_template.c:exp" \
            "measure:sim::Simulation::measure \[" \
            "apply:sim::Simulation::apply \[" \

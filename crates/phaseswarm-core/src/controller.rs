@@ -22,6 +22,7 @@ use crate::methods::Method;
 use crate::methods::MethodSpec;
 use crate::observation::Observation;
 use crate::oscillator;
+use crate::pair::PairTerms;
 use crate::params::ModelParams;
 use crate::path::{Path, PathFollower};
 use crate::qp::{HalfPlane, LimitSet};
@@ -232,9 +233,29 @@ impl Controller {
         if spec.cbf && !spec.robust {
             // The paper's CBF methods (the common case): the route without the branches of the
             // robust methods and `forces`.
-            self.run::<true>(own, obs, None, rows)
+            self.run::<true>(own, obs, None, None, rows)
         } else {
-            self.run_any(own, obs, None, rows)
+            self.run_any(own, obs, None, None, rows)
+        }
+    }
+
+    /// [`Controller::decide`] with each neighbour's [`PairTerms`] given (`terms[k]` for
+    /// `obs.neighbors[k]`, as `PairTerms::of` computes them from the record with this
+    /// controller's parameters and numerics): the simulator's pair table, which computes each
+    /// pair's terms once for both robots. The same decision as `decide` up to the sign of zero
+    /// coordinates (the terms are those `decide` computes; `tests/pair_table.rs`).
+    pub(crate) fn decide_shared(
+        &self,
+        own: &OwnState,
+        obs: &Observation,
+        terms: &[PairTerms],
+        rows: &mut Vec<HalfPlane>,
+    ) -> Decision {
+        let spec = self.method.spec();
+        if spec.cbf && !spec.robust {
+            self.run::<true>(own, obs, None, Some(terms), rows)
+        } else {
+            self.run_any(own, obs, None, Some(terms), rows)
         }
     }
 
@@ -249,7 +270,7 @@ impl Controller {
         u_hat: Vec2,
         rows: &mut Vec<HalfPlane>,
     ) -> Decision {
-        self.run_any(own, obs, Some(u_hat), rows)
+        self.run_any(own, obs, Some(u_hat), None, rows)
     }
 
     /// [`Controller::run`] for any method.
@@ -259,9 +280,10 @@ impl Controller {
         own: &OwnState,
         obs: &Observation,
         given: Option<Vec2>,
+        shared: Option<&[PairTerms]>,
         rows: &mut Vec<HalfPlane>,
     ) -> Decision {
-        self.run::<false>(own, obs, given, rows)
+        self.run::<false>(own, obs, given, shared, rows)
     }
 
     /// The one route: the neighbour pass, the nominal input (`given`, else the method's rule,
@@ -274,6 +296,7 @@ impl Controller {
         own: &OwnState,
         obs: &Observation,
         given: Option<Vec2>,
+        shared: Option<&[PairTerms]>,
         rows: &mut Vec<HalfPlane>,
     ) -> Decision {
         let method = self.method.spec();
@@ -288,7 +311,7 @@ impl Controller {
         let p = &self.params;
         let omega = oscillator::natural_frequency(own.role, p);
         let (trace, progress) = self.trace(own);
-        let sums = self.pass(spec, own, obs, rows);
+        let sums = self.pass(spec, own, obs, shared, rows);
         let phase_rate =
             oscillator::phase_rate_from_sum(sums.phase_sum, sums.known, omega, p.kappa);
         // The memory the symmetry breaking left (`None`: the robot's own, kept).
@@ -361,7 +384,7 @@ impl Controller {
     /// the solution's bound `U`; see `controller/solve.rs`).
     pub fn safety_rows(&self, own: &OwnState, obs: &Observation, rows: &mut Vec<HalfPlane>) {
         let spec = self.method.spec();
-        self.pass(spec, own, obs, rows);
+        self.pass(spec, own, obs, None, rows);
         self.finish_rows(spec, own, obs, rows, None);
     }
 }

@@ -59,6 +59,7 @@ pub mod metrics;
 pub mod neighbors;
 pub mod observation;
 pub mod oscillator;
+pub mod pair;
 pub mod path;
 pub mod robust;
 pub mod sampled;

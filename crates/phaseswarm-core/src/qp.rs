@@ -159,8 +159,8 @@ pub const DISC_SIDES: usize = 64;
 /// Largest number of polygon sides [`LimitSet::new`] accepts.
 pub const MAX_DISC_SIDES: usize = 4096;
 
-/// A normalized row `(n, c)`: `n = a/‖a‖` (a unit vector), `c = b/‖a‖`.
-type UnitRow = (Vec2, f64);
+/// A normalized row `n · u ≤ c` as a [`HalfPlane`]: `n = a/‖a‖` (a unit vector), `c = b/‖a‖`.
+type UnitRow = HalfPlane;
 
 /// `(a/‖a‖, b/‖a‖)`, or `None` for a zero (or NaN) normal.
 #[inline]
@@ -170,7 +170,7 @@ fn normalized(row: &HalfPlane) -> Option<UnitRow> {
         // The common case, as `Vec2::norm` computes it. No zero row can get here: `n` is at
         // least `sqrt(f64::MIN_POSITIVE)` ≈ 1.5e-154, far above `ZERO_NORMAL`.
         let n = s.sqrt();
-        return Some((row.a / n, row.b / n));
+        return Some(HalfPlane::new(row.a / n, row.b / n));
     }
     normalized_rescaled(row)
 }
@@ -189,7 +189,7 @@ fn normalized_rescaled(row: &HalfPlane) -> Option<UnitRow> {
     if m * r <= ZERO_NORMAL {
         return None;
     }
-    Some((a / r, row.b / m / r))
+    Some(HalfPlane::new(a / r, row.b / m / r))
 }
 
 /// Rows as the 1-D step and the checks see them, all normalized: `hard` rows as given (by
@@ -344,7 +344,7 @@ impl Hard<'_> {
 fn max_violation(rows: &[HalfPlane], u: Vec2, slack: f64) -> f64 {
     rows.iter()
         .filter_map(normalized)
-        .map(|(n, c)| n.dot(u) - c - slack)
+        .map(|HalfPlane { a: n, b: c }| n.dot(u) - c - slack)
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
@@ -361,7 +361,10 @@ fn all_within(rows: Rows<'_>, u: Vec2, tol: f64) -> bool {
     let hard = rows.hard;
     let hard_hold = hard.rows.is_empty() || (tol >= 0.0 && hard.deep_inside(u.norm(), u.norm()));
     if !hard_hold {
-        let violated = |rows: &[UnitRow]| rows.iter().any(|&(n, c)| n.dot(u) - c - 0.0 > tol);
+        let violated = |rows: &[UnitRow]| {
+            rows.iter()
+                .any(|&HalfPlane { a: n, b: c }| n.dot(u) - c - 0.0 > tol)
+        };
         match hard.window(u, u.norm()).filter(|_| tol >= 0.0) {
             // Only the rows of the window can be violated (the order does not matter here).
             Some(w) => {
@@ -376,7 +379,7 @@ fn all_within(rows: Rows<'_>, u: Vec2, tol: f64) -> bool {
             }
         }
     }
-    for &(n, c) in rows.soft {
+    for &HalfPlane { a: n, b: c } in rows.soft {
         if n.dot(u) - c - rows.slack > tol {
             return false;
         }
@@ -393,7 +396,7 @@ fn fold_bounds<const SKIP_NEGLIGIBLE: bool>(
     line: &Line,
     bounds: &mut Bounds,
 ) -> Result<(), ()> {
-    for &(nj, cj) in rows {
+    for &HalfPlane { a: nj, b: cj } in rows {
         let denom = nj.dot(line.d);
         let num = cj + slack - nj.dot(line.p0);
         if denom == 0.0 {
@@ -554,7 +557,7 @@ fn line_pass<const SKIP_NEGLIGIBLE: bool>(line: &Line, prev: Rows<'_>) -> Pass {
 /// a bound (every comparison with NaN is false); in [`all_within`] its violation is `−∞` (or
 /// NaN), never above the tolerance. So the 1-D steps see exactly the rows they saw when zero
 /// rows were left out, in the same order.
-const NEUTRAL: UnitRow = (Vec2::ZERO, f64::INFINITY);
+const NEUTRAL: UnitRow = HalfPlane::new(Vec2::ZERO, f64::INFINITY);
 
 /// Rows a program of at most this many rows normalizes into a buffer on the stack (larger ones
 /// into a `Vec`).
@@ -566,7 +569,7 @@ const STACK_ROWS: usize = 128;
 /// heap above [`STACK_ROWS`].
 #[inline(always)]
 fn with_unit_buffer<R>(n: usize, f: impl FnOnce(&mut [UnitRow]) -> R) -> R {
-    const ZERO: UnitRow = (Vec2::ZERO, 0.0);
+    const ZERO: UnitRow = HalfPlane::new(Vec2::ZERO, 0.0);
     // One call of `f` (which may be inlined here) whatever the size: each arm initializes
     // its own array.
     let (mut b8, mut b10, mut b16, mut b32, mut b128, mut heap);
@@ -636,7 +639,7 @@ fn project_hard(u_hat: Vec2, hard: Hard<'_>) -> Option<Vec2> {
                 break;
             }
         }
-        let (nk, ck) = hard.rows[k];
+        let HalfPlane { a: nk, b: ck } = hard.rows[k];
         k += 1;
         // (`+ 0.0` as for a soft row's slack: it turns a −0 offset into +0.)
         let ck = ck + 0.0;
@@ -689,14 +692,14 @@ fn project_into<const LIMITED: bool>(
             (row.a / n, row.b / n)
         } else {
             match normalized_rescaled(row) {
-                Some(r) => r,
+                Some(r) => (r.a, r.b),
                 None => {
                     unit[k] = NEUTRAL;
                     continue;
                 }
             }
         };
-        unit[k] = (nk, ck);
+        unit[k] = HalfPlane::new(nk, ck);
         let ck = ck + slack;
         // (Not `>`: a NaN comparison must take the 1-D step, as it always did.)
         if nk.dot(u) <= ck {
@@ -734,6 +737,54 @@ pub fn solve(u_hat: Vec2, rows: &[HalfPlane]) -> QpSolution {
     }
 }
 
+/// [`solve`] for rows already normalized by the caller: each row's normal is a unit vector
+/// (to a few units of rounding) with `b` in units of it, or the neutral row `(0, +∞)`
+/// ([`unit_row`]), which holds everywhere. The rows are used as they are, with no
+/// normalization of their own: the 1-D steps read them directly. The solution is [`solve`]'s
+/// for the same rows up to the rounding of that normalization (`‖a‖ = 1 ± ε` divided out).
+#[inline]
+pub fn solve_normalized(u_hat: Vec2, rows: &[HalfPlane]) -> QpSolution {
+    let mut u = u_hat;
+    let mut feasible = true;
+    for k in 0..rows.len() {
+        let HalfPlane { a: nk, b: ck } = rows[k];
+        // (`+ 0.0` as in `project_into`'s slack: it turns a −0 offset into +0.)
+        let ck = ck + 0.0;
+        if nk.dot(u) <= ck {
+            continue;
+        }
+        let tol = FEAS_TOL * (1.0 + ck.abs() + u_hat.norm());
+        let prev = Rows {
+            hard: Hard::NONE,
+            soft: &rows[..k],
+            slack: 0.0,
+        };
+        match line_step(u_hat, nk * ck, nk.perp(), prev, tol) {
+            Some(next) => u = next,
+            None => {
+                feasible = false;
+                break;
+            }
+        }
+    }
+    if feasible {
+        QpSolution {
+            u,
+            status: QpStatus::Solved,
+            relaxation: 0.0,
+        }
+    } else {
+        solve_relaxed(u_hat, rows)
+    }
+}
+
+/// `row` normalized as the solvers normalize it (`(a/‖a‖, b/‖a‖)`), or the neutral row
+/// `(0, +∞)` for a zero or NaN normal: a row for [`solve_normalized`].
+#[inline]
+pub fn unit_row(row: &HalfPlane) -> HalfPlane {
+    normalized(row).unwrap_or(NEUTRAL)
+}
+
 /// Reject what cannot describe an input: see [`QpError`].
 fn check_input(u_hat: Vec2, rows: &[HalfPlane]) -> Result<(), QpError> {
     if !u_hat.is_finite() {
@@ -746,7 +797,7 @@ fn check_input(u_hat: Vec2, rows: &[HalfPlane]) -> Result<(), QpError> {
         if !(row.a.is_finite() && row.b.is_finite()) {
             return Err(QpError::NonFiniteRow { index, row: *row });
         }
-        if let Some((_, c)) = normalized(row) {
+        if let Some(HalfPlane { b: c, .. }) = normalized(row) {
             if c.is_nan() || c.abs() > MAX_MAGNITUDE {
                 return Err(QpError::RowOutOfRange { index, offset: c });
             }

@@ -17,6 +17,7 @@ use crate::observation::insertion_sort_by;
 pub use crate::observation::{NeighborObs, Observation, ObstacleObs};
 use crate::obstacles::Obstacle;
 use crate::oscillator;
+use crate::pair::{PairModel, PairTerms};
 
 /// A read-only snapshot of the swarm that sensing reads from.
 #[derive(Debug, Clone, Copy)]
@@ -69,6 +70,14 @@ pub struct ScanTable {
     /// Scratch: velocities and phases in scan order.
     v_in_order: Vec<Vec2>,
     phase_in_order: Vec<f64>,
+    /// By rank: each record's [`PairTerms`] (parallel to `observed[r].neighbors`), when the
+    /// last [`ScanTable::rebuild_observing`] was asked for them.
+    /// Flat, `n − 1` slots per rank (`terms_stride`): slot `k` of rank `r` holds the terms of
+    /// `observed[r].neighbors[k]`.
+    terms: Vec<PairTerms>,
+    terms_stride: usize,
+    /// Whether `terms` belong to the last rebuild.
+    with_terms: bool,
     /// Whether the last rebuild was [`ScanTable::rebuild_observing`]'s.
     observing: bool,
     /// The smallest `‖x_j − x_i‖²` of a pair marked visible (∞ when none; a NaN is skipped).
@@ -83,6 +92,7 @@ impl ScanTable {
     pub fn rebuild(&mut self, positions: &[Vec2], order: &[u32], visible_range: f64) {
         self.slot.clear();
         self.observing = false;
+        self.with_terms = false;
         let n = order.len();
         let words = n.div_ceil(64);
         self.words = words;
@@ -159,24 +169,58 @@ impl ScanTable {
     /// loop's order, then the pairs `(a, b)`, `b > a`, in the inner loop's — which is the order
     /// in which `observe_scan_fast` reads them from the table's row of `order[a]`; each record
     /// is appended as `SensorModel::push_in_order` appends it (for a neighbour that is not
-    /// the leader, `push_follower` writes the record `push_record` writes), from the same
+    /// the leader, the pass writes the record `push_record` writes), from the same
     /// values: `x_j − x_i` and `ẋ_j − ẋ_i` are computed in this direction for each robot of
     /// the pair, never negated (`−(+0)` is `−0`). A robot whose records leave the canonical
     /// order (the fast path's `false`) gets no observation here, and is sensed alone; the
     /// obstacles are those of `SensorModel::push_obstacles`. The unit tests compare every
     /// observation built with `observe`'s, on ties, NaN and unsorted orders.
+    ///
+    /// With `pairs` (the model's constants and the `exp` of Eq. 4), each record also gets its
+    /// [`PairTerms`] ([`ScanTable::pair_terms`]), computed once per pair: [`PairTerms::of`] for
+    /// the first robot's record and [`PairTerms::reversed`] for the other's.
     pub fn rebuild_observing(
         &mut self,
         world: &Snapshot<'_>,
         order: &[u32],
         sensor: &SensorModel,
         index: &ObstacleIndex,
+        pairs: Option<(&PairModel, Numerics)>,
     ) {
         let n = order.len();
         if n > 64 || n != world.positions.len() {
             self.rebuild(world.positions, order, sensor.visible_range);
             return;
         }
+        match pairs {
+            None => self.observe_pairs::<false>(world, order, sensor, index, None, f64::exp),
+            Some((m, Numerics::Exact)) => {
+                self.observe_pairs::<true>(world, order, sensor, index, Some(m), f64::exp)
+            }
+            Some((m, Numerics::Fast)) => self.observe_pairs::<true>(
+                world,
+                order,
+                sensor,
+                index,
+                Some(m),
+                crate::fastmath::exp,
+            ),
+        }
+    }
+
+    /// [`ScanTable::rebuild_observing`] for at most 64 robots, with the records' terms when
+    /// `TERMS` (`m` is then `Some`).
+    #[inline(always)]
+    fn observe_pairs<const TERMS: bool>(
+        &mut self,
+        world: &Snapshot<'_>,
+        order: &[u32],
+        sensor: &SensorModel,
+        index: &ObstacleIndex,
+        m: Option<&PairModel>,
+        exp: impl Fn(f64) -> f64 + Copy,
+    ) {
+        let n = order.len();
         let world = &cut_to_one_length(world);
         self.words = 1;
         self.order.clear();
@@ -192,6 +236,20 @@ impl ScanTable {
                 ..Observation::default()
             }));
         }
+        let stride = n.saturating_sub(1).max(1);
+        if TERMS && self.terms.len() != n * stride {
+            let zero = PairTerms {
+                inv_r: 0.0,
+                r: 0.0,
+                n: Vec2::ZERO,
+                spacing: Vec2::ZERO,
+                budget: 0.0,
+            };
+            self.terms.clear();
+            self.terms.resize(n * stride, zero);
+        }
+        self.terms_stride = stride;
+        self.with_terms = TERMS;
         self.slot.clear();
         self.slot.resize(n, NOT_BUILT);
         // By rank: position, velocity, phase.
@@ -214,6 +272,7 @@ impl ScanTable {
         for o in observed.iter_mut() {
             o.clear();
         }
+        let terms: &mut [PairTerms] = if TERMS { &mut self.terms } else { &mut [] };
         let sorted = xs.windows(2).all(|w| w[0].x <= w[1].x);
         // `usize::MAX`: the leader is not in `order` (no record is the leader's).
         let leader_rank = order
@@ -252,23 +311,53 @@ impl ScanTable {
                 if a == leader_rank || b == leader_rank {
                     // Through `push_record`, which knows the leader (Eq. 16).
                     let (ia, ib) = (order[a] as usize, order[b] as usize);
-                    in_order[a] &=
-                        sensor.push_in_order(world, ib, rel, va, &mut last_x[a], &mut observed[a]);
-                    in_order[b] &= sensor.push_in_order(
-                        world,
-                        ia,
-                        back,
-                        vs[b],
-                        &mut last_x[b],
-                        &mut observed[b],
-                    );
-                    continue;
+                    sensor.push_record(world, ib, rel, va, &mut observed[a]);
+                    sensor.push_record(world, ia, back, vs[b], &mut observed[b]);
+                } else {
+                    let record = |rel, rel_velocity, phase| NeighborObs {
+                        rel_position: rel,
+                        rel_velocity,
+                        phase,
+                        role: Role::Follower,
+                    };
+                    let vb = vs[b];
+                    observed[a].neighbors.push(record(rel, vb - va, phases[b]));
+                    observed[b].neighbors.push(record(back, va - vb, phases[a]));
                 }
-                let vb = vs[b];
-                in_order[a] &=
-                    push_follower(rel, vb - va, phases[b], &mut last_x[a], &mut observed[a]);
-                in_order[b] &=
-                    push_follower(back, va - vb, phases[a], &mut last_x[b], &mut observed[b]);
+                // The records' slots: the last of each robot's records.
+                let (ka, kb) = (
+                    observed[a].neighbors.len() - 1,
+                    observed[b].neighbors.len() - 1,
+                );
+                let (ta, tb) = (a * stride, b * stride);
+                if let (true, Some(m)) = (TERMS, m) {
+                    let first = NeighborObs {
+                        rel_position: rel,
+                        rel_velocity: vs[b] - va,
+                        phase: 0.0,
+                        role: Role::Follower,
+                    };
+                    let t = PairTerms::of(&first, m, exp);
+                    terms[ta + ka] = t;
+                    terms[tb + kb] = t.reversed();
+                }
+                let (ra, rb) = if TERMS {
+                    (ta..ta + ka + 1, tb..tb + kb + 1)
+                } else {
+                    (0..0, 0..0)
+                };
+                in_order[a] &= place_last::<TERMS>(
+                    rel.x,
+                    &mut last_x[a],
+                    &mut observed[a].neighbors,
+                    &mut terms[ra],
+                );
+                in_order[b] &= place_last::<TERMS>(
+                    back.x,
+                    &mut last_x[b],
+                    &mut observed[b].neighbors,
+                    &mut terms[rb],
+                );
             }
         }
         let mut clearance = f64::INFINITY;
@@ -293,6 +382,19 @@ impl ScanTable {
     #[inline]
     pub fn observation(&self, i: usize) -> Option<&Observation> {
         self.observed.get(*self.slot.get(i)? as usize)
+    }
+
+    /// The [`PairTerms`] of robot `i`'s observation from [`ScanTable::rebuild_observing`]
+    /// (one per neighbour, in order), if it built that observation with them.
+    #[inline]
+    pub fn pair_terms(&self, i: usize) -> Option<&[PairTerms]> {
+        if !self.with_terms {
+            return None;
+        }
+        let r = *self.slot.get(i)? as usize;
+        let len = self.observed.get(r)?.neighbors.len();
+        let start = r * self.terms_stride;
+        self.terms.get(start..start + len)
     }
 
     /// What the observations of [`ScanTable::rebuild_observing`] sensed, over every robot
@@ -322,6 +424,7 @@ impl ScanTable {
             + self.v_in_order.capacity() * std::mem::size_of::<Vec2>()
             + self.phase_in_order.capacity() * std::mem::size_of::<f64>()
             + self.observed.capacity() * std::mem::size_of::<Observation>()
+            + self.terms.capacity() * std::mem::size_of::<PairTerms>()
             + self
                 .observed
                 .iter()
@@ -787,33 +890,48 @@ fn later_within<const SORTED: bool>(xs: &[Vec2], a: usize, r2: f64) -> u64 {
     later
 }
 
-/// [`SensorModel::push_in_order`] for a neighbour that is not the leader (its phase is its
-/// own, its role `Follower`; `push_record` writes the same record), seen at `rel` with
-/// relative velocity `rel_velocity`.
+/// Keep records strictly increasing in (`x_ij.x`, `x_ij.y`) after a record at `x_ij.x = x` was
+/// appended to `v` (and, with `TERMS`, its terms to `t`), as [`SensorModel::push_in_order`]
+/// keeps them: the last `x_ij.x` is `last_x`; a tie is sunk by `x_ij.y` (its terms with it);
+/// `false` when that order cannot hold.
 #[inline(always)]
-fn push_follower(
-    rel: Vec2,
-    rel_velocity: Vec2,
-    phase: f64,
+fn place_last<const TERMS: bool>(
+    x: f64,
     last_x: &mut f64,
-    out: &mut Observation,
+    v: &mut [NeighborObs],
+    t: &mut [PairTerms],
 ) -> bool {
-    let record = NeighborObs {
-        rel_position: rel,
-        rel_velocity,
-        phase,
-        role: Role::Follower,
-    };
-    if rel.x > *last_x {
-        *last_x = rel.x;
-        out.neighbors.push(record);
+    if x > *last_x {
+        *last_x = x;
         true
-    } else if rel.x == *last_x {
-        out.neighbors.push(record);
-        sink_by_y(&mut out.neighbors)
+    } else if x == *last_x {
+        if TERMS {
+            return sink_by_y_with(v, t);
+        }
+        sink_by_y(v)
     } else {
         false
     }
+}
+
+/// [`sink_by_y`] moving `t`'s elements (parallel to `v`) with `v`'s.
+#[inline]
+fn sink_by_y_with(v: &mut [NeighborObs], t: &mut [PairTerms]) -> bool {
+    let mut k = v.len() - 1;
+    let p = v[k].rel_position;
+    while k > 0 && v[k - 1].rel_position.x == p.x {
+        match v[k - 1].rel_position.y.partial_cmp(&p.y) {
+            Some(std::cmp::Ordering::Less) => break,
+            Some(std::cmp::Ordering::Greater) => {
+                v.swap(k - 1, k);
+                t.swap(k - 1, k);
+                k -= 1;
+            }
+            // Equal, or a NaN.
+            _ => return false,
+        }
+    }
+    true
 }
 
 /// The same snapshot with its robot slices cut to one length, so that one bounds check per
@@ -1021,9 +1139,11 @@ mod tests {
         table.rebuild(world.positions, order, sensor.visible_range);
         assert_eq!(table.sensed_minima(), None, "{what}");
         let mut observing = ScanTable::default();
-        // Twice: the second rebuild reuses the buffers of the first.
-        for _ in 0..2 {
-            observing.rebuild_observing(world, order, sensor, &index);
+        let model = PairModel::new(&crate::params::ModelParams::default());
+        // Twice: the second rebuild reuses the buffers of the first; the first without the
+        // pairs' terms, the second with them (the observations are the same).
+        for pairs in [None, Some((&model, Numerics::Exact))] {
+            observing.rebuild_observing(world, order, sensor, &index, pairs);
         }
         assert_eq!(observing.visible, table.visible, "{what}: the pairs marked");
         let (mut want, mut got, mut cand) =
@@ -1056,6 +1176,23 @@ mod tests {
             }
             if let Some(o) = observing.observation(i) {
                 assert_same(&want, o, &format!("{what}: robot {i}, rebuild_observing"));
+                // Each record's terms, computed once per pair, are the record's own (up to
+                // the sign of a zero coordinate, which `==` ignores; NaN for robots at one
+                // point).
+                let terms = observing.pair_terms(i).expect("terms with the observation");
+                assert_eq!(terms.len(), o.neighbors.len(), "{what}: robot {i}");
+                for (t, nb) in terms.iter().zip(&o.neighbors) {
+                    let own = PairTerms::of(nb, &model, f64::exp);
+                    let same = |a: f64, b: f64| a == b || (a.is_nan() && b.is_nan());
+                    let ok = same(t.r, own.r)
+                        && same(t.inv_r, own.inv_r)
+                        && same(t.n.x, own.n.x)
+                        && same(t.n.y, own.n.y)
+                        && same(t.spacing.x, own.spacing.x)
+                        && same(t.spacing.y, own.spacing.y)
+                        && same(t.budget, own.budget);
+                    assert!(ok, "{what}: robot {i}: {t:?} vs {own:?}");
+                }
                 built += 1;
             }
             sensor.observe_scan(world, i, order, &table, &index, &mut cand, &mut got);

@@ -1,6 +1,8 @@
 //! The controller's one route ([`Controller::decide`], [`Controller::filter`]) against the route
 //! of one equation per loop it replaced (`controller_oracle/reference.rs`, kept as it was): the
-//! same decision bit for bit, and the same rows, on random observations for every method —
+//! same decision within 1e-12 relative (bit for bit until each neighbour's terms were computed
+//! as the simulator's pair table shares them, `pair::PairTerms`), and the same rows up to their
+//! normalization, on random observations for every method —
 //! followers and the leader, failed neighbours, unknown phases, coincident robots, the leader's
 //! heading (the robust methods' queue point and yield), a deadlock memory (their right-hand
 //! rule and detour), the noise and actuation margins, an input limit and both numerics.
@@ -14,10 +16,10 @@ use phaseswarm_core::qp::{self, HalfPlane, InputLimit, LimitSet};
 use phaseswarm_core::robust::Memory;
 use phaseswarm_core::{Method, ModelParams, Numerics, ObstacleCbf, Role, Vec2};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, RngSeed};
+use proptest::test_runner::{Config, RngSeed, TestCaseError};
 
 mod common;
-use common::decision_bits;
+use common::decisions_close;
 #[path = "controller_oracle/reference.rs"]
 mod reference;
 use reference::Reference;
@@ -60,6 +62,19 @@ fn controller(
         numerics,
         seed,
     }
+}
+
+/// How close the route's decisions and rows stay to the reference's (relative).
+const TOL: f64 = 1e-12;
+
+/// Two rows describe the same half-plane within [`TOL`] relative: compared as the QP
+/// normalizes them (the paper's methods hand it rows normalized already).
+fn rows_close(a: &HalfPlane, b: &HalfPlane) -> bool {
+    let (a, b) = (qp::unit_row(a), qp::unit_row(b));
+    let close = |x: f64, y: f64| {
+        x == y || (x.is_nan() && y.is_nan()) || (x - y).abs() <= TOL * (1.0 + x.abs().max(y.abs()))
+    };
+    close(a.a.x, b.a.x) && close(a.a.y, b.a.y) && close(a.b, b.b)
 }
 
 fn row_bits(rows: &[HalfPlane]) -> Vec<[u64; 3]> {
@@ -181,11 +196,17 @@ proptest! {
             (c.decide(&own, &obs, &mut rows), reference.decide(&own, &obs, perturbation, &mut rows_ref)),
             (c.filter(&own, &obs, u_hat, &mut rows), reference.filter(&own, &obs, u_hat, &mut rows_ref)),
         ] {
-            prop_assert_eq!(decision_bits(&new), decision_bits(&old));
-            prop_assert_eq!(new.qp, old.qp);
-            prop_assert_eq!(new.memory, old.memory);
-            prop_assert_eq!((new.at_limit, new.limit_relaxed), (old.at_limit, old.limit_relaxed));
-            prop_assert_eq!(row_bits(&rows), row_bits(&rows_ref));
+            // Within 1e-12 relative, no longer bit for bit: the route now computes each
+            // neighbour's terms with one square root and one division (`pair::PairTerms`,
+            // what the simulator's pair table shares between the two robots of a pair), and
+            // the paper's methods hand the QP rows it normalized itself.
+            if let Err(e) = decisions_close(&new, &old, TOL) {
+                return Err(TestCaseError::fail(e));
+            }
+            prop_assert_eq!(rows.len(), rows_ref.len());
+            for (r, o) in rows.iter().zip(&rows_ref) {
+                prop_assert!(rows_close(r, o), "{:?} vs {:?}", r, o);
+            }
         }
         if margin.is_none() {
             // The public rows are the QP's.

@@ -14,13 +14,47 @@ use super::{Controller, OwnState};
 use crate::cbf::{self, RobustMargin};
 use crate::config::{Numerics, Role};
 use crate::faults::ActuationBounds;
-use crate::forces;
 use crate::geometry::Vec2;
 use crate::methods::MethodSpec;
 use crate::observation::{NeighborObs, Observation};
+use crate::pair::{PairModel, PairTerms};
 use crate::params::ModelParams;
-use crate::qp::HalfPlane;
+use crate::qp::{self, HalfPlane};
 use crate::robust;
+
+/// Where the pass takes neighbour `k`'s [`PairTerms`] from (a trait, not a closure, so that
+/// its one call per neighbour is always inlined into the loop).
+pub(super) trait TermSource: Copy {
+    /// The terms of neighbour `k`, whose record is `nb`.
+    fn terms(&self, k: usize, nb: &NeighborObs) -> PairTerms;
+}
+
+/// The terms read from a pair table (one per neighbour, in order).
+#[derive(Clone, Copy)]
+pub(super) struct Table<'a>(&'a [PairTerms]);
+
+impl TermSource for Table<'_> {
+    #[inline(always)]
+    fn terms(&self, k: usize, _: &NeighborObs) -> PairTerms {
+        self.0[k]
+    }
+}
+
+/// The terms computed from each record ([`PairTerms::of_for`]), with `exp` for Eq. (4) and
+/// Eq. (4)'s term only when `spacing`.
+#[derive(Clone, Copy)]
+pub(super) struct Computed<'a, E> {
+    m: &'a PairModel,
+    exp: E,
+    spacing: bool,
+}
+
+impl<E: Fn(f64) -> f64 + Copy> TermSource for Computed<'_, E> {
+    #[inline(always)]
+    fn terms(&self, _: usize, nb: &NeighborObs) -> PairTerms {
+        PairTerms::of_for(nb, self.m, self.exp, self.spacing)
+    }
+}
 
 /// What [`Controller::pass`] sums over the neighbours.
 #[derive(Debug, Clone, Copy)]
@@ -36,19 +70,56 @@ pub(super) struct NeighborSums {
 }
 
 impl Controller {
-    /// The neighbour pass of method `spec` ([`Controller::neighbor_pass`]), with the `exp` of
-    /// Eq. (4) chosen once, outside the loop; the rows (none under `forces`) go to `rows`.
+    /// Whether the rows of method `spec` go to the QP as they come out of the pass, normalized
+    /// there ([`qp::solve_normalized`]): the paper's CBF methods without the noise or actuation
+    /// margin and without an input limit (nothing changes the rows after the pass, and the QP
+    /// has no hard rows).
+    #[inline(always)]
+    pub(super) fn unit_rows(&self, spec: &MethodSpec) -> bool {
+        spec.cbf
+            && !spec.robust
+            && self.margin.is_none()
+            && self.actuation.is_none()
+            && self.limits.is_none()
+    }
+
+    /// The neighbour pass of method `spec` ([`Controller::neighbor_pass`]), with each
+    /// neighbour's [`PairTerms`] read from `shared` (the simulator's pair table: one per
+    /// neighbour, in order) or computed from the record, with the `exp` of Eq. (4) chosen once,
+    /// outside the loop; the rows (none under `forces`) go to `rows`.
     #[inline(always)]
     pub(super) fn pass(
         &self,
         spec: &MethodSpec,
         own: &OwnState,
         obs: &Observation,
+        shared: Option<&[PairTerms]>,
         rows: &mut Vec<HalfPlane>,
     ) -> NeighborSums {
-        match self.numerics {
-            Numerics::Exact => self.pass_with(spec, own, obs, f64::exp, rows),
-            Numerics::Fast => self.pass_with(spec, own, obs, crate::fastmath::exp, rows),
+        let m = &PairModel::new(&self.params);
+        // Only followers sum Eq. (4).
+        let spacing = own.role == Role::Follower;
+        match (shared, self.numerics) {
+            (Some(ts), _) => {
+                let ts = Table(&ts[..obs.neighbors.len()]);
+                self.pass_with(spec, own, obs, ts, rows)
+            }
+            (None, Numerics::Exact) => {
+                let terms = Computed {
+                    m,
+                    exp: f64::exp,
+                    spacing,
+                };
+                self.pass_with(spec, own, obs, terms, rows)
+            }
+            (None, Numerics::Fast) => {
+                let terms = Computed {
+                    m,
+                    exp: crate::fastmath::exp,
+                    spacing,
+                };
+                self.pass_with(spec, own, obs, terms, rows)
+            }
         }
     }
 
@@ -61,7 +132,7 @@ impl Controller {
         spec: &MethodSpec,
         own: &OwnState,
         obs: &Observation,
-        exp: impl Fn(f64) -> f64 + Copy,
+        terms: impl TermSource,
         rows: &mut Vec<HalfPlane>,
     ) -> NeighborSums {
         let p = &self.params;
@@ -69,23 +140,30 @@ impl Controller {
             let q = self.row_params(spec);
             return if spec.leader_priority {
                 let queue = obs.leader_heading;
-                self.neighbor_pass::<true, true, false, true>(own, obs, &q, queue, exp, rows)
+                self.neighbor_pass::<true, true, false, true, false>(
+                    own, obs, &q, queue, terms, rows,
+                )
             } else {
-                self.neighbor_pass::<false, true, false, true>(own, obs, &q, None, exp, rows)
+                self.neighbor_pass::<false, true, false, true, false>(
+                    own, obs, &q, None, terms, rows,
+                )
             };
         }
         if !spec.cbf {
-            return self.sums_only(own, obs, exp, rows);
+            return self.sums_only(own, obs, terms, rows);
+        }
+        if !self.unit_rows(spec) {
+            return self
+                .neighbor_pass::<false, true, false, true, false>(own, obs, p, None, terms, rows);
         }
         match (obs.failed.is_empty(), own.role) {
             (true, Role::Follower) => {
-                self.neighbor_pass::<false, false, true, true>(own, obs, p, None, exp, rows)
+                self.neighbor_pass::<false, false, true, true, true>(own, obs, p, None, terms, rows)
             }
-            (true, Role::Leader) => {
-                self.neighbor_pass::<false, false, false, true>(own, obs, p, None, exp, rows)
-            }
+            (true, Role::Leader) => self
+                .neighbor_pass::<false, false, false, true, true>(own, obs, p, None, terms, rows),
             (false, _) => {
-                self.neighbor_pass::<false, true, false, true>(own, obs, p, None, exp, rows)
+                self.neighbor_pass::<false, true, false, true, true>(own, obs, p, None, terms, rows)
             }
         }
     }
@@ -96,40 +174,48 @@ impl Controller {
         &self,
         own: &OwnState,
         obs: &Observation,
-        exp: impl Fn(f64) -> f64 + Copy,
+        terms: impl TermSource,
         rows: &mut Vec<HalfPlane>,
     ) -> NeighborSums {
         let p = &self.params;
-        self.neighbor_pass::<false, false, false, false>(own, obs, p, None, exp, rows)
+        self.neighbor_pass::<false, false, false, false, false>(own, obs, p, None, terms, rows)
     }
 
     /// One pass over the neighbours: the sums of Eq. (8), Eq. (9) and Eq. (4), and with `ROWS`
     /// each neighbour's CBF row (with parameters `q`, the pair's share under leader
-    /// `PRIORITY`), then the obstacle rows, into `rows` (cleared first). `queue`: the leader's
-    /// heading when followers aim Eq. (9) at the queue point behind the leader
-    /// ([`robust::queued_phase_gradient`]); `exp` computes Eq. (4)'s `e^{−r}` (as
-    /// [`Controller::numerics`] says). Eq. (9) and Eq. (4) are summed for followers only.
-    /// Without `FAILURES` no neighbour is taken as failed (for an observation whose `failed`
-    /// is empty, where [`Observation::neighbor_failed`] is false for every neighbour). With
-    /// `FOLLOWER` the robot is a follower (the caller has checked `own.role`).
+    /// `PRIORITY`), then the obstacle rows, into `rows` (cleared first); with `UNIT` every row
+    /// normalized, for [`qp::solve_normalized`] (the pair row `n · u ≤ budget · m/(2Tc)`, as
+    /// the QP would normalize Eq. (13); a pair of robots at one point gives the neutral row,
+    /// as the QP makes of its NaN row). `terms` gives neighbour `k`'s [`PairTerms`]
+    /// (computed with the model's r_s: a raised r_s lowers the budget by γ times the rise).
+    /// `queue`: the leader's heading when followers aim Eq. (9) at the queue point behind the
+    /// leader ([`robust::queued_phase_gradient`]). Eq. (9) and Eq. (4) are summed for followers
+    /// only. Without `FAILURES` no neighbour is taken as failed (for an observation whose
+    /// `failed` is empty, where [`Observation::neighbor_failed`] is false for every neighbour).
+    /// With `FOLLOWER` the robot is a follower (the caller has checked `own.role`).
     #[inline(always)]
     fn neighbor_pass<
         const PRIORITY: bool,
         const FAILURES: bool,
         const FOLLOWER: bool,
         const ROWS: bool,
+        const UNIT: bool,
     >(
         &self,
         own: &OwnState,
         obs: &Observation,
         q: &ModelParams,
         queue: Option<Vec2>,
-        exp: impl Fn(f64) -> f64 + Copy,
+        terms: impl TermSource,
         rows: &mut Vec<HalfPlane>,
     ) -> NeighborSums {
         let follower = FOLLOWER || own.role == Role::Follower;
         let queue = if PRIORITY { queue } else { None };
-        let inv_rc = 1.0 / q.standard_distance;
+        // The budget with q's r_s instead of the model's (zero for the paper's methods).
+        let lower = q.gamma * (q.safety_distance - self.params.safety_distance);
+        let k2 = 2.0 * q.control_period / q.mass;
+        let k1 = q.control_period / q.mass;
+        let unit_scale = q.mass / (2.0 * q.control_period);
         // A float sum starts at −0, as `oscillator::phase_rate`'s `Iterator::sum`.
         let mut sums = NeighborSums {
             phase_sum: -0.0,
@@ -142,41 +228,60 @@ impl Controller {
             rows.reserve(obs.neighbors.len() + obs.obstacles.len());
         }
         for (k, nb) in obs.neighbors.iter().enumerate() {
-            let rel = nb.rel_position;
-            let r = rel.norm();
+            let t = terms.terms(k, nb);
             if nb.phase_known() {
                 let dphi = nb.phase - own.phase;
                 sums.phase_sum += dphi;
                 sums.known += 1;
                 if follower {
                     // Eq. (9) towards the neighbour, or the queue point behind the leader.
-                    let (y, ry) = match (nb.role, queue) {
+                    match (nb.role, queue) {
                         (Role::Leader, Some(e)) => {
-                            let y = rel - e * q.queue_distance;
-                            (y, y.norm())
+                            let y = nb.rel_position - e * q.queue_distance;
+                            let ry = y.norm();
+                            if ry != 0.0 {
+                                sums.gradient += y * (dphi / ry);
+                            }
                         }
-                        _ => (rel, r),
-                    };
-                    if ry != 0.0 {
-                        sums.gradient += y * (dphi / ry);
+                        _ => {
+                            if t.r != 0.0 {
+                                sums.gradient += nb.rel_position * (dphi * t.inv_r);
+                            }
+                        }
                     }
                 }
             }
             if follower {
-                if let Some(t) = forces::spacing_term(rel * inv_rc, exp) {
-                    sums.spacing -= t;
-                }
+                sums.spacing -= t.spacing;
             }
             if ROWS {
-                let share = PRIORITY.then(|| robust::pair_share(own.role, nb.role, q));
-                let failed = FAILURES && obs.neighbor_failed(k);
-                rows.push(cbf::neighbor_half_plane_at(nb, r, q, share, failed));
+                let row = if UNIT {
+                    if t.inv_r < f64::INFINITY {
+                        // A failed neighbour leaves the whole pair condition to this robot:
+                        // (Tc/m) n · u ≤ budget.
+                        let failed = FAILURES && obs.neighbor_failed(k);
+                        let scale = if failed { 2.0 * unit_scale } else { unit_scale };
+                        HalfPlane::new(t.n, t.budget * scale)
+                    } else {
+                        HalfPlane::new(Vec2::ZERO, f64::INFINITY)
+                    }
+                } else {
+                    let budget = t.budget - lower;
+                    let share = PRIORITY.then(|| robust::pair_share(own.role, nb.role, q));
+                    let failed = FAILURES && obs.neighbor_failed(k);
+                    match (failed, share) {
+                        (true, _) => HalfPlane::new(t.n * k1, budget),
+                        (false, Some(w)) => HalfPlane::new(t.n * k1, w * budget),
+                        (false, None) => HalfPlane::new(t.n * k2, budget),
+                    }
+                };
+                rows.push(row);
             }
         }
         if ROWS {
             for o in &obs.obstacles {
                 let row = cbf::obstacle_half_plane(o, own.velocity, q, self.obstacle_cbf);
-                rows.push(row);
+                rows.push(if UNIT { qp::unit_row(&row) } else { row });
             }
         }
         sums

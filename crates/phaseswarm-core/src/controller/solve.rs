@@ -80,6 +80,14 @@ impl Controller {
         nominal: Vec2,
         rows: &mut Vec<HalfPlane>,
     ) -> Constrained {
+        if self.unit_rows(spec) {
+            // The pass normalized the rows, and nothing else acts on them.
+            return Constrained {
+                sol: qp::solve_normalized(nominal, rows),
+                at_limit: false,
+                limit_relaxed: false,
+            };
+        }
         let hard_from = obs.neighbors.len();
         let Some(bounds) = self.margin else {
             self.finish_rows(spec, own, obs, rows, None);

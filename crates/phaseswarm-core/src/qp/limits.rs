@@ -111,8 +111,8 @@ impl LimitSet {
             (rows, vertices)
         };
         let unit_rows: Vec<UnitRow> = rows.iter().filter_map(normalized).collect();
-        let inner = unit_rows.iter().map(|r| r.1).fold(f64::INFINITY, f64::min);
-        let c_max = unit_rows.iter().map(|r| r.1).fold(0.0, f64::max);
+        let inner = unit_rows.iter().map(|r| r.b).fold(f64::INFINITY, f64::min);
+        let c_max = unit_rows.iter().map(|r| r.b).fold(0.0, f64::max);
         Ok(LimitSet {
             limit,
             rows,
@@ -214,7 +214,7 @@ impl LimitSet {
         // `max_violation` of the rows (the same values, folded in the same order).
         let f = |u: Vec2| {
             soft.iter()
-                .map(|&(n, c)| n.dot(u) - c - 0.0)
+                .map(|&HalfPlane { a: n, b: c }| n.dot(u) - c - 0.0)
                 .fold(f64::NEG_INFINITY, f64::max)
         };
         let inside_tol =
@@ -238,9 +238,9 @@ impl LimitSet {
         let k = self.vertices.len();
         let n = soft.len();
         for i in 0..n {
-            let (ni, ci) = soft[i];
+            let HalfPlane { a: ni, b: ci } = soft[i];
             for j in (i + 1)..n {
-                let (nj, cj) = soft[j];
+                let HalfPlane { a: nj, b: cj } = soft[j];
                 // Rows i and j equally violated: g(u) = (n_i − n_j)·u − (c_i − c_j) = 0.
                 let (dn, dc) = (ni - nj, ci - cj);
                 for e in 0..k {
@@ -252,7 +252,7 @@ impl LimitSet {
                         best = best.min(f(u));
                     }
                 }
-                for &(nl, cl) in &soft[(j + 1)..] {
+                for &HalfPlane { a: nl, b: cl } in &soft[(j + 1)..] {
                     // And rows i and l: (n_i − n_l)·u = c_i − c_l.
                     let (en, ec) = (ni - nl, ci - cl);
                     let det = dn.cross(en);

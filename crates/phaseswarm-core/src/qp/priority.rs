@@ -35,14 +35,14 @@ thread_local! {
 /// margin. Assumes the hard rows have a common point.
 fn min_relaxation_over(soft: &[UnitRow], hard: &[UnitRow]) -> f64 {
     let mut best = super::min_relaxation_of(soft);
-    for (k, &(nk, ck)) in soft.iter().enumerate() {
-        for (j, &(mj, dj)) in hard.iter().enumerate() {
+    for (k, &HalfPlane { a: nk, b: ck }) in soft.iter().enumerate() {
+        for (j, &HalfPlane { a: mj, b: dj }) in hard.iter().enumerate() {
             // A soft row antiparallel to a hard one: λ = 1, μ = 1.
             if nk.cross(mj).abs() <= PARALLEL && nk.dot(mj) < 0.0 {
                 best = best.max(-(ck + dj));
             }
             // Two soft rows and a hard one.
-            for &(nl, cl) in &soft[(k + 1)..] {
+            for &HalfPlane { a: nl, b: cl } in &soft[(k + 1)..] {
                 let (wk, wl, wj) = (nl.cross(mj), mj.cross(nk), nk.cross(nl));
                 let total = wk + wl;
                 if total.abs() <= PARALLEL {
@@ -54,7 +54,7 @@ fn min_relaxation_over(soft: &[UnitRow], hard: &[UnitRow]) -> f64 {
                 }
             }
             // One soft row and two hard ones.
-            for &(mi, di) in &hard[(j + 1)..] {
+            for &HalfPlane { a: mi, b: di } in &hard[(j + 1)..] {
                 let (wk, wj, wi) = (mj.cross(mi), mi.cross(nk), nk.cross(mj));
                 if wk.abs() <= PARALLEL {
                     continue;

@@ -24,13 +24,13 @@ pub(super) fn min_relaxation_of(rows: &[UnitRow]) -> f64 {
     let mut best = f64::NEG_INFINITY;
     let n = rows.len();
     for i in 0..n {
-        let (ni, ci) = rows[i];
+        let HalfPlane { a: ni, b: ci } = rows[i];
         for j in (i + 1)..n {
-            let (nj, cj) = rows[j];
+            let HalfPlane { a: nj, b: cj } = rows[j];
             if ni.cross(nj).abs() <= PARALLEL && ni.dot(nj) < 0.0 {
                 best = best.max(-0.5 * (ci + cj));
             }
-            for &(nk, ck) in &rows[(j + 1)..] {
+            for &HalfPlane { a: nk, b: ck } in &rows[(j + 1)..] {
                 let (wi, wj, wk) = (nj.cross(nk), nk.cross(ni), ni.cross(nj));
                 let total = wi + wj + wk;
                 if total.abs() <= PARALLEL {

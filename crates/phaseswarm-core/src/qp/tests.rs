@@ -162,12 +162,12 @@ fn deep_inside_means_every_hard_row_holds() {
                 let angle = 2.0 * std::f64::consts::PI * unit_f64();
                 Vec2::new(angle.cos(), angle.sin())
             } else {
-                hard.rows[(unit_f64() * hard.rows.len() as f64) as usize].0
+                hard.rows[(unit_f64() * hard.rows.len() as f64) as usize].a
             };
             let u = towards * (hard.inner * shrink);
             if hard.deep_inside(u.norm(), u.norm()) {
                 inside += 1;
-                for &(n, c) in hard.rows {
+                for &HalfPlane { a: n, b: c } in hard.rows {
                     assert!(
                         n.dot(u) - c - 0.0 < 0.0,
                         "{limit:?}: {u:?} violates ({n:?}, {c})"
@@ -261,7 +261,7 @@ fn rows_outside_the_window_hold() {
                 10f64.powf(2.0 * unit_f64())
             };
             let towards = match (unit_f64() * 3.0) as usize {
-                0 => full.rows[(unit_f64() * full.rows.len() as f64) as usize].0,
+                0 => full.rows[(unit_f64() * full.rows.len() as f64) as usize].a,
                 1 => {
                     let j = (unit_f64() * full.rows.len() as f64) as usize;
                     let a = 2.0 * std::f64::consts::PI * (j as f64 + 0.5) / full.sides as f64;
@@ -283,7 +283,7 @@ fn rows_outside_the_window_hold() {
                 if w.first.len() + w.second.len() < hard.rows.len() / 2 {
                     narrow += 1;
                 }
-                for (j, &(n, c)) in hard.rows.iter().enumerate() {
+                for (j, &HalfPlane { a: n, b: c }) in hard.rows.iter().enumerate() {
                     if !w.first.contains(&j) && !w.second.contains(&j) {
                         assert!(
                             n.dot(q) - c - 0.0 < 0.0,

@@ -42,6 +42,7 @@ use crate::geometry::Vec2;
 use crate::metrics::{DecisionTally, MetricsAccumulator, RunMetrics, Termination};
 use crate::neighbors::{NeighborGrid, ObstacleIndex};
 use crate::observation::Observation;
+use crate::pair::PairModel;
 use crate::record::{Frame, QpTag, RobotSample, SeriesRow};
 use crate::robust::Memory;
 use crate::scenario::{Scenario, ValidationError};
@@ -88,6 +89,9 @@ pub struct Simulation {
     by_x: Vec<u32>,
     /// Small swarms: who sees whom this step, in `by_x` order.
     scan: ScanTable,
+    /// Whether noise-free small swarms decide through the pair table
+    /// ([`Simulation::set_pair_table`]).
+    pair_table: bool,
     obstacle_index: ObstacleIndex,
     scratch: Vec<Mutex<Scratch>>,
     pool: Option<Arc<rayon::ThreadPool>>,
@@ -157,6 +161,7 @@ impl Clone for Simulation {
             grid: self.grid.clone(),
             by_x: self.by_x.clone(),
             scan: ScanTable::default(),
+            pair_table: self.pair_table,
             obstacle_index: self.obstacle_index.clone(),
             scratch: (0..self.scratch.len())
                 .map(|_| Mutex::new(Scratch::default()))
@@ -225,6 +230,7 @@ impl Simulation {
             grid: NeighborGrid::new(),
             by_x: Vec::new(),
             scan: ScanTable::default(),
+            pair_table: true,
             obstacle_index,
             scratch: vec![Mutex::new(Scratch::default())],
             pool: None,
@@ -265,6 +271,17 @@ impl Simulation {
             .collect();
         self.pool = Some(Arc::new(pool));
         Ok(())
+    }
+
+    /// Whether robots decide through the pair table (on by default): without sensing noise
+    /// and fault models, the scan of a small swarm computes each pair's shared terms once for
+    /// both robots ([`crate::pair::PairTerms`]: `‖x_ij‖`, the unit normal, Eq. 4's term and
+    /// the pair budget) and each robot's controller reads them instead of computing them from
+    /// its observation. Off, every robot evaluates [`Controller::decide`] on its own
+    /// observation. The decisions agree within 1e-12 relative (`tests/pair_table.rs`); the
+    /// switch is there to show it.
+    pub fn set_pair_table(&mut self, on: bool) {
+        self.pair_table = on;
     }
 
     /// Start (or stop) timing the stages; see [`Simulation::stage_times`].
@@ -477,12 +494,23 @@ impl Simulation {
                     &self.by_x,
                     self.scenario.params.visible_range,
                 ),
-                None => scan.rebuild_observing(
-                    &self.snapshot(),
-                    &self.by_x,
-                    &self.sensor,
-                    &self.obstacle_index,
-                ),
+                None => {
+                    // Each pair's terms once for both robots, when the robots decide from the
+                    // observations as sensed (no sensing noise) and have CBF rows (`forces`,
+                    // which needs Eq. 4 alone, computes it faster per robot).
+                    let model = PairModel::new(&self.controller.params);
+                    let pairs = (self.pair_table
+                        && !self.scenario.faults.noise.is_on()
+                        && self.controller.method.spec().cbf)
+                        .then_some((&model, self.controller.numerics));
+                    scan.rebuild_observing(
+                        &self.snapshot(),
+                        &self.by_x,
+                        &self.sensor,
+                        &self.obstacle_index,
+                        pairs,
+                    )
+                }
             }
             self.scan = scan;
         }

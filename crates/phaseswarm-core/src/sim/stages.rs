@@ -107,6 +107,15 @@ impl DecideContext<'_> {
             }
             None => (self.observe(i, scratch), false),
         };
+        let own = super::own_state(w, i, self.leader_progress, self.memories[i], self.step);
+        if let (Some(o), Some(terms), None) = (built, self.scan.pair_terms(i), self.nominal.get(i))
+        {
+            // The table's observation, as sensed, with each pair's terms computed once for
+            // both robots (built only without sensing noise).
+            return self
+                .controller
+                .decide_shared(&own, o, terms, &mut scratch.rows);
+        }
         let obs = match built {
             Some(o) if !self.noise.is_on() => o,
             _ => {
@@ -117,7 +126,6 @@ impl DecideContext<'_> {
                 &scratch.observation
             }
         };
-        let own = super::own_state(w, i, self.leader_progress, self.memories[i], self.step);
         if failed {
             return failed_decision(own.progress, own.memory);
         }

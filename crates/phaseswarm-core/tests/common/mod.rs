@@ -113,6 +113,58 @@ pub fn follower(x: Vec2, v: Vec2) -> OwnState {
     OwnState::new(x, v, 0.0, Role::Follower)
 }
 
+/// Whether two decisions agree within `tol` relative: each number of [`decision_bits`] (input,
+/// nominal input, phase rate, relaxation, progress) within `tol · (1 + max(|a|, |b|))` of the
+/// other (a vector's components scaled by the larger norm), NaN only with NaN; the QP outcome,
+/// memory and limit flags equal. `Err` names the first number that does not.
+pub fn decisions_close(a: &Decision, b: &Decision, tol: f64) -> Result<(), String> {
+    let close = |x: f64, y: f64, scale: f64| {
+        (x.is_nan() && y.is_nan()) || x == y || (x - y).abs() <= tol * (1.0 + scale)
+    };
+    let vec_close = |x: Vec2, y: Vec2| {
+        let scale = x.norm().max(y.norm());
+        close(x.x, y.x, scale) && close(x.y, y.y, scale)
+    };
+    let checks = [
+        ("input", vec_close(a.input, b.input)),
+        ("nominal", vec_close(a.nominal, b.nominal)),
+        (
+            "phase rate",
+            close(
+                a.phase_rate,
+                b.phase_rate,
+                a.phase_rate.abs().max(b.phase_rate.abs()),
+            ),
+        ),
+        (
+            "relaxation",
+            close(
+                a.relaxation,
+                b.relaxation,
+                a.relaxation.abs().max(b.relaxation.abs()),
+            ),
+        ),
+        (
+            "progress",
+            close(
+                a.progress,
+                b.progress,
+                a.progress.abs().max(b.progress.abs()),
+            ),
+        ),
+        ("qp", a.qp == b.qp),
+        ("memory", a.memory == b.memory),
+        (
+            "limit flags",
+            (a.at_limit, a.limit_relaxed) == (b.at_limit, b.limit_relaxed),
+        ),
+    ];
+    match checks.iter().find(|(_, ok)| !ok) {
+        None => Ok(()),
+        Some((what, _)) => Err(format!("{what}: {a:?} vs {b:?}")),
+    }
+}
+
 /// A decision's numbers as bits (so that `-0.0 != 0.0` and NaNs compare by payload): input,
 /// nominal input, phase rate, relaxation, progress.
 pub fn decision_bits(d: &Decision) -> [u64; 7] {
