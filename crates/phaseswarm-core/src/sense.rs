@@ -905,16 +905,13 @@ fn place_last<const TERMS: bool>(
         *last_x = x;
         true
     } else if x == *last_x {
-        if TERMS {
-            return sink_by_y_with(v, t);
-        }
-        sink_by_y(v)
+        sink_by_y_with(v, if TERMS { t } else { &mut [] })
     } else {
         false
     }
 }
 
-/// [`sink_by_y`] moving `t`'s elements (parallel to `v`) with `v`'s.
+/// [`sink_by_y`] moving `t`'s elements (parallel to `v`, or empty) with `v`'s.
 #[inline]
 fn sink_by_y_with(v: &mut [NeighborObs], t: &mut [PairTerms]) -> bool {
     let mut k = v.len() - 1;
@@ -924,7 +921,9 @@ fn sink_by_y_with(v: &mut [NeighborObs], t: &mut [PairTerms]) -> bool {
             Some(std::cmp::Ordering::Less) => break,
             Some(std::cmp::Ordering::Greater) => {
                 v.swap(k - 1, k);
-                t.swap(k - 1, k);
+                if !t.is_empty() {
+                    t.swap(k - 1, k);
+                }
                 k -= 1;
             }
             // Equal, or a NaN.
@@ -953,20 +952,7 @@ fn cut_to_one_length<'w>(world: &Snapshot<'w>) -> Snapshot<'w> {
 /// twice, or a NaN `x_ij.y`), which only the general path orders (by velocity, then index).
 #[inline]
 fn sink_by_y(v: &mut [NeighborObs]) -> bool {
-    let mut k = v.len() - 1;
-    let p = v[k].rel_position;
-    while k > 0 && v[k - 1].rel_position.x == p.x {
-        match v[k - 1].rel_position.y.partial_cmp(&p.y) {
-            Some(std::cmp::Ordering::Less) => break,
-            Some(std::cmp::Ordering::Greater) => {
-                v.swap(k - 1, k);
-                k -= 1;
-            }
-            // Equal, or a NaN.
-            _ => return false,
-        }
-    }
-    true
+    sink_by_y_with(v, &mut [])
 }
 
 /// The ranks marked in a row of a [`ScanTable`], in increasing order.
