@@ -96,7 +96,12 @@ fn to_toml_round_trips_awkward_values_exactly() {
     // Every parameter off its default, in range and consistent.
     for (k, info) in phaseswarm_core::ModelParams::INFO.iter().enumerate() {
         let v = info.default * (1.0 + (k as f64 + 1.0) * 1e-3) + 1.0 / 3.0 * 1e-6;
-        s.params.set(info.name, v).unwrap();
+        // A parameter at the top of its range (a weight of 1) is moved down instead.
+        let below = info.default * (1.0 - (k as f64 + 1.0) * 1e-3) - 1.0 / 3.0 * 1e-6;
+        s.params
+            .set(info.name, v)
+            .or_else(|_| s.params.set(info.name, below))
+            .unwrap();
     }
     s.validate().unwrap();
     assert_eq!(round_trip(&s), s);
