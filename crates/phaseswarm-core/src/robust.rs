@@ -460,6 +460,16 @@ mod tests {
     use super::*;
     use crate::observation::ObstacleObs;
 
+    /// A one-leg mission path from `a` to `b` at 0.1 m/s, with `p`'s look-ahead and slow-down.
+    fn along(a: Vec2, b: Vec2, p: &ModelParams) -> crate::path::PathFollower {
+        crate::path::PathFollower {
+            path: crate::path::Path::new(&[a, b]),
+            cruise_speed: 0.1,
+            lookahead: p.lookahead,
+            slowdown_radius: p.slowdown_radius,
+        }
+    }
+
     fn nb(x: f64, y: f64, role: Role) -> NeighborObs {
         NeighborObs {
             rel_position: Vec2::new(x, y),
@@ -475,12 +485,7 @@ mod tests {
     #[test]
     fn a_follower_ahead_of_its_guides_follows_the_path() {
         let p = ModelParams::default();
-        let path = crate::path::PathFollower {
-            path: crate::path::Path::new(&[Vec2::new(5.0, 8.0), Vec2::new(12.0, 8.0)]),
-            cruise_speed: 0.1,
-            lookahead: p.lookahead,
-            slowdown_radius: p.slowdown_radius,
-        };
+        let path = along(Vec2::new(5.0, 8.0), Vec2::new(12.0, 8.0), &p);
         let me = Vec2::new(3.0, 8.0);
         let with = |neighbors: Vec<NeighborObs>| Observation {
             failed: vec![false; neighbors.len()],
@@ -538,12 +543,7 @@ mod tests {
     #[test]
     fn a_pinned_follower_goes_round_the_stopped_robot_away_from_the_wall() {
         let p = ModelParams::default();
-        let path = crate::path::PathFollower {
-            path: crate::path::Path::new(&[Vec2::new(5.0, 8.0), Vec2::new(12.0, 8.0)]),
-            cruise_speed: 0.1,
-            lookahead: p.lookahead,
-            slowdown_radius: p.slowdown_radius,
-        };
+        let path = along(Vec2::new(5.0, 8.0), Vec2::new(12.0, 8.0), &p);
         let position = Vec2::new(7.1, 9.97);
         let failed_at = Vec2::new(6.37, 9.64);
         let wall = ObstacleObs {
@@ -628,12 +628,7 @@ mod tests {
     #[test]
     fn a_follower_pinned_at_a_chain_of_stopped_robots_goes_round_its_end() {
         let p = ModelParams::default();
-        let path = crate::path::PathFollower {
-            path: crate::path::Path::new(&[Vec2::new(0.0, 8.0), Vec2::new(12.0, 8.0)]),
-            cruise_speed: 0.1,
-            lookahead: p.lookahead,
-            slowdown_radius: p.slowdown_radius,
-        };
+        let path = along(Vec2::new(0.0, 8.0), Vec2::new(12.0, 8.0), &p);
         let position = Vec2::new(2.5, 8.4);
         // The nearest stopped robot 0.8 m east-south-east, the next 0.8 m north-east of it.
         let first = Vec2::new(0.62, -0.5) * (0.8 / Vec2::new(0.62, -0.5).norm());

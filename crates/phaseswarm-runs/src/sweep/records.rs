@@ -542,7 +542,10 @@ fn parse_faults(c: &[String]) -> Result<Option<FaultSummary>, String> {
             robots_failed: int(1)? as usize,
             first_failure_time: optf(2)?,
             leader_failed_time: optf(3)?,
-            robots_cut_off: optf(4)?.map(|k| k as usize),
+            robots_cut_off: match c[4].as_str() {
+                "" => None,
+                _ => Some(int(4)? as usize),
+            },
             messages_due: int(5)?,
             messages_lost: int(6)?,
             message_loss_fraction: optf(7)?,
