@@ -80,7 +80,7 @@ pub struct StudyArgs {
     /// `robust`: every method over gaps, swarm sizes, leader speeds and the obstacle courses
     /// (18,200 runs, about 1.3 h; 2 h with --full-duration); `faults`: each fault model against
     /// six methods, and the recommended method under real conditions on the passage and both
-    /// courses (49,600 runs, about 1.6 h; 2.5 h with --full-duration, estimated from its
+    /// courses (48,400 runs, about 1.6 h; 2.4 h with --full-duration, estimated from its
     /// parts). An estimate is printed before the runs start; --replicates 2 makes a quick trial.
     pub name: String,
     /// Output directory (default: out/study-NAME). Running again resumes.

@@ -982,7 +982,8 @@ fn the_faults_study_runs_every_fault_model_and_says_what_safety_rests_on() {
         "cbf-robust",
     ];
     for (sweep, levels) in [
-        ("noise", 8),
+        // 4 noise levels × margin off/on, less noise 0 with the margin (its margin is zero).
+        ("noise", 7),
         ("loss", 4),
         ("delay", 4),
         ("failures", 4),
@@ -1004,6 +1005,12 @@ fn the_faults_study_runs_every_fault_model_and_says_what_safety_rests_on() {
             .collect();
         assert_eq!(got, methods, "{sweep}: every method, in file order");
     }
+    assert!(
+        !rows(&dir.join("noise").join("runs.csv"))
+            .iter()
+            .any(|r| r["noise"] == "0" && r["faults.noise.margin"] == "true"),
+        "noise 0 runs once, without the margin"
+    );
     // The fault columns: every failure run reports the failed robots, every limited run its
     // steps at the limit.
     for r in rows(&dir.join("failures").join("runs.csv")) {

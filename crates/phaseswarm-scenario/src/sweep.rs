@@ -48,6 +48,7 @@ const TOP_KEYS: &[&str] = &[
     "stop_when_decided",
     "fixed",
     "axes",
+    "exclude",
 ];
 
 /// Whether a sweep's runs end once their outcome is decided when the sweep file does not say
@@ -301,6 +302,28 @@ pub struct SweepFile {
     pub fixed: Vec<Setting>,
     /// Swept settings, in file order.
     pub axes: Vec<Axis>,
+    /// `[[exclude]]` entries (grid mode): configurations left out of the product.
+    pub exclude: Vec<Exclusion>,
+}
+
+/// One `[[exclude]]` entry of a grid sweep: a configuration is left out when, for every axis
+/// the entry names, its value is one of the entry's values for that axis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Exclusion {
+    /// `(axis name, values)`, in file order; each axis at most once.
+    pub values: Vec<(String, Vec<Scalar>)>,
+}
+
+impl Exclusion {
+    /// Whether the configuration with these `(axis name, value)` pairs matches the entry.
+    pub fn matches(&self, values: &[(String, Scalar)]) -> bool {
+        self.values.iter().all(|(name, allowed)| {
+            values
+                .iter()
+                .find(|(n, _)| n == name)
+                .is_some_and(|(_, v)| allowed.iter().any(|a| a.label() == v.label()))
+        })
+    }
 }
 
 /// One configuration: a value for each axis.
@@ -344,14 +367,16 @@ impl SweepFile {
         let mut first = 0u64;
         picks
             .into_iter()
-            .enumerate()
-            .map(|(index, pick)| {
-                let values: Vec<(String, Scalar)> = self
-                    .axes
+            .map(|pick| -> Vec<(String, Scalar)> {
+                self.axes
                     .iter()
                     .zip(&pick)
                     .map(|(a, &i)| (a.name.clone(), a.values[i].clone()))
-                    .collect();
+                    .collect()
+            })
+            .filter(|values| !self.exclude.iter().any(|e| e.matches(values)))
+            .enumerate()
+            .map(|(index, values)| {
                 let replicates = values
                     .iter()
                     .find_map(|(n, v)| match (n.as_str(), v) {
@@ -431,6 +456,13 @@ impl SweepFile {
             let vals: Vec<String> = a.values.iter().map(Scalar::toml).collect();
             let _ = writeln!(o, "{} = [{}]", toml_key(&a.name), vals.join(", "));
         }
+        for e in &self.exclude {
+            let _ = writeln!(o, "\n[[exclude]]");
+            for (name, vals) in &e.values {
+                let vals: Vec<String> = vals.iter().map(Scalar::toml).collect();
+                let _ = writeln!(o, "{} = [{}]", toml_key(name), vals.join(", "));
+            }
+        }
         o
     }
 }
@@ -460,6 +492,80 @@ mod tests {
         let z = p("version = 1\nmode = \"zip\"\n[axes]\nc = [0, 1]\ngap = [2.0, 3.0]\n").unwrap();
         assert_eq!(z.combinations().len(), 2);
         assert_eq!(z.total_runs(), 2);
+    }
+
+    /// `[[exclude]]` leaves configurations out of a grid, renumbers the rest with consecutive
+    /// runs, reads back from the resolved file, and refuses names and values the grid lacks.
+    #[test]
+    fn exclude_leaves_configurations_out() {
+        let text = "version = 1\nreplicates = 2\n[axes]\nnoise = [0.0, 0.01, 0.03]\n\
+                    \"faults.noise.margin\" = [false, true]\nmethod = [\"cbf\", \"cbf-cos\"]\n\
+                    [[exclude]]\nnoise = 0\nfaults.noise.margin = true\n\
+                    [[exclude]]\nnoise = [0.03]\nmethod = \"cbf\"\nfaults.noise.margin = [true, false]\n";
+        let s = p(text).unwrap();
+        let cs = s.combinations();
+        // 12 in the grid; 2 without margin at noise 0 (one per method), 2 with cbf at 0.03.
+        assert_eq!(cs.len(), 8);
+        let label = |c: &Combination| {
+            c.values
+                .iter()
+                .map(|(_, v)| v.label())
+                .collect::<Vec<_>>()
+                .join(" ")
+        };
+        let labels: Vec<String> = cs.iter().map(label).collect();
+        assert_eq!(
+            labels,
+            [
+                "0 false cbf",
+                "0 false cbf-cos",
+                "0.01 false cbf",
+                "0.01 false cbf-cos",
+                "0.01 true cbf",
+                "0.01 true cbf-cos",
+                "0.03 false cbf-cos",
+                "0.03 true cbf-cos",
+            ]
+        );
+        for (i, c) in cs.iter().enumerate() {
+            assert_eq!((c.index, c.first_run), (i, 2 * i as u64));
+        }
+        assert_eq!(s.total_runs(), 16);
+        let resolved = s.resolved_text(BUILTIN);
+        assert!(resolved.contains("8 configurations, 16 runs"), "{resolved}");
+        let t = parse(&resolved, "s.toml", Path::new(".")).unwrap();
+        assert_eq!(t, s);
+        assert_eq!(t.resolved_text(BUILTIN), resolved);
+
+        let head = "version = 1\n[axes]\nc = [0, 1]\nmethod = [\"cbf\", \"cbf-cos\"]\n";
+        let e = p(&format!("{head}[[exclude]]\ngamma = 1\n")).unwrap_err();
+        assert_eq!(
+            (e.line, e.key.as_deref()),
+            (Some(6), Some("exclude[0].gamma"))
+        );
+        assert!(
+            e.reason.contains("not an axis") && e.reason.contains("c, method"),
+            "{e}"
+        );
+        let e = p(&format!("{head}[[exclude]]\nc = 0.5\n")).unwrap_err();
+        assert!(
+            e.reason
+                .contains("not a value of the axis `c` (its values: 0, 1)"),
+            "{e}"
+        );
+        let e = p(&format!("{head}[[exclude]]\nmethod = \"cbf-coz\"\n")).unwrap_err();
+        assert!(e.reason.contains("cbf-coz"), "{e}");
+        let e = p(&format!("{head}[[exclude]]\n")).unwrap_err();
+        assert!(e.reason.contains("at least one axis"), "{e}");
+        let e = p(&format!("{head}[[exclude]]\nc = []\n")).unwrap_err();
+        assert!(e.reason.contains("at least one value"), "{e}");
+        let e = p("version = 1\nexclude = 3\n[axes]\nc = [0, 1]\n").unwrap_err();
+        assert!(e.reason.contains("a list of tables"), "{e}");
+        let e = p(&format!("{head}[[exclude]]\nc = [0, 1]\n")).unwrap_err();
+        assert!(e.reason.contains("every configuration"), "{e}");
+        let e =
+            p("version = 1\nmode = \"zip\"\n[axes]\nc = [0, 1]\n[[exclude]]\nc = 0\n").unwrap_err();
+        assert!(e.reason.contains("zip"), "{e}");
     }
 
     /// The robust methods are sweep axis values like any other method.

@@ -266,6 +266,7 @@ pub fn plan_for(
         stop_when_decided: false,
         fixed,
         axes: Vec::new(),
+        exclude: Vec::new(),
     })
 }
 

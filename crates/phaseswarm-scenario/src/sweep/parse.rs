@@ -320,6 +320,7 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<SweepFile, Swe
         Mode::Grid => check_grid(r, &axes, &axis_spans)?,
         Mode::Zip => check_zip(r, &axes, &axis_spans)?,
     }
+    let exclude = read_exclude(r, get("exclude"), &axes, mode)?;
     let sweep = SweepFile {
         origin: origin.to_string(),
         name,
@@ -332,8 +333,15 @@ pub fn parse(text: &str, origin: &str, base_dir: &Path) -> Result<SweepFile, Swe
         stop_when_decided,
         fixed,
         axes,
+        exclude,
     };
     check_size(&sweep, has_rep_axis)?;
+    if !sweep.exclude.is_empty() && sweep.combinations().is_empty() {
+        return Err(r.top_err(
+            "exclude",
+            "the [[exclude]] entries leave out every configuration",
+        ));
+    }
     Ok(sweep)
 }
 
@@ -365,6 +373,94 @@ fn read_axes(
         }
     }
     Ok((axes, axis_spans))
+}
+
+/// The `[[exclude]]` entries (grid mode only): each a table of axis names, each with one value
+/// or a list of values, every value one of that axis's values.
+fn read_exclude(
+    r: &Reader<'_>,
+    t: Option<&Value<'_>>,
+    axes: &[Axis],
+    mode: Mode,
+) -> Result<Vec<Exclusion>, SweepError> {
+    let Some(t) = t else {
+        return Ok(Vec::new());
+    };
+    let DeValue::Array(items) = t.get_ref() else {
+        return Err(r.type_err(
+            "exclude",
+            t,
+            "a list of tables ([[exclude]] entries, each naming axis values)",
+        ));
+    };
+    if mode == Mode::Zip {
+        return Err(r.err(
+            "exclude",
+            &t.span(),
+            "[[exclude]] leaves configurations out of a grid; in mode = \"zip\" leave them out of the lists",
+        ));
+    }
+    let names = || {
+        axes.iter()
+            .map(|a| a.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut out = Vec::new();
+    for (i, item) in items.iter().enumerate() {
+        let path = format!("exclude[{i}]");
+        let entries = r.settings(&path, item)?;
+        if entries.is_empty() {
+            return Err(r.err(
+                &path,
+                &item.span(),
+                format!(
+                    "an [[exclude]] entry names at least one axis (axes: {})",
+                    names()
+                ),
+            ));
+        }
+        let mut values: Vec<(String, Vec<Scalar>)> = Vec::new();
+        for (name, span, v) in entries {
+            let key = format!("{path}.{name}");
+            let Some(axis) = axes.iter().find(|a| a.name == name) else {
+                return Err(r.err(
+                    &key,
+                    &span,
+                    format!("`{name}` is not an axis of this sweep (axes: {})", names()),
+                ));
+            };
+            let kind = r.setting_kind(&path, &name, &span)?;
+            let given: Vec<Scalar> = match v.get_ref() {
+                DeValue::Array(a) if !a.is_empty() => a
+                    .iter()
+                    .enumerate()
+                    .map(|(j, x)| r.scalar(&format!("{key}[{j}]"), kind, x))
+                    .collect::<Result<_, _>>()?,
+                DeValue::Array(_) => {
+                    return Err(r.err(&key, &v.span(), "needs at least one value"));
+                }
+                _ => vec![r.scalar(&key, kind, v)?],
+            };
+            for g in &given {
+                if !axis.values.iter().any(|a| a.label() == g.label()) {
+                    let vals: Vec<String> = axis.values.iter().map(Scalar::label).collect();
+                    return Err(r.err(
+                        &key,
+                        &v.span(),
+                        format!(
+                            "{} is not a value of the axis `{name}` (its values: {})",
+                            g.label(),
+                            vals.join(", ")
+                        ),
+                    ));
+                }
+            }
+            values.push((name, given));
+        }
+        out.push(Exclusion { values });
+    }
+    Ok(out)
 }
 
 /// `gap` is a setting of the built-in narrow passage only.
