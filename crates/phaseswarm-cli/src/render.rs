@@ -3,7 +3,9 @@
 //! [`phaseswarm_viz::viewer`].
 
 use anyhow::{Result, bail};
-use phaseswarm_viz::animate::{AnimateOptions, Format, parse_size, render_animation};
+use phaseswarm_viz::animate::{
+    AnimateOptions, Format, parse_phase_range, parse_size, render_animation,
+};
 use phaseswarm_viz::animation as anim;
 use phaseswarm_viz::viewer::{self, MAX_SAMPLES};
 use std::path::PathBuf;
@@ -29,6 +31,11 @@ pub struct AnimateArgs {
     /// Simulated time (s) of a .png still (default: the end of the run).
     #[arg(long, allow_negative_numbers = true)]
     pub at: Option<f64>,
+    /// Colour scale of the phase relative to the leader, LO,HI in rad (default: the run's own
+    /// range over its recorded frames). REPORT.md of `phaseswarm reproduce` gives the range its
+    /// Figs. 7 and 8 and animations share, so that other runs can be drawn on the same scale.
+    #[arg(long, allow_hyphen_values = true, value_name = "LO,HI")]
+    pub phase_range: Option<String>,
 }
 
 /// Arguments of `phaseswarm view`.
@@ -51,6 +58,11 @@ pub fn animate(args: AnimateArgs) -> Result<()> {
         speed: args.speed,
         size: parse_size(&args.size)?,
         at: args.at,
+        phase_range: args
+            .phase_range
+            .as_deref()
+            .map(parse_phase_range)
+            .transpose()?,
     };
     let out = args
         .out

@@ -28,6 +28,24 @@ fn animate_view_and_export_print_what_they_wrote() {
         .stdout,
     );
     assert!(out.contains("f.png: one 720x600 frame"), "{out}");
+    // A given colour scale (a negative first end, as REPORT.md writes it) gives another still.
+    let scaled = tmp.path().join("g.png");
+    ok(
+        tmp.path(),
+        &[
+            "animate",
+            s(&run),
+            "--out",
+            s(&scaled),
+            "--at",
+            "5",
+            "--phase-range=-10,-9",
+        ],
+    );
+    assert_ne!(
+        std::fs::read(&png).unwrap(),
+        std::fs::read(&scaled).unwrap()
+    );
     let out = text(&ok(tmp.path(), &["view", s(&run)]).stdout);
     assert!(
         out.contains("viewer.html") && out.contains("open it in a web browser"),
@@ -55,6 +73,10 @@ fn animate_view_and_export_print_what_they_wrote() {
         (
             &["animate", r, "--size", "big"],
             &["--size", "WIDTHxHEIGHT"],
+        ),
+        (
+            &["animate", r, "--phase-range", "0.1,-0.5"],
+            &["--phase-range", "below"],
         ),
         (&["view", r, "--max-samples", "5"], &["--max-samples"]),
         (&["export", r, "--format", "bag"], &["mcap"]),

@@ -76,9 +76,12 @@ pub fn write_outputs(
             .iter()
             .map(|&m| (m, event_frames(&exact(m).out, 6)))
             .collect();
-    let all_frames: Vec<&phaseswarm_core::Frame> = snapshot_frames
+    // ... and with the animations: the range over every recorded frame of the animated runs
+    // (the exact scene's, whose snapshots Figs. 7 and 8 are, and seed 0's).
+    let all_frames: Vec<&phaseswarm_core::Frame> = done
         .iter()
-        .flat_map(|(_, f)| f.iter().copied())
+        .filter(|d| lib::animated(d.method, d.seed))
+        .flat_map(|d| d.out.frames.iter())
         .collect();
     let phase_range = phaseswarm_viz::phase_range(&all_frames);
     for (m, name, title) in [
@@ -146,7 +149,10 @@ pub fn write_outputs(
             phaseswarm_viz::animate::render_animation(
                 &dir,
                 &dir.join("animation.gif"),
-                &phaseswarm_viz::animate::AnimateOptions::default(),
+                &phaseswarm_viz::animate::AnimateOptions {
+                    phase_range: Some(phase_range),
+                    ..Default::default()
+                },
             )?;
             phaseswarm_viz::viewer::write_viewer(&dir, &dir.join("viewer.html"))?;
             Ok(())
@@ -574,11 +580,16 @@ fn figures_section(w: &mut String, c: &Ctx<'_>) {
     }
     let _ = writeln!(
         w,
-        "The paper's figures, on the exact scene (one run each). Figs. 7 and 8 share one colour scale of \
-         φ_i − φ_leader: **{:.4} … {:.4} rad** (the leader is drawn white, ringed red; discs have radius r_s/2 = {} m).\n",
+        "The paper's figures, on the exact scene (one run each). Figs. 7 and 8 and the animations \
+         (`exact/cbf/animation.gif`, `exact/cbf-cos/animation.gif` and those of seed 0) share one colour scale of \
+         φ_i − φ_leader, the range over every recorded frame of those runs: **{:.4} … {:.4} rad** (the leader is \
+         drawn white, ringed red; discs have radius r_s/2 = {} m). To draw another run on it: \
+         `phaseswarm animate RUN_DIR --phase-range={},{}`.\n",
         phase_range.0,
         phase_range.1,
-        0.5 * r_s
+        0.5 * r_s,
+        phase_range.0,
+        phase_range.1,
     );
     for (f, cap) in [
         (

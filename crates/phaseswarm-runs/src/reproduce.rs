@@ -40,7 +40,8 @@ pub struct Done {
     pub method: Method,
     /// `None` for the exact scene.
     pub seed: Option<u64>,
-    /// What it wrote (the summary; series and, on the exact scene, frames for the figures).
+    /// What it wrote (the summary; series and, on the exact scene and the animated runs,
+    /// frames for the figures and the colour scale).
     pub out: RunOutput,
 }
 
@@ -50,7 +51,9 @@ fn run_job(jitter: f64, job: &Job) -> Result<Done> {
         trajectories: exact || animated(job.method, job.seed),
     };
     let applied = if exact { 0.0 } else { jitter };
-    let out = output::run_to_dir(&job.scenario, applied, &job.dir, sel, exact, 1)?;
+    // Frames are kept for the figures (exact scene) and the shared colour scale (animated runs).
+    let keep_frames = exact || animated(job.method, job.seed);
+    let out = output::run_to_dir(&job.scenario, applied, &job.dir, sel, keep_frames, 1)?;
     Ok(Done {
         method: job.method,
         seed: job.seed,

@@ -25,6 +25,8 @@ pub struct AnimateOptions {
     pub size: (u32, u32),
     /// Time of a PNG still (s); `None`: the end of the run.
     pub at: Option<f64>,
+    /// The colour scale of the relative phase (rad); `None`: the run's own range.
+    pub phase_range: Option<(f64, f64)>,
 }
 
 impl Default for AnimateOptions {
@@ -35,6 +37,7 @@ impl Default for AnimateOptions {
             speed: anim::DEFAULT_SPEED,
             size: anim::DEFAULT_SIZE,
             at: None,
+            phase_range: None,
         }
     }
 }
@@ -96,6 +99,25 @@ pub fn parse_size(s: &str) -> Result<(u32, u32)> {
     let w: u32 = w.trim().parse().map_err(|_| wrong())?;
     let h: u32 = h.trim().parse().map_err(|_| wrong())?;
     Ok((w, h))
+}
+
+/// Parse `--phase-range LO,HI`: the colour scale of the relative phase (rad), finite, LO < HI.
+pub fn parse_phase_range(s: &str) -> Result<(f64, f64)> {
+    let wrong = |why: &str| {
+        bad(format!(
+            "--phase-range: expected LO,HI in rad with LO < HI (e.g. -0.5,0.1), got `{s}`{why}"
+        ))
+    };
+    let (lo, hi) = s.trim().split_once(',').ok_or_else(|| wrong(""))?;
+    let lo: f64 = lo.trim().parse().map_err(|_| wrong(""))?;
+    let hi: f64 = hi.trim().parse().map_err(|_| wrong(""))?;
+    if !(lo.is_finite() && hi.is_finite()) {
+        return Err(wrong(": both ends must be finite"));
+    }
+    if lo >= hi {
+        return Err(wrong(": LO must be below HI"));
+    }
+    Ok((lo, hi))
 }
 
 /// Check the settings for `format`; the messages name the flags.
@@ -186,6 +208,7 @@ pub fn render_animation(run_dir: &Path, out: &Path, opts: &AnimateOptions) -> Re
         fps: opts.fps,
         speed: opts.speed,
         title: run.title(),
+        phase_range: opts.phase_range,
     };
     let viz = |e: crate::VizError| bad(e.to_string());
     let info = match format {
@@ -278,6 +301,23 @@ mod tests {
         for bad in ["720", "x600", "720x", "-1x5", "axb", ""] {
             let e = parse_size(bad).unwrap_err().to_string();
             assert!(e.contains("--size"), "{e}");
+        }
+    }
+
+    #[test]
+    fn phase_ranges_parse() {
+        assert_eq!(parse_phase_range("-0.5,0.1").unwrap(), (-0.5, 0.1));
+        assert_eq!(parse_phase_range(" -1e-3 , 2 ").unwrap(), (-1e-3, 2.0));
+        for (bad, why) in [
+            ("0.1", ""),
+            ("a,b", ""),
+            ("1,1", "below"),
+            ("2,1", "below"),
+            ("nan,1", "finite"),
+            ("0,inf", "finite"),
+        ] {
+            let e = parse_phase_range(bad).unwrap_err().to_string();
+            assert!(e.starts_with("--phase-range") && e.contains(why), "{e}");
         }
     }
 

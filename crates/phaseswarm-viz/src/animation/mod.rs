@@ -5,7 +5,7 @@
 //! the leader's planned path (dashed) and the path it has travelled so far (solid red); every
 //! robot as a disc of radius `r_s/2` coloured by its phase relative to the leader's phase, on a
 //! viridis scale fixed for the whole animation (the smallest to the largest relative phase over
-//! all recorded frames) and drawn as a colour bar with its ticks; the leader ringed in red; a white
+//! all recorded frames, or [`AnimationOptions::phase_range`]) and drawn as a colour bar with its ticks; the leader ringed in red; a white
 //! dot ringed in black on every robot whose QP was relaxed in a recorded frame within that
 //! animation frame's time slot (so no relaxation is skipped when frames are skipped); the title,
 //! the time `t = … s` and the speed-up.
@@ -67,6 +67,10 @@ pub struct AnimationOptions {
     pub speed: f64,
     /// Title drawn at the top left (e.g. scenario, method and seed); may be empty.
     pub title: String,
+    /// The colour scale of the phase relative to the leader, `(lo, hi)` in rad, so that several
+    /// animations and figures can share one; `None`: the smallest to the largest relative phase
+    /// over all recorded frames. Phases outside it take the end colours.
+    pub phase_range: Option<(f64, f64)>,
 }
 
 impl Default for AnimationOptions {
@@ -76,6 +80,7 @@ impl Default for AnimationOptions {
             fps: DEFAULT_FPS,
             speed: DEFAULT_SPEED,
             title: String::new(),
+            phase_range: None,
         }
     }
 }
@@ -101,6 +106,13 @@ impl AnimationOptions {
             return Err(format!(
                 "speed must be a number > 0 and <= {MAX_SPEED}, got {}",
                 self.speed
+            ));
+        }
+        if let Some((lo, hi)) = self.phase_range
+            && !(lo.is_finite() && hi.is_finite() && lo < hi)
+        {
+            return Err(format!(
+                "phase range needs finite lo < hi (rad), got {lo},{hi}"
             ));
         }
         Ok(())

@@ -87,10 +87,13 @@ impl<'a> Renderer<'a> {
             message: "the embedded DejaVu Sans font could not be loaded".into(),
         })?;
         let lay = Layout::new(sc, opts.size);
-        let scale = Scale::covering(frames.iter().flat_map(|f| {
-            let lead = f.robots[f.leader].phase;
-            f.robots.iter().map(move |r| r.phase - lead)
-        }));
+        let scale = match opts.phase_range {
+            Some((lo, hi)) => Scale { lo, hi },
+            None => Scale::covering(frames.iter().flat_map(|f| {
+                let lead = f.robots[f.leader].phase;
+                f.robots.iter().map(move |r| r.phase - lead)
+            })),
+        };
         let disc = 0.5 * sc.params.safety_distance * lay.s;
         let mut r = Renderer {
             frames,

@@ -117,6 +117,7 @@ fn gif_decodes_with_the_expected_frames_and_no_leftovers() {
         fps: 10.0,
         speed: 2.0,
         title: "test".into(),
+        phase_range: None,
     };
     let info = write_gif(&path, &sc, &frames, &opts).unwrap();
     assert_eq!(info.frames, 51);
@@ -185,6 +186,7 @@ fn rgb_frames_have_the_picture_size() {
         fps: 5.0,
         speed: 5.0,
         title: String::new(),
+        phase_range: None,
     };
     let mut n = 0;
     let info = render_rgb_frames(Path::new("x.mp4"), &sc, &frames, &opts, |b| {
@@ -209,4 +211,44 @@ fn an_rgb_frame_in_memory_is_the_png_still() {
     assert!(px == png, "the same picture as the PNG still");
     assert!(render_rgb_frame(&sc, &frames, f64::NAN, &opts).is_err());
     assert!(render_rgb_frame(&sc, &[], 0.0, &opts).is_err());
+}
+
+/// A given phase range replaces the recording's own: phases below it take the low end's colour,
+/// above it the high end's; a range that is not finite lo < hi is refused.
+#[test]
+fn a_given_phase_range_sets_the_colours() {
+    let (sc, frames) = recording(None);
+    let lay = Layout::new(&sc, DEFAULT_SIZE);
+    let f = &frames[10];
+    // A follower's phase relative to the leader at t = 2 s, and the pixel at its centre.
+    let follower = (0..f.robots.len()).find(|&i| i != f.leader).unwrap();
+    let rel = f.robots[follower].phase - f.robots[f.leader].phase;
+    let centre = |opts: &AnimationOptions| {
+        let px = render_rgb_frame(&sc, &frames, 2.0, opts).unwrap();
+        let (x, y) = lay.px(f.robots[follower].position);
+        let k = 3 * (y as usize * DEFAULT_SIZE.0 as usize + x as usize);
+        [px[k], px[k + 1], px[k + 2]]
+    };
+    let with = |lo: f64, hi: f64| AnimationOptions {
+        phase_range: Some((lo, hi)),
+        ..Default::default()
+    };
+    let low = rgb(viridis(0.0));
+    let high = rgb(viridis(1.0));
+    assert_eq!(centre(&with(rel + 1.0, rel + 2.0)), low);
+    assert_eq!(centre(&with(rel - 2.0, rel - 1.0)), high);
+    let own = centre(&AnimationOptions::default());
+    assert_ne!(
+        own, low,
+        "the recording's own range does not put it at an end"
+    );
+    for (lo, hi) in [
+        (1.0, 1.0),
+        (2.0, 1.0),
+        (f64::NAN, 1.0),
+        (0.0, f64::INFINITY),
+    ] {
+        assert!(with(lo, hi).check().is_err(), "({lo}, {hi})");
+        assert!(render_rgb_frame(&sc, &frames, 2.0, &with(lo, hi)).is_err());
+    }
 }
