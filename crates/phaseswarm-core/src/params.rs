@@ -186,6 +186,11 @@ params! {
     /// Weight of a failed (stopped) neighbour in a follower's Eq. (4) spacing sum under the
     /// robust methods (1: as any neighbour, as in the paper's methods; 0: left out).
     failed_spacing: "failed_spacing", "1", "failed robots (cbf-rhr, cbf-yield, cbf-robust)", 1.0, UnitInterval, "Weight of a failed (stopped) neighbour in a follower's spacing force, Eq. (4) (1: as any neighbour; 0: left out, which helps with stopped followers and hurts with a stopped leader; docs/robust-methods.md).";
+    /// Width of the noise buffer of the robust methods under the robust noise margin, as a
+    /// multiple of the distance `2 ε_x + |k₁| ε_v / γ` by which a noisy pair row can demand more
+    /// than the true one (0: off). The buffer is a second, softer pair row at r_s + that width:
+    /// kept when it can be, relaxed before any pair row is.
+    noise_buffer: "noise_buffer", "1", "noise buffer (cbf-rhr, cbf-yield, cbf-robust, with faults.noise.margin)", 0.5, NonNegative, "Width of the soft buffer pair rows at r_s + width * (2 eps_x + |k1| eps_v / gamma) under the noise margin, relaxed before any pair row (0: off; docs/faults.md).";
     /// The largest input the robust methods apply: a QP whose solution lies beyond it is solved
     /// within it, with the obstacle rows and this bound hard and the pair rows relaxed (two
     /// nearly opposite pair rows otherwise meet only at a far vertex).

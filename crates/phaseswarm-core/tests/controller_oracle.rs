@@ -47,8 +47,10 @@ fn controller(
 ) -> Controller {
     // A failed neighbour weighs in Eq. (4)'s sum as any other (`failed_spacing` = 1), as it
     // did when the reference was frozen; `failed_spacing_leaves_a_stopped_robot_out` tests 0.
+    // The reference has no noise buffer (`noise_buffer` = 0); tests/faults.rs tests it.
     let p = ModelParams {
         failed_spacing: 1.0,
+        noise_buffer: 0.0,
         ..ModelParams::default()
     };
     Controller {

@@ -341,49 +341,63 @@ fn margin_keeps_r_s_in_jittered_narrow_passages_and_no_margin_breaks_it() {
     );
 }
 
-/// A dense crowd (no obstacles), every robot's nominal input pushing it at the centroid with
-/// 40 N (as tests/cbf_safety.rs does), through the real step with the caller's nominal input:
-/// with bounded noise and the margin, every run keeps r_s; without the margin some run breaks it.
+/// Crowd `idx` of the dense-crowd tests: 4 to 12 robots (no obstacles) placed at least 0.85 m
+/// apart in a 4 m square, the first the leader, for 10 s, under `method`, with Eq. (4) and the
+/// phase force off.
+fn crowd(rng: &mut Rng, idx: usize, method: Method) -> Scenario {
+    let n = 4 + idx % 9;
+    let mut x: Vec<Vec2> = Vec::new();
+    while x.len() < n {
+        let c = Vec2::new(rng.uniform(3.0, 7.0), rng.uniform(3.0, 7.0));
+        if x.iter().all(|y| y.distance(c) >= 0.85) {
+            x.push(c);
+        }
+    }
+    let mut s = narrow_passage();
+    s.obstacles.clear();
+    s.robots = x;
+    s.leader = 0;
+    s.waypoints = vec![Vec2::new(5.0, 5.0), Vec2::new(6.0, 5.0)];
+    s.target = Vec2::new(5.0, 5.0);
+    s.duration = 10.0;
+    s.method = method;
+    s.params.k_f = 0.0;
+    s.params.k_p = 0.0;
+    s
+}
+
+/// Run `s` to its end through the real step, every robot's nominal input pushing it at the
+/// centroid with 40 N (as tests/cbf_safety.rs does).
+fn pressed(s: &Scenario) -> RunMetrics {
+    let n = s.robots.len();
+    let mut sim = Simulation::new(s).unwrap();
+    let mut nominal = vec![Vec2::ZERO; n];
+    loop {
+        let xs = sim.positions();
+        let c = xs.iter().fold(Vec2::ZERO, |a, b| a + *b) / n as f64;
+        for (u, x) in nominal.iter_mut().zip(xs) {
+            *u = (c - *x).try_unit(1e-9).unwrap_or(Vec2::ZERO) * 40.0;
+        }
+        if sim.step_with_nominal(&nominal, &mut ()).unwrap()
+            == phaseswarm_core::StepOutcome::Finished
+        {
+            break;
+        }
+    }
+    sim.metrics().clone()
+}
+
+/// A dense crowd pressed at its centroid: with bounded noise and the margin, every run keeps
+/// r_s; without the margin some run breaks it.
 #[test]
 fn margin_keeps_r_s_in_a_dense_crowd() {
     let mut rng = Rng(0xC20D);
     let (mut broke_without, mut worst_with) = (false, f64::INFINITY);
     for idx in 0..12 {
-        let n = 4 + idx % 9;
-        let mut x: Vec<Vec2> = Vec::new();
-        while x.len() < n {
-            let c = Vec2::new(rng.uniform(3.0, 7.0), rng.uniform(3.0, 7.0));
-            if x.iter().all(|y| y.distance(c) >= 0.85) {
-                x.push(c);
-            }
-        }
-        let mut s = narrow_passage();
-        s.obstacles.clear();
-        s.robots = x;
-        s.leader = 0;
-        s.waypoints = vec![Vec2::new(5.0, 5.0), Vec2::new(6.0, 5.0)];
-        s.target = Vec2::new(5.0, 5.0);
-        s.duration = 10.0;
-        s.method = Method::Cbf;
-        s.params.k_f = 0.0;
-        s.params.k_p = 0.0;
+        let s = crowd(&mut rng, idx, Method::Cbf);
+        let n = s.robots.len();
         for margin in [true, false] {
-            let t = noisy(&s, 0.03, margin);
-            let mut sim = Simulation::new(&t).unwrap();
-            let mut nominal = vec![Vec2::ZERO; n];
-            loop {
-                let xs = sim.positions();
-                let c = xs.iter().fold(Vec2::ZERO, |a, b| a + *b) / n as f64;
-                for (u, x) in nominal.iter_mut().zip(xs) {
-                    *u = (c - *x).try_unit(1e-9).unwrap_or(Vec2::ZERO) * 40.0;
-                }
-                if sim.step_with_nominal(&nominal, &mut ()).unwrap()
-                    == phaseswarm_core::StepOutcome::Finished
-                {
-                    break;
-                }
-            }
-            let d = sim.metrics().min_pair_distance.value;
+            let d = pressed(&noisy(&s, 0.03, margin)).min_pair_distance.value;
             if margin {
                 worst_with = worst_with.min(d);
                 assert!(d >= 0.8 - 1e-6, "crowd #{idx} (n = {n}) with margin: {d}");
@@ -394,4 +408,35 @@ fn margin_keeps_r_s_in_a_dense_crowd() {
     }
     assert!(worst_with < 0.95, "the crowd never got close: {worst_with}");
     assert!(broke_without, "no crowd run broke r_s without the margin");
+}
+
+/// The robust methods' noise buffer (`noise_buffer`, at its default): in the same pressed crowds
+/// under ±3 cm with the margin, `cbf-robust` leaves far fewer QPs relaxed (steps the proof does
+/// not cover) with the buffer than without it, and keeps r_s in every crowd.
+#[test]
+fn the_noise_buffer_keeps_pressed_crowds_covered() {
+    let mut rng = Rng(0xC20D);
+    let (mut with, mut without) = (0u64, 0u64);
+    for idx in 0..12 {
+        let mut s = crowd(&mut rng, idx, Method::CbfRobust);
+        s.params.noise_buffer = 0.0;
+        let off = pressed(&noisy(&s, 0.03, true));
+        s.params.noise_buffer = ModelParams::default().noise_buffer;
+        let on = pressed(&noisy(&s, 0.03, true));
+        assert!(
+            on.min_pair_distance.value >= 0.8 - 1e-6,
+            "crowd #{idx} with the buffer: {}",
+            on.min_pair_distance.value
+        );
+        without += off.qp_relaxed_count;
+        with += on.qp_relaxed_count;
+    }
+    assert!(
+        without > 1000,
+        "the crowds hardly relaxed without the buffer: {without}"
+    );
+    assert!(
+        with * 10 <= without,
+        "relaxed QPs: {with} with the buffer, {without} without"
+    );
 }

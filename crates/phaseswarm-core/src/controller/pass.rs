@@ -311,6 +311,25 @@ impl Controller {
         }
     }
 
+    /// The share of the pair budget that neighbour `k`'s row takes: 1 for Eq. (13)'s row and for
+    /// a failed neighbour (faults.failures: it leaves the whole pair condition to this robot),
+    /// the split of the robust methods with leader priority otherwise.
+    #[inline]
+    pub(super) fn pair_weight(
+        &self,
+        spec: &MethodSpec,
+        own: &OwnState,
+        obs: &Observation,
+        k: usize,
+        q: &ModelParams,
+    ) -> f64 {
+        if obs.neighbor_failed(k) || !spec.leader_priority {
+            1.0
+        } else {
+            robust::pair_share(own.role, obs.neighbors[k].role, q)
+        }
+    }
+
     /// The rows of the pass (`rows`: one per neighbour, then one per obstacle) made the method's:
     /// each offset lowered by the robust margin `margin` when set (for the pair's share of the
     /// budget), the sampled-data rows merged in under the robust methods (the rows they share a
@@ -344,13 +363,7 @@ impl Controller {
         if let Some(m) = margin {
             let (pairs, obstacles) = rows.split_at_mut(n);
             for (k, (row, nb)) in pairs.iter_mut().zip(&obs.neighbors).enumerate() {
-                // A failed neighbour (faults.failures) leaves the whole pair condition to this
-                // robot; the row's share of the pair budget is 1 for Eq. (13)'s row too.
-                let failed = obs.neighbor_failed(k);
-                let share = spec
-                    .leader_priority
-                    .then(|| robust::pair_share(own.role, nb.role, &q));
-                let w = if failed { 1.0 } else { share.unwrap_or(1.0) };
+                let w = self.pair_weight(spec, own, obs, k, &q);
                 let lower = m.pair(nb, &q, row, w);
                 row.b -= lower;
             }

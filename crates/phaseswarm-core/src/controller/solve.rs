@@ -17,6 +17,12 @@ thread_local! {
         const { std::cell::RefCell::new(None) };
 }
 
+thread_local! {
+    /// The rows of [`Controller::solve_buffered`]: the buffer rows, then the pair and obstacle
+    /// rows.
+    static BUFFERED: std::cell::RefCell<Vec<HalfPlane>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
 /// Rounds of the a-posteriori bound on `‖u‖` of the robust margin without an input limit.
 const MARGIN_ROUNDS: usize = 8;
 
@@ -118,16 +124,85 @@ impl Controller {
     ) -> Constrained {
         let hard_from = obs.neighbors.len();
         let base = rows.len();
+        let buffer = self.noise_buffer(spec, &margin);
         let solve_with = |u_bound: f64, rows: &mut Vec<HalfPlane>| {
             let m = RobustMargin { u_bound, ..margin };
             rows.truncate(base);
             rows.extend_from_within(..base);
             self.finish_rows(spec, own, obs, &mut rows[base..], Some(&m));
-            self.solve_method_rows(spec, nominal, &rows[base..], hard_from)
+            let c = self.solve_method_rows(spec, nominal, &rows[base..], hard_from);
+            if buffer > 0.0 && c.sol.status == QpStatus::Solved && hard_from > 0 {
+                self.solve_buffered(spec, own, obs, nominal, &rows[base..], buffer, c)
+            } else {
+                c
+            }
         };
         let c = self.margin_rounds(spec, own, rows, solve_with);
         rows.drain(..base);
         c
+    }
+
+    /// The width of the noise buffer (m) of a robust method under the noise margin `margin`:
+    /// `noise_buffer · (2 ε_x + |k₁| ε_v / γ)`, the most by which a noisy pair row can ask for
+    /// more distance than the true one at rest (the position error counted for both the row's
+    /// distance and the margin's `γ ε_x`); 0 for the paper's methods and with the buffer off.
+    fn noise_buffer(&self, spec: &MethodSpec, margin: &RobustMargin) -> f64 {
+        let p = &self.params;
+        if !spec.robust || p.noise_buffer <= 0.0 || p.gamma <= 0.0 {
+            return 0.0;
+        }
+        let k1 = (1.0 - p.control_period * p.damping_rate() + p.gamma * p.control_period).abs();
+        p.noise_buffer * (2.0 * margin.eps_position + k1 * margin.eps_velocity / p.gamma)
+    }
+
+    /// The noise buffer over a solved program `solved` of the pair and obstacle rows `rows`
+    /// (pair rows first): every pair row again, its offset lowered by its share of `γ · width`
+    /// (the row for r_s + `width`), as a level below the pair rows. The buffer rows are kept
+    /// when they can be; otherwise they are relaxed by the least uniform amount that keeps every
+    /// pair and obstacle row (and the input limit or bound) — those stay exactly as solved, so
+    /// the step is covered as `solved` was. Without the buffer, a robot pressed from several
+    /// sides sits where its noisy pair rows conflict, and a relaxed pair row keeps nothing.
+    #[allow(clippy::too_many_arguments)]
+    #[cold]
+    #[inline(never)]
+    fn solve_buffered(
+        &self,
+        spec: &MethodSpec,
+        own: &OwnState,
+        obs: &Observation,
+        nominal: Vec2,
+        rows: &[HalfPlane],
+        width: f64,
+        solved: Constrained,
+    ) -> Constrained {
+        let n = obs.neighbors.len();
+        let q = self.row_params(spec);
+        BUFFERED.with(|cell| {
+            let mut all = cell.borrow_mut();
+            all.clear();
+            all.extend(rows[..n].iter().enumerate().map(|(k, r)| HalfPlane {
+                a: r.a,
+                b: r.b - self.pair_weight(spec, own, obs, k, &q) * q.gamma * width,
+            }));
+            all.extend_from_slice(rows);
+            let keep = |sol: QpSolution| {
+                (sol.u.is_finite()).then_some(Constrained {
+                    sol: QpSolution {
+                        u: sol.u,
+                        status: QpStatus::Solved,
+                        relaxation: 0.0,
+                    },
+                    at_limit: self.limits.as_ref().is_some_and(|l| on_boundary(l, sol.u)),
+                    limit_relaxed: solved.limit_relaxed,
+                })
+            };
+            let sol = match &self.limits {
+                Some(limits) => qp::solve_prioritized(nominal, &all, n, Some(limits)),
+                None => qp::solve_prioritized(nominal, &all, n, None)
+                    .filter(|s| s.u.norm() <= self.params.input_bound),
+            };
+            sol.and_then(keep).unwrap_or(solved)
+        })
     }
 
     /// The rounds of [`Controller::constrained`] with the robust margin; `solve_with(U, rows)`
