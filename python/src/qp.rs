@@ -136,7 +136,7 @@ pub fn cbf_filter<'py>(
     let sensor = phaseswarm_core::sense::SensorModel {
         visible_range: s.params.visible_range,
         phase_shift: None,
-        numerics: s.numerics,
+        numerics: controller.numerics,
     };
     let phases = vec![0.0; n];
     let decisions = py.detach(|| {

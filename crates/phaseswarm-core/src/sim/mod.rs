@@ -71,8 +71,9 @@ pub struct StageTimes {
 #[derive(Debug)]
 pub struct Simulation {
     scenario: Scenario,
+    /// The controller every robot runs; also the source of the sensor ([`Simulation::sensor`])
+    /// and of the numerics that sensing, the pair table and the fault models use.
     controller: Controller,
-    sensor: SensorModel,
     discretization: Discretization,
     positions: Vec<Vec2>,
     velocities: Vec<Vec2>,
@@ -149,7 +150,6 @@ impl Clone for Simulation {
         Simulation {
             scenario: self.scenario.clone(),
             controller: self.controller.clone(),
-            sensor: self.sensor,
             discretization: self.discretization,
             positions: self.positions.clone(),
             velocities: self.velocities.clone(),
@@ -196,11 +196,6 @@ impl Simulation {
             .try_unit(1e-12)
             .or_else(|| (scenario.waypoints[1] - scenario.waypoints[0]).try_unit(0.0))
             .unwrap_or(Vec2::new(1.0, 0.0));
-        let sensor = SensorModel {
-            visible_range: p.visible_range,
-            phase_shift: scenario.method.uses_phase_shift().then_some(p.phase_shift),
-            numerics: scenario.numerics,
-        };
         let zero = Decision::off(QpTag::None, 0.0, Memory::default());
         let obstacle_index = ObstacleIndex::new(&scenario.obstacles, p.visible_range);
         let run = RunSetup {
@@ -214,7 +209,6 @@ impl Simulation {
         let plant = scenario.faults.actuation.start(&run).map(Box::new);
         Ok(Simulation {
             controller,
-            sensor,
             discretization: Discretization::new(&p, scenario.integrator),
             positions: scenario.robots.clone(),
             velocities: vec![Vec2::ZERO; n],
@@ -322,6 +316,16 @@ impl Simulation {
     pub fn controller(&self) -> &Controller {
         &self.controller
     }
+    /// What every robot senses with, read from the controller: its visible range r_v, the
+    /// phase shift of Eq. (16) under the methods that use it, and its numerics.
+    pub fn sensor(&self) -> SensorModel {
+        let c = &self.controller;
+        SensorModel {
+            visible_range: c.params.visible_range,
+            phase_shift: c.method.uses_phase_shift().then_some(c.params.phase_shift),
+            numerics: c.numerics,
+        }
+    }
     /// Current step index k.
     pub fn step_index(&self) -> usize {
         self.step
@@ -394,7 +398,7 @@ impl Simulation {
 
     /// What robot `i` observes now.
     pub fn observe(&self, i: usize, out: &mut Observation) {
-        self.sensor.observe(&self.snapshot(), i, out);
+        self.sensor().observe(&self.snapshot(), i, out);
     }
 
     /// Robot `i`'s own state now.
@@ -417,7 +421,7 @@ impl Simulation {
             by_x,
             scan,
             obstacle_index: &self.obstacle_index,
-            sensor: &self.sensor,
+            sensor: self.sensor(),
             controller: &self.controller,
             leader_progress: self.leader_progress,
             memories: &self.memories,
@@ -432,8 +436,8 @@ impl Simulation {
                 leader_heading: self.leader_heading,
                 method: self.controller.method,
                 params: &self.controller.params,
-                phase_shift: self.sensor.phase_shift,
-                numerics: self.sensor.numerics,
+                phase_shift: self.sensor().phase_shift,
+                numerics: self.controller.numerics,
             },
             noise: &self.scenario.faults.noise,
         }
@@ -506,7 +510,7 @@ impl Simulation {
                     scan.rebuild_observing(
                         &self.snapshot(),
                         &self.by_x,
-                        &self.sensor,
+                        &self.sensor(),
                         &self.obstacle_index,
                         pairs,
                     )

@@ -77,7 +77,8 @@ pub(super) struct DecideContext<'a> {
     /// Small swarms: who sees whom, for `by_x` ([`crate::sense::ScanTable`]).
     pub(super) scan: &'a ScanTable,
     pub(super) obstacle_index: &'a ObstacleIndex,
-    pub(super) sensor: &'a SensorModel,
+    /// [`super::Simulation::sensor`].
+    pub(super) sensor: SensorModel,
     pub(super) controller: &'a Controller,
     pub(super) leader_progress: f64,
     pub(super) memories: &'a [Memory],
