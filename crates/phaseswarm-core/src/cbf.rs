@@ -99,7 +99,7 @@ pub fn neighbor_half_plane(
 /// [`neighbor_half_plane`] with `rho = ‖x_ij‖` (`nb.rel_position.norm()`) already computed:
 /// the same row, bit for bit, for a caller that needs the distance anyway.
 #[inline(always)]
-pub fn neighbor_half_plane_at(
+pub(crate) fn neighbor_half_plane_at(
     nb: &NeighborObs,
     rho: f64,
     p: &ModelParams,
@@ -164,7 +164,7 @@ pub struct RobustMargin {
     /// Norm bound on a neighbour's relative velocity error, `√2 δ_v` (m/s).
     pub eps_velocity: f64,
     /// Norm bound on an obstacle surface point's error, `√2 δ_o` (m).
-    pub eps_obstacle: f64,
+    pub(crate) eps_obstacle: f64,
     /// The bound `U` on `‖u‖` the direction term assumes (N).
     pub u_bound: f64,
 }

@@ -87,7 +87,7 @@ pub fn phase_gradient_force(own_phase: f64, neighbors: &[NeighborObs], p: &Model
 /// Eq. (9) from its un-normalized sum `F = Σ_j (φ_j − φ_i) x_ij/‖x_ij‖`: `k_P F/‖F‖`, or zero
 /// when `‖F‖ ≤ 1e-12`.
 #[inline]
-pub fn phase_gradient_from_sum(big_f: Vec2, p: &ModelParams) -> Vec2 {
+pub(crate) fn phase_gradient_from_sum(big_f: Vec2, p: &ModelParams) -> Vec2 {
     big_f.try_unit(1e-12).map_or(Vec2::ZERO, |u| u * p.k_p)
 }
 

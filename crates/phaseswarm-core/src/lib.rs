@@ -66,7 +66,7 @@ pub mod sampled;
 pub mod sense;
 pub mod sim;
 pub mod takeover;
-pub mod validation;
+pub(crate) mod validation;
 
 pub use controller::{Controller, Decision, OwnState};
 pub use metrics::RunMetrics;

@@ -66,10 +66,10 @@ pub struct MethodSpec {
     /// The leader takes `leader_share` of each pair's budget and followers aim Eq. (9) at the
     /// queue point behind it ([`robust::pair_share`](crate::robust::pair_share), [`robust::queued_phase_gradient`](crate::robust::queued_phase_gradient)). Only
     /// with `robust`, as `symmetry_breaking`.
-    pub leader_priority: bool,
+    pub(crate) leader_priority: bool,
     /// The right-hand rule, the detour round a stopped robot and the deadlock detector's
     /// memory ([`robust::symmetry_break`](crate::robust::symmetry_break), [`robust::detour`](crate::robust::detour), [`robust::next_memory`](crate::robust::next_memory)).
-    pub symmetry_breaking: bool,
+    pub(crate) symmetry_breaking: bool,
     /// The nominal input.
     pub nominal: Nominal,
 }

@@ -101,7 +101,7 @@ pub struct RunMetrics {
 
 /// Accumulates [`RunMetrics`] step by step.
 #[derive(Debug, Clone)]
-pub struct MetricsAccumulator {
+pub(crate) struct MetricsAccumulator {
     target_radius: f64,
     stall_window_steps: usize,
     slow_since: Option<(usize, f64)>,
@@ -166,8 +166,9 @@ impl MetricsAccumulator {
         m.final_center_distance = row.center_distance;
     }
 
-    /// Count one QP outcome.
-    pub fn observe_qp(&mut self, relaxed: bool, relaxation: f64) {
+    /// Count one QP outcome (the tests' reference for [`MetricsAccumulator::observe_decisions`]).
+    #[cfg(test)]
+    pub(crate) fn observe_qp(&mut self, relaxed: bool, relaxation: f64) {
         if relaxed {
             self.metrics.qp_relaxed_count += 1;
             self.metrics.max_relaxation = self.metrics.max_relaxation.max(relaxation);
@@ -176,8 +177,10 @@ impl MetricsAccumulator {
 }
 
 impl MetricsAccumulator {
-    /// Count what the input limit did to one robot's decision.
-    pub fn observe_limit(&mut self, at_limit: bool, limit_relaxed: bool) {
+    /// Count what the input limit did to one robot's decision (the tests' reference for
+    /// [`MetricsAccumulator::observe_decisions`]).
+    #[cfg(test)]
+    pub(crate) fn observe_limit(&mut self, at_limit: bool, limit_relaxed: bool) {
         self.metrics.input_limited_count += u64::from(at_limit);
         self.metrics.limit_relaxed_count += u64::from(limit_relaxed);
     }
@@ -185,7 +188,7 @@ impl MetricsAccumulator {
     /// Fold in one step's [`DecisionTally`]: the same counts and maximum as
     /// [`MetricsAccumulator::observe_qp`] and [`MetricsAccumulator::observe_limit`] on every
     /// decision of the step, in any order.
-    pub fn observe_decisions(&mut self, tally: &DecisionTally) {
+    pub(crate) fn observe_decisions(&mut self, tally: &DecisionTally) {
         let m = &mut self.metrics;
         m.qp_relaxed_count += tally.relaxed;
         if tally.relaxed > 0 {
@@ -203,7 +206,7 @@ impl MetricsAccumulator {
 /// same whatever the grouping or order of the decisions, so the decide stage tallies each
 /// thread's robots on its own and the tallies are merged.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DecisionTally {
+pub(crate) struct DecisionTally {
     /// Decisions whose QP was relaxed (infeasible).
     pub relaxed: u64,
     /// The largest relaxation among them (−∞ when there is none).
@@ -269,7 +272,7 @@ pub fn min_pair_distance(positions: &[Vec2]) -> f64 {
 /// Smallest pairwise distance, exact, in about O(N): brute force for small swarms, otherwise a
 /// grid whose cell doubles until some pair lies within one cell side (then the closest pair is
 /// among the candidate pairs).
-pub fn min_pair_distance_grid(positions: &[Vec2]) -> f64 {
+pub(crate) fn min_pair_distance_grid(positions: &[Vec2]) -> f64 {
     let n = positions.len();
     if n < 64 {
         return min_pair_distance(positions);

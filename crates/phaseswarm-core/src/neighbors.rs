@@ -13,7 +13,7 @@ use crate::obstacles::Obstacle;
 /// Measured with `phaseswarm bench` on 2 threads (quiet machine): the parallel passes lose
 /// against the serial rebuild at 10,000–20,000 robots (sense 13–17 → 25–33 ns per robot-step),
 /// break even at 50,000 and win a little at 100,000 (22–25 → 18–21 ns).
-pub const PARALLEL_REBUILD_MIN: usize = 65_536;
+pub(crate) const PARALLEL_REBUILD_MIN: usize = 65_536;
 
 /// Robots per parallel chunk of [`NeighborGrid::rebuild_on`].
 const REBUILD_CHUNK: usize = 4096;
@@ -104,7 +104,7 @@ impl NeighborGrid {
     /// a min/max of integers (exact in any grouping) and every robot's slot is computed on its
     /// own; counting and scattering stay serial, in robot order (tested in
     /// `parallel_rebuild_is_the_serial_one`).
-    pub fn rebuild_on(
+    pub(crate) fn rebuild_on(
         &mut self,
         positions: &[Vec2],
         min_cell: f64,
@@ -233,7 +233,7 @@ impl NeighborGrid {
     /// position that is not finite, or a query the candidate walk would leave without
     /// candidates. The runs hold exactly the robots the walk gives, in another order.
     #[inline]
-    pub fn rows_by_x(&self, x: Vec2) -> Option<[&[u32]; 3]> {
+    pub(crate) fn rows_by_x(&self, x: Vec2) -> Option<[&[u32]; 3]> {
         if self.slot_start.len() < 2 || !self.finite {
             return None;
         }
@@ -261,7 +261,7 @@ impl NeighborGrid {
     /// Call `f` with every robot in the 3 × 3 cells around `x` (and any robot sharing their
     /// hash buckets): a superset of the robots within the cell side of `x`, each once.
     #[inline(always)]
-    pub fn for_each_candidate(&self, x: Vec2, mut f: impl FnMut(usize)) {
+    pub(crate) fn for_each_candidate(&self, x: Vec2, mut f: impl FnMut(usize)) {
         if self.slot_start.len() < 2 {
             return;
         }
@@ -399,7 +399,7 @@ pub fn brute_force_within(positions: &[Vec2], i: usize, r: f64, out: &mut Vec<us
 
 /// The first pair `(i, j)`, `i < j`, in lexicographic order, closer than `r`, with its distance:
 /// the pair a brute-force double loop would report, found in O(N) with a grid.
-pub fn first_pair_closer_than(positions: &[Vec2], r: f64) -> Option<(usize, usize, f64)> {
+pub(crate) fn first_pair_closer_than(positions: &[Vec2], r: f64) -> Option<(usize, usize, f64)> {
     if positions.len() < 2 || r <= 0.0 {
         return None;
     }
@@ -426,7 +426,7 @@ pub fn first_pair_closer_than(positions: &[Vec2], r: f64) -> Option<(usize, usiz
 /// bounding box, grown by the query radius, touches it. Outside the grid no obstacle is within
 /// the radius.
 #[derive(Debug, Clone, Default)]
-pub struct ObstacleIndex {
+pub(crate) struct ObstacleIndex {
     origin: Vec2,
     inv_cell: f64,
     cols: usize,

@@ -87,7 +87,7 @@ impl Observation {
 
     /// Make `self` a copy of `other`, keeping `self`'s buffers (no allocation once they have
     /// grown; `clone_from` of a derived `Clone` allocates anew).
-    pub fn copy_from(&mut self, other: &Observation) {
+    pub(crate) fn copy_from(&mut self, other: &Observation) {
         self.neighbors.clear();
         self.neighbors.extend_from_slice(&other.neighbors);
         self.obstacles.clear();

@@ -36,7 +36,7 @@ pub fn phase_rate(own_phase: f64, omega: f64, kappa: f64, neighbors: &[NeighborO
 /// Eq. (8) from its sum `Σ (φ_j − φ_i)` over the `known` neighbours whose phase is known: `ω`
 /// when there are none.
 #[inline]
-pub fn phase_rate_from_sum(sum: f64, known: usize, omega: f64, kappa: f64) -> f64 {
+pub(crate) fn phase_rate_from_sum(sum: f64, known: usize, omega: f64, kappa: f64) -> f64 {
     if known == 0 {
         return omega;
     }

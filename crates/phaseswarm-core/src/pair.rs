@@ -69,7 +69,7 @@ impl PairTerms {
     /// [`PairTerms::of`], with Eq. (4)'s term left zero (and no `exp`) unless `spacing`: for a
     /// robot that does not sum Eq. (4) (the leader).
     #[inline(always)]
-    pub fn of_for(
+    pub(crate) fn of_for(
         nb: &NeighborObs,
         m: &PairModel,
         exp: impl Fn(f64) -> f64,

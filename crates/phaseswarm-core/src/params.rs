@@ -294,7 +294,7 @@ impl ModelParams {
 
     /// η/m, the inverse time constant of Eq. (1).
     #[inline]
-    pub fn damping_rate(&self) -> f64 {
+    pub(crate) fn damping_rate(&self) -> f64 {
         self.damping / self.mass
     }
 }

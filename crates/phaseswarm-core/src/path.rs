@@ -69,7 +69,7 @@ impl Path {
     }
 
     /// The point at arc length `s`, clamped to `[0, length]`.
-    pub fn point_at(&self, s: f64) -> Vec2 {
+    pub(crate) fn point_at(&self, s: f64) -> Vec2 {
         if s <= 0.0 {
             return self.points[0];
         }
@@ -109,7 +109,7 @@ pub struct Trace {
     /// The updated progress `s` (m).
     pub progress: f64,
     /// The look-ahead point.
-    pub lookahead_point: Vec2,
+    pub(crate) lookahead_point: Vec2,
 }
 
 impl PathFollower {

@@ -71,7 +71,7 @@ impl Memory {
     }
 
     /// Two uniform draws in `[−a, a]` from the robot's generator, and the advanced memory.
-    pub fn dither(&self, a: f64) -> (Vec2, Memory) {
+    pub(crate) fn dither(&self, a: f64) -> (Vec2, Memory) {
         let s1 = self.rng.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let s2 = s1.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let u = |s: u64| (splitmix64(s) >> 11) as f64 / (1u64 << 53) as f64;

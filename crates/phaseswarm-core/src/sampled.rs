@@ -78,14 +78,14 @@ use crate::qp::HalfPlane;
 /// The zero-order-hold coefficients of one period: `φ₁ = (1 − e^{−αTc})/α` and
 /// `φ₂ = (Tc − φ₁)/α`, `α = η/m` (module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Hold {
+pub(crate) struct Hold {
     /// Weight of the velocity in the displacement over one period (s).
-    pub phi1: f64,
+    pub(crate) phi1: f64,
     /// Weight of `u/m` in the displacement over one period (s²).
-    pub phi2: f64,
+    pub(crate) phi2: f64,
     /// The decay `λ = min(1, γ Tc)` of the discrete-time barrier: the distance's excess over
     /// `r̄` may shrink by at most this fraction per period (module docs).
-    pub decay: f64,
+    pub(crate) decay: f64,
 }
 
 impl Hold {
@@ -110,8 +110,9 @@ impl Hold {
     }
 
     /// The displacement over one period of a robot with velocity `v` and input `u` (m), exactly
-    /// as Eq. (1)'s zero-order hold.
-    pub fn displacement(&self, v: Vec2, u: Vec2, p: &ModelParams) -> Vec2 {
+    /// as Eq. (1)'s zero-order hold (the tests' reference).
+    #[cfg(test)]
+    pub(crate) fn displacement(&self, v: Vec2, u: Vec2, p: &ModelParams) -> Vec2 {
         v * self.phi1 + u * (self.phi2 / p.mass)
     }
 }
@@ -120,7 +121,7 @@ impl Hold {
 /// share `share` of the pair's budget: `(w (B_p − M) m/φ₂) − ν U` (module docs; `M`, `ν U` only
 /// with a margin). `p` carries `r_s + safety_margin`.
 #[inline]
-pub fn pair_bound(
+pub(crate) fn pair_bound(
     nb: &NeighborObs,
     p: &ModelParams,
     hold: &Hold,
@@ -144,7 +145,7 @@ pub fn pair_bound(
 /// with velocity `velocity`: `(B_p − M) m/φ₂ − ν_o U` with `B_p = d − r̄_so + φ₁ ∇d·ẋ` (module
 /// docs). `p` carries `r_so + safety_margin`.
 #[inline]
-pub fn obstacle_bound(
+pub(crate) fn obstacle_bound(
     o: &ObstacleObs,
     velocity: Vec2,
     p: &ModelParams,

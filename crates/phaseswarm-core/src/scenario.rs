@@ -5,7 +5,7 @@
 //! every obstacle is checked, so no distance query meets a broken shape) and the seeded jitter
 //! of start positions. The built-in scenes, which are scenarios, are its child
 //! module [`scenes`] (re-exported here and as `crate::scenes`); [`ValidationError`] and
-//! [`MAX_ROBOTS`] come from [`crate::validation`] (re-exported here).
+//! [`MAX_ROBOTS`] come from the crate's `validation` module (re-exported here).
 
 pub use crate::config::{Integrator, Numerics, ObstacleCbf};
 use crate::faults::Faults;
@@ -25,7 +25,7 @@ use rand_core::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 
 /// The longest run accepted, in control periods.
-pub const MAX_STEPS: u64 = 1_000_000_000;
+pub(crate) const MAX_STEPS: u64 = 1_000_000_000;
 
 /// A resolved, explicit scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

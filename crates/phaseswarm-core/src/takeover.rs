@@ -42,7 +42,7 @@
 //! A leader that took over keeps the swarm together: every running robot relays the swarm's
 //! **tail** ([`Tail`]: the smallest path progress among the robots connected to it, one hop
 //! per period, one number per message), and the new leader's cruise speed is scaled by
-//! [`wait_pace`] of its lag behind that tail (1 up to [`TAIL_LAG`], 0 from
+//! `wait_pace` of its lag behind that tail (1 up to [`TAIL_LAG`], 0 from
 //! `TAIL_LAG + TAIL_RAMP`). The robots behind a leader that stopped in the
 //! gap then have time to pass it before the front of the swarm is out of their range.
 
@@ -54,7 +54,7 @@ use crate::validation::ValidationError;
 
 /// Whether a failed leader is taken over in a run of `method` with `failures`: the leader can
 /// fail, the method is a robust one, and `takeover` is not `false`.
-pub fn enabled(method: Method, failures: &FailureFaults) -> bool {
+pub(crate) fn enabled(method: Method, failures: &FailureFaults) -> bool {
     failures.leader && !method.is_paper_method() && failures.takeover != Some(false)
 }
 
@@ -115,7 +115,7 @@ pub fn round(own: Option<Key>, heard: impl IntoIterator<Item = Option<Key>>) -> 
 
 /// The failed leader's next waypoint: the first waypoint whose arc length exceeds `progress`
 /// (the last waypoint when there is none).
-pub fn next_waypoint(path: &Path, progress: f64) -> Vec2 {
+pub(crate) fn next_waypoint(path: &Path, progress: f64) -> Vec2 {
     let mut s = 0.0;
     let pts = path.points();
     for k in 1..pts.len() {
@@ -131,7 +131,7 @@ pub fn next_waypoint(path: &Path, progress: f64) -> Vec2 {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TakeoverReport {
     /// When the failed leader was noticed (s).
-    pub noticed_time: f64,
+    pub(crate) noticed_time: f64,
     /// When the new leader took its role (s).
     pub time: f64,
     /// The new leader's index.
@@ -139,7 +139,7 @@ pub struct TakeoverReport {
     /// Witnesses that declared themselves leader (1 in a connected election).
     pub winners: usize,
     /// Elections held (more than one when a new leader failed too).
-    pub elections: usize,
+    pub(crate) elections: usize,
 }
 
 /// An election in progress, or the last one's result.
@@ -196,7 +196,7 @@ impl Election {
     }
 
     /// The step the failure was noticed.
-    pub fn start_step(&self) -> usize {
+    pub(crate) fn start_step(&self) -> usize {
         self.start
     }
 
@@ -340,7 +340,7 @@ impl Tail {
 
 /// The new leader's pace: 1 while the swarm's tail lags it by at most [`TAIL_LAG`] m along
 /// the path, falling linearly to 0 at `TAIL_LAG + TAIL_RAMP` m (NaN lag: 1).
-pub fn wait_pace(lag: f64) -> f64 {
+pub(crate) fn wait_pace(lag: f64) -> f64 {
     if lag.is_nan() {
         return 1.0;
     }
@@ -355,7 +355,7 @@ pub fn wait_pace(lag: f64) -> f64 {
 /// 56-robot slalom course) keeps a new leader at pace 0 (docs/faults.md, measured).
 pub const TAIL_LAG: f64 = 2.5;
 /// Beyond [`TAIL_LAG`], the lag over which its pace falls to 0 (m).
-pub const TAIL_RAMP: f64 = 2.0;
+pub(crate) const TAIL_RAMP: f64 = 2.0;
 
 #[cfg(test)]
 mod tests {

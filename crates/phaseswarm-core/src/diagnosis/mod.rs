@@ -2,10 +2,10 @@
 //!
 //! Two parts, kept apart so that the classifier can be tested on constructed cases:
 //!
-//! * [`DiagnosisRecorder`] is fed by [`crate::sim::Simulation::run`] while the run goes (the
+//! * `DiagnosisRecorder` is fed by [`crate::sim::Simulation::run`] while the run goes (the
 //!   swarm measures of every step, the leader's decision, the connected components at the two
 //!   steps that need them) and turns what it saw into [`RunFacts`] at the end;
-//! * [`classify`] is a pure function from [`RunFacts`] to a [`FailureMode`].
+//! * `classify` is a pure function from [`RunFacts`] to a [`FailureMode`].
 //!
 //! # Arrive and stay
 //!
@@ -131,11 +131,11 @@ pub struct WindowFacts {
     /// Largest distance of the centre from its final position over the window (m).
     pub center_excursion: f64,
     /// Steps with at least one follower within r_v ahead of the leader.
-    pub followers_ahead_steps: usize,
+    pub(crate) followers_ahead_steps: usize,
     /// Mean number of followers within r_v ahead of the leader.
     pub followers_ahead_mean: f64,
     /// Steps in which the leader was blocked (QP active while it wants to move).
-    pub leader_blocked_steps: usize,
+    pub(crate) leader_blocked_steps: usize,
 }
 
 impl WindowFacts {
@@ -159,7 +159,7 @@ pub struct RunFacts {
     /// Whether the run arrived and stayed (module docs).
     pub arrived_and_stayed: bool,
     /// Whether the centre is outside the target radius at the end.
-    pub outside_target_at_end: bool,
+    pub(crate) outside_target_at_end: bool,
     /// Connected components at the end (robots linked within r_v).
     pub final_components: usize,
     /// The end window.
@@ -179,7 +179,7 @@ impl RunFacts {
             && self.window.center_excursion <= STILL_RADIUS
     }
     /// Followers ahead of a blocked leader for most of the end window.
-    pub fn leader_encircled(&self) -> bool {
+    pub(crate) fn leader_encircled(&self) -> bool {
         self.window.steps > 0
             && self.window.followers_ahead_share() >= MAJORITY
             && self.window.leader_blocked_share() >= MAJORITY
@@ -191,7 +191,7 @@ impl RunFacts {
 }
 
 /// The failure mode of a run (the rules of the module docs, in order).
-pub fn classify(f: &RunFacts) -> FailureMode {
+pub(crate) fn classify(f: &RunFacts) -> FailureMode {
     if f.arrived_and_stayed {
         FailureMode::Reached
     } else if f.stalled() && f.leader_encircled() {
@@ -217,7 +217,7 @@ pub fn narrow_width(p: &ModelParams) -> f64 {
 pub struct Diagnosis {
     /// The facts classified.
     pub facts: RunFacts,
-    /// The failure mode ([`classify`]).
+    /// The failure mode (`classify`).
     pub mode: FailureMode,
     /// The hold time used (s).
     pub hold: f64,
@@ -235,7 +235,7 @@ struct WindowStep {
 
 /// Accumulates the facts of [`RunFacts`] while a run goes (see the module docs).
 #[derive(Debug, Clone)]
-pub struct DiagnosisRecorder {
+pub(crate) struct DiagnosisRecorder {
     tc: f64,
     target_radius: f64,
     leader_drive: f64,
@@ -297,13 +297,13 @@ impl DiagnosisRecorder {
     }
 
     /// The step at which the arrive-and-stay check needs the components, once known.
-    pub fn hold_check_step(&self) -> Option<usize> {
+    pub(crate) fn hold_check_step(&self) -> Option<usize> {
         self.success_step.map(|s| s + self.hold_steps)
     }
 
     /// Record the arrive-and-stay check at `step` (the [`DiagnosisRecorder::hold_check_step`]):
     /// whether the centre is inside (from the last observed row) and the components then.
-    pub fn observe_hold_check(&mut self, step: usize, components: usize) {
+    pub(crate) fn observe_hold_check(&mut self, step: usize, components: usize) {
         let inside = self.last_center_distance <= self.target_radius;
         self.hold_check = Some((step, inside && components == 1));
     }
@@ -312,7 +312,7 @@ impl DiagnosisRecorder {
     /// [`DiagnosisRecorder::hold_check_step`]): from then on its verdict is decided, whatever
     /// follows (a run that stops there gets the verdict and the failure mode `reached` of the
     /// whole duration).
-    pub fn arrived_and_stayed_at(&self, step: usize) -> bool {
+    pub(crate) fn arrived_and_stayed_at(&self, step: usize) -> bool {
         self.hold_check == Some((step, true))
     }
 

@@ -40,7 +40,7 @@ const DIST_X: u64 = 2;
 const DIST_Y: u64 = 3;
 
 /// The largest scale accepted (and `1/MAX_SCALE` the smallest).
-pub const MAX_SCALE: f64 = 100.0;
+pub(crate) const MAX_SCALE: f64 = 100.0;
 
 /// Actuation error (`[faults.actuation]`); [`Default`] is off.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -135,7 +135,7 @@ impl Actuation {
     }
 
     /// The bounds the robust margin assumes (`None` when off or without `margin`).
-    pub fn margin_bounds(&self) -> Option<ActuationBounds> {
+    pub(crate) fn margin_bounds(&self) -> Option<ActuationBounds> {
         (self.margin && self.is_on()).then_some(ActuationBounds {
             disturbance: self.disturbance,
             mass: self.mass_scale,
@@ -172,7 +172,7 @@ impl Actuation {
     }
 
     /// The disturbance on robot `robot`'s input in step `step`.
-    pub fn disturbance_at(&self, seed: u64, step: usize, robot: usize) -> Vec2 {
+    pub(crate) fn disturbance_at(&self, seed: u64, step: usize, robot: usize) -> Vec2 {
         let d = self.disturbance;
         if d == 0.0 {
             return Vec2::ZERO;

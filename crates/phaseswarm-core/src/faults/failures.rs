@@ -90,7 +90,7 @@ pub struct FailureFaults {
 }
 
 /// Never.
-pub const NEVER: usize = usize::MAX;
+pub(crate) const NEVER: usize = usize::MAX;
 
 /// Hash channel of the random choice of robots.
 const CHANNEL_CHOICE: u64 = 0x6661_696c_2d77_686f; // "fail-who"
@@ -134,7 +134,7 @@ impl FailureFaults {
 
     /// Check against a swarm of `n` robots with leader `leader` (indices and count); the error
     /// names the key.
-    pub fn check_swarm(&self, n: usize, leader: usize) -> Result<(), (String, String)> {
+    pub(crate) fn check_swarm(&self, n: usize, leader: usize) -> Result<(), (String, String)> {
         self.check().map_err(|(k, r)| (k.to_string(), r))?;
         if self.count > n.saturating_sub(1) {
             return Err((
@@ -167,7 +167,7 @@ impl FailureFaults {
     /// The failure step of every robot ([`NEVER`] for those that do not fail) in a swarm of `n`
     /// robots with leader `leader`, control period `tc` and seed `seed`. Assumes
     /// [`FailureFaults::check_swarm`] passed.
-    pub fn schedule(&self, seed: u64, n: usize, leader: usize, tc: f64) -> Vec<usize> {
+    pub(crate) fn schedule(&self, seed: u64, n: usize, leader: usize, tc: f64) -> Vec<usize> {
         let mut candidates: Vec<usize> = if !self.robots.is_empty() {
             self.robots.clone()
         } else if self.count > 0 {
@@ -421,7 +421,7 @@ impl FailureState {
     }
 
     /// Each robot's failure step ([`NEVER`] for those that do not fail).
-    pub fn fail_steps(&self) -> &[usize] {
+    pub(crate) fn fail_steps(&self) -> &[usize] {
         &self.fail_step
     }
 }

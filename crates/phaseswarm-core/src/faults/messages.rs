@@ -60,7 +60,7 @@ use crate::oscillator;
 use serde::{Deserialize, Serialize};
 
 /// Default `timeout` (control periods): 1 s at Tc = 0.02 s.
-pub const DEFAULT_TIMEOUT: usize = 50;
+pub(crate) const DEFAULT_TIMEOUT: usize = 50;
 
 /// The `[faults.messages]` table.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -91,7 +91,7 @@ impl Default for MessageFaults {
 }
 
 /// The largest `delay` or `timeout` accepted (control periods).
-pub const MAX_PERIODS: usize = 100_000;
+pub(crate) const MAX_PERIODS: usize = 100_000;
 
 impl MessageFaults {
     /// Whether messages differ from direct observation (`loss > 0` or `delay > 0`).
@@ -125,7 +125,7 @@ impl MessageFaults {
 
     /// Steps of phase history the receivers need: `timeout + 1` when messages can be lost (the
     /// newest delivered message may be that old), `delay + 1` otherwise.
-    pub fn history_len(&self) -> usize {
+    pub(crate) fn history_len(&self) -> usize {
         if self.loss > 0.0 {
             self.timeout.max(self.delay) + 1
         } else {
@@ -136,7 +136,7 @@ impl MessageFaults {
     /// The step the newest message from `sender` that `receiver` has at step `now` was sent
     /// at, or `None` when `sender`'s phase is unknown (nothing delivered within `timeout`).
     /// `sends_before`: the sender sends only at steps `< sends_before` (its failure step).
-    pub fn newest_delivered(
+    pub(crate) fn newest_delivered(
         &self,
         seed: u64,
         now: usize,

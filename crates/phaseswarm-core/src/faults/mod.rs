@@ -39,7 +39,7 @@ pub use messages::MessageFaults;
 pub use model::{
     DecisionOverride, FaultModel, Presence, ReportEnd, RunSetup, Seen, StepFacts, StepStart,
 };
-pub use noise::{GAUSSIAN_MARGIN_SIGMAS, Noise, NoiseBounds, NoiseModel};
+pub use noise::{Noise, NoiseBounds, NoiseModel};
 pub use profile::Profile;
 pub use report::{FaultReport, FaultTally};
 pub use value::{FaultKey, FaultKind, FaultValue};
@@ -259,7 +259,7 @@ impl Faults {
 
     /// The checks that need the swarm: `faults.failures` against `n` robots with leader
     /// `leader` (indices, count).
-    pub fn validate_swarm(&self, n: usize, leader: usize) -> Result<(), ValidationError> {
+    pub(crate) fn validate_swarm(&self, n: usize, leader: usize) -> Result<(), ValidationError> {
         self.failures
             .check_swarm(n, leader)
             .map_err(|(k, r)| ValidationError::new(format!("faults.failures.{k}"), r))

@@ -91,7 +91,7 @@ impl Noise {
 
     /// The per-component bounds the robust margin assumes (`None` without noise or margin):
     /// the uniform bounds, or [`GAUSSIAN_MARGIN_SIGMAS`]` · σ`.
-    pub fn margin_bounds(&self) -> Option<NoiseBounds> {
+    pub(crate) fn margin_bounds(&self) -> Option<NoiseBounds> {
         if !(self.margin && self.is_on()) {
             return None;
         }
@@ -198,7 +198,7 @@ const OBSTACLE_SLOTS: u64 = 1 << 40;
 
 /// A uniform draw in `[0, 1)` for (seed, step, observer, slot, channel).
 #[inline]
-pub fn uniform01(seed: u64, step: usize, observer: usize, slot: u64, channel: u64) -> f64 {
+pub(crate) fn uniform01(seed: u64, step: usize, observer: usize, slot: u64, channel: u64) -> f64 {
     let h = mix(seed ^ SALT)
         ^ mix((step as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x1)
         ^ mix((observer as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F) ^ 0x2)

@@ -56,9 +56,9 @@ pub struct FaultTally {
     /// Sensed neighbours whose phase was unknown.
     pub unknown: u64,
     /// Sum of the ages of the phases in use (periods).
-    pub age_sum: u64,
+    pub(crate) age_sum: u64,
     /// Largest age of a phase in use (periods).
-    pub age_max: u64,
+    pub(crate) age_max: u64,
 }
 
 impl FaultTally {

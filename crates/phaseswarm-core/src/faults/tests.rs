@@ -1,6 +1,7 @@
 //! Unit tests of [`super::Faults`]: the setter, the checks, the key tables and the profile.
 
 use super::*;
+use crate::faults::noise::GAUSSIAN_MARGIN_SIGMAS;
 use crate::qp::InputLimit;
 
 #[test]

@@ -10,7 +10,7 @@ pub const BRUTE_FORCE_BELOW: usize = 48;
 impl SensorModel {
     /// Fill `out` with what robot `i` observes, using a neighbour grid (cell ≥ r_v) and an
     /// obstacle index built for radius r_v. Gives exactly what [`SensorModel::observe`] gives.
-    pub fn observe_indexed(
+    pub(crate) fn observe_indexed(
         &self,
         world: &Snapshot<'_>,
         i: usize,

@@ -24,7 +24,7 @@ use crate::obstacles::Obstacle;
 use crate::oscillator;
 use crate::pair::PairTerms;
 pub use grid::BRUTE_FORCE_BELOW;
-pub use scan::ScanTable;
+pub(crate) use scan::ScanTable;
 
 /// A read-only snapshot of the swarm that sensing reads from.
 #[derive(Debug, Clone, Copy)]
@@ -89,7 +89,7 @@ impl SensorModel {
     /// The same observation as [`SensorModel::observe_scan`], with the robots within r_v found
     /// by testing every robot of `order` (any list that holds them all, e.g. a grid's
     /// candidates) instead of a table: for scans whose order has no [`ScanTable`].
-    pub fn observe_listed(
+    pub(crate) fn observe_listed(
         &self,
         world: &Snapshot<'_>,
         i: usize,
@@ -134,7 +134,7 @@ impl SensorModel {
 
     /// Fill `out` with what robot `i` observes, considering only the candidate robots given
     /// (e.g. from a neighbour grid); candidates outside r_v and `i` itself are skipped.
-    pub fn observe_among(
+    pub(crate) fn observe_among(
         &self,
         world: &Snapshot<'_>,
         i: usize,

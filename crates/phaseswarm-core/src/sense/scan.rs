@@ -20,7 +20,7 @@ use crate::pair::{PairModel, PairTerms};
 /// `a < b`; the other robot's `x_a − x_b` is its exact negation (IEEE subtraction is
 /// antisymmetric), with the same squared norm, so the two tests agree bit for bit.
 #[derive(Debug, Clone, Default)]
-pub struct ScanTable {
+pub(crate) struct ScanTable {
     /// 64-bit words per robot.
     pub(super) words: usize,
     /// `visible[i * words + r / 64]` bit `r % 64`: robot `order[r]` is visible from robot `i`.
@@ -150,7 +150,7 @@ impl ScanTable {
     /// With `pairs` (the model's constants and the `exp` of Eq. 4), each record also gets its
     /// [`PairTerms`] ([`ScanTable::pair_terms`]), computed once per pair: [`PairTerms::of`] for
     /// the first robot's record and [`PairTerms::reversed`] for the other's.
-    pub fn rebuild_observing(
+    pub(crate) fn rebuild_observing(
         &mut self,
         world: &Snapshot<'_>,
         order: &[u32],
@@ -358,7 +358,7 @@ impl ScanTable {
     /// The [`PairTerms`] of robot `i`'s observation from [`ScanTable::rebuild_observing`]
     /// (one per neighbour, in order), if it built that observation with them.
     #[inline]
-    pub fn pair_terms(&self, i: usize) -> Option<&[PairTerms]> {
+    pub(crate) fn pair_terms(&self, i: usize) -> Option<&[PairTerms]> {
         if !self.with_terms {
             return None;
         }
@@ -374,7 +374,7 @@ impl ScanTable {
     /// Every pair within r_v is in both robots' observations, so the first is the smallest
     /// over the pairs the table marks. `None` after [`ScanTable::rebuild`].
     #[inline]
-    pub fn sensed_minima(&self) -> Option<(f64, f64)> {
+    pub(crate) fn sensed_minima(&self) -> Option<(f64, f64)> {
         self.observing
             .then_some((self.min_pair_sq, self.min_clearance))
     }
@@ -419,7 +419,7 @@ impl SensorModel {
     /// observation without that list. `order` is the one `table` was built for (the table
     /// keeps a copy, which is what is read).
     #[allow(clippy::too_many_arguments)]
-    pub fn observe_scan(
+    pub(crate) fn observe_scan(
         &self,
         world: &Snapshot<'_>,
         i: usize,
@@ -459,7 +459,7 @@ impl SensorModel {
     /// general path: every candidate collected, sorted by (key, index)
     /// (`sort_candidates`), the records rewritten. Both paths are tested against `observe`
     /// on ties of every kind and sorted and unsorted orders.
-    pub fn observe_scan_fast(
+    pub(crate) fn observe_scan_fast(
         &self,
         world: &Snapshot<'_>,
         i: usize,
