@@ -228,10 +228,12 @@ def run_recorded(
     threads: int = 1,
     out: Optional["os.PathLike[str]"] = None,
     stop_when_decided: Optional[bool] = None,
+    force: bool = False,
 ) -> Dict[str, Any]:
     """The engine of :func:`phaseswarm.run`: a dict with ``summary``, ``resolved_toml``,
     ``series`` and ``trajectories`` (dicts of numpy columns); with ``out``, the run directory
-    written there as ``phaseswarm run`` writes it."""
+    written there by ``phaseswarm run``'s writer under its output-directory policy (RunError
+    for a directory it refuses; ``force`` replaces it whole)."""
 
 def bench_rust_steps(scenario: Scenario, steps: int, nominal: Optional[ArrayLike] = None) -> float:
     """Benchmark helper: seconds for ``steps`` steps of the core loop in Rust alone."""

@@ -102,6 +102,7 @@ def run(
     threads: int = 1,
     as_frame: bool = False,
     stop_when_decided: Optional[bool] = None,
+    force: bool = False,
 ) -> RunResult:
     """Run ``scenario`` to its duration, as ``phaseswarm run`` does.
 
@@ -117,10 +118,16 @@ def run(
     for thousands of robots). The tables ``series`` and ``trajectories`` are numpy structured
     arrays, or pandas DataFrames with ``as_frame=True`` (needs pandas). The GIL is released
     while the simulation runs; Ctrl-C raises ``KeyboardInterrupt``.
-    With ``out``, the run directory is written there too, byte for byte as ``phaseswarm run``
-    writes it (summary.json, series.csv, trajectories.csv, scenario.resolved.toml; files go
-    through ``.NAME.partial`` and a rename; ``wall_clock_s`` aside). An existing directory is
-    overwritten file by file (the CLI's refusal of foreign directories is not applied).
+
+    With ``out``, the run directory is written there too, by the writer of ``phaseswarm run``
+    (the same files, byte for byte, ``wall_clock_s`` aside: summary.json, series.csv,
+    trajectories.csv, scenario.resolved.toml and the hidden marker .phaseswarm-output.json;
+    files go through ``.NAME.partial`` and a rename, summary.json last), under the same
+    output-directory policy as ``phaseswarm run --out``: a new or empty directory is used; one
+    holding an earlier run of the same resolved scenario (by ``run`` or ``phaseswarm run``) is
+    replaced whole; anything else is refused with :class:`RunError`, and left untouched.
+    ``force=True`` (``--force``) replaces the directory whole, whatever it holds. A run stopped
+    by Ctrl-C (KeyboardInterrupt) writes none of its files.
     """
     if not isinstance(scenario, Scenario):
         raise TypeError(f"run: expected a phaseswarm.Scenario, got {type(scenario).__name__}")
@@ -133,5 +140,6 @@ def run(
         threads=threads,
         out=path,
         stop_when_decided=stop_when_decided,
+        force=force,
     )
     return RunResult(scenario, raw, path, as_frame)

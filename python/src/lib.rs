@@ -1,8 +1,9 @@
 //! `phaseswarm._phaseswarm`: the compiled part of the Python package `phaseswarm`.
 //!
-//! Built on the library crates only (`phaseswarm-core`, `phaseswarm-scenario`): scenarios,
-//! a `Simulation` stepped from Python with numpy arrays (and a caller's own nominal
-//! input through every robot's CBF-QP), the exact 2-D QP vectorized over robots, and whole runs.
+//! Built on the library crates only (`phaseswarm-core`, `phaseswarm-scenario`,
+//! `phaseswarm-runs`, `phaseswarm-viz`): scenarios, a `Simulation` stepped from Python with
+//! numpy arrays (and a caller's own nominal input through every robot's CBF-QP), the exact 2-D
+//! QP vectorized over robots, and whole runs.
 //! Long calls release the GIL and check for signals (Ctrl-C → `KeyboardInterrupt`) between
 //! steps. The Python-facing docs are in `phaseswarm/_phaseswarm.pyi`.
 
@@ -41,9 +42,10 @@ pub(crate) fn value_error(message: impl Into<String>) -> PyErr {
     pyo3::exceptions::PyValueError::new_err(message.into())
 }
 
-/// How many robot-steps run between two checks for signals (Ctrl-C): about a millisecond or
-/// two of simulation, so an interrupt is answered at once and the check costs nothing.
-pub(crate) const ROBOT_STEPS_PER_SIGNAL_CHECK: usize = 20_000;
+/// How many robot-steps run between two checks for signals (Ctrl-C): the chunk of
+/// `phaseswarm-runs`' single runs, so `Simulation.run` and `run` answer an interrupt alike.
+pub(crate) const ROBOT_STEPS_PER_SIGNAL_CHECK: usize =
+    phaseswarm_runs::single::ROBOT_STEPS_PER_CHECK;
 
 #[pymodule]
 fn _phaseswarm(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -1,16 +1,20 @@
-//! A whole run from Python: the core simulation with an in-memory recorder, its summary with
+//! A whole run from Python: `phaseswarm-runs`' [`SingleRun`] (the run every caller makes),
+//! recorded in memory, or written by the CLI's own writer ([`output::write_run`]) into a
+//! directory taken under the CLI's policy ([`policy::claim_run_dir`]); its summary with
 //! `summary.json`'s keys and values, and the recorded series and trajectories as columns.
 
-use crate::ROBOT_STEPS_PER_SIGNAL_CHECK;
 use crate::scenario::Scenario;
 use numpy::PyArray1;
 use phaseswarm_core::diagnosis::Diagnosis;
-use phaseswarm_core::{Recorder, StepOutcome};
+use phaseswarm_core::{Frame, Recorder, SeriesRow, StepOutcome};
+use phaseswarm_runs::output::{self, OutputSelection, RunOptions};
+use phaseswarm_runs::single::SingleRun;
+use phaseswarm_runs::{Progress, policy};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use serde_json::{Value, json};
-use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
+use std::sync::Mutex;
 use std::time::Instant;
 
 /// The diagnosis keys of `summary.json`.
@@ -46,12 +50,36 @@ fn column<'py>(py: Python<'py>, v: Vec<f64>) -> Bound<'py, PyAny> {
     PyArray1::from_vec(py, v).into_any()
 }
 
+/// Stops a run on Ctrl-C: between chunks of steps it takes the GIL back for a moment and checks
+/// for signals, keeping the exception to raise.
+#[derive(Default)]
+struct Signals {
+    raised: Mutex<Option<PyErr>>,
+}
+
+impl Progress for Signals {
+    fn cancelled(&self) -> bool {
+        match Python::attach(|py| py.check_signals()) {
+            Ok(()) => false,
+            Err(e) => {
+                *self.raised.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+                true
+            }
+        }
+    }
+}
+
+fn run_error(py: Python<'_>, e: impl std::fmt::Display) -> PyErr {
+    crate::py_error(py, "RunError", e.to_string(), &[])
+}
+
 /// Run `scenario` to the end (GIL released; Ctrl-C → `KeyboardInterrupt`); returns a dict with
 /// `summary` (summary.json's keys), `series` and, when `trajectories`, `trajectories` (dicts of
 /// numpy columns named as in series.csv and trajectories.csv).
-/// With `out`, the run directory is written there as `phaseswarm run` writes it.
+/// With `out`, the run directory is written there by `phaseswarm run`'s writer, under its
+/// output-directory policy (`force`: replace whatever the directory holds).
 #[pyfunction]
-#[pyo3(signature = (scenario, trajectories = true, threads = 1, out = None, stop_when_decided = None))]
+#[pyo3(signature = (scenario, trajectories = true, threads = 1, out = None, stop_when_decided = None, force = false))]
 pub fn run_recorded<'py>(
     py: Python<'py>,
     scenario: &Scenario,
@@ -59,60 +87,54 @@ pub fn run_recorded<'py>(
     threads: usize,
     out: Option<PathBuf>,
     stop_when_decided: Option<bool>,
+    force: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let s = &scenario.with_stop(stop_when_decided);
-    let start = Instant::now();
-    let mut sim = phaseswarm_core::Simulation::new(s).map_err(|e| {
-        crate::scenario::scenario_error(py, &scenario.spec.error_at(&e.key, e.reason))
+    let run = SingleRun::new(s, scenario.spec.jitter, threads).map_err(|e| match e {
+        phaseswarm_runs::Error::Scenario(v) => crate::scenario::scenario_error(
+            py,
+            &scenario.spec.error_at(&v.key, v.reason),
+        ),
+        e => {
+            let cause = std::error::Error::source(&e).map_or(String::new(), |c| format!(": {c}"));
+            crate::value_error(format!("{e}{cause}"))
+        }
     })?;
-    sim.set_threads(threads)
-        .map_err(|e| crate::value_error(format!("threads = {threads}: {e}")))?;
-    let mut rec = Recorder::new(trajectories);
-    let chunk = (ROBOT_STEPS_PER_SIGNAL_CHECK / s.robots.len().max(1)).max(1);
-    loop {
-        let (sim, rec) = (&mut sim, &mut rec);
-        let done = py.detach(|| (0..chunk).any(|_| sim.step(rec) == StepOutcome::Finished));
-        py.check_signals()?;
-        if done {
-            break;
+    let signals = Signals::default();
+    let (done, rows, frames) = match &out {
+        Some(dir) => {
+            // The policy first: a directory that is refused is left as it was.
+            policy::claim_run_dir(dir, s, force).map_err(|e| run_error(py, e))?;
+            let sel = OutputSelection { trajectories };
+            let opts = RunOptions::default();
+            let written =
+                py.detach(|| output::write_run(run, dir, sel, trajectories, &opts, &signals));
+            written.map(|o| (o.summary, o.rows, o.frames))
+        }
+        None => {
+            let mut rec = Recorder::new(trajectories);
+            let done = py.detach(|| run.run(&mut rec, &signals));
+            done.map(|d| (d.summary, rec.series, rec.frames))
         }
     }
-    let wall = start.elapsed().as_secs_f64();
-    let diagnosis = sim
-        .diagnosis()
-        .ok_or_else(|| crate::value_error("the run did not finish"))?;
-    // The CLI's own summary (phaseswarm-runs), so the two cannot drift apart.
-    let summary = phaseswarm_runs::rundir::RunSummary::new(
-        s,
-        scenario.spec.jitter,
-        sim.metrics(),
-        diagnosis,
-        wall,
-    )
-    .with_faults(s, sim.fault_report());
-    let summary = serde_json::to_value(&summary)
+    .map_err(|e| {
+        let raised = signals.raised.lock().unwrap_or_else(|p| p.into_inner()).take();
+        raised.unwrap_or_else(|| match &out {
+            Some(dir) => run_error(py, format!("cannot write {}: {e}", dir.display())),
+            None => run_error(py, e),
+        })
+    })?;
+    let summary = serde_json::to_value(&done)
         .map_err(|e| crate::value_error(format!("cannot encode the summary: {e}")))?;
-    if let Some(dir) = &out {
-        let written = py.detach(|| write_run_dir(dir, s, &summary, &rec));
-        written.map_err(|e| {
-            crate::py_error(
-                py,
-                "RunError",
-                format!("cannot write {}: {e}", dir.display()),
-                &[],
-            )
-        })?;
-    }
     let out = PyDict::new(py);
     out.set_item("summary", to_python(py, &summary)?)?;
     out.set_item("resolved_toml", phaseswarm_scenario::to_toml(s))?;
     let series = PyDict::new(py);
-    let rows = &rec.series;
     series.set_item("t", column(py, rows.iter().map(|r| r.t).collect()))?;
     for (name, f) in [
         (
             "min_pair_distance",
-            (|r| r.min_pair_distance) as fn(&phaseswarm_core::SeriesRow) -> f64,
+            (|r| r.min_pair_distance) as fn(&SeriesRow) -> f64,
         ),
         ("min_obstacle_clearance", |r| r.min_obstacle_clearance),
         ("center_distance", |r| r.center_distance),
@@ -124,14 +146,14 @@ pub fn run_recorded<'py>(
     series.set_item("followers_ahead", PyArray1::from_vec(py, ahead))?;
     out.set_item("series", series)?;
     if trajectories {
-        out.set_item("trajectories", trajectory_columns(py, &rec)?)?;
+        out.set_item("trajectories", trajectory_columns(py, &frames)?)?;
     }
     Ok(out)
 }
 
 /// trajectories.csv's columns: t, robot, role, x, y, vx, vy, phase, ux, uy, qp.
-fn trajectory_columns<'py>(py: Python<'py>, rec: &Recorder) -> PyResult<Bound<'py, PyDict>> {
-    let samples = rec.frames.iter().flat_map(|f| {
+fn trajectory_columns<'py>(py: Python<'py>, frames: &[Frame]) -> PyResult<Bound<'py, PyDict>> {
+    let samples = frames.iter().flat_map(|f| {
         f.robots
             .iter()
             .enumerate()
@@ -194,74 +216,4 @@ pub fn bench_rust_steps(
         }
     }
     Ok(start.elapsed().as_secs_f64())
-}
-
-/// A CSV cell as `phaseswarm run` writes it (`phaseswarm_runs::numfmt`: shortest round-trip
-/// digits, exponent form below 1e-4 and from 1e16), empty when not finite.
-fn cell(out: &mut String, v: f64) {
-    let mut b = Vec::with_capacity(24);
-    phaseswarm_runs::numfmt::push_cell(&mut b, v);
-    out.push_str(std::str::from_utf8(&b).expect("numbers are ASCII"));
-}
-
-/// Write `text` to `dir/name` through `dir/.name.partial` and a rename.
-fn write_file(dir: &Path, name: &str, text: &str) -> std::io::Result<()> {
-    let partial = dir.join(format!(".{name}.partial"));
-    std::fs::write(&partial, text)?;
-    std::fs::rename(&partial, dir.join(name))
-}
-
-/// The run directory `phaseswarm run` writes: `scenario.resolved.toml`, `series.csv`,
-/// `trajectories.csv` (when recorded), and `summary.json` last.
-fn write_run_dir(
-    dir: &Path,
-    s: &phaseswarm_core::Scenario,
-    summary: &Value,
-    rec: &Recorder,
-) -> std::io::Result<()> {
-    std::fs::create_dir_all(dir)?;
-    let _ = std::fs::remove_file(dir.join("summary.json"));
-    write_file(
-        dir,
-        "scenario.resolved.toml",
-        &phaseswarm_scenario::to_toml(s),
-    )?;
-    let mut t = String::from(
-        "t,min_pair_distance,min_obstacle_clearance,center_distance,mean_speed,followers_ahead\n",
-    );
-    for r in &rec.series {
-        cell(&mut t, r.t);
-        for v in [
-            r.min_pair_distance,
-            r.min_obstacle_clearance,
-            r.center_distance,
-            r.mean_speed,
-        ] {
-            t.push(',');
-            cell(&mut t, v);
-        }
-        let _ = writeln!(t, ",{}", r.followers_ahead);
-    }
-    write_file(dir, "series.csv", &t)?;
-    if rec.keep_frames {
-        let mut t = String::from("t,robot,role,x,y,vx,vy,phase,ux,uy,qp\n");
-        for f in &rec.frames {
-            for (i, r) in f.robots.iter().enumerate() {
-                cell(&mut t, f.t);
-                let role = if i == f.leader { "leader" } else { "follower" };
-                let _ = write!(t, ",{i},{role}");
-                let (x, v, u) = (r.position, r.velocity, r.input);
-                for c in [x.x, x.y, v.x, v.y, r.phase, u.x, u.y] {
-                    t.push(',');
-                    cell(&mut t, c);
-                }
-                let _ = writeln!(t, ",{}", r.qp.name());
-            }
-        }
-        write_file(dir, "trajectories.csv", &t)?;
-    } else {
-        let _ = std::fs::remove_file(dir.join("trajectories.csv"));
-    }
-    let json = serde_json::to_string_pretty(summary).map_err(std::io::Error::other)?;
-    write_file(dir, "summary.json", &(json + "\n"))
 }

@@ -267,6 +267,12 @@ def test_run_is_run_to_end(sc):
     np.testing.assert_array_equal(a.positions, b.positions)
 
 
+def test_run_rejects_zero_threads(sc, tmp_path):
+    with pytest.raises(ValueError, match="threads = 0: must be at least 1"):
+        ps.run(sc, threads=0, out=tmp_path / "run")
+    assert not (tmp_path / "run").exists()
+
+
 def test_grown_passage_and_leader_placement():
     big = ps.narrow_passage(robots=150)
     assert big.n_robots == 150 and big.duration == 600.0

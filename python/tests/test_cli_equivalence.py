@@ -109,6 +109,68 @@ def test_run_writes_the_clis_run_directory(cli, tmp_path):
         assert json.load(f) == res.summary
     assert ps.load_scenario(tmp_path / "py" / "scenario.resolved.toml") == sc
     assert not list((tmp_path / "py").glob(".*partial"))
-    # Without trajectories: no trajectories.csv (a stale one is removed).
+    # The same files (the hidden marker too, byte for byte), the same keys, the same headers.
+    names = sorted(p.name for p in (tmp_path / "py").iterdir())
+    assert names == sorted(p.name for p in (tmp_path / "cli").iterdir())
+    assert names == [
+        ".phaseswarm-output.json",
+        "scenario.resolved.toml",
+        "series.csv",
+        "summary.json",
+        "trajectories.csv",
+    ]
+    marker = ".phaseswarm-output.json"
+    assert (tmp_path / "py" / marker).read_bytes() == (tmp_path / "cli" / marker).read_bytes()
+    with open(tmp_path / "cli" / "summary.json", encoding="utf-8") as f:
+        assert list(res.summary) == list(json.load(f))
+    for name in ("series.csv", "trajectories.csv"):
+        header = (tmp_path / "cli" / name).read_text().splitlines()[0]
+        assert (tmp_path / "py" / name).read_text().splitlines()[0] == header
+    # Without trajectories: no trajectories.csv (the same scenario's directory is replaced whole).
     ps.run(sc, out=tmp_path / "py", trajectories=False)
     assert not (tmp_path / "py" / "trajectories.csv").exists()
+
+
+def test_run_out_applies_the_clis_directory_policy(cli, tmp_path):
+    sc = ps.narrow_passage().with_method("cbf").with_seed(2).with_duration(5.0)
+    cli_args = ["--method", "cbf", "--seed", "2", "--set", "duration=5"]
+
+    def cli_code(out, *extra):
+        cmd = [str(cli), "run", "--out", str(out), "--threads", "1", *cli_args, *extra]
+        return subprocess.run(cmd, capture_output=True).returncode
+
+    # A directory holding files phaseswarm did not write: refused by both, left untouched.
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep me", encoding="utf-8")
+    with pytest.raises(ps.RunError, match="notes.txt") as err:
+        ps.run(sc, out=mine)
+    assert "--force" in str(err.value)
+    assert isinstance(err.value, ps.PhaseswarmError)
+    assert [p.name for p in mine.iterdir()] == ["notes.txt"]
+    assert cli_code(mine) == 2
+    assert [p.name for p in mine.iterdir()] == ["notes.txt"]
+    # A file where the directory should be.
+    a_file = tmp_path / "a-file"
+    a_file.write_text("x", encoding="utf-8")
+    with pytest.raises(ps.RunError, match="a file of that name exists"):
+        ps.run(sc, out=a_file)
+    assert a_file.read_text(encoding="utf-8") == "x"
+
+    # The same scenario's run directory, by either: replaced whole; another scenario's: refused.
+    ours = tmp_path / "ours"
+    assert cli_code(ours) == 0
+    (ours / "stale.txt").write_text("from before", encoding="utf-8")
+    ps.run(sc, out=ours)
+    assert not (ours / "stale.txt").exists()
+    assert cli_code(ours) == 0
+    with pytest.raises(ps.RunError, match="different inputs"):
+        ps.run(sc.with_seed(3), out=ours)
+    assert (ours / "summary.json").exists()
+
+    # force=True (--force): replaced whole, whatever it held.
+    res = ps.run(sc, out=mine, force=True)
+    assert not (mine / "notes.txt").exists()
+    assert res.out == mine
+    with open(mine / "summary.json", encoding="utf-8") as f:
+        assert json.load(f) == res.summary

@@ -42,3 +42,18 @@ def test_ctrl_c_stops_a_run():
         ps.run(sc, trajectories=False)
     timer.join()
     assert time.monotonic() - start < 5.0
+
+
+@pytest.mark.skipif(os.name != "posix", reason="SIGINT to self")
+def test_ctrl_c_stops_a_run_into_a_directory_without_leaving_its_files(tmp_path):
+    sc = ps.narrow_passage().with_duration(1e6)
+    out = tmp_path / "run"
+    timer = interrupt_soon()
+    with pytest.raises(KeyboardInterrupt):
+        ps.run(sc, out=out, trajectories=False)
+    timer.join()
+    # Only the marker of the directory taken: no partial file, no summary.json.
+    assert [p.name for p in out.iterdir()] == [".phaseswarm-output.json"]
+    # A later run takes it (another scenario's: with force=True).
+    ps.run(sc.with_duration(1.0), out=out, trajectories=False, force=True)
+    assert (out / "summary.json").exists()

@@ -421,6 +421,78 @@ fn bad_output_directory() {
     assert_eq!(read(&file), "x");
 }
 
+/// Every file of `dir` (hidden ones included) with its bytes, `summary.json` without its
+/// `wall_clock_s` line (the one value that differs between two runs of the same inputs).
+fn run_dir_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    walk(dir)
+        .into_iter()
+        .map(|f| {
+            let name = f.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
+            let mut bytes = fs::read(&f).unwrap();
+            if name == "summary.json" {
+                let text = String::from_utf8(bytes).unwrap();
+                let kept: Vec<&str> = text
+                    .lines()
+                    .filter(|l| !l.contains("\"wall_clock_s\""))
+                    .collect();
+                bytes = kept.join("\n").into_bytes();
+            }
+            (name, bytes)
+        })
+        .collect()
+}
+
+#[test]
+fn run_writes_what_the_shared_single_run_writes() {
+    use phaseswarm_runs::{output, policy, single::SingleRun};
+    let tmp = TempDir::new().unwrap();
+    let cli = tmp.path().join("cli");
+    let scene = small();
+    let run_into = |out: &Path| {
+        let args = ["--seed", "7", "--jitter", "0.1", "--out", p(out)];
+        ok(tmp.path(), &[&["run", p(&scene)][..], &args].concat());
+    };
+    run_into(&cli);
+    // The library's single run of the same scenario, into a directory taken by the same policy.
+    let mut spec = phaseswarm_scenario::load_spec(&scene).unwrap();
+    spec.base.seed = 7;
+    spec.jitter = 0.1;
+    let resolved = spec.resolve().unwrap();
+    let lib = tmp.path().join("lib");
+    policy::claim_run_dir(&lib, &resolved, false).unwrap();
+    let run = SingleRun::new(&resolved, spec.jitter, 1).unwrap();
+    let sel = output::OutputSelection { trajectories: true };
+    let opts = output::RunOptions::default();
+    let done =
+        output::write_run(run, &lib, sel, false, &opts, &phaseswarm_runs::NoProgress).unwrap();
+    let (a, b) = (run_dir_files(&cli), run_dir_files(&lib));
+    let names: Vec<&str> = a.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            ".phaseswarm-output.json",
+            "scenario.resolved.toml",
+            "series.csv",
+            "summary.json",
+            "trajectories.csv"
+        ]
+    );
+    for ((na, ba), (nb, bb)) in a.iter().zip(&b) {
+        assert_eq!(na, nb);
+        assert!(ba == bb, "{na} differs between the CLI and the library");
+    }
+    assert_eq!(a.len(), b.len());
+    assert_eq!(done.summary.seed, 7);
+    // Each takes the other's directory of the same scenario, and refuses it for another one.
+    run_into(&lib);
+    policy::claim_run_dir(&cli, &resolved, false).unwrap();
+    bad(
+        tmp.path(),
+        &["run", p(&scene), "--seed", "8", "--out", p(&lib)],
+        &["different inputs", "--force"],
+    );
+}
+
 // reproduce
 
 #[test]

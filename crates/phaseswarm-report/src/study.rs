@@ -23,14 +23,8 @@ mod tables;
 /// directories, `STUDY.md`, the timing file); each sweep directory is then checked to be that
 /// sweep's when it is run. Anything else is refused (`--force` replaces the directory).
 pub fn check_dir(out: &Path, sweeps: &[&str]) -> Result<()> {
-    if !phaseswarm_runs::outdir::is_nonempty(out)? {
+    if phaseswarm_runs::outdir::is_free(out)? {
         return Ok(());
-    }
-    if !out.is_dir() {
-        return Err(bad(format!(
-            "cannot create output directory {}: a file of that name exists",
-            out.display()
-        )));
     }
     let rd = std::fs::read_dir(out)
         .map_err(|e| bad(format!("cannot read directory {}: {e}", out.display())))?;

@@ -10,6 +10,10 @@ pub enum Error {
     /// Bad input or an output directory that cannot be used: the message says which and why.
     #[error("{0}")]
     Invalid(String),
+    /// A scenario that breaks a rule of the simulation: the key and the reason (a caller that
+    /// knows the scenario's file can name the line).
+    #[error("{0}")]
+    Scenario(phaseswarm_core::validation::ValidationError),
     /// An operation failed (a file that cannot be read, written or renamed, a worker pool that
     /// cannot start): `context` says which, `source` why.
     #[error("{context}")]

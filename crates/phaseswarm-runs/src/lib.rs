@@ -1,7 +1,9 @@
 //! phaseswarm-runs: batch execution of phaseswarm simulations as a library — what the
 //! `phaseswarm` command line does between reading its inputs and printing its report, callable
-//! from any Rust program (and, later, a Python binding).
+//! from any Rust program and from the Python binding.
 //!
+//! - [`single`] runs one scenario to its end and builds its summary: the one run of
+//!   `phaseswarm run`, of every sweep run and of Python's `run`.
 //! - [`output`] writes a run directory (`summary.json`, `series.csv`, `trajectories.csv`,
 //!   `scenario.resolved.toml`); [`rundir`] reads one back; both through [`atomic`], the one
 //!   atomic-write helper.
@@ -14,7 +16,7 @@
 //! - [`stats`] (Wilson intervals, medians, quantiles) and [`numfmt`] (the one CSV number format).
 //! - [`bench`](mod@bench): the speed and memory of the simulation on scaled narrow passages.
 //! - [`outdir`]: the one output-directory policy (fresh, the command's own, refused, `--force`)
-//!   and the one check of whether an output directory is empty.
+//!   and the one check of whether an output directory can be used as it is.
 //! - [`policy`]: the run policy of `phaseswarm run` — command-line overrides of a scenario,
 //!   the trajectory default and stride, the default thread count, the default directory.
 //!
@@ -41,6 +43,7 @@ pub mod output;
 pub mod policy;
 pub mod reproduce;
 pub mod rundir;
+pub mod single;
 pub mod stats;
 pub mod study;
 pub mod sweep;
@@ -64,7 +67,8 @@ pub trait Progress: Sync {
     fn finish(&self) {}
     /// Whether the caller wants the batch stopped (e.g. Ctrl-C from Python): no further run is
     /// started, the runs under way finish and are recorded, and the batch returns an error; run
-    /// again, it resumes.
+    /// again, it resumes. A single run ([`single::SingleRun::run`]) asks between chunks of
+    /// steps and stops there with an error (a sweep's runs are not asked: they finish).
     fn cancelled(&self) -> bool {
         false
     }

@@ -11,7 +11,8 @@
 //!
 //! `run` and `reproduce` mark their directories with [`MARKER`] (the command and its inputs);
 //! sweeps are recognised by their `sweep.resolved.toml`, tunes by their `tune.resolved.toml`.
-//! Whether a directory is empty is decided in one place, [`is_nonempty`], for all of them.
+//! Whether a directory can be used as it is — missing or empty, not a file — is decided in one
+//! place, [`is_free`], for all of them (and for Python's `run`, `sweep` and `study`).
 //!
 //! Nothing here prints: [`claim`] says what it did ([`Claimed`]), and the caller tells the user.
 
@@ -76,9 +77,8 @@ pub fn check_output_file(out: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Whether `dir` exists and holds anything (a file of that name counts as holding something):
-/// the one emptiness check of every output directory.
-pub fn is_nonempty(dir: &Path) -> Result<bool> {
+/// Whether `dir` exists and holds anything (a file of that name counts as holding something).
+fn is_nonempty(dir: &Path) -> Result<bool> {
     if !dir.exists() {
         return Ok(false);
     }
@@ -89,6 +89,21 @@ pub fn is_nonempty(dir: &Path) -> Result<bool> {
         .with_context(|| format!("cannot read directory {}", dir.display()))?
         .next()
         .is_some())
+}
+
+/// Whether `dir` can be taken as it is, new: `Ok(true)` when it does not exist or is an empty
+/// directory, `Ok(false)` when it is a directory holding something (the caller decides whether
+/// that is its own output), an error naming the path when a file of that name is in the way.
+/// The one check of every output directory (`run`, `reproduce`, `sweep`, `study`, `tune`,
+/// `merge`, Python's `run`, `sweep` and `study`).
+pub fn is_free(dir: &Path) -> Result<bool> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(bad(format!(
+            "cannot create output directory {}: a file of that name exists",
+            dir.display()
+        )));
+    }
+    Ok(!is_nonempty(dir)?)
 }
 
 /// The command and inputs recorded in `dir`'s marker, if any.
@@ -170,16 +185,10 @@ pub fn force_clear(dir: &Path) -> Result<bool> {
 /// the resolved scenario), following the module's policy; the directory exists, empty except
 /// for its marker, on success.
 pub fn claim(dir: &Path, command: &str, inputs: &str, force: bool) -> Result<Claimed> {
-    let claimed = if !is_nonempty(dir)? {
-        Claimed::Fresh
-    } else if force {
-        force_clear(dir)?;
+    let claimed = if force && force_clear(dir)? {
         Claimed::Forced
-    } else if !dir.is_dir() {
-        return Err(bad(format!(
-            "cannot create output directory {}: a file of that name exists",
-            dir.display()
-        )));
+    } else if is_free(dir)? {
+        Claimed::Fresh
     } else {
         match read_marker(dir) {
             Some((c, i)) if c == command && i == inputs => {

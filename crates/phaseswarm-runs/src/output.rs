@@ -6,8 +6,9 @@
 
 use crate::Progress;
 use crate::atomic::{AtomicFile, write_atomic};
-use crate::error::{Context, Result, invalid};
+use crate::error::{Context, Result};
 use crate::rundir::RunSummary;
+use crate::single::{Finished, SingleRun};
 use phaseswarm_core::{Frame, Observer, Role, Scenario, SeriesRow};
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
@@ -324,9 +325,24 @@ pub fn run_to_dir_with(
     opts: &RunOptions,
     progress: &dyn Progress,
 ) -> Result<RunOutput> {
-    let mut sim = phaseswarm_core::Simulation::new(scenario).map_err(|e| invalid!("{e}"))?;
-    sim.set_threads(threads)
-        .context("cannot start the thread pool")?;
+    let run = SingleRun::new(scenario, jitter, threads)?;
+    write_run(run, dir, sel, keep_frames, opts, progress)
+}
+
+/// Run `run` ([`SingleRun::run`]) and write its directory `dir` (created if missing): the
+/// one writer of a run directory, used by `phaseswarm run` and by Python's `run(out=...)`.
+/// The streamed files go through `.NAME.partial` names while the run goes on, and
+/// `summary.json` is written last; a run that fails or is stopped writes no file (its partial
+/// files are removed) and leaves no `summary.json`.
+pub fn write_run(
+    run: SingleRun<'_>,
+    dir: &Path,
+    sel: OutputSelection,
+    keep_frames: bool,
+    opts: &RunOptions,
+    progress: &dyn Progress,
+) -> Result<RunOutput> {
+    let scenario = run.scenario();
     fs::create_dir_all(dir)
         .with_context(|| format!("cannot create output directory {}", dir.display()))?;
     // summary.json is written last: until then a directory being (re)written has none, so a run
@@ -340,11 +356,7 @@ pub fn run_to_dir_with(
     writer.progress = progress;
     writer.trajectory_stride = opts.trajectory_stride.max(1);
     writer.control_period = scenario.params.control_period;
-    progress.start(scenario.steps() as u64, 0, None);
-    let t0 = std::time::Instant::now();
-    let metrics = sim.run(&mut writer);
-    progress.finish();
-    let wall = t0.elapsed().as_secs_f64();
+    let Finished { summary, .. } = run.run(&mut writer, progress)?;
     let (rows, frames) = writer.finish()?;
     if !sel.trajectories {
         // A trajectories.csv left by an earlier run in this directory would not belong to this one.
@@ -354,9 +366,6 @@ pub fn run_to_dir_with(
                 .with_context(|| format!("cannot remove stale {}", stale.display()))?;
         }
     }
-    let diagnosis = *sim.diagnosis().expect("a finished run has a diagnosis");
-    let summary = RunSummary::new(scenario, jitter, &metrics, &diagnosis, wall)
-        .with_faults(scenario, sim.fault_report());
     write_atomic(
         &dir.join("scenario.resolved.toml"),
         phaseswarm_scenario::to_toml(scenario).as_bytes(),

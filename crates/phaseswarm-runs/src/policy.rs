@@ -4,7 +4,9 @@
 //! and where its directory goes by default.
 
 use crate::error::{Error, Result, bad};
+use crate::outdir::Claimed;
 use crate::output::{self, OutputSelection};
+use crate::single::SingleRun;
 use phaseswarm_core::Scenario;
 use phaseswarm_scenario::{ScenarioError, ScenarioSpec, builtin_narrow_passage_spec, load_spec};
 use std::path::{Path, PathBuf};
@@ -270,22 +272,31 @@ impl RunRequest<'_> {
     }
 }
 
+/// Take `dir` for a run of `resolved` ([`crate::outdir::claim`] for the command `run`, the
+/// resolved scenario as its inputs): new or empty, or an earlier run of the same resolved
+/// scenario (replaced whole); anything else is refused unless `force` replaces it whole. The
+/// policy of `phaseswarm run --out` and of Python's `run(out=...)`, which take each other's
+/// directories of the same scenario.
+pub fn claim_run_dir(dir: &Path, resolved: &Scenario, force: bool) -> Result<Claimed> {
+    let inputs = phaseswarm_scenario::to_toml(resolved);
+    crate::outdir::claim(dir, "run", &inputs, force)
+}
+
 impl PreparedRun {
-    /// Take the output directory ([`crate::outdir::claim`]).
-    pub fn claim(&self) -> Result<crate::outdir::Claimed> {
-        let inputs = phaseswarm_scenario::to_toml(&self.resolved);
-        crate::outdir::claim(&self.out, "run", &inputs, self.force)
+    /// Take the output directory ([`claim_run_dir`]).
+    pub fn claim(&self) -> Result<Claimed> {
+        claim_run_dir(&self.out, &self.resolved, self.force)
     }
 
-    /// Run into the claimed directory, reporting the steps to `progress`.
+    /// Run into the claimed directory ([`output::write_run`]), reporting the steps to
+    /// `progress`.
     pub fn execute(&self, progress: &dyn crate::Progress) -> Result<output::RunOutput> {
-        output::run_to_dir_with(
-            &self.resolved,
-            self.spec.jitter,
+        let run = SingleRun::new(&self.resolved, self.spec.jitter, self.threads)?;
+        output::write_run(
+            run,
             &self.out,
             self.trajectories.selection,
             false,
-            self.threads,
             &output::RunOptions {
                 trajectory_stride: self.trajectories.stride,
             },

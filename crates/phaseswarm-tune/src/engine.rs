@@ -283,7 +283,7 @@ fn prepare(dir: &Path, tune: &Tune) -> Result<()> {
         }
         return Ok(());
     }
-    if phaseswarm_runs::outdir::is_nonempty(dir)? {
+    if !phaseswarm_runs::outdir::is_free(dir)? {
         return Err(bad(format!(
             "{} exists and is not a tune's output directory (no {RESOLVED}); choose another --out",
             dir.display()

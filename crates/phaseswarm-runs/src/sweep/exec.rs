@@ -4,11 +4,11 @@
 
 use super::plan::{BASE_COPY, Plan, config_file_name};
 use super::records::{self, Metrics, RunRecord, Shape, Status};
-use crate::Progress;
 use crate::atomic::write_atomic;
 use crate::error::{Context, Result, bad, bail};
-use crate::rundir::RunSummary;
-use phaseswarm_core::{Frame, Observer, SeriesRow, Simulation};
+use crate::single::{Finished, SingleRun};
+use crate::{NoProgress, Progress};
+use phaseswarm_core::{Frame, Observer, SeriesRow};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::fs::{self, File, OpenOptions};
@@ -216,7 +216,7 @@ pub fn prepare_dir(dir: &Path, plan: &Plan, shard: Shard) -> Result<bool> {
         }
         true
     } else {
-        if crate::outdir::is_nonempty(dir)? {
+        if !crate::outdir::is_free(dir)? {
             bail!(bad(format!(
                 "{} exists and is not a sweep's output directory (no {RESOLVED}); choose another --out",
                 dir.display()
@@ -379,20 +379,16 @@ pub fn run_one(plan: &Plan, run: u64) -> RunRecord {
     };
     let t0 = Instant::now();
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        let mut sim = Simulation::new(&scenario).map_err(|e| e.to_string())?;
         let mut obs = ShapeObserver::new(&scenario);
-        let m = sim.run(&mut obs);
-        let d = *sim.diagnosis().expect("a finished run has a diagnosis");
-        Ok::<_, String>((m, d, obs.shape, sim.fault_report()))
+        let done = SingleRun::new(&scenario, spec.jitter, 1)?.run(&mut obs, &NoProgress)?;
+        Ok::<_, crate::Error>((done, obs.shape))
     }));
     let wall = t0.elapsed().as_secs_f64();
     match result {
         Err(p) => rec.error = format!("the simulation panicked: {}", panic_message(&*p)),
-        Ok(Err(e)) => rec.error = e,
-        Ok(Ok((m, d, shape, faults))) => {
-            let summary = RunSummary::new(&scenario, spec.jitter, &m, &d, wall)
-                .with_faults(&scenario, faults);
-            rec.status = records::status_of(&m.termination);
+        Ok(Err(e)) => rec.error = e.to_string(),
+        Ok(Ok((Finished { summary, metrics }, shape))) => {
+            rec.status = records::status_of(&metrics.termination);
             if rec.status == Status::NonFinite {
                 rec.error = summary.termination.clone();
             }

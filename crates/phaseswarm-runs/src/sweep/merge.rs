@@ -122,7 +122,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(Plan, usize)> {
                 .ok()
                 .and_then(|m| Shard::from_manifest(&m))
                 == Some(Shard::ALL);
-        let empty = !crate::outdir::is_nonempty(out)?;
+        let empty = crate::outdir::is_free(out)?;
         if (is_input && n > 1) || !(same || empty) {
             bail!(bad(format!(
                 "--out {}: exists and is not an earlier merge of this sweep; choose a new directory",
