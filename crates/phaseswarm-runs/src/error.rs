@@ -13,7 +13,7 @@ pub enum Error {
     /// A scenario that breaks a rule of the simulation: the key and the reason (a caller that
     /// knows the scenario's file can name the line).
     #[error("{0}")]
-    Scenario(phaseswarm_core::validation::ValidationError),
+    Scenario(phaseswarm_core::scenario::ValidationError),
     /// An operation failed (a file that cannot be read, written or renamed, a worker pool that
     /// cannot start): `context` says which, `source` why.
     #[error("{context}")]
