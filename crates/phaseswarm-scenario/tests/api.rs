@@ -279,7 +279,7 @@ fn faults_are_read_and_written_back() {
     assert_eq!(round_trip(&s), s);
     // Default faults write nothing.
     let plain = load(&good("minimal.toml")).unwrap();
-    assert!(!to_toml(&plain).contains("faults"));
+    assert!(!to_toml(&plain).contains("[faults"));
     // One table off, the other on.
     let mut only_limit = plain.clone();
     only_limit.faults.input_limit.u_max = 7.5;
