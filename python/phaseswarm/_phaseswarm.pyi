@@ -19,9 +19,10 @@ __version__: str
 class Scenario:
     """A scenario: parameters, method, robots, obstacles, leader path, target, duration, seed.
 
-    Immutable: the ``with_*`` methods return changed copies, validated again; their errors are
-    :class:`phaseswarm.ScenarioError` naming the call (``with_params``, ``with_faults``) or the
-    file and line, and the key, as the CLI's. The repr shows parameters that differ from
+    Immutable: the ``with_*`` methods return changed copies, validated again; each setting goes
+    through the setter of the CLI's ``--set`` and a sweep's settings, and their errors are
+    :class:`phaseswarm.ScenarioError` naming the call (``with_params``, ``with_method``, ...) or
+    the file and line, and the key, as the CLI's. The repr shows parameters that differ from
     Table 1 and the fault keys set.
     """
 
@@ -37,18 +38,21 @@ class Scenario:
         allowed). Values: numbers, strings, booleans, lists of numbers. A wrong key or value
         raises ScenarioError (origin ``with_faults``, key ``faults.KEY``)."""
     def with_method(self, method: str) -> "Scenario":
-        """A copy with another method (see :func:`method_names`); ValueError when unknown."""
+        """A copy with another method (see :func:`method_names`); ScenarioError (a ValueError;
+        origin ``with_method``, key ``method``) when unknown."""
     def with_numerics(self, numerics: str) -> "Scenario":
         """A copy with ``exp``/``atan2`` computed ``"exact"`` (the default, the platform maths
         library) or ``"fast"`` (fewer instructions, different bits; docs/fast-math.md);
-        ValueError when unknown."""
+        ScenarioError (a ValueError; key ``numerics``) when unknown."""
     def with_seed(self, seed: int) -> "Scenario":
         """A copy with another seed (jitter and ``cbf-perturb``'s perturbations); seed >= 0."""
     def with_jitter(self, jitter: float) -> "Scenario":
         """A copy whose start positions move by a uniform draw in ±jitter m per coordinate,
-        seeded by the seed (redrawn until the layout is safe); jitter finite and >= 0."""
+        seeded by the seed (redrawn until the layout is safe); jitter finite and >= 0, else
+        ScenarioError (key ``robots.jitter``)."""
     def with_duration(self, duration: float) -> "Scenario":
-        """A copy with another simulated duration (s, at least one control period)."""
+        """A copy with another simulated duration (s, finite, at least one control period);
+        else ScenarioError (key ``duration``)."""
     def to_toml(self) -> str:
         """The resolved scenario as a scenario file that reads back exactly
         (``load_scenario(s.to_toml()) == s``); what the CLI writes as scenario.resolved.toml."""

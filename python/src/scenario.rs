@@ -5,6 +5,7 @@
 use crate::arrays::vec2_array;
 use crate::{py_error, value_error};
 use numpy::PyArray2;
+use phaseswarm_core::faults::FaultValue;
 use phaseswarm_core::{Method, ModelParams, Numerics};
 use phaseswarm_scenario::{ScenarioError, ScenarioSpec};
 use pyo3::prelude::*;
@@ -62,10 +63,39 @@ impl Scenario {
         Ok(Scenario { spec, resolved })
     }
 
-    fn changed(&self, py: Python<'_>, change: impl FnOnce(&mut ScenarioSpec)) -> PyResult<Self> {
+    /// A copy with `settings` made through the one setter ([`ScenarioSpec::set_value`]), then
+    /// resolved. An error names the call (`origin`) and the setting's key; so does an error of
+    /// the resolved scenario about a key set here (two parameters made inconsistent count as
+    /// `params`).
+    fn with_settings(
+        &self,
+        py: Python<'_>,
+        call: &str,
+        settings: impl IntoIterator<Item = (String, FaultValue)>,
+    ) -> PyResult<Self> {
         let mut spec = self.spec.clone();
-        change(&mut spec);
-        Scenario::from_spec(py, spec)
+        let mut keys = Vec::new();
+        for (key, value) in settings {
+            let file_key = ScenarioSpec::file_key(&key);
+            if let Err(reason) = spec.set_value(&key, value) {
+                let mut e = ScenarioError::new(call, reason);
+                e.key = Some(file_key);
+                return Err(scenario_error(py, &e));
+            }
+            keys.push(file_key);
+        }
+        let resolved = spec.resolve().map_err(|mut e| {
+            let ours = e.key.as_deref().is_some_and(|k| {
+                keys.iter()
+                    .any(|s| s == k || (s.starts_with("params.") && k.starts_with("params")))
+            });
+            if ours {
+                e.origin = call.into();
+                e.line = None;
+            }
+            scenario_error(py, &e)
+        })?;
+        Ok(Scenario { spec, resolved })
     }
 }
 
@@ -99,7 +129,11 @@ pub fn load_scenario(py: Python<'_>, source: &Bound<'_, PyAny>) -> PyResult<Scen
 /// the swarm beyond (duration max(200, 4·N) s).
 #[pyfunction]
 #[pyo3(signature = (gap = None, robots = None))]
-pub fn narrow_passage(py: Python<'_>, gap: Option<f64>, robots: Option<usize>) -> PyResult<Scenario> {
+pub fn narrow_passage(
+    py: Python<'_>,
+    gap: Option<f64>,
+    robots: Option<usize>,
+) -> PyResult<Scenario> {
     if gap.is_none() && robots.is_none() {
         return Scenario::from_spec(py, phaseswarm_scenario::builtin_narrow_passage_spec());
     }
@@ -127,43 +161,13 @@ impl Scenario {
     /// raises `ScenarioError` naming the call and the key.
     #[pyo3(signature = (**params))]
     fn with_params(&self, py: Python<'_>, params: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
-        let mut spec = self.spec.clone();
+        let mut settings = Vec::new();
         for (k, v) in params.into_iter().flat_map(|d| d.iter()) {
             let name: String = k.extract()?;
-            let call_error = |reason: String| {
-                let mut e = ScenarioError::new("with_params", reason);
-                e.key = Some(format!("params.{name}"));
-                scenario_error(py, &e)
-            };
-            let value: f64 = v
-                .extract()
-                .map_err(|_| call_error(format!("{name} = {v}: not a number")))?;
-            if let Err(e) = spec.base.params.set(&name, value) {
-                let reason = match &e {
-                    phaseswarm_core::params::ParamError::Unknown { .. } => {
-                        match closest(&name, ModelParams::INFO.iter().map(|p| p.name)) {
-                            Some(s) => format!(
-                                "unknown parameter `{name}`; did you mean `{s}`? (known: {})",
-                                ModelParams::known_names()
-                            ),
-                            None => e.to_string(),
-                        }
-                    }
-                    _ => e.to_string(),
-                };
-                return Err(call_error(reason));
-            }
+            let value = setting_value(py, "with_params", &name, &v)?;
+            settings.push((name, value));
         }
-        // A change that makes two parameters inconsistent is the call's doing too.
-        spec.resolve().map_err(|e| {
-            let mut e = e;
-            if e.key.as_deref().is_some_and(|k| k.starts_with("params")) {
-                e.origin = "with_params".into();
-                e.line = None;
-            }
-            scenario_error(py, &e)
-        })?;
-        Scenario::from_spec(py, spec)
+        self.with_settings(py, "with_params", settings)
     }
 
     /// A copy with fault models changed (docs/faults.md), keys as in a scenario file's
@@ -175,75 +179,49 @@ impl Scenario {
     fn with_faults(&self, py: Python<'_>, faults: &Bound<'_, PyDict>) -> PyResult<Self> {
         let mut flat = Vec::new();
         flatten_faults(py, faults, "", &mut flat)?;
-        let mut spec = self.spec.clone();
-        for (key, value) in flat {
-            if let Err(e) = spec.base.faults.set(&key, value) {
-                let mut err = ScenarioError::new("with_faults", e.reason);
-                err.key = Some(e.key);
-                return Err(scenario_error(py, &err));
-            }
-        }
-        Scenario::from_spec(py, spec)
+        let settings = flat.into_iter().map(|(k, v)| (format!("faults.{k}"), v));
+        self.with_settings(py, "with_faults", settings)
     }
 
     /// A copy with another method (`forces`, `cbf`, `cbf-cos`, `cbf-perturb`, `cbf-rhr`,
     /// `cbf-yield`, `cbf-robust`).
     fn with_method(&self, py: Python<'_>, method: &str) -> PyResult<Self> {
-        let m = Method::from_name(method).ok_or_else(|| {
-            value_error(format!(
-                "with_method: unknown method \"{method}\" (expected one of: {})",
-                method_names().join(", ")
-            ))
-        })?;
-        self.changed(py, |s| s.base.method = m)
+        let setting = ("method".to_string(), FaultValue::Text(method.into()));
+        self.with_settings(py, "with_method", [setting])
     }
 
     /// A copy with another way of computing `exp` and `atan2`: `exact` (the default) or `fast`
     /// (fewer instructions, different bits; docs/fast-math.md).
     fn with_numerics(&self, py: Python<'_>, numerics: &str) -> PyResult<Self> {
-        let n = Numerics::from_name(numerics).ok_or_else(|| {
-            value_error(format!(
-                "with_numerics: unknown numerics \"{numerics}\" (expected one of: {})",
-                Numerics::ALL.map(Numerics::name).join(", ")
-            ))
-        })?;
-        self.changed(py, |s| s.base.numerics = n)
+        let setting = ("numerics".to_string(), FaultValue::Text(numerics.into()));
+        self.with_settings(py, "with_numerics", [setting])
     }
 
     /// A copy with another leader: `"front"`, `"middle"` or `"back"` of the formation (along
     /// the path's first leg; the middle is the robot nearest the centroid), or a robot index.
     fn with_leader(&self, py: Python<'_>, leader: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let text = match leader.extract::<usize>() {
-            Ok(k) => k.to_string(),
-            Err(_) => leader.extract::<String>().map_err(|_| {
-                value_error("with_leader: expected \"front\", \"middle\", \"back\" or a robot index")
-            })?,
-        };
-        let mut spec = self.spec.clone();
-        spec.set("leader", &text)
-            .map_err(|e| value_error(format!("with_leader: {e}")))?;
-        Scenario::from_spec(py, spec)
+        let value = setting_value(py, "with_leader", "leader", leader)?;
+        self.with_settings(py, "with_leader", [("leader".to_string(), value)])
     }
 
     /// A copy with another seed (jitter and perturbations).
     fn with_seed(&self, py: Python<'_>, seed: u64) -> PyResult<Self> {
-        self.changed(py, |s| s.base.seed = seed)
+        let mut spec = self.spec.clone();
+        spec.base.seed = seed;
+        Scenario::from_spec(py, spec)
     }
 
     /// A copy whose start positions are jittered by a uniform draw in ±`jitter` m per
     /// coordinate (seeded by the seed).
     fn with_jitter(&self, py: Python<'_>, jitter: f64) -> PyResult<Self> {
-        if !(jitter.is_finite() && jitter >= 0.0) {
-            return Err(value_error(format!(
-                "with_jitter: must be a finite number >= 0, got {jitter}"
-            )));
-        }
-        self.changed(py, |s| s.jitter = jitter)
+        let setting = ("jitter".to_string(), FaultValue::Number(jitter));
+        self.with_settings(py, "with_jitter", [setting])
     }
 
     /// A copy with another simulated duration (s).
     fn with_duration(&self, py: Python<'_>, duration: f64) -> PyResult<Self> {
-        self.changed(py, |s| s.base.duration = duration)
+        let setting = ("duration".to_string(), FaultValue::Number(duration));
+        self.with_settings(py, "with_duration", [setting])
     }
 
     /// The resolved scenario as a scenario file (TOML) that reads back exactly.
@@ -387,9 +365,8 @@ fn flatten_faults(
     py: Python<'_>,
     d: &Bound<'_, PyDict>,
     prefix: &str,
-    out: &mut Vec<(String, phaseswarm_core::faults::FaultValue)>,
+    out: &mut Vec<(String, FaultValue)>,
 ) -> PyResult<()> {
-    use phaseswarm_core::faults::FaultValue;
     for (k, v) in d.iter() {
         let key: String = k.extract().map_err(|_| {
             let mut e = ScenarioError::new("with_faults", format!("key {k}: not a string"));
@@ -405,53 +382,44 @@ fn flatten_faults(
             flatten_faults(py, sub, &key, out)?;
             continue;
         }
-        // bool before numbers: Python's True is also an int.
-        let value = if let Ok(b) = v.cast::<pyo3::types::PyBool>() {
-            FaultValue::Bool(b.is_true())
-        } else if let Ok(x) = v.extract::<f64>() {
-            FaultValue::Number(x)
-        } else if let Ok(t) = v.extract::<String>() {
-            FaultValue::Text(t)
-        } else if let Ok(xs) = v.extract::<Vec<f64>>() {
-            FaultValue::List(xs)
-        } else {
-            let mut e = ScenarioError::new(
-                "with_faults",
-                format!(
-                    "{v}: expected a number, a string, a boolean, a list of numbers or a dict of those"
-                ),
-            );
-            e.key = Some(format!("faults.{key}"));
-            return Err(scenario_error(py, &e));
-        };
+        let value = setting_value(py, "with_faults", &format!("faults.{key}"), &v)?;
         out.push((key, value));
     }
     Ok(())
 }
 
-/// The candidate closest to `name` by edit distance, when it is close (at most 2 edits, and
-/// fewer than half of `name`'s length).
-fn closest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> Option<&'a str> {
-    let dist = |a: &str, b: &str| {
-        let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
-        let mut prev: Vec<usize> = (0..=b.len()).collect();
-        for (i, ca) in a.iter().enumerate() {
-            let mut cur = vec![i + 1; b.len() + 1];
-            for (j, cb) in b.iter().enumerate() {
-                cur[j + 1] = (prev[j] + usize::from(ca != cb))
-                    .min(prev[j + 1] + 1)
-                    .min(cur[j] + 1);
-            }
-            prev = cur;
-        }
-        prev[b.len()]
-    };
-    let lower = name.to_lowercase();
-    candidates
-        .map(|c| (dist(&lower, &c.to_lowercase()), c))
-        .filter(|&(d, _)| d <= 2 && 2 * d < name.chars().count())
-        .min_by_key(|&(d, _)| d)
-        .map(|(_, c)| c)
+/// A Python value as a setting's value: a boolean, a number, a string or a list of numbers; else
+/// a `ScenarioError` naming the call and the key.
+fn setting_value(
+    py: Python<'_>,
+    call: &str,
+    key: &str,
+    v: &Bound<'_, PyAny>,
+) -> PyResult<FaultValue> {
+    // bool before numbers: Python's True is also an int.
+    if let Ok(b) = v.cast::<pyo3::types::PyBool>() {
+        Ok(FaultValue::Bool(b.is_true()))
+    } else if let Ok(x) = v.extract::<f64>() {
+        Ok(FaultValue::Number(x))
+    } else if let Ok(t) = v.extract::<String>() {
+        Ok(FaultValue::Text(t))
+    } else if let Ok(xs) = v.extract::<Vec<f64>>() {
+        Ok(FaultValue::List(xs))
+    } else {
+        let mut e = ScenarioError::new(
+            call,
+            format!(
+                "{v}: expected a number, a string, a boolean, a list of numbers{}",
+                if key.starts_with("faults.") {
+                    " or a dict of those"
+                } else {
+                    ""
+                }
+            ),
+        );
+        e.key = Some(ScenarioSpec::file_key(key));
+        Err(scenario_error(py, &e))
+    }
 }
 
 impl Scenario {

@@ -102,8 +102,11 @@ def test_bad_changes_are_errors(sc):
         sc.with_params(gama=3)
     with pytest.raises(ValueError, match="not a number"):
         sc.with_params(gamma="fast")
-    with pytest.raises(ValueError, match='unknown method "cbff"'):
+    with pytest.raises(ps.ScenarioError, match=r'^with_method: method: unknown method "cbff"') as e:
         sc.with_method("cbff")
+    assert (e.value.origin, e.value.key) == ("with_method", "method")
+    with pytest.raises(ps.ScenarioError, match=r"^with_leader: leader\.index: .*robot index"):
+        sc.with_leader(1.5)
     for j in (-0.1, float("nan"), float("inf")):
         with pytest.raises(ValueError, match="finite number >= 0"):
             sc.with_jitter(j)

@@ -8,6 +8,7 @@ use crate::outdir::Claimed;
 use crate::output::{self, OutputSelection};
 use crate::single::SingleRun;
 use phaseswarm_core::Scenario;
+use phaseswarm_core::faults::FaultValue;
 use phaseswarm_scenario::{ScenarioError, ScenarioSpec, builtin_narrow_passage_spec, load_spec};
 use std::path::{Path, PathBuf};
 
@@ -156,12 +157,8 @@ impl Overrides<'_> {
             spec.base.seed = s;
         }
         if let Some(j) = self.jitter {
-            if !(j.is_finite() && j >= 0.0) {
-                return Err(bad(format!(
-                    "--jitter: must be a finite number >= 0, got {j}"
-                )));
-            }
-            spec.jitter = j;
+            spec.set_value("jitter", FaultValue::Number(j))
+                .map_err(|e| bad(format!("--jitter: {e}")))?;
         }
         for kv in self.set {
             let (k, v) = kv

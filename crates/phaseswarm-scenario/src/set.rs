@@ -1,16 +1,24 @@
-//! [`ScenarioSpec::set`]: one setting by name and text value, the one setter behind the CLI's
-//! `--set NAME=VALUE`, a sweep's settings and the Python binding.
+//! [`ScenarioSpec::set`]: one setting by name and value, the one setter behind the CLI's
+//! `--set NAME=VALUE` (and `--method`, `--jitter`), a sweep's settings and the Python binding's
+//! `with_*` methods.
 
 use crate::ScenarioSpec;
 use phaseswarm_core::faults::FaultValue;
 use phaseswarm_core::scenes::LeaderPlacement;
-use phaseswarm_core::{Method, Numerics};
+use phaseswarm_core::{Method, ModelParams, Numerics};
 
 impl ScenarioSpec {
-    /// Set `key` to the text `value`:
+    /// Set `key` to the text `value` (a `--set` text: `true`/`false`, a number, else a name),
+    /// as [`ScenarioSpec::set_value`] does.
+    pub fn set(&mut self, key: &str, value: &str) -> Result<(), String> {
+        self.set_value(key, FaultValue::parse(value))
+    }
+
+    /// Set `key` to `value`:
     /// - `faults.KEY` — a fault key (docs/faults.md), through `Faults::set`;
     /// - `method`, `numerics` — by name;
     /// - `duration` (s), `cruise_speed` (the leader's, m/s) — numbers > 0;
+    /// - `jitter` (m) — a number ≥ 0;
     /// - `stop_when_decided` — `true` or `false`;
     /// - `leader` — the leader's place in the formation, `front`, `middle` or `back`
     ///   ([`LeaderPlacement`], found among the robots as they are now: set it after the robots),
@@ -20,36 +28,42 @@ impl ScenarioSpec {
     /// The error is the reason, to be shown after the setting (`--set KEY=VALUE: reason`); the
     /// scenario is unchanged then. Whole-scenario rules (safety distances, the leader index in
     /// range) are checked by [`ScenarioSpec::resolve`].
-    pub fn set(&mut self, key: &str, value: &str) -> Result<(), String> {
-        let v = value.trim();
+    pub fn set_value(&mut self, key: &str, value: FaultValue) -> Result<(), String> {
         if let Some(fault) = key.strip_prefix("faults.") {
             return self
                 .base
                 .faults
-                .set(fault, FaultValue::parse(value))
-                .map_err(|e| e.to_string());
+                .set(fault, value)
+                // The reason alone when it is about `key` (the caller names the setting).
+                .map_err(|e| {
+                    if e.key == key {
+                        e.reason
+                    } else {
+                        e.to_string()
+                    }
+                });
         }
         match key {
             "method" => {
-                self.base.method = Method::from_name(v).ok_or_else(|| {
+                self.base.method = Method::from_name(&text(&value)).ok_or_else(|| {
                     format!(
-                        "unknown method \"{v}\" (expected one of: {})",
+                        "unknown method \"{}\" (expected one of: {})",
+                        text(&value),
                         Method::ALL.map(|m| m.name()).join(", ")
                     )
                 })?;
             }
             "numerics" => {
-                self.base.numerics = Numerics::from_name(v).ok_or_else(|| {
+                self.base.numerics = Numerics::from_name(&text(&value)).ok_or_else(|| {
                     format!(
-                        "unknown numerics \"{v}\" (expected one of: {})",
+                        "unknown numerics \"{}\" (expected one of: {})",
+                        text(&value),
                         Numerics::ALL.map(|n| n.name()).join(", ")
                     )
                 })?;
             }
             "duration" | "cruise_speed" => {
-                let x: f64 = v
-                    .parse()
-                    .map_err(|_| format!("`{value}` is not a number"))?;
+                let x = number(&value)?;
                 if !(x.is_finite() && x > 0.0) {
                     return Err(format!("must be a finite number > 0, got {x}"));
                 }
@@ -59,43 +73,117 @@ impl ScenarioSpec {
                     self.base.cruise_speed = x;
                 }
             }
+            "jitter" => {
+                let j = number(&value)?;
+                if !(j.is_finite() && j >= 0.0) {
+                    return Err(format!("must be a finite number >= 0, got {j}"));
+                }
+                self.jitter = j;
+            }
             "stop_when_decided" => {
-                self.base.stop_when_decided = match v {
-                    "true" => true,
-                    "false" => false,
-                    _ => return Err(format!("expected true or false, got \"{v}\"")),
+                self.base.stop_when_decided = match value {
+                    FaultValue::Bool(b) => b,
+                    v => return Err(format!("expected true or false, got \"{}\"", text(&v))),
                 };
             }
             "leader" => {
-                self.base.leader = match (LeaderPlacement::from_name(v), v.parse::<usize>()) {
+                let placement = match &value {
+                    FaultValue::Text(name) => LeaderPlacement::from_name(name),
+                    _ => None,
+                };
+                self.base.leader = match (placement, &value) {
                     (Some(p), _) => p.leader(&self.base.robots, &self.base.waypoints).ok_or(
                         "the leader's place needs robots and a first path leg of non-zero length",
                     )?,
-                    (None, Ok(k)) => k,
-                    (None, Err(_)) => {
+                    (None, FaultValue::Number(k)) if k.fract() == 0.0 && *k >= 0.0 => *k as usize,
+                    (None, v) => {
                         return Err(format!(
-                            "expected front, middle, back or a robot index, got \"{v}\""
+                            "expected front, middle, back or a robot index, got \"{}\"",
+                            text(v)
                         ));
                     }
                 };
             }
             _ => {
-                let number: f64 = v
-                    .parse()
-                    .map_err(|_| format!("`{value}` is not a number"))?;
-                self.base
-                    .params
-                    .set(key, number)
-                    .map_err(|e| e.to_string())?;
+                let x = number(&value)?;
+                self.base.params.set(key, x).map_err(|e| match e {
+                    phaseswarm_core::params::ParamError::Unknown { .. } => {
+                        match closest(key, ModelParams::INFO.iter().map(|p| p.name)) {
+                            Some(s) => format!(
+                                "unknown parameter `{key}`; did you mean `{s}`? (known: {})",
+                                ModelParams::known_names()
+                            ),
+                            None => e.to_string(),
+                        }
+                    }
+                    _ => e.to_string(),
+                })?;
             }
         }
         Ok(())
     }
+
+    /// The key path, in the scenario file's terms, of the setting `key` of
+    /// [`ScenarioSpec::set_value`]: `params.gamma` for `gamma`, `leader.cruise_speed`,
+    /// `robots.jitter`, `leader.index`, `faults.noise.position` as it is; what errors of the
+    /// setting name.
+    pub fn file_key(key: &str) -> String {
+        match key {
+            "cruise_speed" => "leader.cruise_speed".into(),
+            "jitter" => "robots.jitter".into(),
+            "leader" => "leader.index".into(),
+            k if ModelParams::info(k).is_some() => format!("params.{k}"),
+            k => k.into(),
+        }
+    }
+}
+
+/// The value as text, for names and messages: a name as it is, a number in its shortest form.
+fn text(value: &FaultValue) -> String {
+    match value {
+        FaultValue::Number(x) => format!("{x}"),
+        FaultValue::Text(s) => s.clone(),
+        FaultValue::Bool(b) => b.to_string(),
+        FaultValue::List(xs) => format!("{xs:?}"),
+    }
+}
+
+/// The number of a numeric setting.
+fn number(value: &FaultValue) -> Result<f64, String> {
+    match value {
+        FaultValue::Number(x) => Ok(*x),
+        v => Err(format!("`{}` is not a number", text(v))),
+    }
+}
+
+/// The candidate closest to `name` by edit distance, when it is close (at most 2 edits, and
+/// fewer than half of `name`'s length).
+fn closest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> Option<&'a str> {
+    let dist = |a: &str, b: &str| {
+        let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
+        let mut prev: Vec<usize> = (0..=b.len()).collect();
+        for (i, ca) in a.iter().enumerate() {
+            let mut cur = vec![i + 1; b.len() + 1];
+            for (j, cb) in b.iter().enumerate() {
+                cur[j + 1] = (prev[j] + usize::from(ca != cb))
+                    .min(prev[j + 1] + 1)
+                    .min(cur[j] + 1);
+            }
+            prev = cur;
+        }
+        prev[b.len()]
+    };
+    let lower = name.to_lowercase();
+    candidates
+        .map(|c| (dist(&lower, &c.to_lowercase()), c))
+        .filter(|&(d, _)| d <= 2 && 2 * d < name.chars().count())
+        .min_by_key(|&(d, _)| d)
+        .map(|(_, c)| c)
 }
 
 #[cfg(test)]
 mod tests {
-    use crate::builtin_narrow_passage_spec;
+    use crate::{ScenarioSpec, builtin_narrow_passage_spec};
 
     #[test]
     fn every_kind_of_key() {
@@ -111,6 +199,8 @@ mod tests {
         s.set("leader", "back").unwrap();
         assert_eq!(s.base.robots[s.base.leader].x, 0.535898);
         s.set("leader", "3").unwrap();
+        s.set("jitter", "0.25").unwrap();
+        assert_eq!(s.jitter, 0.25);
         s.set("duration", "12.5").unwrap();
         s.set("cruise_speed", "0.2").unwrap();
         assert_eq!((s.base.duration, s.base.cruise_speed), (12.5, 0.2));
@@ -131,6 +221,19 @@ mod tests {
             assert!(e.starts_with(why), "{k}={v}: {e}");
         }
         assert!(s.set("no_such_parameter", "1").is_err());
+        let e = s.set("gama", "1").unwrap_err();
+        assert!(
+            e.starts_with("unknown parameter `gama`; did you mean `gamma`?"),
+            "{e}"
+        );
+        let e = s.set("faults.noise.model", "pink").unwrap_err();
+        assert!(e.starts_with("expected \"none\""), "{e}");
+        assert!(s.set("jitter", "-0.1").is_err());
+        assert_eq!(ScenarioSpec::file_key("gamma"), "params.gamma");
+        assert_eq!(
+            ScenarioSpec::file_key("faults.noise.model"),
+            "faults.noise.model"
+        );
         assert!(s.set("faults.noise.bogus", "1").is_err());
         assert_eq!(s, before, "a failed setting leaves the spec as it was");
     }

@@ -6,7 +6,7 @@
 //! beyond). A scenario file takes `robots` as "the first N robots of the file".
 
 use super::file::{Combination, Scalar, ScenarioRef, SweepFile};
-use phaseswarm_core::faults::{FaultValue, Faults};
+use phaseswarm_core::faults::FaultValue;
 use phaseswarm_scenario::ScenarioSpec;
 
 /// The built-in narrow passage's gap width (m).
@@ -73,13 +73,16 @@ pub fn configuration_spec(
     };
     // The sweep decides whether its runs end once they have arrived and stayed.
     spec.base.stop_when_decided = sweep.stop_when_decided;
-    // Settings in a fixed order, so that the first error reported does not depend on the file.
-    if let Some(Scalar::Method(m)) = value("method") {
-        spec.base.method = *m;
-    }
-    if let Some(v) = value("numerics") {
-        spec.base.numerics = phaseswarm_core::Numerics::from_name(&v.label())
-            .ok_or_else(|| format!("numerics: expected exact or fast, got {}", v.label()))?;
+    // Settings in a fixed order, so that the first error reported does not depend on the file,
+    // each through the one setter.
+    let set = |spec: &mut ScenarioSpec, name: &str, v: &Scalar| {
+        spec.set_value(name, v.fault_value())
+            .map_err(|e| format!("{name}: {e}"))
+    };
+    for name in ["method", "numerics"] {
+        if let Some(v) = value(name) {
+            set(&mut spec, name, v)?;
+        }
     }
     if let (Some(n), Base::File(_)) = (robots, base) {
         let have = spec.base.robots.len();
@@ -96,59 +99,50 @@ pub fn configuration_spec(
         }
         spec.base.robots.truncate(n);
     }
-    if let Some(v) = value("leader") {
-        spec.set("leader", &v.label())
-            .map_err(|e| format!("leader: {e}"))?;
-    }
-    if let Some(v) = value("cruise_speed") {
-        spec.base.cruise_speed = number("cruise_speed", v)?;
-    }
-    if let Some(v) = value("duration") {
-        spec.base.duration = number("duration", v)?;
+    // The leader's place is found among the robots kept.
+    for name in ["leader", "cruise_speed", "duration"] {
+        if let Some(v) = value(name) {
+            set(&mut spec, name, v)?;
+        }
     }
     let mut names: Vec<&str> = c.values.iter().map(|(n, _)| n.as_str()).collect();
     names.extend(sweep.fixed.iter().map(|s| s.name.as_str()));
     for p in phaseswarm_core::ModelParams::INFO {
         if names.contains(&p.name) {
-            let v = number(p.name, value(p.name).expect("listed"))?;
-            spec.base
-                .params
-                .set(p.name, v)
-                .map_err(|e| format!("{}: {e}", p.name))?;
+            set(&mut spec, p.name, value(p.name).expect("listed"))?;
         }
     }
     // `noise`: one uniform bound for every sensing channel, before the explicit fault keys
     // (which win).
     if let Some(v) = value("noise") {
         let d = number("noise", v)?;
-        let faults = &mut spec.base.faults;
-        let set = |f: &mut Faults, key: &str, v: FaultValue| {
-            f.set(key, v)
-                .map_err(|e| format!("noise: {}: {}", e.key, e.reason))
+        let set_noise = |spec: &mut ScenarioSpec, key: &str, v: FaultValue| {
+            spec.set_value(key, v)
+                .map_err(|e| format!("noise: {key}: {e}"))
         };
-        for key in ["noise.position", "noise.velocity", "noise.obstacle"] {
-            set(faults, key, FaultValue::Number(d))?;
+        for key in [
+            "faults.noise.position",
+            "faults.noise.velocity",
+            "faults.noise.obstacle",
+        ] {
+            set_noise(&mut spec, key, FaultValue::Number(d))?;
         }
-        if d > 0.0 && faults.noise.model.name() == "none" {
-            set(faults, "noise.model", FaultValue::Text("uniform".into()))?;
+        if d > 0.0 && spec.base.faults.noise.model.name() == "none" {
+            set_noise(
+                &mut spec,
+                "faults.noise.model",
+                FaultValue::Text("uniform".into()),
+            )?;
         }
     }
-    // Fault keys (`faults.noise.position`), through the one setter.
+    // Fault keys (`faults.noise.position`).
     for name in &names {
-        if let Some(key) = name.strip_prefix("faults.") {
-            let v = value(name).expect("listed");
-            spec.base
-                .faults
-                .set(key, v.fault_value())
-                .map_err(|e| format!("{}: {}", e.key, e.reason))?;
+        if name.starts_with("faults.") {
+            set(&mut spec, name, value(name).expect("listed"))?;
         }
     }
     if let Some(v) = value("jitter") {
-        let j = number("jitter", v)?;
-        if !(j.is_finite() && j >= 0.0) {
-            return Err(format!("jitter: must be a finite number >= 0, got {j}"));
-        }
-        spec.jitter = j;
+        set(&mut spec, "jitter", v)?;
     }
     spec.base.seed = 0;
     // The layout before jitter must be valid; the jitter is drawn per run.
