@@ -44,10 +44,10 @@ impl Simulation {
     /// computed on the way (no robot can have failed): the measure stage needs it too, and a
     /// second pass over a large swarm is serial time.
     fn measure_with_center(&self) -> (SeriesRow, Option<Vec2>) {
-        let n = self.positions.len();
-        let r_v = self.scenario.params.visible_range;
-        let sensed = self.sensed.filter(|s| s.step == self.step);
-        if let Some(f) = self.faults.as_ref().filter(|f| f.has_failures()) {
+        let n = self.state.positions.len();
+        let r_v = self.config.scenario.params.visible_range;
+        let sensed = self.work.sensed.filter(|s| s.step == self.state.step);
+        if let Some(f) = self.faults.models.as_ref().filter(|f| f.has_failures()) {
             let row = self.measure_with_failures(
                 f,
                 sensed.map(|s| s.min_pair_sq),
@@ -57,25 +57,31 @@ impl Simulation {
         }
         let min_pair_distance = match sensed {
             Some(s) if s.min_pair_sq <= r_v * r_v => s.min_pair_sq.sqrt(),
-            _ => metrics::min_pair_distance_grid(&self.positions),
+            _ => metrics::min_pair_distance_grid(&self.state.positions),
         };
         let clearance = match sensed {
             Some(s) if s.min_clearance <= r_v => s.min_clearance,
             _ => self.brute_force_clearance(),
         };
-        let leader = self.scenario.leader;
-        let x_l = self.positions[leader];
-        let r2 = self.scenario.params.visible_range.powi(2);
+        let leader = self.config.scenario.leader;
+        let x_l = self.state.positions[leader];
+        let r2 = self.config.scenario.params.visible_range.powi(2);
         // One pass over the swarm (it is serial: the sums must keep robot order); each sum is
         // its own accumulator, in robot order, so the bits are those of `Iterator::sum` and
         // `metrics::center`.
         let (mut speed_sum, mut position_sum, mut followers_ahead) = (-0.0, Vec2::ZERO, 0);
-        for (j, (x, v)) in self.positions.iter().zip(&self.velocities).enumerate() {
+        for (j, (x, v)) in self
+            .state
+            .positions
+            .iter()
+            .zip(&self.state.velocities)
+            .enumerate()
+        {
             speed_sum += v.norm();
             position_sum += *x;
             let rel = *x - x_l;
             followers_ahead += usize::from(
-                j != leader && rel.norm_sq() <= r2 && rel.dot(self.leader_heading) > 0.0,
+                j != leader && rel.norm_sq() <= r2 && rel.dot(self.state.leader_heading) > 0.0,
             );
         }
         let center = position_sum / n as f64;
@@ -83,7 +89,7 @@ impl Simulation {
             t: self.time(),
             min_pair_distance,
             min_obstacle_clearance: clearance,
-            center_distance: center.distance(self.scenario.target),
+            center_distance: center.distance(self.config.scenario.target),
             mean_speed: speed_sum / n as f64,
             followers_ahead,
         };
@@ -100,19 +106,21 @@ impl Simulation {
     /// does not depend on the thread count or on the order chunks finish in. A swarm of at most
     /// one chunk is the one serial scan.
     fn brute_force_clearance(&self) -> f64 {
-        let obstacles = &self.scenario.obstacles;
+        let obstacles = &self.config.scenario.obstacles;
         let scan = |xs: &[Vec2]| brute_force_clearance(xs, obstacles);
-        match &self.pool {
-            Some(pool) if self.positions.len() >= PARALLEL_CLEARANCE_MIN => {
+        match &self.config.pool {
+            Some(pool) if self.state.positions.len() >= PARALLEL_CLEARANCE_MIN => {
                 use rayon::prelude::*;
                 pool.install(|| {
-                    self.positions
+                    self.state
+                        .positions
                         .par_chunks(CLEARANCE_CHUNK)
                         .map(scan)
                         .reduce(|| f64::INFINITY, min_of)
                 })
             }
             _ => self
+                .state
                 .positions
                 .chunks(CLEARANCE_CHUNK)
                 .map(scan)
@@ -131,11 +139,11 @@ impl Simulation {
         sensed_clearance: Option<f64>,
     ) -> SeriesRow {
         let sim = self;
-        let step = sim.step;
-        let r_v = sim.scenario.params.visible_range;
-        let present: Vec<Vec2> = (0..sim.positions.len())
+        let step = sim.state.step;
+        let r_v = sim.config.scenario.params.visible_range;
+        let present: Vec<Vec2> = (0..sim.state.positions.len())
             .filter(|&j| !f.vanished(j, step))
-            .map(|j| sim.positions[j])
+            .map(|j| sim.state.positions[j])
             .collect();
         let min_pair_distance = match sensed_pair_sq {
             Some(s) if s <= r_v * r_v => s.sqrt(),
@@ -143,23 +151,23 @@ impl Simulation {
         };
         let clearance = match sensed_clearance {
             Some(c) if c <= r_v => c,
-            _ => brute_force_clearance(&present, &sim.scenario.obstacles),
+            _ => brute_force_clearance(&present, &sim.config.scenario.obstacles),
         };
         let run = f.running(step);
-        let (running, _) = f.running_positions(step, &sim.positions);
-        let speeds: Vec<f64> = (0..sim.positions.len())
+        let (running, _) = f.running_positions(step, &sim.state.positions);
+        let speeds: Vec<f64> = (0..sim.state.positions.len())
             .filter(|&j| run(j))
-            .map(|j| sim.velocities[j].norm())
+            .map(|j| sim.state.velocities[j].norm())
             .collect();
         let acting = f.acting_leader();
-        let x_l = sim.positions[acting];
-        let heading = sim.leader_heading;
+        let x_l = sim.state.positions[acting];
+        let heading = sim.state.leader_heading;
         let followers_ahead = if f.vanished(acting, step) {
             0
         } else {
-            (0..sim.positions.len())
+            (0..sim.state.positions.len())
                 .filter(|&j| {
-                    let rel = sim.positions[j] - x_l;
+                    let rel = sim.state.positions[j] - x_l;
                     j != acting && run(j) && rel.norm_sq() <= r_v * r_v && rel.dot(heading) > 0.0
                 })
                 .count()
@@ -168,7 +176,7 @@ impl Simulation {
             t: sim.time(),
             min_pair_distance,
             min_obstacle_clearance: clearance,
-            center_distance: metrics::center(&running).distance(sim.scenario.target),
+            center_distance: metrics::center(&running).distance(sim.config.scenario.target),
             mean_speed: speeds.iter().sum::<f64>() / speeds.len() as f64,
             followers_ahead,
         }
@@ -177,22 +185,23 @@ impl Simulation {
     /// The measure stage of step `k`: the swarm measures, folded into the metrics and the
     /// diagnosis facts.
     pub(super) fn measure_and_fold(&mut self, k: usize) -> SeriesRow {
-        let tm = self.timing.map(|_| Instant::now());
+        let tm = self.measures.timing.map(|_| Instant::now());
         let (row, center) = self.measure_with_center();
-        self.accumulator.observe(k, &row);
-        let lead = &self.decisions[self.leader()];
+        self.measures.accumulator.observe(k, &row);
+        let lead = &self.work.decisions[self.leader()];
         let running = self.running_positions();
-        let positions = running.as_ref().map_or(&self.positions[..], |r| &r.0);
+        let positions = running.as_ref().map_or(&self.state.positions[..], |r| &r.0);
         // `None` exactly when robots can fail, and then of the running robots only.
         let center = center.unwrap_or_else(|| metrics::center(positions));
-        self.diagnosis
+        self.measures
+            .diagnosis
             .observe(k, &row, center, lead.nominal, lead.input);
-        if self.diagnosis.hold_check_step() == Some(k) {
+        if self.measures.diagnosis.hold_check_step() == Some(k) {
             let groups =
-                crate::diagnosis::components(positions, self.scenario.params.visible_range);
-            self.diagnosis.observe_hold_check(k, groups);
+                crate::diagnosis::components(positions, self.config.scenario.params.visible_range);
+            self.measures.diagnosis.observe_hold_check(k, groups);
         }
-        if let (Some(t), Some(tm)) = (self.timing.as_mut(), tm) {
+        if let (Some(t), Some(tm)) = (self.measures.timing.as_mut(), tm) {
             t.measure += tm.elapsed();
         }
         row
@@ -202,9 +211,10 @@ impl Simulation {
     /// them (what the success rule and the diagnosis look at); `None` when no robot can fail.
     pub(super) fn running_positions(&self) -> Option<(Vec<Vec2>, usize)> {
         self.faults
+            .models
             .as_ref()
             .filter(|f| f.has_failures())
-            .map(|f| f.running_positions(self.step, &self.positions))
+            .map(|f| f.running_positions(self.state.step, &self.state.positions))
     }
 }
 

@@ -14,7 +14,8 @@
 //! decide context, integration), `measure` (the measure stage and the
 //! brute-force clearance) and `faults` (the fault models that change observations, through
 //! their [`crate::faults::FaultModel`] hooks). This file is one concept, the [`Simulation`]
-//! (its state, accessors, stages and step).
+//! (its configuration, robot state, per-step scratch, measures and fault runtime, each a struct of
+//! its own; its accessors, stages and step).
 
 mod faults;
 mod measure;
@@ -67,51 +68,112 @@ pub struct StageTimes {
     pub steps: u64,
 }
 
-/// A running simulation of one scenario.
+/// A running simulation of one scenario: its configuration, the robots' state, the scratch of a
+/// step, what the steps are folded into, and the fault models' runtime.
 #[derive(Debug)]
 pub struct Simulation {
+    config: Config,
+    state: State,
+    work: Work,
+    measures: Measures,
+    faults: FaultState,
+}
+
+/// What every step reads and no step changes (but for the controller's leader cruise speed
+/// under a takeover): the scenario, the controller, the discretization, the obstacle index, and
+/// the switches of [`Simulation::set_threads`] and [`Simulation::set_pair_table`].
+#[derive(Debug, Clone)]
+struct Config {
     scenario: Scenario,
     /// The controller every robot runs; also the source of the sensor ([`Simulation::sensor`])
     /// and of the numerics that sensing, the pair table and the fault models use.
     controller: Controller,
     discretization: Discretization,
+    obstacle_index: ObstacleIndex,
+    /// Whether noise-free small swarms decide through the pair table
+    /// ([`Simulation::set_pair_table`]).
+    pair_table: bool,
+    /// The worker threads (`None`: decide on the calling thread); shared by copies.
+    pool: Option<Arc<rayon::ThreadPool>>,
+}
+
+/// The robots' state at step `step`: what the snapshot robots sense from is read off.
+#[derive(Debug, Clone)]
+struct State {
     positions: Vec<Vec2>,
     velocities: Vec<Vec2>,
     phases: Vec<f64>,
     /// Per-robot memory of the robust methods (zero under the paper's methods).
     memories: Vec<Memory>,
+    /// The leader's progress along its path.
     leader_progress: f64,
+    /// The leader's direction of movement (Eq. 16).
     leader_heading: Vec2,
+    /// The step index k.
     step: usize,
-    // Scratch, reused every step.
+}
+
+/// Scratch reused every step, and what one stage hands the next: the sensing structures, the
+/// per-thread scratch, the decisions and the state they integrate to, the frame.
+#[derive(Debug)]
+struct Work {
     grid: NeighborGrid,
     /// Small swarms (see [`crate::sense::BRUTE_FORCE_BELOW`]): robot indices sorted by
     /// position x, kept from step to step (nearly sorted, so re-sorting is cheap).
     by_x: Vec<u32>,
     /// Small swarms: who sees whom this step, in `by_x` order.
     scan: ScanTable,
-    /// Whether noise-free small swarms decide through the pair table
-    /// ([`Simulation::set_pair_table`]).
-    pair_table: bool,
-    obstacle_index: ObstacleIndex,
+    /// One per worker thread.
     scratch: Vec<Mutex<Scratch>>,
-    pool: Option<Arc<rayon::ThreadPool>>,
+    /// The decisions of the last [`Simulation::decide`].
     decisions: Vec<Decision>,
     /// The state after this step, integrated by [`Simulation::decide`] ([`Next`]).
     next: Next,
     /// The caller's nominal inputs for the next decide ([`Simulation::step_with_nominal`]).
     nominal: Vec<Vec2>,
+    /// The frame handed to an observer that wants frames.
     frame: Frame,
-    accumulator: MetricsAccumulator,
     /// What the last [`Simulation::decide`] sensed, for [`Simulation::measure`].
     sensed: Option<Sensed>,
+}
+
+impl Clone for Work {
+    /// The decisions, nominal inputs and frame copied; scratch space fresh (the copy's `apply`
+    /// integrates in place: the same bits).
+    fn clone(&self) -> Self {
+        Work {
+            grid: self.grid.clone(),
+            by_x: self.by_x.clone(),
+            scan: ScanTable::default(),
+            scratch: (0..self.scratch.len())
+                .map(|_| Mutex::new(Scratch::default()))
+                .collect(),
+            decisions: self.decisions.clone(),
+            next: Next::default(),
+            nominal: self.nominal.clone(),
+            frame: self.frame.clone(),
+            sensed: self.sensed,
+        }
+    }
+}
+
+/// What every [`Simulation::step`] folds its measures into: the metrics, the diagnosis (and,
+/// once the run has finished, its verdict), and the stage times when timing is on.
+#[derive(Debug, Clone)]
+struct Measures {
+    accumulator: MetricsAccumulator,
     timing: Option<StageTimes>,
     /// Facts for the failure diagnosis, gathered by [`Simulation::step`].
     diagnosis: DiagnosisRecorder,
     /// The diagnosis, once the run has finished.
     diagnosed: Option<Diagnosis>,
+}
+
+/// The fault models' runtime.
+#[derive(Debug, Clone)]
+struct FaultState {
     /// The active fault models (`None` when all are off: the plain step).
-    faults: Option<Box<FaultRuntime>>,
+    models: Option<Box<FaultRuntime>>,
     /// The true plant under actuation error (`faults.actuation`; `None`: the model is the plant).
     plant: Option<Box<Plant>>,
 }
@@ -148,37 +210,11 @@ impl Clone for Simulation {
     /// A copy of the state and configuration; scratch space is fresh, the thread pool shared.
     fn clone(&self) -> Self {
         Simulation {
-            scenario: self.scenario.clone(),
-            controller: self.controller.clone(),
-            discretization: self.discretization,
-            positions: self.positions.clone(),
-            velocities: self.velocities.clone(),
-            phases: self.phases.clone(),
-            memories: self.memories.clone(),
-            leader_progress: self.leader_progress,
-            leader_heading: self.leader_heading,
-            step: self.step,
-            grid: self.grid.clone(),
-            by_x: self.by_x.clone(),
-            scan: ScanTable::default(),
-            pair_table: self.pair_table,
-            obstacle_index: self.obstacle_index.clone(),
-            scratch: (0..self.scratch.len())
-                .map(|_| Mutex::new(Scratch::default()))
-                .collect(),
-            pool: self.pool.clone(),
-            decisions: self.decisions.clone(),
-            // Fresh: the copy's `apply` integrates in place (the same bits).
-            next: Next::default(),
-            nominal: self.nominal.clone(),
-            frame: self.frame.clone(),
-            accumulator: self.accumulator.clone(),
-            sensed: self.sensed,
-            timing: self.timing,
-            diagnosis: self.diagnosis.clone(),
-            diagnosed: self.diagnosed,
+            config: self.config.clone(),
+            state: self.state.clone(),
+            work: self.work.clone(),
+            measures: self.measures.clone(),
             faults: self.faults.clone(),
-            plant: self.plant.clone(),
         }
     }
 }
@@ -208,43 +244,57 @@ impl Simulation {
         let faults = FaultRuntime::new(scenario, &run);
         let plant = scenario.faults.actuation.start(&run).map(Box::new);
         Ok(Simulation {
-            controller,
-            discretization: Discretization::new(&p, scenario.integrator),
-            positions: scenario.robots.clone(),
-            velocities: vec![Vec2::ZERO; n],
-            phases: vec![0.0; n],
-            memories: scenario
-                .robots
-                .iter()
-                .map(|x| Memory::seeded(scenario.seed, *x))
-                .collect(),
-            leader_progress: 0.0,
-            leader_heading: heading,
-            step: 0,
-            grid: NeighborGrid::new(),
-            by_x: Vec::new(),
-            scan: ScanTable::default(),
-            pair_table: true,
-            obstacle_index,
-            scratch: vec![Mutex::new(Scratch::default())],
-            pool: None,
-            decisions: vec![zero; n],
-            next: Next::default(),
-            nominal: Vec::new(),
-            frame: Frame {
-                step: 0,
-                t: 0.0,
-                leader: scenario.leader,
-                robots: Vec::with_capacity(n),
+            config: Config {
+                scenario: scenario.clone(),
+                controller,
+                discretization: Discretization::new(&p, scenario.integrator),
+                obstacle_index,
+                pair_table: true,
+                pool: None,
             },
-            accumulator: MetricsAccumulator::new(scenario.target_radius, p.control_period),
-            sensed: None,
-            timing: None,
-            diagnosis: DiagnosisRecorder::new(&p, scenario.target_radius, scenario.cruise_speed),
-            diagnosed: None,
-            faults,
-            plant,
-            scenario: scenario.clone(),
+            state: State {
+                positions: scenario.robots.clone(),
+                velocities: vec![Vec2::ZERO; n],
+                phases: vec![0.0; n],
+                memories: scenario
+                    .robots
+                    .iter()
+                    .map(|x| Memory::seeded(scenario.seed, *x))
+                    .collect(),
+                leader_progress: 0.0,
+                leader_heading: heading,
+                step: 0,
+            },
+            work: Work {
+                grid: NeighborGrid::new(),
+                by_x: Vec::new(),
+                scan: ScanTable::default(),
+                scratch: vec![Mutex::new(Scratch::default())],
+                decisions: vec![zero; n],
+                next: Next::default(),
+                nominal: Vec::new(),
+                frame: Frame {
+                    step: 0,
+                    t: 0.0,
+                    leader: scenario.leader,
+                    robots: Vec::with_capacity(n),
+                },
+                sensed: None,
+            },
+            measures: Measures {
+                accumulator: MetricsAccumulator::new(scenario.target_radius, p.control_period),
+                timing: None,
+                diagnosis: DiagnosisRecorder::new(
+                    &p,
+                    scenario.target_radius,
+                    scenario.cruise_speed,
+                ),
+                diagnosed: None,
+            },
+            faults: FaultState {
+                models: faults,
+                plant,
+            },
         })
     }
 
@@ -253,17 +303,17 @@ impl Simulation {
     pub fn set_threads(&mut self, threads: usize) -> Result<(), rayon::ThreadPoolBuildError> {
         let threads = threads.max(1);
         if threads == 1 {
-            self.pool = None;
-            self.scratch.truncate(1);
+            self.config.pool = None;
+            self.work.scratch.truncate(1);
             return Ok(());
         }
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()?;
-        self.scratch = (0..threads)
+        self.work.scratch = (0..threads)
             .map(|_| Mutex::new(Scratch::default()))
             .collect();
-        self.pool = Some(Arc::new(pool));
+        self.config.pool = Some(Arc::new(pool));
         Ok(())
     }
 
@@ -275,51 +325,51 @@ impl Simulation {
     /// observation. The decisions agree within 1e-12 relative (`tests/pair_table.rs`); the
     /// switch is there to show it.
     pub fn set_pair_table(&mut self, on: bool) {
-        self.pair_table = on;
+        self.config.pair_table = on;
     }
 
     /// Start (or stop) timing the stages; see [`Simulation::stage_times`].
     pub fn enable_timing(&mut self, on: bool) {
-        self.timing = on.then(StageTimes::default);
+        self.measures.timing = on.then(StageTimes::default);
     }
 
     /// Stage times accumulated since timing was enabled.
     pub fn stage_times(&self) -> Option<StageTimes> {
-        self.timing
+        self.measures.timing
     }
 
     /// Mean number of neighbours per robot at the last [`Simulation::decide`].
     pub fn mean_neighbors(&self) -> f64 {
-        self.sensed.map_or(f64::NAN, |s| s.mean_neighbors)
+        self.work.sensed.map_or(f64::NAN, |s| s.mean_neighbors)
     }
 
     /// Approximate heap bytes held by the simulation's per-robot state and scratch.
     pub fn heap_bytes(&self) -> usize {
         use std::mem::size_of;
-        self.positions.capacity() * size_of::<Vec2>()
-            + self.velocities.capacity() * size_of::<Vec2>()
-            + self.phases.capacity() * size_of::<f64>()
-            + self.memories.capacity() * size_of::<Memory>()
-            + self.decisions.capacity() * size_of::<Decision>()
-            + self.scenario.robots.capacity() * size_of::<Vec2>()
-            + self.frame.robots.capacity() * size_of::<RobotSample>()
-            + self.grid.heap_bytes()
-            + self.scan.heap_bytes()
-            + self.next.heap_bytes()
+        self.state.positions.capacity() * size_of::<Vec2>()
+            + self.state.velocities.capacity() * size_of::<Vec2>()
+            + self.state.phases.capacity() * size_of::<f64>()
+            + self.state.memories.capacity() * size_of::<Memory>()
+            + self.work.decisions.capacity() * size_of::<Decision>()
+            + self.config.scenario.robots.capacity() * size_of::<Vec2>()
+            + self.work.frame.robots.capacity() * size_of::<RobotSample>()
+            + self.work.grid.heap_bytes()
+            + self.work.scan.heap_bytes()
+            + self.work.next.heap_bytes()
     }
 
     /// The scenario being run.
     pub fn scenario(&self) -> &Scenario {
-        &self.scenario
+        &self.config.scenario
     }
     /// The controller every robot runs.
     pub fn controller(&self) -> &Controller {
-        &self.controller
+        &self.config.controller
     }
     /// What every robot senses with, read from the controller: its visible range r_v, the
     /// phase shift of Eq. (16) under the methods that use it, and its numerics.
     pub fn sensor(&self) -> SensorModel {
-        let c = &self.controller;
+        let c = &self.config.controller;
         SensorModel {
             visible_range: c.params.visible_range,
             phase_shift: c.method.uses_phase_shift().then_some(c.params.phase_shift),
@@ -328,71 +378,75 @@ impl Simulation {
     }
     /// Current step index k.
     pub fn step_index(&self) -> usize {
-        self.step
+        self.state.step
     }
     /// Current time k·Tc (s).
     pub fn time(&self) -> f64 {
-        self.step as f64 * self.scenario.params.control_period
+        self.state.step as f64 * self.config.scenario.params.control_period
     }
     /// Positions.
     pub fn positions(&self) -> &[Vec2] {
-        &self.positions
+        &self.state.positions
     }
     /// Velocities.
     pub fn velocities(&self) -> &[Vec2] {
-        &self.velocities
+        &self.state.velocities
     }
     /// Per-robot memories (the robust methods' deadlock detectors).
     pub fn memories(&self) -> &[Memory] {
-        &self.memories
+        &self.state.memories
     }
     /// Phases.
     pub fn phases(&self) -> &[f64] {
-        &self.phases
+        &self.state.phases
     }
     /// The leader's direction of movement (Eq. 16).
     pub fn leader_heading(&self) -> Vec2 {
-        self.leader_heading
+        self.state.leader_heading
     }
     /// The decisions of the last [`Simulation::decide`].
     pub fn decisions(&self) -> &[Decision] {
-        &self.decisions
+        &self.work.decisions
     }
     /// Metrics so far: folded in by every [`Simulation::step`] (not by the bare stages
     /// [`Simulation::decide`], [`Simulation::measure`], [`Simulation::apply`]).
     pub fn metrics(&self) -> &RunMetrics {
-        &self.accumulator.metrics
+        &self.measures.accumulator.metrics
     }
     /// The failure diagnosis and arrive-and-stay verdict, once the run has finished (by
     /// [`Simulation::run`] or by [`Simulation::step`] returning [`StepOutcome::Finished`]);
     /// `None` before; see [`crate::diagnosis`].
     pub fn diagnosis(&self) -> Option<&Diagnosis> {
-        self.diagnosed.as_ref()
+        self.measures.diagnosed.as_ref()
     }
 
     /// The robot leading now: the scenario's leader, or the follower that took over from it
     /// ([`crate::takeover`]).
     pub fn leader(&self) -> usize {
         self.faults
+            .models
             .as_ref()
-            .map_or(self.scenario.leader, |f| f.acting_leader())
+            .map_or(self.config.scenario.leader, |f| f.acting_leader())
     }
 
     /// What the takeover of a failed leader did (robust methods; `None` when no follower took
     /// over).
     pub fn takeover(&self) -> Option<crate::takeover::TakeoverReport> {
-        self.faults.as_ref().and_then(|f| f.takeover_report())
+        self.faults
+            .models
+            .as_ref()
+            .and_then(|f| f.takeover_report())
     }
 
     /// The snapshot robots sense from.
     pub fn snapshot(&self) -> Snapshot<'_> {
         Snapshot {
-            positions: &self.positions,
-            velocities: &self.velocities,
-            phases: &self.phases,
+            positions: &self.state.positions,
+            velocities: &self.state.velocities,
+            phases: &self.state.phases,
             leader: self.leader(),
-            leader_heading: self.leader_heading,
-            obstacles: &self.scenario.obstacles,
+            leader_heading: self.state.leader_heading,
+            obstacles: &self.config.scenario.obstacles,
         }
     }
 
@@ -406,9 +460,9 @@ impl Simulation {
         own_state(
             &self.snapshot(),
             i,
-            self.leader_progress,
-            self.memories[i],
-            self.step,
+            self.state.leader_progress,
+            self.state.memories[i],
+            self.state.step,
         )
     }
 
@@ -417,29 +471,29 @@ impl Simulation {
     fn context<'a>(&'a self, by_x: &'a [u32], scan: &'a ScanTable) -> DecideContext<'a> {
         DecideContext {
             snapshot: self.snapshot(),
-            grid: &self.grid,
+            grid: &self.work.grid,
             by_x,
             scan,
-            obstacle_index: &self.obstacle_index,
+            obstacle_index: &self.config.obstacle_index,
             sensor: self.sensor(),
-            controller: &self.controller,
-            leader_progress: self.leader_progress,
-            memories: &self.memories,
-            step: self.step,
-            nominal: &self.nominal,
-            faults: self.faults.as_deref(),
+            controller: &self.config.controller,
+            leader_progress: self.state.leader_progress,
+            memories: &self.state.memories,
+            step: self.state.step,
+            nominal: &self.work.nominal,
+            faults: self.faults.models.as_deref(),
             facts: StepFacts {
-                step: self.step,
-                seed: self.scenario.seed,
-                fail_step: self.faults.as_ref().map_or(&[], |f| f.fail_steps()),
+                step: self.state.step,
+                seed: self.config.scenario.seed,
+                fail_step: self.faults.models.as_ref().map_or(&[], |f| f.fail_steps()),
                 leader: self.leader(),
-                leader_heading: self.leader_heading,
-                method: self.controller.method,
-                params: &self.controller.params,
+                leader_heading: self.state.leader_heading,
+                method: self.config.controller.method,
+                params: &self.config.controller.params,
                 phase_shift: self.sensor().phase_shift,
-                numerics: self.controller.numerics,
+                numerics: self.config.controller.numerics,
             },
-            noise: &self.scenario.faults.noise,
+            noise: &self.config.scenario.faults.noise,
         }
     }
 
@@ -448,21 +502,29 @@ impl Simulation {
     /// messages, failed neighbours flagged, vanished ones removed, sensing noise added.
     /// Without fault models, the same as [`Simulation::observe`].
     pub fn observe_with_faults(&mut self, i: usize, out: &mut Observation) {
-        let Some(f) = &mut self.faults else {
-            let noise = self.scenario.faults.noise;
+        let Some(f) = &mut self.faults.models else {
+            let noise = self.config.scenario.faults.noise;
             self.observe(i, out);
-            return noise.apply(self.scenario.seed, self.step, i, out);
+            return noise.apply(self.config.scenario.seed, self.state.step, i, out);
         };
-        f.begin_step(self.step, &self.phases, &mut self.velocities);
+        f.begin_step(
+            self.state.step,
+            &self.state.phases,
+            &mut self.state.velocities,
+        );
         // The velocities may have changed since decide integrated them.
-        self.next.ready = None;
+        self.work.next.ready = None;
         // Every robot scanned, in x order with its own pair table (the grid is not rebuilt).
         let mut order = Vec::new();
-        sort_by_x(&mut order, &self.positions);
+        sort_by_x(&mut order, &self.state.positions);
         let mut table = ScanTable::default();
-        table.rebuild(&self.positions, &order, self.scenario.params.visible_range);
+        table.rebuild(
+            &self.state.positions,
+            &order,
+            self.config.scenario.params.visible_range,
+        );
         let mut scratch = Scratch::default();
-        if let Some(f) = self.faults.as_deref() {
+        if let Some(f) = self.faults.models.as_deref() {
             let ctx = self.context(&order, &table);
             ctx.observe_with(f, i, &mut scratch);
             ctx.add_noise(i, &mut scratch);
@@ -472,72 +534,81 @@ impl Simulation {
 
     /// Sense and decide for every robot, from the current snapshot.
     pub fn decide(&mut self) {
-        let t0 = self.timing.map(|_| Instant::now());
-        if let Some(f) = &mut self.faults {
-            f.begin_step(self.step, &self.phases, &mut self.velocities);
+        let t0 = self.measures.timing.map(|_| Instant::now());
+        if let Some(f) = &mut self.faults.models {
+            f.begin_step(
+                self.state.step,
+                &self.state.phases,
+                &mut self.state.velocities,
+            );
             // The new leader inherits the failed one's path progress (`leader_progress`) and,
             // until it moves, its heading.
-            f.advance_takeover(self.step, &self.positions, self.leader_progress);
-            let pace = f.successor_pace(self.step, &self.positions);
-            self.controller.leader_path.cruise_speed = self.scenario.cruise_speed * pace;
-        }
-        if self.positions.len() > crate::sense::BRUTE_FORCE_BELOW {
-            self.grid.rebuild_on(
-                &self.positions,
-                self.scenario.params.visible_range,
-                self.pool.as_deref(),
+            f.advance_takeover(
+                self.state.step,
+                &self.state.positions,
+                self.state.leader_progress,
             );
-            self.by_x.clear();
+            let pace = f.successor_pace(self.state.step, &self.state.positions);
+            self.config.controller.leader_path.cruise_speed =
+                self.config.scenario.cruise_speed * pace;
+        }
+        if self.state.positions.len() > crate::sense::BRUTE_FORCE_BELOW {
+            self.work.grid.rebuild_on(
+                &self.state.positions,
+                self.config.scenario.params.visible_range,
+                self.config.pool.as_deref(),
+            );
+            self.work.by_x.clear();
         } else {
-            sort_by_x(&mut self.by_x, &self.positions);
+            sort_by_x(&mut self.work.by_x, &self.state.positions);
             // Without fault models the table also builds every robot's observation.
-            let mut scan = std::mem::take(&mut self.scan);
-            match self.faults {
+            let mut scan = std::mem::take(&mut self.work.scan);
+            match self.faults.models {
                 Some(_) => scan.rebuild(
-                    &self.positions,
-                    &self.by_x,
-                    self.scenario.params.visible_range,
+                    &self.state.positions,
+                    &self.work.by_x,
+                    self.config.scenario.params.visible_range,
                 ),
                 None => {
                     // Each pair's terms once for both robots, when the robots decide from the
                     // observations as sensed (no sensing noise) and have CBF rows (`forces`,
                     // which needs Eq. 4 alone, computes it faster per robot).
-                    let model = PairModel::new(&self.controller.params);
-                    let pairs = (self.pair_table
-                        && !self.scenario.faults.noise.is_on()
-                        && self.controller.method.spec().cbf)
-                        .then_some((&model, self.controller.numerics));
+                    let model = PairModel::new(&self.config.controller.params);
+                    let pairs = (self.config.pair_table
+                        && !self.config.scenario.faults.noise.is_on()
+                        && self.config.controller.method.spec().cbf)
+                        .then_some((&model, self.config.controller.numerics));
                     scan.rebuild_observing(
                         &self.snapshot(),
-                        &self.by_x,
+                        &self.work.by_x,
                         &self.sensor(),
-                        &self.obstacle_index,
+                        &self.config.obstacle_index,
                         pairs,
                     )
                 }
             }
-            self.scan = scan;
+            self.work.scan = scan;
         }
-        let t1 = self.timing.map(|_| Instant::now());
-        for s in &mut self.scratch {
+        let t1 = self.measures.timing.map(|_| Instant::now());
+        for s in &mut self.work.scratch {
             s.get_mut().expect("scratch lock").reset();
         }
         // Taken out while every robot decides from the context (which borrows the rest).
-        let mut decisions = std::mem::take(&mut self.decisions);
-        let mut next = std::mem::take(&mut self.next);
+        let mut decisions = std::mem::take(&mut self.work.decisions);
+        let mut next = std::mem::take(&mut self.work.next);
         next.resize(decisions.len());
-        let tc = self.scenario.params.control_period;
+        let tc = self.config.scenario.params.control_period;
         let dy = Dynamics {
-            model: &self.discretization,
-            plant: self.plant.as_deref(),
-            step: self.step,
+            model: &self.config.discretization,
+            plant: self.faults.plant.as_deref(),
+            step: self.state.step,
         };
         let disc = &dy;
-        let ctx = self.context(&self.by_x, &self.scan);
+        let ctx = self.context(&self.work.by_x, &self.work.scan);
         // Each robot is decided and, right after, integrated into `next` (see `Next`).
-        let bad = match &self.pool {
+        let bad = match &self.config.pool {
             None => {
-                let mut scratch = self.scratch[0].lock().expect("scratch lock");
+                let mut scratch = self.work.scratch[0].lock().expect("scratch lock");
                 let chunk = NextChunk {
                     positions: &mut next.positions,
                     velocities: &mut next.velocities,
@@ -548,9 +619,9 @@ impl Simulation {
             }
             Some(pool) => {
                 use rayon::prelude::*;
-                let threads = self.scratch.len();
+                let threads = self.work.scratch.len();
                 let chunk = (decisions.len() / (threads * 8)).max(64);
-                let scratch = &self.scratch;
+                let scratch = &self.work.scratch;
                 let Next {
                     positions,
                     velocities,
@@ -582,29 +653,29 @@ impl Simulation {
                 })
             }
         };
-        next.ready = Some((self.step, bad));
-        self.decisions = decisions;
-        self.next = next;
+        next.ready = Some((self.state.step, bad));
+        self.work.decisions = decisions;
+        self.work.next = next;
         let (mut pair_sq, mut clearance, mut neighbors) = (f64::INFINITY, f64::INFINITY, 0u64);
         let mut tally = DecisionTally::default();
-        for s in &mut self.scratch {
+        for s in &mut self.work.scratch {
             let s = s.get_mut().expect("scratch lock");
             pair_sq = pair_sq.min(s.pair_sq);
             clearance = clearance.min(s.clearance);
             neighbors += s.neighbors;
             tally.merge(&s.decisions);
-            if let Some(f) = &mut self.faults {
+            if let Some(f) = &mut self.faults.models {
                 f.fold(&s.tally);
             }
         }
-        self.sensed = Some(Sensed {
-            step: self.step,
+        self.work.sensed = Some(Sensed {
+            step: self.state.step,
             min_pair_sq: pair_sq,
             min_clearance: clearance,
-            mean_neighbors: neighbors as f64 / self.positions.len() as f64,
+            mean_neighbors: neighbors as f64 / self.state.positions.len() as f64,
             decisions: tally,
         });
-        if let (Some(t), Some(t0), Some(t1)) = (self.timing.as_mut(), t0, t1) {
+        if let (Some(t), Some(t0), Some(t1)) = (self.measures.timing.as_mut(), t0, t1) {
             t.sense += t1 - t0;
             t.decide += t1.elapsed();
         }
@@ -613,46 +684,50 @@ impl Simulation {
     /// Integrate every robot over one control period with the decided inputs; returns the first
     /// robot whose state became non-finite, if any.
     pub fn apply(&mut self) -> Option<usize> {
-        let bad = match self.next.ready.take() {
+        let bad = match self.work.next.ready.take() {
             // Integrated by this step's decide: swap the buffers.
-            Some((step, bad)) if step == self.step => {
-                let next = &mut self.next;
-                std::mem::swap(&mut self.positions, &mut next.positions);
-                std::mem::swap(&mut self.velocities, &mut next.velocities);
-                std::mem::swap(&mut self.phases, &mut next.phases);
-                std::mem::swap(&mut self.memories, &mut next.memories);
+            Some((step, bad)) if step == self.state.step => {
+                let next = &mut self.work.next;
+                std::mem::swap(&mut self.state.positions, &mut next.positions);
+                std::mem::swap(&mut self.state.velocities, &mut next.velocities);
+                std::mem::swap(&mut self.state.phases, &mut next.phases);
+                std::mem::swap(&mut self.state.memories, &mut next.memories);
                 bad
             }
             _ => self.integrate_in_place(),
         };
         let leader = self.leader();
-        self.leader_progress = self.decisions[leader].progress;
-        let v_l = self.velocities[leader];
-        if v_l.norm() > self.scenario.params.heading_min_speed {
-            self.leader_heading = v_l / v_l.norm();
+        self.state.leader_progress = self.work.decisions[leader].progress;
+        let v_l = self.state.velocities[leader];
+        if v_l.norm() > self.config.scenario.params.heading_min_speed {
+            self.state.leader_heading = v_l / v_l.norm();
         }
-        self.step += 1;
+        self.state.step += 1;
         bad
     }
 
     /// [`Simulation::apply`] without the decide stage's next state: every robot integrated in
     /// place with its decision, and its memory taken from it.
     fn integrate_in_place(&mut self) -> Option<usize> {
-        let tc = self.scenario.params.control_period;
+        let tc = self.config.scenario.params.control_period;
         let dy = Dynamics {
-            model: &self.discretization,
-            plant: self.plant.as_deref(),
-            step: self.step,
+            model: &self.config.discretization,
+            plant: self.faults.plant.as_deref(),
+            step: self.state.step,
         };
-        let n = self.positions.len();
-        let bad = match &self.pool {
+        let n = self.state.positions.len();
+        let bad = match &self.config.pool {
             // Every robot is integrated on its own, so splitting the robots into chunks changes
             // nothing; the first non-finite robot is the smallest of the chunks' first ones.
             Some(pool) if n >= PARALLEL_APPLY_MIN => {
                 use rayon::prelude::*;
-                let chunk = (n / (self.scratch.len() * 8)).max(1024);
-                let (xs, vs, ps) = (&mut self.positions, &mut self.velocities, &mut self.phases);
-                let ds = &self.decisions;
+                let chunk = (n / (self.work.scratch.len() * 8)).max(1024);
+                let (xs, vs, ps) = (
+                    &mut self.state.positions,
+                    &mut self.state.velocities,
+                    &mut self.state.phases,
+                );
+                let ds = &self.work.decisions;
                 pool.install(|| {
                     xs.par_chunks_mut(chunk)
                         .zip(vs.par_chunks_mut(chunk))
@@ -669,14 +744,14 @@ impl Simulation {
                 &dy,
                 tc,
                 0,
-                &mut self.positions,
-                &mut self.velocities,
-                &mut self.phases,
-                &self.decisions,
+                &mut self.state.positions,
+                &mut self.state.velocities,
+                &mut self.state.phases,
+                &self.work.decisions,
             ),
         };
         // The robust methods' per-robot memories advance with the state.
-        for (m, d) in self.memories.iter_mut().zip(&self.decisions) {
+        for (m, d) in self.state.memories.iter_mut().zip(&self.work.decisions) {
             *m = d.memory;
         }
         bad
@@ -684,16 +759,16 @@ impl Simulation {
 
     /// Fill the reusable frame with the current state and decisions.
     fn fill_frame(&mut self) {
-        self.frame.step = self.step;
-        self.frame.t = self.time();
-        self.frame.leader = self.leader();
-        self.frame.robots.clear();
-        for i in 0..self.positions.len() {
-            let d = &self.decisions[i];
-            self.frame.robots.push(RobotSample {
-                position: self.positions[i],
-                velocity: self.velocities[i],
-                phase: self.phases[i],
+        self.work.frame.step = self.state.step;
+        self.work.frame.t = self.time();
+        self.work.frame.leader = self.leader();
+        self.work.frame.robots.clear();
+        for i in 0..self.state.positions.len() {
+            let d = &self.work.decisions[i];
+            self.work.frame.robots.push(RobotSample {
+                position: self.state.positions[i],
+                velocity: self.state.velocities[i],
+                phase: self.state.phases[i],
                 input: d.input,
                 qp: d.qp,
             });
@@ -709,35 +784,35 @@ impl Simulation {
     /// until [`StepOutcome::Finished`] gives exactly the metrics, diagnosis and outputs of
     /// [`Simulation::run`].
     pub fn step(&mut self, observer: &mut dyn Observer) -> StepOutcome {
-        if self.diagnosed.is_some() {
+        if self.measures.diagnosed.is_some() {
             return StepOutcome::Finished;
         }
-        let k = self.step;
+        let k = self.state.step;
         self.decide();
         let row = self.measure_and_fold(k);
         // Arrived and stayed, confirmed at this step's check: with `stop_when_decided`, the last.
-        let decided = self.scenario.stop_when_decided
-            && k < self.scenario.steps()
-            && self.diagnosis.arrived_and_stayed_at(k);
+        let decided = self.config.scenario.stop_when_decided
+            && k < self.config.scenario.steps()
+            && self.measures.diagnosis.arrived_and_stayed_at(k);
         self.record(k, &row, decided, observer);
-        if k == self.scenario.steps() {
+        if k == self.config.scenario.steps() {
             return self.finish();
         }
         if decided {
-            self.accumulator.metrics.termination = Termination::Decided { t: self.time() };
+            self.measures.accumulator.metrics.termination = Termination::Decided { t: self.time() };
             return self.finish();
         }
-        if let Some(s) = self.sensed {
-            self.accumulator.observe_decisions(&s.decisions);
+        if let Some(s) = self.work.sensed {
+            self.measures.accumulator.observe_decisions(&s.decisions);
         }
         if let Some(robot) = self.apply() {
-            self.accumulator.metrics.termination = Termination::NonFinite {
+            self.measures.accumulator.metrics.termination = Termination::NonFinite {
                 t: self.time(),
                 robot,
             };
             return self.finish();
         }
-        self.accumulator.metrics.steps = self.step;
+        self.measures.accumulator.metrics.steps = self.state.step;
         StepOutcome::Running
     }
 
@@ -746,16 +821,16 @@ impl Simulation {
     /// to `observer`: [`Simulation::step`] until the run has finished.
     pub fn run(&mut self, observer: &mut dyn Observer) -> RunMetrics {
         while self.step(observer) == StepOutcome::Running {}
-        self.accumulator.metrics.clone()
+        self.measures.accumulator.metrics.clone()
     }
 
     /// The record stage of step `k`: hand the row (and the frame, if wanted) to `observer` at
     /// the output interval and at the last step (`k = duration/Tc`, or `last`: the run ends here).
     fn record(&mut self, k: usize, row: &SeriesRow, last: bool, observer: &mut dyn Observer) {
-        if last || k % self.scenario.output_every == 0 || k == self.scenario.steps() {
+        if last || k % self.config.scenario.output_every == 0 || k == self.config.scenario.steps() {
             if observer.wants_frames() {
                 self.fill_frame();
-                observer.record(row, Some(&self.frame));
+                observer.record(row, Some(&self.work.frame));
             } else {
                 observer.record(row, None);
             }
@@ -764,16 +839,15 @@ impl Simulation {
 
     /// End the run: final step count and the diagnosis.
     fn finish(&mut self) -> StepOutcome {
-        self.accumulator.metrics.steps = self.step;
+        self.measures.accumulator.metrics.steps = self.state.step;
         let running = self.running_positions();
-        let (positions, leader) = running
-            .as_ref()
-            .map_or((&self.positions[..], self.scenario.leader), |r| {
-                (&r.0[..], r.1)
-            });
-        self.diagnosed = Some(self.diagnosis.finish(
-            &self.scenario.params,
-            &self.scenario.obstacles,
+        let (positions, leader) = running.as_ref().map_or(
+            (&self.state.positions[..], self.config.scenario.leader),
+            |r| (&r.0[..], r.1),
+        );
+        self.measures.diagnosed = Some(self.measures.diagnosis.finish(
+            &self.config.scenario.params,
+            &self.config.scenario.obstacles,
             positions,
             leader,
         ));
@@ -783,8 +857,8 @@ impl Simulation {
     /// What the fault models did so far (robots failed, messages lost, phase ages); `None`
     /// when every fault model is off.
     pub fn fault_report(&self) -> Option<FaultReport> {
-        self.faults.as_ref().map(|f| {
-            let mut r = f.report(self.step);
+        self.faults.models.as_ref().map(|f| {
+            let mut r = f.report(self.state.step);
             if r.robots_failed > 0 {
                 r.robots_cut_off = self.robots_cut_off(f);
             }
@@ -795,16 +869,16 @@ impl Simulation {
     /// [`FaultReport::robots_cut_off`]: the running robots no free path leads past the stopped
     /// ones (not the vanished) into the target circle, now.
     fn robots_cut_off(&self, f: &faults::FaultRuntime) -> Option<usize> {
-        let run = f.running(self.step);
+        let run = f.running(self.state.step);
         let (mut stopped, mut running) = (Vec::new(), Vec::new());
-        for (j, &x) in self.positions.iter().enumerate() {
+        for (j, &x) in self.state.positions.iter().enumerate() {
             if run(j) {
                 running.push(x);
-            } else if !f.vanished(j, self.step) {
+            } else if !f.vanished(j, self.state.step) {
                 stopped.push(x);
             }
         }
-        let s = &self.scenario;
+        let s = &self.config.scenario;
         crate::diagnosis::cut_off(
             &s.obstacles,
             s.field,

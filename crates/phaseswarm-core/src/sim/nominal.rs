@@ -43,7 +43,7 @@ impl Simulation {
         nominal: &[Vec2],
         observer: &mut dyn Observer,
     ) -> Result<StepOutcome, NominalError> {
-        let n = self.positions.len();
+        let n = self.state.positions.len();
         if !nominal.is_empty() && nominal.len() != n {
             return Err(NominalError::Length {
                 expected: n,
@@ -58,10 +58,10 @@ impl Simulation {
                 y: u.y,
             });
         }
-        self.nominal.clear();
-        self.nominal.extend_from_slice(nominal);
+        self.work.nominal.clear();
+        self.work.nominal.extend_from_slice(nominal);
         let outcome = self.step(observer);
-        self.nominal.clear();
+        self.work.nominal.clear();
         Ok(outcome)
     }
 }
