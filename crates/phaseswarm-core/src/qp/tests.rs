@@ -1,5 +1,6 @@
 //! Unit tests of the QP: the solver, the relaxation and the input limits.
 
+use super::hard::approx_atan2;
 use super::*;
 
 fn hp(ax: f64, ay: f64, b: f64) -> HalfPlane {
