@@ -11,9 +11,9 @@ use crate::geometry::Vec2;
 /// error of any quantity it covers (a few units of rounding each).
 const DEEP: f64 = 1e-12;
 
-/// The hard rows of a [`LimitSet`] (or a prefix of them), with the disc every one of them
-/// contains: `inner = min_j c_j` and `c_max = max_j c_j` (unit normals, so a point with
-/// `‖u‖ < inner` satisfies them all).
+/// The hard rows of a [`LimitSet`](super::LimitSet) (or a prefix of them), with the disc every
+/// one of them contains: `inner = min_j c_j` and `c_max = max_j c_j` (unit normals, so a point
+/// with `‖u‖ < inner` satisfies them all).
 #[derive(Clone, Copy)]
 pub(super) struct Hard<'a> {
     pub(super) rows: &'a [UnitRow],

@@ -97,7 +97,8 @@ impl Simulation {
         &self.measures.accumulator.metrics
     }
     /// The failure diagnosis and arrive-and-stay verdict, once the run has finished (by
-    /// [`Simulation::run`] or by [`Simulation::step`] returning [`StepOutcome::Finished`]);
+    /// [`Simulation::run`] or by [`Simulation::step`] returning
+    /// [`StepOutcome::Finished`](super::StepOutcome::Finished));
     /// `None` before; see [`crate::diagnosis`].
     pub fn diagnosis(&self) -> Option<&Diagnosis> {
         self.measures.diagnosed.as_ref()
