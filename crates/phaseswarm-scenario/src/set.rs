@@ -7,6 +7,24 @@ use phaseswarm_core::faults::FaultValue;
 use phaseswarm_core::scenes::LeaderPlacement;
 use phaseswarm_core::{Method, ModelParams, Numerics};
 
+/// Why `gap`, `robots` and `noise`, settings of a sweep, are not keys of a scenario, and what to
+/// use instead.
+fn scene_setting_hint(key: &str) -> String {
+    let instead = match key {
+        "gap" => {
+            "it builds the built-in narrow passage: use `run --gap W` (or a sweep's `gap` axis)"
+        }
+        "robots" => {
+            "it builds the narrow passage for N robots: use `run --robots N` (or a sweep's `robots` axis)"
+        }
+        _ => {
+            "it is a sweep's shorthand: set faults.noise.model=uniform and faults.noise.position, \
+             faults.noise.velocity and faults.noise.obstacle (docs/faults.md)"
+        }
+    };
+    format!("`{key}` is a sweep setting, not a key of a scenario; {instead}")
+}
+
 impl ScenarioSpec {
     /// Set `key` to the text `value` (a `--set` text: `true`/`false`, a number, else a name),
     /// as [`ScenarioSpec::set_value`] does.
@@ -104,6 +122,7 @@ impl ScenarioSpec {
                     }
                 };
             }
+            "gap" | "robots" | "noise" => return Err(scene_setting_hint(key)),
             _ => {
                 let x = number(&value)?;
                 self.base.params.set(key, x).map_err(|e| match e {
@@ -221,6 +240,17 @@ mod tests {
             assert!(e.starts_with(why), "{k}={v}: {e}");
         }
         assert!(s.set("no_such_parameter", "1").is_err());
+        for (k, hint) in [
+            ("gap", "run --gap W"),
+            ("robots", "run --robots N"),
+            ("noise", "faults.noise.model=uniform"),
+        ] {
+            let e = s.set(k, "3").unwrap_err();
+            assert!(
+                e.starts_with(&format!("`{k}` is a sweep setting")) && e.contains(hint),
+                "{e}"
+            );
+        }
         let e = s.set("gama", "1").unwrap_err();
         assert!(
             e.starts_with("unknown parameter `gama`; did you mean `gamma`?"),
