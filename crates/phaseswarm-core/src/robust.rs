@@ -55,6 +55,13 @@ pub struct Memory {
     pub detour_from: f64,
     /// How long the detour has lasted (s).
     pub detour_time: f64,
+    /// Under the noise margin only: the robot's nominal input, input and velocity, each
+    /// averaged over about [`DEADLOCK_FILTER`] ([`filter_for_deadlock`]); zero otherwise.
+    pub mean_nominal: Vec2,
+    /// See [`Memory::mean_nominal`].
+    pub mean_input: Vec2,
+    /// See [`Memory::mean_nominal`].
+    pub mean_velocity: Vec2,
 }
 
 impl Memory {
@@ -418,6 +425,37 @@ pub fn is_blocked(nominal: Vec2, u: Vec2, velocity: Vec2, p: &ModelParams) -> bo
         && un >= p.deadlock_min_input
         && un > 0.0
         && u.norm() < p.deadlock_ratio * un
+}
+
+/// Time constant of the averages the deadlock test reads under the noise margin (s).
+pub const DEADLOCK_FILTER: f64 = 1.0;
+
+/// The memory with its averages of the nominal input, the input and the velocity advanced by one
+/// control period (a first-order filter with time constant [`DEADLOCK_FILTER`]).
+///
+/// Under sensing noise a blocked robot does not come to rest: its noisy rows let the input
+/// through in one period and turn it back in the next, so the robot jitters at a few cm/s in
+/// place and its instantaneous input is often as long as its nominal. The test of [`is_blocked`]
+/// then fails in some period of every dwell and the deadlock response never starts (a robot
+/// pressed by its path pull into a wall beside a stopped robot stays there). The controller
+/// therefore applies [`is_blocked`] to these averages when the noise margin is on: the jitter
+/// averages out, a real advance does not. Noise-free, the test reads the instantaneous values
+/// as before. What it uses: the robot's own input and velocity.
+#[inline]
+pub fn filter_for_deadlock(
+    memory: &Memory,
+    nominal: Vec2,
+    u: Vec2,
+    velocity: Vec2,
+    p: &ModelParams,
+) -> Memory {
+    let a = (p.control_period / DEADLOCK_FILTER).min(1.0);
+    Memory {
+        mean_nominal: memory.mean_nominal + (nominal - memory.mean_nominal) * a,
+        mean_input: memory.mean_input + (u - memory.mean_input) * a,
+        mean_velocity: memory.mean_velocity + (velocity - memory.mean_velocity) * a,
+        ..*memory
+    }
 }
 
 /// The memory after one control period. While the rotation is on it counts down; otherwise a

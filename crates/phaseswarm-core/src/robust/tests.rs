@@ -356,3 +356,89 @@ fn blocked_needs_slow_large_and_cancelled() {
     assert!(!is_blocked(u_hat, Vec2::ZERO, Vec2::new(0.1, 0.0), &p));
     assert!(!is_blocked(Vec2::new(0.1, 0.0), Vec2::ZERO, Vec2::ZERO, &p));
 }
+
+#[test]
+fn deadlock_averages_follow_a_first_order_filter() {
+    let p = ModelParams::default();
+    let a = p.control_period / DEADLOCK_FILTER;
+    let (nominal, u, v) = (
+        Vec2::new(2.0, -1.0),
+        Vec2::new(0.5, 0.25),
+        Vec2::new(-0.01, 0.02),
+    );
+    let mut m = Memory::default();
+    for k in 1..=200 {
+        m = filter_for_deadlock(&m, nominal, u, v, &p);
+        // Closed form of x_k = x_{k-1} + a (c - x_{k-1}) from 0: c (1 - (1 - a)^k).
+        let share = 1.0 - (1.0 - a).powi(k);
+        for (got, want) in [
+            (m.mean_nominal, nominal),
+            (m.mean_input, u),
+            (m.mean_velocity, v),
+        ] {
+            assert!(
+                (got - want * share).norm() < 1e-12,
+                "step {k}: {got:?} vs {want:?}·{share}"
+            );
+        }
+    }
+    // The rest of the memory is untouched.
+    let seeded = Memory::seeded(7, Vec2::new(1.0, 2.0));
+    let f = filter_for_deadlock(&seeded, nominal, u, v, &p);
+    assert_eq!(
+        (f.rng, f.stuck, f.hold, f.detour),
+        (seeded.rng, seeded.stuck, seeded.hold, seeded.detour)
+    );
+}
+
+/// A robot jittering in place under noise (its input let through in two periods, turned back
+/// in the third, its speed above `deadlock_speed` every third period) never starts the deadlock
+/// response on the instantaneous test, and starts it on the averages within the dwell plus a
+/// few filter time constants.
+#[test]
+fn jitter_in_place_is_blocked_on_the_averages_only() {
+    let p = ModelParams::default();
+    let nominal = Vec2::new(1.0, 0.1);
+    let periods = (20.0 / p.control_period) as usize;
+    let signal = |k: usize| {
+        let u = if k % 3 == 2 { nominal * -2.0 } else { nominal };
+        let speed = if k % 3 == 0 {
+            2.0 * p.deadlock_speed
+        } else {
+            0.0
+        };
+        let v = Vec2::new(if k % 2 == 0 { speed } else { -speed }, 0.0);
+        (u, v)
+    };
+    let mut instantaneous = Memory::default();
+    let mut averaged = Memory::default();
+    let mut started = None;
+    for k in 0..periods {
+        let (u, v) = signal(k);
+        let blocked = is_blocked(nominal, u, v, &p);
+        instantaneous = next_memory(&instantaneous, blocked, &p);
+        assert_eq!(
+            instantaneous.hold, 0.0,
+            "instantaneous test started at period {k}"
+        );
+        let m = filter_for_deadlock(&averaged, nominal, u, v, &p);
+        let blocked = is_blocked(m.mean_nominal, m.mean_input, m.mean_velocity, &p);
+        averaged = next_memory(&m, blocked, &p);
+        if averaged.hold > 0.0 && started.is_none() {
+            started = Some(k as f64 * p.control_period);
+        }
+    }
+    let t = started.expect("the averaged test never started the deadlock response");
+    assert!(
+        t <= p.deadlock_dwell + 5.0 * DEADLOCK_FILTER,
+        "started at {t} s"
+    );
+    // A robot that advances (input let through, speed above the threshold) is never blocked.
+    let mut moving = Memory::default();
+    for _ in 0..periods {
+        let m = filter_for_deadlock(&moving, nominal, nominal, Vec2::new(0.05, 0.0), &p);
+        let blocked = is_blocked(m.mean_nominal, m.mean_input, m.mean_velocity, &p);
+        moving = next_memory(&m, blocked, &p);
+        assert_eq!(moving.hold, 0.0);
+    }
+}
