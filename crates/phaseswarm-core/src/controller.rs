@@ -339,23 +339,13 @@ impl Controller {
         };
         let filtered = self.safety_filter(spec, own, obs, nominal, rows);
         let memory = match turned {
-            Some(memory) => {
-                if self.margin.is_some() {
-                    let m = robust::filter_for_deadlock(
-                        &memory,
-                        nominal,
-                        filtered.input,
-                        own.velocity,
-                        p,
-                    );
-                    let blocked =
-                        robust::is_blocked(m.mean_nominal, m.mean_input, m.mean_velocity, p);
-                    robust::next_memory(&m, blocked, p)
-                } else {
-                    let blocked = robust::is_blocked(nominal, filtered.input, own.velocity, p);
-                    robust::next_memory(&memory, blocked, p)
-                }
-            }
+            Some(memory) => robust::deadlock_memory(
+                &memory,
+                [nominal, filtered.input, own.velocity],
+                self.margin.is_some(),
+                obs.failed.iter().any(|&f| f),
+                p,
+            ),
             None => own.memory,
         };
         Decision::new(nominal, phase_rate, filtered, progress, memory)

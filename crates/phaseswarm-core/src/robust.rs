@@ -432,15 +432,6 @@ pub const DEADLOCK_FILTER: f64 = 1.0;
 
 /// The memory with its averages of the nominal input, the input and the velocity advanced by one
 /// control period (a first-order filter with time constant [`DEADLOCK_FILTER`]).
-///
-/// Under sensing noise a blocked robot does not come to rest: its noisy rows let the input
-/// through in one period and turn it back in the next, so the robot jitters at a few cm/s in
-/// place and its instantaneous input is often as long as its nominal. The test of [`is_blocked`]
-/// then fails in some period of every dwell and the deadlock response never starts (a robot
-/// pressed by its path pull into a wall beside a stopped robot stays there). The controller
-/// therefore applies [`is_blocked`] to these averages when the noise margin is on: the jitter
-/// averages out, a real advance does not. Noise-free, the test reads the instantaneous values
-/// as before. What it uses: the robot's own input and velocity.
 #[inline]
 pub fn filter_for_deadlock(
     memory: &Memory,
@@ -456,6 +447,40 @@ pub fn filter_for_deadlock(
         mean_velocity: memory.mean_velocity + (velocity - memory.mean_velocity) * a,
         ..*memory
     }
+}
+
+/// The memory after one control period of the deadlock detector, from this period's
+/// `[nominal, u, velocity]`.
+///
+/// Noise-free (`noisy` false), [`is_blocked`] reads them as they are. Under the noise margin the
+/// averages of [`filter_for_deadlock`] are kept, and when a failed (stopped) neighbour is in view
+/// the test reads those instead. A robot pressed into a pocket beside a stopped robot (by its
+/// path pull, into a wall) does not come to rest under noise: its noisy rows let the input
+/// through in one period and turn it back in the next, so it jitters in place at a few cm/s and
+/// its input is often as long as its nominal. The instantaneous test then fails in some period of
+/// every dwell, the deadlock response never starts, and so neither does the [`detour`] round the
+/// stopped robot. The jitter averages out, a real advance does not. Elsewhere (the queue at a
+/// gap, the crowd at the target) the instantaneous test stays: there the averaged one starts the
+/// response more often and slowed the rear of the swarm on `course-slalom` (docs/robust-methods.md).
+/// What it uses: the robot's own input and velocity, and the failure beacon.
+#[inline]
+pub fn deadlock_memory(
+    memory: &Memory,
+    [nominal, u, velocity]: [Vec2; 3],
+    noisy: bool,
+    failed_in_view: bool,
+    p: &ModelParams,
+) -> Memory {
+    if !noisy {
+        return next_memory(memory, is_blocked(nominal, u, velocity, p), p);
+    }
+    let m = filter_for_deadlock(memory, nominal, u, velocity, p);
+    let blocked = if failed_in_view {
+        is_blocked(m.mean_nominal, m.mean_input, m.mean_velocity, p)
+    } else {
+        is_blocked(nominal, u, velocity, p)
+    };
+    next_memory(&m, blocked, p)
 }
 
 /// The memory after one control period. While the rotation is on it counts down; otherwise a

@@ -392,11 +392,12 @@ fn deadlock_averages_follow_a_first_order_filter() {
 }
 
 /// A robot jittering in place under noise (its input let through in two periods, turned back
-/// in the third, its speed above `deadlock_speed` every third period) never starts the deadlock
-/// response on the instantaneous test, and starts it on the averages within the dwell plus a
-/// few filter time constants.
+/// in the third, its speed above `deadlock_speed` every third period): the instantaneous test
+/// (noise-free, or under noise with no failed neighbour in view) never starts the deadlock
+/// response; under noise with a failed neighbour in view the averaged test starts it within the
+/// dwell plus a few filter time constants. A robot that advances is never blocked.
 #[test]
-fn jitter_in_place_is_blocked_on_the_averages_only() {
+fn jitter_in_place_beside_a_stopped_robot_is_blocked_on_the_averages() {
     let p = ModelParams::default();
     let nominal = Vec2::new(1.0, 0.1);
     let periods = (20.0 / p.control_period) as usize;
@@ -410,35 +411,45 @@ fn jitter_in_place_is_blocked_on_the_averages_only() {
         let v = Vec2::new(if k % 2 == 0 { speed } else { -speed }, 0.0);
         (u, v)
     };
-    let mut instantaneous = Memory::default();
-    let mut averaged = Memory::default();
-    let mut started = None;
-    for k in 0..periods {
-        let (u, v) = signal(k);
-        let blocked = is_blocked(nominal, u, v, &p);
-        instantaneous = next_memory(&instantaneous, blocked, &p);
-        assert_eq!(
-            instantaneous.hold, 0.0,
-            "instantaneous test started at period {k}"
-        );
-        let m = filter_for_deadlock(&averaged, nominal, u, v, &p);
-        let blocked = is_blocked(m.mean_nominal, m.mean_input, m.mean_velocity, &p);
-        averaged = next_memory(&m, blocked, &p);
-        if averaged.hold > 0.0 && started.is_none() {
-            started = Some(k as f64 * p.control_period);
+    for (noisy, failed_in_view, starts) in [
+        (false, false, false),
+        (false, true, false),
+        (true, false, false),
+        (true, true, true),
+    ] {
+        let mut m = Memory::default();
+        let mut started = None;
+        for k in 0..periods {
+            let (u, v) = signal(k);
+            m = deadlock_memory(&m, [nominal, u, v], noisy, failed_in_view, &p);
+            if m.hold > 0.0 && started.is_none() {
+                started = Some(k as f64 * p.control_period);
+            }
+            if !noisy {
+                assert_eq!(m.mean_input, Vec2::ZERO, "no averages noise-free");
+            }
         }
-    }
-    let t = started.expect("the averaged test never started the deadlock response");
-    assert!(
-        t <= p.deadlock_dwell + 5.0 * DEADLOCK_FILTER,
-        "started at {t} s"
-    );
-    // A robot that advances (input let through, speed above the threshold) is never blocked.
-    let mut moving = Memory::default();
-    for _ in 0..periods {
-        let m = filter_for_deadlock(&moving, nominal, nominal, Vec2::new(0.05, 0.0), &p);
-        let blocked = is_blocked(m.mean_nominal, m.mean_input, m.mean_velocity, &p);
-        moving = next_memory(&m, blocked, &p);
-        assert_eq!(moving.hold, 0.0);
+        match started {
+            Some(t) => {
+                assert!(
+                    starts,
+                    "noisy {noisy}, failed {failed_in_view}: started at {t} s"
+                );
+                assert!(
+                    t <= p.deadlock_dwell + 5.0 * DEADLOCK_FILTER,
+                    "started at {t} s"
+                );
+            }
+            None => assert!(
+                !starts,
+                "noisy {noisy}, failed {failed_in_view}: never started"
+            ),
+        }
+        let mut moving = Memory::default();
+        for _ in 0..periods {
+            let v = Vec2::new(0.05, 0.0);
+            moving = deadlock_memory(&moving, [nominal, nominal, v], noisy, failed_in_view, &p);
+            assert_eq!(moving.hold, 0.0);
+        }
     }
 }

@@ -116,7 +116,8 @@ pub fn follower(x: Vec2, v: Vec2) -> OwnState {
 /// Whether two decisions agree within `tol` relative: each number of [`decision_bits`] (input,
 /// nominal input, phase rate, relaxation, progress) within `tol · (1 + max(|a|, |b|))` of the
 /// other (a vector's components scaled by the larger norm), NaN only with NaN; the QP outcome,
-/// memory and limit flags equal. `Err` names the first number that does not.
+/// memory (its averages for the deadlock test within `tol`, as the input) and limit flags equal.
+/// `Err` names the first number that does not.
 pub fn decisions_close(a: &Decision, b: &Decision, tol: f64) -> Result<(), String> {
     let close = |x: f64, y: f64, scale: f64| {
         (x.is_nan() && y.is_nan()) || x == y || (x - y).abs() <= tol * (1.0 + scale)
@@ -153,7 +154,23 @@ pub fn decisions_close(a: &Decision, b: &Decision, tol: f64) -> Result<(), Strin
             ),
         ),
         ("qp", a.qp == b.qp),
-        ("memory", a.memory == b.memory),
+        (
+            "memory",
+            // The averages of the deadlock test under noise follow the input: compared as it is.
+            phaseswarm_core::robust::Memory {
+                mean_nominal: Vec2::ZERO,
+                mean_input: Vec2::ZERO,
+                mean_velocity: Vec2::ZERO,
+                ..a.memory
+            } == phaseswarm_core::robust::Memory {
+                mean_nominal: Vec2::ZERO,
+                mean_input: Vec2::ZERO,
+                mean_velocity: Vec2::ZERO,
+                ..b.memory
+            } && vec_close(a.memory.mean_nominal, b.memory.mean_nominal)
+                && vec_close(a.memory.mean_input, b.memory.mean_input)
+                && vec_close(a.memory.mean_velocity, b.memory.mean_velocity),
+        ),
         (
             "limit flags",
             (a.at_limit, a.limit_relaxed) == (b.at_limit, b.limit_relaxed),

@@ -181,8 +181,13 @@ impl Reference<'_> {
         let c = self.constrained(own, obs, nominal, rows);
         let sol = c.sol;
         let memory = if breaking {
-            let blocked = robust::is_blocked(nominal, sol.u, own.velocity, p);
-            robust::next_memory(&memory, blocked, p)
+            robust::deadlock_memory(
+                &memory,
+                [nominal, sol.u, own.velocity],
+                self.0.margin.is_some(),
+                obs.failed.iter().any(|&f| f),
+                p,
+            )
         } else {
             memory
         };
