@@ -144,15 +144,18 @@ impl ScenarioSpec {
 
     /// The key path, in the scenario file's terms, of the setting `key` of
     /// [`ScenarioSpec::set_value`]: `params.gamma` for `gamma`, `leader.cruise_speed`,
-    /// `robots.jitter`, `leader.index`, `faults.noise.position` as it is; what errors of the
-    /// setting name.
+    /// `robots.jitter`, `leader.index`, `faults.noise.position` as it is, and `params.NAME` for
+    /// any other name (read as a model parameter, known or not); what errors of the setting name.
     pub fn file_key(key: &str) -> String {
         match key {
             "cruise_speed" => "leader.cruise_speed".into(),
             "jitter" => "robots.jitter".into(),
             "leader" => "leader.index".into(),
-            k if ModelParams::info(k).is_some() => format!("params.{k}"),
-            k => k.into(),
+            "method" | "numerics" | "duration" | "stop_when_decided" | "gap" | "robots"
+            | "noise" => key.into(),
+            k if k.starts_with("faults.") => k.into(),
+            // Everything else is read as a model parameter, known or not.
+            k => format!("params.{k}"),
         }
     }
 }
@@ -260,6 +263,8 @@ mod tests {
         assert!(e.starts_with("expected \"none\""), "{e}");
         assert!(s.set("jitter", "-0.1").is_err());
         assert_eq!(ScenarioSpec::file_key("gamma"), "params.gamma");
+        assert_eq!(ScenarioSpec::file_key("nope"), "params.nope");
+        assert_eq!(ScenarioSpec::file_key("method"), "method");
         assert_eq!(
             ScenarioSpec::file_key("faults.noise.model"),
             "faults.noise.model"
