@@ -12,7 +12,7 @@ use phaseswarm_core::scenario::narrow_passage;
 use phaseswarm_core::{Method, ModelParams, ObstacleCbf, RunMetrics, Scenario, Simulation, Vec2};
 
 mod common;
-use common::Rng;
+use common::{Rng, crowd, pressed};
 
 fn metrics_bits(m: &RunMetrics) -> Vec<u64> {
     vec![
@@ -339,52 +339,6 @@ fn margin_keeps_r_s_in_jittered_narrow_passages_and_no_margin_breaks_it() {
         worst_without < 0.8 - 1e-3,
         "3 cm of noise without the margin kept r_s: {worst_without}"
     );
-}
-
-/// Crowd `idx` of the dense-crowd tests: 4 to 12 robots (no obstacles) placed at least 0.85 m
-/// apart in a 4 m square, the first the leader, for 10 s, under `method`, with Eq. (4) and the
-/// phase force off.
-fn crowd(rng: &mut Rng, idx: usize, method: Method) -> Scenario {
-    let n = 4 + idx % 9;
-    let mut x: Vec<Vec2> = Vec::new();
-    while x.len() < n {
-        let c = Vec2::new(rng.uniform(3.0, 7.0), rng.uniform(3.0, 7.0));
-        if x.iter().all(|y| y.distance(c) >= 0.85) {
-            x.push(c);
-        }
-    }
-    let mut s = narrow_passage();
-    s.obstacles.clear();
-    s.robots = x;
-    s.leader = 0;
-    s.waypoints = vec![Vec2::new(5.0, 5.0), Vec2::new(6.0, 5.0)];
-    s.target = Vec2::new(5.0, 5.0);
-    s.duration = 10.0;
-    s.method = method;
-    s.params.k_f = 0.0;
-    s.params.k_p = 0.0;
-    s
-}
-
-/// Run `s` to its end through the real step, every robot's nominal input pushing it at the
-/// centroid with 40 N (as tests/cbf_safety.rs does).
-fn pressed(s: &Scenario) -> RunMetrics {
-    let n = s.robots.len();
-    let mut sim = Simulation::new(s).unwrap();
-    let mut nominal = vec![Vec2::ZERO; n];
-    loop {
-        let xs = sim.positions();
-        let c = xs.iter().fold(Vec2::ZERO, |a, b| a + *b) / n as f64;
-        for (u, x) in nominal.iter_mut().zip(xs) {
-            *u = (c - *x).try_unit(1e-9).unwrap_or(Vec2::ZERO) * 40.0;
-        }
-        if sim.step_with_nominal(&nominal, &mut ()).unwrap()
-            == phaseswarm_core::StepOutcome::Finished
-        {
-            break;
-        }
-    }
-    sim.metrics().clone()
 }
 
 /// A dense crowd pressed at its centroid: with bounded noise and the margin, every run keeps

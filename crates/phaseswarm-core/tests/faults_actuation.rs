@@ -14,7 +14,7 @@ use phaseswarm_core::scenario::narrow_passage;
 use phaseswarm_core::{Method, ModelParams, ObstacleCbf, RunMetrics, Scenario, Simulation, Vec2};
 
 mod common;
-use common::Rng;
+use common::{Rng, crowd, pressed};
 
 /// The true plant's acceleration of a robot with velocity `v`, input `u`, disturbance `d` and
 /// scales `s = (s_m, s_η)`: `(u + d − s_η η v)/(s_m m)`.
@@ -370,25 +370,9 @@ fn actuation_margin_keeps_r_s_in_a_dense_crowd() {
     let mut rng = Rng(0x0C20_DAC7);
     let (mut broke_without, mut worst_with) = (false, f64::INFINITY);
     for idx in 0..12 {
-        let n = 4 + idx % 9;
-        let mut x: Vec<Vec2> = Vec::new();
-        while x.len() < n {
-            let c = Vec2::new(rng.uniform(3.0, 7.0), rng.uniform(3.0, 7.0));
-            if x.iter().all(|y| y.distance(c) >= 0.85) {
-                x.push(c);
-            }
-        }
-        let mut s = narrow_passage();
-        s.obstacles.clear();
-        s.robots = x;
-        s.leader = 0;
-        s.waypoints = vec![Vec2::new(5.0, 5.0), Vec2::new(6.0, 5.0)];
-        s.target = Vec2::new(5.0, 5.0);
-        s.duration = 10.0;
+        let mut s = crowd(&mut rng, idx, Method::Cbf);
         s.seed = idx as u64;
-        s.method = Method::Cbf;
-        s.params.k_f = 0.0;
-        s.params.k_p = 0.0;
+        let n = s.robots.len();
         for margin in [true, false] {
             let t = with(
                 &s,
@@ -399,21 +383,7 @@ fn actuation_margin_keeps_r_s_in_a_dense_crowd() {
                     ("actuation.margin", FaultValue::Bool(margin)),
                 ],
             );
-            let mut sim = Simulation::new(&t).unwrap();
-            let mut nominal = vec![Vec2::ZERO; n];
-            loop {
-                let xs = sim.positions();
-                let c = xs.iter().fold(Vec2::ZERO, |a, b| a + *b) / n as f64;
-                for (u, x) in nominal.iter_mut().zip(xs) {
-                    *u = (c - *x).try_unit(1e-9).unwrap_or(Vec2::ZERO) * 40.0;
-                }
-                if sim.step_with_nominal(&nominal, &mut ()).unwrap()
-                    == phaseswarm_core::StepOutcome::Finished
-                {
-                    break;
-                }
-            }
-            let d = sim.metrics().min_pair_distance.value;
+            let d = pressed(&t).min_pair_distance.value;
             if margin {
                 worst_with = worst_with.min(d);
                 assert!(d >= 0.8 - 1e-6, "crowd #{idx} (n = {n}) with margin: {d}");

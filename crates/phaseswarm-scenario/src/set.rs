@@ -151,9 +151,13 @@ impl ScenarioSpec {
             "cruise_speed" => "leader.cruise_speed".into(),
             "jitter" => "robots.jitter".into(),
             "leader" => "leader.index".into(),
-            "method" | "numerics" | "duration" | "stop_when_decided" | "gap" | "robots"
-            | "noise" => key.into(),
-            k if k.starts_with("faults.") => k.into(),
+            // The settings a sweep knows besides the model parameters, and the fault keys.
+            k if k.starts_with("faults.")
+                || k == "stop_when_decided"
+                || crate::sweep::SETTINGS.iter().any(|(name, _, _)| *name == k) =>
+            {
+                k.into()
+            }
             // Everything else is read as a model parameter, known or not.
             k => format!("params.{k}"),
         }

@@ -186,7 +186,7 @@ impl Controller {
             }));
             all.extend_from_slice(rows);
             let keep = |sol: QpSolution| {
-                (sol.u.is_finite()).then_some(Constrained {
+                sol.u.is_finite().then_some(Constrained {
                     sol: QpSolution {
                         u: sol.u,
                         status: QpStatus::Solved,
@@ -196,12 +196,11 @@ impl Controller {
                     limit_relaxed: solved.limit_relaxed,
                 })
             };
-            let sol = match &self.limits {
-                Some(limits) => qp::solve_prioritized(nominal, &all, n, Some(limits)),
-                None => qp::solve_prioritized(nominal, &all, n, None)
-                    .filter(|s| s.u.norm() <= self.params.input_bound),
-            };
-            sol.and_then(keep).unwrap_or(solved)
+            // Without a limit, the input bound the pair and obstacle rows were solved within.
+            qp::solve_prioritized(nominal, &all, n, self.limits.as_ref())
+                .filter(|s| self.limits.is_some() || s.u.norm() <= self.params.input_bound)
+                .and_then(keep)
+                .unwrap_or(solved)
         })
     }
 

@@ -3,8 +3,10 @@
 #![allow(dead_code)]
 
 use phaseswarm_core::path::{Path, PathFollower};
+use phaseswarm_core::scenario::narrow_passage;
 use phaseswarm_core::{
-    Controller, Decision, Method, ModelParams, Numerics, ObstacleCbf, OwnState, Role, Vec2,
+    Controller, Decision, Method, ModelParams, Numerics, ObstacleCbf, OwnState, Role, RunMetrics,
+    Scenario, Simulation, Vec2,
 };
 use std::f64::consts::PI;
 
@@ -157,17 +159,8 @@ pub fn decisions_close(a: &Decision, b: &Decision, tol: f64) -> Result<(), Strin
         (
             "memory",
             // The averages of the deadlock test under noise follow the input: compared as it is.
-            phaseswarm_core::robust::Memory {
-                mean_nominal: Vec2::ZERO,
-                mean_input: Vec2::ZERO,
-                mean_velocity: Vec2::ZERO,
-                ..a.memory
-            } == phaseswarm_core::robust::Memory {
-                mean_nominal: Vec2::ZERO,
-                mean_input: Vec2::ZERO,
-                mean_velocity: Vec2::ZERO,
-                ..b.memory
-            } && vec_close(a.memory.mean_nominal, b.memory.mean_nominal)
+            without_averages(a.memory) == without_averages(b.memory)
+                && vec_close(a.memory.mean_nominal, b.memory.mean_nominal)
                 && vec_close(a.memory.mean_input, b.memory.mean_input)
                 && vec_close(a.memory.mean_velocity, b.memory.mean_velocity),
         ),
@@ -179,6 +172,16 @@ pub fn decisions_close(a: &Decision, b: &Decision, tol: f64) -> Result<(), Strin
     match checks.iter().find(|(_, ok)| !ok) {
         None => Ok(()),
         Some((what, _)) => Err(format!("{what}: {a:?} vs {b:?}")),
+    }
+}
+
+/// `m` with the averages of the deadlock test zeroed (what [`decisions_close`] compares exactly).
+fn without_averages(m: phaseswarm_core::robust::Memory) -> phaseswarm_core::robust::Memory {
+    phaseswarm_core::robust::Memory {
+        mean_nominal: Vec2::ZERO,
+        mean_input: Vec2::ZERO,
+        mean_velocity: Vec2::ZERO,
+        ..m
     }
 }
 
@@ -194,4 +197,50 @@ pub fn decision_bits(d: &Decision) -> [u64; 7] {
         d.relaxation.to_bits(),
         d.progress.to_bits(),
     ]
+}
+
+/// Crowd `idx` of the dense-crowd tests (tests/faults.rs, tests/faults_actuation.rs): 4 to 12 robots (no obstacles) placed at least 0.85 m
+/// apart in a 4 m square, the first the leader, for 10 s, under `method`, with Eq. (4) and the
+/// phase force off.
+pub fn crowd(rng: &mut Rng, idx: usize, method: Method) -> Scenario {
+    let n = 4 + idx % 9;
+    let mut x: Vec<Vec2> = Vec::new();
+    while x.len() < n {
+        let c = Vec2::new(rng.uniform(3.0, 7.0), rng.uniform(3.0, 7.0));
+        if x.iter().all(|y| y.distance(c) >= 0.85) {
+            x.push(c);
+        }
+    }
+    let mut s = narrow_passage();
+    s.obstacles.clear();
+    s.robots = x;
+    s.leader = 0;
+    s.waypoints = vec![Vec2::new(5.0, 5.0), Vec2::new(6.0, 5.0)];
+    s.target = Vec2::new(5.0, 5.0);
+    s.duration = 10.0;
+    s.method = method;
+    s.params.k_f = 0.0;
+    s.params.k_p = 0.0;
+    s
+}
+
+/// Run `s` to its end through the real step, every robot's nominal input pushing it at the
+/// centroid with 40 N (as tests/cbf_safety.rs does).
+pub fn pressed(s: &Scenario) -> RunMetrics {
+    let n = s.robots.len();
+    let mut sim = Simulation::new(s).unwrap();
+    let mut nominal = vec![Vec2::ZERO; n];
+    loop {
+        let xs = sim.positions();
+        let c = xs.iter().fold(Vec2::ZERO, |a, b| a + *b) / n as f64;
+        for (u, x) in nominal.iter_mut().zip(xs) {
+            *u = (c - *x).try_unit(1e-9).unwrap_or(Vec2::ZERO) * 40.0;
+        }
+        if sim.step_with_nominal(&nominal, &mut ()).unwrap()
+            == phaseswarm_core::StepOutcome::Finished
+        {
+            break;
+        }
+    }
+    sim.metrics().clone()
 }
