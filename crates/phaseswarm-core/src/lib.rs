@@ -53,6 +53,7 @@ pub mod dynamics;
 pub mod fastmath;
 pub mod faults;
 pub mod forces;
+pub mod gate;
 pub(crate) mod hash;
 pub mod methods;
 pub mod metrics;

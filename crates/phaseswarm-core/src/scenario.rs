@@ -9,6 +9,7 @@
 
 pub use crate::config::{Integrator, Numerics, ObstacleCbf};
 use crate::faults::Faults;
+pub use crate::gate::Gate;
 use crate::geometry::Vec2;
 pub use crate::methods::Method;
 use crate::obstacles::Obstacle;
@@ -60,6 +61,10 @@ pub struct Scenario {
     pub target: Vec2,
     /// Success radius around the target (m); the paper uses 2 m.
     pub target_radius: f64,
+    /// A segment the run counts robots crossing, for the flow through a bottleneck
+    /// ([`crate::gate`]; `[gate]` in a scenario file). A measurement only: no robot senses it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gate: Option<Gate>,
     /// Simulated time (s).
     pub duration: f64,
     /// Seed of every random choice in the run (jitter, perturbations).
@@ -103,6 +108,9 @@ impl Scenario {
         self.validate_duration_and_numerics()?;
         self.validate_obstacles()?;
         self.validate_start_layout()?;
+        if let Some(g) = &self.gate {
+            g.validate()?;
+        }
         self.faults.validate()?;
         self.faults.validate_swarm(self.robots.len(), self.leader)?;
         crate::takeover::validate(self.method, &self.faults.failures)

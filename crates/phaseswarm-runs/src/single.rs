@@ -85,7 +85,8 @@ impl<'s> SingleRun<'s> {
             .context("the run finished without a diagnosis")?;
         let metrics = self.sim.metrics().clone();
         let summary = RunSummary::new(s, self.jitter, &metrics, diagnosis, wall)
-            .with_faults(s, self.sim.fault_report());
+            .with_faults(s, self.sim.fault_report())
+            .with_gate(self.sim.gate_flow());
         Ok(Finished { summary, metrics })
     }
 }
@@ -132,7 +133,8 @@ mod tests {
         let m = sim.run(&mut ());
         assert_eq!(done.metrics, m);
         let mut want = RunSummary::new(&s, 0.0, &m, sim.diagnosis().unwrap(), 0.0)
-            .with_faults(&s, sim.fault_report());
+            .with_faults(&s, sim.fault_report())
+            .with_gate(sim.gate_flow());
         want.wall_clock_s = done.summary.wall_clock_s;
         assert_eq!(done.summary, want);
     }

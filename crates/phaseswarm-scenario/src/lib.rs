@@ -68,6 +68,10 @@
 //! point = [12.0, 8.0]         # required
 //! radius = 2.0                # default 2.0 (the paper's success criterion), > 0
 //!
+//! [gate]                      # optional: a segment across a bottleneck; the run counts the
+//! from = [8.5, 6.75]          # robots through it and reports the flow (summary.json `gate`,
+//! to = [8.5, 9.25]            # runs.csv gate_*; docs/terms.md). A measurement only.
+//!
 //! [output]                    # optional
 //! every = 10                  # default 10: record outputs every this many control steps (>= 1)
 //!

@@ -35,6 +35,7 @@ const TOP_KEYS: &[&str] = &[
     "robots",
     "leader",
     "target",
+    "gate",
     "output",
     "params",
     "faults",
@@ -423,6 +424,7 @@ impl Reader<'_> {
 
         let (leader, waypoints, cruise_speed) = self.leader(&top, &robots)?;
         let (target, target_radius) = self.target(&top)?;
+        let gate = self.gate(&top)?;
 
         // [output]
         let output_every = match top.get("output") {
@@ -454,6 +456,7 @@ impl Reader<'_> {
             cruise_speed,
             target,
             target_radius,
+            gate,
             duration,
             seed,
             output_every,

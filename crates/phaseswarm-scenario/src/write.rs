@@ -88,6 +88,12 @@ pub fn to_toml(s: &Scenario) -> String {
     w!("point = {}", point(s.target));
     w!("radius = {}", toml_float(s.target_radius));
     w!();
+    if let Some(g) = &s.gate {
+        w!("[gate]");
+        w!("from = {}", point(g.from));
+        w!("to = {}", point(g.to));
+        w!();
+    }
     w!("[output]");
     w!("every = {}", s.output_every);
     w!();

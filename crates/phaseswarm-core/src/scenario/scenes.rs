@@ -11,6 +11,7 @@
 
 use super::Scenario;
 use crate::config::{Integrator, Numerics, ObstacleCbf};
+use crate::gate::Gate;
 use crate::geometry::Vec2;
 use crate::methods::Method;
 use crate::obstacles::Obstacle;
@@ -85,7 +86,8 @@ pub fn field_walls(lo: Vec2, hi: Vec2) -> [Obstacle; 4] {
 /// `[0,16]²` closed by boundary walls (segments), one wall `x ∈ [7.5, 8.5]` with a 2.5 m gap at
 /// `y ∈ [6.75, 9.25]`, 20 robots in a hexagonal block with the leader (index 0) at (5, 8), path
 /// (5,8) → (6.5,8) → (9.5,8) → (12,8) at 0.10 m/s, target (12, 8) with radius 2 m, 200 s,
-/// method `cbf-cos`. The shipped `scenarios/narrow-passage.toml` describes the same scene.
+/// method `cbf-cos`; a [`Gate`] across the gap at the wall's far face, x = 8.5, counts the
+/// robots through it (a measurement only). The shipped `scenarios/narrow-passage.toml` describes the same scene.
 pub fn narrow_passage() -> Scenario {
     narrow_passage_with_gap(2.5)
 }
@@ -125,6 +127,7 @@ pub fn narrow_passage_with_gap(gap: f64) -> Scenario {
         cruise_speed: 0.10,
         target: v(12.0, 8.0),
         target_radius: 2.0,
+        gate: Some(Gate::new(v(8.5, g0), v(8.5, g1))),
         duration: 200.0,
         seed: 0,
         output_every: 10,
@@ -206,6 +209,7 @@ pub fn scaled_passage(n: usize) -> Scenario {
         cruise_speed: 0.10,
         target,
         target_radius: 2.0 * scale,
+        gate: None,
         duration: 200.0,
         seed: 0,
         output_every: 10,
@@ -436,7 +440,7 @@ pub fn narrow_passage_capacity() -> usize {
 ///   of it, and the target lies `max(3.5, R)` beyond the wall, where `R = √(n·(√3/2)/π)` is
 ///   the radius of a disc the swarm fills at its lattice density; the field reaches
 ///   `max(4, R + 1)` beyond the target. The path runs from the leader 1.5 m to the wall, 3 m
-///   through it, then to the target.
+///   through it, then to the target. The gate spans the gap at the wall's far face.
 /// - **Time.** Target radius 2 m; duration `max(200, 4·n)` s (200 s up to 50 robots).
 ///
 /// An error (key `robots` or `gap`) for 0 robots, more than [`MAX_ROBOTS`], or a gap outside
@@ -512,6 +516,7 @@ fn grown_passage_scene(area: &StartArea, n: usize, gap: f64) -> Scenario {
         },
     ]);
     s.waypoints = vec![x_l, v(wall - 1.0, x_l.y), v(wall + 2.0, x_l.y), target];
+    s.gate = Some(Gate::new(v(wall + 1.0, g0), v(wall + 1.0, g1)));
     s.target = target;
     s
 }

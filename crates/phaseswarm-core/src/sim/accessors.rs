@@ -7,6 +7,7 @@ use super::faults;
 use super::{FaultReport, Simulation, StageTimes, own_state};
 use crate::controller::{Controller, Decision, OwnState};
 use crate::diagnosis::Diagnosis;
+use crate::gate::GateFlow;
 use crate::geometry::Vec2;
 use crate::metrics::RunMetrics;
 use crate::observation::Observation;
@@ -102,6 +103,16 @@ impl Simulation {
     /// `None` before; see [`crate::diagnosis`].
     pub fn diagnosis(&self) -> Option<&Diagnosis> {
         self.measures.diagnosed.as_ref()
+    }
+
+    /// What the run measured at the scenario's gate so far ([`crate::gate`]); `None` without a
+    /// gate.
+    pub fn gate_flow(&self) -> Option<GateFlow> {
+        let p = &self.config.scenario.params;
+        self.measures
+            .gate
+            .as_ref()
+            .map(|g| g.flow(p.safety_distance, p.obstacle_safety_distance))
     }
 
     /// The robot leading now: the scenario's leader, or the follower that took over from it

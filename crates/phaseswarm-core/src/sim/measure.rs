@@ -188,6 +188,9 @@ impl Simulation {
         let tm = self.measures.timing.map(|_| Instant::now());
         let (row, center) = self.measure_with_center();
         self.measures.accumulator.observe(k, &row);
+        if let Some(g) = self.measures.gate.as_mut() {
+            g.observe(row.t, &self.state.positions, &self.state.velocities);
+        }
         let lead = &self.work.decisions[self.leader()];
         let running = self.running_positions();
         let positions = running.as_ref().map_or(&self.state.positions[..], |r| &r.0);

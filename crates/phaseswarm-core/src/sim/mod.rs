@@ -41,6 +41,7 @@ use crate::diagnosis::{Diagnosis, DiagnosisRecorder};
 use crate::dynamics::Discretization;
 use crate::faults::actuation::Plant;
 use crate::faults::{FaultModel, RunSetup, StepFacts};
+use crate::gate::GateCounter;
 use crate::geometry::Vec2;
 use crate::metrics::{DecisionTally, MetricsAccumulator, RunMetrics, Termination};
 use crate::neighbors::{NeighborGrid, ObstacleIndex};
@@ -169,6 +170,8 @@ struct Measures {
     diagnosis: DiagnosisRecorder,
     /// The diagnosis, once the run has finished.
     diagnosed: Option<Diagnosis>,
+    /// The robots' crossings of the scenario's gate, if it has one.
+    gate: Option<GateCounter>,
 }
 
 /// The fault models' runtime.
@@ -292,6 +295,7 @@ impl Simulation {
                     scenario.cruise_speed,
                 ),
                 diagnosed: None,
+                gate: scenario.gate.map(|g| GateCounter::new(g, &scenario.robots)),
             },
             faults: FaultState {
                 models: faults,

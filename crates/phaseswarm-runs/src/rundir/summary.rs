@@ -3,6 +3,7 @@
 use phaseswarm_core::Scenario;
 use phaseswarm_core::diagnosis::{Diagnosis, FailureMode};
 use phaseswarm_core::faults::FaultReport;
+use phaseswarm_core::gate::GateFlow;
 use phaseswarm_core::metrics::RunMetrics;
 use serde::{Deserialize, Serialize};
 
@@ -129,6 +130,10 @@ pub struct RunSummary {
     /// scales the robots drew; absent when off.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub actuation: Option<ActuationSummary>,
+    /// The flow through the scenario's gate (`[gate]`; docs/terms.md): robots that crossed,
+    /// when, the steady flow, their speed through it and the lane bound; absent without a gate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gate: Option<GateFlow>,
     /// Wall-clock time of the simulation (s). The only field that differs between two runs with
     /// the same inputs.
     #[serde(deserialize_with = "null_is_infinite")]
@@ -270,6 +275,7 @@ impl RunSummary {
                 .then_some(m.limit_relaxed_count),
             faults: None,
             actuation: ActuationSummary::of(s),
+            gate: None,
             wall_clock_s,
         }
     }
@@ -281,6 +287,12 @@ impl RunSummary {
             let mode = self.failure_mode.unwrap_or(FailureMode::Reached);
             FaultSummary::new(r, s.faults.failures.is_active(), mode)
         });
+        self
+    }
+
+    /// With the flow through the gate (`Simulation::gate_flow`; `None`: no gate, no field).
+    pub fn with_gate(mut self, gate: Option<GateFlow>) -> RunSummary {
+        self.gate = gate;
         self
     }
 

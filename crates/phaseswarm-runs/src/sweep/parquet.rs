@@ -5,8 +5,10 @@
 //! ([`super::records::FaultColumns`]).
 
 use super::plan::Plan;
-use super::records::{FAULT_TAIL, LEAD, MESSAGE_FAILURE_TAIL, RunRecord, TAIL};
-use super::summary::{ConfigStats, SUMMARY_FAULT_TAIL, SUMMARY_MESSAGE_FAILURE_TAIL, SUMMARY_TAIL};
+use super::records::{FAULT_TAIL, GATE_TAIL, LEAD, MESSAGE_FAILURE_TAIL, RunRecord, TAIL};
+use super::summary::{
+    ConfigStats, SUMMARY_FAULT_TAIL, SUMMARY_GATE_TAIL, SUMMARY_MESSAGE_FAILURE_TAIL, SUMMARY_TAIL,
+};
 use crate::atomic::AtomicFile;
 use crate::error::{Context, Result, bail};
 use parquet::basic::Compression;
@@ -236,6 +238,19 @@ pub fn write_runs(path: &Path, plan: &Plan, recs: &[&RunRecord]) -> Result<()> {
         ];
         extra.extend(MESSAGE_FAILURE_TAIL.into_iter().zip(data));
     }
+    if plan.fault_columns.gate {
+        let g = |r: &RunRecord| r.metrics.as_ref().and_then(|m| m.gate);
+        let data = [
+            ints(&|r| g(r).map(|g| g.crossed as i64)),
+            floats(&|r| g(r).and_then(|g| g.first_time)),
+            floats(&|r| g(r).and_then(|g| g.last_time)),
+            floats(&|r| g(r).and_then(|g| g.flow)),
+            floats(&|r| g(r).and_then(|g| g.speed)),
+            ints(&|r| g(r).map(|g| g.lanes as i64)),
+            floats(&|r| g(r).and_then(|g| g.bound)),
+        ];
+        extra.extend(GATE_TAIL.into_iter().zip(data));
+    }
     cols.extend(extra.into_iter().map(|(n, data)| Column {
         name: n.into(),
         data,
@@ -345,6 +360,16 @@ pub fn write_summary(path: &Path, plan: &Plan, stats: &[ConfigStats]) -> Result<
             floats(&|s| s.faults.cut_off_runs),
         ];
         extra.extend(SUMMARY_MESSAGE_FAILURE_TAIL.into_iter().zip(data));
+    }
+    if plan.fault_columns.gate {
+        let data = [
+            floats(&|s| s.gate.crossed_mean),
+            floats(&|s| s.gate.flow_median),
+            floats(&|s| s.gate.speed_median),
+            floats(&|s| s.gate.bound_median),
+            floats(&|s| s.gate.efficiency_median),
+        ];
+        extra.extend(SUMMARY_GATE_TAIL.into_iter().zip(data));
     }
     cols.extend(extra.into_iter().map(|(n, data)| Column {
         name: n.into(),

@@ -145,6 +145,9 @@ impl Plan {
         let fault_columns = records::FaultColumns {
             limit: any(&|f| f.input_limit.is_on()),
             messages_failures: any(&|f| f.messages.is_active() || f.failures.is_active()),
+            gate: configs
+                .iter()
+                .any(|c| c.spec.as_ref().is_ok_and(|s| s.base.gate.is_some())),
         };
         Ok(Plan {
             fault_columns,

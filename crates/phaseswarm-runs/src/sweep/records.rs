@@ -7,6 +7,7 @@
 
 use crate::rundir::{FaultSummary, RunSummary};
 use phaseswarm_core::faults::FaultReport;
+use phaseswarm_core::gate::GateFlow;
 use phaseswarm_core::metrics::Termination;
 use std::borrow::Cow;
 
@@ -67,6 +68,19 @@ pub const MESSAGE_FAILURE_TAIL: [&str; 12] = [
     "failure_cause",
 ];
 
+/// The columns after the fault blocks in a sweep where some configuration has a gate
+/// (`[gate]`, the built-in narrow passage; docs/terms.md): the flow through it; absent
+/// otherwise. Its length keeps the cell counts of every set of blocks distinct.
+pub const GATE_TAIL: [&str; 7] = [
+    "gate_crossed",
+    "gate_first_time",
+    "gate_last_time",
+    "gate_flow",
+    "gate_speed",
+    "gate_lanes",
+    "gate_bound",
+];
+
 /// Which optional column blocks a sweep's `runs.csv` (and `summary.csv`) has.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct FaultColumns {
@@ -74,6 +88,8 @@ pub struct FaultColumns {
     pub limit: bool,
     /// [`MESSAGE_FAILURE_TAIL`]: some configuration has phase messages or failures.
     pub messages_failures: bool,
+    /// [`GATE_TAIL`]: some configuration has a gate.
+    pub gate: bool,
 }
 
 /// The header of `runs.csv` for these configuration columns.
@@ -92,6 +108,9 @@ pub fn header_with_faults(config_columns: &[String], fault_columns: FaultColumns
     }
     if fault_columns.messages_failures {
         cols.extend(MESSAGE_FAILURE_TAIL);
+    }
+    if fault_columns.gate {
+        cols.extend(GATE_TAIL);
     }
     cols.join(",")
 }
@@ -176,6 +195,50 @@ pub struct Metrics {
     pub limit_relaxed_count: Option<u64>,
     /// What phase messages and failures did (`None`: neither active in this run).
     pub faults: Option<FaultSummary>,
+    /// The flow through the gate (`None`: the run's scenario has none).
+    pub gate: Option<GateCells>,
+}
+
+/// The [`GATE_TAIL`] cells of a run: the part of a [`GateFlow`] `runs.csv` holds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GateCells {
+    /// Robots that crossed the gate.
+    pub crossed: u64,
+    /// The first crossing (s).
+    pub first_time: Option<f64>,
+    /// The last crossing (s).
+    pub last_time: Option<f64>,
+    /// Steady flow (robots/s).
+    pub flow: Option<f64>,
+    /// Mean speed through the gate (m/s).
+    pub speed: Option<f64>,
+    /// Lanes that fit through it.
+    pub lanes: u64,
+    /// The lane bound (robots/s).
+    pub bound: Option<f64>,
+}
+
+impl GateCells {
+    /// The cells of a run's gate flow.
+    pub fn of(g: &GateFlow) -> GateCells {
+        GateCells {
+            crossed: g.crossed as u64,
+            first_time: g.first_time,
+            last_time: g.last_time,
+            flow: g.flow,
+            speed: g.speed,
+            lanes: g.lanes as u64,
+            bound: g.bound,
+        }
+    }
+
+    /// `flow / bound`, when both are defined and the bound is positive.
+    pub fn efficiency(&self) -> Option<f64> {
+        match (self.flow, self.bound) {
+            (Some(f), Some(b)) if b > 0.0 => Some(f / b),
+            _ => None,
+        }
+    }
 }
 
 /// One row of `runs.csv`.
@@ -243,6 +306,7 @@ impl Metrics {
             input_limited_count: s.input_limited_count,
             limit_relaxed_count: s.limit_relaxed_count,
             faults: s.faults.clone(),
+            gate: s.gate.as_ref().map(GateCells::of),
         }
     }
 }
@@ -396,6 +460,20 @@ impl RunRecord {
                 Some(f) => cells.extend(fault_cells(f)),
             }
         }
+        if fault_columns.gate {
+            match self.metrics.as_ref().and_then(|m| m.gate.as_ref()) {
+                None => cells.extend(std::iter::repeat_n(String::new(), GATE_TAIL.len())),
+                Some(g) => cells.extend([
+                    g.crossed.to_string(),
+                    opt(g.first_time),
+                    opt(g.last_time),
+                    opt(g.flow),
+                    opt(g.speed),
+                    g.lanes.to_string(),
+                    opt(g.bound),
+                ]),
+            }
+        }
         let mut line = cells.join(",");
         line.push('\n');
         line
@@ -406,14 +484,20 @@ impl RunRecord {
     pub fn parse(line: &str, config_columns: usize) -> Result<RunRecord, String> {
         let cells = split(line)?;
         let want = LEAD.len() + config_columns + TAIL.len();
-        // The optional blocks differ in length, so the cell count tells which are present.
-        let (a, b) = (FAULT_TAIL.len(), MESSAGE_FAILURE_TAIL.len());
-        let extra = cells.len().checked_sub(want);
-        let with_faults = extra == Some(a) || extra == Some(a + b);
-        let with_messages = extra == Some(b) || extra == Some(a + b);
-        if extra != Some(0) && !with_faults && !with_messages {
+        // The optional blocks differ in length, and so does every sum of them: the cell count
+        // tells which are present.
+        let blocks = |e: usize| {
+            OPTIONAL_BLOCKS
+                .into_iter()
+                .find(|&(f, m, g)| block_cells(f, m, g) == e)
+        };
+        let Some((with_faults, with_messages, with_gate)) =
+            cells.len().checked_sub(want).and_then(blocks)
+        else {
             return Err(format!("{} cells, the header has {want}", cells.len()));
-        }
+        };
+        let b = MESSAGE_FAILURE_TAIL.len();
+        let gate_at = cells.len() - if with_gate { GATE_TAIL.len() } else { 0 };
         let fault_count = |k: usize| -> Result<Option<u64>, String> {
             match cells.get(want + k).filter(|_| with_faults) {
                 Some(c) if !c.is_empty() => c
@@ -480,7 +564,12 @@ impl RunRecord {
                 input_limited_count: fault_count(0)?,
                 limit_relaxed_count: fault_count(1)?,
                 faults: if with_messages {
-                    parse_faults(&cells[cells.len() - b..])?
+                    parse_faults(&cells[gate_at - b..gate_at])?
+                } else {
+                    None
+                },
+                gate: if with_gate {
+                    parse_gate(&cells[gate_at..])?
                 } else {
                     None
                 },
@@ -498,6 +587,53 @@ impl RunRecord {
             wall_clock_s: float(t + TAIL.len() - 1)?,
         })
     }
+}
+
+/// Every combination of the optional blocks (limit, messages and failures, gate).
+const OPTIONAL_BLOCKS: [(bool, bool, bool); 8] = [
+    (false, false, false),
+    (true, false, false),
+    (false, true, false),
+    (true, true, false),
+    (false, false, true),
+    (true, false, true),
+    (false, true, true),
+    (true, true, true),
+];
+
+/// Cells the optional blocks add.
+const fn block_cells(limit: bool, messages: bool, gate: bool) -> usize {
+    (limit as usize) * FAULT_TAIL.len()
+        + (messages as usize) * MESSAGE_FAILURE_TAIL.len()
+        + (gate as usize) * GATE_TAIL.len()
+}
+
+/// Read the [`GATE_TAIL`] cells back (all empty: the run had no gate).
+fn parse_gate(c: &[String]) -> Result<Option<GateCells>, String> {
+    if c.iter().all(String::is_empty) {
+        return Ok(None);
+    }
+    let int = |i: usize| -> Result<u64, String> {
+        c[i].parse::<u64>()
+            .map_err(|_| format!("{} is not an integer: {:?}", GATE_TAIL[i], c[i]))
+    };
+    let optf = |i: usize| -> Result<Option<f64>, String> {
+        if c[i].is_empty() {
+            return Ok(None);
+        }
+        c[i].parse::<f64>()
+            .map(Some)
+            .map_err(|_| format!("{} is not a number: {:?}", GATE_TAIL[i], c[i]))
+    };
+    Ok(Some(GateCells {
+        crossed: int(0)?,
+        first_time: optf(1)?,
+        last_time: optf(2)?,
+        flow: optf(3)?,
+        speed: optf(4)?,
+        lanes: int(5)?,
+        bound: optf(6)?,
+    }))
 }
 
 /// The [`MESSAGE_FAILURE_TAIL`] cells of a run.
@@ -580,6 +716,7 @@ mod tests {
         const LIMIT: FaultColumns = FaultColumns {
             limit: true,
             messages_failures: false,
+            gate: false,
         };
         let m = Metrics {
             success_time: Some(12.5),
@@ -607,6 +744,7 @@ mod tests {
             input_limited_count: None,
             limit_relaxed_count: None,
             faults: None,
+            gate: None,
         };
         let r = RunRecord {
             run: 5,
@@ -680,6 +818,7 @@ mod tests {
             let cols = FaultColumns {
                 limit,
                 messages_failures: true,
+                gate: false,
             };
             let labels = ["method".into(), "jitter".into()];
             let width = header_with_faults(&labels, cols).split(',').count();
@@ -694,5 +833,90 @@ mod tests {
                 assert_eq!(RunRecord::parse(line.trim_end(), 2).unwrap(), want);
             }
         }
+    }
+
+    #[test]
+    fn optional_blocks_have_distinct_cell_counts() {
+        let mut counts: Vec<usize> = OPTIONAL_BLOCKS
+            .iter()
+            .map(|&(f, m, g)| block_cells(f, m, g))
+            .collect();
+        counts.sort_unstable();
+        counts.dedup();
+        assert_eq!(counts.len(), OPTIONAL_BLOCKS.len(), "{counts:?}");
+    }
+
+    #[test]
+    fn gate_cells_round_trip_with_every_other_block() {
+        let gate = GateCells {
+            crossed: 19,
+            first_time: Some(61.5),
+            last_time: Some(140.02),
+            flow: Some(0.2125),
+            speed: Some(0.0871),
+            lanes: 3,
+            bound: Some(0.3266),
+        };
+        let m = Metrics {
+            success_time: Some(150.0),
+            stall_time: None,
+            min_pair_distance: 0.81,
+            min_pair_distance_time: 3.0,
+            min_obstacle_clearance: 0.5,
+            min_obstacle_clearance_time: 1.0,
+            final_center_distance: 0.2,
+            qp_relaxed_count: 0,
+            max_relaxation: 0.0,
+            steps: 10_000,
+            termination: "completed".into(),
+            ended: "duration".into(),
+            simulated_s: 200.0,
+            final_components: 1,
+            max_components: 1,
+            robots_in_target: 20,
+            arrived_and_stayed: true,
+            failure_mode: "reached".into(),
+            end_followers_ahead_share: 0.0,
+            end_leader_blocked_share: 0.0,
+            constriction_width: f64::INFINITY,
+            scenario: "narrow-passage".into(),
+            input_limited_count: None,
+            limit_relaxed_count: None,
+            faults: None,
+            gate: Some(gate),
+        };
+        let with = RunRecord {
+            run: 0,
+            config: 0,
+            replicate: 0,
+            seed: 1000,
+            labels: vec!["cbf-robust".into()],
+            status: Status::Ok,
+            error: String::new(),
+            metrics: Some(m.clone()),
+            wall_clock_s: 1.5,
+        };
+        let without = RunRecord {
+            metrics: Some(Metrics { gate: None, ..m }),
+            ..with.clone()
+        };
+        for &(limit, messages_failures, gate) in &OPTIONAL_BLOCKS {
+            let cols = FaultColumns {
+                limit,
+                messages_failures,
+                gate,
+            };
+            let width = header_with_faults(&["method".into()], cols)
+                .split(',')
+                .count();
+            for rec in [&with, &without] {
+                let line = rec.to_line_with_faults(cols);
+                assert_eq!(split(line.trim_end()).unwrap().len(), width, "{line}");
+                let back = RunRecord::parse(line.trim_end(), 1).unwrap();
+                let want = rec.metrics.as_ref().and_then(|m| m.gate).filter(|_| gate);
+                assert_eq!(back.metrics.unwrap().gate, want, "{line}");
+            }
+        }
+        assert!((gate.efficiency().unwrap() - 0.2125 / 0.3266).abs() < 1e-15);
     }
 }

@@ -70,6 +70,51 @@ pub struct ConfigStats {
     pub limit_relaxed_count: u64,
     /// What phase messages and failures did, over the runs that started with them.
     pub faults: FaultStats,
+    /// The flow through the gate, over the runs that started with one.
+    pub gate: GateStats,
+}
+
+/// The columns of `summary.csv` after the fault blocks in a sweep with a gate
+/// ([`super::records::GATE_TAIL`]): over the configuration's runs that started, a number cell
+/// empty when no run defines it.
+pub const SUMMARY_GATE_TAIL: [&str; 5] = [
+    "gate_crossed_mean",
+    "gate_flow_median",
+    "gate_speed_median",
+    "gate_bound_median",
+    "gate_efficiency_median",
+];
+
+/// The flow through the gate in a configuration's runs (the [`SUMMARY_GATE_TAIL`] columns).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GateStats {
+    /// Mean robots crossed per run.
+    pub crossed_mean: f64,
+    /// Median steady flow (robots/s) over the runs that define it.
+    pub flow_median: f64,
+    /// Median speed through the gate (m/s).
+    pub speed_median: f64,
+    /// Median lane bound (robots/s).
+    pub bound_median: f64,
+    /// Median of each run's flow over its bound.
+    pub efficiency_median: f64,
+}
+
+impl GateStats {
+    fn of(runs: &[&super::records::Metrics]) -> GateStats {
+        let g: Vec<_> = runs.iter().filter_map(|m| m.gate).collect();
+        let med = |f: &dyn Fn(&super::records::GateCells) -> Option<f64>| {
+            let mut v: Vec<f64> = g.iter().filter_map(f).collect();
+            median(&mut v)
+        };
+        GateStats {
+            crossed_mean: g.iter().map(|x| x.crossed as f64).sum::<f64>() / g.len() as f64,
+            flow_median: med(&|x| x.flow),
+            speed_median: med(&|x| x.speed),
+            bound_median: med(&|x| x.bound),
+            efficiency_median: med(&|x| x.efficiency()),
+        }
+    }
 }
 
 /// The columns after [`SUMMARY_TAIL`] in a sweep with fault columns
@@ -286,6 +331,7 @@ pub fn summarize<'a>(
                 input_limited_count: started.iter().filter_map(|m| m.input_limited_count).sum(),
                 limit_relaxed_count: started.iter().filter_map(|m| m.limit_relaxed_count).sum(),
                 faults: FaultStats::of(&started),
+                gate: GateStats::of(&started),
             }
         })
         .collect()
@@ -301,6 +347,9 @@ pub fn summary_csv(plan: &Plan, stats: &[ConfigStats]) -> String {
     }
     if plan.fault_columns.messages_failures {
         cols.extend(SUMMARY_MESSAGE_FAILURE_TAIL);
+    }
+    if plan.fault_columns.gate {
+        cols.extend(SUMMARY_GATE_TAIL);
     }
     let mut out = cols.join(",");
     out.push('\n');
@@ -357,6 +406,19 @@ pub fn summary_csv(plan: &Plan, stats: &[ConfigStats]) -> String {
                     f.phase_age_mean,
                     f.phase_unknown_fraction,
                     f.cut_off_runs,
+                ]
+                .map(num),
+            );
+        }
+        if plan.fault_columns.gate {
+            let g = &s.gate;
+            cells.extend(
+                [
+                    g.crossed_mean,
+                    g.flow_median,
+                    g.speed_median,
+                    g.bound_median,
+                    g.efficiency_median,
                 ]
                 .map(num),
             );

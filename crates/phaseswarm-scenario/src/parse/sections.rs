@@ -1,7 +1,8 @@
-//! The tables of a scenario file, one reader method each: `[leader]`, `[target]`, `[field]`
+//! The tables of a scenario file, one reader method each: `[leader]`, `[target]`, `[gate]`, `[field]`
 //! with `[[obstacles]]`, `[robots]` (listed positions or a lattice), `[params]`.
 
 use super::*;
+use phaseswarm_core::gate::Gate;
 use phaseswarm_core::scenes::LeaderPlacement;
 
 impl Reader<'_> {
@@ -70,6 +71,23 @@ impl Reader<'_> {
             None => 2.0,
         };
         Ok((target, target_radius))
+    }
+
+    /// `[gate]`, if present: the segment `from`–`to` whose crossings the run counts.
+    pub(super) fn gate(&mut self, top: &Table<'_, '_>) -> Result<Option<Gate>, ScenarioError> {
+        let Some(v) = top.get("gate") else {
+            return Ok(None);
+        };
+        let gt = self.checked_table("gate", v, &["from", "to"])?;
+        let from = self.point(
+            "gate.from",
+            self.required(&gt, "from", "one end of the gate [x, y]")?,
+        )?;
+        let to = self.point(
+            "gate.to",
+            self.required(&gt, "to", "the other end of the gate [x, y]")?,
+        )?;
+        Ok(Some(Gate::new(from, to)))
     }
 
     /// `[field]` (with its boundary walls unless `walls = false`) and `[[obstacles]]`: the
