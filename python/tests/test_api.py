@@ -313,3 +313,13 @@ def test_stop_when_decided_ends_at_the_check_with_the_full_verdict():
     # A run that does not arrive and stay is not stopped.
     cos = ps.run(ps.narrow_passage(), trajectories=False, stop_when_decided=True).summary
     assert cos["ended"] == "duration" and cos["arrived_and_stayed"] is False
+
+
+def test_run_reports_the_flow_through_the_gap():
+    out = ps.run(ps.narrow_passage().with_method("cbf-robust"), trajectories=False)
+    gate = out.summary["gate"]
+    assert gate["crossed"] == 20 and gate["lanes"] == 3
+    times = [t for t in gate["crossing_times"] if t is not None]
+    assert len(times) == 20 and gate["first_time"] == min(times) and gate["last_time"] == max(times)
+    assert gate["bound"] == pytest.approx(3 * gate["speed"] / 0.8)
+    assert 0 < gate["flow"] < gate["bound"]
