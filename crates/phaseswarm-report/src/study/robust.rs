@@ -302,6 +302,8 @@ pub fn report(
         figures(w, d, dir);
     }
 
+    flow_section(w, done);
+
     // ---- Safety.
     let rs = p.safety_distance;
     let _ = writeln!(
@@ -361,4 +363,53 @@ pub fn report(
          and `seed`; its `summary.json` gives the facts behind the failure mode."
     );
     r
+}
+
+/// `## Flow through the gap`: for every sweep whose scene has a gate (the built-in passage),
+/// each configuration's median steady flow, speed through the gate, flow over its lane bound
+/// and time to target (docs/terms.md); nothing when no sweep has one.
+fn flow_section(w: &mut String, done: &[Done]) {
+    let with_gate: Vec<&Done> = done
+        .iter()
+        .filter(|d| d.stats.iter().any(|s| s.gate.flow_median.is_finite()))
+        .collect();
+    if with_gate.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        w,
+        "## Flow through the gap\n\nThe gate spans the gap at the wall's far face. Per configuration, \
+         medians over its runs: the steady flow (robots crossing per second, the first and last tenth of \
+         the crossings left out), the robots' speed through the gate, the flow over the lane bound \
+         `lanes · speed / r_s` (3 hexagonal lanes r_s apart fit a 2.5 m gap with r_so to each side; above 1: \
+         robots packed nearer than r_s), and the time to target (median [IQR]). Definitions: docs/terms.md.\n"
+    );
+    let _ = writeln!(
+        w,
+        "| setting | method | robots crossed (mean) | flow | speed through the gap | flow ÷ lane bound | time to target |"
+    );
+    let _ = writeln!(w, "|---|---|---|---|---|---|---|");
+    let num = |v: f64, unit: &str| {
+        if v.is_finite() {
+            format!("{v:.3}{unit}")
+        } else {
+            "—".into()
+        }
+    };
+    for d in with_gate {
+        for s in &d.stats {
+            let (m, set) = split_label(d, s);
+            let g = &s.gate;
+            let _ = writeln!(
+                w,
+                "| {set} | `{m}` | {} | {} | {} | {} | {} |",
+                num(g.crossed_mean, ""),
+                num(g.flow_median, " /s"),
+                num(g.speed_median, " m/s"),
+                num(g.efficiency_median, ""),
+                median_iqr(s)
+            );
+        }
+    }
+    let _ = writeln!(w);
 }
