@@ -22,10 +22,8 @@ mod tune;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use phaseswarm_runs::policy::{
-    self, Overrides, RunRequest, TrajectoryPlan, TrajectoryRequest, fmt_secs,
-};
-use phaseswarm_runs::{outdir, output};
+use phaseswarm_runs::outdir;
+use phaseswarm_runs::policy::{self, Overrides, RunRequest, TrajectoryRequest};
 use phaseswarm_scenario::load_spec;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -224,56 +222,18 @@ fn dispatch(cli: Cli) -> Result<()> {
                 force,
             };
             let prepared = req.prepare()?;
-            let (resolved, out) = (&prepared.resolved, &prepared.out);
-            print_trajectory_notes(resolved, &prepared.trajectories, trajectory_budget);
-            let stride = prepared.trajectories.stride;
-            let interval = |k: usize| TrajectoryPlan::interval(resolved, k);
-            if let Some(note) = prepared.claim()?.note(out, "run") {
+            for note in prepared
+                .trajectories
+                .notes(&prepared.resolved, trajectory_budget)
+            {
+                eprintln!("{note}");
+            }
+            if let Some(note) = prepared.claim()?.note(&prepared.out, "run") {
                 eprintln!("{note}");
             }
             let run = prepared.execute(&progress::StepsProgress::default())?;
-            let s = &run.summary;
-            say!(
-                "{} {} seed {}: {}; {}; min pair distance {:.4} m, min clearance {:.4} m, {} relaxed QPs, {:.3} s wall clock",
-                s.scenario,
-                s.method,
-                s.seed,
-                policy::outcome_words(s.success_time, s.stall_time),
-                if s.arrived_and_stayed == Some(true) && s.ended == "decided" {
-                    format!(
-                        "arrived and stayed, run ended there ({} s simulated)",
-                        s.simulated_s
-                    )
-                } else if s.arrived_and_stayed == Some(true) {
-                    "arrived and stayed".to_string()
-                } else {
-                    let cause = s.faults.as_ref().and_then(|f| f.failure_cause.as_deref());
-                    format!(
-                        "failure mode {}{} (docs/failure-modes.md)",
-                        s.failure_mode.map_or("", |m| m.name()),
-                        cause.map_or(String::new(), |c| format!(", {c}"))
-                    )
-                },
-                s.min_pair_distance,
-                s.min_obstacle_clearance,
-                s.qp_relaxed_count,
-                s.wall_clock_s
-            );
-            let traj = out.join("trajectories.csv");
-            match std::fs::metadata(&traj) {
-                Ok(m) if stride > 1 => say!(
-                    "wrote {} (trajectories.csv {}, every {} s)",
-                    out.display(),
-                    output::human_bytes(m.len()),
-                    fmt_secs(interval(stride))
-                ),
-                Ok(m) => say!(
-                    "wrote {} (trajectories.csv {})",
-                    out.display(),
-                    output::human_bytes(m.len())
-                ),
-                Err(_) => say!("wrote {} (no trajectories.csv)", out.display()),
-            }
+            say!("{}", policy::summary_line(&run.summary));
+            say!("{}", prepared.written_line());
             Ok(())
         }
         Command::Check { scenario } => {
@@ -343,41 +303,6 @@ fn dispatch(cli: Cli) -> Result<()> {
     }
 }
 
-/// The notes of `run` on its trajectories: none above the robot limit, thinned above the
-/// budget, or written whole above it.
-fn print_trajectory_notes(s: &phaseswarm_core::Scenario, tp: &TrajectoryPlan, budget_mb: u64) {
-    if tp.skipped_big {
-        eprintln!(
-            "note: {} robots: trajectories.csv is not written above {} robots unless --trajectories is given",
-            s.robots.len(),
-            policy::TRAJECTORY_ROBOTS
-        );
-    }
-    if tp.stride > 1 {
-        eprintln!(
-            "note: trajectories.csv at every {} s would be about {}, above --trajectory-budget {budget_mb} MB; recording every {} s instead (about {}); --trajectories records every frame",
-            fmt_secs(TrajectoryPlan::interval(s, 1)),
-            output::human_bytes(tp.full_bytes),
-            fmt_secs(TrajectoryPlan::interval(s, tp.stride)),
-            output::human_bytes(output::trajectory_bytes(s, tp.stride))
-        );
-    } else if tp.selection.trajectories && tp.full_bytes > tp.budget {
-        eprintln!(
-            "note: trajectories.csv will be about {} (--trajectories)",
-            output::human_bytes(tp.full_bytes)
-        );
-    }
-}
-
-/// Take `dir` for `command`'s output ([`outdir::claim`]), telling what was replaced.
-fn claim(dir: &Path, command: &str, inputs: &str, force: bool) -> Result<()> {
-    let claimed = outdir::claim(dir, command, inputs, force)?;
-    if let Some(note) = claimed.note(dir, command) {
-        eprintln!("{note}");
-    }
-    Ok(())
-}
-
 /// `--force` on a directory: remove it whole, telling so.
 fn force_clear(dir: &Path, command: &str) -> Result<()> {
     if outdir::force_clear(dir)? {
@@ -388,23 +313,15 @@ fn force_clear(dir: &Path, command: &str) -> Result<()> {
 
 /// Run `phaseswarm reproduce`.
 fn reproduce(settings: &phaseswarm_report::reproduce::ReproduceSettings) -> Result<()> {
-    let t0 = std::time::Instant::now();
     let out = &settings.out;
-    // Every scenario is resolved (and every jittered layout drawn) before anything is written, so
-    // a jitter with no safe layout is reported without leaving output behind.
-    let (base, jobs) = phaseswarm_runs::reproduce::jobs(settings.seeds, settings.jitter, out)?;
-    claim(out, "reproduce", &settings.marker_inputs(), settings.force)?;
-    let done = phaseswarm_runs::reproduce::run(
-        &jobs,
-        settings.jitter,
-        policy::available_threads(),
-        &progress::RunsProgress::new("reproduce"),
-    )?;
-    let sim_time = t0.elapsed().as_secs_f64();
-    let total = phaseswarm_report::reproduce::write_outputs(settings, &base, &done, t0, sim_time)?;
+    let prepared = settings.prepare()?;
+    if let Some(note) = prepared.claimed.note(out, "reproduce") {
+        eprintln!("{note}");
+    }
+    let progress = progress::RunsProgress::new("reproduce");
+    let (runs, total) = prepared.run(policy::available_threads(), &progress)?;
     eprintln!(
-        "reproduce: {} runs in {total:.1} s; report at {}",
-        done.len(),
+        "reproduce: {runs} runs in {total:.1} s; report at {}",
         out.join("REPORT.md").display()
     );
     Ok(())

@@ -4,11 +4,11 @@
 //! `STUDY.md` are [`phaseswarm_report`].
 
 use phaseswarm_runs::policy::available_threads as default_jobs;
-use phaseswarm_runs::sweep::{exec, file, merge, plan, summary};
+use phaseswarm_runs::sweep::request::SweepRequest;
+use phaseswarm_runs::sweep::{check_parquet, merge, plan, summary};
 
-use crate::{bad, parse_jobs};
-use anyhow::{Result, bail};
-use exec::Shard;
+use crate::parse_jobs;
+use anyhow::Result;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -103,141 +103,45 @@ pub struct StudyArgs {
     pub full_duration: bool,
 }
 
-fn check_parquet(flag: bool) -> Result<()> {
-    if flag && !cfg!(feature = "parquet") {
-        bail!(bad(
-            "--parquet: this build has no Parquet support; rebuild with `cargo build --release --features parquet` (the CSV files are always written)"
-        ));
-    }
-    Ok(())
-}
-
-/// Print one line per configuration that cannot be built.
-fn warn_rejected(plan: &plan::Plan, label: &str) {
-    let rejected: Vec<&plan::Config> = plan.configs.iter().filter(|c| c.spec.is_err()).collect();
-    for c in rejected.iter().take(10) {
-        eprintln!(
-            "{label}: warning: configuration {} ({}) is rejected: {}; its {} runs are recorded as errors",
-            c.combo.index,
-            plan.describe(c),
-            c.spec.as_ref().err().map_or("", String::as_str),
-            c.combo.replicates
-        );
-    }
-    if rejected.len() > 10 {
-        eprintln!(
-            "{label}: warning: {} more configurations are rejected (see runs.csv)",
-            rejected.len() - 10
-        );
-    }
-}
-
-/// Print the per-configuration success rates.
-fn print_summary(plan: &plan::Plan, stats: &[summary::ConfigStats]) {
-    print_summary_with(plan, stats, false)
-}
-
-/// [`print_summary`], with the arrive-and-stay rate first when `arrive_first` (the headline of
-/// the `robust` and `faults` studies: reaching the target alone can be a passing visit).
-fn print_summary_with(plan: &plan::Plan, stats: &[summary::ConfigStats], arrive_first: bool) {
+/// Print the per-configuration success rates, the arrive-and-stay rate first when
+/// `arrive_first` ([`summary::config_line`]).
+fn print_summary(plan: &plan::Plan, stats: &[summary::ConfigStats], arrive_first: bool) {
     for s in stats {
-        let c = &plan.configs[s.config];
-        let mut line = if s.success.n == 0 {
-            format!("  [{}] {}: no run could start", s.config, plan.describe(c))
-        } else if arrive_first {
-            format!(
-                "  [{}] {}: arrived and stayed {}, reached the target {}",
-                s.config,
-                plan.describe(c),
-                s.arrived,
-                s.success
-            )
-        } else {
-            format!(
-                "  [{}] {}: reached the target {}",
-                s.config,
-                plan.describe(c),
-                s.success
-            )
-        };
-        if s.deadlock.n > 0 {
-            line.push_str(&format!(", deadlocked {}", s.deadlock));
-        }
-        if s.below_rs.k > 0 {
-            line.push_str(&format!(", below r_s {}", s.below_rs));
-        }
-        if s.errors > 0 {
-            line.push_str(&format!(", {} runs could not start", s.errors));
-        }
-        say!("{line}");
+        say!("{}", summary::config_line(plan, s, arrive_first));
     }
 }
 
 /// Run `phaseswarm sweep`.
 pub fn sweep(args: SweepArgs) -> Result<()> {
     check_parquet(args.parquet)?;
-    let shard = match &args.shard {
-        Some(s) => Shard::parse(s).map_err(bad)?,
-        None => Shard::ALL,
-    };
-    let mut sweep = file::load(&args.sweep).map_err(|e| bad(e.to_string()))?;
-    if let Some(r) = args.replicates {
-        if sweep.axes.iter().any(|a| a.name == "replicates") {
-            bail!(bad(format!(
-                "--replicates {r}: {} sweeps `replicates` as an axis; change the axis in the file instead",
-                args.sweep.display()
-            )));
-        }
-        sweep.replicates = r;
+    let p = SweepRequest {
+        file: &args.sweep,
+        shard: args.shard.as_deref(),
+        replicates: args.replicates,
+        stop_when_decided: stop_flag(args.stop_when_decided, args.full_duration),
+        out: args.out.clone(),
+        jobs: args.jobs,
     }
-    if let Some(stop) = stop_flag(args.stop_when_decided, args.full_duration) {
-        sweep.stop_when_decided = stop;
+    .prepare()?;
+    for w in p.rejected_warnings() {
+        eprintln!("{w}");
     }
-    let plan = plan::Plan::new(sweep).map_err(|e| bad(e.to_string()))?;
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| exec::default_out(&plan.sweep.name));
-    let jobs = args.jobs.unwrap_or_else(default_jobs);
-    let label = if shard.count > 1 {
-        format!("sweep {} shard {shard}", plan.sweep.name)
-    } else {
-        format!("sweep {}", plan.sweep.name)
-    };
-    warn_rejected(&plan, &label);
     if args.force {
-        crate::force_clear(&out, "sweep")?;
+        crate::force_clear(&p.out, "sweep")?;
     }
-    let o = exec::execute(
-        &plan,
-        &out,
-        shard,
-        jobs,
-        &crate::progress::RunsProgress::new(&label),
-    )?;
-    say!(
-        "{label}: {} runs ({} now in {:.2} s on {jobs} thread{}, {} already done{})",
-        o.shard_runs,
-        o.ran,
-        o.seconds,
-        if jobs == 1 { "" } else { "s" },
-        o.skipped,
-        if o.errors > 0 {
-            format!(", {} could not start", o.errors)
-        } else {
-            String::new()
-        }
-    );
-    if shard.count > 1 {
+    let o = p.execute(&crate::progress::RunsProgress::new(&p.label))?;
+    say!("{}", p.outcome_line(&o));
+    if p.shard.count > 1 {
         say!(
-            "wrote {} (shard {shard}); combine the shards with `phaseswarm merge DIR... --out DIR`",
-            out.display()
+            "wrote {} (shard {}); combine the shards with `phaseswarm merge DIR... --out DIR`",
+            p.out.display(),
+            p.shard
         );
         return Ok(());
     }
-    let stats = phaseswarm_report::finish_sweep(&plan, &out, args.parquet)?;
-    print_summary(&plan, &stats);
-    say!("wrote {}", out.display());
+    let stats = phaseswarm_report::finish_sweep(&p.plan, &p.out, args.parquet)?;
+    print_summary(&p.plan, &stats, false);
+    say!("wrote {}", p.out.display());
     Ok(())
 }
 
@@ -251,7 +155,7 @@ pub fn merge(args: MergeArgs) -> Result<()> {
         plan.sweep.name,
         plan.total
     );
-    print_summary(&plan, &stats);
+    print_summary(&plan, &stats, false);
     say!("wrote {}", args.out.display());
     Ok(())
 }
@@ -303,7 +207,7 @@ pub fn study(args: StudyArgs) -> Result<()> {
     report::write_report(name, &done, &out, jobs, args.replicates, total)?;
     for d in &done {
         say!("{}:", d.name);
-        print_summary_with(&d.plan, &d.stats, name != "paper");
+        print_summary(&d.plan, &d.stats, name != "paper");
     }
     say!("wrote {}", out.join("STUDY.md").display());
     Ok(())

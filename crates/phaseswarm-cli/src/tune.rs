@@ -2,7 +2,7 @@
 //! file, the objective, the optimizers, the loop and the outputs) is [`phaseswarm_tune`].
 //! Format and method: `docs/tune.md`.
 
-use anyhow::{Result, anyhow};
+use anyhow::Result;
 use phaseswarm_tune::{engine, file, report};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -32,9 +32,8 @@ pub struct TuneArgs {
 
 /// Run `phaseswarm tune`.
 pub fn tune(args: TuneArgs) -> Result<()> {
-    let f = file::load(&args.tune).map_err(|e| anyhow!(e.to_string()))?;
-    let budget = args.budget.unwrap_or(f.budget);
-    let t = engine::Tune::new(f).map_err(|e| anyhow!(e.to_string()))?;
+    let t = engine::Tune::load(&args.tune)?;
+    let budget = args.budget.unwrap_or(t.file.budget);
     let out = args
         .out
         .clone()
@@ -60,29 +59,8 @@ pub fn tune(args: TuneArgs) -> Result<()> {
         if jobs == 1 { "" } else { "s" },
         r.runs.0 - r.runs.1
     );
-    for e in &r.held_out {
-        let s = e.value.success();
-        say!(
-            "  held-out {}: objective {:.4} [{:.4}, {:.4}], success {s}, {} of {} runs below r_s or r_so (failed runs)",
-            e.label(),
-            e.value.value,
-            e.value.lo,
-            e.value.hi,
-            e.value.violations,
-            e.value.n
-        );
-    }
-    let c = &r.cma[r.chosen];
-    let chosen: Vec<String> = t
-        .file
-        .search
-        .iter()
-        .zip(&c.values)
-        .map(|(p, v)| format!("{} = {}", p.name, report::short(*v)))
-        .collect();
-    say!("  chosen ({}): {}", c.label(), chosen.join(", "));
-    if let Some(w) = report::warning(&t, &r) {
-        say!("  warning: {w}");
+    for line in report::summary_lines(&t, &r) {
+        say!("{line}");
     }
     say!("wrote {}", out.display());
     Ok(())

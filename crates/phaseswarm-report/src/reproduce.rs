@@ -4,10 +4,11 @@
 //! the animations and viewer pages, `runs.csv` and `REPORT.md`.
 
 use phaseswarm_core::{Method, Scenario};
+use phaseswarm_runs::outdir::Claimed;
 use phaseswarm_runs::reproduce::{self as lib, Done, METHODS, SeedStats, seed_stats};
 use phaseswarm_runs::rundir::RunSummary;
 use phaseswarm_runs::stats::Proportion;
-use phaseswarm_runs::{Context, Result, bad};
+use phaseswarm_runs::{Context, Progress, Result, bad};
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -32,6 +33,51 @@ impl ReproduceSettings {
     /// replaced whole, any other refused.
     pub fn marker_inputs(&self) -> String {
         format!("seeds = {}\njitter = {}\n", self.seeds, self.jitter)
+    }
+}
+
+/// A reproduction checked and its directory taken ([`ReproduceSettings::prepare`]), not run.
+pub struct Reproduction<'a> {
+    settings: &'a ReproduceSettings,
+    base: Scenario,
+    jobs: Vec<lib::Job>,
+    t0: Instant,
+    /// How the output directory was taken (its note is the caller's to tell).
+    pub claimed: Claimed,
+}
+
+impl ReproduceSettings {
+    /// Resolve every scenario (and draw every jittered layout) before anything is written, so
+    /// that a jitter with no safe layout is reported without leaving output behind; then take
+    /// the output directory ([`phaseswarm_runs::outdir::claim`] with [`Self::marker_inputs`]).
+    pub fn prepare(&self) -> Result<Reproduction<'_>> {
+        let t0 = Instant::now();
+        let (base, jobs) = lib::jobs(self.seeds, self.jitter, &self.out)?;
+        let claimed = phaseswarm_runs::outdir::claim(
+            &self.out,
+            "reproduce",
+            &self.marker_inputs(),
+            self.force,
+        )?;
+        Ok(Reproduction {
+            settings: self,
+            base,
+            jobs,
+            t0,
+            claimed,
+        })
+    }
+}
+
+impl Reproduction<'_> {
+    /// Run every job on `threads` threads ([`phaseswarm_runs::reproduce::run`]), then write the
+    /// outputs ([`write_outputs`]); returns the number of runs and the seconds from
+    /// [`ReproduceSettings::prepare`] to the report.
+    pub fn run(self, threads: usize, progress: &dyn Progress) -> Result<(usize, f64)> {
+        let done = lib::run(&self.jobs, self.settings.jitter, threads, progress)?;
+        let sim_time = self.t0.elapsed().as_secs_f64();
+        let total = write_outputs(self.settings, &self.base, &done, self.t0, sim_time)?;
+        Ok((done.len(), total))
     }
 }
 

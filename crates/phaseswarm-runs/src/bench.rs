@@ -13,10 +13,12 @@
 //! two free cores would give is about `2 × cpu(T=1) / cpu(T=2)` when the pool is busy; the
 //! serial parts are not in that ratio (see `scripts/bench-instructions.sh`, part `threads`).
 
+use crate::atomic::AtomicFile;
 use crate::error::{Context, Result, bad};
 use crate::sweep::records::num;
 use phaseswarm_core::scenario::scaled_passage;
 use phaseswarm_core::{Method, Simulation};
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// How a configuration is timed.
@@ -54,6 +56,172 @@ impl Measurement {
             r.peak_rss.map_or(String::new(), |b| b.to_string()),
             r.cpu_ns.map_or(String::new(), num)
         )
+    }
+}
+
+/// The header of the printed table, one [`Bench::run`] line a row.
+pub fn table_header() -> String {
+    format!(
+        "{:>9} {:>3} {:>14} {:>21} {:>10} {:>30} {:>10} {:>6} {:>10} {:>12} {:>8} {:>8}",
+        "N",
+        "T",
+        "robot-steps/s",
+        "spread (min..max)",
+        "ns/r-step",
+        "sense/decide/measure/apply ns",
+        "CPU ns/r-s",
+        "nbrs",
+        "heap B/r",
+        "peak RSS",
+        "vs first",
+        "speedup"
+    )
+}
+
+/// What the columns of the printed table mean, told below it.
+pub const TABLE_NOTE: &str = "(stages: sense = neighbour-grid rebuild; decide = per-robot observation, forces, CBF rows, QP and integration; apply = the swap of the integrated state; CPU ns = all threads' CPU time per robot-step, which other load on the machine does not stretch; peak RSS is the process's high-water mark so far)";
+
+/// A `phaseswarm bench` checked, not measured yet: every swarm size at every thread count,
+/// and the CSV destination, opened first so that a bad path fails before minutes of measuring.
+pub struct Bench {
+    /// The method run.
+    pub method: Method,
+    /// Swarm sizes.
+    pub sizes: Vec<usize>,
+    /// Thread counts.
+    pub threads: Vec<usize>,
+    /// How each configuration is timed.
+    pub settings: BenchSettings,
+    csv: Option<(AtomicFile, PathBuf)>,
+    rows: Vec<Measurement>,
+}
+
+impl Bench {
+    /// Check the flags of `bench` (`robots` default to 1,000, 10,000 and 100,000, `threads` to
+    /// 1) and open the CSV destination `csv`, if any.
+    pub fn new(
+        method: &str,
+        robots: &[usize],
+        threads: &[usize],
+        settings: BenchSettings,
+        csv: Option<&Path>,
+    ) -> Result<Bench> {
+        let method = Method::from_name(method).ok_or_else(|| {
+            bad(format!(
+                "--method: unknown method \"{method}\" (expected one of: {})",
+                Method::ALL.map(|m| m.name()).join(", ")
+            ))
+        })?;
+        if settings.steps == 0 || settings.repeats == 0 {
+            return Err(bad("--steps and --repeats must be at least 1"));
+        }
+        let sizes = if robots.is_empty() {
+            vec![1_000, 10_000, 100_000]
+        } else {
+            robots.to_vec()
+        };
+        let max = phaseswarm_core::scenario::MAX_ROBOTS;
+        if let Some(n) = sizes.iter().find(|&&n| !(2..=max).contains(&n)) {
+            return Err(bad(format!("--robots {n}: must be between 2 and {max}")));
+        }
+        let csv = match csv {
+            Some(p) => Some((AtomicFile::create(p)?, p.to_path_buf())),
+            None => None,
+        };
+        let threads = if threads.is_empty() {
+            vec![1]
+        } else {
+            threads.to_vec()
+        };
+        if threads.contains(&0) {
+            return Err(bad("--threads must be at least 1"));
+        }
+        Ok(Bench {
+            method,
+            sizes,
+            threads,
+            settings,
+            csv,
+            rows: Vec::new(),
+        })
+    }
+
+    /// The line told before the table: what is measured, and on how many cores.
+    pub fn intro_line(&self) -> String {
+        let a = &self.settings;
+        format!(
+            "phaseswarm bench: method {}, scaled narrow passage, {} batches of {} steps after {} warm-up steps; {} cores available",
+            self.method,
+            a.repeats,
+            a.steps,
+            a.warmup,
+            crate::policy::available_threads()
+        )
+    }
+
+    /// Measure every configuration, each swarm size at every thread count, giving `row` the
+    /// table line of each as it is measured (with its ratios against the first configuration and
+    /// against one thread at the same size).
+    pub fn run(&mut self, mut row: impl FnMut(String)) -> Result<()> {
+        for &n in &self.sizes {
+            for &t in &self.threads {
+                let r = measure(n, t, self.method, &self.settings)?;
+                row(self.table_line(&r));
+                self.rows.push(r);
+            }
+        }
+        Ok(())
+    }
+
+    /// The table line of `r`, against the rows measured before it.
+    fn table_line(&self, r: &Measurement) -> String {
+        let ns = 1e9 / r.median;
+        let first = self.rows.first().map_or(1.0, |f| ns / (1e9 / f.median));
+        let speedup = self
+            .rows
+            .iter()
+            .find(|b| b.n == r.n && b.threads == 1)
+            .map_or("—".to_string(), |b| {
+                format!("{:.2}×", r.median / b.median)
+            });
+        let rss = r
+            .peak_rss
+            .map_or("?".to_string(), |b| format!("{:.1} MB", b as f64 / 1e6));
+        format!(
+            "{:>9} {:>3} {:>14.0} {:>21} {:>10.1} {:>30} {:>10} {:>6.2} {:>10.0} {:>12} {:>7.2}× {:>8}",
+            r.n,
+            r.threads,
+            r.median,
+            format!("{:.2e}..{:.2e}", r.min, r.max),
+            ns,
+            format!(
+                "{:.0}/{:.0}/{:.0}/{:.0}",
+                r.stages[0], r.stages[1], r.stages[2], r.stages[3]
+            ),
+            r.cpu_ns.map_or("?".to_string(), |c| format!("{c:.1}")),
+            r.neighbors,
+            r.heap_per_robot,
+            rss,
+            first,
+            speedup
+        )
+    }
+
+    /// Write the CSV table of the measured rows, if a destination was given; returns its path.
+    pub fn finish(self) -> Result<Option<PathBuf>> {
+        let Some((mut f, path)) = self.csv else {
+            return Ok(None);
+        };
+        let mut csv = String::from(CSV_HEADER);
+        for r in &self.rows {
+            csv.push_str(&r.csv_line());
+        }
+        use std::io::Write as _;
+        f.writer()
+            .write_all(csv.as_bytes())
+            .map_err(|e| bad(e.to_string()))?;
+        f.commit()?;
+        Ok(Some(path))
     }
 }
 

@@ -6,6 +6,7 @@
 use crate::error::{Error, Result, bad};
 use crate::outdir::Claimed;
 use crate::output::{self, OutputSelection};
+use crate::rundir::RunSummary;
 use crate::single::SingleRun;
 use phaseswarm_core::Scenario;
 use phaseswarm_core::faults::FaultValue;
@@ -88,6 +89,34 @@ impl TrajectoryPlan {
     pub fn interval(s: &Scenario, stride: usize) -> f64 {
         (stride * s.output_every) as f64 * s.params.control_period
     }
+
+    /// The notes of `run` on the trajectories of `s` (`budget_mb` as given by
+    /// `--trajectory-budget`): none written above [`TRAJECTORY_ROBOTS`], thinned above the
+    /// budget, or written whole above it.
+    pub fn notes(&self, s: &Scenario, budget_mb: u64) -> Vec<String> {
+        let mut notes = Vec::new();
+        if self.skipped_big {
+            notes.push(format!(
+                "note: {} robots: trajectories.csv is not written above {TRAJECTORY_ROBOTS} robots unless --trajectories is given",
+                s.robots.len()
+            ));
+        }
+        if self.stride > 1 {
+            notes.push(format!(
+                "note: trajectories.csv at every {} s would be about {}, above --trajectory-budget {budget_mb} MB; recording every {} s instead (about {}); --trajectories records every frame",
+                fmt_secs(TrajectoryPlan::interval(s, 1)),
+                output::human_bytes(self.full_bytes),
+                fmt_secs(TrajectoryPlan::interval(s, self.stride)),
+                output::human_bytes(output::trajectory_bytes(s, self.stride))
+            ));
+        } else if self.selection.trajectories && self.full_bytes > self.budget {
+            notes.push(format!(
+                "note: trajectories.csv will be about {} (--trajectories)",
+                output::human_bytes(self.full_bytes)
+            ));
+        }
+        notes
+    }
 }
 
 /// Seconds without trailing zeros: `0.1`, `2`, `0.02`.
@@ -126,6 +155,37 @@ pub fn outcome_words(success: Option<f64>, stall: Option<f64>) -> String {
         (None, Some(st)) => format!("deadlocked: stalled from {st:.2} s, never reached the target"),
         (None, None) => "did not reach the target (kept moving, never stalled)".into(),
     }
+}
+
+/// The line `phaseswarm run` prints of a finished run: its outcome in words, whether it
+/// arrived and stayed (or its failure mode), the distances, the relaxed QPs and the wall clock.
+pub fn summary_line(s: &RunSummary) -> String {
+    let verdict = if s.arrived_and_stayed == Some(true) && s.ended == "decided" {
+        format!(
+            "arrived and stayed, run ended there ({} s simulated)",
+            s.simulated_s
+        )
+    } else if s.arrived_and_stayed == Some(true) {
+        "arrived and stayed".to_string()
+    } else {
+        let cause = s.faults.as_ref().and_then(|f| f.failure_cause.as_deref());
+        format!(
+            "failure mode {}{} (docs/failure-modes.md)",
+            s.failure_mode.map_or("", |m| m.name()),
+            cause.map_or(String::new(), |c| format!(", {c}"))
+        )
+    };
+    format!(
+        "{} {} seed {}: {}; {verdict}; min pair distance {:.4} m, min clearance {:.4} m, {} relaxed QPs, {:.3} s wall clock",
+        s.scenario,
+        s.method,
+        s.seed,
+        outcome_words(s.success_time, s.stall_time),
+        s.min_pair_distance,
+        s.min_obstacle_clearance,
+        s.qp_relaxed_count,
+        s.wall_clock_s
+    )
 }
 
 /// The command-line overrides of a scenario (`run`'s flags).
@@ -283,6 +343,29 @@ impl PreparedRun {
     /// Take the output directory ([`claim_run_dir`]).
     pub fn claim(&self) -> Result<Claimed> {
         claim_run_dir(&self.out, &self.resolved, self.force)
+    }
+
+    /// The line `phaseswarm run` prints once the run has written its directory: where, and how
+    /// large its trajectories.csv is (and how densely written), or that there is none.
+    pub fn written_line(&self) -> String {
+        let out = &self.out;
+        match std::fs::metadata(out.join("trajectories.csv")) {
+            Ok(m) if self.trajectories.stride > 1 => format!(
+                "wrote {} (trajectories.csv {}, every {} s)",
+                out.display(),
+                output::human_bytes(m.len()),
+                fmt_secs(TrajectoryPlan::interval(
+                    &self.resolved,
+                    self.trajectories.stride
+                ))
+            ),
+            Ok(m) => format!(
+                "wrote {} (trajectories.csv {})",
+                out.display(),
+                output::human_bytes(m.len())
+            ),
+            Err(_) => format!("wrote {} (no trajectories.csv)", out.display()),
+        }
     }
 
     /// Run into the claimed directory ([`output::write_run`]), reporting the steps to

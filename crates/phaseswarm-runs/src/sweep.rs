@@ -23,11 +23,22 @@ pub mod merge;
 pub mod parquet;
 pub mod plan;
 pub mod records;
+pub mod request;
 pub mod scene;
 pub mod summary;
 
 use crate::Result;
 use std::path::Path;
+
+/// `--parquet` on a build without the `parquet` feature: an error saying how to get one.
+pub fn check_parquet(asked: bool) -> Result<()> {
+    if asked && !cfg!(feature = "parquet") {
+        return Err(crate::bad(
+            "--parquet: this build has no Parquet support; rebuild with `cargo build --release --features parquet` (the CSV files are always written)",
+        ));
+    }
+    Ok(())
+}
 
 /// File name of the per-configuration summary of a sweep directory.
 pub const SUMMARY: &str = "summary.csv";

@@ -225,6 +225,13 @@ impl Tune {
         })
     }
 
+    /// Read the tune file `path` ([`crate::file::load`]) and check it ([`Tune::new`]), each
+    /// error as the message a user reads.
+    pub fn load(path: &Path) -> Result<Tune> {
+        let f = crate::file::load(path).map_err(|e| bad(e.to_string()))?;
+        Tune::new(f).map_err(|e| bad(e.to_string()))
+    }
+
     /// The base values of the searched settings.
     pub fn base_values(&self) -> Vec<f64> {
         self.file

@@ -159,6 +159,41 @@ pub fn short(v: f64) -> String {
     }
 }
 
+/// The lines `phaseswarm tune` prints below its first: each held-out evaluation, the chosen
+/// parameters and the [`warning`], if any.
+pub fn summary_lines(tune: &Tune, r: &TuneResult) -> Vec<String> {
+    let mut lines: Vec<String> = r
+        .held_out
+        .iter()
+        .map(|e| {
+            let v = &e.value;
+            format!(
+                "  held-out {}: objective {:.4} [{:.4}, {:.4}], success {}, {} of {} runs below r_s or r_so (failed runs)",
+                e.label(),
+                v.value,
+                v.lo,
+                v.hi,
+                v.success(),
+                v.violations,
+                v.n
+            )
+        })
+        .collect();
+    let c = &r.cma[r.chosen];
+    let chosen: Vec<String> = tune
+        .file
+        .search
+        .iter()
+        .zip(&c.values)
+        .map(|(p, v)| format!("{} = {}", p.name, short(*v)))
+        .collect();
+    lines.push(format!("  chosen ({}): {}", c.label(), chosen.join(", ")));
+    if let Some(w) = warning(tune, r) {
+        lines.push(format!("  warning: {w}"));
+    }
+    lines
+}
+
 /// Why the chosen parameters should not be used as they are, if so: they do worse than the base
 /// parameters on the held-out layouts, or some of their held-out runs violate safety.
 pub fn warning(tune: &Tune, r: &TuneResult) -> Option<String> {

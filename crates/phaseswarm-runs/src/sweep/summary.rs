@@ -17,6 +17,41 @@ pub fn quantile(sorted: &[f64], p: f64) -> f64 {
     sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
 }
 
+/// The line of one configuration's rates in the summaries `phaseswarm sweep`, `merge` and
+/// `study` print, with the arrive-and-stay rate first when `arrive_first` (the headline of the
+/// `robust` and `faults` studies: reaching the target alone can be a passing visit).
+pub fn config_line(plan: &Plan, s: &ConfigStats, arrive_first: bool) -> String {
+    let c = &plan.configs[s.config];
+    let mut line = if s.success.n == 0 {
+        format!("  [{}] {}: no run could start", s.config, plan.describe(c))
+    } else if arrive_first {
+        format!(
+            "  [{}] {}: arrived and stayed {}, reached the target {}",
+            s.config,
+            plan.describe(c),
+            s.arrived,
+            s.success
+        )
+    } else {
+        format!(
+            "  [{}] {}: reached the target {}",
+            s.config,
+            plan.describe(c),
+            s.success
+        )
+    };
+    if s.deadlock.n > 0 {
+        line.push_str(&format!(", deadlocked {}", s.deadlock));
+    }
+    if s.below_rs.k > 0 {
+        line.push_str(&format!(", below r_s {}", s.below_rs));
+    }
+    if s.errors > 0 {
+        line.push_str(&format!(", {} runs could not start", s.errors));
+    }
+    line
+}
+
 /// Statistics of one configuration.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ConfigStats {
