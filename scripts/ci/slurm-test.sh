@@ -148,7 +148,7 @@ done
 sinfo
 
 # ---- The sweep, as a 4-task array, then merged.
-sweep="$repo/crates/phaseswarm-report/tests/fixtures/small.toml"
+sweep="$repo/crates/phaseswarm-testkit/fixtures/small.toml"
 out="$tmp/out/slurm"
 say "submitting a 4-task array sweep of $sweep"
 jobid=$(PHASESWARM="$bin" sbatch --parsable --wait --array=0-3 --cpus-per-task=1 \

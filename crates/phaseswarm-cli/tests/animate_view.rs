@@ -86,8 +86,8 @@ fn animate_view_and_export_print_what_they_wrote() {
             &["ffmpeg", "PATH", "GIF"],
         ),
     ] {
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_phaseswarm"))
-            .args(args)
+        let o = common::PHASESWARM
+            .command(args)
             .env("PATH", tmp.path().join("no-bin"))
             .output()
             .unwrap();

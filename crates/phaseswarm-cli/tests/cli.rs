@@ -2,60 +2,22 @@
 //! temporary directory and checks exit codes, messages and the files it writes. The run
 //! directory itself is tested through the library (phaseswarm-runs' tests/run_command.rs).
 //!
-//! The scene `tests/fixtures/small-gap.toml` (5 robots, a wall with a gap, 25 s) keeps the runs
-//! to milliseconds; `reproduce` runs the built-in narrow passage with one seed per method.
+//! The scene `small-gap.toml` of phaseswarm-testkit (5 robots, a wall with a gap, 25 s) keeps
+//! the runs to milliseconds; `reproduce` runs the built-in narrow passage with one seed per
+//! method.
 
+use phaseswarm_testkit::run_dir::contents as run_dir_files;
+use phaseswarm_testkit::{assert_no_output, read, small_gap as small, walk};
 use std::fs;
 use std::path::{Path, PathBuf};
 use tempfile::TempDir;
 
 mod common;
-use common::{bad, fixture, phaseswarm, s as p, text};
-
-// Helpers
-
-fn small() -> PathBuf {
-    fixture("small-gap.toml")
-}
+use common::{PHASESWARM, bad, phaseswarm, s as p, text};
 
 /// Run and require exit code 0; returns stdout.
 fn ok(cwd: &Path, args: &[&str]) -> String {
-    text(&common::ok(cwd, args).stdout)
-}
-
-/// `dir` is absent, or an empty directory.
-fn assert_no_output(dir: &Path) {
-    if dir.exists() {
-        let left: Vec<PathBuf> = walk(dir);
-        assert!(
-            left.is_empty(),
-            "{} was left behind with {left:?}",
-            dir.display()
-        );
-        assert!(dir.is_dir(), "{} was left behind as a file", dir.display());
-    }
-}
-
-/// Every file under `dir`, recursively, sorted.
-fn walk(dir: &Path) -> Vec<PathBuf> {
-    let mut files = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in fs::read_dir(&d).unwrap_or_else(|e| panic!("cannot list {}: {e}", d.display())) {
-            let p = e.expect("directory entry").path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                files.push(p);
-            }
-        }
-    }
-    files.sort();
-    files
-}
-
-fn read(path: &Path) -> String {
-    fs::read_to_string(path).unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()))
+    PHASESWARM.ok_stdout(cwd, args)
 }
 
 // check and params
@@ -421,27 +383,6 @@ fn bad_output_directory() {
     assert_eq!(read(&file), "x");
 }
 
-/// Every file of `dir` (hidden ones included) with its bytes, `summary.json` without its
-/// `wall_clock_s` line (the one value that differs between two runs of the same inputs).
-fn run_dir_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    walk(dir)
-        .into_iter()
-        .map(|f| {
-            let name = f.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
-            let mut bytes = fs::read(&f).unwrap();
-            if name == "summary.json" {
-                let text = String::from_utf8(bytes).unwrap();
-                let kept: Vec<&str> = text
-                    .lines()
-                    .filter(|l| !l.contains("\"wall_clock_s\""))
-                    .collect();
-                bytes = kept.join("\n").into_bytes();
-            }
-            (name, bytes)
-        })
-        .collect()
-}
-
 #[test]
 fn run_writes_what_the_shared_single_run_writes() {
     use phaseswarm_runs::{output, policy, single::SingleRun};
@@ -523,9 +464,9 @@ fn reproduce_rejects_a_negative_jitter() {
 /// exit 0, no panic message — as a Unix tool killed by SIGPIPE, not a crash.
 #[test]
 fn closed_stdout_is_not_a_panic() {
-    use std::process::{Command, Stdio};
-    let mut child = Command::new(env!("CARGO_BIN_EXE_phaseswarm"))
-        .arg("params")
+    use std::process::Stdio;
+    let mut child = PHASESWARM
+        .command(&["params"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()

@@ -12,7 +12,7 @@ use common::{bad, fixture, ok, s, text};
 fn sweep_merge_and_study_print_progress_summaries_and_notes() {
     let tmp = TempDir::new().unwrap();
     let t = tmp.path();
-    let (sweep, a) = (fixture("small-sweep.toml"), t.join("a"));
+    let (sweep, a) = (fixture("small.toml"), t.join("a"));
     let out = ok(t, &["sweep", s(&sweep), "--out", s(&a), "--jobs", "2"]);
     let stdout = text(&out.stdout);
     assert!(stdout.contains("sweep small: 24 runs"), "{stdout}");
@@ -159,7 +159,7 @@ fn runs_stop_when_decided_where_asked() {
         &["run", "--stop-when-decided", "--full-duration"],
         &["--full-duration"],
     );
-    let sweep = fixture("small-sweep.toml");
+    let sweep = fixture("small.toml");
     let (on, off) = (t.join("on"), t.join("off"));
     ok(t, &["sweep", s(&sweep), "--out", s(&on), "--jobs", "1"]);
     ok(

@@ -2,16 +2,19 @@
 //! runs it ([`phaseswarm_runs::reproduce`] for the runs, [`phaseswarm_report::reproduce`] for
 //! the figures, animations and REPORT.md), with one or two seeds per method.
 
-use phaseswarm_report::reproduce::{ReproduceSettings, write_outputs};
-use phaseswarm_runs::policy::{Overrides, RunRequest, TrajectoryRequest};
+use phaseswarm_report::reproduce::ReproduceSettings;
 use phaseswarm_runs::{NoProgress, Result};
-use serde_json::Value;
+use phaseswarm_testkit::csv::Csv;
+use phaseswarm_testkit::run::ok;
+use phaseswarm_testkit::run_dir::{assert_same_run, close, num, summary};
+use phaseswarm_testkit::{
+    assert_no_output, assert_no_partial_files, err_naming, read, read_bytes, s as p,
+};
 use std::fs;
-use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::path::Path;
 use tempfile::TempDir;
 
-/// `phaseswarm reproduce --seeds SEEDS --jitter JITTER --out OUT [--force]`.
+/// `phaseswarm reproduce --seeds SEEDS --jitter JITTER --out OUT [--force]` (2 threads).
 fn reproduce(seeds: usize, jitter: f64, out: &Path, force: bool) -> Result<()> {
     let st = ReproduceSettings {
         seeds,
@@ -19,180 +22,12 @@ fn reproduce(seeds: usize, jitter: f64, out: &Path, force: bool) -> Result<()> {
         out: out.to_path_buf(),
         force,
     };
-    let t0 = Instant::now();
-    let (base, jobs) = phaseswarm_runs::reproduce::jobs(seeds, jitter, out)?;
-    phaseswarm_runs::outdir::claim(out, "reproduce", &st.marker_inputs(), force)?;
-    let done = phaseswarm_runs::reproduce::run(&jobs, jitter, 2, &NoProgress)?;
-    write_outputs(&st, &base, &done, t0, t0.elapsed().as_secs_f64())?;
-    Ok(())
+    st.prepare()?.run(2, &NoProgress).map(|_| ())
 }
 
 /// The error of `r`, naming every needle.
 fn bad<T>(r: Result<T>, needles: &[&str]) {
-    let e = match r {
-        Ok(_) => panic!("expected an error with {needles:?}"),
-        Err(e) => e.to_string(),
-    };
-    for n in needles {
-        assert!(e.contains(n), "the error lacks {n:?}: {e}");
-    }
-}
-
-/// `phaseswarm run` of `scenario` (the built-in one when `None`) with `method`, and with
-/// `seed` and `jitter` when given, into `out`.
-fn run(
-    scenario: Option<&Path>,
-    method: Option<&str>,
-    seeded: Option<(u64, f64)>,
-    traj: bool,
-    out: &Path,
-) {
-    let req = RunRequest {
-        scenario,
-        robots: None,
-        gap: None,
-        overrides: Overrides {
-            method,
-            seed: seeded.map(|s| s.0),
-            jitter: seeded.map(|s| s.1),
-            set: &[],
-        },
-        trajectories: TrajectoryRequest {
-            none: !traj,
-            all: false,
-            budget_mb: 200,
-        },
-        threads: None,
-        out: Some(out.to_path_buf()),
-        force: false,
-    };
-    let prepared = req.prepare().unwrap();
-    prepared.claim().unwrap();
-    prepared.execute(&NoProgress).unwrap();
-}
-
-fn read(path: &Path) -> String {
-    fs::read_to_string(path).unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()))
-}
-
-fn read_bytes(path: &Path) -> Vec<u8> {
-    fs::read(path).unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()))
-}
-
-fn summary(dir: &Path) -> Value {
-    serde_json::from_str(&read(&dir.join("summary.json"))).expect("summary.json parses")
-}
-
-/// summary.json without its one run-dependent line (`wall_clock_s`).
-fn summary_without_wall_clock(dir: &Path) -> String {
-    read(&dir.join("summary.json"))
-        .lines()
-        .filter(|l| !l.contains("\"wall_clock_s\""))
-        .collect::<Vec<_>>()
-        .join("\n")
-}
-
-fn num(v: &Value, key: &str) -> f64 {
-    v[key]
-        .as_f64()
-        .unwrap_or_else(|| panic!("summary.{key} is not a number: {}", v[key]))
-}
-
-fn close(a: f64, b: f64) -> bool {
-    (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1.0)
-}
-
-fn assert_same_run(a: &Path, b: &Path) {
-    for f in ["series.csv", "trajectories.csv", "scenario.resolved.toml"] {
-        assert!(
-            read_bytes(&a.join(f)) == read_bytes(&b.join(f)),
-            "{f} differs"
-        );
-    }
-    assert_eq!(summary_without_wall_clock(a), summary_without_wall_clock(b));
-}
-
-/// A CSV file without quoting: header and rows of cells.
-struct Csv {
-    header: String,
-    rows: Vec<Vec<String>>,
-}
-
-impl Csv {
-    fn read(path: &Path) -> Csv {
-        let s = read(path);
-        let mut lines = s.lines();
-        let header = lines.next().expect("a header").to_string();
-        let rows = lines
-            .map(|l| l.split(',').map(str::to_string).collect())
-            .collect();
-        Csv { header, rows }
-    }
-
-    fn col(&self, name: &str) -> usize {
-        self.header
-            .split(',')
-            .position(|h| h == name)
-            .expect("column")
-    }
-}
-
-/// `dir` is absent, or an empty directory.
-fn assert_no_output(dir: &Path) {
-    if dir.exists() {
-        let left: Vec<PathBuf> = walk(dir);
-        assert!(
-            left.is_empty(),
-            "{} was left behind with {left:?}",
-            dir.display()
-        );
-        assert!(dir.is_dir(), "{} was left behind as a file", dir.display());
-    }
-}
-
-/// Every file under `dir`, recursively, sorted.
-fn walk(dir: &Path) -> Vec<PathBuf> {
-    let mut files = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in fs::read_dir(&d).unwrap_or_else(|e| panic!("cannot list {}: {e}", d.display())) {
-            let p = e.expect("directory entry").path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                files.push(p);
-            }
-        }
-    }
-    files.sort();
-    files
-}
-
-/// No temporary file is left in `dir`: every file is written under a hidden temporary name
-/// (run files, reports and MP4s as `.NAME.partial`, figures and GIFs by the viz crate as
-/// `.NAME.tmp-…`) and renamed into place, so any hidden file but the output marker is one left
-/// behind. Returns the figures (PNG, SVG) and GIFs seen, so a caller can check they were there.
-fn assert_no_partial_files(dir: &Path) -> usize {
-    let files = walk(dir);
-    let partial: Vec<&PathBuf> = files
-        .iter()
-        .filter(|p| {
-            p.file_name().is_some_and(|n| {
-                let n = n.to_string_lossy();
-                (n.starts_with('.') && n != ".phaseswarm-output.json")
-                    || n.contains(".partial")
-                    || n.contains(".tmp-")
-            })
-        })
-        .collect();
-    assert!(partial.is_empty(), "temporary files left: {partial:?}");
-    files
-        .iter()
-        .filter(|p| {
-            p.extension()
-                .is_some_and(|e| e == "png" || e == "svg" || e == "gif")
-        })
-        .count()
+    err_naming(r, needles);
 }
 
 const FIGURES: [&str; 7] = [
@@ -231,7 +66,10 @@ fn reproduce_never_leaves_stale_seeds() {
     assert_eq!(Csv::read(&out.join("runs.csv")).rows.len(), 6);
     // A run directory is not a reproduction.
     let run_dir = tmp.path().join("run");
-    run(None, None, None, false, &run_dir);
+    ok(
+        tmp.path(),
+        &["run", "--no-trajectories", "--out", p(&run_dir)],
+    );
     bad(
         reproduce(1, 0.1, &run_dir, false),
         &["`phaseswarm run`, not of `reproduce`"],
@@ -340,12 +178,24 @@ fn reproduce_writes_report_figures_and_runs() {
     // `run --method M --seed 0 --jitter 0.1`; a seed run's resolved file re-runs identically.
     for m in METHODS {
         let e = tmp.path().join(format!("exact-{m}"));
-        run(None, Some(m), None, true, &e);
+        ok(tmp.path(), &["run", "--method", m, "--out", p(&e)]);
         assert_same_run(&e, &out.join("exact").join(m));
 
         let seed_dir = out.join("seeds").join(m).join("seed-0000");
         let s = tmp.path().join(format!("seed-{m}"));
-        run(None, Some(m), Some((0, 0.1)), false, &s);
+        let seeded = [
+            "--method",
+            m,
+            "--seed",
+            "0",
+            "--jitter",
+            "0.1",
+            "--no-trajectories",
+        ];
+        ok(
+            tmp.path(),
+            &[&["run"][..], &seeded, &["--out", p(&s)]].concat(),
+        );
         for f in ["series.csv", "scenario.resolved.toml"] {
             assert!(
                 read_bytes(&s.join(f)) == read_bytes(&seed_dir.join(f)),
@@ -353,13 +203,9 @@ fn reproduce_writes_report_figures_and_runs() {
             );
         }
         let again = tmp.path().join(format!("again-{m}"));
-        run(
-            Some(&seed_dir.join("scenario.resolved.toml")),
-            None,
-            None,
-            false,
-            &again,
-        );
+        let resolved = seed_dir.join("scenario.resolved.toml");
+        let again_args = ["run", p(&resolved), "--no-trajectories", "--out", p(&again)];
+        ok(tmp.path(), &again_args);
         assert!(
             read_bytes(&again.join("series.csv")) == read_bytes(&seed_dir.join("series.csv")),
             "{m}: re-run differs"

@@ -4,14 +4,18 @@
 //! full study is `#[ignore]`d (run it with `cargo test --release -p phaseswarm-report --test
 //! sweep -- --ignored`).
 //!
-//! This file holds the helpers (fixtures, CSV rows, the sweep, merge and study calls); the tests
+//! This file holds the sweep, merge and study calls (the fixtures and CSV readers are
+//! phaseswarm-testkit's); the tests
 //! are in `sweep/`: sweeps and merges (`sweeps.rs`), studies (`studies.rs`) and the Parquet
 //! outputs (`parquet_files.rs`, with the feature `parquet`).
 
-use phaseswarm_runs::sweep::exec::{self, Outcome, Shard};
-use phaseswarm_runs::sweep::{file, plan::Plan, summary::ConfigStats};
-use phaseswarm_runs::{NoProgress, Progress, Result, bad};
-use std::collections::HashMap;
+use phaseswarm_runs::sweep::exec::Outcome;
+use phaseswarm_runs::sweep::request::SweepRequest;
+use phaseswarm_runs::sweep::{plan::Plan, summary::ConfigStats};
+use phaseswarm_runs::{NoProgress, Progress, Result};
+use phaseswarm_testkit::csv::{data_rows, rows};
+use phaseswarm_testkit::files::walk_relative as files;
+use phaseswarm_testkit::{err_naming as bad_with, fixture, read};
 use std::fs;
 use std::path::{Path, PathBuf};
 
@@ -22,30 +26,6 @@ mod parquet_files;
 mod studies;
 #[path = "sweep/sweeps.rs"]
 mod sweeps;
-
-fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fixtures")
-        .join(name)
-}
-
-fn read(p: &Path) -> String {
-    fs::read_to_string(p).unwrap_or_else(|e| panic!("cannot read {}: {e}", p.display()))
-}
-
-/// Rows of a CSV (quoted cells as the sweep writes them), as maps from header to cell.
-fn rows(path: &Path) -> Vec<HashMap<String, String>> {
-    let t = read(path);
-    let mut lines = t.lines();
-    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
-    lines
-        .map(|l| {
-            let cells = phaseswarm_runs::sweep::records::split(l).expect("a CSV row");
-            assert_eq!(cells.len(), header.len(), "{l}");
-            header.iter().cloned().zip(cells).collect()
-        })
-        .collect()
-}
 
 /// The flags of `phaseswarm sweep`.
 #[derive(Default)]
@@ -66,26 +46,26 @@ struct Swept {
 
 /// The sweep file `path` into `out`, as `phaseswarm sweep` runs it (2 jobs).
 fn sweep(path: &Path, out: &Path, f: Flags<'_>) -> Result<Swept> {
-    let shard = match f.shard {
-        Some(s) => Shard::parse(s).map_err(bad)?,
-        None => Shard::ALL,
-    };
-    let mut file = file::load(path).map_err(|e| bad(e.to_string()))?;
-    if let Some(r) = f.replicates {
-        file.replicates = r;
+    let prepared = SweepRequest {
+        file: path,
+        shard: f.shard,
+        replicates: f.replicates,
+        stop_when_decided: None,
+        out: Some(out.to_path_buf()),
+        jobs: Some(2),
     }
-    let plan = Plan::new(file).map_err(|e| bad(e.to_string()))?;
+    .prepare()?;
     if f.force {
         phaseswarm_runs::outdir::force_clear(out)?;
     }
-    let outcome = exec::execute(&plan, out, shard, 2, f.progress.unwrap_or(&NoProgress))?;
-    let stats = if shard.count > 1 {
+    let outcome = prepared.execute(f.progress.unwrap_or(&NoProgress))?;
+    let stats = if prepared.shard.count > 1 {
         Vec::new()
     } else {
-        phaseswarm_report::finish_sweep(&plan, out, f.parquet)?
+        phaseswarm_report::finish_sweep(&prepared.plan, out, f.parquet)?
     };
     Ok(Swept {
-        plan,
+        plan: prepared.plan,
         outcome,
         stats,
     })
@@ -93,18 +73,6 @@ fn sweep(path: &Path, out: &Path, f: Flags<'_>) -> Result<Swept> {
 
 fn ok_sweep(path: &Path, out: &Path, f: Flags<'_>) -> Swept {
     sweep(path, out, f).unwrap_or_else(|e| panic!("sweep {}: {e}", path.display()))
-}
-
-/// The error of `r`, naming every needle.
-fn bad_with<T>(r: Result<T>, needles: &[&str]) -> String {
-    let e = match r {
-        Ok(_) => panic!("expected an error with {needles:?}"),
-        Err(e) => e.to_string(),
-    };
-    for n in needles {
-        assert!(e.contains(n), "the error lacks {n:?}: {e}");
-    }
-    e
 }
 
 fn merge(dirs: &[&Path], out: &Path) -> Result<(Plan, usize)> {
@@ -135,27 +103,4 @@ fn runs_without_wall_clock(dir: &Path) -> String {
     t.lines()
         .map(|l| l.rsplit_once(',').expect("cells").0.to_string() + "\n")
         .collect()
-}
-
-fn files(dir: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                out.push(p.strip_prefix(dir).unwrap().to_path_buf());
-            }
-        }
-    }
-    out.sort();
-    out
-}
-
-fn data_rows(path: &Path) -> usize {
-    fs::read_to_string(path)
-        .map(|t| t.matches('\n').count().saturating_sub(1))
-        .unwrap_or(0)
 }

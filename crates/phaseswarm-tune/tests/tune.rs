@@ -2,7 +2,9 @@
 //! `tests/fixtures/corridor.toml`, where the time to target is known in closed form (9/v + m/k_d
 //! s at cruise speed v, when that is within the duration).
 
-use phaseswarm_runs::{NoProgress, Progress, bad};
+use phaseswarm_runs::{NoProgress, Progress};
+use phaseswarm_testkit::csv::{float as f, rows};
+use phaseswarm_testkit::read;
 use phaseswarm_tune::engine::{self, Runner, SweepRunner, Tune, TuneResult};
 use phaseswarm_tune::{file, report};
 use std::collections::HashMap;
@@ -17,23 +19,6 @@ fn fixture(name: &str) -> PathBuf {
         .join(name)
 }
 
-fn read(p: &Path) -> String {
-    fs::read_to_string(p).unwrap_or_else(|e| panic!("cannot read {}: {e}", p.display()))
-}
-
-/// Rows of a CSV (quoted cells as the sweep writes them), as maps from header to cell.
-fn csv_rows(path: &Path) -> Vec<HashMap<String, String>> {
-    let t = read(path);
-    let mut lines = t.lines();
-    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
-    lines
-        .map(|l| {
-            let cells = phaseswarm_runs::sweep::records::split(l).expect("a CSV row");
-            header.iter().cloned().zip(cells).collect()
-        })
-        .collect()
-}
-
 /// Run the tune `file` into `out` as `phaseswarm tune` does, with `runner`.
 fn tune_with(
     file: &Path,
@@ -41,9 +26,8 @@ fn tune_with(
     budget: Option<u64>,
     runner: &dyn Runner,
 ) -> phaseswarm_runs::Result<(Tune, TuneResult)> {
-    let f = file::load(file).map_err(|e| bad(e.to_string()))?;
-    let budget = budget.unwrap_or(f.budget);
-    let t = Tune::new(f).map_err(|e| bad(e.to_string()))?;
+    let t = Tune::load(file)?;
+    let budget = budget.unwrap_or(t.file.budget);
     let r = engine::run_tune(&t, out, budget, runner)?;
     report::write_all(&t, &r, out)?;
     Ok((t, r))
@@ -55,12 +39,6 @@ fn tune(file: &Path, out: &Path, budget: Option<u64>, jobs: usize) -> (Tune, Tun
         progress: |_: &str| NoProgress,
     };
     tune_with(file, out, budget, &runner).unwrap_or_else(|e| panic!("{e}"))
-}
-
-fn f(row: &HashMap<String, String>, k: &str) -> f64 {
-    row[k]
-        .parse()
-        .unwrap_or_else(|_| panic!("{k} = {:?}", row[k]))
 }
 
 /// Time to target at cruise speed `v` in the corridor: 9 m at v, plus the lag m/k_d = 0.05 s of
@@ -85,7 +63,7 @@ fn a_tune_finds_the_known_optimum_and_best_toml_runs() {
     ] {
         assert!(out.join(f).exists(), "{f}");
     }
-    let rows = csv_rows(&out.join("tune.csv"));
+    let rows = rows(&out.join("tune.csv"));
     let training: Vec<_> = rows.iter().filter(|r| r["phase"] == "training").collect();
     assert_eq!(training.len(), 48, "24 evaluations per optimizer");
     // Every evaluation agrees with the closed form (to one control period and rounding).
@@ -246,8 +224,8 @@ fn an_interrupted_or_extended_tune_resumes_to_the_same_result() {
     tune(&file, &ext, Some(10), 2);
     let (_, r) = tune(&file, &ext, None, 2);
     assert!(r.runs.1 < total, "{}", r.runs.1);
-    let mine = csv_rows(&ext.join("tune.csv"));
-    let theirs = csv_rows(&full.join("tune.csv"));
+    let mine = rows(&ext.join("tune.csv"));
+    let theirs = rows(&full.join("tune.csv"));
     let training = |rows: &[HashMap<String, String>]| -> Vec<HashMap<String, String>> {
         rows.iter()
             .filter(|r| r["phase"] == "training")
@@ -334,7 +312,7 @@ fn a_budget_of_one_reports_what_it_did() {
     let out = tmp.path().join("t");
     let (_, r) = tune(&fixture("corridor-time.toml"), &out, Some(1), 1);
     assert!(r.held_out.iter().all(|e| e.value.violations == 0));
-    let rows = csv_rows(&out.join("tune.csv"));
+    let rows = rows(&out.join("tune.csv"));
     // 2 optimizers × (1 training + 1 re-evaluation) + 3 held-out evaluations.
     assert_eq!(rows.len(), 7, "{rows:?}");
     for r in &rows {

@@ -3,6 +3,7 @@
 //! run directory (the built-in narrow passage, 200 s, made once per test process under
 //! `CARGO_TARGET_TMPDIR`), and on damaged copies of it.
 
+use phaseswarm_testkit::files::names as files;
 use phaseswarm_viz::animate::{AnimateOptions, parse_size, render_animation};
 use phaseswarm_viz::export::export_mcap;
 use phaseswarm_viz::mcap::Profile;
@@ -15,22 +16,7 @@ use tempfile::TempDir;
 
 /// The error of `r`, with every needle in its message (chain included).
 fn bad<T>(r: phaseswarm_runs::Result<T>, needles: &[&str]) -> String {
-    let e = match r {
-        Ok(_) => panic!("expected an error with {needles:?}"),
-        Err(e) => {
-            let mut s = e.to_string();
-            let mut src = std::error::Error::source(&e);
-            while let Some(c) = src {
-                s.push_str(&format!(": {c}"));
-                src = c.source();
-            }
-            s
-        }
-    };
-    for n in needles {
-        assert!(e.contains(n), "expected `{n}` in the message: {e}");
-    }
-    e
+    phaseswarm_testkit::err_naming(r, needles)
 }
 
 /// The default options with `f` applied.
@@ -87,15 +73,6 @@ fn copy_run(tmp: &TempDir, name: &str) -> PathBuf {
         fs::copy(narrow_passage().join(f), dst.join(f)).unwrap();
     }
     dst
-}
-
-fn files(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
 }
 
 /// Nothing but the run's own files is in `dir` (no output, no partial file).

@@ -2,7 +2,37 @@
 //! ignored `paper`) and `faults` studies run and reported.
 
 use super::*;
+use std::collections::HashMap;
 use tempfile::TempDir;
+
+/// The study `name` into `dir` ([`study`]); its `STUDY.md`, which must hold each of `needles`.
+fn study_md(name: &str, dir: &Path, needles: &[&str]) -> String {
+    study(name, dir).unwrap();
+    let md = read(&dir.join("STUDY.md"));
+    for needle in needles {
+        assert!(md.contains(needle), "STUDY.md lacks {needle:?}:\n{md}");
+    }
+    md
+}
+
+/// The rows of `runs.csv` of the study sweep `dir`: `settings` settings of every one of
+/// `methods`, in file order, each run ok on the held-out seed (replicate r has seed 1000 + r).
+fn held_out_runs(dir: &Path, settings: usize, methods: &[&str]) -> Vec<HashMap<String, String>> {
+    let runs = rows(&dir.join("runs.csv"));
+    let sweep = dir.display();
+    assert_eq!(runs.len(), settings * methods.len(), "{sweep}");
+    for r in &runs {
+        assert_eq!(r["seed"], "1000", "{sweep}");
+        assert_eq!(r["status"], "ok", "{sweep}: {r:?}");
+    }
+    let got: Vec<&str> = runs
+        .iter()
+        .take(methods.len())
+        .map(|r| r["method"].as_str())
+        .collect();
+    assert_eq!(got, methods, "{sweep}: every method, in file order");
+    runs
+}
 
 #[test]
 fn a_study_directory_holding_other_files_is_refused() {
@@ -18,24 +48,24 @@ fn a_study_directory_holding_other_files_is_refused() {
 fn the_robust_study_runs_every_method_on_held_out_seeds() {
     let tmp = TempDir::new().unwrap();
     let dir = tmp.path().join("robust");
-    study("robust", &dir).unwrap();
-    let md = read(&dir.join("STUDY.md"));
-    for needle in [
-        "# phaseswarm study `robust`",
-        "`phaseswarm study robust --replicates 1`",
-        "## Arrive-and-stay rate by setting and method",
-        "## Failure modes by method, over every setting",
-        "| `cbf-perturb` |",
-        "| gap: gap = 2 |",
-        "| size-78 |",
-        "| course-slalom |",
-        "| course-forest |",
-        "## Safety",
-        "| runs below r_so − 1e-6 |",
-        "(gap/plots/arrived_vs_method.png)",
-    ] {
-        assert!(md.contains(needle), "STUDY.md lacks {needle:?}:\n{md}");
-    }
+    study_md(
+        "robust",
+        &dir,
+        &[
+            "# phaseswarm study `robust`",
+            "`phaseswarm study robust --replicates 1`",
+            "## Arrive-and-stay rate by setting and method",
+            "## Failure modes by method, over every setting",
+            "| `cbf-perturb` |",
+            "| gap: gap = 2 |",
+            "| size-78 |",
+            "| course-slalom |",
+            "| course-forest |",
+            "## Safety",
+            "| runs below r_so − 1e-6 |",
+            "(gap/plots/arrived_vs_method.png)",
+        ],
+    );
     assert!(dir.join("scenes/scenarios/course-slalom.toml").is_file());
     assert!(dir.join("scenes/scenarios/course-forest.toml").is_file());
     let methods = [
@@ -63,12 +93,8 @@ fn the_robust_study_runs_every_method_on_held_out_seeds() {
         ("course-slalom", 1),
         ("course-forest", 1),
     ] {
-        let runs = rows(&dir.join(sweep).join("runs.csv"));
-        assert_eq!(runs.len(), settings * methods.len(), "{sweep}");
+        let runs = held_out_runs(&dir.join(sweep), settings, &methods);
         for r in &runs {
-            // Held-out seeds: replicate r has seed 1000 + r.
-            assert_eq!(r["seed"], "1000", "{sweep}");
-            assert_eq!(r["status"], "ok", "{sweep}: {r:?}");
             assert!(modes.contains(&r["failure_mode"].as_str()), "{r:?}");
             assert_eq!(
                 r["arrived_and_stayed"] == "1",
@@ -78,12 +104,6 @@ fn the_robust_study_runs_every_method_on_held_out_seeds() {
                 assert_eq!(r["success"], "1");
             }
         }
-        let got: Vec<&str> = runs
-            .iter()
-            .take(methods.len())
-            .map(|r| r["method"].as_str())
-            .collect();
-        assert_eq!(got, methods, "{sweep}: every method, in file order");
         // The modes partition the runs that started.
         for row in rows(&dir.join(sweep).join("summary.csv")) {
             let total: u64 = modes
@@ -124,27 +144,27 @@ fn the_robust_study_runs_every_method_on_held_out_seeds() {
 fn the_paper_study_runs_and_reports() {
     let tmp = TempDir::new().unwrap();
     let dir = tmp.path().join("study");
-    study("paper", &dir).unwrap();
-    let md = read(&dir.join("STUDY.md"));
-    for needle in [
-        "# phaseswarm study `paper`",
-        "`phaseswarm study paper --replicates 1`",
-        "## The three methods of Section 4",
-        "## `cbf-cos` against the phase-shift weight c",
-        "## `cbf-cos` against the gap width",
-        "## `cbf-cos` against the leader's cruise speed",
-        "## `cbf-cos` against the swarm size",
-        "## The baseline the paper argues against: `cbf-perturb`",
-        "**What the numbers say.**",
-        "Check: a = 0 and `cbf` give identical runs for 1 of 1 seeds, as they must",
-        "## Timing",
-        "Benchmark: the `methods` sweep — 3 runs of 10000 steps with 20 robots — took",
-        "(methods/plots/success_vs_method.png)",
-        "(phase-shift/plots/success_vs_c.png)",
-        "(size/plots/success_vs_robots.png)",
-    ] {
-        assert!(md.contains(needle), "STUDY.md lacks {needle:?}:\n{md}");
-    }
+    let md = study_md(
+        "paper",
+        &dir,
+        &[
+            "# phaseswarm study `paper`",
+            "`phaseswarm study paper --replicates 1`",
+            "## The three methods of Section 4",
+            "## `cbf-cos` against the phase-shift weight c",
+            "## `cbf-cos` against the gap width",
+            "## `cbf-cos` against the leader's cruise speed",
+            "## `cbf-cos` against the swarm size",
+            "## The baseline the paper argues against: `cbf-perturb`",
+            "**What the numbers say.**",
+            "Check: a = 0 and `cbf` give identical runs for 1 of 1 seeds, as they must",
+            "## Timing",
+            "Benchmark: the `methods` sweep — 3 runs of 10000 steps with 20 robots — took",
+            "(methods/plots/success_vs_method.png)",
+            "(phase-shift/plots/success_vs_c.png)",
+            "(size/plots/success_vs_robots.png)",
+        ],
+    );
     for (sweep, configs) in [
         ("methods", 3),
         ("phase-shift", 5),
@@ -218,23 +238,23 @@ fn full_paper_study() {
 fn the_faults_study_runs_every_fault_model_and_says_what_safety_rests_on() {
     let tmp = TempDir::new().unwrap();
     let dir = tmp.path().join("faults");
-    study("faults", &dir).unwrap();
-    let md = read(&dir.join("STUDY.md"));
-    for needle in [
-        "# phaseswarm study `faults`",
-        "`phaseswarm study faults --replicates 1`",
-        "## Headline",
-        "## Arrive-and-stay rate by fault level and method",
-        "## Safety by fault level: guaranteed, observed, broken",
-        "| noise: noise = 0.1, faults.noise.margin = true | robust margin:",
-        "| noise: noise = 0.1, faults.noise.margin = false | none |",
-        "| leader: faults.failures.mode = vanish |",
-        "| input-limit: faults.input_limit.u_max = 1 |",
-        "(loss/plots/arrived_vs_faults.messages.loss.png)",
-        "runs with a robot cut off · arrive and stay without them",
-    ] {
-        assert!(md.contains(needle), "STUDY.md lacks {needle:?}:\n{md}");
-    }
+    study_md(
+        "faults",
+        &dir,
+        &[
+            "# phaseswarm study `faults`",
+            "`phaseswarm study faults --replicates 1`",
+            "## Headline",
+            "## Arrive-and-stay rate by fault level and method",
+            "## Safety by fault level: guaranteed, observed, broken",
+            "| noise: noise = 0.1, faults.noise.margin = true | robust margin:",
+            "| noise: noise = 0.1, faults.noise.margin = false | none |",
+            "| leader: faults.failures.mode = vanish |",
+            "| input-limit: faults.input_limit.u_max = 1 |",
+            "(loss/plots/arrived_vs_faults.messages.loss.png)",
+            "runs with a robot cut off · arrive and stay without them",
+        ],
+    );
     let methods = [
         "cbf",
         "cbf-cos",
@@ -254,18 +274,7 @@ fn the_faults_study_runs_every_fault_model_and_says_what_safety_rests_on() {
         ("takeover", 2),
         ("input-limit", 7),
     ] {
-        let runs = rows(&dir.join(sweep).join("runs.csv"));
-        assert_eq!(runs.len(), levels * methods.len(), "{sweep}");
-        for r in &runs {
-            assert_eq!(r["seed"], "1000", "{sweep}");
-            assert_eq!(r["status"], "ok", "{sweep}: {r:?}");
-        }
-        let got: Vec<&str> = runs
-            .iter()
-            .take(methods.len())
-            .map(|r| r["method"].as_str())
-            .collect();
-        assert_eq!(got, methods, "{sweep}: every method, in file order");
+        held_out_runs(&dir.join(sweep), levels, &methods);
     }
     assert!(
         !rows(&dir.join("noise").join("runs.csv"))

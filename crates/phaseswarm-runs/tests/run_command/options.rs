@@ -8,19 +8,7 @@ use tempfile::TempDir;
 fn set_overrides_show_in_summary_and_resolved_file() {
     let tmp = TempDir::new().unwrap();
     let out = tmp.path().join("out");
-    ok(
-        tmp.path(),
-        &[
-            "run",
-            p(&small()),
-            "--set",
-            "gamma=2",
-            "--set",
-            "c=0.5",
-            "--out",
-            p(&out),
-        ],
-    );
+    run_small(tmp.path(), &["--set", "gamma=2", "--set", "c=0.5"], &out);
     let s = summary(&out);
     assert_eq!(num(&s["params"], "gamma"), 2.0);
     assert_eq!(num(&s["params"], "c"), 0.5);
@@ -40,7 +28,7 @@ fn set_overrides_show_in_summary_and_resolved_file() {
     );
     // The override changes the run.
     let plain = tmp.path().join("plain");
-    ok(tmp.path(), &["run", p(&small()), "--out", p(&plain)]);
+    run_small(tmp.path(), &[], &plain);
     assert_ne!(
         read_bytes(&out.join("series.csv")),
         read_bytes(&plain.join("series.csv"))
@@ -52,10 +40,7 @@ fn method_flag_shows_in_summary() {
     let tmp = TempDir::new().unwrap();
     for m in ["forces", "cbf", "cbf-cos", "cbf-perturb"] {
         let out = tmp.path().join(m);
-        let ran = ok(
-            tmp.path(),
-            &["run", p(&small()), "--method", m, "--out", p(&out)],
-        );
+        let ran = run_small(tmp.path(), &["--method", m], &out);
         assert_eq!((ran.summary.method.as_str(), ran.summary.seed), (m, 0));
         assert_eq!(summary(&out)["method"], m);
         assert!(read(&out.join("scenario.resolved.toml")).contains(&format!("method = \"{m}\"")));
@@ -68,19 +53,7 @@ fn method_flag_shows_in_summary() {
 fn seed_and_jitter_flags_show_in_summary() {
     let tmp = TempDir::new().unwrap();
     let out = tmp.path().join("out");
-    ok(
-        tmp.path(),
-        &[
-            "run",
-            p(&small()),
-            "--seed",
-            "42",
-            "--jitter",
-            "0.1",
-            "--out",
-            p(&out),
-        ],
-    );
+    run_small(tmp.path(), &["--seed", "42", "--jitter", "0.1"], &out);
     let s = summary(&out);
     assert_eq!(s["seed"], 42);
     assert_eq!(num(&s, "jitter"), 0.1);
@@ -91,18 +64,8 @@ fn seed_and_jitter_flags_show_in_summary() {
 fn set_numerics_fast() {
     let tmp = TempDir::new().unwrap();
     let (exact, fast) = (tmp.path().join("exact"), tmp.path().join("fast"));
-    ok(tmp.path(), &["run", p(&small()), "--out", p(&exact)]);
-    ok(
-        tmp.path(),
-        &[
-            "run",
-            p(&small()),
-            "--set",
-            "numerics=fast",
-            "--out",
-            p(&fast),
-        ],
-    );
+    run_small(tmp.path(), &[], &exact);
+    run_small(tmp.path(), &["--set", "numerics=fast"], &fast);
     assert_eq!(summary(&fast)["numerics"], "fast");
     assert!(summary(&exact).get("numerics").is_none());
     let resolved = read(&fast.join("scenario.resolved.toml"));
@@ -118,20 +81,17 @@ fn set_numerics_fast() {
 fn set_fault_keys() {
     let tmp = TempDir::new().unwrap();
     let out = tmp.path().join("out");
-    ok(
+    run_small(
         tmp.path(),
         &[
-            "run",
-            p(&small()),
             "--set",
             "faults.input_limit.u_max=1.5",
             "--set",
             "faults.noise.model=uniform",
             "--set",
             "faults.noise.position=0.01",
-            "--out",
-            p(&out),
         ],
+        &out,
     );
     let s = summary(&out);
     assert!(s["input_limited_count"].as_u64().unwrap() > 0, "{s}");

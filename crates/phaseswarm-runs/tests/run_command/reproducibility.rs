@@ -4,18 +4,6 @@
 use super::*;
 use tempfile::TempDir;
 
-fn assert_same_run(a: &Path, b: &Path) {
-    for f in ["series.csv", "trajectories.csv", "scenario.resolved.toml"] {
-        assert!(
-            read_bytes(&a.join(f)) == read_bytes(&b.join(f)),
-            "{f} differs between {} and {}",
-            a.display(),
-            b.display()
-        );
-    }
-    assert_eq!(summary_without_wall_clock(a), summary_without_wall_clock(b));
-}
-
 #[test]
 fn same_arguments_give_identical_outputs() {
     let tmp = TempDir::new().unwrap();
@@ -55,19 +43,7 @@ fn a_different_seed_with_jitter_moves_the_start_positions() {
     let tmp = TempDir::new().unwrap();
     let run = |name: &str, seed: &str, jitter: &str| {
         let out = tmp.path().join(name);
-        ok(
-            tmp.path(),
-            &[
-                "run",
-                p(&small()),
-                "--seed",
-                seed,
-                "--jitter",
-                jitter,
-                "--out",
-                p(&out),
-            ],
-        );
+        run_small(tmp.path(), &["--seed", seed, "--jitter", jitter], &out);
         out
     };
     let s1 = run("s1", "1", "0.1");

@@ -8,7 +8,7 @@ use tempfile::TempDir;
 fn run_writes_a_complete_consistent_run_directory() {
     let tmp = TempDir::new().unwrap();
     let out = tmp.path().join("out");
-    let ran = ok(tmp.path(), &["run", p(&small()), "--out", p(&out)]);
+    let ran = run_small(tmp.path(), &[], &out);
     let sum = &ran.summary;
     assert_eq!(
         (sum.scenario.as_str(), sum.method.as_str(), sum.seed),
@@ -221,10 +221,7 @@ fn run_writes_a_complete_consistent_run_directory() {
 fn run_without_trajectories_skips_trajectories_csv() {
     let tmp = TempDir::new().unwrap();
     let out = tmp.path().join("out");
-    ok(
-        tmp.path(),
-        &["run", p(&small()), "--no-trajectories", "--out", p(&out)],
-    );
+    run_small(tmp.path(), &["--no-trajectories"], &out);
     assert_eq!(
         files_in(&out),
         ["scenario.resolved.toml", "series.csv", "summary.json"]
@@ -267,10 +264,7 @@ fn run_without_a_scenario_uses_the_builtin_narrow_passage() {
 fn run_into_a_directory_of_another_run_is_refused_and_force_replaces_it() {
     let tmp = TempDir::new().unwrap();
     let out = tmp.path().join("out");
-    ok(
-        tmp.path(),
-        &["run", p(&small()), "--method", "cbf", "--out", p(&out)],
-    );
+    run_small(tmp.path(), &["--method", "cbf"], &out);
     let before = read_bytes(&out.join("series.csv"));
     // Another scenario (method) into the same directory: refused, nothing touched.
     bad(
@@ -281,24 +275,10 @@ fn run_into_a_directory_of_another_run_is_refused_and_force_replaces_it() {
     assert_eq!(summary(&out)["method"], "cbf");
     assert_eq!(read_bytes(&out.join("series.csv")), before);
     // --force replaces it whole: the files equal a fresh run's.
-    ok(
-        tmp.path(),
-        &[
-            "run",
-            p(&small()),
-            "--method",
-            "forces",
-            "--force",
-            "--out",
-            p(&out),
-        ],
-    );
+    run_small(tmp.path(), &["--method", "forces", "--force"], &out);
     assert_eq!(summary(&out)["method"], "forces");
     let fresh = tmp.path().join("fresh");
-    ok(
-        tmp.path(),
-        &["run", p(&small()), "--method", "forces", "--out", p(&fresh)],
-    );
+    run_small(tmp.path(), &["--method", "forces"], &fresh);
     for f in ["series.csv", "trajectories.csv", "scenario.resolved.toml"] {
         assert_eq!(read_bytes(&out.join(f)), read_bytes(&fresh.join(f)), "{f}");
     }
@@ -309,25 +289,11 @@ fn run_into_a_directory_of_another_run_is_refused_and_force_replaces_it() {
 fn rerunning_the_same_run_replaces_its_directory_whole() {
     let tmp = TempDir::new().unwrap();
     let out = tmp.path().join("out");
-    ok(
-        tmp.path(),
-        &["run", p(&small()), "--method", "cbf", "--out", p(&out)],
-    );
+    run_small(tmp.path(), &["--method", "cbf"], &out);
     fs::write(out.join("animation.gif"), "stale").unwrap();
     // The same scenario again: its own directory, replaced whole (the stale file is gone) and
     // said so.
-    let o = ok(
-        tmp.path(),
-        &[
-            "run",
-            p(&small()),
-            "--method",
-            "cbf",
-            "--no-trajectories",
-            "--out",
-            p(&out),
-        ],
-    );
+    let o = run_small(tmp.path(), &["--method", "cbf", "--no-trajectories"], &out);
     assert_eq!(o.claimed, Claimed::ReplacedOwn);
     let note = o.claimed.note(&out, "run").unwrap();
     assert!(note.contains("replacing the earlier output"), "{note}");
@@ -356,21 +322,11 @@ fn run_into_a_directory_of_other_files_is_refused_and_left_alone() {
 fn trajectories_above_the_budget_are_thinned_with_a_note() {
     let tmp = TempDir::new().unwrap();
     let full = tmp.path().join("full");
-    ok(tmp.path(), &["run", p(&small()), "--out", p(&full)]);
+    run_small(tmp.path(), &[], &full);
     let all = Csv::read(&full.join("trajectories.csv")).rows.len();
     // Budget 0 MB: every frame is over it, so only the first frame is kept.
     let thin = tmp.path().join("thin");
-    let o = ok(
-        tmp.path(),
-        &[
-            "run",
-            p(&small()),
-            "--trajectory-budget",
-            "0",
-            "--out",
-            p(&thin),
-        ],
-    );
+    let o = run_small(tmp.path(), &["--trajectory-budget", "0"], &thin);
     let tp = o.prepared.trajectories;
     assert!(tp.stride > 1 && tp.full_bytes > tp.budget, "{tp:?}");
     let kept = Csv::read(&thin.join("trajectories.csv")).rows.len();
@@ -388,22 +344,15 @@ fn trajectories_above_the_budget_are_thinned_with_a_note() {
     );
     // --trajectories keeps every frame whatever the budget.
     let every = tmp.path().join("every");
-    ok(
+    run_small(
         tmp.path(),
-        &[
-            "run",
-            p(&small()),
-            "--trajectory-budget",
-            "0",
-            "--trajectories",
-            "--out",
-            p(&every),
-        ],
+        &["--trajectory-budget", "0", "--trajectories"],
+        &every,
     );
     assert_eq!(Csv::read(&every.join("trajectories.csv")).rows.len(), all);
     // A budget that fits keeps every frame, no note.
     let fits = tmp.path().join("fits");
-    let o = ok(tmp.path(), &["run", p(&small()), "--out", p(&fits)]);
+    let o = run_small(tmp.path(), &[], &fits);
     assert_eq!(o.prepared.trajectories.stride, 1);
     assert!(o.prepared.trajectories.full_bytes <= o.prepared.trajectories.budget);
     assert_eq!(Csv::read(&fits.join("trajectories.csv")).rows.len(), all);
