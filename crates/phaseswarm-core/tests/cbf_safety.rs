@@ -81,6 +81,39 @@ fn sub_discretization(p: &ModelParams, integrator: Integrator) -> Discretization
     Discretization::new(&sub, integrator)
 }
 
+/// The sensor of these tests (within r_v, no phase shift, exact numerics) and the
+/// discretizations of `integrator` at the control period and at its `SUB` sub-steps.
+fn sensing(
+    p: &ModelParams,
+    integrator: Integrator,
+) -> (SensorModel, Discretization, Discretization) {
+    let sensor = SensorModel {
+        visible_range: p.visible_range,
+        phase_shift: None,
+        numerics: Numerics::Exact,
+    };
+    let disc = Discretization::new(p, integrator);
+    (sensor, disc, sub_discretization(p, integrator))
+}
+
+/// The robots at `positions` with `velocities` and `phases` among `obstacles`, with no leader:
+/// every robot a follower.
+fn leaderless<'a>(
+    positions: &'a [Vec2],
+    velocities: &'a [Vec2],
+    phases: &'a [f64],
+    obstacles: &'a [Obstacle],
+) -> Snapshot<'a> {
+    Snapshot {
+        positions,
+        velocities,
+        phases,
+        leader: usize::MAX,
+        leader_heading: Vec2::new(1.0, 0.0),
+        obstacles,
+    }
+}
+
 fn v2(v: Vec2) -> String {
     format!("Vec2::new({:?}, {:?})", v.x, v.y)
 }
@@ -192,13 +225,7 @@ fn run_pair_method(
     method: Method,
 ) -> PairRun {
     let ctrl = follower_controller(*p, method, ObstacleCbf::Surface);
-    let sensor = SensorModel {
-        visible_range: p.visible_range,
-        phase_shift: None,
-        numerics: Numerics::Exact,
-    };
-    let disc = Discretization::new(p, integrator);
-    let sub = sub_discretization(p, integrator);
+    let (sensor, disc, sub) = sensing(p, integrator);
     let (mut x, mut v) = (case.x, case.v);
     let phases = [0.0; 2];
     let mut obs = Observation::default();
@@ -223,14 +250,7 @@ fn run_pair_method(
         if k == steps {
             break;
         }
-        let snap = Snapshot {
-            positions: &x,
-            velocities: &v,
-            phases: &phases,
-            leader: usize::MAX, // no leader: both robots are followers
-            leader_heading: Vec2::new(1.0, 0.0),
-            obstacles: &[],
-        };
+        let snap = leaderless(&x, &v, &phases, &[]);
         let mut u = [Vec2::ZERO; 2];
         let (mut binding, mut relaxed) = (false, false);
         for i in 0..2 {
@@ -335,16 +355,25 @@ fn assert_pair_family(name: &str, st: &PairStats, p: &ModelParams) {
             .join("\n")
     );
     // Not vacuous: the CBF must bind in most cases, and the robots must come close to r_s.
+    let binding = (st.binding_cases, st.cases, 8);
+    assert_not_vacuous(name, binding, (st.worst_dist, p.safety_distance, "r_s"));
+}
+
+/// A family of cases is not vacuous: the CBF bound in at least `tenths`/10 of the `cases`
+/// (`binding`: bound, cases, tenths), and the closest approach came within 5 mm of the limit
+/// (`approach`: closest, limit, its name).
+fn assert_not_vacuous(
+    name: &str,
+    (bound, cases, tenths): (usize, usize, usize),
+    (closest, limit, what): (f64, f64, &str),
+) {
     assert!(
-        st.binding_cases * 10 >= st.cases * 8,
-        "{name}: CBF bound in only {} of {} cases",
-        st.binding_cases,
-        st.cases
+        bound * 10 >= cases * tenths,
+        "{name}: CBF bound in only {bound} of {cases} cases"
     );
     assert!(
-        st.worst_dist < p.safety_distance + 5e-3,
-        "{name}: closest approach {} never came within 5 mm of r_s — the test is not pushing hard enough",
-        st.worst_dist
+        closest < limit + 5e-3,
+        "{name}: closest approach {closest} never came within 5 mm of {what} — the test is not pushing hard enough"
     );
 }
 // ---------------------------------------------------------------------------------------------
@@ -518,13 +547,7 @@ fn run_wall_method(
 ) -> WallRun {
     let obstacles = world(case.shape);
     let ctrl = follower_controller(*p, method, mode);
-    let sensor = SensorModel {
-        visible_range: p.visible_range,
-        phase_shift: None,
-        numerics: Numerics::Exact,
-    };
-    let disc = Discretization::new(p, integrator);
-    let sub = sub_discretization(p, integrator);
+    let (sensor, disc, sub) = sensing(p, integrator);
     let (mut x, mut v) = (case.x, case.v);
     let mut obs = Observation::default();
     let mut rows: Vec<HalfPlane> = Vec::new();
@@ -553,14 +576,7 @@ fn run_wall_method(
         }
         let xs = [x];
         let vs = [v];
-        let snap = Snapshot {
-            positions: &xs,
-            velocities: &vs,
-            phases: &[0.0],
-            leader: usize::MAX,
-            leader_heading: Vec2::new(1.0, 0.0),
-            obstacles: &obstacles,
-        };
+        let snap = leaderless(&xs, &vs, &[0.0], &obstacles);
         sensor.observe(&snap, 0, &mut obs);
         let towards = -nearest_obs(&obstacles, x).normal;
         let d = decide_pushed(

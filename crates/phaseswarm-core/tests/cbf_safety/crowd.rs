@@ -14,13 +14,7 @@ struct CrowdRun {
 fn run_crowd(x0: &[Vec2], v0: &[Vec2], push: f64, p: &ModelParams, steps: usize) -> CrowdRun {
     let n = x0.len();
     let ctrl = follower_controller(*p, Method::Cbf, ObstacleCbf::Surface);
-    let sensor = SensorModel {
-        visible_range: p.visible_range,
-        phase_shift: None,
-        numerics: Numerics::Exact,
-    };
-    let disc = Discretization::new(p, Integrator::Zoh);
-    let sub = sub_discretization(p, Integrator::Zoh);
+    let (sensor, disc, sub) = sensing(p, Integrator::Zoh);
     let (mut x, mut v) = (x0.to_vec(), v0.to_vec());
     let phases = vec![0.0; n];
     let mut obs = Observation::default();
@@ -50,14 +44,7 @@ fn run_crowd(x0: &[Vec2], v0: &[Vec2], push: f64, p: &ModelParams, steps: usize)
             break;
         }
         let centroid = x.iter().fold(Vec2::ZERO, |a, b| a + *b) / n as f64;
-        let snap = Snapshot {
-            positions: &x,
-            velocities: &v,
-            phases: &phases,
-            leader: usize::MAX,
-            leader_heading: Vec2::new(1.0, 0.0),
-            obstacles: &[],
-        };
+        let snap = leaderless(&x, &v, &phases, &[]);
         let mut all_solved = true;
         for i in 0..n {
             sensor.observe(&snap, i, &mut obs);

@@ -29,17 +29,9 @@ fn one_robot_driven_into_obstacles_stays_clear() {
             st.worst_clearance_between,
             p.obstacle_safety_distance
         );
-        assert!(
-            st.binding_cases * 10 >= st.cases * 7,
-            "{shape:?}: CBF bound in only {} of {} cases",
-            st.binding_cases,
-            st.cases
-        );
-        assert!(
-            st.worst_clearance < p.obstacle_safety_distance + 5e-3,
-            "{shape:?}: closest approach {} never came within 5 mm of r_so",
-            st.worst_clearance
-        );
+        let binding = (st.binding_cases, st.cases, 7);
+        let approach = (st.worst_clearance, p.obstacle_safety_distance, "r_so");
+        assert_not_vacuous(&format!("{shape:?}"), binding, approach);
         all.extend(st.failures.into_iter().map(|f| format!("{shape:?} {f}")));
     }
     assert!(
@@ -61,13 +53,7 @@ fn constant_push(
     mode: ObstacleCbf,
 ) -> (f64, f64, f64) {
     let ctrl = follower_controller(*p, Method::Cbf, mode);
-    let sensor = SensorModel {
-        visible_range: p.visible_range,
-        phase_shift: None,
-        numerics: Numerics::Exact,
-    };
-    let disc = Discretization::new(p, Integrator::Zoh);
-    let sub = sub_discretization(p, Integrator::Zoh);
+    let (sensor, disc, sub) = sensing(p, Integrator::Zoh);
     let (mut x, mut v) = (x0, v0);
     let (mut obs, mut rows) = (Observation::default(), Vec::new());
     let (mut min_c, mut min_c_between, mut min_h) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
@@ -75,14 +61,7 @@ fn constant_push(
         min_c = min_c.min(clearance(obstacles, x));
         min_h = min_h.min(obstacle_barrier(&nearest_obs(obstacles, x), v, p));
         let (xs, vs) = ([x], [v]);
-        let snap = Snapshot {
-            positions: &xs,
-            velocities: &vs,
-            phases: &[0.0],
-            leader: usize::MAX,
-            leader_heading: Vec2::new(1.0, 0.0),
-            obstacles,
-        };
+        let snap = leaderless(&xs, &vs, &[0.0], obstacles);
         sensor.observe(&snap, 0, &mut obs);
         let d = ctrl.filter(&follower(x, v), &obs, u_hat, &mut rows);
         let (mut xb, mut vb) = (x, v);
