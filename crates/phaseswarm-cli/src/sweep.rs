@@ -120,7 +120,7 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
         replicates: args.replicates,
         stop_when_decided: stop_flag(args.stop_when_decided, args.full_duration),
         out: args.out.clone(),
-        jobs: args.jobs,
+        jobs: args.jobs.unwrap_or_else(default_jobs),
     }
     .prepare()?;
     for w in p.rejected_warnings() {

@@ -52,7 +52,7 @@ fn sweep(path: &Path, out: &Path, f: Flags<'_>) -> Result<Swept> {
         replicates: f.replicates,
         stop_when_decided: None,
         out: Some(out.to_path_buf()),
-        jobs: Some(2),
+        jobs: 2,
     }
     .prepare()?;
     if f.force {

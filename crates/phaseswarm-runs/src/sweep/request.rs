@@ -21,8 +21,8 @@ pub struct SweepRequest<'a> {
     pub stop_when_decided: Option<bool>,
     /// Output directory (default: [`exec::default_out`] of the sweep's name).
     pub out: Option<PathBuf>,
-    /// Runs in parallel (default: [`crate::policy::available_threads`]).
-    pub jobs: Option<usize>,
+    /// Runs in parallel (`phaseswarm sweep`'s default: the cores of the machine).
+    pub jobs: usize,
 }
 
 /// A sweep checked and planned, not started: what [`SweepRequest::prepare`] decided.
@@ -74,7 +74,7 @@ impl SweepRequest<'_> {
             plan,
             out,
             shard,
-            jobs: self.jobs.unwrap_or_else(crate::policy::available_threads),
+            jobs: self.jobs,
             label,
         })
     }
