@@ -35,14 +35,19 @@ pub const PAPER: [(&str, &str); 6] = [
 /// The sweep files of the `robust` study (every method × every setting, held-out seeds), in
 /// the order `STUDY.md` reports them. The methods are each file's `method` axis: a new method is
 /// one line per file, nothing here.
-pub const ROBUST: [(&str, &str); 6] = [
+pub const ROBUST: [(&str, &str); 8] = [
     ("gap", include_str!("../../../studies/robust/gap.toml")),
     ("size", include_str!("../../../studies/robust/size.toml")),
     (
         "size-78",
         include_str!("../../../studies/robust/size-78.toml"),
     ),
+    (
+        "size-large",
+        include_str!("../../../studies/robust/size-large.toml"),
+    ),
     ("speed", include_str!("../../../studies/robust/speed.toml")),
+    ("leader", include_str!("../../../studies/robust/leader.toml")),
     (
         "course-slalom",
         include_str!("../../../studies/robust/course-slalom.toml"),
