@@ -47,7 +47,10 @@ pub const ROBUST: [(&str, &str); 8] = [
         include_str!("../../../studies/robust/size-large.toml"),
     ),
     ("speed", include_str!("../../../studies/robust/speed.toml")),
-    ("leader", include_str!("../../../studies/robust/leader.toml")),
+    (
+        "leader",
+        include_str!("../../../studies/robust/leader.toml"),
+    ),
     (
         "course-slalom",
         include_str!("../../../studies/robust/course-slalom.toml"),
