@@ -95,9 +95,15 @@ impl Gate {
     /// strictly on the other side, `p` on side `from_side` or on the line (a step that ends on
     /// the line crosses with the next), and the crossing point on the segment.
     pub fn crossed(&self, p: Vec2, q: Vec2, from_side: i8) -> bool {
-        if from_side == 0 || self.side(p) == -from_side || self.side(q) != -from_side {
-            return false;
-        }
+        from_side != 0
+            && self.side(p) != -from_side
+            && self.side(q) == -from_side
+            && self.meets_segment(p, q)
+    }
+
+    /// Whether the step `p → q`, which reaches the other side of the gate's line (`q` strictly
+    /// off it, `p` not on `q`'s side), meets the line within the segment.
+    fn meets_segment(&self, p: Vec2, q: Vec2) -> bool {
         let d = self.to - self.from;
         let (sp, sq) = (d.cross(p - self.from), d.cross(q - self.from));
         let at = p + (q - p) * (sp / (sp - sq));
@@ -160,51 +166,70 @@ pub fn steady_flow(times: &[f64]) -> Option<f64> {
     (span > 0.0).then(|| (steady.len() - 1) as f64 / span)
 }
 
-/// Records the robots' crossings step by step.
+/// One robot's record at the gate.
+#[derive(Debug, Clone, Copy)]
+struct Track {
+    /// Its position at the last observed step.
+    last: Vec2,
+    /// The side of the gate's line it was on then.
+    side: i8,
+    /// The side it started on (0 while it has stood on the line since the start).
+    start: i8,
+    /// Its crossing time and speed through the gate, once it crossed.
+    crossing: Option<(f64, f64)>,
+}
+
+/// Records the robots' crossings step by step: one side test per robot and step until it has
+/// crossed, the segment test only on a step that reaches the other side.
 #[derive(Debug, Clone)]
 pub(crate) struct GateCounter {
     gate: Gate,
-    /// The side each robot started on (0 while it has stood on the line since the start).
-    start_side: Vec<i8>,
-    /// Each robot's position at the last observed step.
-    last: Vec<Vec2>,
-    /// Crossing time and speed through the gate of each robot that crossed.
-    crossings: Vec<Option<(f64, f64)>>,
+    tracks: Vec<Track>,
 }
 
 impl GateCounter {
     /// A counter for robots starting at `positions`.
     pub fn new(gate: Gate, positions: &[Vec2]) -> GateCounter {
-        GateCounter {
-            gate,
-            start_side: positions.iter().map(|&p| gate.side(p)).collect(),
-            last: positions.to_vec(),
-            crossings: vec![None; positions.len()],
-        }
+        let tracks = positions
+            .iter()
+            .map(|&p| {
+                let side = gate.side(p);
+                Track {
+                    last: p,
+                    side,
+                    start: side,
+                    crossing: None,
+                }
+            })
+            .collect();
+        GateCounter { gate, tracks }
     }
 
     /// Fold in the state at time `t`.
     pub fn observe(&mut self, t: f64, positions: &[Vec2], velocities: &[Vec2]) {
         let normal = self.gate.normal();
-        for (i, (&q, &v)) in positions.iter().zip(velocities).enumerate() {
-            let p = std::mem::replace(&mut self.last[i], q);
-            if self.crossings[i].is_some() {
+        let gate = self.gate;
+        for ((tr, &q), &v) in self.tracks.iter_mut().zip(positions).zip(velocities) {
+            if tr.crossing.is_some() {
                 continue;
             }
-            if self.start_side[i] == 0 {
-                self.start_side[i] = self.gate.side(q);
-            } else if self.gate.crossed(p, q, self.start_side[i]) {
-                self.crossings[i] = Some((t, v.dot(normal).abs()));
+            let side = gate.side(q);
+            if tr.start == 0 {
+                tr.start = side;
+            } else if side == -tr.start && tr.side != side && gate.meets_segment(tr.last, q) {
+                tr.crossing = Some((t, v.dot(normal).abs()));
             }
+            tr.last = q;
+            tr.side = side;
         }
     }
 
     /// What was measured, for safety distances `r_s` and `r_so`.
     pub fn flow(&self, r_s: f64, r_so: f64) -> GateFlow {
-        let times: Vec<f64> = self.crossings.iter().flatten().map(|c| c.0).collect();
+        let crossings = || self.tracks.iter().filter_map(|tr| tr.crossing);
+        let times: Vec<f64> = crossings().map(|c| c.0).collect();
         let crossed = times.len();
-        let speed = (crossed > 0)
-            .then(|| self.crossings.iter().flatten().map(|c| c.1).sum::<f64>() / crossed as f64);
+        let speed = (crossed > 0).then(|| crossings().map(|c| c.1).sum::<f64>() / crossed as f64);
         let lanes = self.gate.lanes(r_s, r_so);
         GateFlow {
             width: self.gate.width(),
@@ -215,7 +240,11 @@ impl GateCounter {
             flow: steady_flow(&times),
             speed,
             bound: speed.map(|v| lanes as f64 * v / r_s),
-            crossing_times: self.crossings.iter().map(|c| c.map(|c| c.0)).collect(),
+            crossing_times: self
+                .tracks
+                .iter()
+                .map(|tr| tr.crossing.map(|c| c.0))
+                .collect(),
         }
     }
 }
