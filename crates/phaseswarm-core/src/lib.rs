@@ -20,8 +20,8 @@
 //! 2. **decide** ([`controller::Controller::decide`]) — phase rate (Eq. 8), nominal input
 //!    (Eq. 2 or 14), CBF half-planes (Eq. 13 and the obstacle CBF), QP (Eq. 15); a function of
 //!    the observation only;
-//! 3. **measure** ([`metrics`], [`diagnosis`]) — swarm measures of the state the robots decided
-//!    on, folded into the run's metrics and failure diagnosis;
+//! 3. **measure** ([`metrics`], [`diagnosis`], [`gate`]) — swarm measures of the state the robots
+//!    decided on, folded into the run's metrics, failure diagnosis and crossings of its gate;
 //! 4. **record** ([`sim::Observer`]) — the measures and frames at the output interval;
 //! 5. **apply** ([`dynamics`]) — integrate every robot from the same snapshot.
 //!
