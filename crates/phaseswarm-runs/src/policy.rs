@@ -158,7 +158,8 @@ pub fn outcome_words(success: Option<f64>, stall: Option<f64>) -> String {
 }
 
 /// The line `phaseswarm run` prints of a finished run: its outcome in words, whether it
-/// arrived and stayed (or its failure mode), the distances, the relaxed QPs and the wall clock.
+/// arrived and stayed (or its failure mode), the robots through the gate and their steady flow
+/// (a scene with a gate), the distances, the relaxed QPs and the wall clock.
 pub fn summary_line(s: &RunSummary) -> String {
     let verdict = if s.arrived_and_stayed == Some(true) && s.ended == "decided" {
         format!(
@@ -175,8 +176,17 @@ pub fn summary_line(s: &RunSummary) -> String {
             cause.map_or(String::new(), |c| format!(", {c}"))
         )
     };
+    let gate = s.gate.as_ref().map_or(String::new(), |g| {
+        let flow = g
+            .flow
+            .map_or(String::new(), |f| format!(", {f:.2} robots/s"));
+        format!(
+            "; {} of {} robots through the gate{flow}",
+            g.crossed, s.robots
+        )
+    });
     format!(
-        "{} {} seed {}: {}; {verdict}; min pair distance {:.4} m, min clearance {:.4} m, {} relaxed QPs, {:.3} s wall clock",
+        "{} {} seed {}: {}; {verdict}{gate}; min pair distance {:.4} m, min clearance {:.4} m, {} relaxed QPs, {:.3} s wall clock",
         s.scenario,
         s.method,
         s.seed,
