@@ -144,12 +144,18 @@ pub struct GateFlow {
 }
 
 impl GateFlow {
-    /// `flow / bound`, when both are defined and the bound is positive.
+    /// `flow / bound` ([`efficiency`]).
     pub fn efficiency(&self) -> Option<f64> {
-        match (self.flow, self.bound) {
-            (Some(f), Some(b)) if b > 0.0 => Some(f / b),
-            _ => None,
-        }
+        efficiency(self.flow, self.bound)
+    }
+}
+
+/// A flow over its lane bound, when both are defined and the bound is positive (above 1: robots
+/// packed nearer than r_s).
+pub fn efficiency(flow: Option<f64>, bound: Option<f64>) -> Option<f64> {
+    match (flow, bound) {
+        (Some(f), Some(b)) if b > 0.0 => Some(f / b),
+        _ => None,
     }
 }
 

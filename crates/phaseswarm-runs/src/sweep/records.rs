@@ -232,12 +232,9 @@ impl GateCells {
         }
     }
 
-    /// `flow / bound`, when both are defined and the bound is positive.
+    /// `flow / bound` ([`phaseswarm_core::gate::efficiency`]).
     pub fn efficiency(&self) -> Option<f64> {
-        match (self.flow, self.bound) {
-            (Some(f), Some(b)) if b > 0.0 => Some(f / b),
-            _ => None,
-        }
+        phaseswarm_core::gate::efficiency(self.flow, self.bound)
     }
 }
 
@@ -608,31 +605,50 @@ const fn block_cells(limit: bool, messages: bool, gate: bool) -> usize {
         + (gate as usize) * GATE_TAIL.len()
 }
 
-/// Read the [`GATE_TAIL`] cells back (all empty: the run had no gate).
-fn parse_gate(c: &[String]) -> Result<Option<GateCells>, String> {
-    if c.iter().all(String::is_empty) {
-        return Ok(None);
+/// The cells of one optional block as read back, named by its column list for the errors.
+struct Block<'a> {
+    cells: &'a [String],
+    names: &'a [&'a str],
+}
+
+impl Block<'_> {
+    /// Whether every cell is empty (the run had nothing of this block).
+    fn is_empty(&self) -> bool {
+        self.cells.iter().all(String::is_empty)
     }
-    let int = |i: usize| -> Result<u64, String> {
-        c[i].parse::<u64>()
-            .map_err(|_| format!("{} is not an integer: {:?}", GATE_TAIL[i], c[i]))
-    };
-    let optf = |i: usize| -> Result<Option<f64>, String> {
-        if c[i].is_empty() {
+    fn int(&self, i: usize) -> Result<u64, String> {
+        let c = &self.cells[i];
+        c.parse::<u64>()
+            .map_err(|_| format!("{} is not an integer: {c:?}", self.names[i]))
+    }
+    fn opt_float(&self, i: usize) -> Result<Option<f64>, String> {
+        let c = &self.cells[i];
+        if c.is_empty() {
             return Ok(None);
         }
-        c[i].parse::<f64>()
+        c.parse::<f64>()
             .map(Some)
-            .map_err(|_| format!("{} is not a number: {:?}", GATE_TAIL[i], c[i]))
+            .map_err(|_| format!("{} is not a number: {c:?}", self.names[i]))
+    }
+}
+
+/// Read the [`GATE_TAIL`] cells back (all empty: the run had no gate).
+fn parse_gate(c: &[String]) -> Result<Option<GateCells>, String> {
+    let b = Block {
+        cells: c,
+        names: &GATE_TAIL,
     };
+    if b.is_empty() {
+        return Ok(None);
+    }
     Ok(Some(GateCells {
-        crossed: int(0)?,
-        first_time: optf(1)?,
-        last_time: optf(2)?,
-        flow: optf(3)?,
-        speed: optf(4)?,
-        lanes: int(5)?,
-        bound: optf(6)?,
+        crossed: b.int(0)?,
+        first_time: b.opt_float(1)?,
+        last_time: b.opt_float(2)?,
+        flow: b.opt_float(3)?,
+        speed: b.opt_float(4)?,
+        lanes: b.int(5)?,
+        bound: b.opt_float(6)?,
     }))
 }
 
@@ -657,37 +673,29 @@ fn fault_cells(f: &FaultSummary) -> Vec<String> {
 
 /// Read the [`MESSAGE_FAILURE_TAIL`] cells back (all empty: the run had no active fault model).
 fn parse_faults(c: &[String]) -> Result<Option<FaultSummary>, String> {
-    if c.iter().all(String::is_empty) {
+    let b = Block {
+        cells: c,
+        names: &MESSAGE_FAILURE_TAIL,
+    };
+    if b.is_empty() {
         return Ok(None);
     }
-    let int = |i: usize| -> Result<u64, String> {
-        c[i].parse::<u64>()
-            .map_err(|_| format!("{} is not an integer: {:?}", MESSAGE_FAILURE_TAIL[i], c[i]))
-    };
-    let optf = |i: usize| -> Result<Option<f64>, String> {
-        if c[i].is_empty() {
-            return Ok(None);
-        }
-        c[i].parse::<f64>()
-            .map(Some)
-            .map_err(|_| format!("{} is not a number: {:?}", MESSAGE_FAILURE_TAIL[i], c[i]))
-    };
     Ok(Some(FaultSummary {
         success_rule: c[0].clone(),
         report: FaultReport {
-            robots_failed: int(1)? as usize,
-            first_failure_time: optf(2)?,
-            leader_failed_time: optf(3)?,
+            robots_failed: b.int(1)? as usize,
+            first_failure_time: b.opt_float(2)?,
+            leader_failed_time: b.opt_float(3)?,
             robots_cut_off: match c[4].as_str() {
                 "" => None,
-                _ => Some(int(4)? as usize),
+                _ => Some(b.int(4)? as usize),
             },
-            messages_due: int(5)?,
-            messages_lost: int(6)?,
-            message_loss_fraction: optf(7)?,
-            phase_age_max: int(8)?,
-            phase_age_mean: optf(9)?,
-            phase_unknown_fraction: optf(10)?,
+            messages_due: b.int(5)?,
+            messages_lost: b.int(6)?,
+            message_loss_fraction: b.opt_float(7)?,
+            phase_age_max: b.int(8)?,
+            phase_age_mean: b.opt_float(9)?,
+            phase_unknown_fraction: b.opt_float(10)?,
             // Not in the CSV columns (summary.json only).
             ..FaultReport::default()
         },
