@@ -339,13 +339,19 @@ impl Controller {
         };
         let filtered = self.safety_filter(spec, own, obs, nominal, rows);
         let memory = match turned {
-            Some(memory) => robust::deadlock_memory(
-                &memory,
-                [nominal, filtered.input, own.velocity],
-                self.margin.is_some(),
-                obs.failed.iter().any(|&f| f),
-                p,
-            ),
+            Some(memory) => {
+                let failed_in_view = obs.failed.iter().any(|&f| f);
+                let pressed = failed_in_view
+                    && robust::pressed_by_path(own.position, own.phase, obs, &self.leader_path, p);
+                robust::deadlock_memory(
+                    &memory,
+                    [nominal, filtered.input, own.velocity],
+                    self.margin.is_some(),
+                    failed_in_view,
+                    pressed,
+                    p,
+                )
+            }
             None => own.memory,
         };
         Decision::new(nominal, phase_rate, filtered, progress, memory)
@@ -373,7 +379,16 @@ impl Controller {
     fn break_symmetry(&self, nominal: Vec2, own: &OwnState, obs: &Observation) -> (Vec2, Memory) {
         let path = &self.leader_path;
         let p = &self.params;
-        match robust::detour(nominal, own.role, own.position, &own.memory, obs, path, p) {
+        match robust::detour(
+            nominal,
+            own.role,
+            own.position,
+            own.phase,
+            &own.memory,
+            obs,
+            path,
+            p,
+        ) {
             (Some(around), memory) => (around, memory),
             (None, memory) => robust::symmetry_break(nominal, &memory, p),
         }

@@ -117,10 +117,17 @@ pub fn lost_guidance(
     path: &crate::path::PathFollower,
     p: &ModelParams,
 ) -> Vec2 {
-    if p.lost_guidance == 0.0 || obs.neighbors.iter().any(|nb| is_guide(nb, own_phase)) {
+    if !is_lost(own_phase, obs, p) {
         return Vec2::ZERO;
     }
     path_pull(own_position, path, p, p.lost_guidance).unwrap_or(Vec2::ZERO)
+}
+
+/// Whether a follower with phase `own_phase` is **lost** ([`lost_guidance`]): it senses no
+/// guide, and `lost_guidance` is on.
+#[inline]
+pub fn is_lost(own_phase: f64, obs: &Observation, p: &ModelParams) -> bool {
+    p.lost_guidance != 0.0 && !obs.neighbors.iter().any(|nb| is_guide(nb, own_phase))
 }
 
 /// A guide of a follower with phase `own_phase`: the leader, or a neighbour whose phase is known
@@ -322,21 +329,32 @@ pub const DETOUR_MAX_TIME: f64 = 30.0;
 ///   another stopped robot within r_s + [`DETOUR_CONTACT`] and nearer than 2 r_s to the first
 ///   (a chain of stopped robots); the side is the tangent pointing away from the blocker, out of
 ///   the pocket, and is kept for the whole detour (round the next stopped robot of a chain too,
-///   once that one is the nearest: the boundary of the chain is followed);
-/// - **goes** along that tangent, pulled back to r_s + [`DETOUR_HUG`] from the stopped robot,
-///   with the magnitude `failed_detour · k_P` (or the nominal's, if larger);
+///   once that one is the nearest: the boundary of the chain is followed). It also starts, with
+///   no obstacle in view, for a **lost** follower ([`is_lost`]) whose own path pull presses it
+///   against the nearest failed neighbour within r_c ([`pressed_by_path`]; no pocket, but the
+///   pull and that robot's spacing force hold it still): the side is the one its pull slides to;
+/// - **goes** along the tangent, pulled back to r_s + [`DETOUR_HUG`] from the stopped robot,
+///   with the magnitude `failed_detour · k_P` (or the nominal's, if larger). The stopped robot
+///   it goes round is the nearest in contact whose tangent on the side leaves every other
+///   contact (`follow_contact`): in a notch between two stopped robots the nearest one's
+///   tangent can point into the other, and the QP would hold the robot there; with no such
+///   tangent on the side, the side is turned round;
 /// - **ends** when the robot's arc length along the mission path exceeds the one where it
-///   began by [`DETOUR_PAST`], when the failed robot is more than r_s + [`DETOUR_LOST`] away,
-///   or after [`DETOUR_MAX_TIME`].
+///   began by [`DETOUR_PAST`] and its nominal input no longer points into a failed neighbour
+///   in contact, when the failed robot is more than r_s + [`DETOUR_LOST`] away, or after
+///   [`DETOUR_MAX_TIME`].
 ///
 /// The QP filters the detour like any nominal input, so it changes no safety argument. It uses
 /// the failure beacon (a failed robot's "failed" bit, [`Observation::neighbor_failed`]), the
-/// mission path and the robot's own position on it. Returns the input to use while the detour
-/// is on (else `None`) and the memory with the detour's state updated.
+/// mission path, the robot's own position on it and its own phase (whether it is lost).
+/// Returns the input to use while the detour is on (else `None`) and the memory with the
+/// detour's state updated.
+#[allow(clippy::too_many_arguments)] // the robot's own state, unbundled: robust does not see OwnState
 pub fn detour(
     nominal: Vec2,
     role: Role,
     position: Vec2,
+    phase: f64,
     memory: &Memory,
     obs: &Observation,
     path: &crate::path::PathFollower,
@@ -369,20 +387,25 @@ pub fn detour(
     let tangent = Vec2::new(-away.y, away.x); // counter-clockwise round the failed robot
     let mut m = *memory;
     if memory.detour == 0.0 {
-        if memory.hold <= 0.0 || rho > r_s + DETOUR_CONTACT {
+        if memory.hold <= 0.0 || rho > pressed_reach(p) {
             return (None, off);
         }
         // Pinned: the nearest obstacle surface, or another stopped robot, is in contact too, and
         // no robot fits between it and the stopped robot (a pocket). `normal` points from the
         // blocker to this robot.
+        let touching = rho <= r_s + DETOUR_CONTACT;
         let wall = obs
             .obstacles
             .iter()
+            .filter(|_| touching)
             .min_by(|a, b| a.distance.total_cmp(&b.distance))
             .filter(|o| o.distance <= p.obstacle_safety_distance + DETOUR_CONTACT)
             .filter(|o| (rel - o.rel_point).norm() < r_s + p.obstacle_safety_distance)
             .map(|o| o.normal);
         let normal = wall.or_else(|| {
+            if !touching {
+                return None;
+            }
             obs.neighbors
                 .iter()
                 .enumerate()
@@ -392,20 +415,43 @@ pub fn detour(
                 .min_by(|a, b| a.norm().total_cmp(&b.norm()))
                 .map(|b| b * (-1.0 / b.norm()))
         });
-        let Some(normal) = normal else {
+        // Or, in the open (no obstacle in view), a lost follower whose own path pull presses it
+        // against the stopped robot ([`pressed_by_path`]): no pocket, but the pull and the
+        // stopped robot's spacing force hold it still behind it. It goes round on the side its
+        // pull slides to.
+        let lone = || {
+            let drive = lost_guidance(phase, position, obs, path, p);
+            (obs.obstacles.is_empty() && drive.dot(rel) > 0.0).then_some(
+                if tangent.dot(drive) >= 0.0 {
+                    tangent
+                } else {
+                    -tangent
+                },
+            )
+        };
+        let Some(normal) = normal.or_else(lone) else {
             return (None, off);
         };
         let toward = tangent.dot(normal);
         m.detour = if toward >= 0.0 { 1.0 } else { -1.0 };
         m.detour_from = path.path.nearest_arc_length(position);
         m.detour_time = 0.0;
-    } else if path.path.nearest_arc_length(position) > memory.detour_from + DETOUR_PAST
+    } else if (path.path.nearest_arc_length(position) > memory.detour_from + DETOUR_PAST
+        && !presses_into_failed(nominal, obs, r_s + DETOUR_CONTACT))
         || rho > r_s + DETOUR_LOST
         || memory.detour_time >= DETOUR_MAX_TIME
     {
         return (None, off);
     }
     m.detour_time += p.control_period;
+    // In a notch between two stopped robots in contact (or a stopped robot and a wall), the
+    // side's tangent round the nearest one can point into the other, and the QP then stops the
+    // robot where it is. Follow the first contact, nearest first, whose tangent on this side
+    // leaves every other contact; if none does on this side, the side leads into a dead end
+    // and is turned round.
+    let (rho, rel) = follow_contact(obs, (rho, rel), &mut m.detour, p);
+    let away = rel * (-1.0 / rho);
+    let tangent = Vec2::new(-away.y, away.x);
     let radial = ((rho - (r_s + DETOUR_HUG)) / 0.2).clamp(-1.0, 1.0);
     let dir = tangent * m.detour - away * radial;
     let n = dir.norm();
@@ -414,6 +460,96 @@ pub fn detour(
     }
     let magnitude = (p.failed_detour * p.k_p).max(nominal.norm());
     (Some(dir * (magnitude / n)), m)
+}
+
+/// Whether a **lost** follower's own path pull ([`lost_guidance`]), at least
+/// `deadlock_min_input` long, points into a failed neighbour within r_c (`pressed_reach`). Such a follower can come to rest with a nominal input near zero:
+/// a stopped robot on the path ahead balances the pull with its Eq. (4) spacing force, a still
+/// point [`is_blocked`], which reads a nominal input the QP cuts, never sees. With `pressed`
+/// [`deadlock_memory`] counts it as blocked while it is still, and the [`detour`] takes it
+/// round. What it uses: the mission path, the robot's own position and phase, and the failure
+/// beacon.
+pub fn pressed_by_path(
+    position: Vec2,
+    phase: f64,
+    obs: &Observation,
+    path: &crate::path::PathFollower,
+    p: &ModelParams,
+) -> bool {
+    let drive = lost_guidance(phase, position, obs, path, p);
+    drive.norm() >= p.deadlock_min_input && presses_into_failed(drive, obs, pressed_reach(p))
+}
+
+/// How near a failed neighbour must be for [`pressed_by_path`]: r_c, where Eq. (4) turns from
+/// attraction to repulsion (a pull balanced by the spacing force comes to rest nearer than
+/// that), and at least the detour's contact distance r_s + [`DETOUR_CONTACT`].
+fn pressed_reach(p: &ModelParams) -> f64 {
+    p.standard_distance.max(p.safety_distance + DETOUR_CONTACT)
+}
+
+/// Whether `nominal` points into a failed neighbour within `reach` (a detour that ended there
+/// would be pressed straight back against it).
+fn presses_into_failed(nominal: Vec2, obs: &Observation, reach: f64) -> bool {
+    obs.neighbors
+        .iter()
+        .enumerate()
+        .filter(|&(k, _)| obs.neighbor_failed(k))
+        .any(|(_, nb)| nb.rel_position.norm() <= reach && nominal.dot(nb.rel_position) > 0.0)
+}
+
+/// The stopped robot a detour on `side` goes round: of the failed neighbours in contact
+/// (within r_s + [`DETOUR_CONTACT`]), nearest first, the first whose tangent on `side` does not
+/// point into another contact (another such stopped robot, or an obstacle surface within
+/// r_so + [`DETOUR_CONTACT`]). When none does on `side`, `side` is turned round if one does on
+/// the other side. `nearest` (distance, relative position) when there is no contact or no
+/// free tangent on either side.
+fn follow_contact(
+    obs: &Observation,
+    nearest: (f64, Vec2),
+    side: &mut f64,
+    p: &ModelParams,
+) -> (f64, Vec2) {
+    let reach = p.safety_distance + DETOUR_CONTACT;
+    let mut contacts: Vec<(f64, Vec2)> = obs
+        .neighbors
+        .iter()
+        .enumerate()
+        .filter(|&(k, _)| obs.neighbor_failed(k))
+        .map(|(_, nb)| (nb.rel_position.norm(), nb.rel_position))
+        .filter(|&(d, _)| d > 0.0 && d <= reach)
+        .collect();
+    if contacts.len() < 2
+        && obs
+            .obstacles
+            .iter()
+            .all(|o| o.distance > p.obstacle_safety_distance + DETOUR_CONTACT)
+    {
+        return nearest;
+    }
+    contacts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let walls: Vec<Vec2> = obs
+        .obstacles
+        .iter()
+        .filter(|o| o.distance <= p.obstacle_safety_distance + DETOUR_CONTACT)
+        .map(|o| o.normal)
+        .collect();
+    let free = |c: &(f64, Vec2), s: f64| {
+        let away = c.1 * (-1.0 / c.0);
+        let dir = Vec2::new(-away.y, away.x) * s;
+        contacts
+            .iter()
+            .filter(|o| o.1 != c.1)
+            .all(|o| dir.dot(o.1) <= 0.0)
+            && walls.iter().all(|n| dir.dot(*n) >= 0.0)
+    };
+    if let Some(c) = contacts.iter().find(|c| free(c, *side)) {
+        return *c;
+    }
+    if let Some(c) = contacts.iter().find(|c| free(c, -*side)) {
+        *side = -*side;
+        return *c;
+    }
+    nearest
 }
 
 /// Whether a robot moving at `velocity` is blocked: slow, a nominal input of at least
@@ -469,14 +605,20 @@ pub fn deadlock_memory(
     [nominal, u, velocity]: [Vec2; 3],
     noisy: bool,
     failed_in_view: bool,
+    pressed: bool,
     p: &ModelParams,
 ) -> Memory {
+    let still = |v: Vec2| pressed && v.norm() < p.deadlock_speed;
     if !noisy {
-        return next_memory(memory, is_blocked(nominal, u, velocity, p), p);
+        return next_memory(
+            memory,
+            is_blocked(nominal, u, velocity, p) || still(velocity),
+            p,
+        );
     }
     let m = filter_for_deadlock(memory, nominal, u, velocity, p);
     let blocked = if failed_in_view {
-        is_blocked(m.mean_nominal, m.mean_input, m.mean_velocity, p)
+        is_blocked(m.mean_nominal, m.mean_input, m.mean_velocity, p) || still(m.mean_velocity)
     } else {
         is_blocked(nominal, u, velocity, p)
     };

@@ -25,6 +25,18 @@ fn nb(x: f64, y: f64, role: Role) -> NeighborObs {
     }
 }
 
+/// [`detour`] of a follower with phase 0 (no neighbour of phase 0 is its guide).
+fn follower_detour(
+    nominal: Vec2,
+    position: Vec2,
+    memory: &Memory,
+    obs: &Observation,
+    path: &crate::path::PathFollower,
+    p: &ModelParams,
+) -> (Option<Vec2>, Memory) {
+    detour(nominal, Role::Follower, position, 0.0, memory, obs, path, p)
+}
+
 /// A follower ahead of the leader along the path (here: before the path's start, where the
 /// arc length is continued along the first leg) follows the path instead of climbing back;
 /// a guide level with it or ahead, no guide at all, or the rule switched off: no guidance.
@@ -113,7 +125,7 @@ fn a_pinned_follower_goes_round_the_stopped_robot_away_from_the_wall() {
         hold: 1.0,
         ..Memory::default()
     };
-    let (u, m) = detour(nominal, Role::Follower, position, &holding, &obs, &path, &p);
+    let (u, m) = follower_detour(nominal, position, &holding, &obs, &path, &p);
     let u = u.expect("a pinned follower in its deadlock response detours");
     // North along the wall face, round the stopped robot's top (it is 0.8 m away, nearer
     // than the 0.9 m the detour keeps, hence no westward part yet).
@@ -125,19 +137,19 @@ fn a_pinned_follower_goes_round_the_stopped_robot_away_from_the_wall() {
     assert_eq!(m.detour, 1.0, "counter-clockwise round the stopped robot");
     // Kept on the next period without the deadlock response, on the same side.
     let next = Memory { hold: 0.0, ..m };
-    let (u2, m2) = detour(nominal, Role::Follower, position, &next, &obs, &path, &p);
+    let (u2, m2) = follower_detour(nominal, position, &next, &obs, &path, &p);
     assert!(u2.is_some() && m2.detour == 1.0 && m2.detour_time > m.detour_time);
     // Ends once the robot is 0.1 m further along the path than where it began.
     let past = Memory {
         detour_from: m.detour_from - DETOUR_PAST - 1e-3,
         ..next
     };
-    let (u3, m3) = detour(nominal, Role::Follower, position, &past, &obs, &path, &p);
+    let (u3, m3) = follower_detour(nominal, position, &past, &obs, &path, &p);
     assert!(u3.is_none() && m3.detour == 0.0);
     // Never without the deadlock response, a failed neighbour in contact and a wall in
     // contact; never for the leader; never outside a pocket; off at failed_detour = 0.
     let none = |role: Role, memory: &Memory, obs: &Observation, p: &ModelParams| {
-        detour(nominal, role, position, memory, obs, &path, p)
+        detour(nominal, role, position, 0.0, memory, obs, &path, p)
             .0
             .is_none()
     };
@@ -147,9 +159,12 @@ fn a_pinned_follower_goes_round_the_stopped_robot_away_from_the_wall() {
         ..obs.clone()
     };
     assert!(none(Role::Follower, &holding, &running, &p));
+    // Open space with a guide in view (the leader, 1.4 m north): not lost, no pocket.
     let open = Observation {
+        neighbors: vec![obs.neighbors[0], nb(0.0, 1.4, Role::Leader)],
         obstacles: vec![],
-        ..obs.clone()
+        leader_heading: None,
+        failed: vec![true, false],
     };
     assert!(none(Role::Follower, &holding, &open, &p));
     assert!(none(Role::Leader, &holding, &obs, &p));
@@ -197,6 +212,7 @@ fn a_follower_pinned_at_a_chain_of_stopped_robots_goes_round_its_end() {
         nominal,
         Role::Follower,
         position,
+        0.0,
         &holding,
         &chain(second),
         &path,
@@ -210,21 +226,138 @@ fn a_follower_pinned_at_a_chain_of_stopped_robots_goes_round_its_end() {
     );
     assert!(m.detour != 0.0);
     // The second one in contact too but on the far side, 1.65 m from the first: room for a
-    // robot between them, not a pocket.
+    // robot between them, not a pocket (with a guide in view, the leader 1.4 m north-west, so
+    // that the follower is not lost either).
     let far = first * (-0.85 / 0.8);
+    let mut guided = chain(far);
+    guided.neighbors.push(nb(-1.0, 1.0, Role::Leader));
+    guided.failed.push(false);
     assert!(
-        detour(
-            nominal,
-            Role::Follower,
-            position,
-            &holding,
-            &chain(far),
-            &path,
-            &p
-        )
-        .0
-        .is_none()
+        follower_detour(nominal, position, &holding, &guided, &path, &p)
+            .0
+            .is_none()
     );
+}
+
+/// A follower in a notch between two stopped robots, both at r_s and 1.52 m apart (no room
+/// between them), on a detour: on either side, the tangent round the nearest one would point
+/// into the other. The detour goes round the one whose tangent leaves both, out of the notch.
+#[test]
+fn a_detour_in_a_notch_between_two_stopped_robots_leads_out_of_it() {
+    let p = ModelParams::default();
+    let path = along(Vec2::new(5.0, 8.0), Vec2::new(12.0, 8.0), &p);
+    let position = Vec2::new(4.74, 8.21);
+    let a = Vec2::new(0.04, -0.8) * (0.8 / Vec2::new(0.04, -0.8).norm());
+    let b = Vec2::new(0.45, 0.66) * (0.8 / Vec2::new(0.45, 0.66).norm());
+    let obs = Observation {
+        neighbors: vec![nb(a.x, a.y, Role::Follower), nb(b.x, b.y, Role::Follower)],
+        obstacles: vec![],
+        leader_heading: None,
+        failed: vec![true, true],
+    };
+    let nominal = Vec2::new(3.0, 0.0);
+    for side in [1.0, -1.0] {
+        let on = Memory {
+            detour: side,
+            detour_from: path.path.nearest_arc_length(position),
+            ..Memory::default()
+        };
+        let (u, m) = follower_detour(nominal, position, &on, &obs, &path, &p);
+        let u = u.expect("the detour goes on");
+        for c in [a, b] {
+            assert!(u.dot(c) <= 1e-9, "side {side}: {u:?} points into {c:?}");
+        }
+        assert!(u.norm() > 0.5 * p.k_p, "{u:?}");
+        assert!(m.detour == 1.0 || m.detour == -1.0);
+    }
+}
+
+/// A lost follower (no guide in view) whose path pull runs into a stopped robot on the path
+/// ahead, 0.9 m away, with the pull balanced by that robot's spacing force: pressed (counted
+/// as blocked while still), and in its deadlock response it goes round; not with a guide in
+/// view, a stopped robot behind it, or an obstacle in view (only a pocket starts a detour
+/// there).
+#[test]
+fn a_lost_follower_held_behind_a_stopped_robot_goes_round_it() {
+    let p = ModelParams::default();
+    let path = along(Vec2::new(0.0, 8.0), Vec2::new(12.0, 8.0), &p);
+    let position = Vec2::new(5.0, 8.05);
+    let ahead = Observation {
+        neighbors: vec![nb(0.9, -0.05, Role::Follower)],
+        obstacles: vec![],
+        leader_heading: None,
+        failed: vec![true],
+    };
+    assert!(pressed_by_path(position, 0.0, &ahead, &path, &p));
+    let mut guided = ahead.clone();
+    guided.neighbors.push(nb(-1.0, 1.0, Role::Leader));
+    guided.failed.push(false);
+    assert!(!pressed_by_path(position, 0.0, &guided, &path, &p));
+    let behind = Observation {
+        neighbors: vec![nb(-0.9, 0.0, Role::Follower)],
+        ..ahead.clone()
+    };
+    assert!(!pressed_by_path(position, 0.0, &behind, &path, &p));
+    // Still, with a nominal input near zero: the deadlock response starts after the dwell when
+    // pressed, never otherwise.
+    let still = [Vec2::new(0.01, 0.0), Vec2::new(0.01, 0.0), Vec2::ZERO];
+    let mut m = Memory::default();
+    let mut unpressed = Memory::default();
+    let periods = (p.deadlock_dwell / p.control_period).ceil() as usize + 1;
+    for _ in 0..periods {
+        m = deadlock_memory(&m, still, false, true, true, &p);
+        unpressed = deadlock_memory(&unpressed, still, false, true, false, &p);
+    }
+    assert!(m.hold > 0.0 && unpressed.hold == 0.0);
+    // Its detour goes round the stopped robot on the side the pull slides to (the pull aims at
+    // the path, south of the line to the stopped robot: clockwise, south), and not while a
+    // guide is in view.
+    let holding = Memory {
+        hold: 1.0,
+        ..Memory::default()
+    };
+    let nominal = Vec2::new(0.05, 0.0);
+    let (u, md) = follower_detour(nominal, position, &holding, &ahead, &path, &p);
+    let u = u.expect("a lost follower held behind a stopped robot detours");
+    assert!(
+        u.y < 0.0 && u.dot(ahead.neighbors[0].rel_position).abs() <= 0.05 * u.norm(),
+        "{u:?}"
+    );
+    assert_ne!(md.detour, 0.0);
+    assert!(
+        follower_detour(nominal, position, &holding, &guided, &path, &p)
+            .0
+            .is_none()
+    );
+    let walled = Observation {
+        obstacles: vec![ObstacleObs {
+            rel_point: Vec2::new(0.0, -1.2),
+            distance: 1.2,
+            normal: Vec2::new(0.0, 1.0),
+            inv_rho: 0.0,
+        }],
+        ..ahead.clone()
+    };
+    assert!(
+        follower_detour(nominal, position, &holding, &walled, &path, &p)
+            .0
+            .is_none()
+    );
+    // Past where it began along the path but its nominal input still pointing into the
+    // stopped robot in contact (0.85 m): the detour goes on; once the nominal input leaves it,
+    // the detour ends.
+    let ahead = Observation {
+        neighbors: vec![nb(0.85, -0.05, Role::Follower)],
+        ..ahead.clone()
+    };
+    let past = Memory {
+        detour_from: md.detour_from - DETOUR_PAST - 1e-3,
+        ..md
+    };
+    let (on, _) = follower_detour(Vec2::new(3.0, 0.0), position, &past, &ahead, &path, &p);
+    assert!(on.is_some());
+    let (off, m_off) = follower_detour(Vec2::new(0.0, 3.0), position, &past, &ahead, &path, &p);
+    assert!(off.is_none() && m_off.detour == 0.0);
 }
 
 #[test]
@@ -421,7 +554,7 @@ fn jitter_in_place_beside_a_stopped_robot_is_blocked_on_the_averages() {
         let mut started = None;
         for k in 0..periods {
             let (u, v) = signal(k);
-            m = deadlock_memory(&m, [nominal, u, v], noisy, failed_in_view, &p);
+            m = deadlock_memory(&m, [nominal, u, v], noisy, failed_in_view, false, &p);
             if m.hold > 0.0 && started.is_none() {
                 started = Some(k as f64 * p.control_period);
             }
@@ -448,7 +581,14 @@ fn jitter_in_place_beside_a_stopped_robot_is_blocked_on_the_averages() {
         let mut moving = Memory::default();
         for _ in 0..periods {
             let v = Vec2::new(0.05, 0.0);
-            moving = deadlock_memory(&moving, [nominal, nominal, v], noisy, failed_in_view, &p);
+            moving = deadlock_memory(
+                &moving,
+                [nominal, nominal, v],
+                noisy,
+                failed_in_view,
+                false,
+                &p,
+            );
             assert_eq!(moving.hold, 0.0);
         }
     }

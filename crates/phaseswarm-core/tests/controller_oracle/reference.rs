@@ -167,6 +167,7 @@ impl Reference<'_> {
                 nominal,
                 own.role,
                 own.position,
+                own.phase,
                 &own.memory,
                 obs,
                 &self.0.leader_path,
@@ -181,11 +182,20 @@ impl Reference<'_> {
         let c = self.constrained(own, obs, nominal, rows);
         let sol = c.sol;
         let memory = if breaking {
+            let failed_in_view = obs.failed.iter().any(|&f| f);
             robust::deadlock_memory(
                 &memory,
                 [nominal, sol.u, own.velocity],
                 self.0.margin.is_some(),
-                obs.failed.iter().any(|&f| f),
+                failed_in_view,
+                failed_in_view
+                    && robust::pressed_by_path(
+                        own.position,
+                        own.phase,
+                        obs,
+                        &self.0.leader_path,
+                        p,
+                    ),
                 p,
             )
         } else {
