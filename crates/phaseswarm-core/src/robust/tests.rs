@@ -593,3 +593,74 @@ fn jitter_in_place_beside_a_stopped_robot_is_blocked_on_the_averages() {
         }
     }
 }
+
+/// The rules beside stopped robots read the observation as a set: shuffling the neighbours
+/// (with their failure flags) leaves the detour, its memory and the pressed test unchanged,
+/// for a follower in a notch, one held behind a stopped robot and one pinned at a wall.
+#[test]
+fn the_rules_beside_stopped_robots_do_not_depend_on_the_neighbour_order() {
+    let p = ModelParams::default();
+    let path = along(Vec2::new(0.0, 8.0), Vec2::new(12.0, 8.0), &p);
+    let wall = ObstacleObs {
+        rel_point: Vec2::new(0.4, 0.0),
+        distance: 0.4,
+        normal: Vec2::new(-1.0, 0.0),
+        inv_rho: 0.0,
+    };
+    let cases: [(Vec<(f64, f64, bool)>, Vec<ObstacleObs>); 3] = [
+        (
+            vec![(0.04, -0.8, true), (0.47, 0.65, true), (-1.2, 0.3, false)],
+            vec![],
+        ),
+        (
+            vec![(0.9, -0.05, true), (-1.3, 0.2, false), (0.2, 1.45, true)],
+            vec![],
+        ),
+        (
+            vec![(-0.73, -0.33, true), (-0.2, 0.9, false), (0.1, -1.3, true)],
+            vec![wall],
+        ),
+    ];
+    let position = Vec2::new(5.0, 8.05);
+    for (k, (neighbors, obstacles)) in cases.iter().enumerate() {
+        let obs_of = |order: &[usize]| Observation {
+            neighbors: order
+                .iter()
+                .map(|&j| nb(neighbors[j].0, neighbors[j].1, Role::Follower))
+                .collect(),
+            obstacles: obstacles.clone(),
+            leader_heading: None,
+            failed: order.iter().map(|&j| neighbors[j].2).collect(),
+        };
+        let base = obs_of(&[0, 1, 2]);
+        for order in [[1, 0, 2], [2, 1, 0], [1, 2, 0]] {
+            let shuffled = obs_of(&order);
+            for memory in [
+                Memory {
+                    hold: 1.0,
+                    ..Memory::default()
+                },
+                Memory {
+                    detour: 1.0,
+                    detour_from: 5.0,
+                    ..Memory::default()
+                },
+                Memory {
+                    detour: -1.0,
+                    detour_from: 5.0,
+                    ..Memory::default()
+                },
+            ] {
+                let nominal = Vec2::new(3.0, -0.2);
+                let a = follower_detour(nominal, position, &memory, &base, &path, &p);
+                let b = follower_detour(nominal, position, &memory, &shuffled, &path, &p);
+                assert_eq!(a, b, "case {k}, order {order:?}, memory {memory:?}");
+            }
+            assert_eq!(
+                pressed_by_path(position, 0.0, &base, &path, &p),
+                pressed_by_path(position, 0.0, &shuffled, &path, &p),
+                "case {k}"
+            );
+        }
+    }
+}
