@@ -607,7 +607,9 @@ fn the_rules_beside_stopped_robots_do_not_depend_on_the_neighbour_order() {
         normal: Vec2::new(-1.0, 0.0),
         inv_rho: 0.0,
     };
-    let cases: [(Vec<(f64, f64, bool)>, Vec<ObstacleObs>); 3] = [
+    // Each case: neighbours as (x, y, failed), and the obstacles in view.
+    type Case = (Vec<(f64, f64, bool)>, Vec<ObstacleObs>);
+    let cases: [Case; 3] = [
         (
             vec![(0.04, -0.8, true), (0.47, 0.65, true), (-1.2, 0.3, false)],
             vec![],
