@@ -390,31 +390,29 @@ pub fn detour(
         if memory.hold <= 0.0 || rho > pressed_reach(p) {
             return (None, off);
         }
-        // Pinned: the nearest obstacle surface, or another stopped robot, is in contact too, and
-        // no robot fits between it and the stopped robot (a pocket). `normal` points from the
-        // blocker to this robot.
-        let touching = rho <= r_s + DETOUR_CONTACT;
-        let wall = obs
-            .obstacles
-            .iter()
-            .filter(|_| touching)
-            .min_by(|a, b| a.distance.total_cmp(&b.distance))
-            .filter(|o| o.distance <= p.obstacle_safety_distance + DETOUR_CONTACT)
-            .filter(|o| (rel - o.rel_point).norm() < r_s + p.obstacle_safety_distance)
-            .map(|o| o.normal);
-        let normal = wall.or_else(|| {
-            if !touching {
-                return None;
-            }
-            obs.neighbors
+        // Pinned (touching the stopped robot): the nearest obstacle surface, or another stopped
+        // robot, is in contact too, and no robot fits between it and the stopped robot (a
+        // pocket). `normal` points from the blocker to this robot.
+        let pocket = || {
+            let wall = obs
+                .obstacles
                 .iter()
-                .enumerate()
-                .filter(|&(k, nb)| obs.neighbor_failed(k) && nb.rel_position != rel)
-                .map(|(_, nb)| nb.rel_position)
-                .filter(|&b| b.norm() <= r_s + DETOUR_CONTACT && (b - rel).norm() < 2.0 * r_s)
-                .min_by(|a, b| a.norm().total_cmp(&b.norm()))
-                .map(|b| b * (-1.0 / b.norm()))
-        });
+                .min_by(|a, b| a.distance.total_cmp(&b.distance))
+                .filter(|o| o.distance <= p.obstacle_safety_distance + DETOUR_CONTACT)
+                .filter(|o| (rel - o.rel_point).norm() < r_s + p.obstacle_safety_distance)
+                .map(|o| o.normal);
+            wall.or_else(|| {
+                obs.neighbors
+                    .iter()
+                    .enumerate()
+                    .filter(|&(k, nb)| obs.neighbor_failed(k) && nb.rel_position != rel)
+                    .map(|(_, nb)| nb.rel_position)
+                    .filter(|&b| b.norm() <= r_s + DETOUR_CONTACT && (b - rel).norm() < 2.0 * r_s)
+                    .min_by(|a, b| a.norm().total_cmp(&b.norm()))
+                    .map(|b| b * (-1.0 / b.norm()))
+            })
+        };
+        let touching = rho <= r_s + DETOUR_CONTACT;
         // Or, in the open (no obstacle in view), a lost follower whose own path pull presses it
         // against the stopped robot ([`pressed_by_path`]): no pocket, but the pull and the
         // stopped robot's spacing force hold it still behind it. It goes round on the side its
@@ -429,7 +427,7 @@ pub fn detour(
                 },
             )
         };
-        let Some(normal) = normal.or_else(lone) else {
+        let Some(normal) = touching.then(pocket).flatten().or_else(lone) else {
             return (None, off);
         };
         let toward = tangent.dot(normal);
@@ -463,9 +461,10 @@ pub fn detour(
 }
 
 /// Whether a **lost** follower's own path pull ([`lost_guidance`]), at least
-/// `deadlock_min_input` long, points into a failed neighbour within r_c (`pressed_reach`). Such a follower can come to rest with a nominal input near zero:
-/// a stopped robot on the path ahead balances the pull with its Eq. (4) spacing force, a still
-/// point [`is_blocked`], which reads a nominal input the QP cuts, never sees. With `pressed`
+/// `deadlock_min_input` long, points into a failed neighbour within r_c (`pressed_reach`).
+/// Such a follower can come to rest with a nominal input near zero: a stopped robot on the path
+/// ahead balances the pull with its Eq. (4) spacing force, a still point [`is_blocked`], which
+/// reads a nominal input the QP cuts, never sees. With `pressed`
 /// [`deadlock_memory`] counts it as blocked while it is still, and the [`detour`] takes it
 /// round. What it uses: the mission path, the robot's own position and phase, and the failure
 /// beacon.
